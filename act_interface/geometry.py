@@ -1,0 +1,104 @@
+"""Small rigid-body helpers on numpy arrays (SI units, column-vector convention)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def rot_x(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(b: float) -> np.ndarray:
+    c, s = math.cos(b), math.sin(b)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_z(c_: float) -> np.ndarray:
+    c, s = math.cos(c_), math.sin(c_)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """``Rz(yaw) @ Ry(pitch) @ Rx(roll)`` (fixed robot axes X, then Y, then Z)."""
+    return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
+
+
+def matrix_to_rpy(R: np.ndarray) -> tuple[float, float, float]:
+    """Inverse of :func:`rpy_to_matrix`; pitch in [-pi/2, pi/2], roll = 0 at gimbal lock."""
+    R = np.asarray(R, dtype=float)
+    sp = -R[2, 0]
+    pitch = math.asin(max(-1.0, min(1.0, sp)))
+    if abs(sp) < 1.0 - 1e-12:
+        roll = math.atan2(R[2, 1], R[2, 2])
+        yaw = math.atan2(R[1, 0], R[0, 0])
+    else:
+        roll = 0.0
+        yaw = math.atan2(-R[0, 1], R[1, 1])
+    return roll, pitch, yaw
+
+
+def transform(R: np.ndarray | None = None, p=None) -> np.ndarray:
+    """A 4x4 homogeneous transform from a rotation and a translation."""
+    T = np.eye(4)
+    if R is not None:
+        T[:3, :3] = R
+    if p is not None:
+        T[:3, 3] = p
+    return T
+
+
+def inv_transform(T: np.ndarray) -> np.ndarray:
+    """Inverse of a rigid transform without a general matrix inverse."""
+    R = T[:3, :3]
+    out = np.eye(4)
+    out[:3, :3] = R.T
+    out[:3, 3] = -R.T @ T[:3, 3]
+    return out
+
+
+def orthonormal_error(R: np.ndarray) -> float:
+    """Largest deviation of ``R`` from a proper rotation (``|R^T R - I|`` and ``det - 1``)."""
+    R = np.asarray(R, dtype=float)
+    return float(max(np.max(np.abs(R.T @ R - np.eye(3))), abs(np.linalg.det(R) - 1.0)))
+
+
+def skew(v) -> np.ndarray:
+    x, y, z = v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def exp_so3(w) -> np.ndarray:
+    """Rotation matrix of the rotation vector ``w`` (axis * angle, rad)."""
+    w = np.asarray(w, dtype=float)
+    th = float(np.linalg.norm(w))
+    if th < 1e-12:
+        return np.eye(3) + skew(w)
+    K = skew(w / th)
+    return np.eye(3) + math.sin(th) * K + (1.0 - math.cos(th)) * (K @ K)
+
+
+def log_so3(R: np.ndarray) -> np.ndarray:
+    """Rotation vector (axis * angle, angle in [0, pi]) of a rotation matrix."""
+    R = np.asarray(R, dtype=float)
+    cos_th = max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0))
+    th = math.acos(cos_th)
+    if th < 1e-9:
+        return np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2.0
+    if math.pi - th < 1e-6:
+        # Near pi: the axis from the symmetric part, sign from the largest diagonal.
+        B = (R + np.eye(3)) / 2.0
+        i = int(np.argmax(np.diag(B)))
+        axis = B[:, i] / math.sqrt(max(B[i, i], 1e-300))
+        axis /= np.linalg.norm(axis)
+        return axis * th
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    return v * (th / (2.0 * math.sin(th)))
+
+
+def slerp(R0: np.ndarray, R1: np.ndarray, s: float) -> np.ndarray:
+    """Rotation a fraction ``s`` of the way from ``R0`` to ``R1`` about one fixed axis."""
+    return R0 @ exp_so3(s * log_so3(R0.T @ R1))

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# Set up act_interface from nothing, idempotently:
+#   1. a project-local venv (.venv) with every pinned dependency of requirements.txt,
+#   2. the CMake path fix for the ROS 2 wheels (scripts/fix_ros_cmake_paths.py),
+#   3. colcon build of act_interface_msgs (msg_defs/) and act_interface into build/ and install/.
+# Each step is skipped when its inputs have not changed since it last succeeded.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+top=$(pwd)
+venv="$top/.venv"
+
+pick_python() {
+  for py in "${PYTHON:-}" python3.11 python3; do
+    [ -n "$py" ] || continue
+    if command -v "$py" >/dev/null 2>&1 &&
+       "$py" -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else 1)' 2>/dev/null; then
+      echo "$py"; return 0
+    fi
+  done
+  echo "setup: Python 3.11 is required (the ROS 2 Jazzy wheels are built for cp311); set PYTHON=" >&2
+  return 1
+}
+
+t0=$(date +%s)
+if [ ! -x "$venv/bin/python" ]; then
+  py=$(pick_python)
+  echo "setup: creating $venv with $py"
+  "$py" -m venv "$venv"
+fi
+
+deps_hash=$(cat requirements.txt scripts/fix_ros_cmake_paths.py | sha256sum | cut -d' ' -f1)
+if [ "$(cat "$venv/.deps-ok" 2>/dev/null)" != "$deps_hash" ]; then
+  echo "setup: installing requirements.txt into $venv"
+  "$venv/bin/python" -m pip install --disable-pip-version-check -q -r requirements.txt
+  "$venv/bin/python" scripts/fix_ros_cmake_paths.py "$venv"
+  echo "$deps_hash" > "$venv/.deps-ok"
+else
+  echo "setup: dependencies up to date"
+fi
+
+# Inputs of the colcon build: the interface package and the ament_python metadata.
+build_hash=$( (echo "$deps_hash"; find msg_defs package.xml setup.py setup.cfg resource -type f | LC_ALL=C sort | xargs sha256sum) | sha256sum | cut -d' ' -f1)
+mkdir -p log
+if [ "$(cat install/.build-ok 2>/dev/null)" != "$build_hash" ] ||
+   [ ! -f install/act_interface_msgs/share/act_interface_msgs/package.xml ]; then
+  echo "setup: colcon build (act_interface_msgs, act_interface)"
+  (
+    # shellcheck disable=SC1091
+    source "$venv/bin/activate"
+    # The wheels live in the venv prefix: CMake packages and the ament index both.
+    export CMAKE_PREFIX_PATH="$venv" AMENT_PREFIX_PATH="$venv"
+    colcon build --base-paths . msg_defs --symlink-install \
+      --event-handlers console_cohesion- status- \
+      --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$venv/bin/python"
+  ) > "$top/log/setup-build.log" 2>&1 || {
+    mkdir -p log; tail -n 60 log/setup-build.log >&2
+    echo "setup: colcon build failed; full log in log/setup-build.log" >&2
+    exit 1
+  }
+  echo "$build_hash" > install/.build-ok
+else
+  echo "setup: build up to date"
+fi
+echo "setup: done in $(( $(date +%s) - t0 )) s"

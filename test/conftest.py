@@ -1,0 +1,43 @@
+"""Test harness of act_interface: DDS on loopback and one ROS domain per test run.
+
+This runs before any test module is imported, so before rclpy is imported or initialised.
+It refuses to run when the environment points DDS discovery at the network.
+"""
+
+import os
+import pathlib
+import sys
+
+import pytest
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from act_interface import ros_env  # noqa: E402
+
+try:
+    DOMAIN_ID = ros_env.configure(claim_domain=True)
+except ros_env.NetworkDiscoveryError as exc:  # fail loudly, before anything ROS starts
+    raise pytest.UsageError(f'act_interface test harness: {exc}') from None
+
+
+def pytest_report_header(config):
+    return (f'ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]} '
+            f'ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}')
+
+
+@pytest.fixture(autouse=True)
+def _discovery_stays_on_loopback():
+    """Fail the test that changes discovery to the network, in or after the test."""
+    ros_env.check_loopback()
+    yield
+    try:
+        ros_env.check_loopback()
+    except ros_env.NetworkDiscoveryError as exc:
+        pytest.fail(f'the test changed DDS discovery: {exc}')
+
+
+@pytest.fixture(scope='session')
+def ros_domain_id():
+    return DOMAIN_ID
