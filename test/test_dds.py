@@ -1,0 +1,129 @@
+"""A round trip through real DDS on loopback: an ACT service and an ACT action.
+
+Uses the harness in conftest.py (loopback discovery, a domain of its own).
+"""
+
+import os
+import threading
+import time
+
+import pytest
+
+import rclpy
+from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import MultiThreadedExecutor
+
+from act_interface_msgs.action import MovePTPJointAbs as MovePTPJointAbsAction
+from act_interface_msgs.msg import ReturnId
+from act_interface_msgs.srv import MovePTPJointAbs, ServoON
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture
+def ros():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    server = rclpy.create_node('dds_test_server', context=ctx)
+    client = rclpy.create_node('dds_test_client', context=ctx)
+    ex = MultiThreadedExecutor(num_threads=4, context=ctx)
+    ex.add_node(server)
+    ex.add_node(client)
+    spin = threading.Thread(target=ex.spin, daemon=True)
+    spin.start()
+    yield server, client
+    ex.shutdown()
+    server.destroy_node()
+    client.destroy_node()
+    rclpy.try_shutdown(context=ctx)
+    spin.join(timeout=5)
+
+
+def _wait(future, timeout=10.0):
+    t_end = time.monotonic() + timeout
+    while not future.done():
+        if time.monotonic() > t_end:
+            raise TimeoutError('no answer over DDS')
+        time.sleep(0.005)
+    return future.result()
+
+
+def test_environment_is_loopback(ros_domain_id):
+    assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    assert os.environ['ROS_DOMAIN_ID'] == str(ros_domain_id)
+
+
+def test_service_round_trip(ros):
+    server, client = ros
+
+    def servo_on(req, res):
+        res.return_id = ReturnId(id=ReturnId.OK, comment='servo on')
+        return res
+
+    def move(req, res):
+        if len(req.joint_points) != 6:
+            res.return_id = ReturnId(id=ReturnId.VALUE_ERR,
+                                     comment=f'expected 6 joint values, got {len(req.joint_points)}')
+        else:
+            res.return_id = ReturnId(id=ReturnId.OK, comment='')
+        return res
+
+    server.create_service(ServoON, 'servo_on', servo_on)
+    server.create_service(MovePTPJointAbs, 'move_ptp_joint_abs', move)
+    c1 = client.create_client(ServoON, 'servo_on')
+    c2 = client.create_client(MovePTPJointAbs, 'move_ptp_joint_abs')
+    assert c1.wait_for_service(timeout_sec=10) and c2.wait_for_service(timeout_sec=10)
+    assert _wait(c1.call_async(ServoON.Request())).return_id.id == ReturnId.OK
+    bad = _wait(c2.call_async(MovePTPJointAbs.Request(joint_points=[1.0, 2.0])))
+    assert bad.return_id.id == ReturnId.VALUE_ERR and 'got 2' in bad.return_id.comment
+    good = _wait(c2.call_async(MovePTPJointAbs.Request(joint_points=[0.0] * 6)))
+    assert good.return_id.id == ReturnId.OK
+
+
+def test_action_feedback_and_cancel(ros):
+    server, client = ros
+    group = ReentrantCallbackGroup()
+    cancelled = threading.Event()
+
+    def execute(goal_handle):
+        steps = int(goal_handle.request.joint_points[0])
+        for i in range(steps):
+            if goal_handle.is_cancel_requested:
+                goal_handle.canceled()
+                cancelled.set()
+                return MovePTPJointAbsAction.Result(
+                    return_id=ReturnId(id=ReturnId.OK, comment='stopped by cancel'))
+            fb = MovePTPJointAbsAction.Feedback(progress=(i + 1) / steps,
+                                                joint_pos=[float(i)] * 6)
+            goal_handle.publish_feedback(fb)
+            time.sleep(0.02)
+        goal_handle.succeed()
+        return MovePTPJointAbsAction.Result(return_id=ReturnId(id=ReturnId.OK, comment='done'))
+
+    ActionServer(server, MovePTPJointAbsAction, 'move_ptp_joint_abs', execute,
+                 goal_callback=lambda g: GoalResponse.ACCEPT,
+                 cancel_callback=lambda g: CancelResponse.ACCEPT, callback_group=group)
+    ac = ActionClient(client, MovePTPJointAbsAction, 'move_ptp_joint_abs')
+    assert ac.wait_for_server(timeout_sec=10)
+
+    # A goal that runs to the end, with feedback.
+    feedback = []
+    gh = _wait(ac.send_goal_async(MovePTPJointAbsAction.Goal(joint_points=[5.0] * 6),
+                                  feedback_callback=lambda m: feedback.append(m.feedback.progress)))
+    assert gh.accepted
+    res = _wait(gh.get_result_async())
+    assert res.result.return_id.comment == 'done'
+    t_end = time.monotonic() + 2
+    while len(feedback) < 5 and time.monotonic() < t_end:
+        time.sleep(0.01)
+    assert feedback == sorted(feedback) and feedback[-1] == pytest.approx(1.0)
+
+    # A long goal cancelled part-way.
+    gh = _wait(ac.send_goal_async(MovePTPJointAbsAction.Goal(joint_points=[500.0] * 6)))
+    time.sleep(0.1)
+    cancel = _wait(gh.cancel_goal_async())
+    assert len(cancel.goals_canceling) == 1
+    res = _wait(gh.get_result_async())
+    assert cancelled.is_set() and res.result.return_id.comment == 'stopped by cancel'
+    ac.destroy()
