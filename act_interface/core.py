@@ -1,0 +1,910 @@
+"""ActCore: the 44 ACT operations on plain values, free of ROS.
+
+The node converts messages to the small dataclasses below and calls :meth:`ActCore.call`;
+the control thread calls :meth:`ActCore.step` once per command cycle.  Every operation either
+returns an :class:`Answer` or raises an :class:`~act_interface.errors.ActError`, which
+:meth:`ActCore.call` turns into a code and a comment (``errors.to_return_id``).
+
+Threading: one short lock (``_lock``) guards the state shared with the control loop; motion
+commands are serialised by ``_motion_lock`` and plan *outside* ``_lock``, so a long plan never
+stalls the loop.  The simulation is touched only by the control thread (requests such as
+servo on/off and e-stop are handed over through flags).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from act_interface import errors, geometry
+from act_interface.errors import (ActError, ActValueError, NotServoOnError, NotSupportedError,
+                                  StatusError)
+from act_interface.units import PRISMATIC, Units
+from act_interface.validation import (finite_reasons, hg_matrix_reasons, joint_vector_reasons,
+                                      limit_reasons, positive_reasons, ratio_reasons)
+
+# Alarm codes (act_interface_msgs/msg/Alarm) and types.
+ALARM_EMERGENCY_STOP = 0x1
+ALARM_OVERLOAD = 0x2
+ALARM_OVERSPEED = 0x3
+ALARM_JOINT_SOFT_LIMIT = 0x4
+ALARM_CARTESIAN_SOFT_LIMIT = 0x5
+ALARM_TRACKING_ERROR = 0x400
+ALARM_COLLISION = 0x401
+ALARM_SIMULATION_FAULT = 0x402
+FAULT, WARNING, UNKNOWN = 0, 1, 2
+
+# State bits (getState).
+SERVO_ON = 0x01
+MOVING = 0x02
+ALARMED = 0x04
+BUFFER_FULL = 0x08
+PAUSED = 0x10
+
+# Measured joints may overshoot a soft limit by this much before alarm 0x4 (SI).
+SOFT_LIMIT_MARGIN = {'revolute': math.radians(0.5), 'prismatic': 0.0005}
+CART_LIMIT_MARGIN_M = 0.0005
+# Longest accel time accepted by setAccelTime* (s): beyond this a typo is likelier than intent.
+ACCEL_TIME_MAX_S = 60.0
+
+
+# --- plain values exchanged with the node (ACT units) -----------------------------------------
+
+@dataclass
+class CarPos:
+    """CarPosWithElbow in ACT units: 12 HgMatrix values, elbow, struct_flag."""
+
+    hg: list
+    elbow: float = 0.0
+    struct_flag: int = 0
+
+
+@dataclass
+class Limit:
+    upper: float
+    lower: float
+
+
+@dataclass
+class CartSpeed:
+    translation: float
+    rotation: float
+
+
+@dataclass
+class AlarmInfo:
+    code: int
+    type: int
+    description: str
+
+
+@dataclass
+class ManipInfoData:
+    manufactur: str
+    type: str
+    axis_num: int
+    cmd_cycle: int
+    is_gripper: bool
+
+
+@dataclass
+class Answer:
+    """The outcome of an accepted operation: OK, a comment, out-values, a motion id."""
+
+    comment: str = ''
+    values: dict = field(default_factory=dict)
+    motion_id: int | None = None
+    code: int = errors.OK
+
+
+@dataclass
+class MotionRecord:
+    """What the core knows of a queued motion (for actions and the status topic)."""
+
+    motion_id: int
+    op: str
+    done: threading.Event = field(default_factory=threading.Event)
+    code: int = errors.OK
+    comment: str = ''
+
+
+@dataclass
+class Snapshot:
+    """The robot's state after the last control cycle (SI unless named)."""
+
+    stamp_ns: int
+    q: np.ndarray
+    qd: np.ndarray
+    effort: np.ndarray
+    gripper_q: np.ndarray
+    gripper_qd: np.ndarray
+    gripper_effort: np.ndarray
+    tcp_in_robot: np.ndarray
+    state: int
+    alarms: list
+    queue_length: int
+    progress: float
+    cycle: int
+
+
+class ActCore:
+    """One robot arm behind the ACT interface.
+
+    :param cfg: the robot configuration.
+    :param backend: the simulation (or a real driver) with the ``Simulation`` API.
+    :param units: the ACT units of every value passed in and out.
+    """
+
+    def __init__(self, cfg, backend, units: Units | None = None):
+        from act_interface.executor import MotionExecutor
+        from act_interface.kinematics import Kinematics
+        from act_interface.planning import MotionPlanner
+
+        self.cfg = cfg
+        self.sim = backend
+        self.units = units or Units()
+        self.kin = Kinematics(cfg)
+        self.planner = MotionPlanner(self.kin, cfg)
+        self.executor = MotionExecutor(cfg, cfg.queue_depth)
+        self.n = cfg.axis_num
+        self.cycle_s = cfg.cmd_cycle_ms / 1000.0
+        kinds = [j.kind for j in cfg.joints]
+        self._joint_kinds = kinds
+        self._jscale = self.units.joint_scales(kinds)          # ACT per SI, per joint
+        self._junits = self.units.joint_unit_names(kinds)
+        self._jnames = [f'J{i + 1}' for i in range(self.n)]
+
+        self._lock = threading.RLock()
+        self._motion_lock = threading.Lock()
+        # Settings (SI).
+        self.max_speed_joint = np.array([j.max_speed for j in cfg.joints], dtype=float)
+        self.min_accel_time_joint = float(max(j.min_accel_time for j in cfg.joints))
+        self.accel_time_joint = self.min_accel_time_joint
+        self.speed_ratio_joint = 0
+        self.max_speed_cart = tuple(float(v) for v in cfg.max_speed_cartesian)
+        self.min_accel_time_cart = float(cfg.min_accel_time_cartesian)
+        self.accel_time_cart = self.min_accel_time_cart
+        self.speed_ratio_cart = 0
+        self.soft_limit_joint = np.array([[j.soft_lower, j.soft_upper] for j in cfg.joints])
+        self.soft_limit_cart = np.array(cfg.cartesian_soft_limits, dtype=float).copy()
+        self.robot_in_base = np.eye(4)
+        self.tcp_in_flange = np.eye(4)
+        self.home = np.array(cfg.home, dtype=float).copy()
+        # State.
+        self.servo_on = False
+        self.alarms: dict[int, AlarmInfo] = {}
+        self.estop_input = False
+        self._records: dict[int, MotionRecord] = {}
+        self._epoch = 0          # bumps when the queue is discarded (stop, servo off, alarm)
+        self._pending: list = []  # requests for the control thread: ('servo', bool), ('estop',)
+        self._cycle = 0
+        q0 = self.home.copy()
+        self.sim.reset(q0, cfg.gripper.open if cfg.gripper else None)
+        self.executor.reset(q0, cfg.gripper.open if cfg.gripper else None)
+        self._snapshot = None
+        self._read_feedback()
+
+    # ------------------------------------------------------------------ conversions ----------
+
+    def joints_to_si(self, values) -> np.ndarray:
+        return np.asarray(values, dtype=float) / self._jscale
+
+    def joints_from_si(self, values) -> list[float]:
+        return [float(v) for v in np.asarray(values, dtype=float) * self._jscale]
+
+    def _carpos_to_si(self, cp: CarPos, name: str, use_rotation: bool = True):
+        reasons = hg_matrix_reasons(f'{name}.car_pos', cp.hg, check_rotation=use_rotation)
+        reasons += finite_reasons(f'{name}.elbow', [cp.elbow])
+        if reasons:
+            raise ActValueError('; '.join(reasons))
+        return self.units.hg_to_si(cp.hg), float(cp.elbow) / self.units.angle
+
+    def _carpos_from_si(self, T, elbow_rad: float, struct_flag: int) -> CarPos:
+        return CarPos(self.units.hg_from_si(T), float(elbow_rad * self.units.angle),
+                      int(struct_flag))
+
+    # ------------------------------------------------------------------ the control loop -----
+
+    def step(self) -> Snapshot:
+        """One command cycle: executor -> backend command -> physics -> feedback -> safety."""
+        with self._lock:
+            pending, self._pending = self._pending, []
+            for req in pending:
+                if req[0] == 'servo':
+                    self.sim.set_servo(req[1])
+                elif req[0] == 'estop':
+                    self.sim.emergency_stop()
+            if self.servo_on and not self.alarms:
+                sp = self.executor.step(self.cycle_s)
+                self.sim.command(sp.q, sp.qd, sp.gripper)
+                self._finish_motions(sp)
+        self.sim.step()
+        self._cycle += 1
+        snap = self._read_feedback()
+        self._safety_checks(snap)
+        return snap
+
+    def _finish_motions(self, sp) -> None:
+        for mid in getattr(sp, 'finished', ()) or ():
+            rec = self._records.pop(mid, None)
+            if rec:
+                rec.code, rec.comment = errors.OK, 'motion finished'
+                rec.done.set()
+
+    def _abort_all(self, reason: str) -> None:
+        for rec in self._records.values():
+            rec.code, rec.comment = errors.NG, reason
+            rec.done.set()
+        self._records.clear()
+
+    def _read_feedback(self) -> Snapshot:
+        fb = self.sim.feedback()
+        tcp = self.kin.tcp_in_robot(fb.q, self.robot_in_base, self.tcp_in_flange)
+        with self._lock:
+            snap = Snapshot(
+                stamp_ns=time.time_ns(), q=np.array(fb.q), qd=np.array(fb.qd),
+                effort=np.array(fb.effort),
+                gripper_q=np.array(getattr(fb, 'gripper_q', ()), dtype=float),
+                gripper_qd=np.array(getattr(fb, 'gripper_qd', ()), dtype=float),
+                gripper_effort=np.array(getattr(fb, 'gripper_effort', ()), dtype=float),
+                tcp_in_robot=tcp, state=self._state_bits(), alarms=list(self.alarms.values()),
+                queue_length=self.executor.queue_length,
+                progress=float(self.executor.progress), cycle=self._cycle)
+            self._snapshot = snap
+        return snap
+
+    def _safety_checks(self, snap: Snapshot) -> None:
+        hits = self.sim.collisions()
+        if hits:
+            self.raise_alarm(ALARM_COLLISION, FAULT, f'collision in simulation: {", ".join(hits)}')
+        if getattr(self.sim, 'estop_active', False) and ALARM_EMERGENCY_STOP not in self.alarms:
+            self.raise_alarm(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop')
+        if not self.servo_on:
+            return
+        for i, (qi, (lo, hi)) in enumerate(zip(snap.q, self.soft_limit_joint)):
+            m = SOFT_LIMIT_MARGIN[self._joint_kinds[i]]
+            if qi < lo - m or qi > hi + m:
+                v = qi * self._jscale[i]
+                self.raise_alarm(ALARM_JOINT_SOFT_LIMIT, FAULT,
+                                 f'joint {self._jnames[i]} at {v:.4g} {self._junits[i]} crossed '
+                                 f'its soft limit {lo * self._jscale[i]:.4g} .. '
+                                 f'{hi * self._jscale[i]:.4g} {self._junits[i]}')
+                break
+        if self.kin_supports_cartesian():
+            p = snap.tcp_in_robot[:3, 3]
+            for k, axis in enumerate('xyz'):
+                lo, hi = self.soft_limit_cart[k]
+                if p[k] < lo - CART_LIMIT_MARGIN_M or p[k] > hi + CART_LIMIT_MARGIN_M:
+                    L = self.units.length
+                    self.raise_alarm(ALARM_CARTESIAN_SOFT_LIMIT, FAULT,
+                                     f'control point {axis} = {p[k] * L:.4g} '
+                                     f'{self.units.length_name} crossed the Cartesian soft limit '
+                                     f'{lo * L:.4g} .. {hi * L:.4g}')
+                    break
+
+    def kin_supports_cartesian(self) -> bool:
+        return not (self.cfg.kind == 'cartesian' and self.n == 1)
+
+    def raise_alarm(self, code: int, type_: int, description: str) -> None:
+        """Raise an alarm: the arm halts at once, the queue and every pending motion end."""
+        with self._lock:
+            if code in self.alarms:
+                return
+            self.alarms[code] = AlarmInfo(code, type_, description)
+            self.executor.halt()
+            self._epoch += 1
+            self._abort_all(f'aborted by alarm 0x{code:x}: {description}')
+
+    def emergency_stop(self) -> None:
+        """The e-stop input: alarm 0x1 and servos off (released by :meth:`release_estop`)."""
+        with self._lock:
+            self.estop_input = True
+            self._pending.append(('estop',))
+            self._servo_off_locked('emergency stop')
+            self.raise_alarm(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop pressed')
+
+    def release_estop(self) -> None:
+        with self._lock:
+            self.estop_input = False
+
+    def snapshot(self) -> Snapshot:
+        with self._lock:
+            return self._snapshot
+
+    def _state_bits(self) -> int:
+        bits = 0
+        if self.servo_on:
+            bits |= SERVO_ON
+        if self.executor.moving:
+            bits |= MOVING
+        if self.alarms:
+            bits |= ALARMED
+        if self.executor.queue_length >= self.cfg.queue_depth:
+            bits |= BUFFER_FULL
+        if self.executor.paused:
+            bits |= PAUSED
+        return bits
+
+    # ------------------------------------------------------------------ dispatch -------------
+
+    def call(self, idl: str, **args) -> tuple[int, str, Answer | None]:
+        """Run one operation by IDL name; never raises.
+
+        :returns: ``(code, comment, answer)``; ``answer`` is ``None`` unless the code is OK.
+        """
+        method = getattr(self, 'op_' + idl, None)
+        if method is None:
+            return errors.NG, f'unknown operation {idl!r}', None
+        try:
+            ans = method(**args)
+        except TypeError as exc:
+            return errors.VALUE_ERR, f'{idl}: bad arguments: {exc}', None
+        except Exception as exc:  # noqa: BLE001 - every failure becomes an answer
+            code, comment = errors.to_return_id(exc)
+            return code, comment, None
+        return ans.code, ans.comment, ans
+
+    def motion_record(self, motion_id: int) -> MotionRecord | None:
+        with self._lock:
+            return self._records.get(motion_id)
+
+    # ------------------------------------------------------------------ common (9) -----------
+
+    def op_clearAlarms(self) -> Answer:
+        with self._lock:
+            if not self.alarms:
+                return Answer('no active alarm (ignored)')
+            still = []
+            for code, alarm in list(self.alarms.items()):
+                cause = self._alarm_cause_present(code)
+                if cause:
+                    still.append(f'0x{code:x} ({cause})')
+                else:
+                    del self.alarms[code]
+            if still:
+                raise StatusError('alarm(s) not cleared, their cause is still present: '
+                                  + '; '.join(still))
+            # The commanded position restarts from where the arm is.
+            self.executor.reset(self._snapshot.q, self._gripper_measured())
+            return Answer('alarms cleared')
+
+    def _alarm_cause_present(self, code: int) -> str:
+        if code == ALARM_EMERGENCY_STOP and (self.estop_input or
+                                             getattr(self.sim, 'estop_active', False)):
+            return 'emergency stop still engaged: release it first'
+        if code == ALARM_COLLISION:
+            hits = self.sim.collisions()
+            if hits:
+                return 'still in contact: ' + ', '.join(hits)
+        return ''
+
+    def op_getActiveAlarm(self) -> Answer:
+        with self._lock:
+            return Answer(values={'alarms': list(self.alarms.values())})
+
+    def op_getFeedbackPosJoint(self) -> Answer:
+        snap = self.snapshot()
+        vals = self.joints_from_si(snap.q)
+        if self.cfg.gripper is not None and len(snap.gripper_q):
+            vals.append(float(snap.gripper_q[0] * self.units.length))
+        return Answer(values={'pos': vals})
+
+    def op_getManipInfo(self) -> Answer:
+        c = self.cfg
+        return Answer(values={'m_info': ManipInfoData(c.manufacturer, c.type_name, c.axis_num,
+                                                      int(c.cmd_cycle_ms), c.gripper is not None)})
+
+    def op_getSoftLimitJoint(self) -> Answer:
+        with self._lock:
+            lim = self.soft_limit_joint.copy()
+        return Answer(values={'soft_limit': [Limit(float(hi * s), float(lo * s))
+                                             for (lo, hi), s in zip(lim, self._jscale)]})
+
+    def op_getState(self) -> Answer:
+        with self._lock:
+            return Answer(values={'state': self._state_bits()})
+
+    def op_servoOFF(self) -> Answer:
+        with self._lock:
+            if not self.servo_on:
+                return Answer('servo already off (ignored)')
+            self._servo_off_locked('stopped by servoOFF')
+            return Answer('servo off')
+
+    def _servo_off_locked(self, reason: str) -> None:
+        was_moving = self.executor.moving
+        self.servo_on = False
+        self.executor.halt()
+        self._epoch += 1
+        self._abort_all(f'motion {reason}')
+        self._pending.append(('servo', False))
+        del was_moving
+
+    def op_servoON(self) -> Answer:
+        with self._lock:
+            if self.alarms:
+                raise StatusError('servoON refused while an alarm is active: '
+                                  + '; '.join(f'0x{a.code:x} {a.description}'
+                                              for a in self.alarms.values())
+                                  + ' (remove the cause, then clearAlarms)')
+            if self.servo_on:
+                return Answer('servo already on (ignored)')
+            self.executor.reset(self._snapshot.q, self._gripper_measured())
+            self._pending.append(('servo', True))
+            self.servo_on = True
+            return Answer('servo on')
+
+    def _gripper_measured(self):
+        if self.cfg.gripper is None or self._snapshot is None or not len(self._snapshot.gripper_q):
+            return None
+        return float(self._snapshot.gripper_q[0])
+
+    def op_setSoftLimitJoint(self, soft_limit) -> Answer:
+        if len(soft_limit) != self.n:
+            raise ActValueError(f'soft_limit has {len(soft_limit)} entries; this robot has '
+                                f'{self.n} axes ({", ".join(self._jnames)}), one LimitValue each')
+        reasons = []
+        new = np.zeros((self.n, 2))
+        for i, (lim, j) in enumerate(zip(soft_limit, self.cfg.joints)):
+            s = self._jscale[i]
+            reasons += limit_reasons(f'soft_limit[{i}] ({self._jnames[i]})', lim.lower, lim.upper,
+                                     j.hard_lower * s, j.hard_upper * s, self._junits[i])
+            new[i] = (lim.lower / s, lim.upper / s)
+        if reasons:
+            raise ActValueError('; '.join(reasons))
+        with self._lock:
+            self.soft_limit_joint = new
+        return Answer('joint soft limits set')
+
+    # ------------------------------------------------------------------ settings (middle) ----
+
+    def op_getBaseOffset(self) -> Answer:
+        with self._lock:
+            return Answer(values={'offset': self.units.hg_from_si(self.robot_in_base)})
+
+    def op_setBaseOffset(self, offset) -> Answer:
+        return self._set_offset('robot_in_base', offset, 'base offset')
+
+    def op_setControlPointOffset(self, offset) -> Answer:
+        return self._set_offset('tcp_in_flange', offset, 'control point offset')
+
+    def _set_offset(self, attr: str, offset, what: str) -> Answer:
+        reasons = hg_matrix_reasons('offset', offset)
+        if reasons:
+            raise ActValueError('; '.join(reasons))
+        T = self.units.hg_to_si(offset)
+        with self._lock:
+            if self.executor.moving or self.executor.queue_length:
+                raise StatusError(f'the {what} cannot change while motions are running or queued '
+                                  f'(wait until getState shows no MOVING bit, or stop)')
+            setattr(self, attr, T)
+        return Answer(f'{what} set')
+
+    def op_getMaxSpeedCartesian(self) -> Answer:
+        v, w = self.max_speed_cart
+        return Answer(values={'speed': CartSpeed(v * self.units.length, w * self.units.angle)})
+
+    def op_setMaxSpeedCartesian(self, speed) -> Answer:
+        L, A = self.units.length, self.units.angle
+        vmax, wmax = self.cfg.max_speed_cartesian
+        reasons = positive_reasons('speed.translation', speed.translation,
+                                   f'{self.units.length_name}/s', upper=vmax * L)
+        reasons += positive_reasons('speed.rotation', speed.rotation,
+                                    f'{self.units.angle_name}/s', upper=wmax * A)
+        if reasons:
+            raise ActValueError('; '.join(reasons) + ' (the upper bounds are the model values)')
+        with self._lock:
+            self.max_speed_cart = (speed.translation / L, speed.rotation / A)
+        return Answer('maximum Cartesian speed set')
+
+    def op_getMaxSpeedJoint(self) -> Answer:
+        return Answer(values={'speed': self.joints_from_si(self.max_speed_joint)})
+
+    def op_setMaxSpeedJoint(self, speed) -> Answer:
+        if len(speed) != self.n:
+            raise ActValueError(f'speed has {len(speed)} values; this robot has {self.n} axes')
+        reasons = []
+        model = [j.max_speed * s for j, s in zip(self.cfg.joints, self._jscale)]
+        for i, v in enumerate(speed):
+            reasons += positive_reasons(f'speed[{i}] ({self._jnames[i]})', v,
+                                        f'{self._junits[i]}/s', upper=model[i])
+        if reasons:
+            raise ActValueError('; '.join(reasons) + ' (the upper bounds are the model values)')
+        with self._lock:
+            self.max_speed_joint = self.joints_to_si(speed)
+        return Answer('maximum joint speeds set')
+
+    def op_getMinAccelTimeCartesian(self) -> Answer:
+        return Answer(values={'acl_time': self.min_accel_time_cart})
+
+    def op_getMinAccelTimeJoint(self) -> Answer:
+        return Answer(values={'acl_time': self.min_accel_time_joint})
+
+    def op_setMinAccelTimeCartesian(self, acl_time) -> Answer:
+        return self._set_min_accel('cart', acl_time, self.cfg.min_accel_time_cartesian)
+
+    def op_setMinAccelTimeJoint(self, acl_time) -> Answer:
+        return self._set_min_accel('joint', acl_time,
+                                   max(j.min_accel_time for j in self.cfg.joints))
+
+    def _set_min_accel(self, which: str, acl_time, model_min: float) -> Answer:
+        reasons = positive_reasons('acl_time', acl_time, 's', lower=model_min,
+                                   upper=ACCEL_TIME_MAX_S)
+        if reasons:
+            raise ActValueError('; '.join(reasons) + f' (the model minimum is {model_min:g} s)')
+        comment = f'minimum {which} accel time set'
+        with self._lock:
+            setattr(self, f'min_accel_time_{which}', float(acl_time))
+            if getattr(self, f'accel_time_{which}') < acl_time:
+                setattr(self, f'accel_time_{which}', float(acl_time))
+                comment += f'; the accel time was raised to {acl_time:g} s'
+        return Answer(comment)
+
+    def op_setAccelTimeCartesian(self, acl_time) -> Answer:
+        return self._set_accel('cart', acl_time, 'setMinAccelTimeCartesian')
+
+    def op_setAccelTimeJoint(self, acl_time) -> Answer:
+        return self._set_accel('joint', acl_time, 'setMinAccelTimeJoint')
+
+    def _set_accel(self, which: str, acl_time, min_op: str) -> Answer:
+        lo = getattr(self, f'min_accel_time_{which}')
+        reasons = positive_reasons('acl_time', acl_time, 's', lower=lo, upper=ACCEL_TIME_MAX_S)
+        if reasons:
+            raise ActValueError('; '.join(reasons) + f' (the minimum is set by {min_op})')
+        with self._lock:
+            setattr(self, f'accel_time_{which}', float(acl_time))
+        return Answer(f'{which} accel time set')
+
+    def op_getSoftLimitCartesian(self) -> Answer:
+        L = self.units.length
+        with self._lock:
+            lim = self.soft_limit_cart.copy()
+        return Answer(values={f'{a}_limit': Limit(float(hi * L), float(lo * L))
+                              for a, (lo, hi) in zip('xyz', lim)})
+
+    def op_setSoftLimitCartesian(self, x_limit, y_limit, z_limit) -> Answer:
+        L = self.units.length
+        reasons = []
+        new = np.zeros((3, 2))
+        for k, (axis, lim) in enumerate(zip('xyz', (x_limit, y_limit, z_limit))):
+            reasons += limit_reasons(f'{axis}_limit', lim.lower, lim.upper,
+                                     unit=self.units.length_name)
+            new[k] = (lim.lower / L, lim.upper / L)
+        if reasons:
+            raise ActValueError('; '.join(reasons))
+        with self._lock:
+            self.soft_limit_cart = new
+        return Answer('Cartesian soft limits set')
+
+    def op_setSpeedCartesian(self, spd_ratio) -> Answer:
+        reasons = ratio_reasons('spd_ratio', spd_ratio)
+        if reasons:
+            raise ActValueError(reasons[0])
+        with self._lock:
+            self.speed_ratio_cart = int(spd_ratio)
+        return Answer(f'Cartesian speed ratio {spd_ratio} %')
+
+    def op_setSpeedJoint(self, spd_ratio) -> Answer:
+        reasons = ratio_reasons('spd_ratio', spd_ratio)
+        if reasons:
+            raise ActValueError(reasons[0])
+        with self._lock:
+            self.speed_ratio_joint = int(spd_ratio)
+        return Answer(f'joint speed ratio {spd_ratio} %')
+
+    def op_setHome(self, joint_point) -> Answer:
+        lim = self.soft_limit_joint * self._jscale[:, None]
+        reasons = joint_vector_reasons('joint_point', joint_point, self._jnames, self._junits,
+                                       limits=lim)
+        if reasons:
+            raise ActValueError('; '.join(reasons))
+        with self._lock:
+            self.home = self.joints_to_si(joint_point)
+        return Answer('home set')
+
+    def op_getHome(self) -> Answer:
+        return Answer(values={'joint_point': self.joints_from_si(self.home)})
+
+    def op_getFeedbackPosCartesian(self) -> Answer:
+        snap = self.snapshot()
+        elbow = self.kin.elbow_angle(snap.q) if self.n == 7 else 0.0
+        return Answer(values={'pos': self._carpos_from_si(snap.tcp_in_robot, elbow,
+                                                          self.kin.posture(snap.q))})
+
+    # ------------------------------------------------------------------ pause/resume/stop ----
+
+    def op_pause(self) -> Answer:
+        with self._lock:
+            if not self.executor.moving or self.executor.paused:
+                return Answer('no motion to pause (ignored)' if not self.executor.paused
+                              else 'already paused (ignored)')
+            self.executor.pause()
+            return Answer('pausing: decelerating along the path')
+
+    def op_resume(self) -> Answer:
+        with self._lock:
+            if not self.executor.paused:
+                return Answer('not paused (ignored)')
+            if not self.servo_on:
+                raise NotServoOnError('resume needs the servos on (servoON)')
+            if self.alarms:
+                raise StatusError('resume refused while an alarm is active (clearAlarms)')
+            self.executor.resume()
+            return Answer('resumed')
+
+    def op_stop(self) -> Answer:
+        with self._lock:
+            if not self.servo_on or self.alarms:
+                return Answer('servo off or alarm active: nothing to stop (ignored)')
+            if not self.executor.moving and not self.executor.queue_length:
+                return Answer('no motion (ignored)')
+            self.executor.stop()
+            self._epoch += 1
+            for mid in list(self._records):
+                # The running motion ends when the deceleration does (executor reports it).
+                if mid != self.executor.current_id:
+                    rec = self._records.pop(mid)
+                    rec.code, rec.comment = errors.NG, 'discarded by stop'
+                    rec.done.set()
+            return Answer('stopping: decelerating along the path, queue discarded')
+
+    def cancel_motion(self, motion_id: int) -> bool:
+        """Cancel one motion (action cancel): decelerate if it runs, drop it if it waits."""
+        with self._lock:
+            rec = self._records.get(motion_id)
+            if rec is None:
+                return False
+            if motion_id == self.executor.current_id:
+                self.executor.stop_current()
+            else:
+                self.executor.remove(motion_id)
+                self._records.pop(motion_id, None)
+                rec.code, rec.comment = errors.NG, 'cancelled before it started'
+                rec.done.set()
+            return True
+
+    # ------------------------------------------------------------------ motions (12) ---------
+
+    def _check_can_move(self, ratio_attr: str | None, ratio_op: str | None) -> None:
+        if not self.servo_on:
+            raise NotServoOnError('servo is off: call servoON before a motion')
+        if self.alarms:
+            raise StatusError('an alarm is active: ' + '; '.join(
+                f'0x{a.code:x} {a.description}' for a in self.alarms.values())
+                + ' (remove the cause, then clearAlarms)')
+        if ratio_attr and getattr(self, ratio_attr) == 0:
+            raise StatusError(f'the speed ratio is 0 %: set it with {ratio_op} (1 .. 100 %)')
+        if self.executor.queue_length >= self.cfg.queue_depth:
+            raise errors.QueueFullError(f'the motion queue is full ({self.cfg.queue_depth} '
+                                        f'motions); wait for one to finish or stop')
+
+    def _settings(self):
+        from act_interface.planning import MotionSettings
+        with self._lock:
+            return MotionSettings(
+                joint_max_speed=self.max_speed_joint.copy(),
+                joint_speed_ratio=self.speed_ratio_joint / 100.0,
+                joint_accel_time=self.accel_time_joint,
+                joint_min_accel_time=self.min_accel_time_joint,
+                joint_max_jerk=np.array([j.max_jerk for j in self.cfg.joints]),
+                cart_max_speed=self.max_speed_cart,
+                cart_speed_ratio=self.speed_ratio_cart / 100.0,
+                cart_accel_time=self.accel_time_cart,
+                cart_min_accel_time=self.min_accel_time_cart,
+                cart_max_jerk=tuple(self.cfg.max_jerk_cartesian),
+                joint_soft_limits=self.soft_limit_joint.copy(),
+                cart_soft_limits=self.soft_limit_cart.copy(),
+                robot_in_base=self.robot_in_base.copy(),
+                tcp_in_flange=self.tcp_in_flange.copy())
+
+    def _queue(self, idl: str, plan, ratio_attr: str | None, ratio_op: str | None) -> Answer:
+        """Plan outside the state lock, then enqueue if nothing discarded the queue meanwhile.
+
+        :param plan: ``plan(q_start, gripper_start, settings) -> Motion``.
+        """
+        with self._motion_lock:
+            for _attempt in range(3):
+                with self._lock:
+                    self._check_can_move(ratio_attr, ratio_op)
+                    epoch = self._epoch
+                    q_start, g_start = self.executor.end_state()[:2]
+                settings = self._settings()
+                motion = plan(np.array(q_start, dtype=float), g_start, settings)
+                with self._lock:
+                    if epoch != self._epoch:
+                        continue  # stopped while planning: plan again from the new state
+                    self._check_can_move(ratio_attr, ratio_op)
+                    mid = self.executor.enqueue(motion)
+                    self._records[mid] = MotionRecord(mid, idl)
+                    return Answer(f'{idl} queued (motion {mid}, {motion.duration:.3f} s)',
+                                  motion_id=mid)
+            raise StatusError('the queue kept being discarded while planning; try again')
+
+    def _joint_target(self, joint_points, relative: bool, q_ref) -> np.ndarray:
+        lim_act = self.soft_limit_joint * self._jscale[:, None]
+        ref_act = np.asarray(q_ref) * self._jscale if relative else None
+        reasons = joint_vector_reasons('joint_points', joint_points, self._jnames, self._junits,
+                                       limits=lim_act, relative_to=ref_act)
+        if reasons:
+            raise ActValueError('; '.join(reasons))
+        target = self.joints_to_si(joint_points)
+        return target + np.asarray(q_ref) if relative else target
+
+    def op_movePTPJointAbs(self, joint_points) -> Answer:
+        self._joint_target(joint_points, False, None)  # validate before state checks
+        return self._queue('movePTPJointAbs',
+                           lambda q0, g0, s: self.planner.plan_ptp(
+                               q0, self._joint_target(joint_points, False, q0), s),
+                           'speed_ratio_joint', 'setSpeedJoint')
+
+    def op_movePTPJointRel(self, joint_points) -> Answer:
+        with self._lock:
+            q_ref = self.executor.end_state()[0]
+        self._joint_target(joint_points, True, q_ref)
+        return self._queue('movePTPJointRel',
+                           lambda q0, g0, s: self.planner.plan_ptp(
+                               q0, self._joint_target(joint_points, True, q0), s),
+                           'speed_ratio_joint', 'setSpeedJoint')
+
+    def op_goHome(self) -> Answer:
+        home = self.home.copy()
+        return self._queue('goHome', lambda q0, g0, s: self.planner.plan_ptp(q0, home, s),
+                           'speed_ratio_joint', 'setSpeedJoint')
+
+    # Cartesian targets ------------------------------------------------------------------
+
+    def _require_cartesian(self, idl: str, family: str) -> None:
+        kind, n = self.cfg.kind, self.n
+        if kind == 'cartesian' and (family in ('linear', 'ptp') or n == 1):
+            raise NotSupportedError(
+                f'{idl} is not available on a {n}-axis Cartesian robot (the spec answers NG); '
+                f'use movePTPJointAbs/Rel with joint values in mm'
+                + ('' if n == 1 or family == 'circular' else
+                   ', or moveCircularCartesianAbs/Rel'))
+
+    def _reference_pose(self, q_ref, arm_frame: bool) -> np.ndarray:
+        if arm_frame:
+            return self.kin.tcp_in_robot(q_ref)
+        return self.kin.tcp_in_robot(q_ref, self.robot_in_base, self.tcp_in_flange)
+
+    def _resolve(self, cp: CarPos, name: str, relative: bool, T_ref) -> tuple[np.ndarray, float]:
+        """Target pose (SI, robot frame or arm frame) from an ACT CarPos, per-kind rules."""
+        use_rot = not (self.cfg.kind == 'cartesian')
+        T, elbow = self._carpos_to_si(cp, name, use_rotation=use_rot)
+        if relative:
+            out = np.eye(4)
+            out[:3, 3] = T_ref[:3, 3] + T[:3, 3]
+            out[:3, :3] = T[:3, :3] @ T_ref[:3, :3] if use_rot else T_ref[:3, :3]
+            T = out
+        if self.cfg.kind == 'cartesian':
+            # Rotations ignored (and z on the 2-axis robot): keep the reference's.
+            T[:3, :3] = T_ref[:3, :3]
+            if self.n == 2:
+                T[2, 3] = T_ref[2, 3]
+        return T, elbow
+
+    def _cart_ik(self, T, elbow, flag, q_seed, s, arm_frame: bool):
+        if arm_frame:
+            return self.kin.ik(T, q_seed, struct_flag=flag, elbow=elbow,
+                               limits=s.joint_soft_limits)
+        return self.kin.ik(T, q_seed, struct_flag=flag, elbow=elbow,
+                           robot_in_base=s.robot_in_base, tcp_in_flange=s.tcp_in_flange,
+                           limits=s.joint_soft_limits)
+
+    def _check_cart_box(self, T, s, what: str, arm_frame: bool) -> None:
+        if arm_frame:
+            return
+        L = self.units.length
+        for k, axis in enumerate('xyz'):
+            lo, hi = s.cart_soft_limits[k]
+            v = T[k, 3]
+            if v < lo - 1e-9 or v > hi + 1e-9:
+                raise errors.CartesianLimitError(axis, v * L, lo * L, hi * L,
+                                                 self.units.length_name, where=what)
+
+    def _elbow_for(self, cp: CarPos, elbow_si: float, T_ref_elbow: float, relative: bool):
+        if self.n != 7 or (cp.struct_flag & 0x40):
+            return None
+        return elbow_si + (T_ref_elbow if relative else 0.0)
+
+    def _move_ptp_cartesian(self, idl: str, cp: CarPos, relative: bool) -> Answer:
+        self._require_cartesian(idl, 'ptp')
+        self._carpos_to_si(cp, 'car_point')  # validate before state checks
+
+        def plan(q0, g0, s):
+            T_ref = self._reference_pose(q0, False)
+            T, elbow = self._resolve(cp, 'car_point', relative, T_ref)
+            self._check_cart_box(T, s, 'target', False)
+            el = self._elbow_for(cp, elbow, self.kin.elbow_angle(q0), relative)
+            res = self._cart_ik(T, el if el is not None else 0.0,
+                                cp.struct_flag | (0x40 if el is None and self.n == 7 else 0),
+                                q0, s, False)
+            return self.planner.plan_ptp(q0, res.q, s)
+
+        return self._queue(idl, plan, 'speed_ratio_joint', 'setSpeedJoint')
+
+    def _move_cart_path(self, idl: str, family: str, cps: list[CarPos], relative: bool) -> Answer:
+        self._require_cartesian(idl, family)
+        arm_frame = self.cfg.kind == 'cartesian' and self.n == 2
+        names = ['car_point'] if len(cps) == 1 else ['car_point_r', 'car_point_t']
+        for cp, name in zip(cps, names):
+            self._carpos_to_si(cp, name, use_rotation=self.cfg.kind != 'cartesian')
+
+        def plan(q0, g0, s):
+            T_ref = self._reference_pose(q0, arm_frame)
+            e_ref = self.kin.elbow_angle(q0) if self.n == 7 else 0.0
+            targets = []
+            elbows = []
+            for cp, name in zip(cps, names):
+                T, elbow = self._resolve(cp, name, relative, T_ref)
+                self._check_cart_box(T, s, name, arm_frame)
+                targets.append(T)
+                elbows.append(self._elbow_for(cp, elbow, e_ref, relative))
+            # The goal must be reachable in the requested posture; the path keeps its branch.
+            cp_t = cps[-1]
+            el = elbows[-1]
+            goal = self._cart_ik(targets[-1], el if el is not None else 0.0,
+                                 cp_t.struct_flag | (0x40 if el is None and self.n == 7 else 0),
+                                 q0, s, arm_frame)
+            # Ignored components: plan to the pose the arm really reaches.
+            T_goal = (self.kin.tcp_in_robot(goal.q) if arm_frame else
+                      self.kin.tcp_in_robot(goal.q, s.robot_in_base, s.tcp_in_flange))
+            T_goal[:3, 3] = targets[-1][:3, 3]
+            if family == 'linear':
+                return self.planner.plan_linear(q0, T_goal, s, elbow=el)
+            return self.planner.plan_circular(q0, targets[0], T_goal, s, elbow=el)
+
+        return self._queue(idl, plan, 'speed_ratio_cart', 'setSpeedCartesian')
+
+    def op_movePTPCartesianAbs(self, car_point) -> Answer:
+        return self._move_ptp_cartesian('movePTPCartesianAbs', car_point, False)
+
+    def op_movePTPCartesianRel(self, car_point) -> Answer:
+        return self._move_ptp_cartesian('movePTPCartesianRel', car_point, True)
+
+    def op_moveLinearCartesianAbs(self, car_point) -> Answer:
+        return self._move_cart_path('moveLinearCartesianAbs', 'linear', [car_point], False)
+
+    def op_moveLinearCartesianRel(self, car_point) -> Answer:
+        return self._move_cart_path('moveLinearCartesianRel', 'linear', [car_point], True)
+
+    def op_moveCircularCartesianAbs(self, car_point_r, car_point_t) -> Answer:
+        return self._move_cart_path('moveCircularCartesianAbs', 'circular',
+                                    [car_point_r, car_point_t], False)
+
+    def op_moveCircularCartesianRel(self, car_point_r, car_point_t) -> Answer:
+        return self._move_cart_path('moveCircularCartesianRel', 'circular',
+                                    [car_point_r, car_point_t], True)
+
+    # Gripper ------------------------------------------------------------------------------
+
+    def op_moveGripper(self, angle_ratio) -> Answer:
+        return self._gripper('moveGripper', angle_ratio)
+
+    def op_openGripper(self) -> Answer:
+        return self._gripper('openGripper', 100)
+
+    def op_closeGripper(self) -> Answer:
+        return self._gripper('closeGripper', 0)
+
+    def _gripper(self, idl: str, ratio) -> Answer:
+        if self.cfg.gripper is None:
+            raise NotSupportedError(f'{idl}: this robot has no gripper')
+        reasons = ratio_reasons('angle_ratio', ratio)
+        if reasons:
+            raise ActValueError(reasons[0])
+        goal = self.cfg.gripper.position(float(ratio))
+        return self._queue(idl, lambda q0, g0, s: self.planner.plan_gripper(q0, g0, goal),
+                           None, None)
+
+
+def joint_kind_is_prismatic(kind: str) -> bool:
+    return kind == PRISMATIC
+
+
+__all__ = ['ActCore', 'Answer', 'CarPos', 'Limit', 'CartSpeed', 'AlarmInfo', 'ManipInfoData',
+           'Snapshot', 'geometry']
