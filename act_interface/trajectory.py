@@ -1,0 +1,213 @@
+"""The one Ruckig wrapper of act_interface.
+
+Every call into Ruckig goes through this module, which maps Ruckig's exceptions
+(``RuckigError`` for invalid input) and its negative result codes onto
+:class:`act_interface.errors.TrajectoryError` with a reason a person can read.
+
+Three kinds of profile are used by the planner and the executor:
+
+- :func:`plan_phase_synchronized` -- one multi-DoF, rest-to-rest trajectory with
+  ``Synchronization.Phase`` (PTP joint motions: every axis starts, accelerates, cruises,
+  decelerates and stops together, so the joint path is a straight line);
+- :func:`plan_position` -- a 1-D, time-optimal, jerk-limited profile of a path parameter
+  (rest to rest, or from any current state to rest at a target: resume);
+- :func:`plan_brake` -- a 1-D velocity-interface profile from the current state to zero
+  velocity and acceleration (pause and stop along the path).
+
+All values are SI; the wrapper neither knows nor cares what the DoFs are.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import ruckig
+
+from .errors import TrajectoryError
+
+_RESULT_REASONS = {
+    ruckig.Result.Error: 'unclassified Ruckig error',
+    ruckig.Result.ErrorInvalidInput: 'invalid input (limits must be positive and finite)',
+    ruckig.Result.ErrorPositionalLimits: 'the trajectory would leave the positional limits',
+    ruckig.Result.ErrorExecutionTimeCalculation: 'no time-optimal profile was found',
+    ruckig.Result.ErrorSynchronizationCalculation: 'the axes could not be synchronised',
+}
+
+
+def _reason(exc: Exception) -> str:
+    """The first meaningful line of a Ruckig error message."""
+    for line in str(exc).splitlines():
+        line = line.strip()
+        if line:
+            return line.replace('[ruckig] ', '')
+    return type(exc).__name__
+
+
+def _check_finite(name: str, values) -> np.ndarray:
+    arr = np.atleast_1d(np.asarray(values, dtype=float))
+    if not np.all(np.isfinite(arr)):
+        raise TrajectoryError(f'trajectory: {name} must be finite numbers (got {arr.tolist()})')
+    return arr
+
+
+def _check_positive(name: str, values) -> np.ndarray:
+    arr = _check_finite(name, values)
+    if np.any(arr <= 0.0):
+        raise TrajectoryError(f'trajectory: {name} must be > 0 (got {arr.tolist()})')
+    return arr
+
+
+def _calculate(inp: ruckig.InputParameter, dofs: int, what: str) -> ruckig.Trajectory:
+    """Offline calculation with every failure mode mapped to TrajectoryError."""
+    gen = ruckig.Ruckig(dofs)
+    traj = ruckig.Trajectory(dofs)
+    try:
+        result = gen.calculate(inp, traj)
+    except ruckig.RuckigError as exc:
+        raise TrajectoryError(f'trajectory ({what}): {_reason(exc)}') from None
+    except (TypeError, ValueError) as exc:  # e.g. wrong vector length
+        raise TrajectoryError(f'trajectory ({what}): {exc}') from None
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        code = int(result.value) if hasattr(result, 'value') else result
+        raise TrajectoryError(
+            f'trajectory ({what}): {_RESULT_REASONS.get(result, str(result))} '
+            f'(Ruckig result {code})')
+    if not math.isfinite(traj.duration):
+        raise TrajectoryError(f'trajectory ({what}): Ruckig returned a non-finite duration')
+    return traj
+
+
+@dataclass
+class Profile:
+    """A calculated Ruckig trajectory (immutable once made).
+
+    :ivar dofs: number of degrees of freedom.
+    :ivar duration: s.
+    :ivar start: start positions (SI).
+    :ivar target: target positions (SI).
+    """
+
+    _traj: ruckig.Trajectory
+    dofs: int
+    duration: float
+    start: np.ndarray
+    target: np.ndarray
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration at time ``t`` (clamped to [0, duration])."""
+        t = min(max(t, 0.0), self.duration)
+        p, v, a = self._traj.at_time(t)
+        return np.asarray(p), np.asarray(v), np.asarray(a)
+
+    def at_scalar(self, t: float, dof: int = 0) -> tuple[float, float, float]:
+        """Position, velocity, acceleration of one DoF at ``t`` (the executor's fast path)."""
+        if t <= 0.0:
+            t = 0.0
+        elif t >= self.duration:
+            t = self.duration
+        p, v, a = self._traj.at_time(t)
+        return p[dof], v[dof], a[dof]
+
+    def sample(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Arrays ``(len(times), dofs)`` of position, velocity and acceleration."""
+        times = np.asarray(times, dtype=float)
+        P = np.empty((len(times), self.dofs))
+        V = np.empty_like(P)
+        A = np.empty_like(P)
+        for i, t in enumerate(times):
+            P[i], V[i], A[i] = self.at(float(t))
+        return P, V, A
+
+    def phase_times(self) -> np.ndarray:
+        """(dofs, 7) durations of the seven jerk phases of each DoF's profile (s)."""
+        profiles = self._traj.profiles[0]
+        return np.array([list(p.t) for p in profiles])
+
+    def independent_min_durations(self) -> np.ndarray:
+        """The time-optimal duration of each DoF alone (s)."""
+        return np.asarray(self._traj.independent_min_durations, dtype=float)
+
+
+def _input(dofs: int, p0, p1, v_max, a_max, j_max) -> ruckig.InputParameter:
+    inp = ruckig.InputParameter(dofs)
+    inp.current_position = list(p0)
+    inp.target_position = list(p1)
+    inp.max_velocity = list(v_max)
+    inp.max_acceleration = list(a_max)
+    inp.max_jerk = list(j_max)
+    return inp
+
+
+def plan_phase_synchronized(q_start, q_goal, v_max, a_max, j_max) -> Profile:
+    """One rest-to-rest trajectory over all DoFs with ``Synchronization.Phase``.
+
+    :param q_start: start positions (SI), shape (n,).
+    :param q_goal: goal positions.
+    :param v_max: per-DoF velocity limits (> 0).
+    :param a_max: per-DoF acceleration limits (> 0).
+    :param j_max: per-DoF jerk limits (> 0).
+    :raises TrajectoryError: invalid input or no profile.
+    """
+    q0 = _check_finite('start position', q_start)
+    q1 = _check_finite('target position', q_goal)
+    n = len(q0)
+    if len(q1) != n:
+        raise TrajectoryError(f'trajectory: start has {n} values, target {len(q1)}')
+    v = _check_positive('max velocity', np.broadcast_to(v_max, (n,)))
+    a = _check_positive('max acceleration', np.broadcast_to(a_max, (n,)))
+    j = _check_positive('max jerk', np.broadcast_to(j_max, (n,)))
+    inp = _input(n, q0, q1, v, a, j)
+    inp.synchronization = ruckig.Synchronization.Phase
+    traj = _calculate(inp, n, 'phase-synchronised PTP')
+    return Profile(traj, n, float(traj.duration), q0.copy(), q1.copy())
+
+
+def plan_position(p_start: float, p_goal: float, v_max: float, a_max: float, j_max: float,
+                  v_start: float = 0.0, a_start: float = 0.0) -> Profile:
+    """A 1-D time-optimal jerk-limited profile from ``(p, v, a)`` to rest at ``p_goal``.
+
+    :raises TrajectoryError: invalid input or no profile.
+    """
+    p0 = _check_finite('start position', p_start)
+    p1 = _check_finite('target position', p_goal)
+    s0 = _check_finite('start velocity / acceleration', [v_start, a_start])
+    v = _check_positive('max velocity', v_max)
+    a = _check_positive('max acceleration', a_max)
+    j = _check_positive('max jerk', j_max)
+    inp = _input(1, p0, p1, v, a, j)
+    inp.current_velocity = [float(s0[0])]
+    inp.current_acceleration = [float(s0[1])]
+    traj = _calculate(inp, 1, 'path profile')
+    return Profile(traj, 1, float(traj.duration), p0.copy(), p1.copy())
+
+
+def plan_brake(p: float, v: float, a: float, v_max: float, a_max: float,
+               j_max: float) -> Profile:
+    """A 1-D profile from the state ``(p, v, a)`` to zero velocity and acceleration.
+
+    Time-optimal under the given acceleration and jerk limits (velocity-control interface);
+    the position where it ends is ``profile.target``.
+
+    :raises TrajectoryError: invalid input or no profile.
+    """
+    st = _check_finite('brake state', [p, v, a])
+    vm = _check_positive('max velocity', v_max)
+    am = _check_positive('max acceleration', a_max)
+    jm = _check_positive('max jerk', j_max)
+    inp = ruckig.InputParameter(1)
+    inp.control_interface = ruckig.ControlInterface.Velocity
+    inp.current_position = [float(st[0])]
+    inp.current_velocity = [float(st[1])]
+    inp.current_acceleration = [float(st[2])]
+    inp.target_velocity = [0.0]
+    inp.target_acceleration = [0.0]
+    # Ruckig requires the limits to hold the current state; widen them if a motion is being
+    # braked from a state planned with other limits (a brake must never fail).
+    inp.max_velocity = [max(float(vm[0]), abs(float(st[1])))]
+    inp.max_acceleration = [max(float(am[0]), abs(float(st[2])))]
+    inp.max_jerk = [float(jm[0])]
+    traj = _calculate(inp, 1, 'brake')
+    end = np.asarray(traj.at_time(traj.duration)[0], dtype=float)
+    return Profile(traj, 1, float(traj.duration), st[:1].copy(), end)
