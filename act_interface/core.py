@@ -20,10 +20,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from act_interface import errors, geometry
+from act_interface import errors
 from act_interface.errors import (ActError, ActValueError, NotServoOnError, NotSupportedError,
                                   StatusError)
-from act_interface.units import PRISMATIC, Units
+from act_interface.units import Units
 from act_interface.validation import (finite_reasons, hg_matrix_reasons, joint_vector_reasons,
                                       limit_reasons, positive_reasons, ratio_reasons)
 
@@ -99,6 +99,7 @@ class Answer:
     values: dict = field(default_factory=dict)
     motion_id: int | None = None
     code: int = errors.OK
+    record: 'MotionRecord | None' = None
 
 
 @dataclass
@@ -129,6 +130,7 @@ class Snapshot:
     queue_length: int
     progress: float
     cycle: int
+    gripper_blocked: bool = False
 
 
 class ActCore:
@@ -182,6 +184,7 @@ class ActCore:
         self._epoch = 0          # bumps when the queue is discarded (stop, servo off, alarm)
         self._pending: list = []  # requests for the control thread: ('servo', bool), ('estop',)
         self._cycle = 0
+        self._last_hits: list[str] = []
         q0 = self.home.copy()
         self.sim.reset(q0, cfg.gripper.open if cfg.gripper else None)
         self.executor.reset(q0, cfg.gripper.open if cfg.gripper else None)
@@ -218,6 +221,8 @@ class ActCore:
                     self.sim.set_servo(req[1])
                 elif req[0] == 'estop':
                     self.sim.emergency_stop()
+                elif req[0] == 'release':
+                    self.sim.release_emergency_stop()
             if self.servo_on and not self.alarms:
                 sp = self.executor.step(self.cycle_s)
                 self.sim.command(sp.q, sp.qd, sp.gripper)
@@ -248,9 +253,10 @@ class ActCore:
             snap = Snapshot(
                 stamp_ns=time.time_ns(), q=np.array(fb.q), qd=np.array(fb.qd),
                 effort=np.array(fb.effort),
-                gripper_q=np.array(getattr(fb, 'gripper_q', ()), dtype=float),
-                gripper_qd=np.array(getattr(fb, 'gripper_qd', ()), dtype=float),
-                gripper_effort=np.array(getattr(fb, 'gripper_effort', ()), dtype=float),
+                gripper_q=np.array([] if fb.gripper is None else [fb.gripper]),
+                gripper_qd=np.array([] if fb.gripper is None else [fb.gripper_velocity]),
+                gripper_effort=np.array([] if fb.gripper is None else [fb.gripper_force]),
+                gripper_blocked=bool(fb.gripper_blocked),
                 tcp_in_robot=tcp, state=self._state_bits(), alarms=list(self.alarms.values()),
                 queue_length=self.executor.queue_length,
                 progress=float(self.executor.progress), cycle=self._cycle)
@@ -259,9 +265,10 @@ class ActCore:
 
     def _safety_checks(self, snap: Snapshot) -> None:
         hits = self.sim.collisions()
+        self._last_hits = hits
         if hits:
             self.raise_alarm(ALARM_COLLISION, FAULT, f'collision in simulation: {", ".join(hits)}')
-        if getattr(self.sim, 'estop_active', False) and ALARM_EMERGENCY_STOP not in self.alarms:
+        if self.sim.emergency_stop_active and ALARM_EMERGENCY_STOP not in self.alarms:
             self.raise_alarm(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop')
         if not self.servo_on:
             return
@@ -310,6 +317,7 @@ class ActCore:
     def release_estop(self) -> None:
         with self._lock:
             self.estop_input = False
+            self._pending.append(('release',))
 
     def snapshot(self) -> Snapshot:
         with self._lock:
@@ -365,6 +373,8 @@ class ActCore:
                     still.append(f'0x{code:x} ({cause})')
                 else:
                     del self.alarms[code]
+            if ALARM_EMERGENCY_STOP not in self.alarms:
+                self.sim.clear_alarms()
             if still:
                 raise StatusError('alarm(s) not cleared, their cause is still present: '
                                   + '; '.join(still))
@@ -373,11 +383,10 @@ class ActCore:
             return Answer('alarms cleared')
 
     def _alarm_cause_present(self, code: int) -> str:
-        if code == ALARM_EMERGENCY_STOP and (self.estop_input or
-                                             getattr(self.sim, 'estop_active', False)):
+        if code == ALARM_EMERGENCY_STOP and self.estop_input:
             return 'emergency stop still engaged: release it first'
         if code == ALARM_COLLISION:
-            hits = self.sim.collisions()
+            hits = self._last_hits
             if hits:
                 return 'still in contact: ' + ', '.join(hits)
         return ''
@@ -609,11 +618,13 @@ class ActCore:
     def op_getHome(self) -> Answer:
         return Answer(values={'joint_point': self.joints_from_si(self.home)})
 
-    def op_getFeedbackPosCartesian(self) -> Answer:
-        snap = self.snapshot()
+    def carpos_of(self, snap: Snapshot) -> CarPos:
+        """The measured control point pose of a snapshot as an ACT CarPos."""
         elbow = self.kin.elbow_angle(snap.q) if self.n == 7 else 0.0
-        return Answer(values={'pos': self._carpos_from_si(snap.tcp_in_robot, elbow,
-                                                          self.kin.posture(snap.q))})
+        return self._carpos_from_si(snap.tcp_in_robot, elbow, self.kin.posture(snap.q))
+
+    def op_getFeedbackPosCartesian(self) -> Answer:
+        return Answer(values={'pos': self.carpos_of(self.snapshot())})
 
     # ------------------------------------------------------------------ pause/resume/stop ----
 
@@ -719,9 +730,9 @@ class ActCore:
                         continue  # stopped while planning: plan again from the new state
                     self._check_can_move(ratio_attr, ratio_op)
                     mid = self.executor.enqueue(motion)
-                    self._records[mid] = MotionRecord(mid, idl)
+                    rec = self._records[mid] = MotionRecord(mid, idl)
                     return Answer(f'{idl} queued (motion {mid}, {motion.duration:.3f} s)',
-                                  motion_id=mid)
+                                  motion_id=mid, record=rec)
             raise StatusError('the queue kept being discarded while planning; try again')
 
     def _joint_target(self, joint_points, relative: bool, q_ref) -> np.ndarray:
@@ -901,10 +912,3 @@ class ActCore:
         return self._queue(idl, lambda q0, g0, s: self.planner.plan_gripper(q0, g0, goal),
                            None, None)
 
-
-def joint_kind_is_prismatic(kind: str) -> bool:
-    return kind == PRISMATIC
-
-
-__all__ = ['ActCore', 'Answer', 'CarPos', 'Limit', 'CartSpeed', 'AlarmInfo', 'ManipInfoData',
-           'Snapshot', 'geometry']
