@@ -1,0 +1,427 @@
+"""The motion executor: a bounded queue of planned motions, stepped once per command cycle.
+
+Whoever owns the clock (simulation, node, test) calls :meth:`MotionExecutor.step` once per
+cycle and sends the returned :class:`Setpoint` to the robot.  Motions run in order, arm and
+gripper motions in the same queue.  Every motion is a path ``u -> q`` plus a time law
+``t -> u`` (see :mod:`act_interface.planning`), so
+
+- :meth:`~MotionExecutor.pause` brakes the *time law* to ``du/dt = 0`` (a 1-D jerk-limited
+  Ruckig profile under the motion's own ``u`` limits) and holds: the tool stays on its line
+  or arc while it slows; the rest of the motion and the queue are kept;
+- :meth:`~MotionExecutor.resume` plans a new time law from where the motion stands to
+  ``u = 1``: the same path to the same target;
+- :meth:`~MotionExecutor.stop` brakes the same way, then drops the motion and the queue;
+- :meth:`~MotionExecutor.halt` (servo off, alarm) stops at once: the command freezes where it
+  is (brakes hold) and every motion is aborted.
+
+Finished and aborted motions are reported by id in the setpoints, so the node can answer
+its actions.  The per-cycle work is a Ruckig ``at_time``, a spline evaluation and, for
+Cartesian motions, one Gauss-Newton correction (FK + Jacobian): no planning in the loop
+except the 1-D brake / resume profiles when pause, resume or stop is called.
+"""
+
+from __future__ import annotations
+
+import collections
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from . import trajectory
+from .errors import ActValueError, QueueFullError, StatusError
+from .planning import Motion, TimeLaw
+
+#: a motion must start where the queue ends, within this (joint units, SI)
+START_MATCH_TOL = 1e-6
+
+
+@dataclass
+class Setpoint:
+    """What to command this cycle (SI).
+
+    :ivar q: arm joint positions. :ivar qd: velocities. :ivar qdd: accelerations.
+    :ivar gripper: gripper axis position (m), ``None`` for a robot without one.
+    :ivar gripper_velocity: m/s.
+    :ivar finished: ids of the motions that reached their target during this step.
+    :ivar aborted: ids of the motions dropped during this step (stop, halt).
+    :ivar active_id: the motion being executed (or held by pause), ``None`` when idle.
+    :ivar progress: path parameter of the active motion (0..1), 0 when idle.
+    """
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    gripper: float | None
+    gripper_velocity: float
+    finished: list = field(default_factory=list)
+    aborted: list = field(default_factory=list)
+    active_id: int | None = None
+    progress: float = 0.0
+
+
+class EndState(NamedTuple):
+    """End of the queue: ``q`` (SI), ``gripper`` (m or None), ``tcp`` (4x4 or None)."""
+
+    q: np.ndarray
+    gripper: float | None
+    tcp: np.ndarray | None
+
+
+class _Active:
+    """Execution state of the motion in progress."""
+
+    __slots__ = ('mid', 'motion', 'law', 't', 'after', 'u')
+
+    def __init__(self, mid: int, motion: Motion):
+        self.mid = mid
+        self.motion = motion
+        self.law: TimeLaw = motion.law
+        self.t = 0.0
+        self.after = 'finish'  # what happens when the law ends: 'finish' | 'hold' | 'abort'
+        self.u = 0.0
+
+
+class MotionExecutor:
+    """Bounded motion queue with pause / resume / stop along the path.
+
+    :param cfg: the robot config (``axis_num``, ``gripper``, ``queue_depth``).
+    :param queue_depth: maximum number of motions (the running one included); default from
+        the config.
+    :param q_initial: commanded joints at start (SI); default zeros (call :meth:`reset`).
+    :param gripper_initial: commanded gripper position (m); default the open position.
+    """
+
+    def __init__(self, cfg, queue_depth: int | None = None, q_initial=None,
+                 gripper_initial: float | None = None):
+        self.cfg = cfg
+        self.n = cfg.axis_num
+        self.queue_depth = int(cfg.queue_depth if queue_depth is None else queue_depth)
+        if self.queue_depth < 1:
+            raise ActValueError(f'queue depth must be >= 1 (got {self.queue_depth})')
+        self._queue: collections.deque = collections.deque()
+        self._active: _Active | None = None
+        self._paused = False
+        self._next_id = 1
+        self._pending_aborted: list[int] = []
+        self._zero = np.zeros(self.n)
+        g0 = None
+        if cfg.gripper is not None:
+            g0 = cfg.gripper.open if gripper_initial is None else float(gripper_initial)
+        self.reset(np.zeros(self.n) if q_initial is None else q_initial, g0)
+
+    # ---------------------------------------------------------------- state
+
+    def reset(self, q, gripper: float | None = None):
+        """Set the commanded state (e.g. to the measured one at servo on); aborts everything."""
+        self._abort_all()
+        self._q = np.asarray(q, dtype=float).copy()
+        self._qd = self._zero.copy()
+        self._qdd = self._zero.copy()
+        if gripper is not None:
+            self._g = float(gripper)
+        elif not hasattr(self, '_g'):
+            self._g = None
+        self._gd = 0.0
+        self._tail_q = self._q.copy()
+        self._tail_tcp = None
+        self._tail_g = self._g
+
+    @property
+    def moving(self) -> bool:
+        """A motion is executing (not held by pause)."""
+        return self._active is not None and not (self._active.after == 'hold'
+                                                 and self._active.law is None)
+
+    @property
+    def paused(self) -> bool:
+        return self._paused
+
+    @property
+    def queue_length(self) -> int:
+        """Motions not yet finished, the running one included."""
+        return len(self._queue) + (1 if self._active is not None else 0)
+
+    @property
+    def queue_full(self) -> bool:
+        return self.queue_length >= self.queue_depth
+
+    @property
+    def progress(self) -> float:
+        return self._active.u if self._active is not None else 0.0
+
+    @property
+    def active_id(self) -> int | None:
+        return self._active.mid if self._active is not None else None
+
+    #: alias of :attr:`active_id`
+    current_id = active_id
+
+    @property
+    def stopping(self) -> bool:
+        return self._active is not None and self._active.after == 'abort'
+
+    def command(self) -> tuple[np.ndarray, float | None]:
+        """The last commanded joints and gripper position."""
+        return self._q.copy(), self._g
+
+    def end_state(self) -> 'EndState':
+        """Where the last queued motion ends (joints, gripper, control-point pose in the robot
+        frame), or the current commanded state when the queue is empty (relative moves).
+
+        ``tcp`` is ``None`` when no motion states it (nothing queued since a reset, stop or
+        halt): the caller computes it from the joints with its current frames.
+        """
+        return EndState(self._tail_q.copy(), self._tail_g,
+                        None if self._tail_tcp is None else self._tail_tcp.copy())
+
+    def end_gripper(self) -> float | None:
+        """Gripper position at the end of the last queued motion (m)."""
+        return self._tail_g
+
+    # ---------------------------------------------------------------- commands
+
+    def enqueue(self, motion: Motion) -> int:
+        """Append a planned motion; returns its id.
+
+        :raises QueueFullError: the queue holds ``queue_depth`` motions.
+        :raises StatusError: the motion does not start where the queue ends.
+        """
+        if self.queue_full:
+            raise QueueFullError(f'the motion queue is full ({self.queue_depth} motions); '
+                                 'wait for a motion to finish')
+        if motion.kind == 'gripper':
+            if self._g is None:
+                raise StatusError(f'{self.cfg.name} has no gripper')
+            if (self._tail_g is not None and motion.gripper_start is not None
+                    and abs(motion.gripper_start - self._tail_g) > START_MATCH_TOL):
+                raise StatusError(
+                    f'gripper motion starts at {motion.gripper_start * 1e3:.4g} mm but the '
+                    f'queue ends at {self._tail_g * 1e3:.4g} mm (plan it from end_state)')
+        else:
+            d = float(np.max(np.abs(np.asarray(motion.q_start) - self._tail_q)))
+            if d > START_MATCH_TOL:
+                raise StatusError(f'{motion.kind} motion starts {d:.3g} (rad | m) away from '
+                                  'where the queue ends (plan it from end_state)')
+        mid = self._next_id
+        self._next_id += 1
+        self._queue.append((mid, motion))
+        if motion.kind == 'gripper':
+            self._tail_g = motion.gripper_end
+        else:
+            self._tail_q = np.asarray(motion.q_end, dtype=float).copy()
+            self._tail_tcp = None if motion.tcp_end is None else np.array(motion.tcp_end)
+        return mid
+
+    def pause(self) -> bool:
+        """Brake along the path and hold; ``False`` (ignored) when there is nothing to pause."""
+        if self._paused or (self._active is None and not self._queue):
+            return False
+        self._paused = True
+        a = self._active
+        if a is not None and a.after == 'finish':
+            self._brake(a, 'hold')
+        return True
+
+    def resume(self) -> bool:
+        """Continue the held motion on the same path to the same target; ``False`` if not
+        paused."""
+        if not self._paused:
+            return False
+        self._paused = False
+        a = self._active
+        if a is not None and a.after == 'hold':
+            if a.law is None:   # holding at rest
+                u, ud, udd = a.u, 0.0, 0.0
+            else:               # still braking: continue from the current state
+                u, ud, udd = a.law.at(a.t)
+            V, A, J = a.motion.u_limits
+            if u >= 1.0 - 1e-12:
+                u = 1.0
+            prof = trajectory.plan_position(u, 1.0, V, A, J, max(ud, 0.0), udd)
+            a.law, a.t, a.after = TimeLaw(prof), 0.0, 'finish'
+        return True
+
+    def stop(self) -> bool:
+        """Brake along the path, then drop the motion and the whole queue; clears pause.
+        ``False`` (ignored) when idle."""
+        if self._active is None and not self._queue:
+            self._paused = False
+            return False
+        self._paused = False
+        self._pending_aborted.extend(mid for mid, _ in self._queue)
+        self._queue.clear()
+        a = self._active
+        if a is not None:
+            if a.after == 'hold' and a.law is None:
+                self._pending_aborted.append(a.mid)
+                self._active = None
+            elif a.after == 'finish':
+                self._brake(a, 'abort')
+            else:
+                a.after = 'abort'
+        self._set_tail_to_rest()
+        return True
+
+    def stop_current(self) -> list[int]:
+        """Cancel the running motion (action cancel): brake along the path, then drop it.
+
+        The motions queued after it were planned from its end, so they are dropped too
+        (reported as aborted).  :returns: the ids that will be reported as aborted.
+        """
+        ids = [mid for mid, _ in self._queue]
+        if self._active is not None:
+            ids.insert(0, self._active.mid)
+        self.stop()
+        return ids
+
+    def remove(self, motion_id: int) -> list[int]:
+        """Drop a waiting motion and every motion queued after it (they were planned from its
+        end).  :returns: the dropped ids (also reported as aborted by the next step)."""
+        ids = [mid for mid, _ in self._queue]
+        if motion_id not in ids:
+            return []
+        k = ids.index(motion_id)
+        dropped = ids[k:]
+        kept = list(self._queue)[:k]
+        self._queue = collections.deque(kept)
+        self._pending_aborted.extend(dropped)
+        # the queue now ends where the last kept motion (or the running one) ends
+        last = kept[-1][1] if kept else (self._active.motion if self._active else None)
+        self._tail_q, self._tail_tcp, self._tail_g = self._q.copy(), None, self._g
+        if last is not None:
+            if last.kind == 'gripper':
+                self._tail_g = last.gripper_end
+                arm = next((m for _, m in reversed(kept) if m.kind != 'gripper'), None)
+                if arm is None and self._active is not None and \
+                        self._active.motion.kind != 'gripper':
+                    arm = self._active.motion
+                if arm is not None:
+                    self._tail_q, self._tail_tcp = np.array(arm.q_end), arm.tcp_end
+            else:
+                self._tail_q, self._tail_tcp = np.array(last.q_end), last.tcp_end
+                g = next((m for _, m in reversed(kept) if m.kind == 'gripper'), None)
+                if g is not None:
+                    self._tail_g = g.gripper_end
+        return dropped
+
+    def halt(self) -> list[int]:
+        """Servo off / alarm: freeze the command where it is, abort everything at once.
+
+        :returns: the ids of the aborted motions (also reported by the next step).
+        """
+        ids = self._abort_all()
+        self._qd = self._zero.copy()
+        self._qdd = self._zero.copy()
+        self._gd = 0.0
+        self._tail_q = self._q.copy()
+        self._tail_tcp = None
+        self._tail_g = self._g
+        return ids
+
+    # ---------------------------------------------------------------- the cycle
+
+    def step(self, dt: float) -> Setpoint:
+        """Advance by ``dt`` seconds and return this cycle's setpoint."""
+        finished: list[int] = []
+        aborted = self._pending_aborted
+        self._pending_aborted = []
+        remaining = float(dt)
+        while True:
+            a = self._active
+            if a is None:
+                if self._paused or not self._queue:
+                    break
+                mid, motion = self._queue.popleft()
+                a = self._active = _Active(mid, motion)
+            if a.law is None:       # held by pause
+                break
+            a.t += remaining
+            if a.t < a.law.duration:
+                remaining = 0.0
+                break
+            remaining = a.t - a.law.duration
+            a.t = a.law.duration
+            self._evaluate(a)       # the exact end state of the law
+            if a.after == 'finish':
+                finished.append(a.mid)
+                self._active = None
+                self._qd = self._zero.copy()
+                self._qdd = self._zero.copy()
+                self._gd = 0.0
+                continue
+            if a.after == 'hold':
+                a.law = None
+                self._qd = self._zero.copy()
+                self._qdd = self._zero.copy()
+                self._gd = 0.0
+                break
+            aborted.append(a.mid)   # stop completed
+            self._active = None
+            self._qd = self._zero.copy()
+            self._qdd = self._zero.copy()
+            self._gd = 0.0
+            break
+        a = self._active
+        if a is not None and a.law is not None:
+            self._evaluate(a)
+        return Setpoint(self._q.copy(), self._qd.copy(), self._qdd.copy(), self._g, self._gd,
+                        finished, aborted, self.active_id, self.progress)
+
+    # ---------------------------------------------------------------- internals
+
+    def _evaluate(self, a: _Active):
+        u, ud, udd = a.law.at(a.t)
+        a.u = u
+        m = a.motion
+        if m.kind == 'gripper':
+            g, dg, _ = m.path.eval(u)
+            self._g = g
+            self._gd = dg * ud
+            self._qd = self._zero.copy()
+            self._qdd = self._zero.copy()
+            return
+        q, dq, ddq = m.joints_at(u)
+        self._q = q
+        self._qd = dq * ud
+        self._qdd = ddq * (ud * ud) + dq * udd
+
+    def _brake(self, a: _Active, after: str):
+        """Replace the running time law by a brake to du/dt = 0 (on the same path)."""
+        u, ud, udd = a.law.at(a.t)
+        V, A, J = a.motion.u_limits
+        prof = trajectory.plan_brake(u, ud, udd, V, A, J)
+        if float(prof.target[0]) >= 1.0 - 1e-9:
+            # the motion's own deceleration stops it sooner: let it end at its target
+            if after == 'abort':
+                a.after = 'abort'
+            return
+        a.law, a.t, a.after = TimeLaw(prof), 0.0, after
+
+    def _set_tail_to_rest(self):
+        """After stop: the queue ends where the braking motion comes to rest."""
+        a = self._active
+        if a is None:
+            self._tail_q = self._q.copy()
+            self._tail_g = self._g
+        else:
+            u_end = a.law.at(a.law.duration)[0] if a.law is not None else a.u
+            if a.motion.kind == 'gripper':
+                self._tail_g = a.motion.path.eval(u_end)[0]
+                self._tail_q = self._q.copy()
+            else:
+                self._tail_q = a.motion.joints_at(u_end)[0]
+                self._tail_g = self._g
+        self._tail_tcp = None
+
+    def _abort_all(self) -> list[int]:
+        ids = list(getattr(self, '_pending_aborted', []))
+        if getattr(self, '_active', None) is not None:
+            ids.append(self._active.mid)
+            self._active = None
+        if hasattr(self, '_queue'):
+            ids.extend(mid for mid, _ in self._queue)
+            self._queue.clear()
+        self._paused = False
+        self._pending_aborted = ids
+        return list(ids)

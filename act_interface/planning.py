@@ -1,0 +1,625 @@
+"""Motion planning: PTP (joint space), linear and circular (Cartesian), gripper -> :class:`Motion`.
+
+Every motion is a geometric path ``u in [0, 1] -> q`` plus a time law ``t -> u`` (a Ruckig
+profile), so the executor can pause and stop *along the path* (brake the time law, keep the
+path) and resume the same path to the same target.
+
+- PTP: one multi-DoF Ruckig trajectory with ``Synchronization.Phase``. Each axis gets the
+  limits of the normalised path parameter scaled by its own displacement (the tightest axis
+  sets them), so phase synchronisation always succeeds and the joint path is the straight
+  line; this is the time-optimal straight-line joint motion for the per-axis limits
+  (velocity = max speed x ratio, acceleration = that velocity / accel time, jerk from the
+  config). The time law is the trajectory of the axis with the largest displacement.
+- Linear / circular: the Cartesian path (:mod:`act_interface.path`) is sampled densely, every
+  sample solved by ``Kinematics.ik_track`` from its neighbour (continuous posture branch),
+  checked (reachability, joint and Cartesian soft limits, singularity, branch jumps), and
+  the joint path stored as a C2 cubic spline in ``u``. The executor adds one Gauss-Newton
+  correction per cycle so the control point stays on the exact path. The time law is one
+  1-D time-optimal jerk-limited Ruckig profile on ``u`` with limits from the Cartesian speed
+  (translation and rotation together) and the accel time, uniformly slowed (time-scaled) if
+  any joint would exceed its own velocity, acceleration or jerk limit.
+
+All SI.  Errors are :mod:`act_interface.errors` exceptions naming the reason and the place.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import geometry, trajectory
+from .errors import (ActError, ActValueError, CartesianLimitError, JointLimitError,
+                     NotSupportedError, SingularityError, StatusError, UnreachableError)
+from .path import ArcPath, JointLine, JointSpline, LinePath
+
+MM = 1000.0
+DEG = 180.0 / math.pi
+
+#: sample spacing of Cartesian paths (translation, m / rotation, rad) and sample count bounds
+SAMPLE_STEP_M = 0.005
+SAMPLE_STEP_RAD = math.radians(3.0)
+MIN_SEGMENTS = 8
+MAX_SEGMENTS = 400
+#: a joint step between neighbouring samples above this is a posture-branch jump (rad | m)
+BRANCH_JUMP_RAD = math.radians(15.0)
+BRANCH_JUMP_M = 0.05
+#: smallest singular value of the task Jacobian (m/rad, rad/rad) accepted along a path
+SINGULAR_SIGMA_MIN = 2e-3
+#: the gripper has no accel/jerk in the config: time to full speed (s), jerk ramp time (s)
+GRIPPER_ACCEL_TIME = 0.1
+GRIPPER_JERK_TIME = 0.05
+#: the tracked end must match the goal IK within this (joint units)
+END_MATCH_TOL = 1e-4
+
+
+@dataclass
+class MotionSettings:
+    """What the ACT set* operations configure, SI.
+
+    Ratios are fractions (0..1; the ACT % / 100).  Accel times are the time to reach the
+    commanded speed from rest (the decel time is the same).
+    """
+
+    joint_max_speed: np.ndarray
+    joint_speed_ratio: float
+    joint_accel_time: float
+    joint_min_accel_time: float
+    joint_max_jerk: np.ndarray
+    cart_max_speed: tuple[float, float]
+    cart_speed_ratio: float
+    cart_accel_time: float
+    cart_min_accel_time: float
+    cart_max_jerk: tuple[float, float]
+    joint_soft_limits: np.ndarray
+    cart_soft_limits: np.ndarray
+    robot_in_base: np.ndarray = field(default_factory=lambda: np.eye(4))
+    tcp_in_flange: np.ndarray = field(default_factory=lambda: np.eye(4))
+
+    @classmethod
+    def from_config(cls, cfg, joint_speed_ratio: float = 0.0, cart_speed_ratio: float = 0.0):
+        """The settings of a freshly started robot (ratios 0 % as the spec says)."""
+        min_acc = float(max(j.min_accel_time for j in cfg.joints))
+        return cls(
+            joint_max_speed=np.array([j.max_speed for j in cfg.joints], dtype=float),
+            joint_speed_ratio=float(joint_speed_ratio),
+            joint_accel_time=min_acc,
+            joint_min_accel_time=min_acc,
+            joint_max_jerk=np.array([j.max_jerk for j in cfg.joints], dtype=float),
+            cart_max_speed=tuple(float(x) for x in cfg.max_speed_cartesian),
+            cart_speed_ratio=float(cart_speed_ratio),
+            cart_accel_time=float(cfg.min_accel_time_cartesian),
+            cart_min_accel_time=float(cfg.min_accel_time_cartesian),
+            cart_max_jerk=tuple(float(x) for x in cfg.max_jerk_cartesian),
+            joint_soft_limits=np.array([[j.soft_lower, j.soft_upper] for j in cfg.joints],
+                                       dtype=float),
+            cart_soft_limits=np.array(cfg.cartesian_soft_limits, dtype=float).copy(),
+        )
+
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each joint's own limits (velocity, acceleration, jerk), independent of the ratio."""
+        v = np.asarray(self.joint_max_speed, dtype=float)
+        return v, v / self.joint_min_accel_time, np.asarray(self.joint_max_jerk, dtype=float)
+
+
+class TimeLaw:
+    """``t -> (u, du/dt, d2u/dt2)`` read from one DoF of a Ruckig profile.
+
+    ``u = (p_dof(t) - offset) * scale``; for 1-D path profiles offset 0 and scale 1.
+    """
+
+    def __init__(self, profile: trajectory.Profile, dof: int = 0, offset: float = 0.0,
+                 scale: float = 1.0):
+        self.profile = profile
+        self.dof = dof
+        self.offset = offset
+        self.scale = scale
+        self.duration = profile.duration
+
+    def at(self, t: float) -> tuple[float, float, float]:
+        p, v, a = self.profile.at_scalar(t, self.dof)
+        return (p - self.offset) * self.scale, v * self.scale, a * self.scale
+
+
+class GripperPath:
+    """The gripper axis on a line ``g(u) = g0 + u (g1 - g0)`` (m)."""
+
+    def __init__(self, g0: float, g1: float):
+        self.g0 = float(g0)
+        self.g1 = float(g1)
+        self.dg = self.g1 - self.g0
+
+    def eval(self, u: float) -> tuple[float, float, float]:
+        return self.g0 + u * self.dg, self.dg, 0.0
+
+
+@dataclass(frozen=True)
+class Motion:
+    """A planned, checked motion (treat as immutable).
+
+    :ivar kind: ``'ptp' | 'linear' | 'circular' | 'gripper'``.
+    :ivar law: time law of the path parameter ``u`` (0 -> 1).
+    :ivar path: ``u -> (q, dq/du, d2q/du2)`` (arm) or gripper position.
+    :ivar u_limits: (velocity, acceleration, jerk) limits of ``u`` the law was planned with
+        (the executor brakes and resumes with them).
+    :ivar cart_path: the Cartesian path (linear / circular) or ``None``.
+    :ivar corrector: ``(q, u) -> q`` one Gauss-Newton step onto the Cartesian path, or None.
+    :ivar info: planning figures (samples, slowdown factor, ...).
+    """
+
+    kind: str
+    law: TimeLaw
+    path: object
+    duration: float
+    u_limits: tuple[float, float, float]
+    q_start: np.ndarray
+    q_end: np.ndarray
+    tcp_start: np.ndarray | None = None
+    tcp_end: np.ndarray | None = None
+    gripper_start: float | None = None
+    gripper_end: float | None = None
+    cart_path: object = None
+    corrector: object = None
+    info: dict = field(default_factory=dict)
+
+    def joints_at(self, u: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint position and its first two derivatives in ``u`` (corrected if Cartesian)."""
+        q, dq, ddq = self.path.eval(u)
+        if self.corrector is not None:
+            q = self.corrector(q, u)
+        return q, dq, ddq
+
+
+# --------------------------------------------------------------------------- helpers
+
+def _fmt_mm(p) -> str:
+    return '(' + ', '.join(f'{x * MM:.3f}' for x in p) + ') mm'
+
+
+def _check_vector(name: str, v, n: int) -> np.ndarray:
+    arr = np.asarray(v, dtype=float).reshape(-1)
+    if arr.shape[0] != n:
+        raise ActValueError(f'{name} has {arr.shape[0]} values; this robot has {n} axes')
+    if not np.all(np.isfinite(arr)):
+        raise ActValueError(f'{name} contains NaN or infinity: {arr.tolist()}')
+    return arr
+
+
+def _check_pose(name: str, T) -> np.ndarray:
+    T = np.asarray(T, dtype=float)
+    if T.shape != (4, 4):
+        raise ActValueError(f'{name} must be a 4x4 transform (got shape {T.shape})')
+    if not np.all(np.isfinite(T)):
+        raise ActValueError(f'{name} contains NaN or infinity')
+    if geometry.orthonormal_error(T[:3, :3]) > 1e-6:
+        raise ActValueError(f'{name}: the rotation part is not orthonormal (within 1e-6)')
+    return T
+
+
+def _check_ratio(ratio: float, what: str, op: str) -> float:
+    if not math.isfinite(ratio):
+        raise ActValueError(f'{what} speed ratio is {ratio} (must be 1 .. 100 %, see {op})')
+    if ratio > 1.0 + 1e-12 or ratio < 0.0:
+        raise ActValueError(f'{what} speed ratio {ratio * 100:.4g} % is outside 0 .. 100 % '
+                            f'(see {op})')
+    if ratio <= 0.0:
+        raise StatusError(f'{what} speed ratio is 0 %: set it with {op} before moving')
+    return ratio
+
+
+def _check_accel_time(t: float, t_min: float, what: str, op: str) -> float:
+    if not math.isfinite(t) or t <= 0.0:
+        raise ActValueError(f'{what} accel time {t} s must be a positive number (see {op})')
+    if t < t_min - 1e-12:
+        raise ActValueError(f'{what} accel time {t:.4g} s is below the minimum '
+                            f'{t_min:.4g} s (see {op} / its setMinAccelTime)')
+    return t
+
+
+def _joint_units(cfg) -> list[tuple[float, str]]:
+    return [(DEG, 'deg') if k == 'revolute' else (MM, 'mm') for k in cfg.joint_kinds]
+
+
+def task_mode(cfg) -> str:
+    """Which components of the control point pose a Cartesian motion keeps (contract sec. 6).
+
+    ``'full'`` (6-, 7-axis), ``'xdir'`` (5-axis: position + tool X direction),
+    ``'yaw'`` (SCARA: position + rotation about Z), ``'position'`` (3-axis Cartesian),
+    ``'xy'`` (2-axis Cartesian), ``'none'`` (1-axis).
+    """
+    if cfg.kind == 'articulated':
+        return 'xdir' if cfg.axis_num == 5 else 'full'
+    if cfg.kind == 'scara':
+        return 'yaw'
+    return {3: 'position', 2: 'xy'}.get(cfg.axis_num, 'none')
+
+
+class _Corrector:
+    """One Gauss-Newton step from ``q`` onto the Cartesian path pose at ``u``.
+
+    Only the components the robot keeps are corrected; the step is the least-squares
+    (minimum-norm) one, so a redundant arm's swivel is left alone.
+    """
+
+    def __init__(self, kin, cart_path, mode: str, robot_in_base, tcp_in_flange):
+        self.kin = kin
+        self.cart_path = cart_path
+        self.mode = mode
+        self.robot_in_base = robot_in_base
+        self.tcp_in_flange = tcp_in_flange
+
+    def error_and_jacobian(self, q, u):
+        T = self.kin.tcp_in_robot(q, self.robot_in_base, self.tcp_in_flange)
+        J = self.kin.jacobian(q, self.robot_in_base, self.tcp_in_flange)
+        dp = self.cart_path.position(u) - T[:3, 3]
+        mode = self.mode
+        if mode == 'position':
+            return dp, J[:3]
+        if mode == 'xy':
+            return dp[:2], J[:2]
+        R_des = self.cart_path.rotation(u)
+        if mode == 'full':
+            dw = geometry.log_so3(R_des @ T[:3, :3].T)
+            return np.concatenate([dp, dw]), J
+        if mode == 'yaw':
+            dw = geometry.log_so3(R_des @ T[:3, :3].T)
+            return np.concatenate([dp, dw[2:3]]), np.vstack([J[:3], J[5:6]])
+        # xdir: rotate the tool X axis onto the desired one; roll about X is free
+        x = T[:3, 0]
+        x_des = R_des[:, 0]
+        dw = np.cross(x, x_des)
+        P = np.eye(3) - np.outer(x, x)
+        return np.concatenate([dp, dw]), np.vstack([J[:3], P @ J[3:]])
+
+    def __call__(self, q, u):
+        e, J = self.error_and_jacobian(q, u)
+        step, *_ = np.linalg.lstsq(J, e, rcond=1e-6)
+        return q + step
+
+
+# --------------------------------------------------------------------------- planner
+
+class MotionPlanner:
+    """Plans and checks motions for one robot.
+
+    :param kin: the robot's :class:`act_interface.kinematics.Kinematics`.
+    :param cfg: its :class:`act_interface.robot_config.RobotConfig`.
+    """
+
+    def __init__(self, kin, cfg):
+        self.kin = kin
+        self.cfg = cfg
+        self.n = cfg.axis_num
+        self.mode = task_mode(cfg)
+        self.units = _joint_units(cfg)
+        self.singular_sigma_min = SINGULAR_SIGMA_MIN
+
+    # ---- checks shared by every arm motion
+
+    def _joint_limit_check(self, q, limits, where: str):
+        for j in range(self.n):
+            lo, hi = limits[j]
+            if q[j] < lo - 1e-9 or q[j] > hi + 1e-9:
+                s, unit = self.units[j]
+                raise JointLimitError(self.cfg.joint_names[j], q[j] * s, lo * s, hi * s, unit,
+                                      where=where)
+
+    def _ptp_limits(self, settings):
+        ratio = _check_ratio(settings.joint_speed_ratio, 'joint', 'setSpeedJoint')
+        tau = _check_accel_time(settings.joint_accel_time, settings.joint_min_accel_time,
+                                'joint', 'setAccelTimeJoint')
+        vmax = _check_vector('joint max speed', settings.joint_max_speed, self.n)
+        if np.any(vmax <= 0.0):
+            raise ActValueError(f'joint max speeds must be > 0 (got {vmax.tolist()})')
+        jerk = _check_vector('joint max jerk', settings.joint_max_jerk, self.n)
+        v = vmax * ratio
+        return v, v / tau, jerk
+
+    # ---- PTP
+
+    def plan_ptp(self, q_start, q_goal, settings: MotionSettings) -> Motion:
+        """A phase-synchronised joint-space motion from ``q_start`` to ``q_goal``.
+
+        :raises ActValueError / StatusError / JointLimitError / TrajectoryError.
+        """
+        q0 = _check_vector('start joints', q_start, self.n)
+        q1 = _check_vector('target joints', q_goal, self.n)
+        limits = np.asarray(settings.joint_soft_limits, dtype=float)
+        self._joint_limit_check(q1, limits, 'target')
+        v, a, j = self._ptp_limits(settings)
+        dq = q1 - q0
+        moving = np.abs(dq) > 1e-12
+        tcp0 = self._tcp(q0, settings)
+        tcp1 = self._tcp(q1, settings)
+        if not np.any(moving):
+            return self._null_motion('ptp', q0, tcp0, JointLine(q0, q1))
+        ad = np.abs(dq[moving])
+        # limits of the normalised parameter u: the tightest axis decides each one
+        V = float(np.min(v[moving] / ad))
+        A = float(np.min(a[moving] / ad))
+        Jk = float(np.min(j[moving] / ad))
+        # per-axis limits proportional to the displacement: Phase synchronisation is exact
+        ad_all = np.where(moving, np.abs(dq), 1.0)
+        prof = trajectory.plan_phase_synchronized(q0, q1, V * ad_all, A * ad_all, Jk * ad_all)
+        k = int(np.argmax(np.abs(dq)))
+        law = TimeLaw(prof, dof=k, offset=float(q0[k]), scale=1.0 / float(dq[k]))
+        return Motion('ptp', law, JointLine(q0, q1), prof.duration, (V, A, Jk), q0.copy(),
+                      q1.copy(), tcp0, tcp1, info={'profile': prof, 'joint_limits': (v, a, j)})
+
+    def _tcp(self, q, settings):
+        if self.kin is None:
+            return None
+        return self.kin.tcp_in_robot(q, settings.robot_in_base, settings.tcp_in_flange)
+
+    def _null_motion(self, kind, q0, tcp0, path):
+        prof = trajectory.plan_position(0.0, 0.0, 1.0, 1.0, 1.0)
+        return Motion(kind, TimeLaw(prof), path, 0.0, (1.0, 1.0, 1.0), q0.copy(), q0.copy(),
+                      tcp0, tcp0, info={'null': True})
+
+    # ---- gripper
+
+    def plan_gripper(self, *args, q_hold=None) -> Motion:
+        """The gripper axis from its start to its goal position (m) at its max speed.
+
+        Call as ``plan_gripper(pos_start, pos_goal)`` or ``plan_gripper(q_hold, pos_start,
+        pos_goal)`` (``q_hold``: the arm joints held meanwhile, kept in the motion's record).
+        """
+        if len(args) == 3:
+            q_hold, pos_start, pos_goal = args
+        elif len(args) == 2:
+            pos_start, pos_goal = args
+        else:
+            raise TypeError('plan_gripper(pos_start, pos_goal) or (q_hold, pos_start, pos_goal)')
+        g = self.cfg.gripper
+        if g is None:
+            raise NotSupportedError(f'{self.cfg.name} has no gripper')
+        g0 = float(pos_start)
+        g1 = float(pos_goal)
+        if not (math.isfinite(g0) and math.isfinite(g1)):
+            raise ActValueError(f'gripper positions must be finite (got {g0}, {g1})')
+        lo, hi = min(g.closed, g.open), max(g.closed, g.open)
+        if g1 < lo - 1e-9 or g1 > hi + 1e-9:
+            raise ActValueError(f'gripper target {g1 * MM:.4g} mm is outside its range '
+                                f'{lo * MM:.4g} .. {hi * MM:.4g} mm')
+        qh = None if q_hold is None else np.asarray(q_hold, dtype=float).copy()
+        path = GripperPath(g0, g1)
+        d = abs(g1 - g0)
+        if d < 1e-12:
+            prof = trajectory.plan_position(0.0, 0.0, 1.0, 1.0, 1.0)
+            return Motion('gripper', TimeLaw(prof), path, 0.0, (1.0, 1.0, 1.0), qh, qh,
+                          gripper_start=g0, gripper_end=g1, info={'null': True})
+        vmax = g.max_speed
+        amax = vmax / GRIPPER_ACCEL_TIME
+        jmax = amax / GRIPPER_JERK_TIME
+        V, A, J = vmax / d, amax / d, jmax / d
+        prof = trajectory.plan_position(0.0, 1.0, V, A, J)
+        return Motion('gripper', TimeLaw(prof), path, prof.duration, (V, A, J), qh, qh,
+                      gripper_start=g0, gripper_end=g1)
+
+    # ---- Cartesian
+
+    def _cart_limits(self, settings):
+        ratio = _check_ratio(settings.cart_speed_ratio, 'Cartesian', 'setSpeedCartesian')
+        tau = _check_accel_time(settings.cart_accel_time, settings.cart_min_accel_time,
+                                'Cartesian', 'setAccelTimeCartesian')
+        vt, vr = (float(x) for x in settings.cart_max_speed)
+        jt, jr = (float(x) for x in settings.cart_max_jerk)
+        for name, x in (('translation speed', vt), ('rotation speed', vr),
+                        ('translation jerk', jt), ('rotation jerk', jr)):
+            if not math.isfinite(x) or x <= 0.0:
+                raise ActValueError(f'Cartesian max {name} must be > 0 (got {x})')
+        return vt * ratio, vr * ratio, tau, jt, jr
+
+    def _goal_rotation(self, q_goal_ik, R0, settings):
+        """The orientation the path ends in (what the robot can keep of the target)."""
+        if self.mode in ('position', 'xy'):
+            return R0
+        return self._tcp(q_goal_ik, settings)[:3, :3]
+
+    def plan_linear(self, q_start, tcp_goal, settings: MotionSettings, elbow=None,
+                    struct_flag: int = 0) -> Motion:
+        """The control point on a straight line to ``tcp_goal`` (robot frame), orientation by
+        slerp; joint path by IK tracking.
+
+        :param elbow: 7-axis target swivel angle (rad) or ``None`` (keep the current one).
+        :param struct_flag: requested posture (0 = nearest); a linear move cannot change it.
+        """
+        if self.kin is None or not self.kin.supports_cartesian_motion('linear'):
+            raise NotSupportedError(
+                f'moveLinearCartesian is not available on {self.cfg.name} (contract sec. 6)')
+        q0 = _check_vector('start joints', q_start, self.n)
+        Tg = _check_pose('linear target', tcp_goal)
+        self._check_elbow(elbow)
+        return self._plan_cartesian('linear', q0, None, Tg, settings, elbow, struct_flag)
+
+    def plan_circular(self, q_start, tcp_via, tcp_goal, settings: MotionSettings, elbow=None,
+                      struct_flag: int = 0) -> Motion:
+        """The control point on the circle through start, ``tcp_via`` and ``tcp_goal``,
+        from the start through the via point to the target (the via point's orientation is
+        not used); orientation by slerp from start to target."""
+        if self.kin is None or not self.kin.supports_cartesian_motion('circular'):
+            raise NotSupportedError(
+                f'moveCircularCartesian is not available on {self.cfg.name} (contract sec. 6)')
+        q0 = _check_vector('start joints', q_start, self.n)
+        Tv = _check_pose('circular via point', tcp_via)
+        Tg = _check_pose('circular target', tcp_goal)
+        self._check_elbow(elbow)
+        return self._plan_cartesian('circular', q0, Tv, Tg, settings, elbow, struct_flag)
+
+    def _check_elbow(self, elbow):
+        if elbow is not None and not math.isfinite(float(elbow)):
+            raise ActValueError(f'elbow angle must be finite (got {elbow})')
+
+    def _plan_cartesian(self, kind, q0, Tv, Tg, settings, elbow, struct_flag) -> Motion:
+        kin = self.kin
+        limits = np.asarray(settings.joint_soft_limits, dtype=float)
+        vt, vr, tau, jt, jr = self._cart_limits(settings)
+        rib, tif = settings.robot_in_base, settings.tcp_in_flange
+        T0 = kin.tcp_in_robot(q0, rib, tif)
+        Tg = Tg.copy()
+        if self.mode == 'xy':
+            # the 2-axis robot keeps x, y in its arm frame: Z of the targets is the start's
+            Tv = None if Tv is None else self._same_arm_z(Tv, T0, rib)
+            Tg = self._same_arm_z(Tg, T0, rib)
+        elbow_kw = {} if (elbow is None or self.cfg.axis_num != 7) else {'elbow': float(elbow)}
+        try:
+            goal = kin.ik(Tg, q0, struct_flag=struct_flag, robot_in_base=rib,
+                          tcp_in_flange=tif, limits=limits, **elbow_kw)
+        except UnreachableError as exc:
+            raise UnreachableError(f'{kind} target {_fmt_mm(Tg[:3, 3])} is unreachable: '
+                                   f'{exc.message}', exc.position_miss_m,
+                                   exc.rotation_miss_rad, 1.0) from None
+        R0 = T0[:3, :3]
+        R1 = self._goal_rotation(goal.q, R0, settings)
+        p1 = kin.tcp_in_robot(goal.q, rib, tif)[:3, 3] if self.mode == 'xy' else Tg[:3, 3]
+        if kind == 'linear':
+            cp = LinePath(T0[:3, 3], R0, p1, R1)
+        else:
+            cp = ArcPath(T0[:3, 3], Tv[:3, 3], p1, R0, R1)
+        L, phi = cp.length_m, cp.angle_rad
+        if self.mode in ('position', 'xy'):
+            phi = 0.0
+        tcp_goal_path = geometry.transform(R1, p1)
+        if L < 1e-9 and phi < 1e-9:
+            return self._null_motion(kind, q0, T0, JointLine(q0, q0))
+        self._cart_box_check(cp, kind, settings)
+
+        # ---- sample and solve the joint path
+        segs = int(max(MIN_SEGMENTS, math.ceil(L / SAMPLE_STEP_M), math.ceil(phi / SAMPLE_STEP_RAD)))
+        if segs > MAX_SEGMENTS:
+            segs = MAX_SEGMENTS
+        us = np.linspace(0.0, 1.0, segs + 1)
+        e0 = kin.elbow_angle(q0) if self.cfg.axis_num == 7 else 0.0
+        e_track = None
+        if self.cfg.axis_num == 7 and elbow is not None:
+            de = math.remainder(float(elbow) - e0, 2.0 * math.pi)
+        Q = np.empty((segs + 1, self.n))
+        Q[0] = q0
+        prev = q0
+        prev2 = q0
+        for i in range(1, segs + 1):
+            u = float(us[i])
+            Tu = cp.pose(u)
+            seed = prev + (prev - prev2)  # linear extrapolation: fewer iterations
+            if self.cfg.axis_num == 7 and elbow is not None:
+                e_track = e0 + u * de
+            where = f'{kind} path at {u * 100:.1f} % {_fmt_mm(Tu[:3, 3])}'
+            try:
+                res = kin.ik_track(Tu, seed, elbow=e_track, robot_in_base=rib,
+                                   tcp_in_flange=tif, limits=limits)
+            except UnreachableError as exc:
+                raise UnreachableError(f'{where} is unreachable: {exc.message}',
+                                       exc.position_miss_m, exc.rotation_miss_rad, u) from None
+            except JointLimitError as exc:
+                raise JointLimitError(exc.joint, exc.value, exc.lower, exc.upper, exc.unit,
+                                      where=where) from None
+            q = np.asarray(res.q, dtype=float)
+            self._joint_limit_check(q, limits, where)
+            self._branch_check(prev, q, where)
+            Q[i] = q
+            prev2, prev = prev, q
+        # the tracked end must be the goal solution (no silent posture change)
+        if np.max(np.abs(Q[-1] - goal.q)) > END_MATCH_TOL and struct_flag:
+            raise ActValueError(
+                f'{kind} move: the requested posture (struct_flag 0x{struct_flag:x}) differs '
+                'from the current one; a Cartesian path cannot change posture (use movePTP)')
+        self._singularity_check(Q, us, cp, kind, settings)
+
+        h = 1.0 / segs
+        dq0 = (-3.0 * Q[0] + 4.0 * Q[1] - Q[2]) / (2.0 * h)
+        dq1 = (3.0 * Q[-1] - 4.0 * Q[-2] + Q[-3]) / (2.0 * h)
+        spline = JointSpline(Q, dq0, dq1)
+
+        # ---- time law on u: Cartesian limits, then uniform slowdown for the joints
+        cand_v, cand_a, cand_j = [], [], []
+        if L > 1e-9:
+            cand_v.append(vt / L)
+            cand_a.append(vt / tau / L)
+            cand_j.append(jt / L)
+        if phi > 1e-9:
+            cand_v.append(vr / phi)
+            cand_a.append(vr / tau / phi)
+            cand_j.append(jr / phi)
+        V, A, Jk = min(cand_v), min(cand_a), min(cand_j)
+        c = self._joint_slowdown(spline, V, A, Jk, settings)
+        V, A, Jk = V * c, A * c * c, Jk * c ** 3
+        prof = trajectory.plan_position(0.0, 1.0, V, A, Jk)
+        corrector = _Corrector(kin, cp, self.mode, rib, tif)
+        return Motion(kind, TimeLaw(prof), spline, prof.duration, (V, A, Jk), q0.copy(),
+                      Q[-1].copy(), T0, tcp_goal_path, cart_path=cp, corrector=corrector,
+                      info={'segments': segs, 'slowdown': c, 'length_m': L, 'angle_rad': phi,
+                            'cart_limits': (vt, vr, tau, jt, jr)})
+
+    def _same_arm_z(self, T, T0, rib):
+        """``T`` with its position's arm-frame z replaced by that of ``T0`` (2-axis robots)."""
+        p = (rib @ np.append(T[:3, 3], 1.0))[:3]
+        p0 = (rib @ np.append(T0[:3, 3], 1.0))[:3]
+        p[2] = p0[2]
+        out = T.copy()
+        out[:3, 3] = (geometry.inv_transform(rib) @ np.append(p, 1.0))[:3]
+        out[:3, :3] = T0[:3, :3]
+        return out
+
+    def _cart_box_check(self, cp, kind, settings):
+        box = np.asarray(settings.cart_soft_limits, dtype=float)
+        lo, hi = cp.position_extrema()
+        for k, axis in enumerate('xyz'):
+            if lo[k] < box[k, 0] - 1e-9 or hi[k] > box[k, 1] + 1e-9:
+                # the first place on the path that leaves the box
+                us = np.linspace(0.0, 1.0, 2001)
+                frac = next((u for u in us if not (box[k, 0] - 1e-9 <= cp.position(u)[k]
+                                                  <= box[k, 1] + 1e-9)), 1.0)
+                p = cp.position(frac)
+                raise CartesianLimitError(
+                    axis, p[k] * MM, box[k, 0] * MM, box[k, 1] * MM,
+                    where=f'{kind} path at {frac * 100:.1f} % {_fmt_mm(p)}')
+
+    def _branch_check(self, q_prev, q, where):
+        for j, (s, unit) in enumerate(self.units):
+            lim = BRANCH_JUMP_RAD if unit == 'deg' else BRANCH_JUMP_M
+            d = abs(q[j] - q_prev[j])
+            if d > lim:
+                raise ActValueError(
+                    f'{where}: joint {self.cfg.joint_names[j]} jumps by {d * s:.4g} {unit} '
+                    f'between neighbouring path samples (posture branch change or wrist flip; '
+                    f'limit {lim * s:.4g} {unit}); split the move or use movePTP')
+
+    def _singularity_check(self, Q, us, cp, kind, settings):
+        corr = _Corrector(self.kin, cp, self.mode, settings.robot_in_base,
+                          settings.tcp_in_flange)
+        for i in range(len(us)):
+            _, J = corr.error_and_jacobian(Q[i], float(us[i]))
+            sig = np.linalg.svd(J, compute_uv=False)
+            rank = min(J.shape[0], self.n) - (1 if self.mode == 'xdir' else 0)
+            smin = float(sig[rank - 1]) if rank >= 1 else 0.0
+            if smin < self.singular_sigma_min:
+                p = cp.position(float(us[i]))
+                raise SingularityError(
+                    f'{kind} path at {us[i] * 100:.1f} % {_fmt_mm(p)} passes too near a '
+                    f'singularity (smallest singular value of the Jacobian {smin:.3g} < '
+                    f'{self.singular_sigma_min:.3g}); choose another path or use movePTP')
+
+    def _joint_slowdown(self, spline, V, A, Jk, settings) -> float:
+        """Uniform time-scaling factor c <= 1 so every joint stays within its own limits.
+
+        With the bounds of ``|q'|, |q''|, |q'''|`` over the path and ``u`` limits (V, A, J):
+        ``|qd| <= |q'| V``, ``|qdd| <= |q''| V^2 + |q'| A``,
+        ``|qddd| <= |q'''| V^3 + 3 |q''| V A + |q'| J``; time-scaling by c multiplies them by
+        c, c^2, c^3.
+        """
+        vj, aj, jj = settings.joint_limits()
+        d1, d2, d3 = spline.derivative_bounds()
+        c = 1.0
+        with np.errstate(divide='ignore'):
+            rv = d1 * V / vj
+            ra = (d2 * V * V + d1 * A) / aj
+            rj = (d3 * V ** 3 + 3.0 * d2 * V * A + d1 * Jk) / jj
+        mv, ma, mj = float(np.max(rv)), float(np.max(ra)), float(np.max(rj))
+        if mv > 1.0:
+            c = min(c, 1.0 / mv)
+        if ma > 1.0:
+            c = min(c, 1.0 / math.sqrt(ma))
+        if mj > 1.0:
+            c = min(c, 1.0 / mj ** (1.0 / 3.0))
+        return c
