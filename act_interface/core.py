@@ -111,6 +111,7 @@ class MotionRecord:
     done: threading.Event = field(default_factory=threading.Event)
     code: int = errors.OK
     comment: str = ''
+    abort_reason: str = 'aborted'
 
 
 @dataclass
@@ -234,10 +235,15 @@ class ActCore:
         return snap
 
     def _finish_motions(self, sp) -> None:
-        for mid in getattr(sp, 'finished', ()) or ():
+        for mid in sp.finished:
             rec = self._records.pop(mid, None)
             if rec:
                 rec.code, rec.comment = errors.OK, 'motion finished'
+                rec.done.set()
+        for mid in sp.aborted:
+            rec = self._records.pop(mid, None)
+            if rec:
+                rec.code, rec.comment = errors.NG, rec.abort_reason
                 rec.done.set()
 
     def _abort_all(self, reason: str) -> None:
@@ -653,14 +659,10 @@ class ActCore:
                 return Answer('servo off or alarm active: nothing to stop (ignored)')
             if not self.executor.moving and not self.executor.queue_length:
                 return Answer('no motion (ignored)')
-            self.executor.stop()
+            for rec in self._records.values():
+                rec.abort_reason = 'stopped by stop'
+            self.executor.stop()  # the step reports every discarded id (after decelerating)
             self._epoch += 1
-            for mid in list(self._records):
-                # The running motion ends when the deceleration does (executor reports it).
-                if mid != self.executor.current_id:
-                    rec = self._records.pop(mid)
-                    rec.code, rec.comment = errors.NG, 'discarded by stop'
-                    rec.done.set()
             return Answer('stopping: decelerating along the path, queue discarded')
 
     def cancel_motion(self, motion_id: int) -> bool:
@@ -669,13 +671,18 @@ class ActCore:
             rec = self._records.get(motion_id)
             if rec is None:
                 return False
-            if motion_id == self.executor.current_id:
-                self.executor.stop_current()
+            if motion_id == self.executor.active_id:
+                rec.abort_reason = 'cancelled: decelerated to a stop on the path'
+                dropped = self.executor.stop_current()
             else:
-                self.executor.remove(motion_id)
-                self._records.pop(motion_id, None)
-                rec.code, rec.comment = errors.NG, 'cancelled before it started'
-                rec.done.set()
+                rec.abort_reason = 'cancelled before it started'
+                dropped = self.executor.remove(motion_id)
+            for mid in dropped:
+                if mid != motion_id and mid in self._records:
+                    self._records[mid].abort_reason = (
+                        f'dropped: it was queued after motion {motion_id}, which was cancelled')
+            # Later queued motions started from this one's end; their plan is no longer valid.
+            self._epoch += 1
             return True
 
     # ------------------------------------------------------------------ motions (12) ---------

@@ -235,7 +235,7 @@ class ActNode(Node):
         snap = self.core.snapshot()
         fb = cls.Feedback()
         ex = self.core.executor
-        fb.progress = float(ex.progress) if ex.current_id == motion_id else 0.0
+        fb.progress = float(ex.progress) if ex.active_id == motion_id else 0.0
         fb.joint_pos = self.core.joints_from_si(snap.q)
         fb.car_pos = carpos_msg(self.core.carpos_of(snap))
         return fb

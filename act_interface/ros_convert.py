@@ -92,3 +92,21 @@ def return_id(code: int, comment: str) -> M.ReturnId:
 
 def carpos_msg(cp: core.CarPos) -> M.CarPosWithElbow:
     return _carpos(cp)
+
+
+def message_to_text(msg, _depth: int = 0) -> str:
+    """A readable one-line (YAML flow style) rendering of a message, for the command log."""
+    if _depth > 8:
+        return '...'
+    if hasattr(msg, 'get_fields_and_field_types'):
+        parts = [f'{name}: {message_to_text(getattr(msg, name), _depth + 1)}'
+                 for name in msg.get_fields_and_field_types()]
+        return '{' + ', '.join(parts) + '}'
+    if isinstance(msg, str):
+        return repr(msg)
+    if isinstance(msg, float):
+        return f'{msg:.9g}'
+    if isinstance(msg, (list, tuple)) or hasattr(msg, 'tolist'):
+        seq = msg.tolist() if hasattr(msg, 'tolist') else msg
+        return '[' + ', '.join(message_to_text(v, _depth + 1) for v in seq) + ']'
+    return str(msg)

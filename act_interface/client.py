@@ -1,0 +1,141 @@
+"""A small rclpy client of the ACT interface, used by the demo, ``actctl`` and the tests.
+
+``ActClient`` owns a node spun by a background executor, so calls block the caller only.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import rclpy
+from rclpy.action import ActionClient
+from rclpy.executors import MultiThreadedExecutor
+
+from act_interface import geometry
+from act_interface.operations import BY_IDL, action_class, lookup, srv_class
+from act_interface_msgs.msg import CarPosWithElbow, HgMatrix, LimitValue
+
+
+def hg(xyz, rpy_deg=(0.0, 0.0, 0.0)) -> HgMatrix:
+    """An HgMatrix from a position (ACT length units) and roll/pitch/yaw in degrees."""
+    R = geometry.rpy_to_matrix(*np.radians(rpy_deg))
+    m = np.hstack([R, np.asarray(xyz, dtype=float).reshape(3, 1)])
+    return HgMatrix(data=[float(v) for v in m.reshape(12)])
+
+
+def carpos(xyz, rpy_deg=(0.0, 0.0, 0.0), elbow: float = 0.0, struct_flag: int = 0):
+    """A CarPosWithElbow from a position and roll/pitch/yaw in degrees."""
+    return CarPosWithElbow(car_pos=hg(xyz, rpy_deg), elbow=float(elbow),
+                           struct_flag=int(struct_flag))
+
+
+def limits(pairs) -> list[LimitValue]:
+    """LimitValue list from ``[(lower, upper), ...]``."""
+    return [LimitValue(lower=float(lo), upper=float(hi)) for lo, hi in pairs]
+
+
+def pose_of(car_pos: CarPosWithElbow) -> tuple[np.ndarray, np.ndarray]:
+    """(position, rotation 3x3) of a CarPosWithElbow."""
+    m = np.asarray(car_pos.car_pos.data, dtype=float).reshape(3, 4)
+    return m[:, 3].copy(), m[:, :3].copy()
+
+
+class ActCallError(RuntimeError):
+    """No answer (service absent, timeout)."""
+
+
+class ActClient:
+    """Calls the ACT services and actions of one node namespace.
+
+    :param namespace: the arm's namespace (``/arm1``); ``''`` for the root.
+    :param context: an initialised rclpy context (the default one if ``None``).
+    """
+
+    def __init__(self, namespace: str = '', node_name: str = 'act_client', context=None):
+        self.namespace = namespace.rstrip('/')
+        self.node = rclpy.create_node(node_name, context=context)
+        self._executor = MultiThreadedExecutor(num_threads=4, context=context)
+        self._executor.add_node(self.node)
+        self._thread = threading.Thread(target=self._executor.spin, daemon=True)
+        self._thread.start()
+        self._clients = {}
+        self._action_clients = {}
+        self._lock = threading.Lock()
+
+    def _name(self, op) -> str:
+        return f'{self.namespace}/{op.service}' if self.namespace else op.service
+
+    def service_client(self, op):
+        with self._lock:
+            if op.idl not in self._clients:
+                self._clients[op.idl] = self.node.create_client(srv_class(op), self._name(op))
+            return self._clients[op.idl]
+
+    def action_client(self, op):
+        with self._lock:
+            if op.idl not in self._action_clients:
+                self._action_clients[op.idl] = ActionClient(self.node, action_class(op),
+                                                            self._name(op))
+            return self._action_clients[op.idl]
+
+    def wait_for_node(self, timeout: float = 30.0) -> bool:
+        """Wait until the node's getState service answers."""
+        c = self.service_client(BY_IDL['getState'])
+        return c.wait_for_service(timeout_sec=timeout)
+
+    @staticmethod
+    def _wait(future, timeout: float, what: str):
+        t_end = time.monotonic() + timeout
+        while not future.done():
+            if time.monotonic() > t_end:
+                raise ActCallError(f'{what}: no answer within {timeout:g} s')
+            time.sleep(0.001)
+        return future.result()
+
+    def call(self, name: str, timeout: float = 10.0, **fields):
+        """Call one operation; ``fields`` are the request fields (message values).
+
+        :returns: the response message (``.return_id.id``, ``.return_id.comment``, out-values).
+        """
+        op = lookup(name)
+        client = self.service_client(op)
+        if not client.service_is_ready() and not client.wait_for_service(timeout_sec=timeout):
+            raise ActCallError(f'{self._name(op)}: service not available')
+        req = srv_class(op).Request(**fields)
+        return self._wait(client.call_async(req), timeout, op.idl)
+
+    def send_motion(self, name: str, feedback=None, timeout: float = 10.0, **fields):
+        """Send a motion as an action goal; returns the goal handle (accepted or not)."""
+        op = lookup(name)
+        ac = self.action_client(op)
+        if not ac.server_is_ready() and not ac.wait_for_server(timeout_sec=timeout):
+            raise ActCallError(f'{self._name(op)}: action server not available')
+        goal = action_class(op).Goal(**fields)
+        return self._wait(ac.send_goal_async(goal, feedback_callback=feedback), timeout,
+                          op.idl + ' goal')
+
+    def move(self, name: str, timeout: float = 120.0, feedback=None, **fields):
+        """Run a motion through its action and wait for the result (``Result`` message)."""
+        gh = self.send_motion(name, feedback=feedback, **fields)
+        res = self._wait(gh.get_result_async(), timeout, name + ' result')
+        return res.result
+
+    def wait_idle(self, timeout: float = 120.0, poll: float = 0.02) -> int:
+        """Poll getState until the MOVING bit is clear and nothing is queued; returns state."""
+        t_end = time.monotonic() + timeout
+        while True:
+            st = self.call('getState').state
+            if not st & 0x02:
+                return st
+            if time.monotonic() > t_end:
+                raise ActCallError(f'still moving after {timeout:g} s')
+            time.sleep(poll)
+
+    def close(self) -> None:
+        self._executor.shutdown()
+        for ac in self._action_clients.values():
+            ac.destroy()
+        self.node.destroy_node()
+        self._thread.join(timeout=2.0)
