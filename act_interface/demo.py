@@ -1,0 +1,197 @@
+"""The main job: the node on a simulated arm, a pick-and-place program over real ROS 2
+services and actions, a bag recorded, a summary printed.
+
+``python -m act_interface.demo [--robot articulated_6axis] [--record bags/demo.mcap]``
+
+The node runs as its own process (``act_node``), exactly as a user would start it; this
+program is an ordinary ACT client.  Exit code 0 when every step was accepted, every motion
+finished and every measured pose is within 0.5 mm / 0.1 deg of its target.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+POS_TOL_MM = 0.5
+ROT_TOL_DEG = 0.1
+
+
+def _rot_err_deg(Ra, Rb) -> float:
+    import numpy as np
+    c = (np.trace(Ra.T @ Rb) - 1.0) / 2.0
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+def run_program(client, log=print) -> dict:
+    """The demo program on a connected :class:`~act_interface.client.ActClient`.
+
+    :returns: a summary dict (moves, duration_s, errors, ok).
+    """
+    import numpy as np
+
+    from act_interface.client import carpos, pose_of
+
+    summary = {'moves': 0, 'calls': 0, 'failures': [], 'checks': []}
+
+    def call(name, **kw):
+        res = client.call(name, **kw)
+        summary['calls'] += 1
+        if res.return_id.id != 0:
+            summary['failures'].append(f'{name}: {res.return_id.id} {res.return_id.comment}')
+            log(f'  {name:<26} -> {res.return_id.id} {res.return_id.comment}')
+        return res
+
+    def move(name, target=None, **kw):
+        t0 = time.monotonic()
+        res = client.move(name, **kw)
+        summary['calls'] += 1
+        dt = time.monotonic() - t0
+        ok = res.return_id.id == 0
+        summary['moves'] += ok
+        if not ok:
+            summary['failures'].append(f'{name}: {res.return_id.id} {res.return_id.comment}')
+        line = f'  {name:<26} {"done" if ok else "FAILED"} in {dt:5.2f} s'
+        if target is not None and ok:
+            p_t, R_t = target
+            p, R = pose_of(call('getFeedbackPosCartesian').pos)
+            e_p = float(np.linalg.norm(p - p_t))
+            e_r = _rot_err_deg(R, R_t)
+            summary['checks'].append((name, e_p, e_r))
+            line += f'   error {e_p:.3f} mm {e_r:.3f} deg'
+        log(line + ('' if ok else f'   ({res.return_id.comment})'))
+        return res
+
+    t_start = time.monotonic()
+    info = call('getManipInfo').m_info
+    log(f'robot: {info.manufactur} / {info.type}, {info.axis_num} axes, cycle {info.cmd_cycle} ms')
+    call('servoON')
+    call('setSpeedJoint', spd_ratio=60)
+    call('setSpeedCartesian', spd_ratio=40)
+    home = list(call('getHome').joint_point)
+    move('goHome')
+    p0, R0 = pose_of(call('getFeedbackPosCartesian').pos)
+    log(f'  home pose: x {p0[0]:.1f} y {p0[1]:.1f} z {p0[2]:.1f} mm')
+    rpy = _rpy_deg(R0)
+
+    def target(dx, dy, dz):
+        p = p0 + np.array([dx, dy, dz], dtype=float)
+        return p, R0
+
+    above_pick, pick = target(60, -150, -60), target(60, -150, -140)
+    above_place, place = target(60, 150, -60), target(60, 150, -140)
+    via = target(140, 0, -60)
+    move('movePTPCartesianAbs', above_pick, car_point=carpos(above_pick[0], rpy))
+    move('openGripper')
+    move('moveLinearCartesianAbs', pick, car_point=carpos(pick[0], rpy))
+    move('closeGripper')
+    move('moveLinearCartesianRel', above_pick, car_point=carpos((0, 0, 80)))
+    move('moveCircularCartesianAbs', above_place, car_point_r=carpos(via[0], rpy),
+         car_point_t=carpos(above_place[0], rpy))
+    move('moveLinearCartesianAbs', place, car_point=carpos(place[0], rpy))
+    move('moveGripper', angle_ratio=50)
+    move('moveLinearCartesianRel', above_place, car_point=carpos((0, 0, 80)))
+    move('movePTPJointRel', joint_points=[0.0] * (len(home) - 1) + [30.0])
+    move('movePTPJointAbs', joint_points=home)
+    # A half circle of radius 50 mm in the horizontal plane, relative to the home pose.
+    move('moveCircularCartesianRel', target(0, 100, 0), car_point_r=carpos((50, 50, 0)),
+         car_point_t=carpos((0, 100, 0)))
+    move('goHome', (p0, R0))
+    q = list(call('getFeedbackPosJoint').pos)[:len(home)]
+    summary['final_joint_error_deg'] = float(max(abs(a - b) for a, b in zip(q, home)))
+    call('servoOFF')
+    summary['duration_s'] = time.monotonic() - t_start
+    worst_p = max((c[1] for c in summary['checks']), default=0.0)
+    worst_r = max((c[2] for c in summary['checks']), default=0.0)
+    summary['worst_pos_error_mm'] = worst_p
+    summary['worst_rot_error_deg'] = worst_r
+    summary['ok'] = (not summary['failures'] and worst_p <= POS_TOL_MM and
+                     worst_r <= ROT_TOL_DEG and summary['final_joint_error_deg'] <= ROT_TOL_DEG)
+    return summary
+
+
+def _rpy_deg(R):
+    from act_interface.geometry import matrix_to_rpy
+    return [math.degrees(v) for v in matrix_to_rpy(R)]
+
+
+def start_node(robot: str, namespace: str, record: str | None, realtime: bool = True,
+               extra=()) -> subprocess.Popen:
+    """Start ``act_node`` as a process (inherits the loopback DDS environment)."""
+    args = [sys.executable, '-m', 'act_interface.node_main', '--ros-args',
+            '-r', f'__ns:={namespace}', '-p', f'robot:={robot}',
+            '-p', f'realtime:={"true" if realtime else "false"}']
+    if record:
+        args += ['-p', f'record:={os.path.abspath(record)}']
+    args += list(extra)
+    return subprocess.Popen(args)
+
+
+def stop_node(proc: subprocess.Popen, timeout: float = 20.0) -> int:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--robot', default='articulated_6axis')
+    ap.add_argument('--namespace', default='/demo')
+    ap.add_argument('--record', default='bags/demo_articulated_6axis.mcap',
+                    help='bag path ("" = no recording)')
+    args = ap.parse_args(argv)
+
+    from act_interface import ros_env
+    domain = ros_env.configure(claim_domain=True)
+    print(f'act_interface demo: robot {args.robot}, namespace {args.namespace}, '
+          f'ROS_DOMAIN_ID={domain} (loopback only)')
+    if args.record and os.path.exists(args.record):
+        os.remove(args.record)
+    node = start_node(args.robot, args.namespace, args.record)
+
+    import rclpy
+
+    from act_interface.client import ActClient
+    rclpy.init()
+    client = ActClient(args.namespace, node_name='act_demo')
+    rc = 1
+    try:
+        if not client.wait_for_node(timeout=60.0):
+            print('demo: the node did not come up', file=sys.stderr)
+            return 1
+        summary = run_program(client)
+        print(f'summary: {summary["moves"]} moves, {summary["calls"]} calls, '
+              f'{summary["duration_s"]:.1f} s, worst pose error '
+              f'{summary["worst_pos_error_mm"]:.3f} mm / {summary["worst_rot_error_deg"]:.3f} deg, '
+              f'final joint error {summary["final_joint_error_deg"]:.4f} deg')
+        for f in summary['failures']:
+            print(f'  failure: {f}')
+        rc = 0 if summary['ok'] else 1
+    finally:
+        client.close()
+        rclpy.try_shutdown()
+        node_rc = stop_node(node)
+        if node_rc not in (0, -2):
+            print(f'demo: the node exited with {node_rc}', file=sys.stderr)
+            rc = rc or 1
+    if args.record and os.path.exists(args.record):
+        from act_interface import bag
+        inf = bag.info(args.record)
+        print(f'bag: {args.record} ({os.path.getsize(args.record) / 1e6:.2f} MB)')
+        for t in inf.get('topics', []):
+            print(f'  {t["name"]:<24} {t["type"]:<40} {t["count"]} messages')
+    return rc
+
+
+if __name__ == '__main__':
+    sys.exit(main())
