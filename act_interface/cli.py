@@ -1,0 +1,422 @@
+"""``actctl``: drive and inspect ACT nodes from a shell, without any ROS command-line tools.
+
+Subcommands: ``call``, ``list``, ``status``, ``info``, ``plot``, ``replay``, ``rerun``.
+Exit codes: 0 success, 1 the node answered an error / a check failed, 2 bad arguments,
+3 no node answered.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+EXIT_OK, EXIT_NG, EXIT_USAGE, EXIT_NO_NODE = 0, 1, 2, 3
+
+
+class UsageError(Exception):
+    """Bad command-line arguments (exit code 2)."""
+
+
+# --------------------------------------------------------------------------------------------
+# request building from friendly arguments
+
+def _floats(values, what, n=None):
+    try:
+        out = [float(v) for v in values]
+    except ValueError:
+        raise UsageError(f'{what}: expected numbers, got {" ".join(values)}') from None
+    if n is not None and len(out) != n:
+        raise UsageError(f'{what}: expected {n} numbers, got {len(out)}')
+    return out
+
+
+def build_request(op, args) -> dict:
+    """Request fields (message values) for ``op`` from the parsed ``call`` arguments."""
+    from act_interface.client import carpos, hg, limits
+    from act_interface.operations import srv_class
+    from act_interface_msgs.msg import CartesianSpeed, LimitValue
+    fields = srv_class(op).Request.get_fields_and_field_types()
+    out = {}
+    used = set()
+
+    def pose(prefix):
+        xyz = getattr(args, f'{prefix}xyz')
+        rpy = getattr(args, f'{prefix}rpy') or [0.0, 0.0, 0.0]
+        if xyz is None and getattr(args, f'{prefix}hg') is None:
+            raise UsageError(f'{op.idl} needs --{prefix.replace("_", "-")}xyz X Y Z '
+                             f'[--{prefix.replace("_", "-")}rpy R P Y] (or --{prefix.replace("_", "-")}hg 12 values)')
+        used.update({f'{prefix}xyz', f'{prefix}rpy', f'{prefix}hg'})
+        if getattr(args, f'{prefix}hg') is not None:
+            from act_interface_msgs.msg import CarPosWithElbow, HgMatrix
+            return CarPosWithElbow(car_pos=HgMatrix(data=_floats(getattr(args, f'{prefix}hg'),
+                                                                 '--hg', 12)),
+                                   elbow=args.elbow, struct_flag=args.flag)
+        return carpos(_floats(xyz, '--xyz', 3), _floats(rpy, '--rpy', 3), args.elbow, args.flag)
+
+    for name, t in fields.items():
+        if t == 'act_interface_msgs/CarPosWithElbow':
+            out[name] = pose('via_' if name == 'car_point_r' else '')
+        elif t == 'sequence<double>':
+            if args.joints is None:
+                raise UsageError(f'{op.idl} needs --joints V1 V2 ... (one value per axis)')
+            out[name] = _floats(args.joints, '--joints')
+            used.add('joints')
+        elif t == 'act_interface_msgs/HgMatrix':
+            if args.hg is not None:
+                from act_interface_msgs.msg import HgMatrix
+                out[name] = HgMatrix(data=_floats(args.hg, '--hg', 12))
+            elif args.xyz is not None:
+                out[name] = hg(_floats(args.xyz, '--xyz', 3),
+                               _floats(args.rpy or [0, 0, 0], '--rpy', 3))
+            else:
+                raise UsageError(f'{op.idl} needs --xyz X Y Z [--rpy R P Y] or --hg 12 values')
+            used.update({'xyz', 'rpy', 'hg'})
+        elif t == 'sequence<act_interface_msgs/LimitValue>':
+            if not args.limits:
+                raise UsageError(f'{op.idl} needs --limits LO HI [LO HI ...] (one pair per axis)')
+            v = _floats(args.limits, '--limits')
+            if len(v) % 2:
+                raise UsageError('--limits takes pairs: LO HI for each axis')
+            out[name] = limits(zip(v[0::2], v[1::2]))
+            used.add('limits')
+        elif t == 'act_interface_msgs/LimitValue':
+            axis = name[0]
+            pair = getattr(args, f'{axis}_limit')
+            if pair is None:
+                raise UsageError(f'{op.idl} needs --x-limit LO HI --y-limit LO HI --z-limit LO HI')
+            lo, hi = _floats(pair, f'--{axis}-limit', 2)
+            out[name] = LimitValue(lower=lo, upper=hi)
+            used.add(f'{axis}_limit')
+        elif t == 'act_interface_msgs/CartesianSpeed':
+            if args.translation is None or args.rotation is None:
+                raise UsageError(f'{op.idl} needs --translation MM_S --rotation DEG_S')
+            out[name] = CartesianSpeed(translation=args.translation, rotation=args.rotation)
+            used.update({'translation', 'rotation'})
+        elif t == 'uint32':
+            if args.value is None:
+                raise UsageError(f'{op.idl} needs --value N (integer %)')
+            if args.value != int(args.value) or args.value < 0 or args.value >= 2 ** 32:
+                raise UsageError(f'{name} is an unsigned integer (0 .. 100 %), not {args.value:g}')
+            out[name] = int(args.value)
+            used.add('value')
+        elif t == 'double':
+            if args.value is None:
+                raise UsageError(f'{op.idl} needs --value SECONDS')
+            out[name] = float(args.value)
+            used.add('value')
+    for opt in ('xyz', 'rpy', 'hg', 'via_xyz', 'via_rpy', 'via_hg', 'joints', 'limits',
+                'x_limit', 'y_limit', 'z_limit', 'translation', 'rotation', 'value'):
+        if getattr(args, opt) is not None and opt not in used:
+            raise UsageError(f'{op.idl} takes no --{opt.replace("_", "-")} '
+                             f'(its fields: {", ".join(fields) or "none"})')
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# printing
+
+def _code_name(code: int) -> str:
+    from act_interface.errors import CODE_NAMES
+    return CODE_NAMES.get(code, str(code))
+
+
+def format_value(v) -> str:
+    """Readable rendering of an out-value (poses as xyz + rpy)."""
+    from act_interface.ros_convert import message_to_text
+    name = type(v).__name__
+    if name == 'HgMatrix':
+        return _fmt_hg(v.data)
+    if name == 'CarPosWithElbow':
+        return f'{_fmt_hg(v.car_pos.data)} elbow {v.elbow:.3f} struct_flag 0x{v.struct_flag:x}'
+    if name == 'LimitValue':
+        return f'[{v.lower:.6g} .. {v.upper:.6g}]'
+    if isinstance(v, (list, tuple)) and v and type(v[0]).__name__ == 'LimitValue':
+        return ' '.join(format_value(x) for x in v)
+    if isinstance(v, (list, tuple)) or hasattr(v, 'tolist'):
+        seq = v.tolist() if hasattr(v, 'tolist') else list(v)
+        if all(isinstance(x, float) for x in seq):
+            return '[' + ', '.join(f'{x:.4f}' for x in seq) + ']'
+        return '[' + ', '.join(message_to_text(x) for x in seq) + ']'
+    if name == 'Alarm':
+        return f'0x{v.code:x} {v.description}'
+    return message_to_text(v)
+
+
+def _fmt_hg(data) -> str:
+    import numpy as np
+
+    from act_interface.geometry import matrix_to_rpy
+    m = np.asarray(data, dtype=float).reshape(3, 4)
+    rpy = [math.degrees(a) for a in matrix_to_rpy(m[:, :3])]
+    return (f'xyz ({m[0, 3]:.3f}, {m[1, 3]:.3f}, {m[2, 3]:.3f}) '
+            f'rpy ({rpy[0]:.3f}, {rpy[1]:.3f}, {rpy[2]:.3f})')
+
+
+STATE_BITS = ((0x01, 'SERVO_ON'), (0x02, 'MOVING'), (0x04, 'ALARM'), (0x08, 'BUFFER_FULL'),
+              (0x10, 'PAUSED'))
+
+
+def state_text(state: int) -> str:
+    names = [n for b, n in STATE_BITS if state & b]
+    return f'0x{state:02x} ({" | ".join(names) or "idle, servo off"})'
+
+
+def _progress_bar(frac: float, width: int = 30) -> str:
+    frac = min(max(frac, 0.0), 1.0)
+    n = int(round(frac * width))
+    return '[' + '#' * n + '-' * (width - n) + f'] {100 * frac:5.1f} %'
+
+
+# --------------------------------------------------------------------------------------------
+# subcommands
+
+def _ros_start():
+    from act_interface import ros_env
+    ros_env.configure()
+    import rclpy
+    rclpy.init()
+    return rclpy
+
+
+def cmd_list(args) -> int:
+    from act_interface.operations import OPERATIONS, srv_class
+    for op in OPERATIONS:
+        fields = srv_class(op).Request.get_fields_and_field_types()
+        req = ', '.join(f'{k}: {v.replace("act_interface_msgs/", "")}' for k, v in fields.items())
+        print(f'{op.idl:<26} {op.service:<30} {"action" if op.motion else "      "}  ({req})')
+    return EXIT_OK
+
+
+def cmd_call(args) -> int:
+    from act_interface.operations import lookup
+    try:
+        op = lookup(args.operation)
+    except KeyError as exc:
+        raise UsageError(str(exc.args[0])) from None
+    fields = build_request(op, args)
+    if args.wait and not op.motion:
+        raise UsageError(f'--wait is for motion operations; {op.idl} is not one')
+    rclpy = _ros_start()
+    from act_interface.client import ActCallError, ActClient
+    client = ActClient(args.namespace, node_name='actctl')
+    try:
+        if args.wait:
+            def feedback(msg):
+                fb = msg.feedback
+                sys.stderr.write('\r' + _progress_bar(fb.progress))
+                sys.stderr.flush()
+            res = client.move(op.idl, timeout=args.timeout, feedback=feedback, **fields)
+            sys.stderr.write('\n')
+            rid = res.return_id
+            values = {}
+        else:
+            res = client.call(op.idl, timeout=args.timeout, **fields)
+            rid = res.return_id
+            values = {k: getattr(res, k) for k in res.get_fields_and_field_types()
+                      if k != 'return_id'}
+    except ActCallError as exc:
+        print(f'actctl: {exc} (is a node running in namespace {args.namespace or "/"}? '
+              f'same ROS_DOMAIN_ID?)', file=sys.stderr)
+        return EXIT_NO_NODE
+    finally:
+        client.close()
+        rclpy.try_shutdown()
+    print(f'{op.idl}: {_code_name(rid.id)} ({rid.id})' + (f' - {rid.comment}' if rid.comment else ''))
+    for k, v in values.items():
+        text = state_text(v) if k == 'state' else format_value(v)
+        print(f'  {k}: {text}')
+    return EXIT_OK if rid.id == 0 else EXIT_NG
+
+
+def cmd_status(args) -> int:
+    rclpy = _ros_start()
+    from act_interface_msgs.msg import Status
+    node = rclpy.create_node('actctl_status')
+    topic = f'{args.namespace.rstrip("/")}/status' if args.namespace else 'status'
+    latest = {}
+    node.create_subscription(Status, topic, lambda m: latest.__setitem__('m', m), 10)
+    t_end = time.monotonic() + args.timeout
+    shown = 0
+    try:
+        while True:
+            rclpy.spin_once(node, timeout_sec=0.1)
+            m = latest.pop('m', None)
+            if m is None:
+                if not shown and time.monotonic() > t_end:
+                    print(f'actctl: no status on {topic} within {args.timeout:g} s',
+                          file=sys.stderr)
+                    return EXIT_NO_NODE
+                continue
+            text = render_status(m)
+            if args.once:
+                print(text)
+                return EXIT_OK
+            sys.stdout.write('\x1b[H\x1b[2J' + text + '\n')
+            sys.stdout.flush()
+            shown += 1
+            time.sleep(max(0.0, 1.0 / args.rate - 0.1))
+    except KeyboardInterrupt:
+        return EXIT_OK
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def render_status(m) -> str:
+    lines = [f'state     {state_text(m.state)}',
+             f'queue     {m.queue_length} waiting / depth {m.queue_depth}   progress '
+             f'{_progress_bar(m.progress, 20)}',
+             f'joints    {format_value(list(m.joint_pos))}   gripper {m.gripper_ratio:.1f} %',
+             f'pose      {format_value(m.car_pos)}',
+             f'speed     joint {m.spd_ratio_joint} %  Cartesian {m.spd_ratio_cartesian} %'
+             f'   units {m.units}']
+    for a in m.alarms:
+        lines.append(f'ALARM     0x{a.code:x} {a.description}')
+    return '\n'.join(lines)
+
+
+def cmd_info(args) -> int:
+    from act_interface import bag
+    print(bag.format_info(bag.info(args.bag)))
+    return EXIT_OK
+
+
+def cmd_plot(args) -> int:
+    from act_interface import bag
+    res = bag.plot(args.bag, args.output)
+    print(f'wrote {args.output}' + (f' ({res})' if res else ''))
+    return EXIT_OK
+
+
+def cmd_replay(args) -> int:
+    from act_interface import ros_env
+    ros_env.configure()
+    from act_interface import bag
+
+    def progress(i, total, t, duration):
+        frac = t / duration if duration > 0 else 1.0
+        sys.stderr.write(f'\r{_progress_bar(frac)}  {i}/{total} messages  {t:6.2f} / '
+                         f'{duration:.2f} s')
+        sys.stderr.flush()
+    res = bag.replay(args.bag, rate=args.rate, loop=args.loop, topics=args.topics,
+                     progress=progress)
+    sys.stderr.write('\n')
+    print(f'replayed: {res}')
+    return EXIT_OK
+
+
+def cmd_rerun(args) -> int:
+    from act_interface import rerun
+    rclpy = _ros_start()
+    try:
+        report = rerun.rerun_bag(args.bag, args.namespace, rate=args.rate, timeout=args.timeout)
+    finally:
+        rclpy.try_shutdown()
+    print(rerun.format_report(report))
+    if report['no_node']:
+        return EXIT_NO_NODE
+    return EXIT_OK if not report['differences'] else EXIT_NG
+
+
+# --------------------------------------------------------------------------------------------
+
+def make_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog='actctl', description=__doc__.split('\n\n')[0])
+    sub = ap.add_subparsers(dest='command', metavar='COMMAND')
+    sub.required = True
+
+    p = sub.add_parser('list', help='list the 44 operations with their request fields')
+    p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser('call', help='call one ACT operation on a running node',
+                       description='Call one ACT operation (IDL name, service name or type '
+                       'name; case-insensitive) and print its ReturnId and out-values. Values '
+                       'are in the node\'s ACT units (mm, deg by default).',
+                       epilog='examples: actctl call servoON; actctl call setSpeedJoint --value 50; '
+                       'actctl call movePTPJointAbs --joints 0 30 30 0 60 0 --wait; '
+                       'actctl call moveLinearCartesianAbs --xyz 400 0 300 --rpy 180 0 0 --wait; '
+                       'actctl call moveCircularCartesianRel --via-xyz 50 50 0 --xyz 0 100 0')
+    p.add_argument('operation')
+    p.add_argument('--namespace', '-n', default='', help='the arm\'s namespace, e.g. /arm1')
+    p.add_argument('--xyz', nargs=3, metavar=('X', 'Y', 'Z'), help='position (target)')
+    p.add_argument('--rpy', nargs=3, metavar=('R', 'P', 'Y'),
+                   help='roll pitch yaw in degrees: R = Rz(Y) Ry(P) Rx(R)')
+    p.add_argument('--hg', nargs=12, metavar='V', help='a full HgMatrix, row-major')
+    p.add_argument('--via-xyz', nargs=3, metavar=('X', 'Y', 'Z'), help='circular: via point')
+    p.add_argument('--via-rpy', nargs=3, metavar=('R', 'P', 'Y'))
+    p.add_argument('--via-hg', nargs=12, metavar='V')
+    p.add_argument('--elbow', type=float, default=0.0, help='7-axis elbow swivel angle')
+    p.add_argument('--flag', type=lambda s: int(s, 0), default=0, help='struct_flag (e.g. 0x40)')
+    p.add_argument('--joints', nargs='+', metavar='V', help='joint values / speeds, J1..Jn')
+    p.add_argument('--limits', nargs='+', metavar='V', help='joint soft limits: LO HI per axis')
+    p.add_argument('--x-limit', nargs=2, metavar=('LO', 'HI'))
+    p.add_argument('--y-limit', nargs=2, metavar=('LO', 'HI'))
+    p.add_argument('--z-limit', nargs=2, metavar=('LO', 'HI'))
+    p.add_argument('--translation', type=float, help='Cartesian speed, mm/s')
+    p.add_argument('--rotation', type=float, help='Cartesian speed, deg/s')
+    p.add_argument('--value', type=float, help='a scalar: ratio % or time in s')
+    p.add_argument('--wait', action='store_true',
+                   help='motions: send as an action and wait for the end, with a progress bar')
+    p.add_argument('--timeout', type=float, default=10.0, help='seconds (with --wait: 120)')
+    p.set_defaults(func=cmd_call)
+
+    p = sub.add_parser('status', help='live state of a node (refreshing in place)')
+    p.add_argument('--namespace', '-n', default='')
+    p.add_argument('--once', action='store_true', help='print one status and exit')
+    p.add_argument('--rate', type=float, default=5.0, help='refreshes per second')
+    p.add_argument('--timeout', type=float, default=10.0)
+    p.set_defaults(func=cmd_status)
+
+    p = sub.add_parser('info', help='topics, counts, duration of a bag (like ros2 bag info)')
+    p.add_argument('bag')
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser('plot', help='plot joints over time and the control point path')
+    p.add_argument('bag')
+    p.add_argument('-o', '--output', required=True, help='PNG file to write')
+    p.set_defaults(func=cmd_plot)
+
+    p = sub.add_parser('replay', help='publish a bag\'s topics with the original timing')
+    p.add_argument('bag')
+    p.add_argument('--rate', type=float, default=1.0, help='speed factor')
+    p.add_argument('--loop', action='store_true')
+    p.add_argument('--topics', nargs='+', help='only these topics')
+    p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser('rerun', help='send a bag\'s ACT calls again to a live node, compare')
+    p.add_argument('bag')
+    p.add_argument('--namespace', '-n', default='')
+    p.add_argument('--rate', type=float, default=1.0,
+                   help='speed factor on the recorded gaps between calls')
+    p.add_argument('--timeout', type=float, default=120.0)
+    p.set_defaults(func=cmd_rerun)
+    return ap
+
+
+def main(argv=None) -> int:
+    ap = make_parser()
+    args = ap.parse_args(argv)
+    if getattr(args, 'wait', False) and args.timeout == 10.0:
+        args.timeout = 120.0
+    if getattr(args, 'rate', 1.0) is not None and getattr(args, 'rate', 1.0) <= 0:
+        ap.error('--rate must be > 0')
+    try:
+        return args.func(args)
+    except UsageError as exc:
+        ap.error(str(exc))  # exits 2 with the usage line
+    except FileNotFoundError as exc:
+        print(f'actctl: {exc}', file=sys.stderr)
+        return EXIT_USAGE
+    except Exception as exc:  # noqa: BLE001 - a clean message, not a traceback
+        from act_interface.errors import ActError
+        if isinstance(exc, ActError):
+            print(f'actctl: {exc}', file=sys.stderr)
+            return EXIT_NG
+        raise
+    return EXIT_OK
+
+
+if __name__ == '__main__':
+    sys.exit(main())
