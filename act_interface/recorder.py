@@ -105,6 +105,10 @@ def share_directory(package: str) -> str:
 
 
 _PACKAGE_TYPE_RE = re.compile(r'^([a-zA-Z0-9_]+)/(?:msg/|srv/)?([a-zA-Z0-9_]+)$')
+# Parts of services and actions: pkg/srv/X_Request -> part 0 of srv/X.srv, and so on.
+_PART_RE = re.compile(r'^([a-zA-Z0-9_]+)/(srv|action)/([a-zA-Z0-9]+)_(Request|Response|Goal|'
+                      r'Result|Feedback)$')
+_PARTS = {'Request': 0, 'Response': 1, 'Goal': 0, 'Result': 1, 'Feedback': 2}
 # rosbag2's own dependency scan of a .msg text (LocalMessageDefinitionSource): the first word
 # of every line; primitives are skipped, names without a package get the current package.
 _MSG_FIELD_TYPE_RE = re.compile(r'(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+')
@@ -114,6 +118,22 @@ _PRIMITIVES = frozenset((
 
 
 def _msg_file(type_name: str) -> tuple[str, str]:
+    part = _PART_RE.match(type_name)
+    if part is not None:      # a service request/response or an action goal/result/feedback
+        package, kind, name, which = part.groups()
+        path = os.path.join(share_directory(package), kind, f'{name}.{kind}')
+        try:
+            with open(path, encoding='utf-8') as f:
+                text = f.read()
+        except OSError as exc:
+            raise RecorderError(f'no .{kind} definition for {type_name} ({path}: '
+                                f'{exc.strerror})') from None
+        parts = re.split(r'^---[ \t]*\n?', text, flags=re.MULTILINE)
+        index = _PARTS[which]
+        if index >= len(parts) or (kind == 'srv' and which in ('Goal', 'Result', 'Feedback')) \
+                or (kind == 'action' and which in ('Request', 'Response')):
+            raise ActValueError(f'{type_name}: {path} has no {which} part')
+        return package, parts[index]
     m = _PACKAGE_TYPE_RE.match(type_name)
     if m is None:
         raise ActValueError(f'type name {type_name!r} is not of the form pkg/msg/Type')
@@ -133,7 +153,9 @@ def message_definition(type_name: str) -> str:
     The type's ``.msg`` text, then for every nested type not yet written (depth first, sorted
     by name like rosbag2), a newline, a line of 80 ``=``, ``MSG: pkg/Type`` and its text.
 
-    :param type_name: ``pkg/msg/Type`` (or ``pkg/Type``).
+    :param type_name: ``pkg/msg/Type`` (or ``pkg/Type``); also a part of a service or an
+        action (``pkg/srv/X_Request``, ``pkg/action/X_Goal``...), read from the ``.srv`` /
+        ``.action`` file.
     """
     seen: set[str] = set()
 
