@@ -199,7 +199,7 @@ class Simulation:
             raise errors.ConfigError(str(getattr(self.cfg, 'source', self.cfg.name)),
                                      'urdf', str(urdf), 'URDF file not found')
         flags = (pb.URDF_USE_SELF_COLLISION | pb.URDF_USE_INERTIA_FROM_FILE
-                 | pb.URDF_MAINTAIN_LINK_ORDER)
+                 | pb.URDF_MAINTAIN_LINK_ORDER | pb.URDF_USE_IMPLICIT_CYLINDER)
         self._robot = pb.loadURDF(str(urdf), [0, 0, 0], [0, 0, 0, 1], useFixedBase=True,
                                   flags=flags, physicsClientId=pc)
         if self._robot < 0:
