@@ -135,7 +135,7 @@ class Simulation:
     #: default position gain of the motors (see ``position_gain``).
     POSITION_GAIN = 0.5
     #: iterations of Bullet's constraint solver per step.
-    SOLVER_ITERATIONS = 100
+    SOLVER_ITERATIONS = 500
     #: holding force of otherwise undriven movable joints (joints the config does not name).
     PASSIVE_JOINT_EFFORT = 1000.0
     #: "blocked" = gripper force >= this fraction of max_force and target not reached.
@@ -350,6 +350,7 @@ class Simulation:
             self._g_last_cmd = None
         self._q_target = q.copy()
         self._qd_target = np.zeros(self.n)
+        self._qd_last_cmd = np.zeros(self.n)
         self._g_vel = 0.0
         self._steps = 0
         self._stepped = False
@@ -397,6 +398,7 @@ class Simulation:
             q, _ = self._measure_arm()
             self._q_target = q
             self._qd_target = np.zeros(self.n)
+            self._qd_last_cmd = np.zeros(self.n)
             if self.cfg.gripper is not None:
                 self._g_target = self._g_last_cmd = self._measure_gripper()[0]
             self._g_vel = 0.0
@@ -447,7 +449,11 @@ class Simulation:
         if not self._servo:
             return
         self._q_target = q
-        self._qd_target = qd
+        # The physics integrates position with the velocity at the end of the step, so the
+        # velocity that lands exactly on the setpoint is the mean over the cycle: the
+        # trapezoid of the previous and this setpoint velocity (exact to O(jerk dt^3)).
+        self._qd_target = 0.5 * (qd + self._qd_last_cmd)
+        self._qd_last_cmd = qd
         if gripper is not None:
             g = self.cfg.gripper
             vmax = g.max_speed
@@ -689,7 +695,7 @@ class Simulation:
         if self.n:
             if self._servo:
                 # Bullet's motor velocity target is kp*(target - q)/dt + qd_target; aiming at
-                # the setpoint one cycle back along qd makes a constant-speed motion track
+                # the setpoint one cycle back along the mean velocity makes a motion track
                 # without lag (q(t+dt) = setpoint when the motor is not saturated).
                 pb.setJointMotorControlArray(
                     r, self._arm.index, pb.POSITION_CONTROL,
