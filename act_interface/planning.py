@@ -50,6 +50,8 @@ SINGULAR_SIGMA_MIN = 2e-3
 #: the gripper has no accel/jerk in the config: time to full speed (s), jerk ramp time (s)
 GRIPPER_ACCEL_TIME = 0.1
 GRIPPER_JERK_TIME = 0.05
+#: largest deviation of the uncorrected joint spline from the Cartesian path (m)
+SPLINE_TOL_M = 1e-4
 #: the tracked end must match the goal IK within this (joint units)
 END_MATCH_TOL = 1e-4
 
@@ -530,6 +532,19 @@ class MotionPlanner:
         dq0 = (-3.0 * Q[0] + 4.0 * Q[1] - Q[2]) / (2.0 * h)
         dq1 = (3.0 * Q[-1] - 4.0 * Q[-2] + Q[-3]) / (2.0 * h)
         spline = JointSpline(Q, dq0, dq1)
+        # how far the spline alone strays from the path between samples (at the segment
+        # midpoints); the executor's correction step removes it, this bounds what it starts from
+        spline_err = 0.0
+        for i in range(segs):
+            um = (i + 0.5) * h
+            Tm = kin.tcp_in_robot(spline.eval(um)[0], rib, tif)
+            spline_err = max(spline_err, float(np.linalg.norm(Tm[:3, 3] - cp.position(um))))
+        if spline_err > SPLINE_TOL_M:
+            raise ActValueError(
+                f'{kind} move: the joint path cannot follow the Cartesian path closely enough '
+                f'between samples ({spline_err * MM:.3g} mm > {SPLINE_TOL_M * MM:.3g} mm; '
+                'the path passes too near a singularity or a joint limit); choose another '
+                'path or use movePTP')
 
         # ---- time law on u: Cartesian limits, then uniform slowdown for the joints
         cand_v, cand_a, cand_j = [], [], []
@@ -548,7 +563,7 @@ class MotionPlanner:
         corrector = _Corrector(kin, cp, self.mode, rib, tif)
         return Motion(kind, TimeLaw(prof), spline, prof.duration, (V, A, Jk), q0.copy(),
                       Q[-1].copy(), T0, tcp_goal_path, cart_path=cp, corrector=corrector,
-                      info={'segments': segs, 'slowdown': c, 'length_m': L, 'angle_rad': phi,
+                      info={'segments': segs, 'spline_error_m': spline_err, 'slowdown': c, 'length_m': L, 'angle_rad': phi,
                             'cart_limits': (vt, vr, tau, jt, jr)})
 
     def _same_arm_z(self, T, T0, rib):

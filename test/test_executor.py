@@ -278,3 +278,35 @@ def test_ptp_bad_targets():
     with pytest.raises(errors.JointLimitError) as ei:
         planner.plan_ptp(cfg.home, cfg.home + np.radians([0, 0, 100, 0, 0, 0]), s)
     assert 'J3' in ei.value.message and 'deg' in ei.value.message
+
+
+def test_ptp_path_and_time_law_equal_the_multi_dof_trajectory():
+    """The executor plays PTP as path(u(t)); that must be Ruckig's phase-synchronised
+    multi-DoF trajectory itself, and equal to the same call on the raw per-axis limits
+    whenever Ruckig synchronises those in phase."""
+    from act_interface import trajectory
+    cfg, planner, s, ex = make('articulated_7axis', ratio=0.4)
+    rng = np.random.default_rng(7)
+    dt = cfg.cmd_cycle_ms / 1000.0
+    equal_raw = 0
+    for _ in range(5):
+        q0 = ex.end_state().q
+        q1 = target_in_limits(cfg, rng)
+        m = planner.plan_ptp(q0, q1, s)
+        prof = m.info['profile']
+        ex.enqueue(m)
+        Q, QD, QDD, sps = run(ex, dt)
+        ts = np.minimum(np.arange(1, len(Q) + 1) * dt, prof.duration)
+        P, V, A = prof.sample(ts)
+        np.testing.assert_allclose(Q, P, atol=1e-9)
+        np.testing.assert_allclose(QD, V, atol=1e-9)
+        np.testing.assert_allclose(QDD, A, atol=1e-7)
+        v, a, j = m.info['joint_limits']
+        raw = trajectory.plan_phase_synchronized(q0, q1, v, a, j)
+        pt = raw.phase_times()
+        if np.allclose(pt, pt[0], atol=1e-9):
+            equal_raw += 1
+            assert raw.duration == pytest.approx(m.duration, rel=1e-9)
+        else:   # Ruckig fell back to time synchronisation: not a straight line, never faster
+            assert m.duration >= raw.duration - 1e-9
+    assert equal_raw >= 3   # seen: 5 of 5 with these seeds
