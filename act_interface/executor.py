@@ -154,6 +154,12 @@ class MotionExecutor:
     def active_id(self) -> int | None:
         return self._active.mid if self._active is not None else None
 
+    def state_bits(self) -> int:
+        """The executor's part of the getState bits: 0x02 moving, 0x08 queue full, 0x10 paused
+        (servo on 0x01 and alarm 0x04 belong to the caller)."""
+        return (0x02 if self.moving else 0) | (0x08 if self.queue_full else 0) | \
+            (0x10 if self._paused else 0)
+
     #: alias of :attr:`active_id`
     current_id = active_id
 

@@ -310,3 +310,21 @@ def test_ptp_path_and_time_law_equal_the_multi_dof_trajectory():
         else:   # Ruckig fell back to time synchronisation: not a straight line, never faster
             assert m.duration >= raw.duration - 1e-9
     assert equal_raw >= 3   # seen: 5 of 5 with these seeds
+
+
+def test_state_bits():
+    cfg, planner, s, _ = make('articulated_6axis')
+    ex = MotionExecutor(cfg, queue_depth=2, q_initial=cfg.home)
+    assert ex.state_bits() == 0
+    q1 = cfg.home + np.radians([30, 0, 0, 0, 0, 0])
+    ex.enqueue(planner.plan_ptp(cfg.home, q1, s))
+    ex.step(0.004)
+    assert ex.state_bits() == 0x02
+    ex.enqueue(planner.plan_ptp(q1, cfg.home, s))
+    assert ex.state_bits() == 0x02 | 0x08
+    ex.pause()
+    run(ex, 0.004, steps=400)
+    assert ex.state_bits() == 0x08 | 0x10
+    ex.stop()
+    run(ex, 0.004, steps=5)
+    assert ex.state_bits() == 0
