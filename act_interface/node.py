@@ -77,6 +77,8 @@ PARAMETERS = (
           choices=('mm_deg', 'si')),
     Param('gui', False, 'open the PyBullet GUI'),
     Param('realtime', True, 'pace the control loop by the wall clock (False: as fast as possible)'),
+    Param('time_scale', 1.0, 'with realtime: simulated seconds per wall-clock second (tests run '
+          'faster than real time with e.g. 4.0)', low=0.1, high=100.0),
     Param('joint_state_rate_hz', 0.0, 'joint_states rate; 0 = every command cycle',
           read_only=False, low=0.0, high=1000.0),
     Param('status_rate_hz', 20.0, 'status topic rate', read_only=False, low=0.1, high=1000.0),
@@ -110,6 +112,7 @@ class ActNode(Node):
         self.sim = Simulation(self.cfg, gui=values['gui'])
         self.core = ActCore(self.cfg, self.sim, self.units)
         self.realtime = values['realtime']
+        self.time_scale = values['time_scale']
         self.frame_id = values['frame_id']
         self.recorder = None
         if values['record']:
@@ -251,7 +254,7 @@ class ActNode(Node):
     # ------------------------------------------------------------------ control loop -------
 
     def _control_loop(self) -> None:
-        period = self.cfg.cmd_cycle_ms / 1000.0
+        period = self.cfg.cmd_cycle_ms / 1000.0 / self.time_scale  # wall-clock seconds
         next_t = time.monotonic()
         last = next_t
         due = {'joint_state_rate_hz': 0.0, 'status_rate_hz': 0.0, 'pose_rate_hz': 0.0}

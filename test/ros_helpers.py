@@ -1,0 +1,109 @@
+"""Helpers for tests that run ActNode in-process and talk to it over real DDS (loopback)."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import rclpy
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.parameter import Parameter
+
+from act_interface.client import ActClient, carpos, hg, limits, pose_of
+from act_interface_msgs.msg import CartesianSpeed
+from act_interface.node import ActNode
+
+
+class NodeUnderTest:
+    """An ActNode (own context, own executor thread) and an ActClient on the same graph.
+
+    :param robot: config name.
+    :param namespace: the arm's namespace.
+    :param time_scale: simulated seconds per wall-clock second.
+    """
+
+    def __init__(self, robot: str = 'articulated_6axis', namespace: str = '/arm',
+                 time_scale: float = 4.0, **params):
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        overrides = [Parameter('robot', value=robot), Parameter('time_scale', value=time_scale)]
+        overrides += [Parameter(k, value=v) for k, v in params.items()]
+        self.node = ActNode(context=self.ctx, namespace=namespace, parameter_overrides=overrides)
+        self.executor = MultiThreadedExecutor(num_threads=10 + self.node.cfg.queue_depth,
+                                              context=self.ctx)
+        self.executor.add_node(self.node)
+        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._thread.start()
+        self.client = ActClient(namespace, node_name='test_client', context=self.ctx)
+        if not self.client.wait_for_node(timeout=30.0):
+            raise RuntimeError('node did not come up')
+        self.namespace = namespace
+        self.cfg = self.node.cfg
+
+    # convenience --------------------------------------------------------------------------
+
+    def call(self, name, **kw):
+        return self.client.call(name, **kw)
+
+    def ok(self, name, **kw):
+        res = self.client.call(name, **kw)
+        assert res.return_id.id == 0, f'{name}: {res.return_id.id} {res.return_id.comment}'
+        return res
+
+    def code(self, name, **kw):
+        res = self.client.call(name, **kw)
+        return res.return_id.id, res.return_id.comment
+
+    def wait_idle(self, timeout=60.0):
+        return self.client.wait_idle(timeout=timeout)
+
+    def joints(self):
+        return np.array(self.ok('getFeedbackPosJoint').pos[:self.cfg.axis_num])
+
+    def pose(self):
+        return pose_of(self.ok('getFeedbackPosCartesian').pos)
+
+    def reset(self):
+        """Back to a known state: no alarm, servo on, default settings, at home, idle."""
+        node = self.node
+        node.core.release_estop()
+        time.sleep(0.05)
+        self.call('stop')
+        self.call('clearAlarms')
+        self.call('servoON')
+        self.wait_idle()
+        cfg = self.cfg
+        s = node.units
+        self.ok('setMaxSpeedJoint', speed=node.core.joints_from_si([j.max_speed for j in cfg.joints]))
+        t_j = max(j.min_accel_time for j in cfg.joints)
+        self.ok('setMinAccelTimeJoint', acl_time=t_j)
+        self.ok('setAccelTimeJoint', acl_time=t_j)
+        v, w = cfg.max_speed_cartesian
+        self.ok('setMaxSpeedCartesian', speed=CartesianSpeed(translation=v * s.length,
+                                                             rotation=w * s.angle))
+        self.ok('setMinAccelTimeCartesian', acl_time=cfg.min_accel_time_cartesian)
+        self.ok('setAccelTimeCartesian', acl_time=cfg.min_accel_time_cartesian)
+        lim = np.array([[j.soft_lower, j.soft_upper] for j in cfg.joints])
+        act = lim * np.array(s.joint_scales([j.kind for j in cfg.joints]))[:, None]
+        self.ok('setSoftLimitJoint', soft_limit=limits(act))
+        box = np.asarray(cfg.cartesian_soft_limits) * s.length
+        xl, yl, zl = limits(box)
+        self.ok('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
+        self.ok('setBaseOffset', offset=hg([0, 0, 0]))
+        self.ok('setControlPointOffset', offset=hg([0, 0, 0]))
+        self.ok('setHome', joint_point=node.core.joints_from_si(cfg.home))
+        self.ok('setSpeedJoint', spd_ratio=60)
+        self.ok('setSpeedCartesian', spd_ratio=60)
+        self.ok('goHome')
+        self.wait_idle()
+
+    def close(self):
+        self.client.close()
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+        self._thread.join(timeout=5.0)
+
+
+__all__ = ['NodeUnderTest', 'carpos', 'hg', 'limits', 'pose_of']
