@@ -573,8 +573,8 @@ def plot(path, out_png, joint_topic: str | None = 'joint_states',
     t0 = min([x[0] for x in (jt_s, pose_t) if x], default=0)
 
     fig = plt.figure(figsize=(15, 8.5), dpi=dpi)
-    gs = fig.add_gridspec(2, 2, width_ratios=(1.45, 1.0), hspace=0.28, wspace=0.12,
-                          left=0.06, right=0.97, top=0.9, bottom=0.08)
+    gs = fig.add_gridspec(2, 2, width_ratios=(1.25, 1.0), hspace=0.25, wspace=0.08,
+                          left=0.06, right=0.98, top=0.9, bottom=0.15)
     ax_p = fig.add_subplot(gs[0, 0])
     ax_v = fig.add_subplot(gs[1, 0], sharex=ax_p)
     ax_3 = fig.add_subplot(gs[:, 1], projection='3d')
@@ -583,12 +583,15 @@ def plot(path, out_png, joint_topic: str | None = 'joint_states',
         ts = (np.asarray(jt_s) - t0) / 1e9
         P = np.vstack(pos_rows)
         V = np.vstack(vel_rows)
+        lines = []
         for i, name in enumerate(names):
             c = colors(i % 10)
-            ax_p.plot(ts, P[:, i], color=c, lw=1.4, label=name)
-            ax_v.plot(ts, V[:, i], color=c, lw=1.2, label=name)
-        ax_p.legend(loc='upper left', bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False) \
-            if len(names) > 8 else ax_p.legend(loc='best', fontsize=8, ncol=2, framealpha=0.8)
+            # gripper joints (metres, small) dashed, so they read apart from the arm's
+            style = '--' if any(k in name.lower() for k in ('grip', 'finger')) else '-'
+            lines += ax_p.plot(ts, P[:, i], style, color=c, lw=1.4, label=name)
+            ax_v.plot(ts, V[:, i], style, color=c, lw=1.2)
+        fig.legend(lines, names, loc='lower left', bbox_to_anchor=(0.06, 0.01),
+                   ncol=min(len(names), 5), fontsize=9, frameon=False)
     else:
         for ax in (ax_p, ax_v):
             ax.text(0.5, 0.5, 'no joint_states in this bag', ha='center', va='center',
@@ -615,13 +618,14 @@ def plot(path, out_png, joint_topic: str | None = 'joint_states',
         ax_3.set_ylim(mid[1] - half, mid[1] + half)
         ax_3.set_zlim(mid[2] - half, mid[2] + half)
         ax_3.set_box_aspect((1, 1, 1))
-        cb = fig.colorbar(sc, ax=ax_3, shrink=0.55, pad=0.08)
-        cb.set_label('time [s]')
-        ax_3.legend(loc='upper left', fontsize=9)
+        cb = fig.colorbar(sc, ax=ax_3, shrink=0.5, pad=0.02, location='bottom',
+                          fraction=0.04, aspect=40)
+        cb.set_label('time since start of the bag [s]')
+        ax_3.legend(loc='upper right', fontsize=9)
     else:
         ax_3.text2D(0.5, 0.5, 'no control point pose in this bag', ha='center',
                     transform=ax_3.transAxes, color='0.4')
-    ax_3.set_title(f'control point path  ({pt or "-"})', fontsize=11)
+    ax_3.set_title(f'control point path  ({pt or "-"})', fontsize=11, y=1.0, pad=-4)
     ax_3.set_xlabel('x [mm]')
     ax_3.set_ylabel('y [mm]')
     ax_3.set_zlabel('z [mm]')
@@ -711,7 +715,7 @@ def replay(path, rate: float = 1.0, loop: bool = False, topics: Iterable[str] | 
 
     from act_interface import ros_env  # noqa: PLC0415
     import rclpy  # noqa: PLC0415
-    from rosidl_runtime_py.utilities import get_message  # noqa: PLC0415
+    from act_interface.recorder import message_class  # noqa: PLC0415
 
     own_init = False
     own_node = None
@@ -727,9 +731,9 @@ def replay(path, rate: float = 1.0, loop: bool = False, topics: Iterable[str] | 
         for name in sorted({m.topic for m in msgs}):
             t = res.topics[name]
             try:
-                cls = get_message(t.type_name)
-            except (AttributeError, ModuleNotFoundError, ValueError) as exc:
-                skipped[name] = f'type {t.type_name} is not installed ({exc})'
+                cls = message_class(t.type_name)
+            except ActValueError as exc:
+                skipped[name] = str(exc)
                 continue
             publishers[name] = node.create_publisher(cls, remap.get(name, name),
                                                      qos_from_profiles(t.qos_profiles))
@@ -742,7 +746,12 @@ def replay(path, rate: float = 1.0, loop: bool = False, topics: Iterable[str] | 
             while time.monotonic() < deadline and \
                     any(p.get_subscription_count() == 0 for p in publishers.values()):
                 time.sleep(0.01)
-        return _play(msgs, publishers, rate, loop, progress, stop, max_loops, skipped)
+            # The publisher sees the match before the subscriber side has finished it; a
+            # best-effort sample sent in between is lost.  A short settle time avoids that.
+            time.sleep(min(0.25, max(0.0, deadline - time.monotonic())))
+        result = _play(msgs, publishers, rate, loop, progress, stop, max_loops, skipped)
+        _linger(publishers)
+        return result
     finally:
         for p in publishers.values():
             node.destroy_publisher(p)
@@ -750,6 +759,21 @@ def replay(path, rate: float = 1.0, loop: bool = False, topics: Iterable[str] | 
             own_node.destroy_node()
         if own_init:
             rclpy.shutdown()
+
+
+def _linger(publishers, timeout_s: float = 1.0) -> None:
+    """Let the last samples leave before the publishers go (a publisher destroyed right after
+    ``publish`` can take its last sample with it): wait for the acknowledgements of reliable
+    publishers, and a moment for best-effort ones."""
+    from rclpy.duration import Duration  # noqa: PLC0415
+    from rclpy.qos import ReliabilityPolicy  # noqa: PLC0415
+    for p in publishers.values():
+        if p.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
+            try:
+                p.wait_for_all_acked(Duration(seconds=timeout_s))
+            except Exception:  # noqa: BLE001 (not supported by every RMW: fall back to sleep)
+                pass
+    time.sleep(0.1)
 
 
 def _play(msgs, publishers, rate, loop, progress, stop, max_loops, skipped) -> ReplayResult:

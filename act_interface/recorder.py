@@ -81,6 +81,34 @@ def type_name_of(msg_class: type) -> str:
     return f'{parts[0]}/{parts[1]}/{msg_class.__name__}'
 
 
+def message_class(type_name: str) -> type:
+    """The generated rclpy class of ``pkg/msg/Type`` (also ``pkg/srv/X_Request`` and other
+    service / action parts).
+
+    :raises ActValueError: malformed name, or the type is not installed (message names the
+        package to build or source).
+    """
+    import importlib  # noqa: PLC0415
+    parts = type_name.split('/')
+    if len(parts) == 2:
+        parts = [parts[0], 'msg', parts[1]]
+    if len(parts) != 3 or not all(parts):
+        raise ActValueError(f'type name {type_name!r} is not of the form pkg/msg/Type')
+    pkg, kind, name = parts
+    try:
+        module = importlib.import_module(f'{pkg}.{kind}')
+    except ImportError as exc:
+        raise ActValueError(f'type {type_name}: Python package {pkg}.{kind} is not installed '
+                            f'({exc}); source its workspace') from None
+    m = _PART_RE.match(type_name) if kind != 'msg' else None
+    try:
+        if m is not None:
+            return getattr(getattr(module, m.group(3)), m.group(4))
+        return getattr(module, name)
+    except AttributeError:
+        raise ActValueError(f'type {type_name}: {pkg}.{kind} has no {name}') from None
+
+
 def share_directory(package: str) -> str:
     """The share directory of a ROS package (ament index, then the known prefixes).
 

@@ -1,0 +1,234 @@
+"""Tests of act_interface.bag: tolerant reading, info, decode, plot, replay into a live graph."""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from act_interface import bag
+from act_interface.errors import ActValueError
+from act_interface.recorder import BagRecorder, exact_cdr
+
+from test_recorder import (JOINTS, NODE_TOPICS, T0_NS, joint_state, record_sample,  # noqa: E402
+                           tcp_pose)
+from sensor_msgs.msg import JointState  # noqa: E402
+from act_interface_msgs.msg import Status  # noqa: E402
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope='module')
+def sample(tmp_path_factory):
+    path = tmp_path_factory.mktemp('bag') / 'sample.mcap'
+    written, stats = record_sample(path, seconds=2.0, chunk_size=64 * 1024)
+    return path, written, stats
+
+
+def test_read_messages_file_order_and_filter(sample):
+    path, written, _ = sample
+    msgs = list(bag.read_messages(path))
+    assert [(m.topic, m.log_time_ns) for m in msgs] == [(t, ns) for t, ns, _ in written]
+    assert all(m.data == exact_cdr(w) for m, (_, _, w) in zip(msgs, written))
+    only = list(bag.read_messages(path, topics=['arm/status']))     # relative name accepted
+    assert {m.topic for m in only} == {'/arm/status'}
+    assert len(only) == sum(1 for t, _, _ in written if t == '/arm/status')
+    assert [m.sequence for m in only] == list(range(len(only)))
+
+
+def test_info_complete(sample):
+    path, written, stats = sample
+    d = bag.info(path)
+    assert d['complete'] and not d['truncated'] and d['problem'] == ''
+    assert d['profile'] == 'ros2' and d['ros_distro'] == 'jazzy' and d['storage'] == 'mcap'
+    assert d['messages'] == len(written) and d['chunks'] == stats.chunks
+    assert d['compression'] == 'zstd'
+    assert d['start_ns'] == T0_NS and d['end_ns'] == max(t for _, t, _ in written)
+    assert d['duration_s'] == pytest.approx((d['end_ns'] - T0_NS) / 1e9)
+    by = {t['name']: t for t in d['topics']}
+    assert set(by) == {f'/arm/{n}' for n in NODE_TOPICS}
+    js = by['/arm/joint_states']
+    assert js['type'] == 'sensor_msgs/msg/JointState' and js['count'] == 2000
+    assert js['rate_hz'] == pytest.approx(1000.0, rel=1e-3)
+    assert js['qos'][0]['reliability'] == 'best_effort'
+    assert by['/arm/status']['qos'][0]['reliability'] == 'reliable'
+    # The summary path and the full scan agree.
+    res = bag.scan(path)
+    assert res.complete and {n: t.count for n, t in res.topics.items()} == \
+        {t['name']: t['count'] for t in d['topics']}
+    for t in d['topics']:
+        assert res.topics[t['name']].first_ns == t['start_ns']
+        assert res.topics[t['name']].last_ns == t['end_ns']
+    text = bag.format_info(d)
+    for needle in ('/arm/joint_states', 'Count: 2000', 'zstd', 'jazzy', 'complete',
+                   'Duration:          1.999s'):
+        assert needle in text
+
+
+def test_info_of_a_cut_bag_says_recovered(sample, tmp_path):
+    path, written, _ = sample
+    data = pathlib.Path(path).read_bytes()
+    cut = tmp_path / 'cut.mcap'
+    cut.write_bytes(data[:len(data) // 2])
+    d = bag.info(cut)
+    assert not d['complete'] and d['truncated'] and d['problem']
+    n = len(list(bag.read_messages(cut)))
+    assert 0 < n < len(written) and d['messages'] == n
+    assert 'RECOVERED' in bag.format_info(d)
+
+
+def test_not_a_bag(tmp_path):
+    p = tmp_path / 'x.mcap'
+    p.write_bytes(b'hello world, not mcap')
+    with pytest.raises(bag.BagError, match='not an MCAP file'):
+        bag.info(p)
+    with pytest.raises(bag.BagError, match='cannot open'):
+        list(bag.read_messages(tmp_path / 'missing.mcap'))
+
+
+def test_decode_messages_uses_the_bag_definitions(sample):
+    path, written, _ = sample
+    ref = {(t, ns): m for t, ns, m in written}
+    n = 0
+    for raw, msg in bag.decode_messages(path, ['/arm/status', '/arm/joint_states']):
+        orig = ref[(raw.topic, raw.log_time_ns)]
+        if raw.topic == '/arm/status':
+            assert msg.units == orig.units and [a.code for a in msg.alarms] == \
+                [a.code for a in orig.alarms]
+            assert np.allclose(msg.car_pos.car_pos.data, orig.car_pos.car_pos.data)
+        else:
+            assert list(msg.name) == JOINTS and np.allclose(msg.velocity, orig.velocity)
+        n += 1
+    assert n == 2020
+
+
+def test_plot_writes_a_png(sample, tmp_path):
+    path, _, _ = sample
+    out = tmp_path / 'plot.png'
+    res = bag.plot(path, out)
+    assert res.joint_topic == '/arm/joint_states' and res.pose_topic == '/arm/tcp_pose'
+    assert res.joint_samples == 2000 and res.pose_samples == 200 and res.joint_names == JOINTS
+    import matplotlib.image as mpimg
+    img = mpimg.imread(out)
+    assert img.shape[0] > 800 and img.shape[1] > 1500
+    # not a blank canvas: many distinct colours were drawn
+    assert len(np.unique((img[..., :3] * 255).astype(np.uint8).reshape(-1, 3), axis=0)) > 200
+
+
+def test_plot_without_plottable_topics(tmp_path):
+    path = tmp_path / 'status_only.mcap'
+    with BagRecorder(path) as rec:
+        rec.add_topic('/a/status', Status)
+        rec.write('/a/status', Status(), T0_NS)
+    with pytest.raises(bag.BagError, match='nothing to plot'):
+        bag.plot(path, tmp_path / 'x.png')
+
+
+# ---------------------------------------------------------------------------------------------
+# replay into a live ROS graph
+# ---------------------------------------------------------------------------------------------
+
+def _replay_bag(path):
+    """~2 s: joint_states at 50 Hz with irregular gaps, a few status and tcp_pose messages."""
+    rng = np.random.default_rng(3)
+    gaps = rng.uniform(0.005, 0.035, 80)
+    times = T0_NS + np.concatenate([[0], np.cumsum(gaps)]) * 1e9
+    times = times.astype(np.int64)
+    with BagRecorder(path) as rec:
+        rec.add_topic('/replay_test/joint_states', JointState, 'sensor')
+        rec.add_topic('/replay_test/tcp_pose', NODE_TOPICS['tcp_pose'][0])
+        for i, t in enumerate(times):
+            rec.write('/replay_test/joint_states', joint_state(i, int(t)), int(t))
+            if i % 10 == 0:
+                rec.write('/replay_test/tcp_pose', tcp_pose(i, int(t)), int(t) + 1)
+    return times
+
+
+REPLAY_SCRIPT = r'''
+import sys
+from act_interface import ros_env
+ros_env.configure()
+from act_interface import bag
+res = bag.replay(sys.argv[1], rate=float(sys.argv[2]), wait_for_subscribers_s=10.0)
+print('RESULT', res.published, res.max_lateness_s, flush=True)
+'''
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('rate', [1.0, 2.0])
+def test_replay_into_a_live_graph(tmp_path, rate):
+    rclpy = pytest.importorskip('rclpy')
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from geometry_msgs.msg import PoseStamped
+
+    path = tmp_path / 'replay.mcap'
+    times = _replay_bag(path)
+    recorded = {m.topic: [] for m in bag.read_messages(path)}
+    for m in bag.read_messages(path):
+        recorded[m.topic].append(m)
+
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node('replay_listener', context=ctx)
+    got = {'/replay_test/joint_states': [], '/replay_test/tcp_pose': []}
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+    def cb(topic):
+        return lambda data: got[topic].append((time.monotonic(), bytes(data)))
+
+    node.create_subscription(JointState, '/replay_test/joint_states',
+                             cb('/replay_test/joint_states'), qos, raw=True)
+    node.create_subscription(PoseStamped, '/replay_test/tcp_pose', cb('/replay_test/tcp_pose'),
+                             QoSProfile(depth=1000), raw=True)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    stop = threading.Event()
+    spinner = threading.Thread(target=lambda: [ex.spin_once(0.01) for _ in iter(stop.is_set,
+                                                                                  True)])
+    spinner.start()
+    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get('PYTHONPATH', ''))
+    try:
+        out = subprocess.run([sys.executable, '-c', REPLAY_SCRIPT, str(path), str(rate)],
+                             env=env, capture_output=True, text=True, timeout=60)
+        assert out.returncode == 0, out.stderr
+        deadline = time.monotonic() + 3
+        while time.monotonic() < deadline and len(got['/replay_test/joint_states']) < len(times):
+            time.sleep(0.05)
+    finally:
+        stop.set()
+        spinner.join()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+    published = int(out.stdout.split()[1])
+    assert published == sum(len(v) for v in recorded.values())
+    for topic, items in got.items():
+        rec = recorded[topic]
+        # same bytes, same order, nothing lost (loopback, one host)
+        sent = [m.data for m in rec]
+        recv = [d for _, d in items]
+        missing = [i for i, d in enumerate(sent) if d not in recv]
+        assert recv == sent, f'{topic}: {len(recv)} of {len(sent)}, missing {missing}'
+
+    js = got['/replay_test/joint_states']
+    arrival = np.array([t for t, _ in js]) - js[0][0]
+    planned = (np.array([m.log_time_ns for m in recorded['/replay_test/joint_states']]) -
+               recorded['/replay_test/joint_states'][0].log_time_ns) / 1e9 / rate
+    span = planned[-1]
+    assert span > 0.9 / rate
+    assert abs(arrival[-1] - span) <= 0.05 * span        # total duration within 5 %
+    assert np.max(np.abs(arrival - planned)) <= 0.05 * span   # every message within 5 % of it
+    gaps_ok = np.abs(np.diff(arrival) - np.diff(planned)) <= 0.05 * span
+    assert gaps_ok.all()
+
+
+def test_replay_rejects_bad_rate(sample):
+    path, _, _ = sample
+    with pytest.raises(ActValueError, match='rate'):
+        bag.replay(path, rate=0)
