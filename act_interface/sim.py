@@ -624,6 +624,14 @@ class Simulation:
             pos, quat = ls[4], ls[5]
         return _pose(pos, quat)
 
+    def link_aabb(self, link: str) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned bounds (lower, upper corner, m, world frame) of a link's collision
+        shapes (Bullet's, so they include its small collision margin)."""
+        if link not in self._link_index:
+            raise errors.ActValueError(f'no link {link!r} (links: {", ".join(self.link_names)})')
+        lo, hi = pb.getAABB(self._robot, self._link_index[link], physicsClientId=self._pc)
+        return np.array(lo), np.array(hi)
+
     def finger_gap(self) -> float:
         """Distance between the collision shapes of the first two fingers, m (closest points;
         negative if they overlap).  An independent measure of how far the gripper is open."""
