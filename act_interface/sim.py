@@ -132,6 +132,8 @@ class Simulation:
     BRAKE_STANDSTILL_SPEED = 1e-3
     #: contact points closer than this (m) count as touching.
     CONTACT_TOLERANCE_M = 1e-4
+    #: penetration Bullet leaves uncorrected at a resting contact, m (its default 1e-5).
+    CONTACT_SLOP_M = 1e-6
     #: default position gain of the motors (see ``position_gain``).
     POSITION_GAIN = 0.5
     #: iterations of Bullet's constraint solver per step.
@@ -182,7 +184,8 @@ class Simulation:
         # below 1e-5 deg at the cost of a few more iterations (measured in bench_sim.py).
         pb.setPhysicsEngineParameter(numSubSteps=0, deterministicOverlappingPairs=1,
                                      numSolverIterations=self.SOLVER_ITERATIONS,
-                                     solverResidualThreshold=1e-12, physicsClientId=pc)
+                                     solverResidualThreshold=1e-12,
+                                     contactSlop=self.CONTACT_SLOP_M, physicsClientId=pc)
         if self.gui:
             pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=pc)
 
@@ -600,7 +603,8 @@ class Simulation:
     def box_in_world(self, name: str) -> np.ndarray:
         """Pose of a box (4x4, base frame)."""
         if name not in self._boxes:
-            raise errors.ActValueError(f'no box {name!r} (boxes: {", ".join(self._boxes) or "none"})')
+            raise errors.ActValueError(
+                f'no box {name!r} (boxes: {", ".join(self._boxes) or "none"})')
         pos, quat = pb.getBasePositionAndOrientation(self._boxes[name].body,
                                                      physicsClientId=self._pc)
         return _pose(pos, quat)

@@ -437,8 +437,8 @@ def test_gripper_stops_on_a_box(name, cfgs, refs, make_sim):
     print(f'\n{name}: box {width * 1000:.3f} mm, gap {sim.finger_gap() * 1000:.4f} mm, '
           f'gripper {fb.gripper * 1000:.4f} mm (expected {expected * 1000:.4f}), '
           f'force {fb.gripper_force:.2f} N')
-    assert sim.finger_gap() == pytest.approx(width, abs=0.05 * MM)
-    assert fb.gripper == pytest.approx(expected, abs=0.05 * MM)
+    assert sim.finger_gap() == pytest.approx(width, abs=0.01 * MM)
+    assert fb.gripper == pytest.approx(expected, abs=0.01 * MM)
     assert fb.gripper_blocked
     assert fb.gripper_force == pytest.approx(g.max_force, rel=0.01)
     assert sim.collisions() == []               # fingers on the object: not a collision
