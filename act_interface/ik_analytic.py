@@ -1,0 +1,480 @@
+"""Closed-form inverse kinematics of the arm families of act_interface.
+
+Each solver is built from the Pinocchio model at q = 0 (joint axes and points in the base
+frame), checks that the model has the structure it assumes (raises :class:`GeometryMismatch`
+otherwise, and :class:`~act_interface.kinematics.Kinematics` then falls back to the numerical
+solver), and returns *all* candidate joint vectors of a flange target; the caller selects the
+branch, wraps angles into the limits and checks them.
+
+Families (docs/kinematics.md):
+- :class:`ScaraSolver`: R, R, P, R with all axes vertical.
+- :class:`PlanarArmSolver`: J1 vertical, J2 / J3 parallel and horizontal, no lateral offsets
+  (the shoulder on the J1 axis), and either a spherical wrist J4-J6 (6-axis) or a pitch J4 plus
+  a roll J5 about the approach axis (5-axis).
+- :class:`SrsSolver`: 7-axis S-R-S (spherical shoulder J1-J3, elbow J4, spherical wrist
+  J5-J7), parametrised by the elbow swivel angle.
+
+All angles in rad, lengths in m; rotations about fixed base axes use geometry.rot_*.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+EPS_GEOM = 1e-9     # structure checks (m, rad)
+EPS_SING = 1e-10    # singular configurations: a free angle is taken from the seed
+
+
+class GeometryMismatch(Exception):
+    """The model does not have the structure an analytic solver assumes."""
+
+
+def _rot_axis(a: np.ndarray, t: float) -> np.ndarray:
+    """Rotation about the unit axis ``a`` by ``t`` (Rodrigues)."""
+    x, y, z = a
+    c, s = math.cos(t), math.sin(t)
+    C = 1.0 - c
+    return np.array([[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
+                     [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
+                     [z * x * C - y * s, z * y * C + x * s, c + z * z * C]])
+
+
+def _rz(t):
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _ry(t):
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _ry2(v, t):
+    """Ry(t) acting on the (x, z) components of a vector of the arm plane."""
+    c, s = math.cos(t), math.sin(t)
+    return (v[0] * c + v[1] * s, -v[0] * s + v[1] * c)
+
+
+def _polar(v) -> float:
+    return math.atan2(v[1], v[0])
+
+
+def _cross2(a, b) -> float:
+    return a[0] * b[1] - a[1] * b[0]
+
+
+class Geometry:
+    """Joint axes and points of a serial chain at q = 0, in the base frame.
+
+    :ivar axis: (n, 3) unit axes; :ivar point: (n, 3) points on the axes (joint origins);
+    :ivar kinds: 'R' or 'P'; :ivar F0: flange pose (4x4) at q = 0.
+    """
+
+    def __init__(self, axes, points, kinds, F0):
+        self.axis = np.asarray(axes, dtype=float)
+        self.point = np.asarray(points, dtype=float)
+        self.kinds = list(kinds)
+        self.F0 = np.asarray(F0, dtype=float)
+        self.n = len(self.kinds)
+
+    def parallel(self, i: int, v, tol=EPS_GEOM) -> float:
+        """Sign (+1/-1) of the axis of joint ``i`` along ``v``; GeometryMismatch if not parallel."""
+        d = float(np.dot(self.axis[i], v))
+        if abs(abs(d) - 1.0) > tol:
+            raise GeometryMismatch(f'joint {i + 1} axis {self.axis[i]} is not parallel to {v}')
+        return 1.0 if d > 0 else -1.0
+
+
+def _euler_aba(N: np.ndarray, P: np.ndarray, sigma: float, seed_first: float):
+    """Solve ``N = exp(a q1) exp(b q2) exp(sigma a q3)`` with ``P = [a, b, a x b]``.
+
+    :returns: two (q1, q2, q3) solutions (sin q2 >= 0 and <= 0); at the singular q2 = 0 the
+        first angle is the seed's.
+    """
+    M = P.T @ N @ P          # = Rx(q1) Ry(q2) Rx(sigma q3)
+    cb = max(-1.0, min(1.0, M[0, 0]))
+    sb = math.sqrt(max(0.0, 1.0 - cb * cb))
+    if sb < EPS_SING:
+        # q2 = 0 (or pi): only q1 + q3 (or q1 - q3) is determined: keep q1 at the seed.
+        beta = 0.0 if cb > 0 else math.pi
+        tot = math.atan2(M[2, 1], M[1, 1])    # Rx(q1 +- q3) part
+        a1 = seed_first
+        a3 = (tot - a1) if cb > 0 else (a1 - tot)
+        return [(a1, beta, sigma * a3)]
+    b = math.atan2(sb, cb)
+    a1 = math.atan2(M[1, 0], -M[2, 0])
+    a3 = math.atan2(M[0, 1], M[0, 2])
+    a1n = math.atan2(-M[1, 0], M[2, 0])
+    a3n = math.atan2(-M[0, 1], -M[0, 2])
+    return [(a1, b, sigma * a3), (a1n, -b, sigma * a3n)]
+
+
+def _frame_P(a, b):
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    return np.column_stack([a, b, np.cross(a, b)])
+
+
+# ---------------------------------------------------------------------------------------
+
+class ScaraSolver:
+    """R, R, P, R SCARA, all axes vertical."""
+
+    def __init__(self, g: Geometry):
+        if g.kinds != ['R', 'R', 'P', 'R']:
+            raise GeometryMismatch('not R, R, P, R')
+        z = np.array([0.0, 0.0, 1.0])
+        self.s = [g.parallel(i, z) for i in range(4)]
+        p1, p2, p4 = g.point[0], g.point[1], g.point[3]
+        if abs(p1[0]) > EPS_GEOM or abs(p1[1]) > EPS_GEOM:
+            raise GeometryMismatch('J1 axis not through the base origin')
+        F0 = g.F0
+        if abs(p2[1]) > EPS_GEOM or abs(F0[1, 3]) > EPS_GEOM or abs(p4[0] - F0[0, 3]) > EPS_GEOM \
+                or abs(p4[1] - F0[1, 3]) > EPS_GEOM:
+            raise GeometryMismatch('SCARA with lateral offsets')
+        self.a1 = float(p2[0])
+        self.a2 = float(F0[0, 3] - p2[0])
+        if self.a1 <= 0 or self.a2 <= 0:
+            raise GeometryMismatch('SCARA arm lengths not positive along +x')
+        self.z0 = float(F0[2, 3])
+        self.R0 = F0[:3, :3].copy()
+
+    def reach(self):
+        return abs(self.a1 - self.a2), self.a1 + self.a2
+
+    def solve(self, p_flange, phi, seed):
+        """Flange position ``p_flange`` and flange yaw angle ``phi`` (R = Rz(phi) R0).
+
+        :returns: (candidates, planar_miss_m)
+        """
+        x, y = float(p_flange[0]), float(p_flange[1])
+        r2 = x * x + y * y
+        a1, a2 = self.a1, self.a2
+        k = (r2 - a1 * a1 - a2 * a2) / (2 * a1 * a2)
+        rmin, rmax = self.reach()
+        r = math.sqrt(r2)
+        miss = max(0.0, r - rmax, rmin - r)
+        if miss > EPS_GEOM:
+            return [], miss
+        k = max(-1.0, min(1.0, k))
+        s1, s2, s3, s4 = self.s
+        out = []
+        e2 = math.acos(k)
+        for t2 in ((e2, -e2) if e2 > EPS_SING else (0.0,)):
+            if r < EPS_SING:
+                t1 = s1 * seed[0]
+            else:
+                t1 = math.atan2(y, x) - math.atan2(a2 * math.sin(t2), a1 + a2 * math.cos(t2))
+            q3 = s3 * (float(p_flange[2]) - self.z0)
+            t4 = phi - t1 - t2
+            out.append(np.array([s1 * t1, s2 * t2, q3, s4 * t4]))
+        return out, 0.0
+
+
+class PlanarArmSolver:
+    """5- or 6-axis arm whose J1 is vertical and J2, J3 (and J4 for 5 axes) are parallel.
+
+    Shoulder S = J2 point on the J1 axis; elbow E = J3 point; wrist W = the centre of the
+    spherical wrist (6-axis) or the J4 point (5-axis); the wrist point is fixed in the flange
+    frame, ``W = p_F + R_F c_f``.
+    """
+
+    def __init__(self, g: Geometry):
+        n = g.n
+        if n not in (5, 6) or g.kinds != ['R'] * n:
+            raise GeometryMismatch('not a 5/6-axis revolute arm')
+        z = np.array([0.0, 0.0, 1.0])
+        yv = np.array([0.0, 1.0, 0.0])
+        self.n = n
+        self.s1 = g.parallel(0, z)
+        self.s2 = g.parallel(1, yv)
+        self.s3 = g.parallel(2, yv)
+        if abs(g.point[0][0]) > EPS_GEOM or abs(g.point[0][1]) > EPS_GEOM:
+            raise GeometryMismatch('J1 axis not through the base origin')
+        S = g.point[1].copy()
+        S[1] = 0.0  # any point of the J2 axis in the x-z plane
+        if abs(S[0]) > EPS_GEOM:
+            raise GeometryMismatch('shoulder offset (J2 axis does not cross the J1 axis)')
+        E = g.point[2].copy()
+        F0 = g.F0
+        if n == 6:
+            a4, a5, a6 = g.axis[3], g.axis[4], g.axis[5]
+            if abs(np.dot(a4, a5)) > EPS_GEOM:
+                raise GeometryMismatch('J4 not perpendicular to J5')
+            self.sig6 = float(np.dot(a6, a4))
+            if abs(abs(self.sig6) - 1.0) > EPS_GEOM:
+                raise GeometryMismatch('J6 not parallel to J4 at zero')
+            W = _closest_point_on_axis(g.point[4], a5, g.point[3], a4)
+            if _dist_point_axis(W, g.point[5], a6) > EPS_GEOM or \
+                    _dist_point_axis(W, g.point[3], a4) > EPS_GEOM:
+                raise GeometryMismatch('wrist axes do not intersect')
+            self.P = _frame_P(a4, a5)
+        else:
+            self.s4 = g.parallel(3, yv)
+            a5 = g.axis[4]
+            W = g.point[3].copy()
+            if _dist_point_axis(W, g.point[4], a5) > EPS_GEOM:
+                raise GeometryMismatch('J4 point not on the J5 axis')
+            if abs(a5[1]) > EPS_GEOM:
+                raise GeometryMismatch('J5 axis not in the arm plane at zero')
+            self.a5 = a5.copy()
+            x0 = F0[:3, 0]
+            if abs(np.dot(x0, a5)) > EPS_GEOM:
+                raise GeometryMismatch('tool X not perpendicular to J5')
+            self.x0 = x0.copy()
+            self.b0 = np.cross(a5, x0)
+            if abs(abs(self.b0[1]) - 1.0) > EPS_GEOM:
+                raise GeometryMismatch('tool X not in the arm plane at zero')
+        for v in (E, W):
+            if abs(v[1]) > EPS_GEOM:
+                raise GeometryMismatch('lateral offset in the arm')
+        self.S = S
+        self.u0 = (E[0] - S[0], E[2] - S[2])
+        self.f0 = (W[0] - E[0], W[2] - E[2])
+        self.R0 = F0[:3, :3].copy()
+        self.c_f = self.R0.T @ (W - F0[:3, 3])
+        ux, uz = self.u0
+        fx, fz = self.f0
+        A = ux * fx + uz * fz
+        B = ux * fz - uz * fx
+        self.Rr = math.hypot(A, B)
+        self.gam = math.atan2(B, A)
+        self.L2 = ux * ux + uz * uz + fx * fx + fz * fz
+        lu, lf = math.hypot(ux, uz), math.hypot(fx, fz)
+        self.rmin, self.rmax = abs(lu - lf), lu + lf
+
+    # posture helpers (pure functions of q) -------------------------------------------
+    def wrist_forward(self, q) -> float:
+        """x of W - S along the arm's forward direction (>= 0: righty)."""
+        th = self.s3 * q[2]
+        f = _ry2(self.f0, th)
+        K = (self.u0[0] + f[0], self.u0[1] + f[1])
+        return _ry2(K, self.s2 * q[1])[0]
+
+    def elbow_side(self, q) -> float:
+        """cross(W - S, E - S) in the arm plane (> 0: elbow above)."""
+        return _cross2(_ry2(self.f0, self.s3 * q[2]), self.u0)
+
+    def _arm(self, W, seed, t1s=None):
+        """q1, q2, q3 candidates placing the wrist point at W; returns (list, miss).
+
+        :param t1s: the J1 angles to try (default: both that put W in the arm plane).
+        """
+        S = self.S
+        rxy = math.hypot(W[0], W[1])
+        out = []
+        if t1s is not None:
+            pass
+        elif rxy < EPS_SING:
+            t1s = [self.s1 * seed[0]]
+        else:
+            az = math.atan2(W[1], W[0])
+            t1s = [az, az + math.pi if az <= 0 else az - math.pi]
+        miss = math.inf
+        for t1 in t1s:
+            c, s = math.cos(t1), math.sin(t1)
+            D = (c * W[0] + s * W[1] - S[0], W[2] - S[2])
+            d2 = D[0] * D[0] + D[1] * D[1]
+            d = math.sqrt(d2)
+            m = max(0.0, d - self.rmax, self.rmin - d)
+            miss = min(miss, m)
+            if m > EPS_GEOM:
+                continue
+            k = max(-1.0, min(1.0, (d2 - self.L2) / (2 * self.Rr)))
+            e = math.acos(k)
+            for th in ((self.gam + e, self.gam - e) if e > EPS_SING else (self.gam,)):
+                f = _ry2(self.f0, th)
+                K = (self.u0[0] + f[0], self.u0[1] + f[1])
+                if d < EPS_SING:
+                    t2 = self.s2 * seed[1]
+                else:
+                    t2 = _polar(K) - _polar(D)
+                out.append((t1, t2, th))
+        return out, (0.0 if out else miss)
+
+    def solve6(self, T_flange, seed):
+        R = T_flange[:3, :3]
+        W = T_flange[:3, 3] + R @ self.c_f
+        arms, miss = self._arm(W, seed)
+        out = []
+        for t1, t2, th in arms:
+            R3 = _rz(t1) @ _ry(t2 + th)
+            N = R3.T @ R @ self.R0.T
+            for q4, q5, q6 in _euler_aba(N, self.P, self.sig6, seed[3]):
+                out.append(np.array([self.s1 * t1, self.s2 * t2, self.s3 * th, q4, q5, q6]))
+        return out, miss
+
+    def solve5(self, p_flange, x_dir, seed):
+        """Flange position and the direction of the flange X axis (rotation about it free)."""
+        out = []
+        rxy = math.hypot(p_flange[0], p_flange[1])
+        if rxy < EPS_SING:
+            t1s = [self.s1 * seed[0]]
+        else:
+            az = math.atan2(p_flange[1], p_flange[0])
+            t1s = [az, az + math.pi if az <= 0 else az - math.pi]
+        miss = math.inf
+        by = self.b0[1]
+        for t1 in t1s:
+            d = _rz(-t1) @ x_dir
+            s5 = max(-1.0, min(1.0, d[1] * by))
+            c5a = math.sqrt(max(0.0, 1.0 - s5 * s5))
+            theta_seed = self.s2 * seed[1] + self.s3 * seed[2] + self.s4 * seed[3]
+            for c5 in ((c5a, -c5a) if c5a > EPS_SING else (0.0,)):
+                q5 = math.atan2(s5, c5)
+                if math.hypot(d[0], d[2]) < EPS_SING:
+                    theta = theta_seed
+                else:
+                    theta = _polar((c5 * self.x0[0], c5 * self.x0[2])) - _polar((d[0], d[2]))
+                RF = _rz(t1) @ _ry(theta) @ _rot_axis(self.a5, q5) @ self.R0
+                W = p_flange + RF @ self.c_f
+                arms, m = self._arm(W, seed, t1s=[t1])
+                miss = min(miss, m)
+                for _, t2, th in arms:
+                    t4 = theta - t2 - th
+                    out.append(np.array([self.s1 * t1, self.s2 * t2, self.s3 * th,
+                                         self.s4 * t4, q5]))
+        return out, (0.0 if out else miss)
+
+
+class SrsSolver:
+    """7-axis S-R-S arm parametrised by the swivel angle of the elbow."""
+
+    def __init__(self, g: Geometry):
+        if g.n != 7 or g.kinds != ['R'] * 7:
+            raise GeometryMismatch('not a 7-axis revolute arm')
+        z = np.array([0.0, 0.0, 1.0])
+        yv = np.array([0.0, 1.0, 0.0])
+        self.s1 = g.parallel(0, z)
+        self.s2 = g.parallel(1, yv)
+        self.s3 = g.parallel(2, z)
+        self.s4 = g.parallel(3, yv)
+        a = g.axis
+        S, E, W = g.point[1].copy(), g.point[3].copy(), g.point[5].copy()
+        for v, name in ((S, 'shoulder'), (E, 'elbow'), (W, 'wrist')):
+            if abs(v[0]) > EPS_GEOM or abs(v[1]) > EPS_GEOM:
+                raise GeometryMismatch(f'{name} point not on the J1 axis at zero')
+        if _dist_point_axis(S, g.point[0], a[0]) > EPS_GEOM or \
+                _dist_point_axis(S, g.point[2], a[2]) > EPS_GEOM:
+            raise GeometryMismatch('shoulder axes do not intersect')
+        if _dist_point_axis(W, g.point[4], a[4]) > EPS_GEOM or \
+                _dist_point_axis(W, g.point[6], a[6]) > EPS_GEOM:
+            raise GeometryMismatch('wrist axes do not intersect')
+        if abs(np.dot(a[4], a[5])) > EPS_GEOM:
+            raise GeometryMismatch('J5 not perpendicular to J6')
+        self.sig7 = float(np.dot(a[6], a[4]))
+        if abs(abs(self.sig7) - 1.0) > EPS_GEOM:
+            raise GeometryMismatch('J7 not parallel to J5 at zero')
+        self.P = _frame_P(a[4], a[5])
+        self.S = S
+        self.dse = float(E[2] - S[2])
+        self.dew = float(W[2] - E[2])
+        if self.dse <= 0 or self.dew <= 0:
+            raise GeometryMismatch('arm not pointing up at zero')
+        F0 = g.F0
+        self.R0 = F0[:3, :3].copy()
+        self.c_f = self.R0.T @ (W - F0[:3, 3])
+        self.rmin, self.rmax = abs(self.dse - self.dew), self.dse + self.dew
+
+    def wrist_point(self, T_flange):
+        return T_flange[:3, 3] + T_flange[:3, :3] @ self.c_f
+
+    @staticmethod
+    def reference(u: np.ndarray) -> np.ndarray:
+        """Swivel reference: the upward direction perpendicular to the unit S->W vector ``u``.
+
+        Zero swivel = the elbow in the vertical plane through S->W, on its upper side.  When
+        S->W is vertical the base X axis (made perpendicular) is the reference instead.
+        """
+        v = np.array([0.0, 0.0, 1.0]) - u[2] * u
+        nv = math.sqrt(v @ v)
+        if nv < 1e-9:
+            v = np.array([1.0, 0.0, 0.0]) - u[0] * u
+            nv = math.sqrt(v @ v)
+        return v / nv
+
+    def swivel(self, S, E, W) -> float:
+        return swivel_angle(S, E, W)
+
+
+    def solve(self, T_flange, psi, seed):
+        """All (up to 8) joint vectors of a flange pose at swivel ``psi``; returns (list, miss)."""
+        R = T_flange[:3, :3]
+        W = T_flange[:3, 3] + R @ self.c_f
+        sw = W - self.S
+        D = math.sqrt(sw @ sw)
+        miss = max(0.0, D - self.rmax, self.rmin - D)
+        if miss > EPS_GEOM or D < EPS_SING:
+            return [], max(miss, EPS_SING if D < EPS_SING else 0.0)
+        u = sw / D
+        dse, dew = self.dse, self.dew
+        c4 = max(-1.0, min(1.0, (D * D - dse * dse - dew * dew) / (2 * dse * dew)))
+        ca = max(-1.0, min(1.0, (dse * dse + D * D - dew * dew) / (2 * dse * D)))
+        sa = math.sqrt(max(0.0, 1.0 - ca * ca))
+        v0 = self.reference(u)
+        e_dir = math.cos(psi) * v0 + math.sin(psi) * np.cross(u, v0)
+        E = self.S + dse * (ca * u + sa * e_dir)
+        s_hat = (E - self.S) / dse
+        w_hat = (W - E) / dew
+        out = []
+        b2 = math.acos(max(-1.0, min(1.0, s_hat[2])))
+        sh = []
+        if b2 < EPS_SING:
+            sh.append((self.s1 * seed[0], 0.0))
+        else:
+            t1 = math.atan2(s_hat[1], s_hat[0])
+            sh.append((t1, b2))
+            sh.append((t1 + math.pi if t1 <= 0 else t1 - math.pi, -b2))
+        b4 = math.acos(c4)
+        for t1, t2 in sh:
+            R2 = _rz(t1) @ _ry(t2)
+            v = R2.T @ w_hat
+            elb = []
+            if b4 < EPS_SING:
+                elb.append((self.s3 * seed[2], 0.0))
+            else:
+                t3 = math.atan2(v[1], v[0])
+                elb.append((t3, b4))
+                elb.append((t3 + math.pi if t3 <= 0 else t3 - math.pi, -b4))
+            for t3, t4 in elb:
+                R4 = R2 @ _rz(t3) @ _ry(t4)
+                N = R4.T @ R @ self.R0.T
+                for q5, q6, q7 in _euler_aba(N, self.P, self.sig7, seed[4]):
+                    out.append(np.array([self.s1 * t1, self.s2 * t2, self.s3 * t3,
+                                         self.s4 * t4, q5, q6, q7]))
+        return out, 0.0
+
+
+def _dist_point_axis(x, p, a) -> float:
+    d = np.asarray(x, dtype=float) - p
+    return float(np.linalg.norm(d - (d @ a) * a))
+
+
+def _closest_point_on_axis(p, a, p_other, a_other):
+    """Point of the line (p, a) closest to the line (p_other, a_other)."""
+    w = p - p_other
+    b = a @ a_other
+    den = 1.0 - b * b
+    if den < 1e-12:
+        return np.asarray(p, dtype=float)
+    t = (b * (a_other @ w) - (a @ w)) / den
+    return p + t * a
+
+
+def swivel_angle(S, E, W) -> float:
+    """Swivel angle (rad) of the elbow E about the line S -> W (see SrsSolver.reference)."""
+    sw = W - S
+    L = math.sqrt(sw @ sw)
+    if L < EPS_SING:
+        return 0.0
+    u = sw / L
+    e = E - S
+    e = e - (e @ u) * u
+    ne = math.sqrt(e @ e)
+    if ne < 1e-9:
+        return 0.0   # arm straight: the swivel is undefined, report 0
+    v0 = SrsSolver.reference(u)
+    return math.atan2(float(np.cross(v0, e) @ u), float(v0 @ e))
