@@ -62,6 +62,9 @@ class Feedback:
         pushing with (nearly) the full ``max_force``: "closed on an object".
     :ivar servo_on: servo state (False: brakes hold).
     :ivar alarms: active alarm codes raised by the simulation (``ALARM_EMERGENCY_STOP``).
+    :ivar saturated: per joint, the motor pushed with its full ``max_effort`` in the last
+        step (blocked, overloaded or commanded faster than it can follow); the node may
+        raise an overload / tracking alarm from it.
     """
 
     time: float
@@ -74,6 +77,7 @@ class Feedback:
     gripper_blocked: bool = False
     servo_on: bool = False
     alarms: tuple[int, ...] = ()
+    saturated: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -499,13 +503,15 @@ class Simulation:
         q = np.array([s[0] for s in st], dtype=float)
         qd = np.array([s[1] for s in st], dtype=float)
         eff = np.array([s[3] for s in st], dtype=float)
+        saturated = self._servo & (np.abs(eff) >= (1.0 - 1e-6) * self._arm.effort)
         if self.cfg.gripper is None:
-            return Feedback(self.time, q, qd, eff, servo_on=self._servo, alarms=self.alarms)
+            return Feedback(self.time, q, qd, eff, servo_on=self._servo, alarms=self.alarms,
+                            saturated=saturated)
         gpos, gvel, gforce = self._measure_gripper()
         blocked = (gforce >= self.GRIPPER_BLOCKED_FORCE_RATIO * self.cfg.gripper.max_force
                    and self._close_sign * (self._g_target - gpos) > self.GRIPPER_BLOCKED_ERROR_M)
         return Feedback(self.time, q, qd, eff, gpos, gvel, gforce, bool(blocked),
-                        self._servo, self.alarms)
+                        self._servo, self.alarms, saturated)
 
     # ------------------------------------------------------------------ collisions
 

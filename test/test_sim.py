@@ -336,6 +336,7 @@ def test_feedback_lags_a_step_command(cfgs, make_sim):
     assert 0 < moved < 1 * DEG                  # the motor force limits the first cycle
     assert fb.qd[0] > 0
     assert abs(fb.effort[0]) == pytest.approx(cfg.joints[0].max_effort, rel=1e-6)
+    assert fb.saturated[0] and not fb.saturated[1:].any()
     assert not np.allclose(fb.q, target)
     lag = []
     for _ in range(int(1.0 / sim.dt)):
@@ -368,6 +369,7 @@ def test_feedback_sags_under_a_load_the_motor_cannot_carry(name, joint, q_deg_or
     weak.reset(q)
     fb = hold(weak, q, 0.2)
     assert abs(fb.effort[joint]) == pytest.approx(0.3 * load, rel=1e-6)
+    assert fb.saturated[joint]
     sag = abs(fb.q[joint] - q[joint])
     assert sag > (5 * DEG if cfg.joints[joint].kind == 'revolute' else 5 * MM)
 
@@ -390,7 +392,7 @@ def test_settling_and_tracking(name, cfgs, make_sim):
           f'standstill {np.round(err * scale, 6)} (deg | mm)')
     assert np.all(worst < tol_per_joint(cfg, 0.02 * DEG, 0.05 * MM))
     assert np.all(err < tol_per_joint(cfg, 1e-3 * DEG, 0.01 * MM))
-    assert np.all(np.abs(fb.qd) < 1e-4)
+    assert np.all(np.abs(fb.qd) < 1e-4) and not fb.saturated.any()
     assert sim.collisions() == []
 
 
