@@ -234,6 +234,9 @@ class Simulation:
                 forces=[self.PASSIVE_JOINT_EFFORT] * len(self._passive),
                 positionGains=[self.kp] * len(self._passive), physicsClientId=pc)
 
+        if self.gui:
+            pb.resetDebugVisualizerCamera(1.6, 45.0, -25.0, [0.0, 0.0, 0.35],
+                                          physicsClientId=pc)
         self._boxes: dict[str, _Box] = {}
         self._box_by_body: dict[int, _Box] = {}
         self._alarms: set[int] = set()

@@ -658,3 +658,17 @@ def test_reset_teleports_at_rest(cfgs, make_sim):
     for _ in range(20):
         sim.step()                                  # servo off: brakes hold the new pose
     assert np.max(np.abs(sim.feedback().q - q)) < 1e-6
+
+
+def test_robot_without_gripper(cfgs, make_sim):
+    """A config without gripper: no gripper feedback, gripper commands refused; the finger
+    joints the URDF still has are held passively (they do not flop)."""
+    cfg = dataclasses.replace(cfgs['articulated_6axis'], gripper=None)
+    sim = make_sim(cfg)
+    sim.set_servo(True)
+    fb = hold(sim, cfg.home, 0.2)
+    assert fb.gripper is None and fb.gripper_force is None and not fb.gripper_blocked
+    with pytest.raises(errors.NotSupportedError, match='no gripper'):
+        sim.command(cfg.home, None, 0.01)
+    move(sim, cfg.home + np.array([0, 30, -30, 0, 0, 0]) * DEG)
+    assert sim.collisions() == []
