@@ -38,8 +38,8 @@ MM = 1000.0
 DEG = 180.0 / math.pi
 
 #: sample spacing of Cartesian paths (translation, m / rotation, rad) and sample count bounds
-SAMPLE_STEP_M = 0.005
-SAMPLE_STEP_RAD = math.radians(3.0)
+SAMPLE_STEP_M = 0.010
+SAMPLE_STEP_RAD = math.radians(5.0)
 MIN_SEGMENTS = 8
 MAX_SEGMENTS = 400
 #: a joint step between neighbouring samples above this is a posture-branch jump (rad | m)
@@ -52,6 +52,10 @@ GRIPPER_ACCEL_TIME = 0.1
 GRIPPER_JERK_TIME = 0.05
 #: largest deviation of the uncorrected joint spline from the Cartesian path (m)
 SPLINE_TOL_M = 1e-4
+#: the planner's path tracker: Gauss-Newton iterations and tolerance (m | rad per component)
+TRACK_ITERS = 8
+TRACK_TOL = 1e-10
+TRACK_STEP = 1e-6
 #: the tracked end must match the goal IK within this (joint units)
 END_MATCH_TOL = 1e-4
 
@@ -223,6 +227,13 @@ def _joint_units(cfg) -> list[tuple[float, str]]:
     return [(DEG, 'deg') if k == 'revolute' else (MM, 'mm') for k in cfg.joint_kinds]
 
 
+def _none_if_identity(T):
+    if T is None:
+        return None
+    T = np.asarray(T, dtype=float)
+    return None if np.array_equal(T, np.eye(4)) else T
+
+
 def task_mode(cfg) -> str:
     """Which components of the control point pose a Cartesian motion keeps (contract sec. 6).
 
@@ -251,16 +262,22 @@ class _Corrector:
         self.robot_in_base = robot_in_base
         self.tcp_in_flange = tcp_in_flange
 
-    def error_and_jacobian(self, q, u):
+    def target(self, u):
+        """The path pose at ``u`` as ``(position, rotation)``."""
+        if self.mode in ('position', 'xy'):
+            return self.cart_path.position(u), None
+        return self.cart_path.position(u), self.cart_path.rotation(u)
+
+    def error_and_jacobian(self, q, u, target=None):
         T = self.kin.tcp_in_robot(q, self.robot_in_base, self.tcp_in_flange)
         J = self.kin.jacobian(q, self.robot_in_base, self.tcp_in_flange)
-        dp = self.cart_path.position(u) - T[:3, 3]
+        p_des, R_des = self.target(u) if target is None else target
+        dp = p_des - T[:3, 3]
         mode = self.mode
         if mode == 'position':
             return dp, J[:3]
         if mode == 'xy':
             return dp[:2], J[:2]
-        R_des = self.cart_path.rotation(u)
         if mode == 'full':
             dw = geometry.log_so3(R_des @ T[:3, :3].T)
             return np.concatenate([dp, dw]), J
@@ -274,10 +291,43 @@ class _Corrector:
         P = np.eye(3) - np.outer(x, x)
         return np.concatenate([dp, dw]), np.vstack([J[:3], P @ J[3:]])
 
+    @staticmethod
+    def solve(J, e):
+        """Least-squares / minimum-norm step ``J dq = e`` (square, wide or tall ``J``)."""
+        r, n = J.shape
+        try:
+            if r == n:
+                return np.linalg.solve(J, e)
+            if r < n:
+                return J.T @ np.linalg.solve(J @ J.T, e)
+            return np.linalg.solve(J.T @ J, J.T @ e)
+        except np.linalg.LinAlgError:
+            return np.linalg.lstsq(J, e, rcond=1e-9)[0]
+
     def __call__(self, q, u):
         e, J = self.error_and_jacobian(q, u)
-        step, *_ = np.linalg.lstsq(J, e, rcond=1e-6)
-        return q + step
+        return q + self.solve(J, e)
+
+    def track(self, seed, u, iters=TRACK_ITERS):
+        """Gauss-Newton from ``seed`` onto the path pose at ``u``.
+
+        Stops when the kept error is below ``TRACK_TOL`` or the last step was below
+        ``TRACK_STEP`` (quadratic convergence: the error left is then far below TRACK_TOL).
+
+        :returns: ``(q, J)`` (J at q or one tiny step before) when converged, else
+            ``(None, None)``.
+        """
+        tgt = self.target(u)
+        q = np.array(seed, dtype=float)
+        for _ in range(iters):
+            e, J = self.error_and_jacobian(q, u, tgt)
+            if np.max(np.abs(e)) <= TRACK_TOL:
+                return q, J
+            dq = self.solve(J, e)
+            q = q + dq
+            if np.max(np.abs(dq)) <= TRACK_STEP:
+                return q, J
+        return None, None
 
 
 # --------------------------------------------------------------------------- planner
@@ -300,6 +350,8 @@ class MotionPlanner:
     # ---- checks shared by every arm motion
 
     def _joint_limit_check(self, q, limits, where: str):
+        if np.all(q >= limits[:, 0] - 1e-9) and np.all(q <= limits[:, 1] + 1e-9):
+            return
         for j in range(self.n):
             lo, hi = limits[j]
             if q[j] < lo - 1e-9 or q[j] > hi + 1e-9:
@@ -457,7 +509,9 @@ class MotionPlanner:
         kin = self.kin
         limits = np.asarray(settings.joint_soft_limits, dtype=float)
         vt, vr, tau, jt, jr = self._cart_limits(settings)
-        rib, tif = settings.robot_in_base, settings.tcp_in_flange
+        # identity frames as None: Kinematics then skips the transforms (cheaper per call)
+        rib = _none_if_identity(settings.robot_in_base)
+        tif = _none_if_identity(settings.tcp_in_flange)
         T0 = kin.tcp_in_robot(q0, rib, tif)
         Tg = Tg.copy()
         if self.mode == 'xy':
@@ -494,39 +548,52 @@ class MotionPlanner:
         us = np.linspace(0.0, 1.0, segs + 1)
         e0 = kin.elbow_angle(q0) if self.cfg.axis_num == 7 else 0.0
         e_track = None
+        de = 0.0
         if self.cfg.axis_num == 7 and elbow is not None:
             de = math.remainder(float(elbow) - e0, 2.0 * math.pi)
+        corr = _Corrector(kin, cp, self.mode, rib, tif)
         Q = np.empty((segs + 1, self.n))
         Q[0] = q0
-        prev = q0
-        prev2 = q0
-        for i in range(1, segs + 1):
+        prev = prev2 = prev3 = q0
+        use_tracker = not (self.cfg.axis_num == 7 and elbow is not None)
+        for i in range(0, segs + 1):
             u = float(us[i])
-            Tu = cp.pose(u)
-            seed = prev + (prev - prev2)  # linear extrapolation: fewer iterations
-            if self.cfg.axis_num == 7 and elbow is not None:
-                e_track = e0 + u * de
-            where = f'{kind} path at {u * 100:.1f} % {_fmt_mm(Tu[:3, 3])}'
-            try:
-                res = kin.ik_track(Tu, seed, elbow=e_track, robot_in_base=rib,
-                                   tcp_in_flange=tif, limits=limits)
-            except UnreachableError as exc:
-                raise UnreachableError(f'{where} is unreachable: {exc.message}',
-                                       exc.position_miss_m, exc.rotation_miss_rad, u) from None
-            except JointLimitError as exc:
-                raise JointLimitError(exc.joint, exc.value, exc.lower, exc.upper, exc.unit,
-                                      where=where) from None
-            q = np.asarray(res.q, dtype=float)
-            self._joint_limit_check(q, limits, where)
-            self._branch_check(prev, q, where)
+            where = f'{kind} path at {u * 100:.1f} % {_fmt_mm(cp.position(u))}'
+            if i == 0:
+                q, J = q0, corr.error_and_jacobian(q0, 0.0)[1]
+            else:
+                # quadratic extrapolation of the previous samples: a close seed
+                seed = 3.0 * (prev - prev2) + prev3 if i >= 3 else 2.0 * prev - prev2
+                q = J = None
+                if use_tracker:
+                    q, J = corr.track(seed, u)
+                if q is None:
+                    # the Kinematics' own local solver decides (swivel given, or no
+                    # convergence: it reports unreachable / limits with its reasons)
+                    if self.cfg.axis_num == 7 and elbow is not None:
+                        e_track = e0 + u * de
+                    try:
+                        res = kin.ik_track(cp.pose(u), seed, elbow=e_track, robot_in_base=rib,
+                                           tcp_in_flange=tif, limits=limits)
+                    except UnreachableError as exc:
+                        raise UnreachableError(f'{where} is unreachable: {exc.message}',
+                                               exc.position_miss_m, exc.rotation_miss_rad,
+                                               u) from None
+                    except JointLimitError as exc:
+                        raise JointLimitError(exc.joint, exc.value, exc.lower, exc.upper,
+                                              exc.unit, where=where) from None
+                    q = np.asarray(res.q, dtype=float)
+                    J = corr.error_and_jacobian(q, u)[1]
+                self._joint_limit_check(q, limits, where)
+                self._branch_check(prev, q, where)
+            self._singularity_check(J, kind, where)
             Q[i] = q
-            prev2, prev = prev, q
+            prev3, prev2, prev = prev2, prev, q
         # the tracked end must be the goal solution (no silent posture change)
         if np.max(np.abs(Q[-1] - goal.q)) > END_MATCH_TOL and struct_flag:
             raise ActValueError(
                 f'{kind} move: the requested posture (struct_flag 0x{struct_flag:x}) differs '
                 'from the current one; a Cartesian path cannot change posture (use movePTP)')
-        self._singularity_check(Q, us, cp, kind, settings)
 
         h = 1.0 / segs
         dq0 = (-3.0 * Q[0] + 4.0 * Q[1] - Q[2]) / (2.0 * h)
@@ -560,7 +627,7 @@ class MotionPlanner:
         c = self._joint_slowdown(spline, V, A, Jk, settings)
         V, A, Jk = V * c, A * c * c, Jk * c ** 3
         prof = trajectory.plan_position(0.0, 1.0, V, A, Jk)
-        corrector = _Corrector(kin, cp, self.mode, rib, tif)
+        corrector = corr
         return Motion(kind, TimeLaw(prof), spline, prof.duration, (V, A, Jk), q0.copy(),
                       Q[-1].copy(), T0, tcp_goal_path, cart_path=cp, corrector=corrector,
                       info={'segments': segs, 'spline_error_m': spline_err, 'slowdown': c, 'length_m': L, 'angle_rad': phi,
@@ -568,6 +635,7 @@ class MotionPlanner:
 
     def _same_arm_z(self, T, T0, rib):
         """``T`` with its position's arm-frame z replaced by that of ``T0`` (2-axis robots)."""
+        rib = np.eye(4) if rib is None else rib
         p = (rib @ np.append(T[:3, 3], 1.0))[:3]
         p0 = (rib @ np.append(T0[:3, 3], 1.0))[:3]
         p[2] = p0[2]
@@ -600,20 +668,14 @@ class MotionPlanner:
                     f'between neighbouring path samples (posture branch change or wrist flip; '
                     f'limit {lim * s:.4g} {unit}); split the move or use movePTP')
 
-    def _singularity_check(self, Q, us, cp, kind, settings):
-        corr = _Corrector(self.kin, cp, self.mode, settings.robot_in_base,
-                          settings.tcp_in_flange)
-        for i in range(len(us)):
-            _, J = corr.error_and_jacobian(Q[i], float(us[i]))
-            sig = np.linalg.svd(J, compute_uv=False)
-            rank = min(J.shape[0], self.n) - (1 if self.mode == 'xdir' else 0)
-            smin = float(sig[rank - 1]) if rank >= 1 else 0.0
-            if smin < self.singular_sigma_min:
-                p = cp.position(float(us[i]))
-                raise SingularityError(
-                    f'{kind} path at {us[i] * 100:.1f} % {_fmt_mm(p)} passes too near a '
-                    f'singularity (smallest singular value of the Jacobian {smin:.3g} < '
-                    f'{self.singular_sigma_min:.3g}); choose another path or use movePTP')
+    def _singularity_check(self, J, kind, where):
+        sig = np.linalg.svd(J, compute_uv=False)
+        smin = float(sig[min(J.shape[0], self.n) - 1])
+        if smin < self.singular_sigma_min:
+            raise SingularityError(
+                f'{where} passes too near a singularity (smallest singular value of the '
+                f'Jacobian {smin:.3g} < {self.singular_sigma_min:.3g}); choose another path '
+                'or use movePTP')
 
     def _joint_slowdown(self, spline, V, A, Jk, settings) -> float:
         """Uniform time-scaling factor c <= 1 so every joint stays within its own limits.

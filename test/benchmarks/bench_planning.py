@@ -1,0 +1,110 @@
+"""Planning time per motion kind on the 6- and 7-axis arms: PTP, 500 mm linear, 180 deg arc.
+
+Run as a script (``python test/benchmarks/bench_planning.py [--repeat N]``).  Prints median
+and p99 of the planning time of each kind, the target (PTP < 1 ms, linear and circular
+< 10 ms), and each figure as a ratio against two baselines measured in the same run: one
+1-DoF Ruckig calculation and one ``Kinematics.ik_track`` call.  Also prints the executor's
+per-cycle cost (``step``) for each kind.  No assertions: figures only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from act_interface import geometry, trajectory  # noqa: E402
+from act_interface.executor import MotionExecutor  # noqa: E402
+from act_interface.kinematics import Kinematics  # noqa: E402
+from act_interface.planning import MotionPlanner, MotionSettings  # noqa: E402
+from act_interface.robot_config import load_config  # noqa: E402
+
+TARGET_MS = {'ptp': 1.0, 'linear': 10.0, 'circular': 10.0}
+
+
+def timed(fn, repeat):
+    out = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t0)
+    a = np.array(out) * 1e3
+    return float(np.median(a)), float(np.percentile(a, 99))
+
+
+def scenario(name):
+    """Start joints and the three motions' targets for one arm (all reachable)."""
+    cfg = load_config(name)
+    kin = Kinematics(cfg)
+    if name == 'articulated_6axis':
+        q0 = np.radians([0.0, 10.0, -20.0, 0.0, 60.0, 0.0])
+    else:
+        q0 = np.array(cfg.home) + np.radians([10.0, 0.0, 0.0, 15.0, 0.0, -10.0, 20.0])
+    T0 = kin.tcp_in_robot(q0)
+    # 500 mm line: from y = -250 mm to +250 mm at the start's x, z, turning 30 deg about z
+    Ta = T0.copy()
+    Ta[1, 3] = -0.25
+    qa = kin.ik(Ta, q0).q
+    Tl = Ta.copy()
+    Tl[1, 3] = 0.25
+    Tl[:3, :3] = geometry.rot_z(math.radians(30.0)) @ Ta[:3, :3]
+    # 180 deg arc of radius 150 mm in the horizontal plane, via point at 90 deg
+    c = Ta[:3, 3] + np.array([0.0, 0.15, 0.0])
+    Tv = Ta.copy()
+    Tv[:3, 3] = c + np.array([-0.15, 0.0, 0.0])
+    Tc = Ta.copy()
+    Tc[:3, 3] = c + np.array([0.0, 0.15, 0.0])
+    q_ptp = qa + np.radians([40.0] + [-20.0, 25.0, 30.0, -30.0, 45.0, 20.0][:cfg.axis_num - 1])
+    return cfg, kin, qa, Tl, Tv, Tc, q_ptp
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--repeat', type=int, default=200)
+    args = ap.parse_args()
+    print(f'planning benchmark, {args.repeat} runs per figure (ms: median / p99)')
+    for name in ('articulated_6axis', 'articulated_7axis'):
+        cfg, kin, qa, Tl, Tv, Tc, q_ptp = scenario(name)
+        planner = MotionPlanner(kin, cfg)
+        s = MotionSettings.from_config(cfg, joint_speed_ratio=0.5, cart_speed_ratio=0.5)
+        ruck = timed(lambda: trajectory.plan_position(0.0, 1.0, 1.0, 2.0, 30.0), args.repeat * 5)
+        T_probe = kin.tcp_in_robot(qa)
+        ikt = timed(lambda: kin.ik_track(T_probe, qa + 1e-3), args.repeat)
+        print(f'\n{name}: baselines  ruckig 1-DoF {ruck[0] * 1e3:.1f} us, '
+              f'ik_track {ikt[0] * 1e3:.1f} us')
+        plans = {
+            'ptp': lambda: planner.plan_ptp(qa, q_ptp, s),
+            'linear': lambda: planner.plan_linear(qa, Tl, s),
+            'circular': lambda: planner.plan_circular(qa, Tv, Tc, s),
+        }
+        print(f'  {"kind":9s} {"median":>8s} {"p99":>8s} {"target":>7s}  {"x ruckig":>9s} '
+              f'{"x ik_track":>10s}  {"samples":>7s} {"duration s":>10s} {"step us":>8s}')
+        for kind, fn in plans.items():
+            m = fn()
+            med, p99 = timed(fn, args.repeat if kind == 'ptp' else max(20, args.repeat // 4))
+            ex = MotionExecutor(cfg, q_initial=qa)
+            ex.enqueue(m)
+            dt = cfg.cmd_cycle_ms / 1000.0
+            n = 0
+            t0 = time.perf_counter()
+            while ex.queue_length:
+                ex.step(dt)
+                n += 1
+            step_us = (time.perf_counter() - t0) / max(n, 1) * 1e6
+            ok = 'ok' if p99 < TARGET_MS[kind] else ('median ok' if med < TARGET_MS[kind]
+                                                      else 'MISSED')
+            print(f'  {kind:9s} {med:8.3f} {p99:8.3f} {TARGET_MS[kind]:6.1f}  '
+                  f'{med / ruck[0]:9.0f} {med / ikt[0]:10.1f}  '
+                  f'{m.info.get("segments", 0):7d} {m.duration:10.3f} {step_us:8.1f}  {ok}')
+
+
+if __name__ == '__main__':
+    main()
