@@ -56,8 +56,8 @@ SPLINE_TOL_M = 1e-4
 TRACK_ITERS = 8
 TRACK_TOL = 1e-10
 TRACK_STEP = 1e-6
-#: the tracked end must match the goal IK within this (joint units)
-END_MATCH_TOL = 1e-4
+#: struct_flag bit "7-axis elbow free: keep the nearest" (contract sec. 6)
+ELBOW_FREE_FLAG = 0x40
 
 
 @dataclass
@@ -519,8 +519,11 @@ class MotionPlanner:
             Tv = None if Tv is None else self._same_arm_z(Tv, T0, rib)
             Tg = self._same_arm_z(Tg, T0, rib)
         elbow_kw = {} if (elbow is None or self.cfg.axis_num != 7) else {'elbow': float(elbow)}
+        posture_bits = int(struct_flag) & ~ELBOW_FREE_FLAG
+        goal_flag = posture_bits | (ELBOW_FREE_FLAG if (self.cfg.axis_num == 7 and elbow is None)
+                                    else 0)
         try:
-            goal = kin.ik(Tg, q0, struct_flag=struct_flag, robot_in_base=rib,
+            goal = kin.ik(Tg, q0, struct_flag=goal_flag, robot_in_base=rib,
                           tcp_in_flange=tif, limits=limits, **elbow_kw)
         except UnreachableError as exc:
             raise UnreachableError(f'{kind} target {_fmt_mm(Tg[:3, 3])} is unreachable: '
@@ -589,11 +592,16 @@ class MotionPlanner:
             self._singularity_check(J, kind, where)
             Q[i] = q
             prev3, prev2, prev = prev2, prev, q
-        # the tracked end must be the goal solution (no silent posture change)
-        if np.max(np.abs(Q[-1] - goal.q)) > END_MATCH_TOL and struct_flag:
-            raise ActValueError(
-                f'{kind} move: the requested posture (struct_flag 0x{struct_flag:x}) differs '
-                'from the current one; a Cartesian path cannot change posture (use movePTP)')
+        # a requested posture must be the one the path arrives in (a path cannot change it)
+        if posture_bits:
+            have = int(kin.posture(Q[-1]))
+            for pair in (0x03, 0x0C, 0x30):
+                want = posture_bits & pair
+                if want and want != pair and not (have & want):
+                    raise ActValueError(
+                        f'{kind} move: the requested posture (struct_flag 0x{struct_flag:x}) '
+                        f'differs from the one the path arrives in (0x{have:x}); a Cartesian '
+                        'path cannot change posture (use movePTP)')
 
         h = 1.0 / segs
         dq0 = (-3.0 * Q[0] + 4.0 * Q[1] - Q[2]) / (2.0 * h)

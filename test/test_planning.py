@@ -362,7 +362,8 @@ def test_circular_stays_on_the_circle_and_passes_the_via_point(name, rot):
             rel=0.01)
 
 
-@pytest.mark.parametrize('name', ['cartesian_3axis', 'scara_4axis'])
+@pytest.mark.parametrize('name', ['cartesian_3axis', 'cartesian_2axis', 'scara_4axis',
+                                  'articulated_5axis'])
 def test_circular_on_other_kinds(name):
     r = Robot(name)
     q0 = start_q(name)
@@ -545,3 +546,54 @@ def test_linear_is_not_available_on_cartesian_robots():
     with pytest.raises(errors.NotSupportedError) as ei:
         r.planner.plan_linear(q0, r.tcp(q0), r.s)
     assert ei.value.code == errors.NG
+
+
+def test_path_through_the_wrist_singularity_is_rejected_with_the_place():
+    r = Robot('articulated_6axis')
+    qa = np.radians([0, 20, 0, 0, 30, 0])
+    qb = np.radians([0, 20, 0, 0, -30, 0])   # the line between them straightens the wrist
+    with pytest.raises(errors.SingularityError) as ei:
+        r.planner.plan_linear(qa, r.tcp(qb), r.s)
+    assert ei.value.code == errors.VALUE_ERR
+    assert 'linear path at 50.0 %' in ei.value.message and 'mm' in ei.value.message
+
+
+def test_wrist_flip_on_the_path_is_rejected():
+    r = Robot('articulated_6axis')
+    qa = np.radians([0, 20, 0, 10, 20, 0])
+    qb = np.radians([0, 20, 0, -10, -20, 0])
+    with pytest.raises(errors.ActValueError) as ei:
+        r.planner.plan_linear(qa, r.tcp(qb), r.s)
+    assert 'path at' in ei.value.message
+
+
+def test_7axis_linear_with_an_elbow_target_interpolates_the_swivel():
+    r = Robot('articulated_7axis')
+    q0 = start_q('articulated_7axis')
+    Tg = linear_target(r, q0, [0.0, 0.1, -0.05], (0, 0, 10))
+    e0 = r.kin.elbow_angle(q0)
+    m = r.planner.plan_linear(q0, Tg, r.s, elbow=e0 + math.radians(30.0))
+    ex = r.executor(q0)
+    ex.enqueue(m)
+    sps = run(ex, r.dt)
+    T0 = r.tcp(q0)
+    for sp in sps[::5]:
+        u = sp.progress if sp.active_id is not None else 1.0
+        T = r.tcp(sp.q)
+        assert np.linalg.norm(T[:3, 3] - (T0[:3, 3] + u * (Tg[:3, 3] - T0[:3, 3]))) < TOL_M
+        assert abs(r.kin.elbow_angle(sp.q) - (e0 + u * math.radians(30.0))) < math.radians(0.5)
+    assert r.kin.elbow_angle(sps[-1].q) == pytest.approx(e0 + math.radians(30.0),
+                                                          abs=math.radians(0.01))
+    joint_limit_check(r, sps)
+
+
+def test_a_cartesian_path_cannot_change_posture():
+    r = Robot('articulated_6axis')
+    q0 = start_q('articulated_6axis')
+    have = r.kin.posture(q0)
+    flip = 0x20 if have & 0x10 else 0x10    # ask for the other wrist posture
+    Tg = linear_target(r, q0, [0.0, 0.05, 0.0])
+    with pytest.raises(errors.ActValueError, match='posture'):
+        r.planner.plan_linear(q0, Tg, r.s, struct_flag=flip)
+    # the current posture is fine
+    r.planner.plan_linear(q0, Tg, r.s, struct_flag=have & 0x30)
