@@ -111,6 +111,54 @@ def sim_loop(cfg, sp, q_far, with_collisions):
         sim.close()
 
 
+def executor_tracking(cfgs):
+    """The real command stream: the planner's jerk-limited PTP at 100 % speed, stepped by
+    the executor, out and back; tracking error and cycle cost with the executor included."""
+    try:
+        from act_interface.executor import MotionExecutor
+        from act_interface.kinematics import Kinematics
+        from act_interface.planning import MotionPlanner, MotionSettings
+    except ImportError as exc:  # the motion core is another module; report, do not fail
+        print(f'executor tracking skipped: {exc}')
+        return
+    print('planner PTP at 100 % speed through the executor (home -> half-way -> home):')
+    for cfg in cfgs:
+        dt = cfg.cmd_cycle_ms / 1000.0
+        planner = MotionPlanner(Kinematics(cfg), cfg)
+        settings = MotionSettings.from_config(cfg, joint_speed_ratio=1.0, cart_speed_ratio=1.0)
+        ex = MotionExecutor(cfg, cfg.queue_depth)
+        g = cfg.gripper.open if cfg.gripper else None
+        ex.reset(cfg.home, g)
+        lim = cfg.soft_limits
+        q0 = np.asarray(cfg.home, float)
+        up, down = lim[:, 1] - q0, q0 - lim[:, 0]
+        q1 = q0 + np.where(up > down, 0.5 * up, -0.5 * down)
+        ex.enqueue(planner.plan_ptp(q0, q1, settings))
+        ex.enqueue(planner.plan_ptp(q1, q0, settings))
+        sim = Simulation(cfg)
+        try:
+            sim.set_servo(True)
+            err, times, saturated = [], [], 0
+            while ex.moving or not err:
+                t0 = time.perf_counter()
+                sp = ex.step(dt)
+                sim.command(sp.q, sp.qd, sp.gripper)
+                sim.step()
+                fb = sim.feedback()
+                sim.collisions()
+                times.append(time.perf_counter() - t0)
+                err.append(np.abs(fb.q - sp.q))
+                saturated += int(fb.saturated.any())
+            scale = np.array([180 / math.pi if j.kind == 'revolute' else 1000.0
+                              for j in cfg.joints])
+            m, p = stats(np.array(times))
+            print(f'  {cfg.name:18s} {len(err) * dt:5.2f} s of motion, tracking max '
+                  f'{np.max(np.array(err) * scale):.4f} (deg|mm), saturated cycles {saturated}, '
+                  f'executor+sim {m:.0f}/{p:.0f} us median/p99')
+        finally:
+            sim.close()
+
+
 def stats(a):
     return float(np.median(a) * 1e6), float(np.percentile(a, 99) * 1e6)
 
@@ -136,6 +184,7 @@ def main():
               f'{s[0]:6.0f}/{s[1]:6.0f} {c[0]:6.0f}/{c[1]:6.0f} {c[0] / b[0]:8.2f} '
               f'{c[0] * 1e-6 / dt:7.3f} {c[0] / 1000:6.3f}   '
               f'{np.max(track * scale):.4f} | {stand_s}')
+    executor_tracking(cfgs)
     # Seven arms in one process, each with its own client, stepped in one loop.
     sims = [Simulation(cfg) for cfg in cfgs]
     try:
