@@ -740,17 +740,19 @@ class BagRecorder:
         try:
             while True:
                 stopping = self._stop.is_set()
+                if len(q) > self._stats.max_queued:
+                    self._stats.max_queued = len(q)
                 n = 0
                 while q:
                     item = q.popleft()
                     self._add(item)
                     n += 1
-                    if n % 64 == 0:
-                        time.sleep(0)       # let the control loop have the GIL
+                    if n % 16 == 0:
+                        # Release the GIL now and then: a control thread waiting for it
+                        # would otherwise wait for the interpreter's 5 ms switch interval.
+                        time.sleep(0)
                     if self._chunk_bytes >= self.chunk_size:
                         self._close_chunk()
-                if len(q) > self._stats.max_queued:
-                    self._stats.max_queued = len(q)
                 if self._stats.pending and (
                         stopping or time.monotonic() - self._chunk_t0 >= self.chunk_interval_s):
                     self._close_chunk()
