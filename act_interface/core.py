@@ -264,7 +264,7 @@ class ActCore:
                 gripper_effort=np.array([] if fb.gripper is None else [fb.gripper_force]),
                 gripper_blocked=bool(fb.gripper_blocked),
                 tcp_in_robot=tcp, state=self._state_bits(), alarms=list(self.alarms.values()),
-                queue_length=self.executor.queue_length,
+                queue_length=self.executor.queue_length - (self.executor.active_id is not None),
                 progress=float(self.executor.progress), cycle=self._cycle)
             self._snapshot = snap
         return snap
@@ -333,7 +333,9 @@ class ActCore:
         bits = 0
         if self.servo_on:
             bits |= SERVO_ON
-        if self.executor.moving:
+        ex = self.executor
+        # Busy from the moment a motion is queued (not only once it has started).
+        if ex.moving or (ex.queue_length and not ex.paused):
             bits |= MOVING
         if self.alarms:
             bits |= ALARMED
@@ -627,7 +629,9 @@ class ActCore:
     def carpos_of(self, snap: Snapshot) -> CarPos:
         """The measured control point pose of a snapshot as an ACT CarPos."""
         elbow = self.kin.elbow_angle(snap.q) if self.n == 7 else 0.0
-        return self._carpos_from_si(snap.tcp_in_robot, elbow, self.kin.posture(snap.q))
+        # FK with the offsets in force now (they may have changed since the snapshot).
+        tcp = self.kin.tcp_in_robot(snap.q, self.robot_in_base, self.tcp_in_flange)
+        return self._carpos_from_si(tcp, elbow, self.kin.posture(snap.q))
 
     def op_getFeedbackPosCartesian(self) -> Answer:
         return Answer(values={'pos': self.carpos_of(self.snapshot())})

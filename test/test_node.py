@@ -410,15 +410,17 @@ def test_action_feedback_and_result(a):
 
 
 def test_action_cancel_stops_with_deceleration(a):
-    a.ok('setSpeedJoint', spd_ratio=20)
+    a.ok('setSpeedJoint', spd_ratio=5)
     gh = a.client.send_motion('movePTPJointAbs', joint_points=[90.0, 0, 0, 0, 90, 0])
     assert gh.accepted
-    time.sleep(0.5)
+    time.sleep(0.4)
     fut = gh.cancel_goal_async()
     t_end = time.monotonic() + 10
     while not fut.done() and time.monotonic() < t_end:
         time.sleep(0.01)
     res = a.client._wait(gh.get_result_async(), 30.0, 'result')
+    from action_msgs.msg import GoalStatus
+    assert res.status == GoalStatus.STATUS_CANCELED
     assert 'cancel' in res.result.return_id.comment
     a.wait_idle()
     q = a.joints()
