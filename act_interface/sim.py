@@ -29,7 +29,9 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 import pathlib
+import sys
 import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -164,6 +166,10 @@ class Simulation:
         self.realtime = bool(realtime)
         self.gui = bool(gui)
 
+        if gui and sys.platform.startswith('linux') and not os.environ.get('DISPLAY'):
+            # PyBullet's GUI would call exit() on "cannot connect to X server": refuse first.
+            raise errors.ActError('the PyBullet GUI needs an X display (DISPLAY is not set); '
+                                  'run with gui:=false for the DIRECT (headless) simulation')
         self._pc = pb.connect(pb.GUI if gui else pb.DIRECT)
         if self._pc < 0:
             raise errors.ActError('PyBullet could not open a '

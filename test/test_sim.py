@@ -607,6 +607,13 @@ def test_time_step_is_the_command_cycle(cfgs, make_sim):
     assert make_sim(cfgs['cartesian_1axis'], cycle_s=0.002).dt == 0.002
 
 
+def test_gui_without_display_is_refused(cfgs, monkeypatch):
+    """PyBullet's GUI exits the whole process when there is no X server: refuse cleanly."""
+    monkeypatch.delenv('DISPLAY', raising=False)
+    with pytest.raises(errors.ActError, match='DISPLAY'):
+        Simulation(cfgs['cartesian_1axis'], gui=True)
+
+
 def test_realtime_keeps_wall_clock_pace(cfgs, make_sim):
     sim = make_sim(cfgs['cartesian_1axis'], realtime=True)   # 10 ms cycle
     t0 = time.perf_counter()
