@@ -189,9 +189,10 @@ class Simulation:
         pb.resetSimulation(physicsClientId=pc)
         pb.setGravity(0.0, 0.0, -9.81, physicsClientId=pc)
         pb.setTimeStep(self.dt, physicsClientId=pc)
-        # One physics step per command cycle (no substeps).  The solver's default early exit
-        # (residual 1e-7) leaves a standstill error of ~1e-4 deg; converging further keeps it
-        # below 1e-5 deg at the cost of a few more iterations (measured in bench_sim.py).
+        # One physics step per command cycle (no substeps).  PyBullet's default solver (50
+        # iterations, early exit at residual 1e-7) does not converge on the motor rows of a
+        # stretched arm and left 0.01 deg at standstill (5-axis); converging (it usually
+        # exits early) keeps every config below 1e-5 deg, at ~2x the step cost (bench_sim).
         pb.setPhysicsEngineParameter(numSubSteps=0, deterministicOverlappingPairs=1,
                                      numSolverIterations=self.SOLVER_ITERATIONS,
                                      solverResidualThreshold=1e-12,
@@ -415,8 +416,8 @@ class Simulation:
             self._q_target = q
             self._qd_target = np.zeros(self.n)
             self._qd_last_cmd = np.zeros(self.n)
-            if self.cfg.gripper is not None:
-                self._g_target = self._g_last_cmd = self._measure_gripper()[0]
+            # The gripper keeps its setpoint: it stood still at it, or squeezes an object
+            # short of it (taking the measured position would let go of the object).
             self._g_vel = 0.0
             self._servo = True
             self._brake_mode = None

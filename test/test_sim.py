@@ -480,6 +480,13 @@ def test_gripper_lifts_a_free_box(cfgs, make_sim):
     lifted = sim.box_in_world('part')[2, 3] - z0
     assert lifted == pytest.approx(cfg.home[2] - low[2], abs=5 * MM)
     assert fb.gripper_blocked
+    # Servo off and on again: the gripper keeps squeezing, the part stays up.
+    sim.set_servo(False)
+    hold(sim, cfg.home, 0.2)
+    sim.set_servo(True)
+    fb = hold(sim, cfg.home, 0.3)                  # no new gripper setpoint meanwhile
+    assert fb.gripper_blocked
+    assert sim.box_in_world('part')[2, 3] - z0 == pytest.approx(lifted, abs=1 * MM)
 
 
 # ---------------------------------------------------------------- servo, e-stop --------------
