@@ -8,6 +8,8 @@ Functions the ``actctl`` subcommands call (all take a path to one ``.mcap`` file
   ``ros2 bag info``; :func:`format_info` renders it as text.
 - :func:`plot` — a PNG of joint positions and velocities over time and the control point's
   path in 3-D (matplotlib, Agg backend).
+- :func:`repair` — rewrites a crashed recording as a complete bag (for tools that need the
+  summary, such as ``ros2 bag``).
 - :func:`replay` — publishes the recorded topics into the ROS graph with the original timing
   (rclpy, raw CDR publishing, publishers with the recorded QoS).
 
@@ -463,7 +465,7 @@ def format_info(d: dict) -> str:
     size = d['size_bytes']
     size_txt = f'{size / 2**20:.1f} MiB' if size >= 2**20 else f'{size / 1024:.1f} KiB'
     state = 'complete' if d['complete'] else (
-        'RECOVERED (recording was not closed: ' + (d['problem'] or 'no footer') + ')')
+        'RECOVERED, only complete chunks counted: ' + (d['problem'] or 'no footer'))
     lines = [
         f'Files:             {d["path"]}',
         f'Bag size:          {size_txt}',
@@ -488,6 +490,40 @@ def format_info(d: dict) -> str:
     if not d['topics']:
         lines.append('Topic information: (none)')
     return '\n'.join(lines)
+
+
+def repair(path, out_path, compression: str = 'zstd') -> dict:
+    """Rewrite a bag (typically one cut short by a crash) as a complete, finalised one.
+
+    Every recoverable message is copied with its topic, type, definition, offered QoS, log and
+    publish times, so that readers that need a summary (``ros2 bag``, rosbags, the mcap
+    library's seeking reader) accept the result.
+
+    :returns: :func:`info` of the new file.
+    :raises BagError: ``out_path`` is ``path``, or the source is not MCAP.
+    """
+    from act_interface.recorder import BagRecorder, QosSpec, parse_qos_profiles  # noqa: PLC0415
+    if os.path.abspath(os.fspath(path)) == os.path.abspath(os.fspath(out_path)):
+        raise BagError(f'repair writes a new file; {out_path} is the source itself')
+    res = scan(path)
+    with BagRecorder(out_path, compression=compression, max_queue=2**31) as rec:
+        for name, t in res.topics.items():
+            try:
+                p = parse_qos_profiles(t.qos_profiles)[0]
+            except (IndexError, yaml.YAMLError, AttributeError, TypeError, ValueError):
+                p = {}
+            qos = QosSpec(
+                history='keep_all' if p.get('history') == 'keep_all' else 'keep_last',
+                depth=p.get('depth') or 10,
+                reliability='best_effort' if p.get('reliability') == 'best_effort'
+                else 'reliable',
+                durability='transient_local' if p.get('durability') == 'transient_local'
+                else 'volatile')
+            rec.add_topic_type(name, t.type_name, qos, definition=t.definition,
+                               type_hash=t.type_hash)
+        for m in read_messages(path):
+            rec.write_cdr(m.topic, m.data, m.log_time_ns, m.publish_time_ns)
+    return info(out_path)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -26,8 +26,8 @@ never blocking the caller.  The caller must not modify a message after passing i
 
 Crash safety: the writer closes a chunk at least every ``chunk_interval_s`` (default 0.25 s),
 or sooner when it reaches ``chunk_size`` bytes, and hands every closed chunk (with its message
-indexes) to the operating system at once (``os.write``; ``fsync=True`` also forces it to the
-disk).  After ``kill -9`` the file holds every message of every closed chunk;
+indexes) to the operating system at once (``os.write``; ``fsync=True``, the default, also
+forces it to the disk).  After ``kill -9`` the file holds every message of every closed chunk;
 :func:`act_interface.bag.read_messages` recovers them (the file has no summary then).
 
 This module imports no rclpy: messages are rclpy message instances, only their classes'
@@ -554,14 +554,15 @@ class BagRecorder:
     :param chunk_interval_s: close a chunk (with messages) at least this often; bounds what a
         ``kill -9`` loses.
     :param max_queue: messages waiting for the writer; beyond it write() drops and counts.
-    :param fsync: also ``fsync`` at every chunk end (survives power loss, not only kill -9).
+    :param fsync: also ``fsync`` at every chunk end (default), so a closed chunk survives a
+        power cut, not only ``kill -9``; done in the writer thread, never in the caller's.
     :param poll_s: how often the idle writer thread looks at the queue.
     :raises ActValueError: a parameter is out of range.
     :raises RecorderError: the file cannot be created.
     """
 
     def __init__(self, path, compression: str = 'zstd', chunk_size: int = 1024 * 1024,
-                 chunk_interval_s: float = 0.25, max_queue: int = 10000, fsync: bool = False,
+                 chunk_interval_s: float = 0.25, max_queue: int = 10000, fsync: bool = True,
                  poll_s: float = 0.005):
         from mcap.writer import CompressionType, Writer  # noqa: PLC0415 (keep import cheap)
 
@@ -625,14 +626,15 @@ class BagRecorder:
         self._register(topic, type_name_of(msg_class), msg_class, qos)
 
     def add_topic_type(self, topic: str, type_name: str, qos: str | QosSpec = 'reliable',
-                       definition: str | None = None) -> None:
+                       definition: str | None = None, type_hash: str | None = None) -> None:
         """Register a topic by type name, for :meth:`write_cdr` (data already in CDR).
 
         :param definition: the full ``ros2msg`` text; default: read from the ament index.
+        :param type_hash: the ``RIHS01_`` hash; default: from the ament index ('' if absent).
         """
-        self._register(topic, type_name, None, qos, definition)
+        self._register(topic, type_name, None, qos, definition, type_hash)
 
-    def _register(self, topic, type_name, msg_class, qos, definition=None):
+    def _register(self, topic, type_name, msg_class, qos, definition=None, thash=None):
         if not topic.startswith('/'):
             topic = '/' + topic
         if isinstance(qos, str):
@@ -650,7 +652,8 @@ class BagRecorder:
                 return
         # Reading .msg files is slow-ish: outside the lock.
         text = definition if definition is not None else message_definition(type_name)
-        thash = type_hash(type_name)
+        if thash is None:
+            thash = type_hash(type_name)
         with self._lock:
             if topic in self._topics:
                 return

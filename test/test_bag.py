@@ -83,6 +83,35 @@ def test_info_of_a_cut_bag_says_recovered(sample, tmp_path):
     assert 'RECOVERED' in bag.format_info(d)
 
 
+def test_repair_makes_a_crashed_bag_complete(sample, tmp_path):
+    """Readers that need the summary (rosbags, the mcap seeking reader) reject a cut bag; the
+    repaired copy has every recovered message, same bytes, times, types, QoS."""
+    from rosbags.highlevel import AnyReader
+    path, written, _ = sample
+    data = pathlib.Path(path).read_bytes()
+    cut = tmp_path / 'cut.mcap'
+    cut.write_bytes(data[:int(len(data) * 0.7)])
+    with pytest.raises(Exception):
+        with AnyReader([cut]) as r:
+            list(r.messages())
+    fixed = tmp_path / 'fixed.mcap'
+    d = bag.repair(cut, fixed)
+    before = list(bag.read_messages(cut))
+    after = list(bag.read_messages(fixed))
+    assert d['complete'] and d['messages'] == len(before) == len(after) > 0
+    assert [(m.topic, m.type_name, m.log_time_ns, m.publish_time_ns, m.data) for m in after] == \
+        [(m.topic, m.type_name, m.log_time_ns, m.publish_time_ns, m.data) for m in before]
+    src, dst = bag.scan(path).topics, bag.scan(fixed).topics
+    for name, t in dst.items():
+        assert t.definition == src[name].definition and t.type_hash == src[name].type_hash
+        assert t.qos_profiles == src[name].qos_profiles
+    with AnyReader([fixed]) as r:
+        assert sum(1 for c, _, raw in r.messages() if r.deserialize(raw, c.msgtype)) == \
+            len(after)
+    with pytest.raises(bag.BagError, match='source itself'):
+        bag.repair(fixed, fixed)
+
+
 def test_not_a_bag(tmp_path):
     p = tmp_path / 'x.mcap'
     p.write_bytes(b'hello world, not mcap')
