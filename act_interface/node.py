@@ -142,6 +142,8 @@ class ActNode(Node):
         if self.cfg.gripper is not None:
             self._joint_names.append(self.cfg.gripper.joints[0])
 
+        # Messages published per topic (what a recording must hold).
+        self.published = {'joint_states': 0, 'tcp_pose': 0, 'status': 0, 'act_calls': 0}
         # Control loop statistics (s), read by benchmarks and the status of the loop.
         self.loop_periods = np.zeros(4096)
         self.loop_count = 0
@@ -303,6 +305,7 @@ class ActNode(Node):
                 eff.append(float(snap.gripper_effort[0]))
             js.position, js.velocity, js.effort = pos, vel, eff
             self.pub_joint_states.publish(js)
+            self.published['joint_states'] += 1
             if self.recorder is not None:
                 self.recorder.write('joint_states', js, snap.stamp_ns)
         if is_due('pose_rate_hz'):
@@ -314,12 +317,14 @@ class ActNode(Node):
             (ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z,
              ps.pose.orientation.w) = geometry.matrix_to_quat(T[:3, :3])
             self.pub_pose.publish(ps)
+            self.published['tcp_pose'] += 1
             if self.recorder is not None:
                 self.recorder.write('tcp_pose', ps, snap.stamp_ns)
         if is_due('status_rate_hz'):
             st = self.status_msg(snap)
             st.header.stamp = stamp
             self.pub_status.publish(st)
+            self.published['status'] += 1
             if self.recorder is not None:
                 self.recorder.write('status', st, snap.stamp_ns)
 

@@ -53,6 +53,7 @@ class NodeRecording:
         log.return_id = rid if rid is not None else ReturnId(id=-1, comment='no return_id')
         log.duration_s = float(duration_s)
         self.pub_calls.publish(log)
+        self.node.published['act_calls'] += 1
         self.bag.write(self._names['act_calls'], log, time.time_ns())
 
     def close(self) -> None:

@@ -1,0 +1,130 @@
+"""The node's recording: independent readers, counts, kill -9, rerun of a recorded program."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from act_interface import bag
+from act_interface.demo import run_program
+from ros_helpers import NodeUnderTest, pose_of
+
+pytestmark = pytest.mark.ros
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture(scope='module')
+def recorded(tmp_path_factory):
+    """Run the demo program on a recording node; return (bag path, published counts, run)."""
+    path = str(tmp_path_factory.mktemp('rec') / 'demo.mcap')
+    t0 = time.time_ns()
+    n = NodeUnderTest('articulated_6axis', '/rec', time_scale=4.0, record=path)
+    try:
+        summary = run_program(n.client, log=lambda *_: None)
+        final = n.ok('getFeedbackPosCartesian').pos
+    finally:
+        n.close()  # finalises the bag
+    t1 = time.time_ns()
+    return path, dict(n.node.published), summary, final, (t0, t1), n.node.recorder.bag.stats()
+
+
+def test_anyreader_reads_every_message_and_counts_match(recorded):
+    from rosbags.highlevel import AnyReader
+    path, published, summary, _, (t0, t1), stats = recorded
+    assert summary['failures'] == []
+    assert stats.dropped == 0
+    counts = {}
+    with AnyReader([__import__('pathlib').Path(path)]) as reader:
+        for conn, stamp, raw in reader.messages():
+            reader.deserialize(raw, conn.msgtype)
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            assert t0 <= stamp <= t1
+    assert counts == {f'/rec/{k}': v for k, v in published.items()}
+    assert counts['/rec/act_calls'] == summary['calls'] + 1  # + the final getFeedbackPosCartesian
+
+
+def test_mcap_reader_validates_summary_indexes_statistics(recorded):
+    from mcap.reader import make_reader
+    path, published, *_ = recorded
+    with open(path, 'rb') as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics is not None
+        assert summary.statistics.message_count == sum(published.values())
+        assert summary.chunk_indexes and all(ci.compression in ('zstd', 'lz4')
+                                             for ci in summary.chunk_indexes)
+        assert reader.get_header().profile == 'ros2'
+        n = sum(1 for _ in reader.iter_messages())
+        assert n == sum(published.values())
+        channels = summary.channels.values()
+        assert all(c.message_encoding == 'cdr' and 'offered_qos_profiles' in c.metadata
+                   for c in channels)
+        assert all(s.encoding == 'ros2msg' for s in summary.schemas.values())
+        assert any(m.name == 'rosbag2' for m in reader.iter_metadata())
+
+
+def test_command_log_holds_requests_and_answers(recorded):
+    from act_interface.rerun import recorded_calls
+    path, *_ = recorded
+    calls = recorded_calls(path)
+    ops = [log.operation for _, log in calls]
+    assert ops[0] == 'getManipInfo' and 'moveCircularCartesianAbs' in ops
+    kinds = {log.kind for _, log in calls}
+    assert kinds == {'service', 'action'}
+    assert all(log.request_text and log.response_text for _, log in calls)
+
+
+def test_rerun_against_a_fresh_node_gives_the_same_answers(recorded):
+    from act_interface.rerun import rerun_bag
+    path, _, _, final, *_ = recorded
+    n = NodeUnderTest('articulated_6axis', '/rerun', time_scale=4.0)
+    try:
+        report = rerun_bag(path, '/rerun', rate=4.0, client=n.client)
+    finally:
+        n.close()
+    assert not report['no_node']
+    assert report['differences'] == []
+    p_rec, R_rec = pose_of(final)
+    p, R = pose_of(report['final_pose'])
+    assert np.linalg.norm(p - p_rec) < 0.5 and np.allclose(R, R_rec, atol=1e-3)
+
+
+def test_kill_9_while_recording_keeps_everything_before_the_last_chunk(tmp_path):
+    import rclpy
+    from sensor_msgs.msg import JointState
+
+    from act_interface.client import ActClient
+    path = str(tmp_path / 'killed.mcap')
+    proc = subprocess.Popen([sys.executable, '-m', 'act_interface.node_main', '--ros-args',
+                             '-r', '__ns:=/k9', '-p', 'robot:=scara_4axis',
+                             '-p', f'record:={path}'], cwd=REPO)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    client = ActClient('/k9', node_name='k9_client', context=ctx)
+    received = []
+    client.node.create_subscription(JointState, '/k9/joint_states',
+                                    lambda m: received.append(m.header.stamp), 1000)
+    try:
+        assert client.wait_for_node(timeout=60)
+        client.call('servoON')
+        client.call('setSpeedJoint', spd_ratio=50)
+        client.call('movePTPJointRel', joint_points=[30.0, 30.0, -20.0, 45.0])
+        time.sleep(2.0)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        client.close()
+        rclpy.try_shutdown(context=ctx)
+    inf = bag.info(path)
+    assert not inf['complete'] and inf['messages'] > 0
+    stamps = [m.log_time_ns for m in bag.read_messages(path, topics=['/k9/joint_states'])]
+    assert stamps, inf
+    last = max(stamps)
+    got = {s.sec * 1_000_000_000 + s.nanosec for s in received}
+    in_bag = set(stamps)
+    before = [s for s in got if s <= last]
+    assert before and all(s in in_bag for s in before)
