@@ -460,7 +460,8 @@ def format_info(d: dict) -> str:
         if ns is None:
             return '-'
         t = time.localtime(ns / 1e9)
-        return time.strftime('%b %d %Y %H:%M:%S', t) + f'.{ns % 10**9:09d} ({ns // 10**9}.{ns % 10**9:09d})'
+        frac = f'{ns % 10**9:09d}'
+        return time.strftime('%b %d %Y %H:%M:%S', t) + f'.{frac} ({ns // 10**9}.{frac})'
 
     size = d['size_bytes']
     size_txt = f'{size / 2**20:.1f} MiB' if size >= 2**20 else f'{size / 1024:.1f} KiB'

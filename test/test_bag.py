@@ -257,6 +257,35 @@ def test_replay_into_a_live_graph(tmp_path, rate):
     assert gaps_ok.all()
 
 
+@pytest.mark.ros
+def test_replay_loop_progress_filter_and_unknown_types(tmp_path):
+    """In-process replay at 20x: loops, progress reports, topic filter, a type that is not
+    installed is skipped with the reason."""
+    path = tmp_path / 'r.mcap'
+    with BagRecorder(path) as rec:
+        rec.add_topic('/r/joint_states', JointState, 'sensor')
+        rec.add_topic('/r/status', Status)
+        rec.add_topic_type('/r/thing', 'fake_msgs/msg/Thing', definition='int32 x\n')
+        for i in range(20):
+            t = T0_NS + i * 10_000_000
+            rec.write('/r/joint_states', joint_state(i, t), t)
+            rec.write_cdr('/r/thing', b'\x00\x01\x00\x00' + i.to_bytes(4, 'little'), t)
+        rec.write('/r/status', Status(), T0_NS)
+    calls = []
+    res = bag.replay(path, rate=20.0, loop=True, max_loops=2,
+                     progress=lambda *a: calls.append(a))
+    assert res.loops == 2 and res.published == 2 * 41 - 2 * 20
+    assert res.per_topic == {'/r/joint_states': 40, '/r/status': 2}
+    assert 'fake_msgs' in res.skipped_topics['/r/thing']
+    assert calls[-1] == (21, 21, pytest.approx(0.19), pytest.approx(0.19))
+    assert res.bag_s == pytest.approx(0.19)
+    assert res.wall_s == pytest.approx(2 * 0.19 / 20, abs=0.2)
+    only = bag.replay(path, rate=50.0, topics=['r/status'])
+    assert only.per_topic == {'/r/status': 1} and only.skipped_topics == {}
+    with pytest.raises(bag.BagError, match='no messages'):
+        bag.replay(path, topics=['/r/none'])
+
+
 def test_replay_rejects_bad_rate(sample):
     path, _, _ = sample
     with pytest.raises(ActValueError, match='rate'):

@@ -20,10 +20,8 @@ import argparse
 import collections
 import os
 import pathlib
-import statistics
 import sys
 import tempfile
-import threading
 import time
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
