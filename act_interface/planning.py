@@ -55,7 +55,10 @@ SPLINE_TOL_M = 1e-4
 #: the planner's path tracker: Gauss-Newton iterations and tolerance (m | rad per component)
 TRACK_ITERS = 8
 TRACK_TOL = 1e-10
-TRACK_STEP = 1e-6
+TRACK_STEP = 1e-4
+#: an inner sample is accepted after a step that leaves this kept error (FK check; m | rad):
+#: the spline check and the executor's correction step make the path exact
+TRACK_ACCEPT_ERR = 1e-8
 #: struct_flag bit "7-axis elbow free: keep the nearest" (contract sec. 6)
 ELBOW_FREE_FLAG = 0x40
 
@@ -183,6 +186,21 @@ def _fmt_mm(p) -> str:
     return '(' + ', '.join(f'{x * MM:.3f}' for x in p) + ') mm'
 
 
+class _Where:
+    """The place on a path for error messages, formatted lazily (the loop is hot)."""
+
+    __slots__ = ('kind', 'u', 'cp')
+
+    def __init__(self, kind, u, cp):
+        self.kind, self.u, self.cp = kind, u, cp
+
+    def __str__(self):
+        return f'{self.kind} path at {self.u * 100:.1f} % {_fmt_mm(self.cp.position(self.u))}'
+
+    def __format__(self, spec):
+        return str(self)
+
+
 def _check_vector(name: str, v, n: int) -> np.ndarray:
     arr = np.asarray(v, dtype=float).reshape(-1)
     if arr.shape[0] != n:
@@ -308,11 +326,13 @@ class _Corrector:
         e, J = self.error_and_jacobian(q, u)
         return q + self.solve(J, e)
 
-    def track(self, seed, u, iters=TRACK_ITERS):
+    def track(self, seed, u, iters=TRACK_ITERS, accept_step=TRACK_STEP,
+              accept_err=TRACK_ACCEPT_ERR):
         """Gauss-Newton from ``seed`` onto the path pose at ``u``.
 
         Stops when the kept error is below ``TRACK_TOL`` or the last step was below
-        ``TRACK_STEP`` (quadratic convergence: the error left is then far below TRACK_TOL).
+        ``accept_step`` (quadratic convergence: the error left is of the order of the square
+        of that step; the spline check and the executor's correction step take it from there).
 
         :returns: ``(q, J)`` (J at q or one tiny step before) when converged, else
             ``(None, None)``.
@@ -325,9 +345,24 @@ class _Corrector:
                 return q, J
             dq = self.solve(J, e)
             q = q + dq
-            if np.max(np.abs(dq)) <= TRACK_STEP:
-                return q, J
+            if np.max(np.abs(dq)) <= accept_step or self.pose_error(q, tgt) <= accept_err:
+                return q, J   # J one (small) step old: fine for the singularity check
         return None, None
+
+    def pose_error(self, q, target) -> float:
+        """Largest kept-component error at ``q`` by FK only (no Jacobian): position in m,
+        rotation as the largest entry difference of the kept axes (~ angle, rad)."""
+        T = self.kin.tcp_in_robot(q, self.robot_in_base, self.tcp_in_flange)
+        p_des, R_des = target
+        mode = self.mode
+        if mode == 'xy':
+            return float(np.max(np.abs(p_des[:2] - T[:2, 3])))
+        err = float(np.max(np.abs(p_des - T[:3, 3])))
+        if mode == 'position':
+            return err
+        if mode in ('xdir', 'yaw'):
+            return max(err, float(np.max(np.abs(R_des[:, 0] - T[:3, 0]))))
+        return max(err, float(np.max(np.abs(R_des - T[:3, :3]))))
 
 
 # --------------------------------------------------------------------------- planner
@@ -349,15 +384,15 @@ class MotionPlanner:
 
     # ---- checks shared by every arm motion
 
-    def _joint_limit_check(self, q, limits, where: str):
-        if np.all(q >= limits[:, 0] - 1e-9) and np.all(q <= limits[:, 1] + 1e-9):
+    def _joint_limit_check(self, q, limits, where):
+        if not ((q < limits[:, 0] - 1e-9).any() or (q > limits[:, 1] + 1e-9).any()):
             return
         for j in range(self.n):
             lo, hi = limits[j]
             if q[j] < lo - 1e-9 or q[j] > hi + 1e-9:
                 s, unit = self.units[j]
                 raise JointLimitError(self.cfg.joint_names[j], q[j] * s, lo * s, hi * s, unit,
-                                      where=where)
+                                      where=str(where))
 
     def _ptp_limits(self, settings):
         ratio = _check_ratio(settings.joint_speed_ratio, 'joint', 'setSpeedJoint')
@@ -561,7 +596,7 @@ class MotionPlanner:
         use_tracker = not (self.cfg.axis_num == 7 and elbow is not None)
         for i in range(0, segs + 1):
             u = float(us[i])
-            where = f'{kind} path at {u * 100:.1f} % {_fmt_mm(cp.position(u))}'
+            where = _Where(kind, u, cp)   # formatted only when a check fails
             if i == 0:
                 q, J = q0, corr.error_and_jacobian(q0, 0.0)[1]
             else:
@@ -569,7 +604,9 @@ class MotionPlanner:
                 seed = 3.0 * (prev - prev2) + prev3 if i >= 3 else 2.0 * prev - prev2
                 q = J = None
                 if use_tracker:
-                    q, J = corr.track(seed, u)
+                    # the end sample is solved exactly: it is the motion's target
+                    q, J = (corr.track(seed, u) if i < segs else
+                            corr.track(seed, u, accept_step=1e-9, accept_err=TRACK_TOL))
                 if q is None:
                     # the Kinematics' own local solver decides (swivel given, or no
                     # convergence: it reports unreachable / limits with its reasons)
@@ -584,7 +621,7 @@ class MotionPlanner:
                                                u) from None
                     except JointLimitError as exc:
                         raise JointLimitError(exc.joint, exc.value, exc.lower, exc.upper,
-                                              exc.unit, where=where) from None
+                                              exc.unit, where=str(where)) from None
                     q = np.asarray(res.q, dtype=float)
                     J = corr.error_and_jacobian(q, u)[1]
                 self._joint_limit_check(q, limits, where)

@@ -59,6 +59,19 @@ def _check_positive(name: str, values) -> np.ndarray:
     return arr
 
 
+def _scalar(name: str, value, positive: bool = False) -> float:
+    """One finite (and, if asked, positive) number; plain floats keep the 1-D paths cheap."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise TrajectoryError(f'trajectory: {name} must be a number (got {value!r})') from None
+    if not math.isfinite(x):
+        raise TrajectoryError(f'trajectory: {name} must be finite numbers (got {x})')
+    if positive and x <= 0.0:
+        raise TrajectoryError(f'trajectory: {name} must be > 0 (got {x})')
+    return x
+
+
 def _calculate(inp: ruckig.InputParameter, dofs: int, what: str) -> ruckig.Trajectory:
     """Offline calculation with every failure mode mapped to TrajectoryError."""
     gen = ruckig.Ruckig(dofs)
@@ -170,17 +183,20 @@ def plan_position(p_start: float, p_goal: float, v_max: float, a_max: float, j_m
 
     :raises TrajectoryError: invalid input or no profile.
     """
-    p0 = _check_finite('start position', p_start)
-    p1 = _check_finite('target position', p_goal)
-    s0 = _check_finite('start velocity / acceleration', [v_start, a_start])
-    v = _check_positive('max velocity', v_max)
-    a = _check_positive('max acceleration', a_max)
-    j = _check_positive('max jerk', j_max)
-    inp = _input(1, p0, p1, v, a, j)
-    inp.current_velocity = [float(s0[0])]
-    inp.current_acceleration = [float(s0[1])]
+    p0 = _scalar('start position', p_start)
+    p1 = _scalar('target position', p_goal)
+    v0 = _scalar('start velocity', v_start)
+    a0 = _scalar('start acceleration', a_start)
+    inp = ruckig.InputParameter(1)
+    inp.current_position = [p0]
+    inp.target_position = [p1]
+    inp.current_velocity = [v0]
+    inp.current_acceleration = [a0]
+    inp.max_velocity = [_scalar('max velocity', v_max, True)]
+    inp.max_acceleration = [_scalar('max acceleration', a_max, True)]
+    inp.max_jerk = [_scalar('max jerk', j_max, True)]
     traj = _calculate(inp, 1, 'path profile')
-    return Profile(traj, 1, float(traj.duration), p0.copy(), p1.copy())
+    return Profile(traj, 1, float(traj.duration), np.array([p0]), np.array([p1]))
 
 
 def plan_brake(p: float, v: float, a: float, v_max: float, a_max: float,
@@ -192,22 +208,24 @@ def plan_brake(p: float, v: float, a: float, v_max: float, a_max: float,
 
     :raises TrajectoryError: invalid input or no profile.
     """
-    st = _check_finite('brake state', [p, v, a])
-    vm = _check_positive('max velocity', v_max)
-    am = _check_positive('max acceleration', a_max)
-    jm = _check_positive('max jerk', j_max)
+    p = _scalar('brake position', p)
+    v = _scalar('brake velocity', v)
+    a = _scalar('brake acceleration', a)
+    vm = _scalar('max velocity', v_max, True)
+    am = _scalar('max acceleration', a_max, True)
+    jm = _scalar('max jerk', j_max, True)
     inp = ruckig.InputParameter(1)
     inp.control_interface = ruckig.ControlInterface.Velocity
-    inp.current_position = [float(st[0])]
-    inp.current_velocity = [float(st[1])]
-    inp.current_acceleration = [float(st[2])]
+    inp.current_position = [p]
+    inp.current_velocity = [v]
+    inp.current_acceleration = [a]
     inp.target_velocity = [0.0]
     inp.target_acceleration = [0.0]
     # Ruckig requires the limits to hold the current state; widen them if a motion is being
     # braked from a state planned with other limits (a brake must never fail).
-    inp.max_velocity = [max(float(vm[0]), abs(float(st[1])))]
-    inp.max_acceleration = [max(float(am[0]), abs(float(st[2])))]
-    inp.max_jerk = [float(jm[0])]
+    inp.max_velocity = [max(vm, abs(v))]
+    inp.max_acceleration = [max(am, abs(a))]
+    inp.max_jerk = [jm]
     traj = _calculate(inp, 1, 'brake')
     end = np.asarray(traj.at_time(traj.duration)[0], dtype=float)
-    return Profile(traj, 1, float(traj.duration), st[:1].copy(), end)
+    return Profile(traj, 1, float(traj.duration), np.array([p]), end)

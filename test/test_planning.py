@@ -420,13 +420,21 @@ def test_pause_stays_on_the_path_and_resume_reaches_the_target(kind):
     assert np.linalg.norm(Tend[:3, 3] - Tg[:3, 3]) < TOL_M
     assert rot_err(Tend[:3, :3], Tg[:3, :3]) < TOL_RAD
     # stop: on the path while braking, then the queue is empty
-    ex.enqueue(r.planner.plan_linear(ex.end_state().q, linear_target(r, rest[-1].q, [0.1, 0, 0]),
-                                     r.s))
+    Ts = r.tcp(rest[-1].q)
+    Tt = linear_target(r, rest[-1].q, [0.1, 0, 0])
+    ex.enqueue(r.planner.plan_linear(ex.end_state().q, Tt, r.s))
     ex.enqueue(r.planner.plan_ptp(ex.end_state().q, q0, r.s))
     run(ex, r.dt, steps=30)
-    ex.stop()
+    assert ex.stop()
     out = run(ex, r.dt)
     assert ex.queue_length == 0 and len([i for sp in out for i in sp.aborted]) == 2
+    for sp in out:
+        p = r.tcp(sp.q)[:3, 3]
+        d = p - Ts[:3, 3]
+        L = Tt[:3, 3] - Ts[:3, 3]
+        assert np.linalg.norm(d - np.clip(d @ L / (L @ L), 0, 1) * L) < TOL_M
+    assert np.allclose(out[-1].qd, 0.0)
+    np.testing.assert_allclose(ex.end_state().q, out[-1].q, atol=1e-9)
 
 
 # ----------------------------------------------------------------- relative moves

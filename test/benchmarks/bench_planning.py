@@ -1,10 +1,11 @@
 """Planning time per motion kind on the 6- and 7-axis arms: PTP, 500 mm linear, 180 deg arc.
 
 Run as a script (``python test/benchmarks/bench_planning.py [--repeat N]``).  Prints median
-and p99 of the planning time of each kind, the target (PTP < 1 ms, linear and circular
+and p99 of the planning time of each kind, wall-clock and this thread's CPU time (the machine
+is shared; the target verdict uses CPU time), the target (PTP < 1 ms, linear and circular
 < 10 ms), and each figure as a ratio against two baselines measured in the same run: one
 1-DoF Ruckig calculation and one ``Kinematics.ik_track`` call.  Also prints the executor's
-per-cycle cost (``step``) for each kind.  No assertions: figures only.
+per-cycle CPU cost (``step``) for each kind.  No assertions: figures only.
 """
 
 from __future__ import annotations
@@ -31,13 +32,21 @@ TARGET_MS = {'ptp': 1.0, 'linear': 10.0, 'circular': 10.0}
 
 
 def timed(fn, repeat):
-    out = []
+    """Median and p99 (ms) of wall-clock time, and the median of this thread's CPU time.
+
+    The machine is shared: wall-clock figures include time other processes took; the CPU
+    time of this thread does not (it is what the planning itself costs).
+    """
+    wall, cpu = [], []
     for _ in range(repeat):
+        c0 = time.thread_time()
         t0 = time.perf_counter()
         fn()
-        out.append(time.perf_counter() - t0)
-    a = np.array(out) * 1e3
-    return float(np.median(a)), float(np.percentile(a, 99))
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
+    a = np.array(wall) * 1e3
+    return float(np.median(a)), float(np.percentile(a, 99)), float(np.median(cpu) * 1e3), \
+        float(np.percentile(np.array(cpu) * 1e3, 99))
 
 
 def scenario(name):
@@ -78,32 +87,33 @@ def main():
         ruck = timed(lambda: trajectory.plan_position(0.0, 1.0, 1.0, 2.0, 30.0), args.repeat * 5)
         T_probe = kin.tcp_in_robot(qa)
         ikt = timed(lambda: kin.ik_track(T_probe, qa + 1e-3), args.repeat)
-        print(f'\n{name}: baselines  ruckig 1-DoF {ruck[0] * 1e3:.1f} us, '
-              f'ik_track {ikt[0] * 1e3:.1f} us')
+        print(f'\n{name}: baselines (CPU median)  ruckig 1-DoF {ruck[2] * 1e3:.1f} us, '
+              f'ik_track {ikt[2] * 1e3:.1f} us')
         plans = {
             'ptp': lambda: planner.plan_ptp(qa, q_ptp, s),
             'linear': lambda: planner.plan_linear(qa, Tl, s),
             'circular': lambda: planner.plan_circular(qa, Tv, Tc, s),
         }
-        print(f'  {"kind":9s} {"median":>8s} {"p99":>8s} {"target":>7s}  {"x ruckig":>9s} '
-              f'{"x ik_track":>10s}  {"samples":>7s} {"duration s":>10s} {"step us":>8s}')
+        print(f'  {"kind":9s} {"wall med":>8s} {"p99":>7s} {"cpu med":>8s} {"p99":>7s} '
+              f'{"target":>6s}  {"x ruckig":>8s} {"x ik_track":>10s}  {"samples":>7s} '
+              f'{"motion s":>8s} {"step us":>7s}')
         for kind, fn in plans.items():
             m = fn()
-            med, p99 = timed(fn, args.repeat if kind == 'ptp' else max(20, args.repeat // 4))
+            med, p99, cmed, cp99 = timed(fn, args.repeat)
             ex = MotionExecutor(cfg, q_initial=qa)
             ex.enqueue(m)
             dt = cfg.cmd_cycle_ms / 1000.0
             n = 0
-            t0 = time.perf_counter()
+            c0 = time.thread_time()
             while ex.queue_length:
                 ex.step(dt)
                 n += 1
-            step_us = (time.perf_counter() - t0) / max(n, 1) * 1e6
-            ok = 'ok' if p99 < TARGET_MS[kind] else ('median ok' if med < TARGET_MS[kind]
-                                                      else 'MISSED')
-            print(f'  {kind:9s} {med:8.3f} {p99:8.3f} {TARGET_MS[kind]:6.1f}  '
-                  f'{med / ruck[0]:9.0f} {med / ikt[0]:10.1f}  '
-                  f'{m.info.get("segments", 0):7d} {m.duration:10.3f} {step_us:8.1f}  {ok}')
+            step_us = (time.thread_time() - c0) / max(n, 1) * 1e6
+            ok = 'ok' if cp99 < TARGET_MS[kind] else ('median ok' if cmed < TARGET_MS[kind]
+                                                       else 'MISSED')
+            print(f'  {kind:9s} {med:8.3f} {p99:7.3f} {cmed:8.3f} {cp99:7.3f} '
+                  f'{TARGET_MS[kind]:6.1f}  {cmed / ruck[2]:8.0f} {cmed / ikt[2]:10.1f}  '
+                  f'{m.info.get("segments", 0):7d} {m.duration:8.3f} {step_us:7.1f}  {ok}')
 
 
 if __name__ == '__main__':
