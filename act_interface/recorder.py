@@ -36,6 +36,7 @@ introspection is used.
 
 from __future__ import annotations
 
+import atexit
 import collections
 import dataclasses
 import json
@@ -609,6 +610,9 @@ class BagRecorder:
         self._write_rosbag2_metadata()
         self._thread = threading.Thread(target=self._run, name='bag-recorder', daemon=True)
         self._thread.start()
+        # A normal interpreter exit (end of main, unhandled exception, sys.exit) still
+        # finalises the file; only a hard kill leaves it for bag.read_messages to recover.
+        atexit.register(self._close_at_exit)
 
     # -- topics -------------------------------------------------------------------------------
 
@@ -860,6 +864,7 @@ class BagRecorder:
         if self._closed:
             return self.stats()
         self._closed = True
+        atexit.unregister(self._close_at_exit)
         self._stop.set()
         self._thread.join(timeout_s)
         if self._thread.is_alive():
@@ -875,6 +880,12 @@ class BagRecorder:
         if self._fatal is not None:
             raise RecorderError(f'bag {self.path}: writing failed: {self._stats.last_error}')
         return self.stats()
+
+    def _close_at_exit(self) -> None:
+        try:
+            self.close(timeout_s=10.0)
+        except RecorderError:
+            pass        # reported by stats(); nothing else can be done at exit
 
     def __enter__(self) -> 'BagRecorder':
         return self

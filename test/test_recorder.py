@@ -714,6 +714,23 @@ def test_kill_9_loses_nothing_before_the_last_completed_chunk(tmp_path):
     assert d['topics'][0]['count'] == len(seen)
 
 
+def test_interpreter_exit_without_close_finalises_the_file(tmp_path):
+    path = tmp_path / 'exit.mcap'
+    script = ('import sys\n'
+              'from act_interface.recorder import BagRecorder\n'
+              'from sensor_msgs.msg import JointState\n'
+              'rec = BagRecorder(sys.argv[1])\n'
+              'rec.add_topic("/a/js", JointState)\n'
+              'for i in range(500):\n'
+              '    rec.write("/a/js", JointState(name=[str(i)]), 10**18 + i)\n'
+              'raise SystemExit(3)\n')
+    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get('PYTHONPATH', ''))
+    out = subprocess.run([sys.executable, '-c', script, str(path)], env=env, timeout=60)
+    assert out.returncode == 3
+    with open(path, 'rb') as f:
+        assert make_reader(f).get_summary().statistics.message_count == 500
+
+
 def test_cut_anywhere_reads_a_prefix_without_error(sample, tmp_path):
     """A bag cut at any byte yields a prefix of its messages (monotone in the cut) and never
     raises; a cut right after the last chunk keeps all of them."""
