@@ -208,6 +208,8 @@ def cmd_call(args) -> int:
                 sys.stderr.write('\r' + _progress_bar(fb.progress))
                 sys.stderr.flush()
             res = client.move(op.idl, timeout=args.timeout, feedback=feedback, **fields)
+            if res.return_id.id == 0:
+                sys.stderr.write('\r' + _progress_bar(1.0))
             sys.stderr.write('\n')
             rid = res.return_id
             values = {}
@@ -356,7 +358,7 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument('--z-limit', nargs=2, metavar=('LO', 'HI'))
     p.add_argument('--translation', type=float, help='Cartesian speed, mm/s')
     p.add_argument('--rotation', type=float, help='Cartesian speed, deg/s')
-    p.add_argument('--value', type=float, help='a scalar: ratio % or time in s')
+    p.add_argument('--value', type=float, help='a scalar: ratio %% or time in s')
     p.add_argument('--wait', action='store_true',
                    help='motions: send as an action and wait for the end, with a progress bar')
     p.add_argument('--timeout', type=float, default=10.0, help='seconds (with --wait: 120)')

@@ -28,11 +28,21 @@ def _rot_err_deg(Ra, Rb) -> float:
     return math.degrees(math.acos(max(-1.0, min(1.0, c))))
 
 
-def run_program(client, log=print) -> dict:
+# Where the program picks and places, relative to the home pose (mm): lateral (y), forward (x),
+# the circular via point's forward offset, and the heights above and at the pick/place points.
+LAYOUTS = {
+    'default': dict(lateral=150.0, forward=60.0, via_forward=140.0, above=-60.0, depth=-140.0),
+    'scara_4axis': dict(lateral=100.0, forward=-60.0, via_forward=20.0, above=-20.0, depth=-80.0),
+}
+
+
+def run_program(client, log=print, layout=None) -> dict:
     """The demo program on a connected :class:`~act_interface.client.ActClient`.
 
+    :param layout: the pick/place geometry (see ``LAYOUTS``; default ``LAYOUTS['default']``).
     :returns: a summary dict (moves, duration_s, errors, ok).
     """
+    lay = dict(LAYOUTS['default'], **(layout or {}))
     import numpy as np
 
     from act_interface.client import carpos, pose_of
@@ -83,19 +93,21 @@ def run_program(client, log=print) -> dict:
         p = p0 + np.array([dx, dy, dz], dtype=float)
         return p, R0
 
-    above_pick, pick = target(60, -150, -60), target(60, -150, -140)
-    above_place, place = target(60, 150, -60), target(60, 150, -140)
-    via = target(140, 0, -60)
+    fw, lat, up, down = lay['forward'], lay['lateral'], lay['above'], lay['depth']
+    above_pick, pick = target(fw, -lat, up), target(fw, -lat, down)
+    above_place, place = target(fw, lat, up), target(fw, lat, down)
+    via = target(lay['via_forward'], 0, up)
+    lift = up - down
     move('movePTPCartesianAbs', above_pick, car_point=carpos(above_pick[0], rpy))
     move('openGripper')
     move('moveLinearCartesianAbs', pick, car_point=carpos(pick[0], rpy))
     move('closeGripper')
-    move('moveLinearCartesianRel', above_pick, car_point=carpos((0, 0, 80)))
+    move('moveLinearCartesianRel', above_pick, car_point=carpos((0, 0, lift)))
     move('moveCircularCartesianAbs', above_place, car_point_r=carpos(via[0], rpy),
          car_point_t=carpos(above_place[0], rpy))
     move('moveLinearCartesianAbs', place, car_point=carpos(place[0], rpy))
     move('moveGripper', angle_ratio=50)
-    move('moveLinearCartesianRel', above_place, car_point=carpos((0, 0, 80)))
+    move('moveLinearCartesianRel', above_place, car_point=carpos((0, 0, lift)))
     move('movePTPJointRel', joint_points=[0.0] * (len(home) - 1) + [30.0])
     move('movePTPJointAbs', joint_points=home)
     # A half circle of radius 50 mm in the horizontal plane, relative to the home pose.
@@ -169,7 +181,7 @@ def main(argv=None) -> int:
         if not client.wait_for_node(timeout=60.0):
             print('demo: the node did not come up', file=sys.stderr)
             return 1
-        summary = run_program(client)
+        summary = run_program(client, layout=LAYOUTS.get(args.robot))
         print(f'summary: {summary["moves"]} moves, {summary["calls"]} calls, '
               f'{summary["duration_s"]:.1f} s, worst pose error '
               f'{summary["worst_pos_error_mm"]:.3f} mm / {summary["worst_rot_error_deg"]:.3f} deg, '
