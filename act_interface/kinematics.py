@@ -400,15 +400,17 @@ class Kinematics:
         return struct_flag & meaningful, bool(struct_flag & ELBOW_FREE) and self.n == 7
 
     def _wrap_into(self, C: np.ndarray, q_ref: np.ndarray, lim: np.ndarray) -> np.ndarray:
-        """Shift revolute joints by 2 pi k: inside the limits and nearest ``q_ref``."""
+        """Shift revolute joints by 2 pi k: nearest ``q_ref``, moved into the limits if a turn
+        does it (ranges of up to 4 pi)."""
         if not self._revolute.any():
             return C
-        ks = np.arange(-3, 4)[:, None, None] * TWO_PI
-        Q = C[None, :, :] + ks * self._revolute
-        viol = np.maximum(lim[:, 0] - Q, 0.0) + np.maximum(Q - lim[:, 1], 0.0)
-        cost = viol * 1e6 + np.abs(Q - q_ref)
-        k = np.argmin(cost, axis=0)
-        return np.take_along_axis(Q, k[None], axis=0)[0]
+        rev = self._revolute
+        Q = C + rev * (TWO_PI * np.round((q_ref - C) / TWO_PI))
+        lo, hi = lim[:, 0], lim[:, 1]
+        down = rev & (Q > hi) & (Q - TWO_PI >= lo)
+        Q = np.where(down, Q - TWO_PI, Q)
+        up = rev & (Q < lo) & (Q + TWO_PI <= hi)
+        return np.where(up, Q + TWO_PI, Q)
 
     def _violation(self, q, lim) -> np.ndarray:
         return np.maximum(lim[:, 0] - q, 0.0) + np.maximum(q - lim[:, 1], 0.0)
@@ -432,7 +434,7 @@ class Kinematics:
             if not keep:
                 return None, None
             C = C[keep]
-        viol = np.array([self._violation(c, lim).max() for c in C])
+        viol = self._violation(C, lim).max(axis=1)
         ok = viol <= 1e-12
         if ok.any():
             Cok = C[ok]
@@ -468,7 +470,8 @@ class Kinematics:
         :param q_current: the current joints (SI): "nearest" refers to them.
         :param struct_flag: 0 = nearest posture; else pairs of bits select a branch and an
             unset pair is free; 0x40 = elbow swivel free (7-axis).
-        :param elbow: swivel angle (rad, 7-axis; ignored by other kinds or with 0x40).
+        :param elbow: swivel angle (rad, 7-axis; ignored by other kinds or with 0x40;
+            ``None`` = free, as 0x40).
         :param limits: (n, 2) SI joint limits, default the config's soft limits.
         :raises NotSupportedError: 1-axis Cartesian robots.
         :raises UnreachableError: out of reach (with the miss distance) or no solution in the
@@ -486,6 +489,10 @@ class Kinematics:
             raise ActValueError(f'q_current must be {self.n} finite joint values')
         lim = self._soft if limits is None else np.asarray(limits, dtype=float)
         want, free = self._check_flag(struct_flag)
+        if elbow is None:
+            free = self.n == 7            # no swivel given: free (as bit 0x40)
+        elif self.n == 7 and not free and not math.isfinite(float(elbow)):
+            raise ActValueError(f'elbow angle must be finite (got {elbow})')
         mask = 0
         for a, b, _ in PAIRS:
             if want & (a | b):
@@ -498,10 +505,19 @@ class Kinematics:
 
         cands, miss = self._candidates(T_t, T_ft, T_rb, T_tf, q_cur, elbow, free, lim,
                                        want, mask)
+        numeric = self.analytic is None or self._needs_numeric(T_tf, T_rb)
+        if numeric and cands:
+            # The closed form solved a nearby problem (offsets it does not cover): polish
+            # every candidate on the kept residual, then select.
+            cands = [self._lm(c, T_t, T_tf, T_rb, lim)[0]
+                     for c in self._wrap_into(np.array(cands), q_cur, lim)]
+            cands = [c for c in cands if self._meets(c, T_t, T_tf, T_rb)]
         q, outside = self._select(cands, q_cur, lim, want, mask)
-        if q is not None:
+        if q is not None and not numeric:
             q = self._polish(q, T_t, T_tf, T_rb, lim)
-        if q is None and (self.analytic is None or self._needs_numeric(T_tf, T_rb)):
+            if q is not None and mask and self.posture(q) & mask != want:
+                q = None
+        if q is None and numeric:
             q = self._numeric_search(T_t, T_tf, T_rb, q_cur, lim, want, mask)
         if q is None:
             if outside is not None:
@@ -514,9 +530,13 @@ class Kinematics:
                     f'{self.cfg.name}: no solution{what} reaches the target inside the joint '
                     'limits' + ('' if not mask else '; other postures may (struct_flag 0 = '
                                 'nearest)'), position_miss_m=0.0, rotation_miss_rad=0.0)
-            qb, _ = self._lm(q_cur, T_t, T_tf, T_rb, lim)
+            if math.isfinite(miss) and miss > 0.0:
+                # geometric miss of the closed form: how far the wrist point (SCARA: the
+                # flange axis) lies outside the reachable shell
+                raise self._unreachable(miss, 0.0, '')
+            qb, _ = self._lm(q_cur, T_t, T_tf, T_rb, lim)     # best effort inside the limits
             pe, re = self.kept_error(qb, T_c, T_rb, T_tf)
-            raise self._unreachable(max(pe, miss if math.isfinite(miss) else 0.0), re, '')
+            raise self._unreachable(pe, re, '')
         return self._result(q, T_c, T_rb, T_tf)
 
     def _result(self, q, T_c, T_rb, T_tf) -> IkResult:
@@ -566,26 +586,57 @@ class Kinematics:
         return self._swivel_search(T_ft, q_cur, lim, want, mask)
 
     def _swivel_search(self, T_ft, q_cur, lim, want, mask):
-        """Elbow free: the current swivel if it works, else the nearest one that does."""
+        """Elbow free: the current swivel if it works, else the nearest one that does.
+
+        Scans the swivel away from the current one in 30 deg steps (both senses), refines the
+        first feasible one back towards the current swivel in 5 deg steps; a full 5 deg scan
+        catches feasible windows narrower than the coarse step.
+        """
         a = self.analytic
         psi0 = self.elbow_angle(q_cur)
         cands, miss = a.solve(T_ft, psi0, q_cur)
         if not cands:
             return cands, miss
-        q, _ = self._select(cands, q_cur, lim, want, mask)
+
+        def feasible(psi):
+            c, _ = a.solve(T_ft, psi, q_cur)
+            return self._select(c, q_cur, lim, want, mask)[0]
+
+        q = self._select(cands, q_cur, lim, want, mask)[0]
         if q is not None:
             return [q], 0.0
-        steps = int(round(math.pi / SWIVEL_STEP))
-        best = []
-        for k in range(1, steps + 1):
+        coarse = 6
+        for k in range(1, coarse + 1):
+            hits = []
             for sgn in (1.0, -1.0):
-                c, _ = a.solve(T_ft, psi0 + sgn * k * SWIVEL_STEP, q_cur)
-                q, _ = self._select(c, q_cur, lim, want, mask)
+                psi = psi0 + sgn * k * coarse * SWIVEL_STEP
+                q = feasible(psi)
                 if q is not None:
-                    best.append(q)
-            if best:
-                return best, 0.0
+                    # refine towards psi0: the nearest feasible swivel on this side
+                    for j in range(1, coarse):
+                        qf = feasible(psi - sgn * j * SWIVEL_STEP)
+                        if qf is None:
+                            break
+                        q = qf
+                    hits.append(q)
+            if hits:
+                return hits, 0.0
+        hits = []
+        for k in range(1, 37):
+            if k % coarse == 0:
+                continue
+            for sgn in (1.0, -1.0):
+                q = feasible(psi0 + sgn * k * SWIVEL_STEP)
+                if q is not None:
+                    hits.append(q)
+            if hits:
+                return hits, 0.0
         return cands, 0.0   # every branch leaves the limits: report from the current swivel
+
+    def _meets(self, q, T_t, T_tf, T_rb) -> bool:
+        T, _ = self._tcp_base(q, T_tf)
+        pe, re = self._errors(T, T_t, T_rb)
+        return pe <= POS_TOL and re <= ROT_TOL
 
     def _polish(self, q, T_t, T_tf, T_rb, lim):
         """Newton polish of an analytic candidate (needed with offsets the closed form skips)."""

@@ -29,7 +29,7 @@ ARMS = [n for n in NAMES if n != 'cartesian_1axis']
 # 1e-6 mm and 1e-6 deg (the bound for the kept components)
 POS_OK = 1e-9
 ROT_OK = math.radians(1e-6)
-# PyBullet (float32 link states): measured worst cases are 1.1e-7 m and 5.3e-7 rad over
+# PyBullet (float32 link states): measured worst cases are 1.0e-7 m and 5.9e-7 rad over
 # 1000 configurations of each robot; float32 resolution of a 1.3 m coordinate is 1.2e-7 m.
 PB_POS_TOL = 3e-7
 PB_ROT_TOL = 1.5e-6
