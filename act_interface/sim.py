@@ -142,8 +142,18 @@ class Simulation:
     CONTACT_SLOP_M = 1e-6
     #: default position gain of the motors (see ``position_gain``).
     POSITION_GAIN = 0.5
-    #: iterations of Bullet's constraint solver per step.
+    #: integral action of the servo, per cycle: removes what the constraint solver leaves
+    #: (it does not converge exactly on a stretched arm or with contacts, e.g. a held part).
+    INTEGRAL_GAIN = 0.2
+    #: the integral only acts on errors below this (rad | m) and is bounded by it (no wind-up
+    #: on a step command, a blocked or overloaded joint).
+    INTEGRAL_ZONE = {units.REVOLUTE: math.radians(0.2), units.PRISMATIC: 0.2e-3}
+    #: iterations of Bullet's constraint solver per step: free motion (it converges and
+    #: exits early) ...
     SOLVER_ITERATIONS = 500
+    #: ... and while the robot touches something (contact rows never reach the residual
+    #: threshold, so every step would run all iterations: 10x the cost for a held part).
+    CONTACT_SOLVER_ITERATIONS = 100
     #: holding force of otherwise undriven movable joints (joints the config does not name).
     PASSIVE_JOINT_EFFORT = 1000.0
     #: "blocked" = gripper force >= this fraction of max_force and target not reached.
@@ -197,6 +207,8 @@ class Simulation:
                                      numSolverIterations=self.SOLVER_ITERATIONS,
                                      solverResidualThreshold=1e-12,
                                      contactSlop=self.CONTACT_SLOP_M, physicsClientId=pc)
+        self._iterations = self.SOLVER_ITERATIONS
+        self._contact_points = ()
         if self.gui:
             pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=pc)
 
@@ -285,6 +297,7 @@ class Simulation:
                                          f'the URDF joint {js.name} is of another type')
             self._arm.index.append(j)
         self._arm.effort = np.array([js.max_effort for js in self.cfg.joints], dtype=float)
+        self._i_zone = np.array([self.INTEGRAL_ZONE[js.kind] for js in self.cfg.joints])
 
         g = self.cfg.gripper
         self._fingers: list[int] = []
@@ -368,6 +381,8 @@ class Simulation:
         self._q_target = q.copy()
         self._qd_target = np.zeros(self.n)
         self._qd_last_cmd = np.zeros(self.n)
+        self._integral = np.zeros(self.n)
+        self._joint_states = None
         self._g_vel = 0.0
         self._steps = 0
         self._stepped = False
@@ -376,7 +391,6 @@ class Simulation:
             self._servo = False
         self._brake_mode = None if self._servo else 'hold'
         self._hold_q = q.copy()
-        self._apply_motors()
 
     @property
     def servo_on(self) -> bool:
@@ -416,6 +430,7 @@ class Simulation:
             self._q_target = q
             self._qd_target = np.zeros(self.n)
             self._qd_last_cmd = np.zeros(self.n)
+            self._integral = np.zeros(self.n)
             # The gripper keeps its setpoint: it stood still at it, or squeezes an object
             # short of it (taking the measured position would let go of the object).
             self._g_vel = 0.0
@@ -425,7 +440,7 @@ class Simulation:
             self._servo = False
             self._brake_mode = 'brake'
             self._g_vel = 0.0
-        self._apply_motors()
+            self._integral = np.zeros(self.n)
 
     def emergency_stop(self) -> None:
         """The emergency-stop input: raises alarm 0x1 and switches the servos off (brakes).
@@ -478,7 +493,6 @@ class Simulation:
             self._g_target = self._g_last_cmd = gripper
         else:
             self._g_vel = 0.0
-        self._apply_motors()
 
     def step(self) -> None:
         """Advance the physics by one command cycle (sleeps first with ``realtime=True``)."""
@@ -492,24 +506,38 @@ class Simulation:
             elif wait < -10.0 * self.dt:
                 # Far behind (a debugger, a slow machine): keep pace from now, no burst.
                 self._t_wall0 = now - (self._steps + 1) * self.dt
-        pb.stepSimulation(physicsClientId=self._pc)
+        pc = self._pc
+        self._apply_motors()
+        pb.stepSimulation(physicsClientId=pc)
         self._steps += 1
         self._stepped = True
-        if self._brake_mode == 'brake':
-            _, qd = self._measure_arm()
+        # The gripper feed-forward belongs to one cycle only (the executor sends the next).
+        self._g_vel = 0.0
+        self._contact_points = pb.getContactPoints(bodyA=self._robot, physicsClientId=pc)
+        iters = self.CONTACT_SOLVER_ITERATIONS if self._contact_points else self.SOLVER_ITERATIONS
+        if iters != self._iterations:
+            self._iterations = iters
+            pb.setPhysicsEngineParameter(numSolverIterations=iters, physicsClientId=pc)
+        st = pb.getJointStates(self._robot, self._arm.index, physicsClientId=pc)
+        self._joint_states = st
+        if self._servo:
+            # Integral action on small errors of joints the motor can still push.
+            err = self._q_target - np.array([x[0] for x in st])
+            eff = np.array([x[3] for x in st])
+            act = (np.abs(err) < self._i_zone) & (np.abs(eff) < (1.0 - 1e-6) * self._arm.effort)
+            self._integral = np.clip(self._integral + self.INTEGRAL_GAIN * err * act,
+                                     -self._i_zone, self._i_zone)
+        elif self._brake_mode == 'brake':
+            qd = np.array([x[1] for x in st])
             if not qd.size or np.max(np.abs(qd)) < self.BRAKE_STANDSTILL_SPEED:
                 self._brake_mode = 'hold'
-                self._hold_q = self._measure_arm()[0]
-                self._apply_motors()
-        elif self._g_vel != 0.0:
-            # The gripper feed-forward belongs to one cycle only (the executor sends the next).
-            self._g_vel = 0.0
-            self._apply_finger_motors()
+                self._hold_q = np.array([x[0] for x in st])
 
     def feedback(self) -> Feedback:
         """The measured state after the last step."""
-        pc, r = self._pc, self._robot
-        st = pb.getJointStates(r, self._arm.index, physicsClientId=pc) if self.n else []
+        st = self._joint_states
+        if st is None:  # no step since reset(): read the teleported state
+            st = pb.getJointStates(self._robot, self._arm.index, physicsClientId=self._pc)
         q = np.array([s[0] for s in st], dtype=float)
         qd = np.array([s[1] for s in st], dtype=float)
         eff = np.array([s[3] for s in st], dtype=float)
@@ -530,9 +558,10 @@ class Simulation:
         pc, r = self._pc, self._robot
         if not self._stepped:
             pb.performCollisionDetection(physicsClientId=pc)
+            self._contact_points = pb.getContactPoints(bodyA=r, physicsClientId=pc)
             self._stepped = True
         found: dict[tuple, Contact] = {}
-        for cp in pb.getContactPoints(bodyA=r, physicsClientId=pc):
+        for cp in self._contact_points:
             dist = cp[8]
             if dist > self.CONTACT_TOLERANCE_M:
                 continue
@@ -725,9 +754,10 @@ class Simulation:
                 # Bullet's motor velocity target is kp*(target - q)/dt + qd_target; aiming at
                 # the setpoint one cycle back along the mean velocity makes a motion track
                 # without lag (q(t+dt) = setpoint when the motor is not saturated).
+                aim = self._q_target + self._integral - self._qd_target * self.dt
                 pb.setJointMotorControlArray(
                     r, self._arm.index, pb.POSITION_CONTROL,
-                    targetPositions=(self._q_target - self._qd_target * self.dt).tolist(),
+                    targetPositions=aim.tolist(),
                     targetVelocities=self._qd_target.tolist(),
                     forces=self._arm.effort.tolist(),
                     positionGains=[self.kp] * self.n, velocityGains=[1.0] * self.n,

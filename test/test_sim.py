@@ -489,6 +489,41 @@ def test_gripper_lifts_a_free_box(cfgs, make_sim):
     assert sim.box_in_world('part')[2, 3] - z0 == pytest.approx(lifted, abs=1 * MM)
 
 
+@pytest.mark.parametrize('name, q_deg', [
+    ('articulated_5axis', [-75, 60, -10, -15, -100]),   # stretched: the solver converges worst
+    ('articulated_7axis', [20, 60, 10, -60, 30, 80, 10]),
+])
+def test_arm_stays_accurate_while_holding_a_part(name, q_deg, cfgs, refs, make_sim):
+    """A free 50 g part in the closed gripper (contacts: the solver no longer converges
+    exactly): the servo's integral action keeps the standstill error below 0.001 deg."""
+    cfg = cfgs[name]
+    g = cfg.gripper
+    ref = refs(name)
+    q = np.array(q_deg, float) * DEG
+    sim = make_sim(cfg)
+    sim.set_servo(True)
+    move(sim, q)
+    hold(sim, q, 0.1)
+    c0, c1 = ref.finger_centres(q, g.open)
+    x = (c1 - c0) / np.linalg.norm(c1 - c0)
+    z = sim.link_in_world(cfg.flange_link)[:3, 2]
+    z = z - x * (z @ x)
+    z /= np.linalg.norm(z)
+    from act_interface.geometry import matrix_to_rpy
+    R = np.column_stack([x, np.cross(z, x), z])
+    sim.add_box([0.6 * ref.finger_gap(q, g.open), 0.008, 0.008], (c0 + c1) / 2,
+                matrix_to_rpy(R), mass_kg=0.05, name='part')
+    fb = hold(sim, q, 0.3, g.closed)            # closes at once (a step): it catches the part
+    assert fb.gripper_blocked and sim.collisions() == []
+    worst = 0.0
+    for _ in range(int(0.5 / sim.dt)):
+        sim.command(q, None, g.closed)
+        sim.step()
+        worst = max(worst, np.max(np.abs(sim.feedback().q - q)))
+    assert worst < 1e-3 * DEG, worst / DEG
+    assert sim.box_in_world('part')[2, 3] > 0.05          # still held up in the air
+
+
 # ---------------------------------------------------------------- servo, e-stop --------------
 
 def test_servo_off_holds_and_servo_on_does_not_jump(cfgs, make_sim):
