@@ -328,3 +328,44 @@ def test_state_bits():
     ex.stop()
     run(ex, 0.004, steps=5)
     assert ex.state_bits() == 0
+
+
+def test_resume_while_still_braking_and_stop_while_pausing():
+    cfg, planner, s, ex = make('articulated_6axis', ratio=0.5)
+    dt = cfg.cmd_cycle_ms / 1000.0
+    q0 = cfg.home.copy()
+    q1 = q0 + np.radians([90, -30, 40, 0, 0, 0])
+    m = planner.plan_ptp(q0, q1, s)
+    mid = ex.enqueue(m)
+    run(ex, dt, steps=int(0.4 * m.duration / dt))
+    ex.pause()
+    run(ex, dt, steps=5)                      # still braking
+    assert ex.moving and ex.paused
+    assert ex.resume()
+    Q, QD, QDD, sps = run(ex, dt)
+    assert [i for sp in sps for i in sp.finished] == [mid]
+    np.testing.assert_allclose(Q[-1], q1, atol=1e-12)
+    frac = (Q - q0) / (q1 - q0 + (q1 == q0))
+    moving = q1 != q0
+    assert np.allclose(frac[:, moving], frac[:, moving][:, :1], atol=1e-9)
+    v = s.joint_max_speed * 0.5
+    assert np.all(np.max(np.abs(QD), axis=0) <= v * 1.01)
+    assert np.all(np.max(np.abs(QDD), axis=0) <= v / s.joint_accel_time * 1.01)
+    # stop while a pause is braking: the motion ends aborted, at rest, on the joint line
+    mid2 = ex.enqueue(planner.plan_ptp(q1, q0, s))
+    run(ex, dt, steps=int(0.3 * m.duration / dt))
+    ex.pause()
+    run(ex, dt, steps=3)
+    assert ex.stop() and not ex.paused
+    Q, QD, _, sps = run(ex, dt)
+    assert [i for sp in sps for i in sp.aborted] == [mid2]
+    assert np.allclose(QD[-1], 0.0) and ex.queue_length == 0
+    frac = (Q - q1) / (q0 - q1 + (q1 == q0))
+    assert np.allclose(frac[:, moving], frac[:, moving][:, :1], atol=1e-9)
+
+
+def test_zero_length_motion_finishes_at_once():
+    cfg, planner, s, ex = make('articulated_6axis')
+    mid = ex.enqueue(planner.plan_ptp(cfg.home, cfg.home, s))
+    sp = ex.step(0.004)
+    assert sp.finished == [mid] and ex.queue_length == 0
