@@ -657,6 +657,11 @@ class Simulation:
     # ------------------------------------------------------------------ geometry
 
     @property
+    def finger_links(self) -> list[str]:
+        """URDF links moved by the gripper's finger joints, in ``cfg.gripper.joints`` order."""
+        return [self._link_name[j] for j in self._fingers]
+
+    @property
     def link_names(self) -> list[str]:
         return [self._link_name[k] for k in sorted(self._link_name)]
 

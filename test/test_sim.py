@@ -458,7 +458,8 @@ def test_gripper_lifts_a_free_box(cfgs, make_sim):
     low = cfg.home.copy()
     low[2] = cfg.soft_limits[2, 0]
     move(sim, low, speed_ratio=0.5)
-    fl, fr = sim.link_aabb('gripper_finger'), sim.link_aabb('gripper_finger_mirror')
+    assert sim.finger_links == ['gripper_finger', 'gripper_finger_mirror']
+    fl, fr = (sim.link_aabb(link) for link in sim.finger_links)
     lo = np.minimum(fl[0], fr[0])
     hi = np.maximum(fl[1], fr[1])
     centre = (lo + hi) / 2

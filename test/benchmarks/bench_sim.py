@@ -159,6 +159,45 @@ def executor_tracking(cfgs):
             sim.close()
 
 
+def holding_a_part(cfgs):
+    """Cycle cost and arm error while the closed gripper holds a free 50 g part at home
+    (contacts every step: the solver runs its capped contact iterations)."""
+    print('holding a free 50 g part at home (contacts in every step):')
+    for cfg in cfgs:
+        g = cfg.gripper
+        sim = Simulation(cfg)
+        try:
+            sim.set_servo(True)
+            a, b = (sim.link_aabb(link) for link in sim.finger_links[:2])
+            centre = (a[0] + a[1] + b[0] + b[1]) / 4
+            # the jaws' gap direction is the line between the two finger boxes
+            d = (b[0] + b[1]) / 2 - (a[0] + a[1]) / 2
+            axis = int(np.argmax(np.abs(d)))
+            size = [0.008] * 3
+            size[axis] = 0.6 * sim.finger_gap()
+            sim.add_box(size, centre, mass_kg=0.05, name='part')
+            q = np.asarray(cfg.home, float)
+            for _ in range(int(0.3 / sim.dt)):
+                sim.command(q, None, g.closed)
+                sim.step()
+            times, err = [], 0.0
+            for _ in range(int(1.0 / sim.dt)):
+                t0 = time.perf_counter()
+                sim.command(q, None, g.closed)
+                sim.step()
+                fb = sim.feedback()
+                sim.collisions()
+                times.append(time.perf_counter() - t0)
+                err = max(err, float(np.max(np.abs(fb.q - q))))
+            scale = 180 / math.pi if cfg.joints[0].kind == 'revolute' else 1000.0
+            m, p = stats(np.array(times))
+            print(f'  {cfg.name:18s} held {fb.gripper_blocked}, part z '
+                  f'{sim.box_in_world("part")[2, 3] * 1000:6.1f} mm, arm error max '
+                  f'{err * scale:.1e} (deg|mm), {m:.0f}/{p:.0f} us median/p99')
+        finally:
+            sim.close()
+
+
 def stats(a):
     return float(np.median(a) * 1e6), float(np.percentile(a, 99) * 1e6)
 
@@ -185,6 +224,7 @@ def main():
               f'{c[0] * 1e-6 / dt:7.3f} {c[0] / 1000:6.3f}   '
               f'{np.max(track * scale):.4f} | {stand_s}')
     executor_tracking(cfgs)
+    holding_a_part(cfgs)
     # Seven arms in one process, each with its own client, stepped in one loop.
     sims = [Simulation(cfg) for cfg in cfgs]
     try:
