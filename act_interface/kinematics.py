@@ -26,6 +26,7 @@ point offsets that the closed forms do not cover, and is the fallback for other 
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,10 +68,23 @@ class IkResult:
     elbow: float
 
 
-def _as_pose(T, name: str) -> np.ndarray:
+_EYE3 = np.eye(3)
+
+
+def _as_pose(T, name: str, rotation_used: bool = True) -> np.ndarray:
     T = np.asarray(T, dtype=float)
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
         raise ActValueError(f'{name} must be a finite 4x4 homogeneous transform')
+    if rotation_used:
+        R = T[:3, :3]
+        E = R.T @ R
+        det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
+               - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+               + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
+        err = max(float(np.abs(E - _EYE3).max()), abs(det - 1.0))
+        if err > 1e-6:
+            raise ActValueError(f'{name}: the rotation part is not orthonormal (deviation '
+                                f'{err:.3g} > 1e-6)')
     return T
 
 
@@ -95,7 +109,8 @@ class Kinematics:
         lock = [full.getJointId(full.names[i]) for i in range(1, full.njoints)
                 if full.names[i] not in names]
         self.model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
-        self.data = self.model.createData()
+        # Pinocchio's Data is scratch space: one per thread (the node calls from several).
+        self._tls = threading.local()
         m = self.model
         if m.nq != self.n or m.nv != self.n:
             raise ActValueError(f'{cfg.name}: the URDF arm has {m.nq} coordinates, '
@@ -136,6 +151,14 @@ class Kinematics:
             self._cart_F0 = g.F0.copy()
 
     # ------------------------------------------------------------------ model plumbing
+    @property
+    def data(self):
+        """Pinocchio data of the calling thread."""
+        d = getattr(self._tls, 'data', None)
+        if d is None:
+            d = self._tls.data = self.model.createData()
+        return d
+
     def _q_model(self, q) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.n,):
@@ -481,7 +504,8 @@ class Kinematics:
         if self._mode is None:
             raise NotSupportedError(f'{self.cfg.name}: a 1-axis robot has no Cartesian motion '
                                     '(use movePTPJointAbs / movePTPJointRel)')
-        T_c = _as_pose(tcp_in_robot, 'tcp_in_robot')
+        rot = self.kind != 'cartesian'      # Cartesian robots ignore the target rotation
+        T_c = _as_pose(tcp_in_robot, 'tcp_in_robot', rot)
         T_rb = np.eye(4) if robot_in_base is None else _as_pose(robot_in_base, 'robot_in_base')
         T_tf = None if tcp_in_flange is None else _as_pose(tcp_in_flange, 'tcp_in_flange')
         q_cur = np.asarray(q_current, dtype=float)
@@ -508,9 +532,9 @@ class Kinematics:
         numeric = self.analytic is None or self._needs_numeric(T_tf, T_rb)
         if numeric and cands:
             # The closed form solved a nearby problem (offsets it does not cover): polish
-            # every candidate on the kept residual, then select.
-            cands = [self._lm(c, T_t, T_tf, T_rb, lim)[0]
-                     for c in self._wrap_into(np.array(cands), q_cur, lim)]
+            # every candidate, and the current joints, on the kept residual, then select.
+            seeds = list(self._wrap_into(np.array(cands), q_cur, lim)) + [q_cur]
+            cands = [self._lm(c, T_t, T_tf, T_rb, lim)[0] for c in seeds]
             cands = [c for c in cands if self._meets(c, T_t, T_tf, T_rb)]
         q, outside = self._select(cands, q_cur, lim, want, mask)
         if q is not None and not numeric:
@@ -542,8 +566,7 @@ class Kinematics:
     def _result(self, q, T_c, T_rb, T_tf) -> IkResult:
         pe, re = self.kept_error(q, T_c, T_rb, T_tf)
         return IkResult(q=q, position_error_m=pe, rotation_error_rad=re,
-                        struct_flag=self.posture(q) | (0 if self.n != 7 else 0),
-                        elbow=self.elbow_angle(q))
+                        struct_flag=self.posture(q), elbow=self.elbow_angle(q))
 
     def _needs_numeric(self, T_tf, T_rb) -> bool:
         """Whether the closed form does not cover this offset combination exactly."""
@@ -673,7 +696,10 @@ class Kinematics:
 
     def _ik_cartesian(self, T_t, T_ft, T_rb, T_tf, lim):
         A, F0 = self._cart_A, self._cart_F0
-        d = T_ft[:3, 3] - F0[:3, 3]
+        # The flange never turns: the control point sits at F0's rotation times its offset,
+        # whatever rotation the target asks for (rotations are ignored).
+        p_f = T_t[:3, 3] - (F0[:3, :3] @ T_tf[:3, 3] if T_tf is not None else 0.0)
+        d = p_f - F0[:3, 3]
         if self.n == 3:
             q = np.linalg.solve(A, d)
         else:

@@ -399,18 +399,27 @@ def _rpy_variants(T, rng, keep):
 
 @pytest.mark.parametrize('name,keep', [('scara_4axis', 'c'), ('articulated_5axis', 'bc'),
                                        ('cartesian_3axis', ''), ('cartesian_2axis', '')])
-def test_ignored_rotation_components_change_nothing(name, keep):
+@pytest.mark.parametrize('offsets', [False, True])
+def test_ignored_rotation_components_change_nothing(name, keep, offsets):
     k = kin(name)
     rng = np.random.default_rng(17)
     for q in rand_q(k, rng, 30, margin=0.05):
-        T = k.tcp_in_robot(q)
-        r0 = k.ik(T, q, 0)
+        rib = tcp = None
+        if offsets:
+            rib = geo.transform(geo.rot_z(rng.uniform(-3, 3)), rng.uniform(-0.2, 0.2, 3))
+            tcp = geo.transform(geo.rot_z(rng.uniform(-3, 3)) @ geo.rot_x(0.2),
+                                rng.uniform(-0.05, 0.05, 3))
+        T = k.tcp_in_robot(q, rib, tcp)
+        r0 = k.ik(T, q, 0, robot_in_base=rib, tcp_in_flange=tcp)
+        np.testing.assert_allclose(r0.q, q, atol=1e-9)
         for Tv in _rpy_variants(T, rng, keep):
             if name == 'cartesian_2axis':
-                Tv[2, 3] += rng.uniform(-0.2, 0.2)        # z is ignored too
-            r = k.ik(Tv, q, 0)
+                # z of the arm frame is ignored too: move the target along the base z axis
+                z_base_in_robot = (np.eye(3) if rib is None else rib[:3, :3].T)[:, 2]
+                Tv[:3, 3] += z_base_in_robot * rng.uniform(-0.2, 0.2)
+            r = k.ik(Tv, q, 0, robot_in_base=rib, tcp_in_flange=tcp)
             np.testing.assert_allclose(r.q, r0.q, atol=1e-9)
-            pe, re = k.kept_error(r.q, Tv)
+            pe, re = k.kept_error(r.q, Tv, rib, tcp)
             assert pe < POS_OK and re < ROT_OK
 
 
@@ -555,6 +564,35 @@ def test_bad_inputs():
         k.ik(bad, k.cfg.home)
     with pytest.raises(ActValueError):
         k.ik(T, k.cfg.home[:5])
+    skew = T.copy()
+    skew[:3, :3] *= 1.01                      # not a rotation
+    with pytest.raises(ActValueError, match='orthonormal'):
+        k.ik(skew, k.cfg.home)
+    g = kin('cartesian_3axis')                # rotation ignored: not checked
+    Tg = g.tcp_in_robot(g.cfg.home)
+    Tg[:3, :3] *= 1.01
+    g.ik(Tg, g.cfg.home)
+
+
+def test_concurrent_threads_get_their_own_scratch_data():
+    import threading
+    k = kin('articulated_7axis')
+    rng = np.random.default_rng(23)
+    qs = rand_q(k, rng, 200)
+    want = [k.flange_in_base(q) for q in qs]
+    bad = []
+
+    def work(order):
+        for i in order:
+            if not np.array_equal(k.flange_in_base(qs[i]), want[i]):
+                bad.append(i)
+
+    ts = [threading.Thread(target=work, args=(rng.permutation(len(qs)),)) for _ in range(4)]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join()
+    assert not bad
 
 
 # ------------------------------------------------------------------ singularities, limits
