@@ -227,6 +227,14 @@ class JointSpline:
         ddq = 2.0 * c2 + 6.0 * t * c3
         return q, dq, ddq
 
+    def eval_many(self, us) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``dq/du, d2q/du2, d3q/du3`` at many ``u`` at once, each (len(us), n)."""
+        us = np.clip(np.asarray(us, dtype=float), 0.0, 1.0)
+        i = np.minimum((us * self.segments).astype(int), self.segments - 1)
+        t = (us - i * self.h)[:, None]
+        c1, c2, c3 = self.c1[i], self.c2[i], self.c3[i]
+        return c1 + t * (2.0 * c2 + 3.0 * t * c3), 2.0 * c2 + 6.0 * t * c3, 6.0 * c3
+
     def derivative_bounds(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per-joint bounds of ``|dq/du|``, ``|d2q/du2|``, ``|d3q/du3|`` over the whole path.
 

@@ -59,6 +59,10 @@ TRACK_STEP = 1e-4
 #: an inner sample is accepted after a step that leaves this kept error (FK check; m | rad):
 #: the spline check and the executor's correction step make the path exact
 TRACK_ACCEPT_ERR = 1e-8
+#: joint-limit slowdown: time samples of the Cartesian time law, and the safety margin on the
+#: sampled peaks
+SLOWDOWN_TIME_SAMPLES = 150
+SLOWDOWN_MARGIN = 0.005
 #: struct_flag bit "7-axis elbow free: keep the nearest" (contract sec. 6)
 ELBOW_FREE_FLAG = 0x40
 
@@ -669,13 +673,16 @@ class MotionPlanner:
             cand_a.append(vr / tau / phi)
             cand_j.append(jr / phi)
         V, A, Jk = min(cand_v), min(cand_a), min(cand_j)
-        c = self._joint_slowdown(spline, V, A, Jk, settings)
-        V, A, Jk = V * c, A * c * c, Jk * c ** 3
         prof = trajectory.plan_position(0.0, 1.0, V, A, Jk)
+        c, peaks = self._joint_slowdown(spline, prof, Jk, settings)
+        if c < 1.0:
+            V, A, Jk = V * c, A * c * c, Jk * c ** 3
+            prof = trajectory.plan_position(0.0, 1.0, V, A, Jk)
         corrector = corr
         return Motion(kind, TimeLaw(prof), spline, prof.duration, (V, A, Jk), q0.copy(),
                       Q[-1].copy(), T0, tcp_goal_path, cart_path=cp, corrector=corrector,
-                      info={'segments': segs, 'spline_error_m': spline_err, 'slowdown': c, 'length_m': L, 'angle_rad': phi,
+                      info={'segments': segs, 'spline_error_m': spline_err, 'slowdown': c,
+                            'joint_peaks': peaks, 'length_m': L, 'angle_rad': phi,
                             'cart_limits': (vt, vr, tau, jt, jr)})
 
     def _same_arm_z(self, T, T0, rib):
@@ -722,26 +729,35 @@ class MotionPlanner:
                 f'Jacobian {smin:.3g} < {self.singular_sigma_min:.3g}); choose another path '
                 'or use movePTP')
 
-    def _joint_slowdown(self, spline, V, A, Jk, settings) -> float:
-        """Uniform time-scaling factor c <= 1 so every joint stays within its own limits.
+    def _joint_slowdown(self, spline, prof, Jk, settings):
+        """Uniform time-scaling factor ``c <= 1`` so every joint stays within its own limits.
 
-        With the bounds of ``|q'|, |q''|, |q'''|`` over the path and ``u`` limits (V, A, J):
-        ``|qd| <= |q'| V``, ``|qdd| <= |q''| V^2 + |q'| A``,
-        ``|qddd| <= |q'''| V^3 + 3 |q''| V A + |q'| J``; time-scaling by c multiplies them by
-        c, c^2, c^3.
+        The time law ``prof`` (Cartesian limits) is sampled in time; ``du/dt`` and
+        ``d2u/dt2`` are interpolated onto a dense grid in ``u`` (8 points per spline segment
+        plus the time samples), where each joint's velocity ``q1 ud``, acceleration
+        ``q2 ud^2 + q1 udd`` and a jerk bound ``|q3| ud^3 + 3 |q2| ud |udd| + |q1| J`` are
+        evaluated (``qk`` = k-th derivative of the joint spline in ``u``).  Time-scaling the
+        law by ``c`` (limits ``V c, A c^2, J c^3``: the same profile, slower) multiplies them
+        by ``c, c^2, c^3``, so one step gives the factor.
+
+        :returns: ``(c, peaks)``; peaks = the largest ratios (velocity, acceleration, jerk)
+            to the joint limits *before* scaling.
         """
         vj, aj, jj = settings.joint_limits()
-        d1, d2, d3 = spline.derivative_bounds()
-        c = 1.0
-        with np.errstate(divide='ignore'):
-            rv = d1 * V / vj
-            ra = (d2 * V * V + d1 * A) / aj
-            rj = (d3 * V ** 3 + 3.0 * d2 * V * A + d1 * Jk) / jj
-        mv, ma, mj = float(np.max(rv)), float(np.max(ra)), float(np.max(rj))
-        if mv > 1.0:
-            c = min(c, 1.0 / mv)
-        if ma > 1.0:
-            c = min(c, 1.0 / math.sqrt(ma))
-        if mj > 1.0:
-            c = min(c, 1.0 / mj ** (1.0 / 3.0))
-        return c
+        ts = np.linspace(0.0, prof.duration, SLOWDOWN_TIME_SAMPLES)
+        tr = prof._traj
+        pva = np.array([tr.at_time(float(t)) for t in ts])[:, :, 0]
+        U, UD, UDD = pva[:, 0], pva[:, 1], pva[:, 2]
+        grid = np.union1d(np.linspace(0.0, 1.0, 8 * spline.segments + 1), U)
+        ud = np.interp(grid, U, UD)[:, None]
+        udd = np.interp(grid, U, UDD)[:, None]
+        d1, d2, d3 = spline.eval_many(grid)
+        rv = float(np.max(np.abs(d1) * ud / vj))
+        ra = float(np.max(np.abs(d2 * ud * ud + d1 * udd) / aj))
+        rj = float(np.max((np.abs(d3) * ud ** 3 + 3.0 * np.abs(d2) * ud * np.abs(udd)
+                           + np.abs(d1) * Jk) / jj))
+        m = 1.0 + SLOWDOWN_MARGIN
+        c = min(1.0, 1.0 / (rv * m) if rv > 0 else 1.0,
+                1.0 / math.sqrt(ra * m) if ra > 0 else 1.0,
+                1.0 / (rj * m) ** (1.0 / 3.0) if rj > 0 else 1.0)
+        return c, (rv, ra, rj)

@@ -292,15 +292,27 @@ def test_linear_with_rotation_starts_and_ends_together_within_both_limits():
 def test_fast_linear_is_slowed_for_the_joints_not_rejected():
     r = Robot('articulated_6axis', cart_ratio=1.0)
     q0 = start_q('articulated_6axis')
-    Tg = linear_target(r, q0, [0.0, 0.25, -0.1], (0, 0, 90))
+    Tg = linear_target(r, q0, [-0.2, 0.1, -0.2])
     m = r.planner.plan_linear(q0, Tg, r.s)
     assert m.info['slowdown'] < 1.0
+    assert max(m.info['joint_peaks']) > 1.0      # the Cartesian limits alone would exceed
     ex = r.executor(q0)
     ex.enqueue(m)
     sps = run(ex, r.dt)
     rv, ra = joint_limit_check(r, sps)
-    # uniform slowdown is conservative, but not absurdly so
-    assert max(np.max(rv), np.max(np.sqrt(ra))) > 0.3
+    # the slowdown is just enough: some joint runs at (nearly) its velocity, acceleration
+    # or jerk limit
+    _, _, jj = r.s.joint_limits()
+    QDD = np.array([sp.qdd for sp in sps])
+    rj = np.max(np.abs(np.diff(QDD, axis=0)) / r.dt, axis=0) / jj
+    assert max(np.max(rv), np.max(ra), np.max(rj)) > 0.9
+    # and the duration is that of the time-optimal profile at the scaled limits
+    c = m.info['slowdown']
+    L = float(np.linalg.norm(Tg[:3, 3] - r.tcp(q0)[:3, 3]))
+    vt = r.cfg.max_speed_cartesian[0]
+    assert m.duration == pytest.approx(analytic_rest_to_rest(
+        L, vt * c, vt / r.s.cart_accel_time * c * c, r.cfg.max_jerk_cartesian[0] * c ** 3),
+        rel=0.01)
 
 
 # ----------------------------------------------------------------- circular
