@@ -159,7 +159,7 @@ def joint_limit_check(r, sps):
     fd = np.diff(Q, axis=0) / r.dt
     assert np.all(np.max(np.abs(fd), axis=0) <= vj * 1.01)
     jerk = np.max(np.abs(np.diff(QDD, axis=0) / r.dt), axis=0)
-    assert np.all(np.isfinite(jerk)) and np.all(jerk <= jj * 1.5), jerk / jj
+    assert np.all(np.isfinite(jerk)) and np.all(jerk <= jj * 1.02), jerk / jj
     return np.max(np.abs(QD), axis=0) / vj, np.max(np.abs(QDD), axis=0) / aj
 
 
