@@ -20,9 +20,9 @@ Design (see ``docs/simulation.md``):
 - feedback is read back from the physics (``getJointStates``), never echoed from the command;
 - servo off engages brakes: a velocity brake until the joints stand still, then a position
   hold at the measured position, both with ``BRAKE_EFFORT_FACTOR * max_effort``;
-- collisions come from the contact points of the last step; pairs that touch by design
-  (links joined by a joint or rigidly by fixed joints, the gripper's own links, fingers on an
-  object) are filtered out of the physics and the report.
+- collisions come from contact points at the pose reached by the last step; pairs that touch
+  by design (links joined by a joint or rigidly by fixed joints, the gripper's own links,
+  fingers on an object) are filtered out of the physics and the report.
 """
 
 from __future__ import annotations
@@ -513,6 +513,9 @@ class Simulation:
         self._stepped = True
         # The gripper feed-forward belongs to one cycle only (the executor sends the next).
         self._g_vel = 0.0
+        # Bullet found the step's contacts at its start; detect again at the pose reached so
+        # that collisions() is about the measured pose, not one cycle old (costs ~3 us).
+        pb.performCollisionDetection(physicsClientId=pc)
         self._contact_points = pb.getContactPoints(bodyA=self._robot, physicsClientId=pc)
         iters = self.CONTACT_SOLVER_ITERATIONS if self._contact_points else self.SOLVER_ITERATIONS
         if iters != self._iterations:
@@ -554,7 +557,8 @@ class Simulation:
     # ------------------------------------------------------------------ collisions
 
     def contacts(self) -> list[Contact]:
-        """Touching pairs of the last step (self, floor, object), deepest first."""
+        """Touching pairs at the pose after the last step (self, floor, object), deepest
+        first."""
         pc, r = self._pc, self._robot
         if not self._stepped:
             pb.performCollisionDetection(physicsClientId=pc)

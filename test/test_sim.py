@@ -276,22 +276,34 @@ def test_purpose_built_collision_poses(name, q_deg, kind, pair, cfgs, refs, make
     assert text and all(t.startswith(('self: ', 'floor: ')) for t in text), text
 
 
-def test_floor_collision_detected_while_moving(cfgs, make_sim):
-    """Drive J2 of the 6-axis arm forward into the floor: contact reported while stepping,
-    and the floor holds the arm up (measured pose short of the command)."""
+def test_floor_collision_detected_while_moving(cfgs, refs, make_sim):
+    """Drive J2 of the 6-axis arm forward into the floor: contact reported in the cycle the
+    measured pose reaches the floor (coal, on the measured poses), and the floor holds the arm
+    up (measured pose short of the command)."""
     cfg = cfgs['articulated_6axis']
     sim = make_sim(cfg)
     sim.set_servo(True)
     target = cfg.home.copy()
     target[1] = 110 * DEG
     first = None
+    measured = [sim.feedback().q]
     for k, (q, qd) in enumerate(min_jerk(cfg.home, target, 2.0, sim.dt)):
         sim.command(q, qd)
         sim.step()
+        measured.append(sim.feedback().q)
         if first is None and sim.collisions():
-            first = (k, sim.collisions(), sim.feedback().q.copy())
+            first = (k, sim.collisions())
     assert first is not None
     assert any(t.startswith('floor: ') for t in first[1]), first[1]
+
+    def floor_distance(q):
+        d = refs('articulated_6axis').distances(q)
+        return min(v for key, v in d.items() if key[0] == 'floor')
+
+    k = first[0] + 1
+    tol = Simulation.CONTACT_TOLERANCE_M
+    assert floor_distance(measured[k]) < tol + 0.01 * MM       # touching at the reported pose
+    assert floor_distance(measured[k - 1]) > tol - 0.01 * MM   # and not one cycle earlier
     fb = hold(sim, target, 0.2)
     assert target[1] - fb.q[1] > 5 * DEG      # the floor stops it
     assert sim.collisions()
