@@ -1,6 +1,7 @@
 """``actctl``: drive and inspect ACT nodes from a shell, without any ROS command-line tools.
 
-Subcommands: ``call``, ``list``, ``status``, ``info``, ``plot``, ``replay``, ``rerun``.
+Subcommands: ``call``, ``list``, ``status``, ``info``, ``plot``, ``replay``, ``rerun``,
+``conformance``.
 Exit codes: 0 success, 1 the node answered an error / a check failed, 2 bad arguments,
 3 no node answered.
 """
@@ -309,6 +310,22 @@ def cmd_replay(args) -> int:
     return EXIT_OK
 
 
+def cmd_conformance(args) -> int:
+    from act_interface.conformance import Conformance, format_table
+    rclpy = _ros_start()
+    from act_interface.client import ActClient
+    client = ActClient(args.namespace, node_name='actctl_conformance')
+    try:
+        results = Conformance(client).run()
+    finally:
+        client.close()
+        rclpy.try_shutdown()
+    print(format_table(results))
+    if len(results) == 1 and not results[0].passed:
+        return EXIT_NO_NODE
+    return EXIT_NG if any(r.passed is False for r in results) else EXIT_OK
+
+
 def cmd_rerun(args) -> int:
     from act_interface import rerun
     rclpy = _ros_start()
@@ -386,6 +403,13 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument('--loop', action='store_true')
     p.add_argument('--topics', nargs='+', help='only these topics')
     p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser('conformance', help='black-box conformance checks of a live ACT node',
+                       description='Checks presence and types of the 44 services and 12 actions, '
+                       'answers to good and bad input, the per-kind rules and the state machine. '
+                       'It moves the robot a little: use a simulated arm or a cleared cell.')
+    p.add_argument('--namespace', '-n', default='')
+    p.set_defaults(func=cmd_conformance)
 
     p = sub.add_parser('rerun', help='send a bag\'s ACT calls again to a live node, compare')
     p.add_argument('bag')

@@ -106,3 +106,11 @@ def test_replay_and_rerun_commands(live_node):
     r = actctl('rerun', SAMPLE, '-n', '/cli', '--rate', '8', timeout=300)
     assert r.returncode in (0, 1), r.stderr
     assert 'calls sent' in r.stdout
+
+
+def test_conformance_command(live_node):
+    r = actctl('conformance', '-n', '/cli', timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert '0 failed' in r.stdout and 'services present with their types' in r.stdout
+    r = actctl('conformance', '-n', '/nobody')
+    assert r.returncode == 3
