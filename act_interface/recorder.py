@@ -557,14 +557,15 @@ class BagRecorder:
     :param max_queue: messages waiting for the writer; beyond it write() drops and counts.
     :param fsync: also ``fsync`` at every chunk end (default), so a closed chunk survives a
         power cut, not only ``kill -9``; done in the writer thread, never in the caller's.
-    :param poll_s: how often the idle writer thread looks at the queue.
+    :param poll_s: how often the writer thread looks at the queue (fewer wake-ups than one
+        per message: it competes less with the control loop for the CPU and the GIL).
     :raises ActValueError: a parameter is out of range.
     :raises RecorderError: the file cannot be created.
     """
 
     def __init__(self, path, compression: str = 'zstd', chunk_size: int = 1024 * 1024,
                  chunk_interval_s: float = 0.25, max_queue: int = 10000, fsync: bool = True,
-                 poll_s: float = 0.005):
+                 poll_s: float = 0.02):
         from mcap.writer import CompressionType, Writer  # noqa: PLC0415 (keep import cheap)
 
         kinds = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
