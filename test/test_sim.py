@@ -17,6 +17,7 @@ import pinocchio as pin
 import pytest
 
 from act_interface import errors
+from act_interface.geometry import matrix_to_rpy
 from act_interface.robot_config import available_configs, load_config
 from act_interface.sim import ALARM_EMERGENCY_STOP, Simulation
 
@@ -440,7 +441,6 @@ def test_gripper_stops_on_a_box(name, cfgs, refs, make_sim):
     z = z - x * (z @ x)
     z /= np.linalg.norm(z)
     R = np.column_stack([x, np.cross(z, x), z])
-    from act_interface.geometry import matrix_to_rpy
     sim.add_box([width, 0.008, 0.008], (c0 + c1) / 2, matrix_to_rpy(R), name='part')
     assert sim.collisions() == []
     fb = move_gripper(sim, cfg.home, g.closed, seconds_after=0.3)
@@ -522,7 +522,6 @@ def test_arm_stays_accurate_while_holding_a_part(name, q_deg, cfgs, refs, make_s
     z = sim.link_in_world(cfg.flange_link)[:3, 2]
     z = z - x * (z @ x)
     z /= np.linalg.norm(z)
-    from act_interface.geometry import matrix_to_rpy
     R = np.column_stack([x, np.cross(z, x), z])
     sim.add_box([0.6 * ref.finger_gap(q, g.open), 0.008, 0.008], (c0 + c1) / 2,
                 matrix_to_rpy(R), mass_kg=0.05, name='part')
