@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import geometry, trajectory
-from .errors import (ActError, ActValueError, CartesianLimitError, JointLimitError,
+from .errors import (ActValueError, CartesianLimitError, JointLimitError,
                      NotSupportedError, SingularityError, StatusError, UnreachableError)
 from .path import ArcPath, JointLine, JointSpline, LinePath
 
@@ -584,7 +584,8 @@ class MotionPlanner:
         self._cart_box_check(cp, kind, settings)
 
         # ---- sample and solve the joint path
-        segs = int(max(MIN_SEGMENTS, math.ceil(L / SAMPLE_STEP_M), math.ceil(phi / SAMPLE_STEP_RAD)))
+        segs = int(max(MIN_SEGMENTS, math.ceil(L / SAMPLE_STEP_M),
+                       math.ceil(phi / SAMPLE_STEP_RAD)))
         if segs > MAX_SEGMENTS:
             segs = MAX_SEGMENTS
         us = np.linspace(0.0, 1.0, segs + 1)

@@ -120,9 +120,10 @@ def slerp_ref(R0, R1, u):
     """Slerp by quaternions (independent of geometry.slerp)."""
     def quat(R):
         w = math.sqrt(max(0.0, 1 + np.trace(R))) / 2
-        x = math.copysign(math.sqrt(max(0.0, 1 + R[0, 0] - R[1, 1] - R[2, 2])) / 2, R[2, 1] - R[1, 2])
-        y = math.copysign(math.sqrt(max(0.0, 1 - R[0, 0] + R[1, 1] - R[2, 2])) / 2, R[0, 2] - R[2, 0])
-        z = math.copysign(math.sqrt(max(0.0, 1 - R[0, 0] - R[1, 1] + R[2, 2])) / 2, R[1, 0] - R[0, 1])
+        d = np.diag(R)
+        x = math.copysign(math.sqrt(max(0.0, 1 + d[0] - d[1] - d[2])) / 2, R[2, 1] - R[1, 2])
+        y = math.copysign(math.sqrt(max(0.0, 1 - d[0] + d[1] - d[2])) / 2, R[0, 2] - R[2, 0])
+        z = math.copysign(math.sqrt(max(0.0, 1 - d[0] - d[1] + d[2])) / 2, R[1, 0] - R[0, 1])
         return np.array([w, x, y, z])
     q0, q1 = quat(R0), quat(R1)
     d = float(q0 @ q1)
@@ -276,7 +277,8 @@ def test_linear_with_rotation_starts_and_ends_together_within_both_limits():
     vt, vr = (x * 0.2 for x in r.cfg.max_speed_cartesian)
     tau = r.s.cart_accel_time
     jt, jr = r.cfg.max_jerk_cartesian
-    lower = max(analytic_rest_to_rest(L, vt, vt / tau, jt), analytic_rest_to_rest(phi, vr, vr / tau, jr))
+    lower = max(analytic_rest_to_rest(L, vt, vt / tau, jt),
+                analytic_rest_to_rest(phi, vr, vr / tau, jr))
     sync = analytic_rest_to_rest(1.0, min(vt / L, vr / phi), min(vt / L, vr / phi) / tau,
                                  min(jt / L, jr / phi))
     assert m.duration >= lower * (1 - 1e-9)
@@ -468,7 +470,8 @@ def test_end_state_chains_relative_moves():
         assert np.linalg.norm(r.tcp(es.q)[:3, 3] - Tg[:3, 3]) < TOL_M
         T = es.tcp
     sps = run(ex, r.dt)
-    assert np.linalg.norm(r.tcp(sps[-1].q)[:3, 3] - (r.tcp(q0)[:3, 3] + [0.05, 0.05, -0.05])) < TOL_M
+    p_end = r.tcp(q0)[:3, 3] + [0.05, 0.05, -0.05]
+    assert np.linalg.norm(r.tcp(sps[-1].q)[:3, 3] - p_end) < TOL_M
 
 
 # ----------------------------------------------------------------- rejections
@@ -525,9 +528,9 @@ def test_cartesian_soft_limit_mid_path_is_rejected_with_the_place():
     r.s.cart_soft_limits = r.s.cart_soft_limits.copy()
     r.s.cart_soft_limits[2, 0] = T0[2, 3] - 0.05
     c = T0[:3, 3] + np.array([0.0, 0.1, 0.0])
+    # a vertical circle of radius 100 mm about c; the start is its -y point: via the bottom
+    # (100 mm below c, 50 mm below the floor set here) to the +y point
     Tv = T0.copy()
-    Tv[:3, 3] = c + 0.1 * np.array([0, math.sin(math.radians(-60)), -math.cos(math.radians(-60))]) * -1
-    # start at angle -90 (y = -r from c) ... via and target on the far side through the bottom
     Tv[:3, 3] = c + 0.1 * np.array([0, 0.0, -1.0])
     Tg = T0.copy()
     Tg[:3, 3] = c + 0.1 * np.array([0, 1.0, 0.0])
@@ -617,3 +620,51 @@ def test_a_cartesian_path_cannot_change_posture():
         r.planner.plan_linear(q0, Tg, r.s, struct_flag=flip)
     # the current posture is fine
     r.planner.plan_linear(q0, Tg, r.s, struct_flag=have & 0x30)
+
+
+# ----------------------------------------------------------------- path geometry units
+
+def test_joint_spline_interpolates_and_is_c2():
+    from act_interface.path import JointSpline
+    rng = np.random.default_rng(3)
+    Q = np.cumsum(rng.normal(size=(12, 3)), axis=0)
+    sp = JointSpline(Q, np.array([1.0, -2.0, 0.5]), np.array([0.0, 0.3, -1.0]))
+    us = np.linspace(0, 1, 12)
+    for u, q in zip(us, Q):
+        np.testing.assert_allclose(sp.eval(float(u))[0], q, atol=1e-12)
+    np.testing.assert_allclose(sp.eval(0.0)[1], [1.0, -2.0, 0.5], atol=1e-12)
+    np.testing.assert_allclose(sp.eval(1.0)[1], [0.0, 0.3, -1.0], atol=1e-12)
+    for u in us[1:-1]:   # first and second derivatives continuous across the knots
+        a, b = sp.eval(float(u) - 1e-11), sp.eval(float(u) + 1e-11)
+        np.testing.assert_allclose(a[1], b[1], atol=1e-6)
+        np.testing.assert_allclose(a[2], b[2], atol=1e-5)
+    # the analytic bounds hold the densely sampled derivatives, and eval_many agrees
+    grid = np.linspace(0, 1, 5001)
+    d1, d2, d3 = sp.eval_many(grid)
+    b1, b2, b3 = sp.derivative_bounds()
+    assert np.all(np.abs(d1).max(axis=0) <= b1 + 1e-9)
+    assert np.all(np.abs(d1).max(axis=0) >= b1 * 0.999)
+    assert np.all(np.abs(d2).max(axis=0) <= b2 + 1e-9)
+    np.testing.assert_allclose(d1[1234], sp.eval(grid[1234])[1], atol=1e-12)
+
+
+def test_arc_geometry():
+    from act_interface.path import ArcPath
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        p0, pv, p1 = rng.normal(size=(3, 3))
+        arc = ArcPath(p0, pv, p1, np.eye(3), np.eye(3))
+        c, n, rad = circle_ref(p0, pv, p1)
+        np.testing.assert_allclose(arc.center, c, atol=1e-9)
+        assert arc.radius_m == pytest.approx(rad, rel=1e-9)
+        np.testing.assert_allclose(arc.position(0.0), p0, atol=1e-9)
+        np.testing.assert_allclose(arc.position(arc.via_u), pv, atol=1e-9)
+        np.testing.assert_allclose(arc.position(1.0), p1, atol=1e-9)
+        assert 0.0 < arc.via_u < 1.0
+        P = np.array([arc.position(u) for u in np.linspace(0, 1, 20001)])
+        lo, hi = arc.position_extrema()
+        np.testing.assert_allclose(lo, P.min(axis=0), atol=1e-7)
+        np.testing.assert_allclose(hi, P.max(axis=0), atol=1e-7)
+        # constant speed along the arc: |dp/du| = arc length
+        v = arc.velocity(0.37)[:3]
+        assert np.linalg.norm(v) == pytest.approx(arc.length_m, rel=1e-9)
