@@ -151,8 +151,19 @@ class Conformance:
         self.call('servoOFF')
         return self.results
 
+    def _graph(self, getter, expected: int, timeout: float = 10.0) -> dict:
+        """Graph names and types, waiting for discovery to see ``expected`` of ours."""
+        prefix = (self.c.namespace or '') + '/'
+        t_end = time.monotonic() + timeout
+        while True:
+            names = dict(getter())
+            ours = [k for k in names if k.startswith(prefix) and '/_action/' not in k]
+            if len(ours) >= expected or time.monotonic() > t_end:
+                return names
+            time.sleep(0.1)
+
     def _services(self):
-        names = dict(self.c.node.get_service_names_and_types())
+        names = self._graph(self.c.node.get_service_names_and_types, len(OPERATIONS))
         missing, wrong = [], []
         for op in OPERATIONS:
             full = self.c._name(op)
@@ -167,7 +178,8 @@ class Conformance:
 
     def _actions(self):
         from rclpy.action import get_action_names_and_types
-        names = dict(get_action_names_and_types(self.c.node))
+        names = self._graph(lambda: get_action_names_and_types(self.c.node),
+                            sum(op.motion for op in OPERATIONS))
         bad = []
         for op in OPERATIONS:
             if not op.motion:
