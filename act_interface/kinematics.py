@@ -35,7 +35,7 @@ import pinocchio as pin
 from . import geometry as geo
 from .errors import ActValueError, JointLimitError, NotSupportedError, UnreachableError
 from .ik_analytic import (Geometry, GeometryMismatch, PlanarArmSolver, ScaraSolver, SrsSolver,
-                          swivel_angle)
+                          _cross, swivel_angle)
 from .robot_config import RobotConfig
 from .units import PRISMATIC, REVOLUTE, Units
 
@@ -326,7 +326,7 @@ class Kinematics:
             return pe, float(np.linalg.norm(geo.log_so3(T_t[:3, :3] @ T[:3, :3].T)))
         if mode == 'xdir':
             x, xt = T[:3, 0], T_t[:3, 0]
-            return pe, float(math.atan2(np.linalg.norm(np.cross(x, xt)), x @ xt))
+            return pe, float(math.atan2(np.linalg.norm(_cross(x, xt)), x @ xt))
         Rr = T_rb[:3, :3].T
         x, xt = Rr @ T[:3, 0], Rr @ T_t[:3, 0]
         return pe, abs(_wrap(math.atan2(xt[1], xt[0]) - math.atan2(x[1], x[0])))
@@ -357,7 +357,7 @@ class Kinematics:
             return np.concatenate([dp, geo.log_so3(T_t[:3, :3] @ T[:3, :3].T)]), np.vstack([Jv, Jw])
         if mode == 'xdir':
             x, xt = T[:3, 0], T_t[:3, 0]
-            c = np.cross(x, xt)
+            c = _cross(x, xt)
             s = float(np.linalg.norm(c))
             ang = math.atan2(s, float(x @ xt))
             w = c * (ang / s) if s > 1e-15 else np.zeros(3)
@@ -541,6 +541,7 @@ class Kinematics:
             q = self._polish(q, T_t, T_tf, T_rb, lim)
             if q is not None and mask and self.posture(q) & mask != want:
                 q = None
+            numeric = q is None      # the closed form disagrees with the model: search
         if q is None and numeric:
             q = self._numeric_search(T_t, T_tf, T_rb, q_cur, lim, want, mask)
         if q is None:
@@ -572,8 +573,6 @@ class Kinematics:
         """Whether the closed form does not cover this offset combination exactly."""
         if self.kind == 'scara':
             return not self._yaw_only(T_rb)
-        if self.n == 5:
-            return T_tf is not None and not np.allclose(T_tf, np.eye(4), atol=1e-15)
         return False
 
     @staticmethod
@@ -600,13 +599,85 @@ class Kinematics:
                 return a.solve(p_f, phi, q_cur)
             return a.solve(T_ft[:3, 3], math.atan2(T_ft[1, 0], T_ft[0, 0]), q_cur)
         if self.n == 5:
-            return a.solve5(T_ft[:3, 3], T_ft[:3, 0], q_cur)
+            if T_tf is None or np.array_equal(T_tf, np.eye(4)):
+                return a.solve5(T_ft[:3, 3], T_ft[:3, 0], q_cur)
+            return self._candidates_5axis_offset(T_t, T_tf, q_cur)
         if self.n == 6:
             return a.solve6(T_ft, q_cur)
         # 7-axis
         if not free:
             return a.solve(T_ft, float(elbow), q_cur)
         return self._swivel_search(T_ft, q_cur, lim, want, mask)
+
+    # g(alpha) sampled at 5 angles -> Fourier coefficients (A0, A1, B1, A2, B2)
+    _AL5 = np.arange(5) * (TWO_PI / 5)
+    _F5 = np.linalg.inv(np.column_stack([np.ones(5), np.cos(_AL5), np.sin(_AL5),
+                                         np.cos(2 * _AL5), np.sin(2 * _AL5)]))
+
+    def _candidates_5axis_offset(self, T_t, T_tf, q_cur):
+        """5-axis arm with a control point offset: solve for the free roll first.
+
+        The control point keeps position and tool X direction; its roll ``alpha`` about X is
+        free.  For each alpha the flange pose is fixed, and the arm reaches it only if the
+        flange position and the J5 (approach) axis lie in one vertical plane through the J1
+        axis: ``g(alpha) = z . (p_F x a_F) = 0``.  ``p_F`` and ``a_F`` are linear in
+        (cos alpha, sin alpha), so g is a trigonometric polynomial of degree 2: its roots are
+        those of a quartic on the unit circle.  Each root gives a flange pose for the closed form.
+        """
+        a = self.analytic
+        R_t, p_t = T_t[:3, :3], T_t[:3, 3]
+        x_t, y0, z0 = R_t[:, 0], R_t[:, 1], R_t[:, 2]
+        R_tf, t_tf = T_tf[:3, :3], T_tf[:3, 3]
+        m = R_tf.T @ (a.R0.T @ a.a5)       # J5 axis in the control point frame
+        nv = R_tf.T @ t_tf                 # flange origin = p - R_tcp nv
+
+        def rtcp(al):
+            c, s = math.cos(al), math.sin(al)
+            return np.column_stack([x_t, c * y0 + s * z0, -s * y0 + c * z0])
+
+        def g(al):
+            R = rtcp(al)
+            pf, af = p_t - R @ nv, R @ m
+            return pf[0] * af[1] - pf[1] * af[0]
+
+        co = self._F5 @ np.array([g(al) for al in self._AL5])
+        A0, A1, B1, A2, B2 = co
+        scale = max(1e-300, float(np.abs(co).max()))
+        if scale < 1e-14:
+            alphas = [0.0]                 # every roll works (e.g. offset along tool X only)
+        else:
+            c1, c2 = (A1 - 1j * B1) / 2, (A2 - 1j * B2) / 2
+            roots = np.roots([c2, c1, A0, np.conj(c1), np.conj(c2)])
+            alphas = []
+            for z in roots:
+                if abs(abs(z) - 1.0) < 1e-4:
+                    al = math.atan2(z.imag, z.real)
+                    for _ in range(4):     # Newton on the exact g
+                        d = (-A1 * math.sin(al) + B1 * math.cos(al)
+                             - 2 * A2 * math.sin(2 * al) + 2 * B2 * math.cos(2 * al))
+                        if abs(d) < 1e-14:
+                            break
+                        al -= g(al) / d
+                    alphas.append(al)
+        cands = []
+        miss = math.inf
+        for al in alphas:
+            R = rtcp(al)
+            R_f = R @ R_tf.T
+            p_f = p_t - R @ nv
+            c, ms = a.solve5(p_f, R_f[:, 0], q_cur)
+            miss = min(miss, ms)
+            # solve5 matches the flange position and X axis; keep the ones whose whole flange
+            # pose (hence the control point) is right
+            for q in c:
+                F = self.flange_in_base(q)
+                if np.abs(F[:3, :3] - R_f).max() < 1e-7 and np.abs(F[:3, 3] - p_f).max() < 1e-7:
+                    cands.append(q)
+        if not alphas:
+            # no roll puts the flange in an arm plane: miss = closest approach over a grid
+            grid = np.linspace(0, TWO_PI, 73)
+            miss = min(abs(g(al)) for al in grid)
+        return cands, (0.0 if cands else miss)
 
     def _swivel_search(self, T_ft, q_cur, lim, want, mask):
         """Elbow free: the current swivel if it works, else the nearest one that does.

@@ -314,20 +314,23 @@ def test_ik_nearest_returns_the_nearby_solution(name):
 
 
 @pytest.mark.parametrize('name', ['articulated_5axis', 'articulated_6axis', 'articulated_7axis'])
-def test_every_branch(name):
+@pytest.mark.parametrize('gripper_tcp', [False, True])
+def test_every_branch(name, gripper_tcp):
     """Each of the 8 branches: when it exists inside the limits, it is the one returned."""
     k = kin(name)
     rng = np.random.default_rng(13)
     seen = set()
     flags = [a | b | c for a in (RIGHTY, LEFTY) for b in (ABOVE, BELOW) for c in (NOFLIP, FLIP)]
+    # the finger tips as control point, slightly off-centre and turned
+    tcp = geo.transform(geo.rot_z(0.3), [0.01, 0.0, 0.106]) if gripper_tcp else None
     for q in rand_q(k, rng, 60, margin=0.05):
-        T = k.tcp_in_robot(q)
+        T = k.tcp_in_robot(q, None, tcp)
         for f in flags:
             try:
-                r = k.ik(T, k.cfg.home, f, k.elbow_angle(q))
+                r = k.ik(T, k.cfg.home, f, k.elbow_angle(q), tcp_in_flange=tcp)
             except (UnreachableError, JointLimitError):
                 continue
-            _check(k, r, T)
+            _check(k, r, T, None, tcp)
             assert r.struct_flag == f
             seen.add(f)
     assert seen == set(flags)
