@@ -58,6 +58,12 @@ def _ry2(v, t):
     return (v[0] * c + v[1] * s, -v[0] * s + v[1] * c)
 
 
+def _cross(a, b) -> np.ndarray:
+    """3-vector cross product (np.cross is slow on single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def _polar(v) -> float:
     return math.atan2(v[1], v[0])
 
@@ -415,7 +421,7 @@ class SrsSolver:
         ca = max(-1.0, min(1.0, (dse * dse + D * D - dew * dew) / (2 * dse * D)))
         sa = math.sqrt(max(0.0, 1.0 - ca * ca))
         v0 = self.reference(u)
-        e_dir = math.cos(psi) * v0 + math.sin(psi) * np.cross(u, v0)
+        e_dir = math.cos(psi) * v0 + math.sin(psi) * _cross(u, v0)
         E = self.S + dse * (ca * u + sa * e_dir)
         s_hat = (E - self.S) / dse
         w_hat = (W - E) / dew
@@ -477,4 +483,4 @@ def swivel_angle(S, E, W) -> float:
     if ne < 1e-9:
         return 0.0   # arm straight: the swivel is undefined, report 0
     v0 = SrsSolver.reference(u)
-    return math.atan2(float(np.cross(v0, e) @ u), float(v0 @ e))
+    return math.atan2(float(_cross(v0, e) @ u), float(v0 @ e))
