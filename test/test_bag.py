@@ -112,6 +112,41 @@ def test_repair_makes_a_crashed_bag_complete(sample, tmp_path):
         bag.repair(fixed, fixed)
 
 
+def test_damaged_chunk_stops_reading_there(sample, tmp_path):
+    """A flipped byte inside a chunk (CRC or decompression fails): the chunks before it are
+    read, then reading stops with the reason."""
+    from mcap.reader import make_reader
+    path, written, _ = sample
+    with open(path, 'rb') as f:
+        cis = make_reader(f).get_summary().chunk_indexes
+    victim = cis[len(cis) // 2]
+    data = bytearray(pathlib.Path(path).read_bytes())
+    data[victim.chunk_start_offset + victim.chunk_length - 100] ^= 0xFF
+    bad = tmp_path / 'bad.mcap'
+    bad.write_bytes(bytes(data))
+    results = []
+    got = list(bag.read_messages(bad, report=results.append))
+    full = list(bag.read_messages(path))
+    assert [m.data for m in got] == [m.data for m in full[:len(got)]]
+    assert 0 < len(got) < len(full)
+    assert 'damaged record' in results[0].problem
+    assert max(m.log_time_ns for m in got) <= victim.message_start_time
+
+
+def test_message_class_lookup():
+    from act_interface import recorder
+    assert recorder.message_class('sensor_msgs/msg/JointState') is JointState
+    assert recorder.message_class('act_interface_msgs/Status') is Status
+    goal = recorder.message_class('act_interface_msgs/action/MovePTPJointAbs_Goal')
+    assert recorder.type_name_of(goal) == 'act_interface_msgs/action/MovePTPJointAbs_Goal'
+    req = recorder.message_class('act_interface_msgs/srv/ServoON_Request')
+    assert recorder.type_name_of(req) == 'act_interface_msgs/srv/ServoON_Request'
+    with pytest.raises(ActValueError, match='not installed'):
+        recorder.message_class('no_such_pkg/msg/X')
+    with pytest.raises(ActValueError, match='has no'):
+        recorder.message_class('sensor_msgs/msg/NoSuchType')
+
+
 def test_not_a_bag(tmp_path):
     p = tmp_path / 'x.mcap'
     p.write_bytes(b'hello world, not mcap')
