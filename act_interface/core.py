@@ -185,7 +185,8 @@ class ActCore:
         self._epoch = 0          # bumps when the queue is discarded (stop, servo off, alarm)
         self._pending: list = []  # requests for the control thread: ('servo', bool), ('estop',)
         self._cycle = 0
-        self._last_hits: list[str] = []
+        self._acked_contacts: set = set()
+        self._contact_keys: set = set()
         q0 = self.home.copy()
         self.sim.reset(q0, cfg.gripper.open if cfg.gripper else None)
         self.executor.reset(q0, cfg.gripper.open if cfg.gripper else None)
@@ -219,11 +220,14 @@ class ActCore:
             pending, self._pending = self._pending, []
             for req in pending:
                 if req[0] == 'servo':
-                    self.sim.set_servo(req[1])
+                    try:
+                        self.sim.set_servo(req[1])
+                    except ActError as exc:  # e.g. the e-stop was pressed meanwhile
+                        self.servo_on = False
+                        self.executor.halt()
+                        self._abort_all(f'servo on failed: {exc}')
                 elif req[0] == 'estop':
                     self.sim.emergency_stop()
-                elif req[0] == 'release':
-                    self.sim.release_emergency_stop()
             if self.servo_on and not self.alarms:
                 sp = self.executor.step(self.cycle_s)
                 self.sim.command(sp.q, sp.qd, sp.gripper)
@@ -270,10 +274,17 @@ class ActCore:
         return snap
 
     def _safety_checks(self, snap: Snapshot) -> None:
-        hits = self.sim.collisions()
-        self._last_hits = hits
-        if hits:
-            self.raise_alarm(ALARM_COLLISION, FAULT, f'collision in simulation: {", ".join(hits)}')
+        contacts = self.sim.contacts()
+        keys = {(c.kind, c.link_a, c.link_b) for c in contacts}
+        with self._lock:
+            # Contacts acknowledged by clearAlarms may persist while the arm moves away;
+            # only a new touching pair raises the alarm again.
+            self._acked_contacts &= keys
+            self._contact_keys = keys
+            new = [c for c in contacts if (c.kind, c.link_a, c.link_b) not in self._acked_contacts]
+        if new:
+            self.raise_alarm(ALARM_COLLISION, FAULT,
+                             'collision in simulation: ' + ', '.join(str(c) for c in new))
         if self.sim.emergency_stop_active and ALARM_EMERGENCY_STOP not in self.alarms:
             self.raise_alarm(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop')
         if not self.servo_on:
@@ -323,7 +334,9 @@ class ActCore:
     def release_estop(self) -> None:
         with self._lock:
             self.estop_input = False
-            self._pending.append(('release',))
+            # Only a flag in the simulation: release at once so a clearAlarms right after
+            # this sees the input released (no wait for the next control cycle).
+            self.sim.release_emergency_stop()
 
     def snapshot(self) -> Snapshot:
         with self._lock:
@@ -383,6 +396,9 @@ class ActCore:
                     del self.alarms[code]
             if ALARM_EMERGENCY_STOP not in self.alarms:
                 self.sim.clear_alarms()
+            if ALARM_COLLISION not in self.alarms:
+                # The collision is over once the arm stood still; the user may move it away.
+                self._acked_contacts = set(self._contact_keys)
             if still:
                 raise StatusError('alarm(s) not cleared, their cause is still present: '
                                   + '; '.join(still))
@@ -393,10 +409,6 @@ class ActCore:
     def _alarm_cause_present(self, code: int) -> str:
         if code == ALARM_EMERGENCY_STOP and self.estop_input:
             return 'emergency stop still engaged: release it first'
-        if code == ALARM_COLLISION:
-            hits = self._last_hits
-            if hits:
-                return 'still in contact: ' + ', '.join(hits)
         return ''
 
     def op_getActiveAlarm(self) -> Answer:
