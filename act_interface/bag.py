@@ -1,6 +1,7 @@
 """Reading recorded bags (with recovery of crashed recordings), info, plot and replay.
 
-Functions the ``actctl`` subcommands call (all take a path to one ``.mcap`` file):
+Functions the ``actctl`` subcommands call (all take a path to one ``.mcap`` file, or to a bag
+directory holding one):
 
 - :func:`read_messages` — every message in file order, raw CDR (tolerant: a file cut short by
   ``kill -9`` yields every message of every complete chunk, then stops without error).
@@ -94,11 +95,27 @@ class ScanResult:
 # Tolerant record reader
 # ---------------------------------------------------------------------------------------------
 
+def resolve(path) -> str:
+    """The ``.mcap`` file of ``path``: the file itself, or the one ``.mcap`` in a bag directory
+    (what ``ros2 bag record`` makes: ``metadata.yaml`` + ``NAME_0.mcap``).
+
+    :raises BagError: no such path, or a directory without exactly one ``.mcap`` file.
+    """
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        files = sorted(f for f in os.listdir(path) if f.endswith('.mcap'))
+        if len(files) != 1:
+            raise BagError(f'bag directory {path} holds {len(files)} .mcap files '
+                           f'({", ".join(files) or "none"}); give one file')
+        return os.path.join(path, files[0])
+    return path
+
+
 class _Parser:
     """Sequential MCAP parser that stops cleanly at a truncated or damaged record."""
 
     def __init__(self, path):
-        self.path = os.fspath(path)
+        self.path = resolve(path)
         self.result = ScanResult(self.path)
         self._schemas: dict[int, Any] = {}
         self._channels: dict[int, TopicInfo] = {}
@@ -339,7 +356,7 @@ def info(path) -> dict:
     :raises BagError: not a readable MCAP file.
     """
     from act_interface.recorder import parse_qos_profiles  # noqa: PLC0415
-    path = os.fspath(path)
+    path = resolve(path)
     size = _file_size(path)
     summary = _summary_info(path)
     if summary is not None:
@@ -617,9 +634,11 @@ def plot(path, out_png, joint_topic: str | None = 'joint_states',
     ax_3 = fig.add_subplot(gs[:, 1], projection='3d')
     colors = plt.get_cmap('tab10')
     if jt_s:
-        ts = (np.asarray(jt_s) - t0) / 1e9
-        P = np.vstack(pos_rows)
-        V = np.vstack(vel_rows)
+        # at most ~20000 points per line: a 1 kHz recording of an hour stays drawable
+        step = max(1, len(jt_s) // 20000)
+        ts = (np.asarray(jt_s[::step]) - t0) / 1e9
+        P = np.vstack(pos_rows[::step])
+        V = np.vstack(vel_rows[::step])
         lines = []
         for i, name in enumerate(names):
             c = colors(i % 10)

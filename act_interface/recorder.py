@@ -524,9 +524,11 @@ class _DirectFile:
 
     def close(self) -> None:
         if self._fd >= 0:
-            os.fsync(self._fd)
-            os.close(self._fd)
-            self._fd = -1
+            fd, self._fd = self._fd, -1
+            try:
+                os.fsync(fd)
+            finally:
+                os.close(fd)
 
 
 @dataclasses.dataclass
@@ -700,13 +702,14 @@ class BagRecorder:
         :param msg: an instance of the topic's message class; not to be modified afterwards.
         :param log_time_ns: receive time, ns since the Unix epoch (default: now).
         :param publish_time_ns: send time (default: ``log_time_ns``).
-        :returns: True if queued, False if dropped because the writer is behind.
-        :raises RecorderError: the recorder is closed or failed, or the topic is unknown.
+        :returns: True if queued; False if dropped (counted in ``stats().dropped``) because
+            the writer is behind or has failed (disk full...: ``stats().last_error``; the
+            control loop goes on, :meth:`close` raises).
+        :raises RecorderError: the recorder is closed, or the topic is unknown.
         :raises ActValueError: ``msg`` is not of the topic's type.
         """
-        if self._closed or self._fatal is not None:
-            raise RecorderError(f'bag {self.path} is closed' if self._closed else
-                                f'bag {self.path} failed: {self._fatal}')
+        if self._closed:
+            raise RecorderError(f'bag {self.path} is closed')
         t = self._lookup(topic)
         if t.msg_class is None or type(msg) is not t.msg_class:
             raise ActValueError(f'topic {t.name} records {t.type_name}, got '
@@ -718,9 +721,8 @@ class BagRecorder:
     def write_cdr(self, topic: str, data: bytes, log_time_ns: int | None = None,
                   publish_time_ns: int | None = None) -> bool:
         """Queue one message given as exact CDR bytes (see :func:`exact_cdr`)."""
-        if self._closed or self._fatal is not None:
-            raise RecorderError(f'bag {self.path} is closed' if self._closed else
-                                f'bag {self.path} failed: {self._fatal}')
+        if self._closed:
+            raise RecorderError(f'bag {self.path} is closed')
         t = self._lookup(topic)
         if not isinstance(data, (bytes, bytearray, memoryview)):
             raise ActValueError(f'write_cdr on {t.name}: data must be bytes, got {type(data)}')
@@ -730,7 +732,7 @@ class BagRecorder:
 
     def _enqueue(self, t, payload, log_ns, pub_ns) -> bool:
         q = self._queue
-        if len(q) >= self.max_queue:
+        if len(q) >= self.max_queue or self._fatal is not None:
             with self._drop_lock:         # rare path; += is not atomic across threads
                 self._stats.dropped += 1
             return False
@@ -875,8 +877,16 @@ class BagRecorder:
                 self._write_rosbag2_metadata()
                 with self._lock:
                     self._writer.finish()
+        except OSError as exc:
+            self._fatal = exc
+            self._stats.last_error = f'{type(exc).__name__}: {exc}'
         finally:
-            self._file.close()
+            try:
+                self._file.close()
+            except OSError as exc:
+                if self._fatal is None:
+                    self._fatal = exc
+                    self._stats.last_error = f'{type(exc).__name__}: {exc}'
         self._stats.file_bytes = os.path.getsize(self.path)
         if self._fatal is not None:
             raise RecorderError(f'bag {self.path}: writing failed: {self._stats.last_error}')

@@ -147,6 +147,19 @@ def test_message_class_lookup():
         recorder.message_class('sensor_msgs/msg/NoSuchType')
 
 
+def test_bag_directory_is_accepted(sample, tmp_path):
+    path, written, _ = sample
+    d = tmp_path / 'run_dir'
+    d.mkdir()
+    (d / 'metadata.yaml').write_text('rosbag2_bagfile_information: {}\n')
+    (d / 'run_0.mcap').write_bytes(pathlib.Path(path).read_bytes())
+    assert bag.info(d)['messages'] == len(written)
+    assert bag.info(d)['path'].endswith('run_0.mcap')
+    (d / 'run_1.mcap').write_bytes(b'')
+    with pytest.raises(bag.BagError, match='2 .mcap files'):
+        bag.info(d)
+
+
 def test_not_a_bag(tmp_path):
     p = tmp_path / 'x.mcap'
     p.write_bytes(b'hello world, not mcap')

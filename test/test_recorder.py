@@ -654,6 +654,31 @@ def test_bad_message_is_counted_not_fatal(tmp_path):
     assert stats.written == 2 and stats.encode_errors == 1 and '/n/js' in stats.last_error
 
 
+def test_writer_failure_drops_and_close_raises(tmp_path):
+    """Disk trouble in the writer thread must not raise in the control loop: write() returns
+    False and counts; close() reports the error; the file stays recoverable."""
+    from act_interface import bag
+    path = tmp_path / 'fail.mcap'
+    rec = BagRecorder(path, chunk_interval_s=0.01)
+    rec.add_topic('/n/js', JointState)
+    for i in range(10):
+        rec.write('/n/js', JointState(name=[str(i)]), T0_NS + i)
+    deadline = time.monotonic() + 5
+    while rec.stats().written < 10 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    os.close(rec._file._fd)                 # white-box: the next write to the file fails
+    rec._file._fd = os.open(os.devnull, os.O_RDONLY)
+    for i in range(10, 20):
+        rec.write('/n/js', JointState(name=[str(i)]), T0_NS + i)
+    while rec.stats().last_error == '' and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert rec.write('/n/js', JointState(name=['late']), T0_NS + 99) is False
+    assert rec.stats().dropped >= 1 and 'OSError' in rec.stats().last_error
+    with pytest.raises(RecorderError, match='writing failed'):
+        rec.close()
+    assert [m.sequence for m in bag.read_messages(path)] == list(range(10))
+
+
 # ---------------------------------------------------------------------------------------------
 # crash safety
 # ---------------------------------------------------------------------------------------------
