@@ -798,11 +798,14 @@ class Kinematics:
             return self.ik(T_c, q_seed, 0, elbow, T_rb, T_tf, lim)
         T_t = T_rb @ T_c
         q = q_seed.copy()
-        for _ in range(8):
+        for it in range(9):
             e, J = self._residual(q, T_t, T_tf, T_rb)
             pe = float(np.linalg.norm(e[:3])) if self._mode != 'xy' else float(np.linalg.norm(e))
             re = float(np.linalg.norm(e[3:])) if e.shape[0] > 3 else 0.0
             if pe <= POS_TOL and re <= ROT_TOL:
+                break
+            if it == 8:
+                q = None      # 8 Newton steps did not converge
                 break
             if J.shape[0] == self.n:
                 try:
@@ -812,8 +815,13 @@ class Kinematics:
             else:
                 dq = np.linalg.lstsq(J, e, rcond=1e-10)[0]
             q = q + dq
-        else:
-            q = None
+            if np.abs(dq).max() < 1e-6:
+                # quadratic convergence: the next error is ~|dq|^2; FK confirms it (cheaper
+                # than another Jacobian)
+                T, _ = self._tcp_base(q, T_tf)
+                pe, re = self._errors(T, T_t, T_rb)
+                if pe <= POS_TOL and re <= ROT_TOL:
+                    break
         if q is None or np.max(np.abs(q - q_seed) / self._vmax) > 0.5:
             flag = ELBOW_FREE if self.n == 7 else 0
             return self.ik(T_c, q_seed, flag, 0.0, T_rb, T_tf, lim)

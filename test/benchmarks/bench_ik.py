@@ -77,6 +77,33 @@ def run_baseline(k, targets, seed_q, budget_s=0.005, seed=0):
     return ok / len(targets), times
 
 
+def run_track(k, rng, paths=40, steps=50, step_m=0.001):
+    """ik_track along straight 50 mm lines from random configurations, 1 mm per call."""
+    lim = k.cfg.soft_limits
+    span = lim[:, 1] - lim[:, 0]
+    times, ok = [], 0
+    for _ in range(paths):
+        q = rng.uniform(lim[:, 0] + 0.2 * span, lim[:, 1] - 0.2 * span)
+        T = k.tcp_in_robot(q)
+        d = rng.normal(size=3)
+        d *= step_m / np.linalg.norm(d)
+        e = k.elbow_angle(q) if k.n == 7 else None
+        for _ in range(steps):
+            T = T.copy()
+            T[:3, 3] += d
+            t0 = time.perf_counter()
+            try:
+                q = k.ik_track(T, q, elbow=e).q
+                good = True
+            except ActError:
+                good = False
+            times.append(time.perf_counter() - t0)
+            ok += good and _ok(k, q, T, lim)
+            if not good:
+                break       # the line left the limits or the reach: the path ends here
+    return ok / len(times), np.array(times)
+
+
 def fk_cost(k, n=2000):
     q = k.cfg.home
     t0 = time.perf_counter()
@@ -108,6 +135,9 @@ def main():
         for label, flag, elbows in cases:
             succ, t = run_ik(k, targets, mid, flag, elbows)
             rows.append((name, label, a.n, succ, t.mean(), np.percentile(t, 99), fk))
+        succ, t = run_track(k, np.random.default_rng(a.seed + 1))
+        rows.append((name, 'ik_track, 1 mm steps', len(t), succ, t.mean(), np.percentile(t, 99),
+                     fk))
         if a.baseline_n and k.n >= 6:
             succ, t = run_baseline(k, targets[:a.baseline_n], mid)
             rows.append((name, 'baseline: LM + restarts', a.baseline_n, succ, t.mean(),
@@ -120,6 +150,8 @@ def main():
     for name, label, n, succ, mean, p99, fk in rows:
         print(f'{name:<18} {label:<24} {n:>6} {100 * succ:>10.2f} {mean * 1e3:>8.3f} '
               f'{p99 * 1e3:>8.3f} {mean / fk:>8.0f}')
+    print('ik_track: success = calls answered within tolerance; a path (random 50 mm line) '
+          'ends at its first refusal (joint limit or reach), which counts as one failure')
     base = {r[0]: r for r in rows if r[1].startswith('baseline')}
     for r in rows:
         if r[1] == 'ik' and r[0] in base:
