@@ -63,6 +63,8 @@ TRACK_ACCEPT_ERR = 1e-8
 #: sampled peaks
 SLOWDOWN_TIME_SAMPLES = 150
 SLOWDOWN_MARGIN = 0.005
+#: re-plans that lower only the binding u limit before falling back to a uniform time scaling
+SLOWDOWN_ITERS = 4
 #: struct_flag bit "7-axis elbow free: keep the nearest" (contract sec. 6)
 ELBOW_FREE_FLAG = 0x40
 
@@ -674,16 +676,40 @@ class MotionPlanner:
             cand_a.append(vr / tau / phi)
             cand_j.append(jr / phi)
         V, A, Jk = min(cand_v), min(cand_a), min(cand_j)
+        V0, A0, J0 = V, A, Jk
         prof = trajectory.plan_position(0.0, 1.0, V, A, Jk)
-        c, peaks = self._joint_slowdown(spline, prof, Jk, settings)
-        if c < 1.0:
+        peaks = self._joint_peaks(spline, prof, Jk, settings)
+        first_peaks = peaks
+        m = 1.0 + SLOWDOWN_MARGIN
+        # lower only the u limit whose joint quantity is too high, re-plan, re-check
+        for it in range(SLOWDOWN_ITERS):
+            rv, ra, rj = (x * m for x in peaks)
+            if max(rv, ra, rj) <= 1.0:
+                break
+            # the other terms of each joint quantity do not shrink with its own u limit:
+            # after the first re-plan, overshoot (power 2) so it settles in few re-plans
+            k = 1.0 if it == 0 else 2.0
+            V = V / rv ** k if rv > 1.0 else V
+            A = A / ra ** k if ra > 1.0 else A
+            Jk = Jk / rj ** k if rj > 1.0 else Jk
+            prof = trajectory.plan_position(0.0, 1.0, V, A, Jk)
+            peaks = self._joint_peaks(spline, prof, Jk, settings)
+        rv, ra, rj = (x * m for x in peaks)
+        if max(rv, ra, rj) > 1.0:
+            # not settled: a uniform time scaling of the last law is exact in one step
+            c = min(1.0 / rv if rv > 0 else 1.0, 1.0 / math.sqrt(ra) if ra > 0 else 1.0,
+                    1.0 / rj ** (1.0 / 3.0) if rj > 0 else 1.0, 1.0)
             V, A, Jk = V * c, A * c * c, Jk * c ** 3
             prof = trajectory.plan_position(0.0, 1.0, V, A, Jk)
+            peaks = (peaks[0] * c, peaks[1] * c * c, peaks[2] * c ** 3)
+        slowdown = (V / V0, A / A0, Jk / J0)
         corrector = corr
         return Motion(kind, TimeLaw(prof), spline, prof.duration, (V, A, Jk), q0.copy(),
                       Q[-1].copy(), T0, tcp_goal_path, cart_path=cp, corrector=corrector,
-                      info={'segments': segs, 'spline_error_m': spline_err, 'slowdown': c,
-                            'joint_peaks': peaks, 'length_m': L, 'angle_rad': phi,
+                      info={'segments': segs, 'spline_error_m': spline_err,
+                            'slowdown': min(slowdown), 'slowdown_vaj': slowdown,
+                            'joint_peaks_cartesian': first_peaks, 'joint_peaks': peaks,
+                            'length_m': L, 'angle_rad': phi,
                             'cart_limits': (vt, vr, tau, jt, jr)})
 
     def _same_arm_z(self, T, T0, rib):
@@ -730,19 +756,16 @@ class MotionPlanner:
                 f'Jacobian {smin:.3g} < {self.singular_sigma_min:.3g}); choose another path '
                 'or use movePTP')
 
-    def _joint_slowdown(self, spline, prof, Jk, settings):
-        """Uniform time-scaling factor ``c <= 1`` so every joint stays within its own limits.
+    def _joint_peaks(self, spline, prof, Jk, settings):
+        """Largest ratios (velocity, acceleration, jerk) of any joint to its own limit when
+        the path is run with the time law ``prof``.
 
-        The time law ``prof`` (Cartesian limits) is sampled in time; ``du/dt`` and
-        ``d2u/dt2`` are interpolated onto a dense grid in ``u`` (8 points per spline segment
-        plus the time samples), where each joint's velocity ``q1 ud``, acceleration
-        ``q2 ud^2 + q1 udd`` and a jerk bound ``|q3| ud^3 + 3 |q2| ud |udd| + |q1| J`` are
-        evaluated (``qk`` = k-th derivative of the joint spline in ``u``).  Time-scaling the
-        law by ``c`` (limits ``V c, A c^2, J c^3``: the same profile, slower) multiplies them
-        by ``c, c^2, c^3``, so one step gives the factor.
-
-        :returns: ``(c, peaks)``; peaks = the largest ratios (velocity, acceleration, jerk)
-            to the joint limits *before* scaling.
+        The law is sampled in time; ``du/dt`` and ``d2u/dt2`` are interpolated onto a dense
+        grid in ``u`` (8 points per spline segment plus the time samples), where each joint's
+        velocity ``q1 ud``, acceleration ``q2 ud^2 + q1 udd`` and a jerk bound
+        ``|q3| ud^3 + 3 |q2| ud |udd| + |q1| J`` are evaluated (``qk`` = k-th derivative of
+        the joint spline in ``u``, ``J`` the law's jerk limit) against that joint's speed,
+        ``speed / min_accel_time`` and jerk.
         """
         vj, aj, jj = settings.joint_limits()
         ts = np.linspace(0.0, prof.duration, SLOWDOWN_TIME_SAMPLES)
@@ -757,8 +780,4 @@ class MotionPlanner:
         ra = float(np.max(np.abs(d2 * ud * ud + d1 * udd) / aj))
         rj = float(np.max((np.abs(d3) * ud ** 3 + 3.0 * np.abs(d2) * ud * np.abs(udd)
                            + np.abs(d1) * Jk) / jj))
-        m = 1.0 + SLOWDOWN_MARGIN
-        c = min(1.0, 1.0 / (rv * m) if rv > 0 else 1.0,
-                1.0 / math.sqrt(ra * m) if ra > 0 else 1.0,
-                1.0 / (rj * m) ** (1.0 / 3.0) if rj > 0 else 1.0)
-        return c, (rv, ra, rj)
+        return rv, ra, rj

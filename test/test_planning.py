@@ -297,7 +297,8 @@ def test_fast_linear_is_slowed_for_the_joints_not_rejected():
     Tg = linear_target(r, q0, [-0.2, 0.1, -0.2])
     m = r.planner.plan_linear(q0, Tg, r.s)
     assert m.info['slowdown'] < 1.0
-    assert max(m.info['joint_peaks']) > 1.0      # the Cartesian limits alone would exceed
+    assert max(m.info['joint_peaks_cartesian']) > 1.0   # the Cartesian limits would exceed
+    assert max(m.info['joint_peaks']) <= 1.0
     ex = r.executor(q0)
     ex.enqueue(m)
     sps = run(ex, r.dt)
@@ -308,13 +309,12 @@ def test_fast_linear_is_slowed_for_the_joints_not_rejected():
     QDD = np.array([sp.qdd for sp in sps])
     rj = np.max(np.abs(np.diff(QDD, axis=0)) / r.dt, axis=0) / jj
     assert max(np.max(rv), np.max(ra), np.max(rj)) > 0.9
-    # and the duration is that of the time-optimal profile at the scaled limits
-    c = m.info['slowdown']
+    # and the duration is that of the time-optimal profile at the lowered limits
+    fv, fa, fj = m.info['slowdown_vaj']
     L = float(np.linalg.norm(Tg[:3, 3] - r.tcp(q0)[:3, 3]))
     vt = r.cfg.max_speed_cartesian[0]
     assert m.duration == pytest.approx(analytic_rest_to_rest(
-        L, vt * c, vt / r.s.cart_accel_time * c * c, r.cfg.max_jerk_cartesian[0] * c ** 3),
-        rel=0.01)
+        L, vt * fv, vt / r.s.cart_accel_time * fa, r.cfg.max_jerk_cartesian[0] * fj), rel=0.01)
 
 
 # ----------------------------------------------------------------- circular
@@ -668,3 +668,67 @@ def test_arc_geometry():
         # constant speed along the arc: |dp/du| = arc length
         v = arc.velocity(0.37)[:3]
         assert np.linalg.norm(v) == pytest.approx(arc.length_m, rel=1e-9)
+
+
+def test_circular_duration_is_time_optimal_for_the_arc_length():
+    r = Robot('articulated_6axis', cart_ratio=0.3)
+    q0 = start_q('articulated_6axis')
+    Tv, Tg = arc_points(r, q0, radius=0.12, sweep_deg=180.0, plane='xz')
+    m = r.planner.plan_circular(q0, Tv, Tg, r.s)
+    assert m.info['slowdown'] == 1.0 and m.info['angle_rad'] < 1e-9
+    vt = r.cfg.max_speed_cartesian[0] * 0.3
+    L = 0.12 * math.pi
+    assert m.info['length_m'] == pytest.approx(L, rel=1e-9)
+    assert m.duration == pytest.approx(
+        analytic_rest_to_rest(L, vt, vt / r.s.cart_accel_time, r.cfg.max_jerk_cartesian[0]),
+        rel=0.01)
+
+
+def test_only_the_binding_limit_is_lowered():
+    # a slow arc whose joint jerk (from the Cartesian jerk limit) is too high: only the
+    # jerk of the time law is lowered, the speed and acceleration stay the Cartesian ones
+    r = Robot('articulated_6axis', cart_ratio=0.1)
+    q0 = start_q('articulated_6axis')
+    Tv, Tg = arc_points(r, q0, radius=0.12, sweep_deg=180.0)
+    m = r.planner.plan_circular(q0, Tv, Tg, r.s)
+    fv, fa, fj = m.info['slowdown_vaj']
+    assert max(m.info['joint_peaks_cartesian']) > 1.0
+    assert fj < 0.9 and fv == pytest.approx(1.0, abs=1e-9) and fa == pytest.approx(1.0, abs=1e-9)
+    assert max(m.info['joint_peaks']) <= 1.0
+    ex = r.executor(q0)
+    ex.enqueue(m)
+    joint_limit_check(r, run(ex, r.dt))
+
+
+@pytest.mark.parametrize('kind', ['linear', 'circular'])
+def test_paths_with_base_and_tool_offsets(kind):
+    from act_interface import geometry
+    r = Robot('articulated_6axis')
+    r.s.robot_in_base = geometry.transform(geometry.rot_z(math.radians(30.0)),
+                                           [0.1, -0.05, 0.02])
+    r.s.tcp_in_flange = geometry.transform(geometry.rot_y(math.radians(20.0)), [0.0, 0.0, 0.08])
+    q0 = start_q('articulated_6axis')
+    T0 = r.tcp(q0)
+    if kind == 'linear':
+        Tg = linear_target(r, q0, [-0.05, 0.15, -0.05], (0, 0, 20))
+        m = r.planner.plan_linear(q0, Tg, r.s)
+    else:
+        Tv, Tg = arc_points(r, q0, radius=0.08, sweep_deg=150.0)
+        m = r.planner.plan_circular(q0, Tv, Tg, r.s)
+        c, n, rad = circle_ref(T0[:3, 3], Tv[:3, 3], Tg[:3, 3])
+    ex = r.executor(q0)
+    ex.enqueue(m)
+    sps = run(ex, r.dt)
+    for sp in sps:
+        T = r.tcp(sp.q)
+        u = sp.progress if sp.active_id is not None else 1.0
+        if kind == 'linear':
+            p_ref = T0[:3, 3] + u * (Tg[:3, 3] - T0[:3, 3])
+            assert np.linalg.norm(T[:3, 3] - p_ref) < TOL_M
+        else:
+            d = T[:3, 3] - c
+            assert math.hypot(d @ n, np.linalg.norm(d - (d @ n) * n) - rad) < TOL_M
+        assert rot_err(T[:3, :3], slerp_ref(T0[:3, :3], Tg[:3, :3], u)) < TOL_RAD
+    Tend = r.tcp(sps[-1].q)
+    assert np.linalg.norm(Tend[:3, 3] - Tg[:3, 3]) < TOL_M
+    np.testing.assert_allclose(m.tcp_end[:3, 3], Tg[:3, 3], atol=1e-9)
