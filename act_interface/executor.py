@@ -23,6 +23,7 @@ except the 1-D brake / resume profiles when pause, resume or stop is called.
 from __future__ import annotations
 
 import collections
+import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -329,6 +330,8 @@ class MotionExecutor:
 
     def step(self, dt: float) -> Setpoint:
         """Advance by ``dt`` seconds and return this cycle's setpoint."""
+        if not (dt >= 0.0 and math.isfinite(dt)):
+            raise ActValueError(f'executor step: dt must be a finite time >= 0 s (got {dt})')
         finished: list[int] = []
         aborted = self._pending_aborted
         self._pending_aborted = []
@@ -394,6 +397,8 @@ class MotionExecutor:
 
     def _brake(self, a: _Active, after: str):
         """Replace the running time law by a brake to du/dt = 0 (on the same path)."""
+        if a.motion.duration <= 0.0:
+            return              # a zero-length motion ends on the next step anyway
         u, ud, udd = a.law.at(a.t)
         V, A, J = a.motion.u_limits
         prof = trajectory.plan_brake(u, ud, udd, V, A, J)

@@ -369,3 +369,35 @@ def test_zero_length_motion_finishes_at_once():
     mid = ex.enqueue(planner.plan_ptp(cfg.home, cfg.home, s))
     sp = ex.step(0.004)
     assert sp.finished == [mid] and ex.queue_length == 0
+
+
+def test_pause_and_resume_a_gripper_motion():
+    cfg, planner, s, ex = make('articulated_6axis')
+    g = cfg.gripper
+    m = planner.plan_gripper(g.open, g.closed)
+    mid = ex.enqueue(m)
+    dt = cfg.cmd_cycle_ms / 1000.0
+    run(ex, dt, steps=int(0.5 * m.duration / dt))
+    ex.pause()
+    _, _, _, sps = run(ex, dt, steps=int(0.5 / dt))
+    G = np.array([sp.gripper for sp in sps])
+    assert ex.paused and sps[-1].gripper_velocity == 0.0
+    assert g.closed < G[-1] < g.open and np.all(np.diff(G) <= 1e-15)   # closing, never back
+    ex.resume()
+    _, _, _, sps = run(ex, dt)
+    assert [i for sp in sps for i in sp.finished] == [mid]
+    assert sps[-1].gripper == pytest.approx(g.closed, abs=1e-12)
+
+
+def test_pause_before_a_motion_starts_holds_the_queue_and_bad_dt_is_refused():
+    cfg, planner, s, ex = make('articulated_6axis')
+    mid = ex.enqueue(planner.plan_ptp(cfg.home, cfg.home + 0.1, s))
+    assert ex.pause()
+    sp = ex.step(0.004)
+    assert sp.active_id is None and ex.queue_length == 1 and np.allclose(sp.q, cfg.home)
+    ex.resume()
+    assert ex.step(0.004).active_id == mid
+    with pytest.raises(errors.ActValueError):
+        ex.step(math.nan)
+    with pytest.raises(errors.ActValueError):
+        ex.step(-0.004)
