@@ -666,7 +666,9 @@ def plot(path, out_png, joint_topic: str | None = 'joint_states',
         tp = (np.asarray(pose_t) - t0) / 1e9
         ax_3.plot(X[:, 0], X[:, 1], X[:, 2], color='0.35', lw=1.0, alpha=0.7)
         sc = ax_3.scatter(X[:, 0], X[:, 1], X[:, 2], c=tp, cmap='viridis', s=6, depthshade=False)
-        ax_3.scatter(*X[0], color='tab:green', s=60, marker='o', label='start', depthshade=False)
+        # a hollow ring, so an end marker on the same spot (a program back home) shows inside
+        ax_3.scatter(*X[0], facecolors='none', edgecolors='tab:green', linewidths=2.2, s=140,
+                     marker='o', label='start', depthshade=False)
         ax_3.scatter(*X[-1], color='tab:red', s=70, marker='X', label='end', depthshade=False)
         lo, hi = X.min(axis=0), X.max(axis=0)
         mid, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1.0) * 1.1
