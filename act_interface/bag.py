@@ -312,10 +312,16 @@ class Decoder:
         return self._store.deserialize_cdr(m.data, m.type_name)
 
 
+def topics_of(path) -> dict[str, TopicInfo]:
+    """The topics of a bag (with counts): from the summary of a complete file, without
+    decompressing anything; by a tolerant scan otherwise."""
+    summary = _summary_info(resolve(path))
+    return summary[0].topics if summary is not None else scan(path).topics
+
+
 def decode_messages(path, topics: Iterable[str] | None = None) -> Iterator[tuple[BagMessage, Any]]:
     """Iterate over (raw message, decoded message) pairs (tolerant, file order)."""
-    res = scan(path)
-    dec = Decoder(res.topics)
+    dec = Decoder(topics_of(path))
     for m in read_messages(path, topics):
         yield m, dec.decode(m)
 
@@ -593,14 +599,14 @@ def plot(path, out_png, joint_topic: str | None = 'joint_states',
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    res = scan(path)
-    jt = _pick_topic(res.topics, (JOINT_STATE_TYPE,), joint_topic)
-    pt = _pick_topic(res.topics, POSE_TYPES, pose_topic)
+    all_topics = topics_of(path)
+    jt = _pick_topic(all_topics, (JOINT_STATE_TYPE,), joint_topic)
+    pt = _pick_topic(all_topics, POSE_TYPES, pose_topic)
     if jt is None and pt is None:
-        have = ', '.join(f'{n} ({t.type_name}, {t.count})' for n, t in res.topics.items())
+        have = ', '.join(f'{n} ({t.type_name}, {t.count})' for n, t in all_topics.items())
         raise BagError(f'{path}: nothing to plot: no {JOINT_STATE_TYPE} or PoseStamped topic '
                        f'with messages (topics: {have or "none"})')
-    dec = Decoder(res.topics)
+    dec = Decoder(all_topics)
     t0 = None
     jt_s, names, pos_rows, vel_rows = [], [], [], []
     pose_t, xyz = [], []
@@ -762,7 +768,7 @@ def replay(path, rate: float = 1.0, loop: bool = False, topics: Iterable[str] | 
     """
     if not rate > 0:
         raise ActValueError(f'replay rate {rate} must be > 0 (1.0 = recorded speed)')
-    res = scan(path)
+    all_topics = topics_of(path)
     wanted = None if topics is None else set(_normalise_topics(topics))
     msgs = [m for m in read_messages(path, wanted)]
     msgs.sort(key=lambda m: m.log_time_ns)     # stable: file order within equal times
@@ -787,7 +793,7 @@ def replay(path, rate: float = 1.0, loop: bool = False, topics: Iterable[str] | 
     publishers, skipped = {}, {}
     try:
         for name in sorted({m.topic for m in msgs}):
-            t = res.topics[name]
+            t = all_topics[name]
             try:
                 cls = message_class(t.type_name)
             except ActValueError as exc:
