@@ -187,6 +187,7 @@ class ActCore:
         self._cycle = 0
         self._acked_contacts: set = set()
         self._contact_keys: set = set()
+        self._limit_ack = False
         q0 = self.home.copy()
         self.sim.reset(q0, cfg.gripper.open if cfg.gripper else None)
         self.executor.reset(q0, cfg.gripper.open if cfg.gripper else None)
@@ -289,9 +290,13 @@ class ActCore:
             self.raise_alarm(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop')
         if not self.servo_on:
             return
+        outside = False
         for i, (qi, (lo, hi)) in enumerate(zip(snap.q, self.soft_limit_joint)):
             m = SOFT_LIMIT_MARGIN[self._joint_kinds[i]]
             if qi < lo - m or qi > hi + m:
+                outside = True
+                if self._limit_ack:
+                    continue  # acknowledged by clearAlarms: the arm may move back inside
                 v = qi * self._jscale[i]
                 self.raise_alarm(ALARM_JOINT_SOFT_LIMIT, FAULT,
                                  f'joint {self._jnames[i]} at {v:.4g} {self._junits[i]} crossed '
@@ -303,12 +308,17 @@ class ActCore:
             for k, axis in enumerate('xyz'):
                 lo, hi = self.soft_limit_cart[k]
                 if p[k] < lo - CART_LIMIT_MARGIN_M or p[k] > hi + CART_LIMIT_MARGIN_M:
+                    outside = True
+                    if self._limit_ack:
+                        continue
                     L = self.units.length
                     self.raise_alarm(ALARM_CARTESIAN_SOFT_LIMIT, FAULT,
                                      f'control point {axis} = {p[k] * L:.4g} '
                                      f'{self.units.length_name} crossed the Cartesian soft limit '
                                      f'{lo * L:.4g} .. {hi * L:.4g}')
                     break
+        if not outside:
+            self._limit_ack = False
 
     def kin_supports_cartesian(self) -> bool:
         return not (self.cfg.kind == 'cartesian' and self.n == 1)
@@ -396,6 +406,9 @@ class ActCore:
                     del self.alarms[code]
             if ALARM_EMERGENCY_STOP not in self.alarms:
                 self.sim.clear_alarms()
+            if ALARM_JOINT_SOFT_LIMIT not in self.alarms and \
+                    ALARM_CARTESIAN_SOFT_LIMIT not in self.alarms:
+                self._limit_ack = True  # until the arm is back inside its limits
             if ALARM_COLLISION not in self.alarms:
                 # The collision is over once the arm stood still; the user may move it away.
                 self._acked_contacts = set(self._contact_keys)
@@ -483,6 +496,13 @@ class ActCore:
             reasons += limit_reasons(f'soft_limit[{i}] ({self._jnames[i]})', lim.lower, lim.upper,
                                      j.hard_lower * s, j.hard_upper * s, self._junits[i])
             new[i] = (lim.lower / s, lim.upper / s)
+        q = self.snapshot().q
+        for i, (qi, (lo, hi)) in enumerate(zip(q, new)):
+            if not lo <= qi <= hi and not reasons:
+                s_ = self._jscale[i]
+                reasons.append(f'joint {self._jnames[i]} is at {qi * s_:.6g} {self._junits[i]} now, '
+                               f'outside the new soft limit {lo * s_:.6g} .. {hi * s_:.6g}; move '
+                               f'it inside first')
         if reasons:
             raise ActValueError('; '.join(reasons))
         with self._lock:
@@ -603,6 +623,14 @@ class ActCore:
             reasons += limit_reasons(f'{axis}_limit', lim.lower, lim.upper,
                                      unit=self.units.length_name)
             new[k] = (lim.lower / L, lim.upper / L)
+        if not reasons and self.kin_supports_cartesian():
+            p = self.carpos_of(self.snapshot()).hg
+            for k, axis in enumerate('xyz'):
+                v = p[4 * k + 3]
+                if not new[k, 0] * L <= v <= new[k, 1] * L:
+                    reasons.append(f'the control point is at {axis} = {v:.6g} '
+                                   f'{self.units.length_name} now, outside the new limit; move '
+                                   f'it inside first')
         if reasons:
             raise ActValueError('; '.join(reasons))
         with self._lock:

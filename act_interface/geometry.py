@@ -63,7 +63,9 @@ def inv_transform(T: np.ndarray) -> np.ndarray:
 def orthonormal_error(R: np.ndarray) -> float:
     """Largest deviation of ``R`` from a proper rotation (``|R^T R - I|`` and ``det - 1``)."""
     R = np.asarray(R, dtype=float)
-    return float(max(np.max(np.abs(R.T @ R - np.eye(3))), abs(np.linalg.det(R) - 1.0)))
+    with np.errstate(all='ignore'):  # huge entries: inf, which fails any tolerance
+        err = max(np.max(np.abs(R.T @ R - np.eye(3))), abs(np.linalg.det(R) - 1.0))
+    return float(err) if np.isfinite(err) else math.inf
 
 
 def skew(v) -> np.ndarray:

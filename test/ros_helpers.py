@@ -84,14 +84,14 @@ class NodeUnderTest:
                                                              rotation=w * s.angle))
         self.ok('setMinAccelTimeCartesian', acl_time=cfg.min_accel_time_cartesian)
         self.ok('setAccelTimeCartesian', acl_time=cfg.min_accel_time_cartesian)
+        self.ok('setBaseOffset', offset=hg([0, 0, 0]))
+        self.ok('setControlPointOffset', offset=hg([0, 0, 0]))
         lim = np.array([[j.soft_lower, j.soft_upper] for j in cfg.joints])
         act = lim * np.array(s.joint_scales([j.kind for j in cfg.joints]))[:, None]
         self.ok('setSoftLimitJoint', soft_limit=limits(act))
         box = np.asarray(cfg.cartesian_soft_limits) * s.length
         xl, yl, zl = limits(box)
         self.ok('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
-        self.ok('setBaseOffset', offset=hg([0, 0, 0]))
-        self.ok('setControlPointOffset', offset=hg([0, 0, 0]))
         self.ok('setHome', joint_point=node.core.joints_from_si(cfg.home))
         self.ok('setSpeedJoint', spd_ratio=60)
         self.ok('setSpeedCartesian', spd_ratio=60)
