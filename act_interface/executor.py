@@ -29,7 +29,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import trajectory
 from .errors import ActValueError, QueueFullError, StatusError
 from .planning import Motion, TimeLaw
 
@@ -242,10 +241,9 @@ class MotionExecutor:
                 u, ud, udd = a.u, 0.0, 0.0
             else:               # still braking: continue from the current state
                 u, ud, udd = a.law.at(a.t)
-            V, A, J = a.motion.u_limits
             if u >= 1.0 - 1e-12:
                 u = 1.0
-            prof = trajectory.plan_position(u, 1.0, V, A, J, max(ud, 0.0), udd)
+            prof = a.motion.plan_resume(u, max(ud, 0.0), udd)
             a.law, a.t, a.after = TimeLaw(prof), 0.0, 'finish'
         return True
 
@@ -400,8 +398,7 @@ class MotionExecutor:
         if a.motion.duration <= 0.0:
             return              # a zero-length motion ends on the next step anyway
         u, ud, udd = a.law.at(a.t)
-        V, A, J = a.motion.u_limits
-        prof = trajectory.plan_brake(u, ud, udd, V, A, J)
+        prof = a.motion.plan_brake(u, ud, udd)
         if float(prof.target[0]) >= 1.0 - 1e-9:
             # the motion's own deceleration stops it sooner: let it end at its target
             if after == 'abort':

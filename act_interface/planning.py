@@ -177,6 +177,43 @@ class Motion:
     cart_path: object = None
     corrector: object = None
     info: dict = field(default_factory=dict)
+    #: each joint's own (v, a, j) limits, for Cartesian motions whose brake / resume profiles
+    #: must be checked against them (None: the u limits already bound every joint exactly)
+    joint_limits: tuple | None = None
+
+    def plan_brake(self, u: float, ud: float, udd: float) -> trajectory.Profile:
+        """A 1-D brake of ``u`` from ``(u, ud, udd)`` to rest, within every joint's limits.
+
+        The ``u`` limits of the motion bound the joints on its own time law; a brake (or a
+        resume) puts decelerations where the law had none, so for Cartesian paths the profile
+        is checked and its acceleration / jerk lowered until no joint exceeds its limit (a
+        brake cannot lower the speed it starts from).
+        """
+        return self._within_joint_limits(
+            lambda V, A, J: trajectory.plan_brake(u, ud, udd, V, A, J), lower_v=False)
+
+    def plan_resume(self, u: float, ud: float = 0.0, udd: float = 0.0) -> trajectory.Profile:
+        """A 1-D profile of ``u`` from ``(u, ud, udd)`` to rest at ``u = 1`` (the same path to
+        the same target), within every joint's limits (see :meth:`plan_brake`)."""
+        return self._within_joint_limits(
+            lambda V, A, J: trajectory.plan_position(u, 1.0, V, A, J, ud, udd), lower_v=True)
+
+    def _within_joint_limits(self, make, lower_v: bool) -> trajectory.Profile:
+        V, A, J = self.u_limits
+        prof = make(V, A, J)
+        if self.joint_limits is None or not hasattr(self.path, 'eval_many'):
+            return prof             # PTP / gripper: the u limits bound every axis exactly
+        m = 1.0 + SLOWDOWN_MARGIN
+        for it in range(SLOWDOWN_ITERS):
+            rv, ra, rj = (x * m for x in joint_peaks(self.path, prof, J, self.joint_limits))
+            if ra <= 1.0 and rj <= 1.0 and (rv <= 1.0 or not lower_v):
+                break
+            k = 1.0 if it == 0 else 2.0
+            V = V / rv ** k if (lower_v and rv > 1.0) else V
+            A = A / ra ** k if ra > 1.0 else A
+            J = J / rj ** k if rj > 1.0 else J
+            prof = make(V, A, J)
+        return prof
 
     def joints_at(self, u: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Joint position and its first two derivatives in ``u`` (corrected if Cartesian)."""
@@ -187,6 +224,38 @@ class Motion:
 
 
 # --------------------------------------------------------------------------- helpers
+
+def joint_peaks(spline, prof, Jk, limits) -> tuple[float, float, float]:
+    """Largest ratios (velocity, acceleration, jerk) of any joint to its own limit when the
+    joint path ``spline`` is run with the 1-D time law ``prof`` (over the ``u`` range it
+    covers).
+
+    The law is sampled in time; ``du/dt`` and ``d2u/dt2`` are interpolated onto a dense grid
+    in ``u`` (8 points per spline segment plus the time samples), where each joint's velocity
+    ``q1 ud``, acceleration ``q2 ud^2 + q1 udd`` and a jerk bound
+    ``|q3| ud^3 + 3 |q2| ud |udd| + |q1| J`` are evaluated (``qk`` = k-th derivative of the
+    joint spline in ``u``, ``J`` the law's jerk limit).
+
+    :param limits: ``(v, a, j)`` per-joint arrays (:meth:`MotionSettings.joint_limits`).
+    """
+    vj, aj, jj = limits
+    ts = np.linspace(0.0, prof.duration, SLOWDOWN_TIME_SAMPLES)
+    tr = prof._traj
+    pva = np.array([tr.at_time(float(t)) for t in ts])[:, :, 0]
+    U = np.maximum.accumulate(pva[:, 0])
+    UD, UDD = pva[:, 1], pva[:, 2]
+    knots = np.linspace(0.0, 1.0, 8 * spline.segments + 1)
+    grid = np.union1d(knots[(knots > U[0]) & (knots < U[-1])], U)
+    ud = np.abs(np.interp(grid, U, UD))[:, None]
+    udd = np.interp(grid, U, UDD)[:, None]
+    d1, d2, d3 = spline.eval_many(grid)
+    rv = float(np.max(np.abs(d1) * ud / vj))
+    ra = float(np.max(np.abs(d2 * ud * ud + d1 * udd) / aj))
+    rj = float(np.max((np.abs(d3) * ud ** 3 + 3.0 * np.abs(d2) * ud * np.abs(udd)
+                       + np.abs(d1) * Jk) / jj))
+    return rv, ra, rj
+
+
 
 def _fmt_mm(p) -> str:
     return '(' + ', '.join(f'{x * MM:.3f}' for x in p) + ') mm'
@@ -706,6 +775,7 @@ class MotionPlanner:
         corrector = corr
         return Motion(kind, TimeLaw(prof), spline, prof.duration, (V, A, Jk), q0.copy(),
                       Q[-1].copy(), T0, tcp_goal_path, cart_path=cp, corrector=corrector,
+                      joint_limits=settings.joint_limits(),
                       info={'segments': segs, 'spline_error_m': spline_err,
                             'slowdown': min(slowdown), 'slowdown_vaj': slowdown,
                             'joint_peaks_cartesian': first_peaks, 'joint_peaks': peaks,
@@ -757,27 +827,4 @@ class MotionPlanner:
                 'or use movePTP')
 
     def _joint_peaks(self, spline, prof, Jk, settings):
-        """Largest ratios (velocity, acceleration, jerk) of any joint to its own limit when
-        the path is run with the time law ``prof``.
-
-        The law is sampled in time; ``du/dt`` and ``d2u/dt2`` are interpolated onto a dense
-        grid in ``u`` (8 points per spline segment plus the time samples), where each joint's
-        velocity ``q1 ud``, acceleration ``q2 ud^2 + q1 udd`` and a jerk bound
-        ``|q3| ud^3 + 3 |q2| ud |udd| + |q1| J`` are evaluated (``qk`` = k-th derivative of
-        the joint spline in ``u``, ``J`` the law's jerk limit) against that joint's speed,
-        ``speed / min_accel_time`` and jerk.
-        """
-        vj, aj, jj = settings.joint_limits()
-        ts = np.linspace(0.0, prof.duration, SLOWDOWN_TIME_SAMPLES)
-        tr = prof._traj
-        pva = np.array([tr.at_time(float(t)) for t in ts])[:, :, 0]
-        U, UD, UDD = pva[:, 0], pva[:, 1], pva[:, 2]
-        grid = np.union1d(np.linspace(0.0, 1.0, 8 * spline.segments + 1), U)
-        ud = np.interp(grid, U, UD)[:, None]
-        udd = np.interp(grid, U, UDD)[:, None]
-        d1, d2, d3 = spline.eval_many(grid)
-        rv = float(np.max(np.abs(d1) * ud / vj))
-        ra = float(np.max(np.abs(d2 * ud * ud + d1 * udd) / aj))
-        rj = float(np.max((np.abs(d3) * ud ** 3 + 3.0 * np.abs(d2) * ud * np.abs(udd)
-                           + np.abs(d1) * Jk) / jj))
-        return rv, ra, rj
+        return joint_peaks(spline, prof, Jk, settings.joint_limits())

@@ -732,3 +732,32 @@ def test_paths_with_base_and_tool_offsets(kind):
     Tend = r.tcp(sps[-1].q)
     assert np.linalg.norm(Tend[:3, 3] - Tg[:3, 3]) < TOL_M
     np.testing.assert_allclose(m.tcp_end[:3, 3], Tg[:3, 3], atol=1e-9)
+
+
+def test_brake_and_resume_profiles_respect_the_joint_limits():
+    """A path whose joint speed per unit u is 5x higher mid-path than at the ends: the time
+    law's own accelerations happen at the ends, a brake mid-path decelerates where dq/du is
+    large. The brake must be softened to keep the joint within its acceleration limit."""
+    import dataclasses
+    from act_interface import trajectory
+    from act_interface.path import JointSpline
+    from act_interface.planning import Motion, TimeLaw, joint_peaks
+    us = np.linspace(0.0, 1.0, 41)
+    q = (us + 2.0 * (us - np.sin(2 * np.pi * us) / (2 * np.pi)))[:, None]  # q' = 3 - 2 cos
+    spline = JointSpline(q, np.array([1.0]), np.array([1.0]))
+    limits = (np.array([10.0]), np.array([20.0]), np.array([2000.0]))
+    V, A, J = 1.0, 8.0, 200.0
+    prof = trajectory.plan_position(0.0, 1.0, V, A, J)
+    assert max(joint_peaks(spline, prof, J, limits)) <= 1.0       # the motion itself fits
+    m = Motion('linear', TimeLaw(prof), spline, prof.duration, (V, A, J), q[0], q[-1],
+               joint_limits=limits)
+    t_mid = next(t for t in np.linspace(0, prof.duration, 2001) if prof.at(t)[0][0] > 0.4)
+    u, ud, udd = TimeLaw(prof).at(float(t_mid))
+    raw = dataclasses.replace(m, joint_limits=None).plan_brake(u, ud, udd)
+    assert joint_peaks(spline, raw, J, limits)[1] > 1.2            # an unchecked brake would not
+    brake = m.plan_brake(u, ud, udd)
+    assert joint_peaks(spline, brake, J, limits)[1] <= 1.0
+    assert brake.duration > raw.duration and brake.target[0] < 1.0
+    res = m.plan_resume(float(brake.target[0]))
+    assert max(joint_peaks(spline, res, J, limits)) <= 1.0
+    assert res.at(res.duration)[0][0] == pytest.approx(1.0, abs=1e-12)
