@@ -622,12 +622,16 @@ class MotionPlanner:
         # identity frames as None: Kinematics then skips the transforms (cheaper per call)
         rib = _none_if_identity(settings.robot_in_base)
         tif = _none_if_identity(settings.tcp_in_flange)
+        arm_frame = self.mode == 'xy'
+        if arm_frame:
+            # the 2-axis robot moves in its arm frame (J1 = X, J2 = Y, contract sec. 6): the
+            # targets are arm-frame poses, z and rotations ignored (the start's are kept)
+            rib = tif = None
         T0 = kin.tcp_in_robot(q0, rib, tif)
         Tg = Tg.copy()
-        if self.mode == 'xy':
-            # the 2-axis robot keeps x, y in its arm frame: Z of the targets is the start's
-            Tv = None if Tv is None else self._same_arm_z(Tv, T0, rib)
-            Tg = self._same_arm_z(Tg, T0, rib)
+        if arm_frame:
+            Tv = None if Tv is None else self._same_z(Tv, T0)
+            Tg = self._same_z(Tg, T0)
         elbow_kw = {} if (elbow is None or self.cfg.axis_num != 7) else {'elbow': float(elbow)}
         posture_bits = int(struct_flag) & ~ELBOW_FREE_FLAG
         goal_flag = posture_bits | (ELBOW_FREE_FLAG if (self.cfg.axis_num == 7 and elbow is None)
@@ -652,7 +656,11 @@ class MotionPlanner:
         tcp_goal_path = geometry.transform(R1, p1)
         if L < 1e-9 and phi < 1e-9:
             return self._null_motion(kind, q0, T0, JointLine(q0, q0))
-        self._cart_box_check(cp, kind, settings)
+        if not arm_frame or (_none_if_identity(settings.robot_in_base) is None
+                             and _none_if_identity(settings.tcp_in_flange) is None):
+            # the box is in the robot frame: checkable on an arm-frame path only when the
+            # frames coincide
+            self._cart_box_check(cp, kind, settings)
 
         # ---- sample and solve the joint path
         segs = int(max(MIN_SEGMENTS, math.ceil(L / SAMPLE_STEP_M),
@@ -782,14 +790,11 @@ class MotionPlanner:
                             'length_m': L, 'angle_rad': phi,
                             'cart_limits': (vt, vr, tau, jt, jr)})
 
-    def _same_arm_z(self, T, T0, rib):
-        """``T`` with its position's arm-frame z replaced by that of ``T0`` (2-axis robots)."""
-        rib = np.eye(4) if rib is None else rib
-        p = (rib @ np.append(T[:3, 3], 1.0))[:3]
-        p0 = (rib @ np.append(T0[:3, 3], 1.0))[:3]
-        p[2] = p0[2]
+    @staticmethod
+    def _same_z(T, T0):
+        """``T`` with the z and the rotation of ``T0`` (2-axis robots, arm frame)."""
         out = T.copy()
-        out[:3, 3] = (geometry.inv_transform(rib) @ np.append(p, 1.0))[:3]
+        out[2, 3] = T0[2, 3]
         out[:3, :3] = T0[:3, :3]
         return out
 
