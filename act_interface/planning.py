@@ -10,14 +10,18 @@ path) and resume the same path to the same target.
   line; this is the time-optimal straight-line joint motion for the per-axis limits
   (velocity = max speed x ratio, acceleration = that velocity / accel time, jerk from the
   config). The time law is the trajectory of the axis with the largest displacement.
-- Linear / circular: the Cartesian path (:mod:`act_interface.path`) is sampled densely, every
-  sample solved by ``Kinematics.ik_track`` from its neighbour (continuous posture branch),
-  checked (reachability, joint and Cartesian soft limits, singularity, branch jumps), and
-  the joint path stored as a C2 cubic spline in ``u``. The executor adds one Gauss-Newton
-  correction per cycle so the control point stays on the exact path. The time law is one
-  1-D time-optimal jerk-limited Ruckig profile on ``u`` with limits from the Cartesian speed
-  (translation and rotation together) and the accel time, uniformly slowed (time-scaled) if
-  any joint would exceed its own velocity, acceleration or jerk limit.
+- Linear / circular: the Cartesian path (:mod:`act_interface.path`) is sampled every 10 mm /
+  5 deg; every sample is solved from its neighbours by a Gauss-Newton tracker on the
+  components the robot keeps, using ``Kinematics`` FK and Jacobian (continuous posture
+  branch; ``Kinematics.ik_track`` decides where the tracker does not converge and for a
+  7-axis swivel target), checked (reachability, joint and Cartesian soft limits,
+  singularity, branch jumps), and the joint path stored as a C2 cubic spline in ``u``
+  whose deviation from the path is measured between samples. The executor adds one
+  Gauss-Newton correction per cycle so the control point stays on the exact path. The time
+  law is one 1-D time-optimal jerk-limited Ruckig profile on ``u`` with limits from the
+  Cartesian speed (translation and rotation together), the accel time and the Cartesian
+  jerk; where a joint would exceed its own velocity, acceleration or jerk limit, the binding
+  ``u`` limit is lowered (for the whole motion) and the law re-planned.
 
 All SI.  Errors are :mod:`act_interface.errors` exceptions naming the reason and the place.
 """
