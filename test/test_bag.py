@@ -212,9 +212,12 @@ def test_plot_without_plottable_topics(tmp_path):
 # ---------------------------------------------------------------------------------------------
 
 def _replay_bag(path):
-    """~2 s: joint_states at 50 Hz with irregular gaps, a few status and tcp_pose messages."""
+    """~2.5 s: joint_states at ~40 Hz with irregular gaps (5-45 ms), tcp_pose every tenth.
+
+    Long enough that 5 % of the span (60-125 ms) is above the scheduling stalls of this
+    shared 2-core machine (up to ~50 ms seen in the benchmarks)."""
     rng = np.random.default_rng(3)
-    gaps = rng.uniform(0.005, 0.035, 80)
+    gaps = rng.uniform(0.005, 0.045, 100)
     times = T0_NS + np.concatenate([[0], np.cumsum(gaps)]) * 1e9
     times = times.astype(np.int64)
     with BagRecorder(path) as rec:
@@ -303,6 +306,8 @@ def test_replay_into_a_live_graph(tmp_path, rate):
     assert np.max(np.abs(arrival - planned)) <= 0.05 * span   # every message within 5 % of it
     gaps_ok = np.abs(np.diff(arrival) - np.diff(planned)) <= 0.05 * span
     assert gaps_ok.all()
+    # the replayer's own view: no publish later than 5 % of the span behind its schedule
+    assert float(out.stdout.split()[2]) <= 0.05 * span
 
 
 @pytest.mark.ros
