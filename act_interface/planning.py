@@ -647,6 +647,9 @@ class MotionPlanner:
             raise UnreachableError(f'{kind} target {_fmt_mm(Tg[:3, 3])} is unreachable: '
                                    f'{exc.message}', exc.position_miss_m,
                                    exc.rotation_miss_rad, 1.0) from None
+        except JointLimitError as exc:
+            raise JointLimitError(exc.joint, exc.value, exc.lower, exc.upper, exc.unit,
+                                  where=f'for the {kind} target {_fmt_mm(Tg[:3, 3])}') from None
         R0 = T0[:3, :3]
         R1 = self._goal_rotation(goal.q, R0, settings)
         p1 = kin.tcp_in_robot(goal.q, rib, tif)[:3, 3] if self.mode == 'xy' else Tg[:3, 3]

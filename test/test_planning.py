@@ -612,7 +612,7 @@ def test_7axis_linear_with_an_elbow_target_interpolates_the_swivel():
 
 def test_a_cartesian_path_cannot_change_posture():
     r = Robot('articulated_6axis')
-    q0 = start_q('articulated_6axis')
+    q0 = np.radians([0, 10, -20, 30, 60, 0])  # the flipped wrist (J4 - 180) is within limits
     have = r.kin.posture(q0)
     flip = 0x20 if have & 0x10 else 0x10    # ask for the other wrist posture
     Tg = linear_target(r, q0, [0.0, 0.05, 0.0])
@@ -761,3 +761,41 @@ def test_brake_and_resume_profiles_respect_the_joint_limits():
     res = m.plan_resume(float(brake.target[0]))
     assert max(joint_peaks(spline, res, J, limits)) <= 1.0
     assert res.at(res.duration)[0][0] == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize('name', ['articulated_6axis', 'articulated_7axis', 'scara_4axis'])
+def test_random_moves_either_plan_and_hold_or_are_rejected_cleanly(name):
+    """Seeded random linear and circular moves: each is either rejected with an ActError that
+    says what and where, or executes on its path within every joint's limits."""
+    r = Robot(name, cart_ratio=0.8)
+    rng = np.random.default_rng(11)
+    q0 = start_q(name)
+    ok = rejected = 0
+    for k in range(8):
+        T0 = r.tcp(q0)
+        dp = rng.uniform(-0.15, 0.15, 3) * (np.array([1, 1, 0.3]) if name == 'scara_4axis' else 1)
+        rot = rng.uniform(-30, 30, 3) * (np.array([0, 0, 1]) if name == 'scara_4axis' else 1)
+        Tg = linear_target(r, q0, dp, tuple(rot))
+        try:
+            if k % 2:
+                Tv = T0.copy()
+                Tv[:3, 3] = (T0[:3, 3] + Tg[:3, 3]) / 2 + rng.uniform(-0.05, 0.05, 3)
+                m = r.planner.plan_circular(q0, Tv, Tg, r.s)
+            else:
+                m = r.planner.plan_linear(q0, Tg, r.s)
+        except errors.ActError as exc:
+            assert exc.code in (errors.VALUE_ERR, errors.NG) and exc.message
+            rejected += 1
+            continue
+        ex = r.executor(q0)
+        ex.enqueue(m)
+        sps = run(ex, r.dt)
+        joint_limit_check(r, sps)
+        for sp in sps[::7]:
+            p = r.tcp(sp.q)[:3, 3]
+            u = sp.progress if sp.active_id is not None else 1.0
+            assert np.linalg.norm(p - m.cart_path.position(u)) < TOL_M
+        assert np.linalg.norm(r.tcp(sps[-1].q)[:3, 3] - Tg[:3, 3]) < TOL_M
+        q0 = sps[-1].q
+        ok += 1
+    assert ok >= 3
