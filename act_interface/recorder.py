@@ -366,6 +366,13 @@ def _basic_block_encoder(typename: str) -> Callable[[bytearray, Any], None]:
             buf += bytes(1 if b else 0 for b in v)
         return enc
 
+    if size == 1:
+        def enc(buf, v):
+            # rclpy keeps uint8[] as array('B'); bytes-like values are taken as they are
+            buf += v if isinstance(v, (bytes, bytearray)) else \
+                np.asarray(v, dtype=dtype).tobytes()
+        return enc
+
     def enc(buf, v):
         if len(v):
             r = (len(buf) - 4) % size
