@@ -363,17 +363,14 @@ def test_circular_stays_on_the_circle_and_passes_the_via_point(name, rot):
     # the via point, on the planned joint path at its parameter
     qv = m.joints_at(m.cart_path.via_u)[0]
     assert np.linalg.norm(r.tcp(qv)[:3, 3] - Tv[:3, 3]) < TOL_M
-    # and the executed motion passes it: the samples around it bracket it on the circle
+    # and the executed motion passes it: some cycle lands within one cycle's travel of it
+    P = np.array([r.tcp(sp.q)[:3, 3] for sp in sps])
+    step = np.max(np.linalg.norm(np.diff(P, axis=0), axis=1))
+    assert np.min(np.linalg.norm(P - Tv[:3, 3], axis=1)) <= step
     Tend = r.tcp(sps[-1].q)
     assert np.linalg.norm(Tend[:3, 3] - Tg[:3, 3]) < TOL_M
     joint_limit_check(r, sps)
-    # duration: the time-optimal profile of the arc length at the Cartesian limits
-    vt = r.cfg.max_speed_cartesian[0] * 0.5
-    if m.info['slowdown'] == 1.0 and m.info['angle_rad'] < 1e-9:
-        L = rad * math.pi
-        assert m.duration == pytest.approx(
-            analytic_rest_to_rest(L, vt, vt / r.s.cart_accel_time, r.cfg.max_jerk_cartesian[0]),
-            rel=0.01)
+    # (durations: test_circular_duration_is_time_optimal_for_the_arc_length)
 
 
 @pytest.mark.parametrize('name', ['cartesian_3axis', 'cartesian_2axis', 'scara_4axis',
@@ -799,3 +796,25 @@ def test_random_moves_either_plan_and_hold_or_are_rejected_cleanly(name):
         q0 = sps[-1].q
         ok += 1
     assert ok >= 3
+
+
+def test_pure_reorientation_keeps_the_point_still():
+    r = Robot('articulated_6axis', cart_ratio=0.5)
+    q0 = start_q('articulated_6axis')
+    Tg = linear_target(r, q0, [0.0, 0.0, 0.0], (0, 0, 45))
+    m = r.planner.plan_linear(q0, Tg, r.s)
+    assert m.info['length_m'] == 0.0 and m.info['angle_rad'] == pytest.approx(math.pi / 4)
+    vr = r.cfg.max_speed_cartesian[1] * 0.5
+    assert m.info['slowdown'] == 1.0
+    assert m.duration == pytest.approx(analytic_rest_to_rest(
+        math.pi / 4, vr, vr / r.s.cart_accel_time, r.cfg.max_jerk_cartesian[1]), rel=0.01)
+    ex = r.executor(q0)
+    ex.enqueue(m)
+    sps = run(ex, r.dt)
+    T0 = r.tcp(q0)
+    for sp in sps:
+        T = r.tcp(sp.q)
+        u = sp.progress if sp.active_id is not None else 1.0
+        assert np.linalg.norm(T[:3, 3] - T0[:3, 3]) < TOL_M
+        assert rot_err(T[:3, :3], slerp_ref(T0[:3, :3], Tg[:3, :3], u)) < TOL_RAD
+    joint_limit_check(r, sps)
