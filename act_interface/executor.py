@@ -292,22 +292,15 @@ class MotionExecutor:
         self._queue = collections.deque(kept)
         self._pending_aborted.extend(dropped)
         # the queue now ends where the last kept motion (or the running one) ends
-        last = kept[-1][1] if kept else (self._active.motion if self._active else None)
+        chain = ([self._active.motion] if self._active is not None else []) + \
+            [m for _, m in kept]
         self._tail_q, self._tail_tcp, self._tail_g = self._q.copy(), None, self._g
-        if last is not None:
-            if last.kind == 'gripper':
-                self._tail_g = last.gripper_end
-                arm = next((m for _, m in reversed(kept) if m.kind != 'gripper'), None)
-                if arm is None and self._active is not None and \
-                        self._active.motion.kind != 'gripper':
-                    arm = self._active.motion
-                if arm is not None:
-                    self._tail_q, self._tail_tcp = np.array(arm.q_end), arm.tcp_end
+        for m in chain:
+            if m.kind == 'gripper':
+                self._tail_g = m.gripper_end
             else:
-                self._tail_q, self._tail_tcp = np.array(last.q_end), last.tcp_end
-                g = next((m for _, m in reversed(kept) if m.kind == 'gripper'), None)
-                if g is not None:
-                    self._tail_g = g.gripper_end
+                self._tail_q = np.array(m.q_end, dtype=float)
+                self._tail_tcp = None if m.tcp_end is None else np.array(m.tcp_end)
         return dropped
 
     def halt(self) -> list[int]:

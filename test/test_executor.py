@@ -401,3 +401,16 @@ def test_pause_before_a_motion_starts_holds_the_queue_and_bad_dt_is_refused():
         ex.step(math.nan)
     with pytest.raises(errors.ActValueError):
         ex.step(-0.004)
+
+
+def test_remove_while_a_gripper_motion_runs_keeps_its_end_as_the_tail():
+    cfg, planner, s, ex = make('articulated_6axis')
+    g = cfg.gripper
+    q1 = cfg.home + np.radians([10, 0, 0, 0, 0, 0])
+    ex.enqueue(planner.plan_gripper(g.open, g.closed))
+    id2 = ex.enqueue(planner.plan_ptp(cfg.home, q1, s))
+    run(ex, 0.004, steps=5)            # the gripper motion is running
+    assert ex.remove(id2) == [id2]
+    es = ex.end_state()
+    np.testing.assert_allclose(es.q, cfg.home)
+    assert es.gripper == pytest.approx(g.closed)
