@@ -388,7 +388,7 @@ class Conformance:
 
     def _queue_full(self):
         self.expect(OK, 'setSpeedJoint', spd_ratio=1)
-        step = (np.array(self.small_step()) * 0.05).tolist()
+        step = (np.array(self.small_step()) * 0.5).tolist()  # long enough not to drain
         codes = []
         for _ in range(1000):
             code = self.call('movePTPJointRel', joint_points=step).return_id.id
