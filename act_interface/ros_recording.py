@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import time
 
+from act_interface.errors import ActError
 from act_interface.recorder import BagRecorder, exact_cdr
 from act_interface.ros_convert import message_to_text
 from act_interface_msgs.msg import CommandLog, ReturnId, Status
@@ -34,9 +35,17 @@ class NodeRecording:
             self._names[name] = full
             self.bag.add_topic(full, cls, qos)
         self.pub_calls = node.create_publisher(CommandLog, 'act_calls', 50)
+        self.closed = False
+        self.errors = 0  # writes refused (recorder failed or closed): counted, never raised
 
     def write(self, name: str, msg, stamp_ns: int) -> None:
-        self.bag.write(self._names[name], msg, stamp_ns)
+        if self.closed:
+            return
+        try:
+            self.bag.write(self._names[name], msg, stamp_ns)
+        except ActError:
+            # A failing disk must not take the control loop or a service down with it.
+            self.errors += 1
 
     def log_call(self, op, kind: str, stamp, request, response, duration_s: float) -> None:
         """Record one ACT call with its request and its answer (also published on act_calls)."""
@@ -49,12 +58,15 @@ class NodeRecording:
         log.response_cdr = exact_cdr(response)
         log.request_text = message_to_text(request)
         log.response_text = message_to_text(response)
+        if self.closed:
+            return
         rid = getattr(response, 'return_id', None)
         log.return_id = rid if rid is not None else ReturnId(id=-1, comment='no return_id')
         log.duration_s = float(duration_s)
         self.pub_calls.publish(log)
         self.node.published['act_calls'] += 1
-        self.bag.write(self._names['act_calls'], log, time.time_ns())
+        self.write('act_calls', log, time.time_ns())
 
     def close(self) -> None:
+        self.closed = True
         self.bag.close()
