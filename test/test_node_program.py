@@ -94,3 +94,101 @@ def test_per_kind_table_through_ros(robot):
         np.testing.assert_allclose(n.joints() - q0, [5.0] * axes, atol=0.02)
     finally:
         n.close()
+
+
+def _solve_via_ros(n, hg_target, elbow=0.0, flag=0):
+    from act_interface_msgs.msg import CarPosWithElbow, HgMatrix
+    n.ok('movePTPCartesianAbs', car_point=CarPosWithElbow(car_pos=HgMatrix(data=hg_target),
+                                                          elbow=elbow, struct_flag=flag))
+    n.wait_idle()
+    return n.joints()
+
+
+def _hg_rpy(p, rpy):
+    from act_interface.geometry import rpy_to_matrix
+    R = rpy_to_matrix(*np.radians(rpy))
+    return [float(v) for v in np.hstack([R, np.reshape(p, (3, 1))]).reshape(12)]
+
+
+@pytest.mark.parametrize('robot, changed', [
+    ('scara_4axis', (0, 1)),           # roll and pitch ignored
+    ('articulated_5axis', (0,)),       # roll ignored
+])
+def test_ignored_rotations_through_ros(robot, changed):
+    n = NodeUnderTest(robot, '/ign', time_scale=6.0)
+    try:
+        n.reset()
+        p0, R0 = n.pose()
+        rpy = np.array(_rpy(R0))
+        target = p0 + [15.0, -20.0, -10.0]
+        qa = _solve_via_ros(n, _hg_rpy(target, rpy))
+        n.ok('goHome')
+        n.wait_idle()
+        other = rpy.copy()
+        for k in changed:
+            other[k] += 17.0
+        qb = _solve_via_ros(n, _hg_rpy(target, other))
+        np.testing.assert_allclose(qa, qb, atol=0.02)
+        p, _ = n.pose()
+        np.testing.assert_allclose(p, target, atol=0.5)
+    finally:
+        n.close()
+
+
+@pytest.mark.parametrize('robot', ['articulated_6axis', 'articulated_7axis'])
+def test_elbow_through_ros(robot):
+    n = NodeUnderTest(robot, '/elb', time_scale=6.0)
+    try:
+        n.reset()
+        p0, R0 = n.pose()
+        target = _hg_rpy(p0 + [20.0, 20.0, -30.0], _rpy(R0))
+        qa = _solve_via_ros(n, target, elbow=0.0)
+        n.ok('goHome')
+        n.wait_idle()
+        qb = _solve_via_ros(n, target, elbow=20.0)
+        pos = n.ok('getFeedbackPosCartesian').pos
+        if robot == 'articulated_7axis':
+            assert np.max(np.abs(qa - qb)) > 1.0 and abs(pos.elbow - 20.0) < 0.5
+        else:
+            np.testing.assert_allclose(qa, qb, atol=0.02)
+    finally:
+        n.close()
+
+
+def test_sigterm_shuts_down_cleanly_and_finalises_the_bag(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from act_interface import bag
+    path = str(tmp_path / 'term.mcap')
+    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    proc = subprocess.Popen([sys.executable, '-m', 'act_interface.node_main', '--ros-args',
+                             '-r', '__ns:=/term', '-p', 'robot:=cartesian_3axis',
+                             '-p', f'record:={path}'], cwd=repo)
+    try:
+        t_end = time.monotonic() + 60
+        while not (os.path.exists(path) and bag.info(path)['messages'] > 10):
+            assert time.monotonic() < t_end and proc.poll() is None
+            time.sleep(0.2)
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=30) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    inf = bag.info(path)
+    assert inf['complete'] and not inf['truncated']
+
+
+def test_bad_parameters_fail_at_start():
+    import os
+    import subprocess
+    import sys
+    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    for args, words in ((['-p', 'robot:=no_such_robot'], 'no_such_robot'),
+                        (['-p', 'units:=furlongs'], 'units'),
+                        (['-p', 'time_scale:=0.0'], 'time_scale')):
+        r = subprocess.run([sys.executable, '-m', 'act_interface.node_main', '--ros-args', *args],
+                           cwd=repo, capture_output=True, text=True, timeout=60)
+        assert r.returncode != 0 and words in (r.stderr + r.stdout), (args, r.stderr[-500:])
