@@ -1,0 +1,121 @@
+"""Plain values and constants of the ACT core (ACT units at the node boundary, SI inside).
+
+Alarm codes and types (act_interface_msgs/msg/Alarm), state bits (getState), the small
+dataclasses the node converts messages to and from, and what the core records per motion.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from act_interface import errors
+
+# Alarm codes (act_interface_msgs/msg/Alarm) and types.
+ALARM_EMERGENCY_STOP = 0x1
+ALARM_OVERLOAD = 0x2
+ALARM_OVERSPEED = 0x3
+ALARM_JOINT_SOFT_LIMIT = 0x4
+ALARM_CARTESIAN_SOFT_LIMIT = 0x5
+ALARM_TRACKING_ERROR = 0x400
+ALARM_COLLISION = 0x401
+ALARM_SIMULATION_FAULT = 0x402
+FAULT, WARNING, UNKNOWN = 0, 1, 2
+
+# State bits (getState).
+SERVO_ON = 0x01
+MOVING = 0x02
+ALARMED = 0x04
+BUFFER_FULL = 0x08
+PAUSED = 0x10
+
+# Measured joints may overshoot a soft limit by this much before alarm 0x4 (SI).
+SOFT_LIMIT_MARGIN = {'revolute': math.radians(0.5), 'prismatic': 0.0005}
+CART_LIMIT_MARGIN_M = 0.0005
+# Longest accel time accepted by setAccelTime* (s): beyond this a typo is likelier than intent.
+ACCEL_TIME_MAX_S = 60.0
+
+
+# --- plain values exchanged with the node (ACT units) -----------------------------------------
+
+@dataclass
+class CarPos:
+    """CarPosWithElbow in ACT units: 12 HgMatrix values, elbow, struct_flag."""
+
+    hg: list
+    elbow: float = 0.0
+    struct_flag: int = 0
+
+
+@dataclass
+class Limit:
+    upper: float
+    lower: float
+
+
+@dataclass
+class CartSpeed:
+    translation: float
+    rotation: float
+
+
+@dataclass
+class AlarmInfo:
+    code: int
+    type: int
+    description: str
+
+
+@dataclass
+class ManipInfoData:
+    manufactur: str
+    type: str
+    axis_num: int
+    cmd_cycle: int
+    is_gripper: bool
+
+
+@dataclass
+class Answer:
+    """The outcome of an accepted operation: OK, a comment, out-values, a motion id."""
+
+    comment: str = ''
+    values: dict = field(default_factory=dict)
+    motion_id: int | None = None
+    code: int = errors.OK
+    record: 'MotionRecord | None' = None
+
+
+@dataclass
+class MotionRecord:
+    """What the core knows of a queued motion (for actions and the status topic)."""
+
+    motion_id: int
+    op: str
+    done: threading.Event = field(default_factory=threading.Event)
+    code: int = errors.OK
+    comment: str = ''
+    abort_reason: str = 'aborted'
+
+
+@dataclass
+class Snapshot:
+    """The robot's state after the last control cycle (SI unless named)."""
+
+    stamp_ns: int
+    q: np.ndarray
+    qd: np.ndarray
+    effort: np.ndarray
+    gripper_q: np.ndarray
+    gripper_qd: np.ndarray
+    gripper_effort: np.ndarray
+    tcp_in_robot: np.ndarray
+    state: int
+    alarms: list
+    queue_length: int
+    progress: float
+    cycle: int
+    gripper_blocked: bool = False
