@@ -28,11 +28,16 @@ def _rot_err_deg(Ra, Rb) -> float:
     return math.degrees(math.acos(max(-1.0, min(1.0, c))))
 
 
-# Where the program picks and places, relative to the home pose (mm): lateral (y), forward (x),
-# the circular via point's forward offset, and the heights above and at the pick/place points.
+# Where the program picks and places, relative to the control point's home pose (mm): lateral
+# (y), forward (x), the circular via point's forward offset, the heights above and at the pick /
+# place points; the control point offset along the flange z axis (the jaws' centre), and the
+# objects of the simulated cell for the node (act_interface/scene.py; mm in the base frame).
 LAYOUTS = {
-    'default': dict(lateral=150.0, forward=60.0, via_forward=140.0, above=-60.0, depth=-140.0),
-    'scara_4axis': dict(lateral=100.0, forward=-60.0, via_forward=20.0, above=-20.0, depth=-80.0),
+    'default': dict(lateral=150.0, forward=58.0, via_forward=138.0, above=-68.0, depth=-148.0,
+                    tool_mm=90.0,
+                    objects='table 400 0 280 300 500 40 0; part 360 -150 315 30 30 30 0.05'),
+    'scara_4axis': dict(lateral=100.0, forward=-60.0, via_forward=20.0, above=-20.0, depth=-80.0,
+                        tool_mm=0.0, objects=''),
 }
 
 
@@ -83,6 +88,9 @@ def run_program(client, log=print, layout=None) -> dict:
     call('servoON')
     call('setSpeedJoint', spd_ratio=60)
     call('setSpeedCartesian', spd_ratio=40)
+    if lay['tool_mm']:
+        from act_interface.client import hg
+        call('setControlPointOffset', offset=hg([0.0, 0.0, lay['tool_mm']]))
     home = list(call('getHome').joint_point)
     move('goHome')
     p0, R0 = pose_of(call('getFeedbackPosCartesian').pos)
@@ -102,11 +110,14 @@ def run_program(client, log=print, layout=None) -> dict:
     move('openGripper')
     move('moveLinearCartesianAbs', pick, car_point=carpos(pick[0], rpy))
     move('closeGripper')
+    jaw = float(call('getFeedbackPosJoint').pos[-1])
+    summary['gripper_closed_at_mm'] = jaw
+    log(f'  gripper closed at {jaw:.2f} mm' + (' (on an object)' if jaw > 1.0 else ' (empty)'))
     move('moveLinearCartesianRel', above_pick, car_point=carpos((0, 0, lift)))
     move('moveCircularCartesianAbs', above_place, car_point_r=carpos(via[0], rpy),
          car_point_t=carpos(above_place[0], rpy))
     move('moveLinearCartesianAbs', place, car_point=carpos(place[0], rpy))
-    move('moveGripper', angle_ratio=50)
+    move('moveGripper', angle_ratio=80)  # wide enough to let go of the part
     move('moveLinearCartesianRel', above_place, car_point=carpos((0, 0, lift)))
     move('movePTPJointRel', joint_points=[0.0] * (len(home) - 1) + [30.0])
     move('movePTPJointAbs', joint_points=home)
@@ -169,7 +180,10 @@ def main(argv=None) -> int:
           f'ROS_DOMAIN_ID={domain} (loopback only)')
     if args.record and os.path.exists(args.record):
         os.remove(args.record)
-    node = start_node(args.robot, args.namespace, args.record)
+    layout = LAYOUTS.get(args.robot, LAYOUTS['default'] if args.robot == 'articulated_6axis'
+                         else {'tool_mm': 0.0, 'objects': ''})
+    extra = ['-p', f'objects:={layout["objects"]}'] if layout.get('objects') else []
+    node = start_node(args.robot, args.namespace, args.record, extra=extra)
 
     import rclpy
 
@@ -181,7 +195,7 @@ def main(argv=None) -> int:
         if not client.wait_for_node(timeout=60.0):
             print('demo: the node did not come up', file=sys.stderr)
             return 1
-        summary = run_program(client, layout=LAYOUTS.get(args.robot))
+        summary = run_program(client, layout=layout)
         print(f'summary: {summary["moves"]} moves, {summary["calls"]} calls, '
               f'{summary["duration_s"]:.1f} s, worst pose error '
               f'{summary["worst_pos_error_mm"]:.3f} mm / {summary["worst_rot_error_deg"]:.3f} deg, '

@@ -7,6 +7,7 @@ in its own thread at the robot's command cycle and never waits for a service.
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 from dataclasses import dataclass
@@ -86,6 +87,10 @@ PARAMETERS = (
           low=0.0, high=1000.0),
     Param('frame_id', 'robot', 'frame_id of tcp_pose (the robot coordinate system)'),
     Param('record', '', 'record an MCAP bag to this path ("" = off)'),
+    Param('objects', '', 'boxes in the simulated cell: "NAME X Y Z SX SY SZ MASS; ..." '
+          '(mm in the arm base frame, kg; mass 0 = fixed), see act_interface/scene.py'),
+    Param('cmd_cycle_ms', 0, 'command cycle of the control loop and the simulation in ms '
+          '(0 = the robot config\'s cmd_cycle_ms; e.g. 1 for a 1 kHz loop)', low=0, high=100),
 )
 PARAMS_BY_NAME = {p.name: p for p in PARAMETERS}
 
@@ -108,8 +113,12 @@ class ActNode(Node):
         from act_interface.robot_config import load_config
         from act_interface.sim import Simulation
         self.cfg = load_config(values['robot'])
+        if values['cmd_cycle_ms']:
+            self.cfg = dataclasses.replace(self.cfg, cmd_cycle_ms=values['cmd_cycle_ms'])
         self.units = Units(values['units'])
         self.sim = Simulation(self.cfg, gui=values['gui'])
+        from act_interface.scene import add_objects, parse_objects
+        add_objects(self.sim, parse_objects(values['objects']))
         self.core = ActCore(self.cfg, self.sim, self.units)
         self.realtime = values['realtime']
         self.time_scale = values['time_scale']

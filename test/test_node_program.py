@@ -17,13 +17,20 @@ pytestmark = pytest.mark.ros
 
 
 def test_demo_program_ends_where_it_should():
-    n = NodeUnderTest('articulated_6axis', '/prog', time_scale=4.0)
+    from act_interface.demo import LAYOUTS
+    n = NodeUnderTest('articulated_6axis', '/prog', time_scale=4.0,
+                      objects=LAYOUTS['default']['objects'])
     try:
         states = []
         sub = n.client.node.create_subscription(JointState, '/prog/joint_states',
                                                 lambda m: states.append(m), 100)
         summary = run_program(n.client, log=lambda *_: None)
         assert summary['failures'] == []
+        # A real pick and place: the gripper closed on the 30 mm part (jaws 2 mm + 2 x finger),
+        # which now stands on the table at the place position.
+        assert 25.0 < 2.0 + 2.0 * summary['gripper_closed_at_mm'] < 31.0
+        part = n.node.sim.box_in_world('part')[:3, 3] * 1000.0
+        np.testing.assert_allclose(part, [360.0, 150.0, 315.0], atol=3.0)
         assert summary['moves'] >= 12
         assert summary['worst_pos_error_mm'] <= 0.5
         assert summary['worst_rot_error_deg'] <= 0.1
@@ -188,7 +195,8 @@ def test_bad_parameters_fail_at_start():
     repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     for args, words in ((['-p', 'robot:=no_such_robot'], 'no_such_robot'),
                         (['-p', 'units:=furlongs'], 'units'),
-                        (['-p', 'time_scale:=0.0'], 'time_scale')):
+                        (['-p', 'time_scale:=0.0'], 'time_scale'),
+                        (['-p', 'objects:=box 1 2 3'], 'expected NAME X Y Z SX SY SZ MASS')):
         r = subprocess.run([sys.executable, '-m', 'act_interface.node_main', '--ros-args', *args],
                            cwd=repo, capture_output=True, text=True, timeout=60)
         assert r.returncode != 0 and words in (r.stderr + r.stdout), (args, r.stderr[-500:])
