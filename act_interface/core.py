@@ -356,13 +356,11 @@ class ActCore(SettingsOps):
             return Answer('servo off')
 
     def _servo_off_locked(self, reason: str) -> None:
-        was_moving = self.executor.moving
         self.servo_on = False
         self.executor.halt()
         self._epoch += 1
         self._abort_all(f'motion {reason}')
         self._pending.append(('servo', False))
-        del was_moving
 
     def op_servoON(self) -> Answer:
         with self._lock:
