@@ -430,6 +430,9 @@ def main(argv=None) -> int:
         ap.error('--rate must be > 0')
     try:
         return args.func(args)
+    except BrokenPipeError:  # e.g. `actctl list | head`
+        sys.stderr.close()
+        return EXIT_OK
     except UsageError as exc:
         ap.error(str(exc))  # exits 2 with the usage line
     except FileNotFoundError as exc:
