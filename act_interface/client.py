@@ -87,11 +87,13 @@ class ActClient:
 
     @staticmethod
     def _wait(future, timeout: float, what: str):
+        # Poll every 0.2 ms (was 1 ms: +0.5 ms per call on average).  A done callback would
+        # be no faster: the executor runs it as a task one spin after the result arrives.
         t_end = time.monotonic() + timeout
         while not future.done():
             if time.monotonic() > t_end:
                 raise ActCallError(f'{what}: no answer within {timeout:g} s')
-            time.sleep(0.001)
+            time.sleep(0.0002)
         return future.result()
 
     def call(self, name: str, timeout: float = 10.0, **fields):

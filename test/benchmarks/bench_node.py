@@ -1,0 +1,1195 @@
+"""Benchmark of the ACT node: call latency, motion acceptance, 1 kHz loop, accuracy, time
+optimality, scale (issue 7, figures 1-5 and 7).
+
+Run:  ``python test/benchmarks/bench_node.py [--quick] [--sections latency,accept,...]
+[--json out.json]`` (after ``source scripts/env.sh``).  Every figure is printed next to a
+baseline measured in the same run, and as a ratio to it:
+
+- ``latency``: round trip of getState / getFeedbackPosJoint from an rclpy client to the node
+  (its own process, as ``act_node`` runs) against a bare ``std_srvs/Trigger`` server in a
+  process set up the same way (same executor, same thread count); both called by the same
+  client code, interleaved in blocks so that both see the same machine load.
+- ``accept``: service call to OK of PTP, 500 mm linear and 180 deg circular moves on the 6- and
+  7-axis arms; baselines: the getState round trip and the planner alone (in this process).
+- ``loop``: control-loop period error at 1 kHz (``cmd_cycle_ms:=1``) on the 7-axis arm, moving,
+  while an external client process issues 200 calls/s; baseline: a bare loop with the node's
+  pacing code and no work, in its own process, before and after; CPU share of both processes.
+- ``accuracy`` / ``optimality``: every robot kind in the core (no ROS, stepped cycle by cycle):
+  commanded and measured deviation from the ideal line / circle, final position and
+  orientation error, executed duration against the time-optimal bound computed here
+  independently (closed-form jerk-limited rest-to-rest time, bisection on the peak velocity).
+- ``scale``: 1, 2, 4, 8 arms (one ``act_node`` process each, 6-axis, 4 ms, all moving): call
+  latency and loop period error per arm count, and how many arms hold their command cycle.
+
+Internal modes (started by the benchmark itself): ``--serve-node``, ``--serve-trigger``,
+``--bare-loop``, ``--load``.  Every process keeps DDS on loopback (``ros_env.configure``) in
+the ROS domain the parent claimed, and stops by itself.  No assertions: figures only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from act_interface import ros_env  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+CLK_TCK = os.sysconf('SC_CLK_TCK')
+TARGETS = {'call_p50_ratio': 1.3, 'call_p99_ms': 2.0, 'accept_ptp_ms': 2.0,
+           'accept_path_ms': 15.0, 'loop_p99_ms': 0.2, 'optimality_pct': 1.0}
+
+
+# ====================================================================== helper processes ====
+
+def _atomic_json(path: str, data) -> None:
+    tmp = path + '.tmp'
+    with open(tmp, 'w') as f:
+        json.dump(data, f)
+    os.replace(tmp, path)
+
+
+class _Harvester(threading.Thread):
+    """Copies the node's loop-period ring (4096 samples) out every 0.25 s, with the time."""
+
+    def __init__(self, node, path: str):
+        super().__init__(daemon=True)
+        self.node, self.path = node, path
+        self.chunks = []
+        self._seen = node.loop_count
+        self.stop = threading.Event()
+
+    def harvest(self):
+        n = self.node
+        count = n.loop_count
+        ring = n.loop_periods
+        new = min(count - self._seen, len(ring))
+        if new > 0:
+            idx = np.arange(count - new, count) % len(ring)
+            self.chunks.append([time.monotonic(), ring[idx].tolist()])
+        self._seen = count
+
+    def dump(self):
+        _atomic_json(self.path, {'cycle_ms': self.node.cfg.cmd_cycle_ms, 'chunks': self.chunks,
+                                 'overruns': self.node.loop_overruns, 'pid': os.getpid()})
+
+    def run(self):
+        k = 0
+        while not self.stop.wait(0.25):
+            self.harvest()
+            k += 1
+            if k % 4 == 0:
+                self.dump()
+
+
+def _stop_after(seconds: float) -> None:
+    """SIGINT to this process after ``seconds``: a helper never outlives its benchmark."""
+    t = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
+    t.daemon = True
+    t.start()
+
+
+def serve_node(a) -> int:
+    """``act_node`` as node_main runs it, plus a harvester of the loop statistics."""
+    ros_env.configure()
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from act_interface.node import ActNode
+    if a.switch_interval:
+        sys.setswitchinterval(a.switch_interval)
+    rclpy.init()
+    params = [Parameter('robot', value=a.robot), Parameter('cmd_cycle_ms', value=a.cycle_ms),
+              Parameter('joint_state_rate_hz', value=0.0)]
+    node = ActNode(namespace=a.serve_node, parameter_overrides=params)
+    executor = MultiThreadedExecutor(num_threads=8 + node.cfg.queue_depth)
+    executor.add_node(node)
+    h = _Harvester(node, a.stats)
+    h.start()
+    _stop_after(a.max_seconds)
+    try:
+        executor.spin()     # as node_main (spin_once with a timeout adds a timer per wake-up)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        h.stop.set()
+        h.harvest()
+        h.dump()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def serve_trigger(a) -> int:
+    """The baseline server: one std_srvs/Trigger service, executor as the node's."""
+    ros_env.configure()
+    import rclpy
+    from rclpy.callback_groups import ReentrantCallbackGroup
+    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from std_srvs.srv import Trigger
+
+    rclpy.init()
+    node = rclpy.create_node('bare_trigger', namespace=a.serve_trigger)
+
+    def cb(_req, resp):
+        resp.success = True
+        resp.message = 'ok'
+        return resp
+    group = ReentrantCallbackGroup()
+    node.create_service(Trigger, 'trigger', cb, callback_group=group)
+    keep = []
+    anode = None
+    if a.match_entities == 'split':
+        anode = rclpy.create_node('bare_trigger_actions', namespace=a.serve_trigger)
+    if a.match_entities in ('all', 'services', 'split'):
+        # As many services and action servers as the ACT node has (44 + 12), doing nothing:
+        # the executor's cost of waking up grows with the entities it waits on.
+        from rclpy.action import ActionServer
+
+        from act_interface.operations import OPERATIONS, action_class
+        for op in OPERATIONS[1:]:
+            keep.append(node.create_service(Trigger, f'dummy_{op.service}', cb,
+                                            callback_group=group))
+        for op in OPERATIONS:
+            if op.motion and a.match_entities in ('all', 'split'):
+                keep.append(ActionServer(anode or node, action_class(op), f'dummy_{op.service}',
+                                         execute_callback=lambda gh: None, callback_group=group))
+    executor = MultiThreadedExecutor(num_threads=a.threads)
+    executor.add_node(node)
+    if anode is not None:
+        ex2 = MultiThreadedExecutor(num_threads=a.threads)
+        ex2.add_node(anode)
+        threading.Thread(target=ex2.spin, daemon=True).start()
+    _stop_after(a.max_seconds)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def bare_loop(a) -> int:
+    """The baseline loop: the node's pacing code (sleep to the next deadline), no work."""
+    period = a.bare_loop / 1000.0
+    n = int(a.seconds / period)
+    periods = np.empty(n)
+    next_t = time.monotonic()
+    last = next_t
+    cpu0 = time.process_time()
+    for i in range(n):
+        now = time.monotonic()
+        periods[i] = now - last
+        last = now
+        next_t += period
+        delay = next_t - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        elif delay < -period:
+            next_t = time.monotonic()
+    cpu = time.process_time() - cpu0
+    _atomic_json(a.stats, {'cycle_ms': a.bare_loop, 'periods': periods[1:].tolist(),
+                           'cpu_share': cpu / a.seconds})
+    return 0
+
+
+def load_client(a) -> int:
+    """An external client: getState / getFeedbackPosJoint alternately at a fixed rate."""
+    ros_env.configure()
+    import rclpy
+    rclpy.init()
+    c = RawClient('bench_load')
+    names = ['getState', 'getFeedbackPosJoint']
+    clients = [c.act(a.load, nm) for nm in names]
+    for cl in clients:
+        cl.wait_for_service(timeout_sec=30.0)
+    lat = []
+    dt = 1.0 / a.rate
+    t_next = time.monotonic()
+    end = t_next + a.seconds
+    i = 0
+    while time.monotonic() < end:
+        lat.append(c.timed(clients[i % 2]))
+        i += 1
+        t_next += dt
+        d = t_next - time.monotonic()
+        if d > 0:
+            time.sleep(d)
+    rate = i / a.seconds
+    c.close()
+    rclpy.try_shutdown()
+    _atomic_json(a.stats, {'latency_ns': lat, 'rate': rate})
+    return 0
+
+
+# ====================================================================== client side =========
+
+class RawClient:
+    """A plain rclpy client node spun by a MultiThreadedExecutor thread (as ActClient).
+
+    ``timed`` sends one request and polls its future every 0.1 ms (a done callback runs as
+    an executor task one spin later, and ``spin_until_future_complete`` in the caller took
+    ~30 ms here): the same code for the ACT node and the bare Trigger servers.
+    """
+
+    def __init__(self, name='bench_client'):
+        import rclpy
+        from rclpy.executors import MultiThreadedExecutor
+        self.node = rclpy.create_node(name)
+        self.executor = MultiThreadedExecutor(num_threads=4)
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+        self.requests = {}
+
+    def act(self, ns, idl):
+        from act_interface.operations import lookup, srv_class
+        op = lookup(idl)
+        cl = self.node.create_client(srv_class(op), f'{ns}/{op.service}')
+        self.requests[cl] = srv_class(op).Request()
+        return cl
+
+    def trigger(self, ns):
+        from std_srvs.srv import Trigger
+        cl = self.node.create_client(Trigger, f'{ns}/trigger')
+        self.requests[cl] = Trigger.Request()
+        return cl
+
+    def timed(self, cl, req=None, timeout=10.0) -> int:
+        t0 = time.perf_counter_ns()
+        fut = cl.call_async(self.requests[cl] if req is None else req)
+        t_end = time.monotonic() + timeout
+        while not fut.done():
+            if time.monotonic() > t_end:
+                raise RuntimeError(f'no answer within {timeout:g} s')
+            time.sleep(0.0001)
+        return time.perf_counter_ns() - t0
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.thread.join(timeout=2.0)
+
+
+class Proc:
+    """A helper process of this script (the same interpreter and environment)."""
+
+    def __init__(self, *args, stats=True):
+        self.stats = tempfile.mktemp(suffix='.json', prefix='bench_node_') if stats else None
+        cmd = [sys.executable, os.path.abspath(__file__), *map(str, args)]
+        if self.stats:
+            cmd += ['--stats', self.stats]
+        self.p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+    @property
+    def pid(self):
+        return self.p.pid
+
+    def cpu_s(self) -> float:
+        try:
+            with open(f'/proc/{self.p.pid}/stat') as f:
+                fields = f.read().rsplit(')', 1)[1].split()
+            return (int(fields[11]) + int(fields[12])) / CLK_TCK
+        except OSError:
+            return float('nan')
+
+    def stop(self, timeout=20.0):
+        if self.p.poll() is None:
+            self.p.send_signal(signal.SIGINT)
+            try:
+                self.p.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                self.p.wait()
+        err = self.p.stderr.read().decode(errors='replace') if self.p.stderr else ''
+        if self.p.returncode not in (0, -2):
+            print(f'  [helper {self.p.args[2:5]} exited {self.p.returncode}: {err[-400:]}]')
+        return self.p.returncode
+
+    def wait(self, timeout):
+        return self.p.wait(timeout=timeout)
+
+    def result(self):
+        if not self.stats or not os.path.exists(self.stats):
+            return None
+        with open(self.stats) as f:
+            data = json.load(f)
+        os.remove(self.stats)
+        return data
+
+
+def node_proc(ns, robot='articulated_6axis', cycle_ms=0, max_seconds=600, switch_interval=0.0):
+    return Proc('--serve-node', ns, '--robot', robot, '--cycle-ms', cycle_ms,
+                '--max-seconds', max_seconds, '--switch-interval', switch_interval)
+
+
+def periods_in(stats, t0, t1) -> np.ndarray:
+    """Loop periods (s) harvested between monotonic times t0 and t1."""
+    out = [p for t, ps in stats['chunks'] if t0 <= t <= t1 for p in ps]
+    return np.array(out)
+
+
+def period_stats(periods_s, cycle_ms) -> dict:
+    p = np.asarray(periods_s) * 1e3
+    if p.size < 2:
+        return {'p50': float('nan'), 'p99': float('nan'), 'max': float('nan'),
+                'mean': float('nan'), 'n': int(p.size), 'late': float('nan')}
+    err = np.abs(p - cycle_ms)
+    return {'p50': float(np.percentile(err, 50)), 'p99': float(np.percentile(err, 99)),
+            'max': float(err.max()), 'mean': float(p.mean()), 'n': int(p.size),
+            'late': float(np.mean(p > 2 * cycle_ms) * 100.0)}
+
+
+def pct(a, q):
+    return float(np.percentile(np.asarray(a), q))
+
+
+class Table:
+    """The rows of this benchmark: figure, value, baseline, ratio, target, verdict."""
+
+    def __init__(self):
+        self.rows = []
+
+    def add(self, section, figure, value, unit='', baseline=None, base_label='', target=None,
+            ok=None, note=''):
+        ratio = (value / baseline) if (baseline not in (None, 0) and value is not None
+                                       and not math.isnan(baseline)) else None
+        self.rows.append(dict(section=section, figure=figure, value=value, unit=unit,
+                              baseline=baseline, base_label=base_label, ratio=ratio,
+                              target=target, ok=ok, note=note))
+        print(f'  {figure:<52} {fmt(value, unit):>12}  ' +
+              (f'base {fmt(baseline, unit)} ({base_label}) ratio {ratio:.2f}'
+               if ratio is not None else '') +
+              (f'  target {target}: {"ok" if ok else "MISSED"}' if target is not None else '') +
+              (f'  [{note}]' if note else ''), flush=True)
+
+
+def fmt(v, unit=''):
+    if v is None:
+        return '-'
+    if isinstance(v, str):
+        return v
+    if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+        return f'{v}{(" " + unit) if unit else ""}'
+    a = abs(v)
+    s = f'{v:.3g}' if a < 1e3 else f'{v:.0f}'
+    if 0 < a < 1e-3:
+        s = f'{v:.2e}'
+    return s + ((' ' + unit) if unit else '')
+
+
+# ====================================================================== figure 1 ============
+
+def wait_services(rc, clients, timeout=60.0):
+    t_end = time.monotonic() + timeout
+    for cl in clients:
+        if not cl.wait_for_service(timeout_sec=max(0.1, t_end - time.monotonic())):
+            raise RuntimeError(f'service {cl.srv_name} did not come up')
+
+
+def _polling_client(ns, interval_s):
+    """ActClient whose ``_wait`` polls the future every ``interval_s`` (1 ms before)."""
+    from act_interface.client import ActCallError, ActClient
+
+    class Polling(ActClient):
+        @staticmethod
+        def _wait(future, timeout, what):
+            t_end = time.monotonic() + timeout
+            while not future.done():
+                if time.monotonic() > t_end:
+                    raise ActCallError(f'{what}: no answer within {timeout:g} s')
+                time.sleep(interval_s)
+            return future.result()
+    return Polling(ns, node_name='bench_polling_client')
+
+
+def bench_latency(table, quick):
+    from act_interface.client import ActClient
+    n = 500 if quick else 2000
+    print(f'\n1. call latency: {n} calls each, interleaved blocks of 100 (the node and the bare '
+          f'Trigger servers each in its own process, same executor and thread count)')
+    node = node_proc('/lat')
+    trig = Proc('--serve-trigger', '/bare', '--threads', 8 + 16, stats=False)
+    trig_m = Proc('--serve-trigger', '/bare_m', '--threads', 8 + 16, '--match-entities', 'all',
+                  stats=False)
+    rc = RawClient()
+    procs = (node, trig, trig_m)
+    try:
+        gs = rc.act('/lat', 'getState')
+        gf = rc.act('/lat', 'getFeedbackPosJoint')
+        tr = rc.trigger('/bare')
+        tm = rc.trigger('/bare_m')
+        wait_services(rc, [gs, gf, tr, tm])
+        for cl in (gs, gf, tr, tm):          # warm up discovery and caches
+            for _ in range(50):
+                rc.timed(cl)
+        # CPU of each server without calls (the node: its 250 Hz control loop, publishers)
+        c0, t0 = [p.cpu_s() for p in procs], time.monotonic()
+        time.sleep(2.0)
+        idle = [(p.cpu_s() - c) / (time.monotonic() - t0) for p, c in zip(procs, c0)]
+        lat = {gs: [], gf: [], tr: [], tm: []}
+        c0, t0 = [p.cpu_s() for p in procs], time.monotonic()
+        for _ in range(n // 100):
+            for cl in (tr, gs, tm, gf):
+                lat[cl] += [rc.timed(cl) for _ in range(100)]
+        wall = time.monotonic() - t0
+        busy = [p.cpu_s() - c for p, c in zip(procs, c0)]
+        calls = (2 * n, n, n)
+        per_call_us = [(bz - i * wall) / k * 1e6 for bz, i, k in zip(busy, idle, calls)]
+        # paced calls (a client that calls now and then, not back to back)
+        paced = {gs: [], tr: []}
+        for _ in range(max(50, n // 20)):
+            for cl in (tr, gs):
+                paced[cl].append(rc.timed(cl))
+                time.sleep(0.02)
+        # the project's client: now (woken by the future) and as it was (1 ms polling)
+        ac_lat = {}
+        for label, make in (('now', lambda: ActClient('/lat', node_name='bench_actclient')),
+                            ('before', lambda: _polling_client('/lat', 0.001))):
+            ac = make()
+            ac.wait_for_node()
+            for _ in range(30):
+                ac.call('getState')
+            ts = []
+            for _ in range(n // 4):
+                t = time.perf_counter_ns()
+                ac.call('getState')
+                ts.append(time.perf_counter_ns() - t)
+            ac.close()
+            ac_lat[label] = np.array(ts) / 1e6
+    finally:
+        rc.close()
+        for p in procs:
+            p.stop()
+        node.result()
+    b = np.array(lat[tr]) / 1e6
+    b50, b99 = pct(b, 50), pct(b, 99)
+    m = np.array(lat[tm]) / 1e6
+    for cl, name in ((gs, 'getState'), (gf, 'getFeedbackPosJoint')):
+        a = np.array(lat[cl]) / 1e6
+        a50, a99 = pct(a, 50), pct(a, 99)
+        table.add('latency', f'{name} round trip p50', a50, 'ms', b50, 'Trigger p50',
+                  target=f'<= {TARGETS["call_p50_ratio"]}x',
+                  ok=a50 / b50 <= TARGETS['call_p50_ratio'],
+                  note=f'{a50 / pct(m, 50):.2f} x the entity-matched Trigger')
+        table.add('latency', f'{name} round trip p99', a99, 'ms', b99, 'Trigger p99',
+                  target=f'< {TARGETS["call_p99_ms"]:g} ms', ok=a99 < TARGETS['call_p99_ms'])
+    table.add('latency', 'entity-matched Trigger (+ 43 services, 12 action servers) p50',
+              pct(m, 50), 'ms', b50, 'Trigger p50', note=f'p99 {pct(m, 99):.2f} ms')
+    pa, pb = np.array(paced[gs]) / 1e6, np.array(paced[tr]) / 1e6
+    table.add('latency', 'getState p50, paced calls (one per 40 ms, not back to back)',
+              pct(pa, 50), 'ms', pct(pb, 50), 'Trigger, same pacing',
+              note=f'p99 {pct(pa, 99):.2f} vs {pct(pb, 99):.2f} ms')
+    table.add('latency', 'getState p50 through ActClient.call (polls every 0.2 ms)',
+              pct(ac_lat['now'], 50), 'ms', pct(ac_lat['before'], 50),
+              'ActClient before (1 ms polling)', note=f'p99 {pct(ac_lat["now"], 99):.2f} vs '
+                                                      f'{pct(ac_lat["before"], 99):.2f} ms')
+    table.add('latency', 'server CPU per call (above its idle CPU)', per_call_us[0], 'us',
+              per_call_us[1], 'Trigger server',
+              note=f'entity-matched Trigger {per_call_us[2]:.0f} us; idle CPU: node '
+                   f'{idle[0] * 100:.1f} % (250 Hz loop), Trigger {idle[1] * 100:.1f} %')
+
+
+# ====================================================================== figure 2 ============
+
+def scenario(kin, cfg):
+    """Start joints, PTP goal, 500 mm line, 180 deg arc (radius 150 mm) for the 6/7-axis arms."""
+    from act_interface import geometry
+    if cfg.axis_num == 6:
+        q0 = np.radians([0.0, 10.0, -20.0, 0.0, 60.0, 0.0])
+    else:
+        q0 = np.array(cfg.home) + np.radians([10.0, 0.0, 0.0, 15.0, 0.0, -10.0, 20.0])
+    T0 = kin.tcp_in_robot(q0)
+    Ta = T0.copy()
+    Ta[1, 3] = -0.25
+    qa = kin.ik(Ta, q0).q
+    Tl = Ta.copy()
+    Tl[1, 3] = 0.25
+    Tl[:3, :3] = geometry.rot_z(math.radians(30.0)) @ Ta[:3, :3]
+    c = Ta[:3, 3] + np.array([0.0, 0.15, 0.0])
+    Tv, Tc = Ta.copy(), Ta.copy()
+    Tv[:3, 3] = c + np.array([-0.15, 0.0, 0.0])
+    Tc[:3, 3] = c + np.array([0.0, 0.15, 0.0])
+    q_ptp = qa + np.radians([40.0, -20.0, 25.0, 30.0, -30.0, 45.0, 20.0][:cfg.axis_num])
+    return qa, q_ptp, Tl, Tv, Tc
+
+
+def _carpos_msg(T, elbow_deg=0.0, flag=0):
+    from act_interface_msgs.msg import CarPosWithElbow, HgMatrix
+    m = np.array(T, dtype=float)[:3, :4].copy()
+    m[:, 3] *= 1000.0
+    return CarPosWithElbow(car_pos=HgMatrix(data=[float(v) for v in m.reshape(12)]),
+                           elbow=float(elbow_deg), struct_flag=int(flag))
+
+
+def bench_accept(table, quick):
+    from act_interface.client import ActClient
+    from act_interface.core import ActCore
+    from act_interface.robot_config import load_config
+    from act_interface.sim import Simulation
+    reps = 4 if quick else 10
+    print(f'\n2. motion acceptance (service call to OK), {reps} calls per motion, node in its '
+          f'own process; baselines: getState round trip, and the same call on an ActCore in '
+          f'this process (no ROS) right before each node call')
+    for robot, ns in (('articulated_6axis', '/acc6'), ('articulated_7axis', '/acc7')):
+        cfg = load_config(robot)
+        sim = Simulation(cfg)
+        core = ActCore(cfg, sim)
+        qa, q_ptp, Tl, Tv, Tc = scenario(core.kin, cfg)
+        core.call('servoON')
+        core.step()
+        core.call('setSpeedJoint', spd_ratio=100)
+        core.call('setSpeedCartesian', spd_ratio=50)
+        fl = 0x40 if cfg.axis_num == 7 else 0
+        deg = np.degrees
+        calls = {
+            'ptp': ('movePTPJointAbs', dict(joint_points=[float(v) for v in deg(q_ptp)])),
+            'linear': ('moveLinearCartesianAbs', dict(car_point=_carpos_msg(Tl, 0, fl))),
+            'circular': ('moveCircularCartesianAbs',
+                         dict(car_point_r=_carpos_msg(Tv, 0, fl),
+                              car_point_t=_carpos_msg(Tc, 0, fl))),
+        }
+        core_args = {
+            'ptp': dict(joint_points=[float(v) for v in deg(q_ptp)]),
+            'linear': dict(car_point=_cp(Tl, flag=fl)),
+            'circular': dict(car_point_r=_cp(Tv, flag=fl), car_point_t=_cp(Tc, flag=fl)),
+        }
+
+        def core_alone(kind):
+            core.executor.halt()
+            core._records.clear()
+            core.executor.reset(qa, core._gripper_measured())
+            c0, t0 = time.thread_time(), time.perf_counter()
+            code = core.call(calls[kind][0], **core_args[kind])[0]
+            return (time.perf_counter() - t0) * 1e3, (time.thread_time() - c0) * 1e3, code
+
+        node = node_proc(ns, robot)
+        ac = ActClient(ns, node_name='bench_accept')
+        try:
+            if not ac.wait_for_node(60.0):
+                raise RuntimeError('node did not come up')
+            ac.call('servoON')
+            ac.call('setSpeedJoint', spd_ratio=100)
+            ac.call('setSpeedCartesian', spd_ratio=50)
+            start = [float(v) for v in deg(qa)]
+            gs = []
+            for _ in range(60):
+                t = time.perf_counter_ns()
+                ac.call('getState')
+                gs.append(time.perf_counter_ns() - t)
+            gs50 = pct(np.array(gs[10:]) / 1e6, 50)
+            for kind, (idl, fields) in calls.items():
+                ts, alone, alone_cpu, codes = [], [], [], set()
+                core_alone(kind)
+                for _ in range(reps):
+                    ac.call('movePTPJointAbs', joint_points=start)
+                    ac.wait_idle(timeout=30.0, poll=0.01)
+                    w, c, code = core_alone(kind)
+                    alone.append(w)
+                    alone_cpu.append(c)
+                    codes.add(code)
+                    t = time.perf_counter_ns()
+                    r = ac.call(idl, **fields)
+                    ts.append((time.perf_counter_ns() - t) / 1e6)
+                    codes.add(r.return_id.id)
+                    if r.return_id.id != 0:
+                        print(f'    {idl}: {r.return_id.id} {r.return_id.comment}')
+                    ac.call('stop')
+                    ac.wait_idle(timeout=30.0, poll=0.01)
+                med, mx = float(np.median(ts)), float(np.max(ts))
+                base = float(np.median(alone)) + gs50
+                tgt = TARGETS['accept_ptp_ms'] if kind == 'ptp' else TARGETS['accept_path_ms']
+                table.add('accept', f'{robot} {kind} accept median', med, 'ms', base,
+                          'core alone + getState', target=f'< {tgt:g} ms', ok=med < tgt,
+                          note=f'max {mx:.1f} ms; core alone {np.median(alone):.2f} ms wall, '
+                               f'{np.median(alone_cpu):.2f} ms CPU; getState {gs50:.2f} ms'
+                               + ('' if codes == {0} else f'; codes {sorted(codes)}'))
+        finally:
+            ac.close()
+            node.stop()
+            node.result()
+            sim.close()
+
+
+# ====================================================================== figure 3 ============
+
+def bench_loop(table, quick):
+    from act_interface.client import ActClient
+    secs = 4.0 if quick else 10.0
+    print(f'\n3. control loop at 1 kHz, 7-axis arm moving, external client at 200 calls/s, '
+          f'{secs:g} s; baseline: bare 1 kHz loop (same pacing, no work) before and after')
+    base = []
+    bl = Proc('--bare-loop', 1, '--seconds', secs / 2)
+    bl.wait(secs + 30)
+    base.append(bl.result())
+    node = node_proc('/loop', 'articulated_7axis', cycle_ms=1,
+                     switch_interval=float(os.environ.get('BENCH_SWITCH', '0')))
+    ac = ActClient('/loop', node_name='bench_loop')
+    try:
+        if not ac.wait_for_node(60.0):
+            raise RuntimeError('node did not come up')
+        ac.call('servoON')
+        ac.call('setSpeedJoint', spd_ratio=100)
+        home = list(ac.call('getHome').joint_point)
+        other = [h + d for h, d in zip(home, [40, -20, 25, 20, -30, 30, 40])]
+        time.sleep(1.0)
+
+        def keep_moving():
+            st = ac.call('getState')
+            if st.state & 0x08:
+                return
+            for tgt in (other, home):
+                ac.call('movePTPJointAbs', joint_points=tgt)
+        keep_moving()
+        # idle window first (arm moving, no external client)
+        t0 = time.monotonic()
+        while time.monotonic() < t0 + secs / 2:
+            keep_moving()
+            time.sleep(0.5)
+        t1 = time.monotonic()
+        load = Proc('--load', '/loop', '--rate', 200, '--seconds', secs + 1)
+        time.sleep(1.0)
+        c0, lc0 = node.cpu_s(), load.cpu_s()
+        t2 = time.monotonic()
+        while time.monotonic() < t2 + secs:
+            keep_moving()
+            time.sleep(0.5)
+        t3 = time.monotonic()
+        cpu_node = (node.cpu_s() - c0) / (t3 - t2) * 100
+        cpu_load = (load.cpu_s() - lc0) / (t3 - t2) * 100
+        load.wait(30)
+        lres = load.result()
+        ac.call('stop')
+    finally:
+        ac.close()
+        node.stop()
+    stats = node.result()
+    bl = Proc('--bare-loop', 1, '--seconds', secs / 2)
+    bl.wait(secs + 30)
+    base.append(bl.result())
+    b = period_stats(np.concatenate([r['periods'] for r in base]), 1)
+    s_idle = period_stats(periods_in(stats, t0 + 0.3, t1), 1)
+    s_load = period_stats(periods_in(stats, t2 + 0.3, t3), 1)
+    for key in ('p50', 'p99', 'max'):
+        table.add('loop', f'1 kHz period error {key}, with 200 calls/s', s_load[key], 'ms',
+                  b[key], f'bare loop {key}',
+                  target=('< 0.2 ms' if key == 'p99' else None),
+                  ok=(s_load[key] < TARGETS['loop_p99_ms']) if key == 'p99' else None)
+    table.add('loop', '1 kHz period error p99, no external client', s_idle['p99'], 'ms',
+              b['p99'], 'bare loop p99')
+    table.add('loop', '1 kHz mean period, with 200 calls/s', s_load['mean'], 'ms', 1.0,
+              'cycle', note=f'{s_load["late"]:.2f} % of periods > 2 ms, {s_load["n"]} samples')
+    table.add('loop', 'node CPU share (1 kHz, 200 calls/s)', cpu_node, '% of a core',
+              base[0]['cpu_share'] * 100, 'bare loop', note=f'client process {cpu_load:.0f} %')
+    lat = np.array(lres['latency_ns']) / 1e6
+    table.add('loop', 'external client call p50 / p99 at 1 kHz', pct(lat, 50), 'ms',
+              note=f'p99 {pct(lat, 99):.2f} ms, achieved {lres["rate"]:.0f} calls/s')
+
+
+# ====================================================================== figures 4 and 5 =====
+
+def t_rest_to_rest(D, V, A, J) -> float:
+    """Time-optimal rest-to-rest time of a 1-DoF jerk-limited motion over distance D >= 0.
+
+    Independent of Ruckig: an accel phase to peak velocity v lasts ``v/A + A/J`` when it
+    reaches A (v >= A^2/J), else ``2 sqrt(v/J)``, and covers ``v * Ta / 2``; the motion is
+    accel + cruise + decel, so if ``D >= v_max Ta(v_max)`` it cruises at V, otherwise the peak
+    velocity solves ``v Ta(v) = D`` (monotone in v: bisection).
+    """
+    if D <= 0:
+        return 0.0
+
+    def ta(v):
+        return v / A + A / J if v >= A * A / J else 2.0 * math.sqrt(v / J)
+    if D >= V * ta(V):
+        return D / V + ta(V)
+    lo, hi = 0.0, V
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid * ta(mid) < D:
+            lo = mid
+        else:
+            hi = mid
+    return 2.0 * ta(0.5 * (lo + hi))
+
+
+def ptp_bound(q0, q1, v, a, j) -> tuple[float, float]:
+    """(straight-line joint motion bound, the slowest single axis alone) in s."""
+    d = np.abs(np.asarray(q1) - np.asarray(q0))
+    m = d > 1e-12
+    if not m.any():
+        return 0.0, 0.0
+    V, A, J = (float(np.min(x[m] / d[m])) for x in (v, a, j))
+    alone = max(t_rest_to_rest(float(di), float(vi), float(ai), float(ji))
+                for di, vi, ai, ji in zip(d[m], v[m], a[m], j[m]))
+    return t_rest_to_rest(1.0, V, A, J), alone
+
+
+def path_bound(L, phi, core, keep_rotation) -> float:
+    vt = core.max_speed_cart[0] * core.speed_ratio_cart / 100.0
+    vr = core.max_speed_cart[1] * core.speed_ratio_cart / 100.0
+    tau = core.accel_time_cart
+    jt, jr = core.cfg.max_jerk_cartesian
+    cands = [(vt / L, vt / tau / L, jt / L)] if L > 1e-9 else []
+    if keep_rotation and phi > 1e-9:
+        cands.append((vr / phi, vr / tau / phi, jr / phi))
+    V, A, J = (min(c[i] for c in cands) for i in range(3))
+    return t_rest_to_rest(1.0, V, A, J)
+
+
+def topp_bound(path, V_cart, A_cart, v, a, n=2000) -> float:
+    """Lower bound of the time along a joint path ``u -> (q, dq/du, d2q/du2)`` under the
+    joints' velocity and acceleration limits and the Cartesian ``u`` limits (no jerk: a lower
+    bound of the jerk-limited optimum): the classical forward-backward pass on ``ud^2``
+    (time-optimal path parameterisation, Bobrow / Pfeiffer-Johanni), on a grid of ``n``."""
+    us = np.linspace(0.0, 1.0, n + 1)
+    du = us[1] - us[0]
+    d1 = np.empty((n + 1, len(v)))
+    d2 = np.empty_like(d1)
+    for k, u in enumerate(us):
+        _q, d1[k], d2[k] = path.eval(float(u))
+    with np.errstate(divide='ignore', invalid='ignore'):
+        x_max = np.minimum(V_cart ** 2, np.min(np.where(np.abs(d1) > 1e-12,
+                                                        (v / np.abs(d1)) ** 2, np.inf), axis=1))
+        # where a joint's dq/du vanishes, its curvature term alone bounds the speed
+        x_max = np.minimum(x_max, np.min(np.where(np.abs(d2) > 1e-12, a / np.abs(d2), np.inf),
+                                         axis=1))
+
+    def udd_range(k, x):
+        lo, hi = -A_cart, A_cart
+        for j in range(len(v)):
+            g, h = d1[k, j], d2[k, j] * x
+            if abs(g) < 1e-12:
+                continue
+            b1, b2 = (-a[j] - h) / g, (a[j] - h) / g
+            lo, hi = max(lo, min(b1, b2)), min(hi, max(b1, b2))
+        return lo, hi
+
+    x = x_max.copy()
+    x[0] = x[-1] = 0.0
+    for k in range(n):                       # forward: accelerate as hard as allowed
+        lo, hi = udd_range(k, x[k])
+        x[k + 1] = min(x[k + 1], x[k] + 2.0 * du * max(hi, 0.0))
+    for k in range(n, 0, -1):                # backward: brake as hard as allowed
+        lo, hi = udd_range(k, x[k])
+        x[k - 1] = min(x[k - 1], x[k] - 2.0 * du * min(lo, 0.0))
+    r = np.sqrt(np.maximum(x, 0.0))
+    return float(np.sum(2.0 * du / np.maximum(r[1:] + r[:-1], 1e-12)))
+
+
+def rot_angle(Ra, Rb) -> float:
+    c = (np.trace(Ra.T @ Rb) - 1.0) / 2.0
+    return math.acos(max(-1.0, min(1.0, c)))
+
+
+def dist_line(p, a, b) -> float:
+    d = b - a
+    u = np.clip(np.dot(p - a, d) / np.dot(d, d), 0.0, 1.0)
+    return float(np.linalg.norm(p - (a + u * d)))
+
+
+def circle_of(p0, pv, p1):
+    """Centre, radius and unit normal of the circle through three points."""
+    a, b = pv - p0, p1 - p0
+    n = np.cross(a, b)
+    c = p0 + (np.dot(b, b) * np.cross(n, a) + np.dot(a, a) * np.cross(b, n)) / (2 * np.dot(n, n))
+    return c, float(np.linalg.norm(p0 - c)), n / np.linalg.norm(n)
+
+
+def dist_circle(p, c, r, n) -> float:
+    w = p - c
+    h = float(np.dot(w, n))
+    rho = float(np.linalg.norm(w - h * n))
+    return math.hypot(h, rho - r)
+
+
+class CoreRun:
+    """An ActCore on the simulation, stepped here; records commanded and measured joints."""
+
+    def __init__(self, name):
+        from act_interface.core import ActCore
+        from act_interface.robot_config import load_config
+        from act_interface.sim import Simulation
+        self.cfg = load_config(name)
+        self.sim = Simulation(self.cfg)
+        self.core = ActCore(self.cfg, self.sim)
+        self.kin = self.core.kin
+        self.cmd, self.meas = [], []
+        ex = self.core.executor
+        orig = ex.step
+
+        def step(dt):
+            sp = orig(dt)
+            self.cmd.append(np.array(sp.q))
+            return sp
+        ex.step = step
+        self.motions = []
+        pl = self.core.planner
+        for nm in ('plan_ptp', 'plan_linear', 'plan_circular'):
+            f = getattr(pl, nm)
+
+            def wrapped(*a, _f=f, **k):
+                m = _f(*a, **k)
+                self.motions.append(m)
+                return m
+            setattr(pl, nm, wrapped)
+        c = self.core
+        c.call('servoON')
+        c.step()
+        c.call('setSpeedJoint', spd_ratio=50)
+        c.call('setSpeedCartesian', spd_ratio=50)
+
+    def settle(self, seconds=0.3):
+        for _ in range(int(seconds / self.core.cycle_s)):
+            self.core.step()
+
+    def run(self, idl, **args):
+        """Queue one motion, step to its end; (code, comment, cycles, cmd q, measured q)."""
+        c = self.core
+        self.cmd.clear()
+        meas = []
+        code, comment, ans = c.call(idl, **args)
+        if code != 0:
+            return code, comment, 0, None, None
+        rec = ans.record
+        n = 0
+        while not rec.done.is_set():
+            snap = c.step()
+            meas.append(snap.q.copy())
+            n += 1
+            if n > 100000:
+                break
+        return rec.code, rec.comment, n, np.array(self.cmd[:n]), np.array(meas)
+
+    def close(self):
+        self.sim.close()
+
+
+def _cp(T, units_len=1000.0, flag=0):
+    from act_interface.core import CarPos
+    m = np.array(T, dtype=float)[:3, :4].copy()
+    m[:, 3] *= units_len
+    return CarPos([float(v) for v in m.reshape(12)], 0.0, flag)
+
+
+# Per kind: line offset and circle (via, target) offsets from home, mm, robot frame.
+MOTIONS = {
+    'cartesian_1axis': None,
+    'cartesian_2axis': dict(line=(120, 80, 0), via=(60, 60, 0), end=(120, 0, 0)),
+    'cartesian_3axis': dict(line=(120, 80, -60), via=(60, 60, 0), end=(120, 0, 0)),
+    'scara_4axis': dict(line=(-60, 100, -50), via=(-50, 50, 0), end=(0, 100, 0)),
+    'articulated_5axis': dict(line=(60, 150, -80), via=(50, 50, 0), end=(0, 100, 0)),
+    'articulated_6axis': dict(line=(60, 200, -100), via=(75, 75, 0), end=(0, 150, 0)),
+    'articulated_7axis': dict(line=(60, 200, -100), via=(75, 75, 0), end=(0, 150, 0)),
+}
+
+
+def kept_rotation_error(name, Ra, Rb) -> float:
+    """Orientation error (rad) of the components the kind keeps (contract section 6)."""
+    if name.startswith('cartesian'):
+        return float('nan')
+    if name.startswith('scara'):
+        ya, yb = math.atan2(Ra[1, 0], Ra[0, 0]), math.atan2(Rb[1, 0], Rb[0, 0])
+        return abs((ya - yb + math.pi) % (2 * math.pi) - math.pi)
+    if name == 'articulated_5axis':
+        return math.acos(max(-1.0, min(1.0, float(np.dot(Ra[:, 0], Rb[:, 0])))))
+    return rot_angle(Ra, Rb)
+
+
+def bench_accuracy(table, quick):
+    from act_interface.robot_config import available_configs
+    print('\n4./5. accuracy and time optimality in the core (PyBullet simulation, stepped each '
+          'cycle, speed ratios 50 %); ideal geometry and bounds computed here')
+    opt_rows = []
+    for name in available_configs():
+        r = CoreRun(name)
+        try:
+            c, kin, cfg = r.core, r.kin, r.cfg
+            q_home = np.array(cfg.home, float)
+            fk = (lambda q: kin.tcp_in_robot(q, c.robot_in_base, c.tcp_in_flange))
+            # PTP joint move (every kind): half-way towards the farther soft limit, joint units
+            lim = cfg.soft_limits
+            up, down = lim[:, 1] - q_home, q_home - lim[:, 0]
+            q1 = q_home + np.where(up > down, 0.4 * up, -0.4 * down)
+            r.settle(0.2)
+            code, cm, n, qc, qm = r.run('movePTPJointAbs', joint_points=c.joints_from_si(q1))
+            r.settle(0.3)
+            m = r.motions[-1]
+            v = c.max_speed_joint * c.speed_ratio_joint / 100.0
+            a = v / c.accel_time_joint
+            jk = np.array([j.max_jerk for j in cfg.joints])
+            tb, alone = ptp_bound(q_home, q1, v, a, jk)
+            scale = np.array([180 / math.pi if j.kind == 'revolute' else 1000.0
+                              for j in cfg.joints])
+            qerr = float(np.max(np.abs(c.snapshot().q - q1) * scale))
+            opt_rows.append((name, 'ptp', n * c.cycle_s, m.duration, tb, alone, (1.0,),
+                             c.cycle_s))
+            table.add('accuracy', f'{name} PTP: final joint error (worst axis)', qerr, 'deg|mm',
+                      note=f'code {code}' if code else '')
+            spec = MOTIONS[name]
+            if spec is None:
+                r.settle(0.1)
+                continue
+            # back home, then line and circle relative to home
+            r.run('movePTPJointAbs', joint_points=c.joints_from_si(q_home))
+            r.settle(0.3)
+            for kind in ('line', 'circle'):
+                if kind == 'line' and cfg.kind == 'cartesian':
+                    continue    # the spec answers NG for linear moves on Cartesian robots
+                # the start is the commanded home pose (what the planner starts from)
+                T0 = fk(np.array(c.executor.end_state()[0]))
+                p0 = T0[:3, 3]
+                if kind == 'line':
+                    off = np.array(spec['line'], float) / 1000.0
+                    Tg = T0.copy()
+                    Tg[:3, 3] = p0 + off
+                    res = r.run('moveLinearCartesianAbs', car_point=_cp(Tg, flag=0x40 if cfg.axis_num == 7 else 0))
+                else:
+                    Tv, Tg = T0.copy(), T0.copy()
+                    Tv[:3, 3] = p0 + np.array(spec['via'], float) / 1000.0
+                    Tg[:3, 3] = p0 + np.array(spec['end'], float) / 1000.0
+                    fl = 0x40 if cfg.axis_num == 7 else 0
+                    res = r.run('moveCircularCartesianAbs', car_point_r=_cp(Tv, flag=fl),
+                                car_point_t=_cp(Tg, flag=fl))
+                code, cm, n, qc, qm = res
+                if code != 0:
+                    table.add('accuracy', f'{name} {kind}', 'refused', note=f'code {code}: {cm[:70]}')
+                    r.settle(0.2)
+                    continue
+                m = r.motions[-1]
+                pc = np.array([fk(q)[:3, 3] for q in qc])
+                pm = np.array([fk(q)[:3, 3] for q in qm])
+                if kind == 'line':
+                    dc = max(dist_line(p, p0, Tg[:3, 3]) for p in pc)
+                    dm = max(dist_line(p, p0, Tg[:3, 3]) for p in pm)
+                    L, phi = float(np.linalg.norm(Tg[:3, 3] - p0)), 0.0
+                else:
+                    cc, rad, nrm = circle_of(p0, Tv[:3, 3], Tg[:3, 3])
+                    dc = max(dist_circle(p, cc, rad, nrm) for p in pc)
+                    dm = max(dist_circle(p, cc, rad, nrm) for p in pm)
+                    L, phi = m.info.get('length_m', 0.0), 0.0
+                r.settle(0.3)
+                Tf = fk(c.snapshot().q)
+                e_p = float(np.linalg.norm(Tf[:3, 3] - Tg[:3, 3]))
+                if name == 'cartesian_2axis':
+                    e_p = float(np.linalg.norm(Tf[:2, 3] - Tg[:2, 3]))
+                e_r = kept_rotation_error(name, Tf[:3, :3], Tg[:3, :3])
+                table.add('accuracy', f'{name} {kind}: max deviation from the ideal path, '
+                          f'measured', dm * 1e3, 'mm',
+                          note=f'commanded {dc * 1e3:.1e} mm; final error {e_p * 1e3:.1e} mm, '
+                               + ('orientation not kept' if math.isnan(e_r) else
+                                  f'{math.degrees(e_r):.1e} deg')
+                               + f'; planner spline error {m.info.get("spline_error_m", 0) * 1e3:.1e} mm')
+                L = m.info.get('length_m', L)
+                phi = m.info.get('angle_rad', 0.0)
+                slow = float(m.info.get('slowdown', 1.0))
+                keep_rot = not name.startswith('cartesian')
+                tb = path_bound(L, phi, c, keep_rot)
+                vt = c.max_speed_cart[0] * c.speed_ratio_cart / 100.0
+                vr = c.max_speed_cart[1] * c.speed_ratio_cart / 100.0
+                V = min([vt / L] + ([vr / phi] if keep_rot and phi > 1e-9 else []))
+                A = V / c.accel_time_cart
+                jv, ja, _jj = m.joint_limits
+                tt = topp_bound(m.path, V, A, np.asarray(jv), np.asarray(ja))
+                opt_rows.append((name, kind, n * c.cycle_s, m.duration, max(tb, tt), tb,
+                                 m.info.get('slowdown_vaj', (1.0, 1.0, 1.0)), c.cycle_s))
+                # back home for the next motion
+                r.run('movePTPJointAbs', joint_points=c.joints_from_si(q_home))
+                r.settle(0.3)
+        finally:
+            r.close()
+    print('   time optimality: executed (cycles x cycle time) against the bound for the same '
+          'limits (PTP: jerk-limited straight-line joint motion; Cartesian: max of the '
+          'jerk-limited bound on the Cartesian limits and the joint-limited TOPP bound)')
+    for name, kind, t_exec, t_plan, tb, other, slow, cyc in opt_rows:
+        plan_over = (t_plan / tb - 1.0) * 100.0 if tb > 0 else float('nan')
+        note = f'planned {t_plan:.4f} s ({plan_over:+.2f} %); executed rounds up to a cycle'
+        if kind == 'ptp':
+            note += f'; slowest axis alone {other:.3f} s'
+        else:
+            note += f'; Cartesian-limit bound {other:.4f} s'
+            if min(slow) < 0.999:
+                note += ('; joint limits lowered the u limits uniformly (V, A, J x '
+                         + ', '.join(f'{f:.2f}' for f in slow) + ')')
+        table.add('optimality', f'{name} {kind} executed duration', t_exec, 's', tb,
+                  'time-optimal bound', target='within 1 %',
+                  ok=(t_plan <= tb * (1 + TARGETS['optimality_pct'] / 100.0) and
+                      t_exec <= t_plan + cyc + 1e-9) if tb > 0 else None, note=note)
+
+
+# ====================================================================== figure 7 ============
+
+def bench_scale(table, quick):
+    counts = (1, 2, 4) if quick else (1, 2, 4, 8)
+    secs = 3.0 if quick else 6.0
+    print(f'\n7. scale: {", ".join(map(str, counts))} arms (6-axis, 4 ms, one act_node process '
+          f'each, all moving), {secs:g} s each; getState round robin at 20 calls/s per arm')
+    nodes, clients = [], []
+    rc = RawClient('bench_scale')
+    holds = 0
+    all_held = True
+    try:
+        from act_interface.client import ActClient
+        base_lat = None
+        for count in counts:
+            while len(nodes) < count:
+                k = len(nodes) + 1
+                nodes.append(node_proc(f'/s{k}'))
+                clients.append(ActClient(f'/s{k}', node_name=f'bench_scale_{k}'))
+            for c in clients:
+                if not c.wait_for_node(120.0):
+                    raise RuntimeError('node did not come up')
+            gss = [rc.act(f'/s{k + 1}', 'getState') for k in range(count)]
+            wait_services(rc, gss)
+            homes = []
+            for c in clients:
+                c.call('servoON')
+                c.call('setSpeedJoint', spd_ratio=100)
+                homes.append(list(c.call('getHome').joint_point))
+
+            def keep_moving():
+                for c, h in zip(clients, homes):
+                    if c.call('getState').state & 0x08:
+                        continue
+                    other = [v + d for v, d in zip(h, [40, -20, 25, 20, -30, 30])]
+                    for _ in range(3):
+                        c.call('movePTPJointAbs', joint_points=other)
+                        c.call('movePTPJointAbs', joint_points=h)
+            keep_moving()
+            time.sleep(1.0)
+            c0 = [n.cpu_s() for n in nodes]
+            bare = Proc('--bare-loop', 4, '--seconds', secs)   # the floor, in the same window
+            t0 = time.monotonic()
+            lat = []
+            i = 0
+            next_t = t0
+            next_move = t0 + 1.0
+            while time.monotonic() < t0 + secs:
+                lat.append(rc.timed(gss[i % count]))
+                i += 1
+                next_t += 1.0 / (20 * count)
+                if time.monotonic() > next_move:
+                    keep_moving()
+                    next_move += 1.0
+                d = next_t - time.monotonic()
+                if d > 0:
+                    time.sleep(d)
+            t1 = time.monotonic()
+            cpu = [(n.cpu_s() - c) / (t1 - t0) * 100 for n, c in zip(nodes, c0)]
+            bare.wait(secs + 30)
+            bs = period_stats(bare.result()['periods'], 4)
+            time.sleep(0.6)   # let the harvesters write
+            per_arm = []
+            for n in nodes:
+                with open(n.stats) as f:
+                    st = json.load(f)
+                per_arm.append(period_stats(periods_in(st, t0, t1), 4))
+            la = np.array(lat) / 1e6
+            p99s = [s['p99'] for s in per_arm]
+            means = [s['mean'] for s in per_arm]
+            lates = [s['late'] for s in per_arm]
+            hold = all(abs(mn - 4.0) < 0.04 for mn in means) and max(lates) < 1.0
+            all_held = all_held and hold
+            if all_held:
+                holds = count
+            if base_lat is None:
+                base_lat = (pct(la, 50), max(p99s))
+            table.add('scale', f'{count} arm(s): getState p50', pct(la, 50), 'ms', base_lat[0],
+                      '1 arm', note=f'p99 {pct(la, 99):.2f} ms')
+            table.add('scale', f'{count} arm(s): loop period error p99 (worst arm)', max(p99s),
+                      'ms', bs['p99'], 'bare 4 ms loop, same window',
+                      note=f'x{max(p99s) / base_lat[1]:.2f} of 1 arm; '
+                           f'mean period {min(means):.3f}..{max(means):.3f} ms, periods > 8 ms '
+                           f'{max(lates):.2f} %, CPU {np.mean(cpu):.0f} % per arm '
+                           f'({np.sum(cpu):.0f} % total), holds: {"yes" if hold else "NO"}')
+        table.add('scale', 'arms that hold the 4 ms cycle (mean period within 1 %, < 1 % of '
+                  'periods > 2 cycles)', f'{holds}' + (' (all tested)' if holds == counts[-1]
+                                                    else ''))
+    finally:
+        for c in clients:
+            try:
+                c.call('stop', timeout=2.0)
+            except Exception:  # noqa: BLE001 - best effort before shutdown
+                pass
+            c.close()
+        rc.close()
+        for n in nodes:
+            n.stop()
+            n.result()
+
+
+# ====================================================================== main ================
+
+SECTIONS = {'latency': bench_latency, 'accept': bench_accept, 'loop': bench_loop,
+            'accuracy': bench_accuracy, 'scale': bench_scale}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--quick', action='store_true', help='fewer samples (about a minute)')
+    ap.add_argument('--sections', default=','.join(SECTIONS))
+    ap.add_argument('--json', default='', help='write the rows to this file')
+    # internal modes
+    ap.add_argument('--serve-node', default='')
+    ap.add_argument('--serve-trigger', default='')
+    ap.add_argument('--bare-loop', type=float, default=0.0)
+    ap.add_argument('--load', default='')
+    ap.add_argument('--robot', default='articulated_6axis')
+    ap.add_argument('--cycle-ms', type=int, default=0)
+    ap.add_argument('--threads', type=int, default=24)
+    ap.add_argument('--rate', type=float, default=200.0)
+    ap.add_argument('--seconds', type=float, default=5.0)
+    ap.add_argument('--max-seconds', type=float, default=600.0)
+    ap.add_argument('--switch-interval', type=float, default=0.0)
+    ap.add_argument('--match-entities', default='', choices=('', 'all', 'services', 'split'))
+    ap.add_argument('--stats', default='')
+    a = ap.parse_args(argv)
+    if a.serve_node:
+        return serve_node(a)
+    if a.serve_trigger:
+        return serve_trigger(a)
+    if a.bare_loop:
+        return bare_loop(a)
+    if a.load:
+        return load_client(a)
+
+    dom = ros_env.configure(claim_domain=True)
+    import rclpy
+    rclpy.init()
+    table = Table()
+    print(f'bench_node: ROS_DOMAIN_ID={dom} (loopback), {"quick" if a.quick else "full"} run')
+    t_start = time.monotonic()
+    try:
+        for sec in a.sections.split(','):
+            t = time.monotonic()
+            SECTIONS[sec](table, a.quick)
+            print(f'   ({sec}: {time.monotonic() - t:.0f} s)')
+    finally:
+        rclpy.try_shutdown()
+    print(f'bench_node: {time.monotonic() - t_start:.0f} s')
+    if a.json:
+        with open(a.json, 'w') as f:
+            json.dump(table.rows, f, default=float)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,301 @@
+"""Every benchmark of the project in one command, one table (issue 7).
+
+Run:  ``python test/benchmarks/run_all.py [--quick] [--only node,ik,planning,sim,recorder]
+[--markdown table.md] [--log-dir DIR]`` (``make bench`` runs the full version).
+
+Runs ``bench_node.py`` (call latency, motion acceptance, 1 kHz loop, accuracy, time optimality,
+scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_sim.py`` and ``bench_recorder.py``,
+each as its own process with a time limit, keeps their full output in the log directory, and
+prints one Markdown table with the machine and the date: every figure next to the baseline
+measured in the same run, the ratio, the target and whether it holds.  The full run takes
+about 5-7 minutes, ``--quick`` about 2.  DDS stays on loopback (``ros_env.configure`` before
+anything starts ROS; the node benchmark claims a ROS domain of its own).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import pathlib
+import platform
+import re
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = pathlib.Path(__file__).resolve().parent
+REPO = HERE.parents[1]
+sys.path.insert(0, str(REPO))
+
+from act_interface import ros_env  # noqa: E402
+
+ros_env.configure()  # loopback for every child process (they inherit the environment)
+
+# name -> (script, full args, quick args, time limit full / quick in s)
+BENCHES = {
+    'node': ('bench_node.py', [], ['--quick'], 600, 240),
+    'ik': ('bench_ik.py', ['--n', '5000', '--baseline-n', '500'],
+           ['--n', '1000', '--baseline-n', '100'], 240, 90),
+    'planning': ('bench_planning.py', ['--repeat', '200'], ['--repeat', '30'], 240, 60),
+    'sim': ('bench_sim.py', ['--cycles', '1500'], ['--cycles', '300'], 240, 60),
+    'recorder': ('bench_recorder.py', ['--seconds', '8'], ['--seconds', '2'], 240, 60),
+}
+
+
+def machine() -> str:
+    cpu = '?'
+    try:
+        for line in open('/proc/cpuinfo'):
+            if line.startswith('model name'):
+                cpu = line.split(':', 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem = ''
+    try:
+        for line in open('/proc/meminfo'):
+            if line.startswith('MemTotal'):
+                mem = f', {int(line.split()[1]) / 1048576:.1f} GiB RAM'
+                break
+    except OSError:
+        pass
+    return (f'{cpu}, {os.cpu_count()} logical CPUs{mem}, Linux {platform.release()}, '
+            f'Python {platform.python_version()}')
+
+
+def loadavg() -> str:
+    try:
+        return ' '.join(open('/proc/loadavg').read().split()[:3])
+    except OSError:
+        return '?'
+
+
+class Rows:
+    def __init__(self):
+        self.rows = []
+
+    def add(self, group, figure, value, baseline='', ratio='', target='', ok=None):
+        self.rows.append((group, figure, value, baseline, ratio, target,
+                          '' if ok is None else ('yes' if ok else '**no**')))
+
+
+def _f(v, unit='', digits=3):
+    if v is None:
+        return '-'
+    if isinstance(v, str):
+        return v
+    a = abs(v)
+    if a == 0:
+        s = '0'
+    elif a < 1e-3 or a >= 1e5:
+        s = f'{v:.2e}'
+    else:
+        s = f'{v:.{digits}g}'
+    return s + (f' {unit}' if unit else '')
+
+
+# ------------------------------------------------------------------ parsers of each output ---
+
+def rows_node(rows: Rows, json_path: str, text: str) -> None:
+    try:
+        data = json.load(open(json_path))
+    except (OSError, ValueError):
+        rows.add('node', 'bench_node produced no figures (see its log)', '-')
+        return
+    names = {'latency': '1 latency', 'accept': '2 acceptance', 'loop': '3 loop 1 kHz',
+             'accuracy': '4 accuracy', 'optimality': '5 time optimality', 'scale': '7 scale'}
+    for r in data:
+        val = r['value'] if isinstance(r['value'], str) else _f(r['value'], r['unit'])
+        fig = r['figure'] + (f' ({r["note"]})' if r['note'] else '')
+        base = '' if r['baseline'] is None else f'{_f(r["baseline"], r["unit"])} {r["base_label"]}'
+        ratio = '' if r['ratio'] is None else f'{r["ratio"]:.2f}'
+        rows.add(names.get(r['section'], r['section']), fig, val, base, ratio,
+                 r['target'] or '', r['ok'])
+
+
+def rows_ik(rows: Rows, text: str) -> None:
+    pat = re.compile(r'^(\S+)\s+(ik|ik, elbow given|ik_track, 1 mm steps|baseline: LM \+ restarts)'
+                     r'\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+(\d+)\s*$', re.M)
+    ratio = {m.group(1): float(m.group(2)) for m in re.finditer(
+        r'^(\S+): ik mean time = ([\d.]+) x the baseline', text, re.M)}
+    base = {}
+    found = list(pat.finditer(text))
+    for m in found:
+        if m.group(2).startswith('baseline'):
+            base[m.group(1)] = (float(m.group(4)), float(m.group(5)))
+    for m in found:
+        robot, solver, n, succ, mean, p99, per_fk = m.groups()
+        if solver.startswith('baseline'):
+            continue
+        succ, mean = float(succ), float(mean)
+        b = base.get(robot)
+        is_target = solver == 'ik' and robot in ('articulated_6axis', 'articulated_7axis')
+        rows.add('6 IK', f'{robot} {solver}: success % / mean ms (p99 {p99} ms, {n} poses, '
+                 f'{per_fk} FK calls)', f'{succ:.2f} % / {mean:.3f} ms',
+                 f'{b[0]:.1f} % / {b[1]:.2f} ms LM + restarts' if b and solver == 'ik' else '',
+                 f'{ratio[robot]:.3f}' if solver == 'ik' and robot in ratio else '',
+                 '>= 99.9 %, <= 0.5 ms' if is_target else '',
+                 (succ >= 99.9 and mean <= 0.5) if is_target else None)
+    if not found:
+        rows.add('6 IK', 'bench_ik printed no table (see its log)', '-')
+
+
+def rows_planning(rows: Rows, text: str) -> None:
+    robot = None
+    n = 0
+    for line in text.splitlines():
+        m = re.match(r'^(\S+): baselines \(CPU median\)\s+ruckig 1-DoF ([\d.]+) us, ik_track '
+                     r'([\d.]+) us', line)
+        if m:
+            robot, ruck = m.group(1), float(m.group(2))
+            continue
+        m = re.match(r'^\s+(ptp|linear|circular)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+'
+                     r'([\d.]+)\s+(\d+)\s+([\d.]+)\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+(.*)$', line)
+        if m and robot:
+            kind, wmed, wp99, cmed, cp99, tgt, xr, xik, segs, dur, step, ok = m.groups()
+            rows.add('6 planning', f'{robot} {kind} plan, CPU median (p99 {cp99} ms; wall '
+                     f'{wmed} ms; executor step {step} us)', f'{cmed} ms',
+                     f'{ruck:.1f} us Ruckig 1-DoF', xr, f'< {tgt} ms',
+                     ok.strip().startswith('ok'))
+            n += 1
+    if not n:
+        rows.add('6 planning', 'bench_planning printed no table (see its log)', '-')
+
+
+def rows_sim(rows: Rows, text: str) -> None:
+    pat = re.compile(r'^(\w+)\s+(\d+)ms\s+(\d+)/\s*(\d+)\s+(\d+)/\s*(\d+)\s+(\d+)/\s*(\d+)\s+'
+                     r'([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.e+-]+) \| (\S+)', re.M)
+    found = list(pat.finditer(text))
+    for m in found:
+        (name, cyc, b50, b99, s50, s99, c50, c99, ratio, frac, per_ms, track, stand) = m.groups()
+        rows.add('6 simulation', f'{name} cycle (command + step + feedback + collisions), '
+                 f'median (p99 {c99} us; {frac} of its {cyc} ms cycle; tracking max {track} '
+                 f'deg|mm)', f'{c50} us', f'{b50} us bare PyBullet', ratio)
+    m = re.search(r'all seven arms, one loop: (\d+) us median, (\d+) us p99', text)
+    if m:
+        rows.add('6 simulation', f'all seven arms stepped in one loop, median (p99 {m.group(2)} '
+                 f'us)', f'{m.group(1)} us', '1000 us (a 1 ms cycle)',
+                 f'{int(m.group(1)) / 1000:.2f}')
+    if not found:
+        rows.add('6 simulation', 'bench_sim printed no table (see its log)', '-')
+
+
+def rows_recorder(rows: Rows, text: str) -> None:
+    n = 0
+    m = re.search(r'serialize_message\s+([\d.]+) us.*?\n\s+exact_cdr\s+([\d.]+) us\s+=\s+([\d.]+) x',
+                  text, re.S)
+    if m:
+        rows.add('6 recording', 'exact_cdr, one JointState', f'{m.group(2)} us',
+                 f'{m.group(1)} us rclpy serialize_message', m.group(3))
+        n += 1
+    m = re.search(r'deque.append\(tuple\)\s+([\d.]+) us.*?\n\s+BagRecorder.write\s+([\d.]+) us\s+='
+                  r'\s+([\d.]+) x baseline; p50 ([\d.]+) us, p99 ([\d.]+) us', text, re.S)
+    if m:
+        rows.add('6 recording', f'BagRecorder.write() cost to the caller (p99 {m.group(5)} us)',
+                 f'{m.group(2)} us', f'{m.group(1)} us deque.append', m.group(3))
+        n += 1
+    for m in re.finditer(r'^\s+(zstd|lz4|none)\s*:\s+(\d+) msg/s =\s+([\d.]+) x the 1 kHz needed; '
+                         r'file\s+([\d.]+) B/msg', text, re.M):
+        rows.add('6 recording', f'writer throughput, {m.group(1)} ({m.group(4)} B/msg on disk)',
+                 f'{m.group(2)} msg/s', '1000 msg/s (1 kHz joint_states)', m.group(3), '>= 1',
+                 float(m.group(3)) >= 1.0)
+        n += 1
+    for m in re.finditer(r'^\s+(recorder \w+)\s+cycle body.*?\n\s+lateness p50\s+(\d+) us '
+                         r'\(\s*([\d.]+) x\)\s+p99\s+(\d+) us \(\s*([\d.]+) x\).*?CPU\s+([\d.]+) % '
+                         r'\(\s*([\d.]+) x\)', text, re.M):
+        rows.add('6 recording', f'1 kHz loop lateness p99 with the {m.group(1)} (CPU '
+                 f'{m.group(6)} % = {m.group(7)} x)', f'{m.group(4)} us',
+                 'same loop, no recorder', m.group(5))
+        n += 1
+    if not n:
+        rows.add('6 recording', 'bench_recorder printed no figures (see its log)', '-')
+
+
+# ------------------------------------------------------------------ main ---------------------
+
+def run(name, quick, log_dir, extra=()):
+    script, full, q, t_full, t_quick = BENCHES[name]
+    args = [sys.executable, str(HERE / script)] + (q if quick else full) + list(extra)
+    limit = t_quick if quick else t_full
+    log = pathlib.Path(log_dir) / f'{name}.log'
+    t0 = time.monotonic()
+    print(f'run_all: {name} ({" ".join(args[1:])}), limit {limit} s ...', file=sys.stderr,
+          flush=True)
+    try:
+        p = subprocess.run(args, capture_output=True, text=True, timeout=limit, cwd=str(REPO))
+        out, rc = p.stdout + p.stderr, p.returncode
+    except subprocess.TimeoutExpired as exc:
+        out = ((exc.stdout or b'').decode(errors='replace') if isinstance(exc.stdout, bytes)
+               else (exc.stdout or '')) + f'\n[run_all: stopped after {limit} s]'
+        rc = -9
+    log.write_text(out)
+    dt = time.monotonic() - t0
+    print(f'run_all: {name} done in {dt:.0f} s (exit {rc}), log {log}', file=sys.stderr,
+          flush=True)
+    return out, rc, dt
+
+
+def table_md(rows: Rows, header: str) -> str:
+    out = [header, '',
+           '| figure | measured | baseline (same run) | ratio | target | holds |',
+           '|---|---|---|---|---|---|']
+    group = None
+    for g, fig, val, base, ratio, tgt, ok in rows.rows:
+        if g != group:
+            out.append(f'| **{g}** | | | | | |')
+            group = g
+        fig = fig.replace('|', '/')
+        out.append(f'| {fig} | {val} | {base} | {ratio} | {tgt} | {ok} |')
+    return '\n'.join(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--quick', action='store_true', help='about 2 minutes instead of 5-7')
+    ap.add_argument('--only', default=','.join(BENCHES), help='comma-separated subset')
+    ap.add_argument('--markdown', default='', help='also write the table to this file')
+    ap.add_argument('--log-dir', default='', help='keep every benchmark\'s output here')
+    a = ap.parse_args(argv)
+    log_dir = a.log_dir or tempfile.mkdtemp(prefix='act_bench_')
+    os.makedirs(log_dir, exist_ok=True)
+    started = datetime.datetime.now(datetime.timezone.utc)
+    load0 = loadavg()
+    rows = Rows()
+    times = {}
+    for name in a.only.split(','):
+        if name not in BENCHES:
+            print(f'run_all: unknown benchmark {name!r}; choose from {", ".join(BENCHES)}',
+                  file=sys.stderr)
+            return 2
+        if name == 'node':
+            js = os.path.join(log_dir, 'node.json')
+            out, rc, dt = run(name, a.quick, log_dir, ['--json', js])
+            rows_node(rows, js, out)
+        else:
+            out, rc, dt = run(name, a.quick, log_dir)
+            {'ik': rows_ik, 'planning': rows_planning, 'sim': rows_sim,
+             'recorder': rows_recorder}[name](rows, out)
+        times[name] = (dt, rc)
+    total = sum(t for t, _ in times.values())
+    order = {'1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6}
+    rows.rows.sort(key=lambda r: order.get(r[0][:1], 9))   # stable: keeps each group's order
+    header = (f'## Benchmarks ({"quick" if a.quick else "full"} run)\n\n'
+              f'- date: {started:%Y-%m-%d %H:%M} UTC, {total:.0f} s in all ('
+              + ', '.join(f'{k} {t:.0f} s' + ('' if rc == 0 else f' exit {rc}')
+                          for k, (t, rc) in times.items()) + ')\n'
+              f'- machine: {machine()}\n'
+              f'- load average (1/5/15 min) at the start {load0}, at the end {loadavg()} '
+              f'(shared machine: compare each figure with its baseline, measured in the same run)'
+              f'\n- full outputs: {log_dir}')
+    md = table_md(rows, header)
+    print(md)
+    if a.markdown:
+        pathlib.Path(a.markdown).write_text(md + '\n')
+    return 0 if all(rc == 0 for _, rc in times.values()) else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
