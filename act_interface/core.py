@@ -58,6 +58,7 @@ class ActCore(SettingsOps):
         self._jscale = self.units.joint_scales(kinds)          # ACT per SI, per joint
         self._junits = self.units.joint_unit_names(kinds)
         self._jnames = [f'J{i + 1}' for i in range(self.n)]
+        self._limit_margin = np.array([SOFT_LIMIT_MARGIN[k] for k in kinds])
 
         self._lock = threading.RLock()
         self._motion_lock = threading.Lock()
@@ -74,6 +75,8 @@ class ActCore(SettingsOps):
         self.soft_limit_cart = np.array(cfg.cartesian_soft_limits, dtype=float).copy()
         self.robot_in_base = np.eye(4)
         self.tcp_in_flange = np.eye(4)
+        self._offsets_seen = (None, None)   # cache of _tcp_now (offsets are replaced, not
+        self._offsets_args = (None, None)   # modified in place: core_settings._set_offset)
         self.home = np.array(cfg.home, dtype=float).copy()
         # State.
         self.servo_on = False
@@ -155,9 +158,20 @@ class ActCore(SettingsOps):
             rec.done.set()
         self._records.clear()
 
+    def _tcp_now(self, q) -> np.ndarray:
+        """``tcp_in_robot(q)`` with the offsets in force; an identity offset is skipped
+        (bit-identical result, saves the inverse and two products in every cycle)."""
+        rib, tif = self.robot_in_base, self.tcp_in_flange
+        if rib is not self._offsets_seen[0] or tif is not self._offsets_seen[1]:
+            eye = np.eye(4)
+            self._offsets_seen = (rib, tif)
+            self._offsets_args = (None if np.array_equal(rib, eye) else rib,
+                                  None if np.array_equal(tif, eye) else tif)
+        return self.kin.tcp_in_robot(q, *self._offsets_args)
+
     def _read_feedback(self) -> Snapshot:
         fb = self.sim.feedback()
-        tcp = self.kin.tcp_in_robot(fb.q, self.robot_in_base, self.tcp_in_flange)
+        tcp = self._tcp_now(fb.q)
         with self._lock:
             snap = Snapshot(
                 stamp_ns=time.time_ns(), q=np.array(fb.q), qd=np.array(fb.qd),
@@ -188,6 +202,8 @@ class ActCore(SettingsOps):
             self.raise_alarm(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop')
         if not self.servo_on:
             return
+        if not self._limit_ack and self._all_inside(snap):
+            return  # every cycle's case: the checks below would find nothing, change nothing
         outside = False
         for i, (qi, (lo, hi)) in enumerate(zip(snap.q, self.soft_limit_joint)):
             m = SOFT_LIMIT_MARGIN[self._joint_kinds[i]]
@@ -217,6 +233,17 @@ class ActCore(SettingsOps):
                     break
         if not outside:
             self._limit_ack = False
+
+    def _all_inside(self, snap: Snapshot) -> bool:
+        """All joints and the control point inside their soft limits (with the margins)."""
+        q, lim, m = snap.q, self.soft_limit_joint, self._limit_margin
+        if not bool(np.all((q >= lim[:, 0] - m) & (q <= lim[:, 1] + m))):
+            return False
+        if not self.kin_supports_cartesian():
+            return True
+        p, box = snap.tcp_in_robot[:3, 3], self.soft_limit_cart
+        return bool(np.all((p >= box[:, 0] - CART_LIMIT_MARGIN_M) &
+                           (p <= box[:, 1] + CART_LIMIT_MARGIN_M)))
 
     def kin_supports_cartesian(self) -> bool:
         return not (self.cfg.kind == 'cartesian' and self.n == 1)
@@ -386,7 +413,7 @@ class ActCore(SettingsOps):
         """The measured control point pose of a snapshot as an ACT CarPos."""
         elbow = self.kin.elbow_angle(snap.q) if self.n == 7 else 0.0
         # FK with the offsets in force now (they may have changed since the snapshot).
-        tcp = self.kin.tcp_in_robot(snap.q, self.robot_in_base, self.tcp_in_flange)
+        tcp = self._tcp_now(snap.q)
         return self._carpos_from_si(tcp, elbow, self.kin.posture(snap.q))
 
     def op_getFeedbackPosCartesian(self) -> Answer:

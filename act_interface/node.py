@@ -27,6 +27,7 @@ from act_interface.operations import OPERATIONS, action_class, srv_class
 from act_interface.ros_convert import carpos_msg, fill_response, request_to_args, return_id
 from act_interface.units import Units
 from act_interface_msgs.msg import Alarm, Status
+from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -302,12 +303,12 @@ class ActNode(Node):
                 return True
             return False
 
-        stamp = rclpy.time.Time(nanoseconds=snap.stamp_ns).to_msg()
+        stamp = TimeMsg(sec=snap.stamp_ns // 1_000_000_000, nanosec=snap.stamp_ns % 1_000_000_000)
         if is_due('joint_state_rate_hz'):
             js = JointState()
             js.header.stamp = stamp
             js.name = self._joint_names
-            pos, vel, eff = list(snap.q), list(snap.qd), list(snap.effort)
+            pos, vel, eff = snap.q.tolist(), snap.qd.tolist(), snap.effort.tolist()
             if len(snap.gripper_q):
                 pos.append(float(snap.gripper_q[0]))
                 vel.append(float(snap.gripper_qd[0]))

@@ -659,12 +659,13 @@ def bench_loop(table, quick):
             for tgt in (other, home):
                 ac.call('movePTPJointAbs', joint_points=tgt)
         keep_moving()
-        # idle window first (arm moving, no external client)
-        t0 = time.monotonic()
+        # first window: arm moving, no external client
+        ci0, t0 = node.cpu_s(), time.monotonic()
         while time.monotonic() < t0 + secs / 2:
             keep_moving()
             time.sleep(0.5)
         t1 = time.monotonic()
+        cpu_idle = (node.cpu_s() - ci0) / (t1 - t0) * 100
         load = Proc('--load', '/loop', '--rate', 200, '--seconds', secs + 1)
         time.sleep(1.0)
         c0, lc0 = node.cpu_s(), load.cpu_s()
@@ -698,7 +699,9 @@ def bench_loop(table, quick):
     table.add('loop', '1 kHz mean period, with 200 calls/s', s_load['mean'], 'ms', 1.0,
               'cycle', note=f'{s_load["late"]:.2f} % of periods > 2 ms, {s_load["n"]} samples')
     table.add('loop', 'node CPU share (1 kHz, 200 calls/s)', cpu_node, '% of a core',
-              base[0]['cpu_share'] * 100, 'bare loop', note=f'client process {cpu_load:.0f} %')
+              base[0]['cpu_share'] * 100, 'bare loop',
+              note=f'{cpu_idle:.0f} % without the external client; client process '
+                   f'{cpu_load:.0f} %')
     lat = np.array(lres['latency_ns']) / 1e6
     table.add('loop', 'external client call p50 / p99 at 1 kHz', pct(lat, 50), 'ms',
               note=f'p99 {pct(lat, 99):.2f} ms, achieved {lres["rate"]:.0f} calls/s')
