@@ -1,10 +1,12 @@
 """Benchmark of the ACT node: call latency, motion acceptance, 1 kHz loop, accuracy, time
 optimality, scale (issue 7, figures 1-5 and 7).
 
-Run:  ``python test/benchmarks/bench_node.py [--quick] [--sections latency,accept,...]
+Run:  ``python test/benchmarks/bench_node.py [--quick] [--sections cycle,latency,...]
 [--json out.json]`` (after ``source scripts/env.sh``).  Every figure is printed next to a
 baseline measured in the same run, and as a ratio to it:
 
+- ``cycle``: the control cycle in the node by part (perf_counter_ns; cProfile found the
+  parts), the profile-driven changes A/B-tested against the previous code in the same run.
 - ``latency``: round trip of getState / getFeedbackPosJoint from an rclpy client to the node
   (its own process, as ``act_node`` runs) against a bare ``std_srvs/Trigger`` server in a
   process set up the same way (same executor, same thread count); both called by the same
@@ -1139,9 +1141,112 @@ def bench_scale(table, quick):
             n.result()
 
 
+# ====================================================================== profile ===========
+
+def bench_cycle(table, quick):
+    """Cost of one control cycle in the node (what the loop thread runs), by part, measured
+    with perf_counter_ns (pyinstrument / line_profiler are not installed: cProfile found the
+    parts, this times them without its overhead); the profile-driven changes are A/B-tested
+    in the same run by putting the previous code back on the instance."""
+    from rclpy.parameter import Parameter
+
+    from act_interface.core import CarPos
+    from act_interface.node import ActNode
+    n = 600 if quick else 2000
+    print(f'\n0. control cycle cost in the node, 7-axis arm on a 200 mm line (Cartesian '
+          f'correction every cycle), {n} cycles per figure')
+    node = ActNode(node_name='bench_cycle', namespace='/cycle',
+                   parameter_overrides=[Parameter('robot', value='articulated_7axis'),
+                                        Parameter('realtime', value=False)])
+    node._running = False
+    node._thread.join()
+    core = node.core
+    try:
+        core.call('servoON')
+        core.step()
+        core.call('setSpeedCartesian', spd_ratio=20)
+        cp = core.carpos_of(core.snapshot())
+        hg_a, hg_b = list(cp.hg), list(cp.hg)
+        hg_b[7] += 200.0
+        targets = [hg_b, hg_a]
+        due = {'joint_state_rate_hz': 0.0, 'status_rate_hz': 0.0, 'pose_rate_hz': 0.0}
+
+        def keep_moving(i):
+            if core.executor.queue_length < 2:
+                core.call('moveLinearCartesianAbs', car_point=CarPos(targets[i % 2], cp.elbow, 0))
+                return i + 1
+            return i
+
+        def cycles(count, paced=False):
+            st, pu = [], []
+            cpu = 0.0
+            nxt = time.monotonic()
+            k = 0
+            for i in range(count):
+                if i % 50 == 0:
+                    k = keep_moving(k)     # planning: not part of the cycle
+                c0 = time.thread_time()
+                t0 = time.perf_counter_ns()
+                snap = core.step()
+                t1 = time.perf_counter_ns()
+                node._publish(snap, due)
+                st.append(t1 - t0)
+                pu.append(time.perf_counter_ns() - t1)
+                cpu += time.thread_time() - c0
+                if paced:
+                    nxt += 1e-3
+                    d = nxt - time.monotonic()
+                    if d > 0:
+                        time.sleep(d)
+            return (float(np.median(st)) / 1e3, float(np.median(pu)) / 1e3,
+                    cpu / count * 1e6)
+        cycles(200)
+        new_tcp, new_inside = core._tcp_now, core._all_inside
+
+        def previous(on):
+            if on:   # the code before the profile-driven change
+                core._tcp_now = lambda q: core.kin.tcp_in_robot(q, core.robot_in_base,
+                                                                core.tcp_in_flange)
+                core._all_inside = lambda snap: False
+            else:
+                core._tcp_now, core._all_inside = new_tcp, new_inside
+        res = {True: [], False: []}
+        for r in range(10):
+            for on in ((True, False) if r % 2 else (False, True)):
+                previous(on)
+                res[on].append(cycles(n // 10))
+        previous(False)
+        now = np.median(np.array(res[False]), axis=0)
+        before = np.median(np.array(res[True]), axis=0)
+        paced = cycles(n, paced=True)
+        sim_t = []
+        for _ in range(300):
+            t0 = time.perf_counter_ns()
+            core.sim.step()
+            sim_t.append(time.perf_counter_ns() - t0)
+        ex_t = []
+        for _ in range(300):
+            t0 = time.perf_counter_ns()
+            core.executor.step(core.cycle_s)
+            ex_t.append(time.perf_counter_ns() - t0)
+    finally:
+        node.destroy_node()
+    table.add('cycle', 'core.step (executor + sim + feedback + safety), median', now[0], 'us',
+              before[0], 'previous code, same run',
+              note=f'of which PyBullet step {np.median(sim_t) / 1e3:.0f} us, executor step '
+                   f'(Cartesian correction) {np.median(ex_t) / 1e3:.0f} us')
+    table.add('cycle', 'node publish (joint_states each cycle, pose 50 Hz, status 20 Hz), '
+              'median', now[1], 'us')
+    table.add('cycle', 'CPU per cycle (step + publish), back to back, mean', now[2], 'us',
+              before[2], 'previous code, same run')
+    table.add('cycle', 'CPU per cycle, paced at 1 kHz (cold caches between cycles)', paced[2],
+              'us', 1000.0, 'the 1 ms cycle', note=f'core.step {paced[0]:.0f} us, publish '
+                                                   f'{paced[1]:.0f} us')
+
+
 # ====================================================================== main ================
 
-SECTIONS = {'latency': bench_latency, 'accept': bench_accept, 'loop': bench_loop,
+SECTIONS = {'cycle': bench_cycle, 'latency': bench_latency, 'accept': bench_accept, 'loop': bench_loop,
             'accuracy': bench_accuracy, 'scale': bench_scale}
 
 

@@ -105,7 +105,7 @@ def rows_node(rows: Rows, json_path: str, text: str) -> None:
     except (OSError, ValueError):
         rows.add('node', 'bench_node produced no figures (see its log)', '-')
         return
-    names = {'latency': '1 latency', 'accept': '2 acceptance', 'loop': '3 loop 1 kHz',
+    names = {'cycle': '0 control cycle (profile)', 'latency': '1 latency', 'accept': '2 acceptance', 'loop': '3 loop 1 kHz',
              'accuracy': '4 accuracy', 'optimality': '5 time optimality', 'scale': '7 scale'}
     for r in data:
         val = r['value'] if isinstance(r['value'], str) else _f(r['value'], r['unit'])
@@ -280,7 +280,7 @@ def main(argv=None) -> int:
              'recorder': rows_recorder}[name](rows, out)
         times[name] = (dt, rc)
     total = sum(t for t, _ in times.values())
-    order = {'1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6}
+    order = {'0': -1, '1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6}
     rows.rows.sort(key=lambda r: order.get(r[0][:1], 9))   # stable: keeps each group's order
     header = (f'## Benchmarks ({"quick" if a.quick else "full"} run)\n\n'
               f'- date: {started:%Y-%m-%d %H:%M} UTC, {total:.0f} s in all ('
