@@ -547,7 +547,7 @@ def bench_accept(table, quick):
     from act_interface.core import ActCore
     from act_interface.robot_config import load_config
     from act_interface.sim import Simulation
-    reps = 4 if quick else 10
+    reps = 4 if quick else 15
     print(f'\n2. motion acceptance (service call to OK), {reps} calls per motion, node in its '
           f'own process; baselines: getState round trip, and the same call on an ActCore in '
           f'this process (no ROS) right before each node call')
@@ -635,7 +635,7 @@ def bench_accept(table, quick):
 
 def bench_loop(table, quick):
     from act_interface.client import ActClient
-    secs = 4.0 if quick else 10.0
+    secs = 4.0 if quick else 16.0
     print(f'\n3. control loop at 1 kHz, 7-axis arm moving, external client at 200 calls/s, '
           f'{secs:g} s; baseline: bare 1 kHz loop (same pacing, no work) before and after')
     base = []
@@ -966,7 +966,8 @@ def bench_accuracy(table, quick):
                     off = np.array(spec['line'], float) / 1000.0
                     Tg = T0.copy()
                     Tg[:3, 3] = p0 + off
-                    res = r.run('moveLinearCartesianAbs', car_point=_cp(Tg, flag=0x40 if cfg.axis_num == 7 else 0))
+                    fl = 0x40 if cfg.axis_num == 7 else 0
+                    res = r.run('moveLinearCartesianAbs', car_point=_cp(Tg, flag=fl))
                 else:
                     Tv, Tg = T0.copy(), T0.copy()
                     Tv[:3, 3] = p0 + np.array(spec['via'], float) / 1000.0
@@ -976,7 +977,8 @@ def bench_accuracy(table, quick):
                                 car_point_t=_cp(Tg, flag=fl))
                 code, cm, n, qc, qm = res
                 if code != 0:
-                    table.add('accuracy', f'{name} {kind}', 'refused', note=f'code {code}: {cm[:70]}')
+                    table.add('accuracy', f'{name} {kind}', 'refused',
+                              note=f'code {code}: {cm[:70]}')
                     r.settle(0.2)
                     continue
                 m = r.motions[-1]
@@ -1002,7 +1004,8 @@ def bench_accuracy(table, quick):
                           note=f'commanded {dc * 1e3:.1e} mm; final error {e_p * 1e3:.1e} mm, '
                                + ('orientation not kept' if math.isnan(e_r) else
                                   f'{math.degrees(e_r):.1e} deg')
-                               + f'; planner spline error {m.info.get("spline_error_m", 0) * 1e3:.1e} mm')
+                               + f'; planner spline error '
+                                 f'{m.info.get("spline_error_m", 0) * 1e3:.1e} mm')
                 L = m.info.get('length_m', L)
                 phi = m.info.get('angle_rad', 0.0)
                 slow = float(m.info.get('slowdown', 1.0))
@@ -1044,7 +1047,7 @@ def bench_accuracy(table, quick):
 
 def bench_scale(table, quick):
     counts = (1, 2, 4) if quick else (1, 2, 4, 8)
-    secs = 3.0 if quick else 6.0
+    secs = 3.0 if quick else 10.0
     print(f'\n7. scale: {", ".join(map(str, counts))} arms (6-axis, 4 ms, one act_node process '
           f'each, all moving), {secs:g} s each; getState round robin at 20 calls/s per arm')
     nodes, clients = [], []
@@ -1246,7 +1249,8 @@ def bench_cycle(table, quick):
 
 # ====================================================================== main ================
 
-SECTIONS = {'cycle': bench_cycle, 'latency': bench_latency, 'accept': bench_accept, 'loop': bench_loop,
+SECTIONS = {'cycle': bench_cycle, 'latency': bench_latency, 'accept': bench_accept,
+            'loop': bench_loop,
             'accuracy': bench_accuracy, 'scale': bench_scale}
 
 
