@@ -8,7 +8,7 @@ scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_sim.py`` and ``bench_rec
 each as its own process with a time limit, keeps their full output in the log directory, and
 prints one Markdown table with the machine and the date: every figure next to the baseline
 measured in the same run, the ratio, the target and whether it holds.  The full run takes
-about 5-7 minutes, ``--quick`` about 2.  DDS stays on loopback (``ros_env.configure`` before
+about 4 minutes here, ``--quick`` about 1.5.  DDS stays on loopback (``ros_env.configure`` before
 anything starts ROS; the node benchmark claims a ROS domain of its own).
 """
 
@@ -247,14 +247,14 @@ def table_md(rows: Rows, header: str) -> str:
         if g != group:
             out.append(f'| **{g}** | | | | | |')
             group = g
-        fig = fig.replace('|', '/')
-        out.append(f'| {fig} | {val} | {base} | {ratio} | {tgt} | {ok} |')
+        cells = [str(c).replace('|', '/') for c in (fig, val, base, ratio, tgt, ok)]
+        out.append('| ' + ' | '.join(cells) + ' |')
     return '\n'.join(out)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    ap.add_argument('--quick', action='store_true', help='about 2 minutes instead of 5-7')
+    ap.add_argument('--quick', action='store_true', help='about 1.5 minutes instead of 4')
     ap.add_argument('--only', default=','.join(BENCHES), help='comma-separated subset')
     ap.add_argument('--markdown', default='', help='also write the table to this file')
     ap.add_argument('--log-dir', default='', help='keep every benchmark\'s output here')
