@@ -218,11 +218,10 @@ def load_client(a) -> int:
     ros_env.configure()
     import rclpy
     rclpy.init()
-    c = RawClient('bench_load')
+    c = RawClient('bench_load', poll_s=0.0005)   # coarser: less CPU taken from the node
     names = ['getState', 'getFeedbackPosJoint']
     clients = [c.act(a.load, nm) for nm in names]
-    for cl in clients:
-        cl.wait_for_service(timeout_sec=30.0)
+    wait_services(c, clients, timeout=30.0)
     lat = []
     dt = 1.0 / a.rate
     t_next = time.monotonic()
@@ -252,9 +251,10 @@ class RawClient:
     ~30 ms here): the same code for the ACT node and the bare Trigger servers.
     """
 
-    def __init__(self, name='bench_client'):
+    def __init__(self, name='bench_client', poll_s=0.0001):
         import rclpy
         from rclpy.executors import MultiThreadedExecutor
+        self.poll_s = poll_s
         self.node = rclpy.create_node(name)
         self.executor = MultiThreadedExecutor(num_threads=4)
         self.executor.add_node(self.node)
@@ -282,7 +282,7 @@ class RawClient:
         while not fut.done():
             if time.monotonic() > t_end:
                 raise RuntimeError(f'no answer within {timeout:g} s')
-            time.sleep(0.0001)
+            time.sleep(self.poll_s)
         return time.perf_counter_ns() - t0
 
     def close(self):
@@ -336,6 +336,22 @@ class Proc:
             data = json.load(f)
         os.remove(self.stats)
         return data
+
+
+def connect(ac, timeout=60.0) -> None:
+    """Wait for the node, then for a first answer: a request sent the moment the service is
+    discovered can be lost while DDS still matches the response reader (seen here once in
+    ~20 starts), so the first getState is retried."""
+    from act_interface.client import ActCallError
+    if not ac.wait_for_node(timeout):
+        raise RuntimeError(f'node {ac.namespace} did not come up within {timeout:g} s')
+    for _ in range(10):
+        try:
+            ac.call('getState', timeout=2.0)
+            return
+        except ActCallError:
+            continue
+    raise RuntimeError(f'node {ac.namespace} does not answer')
 
 
 def node_proc(ns, robot='articulated_6axis', cycle_ms=0, max_seconds=600, switch_interval=0.0):
@@ -401,10 +417,18 @@ def fmt(v, unit=''):
 # ====================================================================== figure 1 ============
 
 def wait_services(rc, clients, timeout=60.0):
+    """Wait for each service and its first answer (retried: see :func:`connect`)."""
     t_end = time.monotonic() + timeout
     for cl in clients:
         if not cl.wait_for_service(timeout_sec=max(0.1, t_end - time.monotonic())):
             raise RuntimeError(f'service {cl.srv_name} did not come up')
+        for k in range(10):
+            try:
+                rc.timed(cl, timeout=2.0)
+                break
+            except RuntimeError:
+                if k == 9:
+                    raise
 
 
 def _polling_client(ns, interval_s):
@@ -467,7 +491,7 @@ def bench_latency(table, quick):
         for label, make in (('now', lambda: ActClient('/lat', node_name='bench_actclient')),
                             ('before', lambda: _polling_client('/lat', 0.001))):
             ac = make()
-            ac.wait_for_node()
+            connect(ac)
             for _ in range(30):
                 ac.call('getState')
             ts = []
@@ -586,8 +610,7 @@ def bench_accept(table, quick):
         node = node_proc(ns, robot)
         ac = ActClient(ns, node_name='bench_accept')
         try:
-            if not ac.wait_for_node(60.0):
-                raise RuntimeError('node did not come up')
+            connect(ac)
             ac.call('servoON')
             ac.call('setSpeedJoint', spd_ratio=100)
             ac.call('setSpeedCartesian', spd_ratio=50)
@@ -646,8 +669,7 @@ def bench_loop(table, quick):
                      switch_interval=float(os.environ.get('BENCH_SWITCH', '0')))
     ac = ActClient('/loop', node_name='bench_loop')
     try:
-        if not ac.wait_for_node(60.0):
-            raise RuntimeError('node did not come up')
+        connect(ac)
         ac.call('servoON')
         ac.call('setSpeedJoint', spd_ratio=100)
         home = list(ac.call('getHome').joint_point)
@@ -1063,8 +1085,7 @@ def bench_scale(table, quick):
                 nodes.append(node_proc(f'/s{k}'))
                 clients.append(ActClient(f'/s{k}', node_name=f'bench_scale_{k}'))
             for c in clients:
-                if not c.wait_for_node(120.0):
-                    raise RuntimeError('node did not come up')
+                connect(c, 120.0)
             gss = [rc.act(f'/s{k + 1}', 'getState') for k in range(count)]
             wait_services(rc, gss)
             homes = []
@@ -1289,10 +1310,17 @@ def main(argv=None) -> int:
     table = Table()
     print(f'bench_node: ROS_DOMAIN_ID={dom} (loopback), {"quick" if a.quick else "full"} run')
     t_start = time.monotonic()
+    failed = []
     try:
         for sec in a.sections.split(','):
             t = time.monotonic()
-            SECTIONS[sec](table, a.quick)
+            try:
+                SECTIONS[sec](table, a.quick)
+            except Exception as exc:  # noqa: BLE001 - report it, run the other sections
+                import traceback
+                traceback.print_exc()
+                failed.append(sec)
+                table.add(sec, f'{sec}: section failed', f'{type(exc).__name__}: {exc}'[:120])
             print(f'   ({sec}: {time.monotonic() - t:.0f} s)')
     finally:
         rclpy.try_shutdown()
@@ -1300,7 +1328,7 @@ def main(argv=None) -> int:
     if a.json:
         with open(a.json, 'w') as f:
             json.dump(table.rows, f, default=float)
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == '__main__':
