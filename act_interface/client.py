@@ -82,8 +82,23 @@ class ActClient:
 
     def wait_for_node(self, timeout: float = 30.0) -> bool:
         """Wait until the node's getState service answers."""
-        c = self.service_client(BY_IDL['getState'])
-        return c.wait_for_service(timeout_sec=timeout)
+        t_end = time.monotonic() + timeout
+        op = BY_IDL['getState']
+        c = self.service_client(op)
+        if not c.wait_for_service(timeout_sec=timeout):
+            return False
+        # The first request can go unanswered: right after discovery the server may not yet
+        # have matched this client's reply reader and drops the reply (rmw_fastrtps waits
+        # ~100 ms for it; seen once in ~20 starts on a loaded machine).  Ask again.
+        while True:
+            left = t_end - time.monotonic()
+            if left <= 0:
+                return False
+            try:
+                self._wait(c.call_async(srv_class(op).Request()), min(2.0, left), op.idl)
+                return True
+            except ActCallError:
+                continue
 
     @staticmethod
     def _wait(future, timeout: float, what: str):
