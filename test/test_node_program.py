@@ -48,7 +48,13 @@ def test_two_arms_in_two_namespaces_at_once():
     a1 = NodeUnderTest('articulated_6axis', '/arm1', time_scale=4.0)
     a2 = NodeUnderTest('scara_4axis', '/arm2', time_scale=4.0)
     try:
-        names = dict(a1.client.node.get_service_names_and_types())
+        t_end = time.monotonic() + 15.0
+        while True:  # discovery of the other arm's services takes a moment
+            names = dict(a1.client.node.get_service_names_and_types())
+            if ('/arm1/servo_on' in names and '/arm2/servo_on' in names) or \
+                    time.monotonic() > t_end:
+                break
+            time.sleep(0.1)
         assert '/arm1/servo_on' in names and '/arm2/servo_on' in names
         results = {}
 

@@ -44,7 +44,8 @@ def test_anyreader_reads_every_message_and_counts_match(recorded):
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
             assert t0 <= stamp <= t1
     assert counts == {f'/rec/{k}': v for k, v in published.items()}
-    assert counts['/rec/act_calls'] == summary['calls'] + 1  # + the final getFeedbackPosCartesian
+    # The program's calls, the final getFeedbackPosCartesian, and the client's getState probes.
+    assert counts['/rec/act_calls'] >= summary['calls'] + 1
 
 
 def test_mcap_reader_validates_summary_indexes_statistics(recorded):
@@ -71,7 +72,7 @@ def test_command_log_holds_requests_and_answers(recorded):
     from act_interface.rerun import recorded_calls
     path, *_ = recorded
     calls = recorded_calls(path)
-    ops = [log.operation for _, log in calls]
+    ops = [log.operation for _, log in calls if log.operation != 'getState']
     assert ops[0] == 'getManipInfo' and 'moveCircularCartesianAbs' in ops
     kinds = {log.kind for _, log in calls}
     assert kinds == {'service', 'action'}
