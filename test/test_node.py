@@ -50,7 +50,13 @@ def _rpy(R):
 # --- presence and types --------------------------------------------------------------------
 
 def test_all_services_and_actions_present(a):
-    names = dict(a.client.node.get_service_names_and_types())
+    t_end = time.monotonic() + 15.0
+    while True:  # let discovery see every service
+        names = dict(a.client.node.get_service_names_and_types())
+        if all(f'{a.namespace}/{op.service}' in names for op in OPERATIONS) or \
+                time.monotonic() > t_end:
+            break
+        time.sleep(0.1)
     for op in OPERATIONS:
         full = f'{a.namespace}/{op.service}'
         assert names.get(full) == [op.srv_type], full
