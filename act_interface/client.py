@@ -121,7 +121,18 @@ class ActClient:
         if not client.service_is_ready() and not client.wait_for_service(timeout_sec=timeout):
             raise ActCallError(f'{self._name(op)}: service not available')
         req = srv_class(op).Request(**fields)
-        return self._wait(client.call_async(req), timeout, op.idl)
+        if op.motion:
+            # Not idempotent: a lost reply must not queue the motion twice.
+            return self._wait(client.call_async(req), timeout, op.idl)
+        # Fast DDS can drop the first reply of a service while the client's reply reader is
+        # still being matched; every non-motion operation is idempotent, so ask again.
+        first = min(timeout, 3.0)
+        try:
+            return self._wait(client.call_async(req), first, op.idl)
+        except ActCallError:
+            if first >= timeout:
+                raise
+            return self._wait(client.call_async(req), timeout - first, op.idl)
 
     def send_motion(self, name: str, feedback=None, timeout: float = 10.0, **fields):
         """Send a motion as an action goal; returns the goal handle (accepted or not)."""
