@@ -35,8 +35,12 @@ def test_demo_program_ends_where_it_should():
         assert summary['moves'] >= 12
         assert summary['worst_pos_error_mm'] <= 0.5
         assert summary['worst_rot_error_deg'] <= 0.1
-        # On joint_states (SI), the arm is back home.
-        time.sleep(0.3)
+        # On joint_states (SI), the arm is back home: a message stamped after the program.
+        t_mark = time.time_ns()
+        t_end = time.monotonic() + 5.0
+        while (not states or states[-1].header.stamp.sec * 10**9 + states[-1].header.stamp.nanosec
+               < t_mark) and time.monotonic() < t_end:
+            time.sleep(0.02)
         home = np.radians(n.ok('getHome').joint_point)
         last = states[-1]
         np.testing.assert_allclose(last.position[:6], home, atol=math.radians(0.1))
