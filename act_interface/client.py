@@ -102,13 +102,17 @@ class ActClient:
 
     @staticmethod
     def _wait(future, timeout: float, what: str):
-        # Poll every 0.2 ms (was 1 ms: +0.5 ms per call on average).  A done callback would
-        # be no faster: the executor runs it as a task one spin after the result arrives.
-        t_end = time.monotonic() + timeout
+        # Poll every 0.2 ms for the first 20 ms (a service answers in 1-3 ms; a done callback
+        # would be no faster: the executor runs it one spin after the result arrives), then
+        # back off to 5 ms: a long wait (a motion's result) must not keep taking the GIL from
+        # a node's control loop in the same process.
+        t0 = time.monotonic()
+        t_end = t0 + timeout
         while not future.done():
-            if time.monotonic() > t_end:
+            now = time.monotonic()
+            if now > t_end:
                 raise ActCallError(f'{what}: no answer within {timeout:g} s')
-            time.sleep(0.0002)
+            time.sleep(0.0002 if now - t0 < 0.02 else 0.005)
         return future.result()
 
     def call(self, name: str, timeout: float = 10.0, **fields):
