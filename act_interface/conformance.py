@@ -18,11 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from act_interface.errors import CODE_NAMES as NAMES
+from act_interface.errors import FULL_MOTION_QUEUE_ERR as FULL
+from act_interface.errors import NG, NOT_SV_ON_ERR, OK, STATUS_ERR, VALUE_ERR
 from act_interface.operations import OPERATIONS
-
-OK, NG, STATUS_ERR, VALUE_ERR, NOT_SV_ON_ERR, FULL = 0, -1, -2, -3, -4, -5
-NAMES = {0: 'OK', -1: 'NG', -2: 'STATUS_ERR', -3: 'VALUE_ERR', -4: 'NOT_SV_ON_ERR',
-         -5: 'FULL_MOTION_QUEUE_ERR', -6: 'NOT_IMPLEMENTED'}
 
 
 @dataclass
@@ -84,8 +83,6 @@ class Conformance:
                               f'expected {NAMES[code]}')
         if got != OK and not res.return_id.comment.strip():
             raise CheckFailed(f'{name} answered {NAMES[got]} without a comment')
-        if got == -6:
-            raise CheckFailed(f'{name} answered NOT_IMPLEMENTED')
         return res
 
     def idle(self):
