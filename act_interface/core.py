@@ -28,7 +28,8 @@ from act_interface.core_settings import SettingsOps
 from act_interface.core_types import (  # noqa: F401 (re-exported: the node and tests use them)
     ALARM_CARTESIAN_SOFT_LIMIT, ALARM_COLLISION, ALARM_EMERGENCY_STOP, ALARM_JOINT_SOFT_LIMIT,
     ALARM_OVERLOAD, ALARM_OVERSPEED, ALARM_SIMULATION_FAULT, ALARM_TRACKING_ERROR, ALARMED,
-    BUFFER_FULL, CART_LIMIT_MARGIN_M, FAULT, MOVING, PAUSED, SERVO_ON, SOFT_LIMIT_MARGIN, UNKNOWN,
+    BUFFER_FULL, CART_LIMIT_MARGIN_M, FAULT, MOVING, PAUSED, SERVO_ON, SOFT_LIMIT_MARGIN,
+    TRACKING_LIMIT, UNKNOWN,
     WARNING, AlarmInfo, Answer, CarPos, CartSpeed, Limit, ManipInfoData, MotionRecord, Snapshot)
 
 
@@ -89,6 +90,7 @@ class ActCore(SettingsOps):
         self._acked_contacts: set = set()
         self._contact_keys: set = set()
         self._limit_ack = False
+        self._tracking_limit = np.array([TRACKING_LIMIT[k] for k in kinds])
         q0 = self.home.copy()
         self.sim.reset(q0, cfg.gripper.open if cfg.gripper else None)
         self.executor.reset(q0, cfg.gripper.open if cfg.gripper else None)
@@ -202,6 +204,17 @@ class ActCore(SettingsOps):
             self.raise_alarm(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop')
         if not self.servo_on:
             return
+        if not self.alarms:
+            # Measured far from commanded: blocked, overloaded or a motor too weak.
+            err = np.abs(snap.q - self.executor.command()[0])
+            if np.any(err > self._tracking_limit):
+                i = int(np.argmax(err / self._tracking_limit))
+                self.raise_alarm(ALARM_TRACKING_ERROR, FAULT,
+                                 f'tracking error: joint {self._jnames[i]} is '
+                                 f'{err[i] * self._jscale[i]:.3g} {self._junits[i]} from its '
+                                 f'command (limit {self._tracking_limit[i] * self._jscale[i]:.3g}'
+                                 f' {self._junits[i]}): blocked or overloaded')
+                return
         if not self._limit_ack and self._all_inside(snap):
             return  # every cycle's case: the checks below would find nothing, change nothing
         outside = False

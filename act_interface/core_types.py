@@ -35,6 +35,9 @@ PAUSED = 0x10
 # Measured joints may overshoot a soft limit by this much before alarm 0x4 (SI).
 SOFT_LIMIT_MARGIN = {'revolute': math.radians(0.5), 'prismatic': 0.0005}
 CART_LIMIT_MARGIN_M = 0.0005
+# Measured further than this from the command raises alarm 0x400 (the simulation tracks
+# within 0.004 mm / 0.001 deg; a blocked or overloaded axis lags far more).
+TRACKING_LIMIT = {'revolute': math.radians(1.0), 'prismatic': 0.001}
 # Longest accel time accepted by setAccelTime* (s): beyond this a typo is likelier than intent.
 ACCEL_TIME_MAX_S = 60.0
 

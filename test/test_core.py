@@ -425,3 +425,29 @@ def test_si_units_switch_every_act_field():
         assert np.all(np.abs(p) < 2.0)  # metres, not mm
     finally:
         arm.close()
+
+
+def test_tracking_error_alarm_on_a_motor_too_weak():
+    """A 6-axis arm whose shoulder motor cannot carry the arm: alarm 0x400, halted."""
+    import dataclasses
+    cfg = load_config('articulated_6axis')
+    joints = list(cfg.joints)
+    joints[1] = dataclasses.replace(joints[1], max_effort=0.5)  # N m: far below the gravity load
+    weak = dataclasses.replace(cfg, joints=tuple(joints))
+    sim = Simulation(weak)
+    core = ActCore(weak, sim)
+    try:
+        core.call('servoON')
+        core.call('setSpeedJoint', spd_ratio=50)
+        code, comment, _ = core.call('movePTPJointAbs', joint_points=[0, 60, 0, 0, 30, 0])
+        assert code == OK, comment
+        for _ in range(2000):
+            core.step()
+            if core.alarms:
+                break
+        codes = [a.code for a in core.call('getActiveAlarm')[2].values['alarms']]
+        assert codes == [0x400], codes
+        assert 'J2' in core.alarms[0x400].description
+        assert core.call('movePTPJointAbs', joint_points=[0, 0, 0, 0, 90, 0])[0] == STATUS_ERR
+    finally:
+        sim.close()
