@@ -537,24 +537,9 @@ def bench_latency(table, quick):
 # ====================================================================== figure 2 ============
 
 def scenario(kin, cfg):
-    """Start joints, PTP goal, 500 mm line, 180 deg arc (radius 150 mm) for the 6/7-axis arms."""
-    from act_interface import geometry
-    if cfg.axis_num == 6:
-        q0 = np.radians([0.0, 10.0, -20.0, 0.0, 60.0, 0.0])
-    else:
-        q0 = np.array(cfg.home) + np.radians([10.0, 0.0, 0.0, 15.0, 0.0, -10.0, 20.0])
-    T0 = kin.tcp_in_robot(q0)
-    Ta = T0.copy()
-    Ta[1, 3] = -0.25
-    qa = kin.ik(Ta, q0).q
-    Tl = Ta.copy()
-    Tl[1, 3] = 0.25
-    Tl[:3, :3] = geometry.rot_z(math.radians(30.0)) @ Ta[:3, :3]
-    c = Ta[:3, 3] + np.array([0.0, 0.15, 0.0])
-    Tv, Tc = Ta.copy(), Ta.copy()
-    Tv[:3, 3] = c + np.array([-0.15, 0.0, 0.0])
-    Tc[:3, 3] = c + np.array([0.0, 0.15, 0.0])
-    q_ptp = qa + np.radians([40.0, -20.0, 25.0, 30.0, -30.0, 45.0, 20.0][:cfg.axis_num])
+    """Start joints, PTP goal, 500 mm line, 180 deg arc: the planning benchmark's scenario."""
+    from bench_planning import scenario as planning_scenario  # same folder (run as a script)
+    _, _, qa, Tl, Tv, Tc, q_ptp = planning_scenario(cfg.name)
     return qa, q_ptp, Tl, Tv, Tc
 
 
