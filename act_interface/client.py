@@ -7,14 +7,17 @@ from __future__ import annotations
 
 import threading
 import time
+import uuid
 
 import numpy as np
 import rclpy
-from rclpy.action import ActionClient
+from action_msgs.msg import GoalStatus
 from rclpy.executors import MultiThreadedExecutor
+from unique_identifier_msgs.msg import UUID
 
 from act_interface import geometry
-from act_interface.operations import BY_IDL, action_class, lookup, srv_class
+from act_interface.operations import BY_IDL, OPERATIONS, action_class, lookup, srv_class
+from act_interface.ros_actions import ReliableActionClient
 from act_interface_msgs.msg import CarPosWithElbow, HgMatrix, LimitValue
 
 
@@ -42,6 +45,9 @@ def pose_of(car_pos: CarPosWithElbow) -> tuple[np.ndarray, np.ndarray]:
     return m[:, 3].copy(), m[:, :3].copy()
 
 
+_TERMINAL = (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_CANCELED, GoalStatus.STATUS_ABORTED)
+
+
 class ActCallError(RuntimeError):
     """No answer (service absent, timeout)."""
 
@@ -49,56 +55,85 @@ class ActCallError(RuntimeError):
 class ActClient:
     """Calls the ACT services and actions of one node namespace.
 
+    Every service and action client is created here, at once, and :meth:`wait_for_node`
+    proves that the node has matched all of them before the first call goes out (a request
+    sent earlier can have its answer dropped by the server, ``act_interface/ros_actions.py``).
+
     :param namespace: the arm's namespace (``/arm1``); ``''`` for the root.
     :param context: an initialised rclpy context (the default one if ``None``).
     """
+
+    #: A goal request unanswered for this long is sent again with the same UUID (the server
+    #: answers a repeated request with the same acceptance; the motion runs once).
+    GOAL_RETRY_S = 1.0
+    #: A result not received this long after the goal's status says it ended is asked again.
+    RESULT_RETRY_S = 1.0
 
     def __init__(self, namespace: str = '', node_name: str = 'act_client', context=None):
         self.namespace = namespace.rstrip('/')
         self.node = rclpy.create_node(node_name, context=context)
         self._executor = MultiThreadedExecutor(num_threads=4, context=context)
         self._executor.add_node(self.node)
+        self._lock = threading.Lock()
+        self._matched = False
+        # Actions first, services next, getState last: the node's discovery of the client's
+        # endpoints arrives in creation order, so an answer to getState (the last one) shows
+        # that the node has matched every reader created before it.
+        self._action_clients = {
+            op.idl: ReliableActionClient(self.node, action_class(op), self.full_name(op))
+            for op in OPERATIONS if op.motion}
+        last = BY_IDL['getState']
+        self._clients = {op.idl: self.node.create_client(srv_class(op), self.full_name(op))
+                         for op in OPERATIONS if op is not last}
+        self._clients[last.idl] = self.node.create_client(srv_class(last), self.full_name(last))
         self._thread = threading.Thread(target=self._executor.spin, daemon=True)
         self._thread.start()
-        self._clients = {}
-        self._action_clients = {}
-        self._lock = threading.Lock()
 
-    def _name(self, op) -> str:
+    def full_name(self, op) -> str:
+        """The service / action name of ``op`` in this client's namespace."""
         return f'{self.namespace}/{op.service}' if self.namespace else op.service
 
     def service_client(self, op):
-        with self._lock:
-            if op.idl not in self._clients:
-                self._clients[op.idl] = self.node.create_client(srv_class(op), self._name(op))
-            return self._clients[op.idl]
+        return self._clients[op.idl]
 
     def action_client(self, op):
-        with self._lock:
-            if op.idl not in self._action_clients:
-                self._action_clients[op.idl] = ActionClient(self.node, action_class(op),
-                                                            self._name(op))
-            return self._action_clients[op.idl]
+        return self._action_clients[op.idl]
 
     def wait_for_node(self, timeout: float = 30.0) -> bool:
-        """Wait until the node's getState service answers."""
+        """Wait until the node has matched every endpoint of this client; False on timeout.
+
+        First every client sees its server (this side's matching), then getState is asked
+        until it answers: the node has then matched every endpoint created before it.
+        """
+        if self._matched:
+            return True
         t_end = time.monotonic() + timeout
+        pending = [c.service_is_ready for c in self._clients.values()]
+        pending += [a.server_is_ready for a in self._action_clients.values()]
+        while pending:
+            pending = [ready for ready in pending if not ready()]
+            if time.monotonic() > t_end:
+                return False
+            if pending:
+                time.sleep(0.01)
         op = BY_IDL['getState']
-        c = self.service_client(op)
-        if not c.wait_for_service(timeout_sec=timeout):
-            return False
-        # The first request can go unanswered: right after discovery the server may not yet
-        # have matched this client's reply reader and drops the reply (rmw_fastrtps waits
-        # ~100 ms for it; seen once in ~20 starts on a loaded machine).  Ask again.
+        c = self._clients[op.idl]
         while True:
             left = t_end - time.monotonic()
             if left <= 0:
                 return False
             try:
-                self._wait(c.call_async(srv_class(op).Request()), min(2.0, left), op.idl)
+                self._wait(c.call_async(srv_class(op).Request()), min(1.0, left), op.idl)
+                self._matched = True
                 return True
             except ActCallError:
-                continue
+                continue  # an answer dropped while the node was still matching: ask again
+
+    def _ensure_matched(self, timeout: float, what: str) -> None:
+        if not self._matched and not self.wait_for_node(timeout):
+            raise ActCallError(f'{what}: the node {self.namespace or "/"} is not available '
+                               f'(no answer within {timeout:g} s; is act_node running in '
+                               f'this namespace and ROS_DOMAIN_ID?)')
 
     @staticmethod
     def _wait(future, timeout: float, what: str):
@@ -121,15 +156,13 @@ class ActClient:
         :returns: the response message (``.return_id.id``, ``.return_id.comment``, out-values).
         """
         op = lookup(name)
-        client = self.service_client(op)
-        if not client.service_is_ready() and not client.wait_for_service(timeout_sec=timeout):
-            raise ActCallError(f'{self._name(op)}: service not available')
+        self._ensure_matched(timeout, op.idl)
+        client = self._clients[op.idl]
         req = srv_class(op).Request(**fields)
         if op.motion:
-            # Not idempotent: a lost reply must not queue the motion twice.
+            # Not idempotent: a repeated request would queue the motion twice.
             return self._wait(client.call_async(req), timeout, op.idl)
-        # Fast DDS can drop the first reply of a service while the client's reply reader is
-        # still being matched; every non-motion operation is idempotent, so ask again.
+        # Every non-motion operation is idempotent: a lost answer is asked again.
         first = min(timeout, 3.0)
         try:
             return self._wait(client.call_async(req), first, op.idl)
@@ -139,20 +172,56 @@ class ActClient:
             return self._wait(client.call_async(req), timeout - first, op.idl)
 
     def send_motion(self, name: str, feedback=None, timeout: float = 10.0, **fields):
-        """Send a motion as an action goal; returns the goal handle (accepted or not)."""
+        """Send a motion as an action goal; returns the goal handle (accepted or not).
+
+        A goal unanswered for :attr:`GOAL_RETRY_S` is sent again with the same UUID; the node
+        answers the repeat with the same acceptance, so the motion is queued once.
+        """
         op = lookup(name)
-        ac = self.action_client(op)
-        if not ac.server_is_ready() and not ac.wait_for_server(timeout_sec=timeout):
-            raise ActCallError(f'{self._name(op)}: action server not available')
+        self._ensure_matched(timeout, op.idl)
+        ac = self._action_clients[op.idl]
         goal = action_class(op).Goal(**fields)
-        return self._wait(ac.send_goal_async(goal, feedback_callback=feedback), timeout,
-                          op.idl + ' goal')
+        goal_id = UUID(uuid=list(uuid.uuid4().bytes))
+        t_end = time.monotonic() + timeout
+        futures = []
+        while True:
+            futures.append(ac.send_goal_async(goal, feedback_callback=feedback,
+                                              goal_uuid=goal_id))
+            t_retry = min(t_end, time.monotonic() + self.GOAL_RETRY_S)
+            while time.monotonic() < t_retry:
+                for f in futures:
+                    if f.done():
+                        return f.result()
+                time.sleep(0.0005)
+            if time.monotonic() >= t_end:
+                raise ActCallError(f'{op.idl} goal: no answer within {timeout:g} s')
+
+    def result(self, goal_handle, timeout: float = 120.0, what: str = 'motion'):
+        """Wait for the result of an accepted goal (``GetResult`` response message).
+
+        The result is asked again when the goal's status says it ended and no answer came.
+        """
+        t_end = time.monotonic() + timeout
+        futures = [goal_handle.get_result_async()]
+        t_ended = None
+        while True:
+            for f in futures:
+                if f.done():
+                    return f.result()
+            now = time.monotonic()
+            if now > t_end:
+                raise ActCallError(f'{what} result: no answer within {timeout:g} s')
+            if goal_handle.status in _TERMINAL:
+                t_ended = t_ended or now
+                if now - t_ended > self.RESULT_RETRY_S:
+                    futures.append(goal_handle.get_result_async())
+                    t_ended = now
+            time.sleep(0.005)
 
     def move(self, name: str, timeout: float = 120.0, feedback=None, **fields):
         """Run a motion through its action and wait for the result (``Result`` message)."""
         gh = self.send_motion(name, feedback=feedback, **fields)
-        res = self._wait(gh.get_result_async(), timeout, name + ' result')
-        return res.result
+        return self.result(gh, timeout, name).result
 
     def wait_idle(self, timeout: float = 120.0, poll: float = 0.02) -> int:
         """Poll getState until the MOVING bit is clear and nothing is queued; returns state."""

@@ -163,7 +163,7 @@ class Conformance:
         names = self._graph(self.c.node.get_service_names_and_types, len(OPERATIONS))
         missing, wrong = [], []
         for op in OPERATIONS:
-            full = self.c._name(op)
+            full = self.c.full_name(op)
             full = full if full.startswith('/') else '/' + full
             if full not in names:
                 missing.append(op.service)
@@ -181,7 +181,7 @@ class Conformance:
         for op in OPERATIONS:
             if not op.motion:
                 continue
-            full = self.c._name(op)
+            full = self.c.full_name(op)
             full = full if full.startswith('/') else '/' + full
             if names.get(full) != [op.action_type]:
                 bad.append(f'{op.service}: {names.get(full)}')

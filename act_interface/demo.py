@@ -207,7 +207,7 @@ def main(argv=None) -> int:
         client.close()
         rclpy.try_shutdown()
         node_rc = stop_node(node)
-        if node_rc not in (0, -2):
+        if node_rc != 0:
             print(f'demo: the node exited with {node_rc}', file=sys.stderr)
             rc = rc or 1
     if args.record and os.path.exists(args.record):

@@ -16,7 +16,7 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action import CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
@@ -24,6 +24,7 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from act_interface import errors, geometry
 from act_interface.core import ActCore
 from act_interface.operations import OPERATIONS, action_class, srv_class
+from act_interface.ros_actions import ReliableActionServer
 from act_interface.ros_convert import carpos_msg, fill_response, request_to_args, return_id
 from act_interface.units import Units
 from act_interface_msgs.msg import Alarm, Status
@@ -136,7 +137,7 @@ class ActNode(Node):
                                 callback_group=self._services_group)
             for op in OPERATIONS]
         self._actions = [
-            ActionServer(self, action_class(op), op.service,
+            ReliableActionServer(self, action_class(op), op.service,
                          execute_callback=self._action_callback(op),
                          goal_callback=lambda _g: GoalResponse.ACCEPT,
                          cancel_callback=lambda _g: CancelResponse.ACCEPT,
@@ -159,6 +160,7 @@ class ActNode(Node):
         self.loop_count = 0
         self.loop_overruns = 0
         self._running = True
+        self._closed = False
         self._thread = threading.Thread(target=self._control_loop, name='act_control',
                                         daemon=True)
         self._thread.start()
@@ -275,6 +277,8 @@ class ActNode(Node):
                 snap = self.core.step()
                 self._publish(snap, due)
             except Exception as exc:  # noqa: BLE001 - a fault alarms, it does not kill the loop
+                if not self._running or not self.context.ok():
+                    break  # shutting down: the publishers are gone, not a fault
                 self.core.raise_alarm(0x402, 0, f'control loop fault: {type(exc).__name__}: {exc}')
                 self.get_logger().error(f'control loop fault: {exc!r}')
             now = time.monotonic()
@@ -360,12 +364,18 @@ class ActNode(Node):
 
     # ------------------------------------------------------------------ shutdown -----------
 
+    def stop_control_loop(self) -> None:
+        """Stop the control loop (before the ROS context goes: it publishes); idempotent."""
+        self._running = False
+        if self._thread.is_alive() and self._thread is not threading.current_thread():
+            self._thread.join(timeout=5.0)
+
     def shutdown(self) -> None:
         """Stop the control loop, finish the recording, close the simulation (idempotent)."""
-        if not self._running:
+        self.stop_control_loop()
+        if self._closed:
             return
-        self._running = False
-        self._thread.join(timeout=5.0)
+        self._closed = True
         if self.recorder is not None:
             self.recorder.close()
         self.sim.close()

@@ -1,0 +1,116 @@
+"""No lost goals or answers: the causes found (act_interface/ros_actions.py), each held.
+
+- a goal request repeated with the same UUID (what the client does when an answer is lost)
+  is answered again and runs once;
+- the client's futures complete even when the answer arrives before the future is
+  registered (the rclpy ActionClient race);
+- fresh clients that send a goal right after connecting never lose it;
+- the demo program, 20 times against fresh nodes (slow).
+"""
+
+import os
+import subprocess
+import sys
+import time
+import uuid
+
+import numpy as np
+import pytest
+
+from act_interface.operations import BY_IDL, action_class
+from act_interface.client import ActClient
+from act_interface_msgs.msg import ReturnId
+from ros_helpers import NodeUnderTest
+from unique_identifier_msgs.msg import UUID
+
+pytestmark = pytest.mark.ros
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture(scope='module')
+def arm():
+    n = NodeUnderTest('articulated_6axis', '/rel6', time_scale=8.0)
+    yield n
+    n.close()
+
+
+def _wait(future, timeout=30.0):
+    t_end = time.monotonic() + timeout
+    while not future.done():
+        assert time.monotonic() < t_end, 'no answer'
+        time.sleep(0.002)
+    return future.result()
+
+
+def test_repeated_goal_request_is_answered_again_and_runs_once(arm):
+    arm.reset()
+    q0 = arm.joints()
+    op = BY_IDL['movePTPJointRel']
+    ac = arm.client.action_client(op)
+    goal = action_class(op).Goal(joint_points=[10.0, 0, 0, 0, 0, 0])
+    goal_id = UUID(uuid=list(uuid.uuid4().bytes))
+    first = _wait(ac.send_goal_async(goal, goal_uuid=goal_id))
+    again = _wait(ac.send_goal_async(goal, goal_uuid=goal_id))
+    assert first.accepted and again.accepted
+    assert bytes(again.goal_id.uuid) == bytes(first.goal_id.uuid)
+    res = _wait(first.get_result_async())
+    assert res.result.return_id.id == ReturnId.OK
+    arm.wait_idle()
+    moved = arm.joints() - q0
+    # Once: J1 turned by 10 deg, not 20.
+    assert abs(moved[0] - 10.0) < 0.01, moved
+    assert np.all(np.abs(moved[1:]) < 0.01)
+
+
+def test_answer_before_the_future_is_registered_still_completes(arm):
+    """The client registers the future under a lock the answer handling takes too.
+
+    Holding that lock while a goal is sent and its answer is taken shows the answer waits
+    for the registration instead of being dropped ("Ignoring unexpected goal response").
+    """
+    arm.reset()
+    op = BY_IDL['movePTPJointRel']
+    ac = arm.client.action_client(op)
+    goal = action_class(op).Goal(joint_points=[0.0] * 6)
+    done = []
+    with ac._pending_lock:
+        fut = ac.send_goal_async(goal)
+        time.sleep(0.3)  # the answer arrives and is taken while the lock is held
+        fut.add_done_callback(lambda f: done.append(f))
+    gh = _wait(fut)
+    assert gh.accepted
+    assert _wait(gh.get_result_async()).result.return_id.id == ReturnId.OK
+    assert done
+
+
+def test_fresh_clients_send_at_once_and_lose_nothing(arm):
+    arm.reset()
+    answered = 0
+    for k in range(12):
+        c = ActClient(arm.namespace, node_name=f'fresh_{k}', context=arm.ctx)
+        try:
+            assert c.wait_for_node(timeout=60.0)
+            # The first goal of a client created just now: its endpoints are new to the node.
+            res = c.move('movePTPJointRel', joint_points=[1.0 if k % 2 == 0 else -1.0] + [0.0] * 5,
+                         timeout=60.0)
+            assert res.return_id.id == ReturnId.OK, res.return_id.comment
+            answered += 1
+        finally:
+            c.close()
+    assert answered == 12
+
+
+@pytest.mark.slow
+def test_demo_program_20_runs_against_fresh_nodes():
+    runs = int(os.environ.get('ACT_DEMO_RUNS', '20'))
+    failures = []
+    for k in range(runs):
+        r = subprocess.run([sys.executable, '-m', 'act_interface.demo', '--record', '',
+                            '--namespace', f'/demo_rep{k}'], cwd=REPO, capture_output=True,
+                           text=True, timeout=300)
+        bad = [ln for ln in (r.stdout + r.stderr).splitlines()
+               if 'ERROR' in ln or 'Traceback' in ln]
+        if r.returncode != 0 or bad:
+            failures.append((k, r.returncode, bad or r.stderr[-2000:]))
+    assert not failures, failures
+    assert runs >= 20 or 'ACT_DEMO_RUNS' in os.environ
