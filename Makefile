@@ -12,7 +12,7 @@ setup:
 # The main job: the node on the simulated 6-axis arm, a demo program over real ROS services,
 # a bag recorded into bags/.
 run: setup
-	$(ENV) python -m act_interface.demo --robot articulated_6axis --record bags/demo_articulated_6axis.mcap
+	$(ENV) python -m act_interface.tools.demo --robot articulated_6axis --record bags/demo_articulated_6axis.mcap
 
 test: setup
 	$(ENV) python -m pytest

@@ -25,8 +25,8 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'act_node = act_interface.node_main:main',
-            'actctl = act_interface.cli:main',
+            'act_node = act_interface.ros.main:main',
+            'actctl = act_interface.tools.cli:main',
         ],
     },
 )

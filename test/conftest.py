@@ -14,7 +14,7 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from act_interface import ros_env  # noqa: E402
+from act_interface.ros import env as ros_env  # noqa: E402
 
 try:
     DOMAIN_ID = ros_env.configure(claim_domain=True)

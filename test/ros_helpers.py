@@ -10,9 +10,9 @@ import rclpy
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
 
-from act_interface.client import ActClient, carpos, hg, limits, pose_of
+from act_interface.ros.client import ActClient, carpos, hg, limits, pose_of
 from act_interface_msgs.msg import CartesianSpeed
-from act_interface.node import ActNode
+from act_interface.ros.node import ActNode
 
 
 class NodeUnderTest:

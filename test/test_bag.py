@@ -1,4 +1,4 @@
-"""Tests of act_interface.bag: tolerant reading, info, decode, plot, replay into a live graph."""
+"""Tests of act_interface.recording.bag: tolerant reading, info, decode, plot, replay into a live graph."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import time
 import numpy as np
 import pytest
 
-from act_interface import bag
+from act_interface.recording import bag
 from act_interface.errors import ActValueError
-from act_interface.recorder import BagRecorder, exact_cdr
+from act_interface.recording.recorder import BagRecorder, exact_cdr
 
 from test_recorder import (JOINTS, NODE_TOPICS, T0_NS, joint_state, record_sample,  # noqa: E402
                            tcp_pose)
@@ -134,7 +134,7 @@ def test_damaged_chunk_stops_reading_there(sample, tmp_path):
 
 
 def test_message_class_lookup():
-    from act_interface import recorder
+    from act_interface.recording import recorder
     assert recorder.message_class('sensor_msgs/msg/JointState') is JointState
     assert recorder.message_class('act_interface_msgs/Status') is Status
     goal = recorder.message_class('act_interface_msgs/action/MovePTPJointAbs_Goal')
@@ -232,9 +232,9 @@ def _replay_bag(path):
 
 REPLAY_SCRIPT = r'''
 import sys
-from act_interface import ros_env
+from act_interface.ros import env as ros_env
 ros_env.configure()
-from act_interface import bag
+from act_interface.recording import bag
 res = bag.replay(sys.argv[1], rate=float(sys.argv[2]), wait_for_subscribers_s=10.0)
 print('RESULT', res.published, res.max_lateness_s, flush=True)
 '''

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from act_interface.demo import start_node, stop_node
+from act_interface.tools.demo import start_node, stop_node
 
 pytestmark = pytest.mark.ros
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -15,7 +15,7 @@ SUBCOMMANDS = ('list', 'call', 'status', 'info', 'plot', 'replay', 'rerun')
 
 
 def actctl(*args, timeout=120):
-    return subprocess.run([sys.executable, '-m', 'act_interface.cli', *args], cwd=REPO,
+    return subprocess.run([sys.executable, '-m', 'act_interface.tools.cli', *args], cwd=REPO,
                           capture_output=True, text=True, timeout=timeout)
 
 

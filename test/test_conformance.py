@@ -2,8 +2,8 @@
 
 import pytest
 
-from act_interface.conformance import Conformance, format_table
-from act_interface.robot_config import available_configs
+from act_interface.tools.conformance import Conformance, format_table
+from act_interface.robot.config import available_configs
 from ros_helpers import NodeUnderTest
 
 pytestmark = pytest.mark.ros

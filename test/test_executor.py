@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from act_interface import errors
-from act_interface.executor import MotionExecutor
-from act_interface.kinematics import Kinematics
-from act_interface.planning import MotionPlanner, MotionSettings
-from act_interface.robot_config import load_config
+from act_interface.motion.executor import MotionExecutor
+from act_interface.kinematics.solver import Kinematics
+from act_interface.motion.planner import MotionPlanner, MotionSettings
+from act_interface.robot.config import load_config
 
 from test_trajectory import analytic_rest_to_rest
 
@@ -208,7 +208,7 @@ def test_gripper_moves_in_the_same_queue_in_order():
     assert [i for sp in sps for i in sp.finished] == [1, 2, 3]
     # the duration is the time-optimal one for the gripper's limits
     d = abs(g.open - g.closed)
-    from act_interface import planning
+    from act_interface.motion import planner as planning
     amax = g.max_speed / planning.GRIPPER_ACCEL_TIME
     assert mg.duration == pytest.approx(
         analytic_rest_to_rest(d, g.max_speed, amax, amax / planning.GRIPPER_JERK_TIME), rel=1e-6)
@@ -284,7 +284,7 @@ def test_ptp_path_and_time_law_equal_the_multi_dof_trajectory():
     """The executor plays PTP as path(u(t)); that must be Ruckig's phase-synchronised
     multi-DoF trajectory itself, and equal to the same call on the raw per-axis limits
     whenever Ruckig synchronises those in phase."""
-    from act_interface import trajectory
+    from act_interface.motion import trajectory
     cfg, planner, s, ex = make('articulated_7axis', ratio=0.4)
     rng = np.random.default_rng(7)
     dt = cfg.cmd_cycle_ms / 1000.0

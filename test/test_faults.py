@@ -100,11 +100,11 @@ def test_servo_off_mid_motion_aborts_the_action(a):
 CLIENT = textwrap.dedent('''
     import sys, time
     sys.path.insert(0, {repo!r})
-    from act_interface import ros_env
+    from act_interface.ros import env as ros_env
     ros_env.configure()
     import rclpy
     rclpy.init()
-    from act_interface.client import ActClient
+    from act_interface.ros.client import ActClient
     c = ActClient('/faults', node_name='doomed_client')
     c.wait_for_node(30)
     gh = c.send_motion('movePTPJointAbs', joint_points=[70.0, 0, 0, 0, 90, 0])
@@ -132,7 +132,7 @@ def test_client_that_disappears_mid_action(a):
 
 def test_the_bag_keeps_everything_up_to_the_faults(arm):
     """After the faults above the recording is still intact and readable."""
-    from act_interface import bag
+    from act_interface.recording import bag
     time.sleep(0.6)  # the recorder closes a chunk at least every 0.25 s
     calls = [m for m in bag.read_messages(arm.bag_path) if m.topic == '/faults/act_calls']
     assert len(calls) > 20

@@ -20,9 +20,9 @@ import pytest
 from act_interface import geometry as geo
 from act_interface.errors import (ActValueError, JointLimitError, NotSupportedError,
                                   UnreachableError)
-from act_interface.kinematics import (ABOVE, BELOW, ELBOW_FREE, FLIP, LEFTY, NOFLIP, RIGHTY,
+from act_interface.kinematics.solver import (ABOVE, BELOW, ELBOW_FREE, FLIP, LEFTY, NOFLIP, RIGHTY,
                                       Kinematics)
-from act_interface.robot_config import available_configs, load_config
+from act_interface.robot.config import available_configs, load_config
 
 NAMES = available_configs()
 ARMS = [n for n in NAMES if n != 'cartesian_1axis']

@@ -7,8 +7,8 @@ import time
 import numpy as np
 import pytest
 
-from act_interface.demo import run_program
-from act_interface.robot_config import available_configs
+from act_interface.tools.demo import run_program
+from act_interface.robot.config import available_configs
 from act_interface_msgs.msg import ReturnId
 from ros_helpers import NodeUnderTest, carpos, hg, pose_of
 from sensor_msgs.msg import JointState
@@ -17,7 +17,7 @@ pytestmark = pytest.mark.ros
 
 
 def test_demo_program_ends_where_it_should():
-    from act_interface.demo import LAYOUTS
+    from act_interface.tools.demo import LAYOUTS
     n = NodeUnderTest('articulated_6axis', '/prog', time_scale=4.0,
                       objects=LAYOUTS['default']['objects'])
     try:
@@ -179,10 +179,10 @@ def test_sigterm_shuts_down_cleanly_and_finalises_the_bag(tmp_path):
     import subprocess
     import sys
 
-    from act_interface import bag
+    from act_interface.recording import bag
     path = str(tmp_path / 'term.mcap')
     repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    proc = subprocess.Popen([sys.executable, '-m', 'act_interface.node_main', '--ros-args',
+    proc = subprocess.Popen([sys.executable, '-m', 'act_interface.ros.main', '--ros-args',
                              '-r', '__ns:=/term', '-p', 'robot:=cartesian_3axis',
                              '-p', f'record:={path}'], cwd=repo)
     try:
@@ -208,6 +208,6 @@ def test_bad_parameters_fail_at_start():
                         (['-p', 'units:=furlongs'], 'units'),
                         (['-p', 'time_scale:=0.0'], 'time_scale'),
                         (['-p', 'objects:=box 1 2 3'], 'expected NAME X Y Z SX SY SZ MASS')):
-        r = subprocess.run([sys.executable, '-m', 'act_interface.node_main', '--ros-args', *args],
+        r = subprocess.run([sys.executable, '-m', 'act_interface.ros.main', '--ros-args', *args],
                            cwd=repo, capture_output=True, text=True, timeout=60)
         assert r.returncode != 0 and words in (r.stderr + r.stdout), (args, r.stderr[-500:])

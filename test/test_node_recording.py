@@ -9,8 +9,8 @@ import time
 import numpy as np
 import pytest
 
-from act_interface import bag
-from act_interface.demo import run_program
+from act_interface.recording import bag
+from act_interface.tools.demo import run_program
 from ros_helpers import NodeUnderTest, pose_of
 
 pytestmark = pytest.mark.ros
@@ -69,7 +69,7 @@ def test_mcap_reader_validates_summary_indexes_statistics(recorded):
 
 
 def test_command_log_holds_requests_and_answers(recorded):
-    from act_interface.rerun import recorded_calls
+    from act_interface.tools.rerun import recorded_calls
     path, *_ = recorded
     calls = recorded_calls(path)
     ops = [log.operation for _, log in calls if log.operation != 'getState']
@@ -80,7 +80,7 @@ def test_command_log_holds_requests_and_answers(recorded):
 
 
 def test_rerun_against_a_fresh_node_gives_the_same_answers(recorded):
-    from act_interface.rerun import rerun_bag
+    from act_interface.tools.rerun import rerun_bag
     path, _, _, final, *_ = recorded
     n = NodeUnderTest('articulated_6axis', '/rerun', time_scale=4.0)
     try:
@@ -98,9 +98,9 @@ def test_kill_9_while_recording_keeps_everything_before_the_last_chunk(tmp_path)
     import rclpy
     from sensor_msgs.msg import JointState
 
-    from act_interface.client import ActClient
+    from act_interface.ros.client import ActClient
     path = str(tmp_path / 'killed.mcap')
-    proc = subprocess.Popen([sys.executable, '-m', 'act_interface.node_main', '--ros-args',
+    proc = subprocess.Popen([sys.executable, '-m', 'act_interface.ros.main', '--ros-args',
                              '-r', '__ns:=/k9', '-p', 'robot:=scara_4axis',
                              '-p', f'record:={path}'], cwd=REPO)
     ctx = rclpy.Context()

@@ -1,4 +1,4 @@
-"""Tests of act_interface.recorder: exact CDR, rosbag2-compatible MCAP layout, threads, crash.
+"""Tests of act_interface.recording.recorder: exact CDR, rosbag2-compatible MCAP layout, threads, crash.
 
 Independent readers: ``rosbags`` (its CDR codec and its AnyReader), the ``mcap`` library's own
 readers, and rclpy's deserializer.
@@ -21,9 +21,10 @@ import numpy as np
 import pytest
 import yaml
 
-from act_interface import operations, recorder
+from act_interface import operations
+from act_interface.recording import recorder
 from act_interface.errors import ActValueError
-from act_interface.recorder import BagRecorder, RecorderError, exact_cdr, message_definition
+from act_interface.recording.recorder import BagRecorder, RecorderError, exact_cdr, message_definition
 
 rclpy_ser = pytest.importorskip('rclpy.serialization')
 from rosidl_parser import definition as idl  # noqa: E402
@@ -657,7 +658,7 @@ def test_bad_message_is_counted_not_fatal(tmp_path):
 def test_writer_failure_drops_and_close_raises(tmp_path):
     """Disk trouble in the writer thread must not raise in the control loop: write() returns
     False and counts; close() reports the error; the file stays recoverable."""
-    from act_interface import bag
+    from act_interface.recording import bag
     path = tmp_path / 'fail.mcap'
     rec = BagRecorder(path, chunk_interval_s=0.01)
     rec.add_topic('/n/js', JointState)
@@ -685,7 +686,7 @@ def test_writer_failure_drops_and_close_raises(tmp_path):
 
 CRASH_SCRIPT = r'''
 import sys, time
-from act_interface.recorder import BagRecorder
+from act_interface.recording.recorder import BagRecorder
 from sensor_msgs.msg import JointState
 rec = BagRecorder(sys.argv[1], chunk_interval_s=0.1)
 rec.add_topic('/arm/joint_states', JointState, 'sensor')
@@ -703,7 +704,7 @@ while True:                         # 1 kHz until killed
 
 
 def test_kill_9_loses_nothing_before_the_last_completed_chunk(tmp_path):
-    from act_interface import bag
+    from act_interface.recording import bag
     path = tmp_path / 'crash.mcap'
     env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get('PYTHONPATH', ''))
     proc = subprocess.Popen([sys.executable, '-c', CRASH_SCRIPT, str(path)],
@@ -742,7 +743,7 @@ def test_kill_9_loses_nothing_before_the_last_completed_chunk(tmp_path):
 def test_interpreter_exit_without_close_finalises_the_file(tmp_path):
     path = tmp_path / 'exit.mcap'
     script = ('import sys\n'
-              'from act_interface.recorder import BagRecorder\n'
+              'from act_interface.recording.recorder import BagRecorder\n'
               'from sensor_msgs.msg import JointState\n'
               'rec = BagRecorder(sys.argv[1])\n'
               'rec.add_topic("/a/js", JointState)\n'
@@ -759,7 +760,7 @@ def test_interpreter_exit_without_close_finalises_the_file(tmp_path):
 def test_cut_anywhere_reads_a_prefix_without_error(sample, tmp_path):
     """A bag cut at any byte yields a prefix of its messages (monotone in the cut) and never
     raises; a cut right after the last chunk keeps all of them."""
-    from act_interface import bag
+    from act_interface.recording import bag
     path, written, _ = sample
     data = pathlib.Path(path).read_bytes()
     cut_path = tmp_path / 'cut.mcap'

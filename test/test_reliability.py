@@ -1,4 +1,4 @@
-"""No lost goals or answers: the causes found (act_interface/ros_actions.py), each held.
+"""No lost goals or answers: the causes found (act_interface/ros/actions.py), each held.
 
 - a goal request repeated with the same UUID (what the client does when an answer is lost)
   is answered again and runs once;
@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from act_interface.operations import BY_IDL, action_class
-from act_interface.client import ActClient
+from act_interface.ros.client import ActClient
 from act_interface_msgs.msg import ReturnId
 from ros_helpers import NodeUnderTest
 from unique_identifier_msgs.msg import UUID
@@ -105,7 +105,7 @@ def test_demo_program_20_runs_against_fresh_nodes():
     runs = int(os.environ.get('ACT_DEMO_RUNS', '20'))
     failures = []
     for k in range(runs):
-        r = subprocess.run([sys.executable, '-m', 'act_interface.demo', '--record', '',
+        r = subprocess.run([sys.executable, '-m', 'act_interface.tools.demo', '--record', '',
                             '--namespace', f'/demo_rep{k}'], cwd=REPO, capture_output=True,
                            text=True, timeout=300)
         bad = [ln for ln in (r.stdout + r.stderr).splitlines()

@@ -4,7 +4,7 @@ import pathlib
 
 import pytest
 
-from act_interface import bag
+from act_interface.recording import bag
 
 SAMPLES = sorted((pathlib.Path(__file__).resolve().parents[1] / 'bags' / 'samples').glob('*.mcap'))
 
@@ -36,7 +36,7 @@ def test_sample_reads_with_rosbags_and_mcap(path):
 
 @pytest.mark.parametrize('path', SAMPLES, ids=lambda p: p.name)
 def test_sample_command_log_is_a_complete_program(path):
-    from act_interface.rerun import recorded_calls
+    from act_interface.tools.rerun import recorded_calls
     calls = [log for _, log in recorded_calls(path)]
     ops = {log.operation for log in calls}
     assert {'servoON', 'goHome', 'movePTPCartesianAbs', 'moveLinearCartesianAbs',

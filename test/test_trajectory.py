@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from act_interface import errors, trajectory
+from act_interface import errors
+from act_interface.motion import trajectory
 
 
 def analytic_rest_to_rest(d, v, a, j):

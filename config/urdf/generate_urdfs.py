@@ -1,7 +1,7 @@
 """Write the seven robot URDFs of act_interface (run: ``python config/urdf/generate_urdfs.py``).
 
 The URDFs are generated so that every link gets a mass and an inertia consistent with its
-collision shape, and so that the geometry used by the analytic IK (``act_interface/ik_analytic.py``)
+collision shape, and so that the geometry used by the analytic IK (``act_interface/kinematics/analytic.py``)
 is written in one place per robot.  All shapes are primitives (boxes, cylinders): no meshes,
 nothing outside the repo.  Dimensions follow real robots of each class (see the YAML files).
 

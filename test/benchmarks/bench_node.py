@@ -46,7 +46,7 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from act_interface import ros_env  # noqa: E402
+from act_interface.ros import env as ros_env  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -111,7 +111,7 @@ def serve_node(a) -> int:
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
     from rclpy.parameter import Parameter
 
-    from act_interface.node import ActNode
+    from act_interface.ros.node import ActNode
     if a.switch_interval:
         sys.setswitchinterval(a.switch_interval)
     rclpy.init()
@@ -342,7 +342,7 @@ def connect(ac, timeout=60.0) -> None:
     """Wait for the node, then for a first answer: a request sent the moment the service is
     discovered can be lost while DDS still matches the response reader (seen here once in
     ~20 starts), so the first getState is retried."""
-    from act_interface.client import ActCallError
+    from act_interface.ros.client import ActCallError
     if not ac.wait_for_node(timeout):
         raise RuntimeError(f'node {ac.namespace} did not come up within {timeout:g} s')
     for _ in range(10):
@@ -433,7 +433,7 @@ def wait_services(rc, clients, timeout=60.0):
 
 def _polling_client(ns, interval_s):
     """ActClient whose ``_wait`` polls the future every ``interval_s`` (1 ms before)."""
-    from act_interface.client import ActCallError, ActClient
+    from act_interface.ros.client import ActCallError, ActClient
 
     class Polling(ActClient):
         @staticmethod
@@ -448,7 +448,7 @@ def _polling_client(ns, interval_s):
 
 
 def bench_latency(table, quick):
-    from act_interface.client import ActClient
+    from act_interface.ros.client import ActClient
     n = 500 if quick else 2000
     print(f'\n1. call latency: {n} calls each, interleaved blocks of 100 (the node and the bare '
           f'Trigger servers each in its own process, same executor and thread count)')
@@ -552,10 +552,10 @@ def _carpos_msg(T, elbow_deg=0.0, flag=0):
 
 
 def bench_accept(table, quick):
-    from act_interface.client import ActClient
-    from act_interface.core import ActCore
-    from act_interface.robot_config import load_config
-    from act_interface.sim import Simulation
+    from act_interface.ros.client import ActClient
+    from act_interface.core.actcore import ActCore
+    from act_interface.robot.config import load_config
+    from act_interface.sim.simulation import Simulation
     reps = 4 if quick else 15
     print(f'\n2. motion acceptance (service call to OK), {reps} calls per motion, node in its '
           f'own process; baselines: getState round trip, and the same call on an ActCore in '
@@ -642,7 +642,7 @@ def bench_accept(table, quick):
 # ====================================================================== figure 3 ============
 
 def bench_loop(table, quick):
-    from act_interface.client import ActClient
+    from act_interface.ros.client import ActClient
     secs = 4.0 if quick else 16.0
     print(f'\n3. control loop at 1 kHz, 7-axis arm moving, external client at 200 calls/s, '
           f'{secs:g} s; baseline: bare 1 kHz loop (same pacing, no work) before and after')
@@ -837,9 +837,9 @@ class CoreRun:
     """An ActCore on the simulation, stepped here; records commanded and measured joints."""
 
     def __init__(self, name):
-        from act_interface.core import ActCore
-        from act_interface.robot_config import load_config
-        from act_interface.sim import Simulation
+        from act_interface.core.actcore import ActCore
+        from act_interface.robot.config import load_config
+        from act_interface.sim.simulation import Simulation
         self.cfg = load_config(name)
         self.sim = Simulation(self.cfg)
         self.core = ActCore(self.cfg, self.sim)
@@ -896,7 +896,7 @@ class CoreRun:
 
 
 def _cp(T, units_len=1000.0, flag=0):
-    from act_interface.core import CarPos
+    from act_interface.core.actcore import CarPos
     m = np.array(T, dtype=float)[:3, :4].copy()
     m[:, 3] *= units_len
     return CarPos([float(v) for v in m.reshape(12)], 0.0, flag)
@@ -927,7 +927,7 @@ def kept_rotation_error(name, Ra, Rb) -> float:
 
 
 def bench_accuracy(table, quick):
-    from act_interface.robot_config import available_configs
+    from act_interface.robot.config import available_configs
     print('\n4./5. accuracy and time optimality in the core (PyBullet simulation, stepped each '
           'cycle, speed ratios 50 %); ideal geometry and bounds computed here')
     opt_rows = []
@@ -1062,7 +1062,7 @@ def bench_scale(table, quick):
     holds = 0
     all_held = True
     try:
-        from act_interface.client import ActClient
+        from act_interface.ros.client import ActClient
         base_lat = None
         for count in counts:
             while len(nodes) < count:
@@ -1159,8 +1159,8 @@ def bench_cycle(table, quick):
     in the same run by putting the previous code back on the instance."""
     from rclpy.parameter import Parameter
 
-    from act_interface.core import CarPos
-    from act_interface.node import ActNode
+    from act_interface.core.actcore import CarPos
+    from act_interface.ros.node import ActNode
     n = 600 if quick else 2000
     print(f'\n0. control cycle cost in the node, 7-axis arm on a 200 mm line (Cartesian '
           f'correction every cycle), {n} cycles per figure')

@@ -22,11 +22,12 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from act_interface import geometry, trajectory  # noqa: E402
-from act_interface.executor import MotionExecutor  # noqa: E402
-from act_interface.kinematics import Kinematics  # noqa: E402
-from act_interface.planning import MotionPlanner, MotionSettings  # noqa: E402
-from act_interface.robot_config import load_config  # noqa: E402
+from act_interface import geometry  # noqa: E402
+from act_interface.motion import trajectory  # noqa: E402
+from act_interface.motion.executor import MotionExecutor  # noqa: E402
+from act_interface.kinematics.solver import Kinematics  # noqa: E402
+from act_interface.motion.planner import MotionPlanner, MotionSettings  # noqa: E402
+from act_interface.robot.config import load_config  # noqa: E402
 
 TARGET_MS = {'ptp': 1.0, 'linear': 10.0, 'circular': 10.0}
 

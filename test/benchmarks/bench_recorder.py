@@ -27,7 +27,7 @@ import time
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
-from act_interface import ros_env  # noqa: E402
+from act_interface.ros import env as ros_env  # noqa: E402
 
 ros_env.configure()
 
@@ -37,7 +37,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from act_interface_msgs.msg import Status  # noqa: E402
 
-from act_interface.recorder import BagRecorder, exact_cdr  # noqa: E402
+from act_interface.recording.recorder import BagRecorder, exact_cdr  # noqa: E402
 
 JOINTS = [f'arm_joint_{i}' for i in range(1, 8)] + ['gripper_finger_left', 'gripper_finger_right']
 

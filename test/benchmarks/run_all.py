@@ -30,7 +30,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 sys.path.insert(0, str(REPO))
 
-from act_interface import ros_env  # noqa: E402
+from act_interface.ros import env as ros_env  # noqa: E402
 
 ros_env.configure()  # loopback for every child process (they inherit the environment)
 

@@ -18,7 +18,7 @@ SCARA                     position + yaw ``c = atan2(R[1,0], R[0,0])`` (robot fr
 7-axis                    full pose + elbow swivel angle (struct_flag 0x40: swivel free)
 ========================= ===============================================================
 
-Closed-form solvers (:mod:`act_interface.ik_analytic`) give every branch; a damped
+Closed-form solvers (:mod:`act_interface.kinematics.analytic`) give every branch; a damped
 least-squares (Levenberg-Marquardt) solver on the kept residual polishes them, handles control
 point offsets that the closed forms do not cover, and is the fallback for other geometries.
 """
@@ -32,12 +32,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from . import geometry as geo
-from .errors import ActValueError, JointLimitError, NotSupportedError, UnreachableError
-from .ik_analytic import (Geometry, GeometryMismatch, PlanarArmSolver, ScaraSolver, SrsSolver,
+from act_interface import geometry as geo
+from act_interface.errors import ActValueError, JointLimitError, NotSupportedError, UnreachableError
+from act_interface.kinematics.analytic import (Geometry, GeometryMismatch, PlanarArmSolver, ScaraSolver, SrsSolver,
                           _cross, swivel_angle)
-from .robot_config import RobotConfig
-from .units import PRISMATIC, REVOLUTE, Units
+from act_interface.robot.config import RobotConfig
+from act_interface.units import PRISMATIC, REVOLUTE, Units
 
 TWO_PI = 2.0 * math.pi
 

@@ -1,7 +1,7 @@
 """The main job: the node on a simulated arm, a pick-and-place program over real ROS 2
 services and actions, a bag recorded, a summary printed.
 
-``python -m act_interface.demo [--robot articulated_6axis] [--record bags/demo.mcap]``
+``python -m act_interface.tools.demo [--robot articulated_6axis] [--record bags/demo.mcap]``
 
 The node runs as its own process (``act_node``), exactly as a user would start it; this
 program is an ordinary ACT client.  Exit code 0 when every step was accepted, every motion
@@ -31,7 +31,7 @@ def _rot_err_deg(Ra, Rb) -> float:
 # Where the program picks and places, relative to the control point's home pose (mm): lateral
 # (y), forward (x), the circular via point's forward offset, the heights above and at the pick /
 # place points; the control point offset along the flange z axis (the jaws' centre), and the
-# objects of the simulated cell for the node (act_interface/scene.py; mm in the base frame).
+# objects of the simulated cell for the node (act_interface/sim/scene.py; mm in the base frame).
 LAYOUTS = {
     'default': dict(lateral=150.0, forward=58.0, via_forward=138.0, above=-68.0, depth=-148.0,
                     tool_mm=90.0,
@@ -42,7 +42,7 @@ LAYOUTS = {
 
 
 def run_program(client, log=print, layout=None) -> dict:
-    """The demo program on a connected :class:`~act_interface.client.ActClient`.
+    """The demo program on a connected :class:`~act_interface.ros.client.ActClient`.
 
     :param layout: the pick/place geometry (see ``LAYOUTS``; default ``LAYOUTS['default']``).
     :returns: a summary dict (moves, duration_s, errors, ok).
@@ -50,7 +50,7 @@ def run_program(client, log=print, layout=None) -> dict:
     lay = dict(LAYOUTS['default'], **(layout or {}))
     import numpy as np
 
-    from act_interface.client import carpos, pose_of
+    from act_interface.ros.client import carpos, pose_of
 
     summary = {'moves': 0, 'calls': 0, 'failures': [], 'checks': []}
 
@@ -89,7 +89,7 @@ def run_program(client, log=print, layout=None) -> dict:
     call('setSpeedJoint', spd_ratio=60)
     call('setSpeedCartesian', spd_ratio=40)
     if lay['tool_mm']:
-        from act_interface.client import hg
+        from act_interface.ros.client import hg
         call('setControlPointOffset', offset=hg([0.0, 0.0, lay['tool_mm']]))
     home = list(call('getHome').joint_point)
     move('goHome')
@@ -146,7 +146,7 @@ def _rpy_deg(R):
 def start_node(robot: str, namespace: str, record: str | None, realtime: bool = True,
                extra=()) -> subprocess.Popen:
     """Start ``act_node`` as a process (inherits the loopback DDS environment)."""
-    args = [sys.executable, '-m', 'act_interface.node_main', '--ros-args',
+    args = [sys.executable, '-m', 'act_interface.ros.main', '--ros-args',
             '-r', f'__ns:={namespace}', '-p', f'robot:={robot}',
             '-p', f'realtime:={"true" if realtime else "false"}']
     if record:
@@ -174,7 +174,7 @@ def main(argv=None) -> int:
                     help='bag path ("" = no recording)')
     args = ap.parse_args(argv)
 
-    from act_interface import ros_env
+    from act_interface.ros import env as ros_env
     domain = ros_env.configure(claim_domain=True)
     print(f'act_interface demo: robot {args.robot}, namespace {args.namespace}, '
           f'ROS_DOMAIN_ID={domain} (loopback only)')
@@ -187,7 +187,7 @@ def main(argv=None) -> int:
 
     import rclpy
 
-    from act_interface.client import ActClient
+    from act_interface.ros.client import ActClient
     rclpy.init()
     client = ActClient(args.namespace, node_name='act_demo')
     rc = 1
@@ -211,7 +211,7 @@ def main(argv=None) -> int:
             print(f'demo: the node exited with {node_rc}', file=sys.stderr)
             rc = rc or 1
     if args.record and os.path.exists(args.record):
-        from act_interface import bag
+        from act_interface.recording import bag
         inf = bag.info(args.record)
         print(f'bag: {args.record} ({os.path.getsize(args.record) / 1e6:.2f} MB)')
         for t in inf.get('topics', []):

@@ -10,7 +10,7 @@ path) and resume the same path to the same target.
   line; this is the time-optimal straight-line joint motion for the per-axis limits
   (velocity = max speed x ratio, acceleration = that velocity / accel time, jerk from the
   config). The time law is the trajectory of the axis with the largest displacement.
-- Linear / circular: the Cartesian path (:mod:`act_interface.path`) is sampled every 10 mm /
+- Linear / circular: the Cartesian path (:mod:`act_interface.motion.path`) is sampled every 10 mm /
   5 deg; every sample is solved from its neighbours by a Gauss-Newton tracker on the
   components the robot keeps, using ``Kinematics`` FK and Jacobian (continuous posture
   branch; ``Kinematics.ik_track`` decides where the tracker does not converge and for a
@@ -33,10 +33,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import geometry, trajectory
-from .errors import (ActValueError, CartesianLimitError, JointLimitError,
+from act_interface import geometry
+from act_interface.motion import trajectory
+from act_interface.errors import (ActValueError, CartesianLimitError, JointLimitError,
                      NotSupportedError, SingularityError, StatusError, UnreachableError)
-from .path import ArcPath, JointLine, JointSpline, LinePath
+from act_interface.motion.path import ArcPath, JointLine, JointSpline, LinePath
 
 MM = 1000.0
 DEG = 180.0 / math.pi
@@ -449,8 +450,8 @@ class _Corrector:
 class MotionPlanner:
     """Plans and checks motions for one robot.
 
-    :param kin: the robot's :class:`act_interface.kinematics.Kinematics`.
-    :param cfg: its :class:`act_interface.robot_config.RobotConfig`.
+    :param kin: the robot's :class:`act_interface.kinematics.solver.Kinematics`.
+    :param cfg: its :class:`act_interface.robot.config.RobotConfig`.
     """
 
     def __init__(self, kin, cfg):

@@ -2,7 +2,7 @@
 
 Each solver is built from the Pinocchio model at q = 0 (joint axes and points in the base
 frame), checks that the model has the structure it assumes (raises :class:`GeometryMismatch`
-otherwise, and :class:`~act_interface.kinematics.Kinematics` then falls back to the numerical
+otherwise, and :class:`~act_interface.kinematics.solver.Kinematics` then falls back to the numerical
 solver), and returns *all* candidate joint vectors of a flange target; the caller selects the
 branch, wraps angles into the limits and checks them.
 

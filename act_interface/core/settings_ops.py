@@ -1,17 +1,17 @@
-"""The ACT settings operations of :class:`act_interface.core.ActCore` (a mixin).
+"""The ACT settings operations of :class:`act_interface.core.actcore.ActCore` (a mixin).
 
 Joint and Cartesian soft limits, maximum speeds, accel times, speed ratios, the base and
 control point offsets and home.  Every setter validates with the pure functions of
-:mod:`act_interface.validation` and changes the state under the core's lock.
+:mod:`act_interface.core.validation` and changes the state under the core's lock.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from act_interface.core_types import ACCEL_TIME_MAX_S, Answer, CartSpeed, Limit
+from act_interface.core.types import ACCEL_TIME_MAX_S, Answer, CartSpeed, Limit
 from act_interface.errors import ActValueError, StatusError
-from act_interface.validation import (hg_matrix_reasons, joint_vector_reasons, limit_reasons,
+from act_interface.core.validation import (hg_matrix_reasons, joint_vector_reasons, limit_reasons,
                                       positive_reasons, ratio_reasons)
 
 

@@ -19,7 +19,7 @@ FORCED_EXIT = 130
 
 
 def main(argv=None) -> int:
-    from act_interface import ros_env
+    from act_interface.ros import env as ros_env
     ros_env.configure()  # DDS on loopback before rclpy starts
 
     import rclpy
@@ -27,7 +27,7 @@ def main(argv=None) -> int:
     from rclpy.signals import SignalHandlerOptions
 
     from act_interface.errors import ActError
-    from act_interface.node import ActNode
+    from act_interface.ros.node import ActNode
 
     # rclpy's own handlers would shut the context down while the control loop still publishes;
     # this process orders the shutdown itself.

@@ -35,7 +35,7 @@ def _floats(values, what, n=None):
 
 def build_request(op, args) -> dict:
     """Request fields (message values) for ``op`` from the parsed ``call`` arguments."""
-    from act_interface.client import carpos, hg, limits
+    from act_interface.ros.client import carpos, hg, limits
     from act_interface.operations import srv_class
     from act_interface_msgs.msg import CartesianSpeed, LimitValue
     fields = srv_class(op).Request.get_fields_and_field_types()
@@ -125,7 +125,7 @@ def _code_name(code: int) -> str:
 
 def format_value(v) -> str:
     """Readable rendering of an out-value (poses as xyz + rpy)."""
-    from act_interface.ros_convert import message_to_text
+    from act_interface.ros.convert import message_to_text
     name = type(v).__name__
     if name == 'HgMatrix':
         return _fmt_hg(v.data)
@@ -174,7 +174,7 @@ def _progress_bar(frac: float, width: int = 30) -> str:
 # subcommands
 
 def _ros_start():
-    from act_interface import ros_env
+    from act_interface.ros import env as ros_env
     ros_env.configure()
     import rclpy
     rclpy.init()
@@ -200,7 +200,7 @@ def cmd_call(args) -> int:
     if args.wait and not op.motion:
         raise UsageError(f'--wait is for motion operations; {op.idl} is not one')
     rclpy = _ros_start()
-    from act_interface.client import ActCallError, ActClient
+    from act_interface.ros.client import ActCallError, ActClient
     client = ActClient(args.namespace, node_name='actctl')
     try:
         if args.wait:
@@ -281,22 +281,22 @@ def render_status(m) -> str:
 
 
 def cmd_info(args) -> int:
-    from act_interface import bag
+    from act_interface.recording import bag
     print(bag.format_info(bag.info(args.bag)))
     return EXIT_OK
 
 
 def cmd_plot(args) -> int:
-    from act_interface import bag
+    from act_interface.recording import bag
     res = bag.plot(args.bag, args.output)
     print(f'wrote {args.output}' + (f' ({res})' if res else ''))
     return EXIT_OK
 
 
 def cmd_replay(args) -> int:
-    from act_interface import ros_env
+    from act_interface.ros import env as ros_env
     ros_env.configure()
-    from act_interface import bag
+    from act_interface.recording import bag
 
     def progress(i, total, t, duration):
         frac = t / duration if duration > 0 else 1.0
@@ -311,9 +311,9 @@ def cmd_replay(args) -> int:
 
 
 def cmd_conformance(args) -> int:
-    from act_interface.conformance import Conformance, format_table
+    from act_interface.tools.conformance import Conformance, format_table
     rclpy = _ros_start()
-    from act_interface.client import ActClient
+    from act_interface.ros.client import ActClient
     client = ActClient(args.namespace, node_name='actctl_conformance')
     try:
         results = Conformance(client).run()
@@ -327,7 +327,7 @@ def cmd_conformance(args) -> int:
 
 
 def cmd_rerun(args) -> int:
-    from act_interface import rerun
+    from act_interface.tools import rerun
     rclpy = _ros_start()
     try:
         report = rerun.rerun_bag(args.bag, args.namespace, rate=args.rate, timeout=args.timeout)

@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
-from . import geometry
-from .errors import ActValueError
+from act_interface import geometry
+from act_interface.errors import ActValueError
 
 
 class LinePath:

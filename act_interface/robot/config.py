@@ -20,8 +20,8 @@ from numbers import Real
 import numpy as np
 import yaml
 
-from .errors import ConfigError
-from .units import PRISMATIC, REVOLUTE
+from act_interface.errors import ConfigError
+from act_interface.units import PRISMATIC, REVOLUTE
 
 DEG = math.pi / 180.0
 MM = 1e-3

@@ -63,7 +63,7 @@ def compare(recorded, live) -> list[str]:
 
 def recorded_calls(path) -> list[tuple[int, object]]:
     """The CommandLog messages of a bag, in order: ``[(log_time_ns, CommandLog), ...]``."""
-    from act_interface import bag
+    from act_interface.recording import bag
     from act_interface_msgs.msg import CommandLog
     out = []
     for m in bag.read_messages(path):
@@ -80,7 +80,7 @@ def rerun_bag(path, namespace: str = '', rate: float = 1.0, timeout: float = 120
     :returns: ``{'calls': n, 'differences': [(index, operation, [diff, ...])],
         'no_node': bool, 'final_pose': CarPosWithElbow | None}``.
     """
-    from act_interface.client import ActCallError, ActClient
+    from act_interface.ros.client import ActCallError, ActClient
     calls = recorded_calls(path)
     own = client is None
     if own:

@@ -28,7 +28,7 @@ Crash safety: the writer closes a chunk at least every ``chunk_interval_s`` (def
 or sooner when it reaches ``chunk_size`` bytes, and hands every closed chunk (with its message
 indexes) to the operating system at once (``os.write``; ``fsync=True``, the default, also
 forces it to the disk).  After ``kill -9`` the file holds every message of every closed chunk;
-:func:`act_interface.bag.read_messages` recovers them (the file has no summary then).
+:func:`act_interface.recording.bag.read_messages` recovers them (the file has no summary then).
 
 This module imports no rclpy: messages are rclpy message instances, only their classes'
 introspection is used.
@@ -869,7 +869,7 @@ class BagRecorder:
 
         :returns: the final counters.
         :raises RecorderError: the writer thread failed (the file is then closed as far as
-            possible and readable with :func:`act_interface.bag.read_messages`).
+            possible and readable with :func:`act_interface.recording.bag.read_messages`).
         """
         if self._closed:
             return self.stats()

@@ -70,7 +70,7 @@ def configure(domain_id: int | None = None, claim_domain: bool = False) -> int:
         import rclpy  # noqa: F401  (already imported by someone else: only check its state)
         if sys.modules['rclpy'].ok():
             raise NetworkDiscoveryError(
-                'rclpy was initialised before act_interface.ros_env.configure(): '
+                'rclpy was initialised before act_interface.ros.env.configure(): '
                 'discovery settings may not have applied')
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = LOOPBACK
     if domain_id is None:

@@ -1,6 +1,6 @@
 """ActCore: the 44 ACT operations on plain values, free of ROS.
 
-The node converts messages to the small dataclasses of :mod:`act_interface.core_types` and calls :meth:`ActCore.call`;
+The node converts messages to the small dataclasses of :mod:`act_interface.core.types` and calls :meth:`ActCore.call`;
 the control thread calls :meth:`ActCore.step` once per command cycle.  Every operation either
 returns an :class:`Answer` or raises an :class:`~act_interface.errors.ActError`, which
 :meth:`ActCore.call` turns into a code and a comment (``errors.to_return_id``).
@@ -22,10 +22,10 @@ from act_interface import errors
 from act_interface.errors import (ActError, ActValueError, NotServoOnError, NotSupportedError,
                                   StatusError)
 from act_interface.units import Units
-from act_interface.validation import (finite_reasons, hg_matrix_reasons, joint_vector_reasons,
+from act_interface.core.validation import (finite_reasons, hg_matrix_reasons, joint_vector_reasons,
                                       ratio_reasons)
-from act_interface.core_settings import SettingsOps
-from act_interface.core_types import (  # noqa: F401 (re-exported: the node and tests use them)
+from act_interface.core.settings_ops import SettingsOps
+from act_interface.core.types import (  # noqa: F401 (re-exported: the node and tests use them)
     ALARM_CARTESIAN_SOFT_LIMIT, ALARM_COLLISION, ALARM_EMERGENCY_STOP, ALARM_JOINT_SOFT_LIMIT,
     ALARM_OVERLOAD, ALARM_OVERSPEED, ALARM_SIMULATION_FAULT, ALARM_TRACKING_ERROR, ALARMED,
     BUFFER_FULL, CART_LIMIT_MARGIN_M, FAULT, MOVING, PAUSED, SERVO_ON, SOFT_LIMIT_MARGIN,
@@ -42,9 +42,9 @@ class ActCore(SettingsOps):
     """
 
     def __init__(self, cfg, backend, units: Units | None = None):
-        from act_interface.executor import MotionExecutor
-        from act_interface.kinematics import Kinematics
-        from act_interface.planning import MotionPlanner
+        from act_interface.motion.executor import MotionExecutor
+        from act_interface.kinematics.solver import Kinematics
+        from act_interface.motion.planner import MotionPlanner
 
         self.cfg = cfg
         self.sim = backend
@@ -501,7 +501,7 @@ class ActCore(SettingsOps):
                                         f'motions); wait for one to finish or stop')
 
     def _settings(self):
-        from act_interface.planning import MotionSettings
+        from act_interface.motion.planner import MotionSettings
         with self._lock:
             return MotionSettings(
                 joint_max_speed=self.max_speed_joint.copy(),

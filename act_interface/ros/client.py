@@ -17,7 +17,7 @@ from unique_identifier_msgs.msg import UUID
 
 from act_interface import geometry
 from act_interface.operations import BY_IDL, OPERATIONS, action_class, lookup, srv_class
-from act_interface.ros_actions import ReliableActionClient
+from act_interface.ros.actions import ReliableActionClient
 from act_interface_msgs.msg import CarPosWithElbow, HgMatrix, LimitValue
 
 
@@ -57,7 +57,7 @@ class ActClient:
 
     Every service and action client is created here, at once, and :meth:`wait_for_node`
     proves that the node has matched all of them before the first call goes out (a request
-    sent earlier can have its answer dropped by the server, ``act_interface/ros_actions.py``).
+    sent earlier can have its answer dropped by the server, ``act_interface/ros/actions.py``).
 
     :param namespace: the arm's namespace (``/arm1``); ``''`` for the root.
     :param context: an initialised rclpy context (the default one if ``None``).

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import ruckig
 
-from .errors import TrajectoryError
+from act_interface.errors import TrajectoryError
 
 _RESULT_REASONS = {
     ruckig.Result.Error: 'unclassified Ruckig error',

@@ -1,7 +1,7 @@
 """The node's recording: its topics and every ACT call into one rosbag2-compatible MCAP.
 
-Thin glue between :class:`act_interface.node.ActNode` and
-:class:`act_interface.recorder.BagRecorder`; ``write`` never blocks the control loop.
+Thin glue between :class:`act_interface.ros.node.ActNode` and
+:class:`act_interface.recording.recorder.BagRecorder`; ``write`` never blocks the control loop.
 """
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import os
 import time
 
 from act_interface.errors import ActError
-from act_interface.recorder import BagRecorder, exact_cdr
-from act_interface.ros_convert import message_to_text
+from act_interface.recording.recorder import BagRecorder, exact_cdr
+from act_interface.ros.convert import message_to_text
 from act_interface_msgs.msg import CommandLog, ReturnId, Status
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState

@@ -361,7 +361,7 @@ def info(path) -> dict:
 
     :raises BagError: not a readable MCAP file.
     """
-    from act_interface.recorder import parse_qos_profiles  # noqa: PLC0415
+    from act_interface.recording.recorder import parse_qos_profiles  # noqa: PLC0415
     path = resolve(path)
     size = _file_size(path)
     summary = _summary_info(path)
@@ -526,7 +526,7 @@ def repair(path, out_path, compression: str = 'zstd') -> dict:
     :returns: :func:`info` of the new file.
     :raises BagError: ``out_path`` is ``path``, or the source is not MCAP.
     """
-    from act_interface.recorder import BagRecorder, QosSpec, parse_qos_profiles  # noqa: PLC0415
+    from act_interface.recording.recorder import BagRecorder, QosSpec, parse_qos_profiles  # noqa: PLC0415
     if os.path.abspath(os.fspath(path)) == os.path.abspath(os.fspath(out_path)):
         raise BagError(f'repair writes a new file; {out_path} is the source itself')
     res = scan(path)
@@ -724,7 +724,7 @@ def qos_from_profiles(text: str):
     """An rclpy ``QoSProfile`` from an ``offered_qos_profiles`` string (first profile)."""
     from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: PLC0415
                            ReliabilityPolicy)
-    from act_interface.recorder import parse_qos_profiles  # noqa: PLC0415
+    from act_interface.recording.recorder import parse_qos_profiles  # noqa: PLC0415
     profiles = parse_qos_profiles(text) if text else []
     if not profiles:
         return QoSProfile(depth=10)
@@ -777,9 +777,9 @@ def replay(path, rate: float = 1.0, loop: bool = False, topics: Iterable[str] | 
                        (f' on {", ".join(sorted(wanted))}' if wanted else ''))
     remap = dict(remap or {})
 
-    from act_interface import ros_env  # noqa: PLC0415
+    from act_interface.ros import env as ros_env  # noqa: PLC0415
     import rclpy  # noqa: PLC0415
-    from act_interface.recorder import message_class  # noqa: PLC0415
+    from act_interface.recording.recorder import message_class  # noqa: PLC0415
 
     own_init = False
     own_node = None

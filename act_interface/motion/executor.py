@@ -3,7 +3,7 @@
 Whoever owns the clock (simulation, node, test) calls :meth:`MotionExecutor.step` once per
 cycle and sends the returned :class:`Setpoint` to the robot.  Motions run in order, arm and
 gripper motions in the same queue.  Every motion is a path ``u -> q`` plus a time law
-``t -> u`` (see :mod:`act_interface.planning`), so
+``t -> u`` (see :mod:`act_interface.motion.planner`), so
 
 - :meth:`~MotionExecutor.pause` brakes the *time law* to ``du/dt = 0`` (a 1-D jerk-limited
   Ruckig profile under the motion's own ``u`` limits) and holds: the tool stays on its line
@@ -29,8 +29,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .errors import ActValueError, QueueFullError, StatusError
-from .planning import Motion, TimeLaw
+from act_interface.errors import ActValueError, QueueFullError, StatusError
+from act_interface.motion.planner import Motion, TimeLaw
 
 #: a motion must start where the queue ends, within this (joint units, SI)
 START_MATCH_TOL = 1e-6

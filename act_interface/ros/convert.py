@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from act_interface import core
+from act_interface.core import actcore as core
 from act_interface_msgs import msg as M
 
 _TO_PLAIN = {

@@ -96,7 +96,7 @@ class Conformance:
         return np.array(self.call('getFeedbackPosJoint').pos[:self.n])
 
     def rel(self, xyz):
-        from act_interface.client import carpos
+        from act_interface.ros.client import carpos
         return carpos(xyz)
 
     def small_step(self):
@@ -244,7 +244,7 @@ class Conformance:
         self.expect(VALUE_ERR, 'moveGripper', angle_ratio=101)
 
     def _bad_joints(self):
-        from act_interface.client import limits
+        from act_interface.ros.client import limits
         self.expect(VALUE_ERR, 'movePTPJointAbs', joint_points=[0.0] * (self.n + 1))
         self.expect(VALUE_ERR, 'movePTPJointAbs', joint_points=[math.nan] * self.n)
         lim = self.call('getSoftLimitJoint').soft_limit
@@ -256,7 +256,7 @@ class Conformance:
         self.expect(VALUE_ERR, 'setHome', joint_point=[0.0] * (self.n + 1))
 
     def _bad_hg(self):
-        from act_interface.client import hg
+        from act_interface.ros.client import hg
         bad = hg([0, 0, 0])
         bad.data[0] = 3.0
         self.expect(VALUE_ERR, 'setBaseOffset', offset=bad)

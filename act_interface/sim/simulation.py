@@ -119,7 +119,7 @@ class _Drive:
 
 
 class Simulation:
-    """PyBullet simulation of one arm of a :class:`~act_interface.robot_config.RobotConfig`.
+    """PyBullet simulation of one arm of a :class:`~act_interface.robot.config.RobotConfig`.
 
     The robot starts servo-off (brakes hold) at ``cfg.home`` with the gripper open.
 

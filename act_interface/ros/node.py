@@ -1,6 +1,6 @@
 """The rclpy node: ACT operations as services and actions, topics, the control thread.
 
-The node only converts messages and calls :class:`act_interface.core.ActCore`.  Services and
+The node only converts messages and calls :class:`act_interface.core.actcore.ActCore`.  Services and
 actions run on a ``MultiThreadedExecutor`` (reentrant callback groups); the control loop runs
 in its own thread at the robot's command cycle and never waits for a service.
 """
@@ -22,10 +22,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 
 from act_interface import errors, geometry
-from act_interface.core import ActCore
+from act_interface.core.actcore import ActCore
 from act_interface.operations import OPERATIONS, action_class, srv_class
-from act_interface.ros_actions import ReliableActionServer
-from act_interface.ros_convert import carpos_msg, fill_response, request_to_args, return_id
+from act_interface.ros.actions import ReliableActionServer
+from act_interface.ros.convert import carpos_msg, fill_response, request_to_args, return_id
 from act_interface.units import Units
 from act_interface_msgs.msg import Alarm, Status
 from builtin_interfaces.msg import Time as TimeMsg
@@ -90,7 +90,7 @@ PARAMETERS = (
     Param('frame_id', 'robot', 'frame_id of tcp_pose (the robot coordinate system)'),
     Param('record', '', 'record an MCAP bag to this path ("" = off)'),
     Param('objects', '', 'boxes in the simulated cell: "NAME X Y Z SX SY SZ MASS; ..." '
-          '(mm in the arm base frame, kg; mass 0 = fixed), see act_interface/scene.py'),
+          '(mm in the arm base frame, kg; mass 0 = fixed), see act_interface/sim/scene.py'),
     Param('cmd_cycle_ms', 0, 'command cycle of the control loop and the simulation in ms '
           '(0 = the robot config\'s cmd_cycle_ms; e.g. 1 for a 1 kHz loop)', low=0, high=100),
 )
@@ -112,14 +112,14 @@ class ActNode(Node):
                                               'pose_rate_hz')}
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        from act_interface.robot_config import load_config
-        from act_interface.sim import Simulation
+        from act_interface.robot.config import load_config
+        from act_interface.sim.simulation import Simulation
         self.cfg = load_config(values['robot'])
         if values['cmd_cycle_ms']:
             self.cfg = dataclasses.replace(self.cfg, cmd_cycle_ms=values['cmd_cycle_ms'])
         self.units = Units(values['units'])
         self.sim = Simulation(self.cfg, gui=values['gui'])
-        from act_interface.scene import add_objects, parse_objects
+        from act_interface.sim.scene import add_objects, parse_objects
         add_objects(self.sim, parse_objects(values['objects']))
         self.core = ActCore(self.cfg, self.sim, self.units)
         self.realtime = values['realtime']
@@ -127,7 +127,7 @@ class ActNode(Node):
         self.frame_id = values['frame_id']
         self.recorder = None
         if values['record']:
-            from act_interface.ros_recording import NodeRecording
+            from act_interface.ros.recording import NodeRecording
             self.recorder = NodeRecording(self, values['record'])
 
         self._services_group = ReentrantCallbackGroup()
