@@ -12,8 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# The unit factors, one name each: multiply a value in the unit after PER to get the first.
 MM_PER_M = 1000.0
+M_PER_MM = 1e-3
 DEG_PER_RAD = 180.0 / math.pi
+RAD_PER_DEG = math.pi / 180.0
 
 REVOLUTE = 'revolute'
 PRISMATIC = 'prismatic'

@@ -1,6 +1,6 @@
 """Plain values and constants of the ACT core (ACT units at the node boundary, SI inside).
 
-Alarm codes and types (act_interface_msgs/msg/Alarm), state bits (getState), the small
+The small
 dataclasses the node converts messages to and from, and what the core records per motion.
 """
 
@@ -14,23 +14,10 @@ import numpy as np
 
 from act_interface import errors
 
-# Alarm codes (act_interface_msgs/msg/Alarm) and types.
-ALARM_EMERGENCY_STOP = 0x1
-ALARM_OVERLOAD = 0x2
-ALARM_OVERSPEED = 0x3
-ALARM_JOINT_SOFT_LIMIT = 0x4
-ALARM_CARTESIAN_SOFT_LIMIT = 0x5
-ALARM_TRACKING_ERROR = 0x400
-ALARM_COLLISION = 0x401
-ALARM_SIMULATION_FAULT = 0x402
-FAULT, WARNING, UNKNOWN = 0, 1, 2
-
-# State bits (getState).
-SERVO_ON = 0x01
-MOVING = 0x02
-ALARMED = 0x04
-BUFFER_FULL = 0x08
-PAUSED = 0x10
+from act_interface.codes import (  # noqa: F401 (the core's names for them)
+    ALARM_CARTESIAN_SOFT_LIMIT, ALARM_COLLISION, ALARM_EMERGENCY_STOP, ALARM_JOINT_SOFT_LIMIT,
+    ALARM_OVERLOAD, ALARM_OVERSPEED, ALARM_SIMULATION_FAULT, ALARM_TRACKING_ERROR, ALARMED,
+    BUFFER_FULL, FAULT, MOVING, PAUSED, SERVO_ON, UNKNOWN, WARNING)
 
 # Measured joints may overshoot a soft limit by this much before alarm 0x4 (SI).
 SOFT_LIMIT_MARGIN = {'revolute': math.radians(0.5), 'prismatic': 0.0005}

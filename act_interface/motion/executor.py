@@ -29,6 +29,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from act_interface.codes import BUFFER_FULL, MOVING, PAUSED
 from act_interface.errors import ActValueError, QueueFullError, StatusError
 from act_interface.motion.planner import Motion, TimeLaw
 
@@ -157,8 +158,8 @@ class MotionExecutor:
     def state_bits(self) -> int:
         """The executor's part of the getState bits: 0x02 moving, 0x08 queue full, 0x10 paused
         (servo on 0x01 and alarm 0x04 belong to the caller)."""
-        return (0x02 if self.moving else 0) | (0x08 if self.queue_full else 0) | \
-            (0x10 if self._paused else 0)
+        return (MOVING if self.moving else 0) | (BUFFER_FULL if self.queue_full else 0) | \
+            (PAUSED if self._paused else 0)
 
     #: alias of :attr:`active_id`
     current_id = active_id

@@ -15,6 +15,7 @@ from action_msgs.msg import GoalStatus
 from rclpy.executors import MultiThreadedExecutor
 from unique_identifier_msgs.msg import UUID
 
+from act_interface.codes import MOVING
 from act_interface import geometry
 from act_interface.operations import BY_IDL, OPERATIONS, action_class, lookup, srv_class
 from act_interface.ros.actions import ReliableActionClient
@@ -228,7 +229,7 @@ class ActClient:
         t_end = time.monotonic() + timeout
         while True:
             st = self.call('getState').state
-            if not st & 0x02:
+            if not st & MOVING:
                 return st
             if time.monotonic() > t_end:
                 raise ActCallError(f'still moving after {timeout:g} s')

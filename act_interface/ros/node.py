@@ -21,6 +21,7 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 
+from act_interface.codes import ALARM_SIMULATION_FAULT, FAULT
 from act_interface import errors, geometry
 from act_interface.core.actcore import ActCore
 from act_interface.operations import OPERATIONS, action_class, srv_class
@@ -279,7 +280,7 @@ class ActNode(Node):
             except Exception as exc:  # noqa: BLE001 - a fault alarms, it does not kill the loop
                 if not self._running or not self.context.ok():
                     break  # shutting down: the publishers are gone, not a fault
-                self.core.raise_alarm(0x402, 0, f'control loop fault: {type(exc).__name__}: {exc}')
+                self.core.raise_alarm(ALARM_SIMULATION_FAULT, FAULT, f'control loop fault: {type(exc).__name__}: {exc}')
                 self.get_logger().error(f'control loop fault: {exc!r}')
             now = time.monotonic()
             self.loop_periods[self.loop_count % len(self.loop_periods)] = now - last

@@ -40,9 +40,9 @@ import numpy as np
 import pybullet as pb
 
 from act_interface import errors, units
+from act_interface.codes import ALARM_EMERGENCY_STOP
 
 #: alarm code of the emergency stop (spec section 3).
-ALARM_EMERGENCY_STOP = 0x1
 
 _FLOOR = 'floor'
 

@@ -13,6 +13,8 @@ import math
 import sys
 import time
 
+from act_interface.codes import state_names
+
 EXIT_OK, EXIT_NG, EXIT_USAGE, EXIT_NO_NODE = 0, 1, 2, 3
 
 
@@ -155,12 +157,10 @@ def _fmt_hg(data) -> str:
             f'rpy ({rpy[0]:.3f}, {rpy[1]:.3f}, {rpy[2]:.3f})')
 
 
-STATE_BITS = ((0x01, 'SERVO_ON'), (0x02, 'MOVING'), (0x04, 'ALARM'), (0x08, 'BUFFER_FULL'),
-              (0x10, 'PAUSED'))
 
 
 def state_text(state: int) -> str:
-    names = [n for b, n in STATE_BITS if state & b]
+    names = state_names(state)
     return f'0x{state:02x} ({" | ".join(names) or "idle, servo off"})'
 
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from act_interface.codes import ALARMED, BUFFER_FULL, MOVING, PAUSED, SERVO_ON
 from act_interface.errors import CODE_NAMES as NAMES
 from act_interface.errors import FULL_MOTION_QUEUE_ERR as FULL
 from act_interface.errors import NG, NOT_SV_ON_ERR, OK, STATUS_ERR, VALUE_ERR
@@ -87,7 +88,7 @@ class Conformance:
 
     def idle(self):
         t_end = time.monotonic() + self.timeout
-        while self.call('getState').state & 0x02:
+        while self.call('getState').state & MOVING:
             if time.monotonic() > t_end:
                 raise CheckFailed('the robot did not come to rest')
             time.sleep(0.02)
@@ -209,12 +210,12 @@ class Conformance:
     def _servo_off_refuses(self):
         self.expect(NOT_SV_ON_ERR, 'movePTPJointRel', joint_points=[0.0] * self.n)
         self.expect(NOT_SV_ON_ERR, 'goHome')
-        if self.call('getState').state & 0x01:
+        if self.call('getState').state & SERVO_ON:
             raise CheckFailed('state bit 0x01 set after servoOFF')
 
     def _servo_on(self):
         self.expect(OK, 'servoON')
-        if not self.call('getState').state & 0x01:
+        if not self.call('getState').state & SERVO_ON:
             raise CheckFailed('state bit 0x01 not set')
 
     def _ratio_zero(self):
@@ -350,7 +351,7 @@ class Conformance:
         if 'ignor' in r.return_id.comment.lower():
             raise CheckFailed(f'pause during a motion was ignored: {r.return_id.comment!r}')
         t_end = time.monotonic() + 10
-        while not self.call('getState').state & 0x10:
+        while not self.call('getState').state & PAUSED:
             if time.monotonic() > t_end:
                 raise CheckFailed('PAUSED bit not set')
             time.sleep(0.02)
@@ -398,7 +399,7 @@ class Conformance:
         self.idle()
         if codes[-1] != FULL:
             raise CheckFailed(f'after {len(codes)} motions the answer was {codes[-1]}')
-        if not st & 0x08:
+        if not st & BUFFER_FULL:
             raise CheckFailed('queue full but state bit 0x08 not set')
         return f'full after {len(codes) - 1} motions'
 
@@ -415,7 +416,7 @@ class Conformance:
         time.sleep(0.3)
         if np.max(np.abs(self.joints() - qa)) > 0.01:
             raise CheckFailed('still moving after servoOFF')
-        if st & 0x03:
+        if st & (SERVO_ON | MOVING):
             raise CheckFailed(f'state 0x{st:x} after servoOFF')
         self.expect(OK, 'servoON')
         self.expect(OK, 'setSpeedJoint', spd_ratio=50)
@@ -431,7 +432,7 @@ class Conformance:
         try:
             pub.publish(Bool(data=True))
             t_end = time.monotonic() + 5
-            while not self.call('getState').state & 0x04:
+            while not self.call('getState').state & ALARMED:
                 if time.monotonic() > t_end:
                     raise CheckFailed('no ALARM bit after emergency stop')
                 time.sleep(0.02)
