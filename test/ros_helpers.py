@@ -11,8 +11,8 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
 
 from act_interface.ros.client import ActClient, carpos, hg, limits, pose_of
-from act_interface_msgs.msg import CartesianSpeed
 from act_interface.ros.node import ActNode
+from act_interface_msgs.msg import CartesianSpeed
 
 
 class NodeUnderTest:

@@ -11,14 +11,11 @@ import time
 
 import numpy as np
 import pytest
-
-from act_interface.recording import bag
-from act_interface.errors import ActValueError
-from act_interface.recording.recorder import BagRecorder, exact_cdr
-
-from test_recorder import (JOINTS, NODE_TOPICS, T0_NS, joint_state, record_sample,  # noqa: E402
-                           tcp_pose)
 from sensor_msgs.msg import JointState  # noqa: E402
+from test_recorder import JOINTS, NODE_TOPICS, T0_NS, joint_state, record_sample, tcp_pose  # noqa: E402
+
+from act_interface.errors import ActValueError
+from act_interface.recording import BagRecorder, bag, exact_cdr
 from act_interface_msgs.msg import Status  # noqa: E402
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
@@ -244,9 +241,9 @@ print('RESULT', res.published, res.max_lateness_s, flush=True)
 @pytest.mark.parametrize('rate', [1.0, 2.0])
 def test_replay_into_a_live_graph(tmp_path, rate):
     rclpy = pytest.importorskip('rclpy')
+    from geometry_msgs.msg import PoseStamped
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from geometry_msgs.msg import PoseStamped
 
     path = tmp_path / 'replay.mcap'
     times = _replay_bag(path)

@@ -1,10 +1,10 @@
 """The conformance kit against the project's own node, for all seven robots."""
 
 import pytest
-
-from act_interface.tools.conformance import Conformance, format_table
-from act_interface.robot.config import available_configs
 from ros_helpers import NodeUnderTest
+
+from act_interface.robot import available_configs
+from act_interface.tools.conformance import Conformance, format_table
 
 pytestmark = pytest.mark.ros
 

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from act_interface import errors
-from act_interface.core.actcore import ActCore, CarPos, CartSpeed, Limit
+from act_interface.core import ActCore, CarPos, CartSpeed, Limit
 from act_interface.geometry import rpy_to_matrix
-from act_interface.robot.config import available_configs, load_config
-from act_interface.sim.simulation import Simulation
+from act_interface.robot import available_configs, load_config
+from act_interface.sim import Simulation
 from act_interface.units import Units
 
 ALL = available_configs()

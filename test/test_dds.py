@@ -8,7 +8,6 @@ import threading
 import time
 
 import pytest
-
 import rclpy
 from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup

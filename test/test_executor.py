@@ -8,14 +8,12 @@ import math
 
 import numpy as np
 import pytest
+from test_trajectory import analytic_rest_to_rest
 
 from act_interface import errors
-from act_interface.motion.executor import MotionExecutor
-from act_interface.kinematics.solver import Kinematics
-from act_interface.motion.planner import MotionPlanner, MotionSettings
-from act_interface.robot.config import load_config
-
-from test_trajectory import analytic_rest_to_rest
+from act_interface.kinematics import Kinematics
+from act_interface.motion import MotionExecutor, MotionPlanner, MotionSettings
+from act_interface.robot import load_config
 
 
 def make(name, ratio=0.5):

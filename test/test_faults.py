@@ -10,10 +10,10 @@ import time
 
 import numpy as np
 import pytest
-
-from act_interface_msgs.msg import ReturnId
 from ros_helpers import NodeUnderTest
 from std_msgs.msg import Bool
+
+from act_interface_msgs.msg import ReturnId
 
 pytestmark = pytest.mark.ros
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

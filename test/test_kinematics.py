@@ -18,11 +18,18 @@ import pybullet as pb
 import pytest
 
 from act_interface import geometry as geo
-from act_interface.errors import (ActValueError, JointLimitError, NotSupportedError,
-                                  UnreachableError)
-from act_interface.kinematics.solver import (ABOVE, BELOW, ELBOW_FREE, FLIP, LEFTY, NOFLIP, RIGHTY,
-                                      Kinematics)
-from act_interface.robot.config import available_configs, load_config
+from act_interface.errors import ActValueError, JointLimitError, NotSupportedError, UnreachableError
+from act_interface.kinematics.solver import (
+    ABOVE,
+    BELOW,
+    ELBOW_FREE,
+    FLIP,
+    LEFTY,
+    NOFLIP,
+    RIGHTY,
+    Kinematics,
+)
+from act_interface.robot import available_configs, load_config
 
 NAMES = available_configs()
 ARMS = [n for n in NAMES if n != 'cartesian_1axis']

@@ -11,10 +11,10 @@ import time
 
 import numpy as np
 import pytest
+from ros_helpers import NodeUnderTest, carpos, hg, limits, pose_of
 
 from act_interface.operations import OPERATIONS
 from act_interface_msgs.msg import CartesianSpeed, LimitValue, ReturnId, Status
-from ros_helpers import NodeUnderTest, carpos, hg, limits, pose_of
 
 pytestmark = pytest.mark.ros
 

@@ -6,12 +6,12 @@ import time
 
 import numpy as np
 import pytest
-
-from act_interface.tools.demo import run_program
-from act_interface.robot.config import available_configs
-from act_interface_msgs.msg import ReturnId
 from ros_helpers import NodeUnderTest, carpos, hg, pose_of
 from sensor_msgs.msg import JointState
+
+from act_interface.robot import available_configs
+from act_interface.tools.demo import run_program
+from act_interface_msgs.msg import ReturnId
 
 pytestmark = pytest.mark.ros
 

@@ -8,10 +8,10 @@ import time
 
 import numpy as np
 import pytest
+from ros_helpers import NodeUnderTest, pose_of
 
 from act_interface.recording import bag
 from act_interface.tools.demo import run_program
-from ros_helpers import NodeUnderTest, pose_of
 
 pytestmark = pytest.mark.ros
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -9,14 +9,12 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from test_trajectory import analytic_rest_to_rest
 
 from act_interface import errors
-from act_interface.motion.executor import MotionExecutor
-from act_interface.kinematics.solver import Kinematics
-from act_interface.motion.planner import MotionPlanner, MotionSettings
-from act_interface.robot.config import load_config
-
-from test_trajectory import analytic_rest_to_rest
+from act_interface.kinematics import Kinematics
+from act_interface.motion import MotionExecutor, MotionPlanner, MotionSettings
+from act_interface.robot import load_config
 
 TOL_M = 1e-6          # 1e-3 mm
 TOL_RAD = math.radians(1e-3)
@@ -622,7 +620,7 @@ def test_a_cartesian_path_cannot_change_posture():
 # ----------------------------------------------------------------- path geometry units
 
 def test_joint_spline_interpolates_and_is_c2():
-    from act_interface.motion.path import JointSpline
+    from act_interface.motion import JointSpline
     rng = np.random.default_rng(3)
     Q = np.cumsum(rng.normal(size=(12, 3)), axis=0)
     sp = JointSpline(Q, np.array([1.0, -2.0, 0.5]), np.array([0.0, 0.3, -1.0]))
@@ -646,7 +644,7 @@ def test_joint_spline_interpolates_and_is_c2():
 
 
 def test_arc_geometry():
-    from act_interface.motion.path import ArcPath
+    from act_interface.motion import ArcPath
     rng = np.random.default_rng(5)
     for _ in range(20):
         p0, pv, p1 = rng.normal(size=(3, 3))
@@ -736,8 +734,8 @@ def test_brake_and_resume_profiles_respect_the_joint_limits():
     law's own accelerations happen at the ends, a brake mid-path decelerates where dq/du is
     large. The brake must be softened to keep the joint within its acceleration limit."""
     import dataclasses
-    from act_interface.motion import trajectory
-    from act_interface.motion.path import JointSpline
+
+    from act_interface.motion import JointSpline, trajectory
     from act_interface.motion.planner import Motion, TimeLaw, joint_peaks
     us = np.linspace(0.0, 1.0, 41)
     q = (us + 2.0 * (us - np.sin(2 * np.pi * us) / (2 * np.pi)))[:, None]  # q' = 3 - 2 cos

@@ -22,20 +22,25 @@ import pytest
 import yaml
 
 from act_interface import operations
-from act_interface.recording import recorder
 from act_interface.errors import ActValueError
-from act_interface.recording.recorder import BagRecorder, RecorderError, exact_cdr, message_definition
+from act_interface.recording import (
+    BagRecorder,
+    RecorderError,
+    exact_cdr,
+    message_definition,
+    recorder,
+)
 
 rclpy_ser = pytest.importorskip('rclpy.serialization')
-from rosidl_parser import definition as idl  # noqa: E402
-from rosbags.highlevel import AnyReader  # noqa: E402
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+from mcap import records as R  # noqa: E402,N812
 from mcap.reader import make_reader  # noqa: E402
 from mcap.stream_reader import StreamReader, get_chunk_data_stream  # noqa: E402
-from mcap import records as R  # noqa: E402,N812
-
+from rosbags.highlevel import AnyReader  # noqa: E402
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E402
+from rosidl_parser import definition as idl  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
-from geometry_msgs.msg import PoseStamped  # noqa: E402
+
 from act_interface_msgs.msg import Alarm, CommandLog, Status  # noqa: E402
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
@@ -686,7 +691,7 @@ def test_writer_failure_drops_and_close_raises(tmp_path):
 
 CRASH_SCRIPT = r'''
 import sys, time
-from act_interface.recording.recorder import BagRecorder
+from act_interface.recording import BagRecorder
 from sensor_msgs.msg import JointState
 rec = BagRecorder(sys.argv[1], chunk_interval_s=0.1)
 rec.add_topic('/arm/joint_states', JointState, 'sensor')

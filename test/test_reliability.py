@@ -16,12 +16,12 @@ import uuid
 
 import numpy as np
 import pytest
+from ros_helpers import NodeUnderTest
+from unique_identifier_msgs.msg import UUID
 
 from act_interface.operations import BY_IDL, action_class
 from act_interface.ros.client import ActClient
 from act_interface_msgs.msg import ReturnId
-from ros_helpers import NodeUnderTest
-from unique_identifier_msgs.msg import UUID
 
 pytestmark = pytest.mark.ros
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

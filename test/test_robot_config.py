@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from act_interface.errors import ConfigError
-from act_interface.robot.config import (CONFIG_DIR, available_configs, load_config)
+from act_interface.robot import CONFIG_DIR, available_configs, load_config
 
 KINDS = {'cartesian_1axis': ('cartesian', 1), 'cartesian_2axis': ('cartesian', 2),
          'cartesian_3axis': ('cartesian', 3), 'scara_4axis': ('scara', 4),

@@ -11,11 +11,11 @@ import time
 
 import numpy as np
 import pytest
+from ros_helpers import NodeUnderTest, carpos
 
-from act_interface.core.actcore import CarPos, CartSpeed, Limit
+from act_interface.core import CarPos, CartSpeed, Limit
 from act_interface.operations import OPERATIONS, srv_class
 from act_interface_msgs.msg import CarPosWithElbow, CartesianSpeed, HgMatrix, LimitValue
-from ros_helpers import NodeUnderTest, carpos
 
 pytestmark = pytest.mark.ros
 DEFINED = {0, -1, -2, -3, -4, -5}
@@ -119,9 +119,9 @@ GARBAGE = [None, 'abc', b'\x00\xff', {}, [], [None] * 6, ['1'] * 6, object(), -1
 
 
 def test_core_never_raises_on_garbage_python_values():
-    from act_interface.core.actcore import ActCore
-    from act_interface.robot.config import load_config
-    from act_interface.sim.simulation import Simulation
+    from act_interface.core import ActCore
+    from act_interface.robot import load_config
+    from act_interface.sim import Simulation
     cfg = load_config('scara_4axis')
     sim = Simulation(cfg)
     core = ActCore(cfg, sim)

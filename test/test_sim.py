@@ -18,7 +18,7 @@ import pytest
 
 from act_interface import errors
 from act_interface.geometry import matrix_to_rpy
-from act_interface.robot.config import available_configs, load_config
+from act_interface.robot import available_configs, load_config
 from act_interface.sim.simulation import ALARM_EMERGENCY_STOP, Simulation
 
 CONFIGS = available_configs()

@@ -19,18 +19,50 @@ import time
 import numpy as np
 
 from act_interface import errors
-from act_interface.errors import (ActError, ActValueError, NotServoOnError, NotSupportedError,
-                                  StatusError)
-from act_interface.units import Units
-from act_interface.core.validation import (finite_reasons, hg_matrix_reasons, joint_vector_reasons,
-                                      ratio_reasons)
 from act_interface.core.settings_ops import SettingsOps
 from act_interface.core.types import (  # noqa: F401 (re-exported: the node and tests use them)
-    ALARM_CARTESIAN_SOFT_LIMIT, ALARM_COLLISION, ALARM_EMERGENCY_STOP, ALARM_JOINT_SOFT_LIMIT,
-    ALARM_OVERLOAD, ALARM_OVERSPEED, ALARM_SIMULATION_FAULT, ALARM_TRACKING_ERROR, ALARMED,
-    BUFFER_FULL, CART_LIMIT_MARGIN_M, FAULT, MOVING, PAUSED, SERVO_ON, SOFT_LIMIT_MARGIN,
-    TRACKING_LIMIT, UNKNOWN,
-    WARNING, AlarmInfo, Answer, CarPos, CartSpeed, Limit, ManipInfoData, MotionRecord, Snapshot)
+    ALARM_CARTESIAN_SOFT_LIMIT,
+    ALARM_COLLISION,
+    ALARM_EMERGENCY_STOP,
+    ALARM_JOINT_SOFT_LIMIT,
+    ALARM_OVERLOAD,
+    ALARM_OVERSPEED,
+    ALARM_SIMULATION_FAULT,
+    ALARM_TRACKING_ERROR,
+    ALARMED,
+    BUFFER_FULL,
+    CART_LIMIT_MARGIN_M,
+    FAULT,
+    MOVING,
+    PAUSED,
+    SERVO_ON,
+    SOFT_LIMIT_MARGIN,
+    TRACKING_LIMIT,
+    UNKNOWN,
+    WARNING,
+    AlarmInfo,
+    Answer,
+    CarPos,
+    CartSpeed,
+    Limit,
+    ManipInfoData,
+    MotionRecord,
+    Snapshot,
+)
+from act_interface.core.validation import (
+    finite_reasons,
+    hg_matrix_reasons,
+    joint_vector_reasons,
+    ratio_reasons,
+)
+from act_interface.errors import (
+    ActError,
+    ActValueError,
+    NotServoOnError,
+    NotSupportedError,
+    StatusError,
+)
+from act_interface.units import Units
 
 
 class ActCore(SettingsOps):
@@ -42,9 +74,8 @@ class ActCore(SettingsOps):
     """
 
     def __init__(self, cfg, backend, units: Units | None = None):
-        from act_interface.motion.executor import MotionExecutor
-        from act_interface.kinematics.solver import Kinematics
-        from act_interface.motion.planner import MotionPlanner
+        from act_interface.kinematics import Kinematics
+        from act_interface.motion import MotionExecutor, MotionPlanner
 
         self.cfg = cfg
         self.sim = backend
@@ -501,7 +532,7 @@ class ActCore(SettingsOps):
                                         f'motions); wait for one to finish or stop')
 
     def _settings(self):
-        from act_interface.motion.planner import MotionSettings
+        from act_interface.motion import MotionSettings
         with self._lock:
             return MotionSettings(
                 joint_max_speed=self.max_speed_joint.copy(),

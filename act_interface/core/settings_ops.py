@@ -10,9 +10,14 @@ from __future__ import annotations
 import numpy as np
 
 from act_interface.core.types import ACCEL_TIME_MAX_S, Answer, CartSpeed, Limit
+from act_interface.core.validation import (
+    hg_matrix_reasons,
+    joint_vector_reasons,
+    limit_reasons,
+    positive_reasons,
+    ratio_reasons,
+)
 from act_interface.errors import ActValueError, StatusError
-from act_interface.core.validation import (hg_matrix_reasons, joint_vector_reasons, limit_reasons,
-                                      positive_reasons, ratio_reasons)
 
 
 class SettingsOps:

@@ -13,11 +13,24 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from act_interface import errors
-
 from act_interface.codes import (  # noqa: F401 (the core's names for them)
-    ALARM_CARTESIAN_SOFT_LIMIT, ALARM_COLLISION, ALARM_EMERGENCY_STOP, ALARM_JOINT_SOFT_LIMIT,
-    ALARM_OVERLOAD, ALARM_OVERSPEED, ALARM_SIMULATION_FAULT, ALARM_TRACKING_ERROR, ALARMED,
-    BUFFER_FULL, FAULT, MOVING, PAUSED, SERVO_ON, UNKNOWN, WARNING)
+    ALARM_CARTESIAN_SOFT_LIMIT,
+    ALARM_COLLISION,
+    ALARM_EMERGENCY_STOP,
+    ALARM_JOINT_SOFT_LIMIT,
+    ALARM_OVERLOAD,
+    ALARM_OVERSPEED,
+    ALARM_SIMULATION_FAULT,
+    ALARM_TRACKING_ERROR,
+    ALARMED,
+    BUFFER_FULL,
+    FAULT,
+    MOVING,
+    PAUSED,
+    SERVO_ON,
+    UNKNOWN,
+    WARNING,
+)
 
 # Measured joints may overshoot a soft limit by this much before alarm 0x4 (SI).
 SOFT_LIMIT_MARGIN = {'revolute': math.radians(0.5), 'prismatic': 0.0005}

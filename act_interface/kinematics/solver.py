@@ -34,9 +34,16 @@ import pinocchio as pin
 
 from act_interface import geometry as geo
 from act_interface.errors import ActValueError, JointLimitError, NotSupportedError, UnreachableError
-from act_interface.kinematics.analytic import (Geometry, GeometryMismatch, PlanarArmSolver, ScaraSolver, SrsSolver,
-                          _cross, swivel_angle)
-from act_interface.robot.config import RobotConfig
+from act_interface.kinematics.analytic import (
+    Geometry,
+    GeometryMismatch,
+    PlanarArmSolver,
+    ScaraSolver,
+    SrsSolver,
+    _cross,
+    swivel_angle,
+)
+from act_interface.robot import RobotConfig
 from act_interface.units import PRISMATIC, REVOLUTE, Units
 
 TWO_PI = 2.0 * math.pi

@@ -34,9 +34,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from act_interface import geometry
+from act_interface.errors import (
+    ActValueError,
+    CartesianLimitError,
+    JointLimitError,
+    NotSupportedError,
+    SingularityError,
+    StatusError,
+    UnreachableError,
+)
 from act_interface.motion import trajectory
-from act_interface.errors import (ActValueError, CartesianLimitError, JointLimitError,
-                     NotSupportedError, SingularityError, StatusError, UnreachableError)
 from act_interface.motion.path import ArcPath, JointLine, JointSpline, LinePath
 
 MM = 1000.0

@@ -161,8 +161,8 @@ class _Parser:
                     return
 
     def _record(self, opcode: int, body: bytes):
-        from mcap.data_stream import ReadDataStream  # noqa: PLC0415
         from mcap import records as R  # noqa: PLC0415, N812
+        from mcap.data_stream import ReadDataStream  # noqa: PLC0415
         s = ReadDataStream(io.BytesIO(body))
         kinds = {OP_HEADER: R.Header, OP_SCHEMA: R.Schema, OP_CHANNEL: R.Channel,
                  OP_CHUNK: R.Chunk, OP_METADATA: R.Metadata}
@@ -594,8 +594,8 @@ def plot(path, out_png, joint_topic: str | None = 'joint_states',
     :returns: a :class:`PlotResult`.
     :raises BagError: the bag has neither a JointState nor a pose topic with messages.
     """
-    import numpy as np  # noqa: PLC0415
     import matplotlib  # noqa: PLC0415
+    import numpy as np  # noqa: PLC0415
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
@@ -722,8 +722,8 @@ class ReplayResult:
 
 def qos_from_profiles(text: str):
     """An rclpy ``QoSProfile`` from an ``offered_qos_profiles`` string (first profile)."""
-    from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: PLC0415
-                           ReliabilityPolicy)
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: PLC0415
+
     from act_interface.recording.recorder import parse_qos_profiles  # noqa: PLC0415
     profiles = parse_qos_profiles(text) if text else []
     if not profiles:
@@ -777,9 +777,10 @@ def replay(path, rate: float = 1.0, loop: bool = False, topics: Iterable[str] | 
                        (f' on {", ".join(sorted(wanted))}' if wanted else ''))
     remap = dict(remap or {})
 
-    from act_interface.ros import env as ros_env  # noqa: PLC0415
     import rclpy  # noqa: PLC0415
+
     from act_interface.recording.recorder import message_class  # noqa: PLC0415
+    from act_interface.ros import env as ros_env  # noqa: PLC0415
 
     own_init = False
     own_node = None

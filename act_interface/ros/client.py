@@ -15,8 +15,8 @@ from action_msgs.msg import GoalStatus
 from rclpy.executors import MultiThreadedExecutor
 from unique_identifier_msgs.msg import UUID
 
-from act_interface.codes import MOVING
 from act_interface import geometry
+from act_interface.codes import MOVING
 from act_interface.operations import BY_IDL, OPERATIONS, action_class, lookup, srv_class
 from act_interface.ros.actions import ReliableActionClient
 from act_interface_msgs.msg import CarPosWithElbow, HgMatrix, LimitValue

@@ -14,25 +14,30 @@ from dataclasses import dataclass
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
+from builtin_interfaces.msg import Time as TimeMsg
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
 from rclpy.action import CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
 
-from act_interface.codes import ALARM_SIMULATION_FAULT, FAULT
 from act_interface import errors, geometry
-from act_interface.core.actcore import ActCore
+from act_interface.codes import ALARM_SIMULATION_FAULT, FAULT
+from act_interface.core import ActCore
 from act_interface.operations import OPERATIONS, action_class, srv_class
 from act_interface.ros.actions import ReliableActionServer
 from act_interface.ros.convert import carpos_msg, fill_response, request_to_args, return_id
 from act_interface.units import Units
 from act_interface_msgs.msg import Alarm, Status
-from builtin_interfaces.msg import Time as TimeMsg
-from geometry_msgs.msg import PoseStamped
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
 
 
 @dataclass(frozen=True)
@@ -113,14 +118,14 @@ class ActNode(Node):
                                               'pose_rate_hz')}
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        from act_interface.robot.config import load_config
-        from act_interface.sim.simulation import Simulation
+        from act_interface.robot import load_config
+        from act_interface.sim import Simulation
         self.cfg = load_config(values['robot'])
         if values['cmd_cycle_ms']:
             self.cfg = dataclasses.replace(self.cfg, cmd_cycle_ms=values['cmd_cycle_ms'])
         self.units = Units(values['units'])
         self.sim = Simulation(self.cfg, gui=values['gui'])
-        from act_interface.sim.scene import add_objects, parse_objects
+        from act_interface.sim import add_objects, parse_objects
         add_objects(self.sim, parse_objects(values['objects']))
         self.core = ActCore(self.cfg, self.sim, self.units)
         self.realtime = values['realtime']

@@ -9,12 +9,13 @@ from __future__ import annotations
 import os
 import time
 
-from act_interface.errors import ActError
-from act_interface.recording.recorder import BagRecorder, exact_cdr
-from act_interface.ros.convert import message_to_text
-from act_interface_msgs.msg import CommandLog, ReturnId, Status
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
+
+from act_interface.errors import ActError
+from act_interface.recording import BagRecorder, exact_cdr
+from act_interface.ros.convert import message_to_text
+from act_interface_msgs.msg import CommandLog, ReturnId, Status
 
 TOPICS = (('joint_states', JointState, 'sensor'), ('status', Status, 'reliable'),
           ('tcp_pose', PoseStamped, 'reliable'), ('act_calls', CommandLog, 'reliable'))

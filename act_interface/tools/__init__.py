@@ -1,0 +1,1 @@
+"""Programs on top of the client: actctl, the conformance kit, the demo, rerun."""

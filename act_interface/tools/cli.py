@@ -37,8 +37,8 @@ def _floats(values, what, n=None):
 
 def build_request(op, args) -> dict:
     """Request fields (message values) for ``op`` from the parsed ``call`` arguments."""
-    from act_interface.ros.client import carpos, hg, limits
     from act_interface.operations import srv_class
+    from act_interface.ros.client import carpos, hg, limits
     from act_interface_msgs.msg import CartesianSpeed, LimitValue
     fields = srv_class(op).Request.get_fields_and_field_types()
     out = {}

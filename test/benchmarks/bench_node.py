@@ -46,9 +46,9 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from act_interface.ros import env as ros_env  # noqa: E402
-
 import numpy as np  # noqa: E402
+
+from act_interface.ros import env as ros_env  # noqa: E402
 
 CLK_TCK = os.sysconf('SC_CLK_TCK')
 TARGETS = {'call_p50_ratio': 1.3, 'call_p99_ms': 2.0, 'accept_ptp_ms': 2.0,
@@ -552,10 +552,10 @@ def _carpos_msg(T, elbow_deg=0.0, flag=0):
 
 
 def bench_accept(table, quick):
+    from act_interface.core import ActCore
+    from act_interface.robot import load_config
     from act_interface.ros.client import ActClient
-    from act_interface.core.actcore import ActCore
-    from act_interface.robot.config import load_config
-    from act_interface.sim.simulation import Simulation
+    from act_interface.sim import Simulation
     reps = 4 if quick else 15
     print(f'\n2. motion acceptance (service call to OK), {reps} calls per motion, node in its '
           f'own process; baselines: getState round trip, and the same call on an ActCore in '
@@ -837,9 +837,9 @@ class CoreRun:
     """An ActCore on the simulation, stepped here; records commanded and measured joints."""
 
     def __init__(self, name):
-        from act_interface.core.actcore import ActCore
-        from act_interface.robot.config import load_config
-        from act_interface.sim.simulation import Simulation
+        from act_interface.core import ActCore
+        from act_interface.robot import load_config
+        from act_interface.sim import Simulation
         self.cfg = load_config(name)
         self.sim = Simulation(self.cfg)
         self.core = ActCore(self.cfg, self.sim)
@@ -896,7 +896,7 @@ class CoreRun:
 
 
 def _cp(T, units_len=1000.0, flag=0):
-    from act_interface.core.actcore import CarPos
+    from act_interface.core import CarPos
     m = np.array(T, dtype=float)[:3, :4].copy()
     m[:, 3] *= units_len
     return CarPos([float(v) for v in m.reshape(12)], 0.0, flag)
@@ -927,7 +927,7 @@ def kept_rotation_error(name, Ra, Rb) -> float:
 
 
 def bench_accuracy(table, quick):
-    from act_interface.robot.config import available_configs
+    from act_interface.robot import available_configs
     print('\n4./5. accuracy and time optimality in the core (PyBullet simulation, stepped each '
           'cycle, speed ratios 50 %); ideal geometry and bounds computed here')
     opt_rows = []
@@ -1159,7 +1159,7 @@ def bench_cycle(table, quick):
     in the same run by putting the previous code back on the instance."""
     from rclpy.parameter import Parameter
 
-    from act_interface.core.actcore import CarPos
+    from act_interface.core import CarPos
     from act_interface.ros.node import ActNode
     n = 600 if quick else 2000
     print(f'\n0. control cycle cost in the node, 7-axis arm on a 200 mm line (Cartesian '

@@ -23,11 +23,14 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from act_interface import geometry  # noqa: E402
-from act_interface.motion import trajectory  # noqa: E402
-from act_interface.motion.executor import MotionExecutor  # noqa: E402
-from act_interface.kinematics.solver import Kinematics  # noqa: E402
-from act_interface.motion.planner import MotionPlanner, MotionSettings  # noqa: E402
-from act_interface.robot.config import load_config  # noqa: E402
+from act_interface.kinematics import Kinematics  # noqa: E402
+from act_interface.motion import (  # noqa: E402
+    MotionExecutor,  # noqa: E402
+    MotionPlanner,
+    MotionSettings,
+    trajectory,  # noqa: E402
+)
+from act_interface.robot import load_config  # noqa: E402
 
 TARGET_MS = {'ptp': 1.0, 'linear': 10.0, 'circular': 10.0}
 

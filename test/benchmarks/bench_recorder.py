@@ -32,12 +32,12 @@ from act_interface.ros import env as ros_env  # noqa: E402
 ros_env.configure()
 
 import numpy as np  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.serialization import serialize_message  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
-from geometry_msgs.msg import PoseStamped  # noqa: E402
-from act_interface_msgs.msg import Status  # noqa: E402
 
-from act_interface.recording.recorder import BagRecorder, exact_cdr  # noqa: E402
+from act_interface.recording import BagRecorder, exact_cdr  # noqa: E402
+from act_interface_msgs.msg import Status  # noqa: E402
 
 JOINTS = [f'arm_joint_{i}' for i in range(1, 8)] + ['gripper_finger_left', 'gripper_finger_right']
 

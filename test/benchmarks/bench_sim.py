@@ -31,8 +31,8 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from act_interface.robot.config import available_configs, load_config  # noqa: E402
-from act_interface.sim.simulation import Simulation  # noqa: E402
+from act_interface.robot import available_configs, load_config  # noqa: E402
+from act_interface.sim import Simulation  # noqa: E402
 
 
 def min_jerk(q0, q1, T, dt):
@@ -115,9 +115,8 @@ def executor_tracking(cfgs):
     """The real command stream: the planner's jerk-limited PTP at 100 % speed, stepped by
     the executor, out and back; tracking error and cycle cost with the executor included."""
     try:
-        from act_interface.motion.executor import MotionExecutor
-        from act_interface.kinematics.solver import Kinematics
-        from act_interface.motion.planner import MotionPlanner, MotionSettings
+        from act_interface.kinematics import Kinematics
+        from act_interface.motion import MotionExecutor, MotionPlanner, MotionSettings
     except ImportError as exc:  # the motion core is another module; report, do not fail
         print(f'executor tracking skipped: {exc}')
         return
