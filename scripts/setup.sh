@@ -38,18 +38,32 @@ else
   echo "setup: dependencies up to date"
 fi
 
-# Inputs of the colcon build: the interface package and the ament_python metadata.
-build_hash=$( (echo "$deps_hash"; find msg_defs package.xml setup.py setup.cfg resource -type f | LC_ALL=C sort | xargs sha256sum) | sha256sum | cut -d' ' -f1)
+# Vendored interface packages (vendor_msgs/SOURCES.md): built only when the environment lacks
+# them, so they never shadow a real tf2_msgs / control_msgs (a full Jazzy install has both).
+vendor_paths=()
+for pkg_dir in vendor_msgs/*/; do
+  pkg=$(basename "$pkg_dir")
+  if [ -e "$venv/share/ament_index/resource_index/packages/$pkg" ]; then
+    echo "setup: $pkg comes from the environment (the vendored subset is not built)"
+    rm -rf "install/$pkg" "build/$pkg"
+  else
+    vendor_paths+=("${pkg_dir%/}")
+  fi
+done
+
+# Inputs of the colcon build: the interface packages and the ament_python metadata.
+build_hash=$( (echo "$deps_hash ${vendor_paths[*]}"; find msg_defs vendor_msgs package.xml setup.py setup.cfg resource -type f | LC_ALL=C sort | xargs sha256sum) | sha256sum | cut -d' ' -f1)
 mkdir -p log
 if [ "$(cat install/.build-ok 2>/dev/null)" != "$build_hash" ] ||
-   [ ! -f install/act_interface_msgs/share/act_interface_msgs/package.xml ]; then
-  echo "setup: colcon build (act_interface_msgs, act_interface)"
+   [ ! -f install/act_interface_msgs/share/act_interface_msgs/package.xml ] ||
+   { [ ${#vendor_paths[@]} -gt 0 ] && [ ! -d "install/$(basename "${vendor_paths[0]}")" ]; }; then
+  echo "setup: colcon build (act_interface_msgs, act_interface${vendor_paths[*]:+, vendored: ${vendor_paths[*]##*/}})"
   (
     # shellcheck disable=SC1091
     source "$venv/bin/activate"
     # The wheels live in the venv prefix: CMake packages and the ament index both.
     export CMAKE_PREFIX_PATH="$venv" AMENT_PREFIX_PATH="$venv"
-    colcon build --base-paths . msg_defs --symlink-install \
+    colcon build --base-paths . msg_defs "${vendor_paths[@]}" --symlink-install \
       --event-handlers console_cohesion- status- \
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$venv/bin/python"
   ) > "$top/log/setup-build.log" 2>&1 || {

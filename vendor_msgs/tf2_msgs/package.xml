@@ -1,0 +1,27 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>tf2_msgs</name>
+  <version>0.36.4</version>
+  <description>
+    The subset of ROS 2 Jazzy's tf2_msgs that act_interface needs (msg/TFMessage), vendored for
+    environments without tf2_msgs (the PyPI wheels). Built only when the environment lacks
+    tf2_msgs, so it never shadows the real package. Definition text byte-identical to upstream
+    (vendor_msgs/SOURCES.md).
+  </description>
+  <maintainer email="dev@act-interface.invalid">act_interface developers</maintainer>
+  <license>BSD-3-Clause</license>
+  <url type="repository">https://github.com/ros2/geometry2/tree/jazzy/tf2_msgs</url>
+  <author>Eitan Marder-Eppstein</author>
+  <author email="tfoote@osrfoundation.org">Tully Foote</author>
+
+  <buildtool_depend>ament_cmake</buildtool_depend>
+  <buildtool_depend>rosidl_default_generators</buildtool_depend>
+  <depend>builtin_interfaces</depend>
+  <depend>geometry_msgs</depend>
+  <exec_depend>rosidl_default_runtime</exec_depend>
+  <member_of_group>rosidl_interface_packages</member_of_group>
+  <export>
+    <build_type>ament_cmake</build_type>
+  </export>
+</package>
