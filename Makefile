@@ -4,7 +4,7 @@ ENV := source scripts/env.sh &&
 # Every ROS process started from here stays on loopback.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
-.PHONY: setup run test test-fast bench clean
+.PHONY: setup run test test-fast test-loaded test-repeat bench clean
 
 setup:
 	bash scripts/setup.sh
@@ -19,6 +19,22 @@ test: setup
 
 test-fast: setup
 	$(ENV) python -m pytest -m "not slow"
+
+# The whole suite while a bounded CPU hog keeps every core busy (scripts/cpu_hog.py: local
+# processes only, stopped with the target); LOADED_RUNS times in a row, stops at a failure.
+LOADED_RUNS ?= 3
+test-loaded: setup
+	@( $(ENV) exec python scripts/cpu_hog.py --max-s 7200 ) & hog=$$!; \
+	trap 'kill $$hog 2>/dev/null' EXIT; rc=0; \
+	for i in $$(seq $(LOADED_RUNS)); do \
+	  echo "test-loaded: run $$i of $(LOADED_RUNS)"; \
+	  $(ENV) python -m pytest -p no:cacheprovider || { rc=1; break; }; \
+	done; exit $$rc
+
+# Flaky-test guard: the node and fault tests N times; lists every test that flipped.
+N ?= 3
+test-repeat: setup
+	$(ENV) python scripts/test_repeat.py -n $(N)
 
 bench: setup
 	$(ENV) python test/benchmarks/run_all.py

@@ -43,8 +43,11 @@ def main(argv=None) -> int:
 
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)
-    for p in procs:
-        p.join()
+    starter = os.getppid()
+    while any(p.is_alive() for p in procs):
+        if os.getppid() != starter:  # whoever started the hog is gone: stop with it
+            stop()
+        time.sleep(1.0)
     return 0
 
 
