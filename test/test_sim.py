@@ -1,4 +1,4 @@
-"""Tests of the PyBullet simulation backend (act_interface.sim.simulation), on the seven robot configs.
+"""Tests of the PyBullet simulation backend (act_interface.sim), on the seven robot configs.
 
 The collision checks are compared with an independent implementation: Pinocchio places the
 URDF's collision geometry and coal (hpp-fcl) computes the signed distances.
@@ -17,9 +17,10 @@ import pinocchio as pin
 import pytest
 
 from act_interface import errors
+from act_interface.codes import ALARM_EMERGENCY_STOP
 from act_interface.geometry import matrix_to_rpy
 from act_interface.robot import available_configs, load_config
-from act_interface.sim.simulation import ALARM_EMERGENCY_STOP, Simulation
+from act_interface.sim import Simulation
 
 CONFIGS = available_configs()
 ARTICULATED = [n for n in CONFIGS if n.startswith('articulated')]

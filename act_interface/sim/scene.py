@@ -12,6 +12,9 @@ import math
 from dataclasses import dataclass
 
 from act_interface.errors import ActValueError
+from act_interface.units import MM_PER_M
+
+__all__ = ['BoxSpec', 'add_objects', 'parse_objects']
 
 
 @dataclass(frozen=True)
@@ -47,5 +50,5 @@ def parse_objects(text: str) -> list[BoxSpec]:
 def add_objects(sim, specs: list[BoxSpec]) -> None:
     """Place the boxes in the simulation."""
     for b in specs:
-        sim.add_box([v / 1000.0 for v in b.size_mm], [v / 1000.0 for v in b.center_mm],
+        sim.add_box([v / MM_PER_M for v in b.size_mm], [v / MM_PER_M for v in b.center_mm],
                     mass_kg=b.mass_kg, name=b.name)

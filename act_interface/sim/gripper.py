@@ -1,0 +1,114 @@
+"""The gripper: force-limited fingers that stop on an object, measured on finger 0.
+
+Finger joint 0 is the gripper axis; every other finger gets the same target, mapped through
+its URDF ``<mimic>`` (:class:`~act_interface.sim.model.RobotModel` ``finger_mult`` /
+``finger_offset``).  Each finger has its own motor limited to ``gripper.max_force``: the fingers
+are not mechanically coupled, each stops at the face it touches.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet as pb
+
+from act_interface import errors
+from act_interface.sim.model import RobotModel
+
+__all__ = ['GRIPPER_BLOCKED_ERROR_M', 'GRIPPER_BLOCKED_FORCE_RATIO', 'Gripper', 'finger_gap']
+
+#: "blocked" = gripper force >= this fraction of max_force and target not reached ...
+GRIPPER_BLOCKED_FORCE_RATIO = 0.8
+#: ... and the finger stands further than this (m) from its target.
+GRIPPER_BLOCKED_ERROR_M = 2e-4
+
+
+class Gripper:
+    """The finger motors of ``spec`` (a :class:`~act_interface.robot.config.GripperSpec`) and
+    their setpoint (a position of the gripper axis, m).
+
+    :param dt: command cycle, s.
+    :param kp: position gain of the finger motors.
+    """
+
+    def __init__(self, model: RobotModel, spec, dt: float, kp: float):
+        self._model = model
+        self.spec = spec
+        self.dt = dt
+        self.kp = kp
+        # closing direction of the axis: +1 if closing increases the joint value.
+        self.close_sign = 1.0 if spec.closed > spec.open else -1.0
+        self.target = float(spec.open)
+        self._last_cmd = float(spec.open)
+        self._velocity = 0.0  # feed-forward of the current cycle, m/s
+
+    def clamp(self, value, what: str) -> float:
+        """``value`` within the gripper's travel; :class:`errors.ActValueError` if not
+        finite."""
+        v = float(value)
+        if not math.isfinite(v):
+            raise errors.ActValueError(f'{what}: gripper position must be finite')
+        lo, hi = sorted((self.spec.closed, self.spec.open))
+        return min(max(v, lo), hi)
+
+    def reset(self, position: float) -> None:
+        """Teleport the fingers to ``position`` (already clamped) at rest, setpoint there."""
+        m = self._model
+        for j, mult, off in zip(m.fingers, m.finger_mult, m.finger_offset):
+            pb.resetJointState(m.body, j, float(mult * position + off), 0.0,
+                               physicsClientId=m.client)
+        self.target = float(position)
+        self._last_cmd = float(position)
+        self._velocity = 0.0
+
+    def command(self, position: float) -> None:
+        """New setpoint (clamped); its feed-forward velocity is the difference to the previous
+        command, within ``max_speed``."""
+        vmax = self.spec.max_speed
+        self._velocity = float(np.clip((position - self._last_cmd) / self.dt, -vmax, vmax))
+        self.target = self._last_cmd = position
+
+    def stop(self) -> None:
+        """No feed-forward (it belongs to one cycle only; the executor sends the next)."""
+        self._velocity = 0.0
+
+    def apply(self, servo_on: bool) -> None:
+        """Finger motor targets for the next step.  Servo off: the gripper holds its last
+        setpoint (a self-locking gripper keeps squeezing what it holds, a free one stops
+        within one cycle)."""
+        m = self._model
+        vel = self._velocity if servo_on else 0.0
+        k = len(m.fingers)
+        pb.setJointMotorControlArray(
+            m.body, m.fingers, pb.POSITION_CONTROL,
+            targetPositions=(m.finger_mult * (self.target - vel * self.dt)
+                             + m.finger_offset).tolist(),
+            targetVelocities=(m.finger_mult * vel).tolist(),
+            forces=[float(self.spec.max_force)] * k,
+            positionGains=[self.kp] * k, velocityGains=[1.0] * k, physicsClientId=m.client)
+
+    def measure(self) -> tuple[float, float, float]:
+        """Measured position (m), velocity (m/s) and force in the closing direction (N) of
+        the gripper axis (finger 0)."""
+        m = self._model
+        s = pb.getJointState(m.body, m.fingers[0], physicsClientId=m.client)
+        mult, off = m.finger_mult[0], m.finger_offset[0]
+        return (float((s[0] - off) / mult), float(s[1] / mult),
+                float(self.close_sign * s[3] * mult))
+
+    def blocked(self, position: float, force: float) -> bool:
+        """Closed on an object: stopped short of the target on the closing side while pushing
+        with (nearly) the full ``max_force``."""
+        return bool(force >= GRIPPER_BLOCKED_FORCE_RATIO * self.spec.max_force
+                    and self.close_sign * (self.target - position) > GRIPPER_BLOCKED_ERROR_M)
+
+
+def finger_gap(model: RobotModel, robot: str) -> float:
+    """Distance between the collision shapes of the first two fingers, m (closest points;
+    negative if they overlap)."""
+    if len(model.fingers) < 2:
+        raise errors.NotSupportedError(f'{robot} has no two-finger gripper')
+    pts = pb.getClosestPoints(model.body, model.body, 1.0, model.fingers[0], model.fingers[1],
+                              physicsClientId=model.client)
+    return min(p[8] for p in pts) if pts else math.inf
