@@ -1,4 +1,5 @@
-"""Tests of act_interface.recording.bag: tolerant reading, info, decode, plot, replay into a live graph."""
+"""Tests of act_interface.recording.bag (tolerant reading, info, decode, plot, repair) and of
+act_interface.ros.replay (replay into a live graph)."""
 
 from __future__ import annotations
 
@@ -88,7 +89,7 @@ def test_repair_makes_a_crashed_bag_complete(sample, tmp_path):
     data = pathlib.Path(path).read_bytes()
     cut = tmp_path / 'cut.mcap'
     cut.write_bytes(data[:int(len(data) * 0.7)])
-    with pytest.raises(Exception):
+    with pytest.raises(Exception):  # noqa: B017 (any refusal will do; rosbags' type varies)
         with AnyReader([cut]) as r:
             list(r.messages())
     fixed = tmp_path / 'fixed.mcap'
@@ -131,17 +132,17 @@ def test_damaged_chunk_stops_reading_there(sample, tmp_path):
 
 
 def test_message_class_lookup():
-    from act_interface.recording import recorder
-    assert recorder.message_class('sensor_msgs/msg/JointState') is JointState
-    assert recorder.message_class('act_interface_msgs/Status') is Status
-    goal = recorder.message_class('act_interface_msgs/action/MovePTPJointAbs_Goal')
-    assert recorder.type_name_of(goal) == 'act_interface_msgs/action/MovePTPJointAbs_Goal'
-    req = recorder.message_class('act_interface_msgs/srv/ServoON_Request')
-    assert recorder.type_name_of(req) == 'act_interface_msgs/srv/ServoON_Request'
+    from act_interface.recording import message_class, type_name_of
+    assert message_class('sensor_msgs/msg/JointState') is JointState
+    assert message_class('act_interface_msgs/Status') is Status
+    goal = message_class('act_interface_msgs/action/MovePTPJointAbs_Goal')
+    assert type_name_of(goal) == 'act_interface_msgs/action/MovePTPJointAbs_Goal'
+    req = message_class('act_interface_msgs/srv/ServoON_Request')
+    assert type_name_of(req) == 'act_interface_msgs/srv/ServoON_Request'
     with pytest.raises(ActValueError, match='not installed'):
-        recorder.message_class('no_such_pkg/msg/X')
+        message_class('no_such_pkg/msg/X')
     with pytest.raises(ActValueError, match='has no'):
-        recorder.message_class('sensor_msgs/msg/NoSuchType')
+        message_class('sensor_msgs/msg/NoSuchType')
 
 
 def test_bag_directory_is_accepted(sample, tmp_path):
@@ -231,8 +232,8 @@ REPLAY_SCRIPT = r'''
 import sys
 from act_interface.ros import env as ros_env
 ros_env.configure()
-from act_interface.recording import bag
-res = bag.replay(sys.argv[1], rate=float(sys.argv[2]), wait_for_subscribers_s=10.0)
+from act_interface.ros.replay import replay
+res = replay(sys.argv[1], rate=float(sys.argv[2]), wait_for_subscribers_s=10.0)
 print('RESULT', res.published, res.max_lateness_s, flush=True)
 '''
 
@@ -322,7 +323,8 @@ def test_replay_loop_progress_filter_and_unknown_types(tmp_path):
             rec.write_cdr('/r/thing', b'\x00\x01\x00\x00' + i.to_bytes(4, 'little'), t)
         rec.write('/r/status', Status(), T0_NS)
     calls = []
-    res = bag.replay(path, rate=20.0, loop=True, max_loops=2,
+    from act_interface.ros.replay import replay
+    res = replay(path, rate=20.0, loop=True, max_loops=2,
                      progress=lambda *a: calls.append(a))
     assert res.loops == 2 and res.published == 2 * 41 - 2 * 20
     assert res.per_topic == {'/r/joint_states': 40, '/r/status': 2}
@@ -330,13 +332,15 @@ def test_replay_loop_progress_filter_and_unknown_types(tmp_path):
     assert calls[-1] == (21, 21, pytest.approx(0.19), pytest.approx(0.19))
     assert res.bag_s == pytest.approx(0.19)
     assert res.wall_s == pytest.approx(2 * 0.19 / 20, abs=0.2)
-    only = bag.replay(path, rate=50.0, topics=['r/status'])
+    only = replay(path, rate=50.0, topics=['r/status'])
     assert only.per_topic == {'/r/status': 1} and only.skipped_topics == {}
     with pytest.raises(bag.BagError, match='no messages'):
-        bag.replay(path, topics=['/r/none'])
+        replay(path, topics=['/r/none'])
 
 
 def test_replay_rejects_bad_rate(sample):
+    pytest.importorskip('rclpy')
+    from act_interface.ros.replay import replay
     path, _, _ = sample
     with pytest.raises(ActValueError, match='rate'):
-        bag.replay(path, rate=0)
+        replay(path, rate=0)

@@ -1,4 +1,4 @@
-"""Tests of act_interface.recording.recorder: exact CDR, rosbag2-compatible MCAP layout, threads, crash.
+"""Tests of act_interface.recording (writing): exact CDR, rosbag2 MCAP layout, threads, crash.
 
 Independent readers: ``rosbags`` (its CDR codec and its AnyReader), the ``mcap`` library's own
 readers, and rclpy's deserializer.
@@ -21,15 +21,9 @@ import numpy as np
 import pytest
 import yaml
 
-from act_interface import operations
+from act_interface import operations, recording
 from act_interface.errors import ActValueError
-from act_interface.recording import (
-    BagRecorder,
-    RecorderError,
-    exact_cdr,
-    message_definition,
-    recorder,
-)
+from act_interface.recording import BagRecorder, RecorderError, exact_cdr, message_definition
 
 rclpy_ser = pytest.importorskip('rclpy.serialization')
 from geometry_msgs.msg import PoseStamped  # noqa: E402
@@ -154,16 +148,16 @@ def all_interface_classes():
 
 def rosbags_name(cls) -> str:
     """rosbags keys every type as pkg/msg/Name (it would rename pkg/srv/X_Request so)."""
-    pkg, _, name = recorder.type_name_of(cls).split('/')
+    pkg, _, name = recording.type_name_of(cls).split('/')
     return f'{pkg}/msg/{name}'
 
 
 def independent_store(classes):
-    """A rosbags type store built only from recorder.message_definition() texts."""
+    """A rosbags type store built only from recording.message_definition() texts."""
     store = get_typestore(Stores.EMPTY)
     types = {}
     for cls in classes:
-        name = recorder.type_name_of(cls)
+        name = recording.type_name_of(cls)
         text = message_definition(name)
         if not cls.SLOT_TYPES:
             # ROS 2 gives an empty struct one uint8 member (rosidl); rosbags' .msg parser does
@@ -333,10 +327,10 @@ def test_exact_cdr_rejects_non_messages():
 def test_full_definition_layout(cls):
     """The schema text: the type's .msg verbatim, then each nested type exactly once, after
     the 80-'=' delimiter and a ``MSG: pkg/Type`` line, with that type's .msg verbatim."""
-    name = recorder.type_name_of(cls)
+    name = recording.type_name_of(cls)
     text = message_definition(name)
     pkg, _, typ = name.split('/')
-    own = pathlib.Path(recorder.share_directory(pkg), 'msg', typ + '.msg').read_text()
+    own = pathlib.Path(recording.share_directory(pkg), 'msg', typ + '.msg').read_text()
     sections = text.split('\n' + '=' * 80 + '\n')
     assert sections[0] == own
     seen = set()
@@ -345,7 +339,7 @@ def test_full_definition_layout(cls):
         assert head.startswith('MSG: ')
         dep = head[5:]
         dpkg, dtyp = dep.split('/')
-        assert body == pathlib.Path(recorder.share_directory(dpkg), 'msg',
+        assert body == pathlib.Path(recording.share_directory(dpkg), 'msg',
                                     dtyp + '.msg').read_text()
         assert dep not in seen
         seen.add(dep)
@@ -354,13 +348,13 @@ def test_full_definition_layout(cls):
 
 
 def test_type_hash_from_generated_json():
-    h = recorder.type_hash('sensor_msgs/msg/JointState')
+    h = recording.type_hash('sensor_msgs/msg/JointState')
     assert h.startswith('RIHS01_') and len(h) == 7 + 64
-    assert recorder.type_hash('act_interface_msgs/msg/CommandLog').startswith('RIHS01_')
+    assert recording.type_hash('act_interface_msgs/msg/CommandLog').startswith('RIHS01_')
 
 
 def test_qos_yaml_follows_rosbag2_jazzy():
-    text = recorder.qos_profiles_yaml([recorder.QOS_PRESETS['sensor']])
+    text = recording.qos_profiles_yaml([recording.QOS_PRESETS['sensor']])
     data = yaml.safe_load(text)
     assert isinstance(data, list) and len(data) == 1
     p = data[0]
@@ -372,19 +366,19 @@ def test_qos_yaml_follows_rosbag2_jazzy():
     # The Jazzy decoder also reads the older integer form; so do we.
     old = ('- history: 1\n  depth: 7\n  reliability: 2\n  durability: 1\n  deadline: {sec: 0, '
            'nsec: 0}\n')
-    assert recorder.parse_qos_profiles(old) == [
+    assert recording.parse_qos_profiles(old) == [
         {'depth': 7, 'history': 'keep_last', 'reliability': 'best_effort',
          'durability': 'transient_local'}]
     with pytest.raises(ActValueError, match='reliability'):
-        recorder.QosSpec(reliability='sometimes')
+        recording.QosSpec(reliability='sometimes')
 
 
 def test_type_name_of():
-    assert recorder.type_name_of(JointState) == 'sensor_msgs/msg/JointState'
-    assert recorder.type_name_of(operations.srv_class(operations.lookup('servoON')).Request) == \
+    assert recording.type_name_of(JointState) == 'sensor_msgs/msg/JointState'
+    assert recording.type_name_of(operations.srv_class(operations.lookup('servoON')).Request) == \
         'act_interface_msgs/srv/ServoON_Request'
     with pytest.raises(ActValueError):
-        recorder.type_name_of(dict)
+        recording.type_name_of(dict)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -410,7 +404,7 @@ def test_anyreader_reads_every_message(sample):
         assert set(conns) == set(by_topic)
         for c in conns.values():
             assert c.msgcount == len(by_topic[c.topic])
-            assert c.msgtype == recorder.type_name_of(NODE_TOPICS[c.topic.split('/')[-1]][0])
+            assert c.msgtype == recording.type_name_of(NODE_TOPICS[c.topic.split('/')[-1]][0])
         assert reader.start_time == min(t for _, t, _ in written)
         assert reader.end_time == max(t for _, t, _ in written) + 1   # rosbags: exclusive end
         for conn, t_ns, raw in reader.messages():
@@ -418,7 +412,7 @@ def test_anyreader_reads_every_message(sample):
                                                    raw))
     for topic, items in by_topic.items():
         assert [t for t, _ in items] == [t for t, _, _ in got[topic]]
-        for (t_ns, msg), (_, dec, raw) in zip(items, got[topic]):
+        for (_, msg), (_, _, raw) in zip(items, got[topic]):
             assert bytes(raw) == exact_cdr(msg)
     # Spot checks of decoded contents.
     js = got['/arm/joint_states'][1234][1]
@@ -447,7 +441,7 @@ def test_rosbag2_layout(sample):
         assert ch.topic.startswith('/arm/')
         qos = yaml.safe_load(ch.metadata['offered_qos_profiles'])
         assert isinstance(qos[0]['history'], str) and isinstance(qos[0]['depth'], int)
-        assert ch.metadata['topic_type_hash'] == recorder.type_hash(schema.name)
+        assert ch.metadata['topic_type_hash'] == recording.type_hash(schema.name)
     assert [m.name for m in metas] == ['rosbag2', 'rosbag2']
     final = yaml.safe_load(metas[-1].metadata['serialized_metadata'])
     first = yaml.safe_load(metas[0].metadata['serialized_metadata'])
@@ -748,7 +742,7 @@ def test_kill_9_loses_nothing_before_the_last_completed_chunk(tmp_path):
 def test_interpreter_exit_without_close_finalises_the_file(tmp_path):
     path = tmp_path / 'exit.mcap'
     script = ('import sys\n'
-              'from act_interface.recording.recorder import BagRecorder\n'
+              'from act_interface.recording import BagRecorder\n'
               'from sensor_msgs.msg import JointState\n'
               'rec = BagRecorder(sys.argv[1])\n'
               'rec.add_topic("/a/js", JointState)\n'

@@ -296,15 +296,15 @@ def cmd_plot(args) -> int:
 def cmd_replay(args) -> int:
     from act_interface.ros import env as ros_env
     ros_env.configure()
-    from act_interface.recording import bag
+    from act_interface.ros.replay import replay
 
     def progress(i, total, t, duration):
         frac = t / duration if duration > 0 else 1.0
         sys.stderr.write(f'\r{_progress_bar(frac)}  {i}/{total} messages  {t:6.2f} / '
                          f'{duration:.2f} s')
         sys.stderr.flush()
-    res = bag.replay(args.bag, rate=args.rate, loop=args.loop, topics=args.topics,
-                     progress=progress)
+    res = replay(args.bag, rate=args.rate, loop=args.loop, topics=args.topics,
+                 progress=progress)
     sys.stderr.write('\n')
     print(f'replayed: {res}')
     return EXIT_OK
