@@ -32,9 +32,8 @@ from act_interface.recording.reader import (
     scan,
 )
 from act_interface.recording.repair import repair
-from act_interface.recording.summary import summary_info, topics_of
+from act_interface.recording.summary import topics_of
 
 __all__ = ['JOINT_STATE_TYPE', 'MCAP_MAGIC', 'POSE_TYPES', 'BagError', 'BagMessage', 'Decoder',
            'PlotResult', 'ScanResult', 'TopicInfo', 'decode_messages', 'format_info', 'info',
-           'normalise_topics', 'plot', 'read_messages', 'repair', 'resolve', 'scan',
-           'summary_info', 'topics_of']
+           'normalise_topics', 'plot', 'read_messages', 'repair', 'resolve', 'scan', 'topics_of']

@@ -1,7 +1,7 @@
 """The node's recording: its topics and every ACT call into one rosbag2-compatible MCAP.
 
 Thin glue between :class:`act_interface.ros.node.ActNode` and
-:class:`act_interface.recording.recorder.BagRecorder`; ``write`` never blocks the control loop.
+:class:`act_interface.recording.BagRecorder`; ``write`` never blocks the control loop.
 """
 
 from __future__ import annotations
