@@ -381,6 +381,33 @@ def test_type_name_of():
         recording.type_name_of(dict)
 
 
+NO_RCLPY_SCRIPT = r'''
+import importlib, pkgutil, sys
+class NoRclpy:
+    def find_spec(self, name, path=None, target=None):
+        if name == 'rclpy' or name.startswith('rclpy.'):
+            raise ImportError(f'{name} is not importable in this test')
+sys.meta_path.insert(0, NoRclpy())
+import act_interface.recording as rec
+for m in pkgutil.walk_packages(rec.__path__, 'act_interface.recording.'):
+    importlib.import_module(m.name)
+for t in ('sensor_msgs/msg/JointState', 'act_interface_msgs/msg/CommandLog',
+          'act_interface_msgs/srv/ServoON_Request', 'act_interface_msgs/action/MoveGripper_Goal'):
+    rec.exact_cdr(rec.message_class(t)())       # the generated message packages need no rclpy
+assert not [k for k in sys.modules if k == 'rclpy' or k.startswith('rclpy.')]
+print('OK')
+'''
+
+
+def test_recording_needs_no_rclpy():
+    """Every module of act_interface.recording imports, and message classes load and encode,
+    with rclpy unimportable."""
+    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get('PYTHONPATH', ''))
+    out = subprocess.run([sys.executable, '-c', NO_RCLPY_SCRIPT], env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == 'OK', out.stderr
+
+
 # ---------------------------------------------------------------------------------------------
 # the recorded file
 # ---------------------------------------------------------------------------------------------
