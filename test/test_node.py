@@ -424,7 +424,7 @@ def test_action_cancel_stops_with_deceleration(a):
     t_end = time.monotonic() + 10
     while not fut.done() and time.monotonic() < t_end:
         time.sleep(0.01)
-    res = a.client._wait(gh.get_result_async(), 30.0, 'result')
+    res = a.client.wait_future(gh.get_result_async(), 30.0, 'result')
     from action_msgs.msg import GoalStatus
     assert res.status == GoalStatus.STATUS_CANCELED
     assert 'cancel' in res.result.return_id.comment

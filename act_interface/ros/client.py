@@ -21,6 +21,8 @@ from act_interface.operations import BY_IDL, OPERATIONS, action_class, lookup, s
 from act_interface.ros.actions import ReliableActionClient
 from act_interface_msgs.msg import CarPosWithElbow, HgMatrix, LimitValue
 
+__all__ = ['ActCallError', 'ActClient', 'carpos', 'hg', 'limits', 'pose_of']
+
 
 def hg(xyz, rpy_deg=(0.0, 0.0, 0.0)) -> HgMatrix:
     """An HgMatrix from a position (ACT length units) and roll/pitch/yaw in degrees."""
@@ -136,8 +138,16 @@ class ActClient:
                                f'(no answer within {timeout:g} s; is act_node running in '
                                f'this namespace and ROS_DOMAIN_ID?)')
 
+    def wait_future(self, future, timeout: float, what: str = 'answer'):
+        """Block until ``future`` (of one of this client's endpoints) is done; its result.
+
+        :raises ActCallError: no answer within ``timeout`` s (``what`` names the call).
+        """
+        return self._wait(future, timeout, what)
+
     @staticmethod
     def _wait(future, timeout: float, what: str):
+        # The polling strategy behind every wait of this client (a subclass may change it).
         # Poll every 0.2 ms for the first 20 ms (a service answers in 1-3 ms; a done callback
         # would be no faster: the executor runs it one spin after the result arrives), then
         # back off to 5 ms: a long wait (a motion's result) must not keep taking the GIL from

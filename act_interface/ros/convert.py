@@ -8,16 +8,18 @@ from __future__ import annotations
 
 import math
 
-from act_interface.core import actcore as core
+from act_interface.core import CarPos, CartSpeed, Limit
 from act_interface_msgs import msg as M
+
+__all__ = ['carpos_msg', 'fill_response', 'message_to_text', 'request_to_args', 'return_id']
 
 _TO_PLAIN = {
     'act_interface_msgs/HgMatrix': lambda m: [float(v) for v in m.data],
-    'act_interface_msgs/CarPosWithElbow': lambda m: core.CarPos(
+    'act_interface_msgs/CarPosWithElbow': lambda m: CarPos(
         [float(v) for v in m.car_pos.data], float(m.elbow), int(m.struct_flag)),
-    'act_interface_msgs/LimitValue': lambda m: core.Limit(float(m.upper), float(m.lower)),
-    'act_interface_msgs/CartesianSpeed': lambda m: core.CartSpeed(float(m.translation),
-                                                                  float(m.rotation)),
+    'act_interface_msgs/LimitValue': lambda m: Limit(float(m.upper), float(m.lower)),
+    'act_interface_msgs/CartesianSpeed': lambda m: CartSpeed(float(m.translation),
+                                                             float(m.rotation)),
 }
 
 
@@ -25,14 +27,15 @@ def _hg(values) -> M.HgMatrix:
     return M.HgMatrix(data=[float(v) for v in values])
 
 
-def _carpos(cp: core.CarPos) -> M.CarPosWithElbow:
+def carpos_msg(cp: CarPos) -> M.CarPosWithElbow:
+    """The message of a core ``CarPos`` (pose, elbow, struct_flag)."""
     return M.CarPosWithElbow(car_pos=_hg(cp.hg), elbow=float(cp.elbow),
                              struct_flag=int(cp.struct_flag))
 
 
 _TO_MSG = {
     'act_interface_msgs/HgMatrix': _hg,
-    'act_interface_msgs/CarPosWithElbow': _carpos,
+    'act_interface_msgs/CarPosWithElbow': carpos_msg,
     'act_interface_msgs/LimitValue': lambda v: M.LimitValue(upper=float(v.upper),
                                                             lower=float(v.lower)),
     'act_interface_msgs/CartesianSpeed': lambda v: M.CartesianSpeed(
@@ -88,10 +91,6 @@ def fill_response(response, values: dict) -> None:
 
 def return_id(code: int, comment: str) -> M.ReturnId:
     return M.ReturnId(id=int(code), comment=str(comment))
-
-
-def carpos_msg(cp: core.CarPos) -> M.CarPosWithElbow:
-    return _carpos(cp)
 
 
 def message_to_text(msg, _depth: int = 0) -> str:

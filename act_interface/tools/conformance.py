@@ -18,7 +18,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from act_interface.codes import ALARMED, BUFFER_FULL, MOVING, PAUSED, SERVO_ON
+from act_interface.codes import (
+    ALARM_EMERGENCY_STOP,
+    ALARMED,
+    BUFFER_FULL,
+    MOVING,
+    PAUSED,
+    SERVO_ON,
+)
 from act_interface.errors import CODE_NAMES as NAMES
 from act_interface.errors import FULL_MOTION_QUEUE_ERR as FULL
 from act_interface.errors import NG, NOT_SV_ON_ERR, OK, STATUS_ERR, VALUE_ERR
@@ -378,7 +385,7 @@ class Conformance:
         self.expect(OK, 'stop')
         self.idle()
         st = self.call('getState').state
-        if st & 0x0A:
+        if st & (MOVING | BUFFER_FULL):
             raise CheckFailed(f'state 0x{st:x} after stop')
         self.expect(OK, 'setSpeedJoint', spd_ratio=50)
         self.expect(OK, 'movePTPJointAbs', joint_points=q0.tolist())
@@ -437,7 +444,7 @@ class Conformance:
                     raise CheckFailed('no ALARM bit after emergency stop')
                 time.sleep(0.02)
             alarms = self.call('getActiveAlarm').alarms
-            if not any(a.code == 0x1 for a in alarms):
+            if not any(a.code == ALARM_EMERGENCY_STOP for a in alarms):
                 raise CheckFailed(f'alarm 0x1 not listed: {[a.code for a in alarms]}')
             self.expect(STATUS_ERR, 'servoON')
             self.expect(STATUS_ERR, 'clearAlarms')

@@ -1,0 +1,122 @@
+"""The topics of the control loop: joint_states (SI), tcp_pose (m, robot frame) and status.
+
+Each topic has its own rate (a node parameter; 0 = every command cycle); the loop calls
+:meth:`LoopPublishers.publish` once per cycle with the core's snapshot, and each message
+published is also written to the recording when there is one.
+"""
+
+from __future__ import annotations
+
+import time
+
+from builtin_interfaces.msg import Time as TimeMsg
+from geometry_msgs.msg import PoseStamped
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import JointState
+
+from act_interface import geometry
+from act_interface.ros.convert import carpos_msg
+from act_interface_msgs.msg import Alarm, Status
+
+__all__ = ['LoopPublishers']
+
+
+class LoopPublishers:
+    """Publishers of joint_states, tcp_pose and status for one node.
+
+    :param node: the rclpy node that owns the publishers.
+    :param core: the :class:`~act_interface.core.ActCore` (ACT units of the status message).
+    :param rates: ``{rate parameter name: Hz}``, read every cycle (a parameter change applies
+        at once).
+    :param published: ``{topic: count}`` of messages published, counted here.
+    :param recorder: the node's recording or ``None``.
+    """
+
+    def __init__(self, node, core, frame_id: str, rates: dict, published: dict, recorder=None):
+        self.core = core
+        self.cfg = core.cfg
+        self.frame_id = frame_id
+        self.rates = rates
+        self.published = published
+        self.recorder = recorder
+        self.pub_joint_states = node.create_publisher(JointState, 'joint_states',
+                                                      QoSProfile(depth=50))
+        self.pub_status = node.create_publisher(Status, 'status', 10)
+        self.pub_pose = node.create_publisher(PoseStamped, 'tcp_pose', 10)
+        self.joint_names = [j.name for j in self.cfg.joints]
+        if self.cfg.gripper is not None:
+            self.joint_names.append(self.cfg.gripper.joints[0])
+
+    def publish(self, snap, due: dict) -> None:
+        """Publish what is due at this cycle; ``due`` holds each rate's next time (monotonic s)."""
+        now = time.monotonic()
+
+        def is_due(key: str) -> bool:
+            rate = self.rates[key]
+            if rate <= 0.0:
+                return True
+            if now >= due[key]:
+                due[key] = max(due[key] + 1.0 / rate, now)
+                return True
+            return False
+
+        stamp = TimeMsg(sec=snap.stamp_ns // 1_000_000_000, nanosec=snap.stamp_ns % 1_000_000_000)
+        if is_due('joint_state_rate_hz'):
+            self._send('joint_states', self.pub_joint_states, self.joint_state_msg(snap, stamp),
+                       snap.stamp_ns)
+        if is_due('pose_rate_hz'):
+            self._send('tcp_pose', self.pub_pose, self.pose_msg(snap, stamp), snap.stamp_ns)
+        if is_due('status_rate_hz'):
+            st = self.status_msg(snap)
+            st.header.stamp = stamp
+            self._send('status', self.pub_status, st, snap.stamp_ns)
+
+    def _send(self, topic: str, publisher, msg, stamp_ns: int) -> None:
+        publisher.publish(msg)
+        self.published[topic] += 1
+        if self.recorder is not None:
+            self.recorder.write(topic, msg, stamp_ns)
+
+    def joint_state_msg(self, snap, stamp) -> JointState:
+        """The arm's joints (rad, m) and the gripper's first joint, as measured."""
+        js = JointState()
+        js.header.stamp = stamp
+        js.name = self.joint_names
+        pos, vel, eff = snap.q.tolist(), snap.qd.tolist(), snap.effort.tolist()
+        if len(snap.gripper_q):
+            pos.append(float(snap.gripper_q[0]))
+            vel.append(float(snap.gripper_qd[0]))
+            eff.append(float(snap.gripper_effort[0]))
+        js.position, js.velocity, js.effort = pos, vel, eff
+        return js
+
+    def pose_msg(self, snap, stamp) -> PoseStamped:
+        """The control point's pose in the robot coordinate system (m, quaternion)."""
+        ps = PoseStamped()
+        ps.header.stamp = stamp
+        ps.header.frame_id = self.frame_id
+        T = snap.tcp_in_robot
+        ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = (float(v) for v in T[:3, 3])
+        (ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z,
+         ps.pose.orientation.w) = geometry.matrix_to_quat(T[:3, :3])
+        return ps
+
+    def status_msg(self, snap) -> Status:
+        """The status message (ACT units) of a snapshot, without its stamp."""
+        core = self.core
+        st = Status()
+        st.header.frame_id = self.frame_id
+        st.state = snap.state
+        st.alarms = [Alarm(code=a.code, type=a.type, description=a.description)
+                     for a in snap.alarms]
+        st.queue_length = snap.queue_length
+        st.queue_depth = self.cfg.queue_depth
+        st.progress = snap.progress
+        st.joint_pos = core.joints_from_si(snap.q)
+        if self.cfg.gripper is not None and len(snap.gripper_q):
+            st.gripper_ratio = float(self.cfg.gripper.ratio(float(snap.gripper_q[0])))
+        st.car_pos = carpos_msg(core.carpos_of(snap))
+        st.spd_ratio_joint = core.speed_ratio_joint
+        st.spd_ratio_cartesian = core.speed_ratio_cart
+        st.units = core.units.mode
+        return st
