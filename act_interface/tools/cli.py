@@ -14,107 +14,9 @@ import sys
 import time
 
 from act_interface.codes import state_names
+from act_interface.tools.call_options import UsageError, add_call_options, build_request
 
 EXIT_OK, EXIT_NG, EXIT_USAGE, EXIT_NO_NODE = 0, 1, 2, 3
-
-
-class UsageError(Exception):
-    """Bad command-line arguments (exit code 2)."""
-
-
-# --------------------------------------------------------------------------------------------
-# request building from friendly arguments
-
-def _floats(values, what, n=None):
-    try:
-        out = [float(v) for v in values]
-    except ValueError:
-        raise UsageError(f'{what}: expected numbers, got {" ".join(values)}') from None
-    if n is not None and len(out) != n:
-        raise UsageError(f'{what}: expected {n} numbers, got {len(out)}')
-    return out
-
-
-def build_request(op, args) -> dict:
-    """Request fields (message values) for ``op`` from the parsed ``call`` arguments."""
-    from act_interface.operations import srv_class
-    from act_interface.ros.client import carpos, hg, limits
-    from act_interface_msgs.msg import CartesianSpeed, LimitValue
-    fields = srv_class(op).Request.get_fields_and_field_types()
-    out = {}
-    used = set()
-
-    def pose(prefix):
-        xyz = getattr(args, f'{prefix}xyz')
-        rpy = getattr(args, f'{prefix}rpy') or [0.0, 0.0, 0.0]
-        if xyz is None and getattr(args, f'{prefix}hg') is None:
-            raise UsageError(f'{op.idl} needs --{prefix.replace("_", "-")}xyz X Y Z '
-                             f'[--{prefix.replace("_", "-")}rpy R P Y] (or --{prefix.replace("_", "-")}hg 12 values)')
-        used.update({f'{prefix}xyz', f'{prefix}rpy', f'{prefix}hg'})
-        if getattr(args, f'{prefix}hg') is not None:
-            from act_interface_msgs.msg import CarPosWithElbow, HgMatrix
-            return CarPosWithElbow(car_pos=HgMatrix(data=_floats(getattr(args, f'{prefix}hg'),
-                                                                 '--hg', 12)),
-                                   elbow=args.elbow, struct_flag=args.flag)
-        return carpos(_floats(xyz, '--xyz', 3), _floats(rpy, '--rpy', 3), args.elbow, args.flag)
-
-    for name, t in fields.items():
-        if t == 'act_interface_msgs/CarPosWithElbow':
-            out[name] = pose('via_' if name == 'car_point_r' else '')
-        elif t == 'sequence<double>':
-            if args.joints is None:
-                raise UsageError(f'{op.idl} needs --joints V1 V2 ... (one value per axis)')
-            out[name] = _floats(args.joints, '--joints')
-            used.add('joints')
-        elif t == 'act_interface_msgs/HgMatrix':
-            if args.hg is not None:
-                from act_interface_msgs.msg import HgMatrix
-                out[name] = HgMatrix(data=_floats(args.hg, '--hg', 12))
-            elif args.xyz is not None:
-                out[name] = hg(_floats(args.xyz, '--xyz', 3),
-                               _floats(args.rpy or [0, 0, 0], '--rpy', 3))
-            else:
-                raise UsageError(f'{op.idl} needs --xyz X Y Z [--rpy R P Y] or --hg 12 values')
-            used.update({'xyz', 'rpy', 'hg'})
-        elif t == 'sequence<act_interface_msgs/LimitValue>':
-            if not args.limits:
-                raise UsageError(f'{op.idl} needs --limits LO HI [LO HI ...] (one pair per axis)')
-            v = _floats(args.limits, '--limits')
-            if len(v) % 2:
-                raise UsageError('--limits takes pairs: LO HI for each axis')
-            out[name] = limits(zip(v[0::2], v[1::2]))
-            used.add('limits')
-        elif t == 'act_interface_msgs/LimitValue':
-            axis = name[0]
-            pair = getattr(args, f'{axis}_limit')
-            if pair is None:
-                raise UsageError(f'{op.idl} needs --x-limit LO HI --y-limit LO HI --z-limit LO HI')
-            lo, hi = _floats(pair, f'--{axis}-limit', 2)
-            out[name] = LimitValue(lower=lo, upper=hi)
-            used.add(f'{axis}_limit')
-        elif t == 'act_interface_msgs/CartesianSpeed':
-            if args.translation is None or args.rotation is None:
-                raise UsageError(f'{op.idl} needs --translation MM_S --rotation DEG_S')
-            out[name] = CartesianSpeed(translation=args.translation, rotation=args.rotation)
-            used.update({'translation', 'rotation'})
-        elif t == 'uint32':
-            if args.value is None:
-                raise UsageError(f'{op.idl} needs --value N (integer %)')
-            if args.value != int(args.value) or args.value < 0 or args.value >= 2 ** 32:
-                raise UsageError(f'{name} is an unsigned integer (0 .. 100 %), not {args.value:g}')
-            out[name] = int(args.value)
-            used.add('value')
-        elif t == 'double':
-            if args.value is None:
-                raise UsageError(f'{op.idl} needs --value SECONDS')
-            out[name] = float(args.value)
-            used.add('value')
-    for opt in ('xyz', 'rpy', 'hg', 'via_xyz', 'via_rpy', 'via_hg', 'joints', 'limits',
-                'x_limit', 'y_limit', 'z_limit', 'translation', 'rotation', 'value'):
-        if getattr(args, opt) is not None and opt not in used:
-            raise UsageError(f'{op.idl} takes no --{opt.replace("_", "-")} '
-                             f'(its fields: {", ".join(fields) or "none"})')
-    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -155,8 +57,6 @@ def _fmt_hg(data) -> str:
     rpy = [math.degrees(a) for a in matrix_to_rpy(m[:, :3])]
     return (f'xyz ({m[0, 3]:.3f}, {m[1, 3]:.3f}, {m[2, 3]:.3f}) '
             f'rpy ({rpy[0]:.3f}, {rpy[1]:.3f}, {rpy[2]:.3f})')
-
-
 
 
 def state_text(state: int) -> str:
@@ -226,7 +126,8 @@ def cmd_call(args) -> int:
     finally:
         client.close()
         rclpy.try_shutdown()
-    print(f'{op.idl}: {_code_name(rid.id)} ({rid.id})' + (f' - {rid.comment}' if rid.comment else ''))
+    print(f'{op.idl}: {_code_name(rid.id)} ({rid.id})' +
+          (f' - {rid.comment}' if rid.comment else ''))
     for k, v in values.items():
         text = state_text(v) if k == 'state' else format_value(v)
         print(f'  {k}: {text}')
@@ -345,42 +246,33 @@ def make_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='actctl', description=__doc__.split('\n\n')[0])
     sub = ap.add_subparsers(dest='command', metavar='COMMAND')
     sub.required = True
+    for add in (_add_list, _add_call, _add_status, _add_info, _add_plot, _add_replay,
+                _add_conformance, _add_rerun):
+        add(sub)
+    return ap
 
+
+def _add_list(sub) -> None:
     p = sub.add_parser('list', help='list the 44 operations with their request fields')
     p.set_defaults(func=cmd_list)
 
+
+def _add_call(sub) -> None:
     p = sub.add_parser('call', help='call one ACT operation on a running node',
                        description='Call one ACT operation (IDL name, service name or type '
                        'name; case-insensitive) and print its ReturnId and out-values. Values '
                        'are in the node\'s ACT units (mm, deg by default).',
-                       epilog='examples: actctl call servoON; actctl call setSpeedJoint --value 50; '
+                       epilog='examples: actctl call servoON; '
+                       'actctl call setSpeedJoint --value 50; '
                        'actctl call movePTPJointAbs --joints 0 30 30 0 60 0 --wait; '
                        'actctl call moveLinearCartesianAbs --xyz 400 0 300 --rpy 180 0 0 --wait; '
                        'actctl call moveCircularCartesianRel --via-xyz 50 50 0 --xyz 0 100 0')
     p.add_argument('operation')
-    p.add_argument('--namespace', '-n', default='', help='the arm\'s namespace, e.g. /arm1')
-    p.add_argument('--xyz', nargs=3, metavar=('X', 'Y', 'Z'), help='position (target)')
-    p.add_argument('--rpy', nargs=3, metavar=('R', 'P', 'Y'),
-                   help='roll pitch yaw in degrees: R = Rz(Y) Ry(P) Rx(R)')
-    p.add_argument('--hg', nargs=12, metavar='V', help='a full HgMatrix, row-major')
-    p.add_argument('--via-xyz', nargs=3, metavar=('X', 'Y', 'Z'), help='circular: via point')
-    p.add_argument('--via-rpy', nargs=3, metavar=('R', 'P', 'Y'))
-    p.add_argument('--via-hg', nargs=12, metavar='V')
-    p.add_argument('--elbow', type=float, default=0.0, help='7-axis elbow swivel angle')
-    p.add_argument('--flag', type=lambda s: int(s, 0), default=0, help='struct_flag (e.g. 0x40)')
-    p.add_argument('--joints', nargs='+', metavar='V', help='joint values / speeds, J1..Jn')
-    p.add_argument('--limits', nargs='+', metavar='V', help='joint soft limits: LO HI per axis')
-    p.add_argument('--x-limit', nargs=2, metavar=('LO', 'HI'))
-    p.add_argument('--y-limit', nargs=2, metavar=('LO', 'HI'))
-    p.add_argument('--z-limit', nargs=2, metavar=('LO', 'HI'))
-    p.add_argument('--translation', type=float, help='Cartesian speed, mm/s')
-    p.add_argument('--rotation', type=float, help='Cartesian speed, deg/s')
-    p.add_argument('--value', type=float, help='a scalar: ratio %% or time in s')
-    p.add_argument('--wait', action='store_true',
-                   help='motions: send as an action and wait for the end, with a progress bar')
-    p.add_argument('--timeout', type=float, default=10.0, help='seconds (with --wait: 120)')
+    add_call_options(p)
     p.set_defaults(func=cmd_call)
 
+
+def _add_status(sub) -> None:
     p = sub.add_parser('status', help='live state of a node (refreshing in place)')
     p.add_argument('--namespace', '-n', default='')
     p.add_argument('--once', action='store_true', help='print one status and exit')
@@ -388,15 +280,21 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument('--timeout', type=float, default=10.0)
     p.set_defaults(func=cmd_status)
 
+
+def _add_info(sub) -> None:
     p = sub.add_parser('info', help='topics, counts, duration of a bag (like ros2 bag info)')
     p.add_argument('bag')
     p.set_defaults(func=cmd_info)
 
+
+def _add_plot(sub) -> None:
     p = sub.add_parser('plot', help='plot joints over time and the control point path')
     p.add_argument('bag')
     p.add_argument('-o', '--output', required=True, help='PNG file to write')
     p.set_defaults(func=cmd_plot)
 
+
+def _add_replay(sub) -> None:
     p = sub.add_parser('replay', help='publish a bag\'s topics with the original timing')
     p.add_argument('bag')
     p.add_argument('--rate', type=float, default=1.0, help='speed factor')
@@ -404,6 +302,8 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument('--topics', nargs='+', help='only these topics')
     p.set_defaults(func=cmd_replay)
 
+
+def _add_conformance(sub) -> None:
     p = sub.add_parser('conformance', help='black-box conformance checks of a live ACT node',
                        description='Checks presence and types of the 44 services and 12 actions, '
                        'answers to good and bad input, the per-kind rules and the state machine. '
@@ -411,6 +311,8 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument('--namespace', '-n', default='')
     p.set_defaults(func=cmd_conformance)
 
+
+def _add_rerun(sub) -> None:
     p = sub.add_parser('rerun', help='send a bag\'s ACT calls again to a live node, compare')
     p.add_argument('bag')
     p.add_argument('--namespace', '-n', default='')
@@ -418,7 +320,6 @@ def make_parser() -> argparse.ArgumentParser:
                    help='speed factor on the recorded gaps between calls')
     p.add_argument('--timeout', type=float, default=120.0)
     p.set_defaults(func=cmd_rerun)
-    return ap
 
 
 def main(argv=None) -> int:

@@ -18,12 +18,18 @@ import subprocess
 import sys
 import time
 
+import numpy as np
+
+from act_interface.geometry import matrix_to_rpy
+
+# act_interface.ros.client (it loads rclpy) is imported inside the functions: main() puts DDS
+# on loopback first.
+
 POS_TOL_MM = 0.5
 ROT_TOL_DEG = 0.1
 
 
 def _rot_err_deg(Ra, Rb) -> float:
-    import numpy as np
     c = (np.trace(Ra.T @ Rb) - 1.0) / 2.0
     return math.degrees(math.acos(max(-1.0, min(1.0, c))))
 
@@ -48,43 +54,65 @@ def run_program(client, log=print, layout=None) -> dict:
     :returns: a summary dict (moves, duration_s, errors, ok).
     """
     lay = dict(LAYOUTS['default'], **(layout or {}))
-    import numpy as np
+    program = _Program(client, log)
+    t_start = time.monotonic()
+    home, p0, R0 = _prepare(program, lay)
+    _pick_and_place(program, lay, p0, R0)
+    _joint_moves_and_home(program, home, p0, R0)
+    return _finish(program, home, t_start)
 
-    from act_interface.ros.client import carpos, pose_of
 
-    summary = {'moves': 0, 'calls': 0, 'failures': [], 'checks': []}
+class _Program:
+    """The program's calls through one client: counted, failures noted, arrivals measured."""
 
-    def call(name, **kw):
-        res = client.call(name, **kw)
-        summary['calls'] += 1
+    def __init__(self, client, log):
+        self.client = client
+        self.log = log
+        self.summary = {'moves': 0, 'calls': 0, 'failures': [], 'checks': []}
+
+    def call(self, name, **kw):
+        res = self.client.call(name, **kw)
+        self.summary['calls'] += 1
         if res.return_id.id != 0:
-            summary['failures'].append(f'{name}: {res.return_id.id} {res.return_id.comment}')
-            log(f'  {name:<26} -> {res.return_id.id} {res.return_id.comment}')
+            self.summary['failures'].append(f'{name}: {res.return_id.id} '
+                                            f'{res.return_id.comment}')
+            self.log(f'  {name:<26} -> {res.return_id.id} {res.return_id.comment}')
         return res
 
-    def move(name, target=None, **kw):
+    def pose(self):
+        """(position, rotation) of the measured control point pose."""
+        from act_interface.ros.client import pose_of
+        return pose_of(self.call('getFeedbackPosCartesian').pos)
+
+    def move(self, name, target=None, **kw):
+        """Run a motion to its end; with ``target`` (position, rotation), measure the arrival."""
         t0 = time.monotonic()
-        res = client.move(name, **kw)
-        summary['calls'] += 1
+        res = self.client.move(name, **kw)
+        self.summary['calls'] += 1
         dt = time.monotonic() - t0
         ok = res.return_id.id == 0
-        summary['moves'] += ok
+        self.summary['moves'] += ok
         if not ok:
-            summary['failures'].append(f'{name}: {res.return_id.id} {res.return_id.comment}')
+            self.summary['failures'].append(f'{name}: {res.return_id.id} '
+                                            f'{res.return_id.comment}')
         line = f'  {name:<26} {"done" if ok else "FAILED"} in {dt:5.2f} s'
         if target is not None and ok:
             p_t, R_t = target
-            p, R = pose_of(call('getFeedbackPosCartesian').pos)
+            p, R = self.pose()
             e_p = float(np.linalg.norm(p - p_t))
             e_r = _rot_err_deg(R, R_t)
-            summary['checks'].append((name, e_p, e_r))
+            self.summary['checks'].append((name, e_p, e_r))
             line += f'   error {e_p:.3f} mm {e_r:.3f} deg'
-        log(line + ('' if ok else f'   ({res.return_id.comment})'))
+        self.log(line + ('' if ok else f'   ({res.return_id.comment})'))
         return res
 
-    t_start = time.monotonic()
+
+def _prepare(program, lay):
+    """Servo on, speeds, the tool, home; returns (home joints, home position, home rotation)."""
+    call = program.call
     info = call('getManipInfo').m_info
-    log(f'robot: {info.manufactur} / {info.type}, {info.axis_num} axes, cycle {info.cmd_cycle} ms')
+    program.log(f'robot: {info.manufactur} / {info.type}, {info.axis_num} axes, '
+                f'cycle {info.cmd_cycle} ms')
     call('servoON')
     call('setSpeedJoint', spd_ratio=60)
     call('setSpeedCartesian', spd_ratio=40)
@@ -92,14 +120,20 @@ def run_program(client, log=print, layout=None) -> dict:
         from act_interface.ros.client import hg
         call('setControlPointOffset', offset=hg([0.0, 0.0, lay['tool_mm']]))
     home = list(call('getHome').joint_point)
-    move('goHome')
-    p0, R0 = pose_of(call('getFeedbackPosCartesian').pos)
-    log(f'  home pose: x {p0[0]:.1f} y {p0[1]:.1f} z {p0[2]:.1f} mm')
+    program.move('goHome')
+    p0, R0 = program.pose()
+    program.log(f'  home pose: x {p0[0]:.1f} y {p0[1]:.1f} z {p0[2]:.1f} mm')
+    return home, p0, R0
+
+
+def _pick_and_place(program, lay, p0, R0):
+    """Pick the part beside the home pose, carry it over an arc, place it on the other side."""
+    from act_interface.ros.client import carpos
+    move = program.move
     rpy = _rpy_deg(R0)
 
     def target(dx, dy, dz):
-        p = p0 + np.array([dx, dy, dz], dtype=float)
-        return p, R0
+        return _near_home(p0, R0, dx, dy, dz)
 
     fw, lat, up, down = lay['forward'], lay['lateral'], lay['above'], lay['depth']
     above_pick, pick = target(fw, -lat, up), target(fw, -lat, down)
@@ -110,24 +144,41 @@ def run_program(client, log=print, layout=None) -> dict:
     move('openGripper')
     move('moveLinearCartesianAbs', pick, car_point=carpos(pick[0], rpy))
     move('closeGripper')
-    jaw = float(call('getFeedbackPosJoint').pos[-1])
-    summary['gripper_closed_at_mm'] = jaw
-    log(f'  gripper closed at {jaw:.2f} mm' + (' (on an object)' if jaw > 1.0 else ' (empty)'))
+    jaw = float(program.call('getFeedbackPosJoint').pos[-1])
+    program.summary['gripper_closed_at_mm'] = jaw
+    program.log(f'  gripper closed at {jaw:.2f} mm' +
+                (' (on an object)' if jaw > 1.0 else ' (empty)'))
     move('moveLinearCartesianRel', above_pick, car_point=carpos((0, 0, lift)))
     move('moveCircularCartesianAbs', above_place, car_point_r=carpos(via[0], rpy),
          car_point_t=carpos(above_place[0], rpy))
     move('moveLinearCartesianAbs', place, car_point=carpos(place[0], rpy))
     move('moveGripper', angle_ratio=80)  # wide enough to let go of the part
     move('moveLinearCartesianRel', above_place, car_point=carpos((0, 0, lift)))
+
+
+def _joint_moves_and_home(program, home, p0, R0):
+    """Joint moves, a relative half circle, and back home (measured there)."""
+    from act_interface.ros.client import carpos
+    move = program.move
     move('movePTPJointRel', joint_points=[0.0] * (len(home) - 1) + [30.0])
     move('movePTPJointAbs', joint_points=home)
     # A half circle of radius 50 mm in the horizontal plane, relative to the home pose.
-    move('moveCircularCartesianRel', target(0, 100, 0), car_point_r=carpos((50, 50, 0)),
-         car_point_t=carpos((0, 100, 0)))
+    move('moveCircularCartesianRel', _near_home(p0, R0, 0, 100, 0),
+         car_point_r=carpos((50, 50, 0)), car_point_t=carpos((0, 100, 0)))
     move('goHome', (p0, R0))
-    q = list(call('getFeedbackPosJoint').pos)[:len(home)]
+
+
+def _near_home(p0, R0, dx, dy, dz):
+    """The target (position, rotation) offset by (dx, dy, dz) mm from the home pose."""
+    return p0 + np.array([dx, dy, dz], dtype=float), R0
+
+
+def _finish(program, home, t_start) -> dict:
+    """Servo off; the summary with the worst errors and the verdict against the tolerances."""
+    summary = program.summary
+    q = list(program.call('getFeedbackPosJoint').pos)[:len(home)]
     summary['final_joint_error_deg'] = float(max(abs(a - b) for a, b in zip(q, home)))
-    call('servoOFF')
+    program.call('servoOFF')
     summary['duration_s'] = time.monotonic() - t_start
     worst_p = max((c[1] for c in summary['checks']), default=0.0)
     worst_r = max((c[2] for c in summary['checks']), default=0.0)
@@ -139,7 +190,6 @@ def run_program(client, log=print, layout=None) -> dict:
 
 
 def _rpy_deg(R):
-    from act_interface.geometry import matrix_to_rpy
     return [math.degrees(v) for v in matrix_to_rpy(R)]
 
 

@@ -99,19 +99,7 @@ def rerun_bag(path, namespace: str = '', rate: float = 1.0, timeout: float = 120
             delay = t0 + due - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            op = lookup(log.operation)
-            if log.kind == 'action':
-                cls = action_class(op)
-                goal = deserialize_message(bytes(log.request_cdr), cls.Goal)
-                recorded = deserialize_message(bytes(log.response_cdr), cls.Result)
-                fields = {k: getattr(goal, k) for k in goal.get_fields_and_field_types()}
-                live = client.move(op.idl, timeout=timeout, **fields)
-            else:
-                cls = srv_class(op)
-                req = deserialize_message(bytes(log.request_cdr), cls.Request)
-                recorded = deserialize_message(bytes(log.response_cdr), cls.Response)
-                fields = {k: getattr(req, k) for k in req.get_fields_and_field_types()}
-                live = client.call(op.idl, timeout=timeout, **fields)
+            op, recorded, live = _resend(client, log, timeout)
             report['calls'] += 1
             diffs = compare(recorded, live)
             if diffs:
@@ -123,6 +111,22 @@ def rerun_bag(path, namespace: str = '', rate: float = 1.0, timeout: float = 120
         if own:
             client.close()
     return report
+
+
+def _resend(client, log, timeout: float):
+    """Send one recorded call again as it was sent (action or service); (op, recorded, live)."""
+    op = lookup(log.operation)
+    if log.kind == 'action':
+        cls = action_class(op)
+        goal = deserialize_message(bytes(log.request_cdr), cls.Goal)
+        recorded = deserialize_message(bytes(log.response_cdr), cls.Result)
+        fields = {k: getattr(goal, k) for k in goal.get_fields_and_field_types()}
+        return op, recorded, client.move(op.idl, timeout=timeout, **fields)
+    cls = srv_class(op)
+    req = deserialize_message(bytes(log.request_cdr), cls.Request)
+    recorded = deserialize_message(bytes(log.response_cdr), cls.Response)
+    fields = {k: getattr(req, k) for k in req.get_fields_and_field_types()}
+    return op, recorded, client.call(op.idl, timeout=timeout, **fields)
 
 
 def _stamp_ns(stamp) -> int:
