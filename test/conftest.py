@@ -41,3 +41,10 @@ def _discovery_stays_on_loopback():
 @pytest.fixture(scope='session')
 def ros_domain_id():
     return DOMAIN_ID
+
+
+@pytest.fixture
+def a(arm):
+    """The module's ``arm`` (a ros_helpers.NodeUnderTest) reset to a known state for one test."""
+    arm.reset()
+    return arm

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 
 import numpy as np
+import pytest
 import rclpy
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
 
+from act_interface.geometry import matrix_to_rpy
 from act_interface.ros.client import ActClient, carpos, hg, limits, pose_of
 from act_interface.ros.node import ActNode
 from act_interface_msgs.msg import CartesianSpeed
@@ -75,7 +78,8 @@ class NodeUnderTest:
         self.wait_idle()
         cfg = self.cfg
         s = node.units
-        self.ok('setMaxSpeedJoint', speed=node.core.joints_from_si([j.max_speed for j in cfg.joints]))
+        self.ok('setMaxSpeedJoint',
+                speed=node.core.joints_from_si([j.max_speed for j in cfg.joints]))
         t_j = max(j.min_accel_time for j in cfg.joints)
         self.ok('setMinAccelTimeJoint', acl_time=t_j)
         self.ok('setAccelTimeJoint', acl_time=t_j)
@@ -106,4 +110,34 @@ class NodeUnderTest:
         self._thread.join(timeout=5.0)
 
 
-__all__ = ['NodeUnderTest', 'carpos', 'hg', 'limits', 'pose_of']
+def arm_fixture(robot: str, namespace: str, **params):
+    """A module-scoped fixture: one :class:`NodeUnderTest` for the module's tests.
+
+    ``arm = arm_fixture('articulated_6axis', '/t6', time_scale=4.0)`` in a test module; the
+    ``a`` fixture of conftest.py gives it to a test reset to a known state.
+    """
+    @pytest.fixture(scope='module')
+    def arm():
+        n = NodeUnderTest(robot, namespace, **params)
+        yield n
+        n.close()
+    return arm
+
+
+def wait_future(future, timeout: float = 30.0):
+    """The result of an rclpy future (service, goal, result), waiting at most ``timeout`` s."""
+    t_end = time.monotonic() + timeout
+    while not future.done():
+        if time.monotonic() > t_end:
+            raise TimeoutError(f'no answer over DDS within {timeout:g} s')
+        time.sleep(0.002)
+    return future.result()
+
+
+def rpy_deg(R) -> list[float]:
+    """Roll, pitch, yaw in degrees of a rotation matrix (as the ACT messages take them)."""
+    return [math.degrees(v) for v in matrix_to_rpy(R)]
+
+
+__all__ = ['NodeUnderTest', 'arm_fixture', 'carpos', 'hg', 'limits', 'pose_of', 'rpy_deg',
+           'wait_future']

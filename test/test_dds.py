@@ -12,6 +12,7 @@ import rclpy
 from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
+from ros_helpers import wait_future
 
 from act_interface_msgs.action import MovePTPJointAbs as MovePTPJointAbsAction
 from act_interface_msgs.msg import ReturnId
@@ -39,15 +40,6 @@ def ros():
     spin.join(timeout=5)
 
 
-def _wait(future, timeout=10.0):
-    t_end = time.monotonic() + timeout
-    while not future.done():
-        if time.monotonic() > t_end:
-            raise TimeoutError('no answer over DDS')
-        time.sleep(0.005)
-    return future.result()
-
-
 def test_environment_is_loopback(ros_domain_id):
     assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
     assert os.environ['ROS_DOMAIN_ID'] == str(ros_domain_id)
@@ -62,8 +54,9 @@ def test_service_round_trip(ros):
 
     def move(req, res):
         if len(req.joint_points) != 6:
-            res.return_id = ReturnId(id=ReturnId.VALUE_ERR,
-                                     comment=f'expected 6 joint values, got {len(req.joint_points)}')
+            res.return_id = ReturnId(
+                id=ReturnId.VALUE_ERR,
+                comment=f'expected 6 joint values, got {len(req.joint_points)}')
         else:
             res.return_id = ReturnId(id=ReturnId.OK, comment='')
         return res
@@ -73,10 +66,10 @@ def test_service_round_trip(ros):
     c1 = client.create_client(ServoON, 'servo_on')
     c2 = client.create_client(MovePTPJointAbs, 'move_ptp_joint_abs')
     assert c1.wait_for_service(timeout_sec=10) and c2.wait_for_service(timeout_sec=10)
-    assert _wait(c1.call_async(ServoON.Request())).return_id.id == ReturnId.OK
-    bad = _wait(c2.call_async(MovePTPJointAbs.Request(joint_points=[1.0, 2.0])))
+    assert wait_future(c1.call_async(ServoON.Request())).return_id.id == ReturnId.OK
+    bad = wait_future(c2.call_async(MovePTPJointAbs.Request(joint_points=[1.0, 2.0])))
     assert bad.return_id.id == ReturnId.VALUE_ERR and 'got 2' in bad.return_id.comment
-    good = _wait(c2.call_async(MovePTPJointAbs.Request(joint_points=[0.0] * 6)))
+    good = wait_future(c2.call_async(MovePTPJointAbs.Request(joint_points=[0.0] * 6)))
     assert good.return_id.id == ReturnId.OK
 
 
@@ -108,10 +101,10 @@ def test_action_feedback_and_cancel(ros):
 
     # A goal that runs to the end, with feedback.
     feedback = []
-    gh = _wait(ac.send_goal_async(MovePTPJointAbsAction.Goal(joint_points=[5.0] * 6),
+    gh = wait_future(ac.send_goal_async(MovePTPJointAbsAction.Goal(joint_points=[5.0] * 6),
                                   feedback_callback=lambda m: feedback.append(m.feedback.progress)))
     assert gh.accepted
-    res = _wait(gh.get_result_async())
+    res = wait_future(gh.get_result_async())
     assert res.result.return_id.comment == 'done'
     t_end = time.monotonic() + 2
     while len(feedback) < 5 and time.monotonic() < t_end:
@@ -119,10 +112,10 @@ def test_action_feedback_and_cancel(ros):
     assert feedback == sorted(feedback) and feedback[-1] == pytest.approx(1.0)
 
     # A long goal cancelled part-way.
-    gh = _wait(ac.send_goal_async(MovePTPJointAbsAction.Goal(joint_points=[500.0] * 6)))
+    gh = wait_future(ac.send_goal_async(MovePTPJointAbsAction.Goal(joint_points=[500.0] * 6)))
     time.sleep(0.1)
-    cancel = _wait(gh.cancel_goal_async())
+    cancel = wait_future(gh.cancel_goal_async())
     assert len(cancel.goals_canceling) == 1
-    res = _wait(gh.get_result_async())
+    res = wait_future(gh.get_result_async())
     assert cancelled.is_set() and res.result.return_id.comment == 'stopped by cancel'
     ac.destroy()

@@ -28,12 +28,6 @@ def arm(tmp_path_factory):
     n.close()
 
 
-@pytest.fixture
-def a(arm):
-    arm.reset()
-    return arm
-
-
 def _wait_state(a, bit, timeout=10.0):
     t_end = time.monotonic() + timeout
     while not a.ok('getState').state & bit:

@@ -185,7 +185,8 @@ def test_status_and_command_log_roundtrip():
                 if type_str.startswith(('std_msgs/', 'builtin_interfaces/')):
                     continue
                 if type_str == 'sequence<uint8>':
-                    setattr(msg, field, bytes(rng.randrange(256) for _ in range(rng.randint(0, 50))))
+                    setattr(msg, field,
+                            bytes(rng.randrange(256) for _ in range(rng.randint(0, 50))))
                     continue
                 setattr(msg, field, _random_value(type_str, rng))
             _roundtrip(msg)

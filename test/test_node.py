@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 import pytest
-from ros_helpers import NodeUnderTest, carpos, hg, limits, pose_of
+from ros_helpers import arm_fixture, carpos, hg, rpy_deg
 
 from act_interface.operations import OPERATIONS
 from act_interface_msgs.msg import CartesianSpeed, LimitValue, ReturnId, Status
@@ -22,29 +22,13 @@ OK, NG, STATUS_ERR, VALUE_ERR = (ReturnId.OK, ReturnId.NG, ReturnId.STATUS_ERR,
                                  ReturnId.VALUE_ERR)
 NOT_SV_ON_ERR = ReturnId.NOT_SV_ON_ERR
 
-
-@pytest.fixture(scope='module')
-def arm():
-    n = NodeUnderTest('articulated_6axis', '/t6', time_scale=4.0)
-    yield n
-    n.close()
-
-
-@pytest.fixture
-def a(arm):
-    arm.reset()
-    return arm
+arm = arm_fixture('articulated_6axis', '/t6', time_scale=4.0)
 
 
 def _duration(comment: str) -> float:
     m = re.search(r'([0-9.]+) s\)', comment)
     assert m, comment
     return float(m.group(1))
-
-
-def _rpy(R):
-    from act_interface.geometry import matrix_to_rpy
-    return [math.degrees(v) for v in matrix_to_rpy(R)]
 
 
 # --- presence and types --------------------------------------------------------------------
@@ -122,7 +106,7 @@ def test_feedback_pos_joint_is_measured(a):
 def test_soft_limit_joint(a):
     lim = a.ok('getSoftLimitJoint').soft_limit
     assert len(lim) == 6
-    new = [LimitValue(lower=l.lower, upper=l.upper) for l in lim]
+    new = [LimitValue(lower=lv.lower, upper=lv.upper) for lv in lim]
     new[1] = LimitValue(lower=-30.0, upper=30.0)
     a.ok('setSoftLimitJoint', soft_limit=new)
     assert a.ok('getSoftLimitJoint').soft_limit[1].upper == pytest.approx(30.0)
@@ -188,11 +172,13 @@ def test_max_speed_cartesian(a):
     sp = a.ok('getMaxSpeedCartesian').speed
     assert sp.translation > 0 and sp.rotation > 0
     a.ok('setSpeedCartesian', spd_ratio=100)
-    base = _duration(a.ok('moveLinearCartesianRel', car_point=carpos((0, 0, -150))).return_id.comment)
+    base = _duration(a.ok('moveLinearCartesianRel',
+                          car_point=carpos((0, 0, -150))).return_id.comment)
     a.wait_idle()
     a.ok('setMaxSpeedCartesian', speed=CartesianSpeed(translation=sp.translation / 5,
                                                       rotation=sp.rotation))
-    slow = _duration(a.ok('moveLinearCartesianRel', car_point=carpos((0, 0, 150))).return_id.comment)
+    slow = _duration(a.ok('moveLinearCartesianRel',
+                          car_point=carpos((0, 0, 150))).return_id.comment)
     assert slow > base * 1.5
     code, comment = a.code('setMaxSpeedCartesian', speed=CartesianSpeed(translation=-5.0,
                                                                         rotation=10.0))
@@ -286,7 +272,7 @@ def test_ptp_joint(a):
 def test_ptp_cartesian(a):
     p0, R0 = a.pose()
     target = p0 + [40.0, 60.0, -80.0]
-    a.ok('movePTPCartesianAbs', car_point=carpos(target, _rpy(R0)))
+    a.ok('movePTPCartesianAbs', car_point=carpos(target, rpy_deg(R0)))
     a.wait_idle()
     p, R = a.pose()
     assert np.linalg.norm(p - target) < 0.5
@@ -294,11 +280,11 @@ def test_ptp_cartesian(a):
     a.wait_idle()
     p, R = a.pose()
     assert np.linalg.norm(p - (target + [0, -60, 0])) < 0.5
-    bad = carpos(target, _rpy(R0))
+    bad = carpos(target, rpy_deg(R0))
     bad.car_pos.data[1] = 0.5
     code, comment = a.code('movePTPCartesianAbs', car_point=bad)
     assert code == VALUE_ERR and 'orthonormal' in comment
-    code, comment = a.code('movePTPCartesianAbs', car_point=carpos((5000, 0, 300), _rpy(R0)))
+    code, comment = a.code('movePTPCartesianAbs', car_point=carpos((5000, 0, 300), rpy_deg(R0)))
     assert code == VALUE_ERR
     a.ok('setSpeedJoint', spd_ratio=0)
     code, comment = a.code('movePTPCartesianRel', car_point=carpos((0, 0, -10)))
@@ -308,7 +294,7 @@ def test_ptp_cartesian(a):
 def test_linear(a):
     p0, R0 = a.pose()
     target = p0 + [30.0, -100.0, -50.0]
-    a.ok('moveLinearCartesianAbs', car_point=carpos(target, _rpy(R0)))
+    a.ok('moveLinearCartesianAbs', car_point=carpos(target, rpy_deg(R0)))
     a.wait_idle()
     p, R = a.pose()
     assert np.linalg.norm(p - target) < 0.5
@@ -316,7 +302,7 @@ def test_linear(a):
     a.wait_idle()
     p, _ = a.pose()
     assert np.linalg.norm(p - (target + [0, 100, 0])) < 0.5
-    code, comment = a.code('moveLinearCartesianAbs', car_point=carpos((3000, 0, 200), _rpy(R0)))
+    code, comment = a.code('moveLinearCartesianAbs', car_point=carpos((3000, 0, 200), rpy_deg(R0)))
     assert code == VALUE_ERR
     nan = carpos((0, 0, 10))
     nan.car_pos.data[11] = math.nan
@@ -332,16 +318,16 @@ def test_circular(a):
     p, _ = a.pose()
     assert np.linalg.norm(p - (p0 + [0, 100, 0])) < 0.5
     via, tgt = p + [60.0, -50.0, 0.0], p + [0.0, -100.0, 0.0]
-    a.ok('moveCircularCartesianAbs', car_point_r=carpos(via, _rpy(R0)),
-         car_point_t=carpos(tgt, _rpy(R0)))
+    a.ok('moveCircularCartesianAbs', car_point_r=carpos(via, rpy_deg(R0)),
+         car_point_t=carpos(tgt, rpy_deg(R0)))
     a.wait_idle()
     p2, _ = a.pose()
     assert np.linalg.norm(p2 - tgt) < 0.5
     code, comment = a.code('moveCircularCartesianRel', car_point_r=carpos((0, 50, 0)),
                            car_point_t=carpos((0, 100, 0)))  # collinear
     assert code == VALUE_ERR
-    code, comment = a.code('moveCircularCartesianAbs', car_point_r=carpos(p2, _rpy(R0)),
-                           car_point_t=carpos(p2, _rpy(R0)))  # coincident
+    code, comment = a.code('moveCircularCartesianAbs', car_point_r=carpos(p2, rpy_deg(R0)),
+                           car_point_t=carpos(p2, rpy_deg(R0)))  # coincident
     assert code == VALUE_ERR
 
 
@@ -371,7 +357,7 @@ def test_pause_resume_stop_services(a):
     a.ok('setSpeedCartesian', spd_ratio=10)
     assert 'ignored' in a.ok('pause').return_id.comment   # idle: ignored
     assert 'ignored' in a.ok('resume').return_id.comment  # not paused: ignored
-    a.ok('moveLinearCartesianAbs', car_point=carpos(target, _rpy(R0)))
+    a.ok('moveLinearCartesianAbs', car_point=carpos(target, rpy_deg(R0)))
     a.ok('moveLinearCartesianRel', car_point=carpos((0, 0, 50)))
     time.sleep(0.3)
     a.ok('pause')

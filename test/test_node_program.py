@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 import pytest
-from ros_helpers import NodeUnderTest, carpos, hg, pose_of
+from ros_helpers import NodeUnderTest, carpos, rpy_deg
 from sensor_msgs.msg import JointState
 
 from act_interface.robot import available_configs
@@ -83,11 +83,6 @@ def test_two_arms_in_two_namespaces_at_once():
         a2.close()
 
 
-def _rpy(R):
-    from act_interface.geometry import matrix_to_rpy
-    return [math.degrees(v) for v in matrix_to_rpy(R)]
-
-
 @pytest.mark.parametrize('robot', available_configs())
 def test_per_kind_table_through_ros(robot):
     n = NodeUnderTest(robot, '/kind', time_scale=6.0)
@@ -97,7 +92,7 @@ def test_per_kind_table_through_ros(robot):
         p0, R0 = n.pose()
         for op in ('moveLinearCartesianAbs', 'moveLinearCartesianRel', 'movePTPCartesianAbs',
                    'movePTPCartesianRel'):
-            cp = carpos(p0, _rpy(R0)) if op.endswith('Abs') else carpos((0, 0, 0))
+            cp = carpos(p0, rpy_deg(R0)) if op.endswith('Abs') else carpos((0, 0, 0))
             code, comment = n.code(op, car_point=cp)
             expected = ReturnId.NG if kind == 'cartesian' else ReturnId.OK
             assert code == expected, (op, comment)
@@ -137,7 +132,7 @@ def test_ignored_rotations_through_ros(robot, changed):
     try:
         n.reset()
         p0, R0 = n.pose()
-        rpy = np.array(_rpy(R0))
+        rpy = np.array(rpy_deg(R0))
         target = p0 + [15.0, -20.0, -10.0]
         qa = _solve_via_ros(n, _hg_rpy(target, rpy))
         n.ok('goHome')
@@ -159,7 +154,7 @@ def test_elbow_through_ros(robot):
     try:
         n.reset()
         p0, R0 = n.pose()
-        target = _hg_rpy(p0 + [20.0, 20.0, -30.0], _rpy(R0))
+        target = _hg_rpy(p0 + [20.0, 20.0, -30.0], rpy_deg(R0))
         qa = _solve_via_ros(n, target, elbow=0.0)
         n.ok('goHome')
         n.wait_idle()

@@ -16,7 +16,7 @@ import uuid
 
 import numpy as np
 import pytest
-from ros_helpers import NodeUnderTest
+from ros_helpers import arm_fixture, wait_future
 from unique_identifier_msgs.msg import UUID
 
 from act_interface.operations import BY_IDL, action_class
@@ -26,20 +26,7 @@ from act_interface_msgs.msg import ReturnId
 pytestmark = pytest.mark.ros
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-
-@pytest.fixture(scope='module')
-def arm():
-    n = NodeUnderTest('articulated_6axis', '/rel6', time_scale=8.0)
-    yield n
-    n.close()
-
-
-def _wait(future, timeout=30.0):
-    t_end = time.monotonic() + timeout
-    while not future.done():
-        assert time.monotonic() < t_end, 'no answer'
-        time.sleep(0.002)
-    return future.result()
+arm = arm_fixture('articulated_6axis', '/rel6', time_scale=8.0)
 
 
 def test_repeated_goal_request_is_answered_again_and_runs_once(arm):
@@ -49,11 +36,11 @@ def test_repeated_goal_request_is_answered_again_and_runs_once(arm):
     ac = arm.client.action_client(op)
     goal = action_class(op).Goal(joint_points=[10.0, 0, 0, 0, 0, 0])
     goal_id = UUID(uuid=list(uuid.uuid4().bytes))
-    first = _wait(ac.send_goal_async(goal, goal_uuid=goal_id))
-    again = _wait(ac.send_goal_async(goal, goal_uuid=goal_id))
+    first = wait_future(ac.send_goal_async(goal, goal_uuid=goal_id))
+    again = wait_future(ac.send_goal_async(goal, goal_uuid=goal_id))
     assert first.accepted and again.accepted
     assert bytes(again.goal_id.uuid) == bytes(first.goal_id.uuid)
-    res = _wait(first.get_result_async())
+    res = wait_future(first.get_result_async())
     assert res.result.return_id.id == ReturnId.OK
     arm.wait_idle()
     moved = arm.joints() - q0
@@ -77,9 +64,9 @@ def test_answer_before_the_future_is_registered_still_completes(arm):
         fut = ac.send_goal_async(goal)
         time.sleep(0.3)  # the answer arrives and is taken while the lock is held
         fut.add_done_callback(lambda f: done.append(f))
-    gh = _wait(fut)
+    gh = wait_future(fut)
     assert gh.accepted
-    assert _wait(gh.get_result_async()).result.return_id.id == ReturnId.OK
+    assert wait_future(gh.get_result_async()).result.return_id.id == ReturnId.OK
     assert done
 
 
