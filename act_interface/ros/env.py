@@ -12,6 +12,8 @@ import fcntl
 import os
 import sys
 
+__all__ = ['LOOPBACK', 'NetworkDiscoveryError', 'check_loopback', 'configure']
+
 LOOPBACK = 'LOCALHOST'
 _DOMAIN_LOCK_DIR = '/tmp/act_interface_domains'
 _held_locks: list[int] = []

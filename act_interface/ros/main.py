@@ -15,6 +15,8 @@ import signal
 import sys
 import threading
 
+__all__ = ['FORCED_EXIT', 'main']
+
 FORCED_EXIT = 130
 
 

@@ -16,6 +16,9 @@ import time
 from act_interface.codes import state_names
 from act_interface.tools.call_options import UsageError, add_call_options, build_request
 
+__all__ = ['EXIT_NG', 'EXIT_NO_NODE', 'EXIT_OK', 'EXIT_USAGE', 'UsageError', 'build_request',
+           'format_value', 'main', 'make_parser', 'render_status', 'state_text']
+
 EXIT_OK, EXIT_NG, EXIT_USAGE, EXIT_NO_NODE = 0, 1, 2, 3
 
 

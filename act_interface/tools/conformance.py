@@ -31,6 +31,8 @@ from act_interface.errors import FULL_MOTION_QUEUE_ERR as FULL
 from act_interface.errors import NG, NOT_SV_ON_ERR, OK, STATUS_ERR, VALUE_ERR
 from act_interface.operations import OPERATIONS
 
+__all__ = ['Check', 'CheckFailed', 'CheckSkipped', 'Conformance', 'format_table', 'kind_of']
+
 
 @dataclass
 class Check:

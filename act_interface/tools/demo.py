@@ -22,6 +22,9 @@ import numpy as np
 
 from act_interface.geometry import matrix_to_rpy
 
+__all__ = ['LAYOUTS', 'POS_TOL_MM', 'ROT_TOL_DEG', 'main', 'run_program', 'start_node',
+           'stop_node']
+
 # act_interface.ros.client (it loads rclpy) is imported inside the functions: main() puts DDS
 # on loopback first.
 

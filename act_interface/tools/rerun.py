@@ -16,6 +16,8 @@ from rclpy.serialization import deserialize_message
 
 from act_interface.operations import action_class, lookup, srv_class
 
+__all__ = ['compare', 'format_report', 'recorded_calls', 'rerun_bag']
+
 # Out-values are measured on a simulation: equal within these (ACT units) counts as the same.
 ABS_TOL = 0.5
 REL_TOL = 1e-3
