@@ -339,6 +339,68 @@ def cmd_rerun(args) -> int:
     return EXIT_OK if not report['differences'] else EXIT_NG
 
 
+def cmd_render(args) -> int:
+    from act_interface.errors import ActValueError
+    from act_interface.tools.render.options import CameraSpec, RenderOptions, parse_size
+    try:     # every option checked before the bag is read
+        camera = CameraSpec(args.camera_distance, args.camera_yaw, args.camera_pitch,
+                            tuple(args.camera_target) if args.camera_target else None)
+        options = RenderOptions(args.output, fps=args.fps, speed=args.speed,
+                                max_frames=args.max_frames, frames=args.frames,
+                                size_px=parse_size(args.size), camera=camera,
+                                namespace=args.namespace, tip_link=args.tip_link)
+    except ActValueError as exc:
+        raise UsageError(str(exc)) from None
+    from act_interface.tools.render import render
+    res = render(args.bag, options)
+    if res.ignored_joints:
+        print(f'actctl: note: joint_states names without a movable URDF joint, not drawn: '
+              f'{", ".join(res.ignored_joints)}', file=sys.stderr)
+    print(f'wrote {args.output} ({res})')
+    return EXIT_OK
+
+
+def _add_render_parser(sub) -> None:
+    from act_interface.tools.render.options import CameraSpec, RenderOptions
+    p = sub.add_parser('render', help='draw the arm of a bag: an animation or key frames',
+                       description='Draw the arm from the bag itself (its robot_description '
+                       'and joint_states) with PyBullet\'s offscreen renderer (headless): .gif '
+                       'or .mp4 an animation of the run, .png a strip of key frames; the '
+                       'control point\'s path and the time drawn over it.',
+                       epilog='examples: actctl render run.mcap -o run.gif; actctl render '
+                       'run.mcap -o run.png --frames 8; actctl render two_arms.mcap -n /arm2 -o '
+                       'arm2.mp4 --speed 2 --camera-yaw 120 --camera-pitch -35')
+    p.add_argument('bag')
+    p.add_argument('-o', '--output', required=True,
+                   help='.gif or .mp4 (animation; .mp4 needs imageio-ffmpeg or ffmpeg), '
+                   '.png (strip of key frames)')
+    p.add_argument('--namespace', '-n', default=None,
+                   help='the arm\'s namespace, when the bag holds several arms')
+    p.add_argument('--fps', type=float, default=RenderOptions.fps,
+                   help='animation frames per second (default %(default)s)')
+    p.add_argument('--speed', type=float, default=RenderOptions.speed,
+                   help='bag seconds per second of animation (default %(default)s: real time)')
+    p.add_argument('--max-frames', type=int, default=RenderOptions.max_frames,
+                   help='animation frames at most; beyond, spread over the run '
+                   '(default %(default)s)')
+    p.add_argument('--frames', type=int, default=RenderOptions.frames,
+                   help='.png: key frames, evenly spaced in time (default %(default)s)')
+    p.add_argument('--size', default='x'.join(map(str, RenderOptions.size_px)),
+                   metavar='WxH', help='pixels of one frame (default %(default)s)')
+    p.add_argument('--camera-distance', type=float, default=CameraSpec.distance_m,
+                   metavar='M', help='m from the target (default: framed on the arm\'s reach)')
+    p.add_argument('--camera-yaw', type=float, default=CameraSpec.yaw_deg, metavar='DEG',
+                   help='turn about the vertical (default %(default)s)')
+    p.add_argument('--camera-pitch', type=float, default=CameraSpec.pitch_deg, metavar='DEG',
+                   help='tilt, -89 .. 89, negative looks down (default %(default)s)')
+    p.add_argument('--camera-target', type=float, nargs=3, metavar=('X', 'Y', 'Z'),
+                   help='m, point looked at (default: the centre of the arm\'s reach)')
+    p.add_argument('--tip-link', default=None, metavar='LINK',
+                   help='URDF link whose path is drawn (default: tool0, tcp, flange, else the '
+                   'last link)')
+    p.set_defaults(func=cmd_render)
+
+
 # --------------------------------------------------------------------------------------------
 
 def make_parser() -> argparse.ArgumentParser:
@@ -418,6 +480,8 @@ def make_parser() -> argparse.ArgumentParser:
                    help='speed factor on the recorded gaps between calls')
     p.add_argument('--timeout', type=float, default=120.0)
     p.set_defaults(func=cmd_rerun)
+
+    _add_render_parser(sub)
     return ap
 
 
