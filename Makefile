@@ -4,7 +4,7 @@ ENV := source scripts/env.sh &&
 # Every ROS process started from here stays on loopback.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
-.PHONY: setup run test test-fast test-loaded test-repeat bench clean
+.PHONY: setup run test test-fast test-loaded test-repeat bench pictures clean
 
 setup:
 	bash scripts/setup.sh
@@ -38,6 +38,13 @@ test-repeat: setup
 
 bench: setup
 	$(ENV) python test/benchmarks/run_all.py
+
+# Pictures of the sample bags, drawn from each bag's own robot model (actctl render, headless):
+# bags/<bag>.gif (the run) and bags/<bag>.png (key frames); a bag without robot_description is
+# skipped with the reason.
+PICTURE_BAGS ?= bags/samples/*.mcap
+pictures: setup
+	$(ENV) python -m act_interface.tools.render.pictures $(PICTURE_BAGS) --out-dir bags
 
 clean:
 	rm -rf build install log .venv

@@ -16,8 +16,8 @@ import numpy as np
 from act_interface.recording import bag
 from act_interface.tools.render.errors import RenderError
 
-__all__ = ['DESCRIPTION_TYPE', 'JOINT_STATE_TYPE', 'ArmRun', 'choose_arm', 'load_run',
-           'namespace_of']
+__all__ = ['DESCRIPTION_TYPE', 'JOINT_STATE_TYPE', 'ArmRun', 'choose_arm', 'find_arms',
+           'load_run', 'namespace_of']
 
 DESCRIPTION_TYPE = 'std_msgs/msg/String'
 JOINT_STATE_TYPE = bag.JOINT_STATE_TYPE
@@ -62,29 +62,34 @@ def _normalise_namespace(ns: str) -> str:
     return '/' + ns.strip('/') if ns.strip('/') else '/'
 
 
+def find_arms(topics: dict) -> tuple[dict[str, tuple[str, str]], dict[str, str]]:
+    """({namespace: (description topic, joint_states topic)} of every arm in the bag,
+    {namespace: description topic} of every robot_description, with joint_states or not)."""
+    desc = {namespace_of(n): n for n, t in topics.items()
+            if n.endswith('/robot_description') and t.type_name == DESCRIPTION_TYPE}
+    joints = {namespace_of(n): n for n, t in topics.items()
+              if n.endswith('/joint_states') and t.type_name == JOINT_STATE_TYPE}
+    return {ns: (desc[ns], joints[ns]) for ns in sorted(desc) if ns in joints}, desc
+
+
 def choose_arm(path: str, topics: dict, namespace: str | None = None) -> tuple[str, str, str]:
     """(namespace, description topic, joint_states topic) of the arm to draw.
 
     :raises RenderError: no robot_description in the bag, none with joint_states beside it,
         several arms and no ``namespace``, or ``namespace`` holds no arm.
     """
-    desc = {namespace_of(n): n for n, t in topics.items()
-            if n.endswith('/robot_description') and t.type_name == DESCRIPTION_TYPE}
-    joints = {namespace_of(n): n for n, t in topics.items()
-              if n.endswith('/joint_states') and t.type_name == JOINT_STATE_TYPE}
+    arms, desc = find_arms(topics)
     name = os.path.basename(path)
     if not desc:
         raise RenderError(f'{name} has no robot_description topic ({DESCRIPTION_TYPE}), so it '
                           f'holds no model of the arm to draw', _NO_MODEL_FIX)
-    arms = sorted(ns for ns in desc if ns in joints)
     if namespace is not None:
         ns = _normalise_namespace(namespace)
         if ns not in arms:
-            have = ', '.join(arms) or 'none'
             raise RenderError(f'{name}: namespace {ns} has no arm (robot_description and '
-                              f'joint_states); namespaces with both: {have}',
+                              f'joint_states); namespaces with both: {", ".join(arms) or "none"}',
                               'give one of those to --namespace' if arms else _NO_MODEL_FIX)
-        return ns, desc[ns], joints[ns]
+        return (ns, *arms[ns])
     if not arms:
         raise RenderError(f'{name}: robot_description on {", ".join(sorted(desc.values()))} but '
                           f'no {JOINT_STATE_TYPE} joint_states topic in the same namespace',
@@ -92,7 +97,8 @@ def choose_arm(path: str, topics: dict, namespace: str | None = None) -> tuple[s
     if len(arms) > 1:
         raise RenderError(f'{name} holds several arms, in namespaces {", ".join(arms)}',
                           'choose one with --namespace NS')
-    return arms[0], desc[arms[0]], joints[arms[0]]
+    ns = next(iter(arms))
+    return (ns, *arms[ns])
 
 
 def load_run(path, namespace: str | None = None) -> ArmRun:
