@@ -35,9 +35,11 @@ def overlay(rgb: np.ndarray, path_px: np.ndarray, tip_px: np.ndarray | None,
     h = img.height
     d = ImageDraw.Draw(img)
     width = max(2, round(h / 180))
-    if len(path_px) > 1:
-        d.line([tuple(p) for p in np.round(path_px, 1)], fill=PATH_RGB, width=width,
-               joint='curve')
+    pts = np.round(np.asarray(path_px, dtype=float).reshape(-1, 2), 1)
+    if len(pts) > 1:     # a still arm repeats its point: drawn once, so still frames stay equal
+        pts = pts[np.r_[True, np.any(np.diff(pts, axis=0) != 0, axis=1)]]
+    if len(pts) > 1:
+        d.line([tuple(p) for p in pts], fill=PATH_RGB, width=width, joint='curve')
     if tip_px is not None:
         r = width + 2
         x, y = float(tip_px[0]), float(tip_px[1])

@@ -123,6 +123,11 @@ class ArmScene:
                 v = rule.multiplier * lead + rule.offset if lead is not None else 0.0
             pb.resetJointState(self.body, i, v, physicsClientId=self.client)
 
+    def joint_values(self) -> dict[str, float]:
+        """The pose of every movable joint now (rad | m, by name)."""
+        return {n: float(self._pb.getJointState(self.body, i, physicsClientId=self.client)[0])
+                for n, i in self._movable}
+
     def tip_position(self) -> np.ndarray:
         """The tip link's frame origin in the world (= URDF root) frame, m."""
         pb = self._pb
