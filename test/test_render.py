@@ -373,3 +373,19 @@ def test_options_are_checked_before_anything_is_read(tmp_path):
     with pytest.raises(RenderError, match='output folder .* does not exist'):
         render('/no/such/bag.mcap', RenderOptions(tmp_path / 'nowhere' / 'x.png'))
     assert os.listdir(tmp_path) == []
+
+
+def test_make_pictures_draws_bags_with_a_model_and_skips_the_others(tmp_path, capsys):
+    from act_interface.tools.render import pictures
+    two = make_bag(tmp_path / 'two.mcap', arms=('/arm1', '/arm2'), n=30)
+    out = tmp_path / 'out'
+    out.mkdir()
+    assert pictures.main([os.fspath(SAMPLES[0]), two, '--out-dir', os.fspath(out)]) == 0
+    text = capsys.readouterr().out
+    assert f'skipped {SAMPLES[0]}: no robot model in it' in text
+    assert sorted(os.listdir(out)) == ['two_arm1.gif', 'two_arm1.png', 'two_arm2.gif',
+                                       'two_arm2.png']
+    bad = tmp_path / 'bad.mcap'
+    bad.write_text('not a bag')
+    assert pictures.main([os.fspath(bad), '--out-dir', os.fspath(out)]) == 1
+    assert 'FAILED' in capsys.readouterr().err
