@@ -19,7 +19,8 @@ import pytest
 
 from act_interface import geometry as geo
 from act_interface.errors import ActValueError, JointLimitError, NotSupportedError, UnreachableError
-from act_interface.kinematics.solver import (
+from act_interface.kinematics import Kinematics
+from act_interface.robot import (
     ABOVE,
     BELOW,
     ELBOW_FREE,
@@ -27,9 +28,9 @@ from act_interface.kinematics.solver import (
     LEFTY,
     NOFLIP,
     RIGHTY,
-    Kinematics,
+    available_configs,
+    load_config,
 )
-from act_interface.robot import available_configs, load_config
 
 NAMES = available_configs()
 ARMS = [n for n in NAMES if n != 'cartesian_1axis']

@@ -1,5 +1,10 @@
-"""Kinematics on Pinocchio: FK, Jacobians, posture, the 7-axis swivel, IK per robot kind."""
+"""Kinematics on Pinocchio: FK, Jacobians, task spaces, posture, the 7-axis swivel, IK per kind.
 
-from act_interface.kinematics.solver import IkResult, Kinematics
+:class:`Kinematics` is the one entry point (model + task + posture + IK of one robot config).
+"""
 
-__all__ = ['IkResult', 'Kinematics']
+from act_interface.kinematics.ik import IkResult
+from act_interface.kinematics.kinematics import Kinematics
+from act_interface.kinematics.tasks import Task, task_for
+
+__all__ = ['IkResult', 'Kinematics', 'Task', 'task_for']

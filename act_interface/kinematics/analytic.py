@@ -2,9 +2,9 @@
 
 Each solver is built from the Pinocchio model at q = 0 (joint axes and points in the base
 frame), checks that the model has the structure it assumes (raises :class:`GeometryMismatch`
-otherwise, and :class:`~act_interface.kinematics.solver.Kinematics` then falls back to the numerical
-solver), and returns *all* candidate joint vectors of a flange target; the caller selects the
-branch, wraps angles into the limits and checks them.
+otherwise, and :class:`~act_interface.kinematics.kinematics.Kinematics` then falls back to the
+numerical solver), and returns *all* candidate joint vectors of a flange target; the caller
+selects the branch, wraps angles into the limits and checks them.
 
 Families (docs/kinematics.md):
 - :class:`ScaraSolver`: R, R, P, R with all axes vertical.
@@ -22,6 +22,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+__all__ = ['Geometry', 'GeometryMismatch', 'PlanarArmSolver', 'ScaraSolver', 'SrsSolver', 'cross',
+           'swivel_angle']
 
 TWO_PI = 2.0 * math.pi
 EPS_GEOM = 1e-9     # structure checks (m, rad)
@@ -58,7 +61,7 @@ def _ry2(v, t):
     return (v[0] * c + v[1] * s, -v[0] * s + v[1] * c)
 
 
-def _cross(a, b) -> np.ndarray:
+def cross(a, b) -> np.ndarray:
     """3-vector cross product (np.cross is slow on single vectors)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                      a[0] * b[1] - a[1] * b[0]])
@@ -385,9 +388,6 @@ class SrsSolver:
         self.c_f = self.R0.T @ (W - F0[:3, 3])
         self.rmin, self.rmax = abs(self.dse - self.dew), self.dse + self.dew
 
-    def wrist_point(self, T_flange):
-        return T_flange[:3, 3] + T_flange[:3, :3] @ self.c_f
-
     @staticmethod
     def reference(u: np.ndarray) -> np.ndarray:
         """Swivel reference: the upward direction perpendicular to the unit S->W vector ``u``.
@@ -401,10 +401,6 @@ class SrsSolver:
             v = np.array([1.0, 0.0, 0.0]) - u[0] * u
             nv = math.sqrt(v @ v)
         return v / nv
-
-    def swivel(self, S, E, W) -> float:
-        return swivel_angle(S, E, W)
-
 
     def solve(self, T_flange, psi, seed):
         """All (up to 8) joint vectors of a flange pose at swivel ``psi``; returns (list, miss)."""
@@ -421,7 +417,7 @@ class SrsSolver:
         ca = max(-1.0, min(1.0, (dse * dse + D * D - dew * dew) / (2 * dse * D)))
         sa = math.sqrt(max(0.0, 1.0 - ca * ca))
         v0 = self.reference(u)
-        e_dir = math.cos(psi) * v0 + math.sin(psi) * _cross(u, v0)
+        e_dir = math.cos(psi) * v0 + math.sin(psi) * cross(u, v0)
         E = self.S + dse * (ca * u + sa * e_dir)
         s_hat = (E - self.S) / dse
         w_hat = (W - E) / dew
@@ -483,4 +479,4 @@ def swivel_angle(S, E, W) -> float:
     if ne < 1e-9:
         return 0.0   # arm straight: the swivel is undefined, report 0
     v0 = SrsSolver.reference(u)
-    return math.atan2(float(_cross(v0, e) @ u), float(v0 @ e))
+    return math.atan2(float(cross(v0, e) @ u), float(v0 @ e))

@@ -24,8 +24,8 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2]))
 
 from act_interface.errors import ActError  # noqa: E402
-from act_interface.kinematics.solver import ELBOW_FREE, Kinematics  # noqa: E402
-from act_interface.robot import load_config  # noqa: E402
+from act_interface.kinematics import Kinematics  # noqa: E402
+from act_interface.robot import ELBOW_FREE, load_config  # noqa: E402
 
 TOL = 1e-5
 

@@ -1,0 +1,396 @@
+"""Inverse kinematics on the kind's task: closed forms, Levenberg-Marquardt polish and search.
+
+Closed-form solvers (:mod:`act_interface.kinematics.analytic`, their candidates in
+:mod:`act_interface.kinematics.candidates`) give every branch; a damped least-squares
+(Levenberg-Marquardt) solver on the kept residual (:mod:`act_interface.kinematics.tasks`)
+polishes them, handles control point offsets that the closed forms do not cover, and is the
+fallback for other geometries.  Branch selection: the requested posture bits, inside the joint
+limits (:class:`~act_interface.motion.JointLimits`), nearest the current joints in time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from act_interface import geometry as geo
+from act_interface.errors import ActValueError, NotSupportedError, UnreachableError
+from act_interface.kinematics import candidates
+from act_interface.kinematics.model import ArmModel
+from act_interface.kinematics.posture import Postures, posture_mask
+from act_interface.kinematics.tasks import Task
+from act_interface.motion import JointLimits
+from act_interface.robot.kinds import ELBOW_FREE, KindSpec
+from act_interface.units import REVOLUTE, Units
+
+__all__ = ['IkResult', 'IkSolver', 'POS_TOL', 'ROT_TOL']
+
+TWO_PI = 2.0 * math.pi
+# Tolerances of a solution: the kept components are met far below the 1e-6 mm / 1e-6 deg
+# the contract asks for.
+POS_TOL = 1e-10      # m
+ROT_TOL = 1e-10      # rad
+#: a joint inside its limit by this (rad | m) counts as inside
+LIMIT_TOL = 1e-12
+_EYE3 = np.eye(3)
+
+
+@dataclass
+class IkResult:
+    """An IK solution (SI)."""
+
+    q: np.ndarray
+    position_error_m: float
+    rotation_error_rad: float
+    struct_flag: int
+    elbow: float
+
+
+@dataclass
+class IkTarget:
+    """One IK problem: the target in the base frame and what the solution must meet.
+
+    :ivar T_c: control point target, robot frame. :ivar T_t: the same in the base frame.
+    :ivar T_ft: the flange target, base frame. :ivar T_rb: robot_in_base (4x4).
+    :ivar T_tf: tcp_in_flange (``None``: identity). :ivar want / mask: requested posture bits
+        and the pairs they select. :ivar free: the 7-axis swivel is free.
+    """
+
+    T_c: np.ndarray
+    T_t: np.ndarray
+    T_ft: np.ndarray
+    T_rb: np.ndarray
+    T_tf: np.ndarray | None
+    q_cur: np.ndarray
+    lim: JointLimits
+    want: int = 0
+    mask: int = 0
+    elbow: float | None = 0.0
+    free: bool = False
+
+
+def _as_pose(T, name: str, rotation_used: bool = True) -> np.ndarray:
+    T = np.asarray(T, dtype=float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise ActValueError(f'{name} must be a finite 4x4 homogeneous transform')
+    if rotation_used:
+        R = T[:3, :3]
+        E = R.T @ R
+        det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
+               - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+               + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
+        err = max(float(np.abs(E - _EYE3).max()), abs(det - 1.0))
+        if err > 1e-6:
+            raise ActValueError(f'{name}: the rotation part is not orthonormal (deviation '
+                                f'{err:.3g} > 1e-6)')
+    return T
+
+
+class IkSolver:
+    """IK of one arm on its task (see the module docstring)."""
+
+    def __init__(self, model: ArmModel, spec: KindSpec, task: Task | None, postures: Postures,
+                 units: Units):
+        cfg = model.cfg
+        self.cfg = cfg
+        self.n = model.n
+        self.model = model
+        self.spec = spec
+        self.task = task
+        self.postures = postures
+        self.analytic = postures.analytic
+        self.units = units
+        self.revolute = np.array([k == REVOLUTE for k in cfg.joint_kinds])
+        self._vmax = cfg.max_speeds
+        kinds = cfg.joint_kinds
+        self.soft_limits = JointLimits(cfg.soft_limits, cfg.joint_names,
+                                       units.joint_scales(kinds), units.joint_unit_names(kinds))
+        if spec.kind == 'cartesian':
+            g = model.geometry
+            self._cart_A = g.axis.T.copy()          # flange = F0 + A q
+            self._cart_F0 = g.F0.copy()
+
+    def limits_of(self, limits) -> JointLimits:
+        """The joint limits of a call: the config's soft limits or an (n, 2) array."""
+        if limits is None:
+            return self.soft_limits
+        if isinstance(limits, JointLimits):
+            return limits
+        return self.soft_limits.with_array(limits)
+
+    # ------------------------------------------------------------------ kept residual
+    def residual(self, q, T_t, T_tf, T_rb):
+        """Kept residual ``e`` (target - current) and its Jacobian, base frame."""
+        T, Jv, Jw = self.model.control_point(q, T_tf)
+        return self.task.residual(T, T_t, Jv, Jw, T_rb)
+
+    def miss(self, q, T_t, T_tf, T_rb) -> tuple[float, float]:
+        """Kept (position, rotation) error of ``q`` against a base-frame target."""
+        return self.task.miss(self.model.tcp_in_base(q, T_tf), T_t, T_rb)
+
+    def meets(self, q, T_t, T_tf, T_rb) -> bool:
+        pe, re = self.miss(q, T_t, T_tf, T_rb)
+        return pe <= POS_TOL and re <= ROT_TOL
+
+    def kept_error(self, q, tcp_in_robot, robot_in_base=None, tcp_in_flange=None):
+        """(position_error_m, rotation_error_rad) of the components the kind keeps."""
+        T_rb = np.eye(4) if robot_in_base is None else robot_in_base
+        return self.miss(q, T_rb @ tcp_in_robot, tcp_in_flange, T_rb)
+
+    def lm(self, q0, T_t, T_tf, T_rb, lim: JointLimits | None, iters=60, clip=True):
+        """Levenberg-Marquardt on the kept residual; returns (q, |e|)."""
+        q = np.array(q0, dtype=float)
+        clip = clip and lim is not None
+        if clip:
+            q = np.clip(q, lim.lower, lim.upper)
+        e, J = self.residual(q, T_t, T_tf, T_rb)
+        err = float(e @ e)
+        lam = 1e-6
+        eye = np.eye(self.n)
+        for _ in range(iters):
+            if err < 1e-26:
+                break
+            g = J.T @ e
+            H = J.T @ J
+            while True:
+                dq = np.linalg.solve(H + lam * (eye + np.diag(np.diag(H))), g)
+                qn = q + dq
+                if clip:
+                    qn = np.clip(qn, lim.lower, lim.upper)
+                en, Jn = self.residual(qn, T_t, T_tf, T_rb)
+                errn = float(en @ en)
+                if errn < err:
+                    q, e, J, err = qn, en, Jn, errn
+                    lam = max(lam / 10.0, 1e-12)
+                    break
+                lam *= 10.0
+                if lam > 1e6:
+                    return q, math.sqrt(err)
+        return q, math.sqrt(err)
+
+    # ------------------------------------------------------------------ branch selection
+    def wrap_into(self, C: np.ndarray, q_ref: np.ndarray, lim: JointLimits) -> np.ndarray:
+        """Shift revolute joints by 2 pi k: nearest ``q_ref``, moved into the limits if a turn
+        does it (ranges of up to 4 pi)."""
+        if not self.revolute.any():
+            return C
+        rev = self.revolute
+        Q = C + rev * (TWO_PI * np.round((q_ref - C) / TWO_PI))
+        lo, hi = lim.lower, lim.upper
+        down = rev & (Q > hi) & (Q - TWO_PI >= lo)
+        Q = np.where(down, Q - TWO_PI, Q)
+        up = rev & (Q < lo) & (Q + TWO_PI <= hi)
+        return np.where(up, Q + TWO_PI, Q)
+
+    def distance(self, C, q_ref) -> np.ndarray:
+        """Time-like distance: max |dq| / v_max (the PTP duration), Euclidean as tie-break."""
+        r = np.abs(C - q_ref) / self._vmax
+        return r.max(axis=-1) + 1e-3 * r.sum(axis=-1)
+
+    def select(self, cands, q_ref, lim: JointLimits, want, mask):
+        """Best candidate: in the branch, inside the limits, nearest q_ref.
+
+        :returns: (q, None) or (None, (q_best_outside, violation)) when the branch has
+            solutions only outside the limits, or (None, None) when there are none.
+        """
+        if not cands:
+            return None, None
+        C = self.wrap_into(np.array(cands), q_ref, lim)
+        if mask:
+            keep = [i for i in range(len(C)) if self.postures.posture(C[i]) & mask == want]
+            if not keep:
+                return None, None
+            C = C[keep]
+        viol = lim.violation(C).max(axis=1)
+        ok = viol <= LIMIT_TOL
+        if ok.any():
+            Cok = C[ok]
+            return Cok[int(np.argmin(self.distance(Cok, q_ref)))], None
+        i = int(np.argmin(viol))
+        return None, (C[i], viol[i])
+
+    def _inside(self, q, lim: JointLimits) -> bool:
+        return lim.violation(q).max() <= LIMIT_TOL
+
+    # ------------------------------------------------------------------ errors, results
+    def unreachable(self, pos_miss, rot_miss, what) -> UnreachableError:
+        L = self.units.length
+        A = self.units.angle
+        msg = (f'{self.cfg.name}: the target is out of reach{what}: the best solution misses '
+               f'the position by {pos_miss * L:.4g} {self.units.length_name}')
+        if rot_miss and rot_miss > ROT_TOL:
+            msg += f' and the orientation by {rot_miss * A:.4g} {self.units.angle_name}'
+        return UnreachableError(msg, position_miss_m=pos_miss, rotation_miss_rad=rot_miss)
+
+    def result(self, q, T_c, T_rb, T_tf) -> IkResult:
+        pe, re = self.kept_error(q, T_c, T_rb, T_tf)
+        return IkResult(q=q, position_error_m=pe, rotation_error_rad=re,
+                        struct_flag=self.postures.posture(q),
+                        elbow=self.postures.elbow_angle(q))
+
+    # ------------------------------------------------------------------ inverse kinematics
+    def _no_cartesian(self):
+        if self.task is None:
+            raise NotSupportedError(f'{self.cfg.name}: a 1-axis robot has no Cartesian motion '
+                                    '(use movePTPJointAbs / movePTPJointRel)')
+
+    def target(self, tcp_in_robot, q_current, struct_flag, elbow, robot_in_base,
+               tcp_in_flange, limits) -> IkTarget:
+        """Validate the arguments of :meth:`ik` into an :class:`IkTarget`."""
+        T_c = _as_pose(tcp_in_robot, 'tcp_in_robot', self.spec.keeps_rotation)
+        T_rb = np.eye(4) if robot_in_base is None else _as_pose(robot_in_base, 'robot_in_base')
+        T_tf = None if tcp_in_flange is None else _as_pose(tcp_in_flange, 'tcp_in_flange')
+        q_cur = np.asarray(q_current, dtype=float)
+        if q_cur.shape != (self.n,) or not np.all(np.isfinite(q_cur)):
+            raise ActValueError(f'q_current must be {self.n} finite joint values')
+        lim = self.limits_of(limits)
+        want, free = self.postures.check_flag(struct_flag)
+        if elbow is None:
+            free = self.spec.swivel            # no swivel given: free (as bit 0x40)
+        elif self.spec.swivel and not free and not math.isfinite(float(elbow)):
+            raise ActValueError(f'elbow angle must be finite (got {elbow})')
+        T_t = T_rb @ T_c                                   # control point target, base frame
+        T_ft = T_t @ geo.inv_transform(T_tf) if T_tf is not None else T_t  # flange target
+        return IkTarget(T_c, T_t, T_ft, T_rb, T_tf, q_cur, lim, want, posture_mask(want),
+                        elbow, free)
+
+    def ik(self, tcp_in_robot, q_current, struct_flag=0, elbow=0.0, robot_in_base=None,
+           tcp_in_flange=None, limits=None) -> IkResult:
+        """Joint values reaching ``tcp_in_robot`` with the kind's kept components (see
+        :meth:`act_interface.kinematics.Kinematics.ik`)."""
+        self._no_cartesian()
+        pb = self.target(tcp_in_robot, q_current, struct_flag, elbow, robot_in_base,
+                         tcp_in_flange, limits)
+        if self.spec.kind == 'cartesian':
+            return self._ik_cartesian(pb)
+        cands, miss = candidates.closed_form(self, pb)
+        numeric = self.analytic is None or candidates.needs_numeric(self, pb)
+        if numeric and cands:
+            # The closed form solved a nearby problem (offsets it does not cover): polish
+            # every candidate, and the current joints, on the kept residual, then select.
+            seeds = list(self.wrap_into(np.array(cands), pb.q_cur, pb.lim)) + [pb.q_cur]
+            cands = [self.lm(c, pb.T_t, pb.T_tf, pb.T_rb, pb.lim)[0] for c in seeds]
+            cands = [c for c in cands if self.meets(c, pb.T_t, pb.T_tf, pb.T_rb)]
+        q, outside = self.select(cands, pb.q_cur, pb.lim, pb.want, pb.mask)
+        if q is not None and not numeric:
+            q = self._polish(q, pb)
+            if q is not None and pb.mask and self.postures.posture(q) & pb.mask != pb.want:
+                q = None
+            numeric = q is None      # the closed form disagrees with the model: search
+        if q is None and numeric:
+            q = self._numeric_search(pb)
+        if q is None:
+            raise self._failure(pb, cands, miss, outside)
+        return self.result(q, pb.T_c, pb.T_rb, pb.T_tf)
+
+    def _failure(self, pb: IkTarget, cands, miss, outside) -> Exception:
+        """The error of an IK without solution: limits, branch, or out of reach."""
+        if outside is not None:
+            where = ('solution for the target' +
+                     (f' in posture 0x{pb.want:02x}' if pb.mask else ''))
+            return pb.lim.worst_error(outside[0], where)
+        if cands or miss == 0.0:
+            what = f' in the requested posture 0x{pb.want:02x}' if pb.mask else ''
+            return UnreachableError(
+                f'{self.cfg.name}: no solution{what} reaches the target inside the joint '
+                'limits' + ('' if not pb.mask else '; other postures may (struct_flag 0 = '
+                            'nearest)'), position_miss_m=0.0, rotation_miss_rad=0.0)
+        if math.isfinite(miss) and miss > 0.0:
+            # geometric miss of the closed form: how far the wrist point (SCARA: the
+            # flange axis) lies outside the reachable shell
+            return self.unreachable(miss, 0.0, '')
+        qb, _ = self.lm(pb.q_cur, pb.T_t, pb.T_tf, pb.T_rb, pb.lim)  # best effort in limits
+        pe, re = self.kept_error(qb, pb.T_c, pb.T_rb, pb.T_tf)
+        return self.unreachable(pe, re, '')
+
+    def _polish(self, q, pb: IkTarget):
+        """Newton polish of an analytic candidate (needed with offsets the closed form skips)."""
+        if self.meets(q, pb.T_t, pb.T_tf, pb.T_rb):
+            return q
+        qn, _ = self.lm(q, pb.T_t, pb.T_tf, pb.T_rb, pb.lim)
+        if self.meets(qn, pb.T_t, pb.T_tf, pb.T_rb) and self._inside(qn, pb.lim):
+            return qn
+        return None
+
+    def _numeric_search(self, pb: IkTarget, restarts=24):
+        """LM from the current joints, the analytic seeds and random seeds; branch-filtered."""
+        rng = np.random.default_rng(12345)
+        lim = pb.lim
+        seeds = [pb.q_cur, self.cfg.home, lim.array.mean(axis=1)]
+        found = []
+        for i in range(restarts):
+            s = seeds[i] if i < len(seeds) else rng.uniform(lim.lower, lim.upper)
+            q, _ = self.lm(s, pb.T_t, pb.T_tf, pb.T_rb, lim)
+            if self.meets(q, pb.T_t, pb.T_tf, pb.T_rb) and self._inside(q, lim):
+                if not pb.mask or self.postures.posture(q) & pb.mask == pb.want:
+                    found.append(q)
+                    if i < len(seeds):
+                        break
+        if not found:
+            return None
+        F = np.array(found)
+        return F[int(np.argmin(self.distance(F, pb.q_cur)))]
+
+    def _ik_cartesian(self, pb: IkTarget) -> IkResult:
+        A, F0 = self._cart_A, self._cart_F0
+        T_tf = pb.T_tf
+        # The flange never turns: the control point sits at F0's rotation times its offset,
+        # whatever rotation the target asks for (rotations are ignored).
+        p_f = pb.T_t[:3, 3] - (F0[:3, :3] @ T_tf[:3, 3] if T_tf is not None else 0.0)
+        d = p_f - F0[:3, 3]
+        if self.n == 3:
+            q = np.linalg.solve(A, d)
+        else:
+            q = np.linalg.lstsq(A[:2], d[:2], rcond=None)[0]
+        if not self._inside(q, pb.lim):
+            raise pb.lim.worst_error(q, 'solution for the target')
+        return self.result(q, geo.inv_transform(pb.T_rb) @ pb.T_t, pb.T_rb, T_tf)
+
+    # ------------------------------------------------------------------ path following
+    def ik_track(self, tcp_in_robot, q_seed, elbow=None, robot_in_base=None,
+                 tcp_in_flange=None, limits=None) -> IkResult:
+        """Local solve from a nearby seed (see :meth:`act_interface.kinematics.Kinematics.
+        ik_track`)."""
+        if self.task is None:
+            raise NotSupportedError(f'{self.cfg.name}: a 1-axis robot has no Cartesian motion')
+        T_c = np.asarray(tcp_in_robot, dtype=float)
+        T_rb = np.eye(4) if robot_in_base is None else np.asarray(robot_in_base, dtype=float)
+        T_tf = None if tcp_in_flange is None else np.asarray(tcp_in_flange, dtype=float)
+        lim = self.limits_of(limits)
+        q_seed = np.asarray(q_seed, dtype=float)
+        if self.spec.swivel and elbow is not None and self.analytic is not None:
+            return self.ik(T_c, q_seed, 0, elbow, T_rb, T_tf, lim)
+        q = self._newton(q_seed, T_rb @ T_c, T_tf, T_rb)
+        if q is None or np.max(np.abs(q - q_seed) / self._vmax) > 0.5:
+            flag = ELBOW_FREE if self.spec.swivel else 0
+            return self.ik(T_c, q_seed, flag, 0.0, T_rb, T_tf, lim)
+        if not self._inside(q, lim):
+            raise lim.worst_error(q, 'path point')
+        return self.result(q, T_c, T_rb, T_tf)
+
+    def _newton(self, q_seed, T_t, T_tf, T_rb):
+        """A few Newton steps on the kept residual; ``None`` when 8 do not converge."""
+        q = q_seed.copy()
+        for it in range(9):
+            e, J = self.residual(q, T_t, T_tf, T_rb)
+            pe, re = self.task.norms(e)
+            if pe <= POS_TOL and re <= ROT_TOL:
+                break
+            if it == 8:
+                return None      # 8 Newton steps did not converge
+            if J.shape[0] == self.n:
+                try:
+                    dq = np.linalg.solve(J, e)
+                except np.linalg.LinAlgError:
+                    dq = np.linalg.lstsq(J, e, rcond=None)[0]
+            else:
+                dq = np.linalg.lstsq(J, e, rcond=1e-10)[0]
+            q = q + dq
+            if np.abs(dq).max() < 1e-6:
+                # quadratic convergence: the next error is ~|dq|^2; FK confirms it (cheaper
+                # than another Jacobian)
+                if self.meets(q, T_t, T_tf, T_rb):
+                    break
+        return q

@@ -1,0 +1,190 @@
+"""Task spaces: what a robot kind keeps of a control point target, as error + Jacobian.
+
+One task object per kind (as pink's tasks), chosen by :func:`task_for` from the kind's
+``keeps`` (:mod:`act_interface.robot.kinds`).  The IK (Levenberg-Marquardt, Newton) and the
+Cartesian path tracker (planner and executor) both use it:
+
+- :meth:`Task.error`: the kept components of ``target - current``;
+- :meth:`Task.jacobian`: the rows of the control point Jacobian that move them;
+- :meth:`Task.miss`: the position miss (m) and the kept rotation miss (rad) of a pose.
+
+Poses and Jacobians are in one working frame (the arm base frame); ``frame`` is the robot
+coordinate system in it (4x4, ``robot_in_base``) for the task that is defined in the robot frame
+(the SCARA yaw), ``None`` when the working frame is the robot frame.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from act_interface import geometry as geo
+from act_interface.errors import ActValueError
+from act_interface.kinematics.analytic import cross
+from act_interface.robot.kinds import (
+    KEEP_NONE,
+    KEEP_POSE,
+    KEEP_POSITION,
+    KEEP_XDIR,
+    KEEP_XY,
+    KEEP_YAW,
+    KindSpec,
+)
+
+__all__ = ['PoseTask', 'PositionTask', 'Task', 'XDirectionTask', 'XYTask', 'YawTask',
+           'task_for', 'wrap_angle']
+
+TWO_PI = 2.0 * math.pi
+_EYE3 = np.eye(3)
+
+
+def wrap_angle(a: float) -> float:
+    """An angle wrapped into [-pi, pi]."""
+    return math.remainder(a, TWO_PI)
+
+
+class Task:
+    """The kept components of a control point target (base class: the position)."""
+
+    keeps = KEEP_POSITION
+    keeps_rotation = False
+
+    def error(self, T, T_target, frame=None) -> np.ndarray:
+        """Kept components of ``T_target - T`` (position in m, rotation in rad)."""
+        return T_target[:3, 3] - T[:3, 3]
+
+    def jacobian(self, T, Jv, Jw, frame=None) -> np.ndarray:
+        """Rows of the Jacobian ``[Jv; Jw]`` (at the pose ``T``) that move the kept error."""
+        return Jv
+
+    def residual(self, T, T_target, Jv, Jw, frame=None):
+        """``(error, jacobian)`` at once."""
+        return self.error(T, T_target, frame), self.jacobian(T, Jv, Jw, frame)
+
+    def miss(self, T, T_target, frame=None) -> tuple[float, float]:
+        """``(position_error_m, rotation_error_rad)`` of the kept components."""
+        dp = T_target[:3, 3] - T[:3, 3]
+        return float(math.sqrt(dp @ dp)), 0.0
+
+    def norms(self, e) -> tuple[float, float]:
+        """Position and rotation parts of an :meth:`error` vector (their norms)."""
+        return float(np.linalg.norm(e[:3])), (float(np.linalg.norm(e[3:]))
+                                              if e.shape[0] > 3 else 0.0)
+
+
+class PositionTask(Task):
+    """Position only (3-axis Cartesian robot): rotations are ignored."""
+
+
+class XYTask(Task):
+    """x, y of the control point (2-axis Cartesian robot, in its arm frame)."""
+
+    keeps = KEEP_XY
+
+    def error(self, T, T_target, frame=None):
+        return T_target[:2, 3] - T[:2, 3]
+
+    def jacobian(self, T, Jv, Jw, frame=None):
+        return Jv[:2]
+
+    def miss(self, T, T_target, frame=None):
+        dp = T_target[:3, 3] - T[:3, 3]
+        return float(math.hypot(dp[0], dp[1])), 0.0
+
+    def norms(self, e):
+        return float(np.linalg.norm(e)), 0.0
+
+
+class PoseTask(Task):
+    """The full pose (6-, 7-axis): rotation error as the rotation vector ``log(R_t R^T)``."""
+
+    keeps = KEEP_POSE
+    keeps_rotation = True
+
+    def error(self, T, T_target, frame=None):
+        return np.concatenate([T_target[:3, 3] - T[:3, 3],
+                               geo.log_so3(T_target[:3, :3] @ T[:3, :3].T)])
+
+    def jacobian(self, T, Jv, Jw, frame=None):
+        return np.vstack([Jv, Jw])
+
+    def miss(self, T, T_target, frame=None):
+        pe = Task.miss(self, T, T_target)[0]
+        return pe, float(np.linalg.norm(geo.log_so3(T_target[:3, :3] @ T[:3, :3].T)))
+
+
+class XDirectionTask(Task):
+    """Position + direction of the tool X axis (5-axis); the roll about X is free.
+
+    The rotation error is the rotation vector turning X onto the target's X (angle exact).
+    """
+
+    keeps = KEEP_XDIR
+    keeps_rotation = True
+
+    def error(self, T, T_target, frame=None):
+        x, xt = T[:3, 0], T_target[:3, 0]
+        c = cross(x, xt)
+        s = float(np.linalg.norm(c))
+        ang = math.atan2(s, float(x @ xt))
+        w = c * (ang / s) if s > 1e-15 else np.zeros(3)
+        return np.concatenate([T_target[:3, 3] - T[:3, 3], w])
+
+    def jacobian(self, T, Jv, Jw, frame=None):
+        x = T[:3, 0]
+        return np.vstack([Jv, (_EYE3 - np.outer(x, x)) @ Jw])
+
+    def miss(self, T, T_target, frame=None):
+        pe = Task.miss(self, T, T_target)[0]
+        x, xt = T[:3, 0], T_target[:3, 0]
+        return pe, float(math.atan2(np.linalg.norm(cross(x, xt)), x @ xt))
+
+
+class YawTask(Task):
+    """Position + yaw ``atan2(R[1,0], R[0,0])`` of the control point in the robot frame
+    (SCARA); roll and pitch are free."""
+
+    keeps = KEEP_YAW
+    keeps_rotation = True
+
+    @staticmethod
+    def _x_in_robot(T, T_target, frame):
+        if frame is None:
+            return T[:3, 0], T_target[:3, 0]
+        Rr = frame[:3, :3].T
+        return Rr @ T[:3, 0], Rr @ T_target[:3, 0]
+
+    def error(self, T, T_target, frame=None):
+        x, xt = self._x_in_robot(T, T_target, frame)
+        return np.append(T_target[:3, 3] - T[:3, 3],
+                         wrap_angle(math.atan2(xt[1], xt[0]) - math.atan2(x[1], x[0])))
+
+    def jacobian(self, T, Jv, Jw, frame=None):
+        if frame is None:
+            x, Jwr = T[:3, 0], Jw
+        else:
+            Rr = frame[:3, :3].T
+            x, Jwr = Rr @ T[:3, 0], Rr @ Jw
+        h = x[0] * x[0] + x[1] * x[1]
+        if h < 1e-12:
+            raise ActValueError('the tool X axis is vertical: the yaw of a SCARA is undefined '
+                                '(check the control point offset)')
+        row = Jwr[2] - x[2] * (x[0] * Jwr[0] + x[1] * Jwr[1]) / h
+        return np.vstack([Jv, row])
+
+    def miss(self, T, T_target, frame=None):
+        pe = Task.miss(self, T, T_target)[0]
+        x, xt = self._x_in_robot(T, T_target, frame)
+        return pe, abs(wrap_angle(math.atan2(xt[1], xt[0]) - math.atan2(x[1], x[0])))
+
+
+_TASKS = {KEEP_XY: XYTask, KEEP_POSITION: PositionTask, KEEP_YAW: YawTask,
+          KEEP_XDIR: XDirectionTask, KEEP_POSE: PoseTask}
+
+
+def task_for(spec: KindSpec) -> Task | None:
+    """The task of a robot kind; ``None`` for a kind without Cartesian motion."""
+    if spec.keeps == KEEP_NONE:
+        return None
+    return _TASKS[spec.keeps]()

@@ -1,0 +1,152 @@
+"""Soft limits as objects: the joint limits and the Cartesian box (the one place of the checks).
+
+Every soft-limit check of act_interface goes through :class:`JointLimits` or
+:class:`CartesianBox`: the IK's candidate selection, the planner's target and path checks, the
+core's request validation and its safety monitor (measured values, with a margin).  The
+objects are unit-agnostic (SI inside the core, ACT units for request validation); only the
+errors they build name a unit, given at construction (the ``scale`` per joint / ``length``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from act_interface.errors import CartesianLimitError, JointLimitError
+from act_interface.units import MM_PER_M
+
+__all__ = ['AXES', 'CartesianBox', 'JointLimits']
+
+AXES = 'xyz'
+
+
+class JointLimits:
+    """Lower and upper limit of each joint.
+
+    :param lower_upper: (n, 2) array ``[lower, upper]`` per joint.
+    :param names: joint names for errors (``J1`` ...).
+    :param scales: per joint, error units per unit of the values (deg per rad, mm per m).
+    :param units: per joint, the name of the error unit.
+    """
+
+    __slots__ = ('array', 'lower', 'upper', 'names', 'scales', 'units')
+
+    def __init__(self, lower_upper, names=None, scales=None, units=None):
+        self.array = np.asarray(lower_upper, dtype=float)
+        self.lower = self.array[:, 0]
+        self.upper = self.array[:, 1]
+        n = len(self.array)
+        self.names = list(names) if names is not None else [f'J{i + 1}' for i in range(n)]
+        self.scales = np.ones(n) if scales is None else np.asarray(scales, dtype=float)
+        self.units = list(units) if units is not None else [''] * n
+
+    def with_array(self, lower_upper) -> JointLimits:
+        """The same joints and units with other limit values."""
+        return JointLimits(lower_upper, self.names, self.scales, self.units)
+
+    # ---- checks
+    def violation(self, q) -> np.ndarray:
+        """How far each joint is outside its range (0 inside); ``q`` may be (n,) or (k, n)."""
+        return np.maximum(self.lower - q, 0.0) + np.maximum(q - self.upper, 0.0)
+
+    def inside(self, q, margin=0.0) -> bool:
+        """Every joint inside its range widened by ``margin`` (scalar or per joint)."""
+        return bool(np.all((q >= self.lower - margin) & (q <= self.upper + margin)))
+
+    def first_outside(self, q, margin=0.0) -> int | None:
+        """The first joint outside its range widened by ``margin``, or ``None``."""
+        m = np.broadcast_to(margin, self.lower.shape)
+        for i, (qi, lo, hi) in enumerate(zip(q, self.lower, self.upper)):
+            if qi < lo - m[i] or qi > hi + m[i]:
+                return i
+        return None
+
+    def outside(self, q, tol: float = 0.0) -> list[int]:
+        """Every joint outside its range by more than ``tol``."""
+        return [i for i, (qi, lo, hi) in enumerate(zip(q, self.lower, self.upper))
+                if qi < lo - tol or qi > hi + tol]
+
+    # ---- errors
+    def error(self, q, i: int, where: str) -> JointLimitError:
+        """The error for joint ``i`` of ``q`` (in the error units)."""
+        s = self.scales[i]
+        return JointLimitError(self.names[i], q[i] * s, self.lower[i] * s, self.upper[i] * s,
+                               self.units[i], where=where)
+
+    def worst_error(self, q, where: str) -> JointLimitError:
+        """The error for the joint furthest outside its range."""
+        return self.error(q, int(np.argmax(self.violation(q))), where)
+
+    def check(self, q, where, tol: float = 1e-9) -> None:
+        """Raise :class:`JointLimitError` for the first joint outside by more than ``tol``."""
+        if not ((q < self.lower - tol).any() or (q > self.upper + tol).any()):
+            return
+        raise self.error(q, self.outside(q, tol)[0], str(where))
+
+
+class CartesianBox:
+    """The Cartesian soft-limit box of the control point (robot frame).
+
+    :param lower_upper: (3, 2) array ``[lower, upper]`` per axis x, y, z.
+    :param length: error units per unit of the values (mm per m).
+    :param unit: the name of the error unit.
+    """
+
+    __slots__ = ('array', 'lower', 'upper', 'length', 'unit')
+
+    #: sample count of the search for the first exit along a path
+    EXIT_SAMPLES = 2001
+
+    def __init__(self, lower_upper, length: float = MM_PER_M, unit: str = 'mm'):
+        self.array = np.asarray(lower_upper, dtype=float)
+        self.lower = self.array[:, 0]
+        self.upper = self.array[:, 1]
+        self.length = length
+        self.unit = unit
+
+    def inside(self, p, margin: float = 0.0) -> bool:
+        """The point inside the box widened by ``margin``."""
+        return bool(np.all((p >= self.lower - margin) & (p <= self.upper + margin)))
+
+    def first_outside(self, p, margin: float = 0.0) -> int | None:
+        """The first axis (0, 1, 2) on which ``p`` is outside the widened box, or ``None``."""
+        for k in range(3):
+            if p[k] < self.lower[k] - margin or p[k] > self.upper[k] + margin:
+                return k
+        return None
+
+    def error(self, p, k: int, where: str) -> CartesianLimitError:
+        L = self.length
+        return CartesianLimitError(AXES[k], p[k] * L, self.lower[k] * L, self.upper[k] * L,
+                                   self.unit, where=where)
+
+    def check_point(self, p, where: str, tol: float = 1e-9) -> None:
+        """Raise :class:`CartesianLimitError` if ``p`` is outside by more than ``tol``."""
+        k = self.first_outside(p, tol)
+        if k is not None:
+            raise self.error(p, k, where)
+
+    def first_exit(self, path, tol: float = 1e-9) -> tuple[float, int] | None:
+        """Where a Cartesian path first leaves the box: ``(u, axis)``, or ``None``.
+
+        The exact per-axis extrema of the path decide whether it leaves; the place is the
+        first of :attr:`EXIT_SAMPLES` samples outside on that axis (``u = 1`` if none is).
+        """
+        lo, hi = path.position_extrema()
+        for k in range(3):
+            if lo[k] < self.lower[k] - tol or hi[k] > self.upper[k] + tol:
+                us = np.linspace(0.0, 1.0, self.EXIT_SAMPLES)
+                u = next((u for u in us if not (self.lower[k] - tol <= path.position(u)[k]
+                                                <= self.upper[k] + tol)), 1.0)
+                return u, k
+        return None
+
+    def check_path(self, path, describe, tol: float = 1e-9) -> None:
+        """Raise :class:`CartesianLimitError` at the first exit of ``path``.
+
+        :param describe: ``describe(u, p) -> str``, the place for the message.
+        """
+        hit = self.first_exit(path, tol)
+        if hit is not None:
+            u, k = hit
+            p = path.position(u)
+            raise self.error(p, k, describe(u, p))
