@@ -206,7 +206,7 @@ def test_gripper_moves_in_the_same_queue_in_order():
     assert [i for sp in sps for i in sp.finished] == [1, 2, 3]
     # the duration is the time-optimal one for the gripper's limits
     d = abs(g.open - g.closed)
-    from act_interface.motion import planner as planning
+    import act_interface.motion as planning
     amax = g.max_speed / planning.GRIPPER_ACCEL_TIME
     assert mg.duration == pytest.approx(
         analytic_rest_to_rest(d, g.max_speed, amax, amax / planning.GRIPPER_JERK_TIME), rel=1e-6)

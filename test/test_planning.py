@@ -735,8 +735,7 @@ def test_brake_and_resume_profiles_respect_the_joint_limits():
     large. The brake must be softened to keep the joint within its acceleration limit."""
     import dataclasses
 
-    from act_interface.motion import JointSpline, trajectory
-    from act_interface.motion.planner import Motion, TimeLaw, joint_peaks
+    from act_interface.motion import JointSpline, Motion, TimeLaw, joint_peaks, trajectory
     us = np.linspace(0.0, 1.0, 41)
     q = (us + 2.0 * (us - np.sin(2 * np.pi * us) / (2 * np.pi)))[:, None]  # q' = 3 - 2 cos
     spline = JointSpline(q, np.array([1.0]), np.array([1.0]))

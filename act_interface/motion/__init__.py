@@ -1,9 +1,17 @@
-"""Motion: paths, the Ruckig time law, the planners behind one facade, the executor."""
+"""Motion: paths, limits, settings, the Ruckig time law, one planner per motion type behind
+one facade (:class:`MotionPlanner`), the executor."""
 
 from act_interface.motion.executor import EndState, MotionExecutor, Setpoint
+from act_interface.motion.gripper import GRIPPER_ACCEL_TIME, GRIPPER_JERK_TIME
 from act_interface.motion.limits import CartesianBox, JointLimits
+from act_interface.motion.motion import GripperPath, Motion
 from act_interface.motion.path import ArcPath, JointLine, JointSpline, LinePath
-from act_interface.motion.planner import Motion, MotionPlanner, MotionSettings, TimeLaw
+from act_interface.motion.planner import MotionPlanner
+from act_interface.motion.settings import MotionSettings
+from act_interface.motion.timelaw import TimeLaw, joint_peaks
+from act_interface.motion.tracker import PathTracker
 
-__all__ = ['ArcPath', 'CartesianBox', 'EndState', 'JointLimits', 'JointLine', 'JointSpline', 'LinePath', 'Motion',
-           'MotionExecutor', 'MotionPlanner', 'MotionSettings', 'Setpoint', 'TimeLaw']
+__all__ = ['GRIPPER_ACCEL_TIME', 'GRIPPER_JERK_TIME', 'ArcPath', 'CartesianBox', 'EndState',
+           'GripperPath', 'JointLimits', 'JointLine', 'JointSpline', 'LinePath', 'Motion',
+           'MotionExecutor', 'MotionPlanner', 'MotionSettings', 'PathTracker', 'Setpoint',
+           'TimeLaw', 'joint_peaks']

@@ -3,7 +3,7 @@
 Whoever owns the clock (simulation, node, test) calls :meth:`MotionExecutor.step` once per
 cycle and sends the returned :class:`Setpoint` to the robot.  Motions run in order, arm and
 gripper motions in the same queue.  Every motion is a path ``u -> q`` plus a time law
-``t -> u`` (see :mod:`act_interface.motion.planner`), so
+``t -> u`` (see :mod:`act_interface.motion.motion`), so
 
 - :meth:`~MotionExecutor.pause` brakes the *time law* to ``du/dt = 0`` (a 1-D jerk-limited
   Ruckig profile under the motion's own ``u`` limits) and holds: the tool stays on its line
@@ -31,7 +31,11 @@ import numpy as np
 
 from act_interface.codes import BUFFER_FULL, MOVING, PAUSED
 from act_interface.errors import ActValueError, QueueFullError, StatusError
-from act_interface.motion.planner import Motion, TimeLaw
+from act_interface.motion.motion import Motion
+from act_interface.motion.timelaw import TimeLaw
+from act_interface.units import MM_PER_M
+
+__all__ = ['EndState', 'MotionExecutor', 'Setpoint']
 
 #: a motion must start where the queue ends, within this (joint units, SI)
 START_MATCH_TOL = 1e-6
@@ -161,9 +165,6 @@ class MotionExecutor:
         return (MOVING if self.moving else 0) | (BUFFER_FULL if self.queue_full else 0) | \
             (PAUSED if self._paused else 0)
 
-    #: alias of :attr:`active_id`
-    current_id = active_id
-
     @property
     def stopping(self) -> bool:
         return self._active is not None and self._active.after == 'abort'
@@ -172,7 +173,7 @@ class MotionExecutor:
         """The last commanded joints and gripper position."""
         return self._q.copy(), self._g
 
-    def end_state(self) -> 'EndState':
+    def end_state(self) -> EndState:
         """Where the last queued motion ends (joints, gripper, control-point pose in the robot
         frame), or the current commanded state when the queue is empty (relative moves).
 
@@ -181,10 +182,6 @@ class MotionExecutor:
         """
         return EndState(self._tail_q.copy(), self._tail_g,
                         None if self._tail_tcp is None else self._tail_tcp.copy())
-
-    def end_gripper(self) -> float | None:
-        """Gripper position at the end of the last queued motion (m)."""
-        return self._tail_g
 
     # ---------------------------------------------------------------- commands
 
@@ -203,8 +200,8 @@ class MotionExecutor:
             if (self._tail_g is not None and motion.gripper_start is not None
                     and abs(motion.gripper_start - self._tail_g) > START_MATCH_TOL):
                 raise StatusError(
-                    f'gripper motion starts at {motion.gripper_start * 1e3:.4g} mm but the '
-                    f'queue ends at {self._tail_g * 1e3:.4g} mm (plan it from end_state)')
+                    f'gripper motion starts at {motion.gripper_start * MM_PER_M:.4g} mm but the '
+                    f'queue ends at {self._tail_g * MM_PER_M:.4g} mm (plan it from end_state)')
         else:
             d = float(np.max(np.abs(np.asarray(motion.q_start) - self._tail_q)))
             if d > START_MATCH_TOL:

@@ -21,6 +21,9 @@ import numpy as np
 
 from act_interface import geometry
 from act_interface.errors import ActValueError
+from act_interface.units import MM_PER_M
+
+__all__ = ['ArcPath', 'JointLine', 'JointSpline', 'LinePath']
 
 
 class LinePath:
@@ -89,7 +92,7 @@ class ArcPath:
         b = self.p1 - self.p0
         c = self.p1 - self.pv
         la, lb, lc = (float(np.linalg.norm(x)) for x in (a, b, c))
-        mm = 1000.0
+        mm = MM_PER_M
         if min(la, lb, lc) < self.MIN_DISTANCE_M:
             raise ActValueError(
                 'circular move: start, via point and target must be three distinct points '

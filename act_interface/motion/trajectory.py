@@ -27,6 +27,8 @@ import ruckig
 
 from act_interface.errors import TrajectoryError
 
+__all__ = ['Profile', 'plan_brake', 'plan_phase_synchronized', 'plan_position']
+
 _RESULT_REASONS = {
     ruckig.Result.Error: 'unclassified Ruckig error',
     ruckig.Result.ErrorInvalidInput: 'invalid input (limits must be positive and finite)',
@@ -122,6 +124,12 @@ class Profile:
             t = self.duration
         p, v, a = self._traj.at_time(t)
         return p[dof], v[dof], a[dof]
+
+    def states(self, times, dof: int = 0) -> np.ndarray:
+        """``(len(times), 3)``: position, velocity, acceleration of one DoF at each time (the
+        times are not clamped: inside [0, duration])."""
+        traj = self._traj
+        return np.array([traj.at_time(float(t)) for t in times])[:, :, dof]
 
     def sample(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Arrays ``(len(times), dofs)`` of position, velocity and acceleration."""

@@ -98,6 +98,16 @@ class KindSpec:
                                 "'circular'")
         return op in self.cartesian_ops
 
+    def with_ignored(self, T, T_ref):
+        """A copy of the target ``T`` whose ignored components are those of ``T_ref``: the
+        rotation on Cartesian robots, and z on the 2-axis one (its arm frame)."""
+        out = T.copy()
+        if not self.keeps_rotation:
+            out[:3, :3] = T_ref[:3, :3]
+        if self.arm_frame:
+            out[2, 3] = T_ref[2, 3]
+        return out
+
     def elbow_target(self, struct_flag: int, elbow):
         """The swivel a target asks for: ``elbow`` on a 7-axis arm unless bit 0x40 frees it,
         else ``None`` (free, or no swivel on this kind)."""

@@ -1,0 +1,55 @@
+"""Gripper motions: the gripper axis from its start to its goal position at its max speed."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from act_interface.errors import ActValueError, NotSupportedError
+from act_interface.motion import trajectory
+from act_interface.motion.motion import GripperPath, Motion
+from act_interface.motion.timelaw import TimeLaw
+from act_interface.units import MM_PER_M
+
+__all__ = ['GRIPPER_ACCEL_TIME', 'GRIPPER_JERK_TIME', 'GripperPlanner']
+
+#: the gripper has no accel/jerk in the config: time to full speed (s), jerk ramp time (s)
+GRIPPER_ACCEL_TIME = 0.1
+GRIPPER_JERK_TIME = 0.05
+
+
+class GripperPlanner:
+    """Plans the motions of one robot's gripper."""
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+
+    def plan(self, pos_start, pos_goal, q_hold=None) -> Motion:
+        """The gripper from ``pos_start`` to ``pos_goal`` (m); ``q_hold``: the arm joints held
+        meanwhile (kept in the motion's record)."""
+        g = self.cfg.gripper
+        if g is None:
+            raise NotSupportedError(f'{self.cfg.name} has no gripper')
+        g0 = float(pos_start)
+        g1 = float(pos_goal)
+        if not (math.isfinite(g0) and math.isfinite(g1)):
+            raise ActValueError(f'gripper positions must be finite (got {g0}, {g1})')
+        lo, hi = min(g.closed, g.open), max(g.closed, g.open)
+        if g1 < lo - 1e-9 or g1 > hi + 1e-9:
+            raise ActValueError(f'gripper target {g1 * MM_PER_M:.4g} mm is outside its range '
+                                f'{lo * MM_PER_M:.4g} .. {hi * MM_PER_M:.4g} mm')
+        qh = None if q_hold is None else np.asarray(q_hold, dtype=float).copy()
+        path = GripperPath(g0, g1)
+        d = abs(g1 - g0)
+        if d < 1e-12:
+            prof = trajectory.plan_position(0.0, 0.0, 1.0, 1.0, 1.0)
+            return Motion('gripper', TimeLaw(prof), path, 0.0, (1.0, 1.0, 1.0), qh, qh,
+                          gripper_start=g0, gripper_end=g1, info={'null': True})
+        vmax = g.max_speed
+        amax = vmax / GRIPPER_ACCEL_TIME
+        jmax = amax / GRIPPER_JERK_TIME
+        V, A, J = vmax / d, amax / d, jmax / d
+        prof = trajectory.plan_position(0.0, 1.0, V, A, J)
+        return Motion('gripper', TimeLaw(prof), path, prof.duration, (V, A, J), qh, qh,
+                      gripper_start=g0, gripper_end=g1)

@@ -1,0 +1,98 @@
+"""A planned motion: a geometric path ``u in [0, 1] -> q`` plus a time law ``t -> u``.
+
+So the executor can pause and stop *along the path* (brake the time law, keep the path) and
+resume the same path to the same target (:meth:`Motion.plan_brake`, :meth:`Motion.plan_resume`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from act_interface.motion import trajectory
+from act_interface.motion.timelaw import TimeLaw, fit_to_joints
+
+__all__ = ['GripperPath', 'Motion', 'null_motion']
+
+
+class GripperPath:
+    """The gripper axis on a line ``g(u) = g0 + u (g1 - g0)`` (m)."""
+
+    def __init__(self, g0: float, g1: float):
+        self.g0 = float(g0)
+        self.g1 = float(g1)
+        self.dg = self.g1 - self.g0
+
+    def eval(self, u: float) -> tuple[float, float, float]:
+        return self.g0 + u * self.dg, self.dg, 0.0
+
+
+@dataclass(frozen=True)
+class Motion:
+    """A planned, checked motion (treat as immutable).
+
+    :ivar kind: ``'ptp' | 'linear' | 'circular' | 'gripper'``.
+    :ivar law: time law of the path parameter ``u`` (0 -> 1).
+    :ivar path: ``u -> (q, dq/du, d2q/du2)`` (arm) or gripper position.
+    :ivar u_limits: (velocity, acceleration, jerk) limits of ``u`` the law was planned with
+        (the executor brakes and resumes with them).
+    :ivar cart_path: the Cartesian path (linear / circular) or ``None``.
+    :ivar corrector: ``(q, u) -> q`` one Gauss-Newton step onto the Cartesian path, or None.
+    :ivar info: planning figures (samples, slowdown factor, ...).
+    """
+
+    kind: str
+    law: TimeLaw
+    path: object
+    duration: float
+    u_limits: tuple[float, float, float]
+    q_start: np.ndarray
+    q_end: np.ndarray
+    tcp_start: np.ndarray | None = None
+    tcp_end: np.ndarray | None = None
+    gripper_start: float | None = None
+    gripper_end: float | None = None
+    cart_path: object = None
+    corrector: object = None
+    info: dict = field(default_factory=dict)
+    #: each joint's own (v, a, j) limits, for Cartesian motions whose brake / resume profiles
+    #: must be checked against them (None: the u limits already bound every joint exactly)
+    joint_limits: tuple | None = None
+
+    def plan_brake(self, u: float, ud: float, udd: float) -> trajectory.Profile:
+        """A 1-D brake of ``u`` from ``(u, ud, udd)`` to rest, within every joint's limits.
+
+        The ``u`` limits of the motion bound the joints on its own time law; a brake (or a
+        resume) puts decelerations where the law had none, so for Cartesian paths the profile
+        is checked and its acceleration / jerk lowered until no joint exceeds its limit (a
+        brake cannot lower the speed it starts from).
+        """
+        return self._within_joint_limits(
+            lambda V, A, J: trajectory.plan_brake(u, ud, udd, V, A, J), lower_v=False)
+
+    def plan_resume(self, u: float, ud: float = 0.0, udd: float = 0.0) -> trajectory.Profile:
+        """A 1-D profile of ``u`` from ``(u, ud, udd)`` to rest at ``u = 1`` (the same path to
+        the same target), within every joint's limits (see :meth:`plan_brake`)."""
+        return self._within_joint_limits(
+            lambda V, A, J: trajectory.plan_position(u, 1.0, V, A, J, ud, udd), lower_v=True)
+
+    def _within_joint_limits(self, make, lower_v: bool) -> trajectory.Profile:
+        if self.joint_limits is None or not hasattr(self.path, 'eval_many'):
+            return make(*self.u_limits)  # PTP / gripper: the u limits bound every axis exactly
+        return fit_to_joints(make, self.path, self.joint_limits, *self.u_limits,
+                             lower_v=lower_v, check_last=False)[0]
+
+    def joints_at(self, u: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint position and its first two derivatives in ``u`` (corrected if Cartesian)."""
+        q, dq, ddq = self.path.eval(u)
+        if self.corrector is not None:
+            q = self.corrector(q, u)
+        return q, dq, ddq
+
+
+def null_motion(kind: str, q0, tcp0, path) -> Motion:
+    """An arm motion of zero length and duration (the target is where it starts)."""
+    prof = trajectory.plan_position(0.0, 0.0, 1.0, 1.0, 1.0)
+    return Motion(kind, TimeLaw(prof), path, 0.0, (1.0, 1.0, 1.0), q0.copy(), q0.copy(),
+                  tcp0, tcp0, info={'null': True})

@@ -1,0 +1,139 @@
+"""Time laws of the path parameter ``u``, and their fit to each joint's own limits.
+
+- :class:`TimeLaw`: ``t -> (u, du/dt, d2u/dt2)`` read from a Ruckig profile.
+- :func:`joint_peaks`: how close a joint path run with a 1-D law comes to each joint's limits.
+- :func:`fit_to_joints`: lower only the binding ``u`` limit and re-plan until every joint fits
+  (the Cartesian time law, and the brake / resume of a Cartesian motion).
+- :func:`cartesian_time_law`: the law of a Cartesian path: its Cartesian limits, fitted.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from act_interface.motion import trajectory
+
+__all__ = ['SLOWDOWN_ITERS', 'SLOWDOWN_MARGIN', 'SLOWDOWN_TIME_SAMPLES', 'TimeLaw',
+           'cartesian_time_law', 'fit_to_joints', 'joint_peaks']
+
+#: joint-limit slowdown: time samples of the Cartesian time law, and the safety margin on the
+#: sampled peaks
+SLOWDOWN_TIME_SAMPLES = 150
+SLOWDOWN_MARGIN = 0.005
+#: re-plans that lower only the binding u limit before falling back to a uniform time scaling
+SLOWDOWN_ITERS = 4
+
+
+class TimeLaw:
+    """``t -> (u, du/dt, d2u/dt2)`` read from one DoF of a Ruckig profile.
+
+    ``u = (p_dof(t) - offset) * scale``; for 1-D path profiles offset 0 and scale 1.
+    """
+
+    def __init__(self, profile: trajectory.Profile, dof: int = 0, offset: float = 0.0,
+                 scale: float = 1.0):
+        self.profile = profile
+        self.dof = dof
+        self.offset = offset
+        self.scale = scale
+        self.duration = profile.duration
+
+    def at(self, t: float) -> tuple[float, float, float]:
+        p, v, a = self.profile.at_scalar(t, self.dof)
+        return (p - self.offset) * self.scale, v * self.scale, a * self.scale
+
+
+def joint_peaks(spline, prof, Jk, limits) -> tuple[float, float, float]:
+    """Largest ratios (velocity, acceleration, jerk) of any joint to its own limit when the
+    joint path ``spline`` is run with the 1-D time law ``prof`` (over the ``u`` range it
+    covers).
+
+    The law is sampled in time; ``du/dt`` and ``d2u/dt2`` are interpolated onto a dense grid
+    in ``u`` (8 points per spline segment plus the time samples), where each joint's velocity
+    ``q1 ud``, acceleration ``q2 ud^2 + q1 udd`` and a jerk bound
+    ``|q3| ud^3 + 3 |q2| ud |udd| + |q1| J`` are evaluated (``qk`` = k-th derivative of the
+    joint spline in ``u``, ``J`` the law's jerk limit).
+
+    :param limits: ``(v, a, j)`` per-joint arrays (:meth:`MotionSettings.joint_limits`).
+    """
+    vj, aj, jj = limits
+    pva = prof.states(np.linspace(0.0, prof.duration, SLOWDOWN_TIME_SAMPLES))
+    U = np.maximum.accumulate(pva[:, 0])
+    UD, UDD = pva[:, 1], pva[:, 2]
+    knots = np.linspace(0.0, 1.0, 8 * spline.segments + 1)
+    grid = np.union1d(knots[(knots > U[0]) & (knots < U[-1])], U)
+    ud = np.abs(np.interp(grid, U, UD))[:, None]
+    udd = np.interp(grid, U, UDD)[:, None]
+    d1, d2, d3 = spline.eval_many(grid)
+    rv = float(np.max(np.abs(d1) * ud / vj))
+    ra = float(np.max(np.abs(d2 * ud * ud + d1 * udd) / aj))
+    rj = float(np.max((np.abs(d3) * ud ** 3 + 3.0 * np.abs(d2) * ud * np.abs(udd)
+                       + np.abs(d1) * Jk) / jj))
+    return rv, ra, rj
+
+
+def fit_to_joints(make, spline, limits, V, A, J, lower_v: bool = True,
+                  check_last: bool = True):
+    """Plan ``make(V, A, J)`` and lower only the ``u`` limit whose joint quantity is too high,
+    re-plan, re-check (at most :data:`SLOWDOWN_ITERS` times).
+
+    :param lower_v: the velocity limit may be lowered (not for a brake: it cannot lower the
+        speed it starts from).
+    :param check_last: measure the peaks of the last re-plan too (else they are ``None``).
+    :returns: ``(profile, (V, A, J), peaks, first_peaks)``: the peaks (unscaled joint ratios)
+        of the profile returned and of the first one.
+    """
+    m = 1.0 + SLOWDOWN_MARGIN
+    prof = make(V, A, J)
+    peaks = first = joint_peaks(spline, prof, J, limits)
+    for it in range(SLOWDOWN_ITERS):
+        rv, ra, rj = (x * m for x in peaks)
+        if ra <= 1.0 and rj <= 1.0 and (rv <= 1.0 or not lower_v):
+            break
+        # the other terms of each joint quantity do not shrink with its own u limit:
+        # after the first re-plan, overshoot (power 2) so it settles in few re-plans
+        k = 1.0 if it == 0 else 2.0
+        V = V / rv ** k if (lower_v and rv > 1.0) else V
+        A = A / ra ** k if ra > 1.0 else A
+        J = J / rj ** k if rj > 1.0 else J
+        prof = make(V, A, J)
+        last = it == SLOWDOWN_ITERS - 1
+        peaks = joint_peaks(spline, prof, J, limits) if (check_last or not last) else None
+    return prof, (V, A, J), peaks, first
+
+
+def cartesian_time_law(spline, length_m, angle_rad, cart_limits, joint_limits):
+    """The time law of a Cartesian path: time-optimal for its Cartesian limits, slowed for
+    the joints where one would exceed its own velocity, acceleration or jerk.
+
+    :param cart_limits: ``(v_trans, v_rot, accel_time, jerk_trans, jerk_rot)``.
+    :returns: ``(profile, (V, A, J), info)``: the ``u`` limits and the planning figures.
+    """
+    vt, vr, tau, jt, jr = cart_limits
+    cand_v, cand_a, cand_j = [], [], []
+    if length_m > 1e-9:
+        cand_v.append(vt / length_m)
+        cand_a.append(vt / tau / length_m)
+        cand_j.append(jt / length_m)
+    if angle_rad > 1e-9:
+        cand_v.append(vr / angle_rad)
+        cand_a.append(vr / tau / angle_rad)
+        cand_j.append(jr / angle_rad)
+    V0, A0, J0 = min(cand_v), min(cand_a), min(cand_j)
+    plan = lambda V, A, J: trajectory.plan_position(0.0, 1.0, V, A, J)
+    prof, (V, A, Jk), peaks, first_peaks = fit_to_joints(plan, spline, joint_limits,
+                                                         V0, A0, J0)
+    rv, ra, rj = (x * (1.0 + SLOWDOWN_MARGIN) for x in peaks)
+    if max(rv, ra, rj) > 1.0:
+        # not settled: a uniform time scaling of the last law is exact in one step
+        c = min(1.0 / rv if rv > 0 else 1.0, 1.0 / math.sqrt(ra) if ra > 0 else 1.0,
+                1.0 / rj ** (1.0 / 3.0) if rj > 0 else 1.0, 1.0)
+        V, A, Jk = V * c, A * c * c, Jk * c ** 3
+        prof = plan(V, A, Jk)
+        peaks = (peaks[0] * c, peaks[1] * c * c, peaks[2] * c ** 3)
+    slowdown = (V / V0, A / A0, Jk / J0)
+    info = {'slowdown': min(slowdown), 'slowdown_vaj': slowdown,
+            'joint_peaks_cartesian': first_peaks, 'joint_peaks': peaks}
+    return prof, (V, A, Jk), info
