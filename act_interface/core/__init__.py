@@ -1,16 +1,22 @@
-"""The ACT operations on plain values, free of ROS: dispatch, queue, safety, settings."""
+"""The ACT operations on plain values, free of ROS.
+
+:class:`ActCore` composes one part per responsibility: settings (a frozen value and its
+operations), motion operations with their Cartesian targets, the motion queue, the safety
+monitor; it holds the state machine, the control loop and the dispatch by IDL name.
+"""
 
 from act_interface.core.actcore import ActCore
+from act_interface.core.settings import CoreSettings
 from act_interface.core.types import (
-                                      AlarmInfo,
-                                      Answer,
-                                      CarPos,
-                                      CartSpeed,
-                                      Limit,
-                                      ManipInfoData,
-                                      MotionRecord,
-                                      Snapshot,
+    AlarmInfo,
+    Answer,
+    CarPos,
+    CartSpeed,
+    Limit,
+    ManipInfoData,
+    MotionRecord,
+    Snapshot,
 )
 
-__all__ = ['ActCore', 'AlarmInfo', 'Answer', 'CarPos', 'CartSpeed', 'Limit', 'ManipInfoData',
-           'MotionRecord', 'Snapshot']
+__all__ = ['ActCore', 'AlarmInfo', 'Answer', 'CarPos', 'CartSpeed', 'CoreSettings', 'Limit',
+           'ManipInfoData', 'MotionRecord', 'Snapshot']

@@ -89,7 +89,7 @@ class Answer:
     values: dict = field(default_factory=dict)
     motion_id: int | None = None
     code: int = errors.OK
-    record: 'MotionRecord | None' = None
+    record: MotionRecord | None = None
 
 
 @dataclass

@@ -1,0 +1,153 @@
+"""The 12 ACT motion operations (and the gripper's): targets -> planner -> queue.
+
+Each operation validates its arguments first (before any state check), then hands a ``plan``
+function to the :class:`~act_interface.core.queue.MotionQueue`, which calls it with the end of
+the queue and the settings in force.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from act_interface.core.queue import MotionQueue
+from act_interface.core.robot_units import RobotUnits
+from act_interface.core.targets import CartesianTargets
+from act_interface.core.types import Answer, CarPos
+from act_interface.core.validation import joint_vector_reasons, ratio_reasons
+from act_interface.errors import ActValueError, NotSupportedError
+
+__all__ = ['MotionOps']
+
+_JOINT = ('speed_ratio_joint', 'setSpeedJoint')
+_CART = ('speed_ratio_cart', 'setSpeedCartesian')
+
+
+class MotionOps:
+    """The motion operations of one robot (a component of the core).
+
+    :param settings: ``() -> CoreSettings``: the settings in force.
+    :param queue_end: ``() -> q``: where the queue ends now (SI; call without the lock held).
+    """
+
+    def __init__(self, cfg, kin, planner, queue: MotionQueue, ru: RobotUnits, settings,
+                 queue_end):
+        self.cfg = cfg
+        self.kin = kin
+        self.spec = kin.spec
+        self.planner = planner
+        self.queue = queue
+        self.ru = ru
+        self.targets = CartesianTargets(cfg, kin, ru)
+        self._settings = settings
+        self._queue_end = queue_end
+
+    # ------------------------------------------------------------------ joint targets
+    def _joint_target(self, joint_points, relative: bool, q_ref, limits_si) -> np.ndarray:
+        ru = self.ru
+        ref_act = np.asarray(q_ref) * ru.scales if relative else None
+        reasons = joint_vector_reasons('joint_points', joint_points, ru.names, ru.unit_names,
+                                       limits=ru.limits_to_act(limits_si), relative_to=ref_act)
+        if reasons:
+            raise ActValueError('; '.join(reasons))
+        target = ru.joints_to_si(joint_points)
+        return target + np.asarray(q_ref) if relative else target
+
+    def _ptp_joints(self, idl: str, joint_points, relative: bool, q_ref, limits_si) -> Answer:
+        self._joint_target(joint_points, relative, q_ref, limits_si)  # validate first
+        return self.queue.queue(
+            idl, lambda q0, g0, s: self.planner.plan_ptp(
+                q0, self._joint_target(joint_points, relative, q0, s.joint_soft_limits), s),
+            *_JOINT)
+
+    def op_movePTPJointAbs(self, joint_points) -> Answer:
+        return self._ptp_joints('movePTPJointAbs', joint_points, False, None,
+                                self._settings().soft_limit_joint)
+
+    def op_movePTPJointRel(self, joint_points) -> Answer:
+        q_ref = self._queue_end()
+        return self._ptp_joints('movePTPJointRel', joint_points, True, q_ref,
+                                self._settings().soft_limit_joint)
+
+    def op_goHome(self) -> Answer:
+        home = np.array(self._settings().home, dtype=float)
+        return self.queue.queue('goHome', lambda q0, g0, s: self.planner.plan_ptp(q0, home, s),
+                                *_JOINT)
+
+    # ------------------------------------------------------------------ Cartesian targets
+    def _move_ptp_cartesian(self, idl: str, cp: CarPos, relative: bool) -> Answer:
+        t = self.targets
+        t.require(idl, 'ptp')
+        t.validate(cp, 'car_point', use_rotation=True)  # validate before state checks
+
+        def plan(q0, g0, s):
+            T_ref = t.reference_pose(q0, s, False)
+            target = t.resolve(cp, 'car_point', relative, T_ref, self.kin.elbow_angle(q0), s,
+                               False, where='target')
+            return self.planner.plan_ptp(q0, t.solve(target, q0, s, False).q, s)
+
+        return self.queue.queue(idl, plan, *_JOINT)
+
+    def _move_cart_path(self, idl: str, family: str, cps: list[CarPos], relative: bool) -> Answer:
+        t = self.targets
+        t.require(idl, family)
+        arm_frame = self.spec.arm_frame
+        names = ['car_point'] if len(cps) == 1 else ['car_point_r', 'car_point_t']
+        for cp, name in zip(cps, names):
+            t.validate(cp, name)
+
+        def plan(q0, g0, s):
+            T_ref = t.reference_pose(q0, s, arm_frame)
+            e_ref = self.kin.elbow_angle(q0) if self.spec.swivel else 0.0
+            targets = [t.resolve(cp, name, relative, T_ref, e_ref, s, arm_frame)
+                       for cp, name in zip(cps, names)]
+            # The goal must be reachable in the requested posture; the path keeps its branch
+            # (the planner checks it arrives there) and gets this solution.
+            goal = targets[-1]
+            ik = t.solve(goal, q0, s, arm_frame)
+            if family == 'linear':
+                return self.planner.plan_linear(q0, goal.T, s, elbow=goal.elbow,
+                                                struct_flag=goal.struct_flag, goal=ik)
+            return self.planner.plan_circular(q0, targets[0].T, goal.T, s, elbow=goal.elbow,
+                                              struct_flag=goal.struct_flag, goal=ik)
+
+        return self.queue.queue(idl, plan, *_CART)
+
+    def op_movePTPCartesianAbs(self, car_point) -> Answer:
+        return self._move_ptp_cartesian('movePTPCartesianAbs', car_point, False)
+
+    def op_movePTPCartesianRel(self, car_point) -> Answer:
+        return self._move_ptp_cartesian('movePTPCartesianRel', car_point, True)
+
+    def op_moveLinearCartesianAbs(self, car_point) -> Answer:
+        return self._move_cart_path('moveLinearCartesianAbs', 'linear', [car_point], False)
+
+    def op_moveLinearCartesianRel(self, car_point) -> Answer:
+        return self._move_cart_path('moveLinearCartesianRel', 'linear', [car_point], True)
+
+    def op_moveCircularCartesianAbs(self, car_point_r, car_point_t) -> Answer:
+        return self._move_cart_path('moveCircularCartesianAbs', 'circular',
+                                    [car_point_r, car_point_t], False)
+
+    def op_moveCircularCartesianRel(self, car_point_r, car_point_t) -> Answer:
+        return self._move_cart_path('moveCircularCartesianRel', 'circular',
+                                    [car_point_r, car_point_t], True)
+
+    # ------------------------------------------------------------------ gripper
+    def op_moveGripper(self, angle_ratio) -> Answer:
+        return self._gripper('moveGripper', angle_ratio)
+
+    def op_openGripper(self) -> Answer:
+        return self._gripper('openGripper', 100)
+
+    def op_closeGripper(self) -> Answer:
+        return self._gripper('closeGripper', 0)
+
+    def _gripper(self, idl: str, ratio) -> Answer:
+        if self.cfg.gripper is None:
+            raise NotSupportedError(f'{idl}: this robot has no gripper')
+        reasons = ratio_reasons('angle_ratio', ratio)
+        if reasons:
+            raise ActValueError(reasons[0])
+        goal = self.cfg.gripper.position(float(ratio))
+        return self.queue.queue(idl, lambda q0, g0, s: self.planner.plan_gripper(q0, g0, goal),
+                                None, None)

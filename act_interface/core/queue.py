@@ -1,0 +1,112 @@
+"""Motion queueing: plan outside the state lock, enqueue, end each motion's record.
+
+Motion commands are serialised by one lock and plan *outside* the core's state lock, so a long
+plan never stalls the control loop; a motion planned while the queue was discarded (stop,
+servo off, alarm, cancel: the epoch changed) is planned again from the new end of the queue.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from act_interface import errors
+from act_interface.core.types import Answer, MotionRecord
+from act_interface.errors import StatusError
+
+__all__ = ['MotionQueue']
+
+
+class MotionQueue:
+    """The records of queued motions and the way motions get into the executor.
+
+    :param lock: the core's state lock.
+    :param check_can_move: ``(ratio_field | None, ratio_op | None) -> None``: raises when the
+        state refuses motions (call under the lock).
+    :param planner_settings: ``() -> MotionSettings``: the settings a plan is made with.
+    """
+
+    def __init__(self, executor, lock, check_can_move, planner_settings):
+        self.executor = executor
+        self._lock = lock
+        self._motion_lock = threading.Lock()
+        self._check_can_move = check_can_move
+        self._planner_settings = planner_settings
+        self.records: dict[int, MotionRecord] = {}
+        self.epoch = 0           # bumps when the queue is discarded (stop, servo off, alarm)
+
+    def discard(self) -> None:
+        """Plans in progress are stale (call under the lock)."""
+        self.epoch += 1
+
+    def queue(self, idl: str, plan, ratio_field: str | None, ratio_op: str | None) -> Answer:
+        """Plan outside the state lock, then enqueue if nothing discarded the queue meanwhile.
+
+        :param plan: ``plan(q_start, gripper_start, settings) -> Motion``.
+        """
+        with self._motion_lock:
+            for _attempt in range(3):
+                with self._lock:
+                    self._check_can_move(ratio_field, ratio_op)
+                    epoch = self.epoch
+                    q_start, g_start = self.executor.end_state()[:2]
+                    settings = self._planner_settings()
+                motion = plan(np.array(q_start, dtype=float), g_start, settings)
+                with self._lock:
+                    if epoch != self.epoch:
+                        continue  # stopped while planning: plan again from the new state
+                    self._check_can_move(ratio_field, ratio_op)
+                    mid = self.executor.enqueue(motion)
+                    rec = self.records[mid] = MotionRecord(mid, idl)
+                    return Answer(f'{idl} queued (motion {mid}, {motion.duration:.3f} s)',
+                                  motion_id=mid, record=rec)
+            raise StatusError('the queue kept being discarded while planning; try again')
+
+    def finish(self, sp) -> None:
+        """End the records of the motions a setpoint reports finished or aborted."""
+        for mid in sp.finished:
+            rec = self.records.pop(mid, None)
+            if rec:
+                rec.code, rec.comment = errors.OK, 'motion finished'
+                rec.done.set()
+        for mid in sp.aborted:
+            rec = self.records.pop(mid, None)
+            if rec:
+                rec.code, rec.comment = errors.NG, rec.abort_reason
+                rec.done.set()
+
+    def abort_all(self, reason: str) -> None:
+        """End every record at once (servo off, alarm)."""
+        for rec in self.records.values():
+            rec.code, rec.comment = errors.NG, reason
+            rec.done.set()
+        self.records.clear()
+
+    def stop(self) -> None:
+        """Stop: decelerate along the path, discard the queue (the next steps report every
+        discarded id)."""
+        for rec in self.records.values():
+            rec.abort_reason = 'stopped by stop'
+        self.executor.stop()
+        self.discard()
+
+    def cancel(self, motion_id: int) -> bool:
+        """Cancel one motion (action cancel): decelerate if it runs, drop it if it waits."""
+        with self._lock:
+            rec = self.records.get(motion_id)
+            if rec is None:
+                return False
+            if motion_id == self.executor.active_id:
+                rec.abort_reason = 'cancelled: decelerated to a stop on the path'
+                dropped = self.executor.stop_current()
+            else:
+                rec.abort_reason = 'cancelled before it started'
+                dropped = self.executor.remove(motion_id)
+            for mid in dropped:
+                if mid != motion_id and mid in self.records:
+                    self.records[mid].abort_reason = (
+                        f'dropped: it was queued after motion {motion_id}, which was cancelled')
+            # Later queued motions started from this one's end; their plan is no longer valid.
+            self.discard()
+            return True

@@ -1,0 +1,51 @@
+"""ACT values of one robot <-> SI: joints by their kind (deg | mm, or SI) and CarPos poses."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from act_interface.core.types import CarPos
+from act_interface.core.validation import finite_reasons, hg_matrix_reasons
+from act_interface.errors import ActValueError
+from act_interface.units import Units
+
+__all__ = ['RobotUnits']
+
+
+class RobotUnits:
+    """The ACT units of one robot's values.
+
+    :ivar names: joint names for messages (``J1`` ...).
+    :ivar scales: ACT units per SI unit, per joint.
+    :ivar unit_names: ``deg`` / ``mm`` (or ``rad`` / ``m``) per joint.
+    """
+
+    def __init__(self, cfg, units: Units):
+        self.units = units
+        kinds = cfg.joint_kinds
+        self.joint_kinds = kinds
+        self.scales = units.joint_scales(kinds)          # ACT per SI, per joint
+        self.unit_names = units.joint_unit_names(kinds)
+        self.names = [f'J{i + 1}' for i in range(cfg.axis_num)]
+
+    def joints_to_si(self, values) -> np.ndarray:
+        return np.asarray(values, dtype=float) / self.scales
+
+    def joints_from_si(self, values) -> list[float]:
+        return [float(v) for v in np.asarray(values, dtype=float) * self.scales]
+
+    def limits_to_act(self, limits_si) -> np.ndarray:
+        """(n, 2) joint limits in ACT units."""
+        return np.asarray(limits_si) * self.scales[:, None]
+
+    def carpos_to_si(self, cp: CarPos, name: str, use_rotation: bool = True):
+        """A validated CarPos as ``(4x4 in m, elbow in rad)``."""
+        reasons = hg_matrix_reasons(f'{name}.car_pos', cp.hg, check_rotation=use_rotation)
+        reasons += finite_reasons(f'{name}.elbow', [cp.elbow])
+        if reasons:
+            raise ActValueError('; '.join(reasons))
+        return self.units.hg_to_si(cp.hg), float(cp.elbow) / self.units.angle
+
+    def carpos_from_si(self, T, elbow_rad: float, struct_flag: int) -> CarPos:
+        return CarPos(self.units.hg_from_si(T), float(elbow_rad * self.units.angle),
+                      int(struct_flag))

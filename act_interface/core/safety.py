@@ -1,0 +1,136 @@
+"""The safety monitor: the alarms the control loop raises from what it measures.
+
+Once per cycle, after the feedback: collisions in the simulation (0x401), the e-stop input
+(0x1), the tracking error (0x400: measured far from commanded) and the joint and Cartesian
+soft limits (0x4, 0x5: measured beyond them by a margin).  clearAlarms acknowledges what
+persists (:meth:`SafetyMonitor.acknowledge`): a contact already there, or the arm still outside
+a limit it may now move back from.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from act_interface.core.robot_units import RobotUnits
+from act_interface.core.types import (
+    ALARM_CARTESIAN_SOFT_LIMIT,
+    ALARM_COLLISION,
+    ALARM_EMERGENCY_STOP,
+    ALARM_JOINT_SOFT_LIMIT,
+    ALARM_TRACKING_ERROR,
+    CART_LIMIT_MARGIN_M,
+    FAULT,
+    SOFT_LIMIT_MARGIN,
+    TRACKING_LIMIT,
+    Snapshot,
+)
+from act_interface.motion import CartesianBox, JointLimits
+
+__all__ = ['SafetyMonitor']
+
+
+class SafetyMonitor:
+    """The alarms of one robot's measured state.
+
+    :param raise_alarm: ``(code, type, description) -> None`` (the core's).
+    :param lock: the core's state lock (guards the acknowledgement state).
+    """
+
+    def __init__(self, ru: RobotUnits, spec, raise_alarm, lock):
+        self.ru = ru
+        self.units = ru.units
+        self.spec = spec
+        self._raise = raise_alarm
+        self._lock = lock
+        kinds = ru.joint_kinds
+        self.limit_margin = np.array([SOFT_LIMIT_MARGIN[k] for k in kinds])
+        self.tracking_limit = np.array([TRACKING_LIMIT[k] for k in kinds])
+        self._acked_contacts: set = set()
+        self._contact_keys: set = set()
+        self._limit_ack = False
+        self._limits = (None, None, None)   # (settings, JointLimits, CartesianBox) cache
+
+    def _limit_objects(self, settings) -> tuple[JointLimits, CartesianBox]:
+        """The limit objects of the settings in force (settings are replaced, never changed)."""
+        if self._limits[0] is not settings:
+            self._limits = (settings, JointLimits(settings.soft_limit_joint),
+                            CartesianBox(settings.soft_limit_cart))
+        return self._limits[1], self._limits[2]
+
+    def check(self, snap: Snapshot, sim, alarms: dict, servo_on: bool, q_command,
+              settings) -> None:
+        """The checks of one cycle (see the module docstring)."""
+        contacts = sim.contacts()
+        keys = {(c.kind, c.link_a, c.link_b) for c in contacts}
+        with self._lock:
+            # Contacts acknowledged by clearAlarms may persist while the arm moves away;
+            # only a new touching pair raises the alarm again.
+            self._acked_contacts &= keys
+            self._contact_keys = keys
+            new = [c for c in contacts if (c.kind, c.link_a, c.link_b) not in self._acked_contacts]
+        if new:
+            self._raise(ALARM_COLLISION, FAULT,
+                        'collision in simulation: ' + ', '.join(str(c) for c in new))
+        if sim.emergency_stop_active and ALARM_EMERGENCY_STOP not in alarms:
+            self._raise(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop')
+        if not servo_on:
+            return
+        if not alarms and self._tracking(snap.q, q_command):
+            return
+        self._soft_limits(snap, settings)
+
+    def _tracking(self, q, q_command) -> bool:
+        """Measured far from commanded: blocked, overloaded or a motor too weak (0x400)."""
+        err = np.abs(q - q_command)
+        lim = self.tracking_limit
+        if not np.any(err > lim):
+            return False
+        i = int(np.argmax(err / lim))
+        s, u = self.ru.scales[i], self.ru.unit_names[i]
+        self._raise(ALARM_TRACKING_ERROR, FAULT,
+                    f'tracking error: joint {self.ru.names[i]} is {err[i] * s:.3g} {u} from its '
+                    f'command (limit {lim[i] * s:.3g} {u}): blocked or overloaded')
+        return True
+
+    def all_inside(self, snap: Snapshot, settings) -> bool:
+        """All joints and the control point inside their soft limits (with the margins)."""
+        joints, box = self._limit_objects(settings)
+        if not joints.inside(snap.q, self.limit_margin):
+            return False
+        if not self.spec.has_cartesian:
+            return True
+        return box.inside(snap.tcp_in_robot[:3, 3], CART_LIMIT_MARGIN_M)
+
+    def _soft_limits(self, snap: Snapshot, settings) -> None:
+        """Alarms 0x4 / 0x5 when a measured value crossed its soft limit (by the margin)."""
+        if not self._limit_ack and self.all_inside(snap, settings):
+            return  # every cycle's case: the checks below would find nothing, change nothing
+        joints, box = self._limit_objects(settings)
+        i = joints.first_outside(snap.q, self.limit_margin)
+        if i is not None and not self._limit_ack:
+            s, u = self.ru.scales[i], self.ru.unit_names[i]
+            self._raise(ALARM_JOINT_SOFT_LIMIT, FAULT,
+                        f'joint {self.ru.names[i]} at {snap.q[i] * s:.4g} {u} crossed '
+                        f'its soft limit {joints.lower[i] * s:.4g} .. '
+                        f'{joints.upper[i] * s:.4g} {u}')
+        k = None
+        if self.spec.has_cartesian:
+            p = snap.tcp_in_robot[:3, 3]
+            k = box.first_outside(p, CART_LIMIT_MARGIN_M)
+            if k is not None and not self._limit_ack:
+                L = self.units.length
+                self._raise(ALARM_CARTESIAN_SOFT_LIMIT, FAULT,
+                            f'control point {"xyz"[k]} = {p[k] * L:.4g} '
+                            f'{self.units.length_name} crossed the Cartesian soft limit '
+                            f'{box.lower[k] * L:.4g} .. {box.upper[k] * L:.4g}')
+        if i is None and k is None:
+            self._limit_ack = False
+
+    def acknowledge(self, alarms: dict) -> None:
+        """clearAlarms: what persists without being a new event is acknowledged (under the
+        core's lock)."""
+        if ALARM_JOINT_SOFT_LIMIT not in alarms and ALARM_CARTESIAN_SOFT_LIMIT not in alarms:
+            self._limit_ack = True  # until the arm is back inside its limits
+        if ALARM_COLLISION not in alarms:
+            # The collision is over once the arm stood still; the user may move it away.
+            self._acked_contacts = set(self._contact_keys)

@@ -1,0 +1,97 @@
+"""Cartesian targets of the ACT motion operations: from a CarPos to a solved goal.
+
+An ACT CarPos becomes a pose in the robot frame (or the 2-axis robot's arm frame) once:
+relative targets add to the reference pose (the end of the queue), the components the kind
+ignores are taken from the reference (:meth:`~act_interface.robot.KindSpec.with_ignored`),
+the point is checked against the Cartesian soft-limit box, and the goal is solved by IK in the
+requested posture and swivel.  The planner gets the pose, the swivel, the struct_flag and that
+solution (no second IK of the goal).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from act_interface.core.robot_units import RobotUnits
+from act_interface.core.types import CarPos
+from act_interface.errors import NotSupportedError
+from act_interface.motion import CartesianBox
+
+__all__ = ['CartesianTargets', 'Target']
+
+
+class Target:
+    """A resolved Cartesian target: ``T`` (4x4, SI) and the swivel asked for (rad or None)."""
+
+    __slots__ = ('T', 'elbow', 'struct_flag')
+
+    def __init__(self, T, elbow, struct_flag):
+        self.T, self.elbow, self.struct_flag = T, elbow, struct_flag
+
+
+class CartesianTargets:
+    """Resolves the Cartesian targets of one robot (see the module docstring)."""
+
+    def __init__(self, cfg, kin, ru: RobotUnits):
+        self.cfg = cfg
+        self.kin = kin
+        self.spec = kin.spec
+        self.ru = ru
+        self.units = ru.units
+
+    def require(self, idl: str, family: str) -> None:
+        """NG unless the kind has the Cartesian operation ``family`` (the per-kind table)."""
+        spec = self.spec
+        if not spec.supports(family):
+            n = spec.axis_num
+            raise NotSupportedError(
+                f'{idl} is not available on a {n}-axis Cartesian robot (the spec answers NG); '
+                f'use movePTPJointAbs/Rel with joint values in mm'
+                + ('' if family == 'circular' or not spec.supports('circular') else
+                   ', or moveCircularCartesianAbs/Rel'))
+
+    def validate(self, cp: CarPos, name: str, use_rotation: bool | None = None):
+        """The CarPos in SI, checked (before any state check)."""
+        rot = self.spec.keeps_rotation if use_rotation is None else use_rotation
+        return self.ru.carpos_to_si(cp, name, use_rotation=rot)
+
+    def reference_pose(self, q_ref, settings, arm_frame: bool) -> np.ndarray:
+        """The pose relative targets add to: the control point at ``q_ref``."""
+        if arm_frame:
+            return self.kin.tcp_in_robot(q_ref)
+        return self.kin.tcp_in_robot(q_ref, settings.robot_in_base, settings.tcp_in_flange)
+
+    def resolve(self, cp: CarPos, name: str, relative: bool, T_ref, e_ref: float,
+                settings, arm_frame: bool, where: str | None = None) -> Target:
+        """Target pose (SI, robot frame or arm frame) from an ACT CarPos, per-kind rules;
+        checked against the Cartesian soft limits (``where``: the place for the message,
+        default ``name``)."""
+        use_rot = self.spec.keeps_rotation
+        T, elbow = self.validate(cp, name, use_rot)
+        if relative:
+            out = np.eye(4)
+            out[:3, 3] = T_ref[:3, 3] + T[:3, 3]
+            out[:3, :3] = T[:3, :3] @ T_ref[:3, :3] if use_rot else T_ref[:3, :3]
+            T = out
+        # Rotations ignored (and z on the 2-axis robot): keep the reference's.
+        T = self.spec.with_ignored(T, T_ref)
+        if not arm_frame:
+            CartesianBox(settings.cart_soft_limits, self.units.length,
+                         self.units.length_name).check_point(T[:3, 3], where or name)
+        el = self.spec.elbow_target(cp.struct_flag, elbow)
+        if el is not None and relative:
+            el = el + e_ref
+        return Target(T, el, cp.struct_flag)
+
+    def solve(self, target: Target, q_seed, settings, arm_frame: bool):
+        """The goal's IK in the requested posture and swivel (errors as the IK raises them)."""
+        el = target.elbow
+        flag = self.spec.goal_flag(target.struct_flag, el)
+        elbow = el if el is not None else 0.0
+        if arm_frame:
+            return self.kin.ik(target.T, q_seed, struct_flag=flag, elbow=elbow,
+                               limits=settings.joint_soft_limits)
+        return self.kin.ik(target.T, q_seed, struct_flag=flag, elbow=elbow,
+                           robot_in_base=settings.robot_in_base,
+                           tcp_in_flange=settings.tcp_in_flange,
+                           limits=settings.joint_soft_limits)
