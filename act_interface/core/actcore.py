@@ -326,7 +326,7 @@ class ActCore:
 
     def carpos_of(self, snap: Snapshot) -> CarPos:
         """The measured control point pose of a snapshot as an ACT CarPos."""
-        elbow = self.kin.elbow_angle(snap.q) if self.n == 7 else 0.0
+        elbow = self.kin.elbow_angle(snap.q)     # 0 without a swivel
         # FK with the offsets in force now (they may have changed since the snapshot).
         tcp = self._tcp_now(snap.q)
         return self.ru.carpos_from_si(tcp, elbow, self.kin.posture(snap.q))

@@ -13,9 +13,13 @@ import math
 import numpy as np
 
 from act_interface.geometry import orthonormal_error
+from act_interface.motion import JointLimits
 
 ORTHONORMAL_TOL = 1e-6
 RATIO_MAX = 100
+
+__all__ = ['finite_reasons', 'hg_matrix_reasons', 'joint_vector_reasons', 'limit_reasons',
+           'positive_reasons', 'ratio_reasons']
 
 
 def finite_reasons(name: str, values) -> list[str]:
@@ -48,12 +52,13 @@ def joint_vector_reasons(name: str, values, joint_names, unit_names,
     target = np.asarray(vals, dtype=float)
     if relative_to is not None:
         target = target + np.asarray(relative_to, dtype=float)
-    for i, (v, (lo, hi)) in enumerate(zip(target, np.asarray(limits, dtype=float))):
-        if v < lo - 1e-9 or v > hi + 1e-9:
-            side = 'above' if v > hi else 'below'
-            bound = hi if v > hi else lo
-            out.append(f'joint {joint_names[i]} target {v:.6g} {unit_names[i]} is {side} its soft '
-                       f'limit {bound:.6g} {unit_names[i]} (allowed {lo:.6g} .. {hi:.6g})')
+    lim = JointLimits(limits)
+    for i in lim.outside(target, tol=1e-9):
+        v, lo, hi = target[i], lim.lower[i], lim.upper[i]
+        side = 'above' if v > hi else 'below'
+        bound = hi if v > hi else lo
+        out.append(f'joint {joint_names[i]} target {v:.6g} {unit_names[i]} is {side} its soft '
+                   f'limit {bound:.6g} {unit_names[i]} (allowed {lo:.6g} .. {hi:.6g})')
     return out
 
 

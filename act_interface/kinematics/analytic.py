@@ -209,34 +209,7 @@ class PlanarArmSolver:
             raise GeometryMismatch('shoulder offset (J2 axis does not cross the J1 axis)')
         E = g.point[2].copy()
         F0 = g.F0
-        if n == 6:
-            a4, a5, a6 = g.axis[3], g.axis[4], g.axis[5]
-            if abs(np.dot(a4, a5)) > EPS_GEOM:
-                raise GeometryMismatch('J4 not perpendicular to J5')
-            self.sig6 = float(np.dot(a6, a4))
-            if abs(abs(self.sig6) - 1.0) > EPS_GEOM:
-                raise GeometryMismatch('J6 not parallel to J4 at zero')
-            W = _closest_point_on_axis(g.point[4], a5, g.point[3], a4)
-            if _dist_point_axis(W, g.point[5], a6) > EPS_GEOM or \
-                    _dist_point_axis(W, g.point[3], a4) > EPS_GEOM:
-                raise GeometryMismatch('wrist axes do not intersect')
-            self.P = _frame_P(a4, a5)
-        else:
-            self.s4 = g.parallel(3, yv)
-            a5 = g.axis[4]
-            W = g.point[3].copy()
-            if _dist_point_axis(W, g.point[4], a5) > EPS_GEOM:
-                raise GeometryMismatch('J4 point not on the J5 axis')
-            if abs(a5[1]) > EPS_GEOM:
-                raise GeometryMismatch('J5 axis not in the arm plane at zero')
-            self.a5 = a5.copy()
-            x0 = F0[:3, 0]
-            if abs(np.dot(x0, a5)) > EPS_GEOM:
-                raise GeometryMismatch('tool X not perpendicular to J5')
-            self.x0 = x0.copy()
-            self.b0 = np.cross(a5, x0)
-            if abs(abs(self.b0[1]) - 1.0) > EPS_GEOM:
-                raise GeometryMismatch('tool X not in the arm plane at zero')
+        W = self._spherical_wrist(g) if n == 6 else self._pitch_roll_wrist(g, yv)
         for v in (E, W):
             if abs(v[1]) > EPS_GEOM:
                 raise GeometryMismatch('lateral offset in the arm')
@@ -254,6 +227,41 @@ class PlanarArmSolver:
         self.L2 = ux * ux + uz * uz + fx * fx + fz * fz
         lu, lf = math.hypot(ux, uz), math.hypot(fx, fz)
         self.rmin, self.rmax = abs(lu - lf), lu + lf
+
+    def _spherical_wrist(self, g: Geometry) -> np.ndarray:
+        """6-axis: J4-J6 intersect in the wrist point (returned); J4 perpendicular to J5."""
+        a4, a5, a6 = g.axis[3], g.axis[4], g.axis[5]
+        if abs(np.dot(a4, a5)) > EPS_GEOM:
+            raise GeometryMismatch('J4 not perpendicular to J5')
+        self.sig6 = float(np.dot(a6, a4))
+        if abs(abs(self.sig6) - 1.0) > EPS_GEOM:
+            raise GeometryMismatch('J6 not parallel to J4 at zero')
+        W = _closest_point_on_axis(g.point[4], a5, g.point[3], a4)
+        if _dist_point_axis(W, g.point[5], a6) > EPS_GEOM or \
+                _dist_point_axis(W, g.point[3], a4) > EPS_GEOM:
+            raise GeometryMismatch('wrist axes do not intersect')
+        self.P = _frame_P(a4, a5)
+        return W
+
+    def _pitch_roll_wrist(self, g: Geometry, yv) -> np.ndarray:
+        """5-axis: pitch J4 parallel to J2, J3, roll J5 about the approach axis through the J4
+        point (the wrist point, returned); tool X perpendicular to J5, in the arm plane."""
+        self.s4 = g.parallel(3, yv)
+        a5 = g.axis[4]
+        W = g.point[3].copy()
+        if _dist_point_axis(W, g.point[4], a5) > EPS_GEOM:
+            raise GeometryMismatch('J4 point not on the J5 axis')
+        if abs(a5[1]) > EPS_GEOM:
+            raise GeometryMismatch('J5 axis not in the arm plane at zero')
+        self.a5 = a5.copy()
+        x0 = g.F0[:3, 0]
+        if abs(np.dot(x0, a5)) > EPS_GEOM:
+            raise GeometryMismatch('tool X not perpendicular to J5')
+        self.x0 = x0.copy()
+        self.b0 = np.cross(a5, x0)
+        if abs(abs(self.b0[1]) - 1.0) > EPS_GEOM:
+            raise GeometryMismatch('tool X not in the arm plane at zero')
+        return W
 
     # posture helpers (pure functions of q) -------------------------------------------
     def wrist_forward(self, q) -> float:

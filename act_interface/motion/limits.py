@@ -114,6 +114,10 @@ class CartesianBox:
                 return k
         return None
 
+    def outside(self, p, tol: float = 0.0) -> list[int]:
+        """Every axis on which ``p`` is outside the box by more than ``tol``."""
+        return [k for k in range(3) if p[k] < self.lower[k] - tol or p[k] > self.upper[k] + tol]
+
     def error(self, p, k: int, where: str) -> CartesianLimitError:
         L = self.length
         return CartesianLimitError(AXES[k], p[k] * L, self.lower[k] * L, self.upper[k] * L,

@@ -163,7 +163,7 @@ def _urdf(data, path: pathlib.Path, r: _Reader):
     return (urdf_path, *_urdf_info(urdf_path, r))
 
 
-def _frames(data, axis_num: int, urdf_links, r: _Reader) -> dict:
+def _frames(data, spec, urdf_links, r: _Reader) -> dict:
     frames = r.mapping(data['frames'], 'frames', _FRAME_KEYS[:2], _FRAME_KEYS[2:])
     fr = {}
     for k in _FRAME_KEYS:
@@ -172,7 +172,7 @@ def _frames(data, axis_num: int, urdf_links, r: _Reader) -> dict:
             r.fail(f'frames.{k}', v,
                    'no such link in the URDF; links: ' + ', '.join(sorted(urdf_links)))
         fr[k] = v
-    if axis_num == 7 and None in (fr['shoulder_link'], fr['elbow_link'], fr['wrist_link']):
+    if spec.swivel and None in (fr['shoulder_link'], fr['elbow_link'], fr['wrist_link']):
         r.fail('frames', frames, 'a 7-axis arm needs shoulder_link, elbow_link and wrist_link '
                '(for the elbow swivel angle)')
     return fr
@@ -306,10 +306,11 @@ def load_config(name_or_path: str) -> RobotConfig:
     manufacturer = r.string(data['manufacturer'], 'manufacturer')
     type_name = r.string(data['type'], 'type')
     urdf_path, urdf_joints, urdf_links = _urdf(data, path, r)
-    fr = _frames(data, axis_num, urdf_links, r)
+    spec = kind_of(kind, axis_num)
+    fr = _frames(data, spec, urdf_links, r)
     cmd_cycle_ms = r.integer(data['cmd_cycle_ms'], 'cmd_cycle_ms')
     queue_depth = r.integer(data['queue_depth'], 'queue_depth')
-    joints = _joints(data, kind_of(kind, axis_num), urdf_joints, r)
+    joints = _joints(data, spec, urdf_joints, r)
     home = _home(data, joints, r)
     cartesian = _cartesian(data, r)
     gripper = _gripper(data, [j.name for j in joints], urdf_joints, r)
