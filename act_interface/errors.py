@@ -9,6 +9,12 @@ from __future__ import annotations
 
 import math
 
+__all__ = ['CODE_NAMES', 'FULL_MOTION_QUEUE_ERR', 'NG', 'NOT_IMPLEMENTED', 'NOT_SV_ON_ERR', 'OK',
+           'STATUS_ERR', 'VALUE_ERR', 'ActError', 'ActValueError', 'CartesianLimitError',
+           'ConfigError', 'JointLimitError', 'NotServoOnError', 'NotSupportedError',
+           'QueueFullError', 'SingularityError', 'StatusError', 'TrajectoryError',
+           'UnreachableError', 'to_return_id']
+
 # ReturnId codes (the values of act_interface_msgs/msg/ReturnId; the tests check they agree).
 OK = 0
 NG = -1

@@ -6,6 +6,10 @@ import math
 
 import numpy as np
 
+__all__ = ['exp_so3', 'inv_transform', 'log_so3', 'matrix_to_quat', 'matrix_to_rpy',
+           'orthonormal_error', 'rot_x', 'rot_y', 'rot_z', 'rpy_to_matrix', 'skew', 'slerp',
+           'transform']
+
 
 def rot_x(a: float) -> np.ndarray:
     c, s = math.cos(a), math.sin(a)

@@ -26,12 +26,7 @@ import time
 import numpy as np
 
 from act_interface import errors
-from act_interface.core.motions import MotionOps
-from act_interface.core.queue import MotionQueue
-from act_interface.core.robot_units import RobotUnits
-from act_interface.core.safety import SafetyMonitor
-from act_interface.core.settings import CoreSettings, SettingsOps
-from act_interface.core.types import (
+from act_interface.codes import (
     ALARM_EMERGENCY_STOP,
     ALARMED,
     BUFFER_FULL,
@@ -39,6 +34,13 @@ from act_interface.core.types import (
     MOVING,
     PAUSED,
     SERVO_ON,
+)
+from act_interface.core.motions import MotionOps
+from act_interface.core.queue import MotionQueue
+from act_interface.core.robot_units import RobotUnits
+from act_interface.core.safety import SafetyMonitor
+from act_interface.core.settings import CoreSettings, SettingsOps
+from act_interface.core.types import (
     AlarmInfo,
     Answer,
     CarPos,

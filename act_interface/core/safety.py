@@ -11,15 +11,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from act_interface.core.robot_units import RobotUnits
-from act_interface.core.types import (
+from act_interface.codes import (
     ALARM_CARTESIAN_SOFT_LIMIT,
     ALARM_COLLISION,
     ALARM_EMERGENCY_STOP,
     ALARM_JOINT_SOFT_LIMIT,
     ALARM_TRACKING_ERROR,
-    CART_LIMIT_MARGIN_M,
     FAULT,
+)
+from act_interface.core.robot_units import RobotUnits
+from act_interface.core.types import (
+    CART_LIMIT_MARGIN_M,
     SOFT_LIMIT_MARGIN,
     TRACKING_LIMIT,
     Snapshot,

@@ -1,7 +1,8 @@
 """Plain values and constants of the ACT core (ACT units at the node boundary, SI inside).
 
-The small
-dataclasses the node converts messages to and from, and what the core records per motion.
+The small dataclasses the node converts messages to and from, what the core records per
+motion, and the margins of its safety checks.  State bits and alarm codes are in
+:mod:`act_interface.codes`.
 """
 
 from __future__ import annotations
@@ -13,31 +14,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from act_interface import errors
-from act_interface.codes import (  # noqa: F401 (the core's names for them)
-    ALARM_CARTESIAN_SOFT_LIMIT,
-    ALARM_COLLISION,
-    ALARM_EMERGENCY_STOP,
-    ALARM_JOINT_SOFT_LIMIT,
-    ALARM_OVERLOAD,
-    ALARM_OVERSPEED,
-    ALARM_SIMULATION_FAULT,
-    ALARM_TRACKING_ERROR,
-    ALARMED,
-    BUFFER_FULL,
-    FAULT,
-    MOVING,
-    PAUSED,
-    SERVO_ON,
-    UNKNOWN,
-    WARNING,
-)
+from act_interface.units import PRISMATIC, REVOLUTE
+
+__all__ = ['ACCEL_TIME_MAX_S', 'AlarmInfo', 'Answer', 'CART_LIMIT_MARGIN_M', 'CarPos',
+           'CartSpeed', 'Limit', 'ManipInfoData', 'MotionRecord', 'SOFT_LIMIT_MARGIN', 'Snapshot',
+           'TRACKING_LIMIT']
 
 # Measured joints may overshoot a soft limit by this much before alarm 0x4 (SI).
-SOFT_LIMIT_MARGIN = {'revolute': math.radians(0.5), 'prismatic': 0.0005}
+SOFT_LIMIT_MARGIN = {REVOLUTE: math.radians(0.5), PRISMATIC: 0.0005}
 CART_LIMIT_MARGIN_M = 0.0005
 # Measured further than this from the command raises alarm 0x400 (the simulation tracks
 # within 0.004 mm / 0.001 deg; a blocked or overloaded axis lags far more).
-TRACKING_LIMIT = {'revolute': math.radians(1.0), 'prismatic': 0.001}
+TRACKING_LIMIT = {REVOLUTE: math.radians(1.0), PRISMATIC: 0.001}
 # Longest accel time accepted by setAccelTime* (s): beyond this a typo is likelier than intent.
 ACCEL_TIME_MAX_S = 60.0
 
