@@ -2,9 +2,9 @@
 
 Each solver is built from the Pinocchio model at q = 0 (joint axes and points in the base
 frame), checks that the model has the structure it assumes (raises :class:`GeometryMismatch`
-otherwise, and :class:`~act_interface.kinematics.solver.Kinematics` then falls back to the numerical
-solver), and returns *all* candidate joint vectors of a flange target; the caller selects the
-branch, wraps angles into the limits and checks them.
+otherwise, and :class:`~act_interface.kinematics.kinematics.Kinematics` then falls back to the
+numerical solver), and returns *all* candidate joint vectors of a flange target; the caller
+selects the branch, wraps angles into the limits and checks them.
 
 Families (docs/kinematics.md):
 - :class:`ScaraSolver`: R, R, P, R with all axes vertical.
@@ -22,6 +22,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+__all__ = ['Geometry', 'GeometryMismatch', 'PlanarArmSolver', 'ScaraSolver', 'SrsSolver', 'cross',
+           'swivel_angle']
 
 TWO_PI = 2.0 * math.pi
 EPS_GEOM = 1e-9     # structure checks (m, rad)
@@ -58,7 +61,7 @@ def _ry2(v, t):
     return (v[0] * c + v[1] * s, -v[0] * s + v[1] * c)
 
 
-def _cross(a, b) -> np.ndarray:
+def cross(a, b) -> np.ndarray:
     """3-vector cross product (np.cross is slow on single vectors)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                      a[0] * b[1] - a[1] * b[0]])
@@ -206,34 +209,7 @@ class PlanarArmSolver:
             raise GeometryMismatch('shoulder offset (J2 axis does not cross the J1 axis)')
         E = g.point[2].copy()
         F0 = g.F0
-        if n == 6:
-            a4, a5, a6 = g.axis[3], g.axis[4], g.axis[5]
-            if abs(np.dot(a4, a5)) > EPS_GEOM:
-                raise GeometryMismatch('J4 not perpendicular to J5')
-            self.sig6 = float(np.dot(a6, a4))
-            if abs(abs(self.sig6) - 1.0) > EPS_GEOM:
-                raise GeometryMismatch('J6 not parallel to J4 at zero')
-            W = _closest_point_on_axis(g.point[4], a5, g.point[3], a4)
-            if _dist_point_axis(W, g.point[5], a6) > EPS_GEOM or \
-                    _dist_point_axis(W, g.point[3], a4) > EPS_GEOM:
-                raise GeometryMismatch('wrist axes do not intersect')
-            self.P = _frame_P(a4, a5)
-        else:
-            self.s4 = g.parallel(3, yv)
-            a5 = g.axis[4]
-            W = g.point[3].copy()
-            if _dist_point_axis(W, g.point[4], a5) > EPS_GEOM:
-                raise GeometryMismatch('J4 point not on the J5 axis')
-            if abs(a5[1]) > EPS_GEOM:
-                raise GeometryMismatch('J5 axis not in the arm plane at zero')
-            self.a5 = a5.copy()
-            x0 = F0[:3, 0]
-            if abs(np.dot(x0, a5)) > EPS_GEOM:
-                raise GeometryMismatch('tool X not perpendicular to J5')
-            self.x0 = x0.copy()
-            self.b0 = np.cross(a5, x0)
-            if abs(abs(self.b0[1]) - 1.0) > EPS_GEOM:
-                raise GeometryMismatch('tool X not in the arm plane at zero')
+        W = self._spherical_wrist(g) if n == 6 else self._pitch_roll_wrist(g, yv)
         for v in (E, W):
             if abs(v[1]) > EPS_GEOM:
                 raise GeometryMismatch('lateral offset in the arm')
@@ -251,6 +227,41 @@ class PlanarArmSolver:
         self.L2 = ux * ux + uz * uz + fx * fx + fz * fz
         lu, lf = math.hypot(ux, uz), math.hypot(fx, fz)
         self.rmin, self.rmax = abs(lu - lf), lu + lf
+
+    def _spherical_wrist(self, g: Geometry) -> np.ndarray:
+        """6-axis: J4-J6 intersect in the wrist point (returned); J4 perpendicular to J5."""
+        a4, a5, a6 = g.axis[3], g.axis[4], g.axis[5]
+        if abs(np.dot(a4, a5)) > EPS_GEOM:
+            raise GeometryMismatch('J4 not perpendicular to J5')
+        self.sig6 = float(np.dot(a6, a4))
+        if abs(abs(self.sig6) - 1.0) > EPS_GEOM:
+            raise GeometryMismatch('J6 not parallel to J4 at zero')
+        W = _closest_point_on_axis(g.point[4], a5, g.point[3], a4)
+        if _dist_point_axis(W, g.point[5], a6) > EPS_GEOM or \
+                _dist_point_axis(W, g.point[3], a4) > EPS_GEOM:
+            raise GeometryMismatch('wrist axes do not intersect')
+        self.P = _frame_P(a4, a5)
+        return W
+
+    def _pitch_roll_wrist(self, g: Geometry, yv) -> np.ndarray:
+        """5-axis: pitch J4 parallel to J2, J3, roll J5 about the approach axis through the J4
+        point (the wrist point, returned); tool X perpendicular to J5, in the arm plane."""
+        self.s4 = g.parallel(3, yv)
+        a5 = g.axis[4]
+        W = g.point[3].copy()
+        if _dist_point_axis(W, g.point[4], a5) > EPS_GEOM:
+            raise GeometryMismatch('J4 point not on the J5 axis')
+        if abs(a5[1]) > EPS_GEOM:
+            raise GeometryMismatch('J5 axis not in the arm plane at zero')
+        self.a5 = a5.copy()
+        x0 = g.F0[:3, 0]
+        if abs(np.dot(x0, a5)) > EPS_GEOM:
+            raise GeometryMismatch('tool X not perpendicular to J5')
+        self.x0 = x0.copy()
+        self.b0 = np.cross(a5, x0)
+        if abs(abs(self.b0[1]) - 1.0) > EPS_GEOM:
+            raise GeometryMismatch('tool X not in the arm plane at zero')
+        return W
 
     # posture helpers (pure functions of q) -------------------------------------------
     def wrist_forward(self, q) -> float:
@@ -385,9 +396,6 @@ class SrsSolver:
         self.c_f = self.R0.T @ (W - F0[:3, 3])
         self.rmin, self.rmax = abs(self.dse - self.dew), self.dse + self.dew
 
-    def wrist_point(self, T_flange):
-        return T_flange[:3, 3] + T_flange[:3, :3] @ self.c_f
-
     @staticmethod
     def reference(u: np.ndarray) -> np.ndarray:
         """Swivel reference: the upward direction perpendicular to the unit S->W vector ``u``.
@@ -401,10 +409,6 @@ class SrsSolver:
             v = np.array([1.0, 0.0, 0.0]) - u[0] * u
             nv = math.sqrt(v @ v)
         return v / nv
-
-    def swivel(self, S, E, W) -> float:
-        return swivel_angle(S, E, W)
-
 
     def solve(self, T_flange, psi, seed):
         """All (up to 8) joint vectors of a flange pose at swivel ``psi``; returns (list, miss)."""
@@ -421,7 +425,7 @@ class SrsSolver:
         ca = max(-1.0, min(1.0, (dse * dse + D * D - dew * dew) / (2 * dse * D)))
         sa = math.sqrt(max(0.0, 1.0 - ca * ca))
         v0 = self.reference(u)
-        e_dir = math.cos(psi) * v0 + math.sin(psi) * _cross(u, v0)
+        e_dir = math.cos(psi) * v0 + math.sin(psi) * cross(u, v0)
         E = self.S + dse * (ca * u + sa * e_dir)
         s_hat = (E - self.S) / dse
         w_hat = (W - E) / dew
@@ -483,4 +487,4 @@ def swivel_angle(S, E, W) -> float:
     if ne < 1e-9:
         return 0.0   # arm straight: the swivel is undefined, report 0
     v0 = SrsSolver.reference(u)
-    return math.atan2(float(_cross(v0, e) @ u), float(v0 @ e))
+    return math.atan2(float(cross(v0, e) @ u), float(v0 @ e))
