@@ -1,0 +1,404 @@
+"""A collision world for planning: is a configuration, or a whole path, free of collisions?
+
+:class:`CollisionWorld` has its own PyBullet DIRECT client, never the live simulation's: the
+arm's URDF (``cfg.urdf_path``), the floor at z = 0 and the fixed boxes of the cell.  It uses the
+live simulation's own parts (:mod:`~act_interface.sim.world`, :mod:`~act_interface.sim.model`,
+:mod:`~act_interface.sim.boxes`) and its collision filter
+(:func:`~act_interface.sim.contacts.filter_collisions`), so a pair is checked here exactly when
+the simulation would report it: links of one rigid group, groups joined by one joint, any two
+links of the gripper and the base group against the floor are never checked.
+
+- **Touching** means closer than the simulation's contact tolerance
+  (:data:`~act_interface.sim.contacts.CONTACT_TOLERANCE_M`, 0.1 mm): with ``margin_m = 0`` a
+  configuration is free here exactly when the simulation reports no contact there.
+- **Margin** ``margin_m`` is a clearance to the cell: the floor is raised and every box grown
+  by it on each face, so a link closer than the margin to the floor or a box face collides
+  (near a box's edges and corners, up to sqrt(3) x the margin: conservative).  Self collision
+  is checked at touching, as in the simulation (Bullet reports separated pairs unreliably, and
+  the filter that selects the pairs lives in the physics).
+- **Fingers** stand at the gripper position given (default: open).  Unlike the live simulation,
+  where fingers touching a box are a grasp, a finger touching a box here is a collision: at
+  planning time every box is an obstacle.
+- **Boxes** are :class:`~act_interface.sim.scene.BoxSpec` (or the node's ``objects`` text).
+  Fixed boxes (mass 0: tables, fixtures) are obstacles.  Free parts (mass > 0) are left out
+  unless ``include_parts``: the gripper approaches, closes on and carries them, so their spec
+  pose is only where they start.  A part held in the gripper is not modelled.
+
+Paths: :meth:`CollisionWorld.sample` and :meth:`CollisionWorld.check_motion` sample a path
+with the bound of :mod:`~act_interface.sim.path_sampling` (between consecutive checked
+configurations: 1 deg per revolute joint, 2 mm per prismatic joint, 2 mm for every link origin,
+by the forward kinematics of this world's model).
+
+One world is one PyBullet client and its state: use one per thread.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+
+from act_interface import errors
+from act_interface.sim import path_sampling
+from act_interface.sim.boxes import Boxes
+from act_interface.sim.contacts import CONTACT_TOLERANCE_M, filter_collisions
+from act_interface.sim.drives import check_joints
+from act_interface.sim.model import load_robot
+from act_interface.sim.scene import BoxSpec, parse_objects
+from act_interface.sim.world import FLOOR, World
+from act_interface.units import M_PER_MM, MM_PER_M
+
+__all__ = ['MAX_MARGIN_M', 'Collision', 'CollisionWorld', 'PathCollision']
+
+#: largest ``margin_m`` accepted, m.
+MAX_MARGIN_M = 0.1
+# Bullet's contact breaking threshold here: contact points up to this distance are kept
+# (fewer points to read than its default 20 mm; only touching pairs are used).
+_BREAKING_THRESHOLD_M = CONTACT_TOLERANCE_M + 2e-3
+# Error of the link positions Bullet reports (single precision inside: measured 3e-8 m against
+# Pinocchio); the sampling aims below the bound by twice this.
+_BULLET_FK_ERROR_M = 1e-6
+
+
+@dataclass(frozen=True)
+class Collision:
+    """A pair closer than the world's touching distance.
+
+    :ivar kind: ``'self'`` (two links of the arm), ``'floor'`` or ``'object'`` (a box).
+    :ivar link_a: the arm link (URDF name).
+    :ivar link_b: the other arm link, ``'floor'`` or the box name.
+    :ivar distance_m: signed distance, m (negative: penetration depth).
+    """
+
+    kind: str
+    link_a: str
+    link_b: str
+    distance_m: float
+
+    def __str__(self) -> str:
+        return (f'{self.kind}: {self.link_a} - {self.link_b} '
+                f'({self.distance_m * MM_PER_M:.2f} mm)')
+
+
+@dataclass(frozen=True, eq=False)
+class PathCollision:
+    """The first colliding configuration of a path.
+
+    :ivar index: its sample index.
+    :ivar fraction: where on the path, 0..1 (the path parameter ``u`` of the sample, or
+        ``index / (samples - 1)`` when only the samples were given).
+    :ivar q: its joint values (rad | m).
+    :ivar collision: the worst pair there.
+    """
+
+    index: int
+    fraction: float
+    q: np.ndarray
+    collision: Collision
+
+    def __str__(self) -> str:
+        return (f'collision at {self.fraction * 100.0:.1f} % of the path (sample '
+                f'{self.index}, joints {np.round(self.q, 6).tolist()}): {self.collision}')
+
+
+class CollisionWorld:
+    """Self, floor and box collisions of one arm, in a PyBullet client of its own.
+
+    :param cfg: the robot configuration (URDF, joints, gripper).
+    :param objects: the cell's boxes: :class:`~act_interface.sim.scene.BoxSpec` items, or the
+        node's ``objects`` text (see :mod:`~act_interface.sim.scene`).
+    :param margin_m: clearance to the floor and the boxes, m, 0 .. :data:`MAX_MARGIN_M`.
+    :param include_parts: also place free parts (mass > 0) as obstacles at their spec pose.
+    :param sim_filter: apply the live simulation's collision filter (default).  ``False``
+        measures every pair of links, adjacent ones included (for a collision matrix such as
+        MoveIt's); then :meth:`check` reports pairs the simulation never would.
+    :raises errors.ActValueError: a bad margin or object spec.
+    :raises errors.ConfigError: the URDF does not match the config.
+    """
+
+    def __init__(self, cfg, objects=(), margin_m: float = 0.0, include_parts: bool = False,
+                 sim_filter: bool = True):
+        self.cfg = cfg
+        self.n = int(cfg.axis_num)
+        margin = float(margin_m)
+        if not (math.isfinite(margin) and 0.0 <= margin <= MAX_MARGIN_M):
+            raise errors.ActValueError(f'margin_m {margin_m} must be within 0 .. '
+                                       f'{MAX_MARGIN_M} m')
+        self.margin_m = margin
+        specs = _box_specs(objects)
+        self.skipped_parts = tuple(s.name for s in specs if s.mass_kg > 0 and not include_parts)
+        self._world = World(cfg.cmd_cycle_s)
+        try:
+            self._build([s for s in specs if s.name not in self.skipped_parts], sim_filter)
+        except BaseException:
+            self.close()
+            raise
+
+    def _build(self, specs: list[BoxSpec], sim_filter: bool) -> None:
+        w = self._world
+        w.build()
+        self._pc = w.client
+        # Before the first collision detection: Bullet keeps each pair's threshold from then.
+        pb.setPhysicsEngineParameter(contactBreakingThreshold=_BREAKING_THRESHOLD_M,
+                                     physicsClientId=self._pc)
+        if self.margin_m:  # the clearance to the floor: raise it
+            pb.resetBasePositionAndOrientation(w.floor, [0.0, 0.0, self.margin_m],
+                                               [0.0, 0.0, 0.0, 1.0], physicsClientId=self._pc)
+        self._model = model = load_robot(self._pc, self.cfg)
+        if sim_filter:
+            filter_collisions(model, w.floor)
+        self._boxes = Boxes(self._pc)
+        grow = 2.0 * self.margin_m  # the clearance to a box: grow it on each face
+        for s in specs:
+            self._boxes.add([v * M_PER_MM + grow for v in s.size_mm],
+                            [v * M_PER_MM for v in s.center_mm], mass_kg=0.0, name=s.name)
+        self.object_names = tuple(s.name for s in specs)
+        self._joints = list(model.arm_joints) + list(model.fingers)
+        self._links = list(range(model.num_links))  # link origins for the sampling bound
+        self._gripper = None
+        self._fingers = None  # Bullet values of the fingers at self._gripper
+        self._set(np.zeros(self.n), None)
+
+    # ------------------------------------------------------------------ one configuration
+
+    @property
+    def client(self) -> int:
+        """This world's PyBullet client id."""
+        return self._pc
+
+    @property
+    def link_names(self) -> list[str]:
+        return self._model.link_names
+
+    def check(self, q, gripper: float | None = None) -> Collision | None:
+        """The worst colliding pair at ``q`` (smallest distance), or None if free.
+
+        :param q: joint values (rad | m), ``axis_num`` values.
+        :param gripper: gripper axis position, m (default open; clamped to its travel).
+        :raises errors.ActValueError: wrong length, NaN or infinity.
+        """
+        self._set(_config(q, self.n, self.cfg.name, 'check'), gripper)
+        found = self._touching()
+        return self._collision(_worst(found), found) if found else None
+
+    def pairs(self, q, gripper: float | None = None) -> list[Collision]:
+        """Every colliding pair at ``q``, the worst first."""
+        self._set(_config(q, self.n, self.cfg.name, 'pairs'), gripper)
+        found = self._touching()
+        return [self._collision(k, found) for k in sorted(found, key=lambda k: (found[k], k))]
+
+    def link_origins(self, q, gripper: float | None = None) -> np.ndarray:
+        """``(L, 3)`` positions of the origins of every link but the base (world = base
+        frame), m: the forward kinematics of the sampling bound."""
+        self._set(_config(q, self.n, self.cfg.name, 'link_origins'), gripper)
+        return self._origins()
+
+    # ------------------------------------------------------------------ paths
+
+    def check_path(self, q_samples, gripper: float | None = None,
+                   u=None) -> PathCollision | None:
+        """The first colliding configuration of ``q_samples`` (``(k, n)``, in path order), or
+        None.  The samples are checked as given (see :meth:`check_motion` for a path).
+
+        :param u: the path parameter of each sample (for ``fraction``); default
+            ``index / (k - 1)``.
+        """
+        q_all = _samples(q_samples, self.n)
+        k = len(q_all)
+        u_all = np.linspace(0.0, 1.0, k) if k > 1 else np.zeros(k)
+        if u is not None:
+            u_all = np.asarray(u, dtype=float).reshape(-1)
+            if u_all.size != k or not np.all(np.isfinite(u_all)):
+                raise errors.ActValueError(f'u must be {k} finite values, one per sample')
+        for i, q in enumerate(q_all):
+            self._set(q, gripper)
+            found = self._touching()
+            if found:
+                return PathCollision(i, float(u_all[i]), q.copy(),
+                                     self._collision(_worst(found), found))
+        return None
+
+    def sample(self, path, gripper: float | None = None,
+               max_step_rad: float = path_sampling.DEFAULT_MAX_STEP_RAD,
+               max_step_m: float = path_sampling.DEFAULT_MAX_STEP_M,
+               max_link_step_m: float = path_sampling.DEFAULT_MAX_LINK_STEP_M,
+               min_intervals: int = path_sampling.DEFAULT_MIN_INTERVALS
+               ) -> path_sampling.SampledPath:
+        """Configurations of ``path`` that meet the sampling bound
+        (:func:`~act_interface.sim.path_sampling.densify`, link origins by this world's FK).
+
+        :param path: a function ``u -> q`` on 0..1, or ``(m, n)`` waypoints.
+        """
+        fk = lambda q: self.link_origins(q, gripper)
+        return path_sampling.densify(path, fk, self.cfg.joint_kinds, max_step_rad, max_step_m,
+                                     max_link_step_m, min_intervals, _BULLET_FK_ERROR_M)
+
+    def check_motion(self, path, gripper: float | None = None,
+                     max_step_rad: float = path_sampling.DEFAULT_MAX_STEP_RAD,
+                     max_step_m: float = path_sampling.DEFAULT_MAX_STEP_M,
+                     max_link_step_m: float = path_sampling.DEFAULT_MAX_LINK_STEP_M,
+                     min_intervals: int = path_sampling.DEFAULT_MIN_INTERVALS
+                     ) -> PathCollision | None:
+        """Sample ``path`` as :meth:`sample` does and return its first colliding configuration
+        (``fraction`` = its ``u``), or None if every sample is free.
+
+        Each configuration is checked while its forward kinematics is read (one pose each).
+        """
+        seen: dict[bytes, dict] = {}
+
+        def fk_and_check(q):  # q: a finite row of n values (densify checks them)
+            self._set(q, gripper)
+            seen[q.tobytes()] = self._touching()
+            return self._origins()
+
+        sampled = path_sampling.densify(path, fk_and_check, self.cfg.joint_kinds, max_step_rad,
+                                        max_step_m, max_link_step_m, min_intervals,
+                                        _BULLET_FK_ERROR_M)
+        for i, q in enumerate(sampled.q):
+            found = seen[q.tobytes()]
+            if found:
+                return PathCollision(i, float(sampled.u[i]), q.copy(),
+                                     self._collision(_worst(found), found))
+        return None
+
+    # ------------------------------------------------------------------ internals
+
+    def _set(self, q: np.ndarray, gripper) -> None:
+        """Pose the arm at ``q`` and the fingers at ``gripper`` (None: open)."""
+        if gripper != self._gripper or self._fingers is None:
+            self._fingers = self._finger_values(gripper)
+            self._gripper = gripper
+        pb.resetJointStatesMultiDof(self._model.body, self._joints,
+                                    [[v] for v in q.tolist()] + self._fingers,
+                                    physicsClientId=self._pc)
+
+    def _finger_values(self, gripper) -> list[list[float]]:
+        """Finger joint values of a gripper position (None: open), as Bullet takes them."""
+        spec = self.cfg.gripper
+        if spec is None:
+            if gripper is not None:
+                raise errors.ActValueError(f'{self.cfg.name} has no gripper '
+                                           f'(gripper={gripper})')
+            return []
+        g = spec.open if gripper is None else _gripper_position(spec, gripper)
+        m = self._model
+        return [[v] for v in (m.finger_mult * g + m.finger_offset).tolist()]
+
+    def _touching(self) -> dict[tuple, float]:
+        """``{pair key: distance}`` of every touching pair (floor and boxes: the distance to
+        the real ones, the margin added back)."""
+        pc, body = self._pc, self._model.body
+        pb.performCollisionDetection(physicsClientId=pc)
+        found: dict[tuple, float] = {}
+        for cp in pb.getContactPoints(bodyA=body, physicsClientId=pc):
+            d = cp[8]
+            if d >= CONTACT_TOLERANCE_M:
+                continue
+            other, la, lb = cp[2], cp[3], cp[4]
+            if other == body:
+                key = ('self', min(la, lb), max(la, lb))
+            else:
+                d += self.margin_m
+                key = ('floor', la, -1) if other == self._world.floor else ('object', la, other)
+            if d < found.get(key, math.inf):
+                found[key] = d
+        return found
+
+    def _collision(self, key: tuple, found: dict) -> Collision:
+        kind, a, b = key
+        name = self._model.link_name
+        d = float(found[key])
+        if kind == 'self':
+            return Collision(kind, name[a], name[b], d)
+        if kind == 'floor':
+            return Collision(kind, name[a], FLOOR, d)
+        return Collision(kind, name[a], self._boxes.by_body(b).name, d)
+
+    def _origins(self) -> np.ndarray:
+        states = pb.getLinkStates(self._model.body, self._links, computeForwardKinematics=1,
+                                  physicsClientId=self._pc)
+        return np.array([s[4] for s in states])
+
+    # ------------------------------------------------------------------ end
+
+    def close(self) -> None:
+        """Disconnect this world's client (idempotent; the live simulation is not touched)."""
+        w = getattr(self, '_world', None)
+        if w is not None:
+            w.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: pybullet may be gone already
+            pass
+
+
+def _worst(found: dict) -> tuple:
+    """The key of the smallest distance (ties: the smallest key, so results are stable)."""
+    return min(found, key=lambda k: (found[k], k))
+
+
+def _box_specs(objects) -> list[BoxSpec]:
+    """The cell's boxes from BoxSpec items or the node's ``objects`` text."""
+    if isinstance(objects, str):
+        return parse_objects(objects)
+    try:
+        items = list(objects)
+    except TypeError:
+        raise errors.ActValueError(f'objects must be BoxSpec items or the objects text, not '
+                                   f'{type(objects).__name__}') from None
+    for i, s in enumerate(items):
+        if not isinstance(s, BoxSpec):
+            raise errors.ActValueError(f'objects[{i}] is a {type(s).__name__}, not a BoxSpec '
+                                       f'(act_interface.sim.BoxSpec or parse_objects text)')
+        try:
+            size, centre = np.array(s.size_mm, float), np.array(s.center_mm, float)
+            mass = float(s.mass_kg)
+        except (TypeError, ValueError):
+            raise errors.ActValueError(f'objects[{i}] {s.name!r}: centre, size and mass must '
+                                       f'be numbers') from None
+        if (size.shape != (3,) or centre.shape != (3,) or not np.all(np.isfinite(size))
+                or not np.all(size > 0) or not np.all(np.isfinite(centre))
+                or not (math.isfinite(mass) and mass >= 0.0)):
+            raise errors.ActValueError(f'objects[{i}] {s.name!r}: 3 finite centre values, 3 '
+                                       f'sizes > 0 and a mass >= 0 are needed')
+    return items
+
+
+def _config(q, n: int, robot: str, what: str) -> np.ndarray:
+    """``q`` as ``n`` finite joint values (the simulation's check), else ActValueError."""
+    try:
+        return check_joints(q, n, robot, what)
+    except (TypeError, ValueError):
+        raise errors.ActValueError(f'{what}: joint values must be {n} numbers (got {q!r})') \
+            from None
+
+
+def _samples(q_samples, n: int) -> np.ndarray:
+    try:
+        q = np.asarray(q_samples, dtype=float)
+    except (TypeError, ValueError):
+        raise errors.ActValueError('q_samples must be (k, n) numbers') from None
+    if q.ndim != 2 or q.shape[1] != n or q.shape[0] < 1:
+        raise errors.ActValueError(f'q_samples must have shape (k >= 1, {n}), got {q.shape}')
+    if not np.all(np.isfinite(q)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(q), axis=1))[0])
+        raise errors.ActValueError(f'q_samples[{bad}] is not finite: {q[bad].tolist()}')
+    return q
+
+
+def _gripper_position(spec, value) -> float:
+    v = float(value)
+    if not math.isfinite(v):
+        raise errors.ActValueError(f'gripper position must be finite (got {value})')
+    lo, hi = sorted((spec.closed, spec.open))
+    return min(max(v, lo), hi)
