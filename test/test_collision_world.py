@@ -474,6 +474,8 @@ def test_bad_input_raises_act_value_error(cfgs, make_world):
         lambda: world.check(nan),
         lambda: world.check(np.append(home, 0.0)),
         lambda: world.check(home, gripper=math.nan),
+        lambda: world.check(home, gripper='open'),
+        lambda: world.check(home, gripper=[0.01, 0.02]),
         lambda: world.check(['a'] * 6),
         lambda: world.pairs(nan),
         lambda: world.check_path([home, nan]),
@@ -507,7 +509,7 @@ def test_bad_input_raises_act_value_error(cfgs, make_world):
             call()
         assert str(exc.value), k
         raised += 1
-    assert raised == len(calls) == 30
+    assert raised == len(calls) == 32
     # a robot without a gripper refuses a gripper position
     bare = load_config('articulated_6axis')
     import dataclasses

@@ -64,7 +64,7 @@ _BULLET_FK_ERROR_M = 1e-6
 
 @dataclass(frozen=True)
 class Collision:
-    """A pair closer than the world's touching distance.
+    """A colliding pair: touching (0.1 mm), or within the margin of the floor or a box.
 
     :ivar kind: ``'self'`` (two links of the arm), ``'floor'`` or ``'object'`` (a box).
     :ivar link_a: the arm link (URDF name).
@@ -267,6 +267,8 @@ class CollisionWorld:
 
     def _set(self, q: np.ndarray, gripper) -> None:
         """Pose the arm at ``q`` and the fingers at ``gripper`` (None: open)."""
+        if gripper is not None:
+            gripper = _gripper_value(gripper)
         if gripper != self._gripper or self._fingers is None:
             self._fingers = self._finger_values(gripper)
             self._gripper = gripper
@@ -282,7 +284,8 @@ class CollisionWorld:
                 raise errors.ActValueError(f'{self.cfg.name} has no gripper '
                                            f'(gripper={gripper})')
             return []
-        g = spec.open if gripper is None else _gripper_position(spec, gripper)
+        lo, hi = sorted((spec.closed, spec.open))
+        g = spec.open if gripper is None else min(max(gripper, lo), hi)
         m = self._model
         return [[v] for v in (m.finger_mult * g + m.finger_offset).tolist()]
 
@@ -396,9 +399,13 @@ def _samples(q_samples, n: int) -> np.ndarray:
     return q
 
 
-def _gripper_position(spec, value) -> float:
-    v = float(value)
+def _gripper_value(value) -> float:
+    """A gripper position as a finite float, else ActValueError."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise errors.ActValueError(f'gripper position must be a number (got {value!r})') \
+            from None
     if not math.isfinite(v):
         raise errors.ActValueError(f'gripper position must be finite (got {value})')
-    lo, hi = sorted((spec.closed, spec.open))
-    return min(max(v, lo), hi)
+    return v
