@@ -47,7 +47,7 @@ from act_interface.sim.contacts import CONTACT_TOLERANCE_M, filter_collisions
 from act_interface.sim.drives import check_joints
 from act_interface.sim.model import load_robot
 from act_interface.sim.scene import BoxSpec, parse_objects
-from act_interface.sim.world import FLOOR, World
+from act_interface.sim.world import FLOOR, OwnsWorld, World
 from act_interface.units import M_PER_MM, MM_PER_M
 
 __all__ = ['MAX_MARGIN_M', 'Collision', 'CollisionWorld', 'PathCollision']
@@ -103,7 +103,7 @@ class PathCollision:
                 f'{self.index}, joints {np.round(self.q, 6).tolist()}): {self.collision}')
 
 
-class CollisionWorld:
+class CollisionWorld(OwnsWorld):
     """Self, floor and box collisions of one arm, in a PyBullet client of its own.
 
     :param cfg: the robot configuration (URDF, joints, gripper).
@@ -326,23 +326,6 @@ class CollisionWorld:
 
     # ------------------------------------------------------------------ end
 
-    def close(self) -> None:
-        """Disconnect this world's client (idempotent; the live simulation is not touched)."""
-        w = getattr(self, '_world', None)
-        if w is not None:
-            w.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # interpreter shutdown: pybullet may be gone already
-            pass
 
 
 def _worst(found: dict) -> tuple:

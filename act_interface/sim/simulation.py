@@ -36,12 +36,12 @@ from act_interface.sim.estop import EmergencyStop
 from act_interface.sim.feedback import Feedback, measure
 from act_interface.sim.gripper import Gripper, finger_gap
 from act_interface.sim.model import load_robot
-from act_interface.sim.world import World
+from act_interface.sim.world import OwnsWorld, World
 
 __all__ = ['Simulation']
 
 
-class Simulation:
+class Simulation(OwnsWorld):
     """PyBullet simulation of one arm of a :class:`~act_interface.robot.config.RobotConfig`.
 
     The robot starts servo-off (brakes hold) at ``cfg.home`` with the gripper open.
@@ -272,20 +272,3 @@ class Simulation:
 
     # ------------------------------------------------------------------ end
 
-    def close(self) -> None:
-        """Disconnect the physics client (idempotent)."""
-        w = getattr(self, '_world', None)
-        if w is not None:
-            w.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # interpreter shutdown: pybullet may be gone already
-            pass

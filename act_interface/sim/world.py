@@ -16,7 +16,7 @@ import pybullet as pb
 
 from act_interface import errors
 
-__all__ = ['CONTACT_SLOP_M', 'FLOOR', 'SOLVER_ITERATIONS', 'World', 'pose_matrix']
+__all__ = ['CONTACT_SLOP_M', 'FLOOR', 'SOLVER_ITERATIONS', 'OwnsWorld', 'World', 'pose_matrix']
 
 #: name of the floor in contact reports (no box may take it).
 FLOOR = 'floor'
@@ -129,6 +129,29 @@ class World:
                 pb.disconnect(physicsClientId=self.client)
             except pb.error:
                 pass
+
+
+class OwnsWorld:
+    """Closing for a class that owns a :class:`World` in ``self._world`` (a context manager;
+    closed on garbage collection too)."""
+
+    def close(self) -> None:
+        """Disconnect the owned physics client (idempotent)."""
+        w = getattr(self, '_world', None)
+        if w is not None:
+            w.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: pybullet may be gone already
+            pass
 
 
 def pose_matrix(position, quaternion) -> np.ndarray:
