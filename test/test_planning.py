@@ -16,7 +16,10 @@ from act_interface.kinematics import Kinematics
 from act_interface.motion import MotionExecutor, MotionPlanner, MotionSettings
 from act_interface.robot import load_config
 
-TOL_M = 1e-6          # 1e-3 mm
+TOL_M = 1e-6          # 1e-3 mm: points the planner solved (via point, queued end state)
+# README "Motion": executed (commanded) paths within 1e-5 mm of the line or circle and
+# at the target; seen up to 5.6e-6 mm (an arc of the 5-axis arm), lines up to 1.6e-6 mm.
+TOL_PATH_M = 1e-8     # 1e-5 mm
 TOL_RAD = math.radians(1e-3)
 
 
@@ -209,10 +212,10 @@ def test_linear_stays_on_the_line_and_the_slerp(name, dp, rot):
         pos_err = max(pos_err, float(np.linalg.norm(d - w * L)))
         pos_err = max(pos_err, float(np.linalg.norm(T[:3, 3] - (T0[:3, 3] + u * L))))
         rot_errs = max(rot_errs, rot_err(T[:3, :3], slerp_ref(T0[:3, :3], Tg[:3, :3], u)))
-    assert pos_err < TOL_M, pos_err
+    assert pos_err < TOL_PATH_M, pos_err
     assert rot_errs < TOL_RAD, math.degrees(rot_errs)
     Tend = r.tcp(sps[-1].q)
-    assert np.linalg.norm(Tend[:3, 3] - Tg[:3, 3]) < TOL_M
+    assert np.linalg.norm(Tend[:3, 3] - Tg[:3, 3]) < TOL_PATH_M
     assert rot_err(Tend[:3, :3], Tg[:3, :3]) < TOL_RAD
     joint_limit_check(r, sps)
 
@@ -229,7 +232,7 @@ def test_linear_scara_keeps_position_and_yaw():
     for sp in sps:
         T = r.tcp(sp.q)
         u = sp.progress if sp.active_id is not None else 1.0
-        assert np.linalg.norm(T[:3, 3] - (T0[:3, 3] + u * (Tg[:3, 3] - T0[:3, 3]))) < TOL_M
+        assert np.linalg.norm(T[:3, 3] - (T0[:3, 3] + u * (Tg[:3, 3] - T0[:3, 3]))) < TOL_PATH_M
         assert rot_err(T[:3, :3], slerp_ref(T0[:3, :3], Tg[:3, :3], u)) < TOL_RAD
     joint_limit_check(r, sps)
 
@@ -247,7 +250,7 @@ def test_linear_5axis_keeps_position_and_tool_x_direction():
     for sp in sps:
         T = r.tcp(sp.q)
         u = sp.progress if sp.active_id is not None else 1.0
-        assert np.linalg.norm(T[:3, 3] - (T0[:3, 3] + u * (Tg[:3, 3] - T0[:3, 3]))) < TOL_M
+        assert np.linalg.norm(T[:3, 3] - (T0[:3, 3] + u * (Tg[:3, 3] - T0[:3, 3]))) < TOL_PATH_M
         x_ref = slerp_ref(T0[:3, :3], Tg[:3, :3], u)[:, 0]
         assert math.acos(min(1.0, float(T[:3, 0] @ x_ref))) < TOL_RAD
     joint_limit_check(r, sps)
@@ -356,7 +359,7 @@ def test_circular_stays_on_the_circle_and_passes_the_via_point(name, rot):
         worst = max(worst, math.hypot(off_plane, np.linalg.norm(in_plane) - rad))
         u = sp.progress if sp.active_id is not None else 1.0
         worst_rot = max(worst_rot, rot_err(T[:3, :3], slerp_ref(T0[:3, :3], Tg[:3, :3], u)))
-    assert worst < TOL_M, worst
+    assert worst < TOL_PATH_M, worst
     assert worst_rot < TOL_RAD
     # the via point, on the planned joint path at its parameter
     qv = m.joints_at(m.cart_path.via_u)[0]
@@ -366,7 +369,7 @@ def test_circular_stays_on_the_circle_and_passes_the_via_point(name, rot):
     step = np.max(np.linalg.norm(np.diff(P, axis=0), axis=1))
     assert np.min(np.linalg.norm(P - Tv[:3, 3], axis=1)) <= step
     Tend = r.tcp(sps[-1].q)
-    assert np.linalg.norm(Tend[:3, 3] - Tg[:3, 3]) < TOL_M
+    assert np.linalg.norm(Tend[:3, 3] - Tg[:3, 3]) < TOL_PATH_M
     joint_limit_check(r, sps)
     # (durations: test_circular_duration_is_time_optimal_for_the_arc_length)
 
@@ -384,7 +387,7 @@ def test_circular_on_other_kinds(name):
     sps = run(ex, r.dt)
     for sp in sps:
         d = r.tcp(sp.q)[:3, 3] - c
-        assert math.hypot(d @ n, np.linalg.norm(d - (d @ n) * n) - rad) < TOL_M
+        assert math.hypot(d @ n, np.linalg.norm(d - (d @ n) * n) - rad) < TOL_PATH_M
     joint_limit_check(r, sps)
 
 
@@ -419,14 +422,14 @@ def test_pause_stays_on_the_path_and_resume_reaches_the_target(kind):
     u_stop = brake[-1].progress
     assert 0.5 < u_stop < 1.0
     worst = max(off_path(r.tcp(sp.q)[:3, 3]) for sp in sps + brake)
-    assert worst < TOL_M, worst
+    assert worst < TOL_PATH_M, worst
     joint_limit_check(r, sps + brake)
     ex.resume()
     rest = run(ex, r.dt)
     assert [i for sp in rest for i in sp.finished] == [mid]
-    assert max(off_path(r.tcp(sp.q)[:3, 3]) for sp in rest) < TOL_M
+    assert max(off_path(r.tcp(sp.q)[:3, 3]) for sp in rest) < TOL_PATH_M
     Tend = r.tcp(rest[-1].q)
-    assert np.linalg.norm(Tend[:3, 3] - Tg[:3, 3]) < TOL_M
+    assert np.linalg.norm(Tend[:3, 3] - Tg[:3, 3]) < TOL_PATH_M
     assert rot_err(Tend[:3, :3], Tg[:3, :3]) < TOL_RAD
     # stop: on the path while braking, then the queue is empty
     Ts = r.tcp(rest[-1].q)
@@ -441,7 +444,7 @@ def test_pause_stays_on_the_path_and_resume_reaches_the_target(kind):
         p = r.tcp(sp.q)[:3, 3]
         d = p - Ts[:3, 3]
         L = Tt[:3, 3] - Ts[:3, 3]
-        assert np.linalg.norm(d - np.clip(d @ L / (L @ L), 0, 1) * L) < TOL_M
+        assert np.linalg.norm(d - np.clip(d @ L / (L @ L), 0, 1) * L) < TOL_PATH_M
     assert np.allclose(out[-1].qd, 0.0)
     np.testing.assert_allclose(ex.end_state().q, out[-1].q, atol=1e-9)
 
@@ -466,7 +469,7 @@ def test_end_state_chains_relative_moves():
         T = es.tcp
     sps = run(ex, r.dt)
     p_end = r.tcp(q0)[:3, 3] + [0.05, 0.05, -0.05]
-    assert np.linalg.norm(r.tcp(sps[-1].q)[:3, 3] - p_end) < TOL_M
+    assert np.linalg.norm(r.tcp(sps[-1].q)[:3, 3] - p_end) < TOL_PATH_M
 
 
 # ----------------------------------------------------------------- rejections
@@ -598,7 +601,7 @@ def test_7axis_linear_with_an_elbow_target_interpolates_the_swivel():
     for sp in sps[::5]:
         u = sp.progress if sp.active_id is not None else 1.0
         T = r.tcp(sp.q)
-        assert np.linalg.norm(T[:3, 3] - (T0[:3, 3] + u * (Tg[:3, 3] - T0[:3, 3]))) < TOL_M
+        assert np.linalg.norm(T[:3, 3] - (T0[:3, 3] + u * (Tg[:3, 3] - T0[:3, 3]))) < TOL_PATH_M
         assert abs(r.kin.elbow_angle(sp.q) - (e0 + u * math.radians(30.0))) < math.radians(0.5)
     assert r.kin.elbow_angle(sps[-1].q) == pytest.approx(e0 + math.radians(30.0),
                                                           abs=math.radians(0.01))
@@ -719,13 +722,13 @@ def test_paths_with_base_and_tool_offsets(kind):
         u = sp.progress if sp.active_id is not None else 1.0
         if kind == 'linear':
             p_ref = T0[:3, 3] + u * (Tg[:3, 3] - T0[:3, 3])
-            assert np.linalg.norm(T[:3, 3] - p_ref) < TOL_M
+            assert np.linalg.norm(T[:3, 3] - p_ref) < TOL_PATH_M
         else:
             d = T[:3, 3] - c
-            assert math.hypot(d @ n, np.linalg.norm(d - (d @ n) * n) - rad) < TOL_M
+            assert math.hypot(d @ n, np.linalg.norm(d - (d @ n) * n) - rad) < TOL_PATH_M
         assert rot_err(T[:3, :3], slerp_ref(T0[:3, :3], Tg[:3, :3], u)) < TOL_RAD
     Tend = r.tcp(sps[-1].q)
-    assert np.linalg.norm(Tend[:3, 3] - Tg[:3, 3]) < TOL_M
+    assert np.linalg.norm(Tend[:3, 3] - Tg[:3, 3]) < TOL_PATH_M
     np.testing.assert_allclose(m.tcp_end[:3, 3], Tg[:3, 3], atol=1e-9)
 
 
@@ -789,11 +792,11 @@ def test_random_moves_either_plan_and_hold_or_are_rejected_cleanly(name):
         for sp in sps[::7]:
             p = r.tcp(sp.q)[:3, 3]
             u = sp.progress if sp.active_id is not None else 1.0
-            assert np.linalg.norm(p - m.cart_path.position(u)) < TOL_M
-        assert np.linalg.norm(r.tcp(sps[-1].q)[:3, 3] - Tg[:3, 3]) < TOL_M
+            assert np.linalg.norm(p - m.cart_path.position(u)) < TOL_PATH_M
+        assert np.linalg.norm(r.tcp(sps[-1].q)[:3, 3] - Tg[:3, 3]) < TOL_PATH_M
         q0 = sps[-1].q
         ok += 1
-    assert ok >= 3
+    assert ok + rejected == 8 and ok >= 6, (ok, rejected)   # seen: 8, 7, 8 executed
 
 
 def test_pure_reorientation_keeps_the_point_still():
@@ -813,6 +816,6 @@ def test_pure_reorientation_keeps_the_point_still():
     for sp in sps:
         T = r.tcp(sp.q)
         u = sp.progress if sp.active_id is not None else 1.0
-        assert np.linalg.norm(T[:3, 3] - T0[:3, 3]) < TOL_M
+        assert np.linalg.norm(T[:3, 3] - T0[:3, 3]) < TOL_PATH_M
         assert rot_err(T[:3, :3], slerp_ref(T0[:3, :3], Tg[:3, :3], u)) < TOL_RAD
     joint_limit_check(r, sps)
