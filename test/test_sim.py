@@ -235,6 +235,7 @@ def test_collisions_agree_with_coal(name, cfgs, refs, make_sim):
     lim = cfg.hard_limits
     g = cfg.gripper
     hits = {'self': 0, 'floor': 0}
+    apart = 0
     for _ in range(120):
         q = rng.uniform(lim[:, 0], lim[:, 1])
         gq = rng.uniform(g.closed, g.open) if g else None
@@ -248,8 +249,12 @@ def test_collisions_agree_with_coal(name, cfgs, refs, make_sim):
                 hits[key[0]] += 1
                 assert key in got, f'{name} q={q}: missed {key}, coal depth {-dist * 1000:.1f} mm'
             elif dist > 1 * MM:
+                apart += 1
                 assert key not in got, f'{name} q={q}: {key} reported, coal says ' \
                                        f'{dist * 1000:.1f} mm apart'
+    print(f'{name}: pairs checked penetrating {hits}, apart {apart}')
+    # every pose checked: at least 7 pairs clearly apart or penetrating (seen 840 .. 6959)
+    assert apart + sum(hits.values()) >= 7 * 120, (apart, hits)
     if name in ARTICULATED:  # these arms can reach the floor and themselves: the test bites
         assert hits['floor'] > 5 and hits['self'] > 2, hits
 
@@ -404,8 +409,11 @@ def test_settling_and_tracking(name, cfgs, make_sim):
     scale = tol_per_joint(cfg, 1 / DEG, 1 / MM)
     print(f'\n{name}: tracking max {np.round(worst * scale, 4)}, '
           f'standstill {np.round(err * scale, 6)} (deg | mm)')
-    assert np.all(worst < tol_per_joint(cfg, 0.02 * DEG, 0.05 * MM))
-    assert np.all(err < tol_per_joint(cfg, 1e-3 * DEG, 0.01 * MM))
+    # README "Simulation": tracking during full-speed moves below 0.002 deg / 0.004 mm (seen:
+    # 0.0015 deg SCARA J4, 0.0034 mm cartesian_2axis), standstill below 1e-6 deg / mm (seen
+    # 5.3e-7 mm)
+    assert np.all(worst < tol_per_joint(cfg, 0.002 * DEG, 0.004 * MM))
+    assert np.all(err < tol_per_joint(cfg, 1e-6 * DEG, 1e-6 * MM))
     assert np.all(np.abs(fb.qd) < 1e-4) and not fb.saturated.any()
     assert sim.collisions() == []
 
