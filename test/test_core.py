@@ -21,6 +21,10 @@ ALL = available_configs()
 ARMS = [n for n in ALL if not n.startswith('cartesian')]
 OK, NG, STATUS_ERR, VALUE_ERR = errors.OK, errors.NG, errors.STATUS_ERR, errors.VALUE_ERR
 NOT_SV_ON_ERR, FULL = errors.NOT_SV_ON_ERR, errors.FULL_MOTION_QUEUE_ERR
+# README (Benchmarks, row 4): final position error below 1e-4 mm; joints within 1e-4 deg | mm
+# once the arm has settled (Arm.run waits 0.3 s)
+FINAL_MM = 1e-4
+FINAL_DEG = 1e-4
 
 
 class Arm:
@@ -110,9 +114,10 @@ def test_ptp_joint_abs_reaches_target_and_sets_moving(arm6):
     assert arm6.ok('getState')['state'] & 0x02
     arm6.run()
     assert not arm6.ok('getState')['state'] & 0x02
-    np.testing.assert_allclose(arm6.joints(), target, atol=0.01)
+    np.testing.assert_allclose(arm6.joints(), target, atol=FINAL_DEG)
     # Measured by the simulation, in SI: the same joints in rad.
-    np.testing.assert_allclose(arm6.sim.feedback().q, np.radians(target), atol=2e-4)
+    np.testing.assert_allclose(arm6.sim.feedback().q, np.radians(target),
+                               atol=math.radians(FINAL_DEG))
 
 
 def test_relative_moves_chain_from_the_queue_end(arm6):
@@ -121,7 +126,7 @@ def test_relative_moves_chain_from_the_queue_end(arm6):
     for _ in range(3):
         arm6.ok('movePTPJointRel', joint_points=[5.0, 0, 0, 0, 0, 0])
     arm6.run()
-    np.testing.assert_allclose(arm6.joints() - q0, [15.0, 0, 0, 0, 0, 0], atol=0.01)
+    np.testing.assert_allclose(arm6.joints() - q0, [15.0, 0, 0, 0, 0, 0], atol=FINAL_DEG)
 
 
 def test_bad_joint_input(arm6):
@@ -295,7 +300,7 @@ def test_linear_move_reaches_target(arm6):
     arm6.ok('moveLinearCartesianAbs', car_point=CarPos(hg(target, R=R0)))
     arm6.run()
     p, R, _ = arm6.pose()
-    assert np.linalg.norm(p - target) < 0.5
+    assert np.linalg.norm(p - target) < FINAL_MM
     del rpy
 
 
@@ -332,13 +337,13 @@ def test_per_kind_table(name):
             arm.run()
             p1, _, _ = arm.pose()
             if not (kind == 'cartesian' and n == 2):
-                np.testing.assert_allclose(p1 - p0, [0.0, 20.0, 0.0], atol=0.5)
+                np.testing.assert_allclose(p1 - p0, [0.0, 20.0, 0.0], atol=FINAL_MM)
         # Joint moves: mm on prismatic axes, deg on revolute ones.
         q0 = arm.joints()
         delta = [5.0] * n
         arm.ok('movePTPJointRel', joint_points=delta)
         arm.run()
-        np.testing.assert_allclose(arm.joints() - q0, delta, atol=0.02)
+        np.testing.assert_allclose(arm.joints() - q0, delta, atol=FINAL_DEG)
         fb = arm.sim.feedback().q
         for i, j in enumerate(arm.cfg.joints):
             scale = 1000.0 if j.kind == 'prismatic' else 180.0 / math.pi
@@ -367,7 +372,7 @@ def test_scara_ignores_roll_and_pitch():
         qb = _ik_joints(arm, hg(target, (160.0, 15.0, yaw)))
         np.testing.assert_allclose(qa, qb, atol=0.02)
         p, R, _ = arm.pose()
-        np.testing.assert_allclose(p, target, atol=0.5)
+        np.testing.assert_allclose(p, target, atol=FINAL_MM)
         assert abs(((_rpy(R)[2] - yaw) + 180) % 360 - 180) < 0.1
     finally:
         arm.close()
@@ -402,7 +407,8 @@ def test_elbow_only_matters_on_7_axes(name):
         arm.run()
         qb = _ik_joints(arm, target, elbow=25.0)
         pb, Rb, cpb = arm.pose()
-        np.testing.assert_allclose(pa, pb, atol=0.5)
+        np.testing.assert_allclose(pa, pb, atol=FINAL_MM)
+        np.testing.assert_allclose(pa, np.reshape(target, (3, 4))[:, 3], atol=FINAL_MM)
         if name == 'articulated_7axis':
             assert np.max(np.abs(qa - qb)) > 1.0
             assert cpb.elbow == pytest.approx(25.0, abs=0.5)
@@ -420,7 +426,7 @@ def test_si_units_switch_every_act_field():
         target = [0.1, -0.2, 0.15, 0.3, 1.2, -0.4]  # rad
         arm.ok('movePTPJointAbs', joint_points=target)
         arm.run()
-        np.testing.assert_allclose(arm.joints(), target, atol=2e-4)
+        np.testing.assert_allclose(arm.joints(), target, atol=math.radians(FINAL_DEG))
         p, _, _ = arm.pose()
         assert np.all(np.abs(p) < 2.0)  # metres, not mm
     finally:
