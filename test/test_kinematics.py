@@ -330,6 +330,7 @@ def test_every_branch(name, gripper_tcp):
     flags = [a | b | c for a in (RIGHTY, LEFTY) for b in (ABOVE, BELOW) for c in (NOFLIP, FLIP)]
     # the finger tips as control point, slightly off-centre and turned
     tcp = geo.transform(geo.rot_z(0.3), [0.01, 0.0, 0.106]) if gripper_tcp else None
+    solved = 0
     for q in rand_q(k, rng, 60, margin=0.05):
         T = k.tcp_in_robot(q, None, tcp)
         for f in flags:
@@ -340,12 +341,16 @@ def test_every_branch(name, gripper_tcp):
             _check(k, r, T, None, tcp)
             assert r.struct_flag == f
             seen.add(f)
+            solved += 1
     assert seen == set(flags)
+    print(f'{name}: {solved} of {60 * len(flags)} (pose, branch) pairs solved and checked')
+    assert solved >= 120           # seen: 147 (5-axis) .. 418 (7-axis) of 480
 
 
 def test_scara_both_branches_and_free_pair():
     k = kin('scara_4axis')
     rng = np.random.default_rng(14)
+    solved = 0
     for q in rand_q(k, rng, 60, margin=0.05):
         T = k.tcp_in_robot(q)
         got = {}
@@ -357,6 +362,9 @@ def test_scara_both_branches_and_free_pair():
             _check(k, got[f], T)
             assert got[f].struct_flag == f
         assert k.posture(q) in got
+        solved += len(got)
+    print(f'scara: {solved} of 120 (pose, branch) pairs solved and checked')
+    assert solved >= 90            # the pose's own branch every time, the other often (seen 109)
     # above/below and flip bits mean nothing for a SCARA: ignored
     q = k.cfg.home
     r = k.ik(k.tcp_in_robot(q), q, RIGHTY | BELOW | FLIP)
@@ -366,6 +374,7 @@ def test_scara_both_branches_and_free_pair():
 def test_unset_pair_is_free():
     k = kin('articulated_6axis')
     rng = np.random.default_rng(15)
+    solved = nearest = 0
     for q in rand_q(k, rng, 40, margin=0.05):
         T = k.tcp_in_robot(q)
         for f in (RIGHTY, ABOVE, FLIP, LEFTY | NOFLIP):
@@ -374,8 +383,13 @@ def test_unset_pair_is_free():
             except (UnreachableError, JointLimitError):
                 continue
             assert r.struct_flag & f == f
+            solved += 1
             if k.posture(q) & f == f:     # the target's own posture qualifies: nearest = q
                 np.testing.assert_allclose(r.q, q, atol=1e-7)
+                nearest += 1
+    print(f'unset pair: {solved} of 160 solved, {nearest} of them in the pose\'s own posture')
+    # not a vacuous pass: most calls solved, and both cases (own posture or not) occur
+    assert solved >= 120 and 40 <= nearest < solved, (solved, nearest)   # seen 132, 84
 
 
 @pytest.mark.parametrize('name', ARMS)
@@ -676,3 +690,39 @@ def test_ik_track_follows_a_line_continuously(name):
         assert np.max(np.abs(r.q - q)) < 0.05
         assert r.struct_flag == post
         q = r.q
+
+
+# ------------------------------------------------------------------ README's IK figure
+# README ("Robot models and kinematics", the IK table): 100 % of 10,000 poses per robot, by
+# the TRAC-IK evaluation method (random joints uniformly inside the soft limits -> FK -> IK
+# from the mid-range seed; a success is a solution inside the limits whose kept components
+# meet the tolerance).  The poses are bench_ik.py's (seed 1); the tolerance here is this
+# file's (1e-9 m, 1e-6 deg), far below the benchmark's 1e-5 m / 1e-5 rad.
+IK_POSES = 10_000
+
+
+@pytest.mark.parametrize('name', ['scara_4axis', 'articulated_5axis', 'articulated_6axis',
+                                  'articulated_7axis'])
+def test_ik_solves_all_of_10000_random_poses(name):
+    from act_interface.errors import ActError
+    k = kin(name)
+    lim = k.cfg.soft_limits
+    qs = np.random.default_rng(1).uniform(lim[:, 0], lim[:, 1], size=(IK_POSES, k.n))
+    seed = lim.mean(axis=1)
+    flag = ELBOW_FREE if k.n == 7 else 0      # the table's 7-axis row: swivel free
+    failed, worst_p, worst_r = [], 0.0, 0.0
+    for i, q in enumerate(qs):
+        T = k.tcp_in_robot(q)
+        try:
+            r = k.ik(T, seed, flag, 0.0)
+        except ActError as exc:
+            failed.append((i, str(exc)[:80]))
+            continue
+        pe, re = k.kept_error(r.q, T)
+        worst_p, worst_r = max(worst_p, pe), max(worst_r, re)
+        inside = np.all(r.q >= lim[:, 0] - 1e-12) and np.all(r.q <= lim[:, 1] + 1e-12)
+        if not (pe < POS_OK and re < ROT_OK and inside):
+            failed.append((i, f'kept error {pe:.2e} m {re:.2e} rad, inside {inside}'))
+    print(f'{name}: {IK_POSES - len(failed)} of {IK_POSES} solved, worst kept error '
+          f'{worst_p:.1e} m {worst_r:.1e} rad')
+    assert len(qs) == IK_POSES and failed == [], failed[:5]
