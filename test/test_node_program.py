@@ -14,6 +14,31 @@ from act_interface.tools.demo import run_program
 from act_interface_msgs.msg import ReturnId
 
 pytestmark = pytest.mark.ros
+# README (Benchmarks, row 4): final position error below 1e-4 mm, joints within 1e-4 deg | mm,
+# once the servo has settled after the motion (the tracking lag at its end is up to 0.004 mm)
+FINAL = 1e-4
+
+
+def settle_on(read, target, tol=FINAL, timeout_s=10.0):
+    """Read until the value is within ``tol`` of ``target`` (or time is up); the last error."""
+    t_end = time.monotonic() + timeout_s
+    while True:
+        err = float(np.max(np.abs(np.asarray(read()) - np.asarray(target))))
+        if err < tol or time.monotonic() > t_end:
+            return err
+        time.sleep(0.01)
+
+
+def steady(read, tol=1e-6, timeout_s=10.0):
+    """The value once two readings 20 ms apart differ by less than ``tol`` (servo settled)."""
+    t_end = time.monotonic() + timeout_s
+    last = np.asarray(read())
+    while True:
+        time.sleep(0.02)
+        now = np.asarray(read())
+        if np.max(np.abs(now - last)) < tol or time.monotonic() > t_end:
+            return now
+        last = now
 
 
 def test_demo_program_ends_where_it_should():
@@ -44,7 +69,9 @@ def test_demo_program_ends_where_it_should():
         home = np.radians(n.ok('getHome').joint_point)
         last = states[-1]
         np.testing.assert_allclose(last.position[:6], home, atol=math.radians(0.1))
-        n.client.node.destroy_subscription(sub)
+        # (the subscription goes with the client in n.close(): destroying it while the
+        # client's executor thread spins can kill that thread, rclpy issues 1142 and 1206)
+        del sub
     finally:
         n.close()
 
@@ -74,8 +101,8 @@ def test_two_arms_in_two_namespaces_at_once():
         t1.start(), t2.start()
         t1.join(60), t2.join(60)
         assert results == {1: ReturnId.OK, 2: ReturnId.OK}
-        np.testing.assert_allclose(a1.joints(), [30.0, 10.0, 0.0, 0.0, 60.0, 0.0], atol=0.01)
-        np.testing.assert_allclose(a2.joints(), [20.0, 40.0, -50.0, 90.0], atol=0.01)
+        assert settle_on(a1.joints, [30.0, 10.0, 0.0, 0.0, 60.0, 0.0]) < FINAL
+        assert settle_on(a2.joints, [20.0, 40.0, -50.0, 90.0]) < FINAL
         assert a1.ok('getManipInfo').m_info.axis_num == 6
         assert a2.ok('getManipInfo').m_info.axis_num == 4
     finally:
@@ -101,10 +128,10 @@ def test_per_kind_table_through_ros(robot):
                                car_point_t=carpos((0, 20, 0)))
         assert code == (ReturnId.NG if (kind, axes) == ('cartesian', 1) else ReturnId.OK), comment
         n.wait_idle()
-        q0 = n.joints()
+        q0 = steady(n.joints)
         n.ok('movePTPJointRel', joint_points=[5.0] * axes)
         n.wait_idle()
-        np.testing.assert_allclose(n.joints() - q0, [5.0] * axes, atol=0.02)
+        assert settle_on(n.joints, q0 + 5.0) < FINAL
     finally:
         n.close()
 
@@ -142,8 +169,7 @@ def test_ignored_rotations_through_ros(robot, changed):
             other[k] += 17.0
         qb = _solve_via_ros(n, _hg_rpy(target, other))
         np.testing.assert_allclose(qa, qb, atol=0.02)
-        p, _ = n.pose()
-        np.testing.assert_allclose(p, target, atol=0.5)
+        assert settle_on(lambda: n.pose()[0], target) < FINAL
     finally:
         n.close()
 

@@ -116,6 +116,7 @@ def test_kill_9_while_recording_keeps_everything_before_the_last_chunk(tmp_path)
         client.call('movePTPJointRel', joint_points=[30.0, 30.0, -20.0, 45.0])
         time.sleep(2.0)
     finally:
+        t_kill = time.time_ns()
         proc.send_signal(signal.SIGKILL)
         proc.wait()
         client.close()
@@ -129,3 +130,29 @@ def test_kill_9_while_recording_keeps_everything_before_the_last_chunk(tmp_path)
     in_bag = set(stamps)
     before = [s for s in got if s <= last]
     assert before and all(s in in_bag for s in before)
+    # The node records with the default chunk interval: chunks 0.25 s apart (0.26-0.27 s
+    # seen; up to 0.33 s while other work loads both cores: the writer thread waits for the
+    # CPU).  The loss is bounded by that, not by the length of the run (the worst case at its
+    # README figure, 0.5 s: test_recorder.py, kills aimed just before a chunk closes).
+    starts = _chunk_start_times_ns(path)
+    spacing = np.diff(starts) / 1e9
+    assert len(spacing) >= 4 and 0.24 < float(np.median(spacing)) < 0.6, spacing
+    gap_s = (t_kill - max(m.log_time_ns for m in bag.read_messages(path))) / 1e9
+    print(f'kill -9: chunks every {np.median(spacing):.3f} s, last message {gap_s:.3f} s '
+          f'before the kill')
+    assert 0.0 <= gap_s < 1.0, gap_s
+
+
+def _chunk_start_times_ns(path) -> list[int]:
+    """message_start_time of every complete chunk of a (possibly truncated) MCAP file."""
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+    starts = []
+    with open(path, 'rb') as f:
+        try:
+            for rec in StreamReader(f, emit_chunks=True).records:
+                if isinstance(rec, Chunk) and rec.message_start_time:
+                    starts.append(rec.message_start_time)
+        except Exception:  # noqa: BLE001 (the file ends in the middle of a record)
+            pass
+    return starts

@@ -766,6 +766,80 @@ def test_kill_9_loses_nothing_before_the_last_completed_chunk(tmp_path):
     assert d['topics'][0]['count'] == len(seen)
 
 
+# README ("Recording and replay", "Faults"): with the default chunk interval (0.25 s; the
+# writer looks every 20 ms, then writes and fsyncs the chunk) a kill -9 loses the messages of
+# the last 0.25 s plus one chunk write: held at 0.5 s.  Measured largest gap: 0.26-0.29 s on a
+# quiet machine, 0.43 s once while other work loaded the disk and both cores (load 8).
+KILL_LOSS_S = 0.5
+
+DEFAULT_INTERVAL_SCRIPT = r'''
+import sys, time
+from act_interface.recording import BagRecorder
+from sensor_msgs.msg import JointState
+rec = BagRecorder(sys.argv[1])                       # the default chunk interval
+rec.add_topic('/arm/joint_states', JointState, 'sensor')
+rec.on_chunk(lambda s: print('CHUNK', time.monotonic(), rec.chunk_interval_s, flush=True))
+t0 = time.monotonic()
+i = 0
+while True:                         # 1 kHz, stamped with the wall clock, until killed
+    rec.write('/arm/joint_states', JointState(name=['j1'], position=[float(i)]), time.time_ns())
+    i += 1
+    delay = t0 + i * 1e-3 - time.monotonic()
+    if delay > 0:
+        time.sleep(delay)
+'''
+
+
+def _kill_after_a_chunk(proc, phase_s) -> int:
+    """Wait for a chunk to close, kill -9 ``phase_s`` after it; the kill's wall-clock time."""
+    while True:
+        line = proc.stdout.readline()
+        assert line, 'the recorder subprocess ended'
+        _, t_closed, interval = line.split()
+        assert float(interval) == 0.25                # the default
+        t_kill = float(t_closed) + phase_s            # CLOCK_MONOTONIC: shared by processes
+        if time.monotonic() < t_kill - 0.005:         # a fresh report, not one from the pipe
+            break
+    time.sleep(max(0.0, t_kill - time.monotonic()))
+    t_ns = time.time_ns()
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(10)
+    return t_ns
+
+
+def test_kill_9_with_the_default_chunk_interval_loses_at_most_the_last_0_5_s(tmp_path):
+    """Kills at five phases of the chunk cycle, up to just before the next chunk closes (the
+    worst case); the gap between the last message read back and the kill is measured."""
+    from act_interface.recording import bag
+    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get('PYTHONPATH', ''))
+    phases = (0.1, 0.2, 0.245, 0.255, 0.265)      # the next chunk closes 0.25-0.27 s after one
+    runs = []
+    try:
+        for k in range(len(phases)):
+            path = tmp_path / f'kill{k}.mcap'
+            runs.append((subprocess.Popen([sys.executable, '-c', DEFAULT_INTERVAL_SCRIPT,
+                                           str(path)], stdout=subprocess.PIPE, text=True,
+                                          env=env), path))
+        gaps = []
+        for (proc, path), phase in zip(runs, phases):
+            t_kill = _kill_after_a_chunk(proc, phase)
+            assert proc.returncode == -signal.SIGKILL
+            msgs = list(bag.read_messages(path))
+            seen = [rclpy_ser.deserialize_message(m.data, JointState).position[0] for m in msgs]
+            assert seen == [float(i) for i in range(len(seen))] and len(seen) > 100
+            gaps.append((t_kill - max(m.log_time_ns for m in msgs)) / 1e9)
+    finally:
+        for proc, _ in runs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(10)
+            proc.stdout.close()
+    print(f'kill -9 at {phases} s after a chunk: gaps {[round(g, 3) for g in gaps]} s')
+    assert len(gaps) == len(phases)
+    assert max(gaps) < KILL_LOSS_S, gaps
+    assert max(gaps) > 0.2, gaps        # the kills were aimed: the worst case was measured
+
+
 def test_interpreter_exit_without_close_finalises_the_file(tmp_path):
     path = tmp_path / 'exit.mcap'
     script = ('import sys\n'
