@@ -232,3 +232,28 @@ def test_bad_parameters_fail_at_start():
         r = subprocess.run([sys.executable, '-m', 'act_interface.ros.main', '--ros-args', *args],
                            cwd=repo, capture_output=True, text=True, timeout=60)
         assert r.returncode != 0 and words in (r.stderr + r.stdout), (args, r.stderr[-500:])
+
+
+def test_action_feedback_every_50_ms():
+    """README (Actions): feedback at 20 Hz.  The node publishes it every 50 ms of wall clock
+    while the motion runs: never faster, and not much slower unless it gets no CPU."""
+    n = NodeUnderTest('articulated_6axis', '/fb', time_scale=1.0)
+    try:
+        n.reset()
+        n.ok('setSpeedJoint', spd_ratio=15)
+        got = []
+        t0 = time.monotonic()
+        res = n.client.move('movePTPJointRel', joint_points=[40.0, 0, 0, 0, 0, 0],
+                            feedback=lambda m: got.append((time.monotonic(),
+                                                           m.feedback.progress)))
+        wall_s = time.monotonic() - t0
+        assert res.return_id.id == ReturnId.OK, res.return_id.comment
+    finally:
+        n.close()
+    progress = [p for _, p in got]
+    print(f'feedback: {len(got)} messages in {wall_s:.2f} s '
+          f'({len(got) / wall_s:.1f} Hz, median interval '
+          f'{float(np.median(np.diff([t for t, _ in got]))) * 1000:.0f} ms)')
+    assert wall_s > 1.0 and progress == sorted(progress) and progress[-1] > 0.9
+    assert len(got) <= wall_s / 0.05 + 2                  # never faster than 20 Hz
+    assert len(got) >= wall_s / 0.1 - 2                   # 10-20 Hz even on a loaded machine
