@@ -45,3 +45,94 @@ def test_an_exception_in_a_test_thread_fails_the_test(tmp_path):
     assert r.returncode == 1, out
     assert re.search(r'\b1 failed, 1 passed\b', out), out
     assert 'ZeroDivisionError' in out and 'PytestUnhandledThreadExceptionWarning' in out, out
+
+
+# ---------------------------------------------------------------- README <-> claims.md -----
+
+# A figure: a number with a unit, a number in scientific notation, or a count of things.
+_NUM = r'[-+]?\d[\d,]*(?:\.\d+)?(?:e-?\d+)?'
+_UNIT = r'(?:mm/s|deg/s|msg/s|mm|um|deg|rad|ms|us|s|Hz|kHz|MB|GiB|m|%|x)'
+_COUNT = (r'(?:checks|poses|configurations|tests|of them|calls|requests|motions|faults|files'
+          r'|operations|services|actions|messages)')
+FIGURE = re.compile(rf'(?<!ROS )(?<![\w.]){_NUM}(?:\s*(?:-|/|\.\.)\s*{_NUM})*'
+                    rf'(?:\s*{_UNIT}(?![\w])|\s+{_COUNT}\b)'
+                    rf'|(?<![\w.])\d(?:\.\d+)?e-\d+')
+
+
+def _words(text: str) -> str:
+    return ' '.join(text.split())
+
+
+def readme_prose() -> str:
+    """README without code blocks, tables and the Benchmarks section, whitespace collapsed."""
+    text = re.sub(r'```.*?```', '', README.read_text(), flags=re.S)
+    text = re.sub(r'\n## Benchmarks\n.*?(?=\n## )', '\n', text, flags=re.S)
+    return _words('\n'.join(ln for ln in text.split('\n') if not ln.lstrip().startswith('|')))
+
+
+def claims_quotes() -> list[str]:
+    """The README quotes of docs/claims.md: the first cell of each table row, in backticks."""
+    quotes = []
+    for line in CLAIMS.read_text().split('\n'):
+        m = re.match(r'\| `([^`]+)` \|', line)
+        if m:
+            quotes.append(_words(m.group(1)))
+    return quotes
+
+
+def test_every_claims_row_quotes_readme():
+    readme = _words(README.read_text())
+    quotes = claims_quotes()
+    assert len(quotes) >= 30, len(quotes)
+    missing = [q for q in quotes if q not in readme]
+    assert not missing, f'docs/claims.md quotes README text that README no longer has: {missing}'
+
+
+def test_every_figure_of_readme_has_a_claims_row():
+    prose = readme_prose()
+    covered = [False] * len(prose)
+    for q in claims_quotes():
+        for m in re.finditer(re.escape(q), prose):
+            covered[m.start():m.end()] = [True] * (m.end() - m.start())
+    figures = list(FIGURE.finditer(prose))
+    assert len(figures) >= 40, len(figures)       # the scan finds README's figures at all
+    loose = [prose[max(0, f.start() - 40):f.end() + 10] for f in figures
+             if not all(covered[f.start():f.end()])]
+    assert not loose, 'README figures without a row in docs/claims.md:\n' + '\n'.join(loose)
+
+
+def test_every_benchmark_row_says_what_holds_it():
+    text = README.read_text()
+    section = re.search(r'\n## Benchmarks\n(.*?)\n## ', text, flags=re.S).group(1)
+    rows = [ln for ln in section.split('\n') if ln.startswith('| ') and not ln.startswith('|--')]
+    header, rows = rows[0], rows[1:]
+    assert header.rstrip(' |').endswith('held by a test') and len(rows) >= 15
+    for row in rows:
+        last = row.rstrip(' |').rsplit('|', 1)[1].strip()
+        assert last == 'bench only' or re.search(r'test_\w+\.py', last), row
+        for name in re.findall(r'test_\w+\.py', last):
+            assert (REPO / 'test' / name).exists(), (name, row)
+
+
+def test_every_test_claims_md_names_exists():
+    for name in set(re.findall(r'\b(test_\w+\.py)', CLAIMS.read_text())):
+        assert (REPO / 'test' / name).exists(), name
+    for name, test in re.findall(r'\b(test_\w+\.py)::(test_\w+)', CLAIMS.read_text()):
+        assert re.search(rf'^def {test}\(', (REPO / 'test' / name).read_text(), flags=re.M), \
+            (name, test)
+
+
+# ---------------------------------------------------------------- figures held here --------
+
+def test_command_cycles_per_kind():
+    """README (Running the node): 4 ms on the 6/7-axis arms, 8 ms SCARA/5-axis, 10 ms
+    Cartesian."""
+    from act_interface.robot import available_configs, load_config
+    want = {'cartesian': 10, 'scara': 8}
+    seen = {}
+    for name in available_configs():
+        cfg = load_config(name)
+        expected = want.get(cfg.kind, 8 if cfg.axis_num == 5 else 4)
+        seen[name] = cfg.cmd_cycle_ms
+        assert cfg.cmd_cycle_ms == expected, (name, cfg.cmd_cycle_ms)
+    assert len(seen) == 7, seen
