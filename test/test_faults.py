@@ -78,7 +78,7 @@ def test_emergency_stop_mid_motion(a):
     time.sleep(0.2)
     a.ok('clearAlarms')
     a.ok('servoON')
-    a.client.node.destroy_publisher(pub)
+    # pub stays until the client closes (destroying it while the client spins races in rclpy)
 
 
 def test_servo_off_mid_motion_aborts_the_action(a):

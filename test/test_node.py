@@ -433,9 +433,9 @@ def test_topics_joint_states_status_pose(a):
             node.create_subscription(PoseStamped, f'{a.namespace}/tcp_pose',
                                      lambda m: got['ps'].append(m), 10)]
     time.sleep(1.0)
-    for s in subs:
-        node.destroy_subscription(s)
-    assert got['js'] and got['st'] and got['ps']
+    # The subscriptions stay until the client closes: destroying them while the client's
+    # executor spins races in rclpy (InvalidHandle in the spin thread).
+    assert subs and got['js'] and got['st'] and got['ps']
     js = got['js'][-1]
     assert len(js.name) == 7 and len(js.position) == 7 and len(js.effort) == 7
     np.testing.assert_allclose(js.position[:6], np.radians(a.joints()), atol=1e-3)

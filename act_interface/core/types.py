@@ -24,7 +24,7 @@ __all__ = ['ACCEL_TIME_MAX_S', 'AlarmInfo', 'Answer', 'CART_LIMIT_MARGIN_M', 'Ca
 SOFT_LIMIT_MARGIN = {REVOLUTE: math.radians(0.5), PRISMATIC: 0.0005}
 CART_LIMIT_MARGIN_M = 0.0005
 # Measured further than this from the command raises alarm 0x400 (the simulation tracks
-# within 0.004 mm / 0.001 deg; a blocked or overloaded axis lags far more).
+# within 0.004 mm / 0.002 deg; a blocked or overloaded axis lags far more).
 TRACKING_LIMIT = {REVOLUTE: math.radians(1.0), PRISMATIC: 0.001}
 # Longest accel time accepted by setAccelTime* (s): beyond this a typo is likelier than intent.
 ACCEL_TIME_MAX_S = 60.0
