@@ -101,7 +101,7 @@ class ActNode(Node):
     # ------------------------------------------------------------------ control loop -------
 
     def _control_loop(self) -> None:
-        period = self.cfg.cmd_cycle_ms / 1000.0 / self.time_scale  # wall-clock seconds
+        period = self.cfg.cmd_cycle_s / self.time_scale  # wall-clock seconds
         next_t = time.monotonic()
         last = next_t
         due = dict.fromkeys(params.RUNTIME_PARAMETERS, 0.0)
