@@ -1,8 +1,10 @@
 # act_interface: the two commands of README are `make run` and `make test`.
 SHELL := /bin/bash
 ENV := source scripts/env.sh &&
-# Every ROS process started from here stays on loopback.
+# Every ROS process started from here stays on loopback, and refuses network discovery
+# settings (act_interface/ros/env.py); the product alone honours them (README "Two computers").
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export ACT_INTERFACE_FORCE_LOOPBACK := 1
 
 .PHONY: setup run test test-fast test-loaded test-repeat bench clean
 

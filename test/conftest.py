@@ -1,7 +1,9 @@
 """Test harness of act_interface: DDS on loopback and one ROS domain per test run.
 
 This runs before any test module is imported, so before rclpy is imported or initialised.
-It refuses to run when the environment points DDS discovery at the network.
+It refuses to run when the environment points DDS discovery at the network, and sets
+ACT_INTERFACE_FORCE_LOOPBACK=1 so that every node a test starts (in-process or as a child
+process) refuses network discovery too, with the same message.
 """
 
 import os
@@ -17,7 +19,7 @@ if str(REPO) not in sys.path:
 from act_interface.ros import env as ros_env  # noqa: E402
 
 try:
-    DOMAIN_ID = ros_env.configure(claim_domain=True)
+    DOMAIN_ID = ros_env.configure(claim_domain=True, force_loopback=True)
 except ros_env.NetworkDiscoveryError as exc:  # fail loudly, before anything ROS starts
     raise pytest.UsageError(f'act_interface test harness: {exc}') from None
 

@@ -29,12 +29,13 @@ def recorded(tmp_path_factory):
     finally:
         n.close()  # finalises the bag
     t1 = time.time_ns()
-    return path, dict(n.node.published), summary, final, (t0, t1), n.node.recorder.bag.stats()
+    return (path, dict(n.node.published), summary, final, (t0, t1), n.node.recorder.bag.stats(),
+            dict(n.node.recorder.topics))
 
 
 def test_anyreader_reads_every_message_and_counts_match(recorded):
     from rosbags.highlevel import AnyReader
-    path, published, summary, _, (t0, t1), stats = recorded
+    path, published, summary, _, (t0, t1), stats, topics = recorded
     assert summary['failures'] == []
     assert stats.dropped == 0
     counts = {}
@@ -43,7 +44,14 @@ def test_anyreader_reads_every_message_and_counts_match(recorded):
             reader.deserialize(raw, conn.msgtype)
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
             assert t0 <= stamp <= t1
-    assert counts == {f'/rec/{k}': v for k, v in published.items()}
+    # The namespace's topics, and the absolute TF topics and /diagnostics (issue 14).
+    assert {k: topics[k] for k in ('joint_states', 'tcp_pose', 'status', 'act_calls',
+                                   'robot_description')} == {
+        k: f'/rec/{k}' for k in ('joint_states', 'tcp_pose', 'status', 'act_calls',
+                                 'robot_description')}
+    assert (topics['tf'], topics['tf_static'], topics['diagnostics']) == \
+        ('/tf', '/tf_static', '/diagnostics')
+    assert counts == {topics[k]: v for k, v in published.items()}
     # The program's calls, the final getFeedbackPosCartesian, and the client's getState probes.
     assert counts['/rec/act_calls'] >= summary['calls'] + 1
 

@@ -53,7 +53,7 @@ class OperationEndpoints:
     def _service_callback(self, op):
         def callback(request, response):
             t0 = time.monotonic()
-            stamp = self.node.get_clock().now().to_msg()
+            stamp = self.node.clock.now_msg()  # wall or simulated time, as every stamp
             try:
                 code, comment, ans = self.core.call(op.idl, **request_to_args(request))
                 if ans is not None:
@@ -72,7 +72,7 @@ class OperationEndpoints:
 
         def execute(goal_handle):
             t0 = time.monotonic()
-            stamp = self.node.get_clock().now().to_msg()
+            stamp = self.node.clock.now_msg()  # wall or simulated time, as every stamp
             result = cls.Result()
             try:
                 code, comment, ans = self.core.call(op.idl, **request_to_args(goal_handle.request))

@@ -22,9 +22,14 @@ FORCED_EXIT = 130
 
 def main(argv=None) -> int:
     from act_interface.ros import env as ros_env
-    ros_env.configure()  # DDS on loopback before rclpy starts
+    try:
+        ros_env.configure()  # discovery (loopback unless the user chose) before rclpy starts
+    except ros_env.NetworkDiscoveryError as exc:
+        print(f'act_node: cannot start: {exc}', file=sys.stderr)
+        return 2
 
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
@@ -37,7 +42,7 @@ def main(argv=None) -> int:
                signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = ActNode()
-    except (ActError, ValueError, OSError) as exc:
+    except (ActError, ValueError, OSError, ParameterException) as exc:
         print(f'act_node: cannot start: {exc}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
@@ -48,6 +53,7 @@ def main(argv=None) -> int:
             os._exit(FORCED_EXIT)  # a second signal: at once
         stop.set()
 
+    node.get_logger().info(ros_env.describe_discovery(os.environ))
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     executor = MultiThreadedExecutor(num_threads=8 + node.cfg.queue_depth)

@@ -22,9 +22,19 @@ from std_msgs.msg import Bool
 
 from act_interface.codes import ALARM_SIMULATION_FAULT, FAULT
 from act_interface.core import ActCore
+from act_interface.frames import (
+    AUTO_PREFIX,
+    FrameNameError,
+    FrameTree,
+    default_prefix,
+    frame_id_reasons,
+)
 from act_interface.robot import load_config
 from act_interface.ros import params
+from act_interface.ros.clock import StampClock
+from act_interface.ros.diagnostics import Diagnostics
 from act_interface.ros.endpoints import OperationEndpoints
+from act_interface.ros.frames import FramePublishers
 from act_interface.ros.publishers import LoopPublishers
 from act_interface.sim import Simulation, add_objects, parse_objects
 from act_interface.units import Units
@@ -33,6 +43,26 @@ __all__ = ['ActNode']
 
 #: Samples of the control loop's period kept (a ring), for the loop's statistics.
 LOOP_PERIOD_SAMPLES = 4096
+#: The topics a recording holds (``ActNode.published`` counts each): /clock is not one.
+RECORDED = ('joint_states', 'tcp_pose', 'status', 'act_calls', 'robot_description', 'tf_static',
+            'tf', 'diagnostics')
+
+
+def _frame_tree(cfg, values: dict, namespace: str) -> FrameTree:
+    """The arm's frames from the parameters (prefix, world placement), checked."""
+    prefix = values['frame_prefix']
+    if prefix == AUTO_PREFIX:
+        prefix = default_prefix(namespace)
+    world = values['world_frame']
+    if world:
+        reasons = frame_id_reasons(world, 'the world frame')
+        if reasons:
+            raise FrameNameError('world_frame', world, reasons)
+    for key in ('tf_topic', 'tf_static_topic'):
+        if not values[key].strip('/'):
+            raise FrameNameError(key, values[key], ['a topic name is needed (default: '
+                                                    f'{params.PARAMS_BY_NAME[key].default})'])
+    return FrameTree(cfg, prefix, world, values['base_link_in_world'])
 
 
 class ActNode(Node):
@@ -41,36 +71,50 @@ class ActNode(Node):
     def __init__(self, node_name: str = 'act_interface', **kwargs):
         super().__init__(node_name, **kwargs)
         values = params.declare(self)
+        #: The run-time parameters in force (rates, diagnostics thresholds).
         self._rates = {name: values[name] for name in params.RUNTIME_PARAMETERS}
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.cfg = load_config(values['robot'])
         if values['cmd_cycle_ms']:
             self.cfg = dataclasses.replace(self.cfg, cmd_cycle_ms=values['cmd_cycle_ms'])
+        # The frames first: a bad prefix or model stops the node before anything is written.
+        self.frame_tree = _frame_tree(self.cfg, values, self.get_namespace())
+        self.frame_id = self.frame_tree.names.robot
         self.units = Units(values['units'])
         self.sim = Simulation(self.cfg, gui=values['gui'])
         add_objects(self.sim, parse_objects(values['objects']))
         self.core = ActCore(self.cfg, self.sim, self.units)
         self.realtime = values['realtime']
         self.time_scale = values['time_scale']
-        self.frame_id = values['frame_id']
+        self.clock = StampClock(self, simulated=not self.realtime or self.time_scale != 1.0,
+                                cycle_ns=self.cfg.cmd_cycle_ms * 1_000_000)
         # Messages published per topic (what a recording must hold).
-        self.published = {'joint_states': 0, 'tcp_pose': 0, 'status': 0, 'act_calls': 0}
+        self.published = dict.fromkeys(RECORDED, 0)
         self.recorder = None
         if values['record']:
             from act_interface.ros.recording import NodeRecording  # only when recording
             self.recorder = NodeRecording(self, values['record'])
 
         self.endpoints = OperationEndpoints(self, self.core, self.recorder)
+        self.frames = FramePublishers(self, self.core, self.frame_tree, self.clock, values,
+                                      self.send)
+        self.diagnostics = Diagnostics(self, self._rates)
         self.loop_publishers = LoopPublishers(self, self.core, self.frame_id, self._rates,
-                                              self.published, self.recorder)
+                                              self.frames, self.diagnostics)
+        if self.recorder is not None:
+            for key, pub in {**self.loop_publishers.publishers(), **self.frames.publishers(),
+                             'diagnostics': self.diagnostics.pub}.items():
+                self.recorder.add(key, pub)
         self.create_subscription(Bool, 'emergency_stop', self._on_estop, 10,
                                  callback_group=MutuallyExclusiveCallbackGroup())
 
-        # Control loop statistics (s), read by benchmarks and the status of the loop.
+        # Control loop statistics (s), read by benchmarks, tests and /diagnostics.
         self.loop_periods = np.zeros(LOOP_PERIOD_SAMPLES)
+        self.step_times = np.zeros(LOOP_PERIOD_SAMPLES)
         self.loop_count = 0
         self.loop_overruns = 0
+        self.frames.start(time.time_ns())
         self._running = True
         self._closed = False
         self._thread = threading.Thread(target=self._control_loop, name='act_control',
@@ -79,17 +123,26 @@ class ActNode(Node):
         self.get_logger().info(
             f'ACT interface up: robot {self.cfg.name} ({self.cfg.kind}, {self.cfg.axis_num} '
             f'axes), units {self.units.mode}, cycle {self.cfg.cmd_cycle_ms} ms, '
-            f'{len(self.endpoints.services)} services, {len(self.endpoints.actions)} actions')
+            f'{len(self.endpoints.services)} services, {len(self.endpoints.actions)} actions, '
+            f'frames {self.frame_tree.names.base_link} .. {self.frame_tree.names.tcp}, '
+            f'{"simulated time on /clock" if self.clock.simulated else "wall-clock stamps"}')
+
+    def send(self, key: str, publisher, msg, log_time_ns: int) -> None:
+        """Publish ``msg``, count it, and record it when the topic is recorded."""
+        publisher.publish(msg)
+        self.published[key] += 1
+        if self.recorder is not None:
+            self.recorder.write(key, msg, log_time_ns)
 
     # ------------------------------------------------------------------ inputs -------------
 
     def _on_set_parameters(self, changed) -> SetParametersResult:
-        reasons = params.refusals(changed)
+        reasons = params.refusals(changed, self._rates)
         if reasons:
             return SetParametersResult(successful=False, reason='; '.join(reasons))
         for p in changed:
             if p.name in self._rates:
-                self._rates[p.name] = float(p.value)
+                self._rates[p.name] = params.coerce(params.PARAMS_BY_NAME[p.name], p.value)
         return SetParametersResult(successful=True)
 
     def _on_estop(self, msg: Bool) -> None:
@@ -104,10 +157,13 @@ class ActNode(Node):
         period = self.cfg.cmd_cycle_ms / 1000.0 / self.time_scale  # wall-clock seconds
         next_t = time.monotonic()
         last = next_t
-        due = dict.fromkeys(params.RUNTIME_PARAMETERS, 0.0)
+        due = dict.fromkeys(params.RATE_PARAMETERS, 0.0)
         while self._running:
             try:
+                t_step = time.perf_counter()
                 snap = self.core.step()
+                self.step_times[self.loop_count % len(self.step_times)] = \
+                    time.perf_counter() - t_step
                 self._publish(snap, due)
             except Exception as exc:  # noqa: BLE001 - a fault alarms, it does not kill the loop
                 if not self._running or not self.context.ok():

@@ -2,11 +2,16 @@
 
 Each :class:`Param` gives its ROS descriptor (type, read-only, range shown by ``ros2 param
 describe``) and checks a value; the node declares :data:`PARAMETERS` at start and refuses a
-change at run time with the same reasons.
+change at run time with the same reasons.  The values given at start (``-p``, a params file)
+are checked before anything is declared: an unknown name, a wrong type or a value out of range
+stops the node with every reason at once (:func:`override_reasons`; ``actctl up`` checks a
+params file with the same function before it starts anything).
 """
 
 from __future__ import annotations
 
+import difflib
+import math
 from dataclasses import dataclass
 
 from rcl_interfaces.msg import (
@@ -16,16 +21,25 @@ from rcl_interfaces.msg import (
     ParameterType,
 )
 
-__all__ = ['PARAMETERS', 'PARAMS_BY_NAME', 'RUNTIME_PARAMETERS', 'Param', 'declare',
-           'refusals']
+__all__ = ['PARAMETERS', 'PARAMS_BY_NAME', 'RATE_PARAMETERS', 'REMOVED', 'RUNTIME_PARAMETERS',
+           'Param', 'coerce', 'consistency_reasons', 'declare', 'override_reasons', 'refusals']
 
 _PARAMETER_TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
-                    float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
+                    float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
+                    tuple: ParameterType.PARAMETER_DOUBLE_ARRAY}
+#: Parameters rclpy declares on every node (not this schema's, never refused).
+ROS_OWN = ('use_sim_time', 'start_type_description_service')
+#: Parameters that existed once: the fix to give when a file or ``-p`` still sets one.
+REMOVED = {'frame_id': 'tcp_pose and status are now in the frame "<frame_prefix>robot"; set '
+                       'frame_prefix instead'}
 
 
 @dataclass(frozen=True)
 class Param:
-    """One node parameter: the single schema for declaration, defaults and validation."""
+    """One node parameter: the single schema for declaration, defaults and validation.
+
+    A tuple default is a double array of exactly that length.
+    """
 
     name: str
     default: object
@@ -50,14 +64,35 @@ class Param:
 
     def reason(self, value) -> str:
         """Why ``value`` is not acceptable ('' when it is)."""
+        if isinstance(self.default, tuple):
+            return self._array_reason(value)
         if type(value) is not type(self.default) and not (
-                isinstance(self.default, float) and isinstance(value, int)):
-            return f'{self.name} must be a {type(self.default).__name__}, not {value!r}'
+                isinstance(self.default, float) and type(value) is int):
+            return (f'{self.name} must be a {_type_name(self.default)}, not '
+                    f'{_type_name(value)} {value!r}')
         if self.choices and value not in self.choices:
             return f'{self.name} must be one of {", ".join(self.choices)}, not {value!r}'
         if self.low is not None and not (self.low <= value <= self.high):
             return f'{self.name} = {value} is outside {self.low} .. {self.high}'
         return ''
+
+    def _array_reason(self, value) -> str:
+        n = len(self.default)
+        try:
+            values = [v for v in value]
+        except TypeError:
+            values = None
+        if isinstance(value, str) or values is None or len(values) != n or not all(
+                type(v) in (int, float) for v in values):
+            return f'{self.name} must be a list of {n} numbers, not {value!r}'
+        if not all(math.isfinite(v) for v in values):
+            return f'{self.name} must hold finite numbers, not {values!r}'
+        return ''
+
+
+def _type_name(value) -> str:
+    return {bool: 'bool', int: 'integer', float: 'double', str: 'string',
+            tuple: 'list of numbers'}.get(type(value), type(value).__name__)
 
 
 PARAMETERS = (
@@ -73,38 +108,128 @@ PARAMETERS = (
     Param('status_rate_hz', 20.0, 'status topic rate', read_only=False, low=0.1, high=1000.0),
     Param('pose_rate_hz', 50.0, 'tcp_pose rate; 0 = every command cycle', read_only=False,
           low=0.0, high=1000.0),
-    Param('frame_id', 'robot', 'frame_id of tcp_pose (the robot coordinate system)'),
     Param('record', '', 'record an MCAP bag to this path ("" = off)'),
     Param('objects', '', 'boxes in the simulated cell: "NAME X Y Z SX SY SZ MASS; ..." '
           '(mm in the arm base frame, kg; mass 0 = fixed), see act_interface/sim/scene.py'),
     Param('cmd_cycle_ms', 0, 'command cycle of the control loop and the simulation in ms '
           '(0 = the robot config\'s cmd_cycle_ms; e.g. 1 for a 1 kHz loop)', low=0, high=100),
+    # --- the robot model and TF (act_interface/frames) ---
+    Param('frame_prefix', 'auto', 'prefix of every frame of this arm (links, base, tool0, robot, '
+          'tcp): "auto" = the namespace without its leading "/" plus "/" ("" at the root), '
+          '"" = none, or e.g. "left_"'),
+    Param('world_frame', '', 'parent frame of <prefix>base_link on tf_static ("" = none: '
+          'base_link is a root), e.g. "world" to put several arms in one tree'),
+    Param('base_link_in_world', (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 'pose of <prefix>base_link in '
+          'world_frame: [x, y, z] in m, [roll, pitch, yaw] in rad (R = Rz Ry Rx)'),
+    Param('publish_tf', True, 'publish tf and tf_static (false: leave it to a '
+          'robot_state_publisher fed with robot_description and joint_states)'),
+    Param('tf_topic', '/tf', 'topic of the moving transforms (absolute by ROS convention; a '
+          'relative name is resolved in the namespace)'),
+    Param('tf_static_topic', '/tf_static', 'topic of the static transforms (transient local)'),
+    Param('tf_rate_hz', 50.0, 'tf rate (movable joints); 0 = every command cycle',
+          read_only=False, low=0.0, high=1000.0),
+    # --- diagnostics (/diagnostics): rate and the thresholds of the levels ---
+    Param('diagnostics_rate_hz', 1.0, 'rate of /diagnostics', read_only=False, low=0.1,
+          high=100.0),
+    Param('diag_period_warn', 1.5, 'control loop period p99 above this many command cycles: '
+          'WARN', read_only=False, low=1.0, high=1000.0),
+    Param('diag_period_error', 3.0, 'control loop period p99 above this many command cycles: '
+          'ERROR', read_only=False, low=1.0, high=1000.0),
+    Param('diag_overruns_warn', 1, 'overruns (cycles more than one cycle late) in one '
+          'diagnostics window: WARN from this many', read_only=False, low=1, high=1_000_000),
+    Param('diag_overruns_error', 50, 'overruns in one diagnostics window: ERROR from this many',
+          read_only=False, low=1, high=1_000_000),
+    Param('diag_step_warn', 0.5, 'simulation step (core.step) p99 above this fraction of the '
+          'command cycle: WARN', read_only=False, low=0.01, high=1000.0),
+    Param('diag_step_error', 1.0, 'simulation step p99 above this fraction of the command '
+          'cycle: ERROR', read_only=False, low=0.01, high=1000.0),
 )
 PARAMS_BY_NAME = {p.name: p for p in PARAMETERS}
-#: The parameters that may change while the node runs (the publishing rates).
+#: The parameters that may change while the node runs.
 RUNTIME_PARAMETERS = tuple(p.name for p in PARAMETERS if not p.read_only)
+#: The publishing rates (each a ``due`` time in the control loop).
+RATE_PARAMETERS = tuple(n for n in RUNTIME_PARAMETERS if n.endswith('_rate_hz'))
+#: (warn, error) pairs: warn must not exceed error.
+_PAIRS = (('diag_period_warn', 'diag_period_error'), ('diag_overruns_warn', 'diag_overruns_error'),
+          ('diag_step_warn', 'diag_step_error'))
+
+
+def coerce(spec: Param, value):
+    """``value`` in the schema's type where that loses nothing (an integer for a double)."""
+    if isinstance(spec.default, float) and type(value) is int:
+        return float(value)
+    if isinstance(spec.default, tuple) and not spec.reason(value):
+        return [float(v) for v in value]
+    return value
+
+
+def consistency_reasons(values: dict) -> list[str]:
+    """Why a set of values is inconsistent across parameters (a warn level above its error)."""
+    return [f'{w} = {values[w]} is above {e} = {values[e]} (the warning level must not exceed '
+            f'the error level)' for w, e in _PAIRS if values[w] > values[e]]
+
+
+def override_reasons(overrides: dict, source: str = '') -> list[str]:
+    """Why the values given at start (``{name: value}``) cannot start the node.
+
+    Names outside the schema are refused (with the closest known name, or the fix for a
+    removed parameter); rclpy's own parameters and ``qos_overrides.*`` pass.
+    """
+    at = f' ({source})' if source else ''
+    reasons = []
+    for name, value in overrides.items():
+        spec = PARAMS_BY_NAME.get(name)
+        if spec is None:
+            if name in ROS_OWN or name.startswith('qos_overrides.'):
+                continue
+            if name in REMOVED:
+                reasons.append(f'{name}{at}: this parameter was removed: {REMOVED[name]}')
+                continue
+            close = difflib.get_close_matches(name, PARAMS_BY_NAME, n=1)
+            hint = f'did you mean {close[0]}? ' if close else ''
+            reasons.append(f'{name}{at}: no such parameter ({hint}the parameters are listed in '
+                           f'README "Running the node" and by ros2 param list)')
+            continue
+        r = spec.reason(value)
+        if r:
+            reasons.append(r + at)
+    if not reasons:
+        values = {p.name: coerce(p, overrides.get(p.name, p.default)) for p in PARAMETERS}
+        reasons = [r + at for r in consistency_reasons(values)]
+    return reasons
 
 
 def declare(node) -> dict:
-    """Declare every parameter on ``node``; return ``{name: value}``.
+    """Check the values given at start, declare every parameter on ``node``; ``{name: value}``.
 
-    :raises ValueError: naming every value out of its schema.
+    :raises ValueError: naming every value out of its schema (nothing is declared then).
     """
-    for p in PARAMETERS:
-        node.declare_parameter(p.name, p.default, p.descriptor())
-    values = {p.name: node.get_parameter(p.name).value for p in PARAMETERS}
-    bad = [r for p in PARAMETERS if (r := p.reason(values[p.name]))]
+    # rclpy keeps the values of -p and --params-file for this node here (no public getter).
+    overrides = {name: p.value for name, p in getattr(node, '_parameter_overrides', {}).items()}
+    bad = override_reasons(overrides)
     if bad:
         raise ValueError('; '.join(bad))
-    return values
+    for p in PARAMETERS:
+        value = coerce(p, overrides.get(p.name, p.default))
+        default = list(p.default) if isinstance(p.default, tuple) else p.default
+        node.declare_parameter(p.name, value if p.name in overrides else default,
+                               p.descriptor(), ignore_override=True)
+    return {p.name: _plain(node.get_parameter(p.name).value) for p in PARAMETERS}
 
 
-def refusals(params) -> list[str]:
+def _plain(value):
+    return [float(v) for v in value] if hasattr(value, 'tolist') or isinstance(
+        value, (list, tuple)) or type(value).__name__ == 'array' else value
+
+
+def refusals(params, current: dict | None = None) -> list[str]:
     """Why a run-time change of ``params`` (rclpy ``Parameter`` objects) is refused, if it is.
 
+    :param current: the values in force (for the warn/error consistency); default: none.
     Parameters outside the schema are not this node's concern and pass.
     """
     reasons = []
+    changed = {}
     for p in params:
         spec = PARAMS_BY_NAME.get(p.name)
         if spec is None:
@@ -115,4 +240,8 @@ def refusals(params) -> list[str]:
         r = spec.reason(p.value)
         if r:
             reasons.append(r)
+        else:
+            changed[p.name] = coerce(spec, p.value)
+    if not reasons and current is not None:
+        reasons = consistency_reasons({**current, **changed})
     return reasons

@@ -1,51 +1,67 @@
-"""The topics of the control loop: joint_states (SI), tcp_pose (m, robot frame) and status.
+"""The topics of the control loop: joint_states (SI), tcp_pose (m, robot frame), status, tf,
+/diagnostics and /clock.
 
 Each topic has its own rate (a node parameter; 0 = every command cycle); the loop calls
-:meth:`LoopPublishers.publish` once per cycle with the core's snapshot, and each message
-published is also written to the recording when there is one.
+:meth:`LoopPublishers.publish` once per cycle with the core's snapshot.  Every message goes
+out through the node's ``send`` (publish, count, record).  Stamps come from the node's
+:class:`~act_interface.ros.clock.StampClock` (wall clock or simulated time); ``tcp_pose`` and
+``status`` are in the arm's ``<frame_prefix>robot`` frame, the frame of the TF tree.
 """
 
 from __future__ import annotations
 
 import time
 
-from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import PoseStamped
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from act_interface import geometry
+from act_interface.ros.clock import stamp_msg
 from act_interface.ros.convert import carpos_msg
 from act_interface_msgs.msg import Alarm, Status
 
-__all__ = ['LoopPublishers']
+__all__ = ['JOINT_STATES_QOS', 'LoopPublishers']
+
+#: What the joint_states publisher offers (reliable, volatile, depth 50); a bag records it so.
+JOINT_STATES_QOS = QoSProfile(depth=50)
 
 
 class LoopPublishers:
-    """Publishers of joint_states, tcp_pose and status for one node.
+    """Publishers of joint_states, tcp_pose and status, and the loop's share of tf,
+    /diagnostics and /clock, for one node.
 
-    :param node: the rclpy node that owns the publishers.
+    :param node: the rclpy node that owns the publishers (its ``send``, ``clock``).
     :param core: the :class:`~act_interface.core.ActCore` (ACT units of the status message).
+    :param frame_id: the frame of tcp_pose and status (``<frame_prefix>robot``).
     :param rates: ``{rate parameter name: Hz}``, read every cycle (a parameter change applies
         at once).
-    :param published: ``{topic: count}`` of messages published, counted here.
-    :param recorder: the node's recording or ``None``.
+    :param frames: the node's :class:`~act_interface.ros.frames.FramePublishers` or ``None``.
+    :param diagnostics: the node's :class:`~act_interface.ros.diagnostics.Diagnostics` or
+        ``None``.
     """
 
-    def __init__(self, node, core, frame_id: str, rates: dict, published: dict, recorder=None):
+    def __init__(self, node, core, frame_id: str, rates: dict, frames=None, diagnostics=None):
         self.core = core
         self.cfg = core.cfg
         self.frame_id = frame_id
         self.rates = rates
-        self.published = published
-        self.recorder = recorder
+        self.send = node.send
+        self.clock = node.clock
+        self.frames = frames
+        self.diagnostics = diagnostics
         self.pub_joint_states = node.create_publisher(JointState, 'joint_states',
-                                                      QoSProfile(depth=50))
+                                                      JOINT_STATES_QOS)
         self.pub_status = node.create_publisher(Status, 'status', 10)
         self.pub_pose = node.create_publisher(PoseStamped, 'tcp_pose', 10)
         self.joint_names = [j.name for j in self.cfg.joints]
         if self.cfg.gripper is not None:
             self.joint_names.append(self.cfg.gripper.joints[0])
+
+    def publishers(self) -> dict:
+        """``{key: publisher}`` of the topics this object records."""
+        return {'joint_states': self.pub_joint_states, 'tcp_pose': self.pub_pose,
+                'status': self.pub_status}
 
     def publish(self, snap, due: dict) -> None:
         """Publish what is due at this cycle; ``due`` holds each rate's next time (monotonic s)."""
@@ -55,27 +71,30 @@ class LoopPublishers:
             rate = self.rates[key]
             if rate <= 0.0:
                 return True
-            if now >= due[key]:
-                due[key] = max(due[key] + 1.0 / rate, now)
+            nxt = due.get(key, 0.0)
+            if now >= nxt:
+                due[key] = max(nxt + 1.0 / rate, now)
                 return True
             return False
 
-        stamp = TimeMsg(sec=snap.stamp_ns // 1_000_000_000, nanosec=snap.stamp_ns % 1_000_000_000)
+        self.clock.tick(snap)
+        stamp = stamp_msg(self.clock.stamp_ns(snap))
         if is_due('joint_state_rate_hz'):
-            self._send('joint_states', self.pub_joint_states, self.joint_state_msg(snap, stamp),
-                       snap.stamp_ns)
+            self.send('joint_states', self.pub_joint_states, self.joint_state_msg(snap, stamp),
+                      snap.stamp_ns)
         if is_due('pose_rate_hz'):
-            self._send('tcp_pose', self.pub_pose, self.pose_msg(snap, stamp), snap.stamp_ns)
+            self.send('tcp_pose', self.pub_pose, self.pose_msg(snap, stamp), snap.stamp_ns)
         if is_due('status_rate_hz'):
             st = self.status_msg(snap)
             st.header.stamp = stamp
-            self._send('status', self.pub_status, st, snap.stamp_ns)
-
-    def _send(self, topic: str, publisher, msg, stamp_ns: int) -> None:
-        publisher.publish(msg)
-        self.published[topic] += 1
-        if self.recorder is not None:
-            self.recorder.write(topic, msg, stamp_ns)
+            self.send('status', self.pub_status, st, snap.stamp_ns)
+        if self.frames is not None:
+            self.frames.update_static(snap.stamp_ns)
+            if is_due('tf_rate_hz'):
+                self.frames.publish_moving(snap, stamp)
+        if self.diagnostics is not None and is_due('diagnostics_rate_hz'):
+            self.send('diagnostics', self.diagnostics.pub, self.diagnostics.message(snap, stamp),
+                      snap.stamp_ns)
 
     def joint_state_msg(self, snap, stamp) -> JointState:
         """The arm's joints (rad, m) and the gripper's first joint, as measured."""

@@ -2,6 +2,11 @@
 
 Thin glue between :class:`act_interface.ros.node.ActNode` and
 :class:`act_interface.recording.BagRecorder`; ``write`` never blocks the control loop.
+Each topic is registered from its live publisher (:meth:`NodeRecording.add`): the bag names
+the topic as the graph does (``/arm/joint_states``, ``/tf``) and records the QoS the publisher
+offers (``robot_description`` and ``tf_static`` transient local, so a player latches them).
+A bag so holds the robot model, the TF tree and the joint states: a viewer shows the moving
+arm from the bag alone.
 """
 
 from __future__ import annotations
@@ -9,20 +14,29 @@ from __future__ import annotations
 import os
 import time
 
-from geometry_msgs.msg import PoseStamped
-from sensor_msgs.msg import JointState
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 
 from act_interface.errors import ActError
-from act_interface.recording import BagRecorder, exact_cdr
+from act_interface.recording import BagRecorder, QosSpec, exact_cdr
 from act_interface.ros.convert import message_to_text
-from act_interface_msgs.msg import CommandLog, ReturnId, Status
+from act_interface_msgs.msg import CommandLog, ReturnId
 
-TOPICS = (('joint_states', JointState, 'sensor'), ('status', Status, 'reliable'),
-          ('tcp_pose', PoseStamped, 'reliable'), ('act_calls', CommandLog, 'reliable'))
+__all__ = ['NodeRecording', 'qos_spec_of']
+
+
+def qos_spec_of(profile) -> QosSpec:
+    """The recorder's :class:`QosSpec` of an rclpy ``QoSProfile`` (what a publisher offers)."""
+    return QosSpec(
+        history='keep_all' if profile.history == HistoryPolicy.KEEP_ALL else 'keep_last',
+        depth=int(profile.depth),
+        reliability=('best_effort' if profile.reliability == ReliabilityPolicy.BEST_EFFORT
+                     else 'reliable'),
+        durability=('transient_local' if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                    else 'volatile'))
 
 
 class NodeRecording:
-    """Records the node's topics (names resolved in its namespace) and its ACT calls."""
+    """Records the node's topics (names resolved as published) and its ACT calls."""
 
     def __init__(self, node, path: str):
         path = os.path.abspath(path)
@@ -30,20 +44,27 @@ class NodeRecording:
         self.path = path
         self.node = node
         self.bag = BagRecorder(path)
-        self._names = {}
-        for name, cls, qos in TOPICS:
-            full = node.resolve_topic_name(name)
-            self._names[name] = full
-            self.bag.add_topic(full, cls, qos)
+        #: ``{key: topic}`` of every recorded topic (``'tf'`` -> ``'/tf'``).
+        self.topics = {}
         self.pub_calls = node.create_publisher(CommandLog, 'act_calls', 50)
+        self.add('act_calls', self.pub_calls)
         self.closed = False
         self.errors = 0  # writes refused (recorder failed or closed): counted, never raised
+
+    def add(self, key: str, publisher) -> None:
+        """Record what ``publisher`` sends (its topic, type and offered QoS) under ``key``."""
+        self.topics[key] = publisher.topic_name
+        self.bag.add_topic(publisher.topic_name, publisher.msg_type,
+                           qos_spec_of(publisher.qos_profile))
 
     def write(self, name: str, msg, stamp_ns: int) -> None:
         if self.closed:
             return
+        topic = self.topics.get(name)
+        if topic is None:
+            return  # a topic the recording does not hold (e.g. /clock)
         try:
-            self.bag.write(self._names[name], msg, stamp_ns)
+            self.bag.write(topic, msg, stamp_ns)
         except ActError:
             # A failing disk must not take the control loop or a service down with it.
             self.errors += 1
@@ -64,9 +85,7 @@ class NodeRecording:
         rid = getattr(response, 'return_id', None)
         log.return_id = rid if rid is not None else ReturnId(id=-1, comment='no return_id')
         log.duration_s = float(duration_s)
-        self.pub_calls.publish(log)
-        self.node.published['act_calls'] += 1
-        self.write('act_calls', log, time.time_ns())
+        self.node.send('act_calls', self.pub_calls, log, time.time_ns())
 
     def close(self) -> None:
         self.closed = True

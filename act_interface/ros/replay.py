@@ -93,7 +93,7 @@ def replay(path, rate: float = 1.0, loop: bool = False, topics: Iterable[str] | 
     own_node = None
     if node is None:
         if not rclpy.ok():
-            ros_env.check_loopback()
+            ros_env.configure()  # discovery: loopback unless the user chose otherwise
             rclpy.init()
             own_init = True
         own_node = rclpy.create_node(f'act_bag_replay_{os.getpid()}')

@@ -228,9 +228,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from act_interface.ros import env as ros_env
-    domain = ros_env.configure(claim_domain=True)
+    ros_env.configure(claim_domain=True)  # the user's discovery settings, else loopback
     print(f'act_interface demo: robot {args.robot}, namespace {args.namespace}, '
-          f'ROS_DOMAIN_ID={domain} (loopback only)')
+          f'{ros_env.describe_discovery(os.environ)}')
     if args.record and os.path.exists(args.record):
         os.remove(args.record)
     layout = LAYOUTS.get(args.robot, LAYOUTS['default'] if args.robot == 'articulated_6axis'

@@ -106,7 +106,7 @@ def _stop_after(seconds: float) -> None:
 
 def serve_node(a) -> int:
     """``act_node`` as node_main runs it, plus a harvester of the loop statistics."""
-    ros_env.configure()
+    ros_env.configure(force_loopback=True)
     import rclpy
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
     from rclpy.parameter import Parameter
@@ -139,7 +139,7 @@ def serve_node(a) -> int:
 
 def serve_trigger(a) -> int:
     """The baseline server: one std_srvs/Trigger service, executor as the node's."""
-    ros_env.configure()
+    ros_env.configure(force_loopback=True)
     import rclpy
     from rclpy.callback_groups import ReentrantCallbackGroup
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
@@ -215,7 +215,7 @@ def bare_loop(a) -> int:
 
 def load_client(a) -> int:
     """An external client: getState / getFeedbackPosJoint alternately at a fixed rate."""
-    ros_env.configure()
+    ros_env.configure(force_loopback=True)
     import rclpy
     rclpy.init()
     c = RawClient('bench_load', poll_s=0.0005)   # coarser: less CPU taken from the node
@@ -1289,7 +1289,7 @@ def main(argv=None) -> int:
     if a.load:
         return load_client(a)
 
-    dom = ros_env.configure(claim_domain=True)
+    dom = ros_env.configure(claim_domain=True, force_loopback=True)
     import rclpy
     rclpy.init()
     table = Table()

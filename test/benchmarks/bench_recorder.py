@@ -29,7 +29,7 @@ sys.path.insert(0, str(REPO))
 
 from act_interface.ros import env as ros_env  # noqa: E402
 
-ros_env.configure()
+ros_env.configure(force_loopback=True)
 
 import numpy as np  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402

@@ -32,7 +32,7 @@ sys.path.insert(0, str(REPO))
 
 from act_interface.ros import env as ros_env  # noqa: E402
 
-ros_env.configure()  # loopback for every child process (they inherit the environment)
+ros_env.configure(force_loopback=True)  # loopback for every child process (inherited)
 
 # name -> (script, full args, quick args, time limit full / quick in s)
 BENCHES = {
