@@ -15,6 +15,8 @@ setup(
         (f'share/{package_name}', ['package.xml']),
         (f'share/{package_name}/config', sorted(glob.glob('config/*.yaml'))),
         (f'share/{package_name}/config/urdf', sorted(glob.glob('config/urdf/*.urdf'))),
+        (f'share/{package_name}/config/params', sorted(glob.glob('config/params/*.yaml'))),
+        (f'share/{package_name}/launch', sorted(glob.glob('launch/*.launch.py'))),
     ],
     install_requires=['setuptools'],
     zip_safe=False,

@@ -21,18 +21,27 @@ from act_interface_msgs.msg import CartesianSpeed
 class NodeUnderTest:
     """An ActNode (own context, own executor thread) and an ActClient on the same graph.
 
-    :param robot: config name.
+    :param robot: config name (``None``: as the ``ros_args`` say, e.g. a params file).
     :param namespace: the arm's namespace.
     :param time_scale: simulated seconds per wall-clock second.
+    :param ros_args: command-line arguments after ``--ros-args`` (``--params-file F``...).
     """
 
-    def __init__(self, robot: str = 'articulated_6axis', namespace: str = '/arm',
-                 time_scale: float = 4.0, **params):
+    def __init__(self, robot: str | None = 'articulated_6axis', namespace: str = '/arm',
+                 time_scale: float = 4.0, ros_args=(), **params):
         self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx)
-        overrides = [Parameter('robot', value=robot), Parameter('time_scale', value=time_scale)]
+        rclpy.init(context=self.ctx, args=['act_node', '--ros-args', *ros_args] if ros_args
+                   else None)
+        overrides = [Parameter('time_scale', value=time_scale)]
+        if robot is not None:
+            overrides.append(Parameter('robot', value=robot))
         overrides += [Parameter(k, value=v) for k, v in params.items()]
-        self.node = ActNode(context=self.ctx, namespace=namespace, parameter_overrides=overrides)
+        try:
+            self.node = ActNode(context=self.ctx, namespace=namespace,
+                                parameter_overrides=overrides)
+        except BaseException:
+            rclpy.try_shutdown(context=self.ctx)
+            raise
         self.executor = MultiThreadedExecutor(num_threads=10 + self.node.cfg.queue_depth,
                                               context=self.ctx)
         self.executor.add_node(self.node)

@@ -1,7 +1,7 @@
 """``actctl``: drive and inspect ACT nodes from a shell, without any ROS command-line tools.
 
 Subcommands: ``call``, ``list``, ``status``, ``info``, ``plot``, ``replay``, ``rerun``,
-``conformance``.
+``conformance``, ``up``.
 Exit codes: 0 success, 1 the node answered an error / a check failed, 2 bad arguments,
 3 no node answered.
 """
@@ -243,6 +243,17 @@ def cmd_rerun(args) -> int:
     return EXIT_OK if not report['differences'] else EXIT_NG
 
 
+def cmd_up(args) -> int:
+    from act_interface.ros.params_file import ParamsFileError
+    from act_interface.tools.up import up
+    try:
+        return up(args.params_file, namespace=args.namespace, record_dir=args.record_dir,
+                  duration=args.duration, ready_timeout=args.timeout)
+    except ParamsFileError as exc:
+        print(f'actctl up: {exc} (nothing was started)', file=sys.stderr)
+        return EXIT_USAGE
+
+
 # --------------------------------------------------------------------------------------------
 
 def make_parser() -> argparse.ArgumentParser:
@@ -250,7 +261,7 @@ def make_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest='command', metavar='COMMAND')
     sub.required = True
     for add in (_add_list, _add_call, _add_status, _add_info, _add_plot, _add_replay,
-                _add_conformance, _add_rerun):
+                _add_conformance, _add_rerun, _add_up):
         add(sub)
     return ap
 
@@ -325,6 +336,25 @@ def _add_rerun(sub) -> None:
     p.set_defaults(func=cmd_rerun)
 
 
+def _add_up(sub) -> None:
+    p = sub.add_parser('up', help='start every arm of a params file, each its own act_node; '
+                       'Ctrl-C stops them all',
+                       description='Start the arms of a ros__parameters file (one per '
+                       '/NAMESPACE/NODE entry; a file with only /** starts one arm in '
+                       '--namespace) as separate act_node processes, wait until each answers, '
+                       'and stop them all cleanly on Ctrl-C / SIGTERM / --duration. The file '
+                       'is checked first: a bad one starts nothing.',
+                       epilog='example: actctl up config/params/two_arms.yaml')
+    p.add_argument('params_file')
+    p.add_argument('--namespace', '-n', default='',
+                   help='namespace of the arm of a file without arm entries')
+    p.add_argument('--record-dir', help='record each arm to DIR/NAMESPACE.mcap')
+    p.add_argument('--duration', type=float, help='stop after this many seconds')
+    p.add_argument('--timeout', type=float, default=60.0,
+                   help='seconds for every arm to answer')
+    p.set_defaults(func=cmd_up)
+
+
 def main(argv=None) -> int:
     ap = make_parser()
     args = ap.parse_args(argv)
@@ -342,6 +372,12 @@ def main(argv=None) -> int:
     except FileNotFoundError as exc:
         print(f'actctl: {exc}', file=sys.stderr)
         return EXIT_USAGE
+    except RuntimeError as exc:
+        from act_interface.ros.env import NetworkDiscoveryError
+        if isinstance(exc, NetworkDiscoveryError):
+            print(f'actctl: {exc}', file=sys.stderr)
+            return EXIT_USAGE
+        raise
     except Exception as exc:  # noqa: BLE001 - a clean message, not a traceback
         from act_interface.errors import ActError
         if isinstance(exc, ActError):
