@@ -35,8 +35,9 @@ def test_demo_program_ends_where_it_should():
         assert summary['moves'] >= 12
         assert summary['worst_pos_error_mm'] <= 0.5
         assert summary['worst_rot_error_deg'] <= 0.1
-        # On joint_states (SI), the arm is back home: a message stamped after the program.
-        t_mark = time.time_ns()
+        # On joint_states (SI), the arm is back home: a message stamped after the program (by
+        # the node's clock: simulated time at time_scale 4, README "Time").
+        t_mark = n.node.clock.now_ns()
         t_end = time.monotonic() + 5.0
         while (not states or states[-1].header.stamp.sec * 10**9 + states[-1].header.stamp.nanosec
                < t_mark) and time.monotonic() < t_end:
