@@ -20,7 +20,7 @@ __all__ = ['FORCED_EXIT', 'main']
 FORCED_EXIT = 130
 
 
-def main(argv=None) -> int:
+def main(argv=None) -> int:  # ~60 lines: the start and shutdown order read top to bottom
     from act_interface.ros import env as ros_env
     try:
         ros_env.configure()  # discovery (loopback unless the user chose) before rclpy starts
