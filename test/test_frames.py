@@ -126,6 +126,11 @@ def test_tree_agrees_with_the_kinematics(robot):
     assert worst < 1e-12
 
 
+def test_world_frame_must_not_be_a_frame_of_the_arm():
+    with pytest.raises(FrameNameError, match='tree would loop'):
+        FrameTree(load_config('scara_4axis'), 'a/', 'a/base_link')
+
+
 def test_mimic_finger_moves_with_the_axis():
     cfg = load_config('articulated_6axis')
     tree = FrameTree(cfg, '')

@@ -21,7 +21,7 @@ import numpy as np
 
 from act_interface import geometry
 from act_interface.errors import ActValueError
-from act_interface.frames.names import FrameNames
+from act_interface.frames.names import FrameNameError, FrameNames
 from act_interface.frames.urdf import UrdfJoint, parse_joints, published_description
 
 __all__ = ['FrameTree', 'Transform']
@@ -90,6 +90,12 @@ class FrameTree:
         self.description = published_description(text, prefix, cfg.base_link, cfg.flange_link,
                                                   mimics)
         self.joints: list[UrdfJoint] = parse_joints(self.description)
+        own = {j.child for j in self.joints} | {self.names.base_link, self.names.robot,
+                                                 self.names.tcp}
+        if world_frame in own:
+            raise FrameNameError('world_frame', world_frame, [
+                'it is a frame of this arm (the tree would loop): name the cell\'s frame, '
+                "e.g. 'world'"])
         #: The joints whose values come from the robot: the arm's, then the gripper axis.
         self.driven = [j.name for j in cfg.joints] + list(gripper[:1])
         self._moving = [self._moving_of(j) for j in self.joints if j.movable]
