@@ -35,11 +35,15 @@ from act_interface.codes import (
     PAUSED,
     SERVO_ON,
 )
+from act_interface.core.gripper_command import GripperCommandOps, GripperOutcome
 from act_interface.core.motions import MotionOps
 from act_interface.core.queue import MotionQueue
 from act_interface.core.robot_units import RobotUnits
 from act_interface.core.safety import SafetyMonitor
 from act_interface.core.settings import CoreSettings, SettingsOps
+from act_interface.core.trajectories import TrajectoryOps
+from act_interface.core.trajectory_goal import TrajectoryGoal
+from act_interface.core.trajectory_monitor import TrajectoryRun
 from act_interface.core.types import (
     AlarmInfo,
     Answer,
@@ -98,6 +102,11 @@ class ActCore:
         self.motions = MotionOps(cfg, self.kin, self.planner, self.queue, self.ru,
                                  lambda: self.settings, self._queue_end)
         self.safety = SafetyMonitor(self.ru, self.kin.spec, self.raise_alarm, self._lock)
+        # the standard ROS entry points (FollowJointTrajectory, GripperCommand): not ACT ops
+        self.trajectories = TrajectoryOps(cfg, self.planner, self.queue, self._lock,
+                                          self.executor, self.cycle_s)
+        self.gripper_commands = GripperCommandOps(cfg, self.planner, self.queue)
+        self._gripper_force = None
         self._ops = {name[3:]: getattr(part, name)
                      for part in (self, self.settings_ops, self.motions)
                      for name in dir(part) if name.startswith('op_')}
@@ -141,11 +150,16 @@ class ActCore:
                     self.sim.emergency_stop()
             if self.servo_on and not self.alarms:
                 sp = self.executor.step(self.cycle_s)
+                if sp.gripper_force != self._gripper_force:   # a GripperCommand's max_effort
+                    self._gripper_force = sp.gripper_force
+                    self.sim.set_gripper_force(sp.gripper_force)
                 self.sim.command(sp.q, sp.qd, sp.gripper)
+                self.trajectories.on_setpoint(sp)
                 self.queue.finish(sp)
         self.sim.step()
         self._cycle += 1
         snap = self._read_feedback()
+        self.trajectories.on_feedback(snap.q, snap.qd)
         self.safety.check(snap, self.sim, self.alarms, self.servo_on,
                           self.executor.command()[0], self.settings)
         return snap
@@ -365,6 +379,29 @@ class ActCore:
                 return Answer('no motion (ignored)')
             self.queue.stop()  # the step reports every discarded id (after decelerating)
             return Answer('stopping: decelerating along the path, queue discarded')
+
+    # ------------------------------------------------------------------ standard ROS goals ---
+
+    def follow_joint_trajectory(self, goal: TrajectoryGoal) -> TrajectoryRun:
+        """Queue a FollowJointTrajectory goal as a sampled joint trajectory (never raises).
+
+        :returns: the run: refused (``error_code`` set, nothing queued) or accepted (its
+            ``record`` ends like any motion's; then ``result()``).
+        """
+        return self.trajectories.follow(goal)
+
+    def gripper_command(self, position_m: float, max_effort_n: float):
+        """Queue a GripperCommand goal (never raises): ``(code, comment, answer | None)``."""
+        try:
+            ans = self.gripper_commands.command(position_m, max_effort_n)
+        except Exception as exc:  # noqa: BLE001 - every failure becomes an answer
+            code, comment = errors.to_return_id(exc)
+            return code, comment, None
+        return ans.code, ans.comment, ans
+
+    def gripper_outcome(self, target_m: float) -> GripperOutcome:
+        """The measured gripper against ``target_m`` (reached / stalled)."""
+        return self.gripper_commands.outcome(self.snapshot(), target_m)
 
     def cancel_motion(self, motion_id: int) -> bool:
         """Cancel one motion (action cancel): decelerate if it runs, drop it if it waits."""

@@ -40,10 +40,13 @@ class MotionQueue:
         """Plans in progress are stale (call under the lock)."""
         self.epoch += 1
 
-    def queue(self, idl: str, plan, ratio_field: str | None, ratio_op: str | None) -> Answer:
+    def queue(self, idl: str, plan, ratio_field: str | None, ratio_op: str | None,
+              on_queued=None) -> Answer:
         """Plan outside the state lock, then enqueue if nothing discarded the queue meanwhile.
 
         :param plan: ``plan(q_start, gripper_start, settings) -> Motion``.
+        :param on_queued: ``(motion_id, motion, record) -> None``, called under the lock right
+            after the motion is queued (before the control loop can step it).
         """
         with self._motion_lock:
             for _attempt in range(3):
@@ -59,6 +62,8 @@ class MotionQueue:
                     self._check_can_move(ratio_field, ratio_op)
                     mid = self.executor.enqueue(motion)
                     rec = self.records[mid] = MotionRecord(mid, idl)
+                    if on_queued is not None:
+                        on_queued(mid, motion, rec)
                     return Answer(f'{idl} queued (motion {mid}, {motion.duration:.3f} s)',
                                   motion_id=mid, record=rec)
             raise StatusError('the queue kept being discarded while planning; try again')
@@ -91,14 +96,17 @@ class MotionQueue:
         self.executor.stop()
         self.discard()
 
-    def cancel(self, motion_id: int) -> bool:
-        """Cancel one motion (action cancel): decelerate if it runs, drop it if it waits."""
+    def cancel(self, motion_id: int, reason: str | None = None) -> bool:
+        """Cancel one motion (action cancel): decelerate if it runs, drop it if it waits.
+
+        :param reason: the running motion's abort reason (default: cancelled).
+        """
         with self._lock:
             rec = self.records.get(motion_id)
             if rec is None:
                 return False
             if motion_id == self.executor.active_id:
-                rec.abort_reason = 'cancelled: decelerated to a stop on the path'
+                rec.abort_reason = reason or 'cancelled: decelerated to a stop on the path'
                 dropped = self.executor.stop_current()
             else:
                 rec.abort_reason = 'cancelled before it started'

@@ -52,6 +52,8 @@ class Setpoint:
     :ivar aborted: ids of the motions dropped during this step (stop, halt).
     :ivar active_id: the motion being executed (or held by pause), ``None`` when idle.
     :ivar progress: path parameter of the active motion (0..1), 0 when idle.
+    :ivar gripper_force: the fingers' force limit (N) the last gripper motion set, ``None``
+        before any (the gripper's max force).
     """
 
     q: np.ndarray
@@ -63,6 +65,7 @@ class Setpoint:
     aborted: list = field(default_factory=list)
     active_id: int | None = None
     progress: float = 0.0
+    gripper_force: float | None = None
 
 
 class EndState(NamedTuple):
@@ -110,6 +113,7 @@ class MotionExecutor:
         self._next_id = 1
         self._pending_aborted: list[int] = []
         self._zero = np.zeros(self.n)
+        self._gforce = None  # the last gripper motion's force limit (kept over resets)
         g0 = None
         if cfg.gripper is not None:
             g0 = cfg.gripper.open if gripper_initial is None else float(gripper_initial)
@@ -301,6 +305,19 @@ class MotionExecutor:
                 self._tail_tcp = None if m.tcp_end is None else np.array(m.tcp_end)
         return dropped
 
+    def end_settle(self, motion_id: int) -> bool:
+        """Finish the running motion now if its time law already holds it at rest at the end
+        of its path (a sampled trajectory's settling hold, ended once the arm is within its
+        goal tolerance); the next step reports it finished.  ``False`` otherwise."""
+        a = self._active
+        if a is None or a.mid != motion_id or a.after != 'finish' or a.law is None:
+            return False
+        u, ud, _ = a.law.at(a.t)
+        if u < 1.0 - 1e-9 or ud != 0.0:
+            return False
+        a.t = a.law.duration
+        return True
+
     def halt(self) -> list[int]:
         """Servo off / alarm: freeze the command where it is, abort everything at once.
 
@@ -364,7 +381,7 @@ class MotionExecutor:
         if a is not None and a.law is not None:
             self._evaluate(a)
         return Setpoint(self._q.copy(), self._qd.copy(), self._qdd.copy(), self._g, self._gd,
-                        finished, aborted, self.active_id, self.progress)
+                        finished, aborted, self.active_id, self.progress, self._gforce)
 
     # ---------------------------------------------------------------- internals
 
@@ -375,6 +392,7 @@ class MotionExecutor:
         if m.kind == 'gripper':
             g, dg, _ = m.path.eval(u)
             self._g = g
+            self._gforce = m.info.get('max_effort_n', self._gforce)
             self._gd = dg * ud
             self._qd = self._zero.copy()
             self._qdd = self._zero.copy()

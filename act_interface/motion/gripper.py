@@ -25,9 +25,10 @@ class GripperPlanner:
     def __init__(self, cfg):
         self.cfg = cfg
 
-    def plan(self, pos_start, pos_goal, q_hold=None) -> Motion:
+    def plan(self, pos_start, pos_goal, q_hold=None, max_effort_n: float | None = None) -> Motion:
         """The gripper from ``pos_start`` to ``pos_goal`` (m); ``q_hold``: the arm joints held
-        meanwhile (kept in the motion's record)."""
+        meanwhile (kept in the motion's record); ``max_effort_n``: the fingers' force limit
+        from this motion on (N, ``None`` = the gripper's max force; in ``info``)."""
         g = self.cfg.gripper
         if g is None:
             raise NotSupportedError(f'{self.cfg.name} has no gripper')
@@ -39,17 +40,22 @@ class GripperPlanner:
         if g1 < lo - 1e-9 or g1 > hi + 1e-9:
             raise ActValueError(f'gripper target {g1 * MM_PER_M:.4g} mm is outside its range '
                                 f'{lo * MM_PER_M:.4g} .. {hi * MM_PER_M:.4g} mm')
+        force = g.max_force if max_effort_n is None else float(max_effort_n)
+        if not (0.0 < force <= g.max_force + 1e-9):
+            raise ActValueError(f'gripper force limit {force:.4g} N must be > 0 and at most the '
+                                f'gripper\'s max force {g.max_force:.4g} N')
+        info = {'max_effort_n': force}
         qh = None if q_hold is None else np.asarray(q_hold, dtype=float).copy()
         path = GripperPath(g0, g1)
         d = abs(g1 - g0)
         if d < 1e-12:
             prof = trajectory.plan_position(0.0, 0.0, 1.0, 1.0, 1.0)
             return Motion('gripper', TimeLaw(prof), path, 0.0, (1.0, 1.0, 1.0), qh, qh,
-                          gripper_start=g0, gripper_end=g1, info={'null': True})
+                          gripper_start=g0, gripper_end=g1, info={'null': True, **info})
         vmax = g.max_speed
         amax = vmax / GRIPPER_ACCEL_TIME
         jmax = amax / GRIPPER_JERK_TIME
         V, A, J = vmax / d, amax / d, jmax / d
         prof = trajectory.plan_position(0.0, 1.0, V, A, J)
         return Motion('gripper', TimeLaw(prof), path, prof.duration, (V, A, J), qh, qh,
-                      gripper_start=g0, gripper_end=g1)
+                      gripper_start=g0, gripper_end=g1, info=info)

@@ -1,10 +1,12 @@
-"""Motion planning behind one facade: PTP, linear, circular, gripper -> :class:`Motion`.
+"""Motion planning behind one facade: PTP, linear, circular, gripper, sampled trajectory ->
+:class:`Motion`.
 
 Every motion is a geometric path ``u in [0, 1] -> q`` plus a time law ``t -> u`` (a Ruckig
-profile), so the executor can pause and stop *along the path* and resume the same path to the
-same target.  One planner per motion type: :mod:`~act_interface.motion.ptp`,
-:mod:`~act_interface.motion.cartesian` (linear and circular share its pipeline),
-:mod:`~act_interface.motion.gripper`.  All SI.  Errors are :mod:`act_interface.errors`
+profile, or a sampled trajectory's own clock), so the executor can pause and stop *along the
+path* and resume the same path to the same target.  One planner per motion type:
+:mod:`~act_interface.motion.ptp`, :mod:`~act_interface.motion.cartesian` (linear and circular
+share its pipeline), :mod:`~act_interface.motion.gripper`,
+:mod:`~act_interface.motion.sampled_motion`.  All SI.  Errors are :mod:`act_interface.errors`
 exceptions naming the reason and the place.
 """
 
@@ -15,6 +17,7 @@ from act_interface.motion.gripper import GripperPlanner
 from act_interface.motion.limits import JointLimits
 from act_interface.motion.motion import Motion
 from act_interface.motion.ptp import PtpPlanner
+from act_interface.motion.sampled_motion import SampledPlanner
 from act_interface.motion.settings import MotionSettings
 from act_interface.units import Units
 
@@ -41,6 +44,7 @@ class MotionPlanner:
         self.linear = LinearPlanner(kin, cfg, joints)
         self.circular = CircularPlanner(kin, cfg, joints)
         self.gripper = GripperPlanner(cfg)
+        self.sampled = SampledPlanner(kin, self.n, joints)
 
     def plan_ptp(self, q_start, q_goal, settings: MotionSettings) -> Motion:
         """A phase-synchronised joint-space motion from ``q_start`` to ``q_goal``.
@@ -69,11 +73,22 @@ class MotionPlanner:
         return self.circular.plan_circular(q_start, tcp_via, tcp_goal, settings, elbow,
                                            struct_flag, goal)
 
-    def plan_gripper(self, *args, q_hold=None) -> Motion:
+    def plan_sampled(self, q_start, times, positions, velocities, accelerations,
+                     settings: MotionSettings, start_tolerance, stopped_velocity,
+                     limit_tolerance: float, settle_s: float, delay_s: float = 0.0) -> Motion:
+        """A sampled joint trajectory through timed points, interpolated as ros2_control's
+        joint_trajectory_controller does (see :meth:`SampledPlanner.plan`)."""
+        return self.sampled.plan(q_start, times, positions, velocities, accelerations,
+                                 settings, start_tolerance, stopped_velocity, limit_tolerance,
+                                 settle_s, delay_s)
+
+    def plan_gripper(self, *args, q_hold=None, max_effort_n: float | None = None) -> Motion:
         """The gripper axis from its start to its goal position (m) at its max speed.
 
         Call as ``plan_gripper(pos_start, pos_goal)`` or ``plan_gripper(q_hold, pos_start,
         pos_goal)`` (``q_hold``: the arm joints held meanwhile, kept in the motion's record).
+        ``max_effort_n``: the force limit of the fingers from this motion on (``None``: the
+        gripper's max force).
         """
         if len(args) == 3:
             q_hold, pos_start, pos_goal = args
@@ -81,4 +96,4 @@ class MotionPlanner:
             pos_start, pos_goal = args
         else:
             raise TypeError('plan_gripper(pos_start, pos_goal) or (q_hold, pos_start, pos_goal)')
-        return self.gripper.plan(pos_start, pos_goal, q_hold)
+        return self.gripper.plan(pos_start, pos_goal, q_hold, max_effort_n)

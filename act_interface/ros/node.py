@@ -25,7 +25,9 @@ from act_interface.core import ActCore
 from act_interface.robot import load_config
 from act_interface.ros import params
 from act_interface.ros.endpoints import OperationEndpoints
+from act_interface.ros.gripper_action import GripperAction
 from act_interface.ros.publishers import LoopPublishers
+from act_interface.ros.trajectory_action import TrajectoryAction
 from act_interface.sim import Simulation, add_objects, parse_objects
 from act_interface.units import Units
 
@@ -62,6 +64,10 @@ class ActNode(Node):
             self.recorder = NodeRecording(self, values['record'])
 
         self.endpoints = OperationEndpoints(self, self.core, self.recorder)
+        # the standard ROS actions (control_msgs): MoveIt, rqt, scripts drive the same queue
+        self.trajectory_action = TrajectoryAction(self, self.core, values, self.recorder)
+        self.gripper_action = (GripperAction(self, self.core, values, self.recorder)
+                               if self.cfg.gripper is not None else None)
         self.loop_publishers = LoopPublishers(self, self.core, self.frame_id, self._rates,
                                               self.published, self.recorder)
         self.create_subscription(Bool, 'emergency_stop', self._on_estop, 10,
@@ -79,7 +85,9 @@ class ActNode(Node):
         self.get_logger().info(
             f'ACT interface up: robot {self.cfg.name} ({self.cfg.kind}, {self.cfg.axis_num} '
             f'axes), units {self.units.mode}, cycle {self.cfg.cmd_cycle_ms} ms, '
-            f'{len(self.endpoints.services)} services, {len(self.endpoints.actions)} actions')
+            f'{len(self.endpoints.services)} services, {len(self.endpoints.actions)} actions, '
+            f'{self.trajectory_action.name}'
+            + (f', {self.gripper_action.name}' if self.gripper_action else ''))
 
     # ------------------------------------------------------------------ inputs -------------
 

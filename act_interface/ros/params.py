@@ -79,6 +79,39 @@ PARAMETERS = (
           '(mm in the arm base frame, kg; mass 0 = fixed), see act_interface/sim/scene.py'),
     Param('cmd_cycle_ms', 0, 'command cycle of the control loop and the simulation in ms '
           '(0 = the robot config\'s cmd_cycle_ms; e.g. 1 for a 1 kHz loop)', low=0, high=100),
+    # the standard ROS actions (control_msgs), docs/trajectory.md
+    Param('trajectory_action_name', 'follow_joint_trajectory', 'name of the '
+          'FollowJointTrajectory action, under the namespace and trajectory_controller_prefix'),
+    Param('trajectory_controller_prefix', '', 'controller-like prefix of the trajectory action '
+          '(<namespace>/<prefix>/<name>; "" = directly in the namespace; the MoveIt configs '
+          'of config/moveit use arm_controller)'),
+    Param('gripper_action_name', 'gripper_cmd', 'name of the GripperCommand action, under the '
+          'namespace and gripper_controller_prefix'),
+    Param('gripper_controller_prefix', '', 'controller-like prefix of the gripper action '
+          '("" = directly in the namespace; the MoveIt configs use gripper_controller)'),
+    Param('trajectory_path_tolerance_rad', 0.01, 'default path tolerance of revolute joints '
+          '(rad; 0 = not checked)', low=0.0, high=3.2),
+    Param('trajectory_path_tolerance_m', 0.0005, 'default path tolerance of prismatic joints '
+          '(m; 0 = not checked)', low=0.0, high=1.0),
+    Param('trajectory_goal_tolerance_rad', 0.001, 'default goal tolerance of revolute joints '
+          '(rad; 0 = not checked)', low=0.0, high=3.2),
+    Param('trajectory_goal_tolerance_m', 0.0001, 'default goal tolerance of prismatic joints '
+          '(m; 0 = not checked)', low=0.0, high=1.0),
+    Param('trajectory_stopped_velocity_tolerance', 0.01, 'default goal velocity tolerance, and '
+          'the largest velocity of a first point at time 0 or a last point (rad/s | m/s)',
+          low=0.0, high=10.0),
+    Param('trajectory_goal_time_tolerance_s', 1.0, 'default goal time tolerance: how long after '
+          'the trajectory\'s end the joints may take to get within the goal tolerance (s)',
+          low=0.0, high=60.0),
+    Param('trajectory_start_tolerance_rad', 0.01, 'how far a point at time 0 may be from the '
+          'state the trajectory starts from, revolute joints (rad)', low=0.0, high=3.2),
+    Param('trajectory_start_tolerance_m', 0.001, 'the same for prismatic joints (m)',
+          low=0.0, high=1.0),
+    Param('trajectory_limit_tolerance', 0.05, 'fraction by which an interpolated trajectory '
+          'may exceed a joint\'s speed or acceleration limit before it is refused',
+          low=0.0, high=1.0),
+    Param('gripper_allow_stalling', True, 'a GripperCommand that stalls on an object succeeds '
+          '(False: it aborts, as ros2_controllers\' allow_stalling false)'),
 )
 PARAMS_BY_NAME = {p.name: p for p in PARAMETERS}
 #: The parameters that may change while the node runs (the publishing rates).

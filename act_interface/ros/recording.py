@@ -48,8 +48,13 @@ class NodeRecording:
             # A failing disk must not take the control loop or a service down with it.
             self.errors += 1
 
-    def log_call(self, op, kind: str, stamp, request, response, duration_s: float) -> None:
-        """Record one ACT call with its request and its answer (also published on act_calls)."""
+    def log_call(self, op, kind: str, stamp, request, response, duration_s: float,
+                 return_id=None) -> None:
+        """Record one ACT call with its request and its answer (also published on act_calls).
+
+        ``op``: an ACT operation, or any object with ``idl``, ``action_type``, ``srv_type``
+        (the standard actions); ``return_id``: the ReturnId logged when the answer has none.
+        """
         log = CommandLog()
         log.stamp = stamp
         log.operation = op.idl
@@ -61,7 +66,7 @@ class NodeRecording:
         log.response_text = message_to_text(response)
         if self.closed:
             return
-        rid = getattr(response, 'return_id', None)
+        rid = getattr(response, 'return_id', None) or return_id
         log.return_id = rid if rid is not None else ReturnId(id=-1, comment='no return_id')
         log.duration_s = float(duration_s)
         self.pub_calls.publish(log)

@@ -3,7 +3,8 @@
 Finger joint 0 is the gripper axis; every other finger gets the same target, mapped through
 its URDF ``<mimic>`` (:class:`~act_interface.sim.model.RobotModel` ``finger_mult`` /
 ``finger_offset``).  Each finger has its own motor limited to ``gripper.max_force``: the fingers
-are not mechanically coupled, each stops at the face it touches.
+are not mechanically coupled, each stops at the face it touches.  The force limit can be
+lowered per command (:meth:`Gripper.set_force_limit`, a GripperCommand's ``max_effort``).
 """
 
 from __future__ import annotations
@@ -42,6 +43,15 @@ class Gripper:
         self.target = float(spec.open)
         self._last_cmd = float(spec.open)
         self._velocity = 0.0  # feed-forward of the current cycle, m/s
+        self.force_limit = float(spec.max_force)  # N, each finger motor's
+
+    def set_force_limit(self, force_n: float | None) -> None:
+        """Each finger motor's force limit (N): ``None`` = ``max_force``; at most that."""
+        f = self.spec.max_force if force_n is None else float(force_n)
+        if not (math.isfinite(f) and f > 0.0):
+            raise errors.ActValueError(f'gripper force limit must be a positive number '
+                                       f'(got {force_n!r})')
+        self.force_limit = min(f, float(self.spec.max_force))
 
     def clamp(self, value, what: str) -> float:
         """``value`` within the gripper's travel; :class:`errors.ActValueError` if not
@@ -85,7 +95,7 @@ class Gripper:
             targetPositions=(m.finger_mult * (self.target - vel * self.dt)
                              + m.finger_offset).tolist(),
             targetVelocities=(m.finger_mult * vel).tolist(),
-            forces=[float(self.spec.max_force)] * k,
+            forces=[self.force_limit] * k,
             positionGains=[self.kp] * k, velocityGains=[1.0] * k, physicsClientId=m.client)
 
     def measure(self) -> tuple[float, float, float]:
@@ -99,8 +109,8 @@ class Gripper:
 
     def blocked(self, position: float, force: float) -> bool:
         """Closed on an object: stopped short of the target on the closing side while pushing
-        with (nearly) the full ``max_force``."""
-        return bool(force >= GRIPPER_BLOCKED_FORCE_RATIO * self.spec.max_force
+        with (nearly) the full force limit."""
+        return bool(force >= GRIPPER_BLOCKED_FORCE_RATIO * self.force_limit
                     and self.close_sign * (self.target - position) > GRIPPER_BLOCKED_ERROR_M)
 
 

@@ -194,6 +194,13 @@ class Simulation:
             else:
                 self._gripper.stop()
 
+    def set_gripper_force(self, force_n: float | None) -> None:
+        """The fingers' force limit from now on (N; ``None`` = the config's ``max_force``,
+        larger values are capped there)."""
+        if self._gripper is None:
+            raise errors.NotSupportedError(f'{self.cfg.name} has no gripper')
+        self._gripper.set_force_limit(force_n)
+
     def step(self) -> None:
         """Advance the physics by one command cycle (sleeps first with ``realtime=True``)."""
         self._drives.apply()

@@ -1,0 +1,178 @@
+"""The "sampled joint trajectory" motion: timed points -> a path in ``u`` plus its own clock.
+
+Pipeline (as for the other motion types): validate the start and end states -> interpolate
+(:mod:`~act_interface.motion.sampled`) -> check the interpolated reference against the joint
+soft limits, the Cartesian box and each joint's speed and acceleration limit -> time law.
+
+The time law is the trajectory's own clock, ``u = t / T`` (:class:`ReferenceClock`), so the
+executor plays the reference exactly as timed; it then holds ``u = 1`` for a settling time
+(the goal time tolerance), which the caller ends early once the arm is within its goal
+tolerance (``MotionExecutor.end_settle``).  Pause and stop brake ``u`` (a 1-D Ruckig profile,
+checked against each joint's speed and acceleration limit like a Cartesian motion's), so the
+joints decelerate on the trajectory's path; resume plays the rest of the path at the
+trajectory's own rate (``du/dt = 1 / T``) and stops at its end.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from act_interface.errors import ActValueError
+from act_interface.motion.limits import CartesianBox, JointLimits
+from act_interface.motion.motion import Motion
+from act_interface.motion.sampled import SampledPath, knots_from_points
+from act_interface.motion.timelaw import TimeLaw
+from act_interface.units import MM_PER_M
+
+__all__ = ['LIMIT_SAMPLES_PER_SEGMENT', 'ReferenceClock', 'SampledMotion', 'SampledPlanner',
+           'SettledProfile']
+
+#: samples per piece at which the interpolated reference is checked against the limits
+LIMIT_SAMPLES_PER_SEGMENT = 16
+#: of those, every k-th is also checked against the Cartesian box (one FK each)
+BOX_SAMPLE_STRIDE = 4
+#: brake / resume of u: acceleration time of the trajectory's rate, and jerk time (s); the
+#: joint check then lowers the acceleration where a joint would exceed its limit
+BRAKE_ACCEL_TIME_S = 0.15
+BRAKE_JERK_TIME_S = 0.04
+
+
+class ReferenceClock:
+    """``u = t / T`` for ``t < T``, then ``u = 1`` at rest for ``settle_s`` (the interface of
+    a :class:`~act_interface.motion.trajectory.Profile` that :class:`TimeLaw` reads)."""
+
+    def __init__(self, T: float, settle_s: float):
+        self.T = float(T)
+        self.rate = 1.0 / self.T
+        self.duration = self.T + float(settle_s)
+
+    def at_scalar(self, t: float, dof: int = 0) -> tuple[float, float, float]:
+        if t >= self.T:
+            return 1.0, 0.0, 0.0
+        return max(t, 0.0) * self.rate, self.rate, 0.0
+
+
+class SettledProfile:
+    """A resume profile (to rest at ``u = 1``) followed by the settling hold."""
+
+    def __init__(self, profile, settle_s: float):
+        self.profile = profile
+        self.target = profile.target
+        self.duration = profile.duration + float(settle_s)
+
+    def at_scalar(self, t: float, dof: int = 0) -> tuple[float, float, float]:
+        if t >= self.profile.duration:
+            return float(self.profile.target[0]), 0.0, 0.0
+        return self.profile.at_scalar(t, dof)
+
+
+class SampledMotion(Motion):
+    """A sampled joint trajectory: resuming keeps the settling hold at the end."""
+
+    def plan_resume(self, u: float, ud: float = 0.0, udd: float = 0.0):
+        return SettledProfile(super().plan_resume(u, ud, udd), self.info['settle_s'])
+
+
+class SampledPlanner:
+    """Plans sampled joint trajectories of one arm.
+
+    :param joint_limits: the joints' names and error units (values come with each plan).
+    """
+
+    def __init__(self, kin, n: int, joint_limits: JointLimits):
+        self.kin = kin
+        self.n = n
+        self.joint_limits = joint_limits
+
+    def plan(self, q_start, times, positions, velocities, accelerations, settings,
+             start_tolerance, stopped_velocity, limit_tolerance: float,
+             settle_s: float, delay_s: float = 0.0) -> SampledMotion:
+        """The motion through the points, starting at rest at ``q_start``.
+
+        :param times: (m,) s, strictly increasing, ``>= 0``, last ``> 0``.
+        :param positions: (m, n); ``velocities`` / ``accelerations``: per point (n,) or None.
+        :param start_tolerance: (n,) how far a point at time 0 may be from ``q_start``.
+        :param stopped_velocity: (n,) the largest velocity a point at time 0 or the last point
+            may give (the arm is at rest there).
+        :param limit_tolerance: fraction by which the reference may exceed a joint's speed or
+            acceleration limit.
+        :param settle_s: the settling hold after the end (goal time tolerance).
+        :param delay_s: a hold at ``q_start`` before the points' times start counting.
+        :raises ActValueError / JointLimitError / CartesianLimitError: the reason and where.
+        """
+        q0 = np.asarray(q_start, dtype=float)
+        self._check_edges(q0, times, positions, velocities, start_tolerance, stopped_velocity)
+        path = SampledPath(knots_from_points(q0, times, positions, velocities, accelerations,
+                                             delay_s))
+        v, a, _ = settings.joint_limits()
+        self._check_reference(path, settings, v * (1.0 + limit_tolerance),
+                              a * (1.0 + limit_tolerance), limit_tolerance)
+        V = 1.0 / path.T
+        A = V / BRAKE_ACCEL_TIME_S
+        J = A / BRAKE_JERK_TIME_S
+        tcp = (lambda q: self.kin.tcp_in_robot(q, settings.robot_in_base, settings.tcp_in_flange))
+        info = {'settle_s': float(settle_s), 'reference_s': path.T, 'points': len(times),
+                'segment_kinds': sorted(set(path.kinds))}
+        # joint check of brake / resume: speed and acceleration as accepted; no jerk limit
+        # (the reference's own jerk is the trajectory's, a brake cannot lower it)
+        inf = np.full(self.n, math.inf)
+        return SampledMotion(
+            'trajectory', TimeLaw(ReferenceClock(path.T, settle_s)), path, path.T, (V, A, J),
+            q0.copy(), path.q_end.copy(), tcp(q0), tcp(path.q_end), info=info,
+            joint_limits=(v * (1.0 + limit_tolerance), a * (1.0 + limit_tolerance), inf))
+
+    def _check_edges(self, q0, times, positions, velocities, start_tolerance, stopped):
+        lim = self.joint_limits
+        if times[0] <= 0.0:
+            d = np.abs(np.asarray(positions[0], dtype=float) - q0)
+            bad = np.nonzero(d > start_tolerance)[0]
+            if len(bad):
+                i = int(bad[0])
+                s, unit = lim.scales[i], lim.units[i]
+                raise ActValueError(
+                    f'the point at time 0 must be the state the trajectory starts from (where '
+                    f'the arm stands, or where the queued motions end): joint {lim.names[i]} '
+                    f'is {d[i] * s:.4g} {unit} away, more than the start tolerance '
+                    f'{start_tolerance[i] * s:.4g} {unit} (start the trajectory with a point '
+                    f'in the future, or at the current state)')
+        for k, what in ((0, 'the point at time 0'), (len(times) - 1, 'the last point')):
+            if (k == 0 and times[0] > 0.0) or velocities[k] is None:
+                continue
+            fast = np.nonzero(np.abs(velocities[k]) > stopped)[0]
+            if len(fast):
+                i = int(fast[0])
+                s, unit = lim.scales[i], lim.units[i]
+                raise ActValueError(
+                    f'{what} must be at rest: joint {lim.names[i]} velocity '
+                    f'{velocities[k][i] * s:.4g} {unit}/s is above the stopped-velocity '
+                    f'tolerance {stopped[i] * s:.4g} {unit}/s')
+
+    def _check_reference(self, path: SampledPath, settings, v_max, a_max, tol: float):
+        """Soft limits, speeds and accelerations of the interpolated reference; the Cartesian
+        box at every ``BOX_SAMPLE_STRIDE``-th sample."""
+        ts = path.sample_times(LIMIT_SAMPLES_PER_SEGMENT)
+        q, qd, qdd, _ = path.states(ts)
+        lim = self.joint_limits.with_array(settings.joint_soft_limits)
+        for k in np.nonzero((q < lim.lower - 1e-9).any(axis=1)
+                            | (q > lim.upper + 1e-9).any(axis=1))[0][:1]:
+            raise lim.worst_error(q[k], f'at t = {ts[k]:.4g} s of the trajectory:')
+        for values, limit, what in ((qd, v_max, 'speed'), (qdd, a_max, 'acceleration')):
+            ratio = np.abs(values) / limit
+            k, i = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+            if ratio[k, i] > 1.0:
+                s, unit = lim.scales[i], lim.units[i]
+                per = 's' if what == 'speed' else 's^2'
+                raise ActValueError(
+                    f'joint {lim.names[i]} {what} {values[k, i] * s:.4g} {unit}/{per} at '
+                    f't = {ts[k]:.4g} s (interpolated) is above its limit '
+                    f'{limit[i] / (1.0 + tol) * s:.4g} {unit}/{per} by more than '
+                    f'{tol * 100:.3g} %')
+        if self.kin is None:
+            return
+        box = CartesianBox(settings.cart_soft_limits)
+        for k in range(0, len(ts), BOX_SAMPLE_STRIDE):
+            p = self.kin.tcp_in_robot(q[k], settings.robot_in_base, settings.tcp_in_flange)[:3, 3]
+            box.check_point(p, f'trajectory at t = {ts[k]:.4g} s '
+                            f'(control point {np.round(p * MM_PER_M, 3).tolist()} mm)')
