@@ -15,7 +15,7 @@ from scipy.interpolate import CubicSpline
 from act_interface.core.trajectory_goal import TrajectoryGoal, TrajectoryPoint
 from act_interface.motion import trajectory
 
-__all__ = ['MoveItLikeTrajectory', 'moveit_like', 'waypoints_in_limits']
+__all__ = ['MoveItLikeTrajectory', 'collision_free', 'moveit_like', 'waypoints_in_limits']
 
 
 class MoveItLikeTrajectory:
@@ -43,12 +43,15 @@ class MoveItLikeTrajectory:
         return TrajectoryGoal([names[j] for j in idx], pts, **kw)
 
 
-def waypoints_in_limits(cfg, q_start, rng, count=3, frac=0.6):
-    """``count`` random waypoints after ``q_start`` inside ``frac`` of the soft ranges."""
+def waypoints_in_limits(cfg, q_start, rng, count=3, frac=0.6, moving=None):
+    """``count`` random waypoints after ``q_start`` inside ``frac`` of the soft ranges (only
+    the joints ``moving``, default all, move)."""
     lim = cfg.soft_limits
     mid, half = lim.mean(axis=1), (lim[:, 1] - lim[:, 0]) / 2
-    return [np.asarray(q_start, dtype=float)] + [mid + frac * half * rng.uniform(-1, 1, len(mid))
-                                                 for _ in range(count)]
+    q0 = np.asarray(q_start, dtype=float)
+    keep = np.ones(len(mid), bool) if moving is None else np.isin(np.arange(len(mid)), moving)
+    return [q0] + [np.where(keep, mid + frac * half * rng.uniform(-1, 1, len(mid)), q0)
+                   for _ in range(count)]
 
 
 def moveit_like(cfg, waypoints, points=50, scaling=0.5) -> MoveItLikeTrajectory:
@@ -70,3 +73,25 @@ def moveit_like(cfg, waypoints, points=50, scaling=0.5) -> MoveItLikeTrajectory:
     A = float(np.min((amax[moving] - d2[moving] * V * V) / d1[moving]))
     prof = trajectory.plan_position(0.0, 1.0, V, A, A / 0.05)
     return MoveItLikeTrajectory(spline, prof, np.linspace(0.0, prof.duration, points))
+
+
+_WORLDS = {}
+
+
+def collision_free(cfg, q_start, seed=0, scaling=0.5, margin_m=0.01, objects='',
+                   tries=50, moving=None) -> MoveItLikeTrajectory:
+    """A MoveIt-like trajectory from ``q_start`` whose path is free of self / floor / cell
+    collisions with ``margin_m`` clearance (as a planner would give), from the first seed
+    ``seed, seed + 1, ...`` that gives one."""
+    from act_interface.sim import CollisionWorld
+    key = (cfg.name, margin_m, objects)
+    if key not in _WORLDS:
+        _WORLDS[key] = CollisionWorld(cfg, objects=objects, margin_m=margin_m)
+    world = _WORLDS[key]
+    for k in range(tries):
+        rng = np.random.default_rng(seed + k)
+        tr = moveit_like(cfg, waypoints_in_limits(cfg, q_start, rng, moving=moving),
+                         scaling=scaling)
+        if world.check_motion(lambda u, tr=tr: tr.spline(float(u))) is None:
+            return tr
+    raise RuntimeError(f'no collision-free trajectory in {tries} tries')

@@ -77,8 +77,8 @@ class TrajectoryOps:
         runs = []
 
         def on_queued(mid, motion, rec):
-            run = TrajectoryRun(mid, rec, g.path, g.goal, self.names, self.units,
-                                motion.info['reference_s'], self.cycle_s)
+            run = TrajectoryRun(mid, rec, g.path, g.goal, self.names, self.units, motion.path,
+                                self.cycle_s)
             self._runs[mid] = run
             runs.append(run)
 

@@ -51,13 +51,16 @@ class TrajectoryRun:
     :ivar error_code: control_msgs code once decided (``None`` while running).
     :ivar errors: per cycle while the reference ran, the largest |desired - actual| position
         error over the joints (rad | m), for figures.
+    :ivar reference: the interpolated reference (a :class:`~act_interface.motion.SampledPath`).
     """
 
     def __init__(self, motion_id=None, record=None, path: Tolerances | None = None,
-                 goal: Tolerances | None = None, names=(), units=(), reference_s=0.0,
+                 goal: Tolerances | None = None, names=(), units=(), reference=None,
                  dt: float = 0.0, error_code=None, error_string=''):
         self.motion_id = motion_id
         self.record = record
+        self.reference = reference
+        reference_s = reference.T if reference is not None else 0.0
         self.path = path
         self.goal = goal
         self.names = list(names)
