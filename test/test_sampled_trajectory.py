@@ -11,8 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
-from trajectory_helpers import collision_free, moveit_like, waypoints_in_limits
+from trajectory_helpers import collision_free, curve_distance, moveit_like, waypoints_in_limits
 
 from act_interface import errors
 from act_interface.core import (
@@ -388,18 +387,7 @@ def arm(request):
 
 def path_deviation(path, Q) -> float:
     """Largest distance (joint space, Euclidean) of the rows of Q from the path's curve."""
-    dense = path.states(np.linspace(0.0, path.T, 40001))[0]
-    _, idx = cKDTree(dense).query(Q)
-    worst = 0.0
-    for q, k in zip(Q, idx):
-        best = np.linalg.norm(q - dense[k])
-        for j in (k - 1, k + 1):
-            if 0 <= j < len(dense):
-                a, d = dense[k], dense[j] - dense[k]
-                s = np.clip((q - a) @ d / max(d @ d, 1e-30), 0.0, 1.0)
-                best = min(best, np.linalg.norm(q - (a + s * d)))
-        worst = max(worst, best)
-    return worst
+    return curve_distance(path.states(np.linspace(0.0, path.T, 40001))[0], Q)
 
 
 def test_moveit_like_trajectory_tracks_and_a_ptp_queues_behind(arm):

@@ -15,7 +15,8 @@ from scipy.interpolate import CubicSpline
 from act_interface.core.trajectory_goal import TrajectoryGoal, TrajectoryPoint
 from act_interface.motion import trajectory
 
-__all__ = ['MoveItLikeTrajectory', 'collision_free', 'moveit_like', 'waypoints_in_limits']
+__all__ = ['MoveItLikeTrajectory', 'collision_free', 'curve_distance', 'goal_dict',
+           'moveit_like', 'waypoints_in_limits']
 
 
 class MoveItLikeTrajectory:
@@ -81,12 +82,14 @@ _WORLDS = {}
 def collision_free(cfg, q_start, seed=0, scaling=0.5, margin_m=0.01, objects='',
                    tries=50, moving=None) -> MoveItLikeTrajectory:
     """A MoveIt-like trajectory from ``q_start`` whose path is free of self / floor / cell
-    collisions with ``margin_m`` clearance (as a planner would give), from the first seed
-    ``seed, seed + 1, ...`` that gives one."""
+    collisions (``objects``: the node parameter's boxes, parts included) with ``margin_m``
+    clearance (as a planner would give), from the first seed ``seed, seed + 1, ...`` that
+    gives one."""
     from act_interface.sim import CollisionWorld
     key = (cfg.name, margin_m, objects)
     if key not in _WORLDS:
-        _WORLDS[key] = CollisionWorld(cfg, objects=objects, margin_m=margin_m)
+        _WORLDS[key] = CollisionWorld(cfg, objects=objects, margin_m=margin_m,
+                                      include_parts=True)
     world = _WORLDS[key]
     for k in range(tries):
         rng = np.random.default_rng(seed + k)
@@ -95,3 +98,29 @@ def collision_free(cfg, q_start, seed=0, scaling=0.5, margin_m=0.01, objects='',
         if world.check_motion(lambda u, tr=tr: tr.spline(float(u))) is None:
             return tr
     raise RuntimeError(f'no collision-free trajectory in {tries} tries')
+
+
+def goal_dict(tr, names, joints=None) -> dict:
+    """The trajectory as the plain dict of a trajectory file (``actctl trajectory``)."""
+    idx = list(range(tr.q.shape[1])) if joints is None else list(joints)
+    return {'joint_names': [names[j] for j in idx],
+            'points': [{'positions': tr.q[i, idx].tolist(), 'velocities': tr.qd[i, idx].tolist(),
+                        'accelerations': tr.qdd[i, idx].tolist(), 'time_from_start': float(t)}
+                       for i, t in enumerate(tr.times)]}
+
+
+def curve_distance(dense, Q) -> float:
+    """Largest distance (joint space, Euclidean) of the rows of ``Q`` from the curve through
+    the rows of ``dense`` (each point projected onto the chords next to its nearest sample)."""
+    from scipy.spatial import cKDTree
+    _, idx = cKDTree(dense).query(Q)
+    worst = 0.0
+    for q, k in zip(Q, idx):
+        best = np.linalg.norm(q - dense[k])
+        for j in (k - 1, k + 1):
+            if 0 <= j < len(dense):
+                a, d = dense[k], dense[j] - dense[k]
+                s = np.clip((q - a) @ d / max(d @ d, 1e-30), 0.0, 1.0)
+                best = min(best, np.linalg.norm(q - (a + s * d)))
+        worst = max(worst, best)
+    return float(worst)

@@ -36,8 +36,9 @@ from act_interface.ros.convert import return_id
 __all__ = ['FEEDBACK_PERIOD_S', 'StandardAction', 'TrajectoryAction', 'action_name',
            'defaults_from_params', 'goal_from_msg']
 
-#: feedback and controller_state period while a trajectory runs (40 Hz: >= 20 Hz with margin)
-FEEDBACK_PERIOD_S = 0.025
+#: feedback and controller_state period while a trajectory runs (50 Hz asked: >= 20 Hz with a
+#: margin for a loaded machine, measured 30 Hz on 2 shared cores)
+FEEDBACK_PERIOD_S = 0.02
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """``actctl``: drive and inspect ACT nodes from a shell, without any ROS command-line tools.
 
 Subcommands: ``call``, ``list``, ``status``, ``info``, ``plot``, ``replay``, ``rerun``,
-``conformance``.
+``conformance``, ``render``, ``trajectory`` and ``gripper`` (the control_msgs actions).
 Exit codes: 0 success, 1 the node answered an error / a check failed, 2 bad arguments,
 3 no node answered.
 """
@@ -311,8 +311,9 @@ def make_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='actctl', description=__doc__.split('\n\n')[0])
     sub = ap.add_subparsers(dest='command', metavar='COMMAND')
     sub.required = True
+    from act_interface.tools.trajectory_cmd import add_parsers as _add_standard_actions
     for add in (_add_list, _add_call, _add_status, _add_info, _add_plot, _add_replay,
-                _add_conformance, _add_rerun, _add_render_parser):
+                _add_conformance, _add_rerun, _add_render_parser, _add_standard_actions):
         add(sub)
     return ap
 

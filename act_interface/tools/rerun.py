@@ -14,7 +14,7 @@ import time
 import numpy as np
 from rclpy.serialization import deserialize_message
 
-from act_interface.operations import action_class, lookup, srv_class
+from act_interface.operations import BY_IDL, action_class, lookup, srv_class
 
 __all__ = ['compare', 'format_report', 'recorded_calls', 'rerun_bag']
 
@@ -80,7 +80,8 @@ def rerun_bag(path, namespace: str = '', rate: float = 1.0, timeout: float = 120
     """Re-send every recorded ACT call to the node in ``namespace``.
 
     :returns: ``{'calls': n, 'differences': [(index, operation, [diff, ...])],
-        'no_node': bool, 'final_pose': CarPosWithElbow | None}``.
+        'no_node': bool, 'final_pose': CarPosWithElbow | None, 'skipped': n}`` (``skipped``:
+        the logged FollowJointTrajectory / GripperCommand goals, which are not re-sent).
     """
     from act_interface.ros.client import ActCallError, ActClient
     calls = recorded_calls(path)
@@ -88,7 +89,7 @@ def rerun_bag(path, namespace: str = '', rate: float = 1.0, timeout: float = 120
     if own:
         client = ActClient(namespace, node_name='actctl_rerun')
     report = {'calls': 0, 'differences': [], 'no_node': False, 'final_pose': None,
-              'path': str(path)}
+              'path': str(path), 'skipped': 0}
     try:
         if not client.wait_for_node(timeout=min(timeout, 30.0)):
             report['no_node'] = True
@@ -97,6 +98,9 @@ def rerun_bag(path, namespace: str = '', rate: float = 1.0, timeout: float = 120
         t0 = time.monotonic()
         rec0_ns = _stamp_ns(t_rec0) if t_rec0 is not None else 0
         for i, (_, log) in enumerate(calls):
+            if log.operation not in BY_IDL:   # FollowJointTrajectory, GripperCommand: not ACT
+                report['skipped'] += 1
+                continue
             due = (_stamp_ns(log.stamp) - rec0_ns) / 1e9 / rate
             delay = t0 + due - time.monotonic()
             if delay > 0:
@@ -139,7 +143,9 @@ def format_report(report: dict) -> str:
     if report['no_node']:
         return f'rerun {report["path"]}: no node answered'
     lines = [f'rerun {report["path"]}: {report["calls"]} calls sent, '
-             f'{len(report["differences"])} answered differently']
+             f'{len(report["differences"])} answered differently'
+             + (f', {report["skipped"]} control_msgs goals not re-sent'
+                if report.get('skipped') else '')]
     for i, name, diffs in report['differences']:
         lines.append(f'  #{i} {name}: ' + '; '.join(diffs[:6]) + (' ...' if len(diffs) > 6 else ''))
     if report['final_pose'] is not None:

@@ -1,0 +1,369 @@
+"""The control_msgs actions through real ROS 2 (DDS on loopback): follow_joint_trajectory,
+controller_state and gripper_cmd on a node started with the MoveIt configuration's controller
+prefixes and the demo's cell (a table and a part), recording; actctl trajectory / gripper.
+"""
+
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+import numpy as np
+import pytest
+import rclpy.action
+import yaml
+from action_msgs.msg import GoalStatus
+from builtin_interfaces.msg import Time as TimeMsg
+from control_msgs.action import FollowJointTrajectory, GripperCommand
+from control_msgs.msg import JointTrajectoryControllerState
+from rclpy.qos import QoSProfile
+from ros_helpers import NodeUnderTest, arm_fixture, carpos, hg, wait_future
+from sensor_msgs.msg import JointState
+from trajectory_helpers import collision_free, curve_distance, goal_dict
+
+from act_interface.core.trajectory_goal import (
+    INVALID_GOAL,
+    INVALID_JOINTS,
+    OLD_HEADER_TIMESTAMP,
+    SUCCESSFUL,
+)
+from act_interface.motion import SampledPath
+from act_interface.motion.sampled import knots_from_points
+from act_interface.ros.actions import ReliableActionClient
+from act_interface.tools.demo import LAYOUTS, _near_home, _rpy_deg
+from act_interface.tools.trajectory_cmd import goal_message, result_of, send_goal
+
+pytestmark = pytest.mark.ros
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+NS = '/fjt6'
+OBJECTS = LAYOUTS['default']['objects']
+RECORD = os.path.join(tempfile.mkdtemp(prefix='act_fjt_'), 'fjt.mcap')
+TYPES = {'FollowJointTrajectory': 'control_msgs/action/FollowJointTrajectory',
+         'GripperCommand': 'control_msgs/action/GripperCommand'}
+
+arm = arm_fixture('articulated_6axis', NS, time_scale=4.0, objects=OBJECTS, record=RECORD,
+                  trajectory_controller_prefix='arm_controller',
+                  gripper_controller_prefix='gripper_controller')
+
+
+def controllers(robot):
+    path = os.path.join(REPO, 'config', 'moveit', robot, 'moveit_controllers.yaml')
+    with open(path) as f:
+        data = yaml.safe_load(f)['moveit_simple_controller_manager']
+    return {name: data[name] for name in data['controller_names']}
+
+
+@pytest.fixture(scope='module')
+def clients(arm):
+    ctl = controllers('articulated_6axis')
+    node = arm.client.node
+    fjt = ReliableActionClient(node, FollowJointTrajectory,
+                               f'{NS}/arm_controller/{ctl["arm_controller"]["action_ns"]}')
+    grip = ReliableActionClient(node, GripperCommand,
+                                f'{NS}/gripper_controller/'
+                                f'{ctl["gripper_controller"]["action_ns"]}')
+    assert fjt.wait_for_server(timeout_sec=20.0) and grip.wait_for_server(timeout_sec=20.0)
+    return fjt, grip
+
+
+class Recorder:
+    """Messages of a topic with their wall-clock arrival times."""
+
+    def __init__(self, node, cls, topic):
+        self.msgs, self.times = [], []
+        self._lock = threading.Lock()
+        self.sub = node.create_subscription(cls, topic, self._on, QoSProfile(depth=500))
+
+    def _on(self, msg):
+        with self._lock:
+            self.msgs.append(msg)
+            self.times.append(time.monotonic())
+
+    def clear(self):
+        with self._lock:
+            self.msgs, self.times = [], []
+
+
+def trajectory(a, seed):
+    return collision_free(a.cfg, a.node.core.executor.end_state().q, seed, objects=OBJECTS)
+
+
+def run_goal(fjt, goal, feedback=None, timeout=60.0):
+    gh = send_goal(fjt, goal, feedback)
+    assert gh.accepted
+    res = result_of(gh, timeout)
+    return res.status, res.result
+
+
+def path_distance(tr, Q) -> tuple[float, float]:
+    """Largest distance (rad) of the rows of Q from the trajectory's path: from the
+    interpolated reference the node plays (rebuilt here from the points), and from the time
+    parameterisation the points were sampled from."""
+    ref = SampledPath(knots_from_points(tr.q[0], tr.times, tr.q, list(tr.qd), list(tr.qdd)))
+    return (curve_distance(ref.states(np.linspace(0.0, ref.T, 40001))[0], Q),
+            curve_distance(tr.reference(np.linspace(0.0, tr.duration, 40001))[0], Q))
+
+
+# ------------------------------------------------------------------ names ---------------------
+
+def test_actions_are_where_the_moveit_controllers_file_says(a, clients):
+    expected = {f'{NS}/{name}/{c["action_ns"]}': TYPES[c['type']]
+                for name, c in controllers('articulated_6axis').items()}
+    t_end = time.monotonic() + 10.0
+    while True:
+        found = dict(rclpy.action.get_action_names_and_types(a.client.node))
+        if all(k in found for k in expected) or time.monotonic() > t_end:
+            break
+        time.sleep(0.1)
+    for name, type_name in expected.items():
+        assert found.get(name) == [type_name], (name, sorted(found))
+    topics = dict(a.client.node.get_topic_names_and_types())
+    assert topics.get(f'{NS}/arm_controller/controller_state') == [
+        'control_msgs/msg/JointTrajectoryControllerState']
+    assert a.node.trajectory_action.name == 'arm_controller/follow_joint_trajectory'
+
+
+# ------------------------------------------------------------------ trajectories --------------
+
+def test_moveit_like_trajectory_feedback_state_and_a_ptp_behind(a, clients):
+    fjt, _ = clients
+    tr = trajectory(a, 11)
+    states = Recorder(a.client.node, JointTrajectoryControllerState,
+                      f'{NS}/arm_controller/controller_state')
+    fb_times, fbs = [], []
+
+    def on_feedback(msg):
+        fb_times.append(time.monotonic())
+        fbs.append(msg.feedback)
+    gh = send_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)), on_feedback)
+    assert gh.accepted
+    target = [0.0, 10.0, -10.0, 0.0, 60.0, 0.0]
+    ptp = a.client.send_motion('movePTPJointAbs', joint_points=target)
+    res = result_of(gh, 60.0)
+    t_done = time.monotonic()
+    assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.error_string
+    assert res.result.error_code == SUCCESSFUL
+    rate = (len(fb_times) - 1) / (fb_times[-1] - fb_times[0])
+    print(f'\nfeedback {len(fbs)} messages at {rate:.1f} Hz, controller_state '
+          f'{len(states.msgs)} messages')
+    assert rate >= 20.0
+    f = fbs[len(fbs) // 2]
+    assert list(f.joint_names) == list(a.cfg.joint_names)
+    assert len(f.desired.positions) == len(f.actual.positions) == len(f.error.velocities) == 6
+    np.testing.assert_allclose(np.array(f.desired.positions) - f.actual.positions,
+                               f.error.positions, atol=1e-12)
+    assert max(abs(e) for fb in fbs for e in fb.error.positions) < 0.01
+    assert len(states.msgs) >= 0.8 * len(fbs)
+    s = states.msgs[len(states.msgs) // 2]
+    assert list(s.joint_names) == list(a.cfg.joint_names) and s.speed_scaling_factor == 1.0
+    # the PTP was queued behind: it ends after the trajectory, on its target
+    pres = a.client.result(ptp, 60.0).result
+    assert pres.return_id.id == 0 and time.monotonic() >= t_done
+    np.testing.assert_allclose(a.joints(), target, atol=0.01)
+
+
+def test_refusals_answer_their_code_and_move_nothing(a, clients):
+    fjt, _ = clients
+    tr = trajectory(a, 12)
+    before = a.joints()
+    good = goal_dict(tr, a.cfg.joint_names)
+    cases = []
+    g = goal_message(good)
+    g.trajectory.joint_names[2] = 'elbow'
+    cases.append(('unknown joint', g, INVALID_JOINTS, "unknown joint 'elbow'"))
+    g = goal_message(good)
+    g.trajectory.joint_names.append('gripper_finger_joint')
+    for p in g.trajectory.points:
+        p.positions.append(0.01)
+    cases.append(('gripper joint', g, INVALID_JOINTS, 'gripper_cmd'))
+    g = goal_message(good)
+    g.trajectory.points[5].time_from_start = g.trajectory.points[4].time_from_start
+    cases.append(('times', g, INVALID_GOAL, 'increase strictly'))
+    g = goal_message(good)
+    g.trajectory.points[7].positions[1] = math.nan
+    cases.append(('nan', g, INVALID_GOAL, 'finite'))
+    g = goal_message(good)
+    g.trajectory.points[9].velocities = g.trajectory.points[9].velocities[:3]
+    cases.append(('sizes', g, INVALID_GOAL, '3 velocities for 6'))
+    g = goal_message(good)
+    g.trajectory.header.stamp = TimeMsg(sec=1000, nanosec=0)
+    cases.append(('old stamp', g, OLD_HEADER_TIMESTAMP, 'in the past'))
+    g = goal_message(good)
+    g.trajectory.points[-1].positions[1] = math.radians(115)   # J2 soft limit 110 deg
+    cases.append(('soft limit', g, INVALID_GOAL, 'soft limit'))
+    for what, goal, code, words in cases:
+        status, res = run_goal(fjt, goal)
+        assert status == GoalStatus.STATUS_ABORTED, what
+        assert res.error_code == code and words in res.error_string, (what, res.error_string)
+    a.ok('servoOFF')
+    status, res = run_goal(fjt, goal_message(good))
+    assert res.error_code == INVALID_GOAL and 'servo is off' in res.error_string
+    a.ok('servoON')
+    np.testing.assert_allclose(a.joints(), before, atol=1e-3)
+
+
+def _joint_states(a):
+    return Recorder(a.client.node, JointState, f'{NS}/joint_states')
+
+
+def test_cancel_decelerates_on_the_path(a, clients):
+    fjt, _ = clients
+    tr = trajectory(a, 13)
+    js = _joint_states(a)
+    gh = send_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)))
+    time.sleep(0.5 * tr.duration / 4.0)
+    wait_future(gh.cancel_goal_async(), 10.0)
+    res = result_of(gh, 30.0)
+    assert res.status == GoalStatus.STATUS_CANCELED
+    assert res.result.error_code == SUCCESSFUL and 'cancelled' in res.result.error_string
+    a.wait_idle()
+    time.sleep(0.1)
+    Q = np.array([m.position[:6] for m in js.msgs])
+    moved = np.abs(Q[-1] - tr.q[0]).max()
+    left = np.abs(Q[-1] - tr.q[-1]).max()
+    dev, dev_param = path_distance(tr, Q)
+    print(f'\ncancel at 50 %: {len(Q)} joint_states, distance from the path {dev:.3g} rad '
+          f'(from the time parameterisation {dev_param:.3g} rad)')
+    assert moved > 0.05 and left > 0.05 and dev < 1e-4 and dev_param < 5e-4
+
+
+def test_pause_resume_through_the_act_services(a, clients):
+    fjt, _ = clients
+    tr = trajectory(a, 14)
+    js = _joint_states(a)
+    gh = send_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)))
+    time.sleep(0.4 * tr.duration / 4.0)
+    a.ok('pause')
+    time.sleep(0.3)
+    assert a.ok('getState').state & 0x10
+    held = a.joints()
+    time.sleep(0.2)
+    np.testing.assert_allclose(a.joints(), held, atol=1e-4)
+    a.ok('resume')
+    res = result_of(gh, 60.0)
+    assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.error_string
+    Q = np.array([m.position[:6] for m in js.msgs])
+    dev, dev_param = path_distance(tr, Q)
+    print(f'\npause / resume at 40 %: {len(Q)} joint_states, distance from the path '
+          f'{dev:.3g} rad (from the time parameterisation {dev_param:.3g} rad)')
+    assert dev < 1e-4 and dev_param < 5e-4
+
+
+@pytest.mark.parametrize('robot', ['articulated_7axis', 'scara_4axis'])
+def test_moveit_like_trajectory_on_other_arms(robot):
+    n = NodeUnderTest(robot, f'/fjt_{robot[-5:]}', time_scale=4.0)
+    try:
+        n.reset()
+        fjt = ReliableActionClient(n.client.node, FollowJointTrajectory,
+                                   f'{n.namespace}/follow_joint_trajectory')
+        assert fjt.wait_for_server(timeout_sec=20.0)
+        tr = collision_free(n.cfg, n.node.core.executor.end_state().q, 21)
+        status, res = run_goal(fjt, goal_message(goal_dict(tr, n.cfg.joint_names)))
+        assert status == GoalStatus.STATUS_SUCCEEDED and res.error_code == SUCCESSFUL, \
+            res.error_string
+        time.sleep(0.05)
+        q = n.node.core.snapshot().q
+        prismatic = np.array(n.cfg.joint_kinds) == 'prismatic'
+        assert np.all(np.abs(q - tr.q[-1]) < np.where(prismatic, 1e-4, 1e-3))
+    finally:
+        n.close()
+
+
+# ------------------------------------------------------------------ gripper -------------------
+
+def test_gripper_cmd_reaches_and_stalls_on_the_part(a, clients):
+    _, grip = clients
+    g = a.cfg.gripper
+    lay = LAYOUTS['default']
+    a.ok('setControlPointOffset', offset=hg([0.0, 0.0, lay['tool_mm']]))
+    a.client.move('goHome')
+    p0, R0 = a.pose()
+    rpy = _rpy_deg(R0)
+    above = _near_home(p0, R0, lay['forward'], -lay['lateral'], lay['above'])
+    pick = _near_home(p0, R0, lay['forward'], -lay['lateral'], lay['depth'])
+
+    def command(position, effort=0.0):
+        goal = GripperCommand.Goal()
+        goal.command.position, goal.command.max_effort = float(position), float(effort)
+        return run_goal(grip, goal, timeout=30.0)
+    status, res = command(g.open)
+    assert status == GoalStatus.STATUS_SUCCEEDED and res.reached_goal and not res.stalled
+    assert a.client.move('movePTPCartesianAbs', car_point=carpos(above[0], rpy)).return_id.id == 0
+    assert a.client.move('moveLinearCartesianAbs', car_point=carpos(pick[0], rpy)).return_id.id == 0
+    status, res = command(g.closed, 15.0)
+    print(f'\nclosed on the part at {res.position * 1000:.3f} mm, {res.effort:.2f} N, stalled '
+          f'{res.stalled}, reached {res.reached_goal}')
+    assert status == GoalStatus.STATUS_SUCCEEDED
+    assert res.stalled and not res.reached_goal
+    assert res.effort == pytest.approx(15.0, rel=0.05)
+    assert 0.010 < res.position < 0.018          # a 30 mm part: jaws 2 .. 42 mm over 0 .. 20
+    status, res = command(0.5)                   # outside the travel: refused
+    assert status == GoalStatus.STATUS_ABORTED
+    status, res = command(g.open)
+    assert status == GoalStatus.STATUS_SUCCEEDED and res.reached_goal
+    assert a.client.move('moveLinearCartesianAbs', car_point=carpos(above[0], rpy)
+                         ).return_id.id == 0
+
+
+# ------------------------------------------------------------------ actctl, recording ---------
+
+def actctl(*args, timeout=120):
+    return subprocess.run([sys.executable, '-m', 'act_interface.tools.cli', *args], cwd=REPO,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_actctl_trajectory_yaml_csv_and_gripper(a, tmp_path):
+    tr = trajectory(a, 15)
+    d = goal_dict(tr, a.cfg.joint_names)
+    path = tmp_path / 'traj.yaml'
+    path.write_text(yaml.safe_dump({'trajectory': d, 'goal_time_tolerance': 0.5}))
+    r = actctl('trajectory', str(path), '-n', NS, '--prefix', 'arm_controller')
+    assert r.returncode == 0 and 'SUCCESSFUL (0)' in r.stdout, (r.stdout, r.stderr)
+    assert '100.0 %' in r.stderr or '[###' in r.stderr
+    # back along the same points as a CSV (positions and velocities)
+    rows = ['time,' + ','.join(d['joint_names']) + ','
+            + ','.join(f'{n}.velocity' for n in d['joint_names'])]
+    for i, t in enumerate(tr.times):
+        k = len(tr.times) - 1 - i
+        rows.append(','.join(str(x) for x in [t, *tr.q[k], *(-tr.qd[k])]))
+    csv_path = tmp_path / 'back.csv'
+    csv_path.write_text('\n'.join(rows) + '\n')
+    r = actctl('trajectory', str(csv_path), '-n', NS, '--prefix', 'arm_controller')
+    assert r.returncode == 0 and 'SUCCESSFUL' in r.stdout, (r.stdout, r.stderr)
+    r = actctl('gripper', '0.01', '-n', NS, '--prefix', 'gripper_controller')
+    assert r.returncode == 0 and 'reached_goal True' in r.stdout, (r.stdout, r.stderr)
+    bad = tmp_path / 'bad.csv'
+    bad.write_text('t,J1\n0.5,0.1\n')
+    r = actctl('trajectory', str(bad), '-n', NS)
+    assert r.returncode == 2 and 'header' in r.stderr
+    r = actctl('trajectory', str(path), '-n', '/nobody_here', '--timeout', '2')
+    assert r.returncode == 3 and 'no action server' in r.stderr
+
+
+def test_goals_are_recorded_in_act_calls(a, clients):
+    from rclpy.serialization import deserialize_message
+
+    from act_interface.recording import bag
+    from act_interface_msgs.msg import CommandLog
+    fjt, _ = clients
+    tr = trajectory(a, 16)
+    run_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)))
+    time.sleep(0.6)                                 # the recorder closes a chunk every 0.25 s
+    logs = [deserialize_message(m.data, CommandLog) for m in bag.read_messages(RECORD)
+            if m.type_name == 'act_interface_msgs/msg/CommandLog']
+    ops = {}
+    for log in logs:
+        ops.setdefault(log.operation, []).append(log)
+    assert 'FollowJointTrajectory' in ops and 'GripperCommand' in ops
+    last = ops['FollowJointTrajectory'][-1]
+    assert last.interface_type == 'control_msgs/action/FollowJointTrajectory'
+    assert last.kind == 'action' and last.return_id.id == 0
+    goal = deserialize_message(bytes(last.request_cdr), FollowJointTrajectory.Goal)
+    assert len(goal.trajectory.points) == 50
+    result = deserialize_message(bytes(last.response_cdr), FollowJointTrajectory.Result)
+    assert result.error_code == SUCCESSFUL
+    refused = [x for x in ops['FollowJointTrajectory'] if x.return_id.id != 0]
+    assert any('INVALID_JOINTS' in x.return_id.comment for x in refused)
