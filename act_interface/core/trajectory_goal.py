@@ -163,7 +163,7 @@ def _points(goal: TrajectoryGoal, k: int):
             if len(values) != k and (required or len(values)):
                 _refuse(INVALID_GOAL, f'{where}: {len(values)} {name} for {k} joints '
                         f'({"required" if required else "give none or one per joint"})')
-            if not np.all(np.isfinite(np.asarray(values, dtype=float))):
+            if not all(map(math.isfinite, values)):
                 _refuse(INVALID_GOAL, f'{where}: {name} must be finite numbers (no NaN or inf)')
         if len(p.accelerations) and not len(p.velocities):
             _refuse(INVALID_GOAL, f'{where}: accelerations without velocities')

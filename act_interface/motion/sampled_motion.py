@@ -172,7 +172,11 @@ class SampledPlanner:
         if self.kin is None:
             return
         box = CartesianBox(settings.cart_soft_limits)
+        eye = np.eye(4)   # identity offsets are skipped (the same pose, half the FK time)
+        frames = [None if np.array_equal(T, eye) else T
+                  for T in (settings.robot_in_base, settings.tcp_in_flange)]
         for k in range(0, len(ts), BOX_SAMPLE_STRIDE):
-            p = self.kin.tcp_in_robot(q[k], settings.robot_in_base, settings.tcp_in_flange)[:3, 3]
-            box.check_point(p, f'trajectory at t = {ts[k]:.4g} s '
-                            f'(control point {np.round(p * MM_PER_M, 3).tolist()} mm)')
+            p = self.kin.tcp_in_robot(q[k], *frames)[:3, 3]
+            if box.first_outside(p, 1e-9) is not None:
+                box.check_point(p, f'trajectory at t = {ts[k]:.4g} s '
+                                f'(control point {np.round(p * MM_PER_M, 3).tolist()} mm)')

@@ -4,7 +4,8 @@ Run:  ``python test/benchmarks/run_all.py [--quick] [--only node,ik,planning,sim
 [--markdown table.md] [--log-dir DIR]`` (``make bench`` runs the full version).
 
 Runs ``bench_node.py`` (call latency, motion acceptance, 1 kHz loop, accuracy, time optimality,
-scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_sim.py`` and ``bench_recorder.py``,
+scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_sim.py``, ``bench_recorder.py`` and
+``bench_trajectory.py`` (FollowJointTrajectory acceptance and tracking),
 each as its own process with a time limit, keeps their full output in the log directory, and
 prints one Markdown table with the machine and the date: every figure next to the baseline
 measured in the same run, the ratio, the target and whether it holds.  The full run takes
@@ -42,6 +43,8 @@ BENCHES = {
     'planning': ('bench_planning.py', ['--repeat', '200'], ['--repeat', '30'], 240, 60),
     'sim': ('bench_sim.py', ['--cycles', '1500'], ['--cycles', '300'], 240, 60),
     'recorder': ('bench_recorder.py', ['--seconds', '8'], ['--seconds', '2'], 240, 60),
+    'trajectory': ('bench_trajectory.py', ['--goals', '20', '--trajectories', '5'],
+                   ['--goals', '5', '--trajectories', '2'], 300, 120),
 }
 
 
@@ -214,6 +217,37 @@ def rows_recorder(rows: Rows, text: str) -> None:
         rows.add('6 recording', 'bench_recorder printed no figures (see its log)', '-')
 
 
+def rows_trajectory(rows: Rows, text: str) -> None:
+    group = '6 FollowJointTrajectory'
+    n = 0
+    m = re.search(r'acceptance send -> queued: median ([\d.]+) ms p99 ([\d.]+) ms \(n=(\d+)\); '
+                  r'goal response median ([\d.]+) ms; movePTPJointAbs action median ([\d.]+) ms '
+                  r'p99 ([\d.]+) ms; ratio ([\d.]+)', text)
+    if m:
+        med, p99, cnt, resp, base, _bp99, ratio = m.groups()
+        rows.add(group, f'6-axis, 50 points: goal acceptance, send -> queued, median (p99 {p99} '
+                 f'ms, n = {cnt}; goal response {resp} ms)', f'{med} ms',
+                 f'{base} ms movePTPJointAbs action', ratio, '< 50 ms', float(med) < 50.0)
+        n += 1
+    m = re.search(r'core follow_joint_trajectory \(checks \+ plan \+ queue\): CPU median '
+                  r'([\d.]+) ms p99 ([\d.]+) ms', text)
+    if m:
+        rows.add(group, f'the core\'s checks + interpolation + queueing, CPU median (p99 '
+                 f'{m.group(2)} ms)', f'{m.group(1)} ms')
+        n += 1
+    for m in re.finditer(r'tracking vs (interpolated reference|time parameterisation): p50 '
+                         r'(\S+) rad p99 (\S+) rad max (\S+) rad \((\d+) cycles, (\d+) traj', text):
+        what, p50, p99, mx, cycles, trajs = m.groups()
+        target = what == 'interpolated reference'
+        rows.add(group, f'tracking error vs the {what}, p50 / p99 (max {mx} rad; {cycles} '
+                 f'cycles, {trajs} trajectories)', f'{p50} / {p99} rad',
+                 '0.01 rad default path tolerance' if target else '', '',
+                 'p99 < 0.01 rad' if target else '', float(p99) < 0.01 if target else None)
+        n += 1
+    if not n:
+        rows.add(group, 'bench_trajectory printed no figures (see its log)', '-')
+
+
 # ------------------------------------------------------------------ main ---------------------
 
 def run(name, quick, log_dir, extra=()):
@@ -277,7 +311,7 @@ def main(argv=None) -> int:
         else:
             out, rc, dt = run(name, a.quick, log_dir)
             {'ik': rows_ik, 'planning': rows_planning, 'sim': rows_sim,
-             'recorder': rows_recorder}[name](rows, out)
+             'recorder': rows_recorder, 'trajectory': rows_trajectory}[name](rows, out)
         times[name] = (dt, rc)
     total = sum(t for t, _ in times.values())
     order = {'0': -1, '1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6}
