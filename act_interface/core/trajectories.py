@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from act_interface import errors
 from act_interface.core.trajectory_goal import (
     INVALID_GOAL,
     TrajectoryDefaults,
@@ -20,7 +21,6 @@ from act_interface.core.trajectory_goal import (
     prepare,
 )
 from act_interface.core.trajectory_monitor import TrajectoryRun
-from act_interface.errors import ActError
 from act_interface.units import PRISMATIC
 
 __all__ = ['TRAJECTORY_OP', 'TrajectoryOps']
@@ -59,6 +59,8 @@ class TrajectoryOps:
             g = prepare(goal, self.names, self.kinds, self.gripper_joints, self.defaults)
         except TrajectoryGoalError as exc:
             return TrajectoryRun.refused(exc.error_code, exc.message)
+        except Exception as exc:  # noqa: BLE001 - malformed values: refused, never raised
+            return TrajectoryRun.refused(INVALID_GOAL, errors.to_return_id(exc)[1])
 
         def full(values, q0):
             out = q0.copy()
@@ -86,8 +88,8 @@ class TrajectoryOps:
             self.queue.queue(TRAJECTORY_OP, plan, None, None, on_queued=on_queued)
         except TrajectoryGoalError as exc:
             return TrajectoryRun.refused(exc.error_code, exc.message)
-        except ActError as exc:   # servo off, alarm, queue full, limits: not executable
-            return TrajectoryRun.refused(INVALID_GOAL, exc.message)
+        except Exception as exc:  # noqa: BLE001 - servo off, alarm, queue full, limits
+            return TrajectoryRun.refused(INVALID_GOAL, errors.to_return_id(exc)[1])
         return runs[0]
 
     # ------------------------------------------------------------------ the control loop

@@ -119,6 +119,13 @@ class PreparedGoal:
     delay_s: float = 0.0             # hold at the start before it (a stamp in the future)
 
 
+def _finite(values) -> bool:
+    try:
+        return all(math.isfinite(float(v)) for v in values)
+    except (TypeError, ValueError):
+        return False
+
+
 def _refuse(code: int, message: str):
     raise TrajectoryGoalError(code, message)
 
@@ -163,7 +170,7 @@ def _points(goal: TrajectoryGoal, k: int):
             if len(values) != k and (required or len(values)):
                 _refuse(INVALID_GOAL, f'{where}: {len(values)} {name} for {k} joints '
                         f'({"required" if required else "give none or one per joint"})')
-            if not all(map(math.isfinite, values)):
+            if not _finite(values):
                 _refuse(INVALID_GOAL, f'{where}: {name} must be finite numbers (no NaN or inf)')
         if len(p.accelerations) and not len(p.velocities):
             _refuse(INVALID_GOAL, f'{where}: accelerations without velocities')
