@@ -37,7 +37,7 @@ __all__ = ['FEEDBACK_PERIOD_S', 'StandardAction', 'TrajectoryAction', 'action_na
            'defaults_from_params', 'goal_from_msg']
 
 #: feedback and controller_state period while a trajectory runs (50 Hz asked: >= 20 Hz with a
-#: margin for a loaded machine, measured 30 Hz on 2 shared cores)
+#: margin for a loaded machine; measured 47 Hz on 2 shared cores)
 FEEDBACK_PERIOD_S = 0.02
 
 
