@@ -35,7 +35,9 @@ from act_interface.ros.clock import StampClock
 from act_interface.ros.diagnostics import Diagnostics
 from act_interface.ros.endpoints import OperationEndpoints
 from act_interface.ros.frames import FramePublishers
+from act_interface.ros.gripper_action import GripperAction
 from act_interface.ros.publishers import LoopPublishers
+from act_interface.ros.trajectory_action import TrajectoryAction
 from act_interface.sim import Simulation, add_objects, parse_objects
 from act_interface.units import Units
 
@@ -100,6 +102,10 @@ class ActNode(Node):
         self.frames = FramePublishers(self, self.core, self.frame_tree, self.clock, values,
                                       self.send)
         self.diagnostics = Diagnostics(self, self._rates)
+        # the standard ROS actions (control_msgs): MoveIt, rqt, scripts drive the same queue
+        self.trajectory_action = TrajectoryAction(self, self.core, values, self.recorder)
+        self.gripper_action = (GripperAction(self, self.core, values, self.recorder)
+                               if self.cfg.gripper is not None else None)
         self.loop_publishers = LoopPublishers(self, self.core, self.frame_id, self._rates,
                                               self.frames, self.diagnostics)
         if self.recorder is not None:
@@ -125,7 +131,9 @@ class ActNode(Node):
             f'axes), units {self.units.mode}, cycle {self.cfg.cmd_cycle_ms} ms, '
             f'{len(self.endpoints.services)} services, {len(self.endpoints.actions)} actions, '
             f'frames {self.frame_tree.names.base_link} .. {self.frame_tree.names.tcp}, '
-            f'{"simulated time on /clock" if self.clock.simulated else "wall-clock stamps"}')
+            f'{"simulated time on /clock" if self.clock.simulated else "wall-clock stamps"}, '
+            f'{self.trajectory_action.name}'
+            + (f', {self.gripper_action.name}' if self.gripper_action else ''))
 
     def send(self, key: str, publisher, msg, log_time_ns: int) -> None:
         """Publish ``msg``, count it, and record it when the topic is recorded."""
