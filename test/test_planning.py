@@ -307,12 +307,16 @@ def test_fast_linear_is_slowed_for_the_joints_not_rejected():
     QDD = np.array([sp.qdd for sp in sps])
     rj = np.max(np.abs(np.diff(QDD, axis=0)) / r.dt, axis=0) / jj
     assert max(np.max(rv), np.max(ra), np.max(rj)) > 0.9
-    # and the duration is that of the time-optimal profile at the lowered limits
-    fv, fa, fj = m.info['slowdown_vaj']
+    # the uniformly lowered law has the duration of the time-optimal profile at the lowered
+    # limits; the law chosen is never slower (issue 13: the path law follows the joint-limited
+    # speed curve where that is faster)
+    fv, fa, fj = m.info['slowdown_vaj'] if m.info['time_law'] == 'uniform' else \
+        m.info['uniform_slowdown_vaj']
     L = float(np.linalg.norm(Tg[:3, 3] - r.tcp(q0)[:3, 3]))
     vt = r.cfg.max_speed_cartesian[0]
-    assert m.duration == pytest.approx(analytic_rest_to_rest(
+    assert m.info['duration_uniform_s'] == pytest.approx(analytic_rest_to_rest(
         L, vt * fv, vt / r.s.cart_accel_time * fa, r.cfg.max_jerk_cartesian[0] * fj), rel=0.01)
+    assert m.duration <= m.info['duration_uniform_s'] * (1 + 1e-9)
 
 
 # ----------------------------------------------------------------- circular

@@ -23,7 +23,20 @@ from act_interface import geometry
 from act_interface.errors import ActValueError
 from act_interface.units import MM_PER_M
 
-__all__ = ['ArcPath', 'JointLine', 'JointSpline', 'LinePath']
+__all__ = ['ArcPath', 'JointLine', 'JointSpline', 'LinePath', 'exp_so3_many']
+
+
+def exp_so3_many(W) -> np.ndarray:
+    """Rotation matrices ``(N, 3, 3)`` of rotation vectors ``(N, 3)`` (Rodrigues)."""
+    W = np.asarray(W, dtype=float)
+    th = np.linalg.norm(W, axis=1)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        k = np.where(th[:, None] > 1e-12, W / th[:, None], 0.0)
+    K = np.zeros((len(W), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+    s, c = np.sin(th)[:, None, None], (1.0 - np.cos(th))[:, None, None]
+    return np.eye(3) + s * K + c * (K @ K)
 
 
 class LinePath:
@@ -60,6 +73,14 @@ class LinePath:
     def velocity(self, u: float) -> np.ndarray:
         """Twist per unit ``u``: [dp/du; omega] in the robot frame (6,)."""
         return np.concatenate([self.delta, self.omega_in_robot])
+
+    def positions(self, us) -> np.ndarray:
+        """Positions ``(N, 3)`` at many ``u``."""
+        return self.p0 + np.asarray(us, dtype=float)[:, None] * self.delta
+
+    def rotations(self, us) -> np.ndarray:
+        """Rotations ``(N, 3, 3)`` at many ``u``."""
+        return self.R0 @ exp_so3_many(np.asarray(us, dtype=float)[:, None] * self._w_local)
 
     def position_extrema(self) -> tuple[np.ndarray, np.ndarray]:
         """Per-axis minimum and maximum of the position over the path."""
@@ -135,6 +156,15 @@ class ArcPath:
 
     def pose(self, u: float) -> np.ndarray:
         return geometry.transform(self.rotation(u), self.position(u))
+
+    def positions(self, us) -> np.ndarray:
+        """Positions ``(N, 3)`` at many ``u``."""
+        th = np.asarray(us, dtype=float)[:, None] * self.sweep_rad
+        return self.center + self.radius_m * (np.cos(th) * self.e1 + np.sin(th) * self.e2)
+
+    def rotations(self, us) -> np.ndarray:
+        """Rotations ``(N, 3, 3)`` at many ``u``."""
+        return self.R0 @ exp_so3_many(np.asarray(us, dtype=float)[:, None] * self._w_local)
 
     def velocity(self, u: float) -> np.ndarray:
         th = u * self.sweep_rad
@@ -229,6 +259,13 @@ class JointSpline:
         dq = c1 + t * (2.0 * c2 + 3.0 * t * c3)
         ddq = 2.0 * c2 + 6.0 * t * c3
         return q, dq, ddq
+
+    def eval_many_q(self, us) -> np.ndarray:
+        """``q(u)`` at many ``u`` at once, ``(len(us), n)``."""
+        us = np.clip(np.asarray(us, dtype=float), 0.0, 1.0)
+        i = np.minimum((us * self.segments).astype(int), self.segments - 1)
+        t = (us - i * self.h)[:, None]
+        return self.c0[i] + t * (self.c1[i] + t * (self.c2[i] + t * self.c3[i]))
 
     def eval_many(self, us) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``dq/du, d2q/du2, d3q/du3`` at many ``u`` at once, each (len(us), n)."""

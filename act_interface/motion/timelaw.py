@@ -4,7 +4,8 @@
 - :func:`joint_peaks`: how close a joint path run with a 1-D law comes to each joint's limits.
 - :func:`fit_to_joints`: lower only the binding ``u`` limit and re-plan until every joint fits
   (the Cartesian time law, and the brake / resume of a Cartesian motion).
-- :func:`cartesian_time_law`: the law of a Cartesian path: its Cartesian limits, fitted.
+- :func:`cartesian_time_law`: the law of a Cartesian path: its Cartesian limits where no
+  joint binds, else the faster of the joint-limited path law and the uniformly lowered one.
 """
 
 from __future__ import annotations
@@ -14,13 +15,14 @@ import math
 import numpy as np
 
 from act_interface.motion import trajectory
+from act_interface.motion.pathlaw import path_time_law
 
 __all__ = ['SLOWDOWN_ITERS', 'SLOWDOWN_MARGIN', 'SLOWDOWN_TIME_SAMPLES', 'TimeLaw',
-           'cartesian_time_law', 'fit_to_joints', 'joint_peaks']
+           'cartesian_time_law', 'cartesian_u_limits', 'fit_to_joints', 'joint_peaks']
 
 #: joint-limit slowdown: time samples of the Cartesian time law, and the safety margin on the
 #: sampled peaks
-SLOWDOWN_TIME_SAMPLES = 150
+SLOWDOWN_TIME_SAMPLES = 200
 SLOWDOWN_MARGIN = 0.005
 #: re-plans that lower only the binding u limit before falling back to a uniform time scaling
 SLOWDOWN_ITERS = 4
@@ -50,23 +52,20 @@ def joint_peaks(spline, prof, Jk, limits) -> tuple[float, float, float]:
     joint path ``spline`` is run with the 1-D time law ``prof`` (over the ``u`` range it
     covers).
 
-    The law is sampled in time; ``du/dt`` and ``d2u/dt2`` are interpolated onto a dense grid
-    in ``u`` (8 points per spline segment plus the time samples), where each joint's velocity
-    ``q1 ud``, acceleration ``q2 ud^2 + q1 udd`` and a jerk bound
-    ``|q3| ud^3 + 3 |q2| ud |udd| + |q1| J`` are evaluated (``qk`` = k-th derivative of the
-    joint spline in ``u``, ``J`` the law's jerk limit).
+    The law is sampled in time (its exact states, at least :data:`SLOWDOWN_TIME_SAMPLES` and
+    three per spline segment); at each sample each joint's velocity ``q1 ud``, acceleration
+    ``q2 ud^2 + q1 udd`` and a jerk bound ``|q3| ud^3 + 3 |q2| ud |udd| + |q1| J`` are
+    evaluated (``qk`` = k-th derivative of the joint spline in ``u``, ``J`` the law's jerk
+    limit).
 
     :param limits: ``(v, a, j)`` per-joint arrays (:meth:`MotionSettings.joint_limits`).
     """
     vj, aj, jj = limits
-    pva = prof.states(np.linspace(0.0, prof.duration, SLOWDOWN_TIME_SAMPLES))
-    U = np.maximum.accumulate(pva[:, 0])
-    UD, UDD = pva[:, 1], pva[:, 2]
-    knots = np.linspace(0.0, 1.0, 8 * spline.segments + 1)
-    grid = np.union1d(knots[(knots > U[0]) & (knots < U[-1])], U)
-    ud = np.abs(np.interp(grid, U, UD))[:, None]
-    udd = np.interp(grid, U, UDD)[:, None]
-    d1, d2, d3 = spline.eval_many(grid)
+    m = max(SLOWDOWN_TIME_SAMPLES, 3 * getattr(spline, 'segments', 0))
+    pva = prof.states(np.linspace(0.0, prof.duration, m))
+    ud = np.abs(pva[:, 1])[:, None]
+    udd = pva[:, 2][:, None]
+    d1, d2, d3 = spline.eval_many(pva[:, 0])
     rv = float(np.max(np.abs(d1) * ud / vj))
     ra = float(np.max(np.abs(d2 * ud * ud + d1 * udd) / aj))
     rj = float(np.max((np.abs(d3) * ud ** 3 + 3.0 * np.abs(d2) * ud * np.abs(udd)
@@ -104,13 +103,9 @@ def fit_to_joints(make, spline, limits, V, A, J, lower_v: bool = True,
     return prof, (V, A, J), peaks, first
 
 
-def cartesian_time_law(spline, length_m, angle_rad, cart_limits, joint_limits):
-    """The time law of a Cartesian path: time-optimal for its Cartesian limits, slowed for
-    the joints where one would exceed its own velocity, acceleration or jerk.
-
-    :param cart_limits: ``(v_trans, v_rot, accel_time, jerk_trans, jerk_rot)``.
-    :returns: ``(profile, (V, A, J), info)``: the ``u`` limits and the planning figures.
-    """
+def cartesian_u_limits(length_m, angle_rad, cart_limits) -> tuple[float, float, float]:
+    """The ``u`` limits ``(V, A, J)`` of a path of translation ``length_m`` and rotation
+    ``angle_rad`` (both proportional to ``u``) at the Cartesian limits (the tighter decides)."""
     vt, vr, tau, jt, jr = cart_limits
     cand_v, cand_a, cand_j = [], [], []
     if length_m > 1e-9:
@@ -121,10 +116,14 @@ def cartesian_time_law(spline, length_m, angle_rad, cart_limits, joint_limits):
         cand_v.append(vr / angle_rad)
         cand_a.append(vr / tau / angle_rad)
         cand_j.append(jr / angle_rad)
-    V0, A0, J0 = min(cand_v), min(cand_a), min(cand_j)
-    plan = lambda V, A, J: trajectory.plan_position(0.0, 1.0, V, A, J)
+    return min(cand_v), min(cand_a), min(cand_j)
+
+
+def _uniform_fit(plan, spline, joint_limits, V0, A0, J0, lower_v=True):
+    """The Ruckig law lowered until every joint fits: only the binding ``u`` limit, then one
+    uniform time scaling if it has not settled.  ``(profile, (V, A, J), peaks, first)``."""
     prof, (V, A, Jk), peaks, first_peaks = fit_to_joints(plan, spline, joint_limits,
-                                                         V0, A0, J0)
+                                                         V0, A0, J0, lower_v)
     rv, ra, rj = (x * (1.0 + SLOWDOWN_MARGIN) for x in peaks)
     if max(rv, ra, rj) > 1.0:
         # not settled: a uniform time scaling of the last law is exact in one step
@@ -133,7 +132,46 @@ def cartesian_time_law(spline, length_m, angle_rad, cart_limits, joint_limits):
         V, A, Jk = V * c, A * c * c, Jk * c ** 3
         prof = plan(V, A, Jk)
         peaks = (peaks[0] * c, peaks[1] * c * c, peaks[2] * c ** 3)
-    slowdown = (V / V0, A / A0, Jk / J0)
-    info = {'slowdown': min(slowdown), 'slowdown_vaj': slowdown,
-            'joint_peaks_cartesian': first_peaks, 'joint_peaks': peaks}
-    return prof, (V, A, Jk), info
+    return prof, (V, A, Jk), peaks, first_peaks
+
+
+def cartesian_time_law(spline, length_m, angle_rad, cart_limits, joint_limits):
+    """The time law of a Cartesian path: time-optimal for its Cartesian limits where no joint
+    limit binds; else the faster of the joint-limited path law (TOPP profile made
+    jerk-limited, :func:`~act_interface.motion.pathlaw.path_time_law`) and the Ruckig law
+    lowered uniformly until every joint fits.
+
+    - no joint above a limit at the Cartesian limits: that Ruckig law (time-optimal);
+    - only a joint's jerk above its limit: the Ruckig law with its jerk limit lowered (cheap
+      in time: jerk shapes only the ramps);
+    - a joint's velocity or acceleration above its limit: both laws, the shorter one.
+
+    :param cart_limits: ``(v_trans, v_rot, accel_time, jerk_trans, jerk_rot)``.
+    :returns: ``(law, (V, A, J), info)``: the law, the ``u`` limits brake and resume use, and
+        the planning figures.
+    """
+    V0, A0, J0 = cartesian_u_limits(length_m, angle_rad, cart_limits)
+    plan = lambda V, A, J: trajectory.plan_position(0.0, 1.0, V, A, J)
+    prof0 = plan(V0, A0, J0)
+    first = joint_peaks(spline, prof0, J0, joint_limits)
+    m = 1.0 + SLOWDOWN_MARGIN
+    info = {'joint_peaks_cartesian': first, 'duration_cartesian_s': prof0.duration}
+    if max(first) * m <= 1.0:
+        info.update(time_law='cartesian', slowdown=1.0, slowdown_vaj=(1.0, 1.0, 1.0),
+                    joint_peaks=first)
+        return TimeLaw(prof0), (V0, A0, J0), info
+    prof, (V, A, Jk), peaks, _ = _uniform_fit(plan, spline, joint_limits, V0, A0, J0)
+    info.update(time_law='uniform', slowdown=min(V / V0, A / A0, Jk / J0),
+                slowdown_vaj=(V / V0, A / A0, Jk / J0), joint_peaks=peaks,
+                duration_uniform_s=prof.duration)
+    if first[0] * m <= 1.0 and first[1] * m <= 1.0:
+        return TimeLaw(prof), (V, A, Jk), info
+    law, path_info = path_time_law(spline, (V0, A0, J0), joint_limits)
+    info['duration_path_law_s'] = law.duration
+    if law.duration >= prof.duration:
+        return TimeLaw(prof), (V, A, Jk), info
+    info.update(path_info, time_law='path', slowdown=prof0.duration / law.duration,
+                uniform_slowdown_vaj=info.pop('slowdown_vaj'))
+    # brake and resume: Ruckig from the state reached, at the Cartesian limits lowered until
+    # every joint fits (Motion.plan_brake / plan_resume); the law never exceeds these speeds
+    return law, (max(V0, law.max_speed), A0, J0), info

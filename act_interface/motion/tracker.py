@@ -13,8 +13,10 @@ from __future__ import annotations
 import numpy as np
 
 from act_interface import geometry
+from act_interface.motion.batch import BatchKinematics, solve_many
 
-__all__ = ['TRACK_ACCEPT_ERR', 'TRACK_ITERS', 'TRACK_STEP', 'TRACK_TOL', 'PathTracker']
+__all__ = ['BATCH_ITERS', 'TRACK_ACCEPT_ERR', 'TRACK_ITERS', 'TRACK_STEP', 'TRACK_TOL',
+           'PathTracker']
 
 #: the planner's path tracker: Gauss-Newton iterations and tolerance (m | rad per component)
 TRACK_ITERS = 8
@@ -23,6 +25,8 @@ TRACK_STEP = 1e-4
 #: an inner sample is accepted after a step that leaves this kept error (FK check; m | rad):
 #: the spline check and the executor's correction step make the path exact
 TRACK_ACCEPT_ERR = 1e-8
+#: Gauss-Newton iterations of the batched tracker (seeds within ~1 mm of the path)
+BATCH_ITERS = 5
 
 
 class PathTracker:
@@ -31,14 +35,17 @@ class PathTracker:
     :param kin: the robot's :class:`~act_interface.kinematics.Kinematics`.
     :param cart_path: the Cartesian path (robot frame).
     :param robot_in_base: 4x4 or ``None`` (identity); :param tcp_in_flange: likewise.
+    :param batch: the arm's :class:`~act_interface.motion.batch.BatchKinematics` (made here
+        if not given).
     """
 
-    def __init__(self, kin, cart_path, robot_in_base=None, tcp_in_flange=None):
+    def __init__(self, kin, cart_path, robot_in_base=None, tcp_in_flange=None, batch=None):
         self.kin = kin
         self.task = kin.task
         self.cart_path = cart_path
         self.robot_in_base = robot_in_base
         self.tcp_in_flange = tcp_in_flange
+        self.batch = batch if batch is not None else BatchKinematics(kin)
 
     def target(self, u) -> np.ndarray:
         """The path pose at ``u`` in the base frame (the rotation only where it is kept)."""
@@ -101,3 +108,56 @@ class PathTracker:
             if np.max(np.abs(dq)) <= accept_step or self.fk_error(q, tgt) <= accept_err:
                 return q, J   # J one (small) step old: fine for the singularity check
         return None, None
+
+    # ---------------------------------------------------------------- many samples at once
+    def targets(self, us):
+        """The path poses at many ``u`` in the base frame: positions ``(N, 3)`` and
+        rotations ``(N, 3, 3)`` (identity where the kind keeps no rotation)."""
+        cp = self.cart_path
+        p = cp.positions(us)
+        R = cp.rotations(us) if self.task.keeps_rotation else np.broadcast_to(
+            np.eye(3), (len(p), 3, 3))
+        rib = self.robot_in_base
+        if rib is None:
+            return p, R
+        return p @ rib[:3, :3].T + rib[:3, 3], rib[:3, :3] @ R
+
+    def positions_in_base(self, us) -> np.ndarray:
+        """The path positions at many ``u`` in the base frame ``(N, 3)``."""
+        p = self.cart_path.positions(us)
+        rib = self.robot_in_base
+        return p if rib is None else p @ rib[:3, :3].T + rib[:3, 3]
+
+    def track_many(self, seeds, us, iters=BATCH_ITERS):
+        """Gauss-Newton from each row of ``seeds`` onto the path pose at its ``u``, all
+        samples at once (the same steps as :meth:`track`).
+
+        :returns: ``(Q, J, converged)``: the joints, each sample's task Jacobian (at the
+            solution or one tiny step before) and whether it converged.
+        """
+        Q = np.array(seeds, dtype=float)
+        N = len(Q)
+        p_t, R_t = self.targets(us)
+        J_out = None
+        converged = np.zeros(N, dtype=bool)
+        act = np.arange(N)
+        bk, tif, rib = self.batch, self.tcp_in_flange, self.robot_in_base
+        for _ in range(iters):
+            p, R, Jv, Jw = bk.control_point(Q[act], tif)
+            e, J = bk.residual(p, R, Jv, Jw, p_t[act], R_t[act], rib)
+            if J_out is None:
+                J_out = np.empty((N,) + J.shape[1:])
+            J_out[act] = J
+            done = np.max(np.abs(e), axis=1) <= TRACK_TOL
+            converged[act[done]] = True
+            act, e, J = act[~done], e[~done], J[~done]
+            if not len(act):
+                break
+            dq = solve_many(J, e)
+            Q[act] += dq
+            small = np.max(np.abs(dq), axis=1) <= TRACK_STEP
+            converged[act[small]] = True
+            act = act[~small]
+            if not len(act):
+                break
+        return Q, J_out, converged

@@ -109,6 +109,7 @@ class Profile:
     duration: float
     start: np.ndarray
     target: np.ndarray
+    _pieces: tuple | None = None
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity and acceleration at time ``t`` (clamped to [0, duration])."""
@@ -128,8 +129,52 @@ class Profile:
     def states(self, times, dof: int = 0) -> np.ndarray:
         """``(len(times), 3)``: position, velocity, acceleration of one DoF at each time (the
         times are not clamped: inside [0, duration])."""
+        if self.dofs == 1:
+            return self.states_with_jerk(times)[:, :3]
         traj = self._traj
         return np.array([traj.at_time(float(t)) for t in times])[:, :, dof]
+
+    def pieces(self) -> tuple[np.ndarray, ...]:
+        """A 1-D profile as constant-jerk pieces: start times, and position, velocity,
+        acceleration at each start, jerk of each (the brake / accel pre-phases first)."""
+        if self._pieces is None:
+            pr = self._traj.profiles[0][0]
+            t0, p0, v0, a0, jk = [], [], [], [], []
+            t = 0.0
+            for pre in (pr.brake, pr.accel):
+                if pre.duration > 0.0:
+                    for k in range(2):
+                        t0.append(t)
+                        p0.append(pre.p[k])
+                        v0.append(pre.v[k])
+                        a0.append(pre.a[k])
+                        jk.append(pre.j[k])
+                        t += pre.t[k]
+            for k in range(7):
+                t0.append(t)
+                p0.append(pr.p[k])
+                v0.append(pr.v[k])
+                a0.append(pr.a[k])
+                jk.append(pr.j[k])
+                t += pr.t[k]
+            self._pieces = tuple(np.array(x) for x in (t0, p0, v0, a0, jk))
+        return self._pieces
+
+    def states_with_jerk(self, times) -> np.ndarray:
+        """``(len(times), 4)``: position, velocity, acceleration and jerk of a 1-D profile at
+        each time (clamped to [0, duration]), from its constant-jerk pieces at once."""
+        t0, p0, v0, a0, jk = self.pieces()
+        t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
+        k = np.maximum(np.searchsorted(t0, t, side='right') - 1, 0)
+        h = t - t0[k]
+        j, a, v = jk[k], a0[k], v0[k]
+        end = t >= self.duration
+        out = np.empty((len(t), 4))
+        out[:, 0] = p0[k] + h * (v + h * (a / 2.0 + h * j / 6.0))
+        out[:, 1] = v + h * (a + h * j / 2.0)
+        out[:, 2] = a + h * j
+        out[:, 3] = np.where(end, 0.0, j)
+        return out
 
     def sample(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Arrays ``(len(times), dofs)`` of position, velocity and acceleration."""
