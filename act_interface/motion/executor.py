@@ -235,14 +235,8 @@ class MotionExecutor:
         self._paused = False
         a = self._active
         if a is not None and a.after == 'hold':
-            if a.law is None:   # holding at rest
-                u, ud, udd = a.u, 0.0, 0.0
-            else:               # still braking: continue from the current state
-                u, ud, udd = a.law.at(a.t)
-            if u >= 1.0 - 1e-12:
-                u = 1.0
-            prof = a.motion.plan_resume(u, max(ud, 0.0), udd)
-            a.law, a.t, a.after = TimeLaw(prof), 0.0, 'finish'
+            # from rest where it holds, or from the current state if still braking
+            a.law, a.t, a.after = a.motion.resume_law(a.law, a.t, a.u), 0.0, 'finish'
         return True
 
     def stop(self) -> bool:
@@ -388,14 +382,13 @@ class MotionExecutor:
         """Replace the running time law by a brake to du/dt = 0 (on the same path)."""
         if a.motion.duration <= 0.0:
             return              # a zero-length motion ends on the next step anyway
-        u, ud, udd = a.law.at(a.t)
-        prof = a.motion.plan_brake(u, ud, udd)
-        if float(prof.target[0]) >= 1.0 - 1e-9:
+        law = a.motion.brake_law(a.law, a.t)
+        if law is None:
             # the motion's own deceleration stops it sooner: let it end at its target
             if after == 'abort':
                 a.after = 'abort'
             return
-        a.law, a.t, a.after = TimeLaw(prof), 0.0, after
+        a.law, a.t, a.after = law, 0.0, after
 
     def _set_tail_to_rest(self):
         """After stop: the queue ends where the braking motion comes to rest."""

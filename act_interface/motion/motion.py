@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from act_interface.motion import trajectory
+from act_interface.motion.pathlaw import ENDS_FIRST, brake_path_law, path_time_law
+from act_interface.motion.smoothed import SmoothedLaw
 from act_interface.motion.timelaw import TimeLaw, fit_to_joints
 
 __all__ = ['GripperPath', 'Motion', 'null_motion']
@@ -76,6 +78,42 @@ class Motion:
         the same target), within every joint's limits (see :meth:`plan_brake`)."""
         return self._within_joint_limits(
             lambda V, A, J: trajectory.plan_position(u, 1.0, V, A, J, ud, udd), lower_v=True)
+
+    def brake_law(self, law, t: float):
+        """The time law from the state of ``law`` at its time ``t`` to rest on the path (pause,
+        stop), or ``None`` when the motion's own deceleration ends it at its target first.
+
+        A joint-limited path law brakes by its own constraints (:func:`~act_interface.motion.
+        pathlaw.brake_path_law`); any other law, or when that finds no checked stop, by a 1-D
+        Ruckig brake (:meth:`plan_brake`).
+        """
+        if isinstance(law, SmoothedLaw) and self.joint_limits is not None:
+            brake = brake_path_law(law, t, self.path, self.joint_limits, self.u_limits)
+            if brake is ENDS_FIRST:
+                return None
+            if brake is not None:
+                return brake
+        u, ud, udd = law.at(t)
+        prof = self.plan_brake(u, ud, udd)
+        if float(prof.target[0]) >= 1.0 - 1e-9:
+            return None
+        return TimeLaw(prof)
+
+    def resume_law(self, law, t: float, u_held: float):
+        """The time law that continues the motion to its target: from rest at ``u_held``
+        (``law`` is ``None``) or from the state of a braking ``law`` at ``t``.  A motion on a
+        joint-limited path law resumes on a new one from rest; else a 1-D Ruckig profile
+        (:meth:`plan_resume`)."""
+        if law is None:
+            u, ud, udd = min(u_held, 1.0), 0.0, 0.0
+            if (self.info.get('time_law') == 'path' and self.joint_limits is not None
+                    and u < 1.0 - 1e-6):
+                return path_time_law(self.path, self.u_limits, self.joint_limits, u)[0]
+        else:
+            u, ud, udd = law.at(t)
+        if u >= 1.0 - 1e-12:
+            u = 1.0
+        return TimeLaw(self.plan_resume(u, max(ud, 0.0), udd))
 
     def _within_joint_limits(self, make, lower_v: bool) -> trajectory.Profile:
         if self.joint_limits is None or not hasattr(self.path, 'eval_many'):

@@ -19,19 +19,23 @@
 
 from __future__ import annotations
 
-import bisect
 import math
 
 import numpy as np
 
 from act_interface.errors import ActValueError
+from act_interface.motion.smoothed import SmoothedLaw
 from act_interface.motion.topp import SpeedProfile, profile_times
 
-__all__ = ['PATH_LAW_ITERS', 'SmoothedLaw', 'law_peaks', 'path_time_law']
+__all__ = ['ENDS_FIRST', 'PATH_LAW_ITERS', 'SmoothedLaw', 'brake_path_law', 'law_peaks',
+           'path_time_law']
 
 #: re-makes of the law after a limit was exceeded, before the uniform time scaling
 PATH_LAW_ITERS = 3
-LOCAL = 0.0
+#: a jerk peak of the window this near an end of the path (fraction of u) widens the window
+REST_STRETCH = 0.15
+#: the second way is not tried when the first is within this of its TOPP profile + A / J
+GOOD_ENOUGH = 0.02
 #: margin on the sampled peaks (as the Ruckig law's fit)
 MARGIN = 0.005
 #: grid intervals of the TOPP profile per spline segment, and their bounds
@@ -42,79 +46,10 @@ CHECK_DT = 0.0025
 CHECK_MIN, CHECK_MAX = 200, 1500
 #: the checks that guide the re-makes are this many times sparser
 COARSE_CHECK = 3.0
-
-
-class SmoothedLaw:
-    """``t -> (u, du/dt, d2u/dt2)``: the moving average over ``window`` s of a chain of
-    constant-acceleration pieces, played at ``rate`` (1 = as planned, < 1 slower).
-
-    :param t: ``(N + 1,)`` start times of the pieces (the last: the end of the chain).
-    :param u, ud: ``(N + 1,)`` position and speed at those times; :param udd: ``(N,)`` the
-        acceleration of each piece.
-    """
-
-    def __init__(self, t, u, ud, udd, window: float, rate: float = 1.0):
-        self.t = np.asarray(t, dtype=float)
-        self.u = np.asarray(u, dtype=float)
-        self.ud = np.asarray(ud, dtype=float)
-        self.udd = np.asarray(udd, dtype=float)
-        h = np.diff(self.t)
-        self.F = np.concatenate([[0.0], np.cumsum(self.u[:-1] * h + self.ud[:-1] * h * h / 2
-                                                  + self.udd * h ** 3 / 6)])
-        self.window = float(window)
-        self.rate = float(rate)
-        self.t_end = float(self.t[-1])
-        self.duration = (self.t_end + self.window) / self.rate
-        #: no state of the law is faster (the average of the chain's speeds)
-        self.max_speed = float(self.ud.max()) * self.rate
-        self._lists = (self.t.tolist(), self.u.tolist(), self.ud.tolist(), self.udd.tolist(),
-                       self.F.tolist())
-
-    def scaled(self, c: float) -> SmoothedLaw:
-        """The same law played ``c`` times as fast (``c < 1``: slower)."""
-        return SmoothedLaw(self.t, self.u, self.ud, self.udd, self.window, self.rate * c)
-
-    def _raw(self, tau: float):
-        t, u, ud, udd, F = self._lists
-        if tau <= 0.0:
-            return u[0] * tau, u[0], 0.0, 0.0
-        if tau >= self.t_end:
-            return F[-1] + u[-1] * (tau - self.t_end), u[-1], 0.0, 0.0
-        k = min(bisect.bisect_right(t, tau) - 1, len(udd) - 1)
-        h = tau - t[k]
-        a, v, p = udd[k], ud[k], u[k]
-        return F[k] + h * (p + h * (v / 2 + h * a / 6)), p + h * (v + h * a / 2), v + a * h, a
-
-    def at(self, t: float) -> tuple[float, float, float]:
-        """Position, speed and acceleration of ``u`` at ``t`` (clamped to the law)."""
-        W, r = self.window, self.rate
-        tau = min(max(t, 0.0), self.duration) * r
-        F1, u1, v1, _ = self._raw(tau)
-        F0, u0, v0, _ = self._raw(tau - W)
-        return (F1 - F0) / W, r * (u1 - u0) / W, r * r * (v1 - v0) / W
-
-    def _raw_many(self, tau):
-        k = np.clip(np.searchsorted(self.t, tau, side='right') - 1, 0, len(self.udd) - 1)
-        h = tau - self.t[k]
-        a, v, p = self.udd[k], self.ud[k], self.u[k]
-        F = self.F[k] + h * (p + h * (v / 2 + h * a / 6))
-        U, UD, UDD = p + h * (v + h * a / 2), v + a * h, a
-        before, after = tau <= 0.0, tau >= self.t_end
-        u0, u1 = self.u[0], self.u[-1]
-        F = np.where(before, u0 * tau, np.where(after, self.F[-1] + u1 * (tau - self.t_end), F))
-        U = np.where(before, u0, np.where(after, u1, U))
-        rest = before | after
-        return F, U, np.where(rest, 0.0, UD), np.where(rest, 0.0, UDD)
-
-    def states(self, times):
-        """``(u, ud, udd, uddd)`` at many times, and the range of the raw chain each one
-        averages (``u`` at ``t - W`` and at ``t``), each ``(len(times),)``."""
-        W, r = self.window, self.rate
-        tau = np.clip(np.asarray(times, dtype=float), 0.0, self.duration) * r
-        F1, u1, v1, a1 = self._raw_many(tau)
-        F0, u0, v0, a0 = self._raw_many(tau - W)
-        return ((F1 - F0) / W, r * (u1 - u0) / W, r * r * (v1 - v0) / W,
-                r ** 3 * (a1 - a0) / W, u0, u1)
+#: a brake's sampled peaks may use the margin the law leaves (the test bound is 1 %)
+BRAKE_TOL = 1.0 + MARGIN
+#: what :func:`brake_path_law` answers when the law reaches its end before a stop would
+ENDS_FIRST = 'ends first'
 
 
 def law_peaks(spline, states, limits):
@@ -152,7 +87,10 @@ def _make_law(grid, x, du, window) -> SmoothedLaw:
 
 def path_time_law(spline, u_limits, joint_limits, u_start: float = 0.0):
     """The jerk-limited near-time-optimal law of ``spline`` from rest at ``u_start`` to rest at
-    ``u = 1`` (see the module docstring).
+    ``u = 1`` (see the module docstring): the faster of the two ways of meeting the jerk
+    limits where the window's own jerk is too high inside the path (lower the accelerations
+    there, or widen the window); the second is tried only when the first is not already
+    within :data:`GOOD_ENOUGH` of its TOPP profile plus the shortest window.
 
     :param u_limits: ``(V, A, J)``: the path's own limits of ``ud``, ``udd`` and the jerk
         (the Cartesian limits in ``u``).
@@ -166,9 +104,22 @@ def path_time_law(spline, u_limits, joint_limits, u_start: float = 0.0):
     grid = np.linspace(u_start, 1.0, N + 1)
     du = (1.0 - u_start) / N
     profile = SpeedProfile(*spline.eval_many(grid), du, v, a, j, V, A)
+    best = None
+    for rest_stretch in (REST_STRETCH, 0.5):
+        law, info = _path_law(spline, grid, du, profile, (v, a, j), A / J, rest_stretch)
+        if best is None or law.duration < best[0].duration:
+            best = law, info
+        if law.duration <= (info['topp_duration_s'] + A / J) * (1.0 + GOOD_ENOUGH):
+            break
+    return best
+
+
+def _path_law(spline, grid, du, profile, limits, window, rest_stretch):
+    """One way of :func:`path_time_law`: re-makes, then the uniform time scaling."""
+    v, a, j = limits
+    N = len(grid) - 1
     x_cap = np.full(N + 1, np.inf)
     a_scale = np.ones(N + 1)
-    window = A / J
     m = 1.0 + MARGIN
     for it in range(PATH_LAW_ITERS + 1):
         law = _make_law(grid, profile.solve(0.0, 0.0, x_cap, a_scale), du, window)
@@ -185,13 +136,16 @@ def path_time_law(spline, u_limits, joint_limits, u_start: float = 0.0):
                 break
         if last:
             break
-        window = _correct(grid, states, rv * m, ra * m, rj * m, dom, x_cap, a_scale, window)
+        window = _correct(grid, states, rv * m, ra * m, rj * m, dom, x_cap, a_scale, window,
+                          rest_stretch)
     info = {'topp_duration_s': float(law.t_end), 'fir_window_s': window,
             'path_law_remakes': it, 'joint_peaks_unscaled': peaks}
+    law.a_scale = (grid, a_scale)    # what the re-makes lowered: a brake keeps it
     rv_, ra_, rj_ = (p * m for p in peaks)
     if max(rv_, ra_, rj_) > 1.0:
         c = min(1.0, 1.0 / rv_, 1.0 / math.sqrt(ra_), 1.0 / rj_ ** (1.0 / 3.0))
         law = law.scaled(c)
+        law.a_scale = (grid, a_scale)
         peaks = (peaks[0] * c, peaks[1] * c * c, peaks[2] * c ** 3)
         info['time_scale'] = c
     info['joint_peaks'] = peaks
@@ -209,11 +163,11 @@ def _spread(lo, hi, values, out) -> None:
     np.minimum.at(out, idx, np.repeat(values, lengths))
 
 
-def _correct(grid, states, rv, ra, rj, dom, x_cap, a_scale, window) -> float:
+def _correct(grid, states, rv, ra, rj, dom, x_cap, a_scale, window, rest_stretch) -> float:
     """Cap the profile where the averaged law exceeds a limit (in place: the speed cap
     ``x_cap`` and the acceleration factors ``a_scale`` over the stretch each sample averages);
     returns the new window."""
-    UD = states[1]
+    U, UD = states[0], states[1]
     lo = np.clip(np.searchsorted(grid, states[4], side='right') - 2, 0, len(grid) - 1)
     hi = np.clip(np.searchsorted(grid, states[5], side='left') + 2, 0, len(grid))
     s = rv > 1.0
@@ -225,12 +179,56 @@ def _correct(grid, states, rv, ra, rj, dom, x_cap, a_scale, window) -> float:
     _spread(lo[s], hi[s], (UD[s] / np.cbrt(rj[s])) ** 2, x_cap)
     s = bad & (dom == 1)
     _spread(lo[s], hi[s], 1.0 / rj[s], a_scale)
-    s = bad & (dom == 2)            # the window's own jerk: widen it (overshoot: it settles
-    if LOCAL:
-        U = states[0]
-        inner = s & (U > LOCAL) & (U < 1 - LOCAL)
-        _spread(lo[inner], hi[inner], 1.0 / rj[inner], a_scale)
-        s = s & ~inner
-    if s.any():                     # in fewer re-makes, the changes it averages grow with it)
+    # the window's own jerk: near the ends (from and to rest) the window is widened, as an
+    # S-curve's ramps; inside, the accelerations there are lowered (the window stays short)
+    s = bad & (dom == 2)
+    inner = s & (U > rest_stretch) & (U < 1.0 - rest_stretch)
+    _spread(lo[inner], hi[inner], 1.0 / rj[inner], a_scale)
+    s &= ~inner
+    if s.any():     # overshoot: it settles in fewer re-makes (the changes averaged grow with it)
         window *= min(float(rj[s].max()) ** 1.5, 4.0)
     return window
+
+
+def brake_path_law(law: SmoothedLaw, t: float, spline, joint_limits, u_limits):
+    """A law from the state of the path law ``law`` at its time ``t`` to rest on the path, as
+    fast as the joint limits allow: the averaged chain is kept up to now and continued by the
+    fastest stop of the TOPP constraints (the average is causal, so the law is unchanged up
+    to ``t`` and position, speed and acceleration stay continuous), with the accelerations
+    the law's re-makes lowered, checked like the law itself.
+
+    :returns: the brake (a :class:`SmoothedLaw` continuing the clock), :data:`ENDS_FIRST`
+        when the law comes to rest at its end before any stop could, or ``None`` when the
+        stop exceeds a limit (the caller decides).
+    """
+    k, h, u_c, ud_c = law.raw_state(t)
+    if u_c >= 1.0 - 1e-12 or ud_c <= 0.0:
+        return ENDS_FIRST
+    V, A, _ = (float(x) for x in u_limits)
+    v, a, j = (np.asarray(x, dtype=float) for x in joint_limits)
+    du0 = float(np.min(np.diff(law.u))) if len(law.u) > 1 else 0.01
+    N = max(8, math.ceil((1.0 - u_c) / max(du0, 1e-6)))
+    grid = np.linspace(u_c, 1.0, N + 1)
+    profile = SpeedProfile(*spline.eval_many(grid), (1.0 - u_c) / N, v, a, j, V, A)
+    a_scale = None
+    if law.a_scale is not None:     # the law's own lowered accelerations (the lower of the
+        g0, s0 = law.a_scale        # two neighbouring grid points)
+        i = np.clip(np.searchsorted(g0, grid) - 1, 0, len(g0) - 2)
+        a_scale = np.minimum(s0[i], s0[i + 1])
+    stop = profile.stop(ud_c * ud_c, a_scale)
+    if stop is None:
+        return ENDS_FIRST
+    us, xs = stop
+    dus = np.diff(us)
+    r = np.sqrt(xs)
+    tb = np.concatenate([[0.0], np.cumsum(2.0 * dus / np.maximum(r[1:] + r[:-1], 1e-300))])
+    brake = SmoothedLaw(np.concatenate([law.t[:k + 1], law.t[k] + h + tb]),
+                        np.concatenate([law.u[:k + 1], u_c + us]),
+                        np.concatenate([law.ud[:k + 1], r]),
+                        np.concatenate([law.udd[:k + 1], np.diff(xs) / (2.0 * dus)]),
+                        law.window, law.rate, law.start + t)
+    brake.a_scale = law.a_scale
+    states = brake.states(_check_times(brake.duration))
+    if max(float(x.max()) for x in law_peaks(spline, states, (v, a, j))[:3]) <= BRAKE_TOL:
+        return brake
+    return None

@@ -106,6 +106,32 @@ class SpeedProfile:
         return _forward(K, gamma, self.delta, self.du, min(x_start, K[0]))
 
 
+    def stop(self, x_start: float, a_scale=None):
+        """The fastest stop from the speed ``x_start`` at the first grid point: at every point
+        the largest deceleration the limits allow (the lower bounds of ``udd``).
+
+        :param a_scale: optional ``(N + 1,)`` factors on the acceleration limits per point.
+        :returns: ``(u, x)`` of the stop (``u`` from the first grid point; the last entry is
+            where it comes to rest), or ``None`` when it does not stop before the end.
+        """
+        alpha = self.alpha if a_scale is None else self.alpha * np.asarray(a_scale)[:, None]
+        al, be = alpha.tolist(), self.beta.tolist()
+        du = self.du
+        us, xs = [0.0], [x_start]
+        xk = x_start
+        for k in range(self.N1 - 1):
+            udd = max(a + b * xk for a, b in zip(al[k], be[k]))
+            nxt = xk + 2.0 * du * udd
+            if nxt <= 0.0:
+                us.append(k * du + (xk / (-2.0 * udd) if udd < 0.0 else du))
+                xs.append(0.0)
+                return np.array(us), np.array(xs)
+            us.append((k + 1) * du)
+            xs.append(nxt)
+            xk = nxt
+        return None
+
+
 def max_speed_profile(d1, d2, d3, du, v, a, j, V, A, x_start=0.0, x_end=0.0,
                       x_cap=None, a_scale=None) -> np.ndarray:
     """The time-optimal ``x = ud^2`` at each grid point (``(N + 1,)``): a
