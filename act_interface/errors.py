@@ -11,7 +11,8 @@ import math
 
 __all__ = ['CODE_NAMES', 'FULL_MOTION_QUEUE_ERR', 'NG', 'NOT_IMPLEMENTED', 'NOT_SV_ON_ERR', 'OK',
            'STATUS_ERR', 'VALUE_ERR', 'ActError', 'ActValueError', 'CartesianLimitError',
-           'ConfigError', 'JointLimitError', 'NotServoOnError', 'NotSupportedError',
+           'CollisionError', 'ConfigError', 'JointLimitError', 'NotServoOnError',
+           'NotSupportedError',
            'QueueFullError', 'SingularityError', 'StatusError', 'TrajectoryError',
            'UnreachableError', 'to_return_id']
 
@@ -122,6 +123,26 @@ class UnreachableError(ActValueError):
 
 class SingularityError(ActValueError):
     """The path passes through (or too near) a kinematic singularity."""
+
+
+class CollisionError(ActValueError):
+    """A planned motion collides (self, floor or a fixed object of the cell).
+
+    :ivar kind: ``'self'``, ``'floor'`` or ``'object'``. :ivar link_a: the arm link.
+    :ivar link_b: the other link, ``'floor'`` or the object's name.
+    :ivar distance_m: signed distance there (negative: penetration).
+    :ivar fraction: where on the path (0..1). :ivar q: the joints there (SI).
+    """
+
+    def __init__(self, message: str, kind: str, link_a: str, link_b: str, distance_m: float,
+                 fraction: float, q):
+        super().__init__(message)
+        self.kind = kind
+        self.link_a = link_a
+        self.link_b = link_b
+        self.distance_m = distance_m
+        self.fraction = fraction
+        self.q = q
 
 
 class StatusError(ActError):

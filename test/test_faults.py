@@ -22,7 +22,10 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 @pytest.fixture(scope='module')
 def arm(tmp_path_factory):
     path = str(tmp_path_factory.mktemp('faults') / 'faults.mcap')
-    n = NodeUnderTest('articulated_6axis', '/faults', time_scale=4.0, record=path)
+    # the planning-time collision check off: these tests drive the arm into the floor to see
+    # the simulation's runtime alarm 0x401 (the second line of defence)
+    n = NodeUnderTest('articulated_6axis', '/faults', time_scale=4.0, record=path,
+                      collision_check=False)
     n.bag_path = path
     yield n
     n.close()

@@ -64,9 +64,15 @@ class ActCore:
     :param cfg: the robot configuration.
     :param backend: the simulation (or a real driver) with the ``Simulation`` API.
     :param units: the ACT units of every value passed in and out.
+    :param collision_check: refuse motions that collide at planning time (self, floor, the
+        cell's fixed ``objects``), in a collision world of the core's own
+        (:meth:`set_collision_check` changes it).
+    :param objects: the cell's boxes (:class:`~act_interface.sim.BoxSpec` items or the node's
+        ``objects`` text) for the collision check.
     """
 
-    def __init__(self, cfg, backend, units: Units | None = None):
+    def __init__(self, cfg, backend, units: Units | None = None, collision_check: bool = True,
+                 objects=()):
         from act_interface.kinematics import Kinematics  # Pinocchio: loaded with a core only
 
         self.cfg = cfg
@@ -94,7 +100,11 @@ class ActCore:
             measured_tcp=lambda: self._tcp_now(self.snapshot().q),
             motions_pending=lambda: self.executor.moving or self.executor.queue_length)
         self.queue = MotionQueue(self.executor, self._lock, self._check_can_move,
-                                 lambda: self.settings.for_planner(cfg))
+                                 lambda: self.settings.for_planner(cfg), self._check_collisions)
+        self._objects = objects
+        self.collisions = None          # the CollisionCheck, made when first switched on
+        self.collision_check = False
+        self.set_collision_check(collision_check)
         self.motions = MotionOps(cfg, self.kin, self.planner, self.queue, self.ru,
                                  lambda: self.settings, self._queue_end)
         self.safety = SafetyMonitor(self.ru, self.kin.spec, self.raise_alarm, self._lock)
@@ -105,6 +115,27 @@ class ActCore:
         self.sim.reset(q0, cfg.gripper.open if cfg.gripper else None)
         self.executor.reset(q0, cfg.gripper.open if cfg.gripper else None)
         self._read_feedback()
+
+    # ------------------------------------------------------------------ collision check ------
+
+    def set_collision_check(self, enabled: bool) -> None:
+        """Switch the planning-time collision check on or off (the runtime alarm 0x401 of the
+        simulation stays either way)."""
+        if enabled and self.collisions is None:
+            from act_interface.motion.collision import CollisionCheck
+            from act_interface.sim import CollisionWorld  # PyBullet: only with the check on
+            self.collisions = CollisionCheck(CollisionWorld(self.cfg, self._objects),
+                                             self.planner.joint_limits)
+        self.collision_check = bool(enabled)
+
+    def _check_collisions(self, motion, gripper, idl: str) -> None:
+        if self.collision_check and self.collisions is not None:
+            self.collisions.check(motion, gripper, what=idl)
+
+    def close(self) -> None:
+        """Release the collision world (the backend is the caller's)."""
+        if self.collisions is not None:
+            self.collisions.world.close()
 
     @property
     def settings(self) -> CoreSettings:

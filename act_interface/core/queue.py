@@ -25,14 +25,18 @@ class MotionQueue:
     :param check_can_move: ``(ratio_field | None, ratio_op | None) -> None``: raises when the
         state refuses motions (call under the lock).
     :param planner_settings: ``() -> MotionSettings``: the settings a plan is made with.
+    :param check_motion: ``(motion, gripper_start, idl) -> None``: raises when a planned
+        motion may not be queued (the planning-time collision check); called outside the
+        state lock, one plan at a time.
     """
 
-    def __init__(self, executor, lock, check_can_move, planner_settings):
+    def __init__(self, executor, lock, check_can_move, planner_settings, check_motion=None):
         self.executor = executor
         self._lock = lock
         self._motion_lock = threading.Lock()
         self._check_can_move = check_can_move
         self._planner_settings = planner_settings
+        self._check_motion = check_motion
         self.records: dict[int, MotionRecord] = {}
         self.epoch = 0           # bumps when the queue is discarded (stop, servo off, alarm)
 
@@ -53,6 +57,8 @@ class MotionQueue:
                     q_start, g_start = self.executor.end_state()[:2]
                     settings = self._planner_settings()
                 motion = plan(np.array(q_start, dtype=float), g_start, settings)
+                if self._check_motion is not None:
+                    self._check_motion(motion, g_start, idl)
                 with self._lock:
                     if epoch != self.epoch:
                         continue  # stopped while planning: plan again from the new state

@@ -37,6 +37,8 @@ class MotionPlanner:
         # the joints' names and units; the limit values come with each plan's settings
         joints = JointLimits(cfg.soft_limits, cfg.joint_names, units.joint_scales(kinds),
                              units.joint_unit_names(kinds))
+        #: the joints' names and message units (mm, deg) for every planning message
+        self.joint_limits = joints
         self.ptp = PtpPlanner(kin, self.n, joints)
         self.linear = LinearPlanner(kin, cfg, joints)
         self.circular = CircularPlanner(kin, cfg, joints)

@@ -49,8 +49,10 @@ class ActNode(Node):
             self.cfg = dataclasses.replace(self.cfg, cmd_cycle_ms=values['cmd_cycle_ms'])
         self.units = Units(values['units'])
         self.sim = Simulation(self.cfg, gui=values['gui'])
-        add_objects(self.sim, parse_objects(values['objects']))
-        self.core = ActCore(self.cfg, self.sim, self.units)
+        objects = parse_objects(values['objects'])
+        add_objects(self.sim, objects)
+        self.core = ActCore(self.cfg, self.sim, self.units,
+                            collision_check=values['collision_check'], objects=objects)
         self.realtime = values['realtime']
         self.time_scale = values['time_scale']
         self.frame_id = values['frame_id']
@@ -153,6 +155,7 @@ class ActNode(Node):
         self._closed = True
         if self.recorder is not None:
             self.recorder.close()
+        self.core.close()
         self.sim.close()
 
     def destroy_node(self):
