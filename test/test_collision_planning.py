@@ -156,13 +156,17 @@ def test_collision_error_carries_the_pair_and_the_place():
         found = None
         for _ in range(400):
             q1 = rng.uniform(lim[:, 0], lim[:, 1])
-            hit = check.first_collision(planner.plan_ptp(q0, q1, s))
+            try:
+                m = planner.plan_ptp(q0, q1, s)
+            except errors.CartesianLimitError:
+                continue        # the control point leaves the box: refused before this check
+            hit = check.first_collision(m)
             if hit is not None and hit.collision.kind == 'self':
                 found = q1
                 break
         assert found is not None
         with pytest.raises(errors.CollisionError, match='self: '):
-            check.check(planner.plan_ptp(q0, found, s))
+            check.check(m)
 
 
 def test_a_motion_out_of_a_contact_is_allowed_a_new_contact_is_not():

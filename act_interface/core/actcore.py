@@ -98,7 +98,8 @@ class ActCore:
         self.settings_ops = SettingsOps(
             cfg, self.ru, self.kin.spec, self._lock, measured_q=lambda: self.snapshot().q,
             measured_tcp=lambda: self._tcp_now(self.snapshot().q),
-            motions_pending=lambda: self.executor.moving or self.executor.queue_length)
+            motions_pending=lambda: self.executor.moving or self.executor.queue_length,
+            fk=self.kin.tcp_in_robot)
         self.queue = MotionQueue(self.executor, self._lock, self._check_can_move,
                                  lambda: self.settings.for_planner(cfg), self._check_collisions)
         self._objects = objects

@@ -38,13 +38,27 @@ class RobotUnits:
         """(n, 2) joint limits in ACT units."""
         return np.asarray(limits_si) * self.scales[:, None]
 
-    def carpos_to_si(self, cp: CarPos, name: str, use_rotation: bool = True):
-        """A validated CarPos as ``(4x4 in m, elbow in rad)``."""
-        reasons = hg_matrix_reasons(f'{name}.car_pos', cp.hg, check_rotation=use_rotation)
-        reasons += finite_reasons(f'{name}.elbow', [cp.elbow])
+    def carpos_to_si(self, cp: CarPos, name: str, use_rotation: bool = True,
+                     use_z: bool = True, use_elbow: bool = True):
+        """A validated CarPos as ``(4x4 in m, elbow in rad)``.
+
+        Fields the target does not use are not validated and do not reach the result,
+        whatever they hold (spec sec. 8): the rotation (``use_rotation`` False: identity),
+        z (``use_z`` False: 0) and the elbow (``use_elbow`` False: 0).
+        """
+        hg = list(cp.hg)
+        if len(hg) == 12:
+            if not use_rotation:
+                hg[0:3], hg[4:7], hg[8:11] = [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]
+            if not use_z:
+                hg[11] = 0.0
+        reasons = hg_matrix_reasons(f'{name}.car_pos', hg, check_rotation=use_rotation)
+        if use_elbow:
+            reasons += finite_reasons(f'{name}.elbow', [cp.elbow])
         if reasons:
             raise ActValueError('; '.join(reasons))
-        return self.units.hg_to_si(cp.hg), float(cp.elbow) / self.units.angle
+        elbow = float(cp.elbow) / self.units.angle if use_elbow else 0.0
+        return self.units.hg_to_si(hg), elbow
 
     def carpos_from_si(self, T, elbow_rad: float, struct_flag: int) -> CarPos:
         return CarPos(self.units.hg_from_si(T), float(elbow_rad * self.units.angle),

@@ -100,10 +100,12 @@ class SettingsOps:
     :param measured_q: ``() -> q``: the measured joints (SI).
     :param measured_tcp: ``() -> 4x4``: the measured control point, offsets in force (SI).
     :param motions_pending: ``() -> bool``: a motion runs or is queued (call under the lock).
+    :param fk: ``(q, robot_in_base, tcp_in_flange) -> 4x4``: the control point with given
+        offsets (robot frame, SI), for the offsets' box check.
     """
 
     def __init__(self, cfg, ru: RobotUnits, spec, lock, measured_q, measured_tcp,
-                 motions_pending):
+                 motions_pending, fk=None):
         self.cfg = cfg
         self.ru = ru
         self.spec = spec
@@ -113,6 +115,7 @@ class SettingsOps:
         self._measured_q = measured_q
         self._measured_tcp = measured_tcp
         self._motions_pending = motions_pending
+        self._fk = fk
         self._current = CoreSettings.from_config(cfg)
 
     @property
@@ -168,11 +171,7 @@ class SettingsOps:
                                      unit=self.units.length_name)
             new[k] = (lim.lower / L, lim.upper / L)
         if not reasons and self.spec.has_cartesian:
-            p = np.asarray(self.units.hg_from_si(self._measured_tcp())).reshape(3, 4)[:, 3]
-            for k in CartesianBox(new * L).outside(p):
-                reasons.append(f'the control point is at {"xyz"[k]} = {p[k]:.6g} '
-                               f'{self.units.length_name} now, outside the new limit; move '
-                               f'it inside first')
+            reasons = self._outside_box(self._measured_tcp(), new, 'now, outside the new limit')
         if reasons:
             raise ActValueError('; '.join(reasons))
         self._replace(soft_limit_cart=new)
@@ -197,8 +196,30 @@ class SettingsOps:
             if self._motions_pending():
                 raise StatusError(f'the {what} cannot change while motions are running or queued '
                                   f'(wait until getState shows no MOVING bit, or stop)')
+            cur = self._current
+            if self.spec.has_cartesian and self._fk is not None:
+                # spec sec. 8: refused when the standing arm would be outside the box
+                frames = {'robot_in_base': cur.robot_in_base, 'tcp_in_flange': cur.tcp_in_flange,
+                          field: T}
+                tcp = self._fk(self._measured_q(), frames['robot_in_base'],
+                               frames['tcp_in_flange'])
+                reasons = self._outside_box(tcp, cur.soft_limit_cart,
+                                            f'with this {what}, outside the Cartesian soft limit')
+                if reasons:
+                    raise ActValueError('; '.join(reasons) + ' (see setSoftLimitCartesian)')
             self._replace(**{field: T})
         return Answer(f'{what} set')
+
+    def _outside_box(self, tcp, box_si, how: str) -> list[str]:
+        """A reason per axis on which the control point ``tcp`` (4x4, SI) is outside the box
+        (the one message form of setSoftLimitCartesian, setBaseOffset and
+        setControlPointOffset)."""
+        L, unit = self.units.length, self.units.length_name
+        p = np.asarray(tcp, dtype=float)[:3, 3] * L
+        box = CartesianBox(np.asarray(box_si) * L)
+        return [f'the control point is at {"xyz"[k]} = {p[k]:.6g} {unit} {how} '
+                f'{box.lower[k]:.6g} .. {box.upper[k]:.6g} {unit}; move it inside first'
+                for k in box.outside(p)]
 
     # ------------------------------------------------------------------ speeds
     def op_getMaxSpeedCartesian(self) -> Answer:

@@ -1,8 +1,10 @@
 """Cartesian targets of the ACT motion operations: from a CarPos to a solved goal.
 
 An ACT CarPos becomes a pose in the robot frame (or the 2-axis robot's arm frame) once:
-relative targets add to the reference pose (the end of the queue), the components the kind
-ignores are taken from the reference (:meth:`~act_interface.robot.KindSpec.with_ignored`),
+the fields the kind ignores are neither checked nor used, relative targets add to the
+reference pose (the end of the queue; the relative rotation loses its ignored components
+before it is composed, spec sec. 8), the components the kind ignores are taken from the
+reference (:meth:`~act_interface.robot.KindSpec.with_ignored`),
 the point is checked against the Cartesian soft-limit box, and the goal is solved by IK in the
 requested posture and swivel.  The planner gets the pose, the swivel, the struct_flag and that
 solution (no second IK of the goal).
@@ -51,9 +53,15 @@ class CartesianTargets:
                    ', or moveCircularCartesianAbs/Rel'))
 
     def validate(self, cp: CarPos, name: str, use_rotation: bool | None = None):
-        """The CarPos in SI, checked (before any state check)."""
+        """The CarPos in SI, checked (before any state check); the fields this kind ignores
+        are neither checked nor used (:meth:`RobotUnits.carpos_to_si`)."""
         rot = self.spec.keeps_rotation if use_rotation is None else use_rotation
-        return self.ru.carpos_to_si(cp, name, use_rotation=rot)
+        return self.ru.carpos_to_si(cp, name, use_rotation=rot, use_z=not self.spec.arm_frame,
+                                    use_elbow=self.spec.uses_elbow(self.struct_flag(cp)))
+
+    def struct_flag(self, cp: CarPos) -> int:
+        """The target's struct_flag, 0 where the kind ignores it (Cartesian robots)."""
+        return int(cp.struct_flag) if self.spec.uses_struct_flag else 0
 
     def reference_pose(self, q_ref, settings, arm_frame: bool) -> np.ndarray:
         """The pose relative targets add to: the control point at ``q_ref``."""
@@ -68,20 +76,23 @@ class CartesianTargets:
         default ``name``)."""
         use_rot = self.spec.keeps_rotation
         T, elbow = self.validate(cp, name, use_rot)
+        flag = self.struct_flag(cp)
         if relative:
+            # spec sec. 8: the relative rotation without its ignored components, composed in
+            # the robot frame about the control point
             out = np.eye(4)
             out[:3, 3] = T_ref[:3, 3] + T[:3, 3]
-            out[:3, :3] = T[:3, :3] @ T_ref[:3, :3] if use_rot else T_ref[:3, :3]
+            out[:3, :3] = self.spec.drop_ignored_rotation(T[:3, :3]) @ T_ref[:3, :3]
             T = out
         # Rotations ignored (and z on the 2-axis robot): keep the reference's.
         T = self.spec.with_ignored(T, T_ref)
         if not arm_frame:
             CartesianBox(settings.cart_soft_limits, self.units.length,
                          self.units.length_name).check_point(T[:3, 3], where or name)
-        el = self.spec.elbow_target(cp.struct_flag, elbow)
+        el = self.spec.elbow_target(flag, elbow)
         if el is not None and relative:
             el = el + e_ref
-        return Target(T, el, cp.struct_flag)
+        return Target(T, el, flag)
 
     def solve(self, target: Target, q_seed, settings, arm_frame: bool):
         """The goal's IK in the requested posture and swivel (errors as the IK raises them)."""

@@ -183,13 +183,19 @@ class CartesianPlanner:
         return self.build_path(pl.T0[:3, 3], R0, p1, R1, via), geometry.transform(R1, p1)
 
     def _check_box(self, cp, pl: _Plan):
+        """The path against the Cartesian soft-limit box (robot frame, exact extrema).  The
+        2-axis robot's path is in its arm frame: the control point in the robot frame is a
+        rigid motion of it there (the tool's rotation is constant), so the same check holds
+        on the moved path."""
         s = pl.settings
-        if not self.spec.arm_frame or (_none_if_identity(s.robot_in_base) is None
-                                       and _none_if_identity(s.tcp_in_flange) is None):
-            # the box is in the robot frame: checkable on an arm-frame path only when the
-            # frames coincide
-            CartesianBox(s.cart_soft_limits).check_path(
-                cp, lambda u, p: f'{self.kind} path at {u * 100:.1f} % {fmt_mm(p)}')
+        rib, tif = _none_if_identity(s.robot_in_base), _none_if_identity(s.tcp_in_flange)
+        if self.spec.arm_frame and (rib is not None or tif is not None):
+            rib = np.eye(4) if rib is None else rib
+            tip = np.zeros(3) if tif is None else cp.R0 @ tif[:3, 3]
+            Rr = rib[:3, :3].T
+            cp = cp.transformed(Rr, Rr @ (tip - rib[:3, 3]))
+        CartesianBox(s.cart_soft_limits).check_path(
+            cp, lambda u, p: f'{self.kind} path at {u * 100:.1f} % {fmt_mm(p)}')
 
     # ---- check arrival posture
     def check_arrival_posture(self, q_end, struct_flag: int):

@@ -86,6 +86,10 @@ class LinePath:
         """Per-axis minimum and maximum of the position over the path."""
         return np.minimum(self.p0, self.p1), np.maximum(self.p0, self.p1)
 
+    def transformed(self, R, t) -> LinePath:
+        """The same line in another frame: points ``R p + t``, rotations ``R R_i``."""
+        return LinePath(R @ self.p0 + t, R @ self.R0, R @ self.p1 + t, R @ self.R1)
+
 
 class ArcPath:
     """Circular arc through ``p0``, ``pv``, ``p1`` (in that order); orientation slerp ``R0 -> R1``.
@@ -185,6 +189,12 @@ class ArcPath:
                     lo[k] = min(lo[k], val)
                     hi[k] = max(hi[k], val)
         return lo, hi
+
+
+    def transformed(self, R, t) -> ArcPath:
+        """The same arc in another frame (a rigid motion keeps the circle and its order)."""
+        return ArcPath(R @ self.p0 + t, R @ self.pv + t, R @ self.p1 + t, R @ self.R0,
+                       R @ self.R1)
 
 
 class JointLine:

@@ -9,16 +9,25 @@ config).  The time law is the trajectory of the axis with the largest displaceme
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from act_interface.motion import trajectory
-from act_interface.motion.limits import JointLimits
+from act_interface.motion.batch import BatchKinematics
+from act_interface.motion.limits import CartesianBox, JointLimits
 from act_interface.motion.motion import Motion, null_motion
 from act_interface.motion.path import JointLine
 from act_interface.motion.settings import MotionSettings, check_vector
 from act_interface.motion.timelaw import TimeLaw
+from act_interface.units import MM_PER_M, REVOLUTE
 
-__all__ = ['PtpPlanner']
+__all__ = ['BOX_STEP_M', 'BOX_STEP_RAD', 'PtpPlanner']
+
+#: sampling of the joint line for the Cartesian box: per revolute / prismatic joint step
+BOX_STEP_RAD = math.radians(1.0)
+BOX_STEP_M = 2e-3
+BOX_MAX_SAMPLES = 2000
 
 
 class PtpPlanner:
@@ -31,6 +40,12 @@ class PtpPlanner:
         self.kin = kin
         self.n = n
         self.joint_limits = joint_limits
+        # the Cartesian box is checked along the joint line where the kind has one
+        self.batch = (BatchKinematics(kin) if kin is not None and kin.task is not None
+                      and kin.spec.has_cartesian else None)
+        if self.batch is not None:
+            self._box_steps = np.array([BOX_STEP_RAD if k == REVOLUTE else BOX_STEP_M
+                                        for k in kin.cfg.joint_kinds])
 
     def tcp(self, q, settings):
         """The control point pose of ``q`` with the settings' frames (``None`` without FK)."""
@@ -53,6 +68,7 @@ class PtpPlanner:
         tcp1 = self.tcp(q1, settings)
         if not np.any(moving):
             return null_motion('ptp', q0, tcp0, JointLine(q0, q1))
+        self.check_box(q0, q1, settings)
         ad = np.abs(dq[moving])
         # limits of the normalised parameter u: the tightest axis decides each one
         V = float(np.min(v[moving] / ad))
@@ -65,3 +81,26 @@ class PtpPlanner:
         law = TimeLaw(prof, dof=k, offset=float(q0[k]), scale=1.0 / float(dq[k]))
         return Motion('ptp', law, JointLine(q0, q1), prof.duration, (V, A, Jk), q0.copy(),
                       q1.copy(), tcp0, tcp1, info={'profile': prof, 'joint_limits': (v, a, j)})
+
+    def check_box(self, q0, q1, settings) -> None:
+        """The control point along the joint line against the Cartesian soft-limit box (robot
+        frame), sampled every :data:`BOX_STEP_RAD` / :data:`BOX_STEP_M` of the joint that
+        moves most (between samples the point strays from the chord by ~r dq^2 / 8, < 0.02 mm
+        for a 1 m reach).  A path that starts outside (after an alarm) may come back in; it
+        may not leave after it.  :raises CartesianLimitError: with the place."""
+        if self.batch is None:
+            return
+        dq = np.abs(q1 - q0) / self._box_steps
+        k = int(min(max(8, np.ceil(dq.max())), BOX_MAX_SAMPLES))
+        us = np.linspace(0.0, 1.0, k + 1)
+        p = self.batch.positions(q0 + us[:, None] * (q1 - q0), settings.tcp_in_flange)
+        rib = np.asarray(settings.robot_in_base, dtype=float)
+        p = (p - rib[:3, 3]) @ rib[:3, :3]          # robot frame: R^T (p - t), row by row
+        box = CartesianBox(settings.cart_soft_limits)
+        outside = np.any((p < box.lower - 1e-9) | (p > box.upper + 1e-9), axis=1)
+        inside_once = np.cumsum(~outside) > 0
+        bad = np.flatnonzero(outside & inside_once)
+        if bad.size:
+            i = int(bad[0])
+            box.check_point(p[i], f'ptp path at {us[i] * 100:.1f} % ('
+                            + ', '.join(f'{x * MM_PER_M:.3f}' for x in p[i]) + ') mm')

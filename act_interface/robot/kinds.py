@@ -16,14 +16,21 @@ SCARA                     position + yaw (robot frame)         linear, ptp, circ
 
 The 2-axis robot moves in its arm frame (J1 = X, J2 = Y): its targets ignore the base and tool
 offsets, z and rotations (the start's are kept).  Components a kind does not keep are ignored
-(rotation on Cartesian robots, roll about tool X on the 5-axis, roll and pitch on the SCARA).
+(rotation on Cartesian robots, roll about tool X on the 5-axis, roll and pitch on the SCARA),
+and so are the fields it does not use, whatever they hold (spec sec. 8): the elbow on 1-6 axes,
+z and rotations of 2-axis circles, rotations on 1-3 axes, struct_flag on Cartesian robots.  A
+relative rotation loses its ignored components before it is composed
+(:meth:`KindSpec.drop_ignored_rotation`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from act_interface.errors import ActValueError
+from act_interface.geometry import matrix_to_rpy, rot_y, rot_z
 from act_interface.units import PRISMATIC, REVOLUTE
 
 __all__ = [
@@ -53,6 +60,8 @@ KEEP_POSITION = 'position'
 KEEP_YAW = 'position+yaw'       # position + yaw c = atan2(R[1,0], R[0,0]), robot frame
 KEEP_XDIR = 'position+xdir'     # position + direction of the tool X axis R[:, 0]
 KEEP_POSE = 'pose'              # full pose
+
+_EYE3 = np.eye(3)
 
 #: the Cartesian operations of the ACT interface
 CARTESIAN_OPS = ('linear', 'ptp', 'circular')
@@ -97,6 +106,30 @@ class KindSpec:
             raise ActValueError(f"unknown Cartesian motion {op!r}; valid: 'linear', 'ptp', "
                                 "'circular'")
         return op in self.cartesian_ops
+
+    @property
+    def uses_struct_flag(self) -> bool:
+        """Whether a target's struct_flag means anything (not on Cartesian robots: ignored,
+        whatever it holds)."""
+        return self.kind != 'cartesian'
+
+    def uses_elbow(self, struct_flag: int) -> bool:
+        """Whether a target's elbow field is used (7-axis without bit 0x40; elsewhere it is
+        ignored, whatever it holds)."""
+        return self.swivel and not (int(struct_flag) & ELBOW_FREE)
+
+    def drop_ignored_rotation(self, R_rel):
+        """A relative rotation without the components this kind ignores (spec sec. 8): with
+        ``R_rel = Rz(c) Ry(b) Rx(a)``, the SCARA keeps ``Rz(c)``, the 5-axis ``Rz(c) Ry(b)``
+        (``a`` is the roll about the tool's own X), Cartesian robots nothing; the 6- and 7-axis
+        arms keep all of it.  Composing ``R_rel' R_ref`` then leaves an ignored component of a
+        relative command without effect."""
+        if self.keeps == KEEP_POSE:
+            return R_rel
+        if not self.keeps_rotation:
+            return _EYE3.copy()
+        roll, pitch, yaw = matrix_to_rpy(R_rel)
+        return rot_z(yaw) if self.keeps == KEEP_YAW else rot_z(yaw) @ rot_y(pitch)
 
     def with_ignored(self, T, T_ref):
         """A copy of the target ``T`` whose ignored components are those of ``T_ref``: the
