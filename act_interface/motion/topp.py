@@ -52,7 +52,7 @@ def _acceleration_cap(alpha, beta, gamma, delta):
     """Largest ``x`` at each grid point for which some ``udd`` meets every line."""
     B = beta[:, :, None] - delta[:, None, :]
     G = gamma[:, None, :] - alpha[:, :, None]
-    with np.errstate(divide='ignore', invalid='ignore'):
+    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
         cap = np.where(B > 1e-300, G / B, np.inf)
     return cap.reshape(len(alpha), -1).min(axis=1)
 

@@ -21,7 +21,7 @@ from act_interface.operations import BY_IDL, OPERATIONS, action_class, lookup, s
 from act_interface.ros.actions import ReliableActionClient
 from act_interface_msgs.msg import CarPosWithElbow, HgMatrix, LimitValue
 
-__all__ = ['ActCallError', 'ActClient', 'carpos', 'hg', 'limits', 'pose_of']
+__all__ = ['ActCallError', 'ActClient', 'arm_frame_pose', 'carpos', 'hg', 'limits', 'pose_of']
 
 
 def hg(xyz, rpy_deg=(0.0, 0.0, 0.0)) -> HgMatrix:
@@ -46,6 +46,22 @@ def pose_of(car_pos: CarPosWithElbow) -> tuple[np.ndarray, np.ndarray]:
     """(position, rotation 3x3) of a CarPosWithElbow."""
     m = np.asarray(car_pos.car_pos.data, dtype=float).reshape(3, 4)
     return m[:, 3].copy(), m[:, :3].copy()
+
+
+def _hg4(data) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :4] = np.asarray(data, dtype=float).reshape(3, 4)
+    return T
+
+
+def arm_frame_pose(tcp_in_robot, robot_in_base, tcp_in_flange) -> np.ndarray:
+    """The flange pose in the arm's own base frame (4x4, the caller's length unit) from the
+    feedback pose and the two offsets (HgMatrix data or 4x4): ``robot_in_base @ tcp_in_robot
+    @ inv(tcp_in_flange)``.  On the 2-axis robot this is the frame of its circular commands
+    (J1 = X, J2 = Y), while getFeedbackPosCartesian reports the robot frame."""
+    T, rib, tif = (np.asarray(x, dtype=float) if np.asarray(x).size == 16 else _hg4(x)
+                   for x in (tcp_in_robot, robot_in_base, tcp_in_flange))
+    return rib @ T @ geometry.inv_transform(tif)
 
 
 _TERMINAL = (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_CANCELED, GoalStatus.STATUS_ABORTED)
@@ -233,6 +249,20 @@ class ActClient:
         """Run a motion through its action and wait for the result (``Result`` message)."""
         gh = self.send_motion(name, feedback=feedback, **fields)
         return self.result(gh, timeout, name).result
+
+    def arm_frame_pose(self, tcp_in_flange=None, timeout: float = 10.0):
+        """``(position, rotation 3x3)`` of the flange in the arm's base frame (the node's ACT
+        length unit): the measured pose without the base offset (getBaseOffset) and the control
+        point offset (:func:`arm_frame_pose`; the frame of the 2-axis robot's circular
+        commands).
+
+        :param tcp_in_flange: the control point offset set with setControlPointOffset
+            (HgMatrix data or 4x4; the interface has no getter for it), default identity.
+        """
+        fb = self.call('getFeedbackPosCartesian', timeout=timeout).pos.car_pos.data
+        rib = self.call('getBaseOffset', timeout=timeout).offset.data
+        T = arm_frame_pose(fb, rib, np.eye(4) if tcp_in_flange is None else tcp_in_flange)
+        return T[:3, 3].copy(), T[:3, :3].copy()
 
     def wait_idle(self, timeout: float = 120.0, poll: float = 0.02) -> int:
         """Poll getState until the MOVING bit is clear and nothing is queued; returns state."""

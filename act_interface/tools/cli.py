@@ -184,6 +184,26 @@ def render_status(m) -> str:
     return '\n'.join(lines)
 
 
+def cmd_arm_pose(args) -> int:
+    rclpy = _ros_start()
+    from act_interface.ros.client import ActClient, hg
+    client = ActClient(args.namespace, node_name='actctl_arm_pose')
+    try:
+        if not client.wait_for_node(timeout=args.timeout):
+            print(f'actctl: no node answers in {args.namespace or "/"}', file=sys.stderr)
+            return EXIT_NO_NODE
+        tool = None if args.tool_xyz is None else hg(args.tool_xyz, args.tool_rpy).data
+        p, R = client.arm_frame_pose(tool, timeout=args.timeout)
+    finally:
+        client.close()
+        rclpy.try_shutdown()
+    print('flange in the arm base frame (no base / control point offset; the 2-axis robot\'s '
+          'circular commands use it: J1 = X, J2 = Y)')
+    print(f'  xyz {format_value([float(v) for v in p])}')
+    print(f'  rotation {format_value([float(v) for v in R.reshape(9)])}')
+    return EXIT_OK
+
+
 def cmd_info(args) -> int:
     from act_interface.recording import bag
     print(bag.format_info(bag.info(args.bag)))
@@ -311,8 +331,8 @@ def make_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='actctl', description=__doc__.split('\n\n')[0])
     sub = ap.add_subparsers(dest='command', metavar='COMMAND')
     sub.required = True
-    for add in (_add_list, _add_call, _add_status, _add_info, _add_plot, _add_replay,
-                _add_conformance, _add_rerun, _add_render_parser):
+    for add in (_add_list, _add_call, _add_status, _add_arm_pose, _add_info, _add_plot,
+                _add_replay, _add_conformance, _add_rerun, _add_render_parser):
         add(sub)
     return ap
 
@@ -344,6 +364,20 @@ def _add_status(sub) -> None:
     p.add_argument('--rate', type=float, default=5.0, help='refreshes per second')
     p.add_argument('--timeout', type=float, default=10.0)
     p.set_defaults(func=cmd_status)
+
+
+def _add_arm_pose(sub) -> None:
+    p = sub.add_parser('arm-pose', help='the measured pose in the arm\'s own base frame',
+                       description='getFeedbackPosCartesian without the base offset and the '
+                       'control point offset: the frame of the 2-axis robot\'s circular '
+                       'commands (its feedback is in the robot frame).')
+    p.add_argument('--namespace', '-n', default='')
+    p.add_argument('--tool-xyz', type=float, nargs=3, metavar=('X', 'Y', 'Z'), default=None,
+                   help='the control point offset you set (setControlPointOffset has no getter)')
+    p.add_argument('--tool-rpy', type=float, nargs=3, metavar=('R', 'P', 'Y'),
+                   default=(0.0, 0.0, 0.0))
+    p.add_argument('--timeout', type=float, default=10.0)
+    p.set_defaults(func=cmd_arm_pose)
 
 
 def _add_info(sub) -> None:
