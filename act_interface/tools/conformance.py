@@ -153,6 +153,8 @@ class Conformance:
         self.check('pause / resume (ignored when idle, PAUSED bit, same target)', self._pause)
         self.check('stop discards the queue', self._stop)
         self.check('queue full (FULL_MOTION_QUEUE_ERR, bit 0x08)', self._queue_full)
+        from act_interface.tools.conformance_edges import EdgeChecks  # it imports this module
+        EdgeChecks(self).run()
         self.check('servoOFF during motion stops at once', self._servo_off_motion)
         self.check('alarms (emergency_stop topic)', self._alarms)
         self.call('servoOFF')
