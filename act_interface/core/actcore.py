@@ -36,6 +36,7 @@ from act_interface.codes import (
     SERVO_ON,
 )
 from act_interface.core.motions import MotionOps
+from act_interface.core.planchecks import PlanningChecks
 from act_interface.core.queue import MotionQueue
 from act_interface.core.robot_units import RobotUnits
 from act_interface.core.safety import SafetyMonitor
@@ -69,10 +70,12 @@ class ActCore:
         (:meth:`set_collision_check` changes it).
     :param objects: the cell's boxes (:class:`~act_interface.sim.BoxSpec` items or the node's
         ``objects`` text) for the collision check.
+    :param blend_radius_m: blend consecutive arm motions within this radius of each target
+        (0: stop at every target, the spec's behaviour; :meth:`set_blend_radius`).
     """
 
     def __init__(self, cfg, backend, units: Units | None = None, collision_check: bool = True,
-                 objects=()):
+                 objects=(), blend_radius_m: float = 0.0):
         from act_interface.kinematics import Kinematics  # Pinocchio: loaded with a core only
 
         self.cfg = cfg
@@ -100,12 +103,11 @@ class ActCore:
             measured_tcp=lambda: self._tcp_now(self.snapshot().q),
             motions_pending=lambda: self.executor.moving or self.executor.queue_length,
             fk=self.kin.tcp_in_robot)
+        self.checks = PlanningChecks(cfg, self.planner, lambda: self.settings.for_planner(cfg),
+                                     objects, collision_check, blend_radius_m)
         self.queue = MotionQueue(self.executor, self._lock, self._check_can_move,
-                                 lambda: self.settings.for_planner(cfg), self._check_collisions)
-        self._objects = objects
-        self.collisions = None          # the CollisionCheck, made when first switched on
-        self.collision_check = False
-        self.set_collision_check(collision_check)
+                                 lambda: self.settings.for_planner(cfg), self.checks.check,
+                                 self.checks.blend)
         self.motions = MotionOps(cfg, self.kin, self.planner, self.queue, self.ru,
                                  lambda: self.settings, self._queue_end)
         self.safety = SafetyMonitor(self.ru, self.kin.spec, self.raise_alarm, self._lock)
@@ -117,26 +119,33 @@ class ActCore:
         self.executor.reset(q0, cfg.gripper.open if cfg.gripper else None)
         self._read_feedback()
 
-    # ------------------------------------------------------------------ collision check ------
+    # ------------------------------------------------------------------ planning checks -----
 
     def set_collision_check(self, enabled: bool) -> None:
-        """Switch the planning-time collision check on or off (the runtime alarm 0x401 of the
-        simulation stays either way)."""
-        if enabled and self.collisions is None:
-            from act_interface.motion.collision import CollisionCheck
-            from act_interface.sim import CollisionWorld  # PyBullet: only with the check on
-            self.collisions = CollisionCheck(CollisionWorld(self.cfg, self._objects),
-                                             self.planner.joint_limits)
-        self.collision_check = bool(enabled)
+        """Switch the planning-time collision check on or off (the simulation's runtime
+        alarm 0x401 stays either way)."""
+        self.checks.set_collision_check(enabled)
 
-    def _check_collisions(self, motion, gripper, idl: str) -> None:
-        if self.collision_check and self.collisions is not None:
-            self.collisions.check(motion, gripper, what=idl)
+    def set_blend_radius(self, radius_m: float) -> None:
+        """Blend consecutive arm motions within ``radius_m`` of each target (0: off)."""
+        self.checks.set_blend_radius(radius_m)
+
+    @property
+    def collision_check(self) -> bool:
+        return self.checks.collision_check
+
+    @property
+    def collisions(self):
+        """The :class:`~act_interface.motion.collision.CollisionCheck` (``None`` until on)."""
+        return self.checks.collisions
+
+    @property
+    def blend_radius_m(self) -> float:
+        return self.checks.blend_radius_m
 
     def close(self) -> None:
         """Release the collision world (the backend is the caller's)."""
-        if self.collisions is not None:
-            self.collisions.world.close()
+        self.checks.close()
 
     @property
     def settings(self) -> CoreSettings:

@@ -28,15 +28,19 @@ class MotionQueue:
     :param check_motion: ``(motion, gripper_start, idl) -> None``: raises when a planned
         motion may not be queued (the planning-time collision check); called outside the
         state lock, one plan at a time.
+    :param blend: ``(motion_before, motion, gripper_start) -> Motion | None``: the blend of a
+        planned motion with the one it starts after (``None``: no blend), same conditions.
     """
 
-    def __init__(self, executor, lock, check_can_move, planner_settings, check_motion=None):
+    def __init__(self, executor, lock, check_can_move, planner_settings, check_motion=None,
+                 blend=None):
         self.executor = executor
         self._lock = lock
         self._motion_lock = threading.Lock()
         self._check_can_move = check_can_move
         self._planner_settings = planner_settings
         self._check_motion = check_motion
+        self._blend = blend
         self.records: dict[int, MotionRecord] = {}
         self.epoch = 0           # bumps when the queue is discarded (stop, servo off, alarm)
 
@@ -55,15 +59,19 @@ class MotionQueue:
                     self._check_can_move(ratio_field, ratio_op)
                     epoch = self.epoch
                     q_start, g_start = self.executor.end_state()[:2]
+                    before = self.executor.blend_candidate() if self._blend else None
                     settings = self._planner_settings()
                 motion = plan(np.array(q_start, dtype=float), g_start, settings)
                 if self._check_motion is not None:
                     self._check_motion(motion, g_start, idl)
+                blend = self._blend(before, motion, g_start) if before is not None else None
                 with self._lock:
                     if epoch != self.epoch:
                         continue  # stopped while planning: plan again from the new state
                     self._check_can_move(ratio_field, ratio_op)
-                    mid = self.executor.enqueue(motion)
+                    if blend is not None and self.executor.blend_candidate() is not before:
+                        blend = None      # that motion was paused or has ended meanwhile
+                    mid = self.executor.enqueue(motion, blend)
                     rec = self.records[mid] = MotionRecord(mid, idl)
                     return Answer(f'{idl} queued (motion {mid}, {motion.duration:.3f} s)',
                                   motion_id=mid, record=rec)

@@ -76,7 +76,7 @@ class EndState(NamedTuple):
 class _Active:
     """Execution state of the motion in progress."""
 
-    __slots__ = ('mid', 'motion', 'law', 't', 'after', 'u')
+    __slots__ = ('mid', 'motion', 'law', 't', 'after', 'u', 'blend_prev')
 
     def __init__(self, mid: int, motion: Motion):
         self.mid = mid
@@ -85,6 +85,11 @@ class _Active:
         self.t = 0.0
         self.after = 'finish'  # what happens when the law ends: 'finish' | 'hold' | 'abort'
         self.u = 0.0
+        self.blend_prev = None  # a blend: the id of the motion still ending in its window
+
+    def ids(self) -> list[int]:
+        """The ids this execution ends (a blend: the motion in its window too)."""
+        return ([self.blend_prev] if self.blend_prev is not None else []) + [self.mid]
 
 
 class MotionExecutor:
@@ -109,6 +114,8 @@ class MotionExecutor:
         self._paused = False
         self._next_id = 1
         self._pending_aborted: list[int] = []
+        self._blends: dict[int, Motion] = {}   # motion id -> its blend with the one before
+        self.blends_started = 0                # how many blends have run (a figure)
         self._zero = np.zeros(self.n)
         g0 = None
         if cfg.gripper is not None:
@@ -185,8 +192,25 @@ class MotionExecutor:
 
     # ---------------------------------------------------------------- commands
 
-    def enqueue(self, motion: Motion) -> int:
+    def blend_candidate(self) -> Motion | None:
+        """The arm motion a motion queued now would start after, if it still runs on its
+        planned time law (a blend with it can be planned), else ``None``."""
+        if self._queue:
+            m = self._queue[-1][1]
+        elif self._active is not None and self._active.after == 'finish' and \
+                self._active.law is self._active.motion.law and \
+                self._active.blend_prev is None:
+            m = self._active.motion
+        else:
+            return None
+        return m if m.kind not in ('gripper', 'blend') else None
+
+    def enqueue(self, motion: Motion, blend: Motion | None = None) -> int:
         """Append a planned motion; returns its id.
+
+        :param blend: its blend with the motion before it (:func:`~act_interface.motion.blend.
+            plan_blend` with that motion): run instead when that motion reaches the window
+            on its planned time law, else the motion runs after it as usual.
 
         :raises QueueFullError: the queue holds ``queue_depth`` motions.
         :raises StatusError: the motion does not start where the queue ends.
@@ -210,6 +234,8 @@ class MotionExecutor:
         mid = self._next_id
         self._next_id += 1
         self._queue.append((mid, motion))
+        if blend is not None:
+            self._blends[mid] = blend
         if motion.kind == 'gripper':
             self._tail_g = motion.gripper_end
         else:
@@ -248,10 +274,11 @@ class MotionExecutor:
         self._paused = False
         self._pending_aborted.extend(mid for mid, _ in self._queue)
         self._queue.clear()
+        self._blends.clear()
         a = self._active
         if a is not None:
             if a.after == 'hold' and a.law is None:
-                self._pending_aborted.append(a.mid)
+                self._pending_aborted.extend(a.ids())
                 self._active = None
             elif a.after == 'finish':
                 self._brake(a, 'abort')
@@ -268,7 +295,7 @@ class MotionExecutor:
         """
         ids = [mid for mid, _ in self._queue]
         if self._active is not None:
-            ids.insert(0, self._active.mid)
+            ids[:0] = self._active.ids()
         self.stop()
         return ids
 
@@ -282,6 +309,8 @@ class MotionExecutor:
         dropped = ids[k:]
         kept = list(self._queue)[:k]
         self._queue = collections.deque(kept)
+        for mid in dropped:
+            self._blends.pop(mid, None)
         self._pending_aborted.extend(dropped)
         # the queue now ends where the last kept motion (or the running one) ends
         chain = ([self._active.motion] if self._active is not None else []) + \
@@ -325,10 +354,15 @@ class MotionExecutor:
                 if self._paused or not self._queue:
                     break
                 mid, motion = self._queue.popleft()
+                self._blends.pop(mid, None)
                 a = self._active = _Active(mid, motion)
             if a.law is None:       # held by pause
                 break
-            a.t += remaining
+            blend = self._blend_start(a, a.t + remaining)
+            if blend is not None:
+                a = blend
+            else:
+                a.t += remaining
             if a.t < a.law.duration:
                 remaining = 0.0
                 break
@@ -336,7 +370,7 @@ class MotionExecutor:
             a.t = a.law.duration
             self._evaluate(a)       # the exact end state of the law
             if a.after == 'finish':
-                finished.append(a.mid)
+                finished.extend(a.ids())
                 self._active = None
                 self._qd = self._zero.copy()
                 self._qdd = self._zero.copy()
@@ -348,7 +382,7 @@ class MotionExecutor:
                 self._qdd = self._zero.copy()
                 self._gd = 0.0
                 break
-            aborted.append(a.mid)   # stop completed
+            aborted.extend(a.ids())   # stop completed
             self._active = None
             self._qd = self._zero.copy()
             self._qdd = self._zero.copy()
@@ -357,10 +391,38 @@ class MotionExecutor:
         a = self._active
         if a is not None and a.law is not None:
             self._evaluate(a)
+            if a.blend_prev is not None and a.u * a.motion.duration >= \
+                    a.motion.path.window - 1e-12:
+                finished.append(a.blend_prev)   # the motion before has left its window
+                a.blend_prev = None
         return Setpoint(self._q.copy(), self._qd.copy(), self._qdd.copy(), self._g, self._gd,
                         finished, aborted, self.active_id, self.progress)
 
     # ---------------------------------------------------------------- internals
+
+    def _blend_start(self, a: _Active, t_new: float) -> _Active | None:
+        """Open the next motion's blend window when ``a`` crosses its start during this step
+        on its planned law (one isolated branch of :meth:`step`): the blend becomes the active
+        execution, its clock ``t_new - t_leave``."""
+        if not self._queue or a.after != 'finish' or a.law is not a.motion.law:
+            return None
+        mid = self._queue[0][0]
+        blend = self._blends.get(mid)
+        # the motion before the window runs alone on its law, or as the rest of a blend whose
+        # own window has closed (a blend's clock is that motion's)
+        running = a.motion.path.B if a.motion.kind == 'blend' and a.blend_prev is None \
+            else a.motion
+        if blend is None or blend.path.A is not running or t_new < blend.path.t_leave:
+            return None
+        self._blends.pop(mid)
+        if a.t > blend.path.t_leave + 1e-9:
+            return None         # planned too late (the window had opened): no blend
+        self._queue.popleft()
+        b = self._active = _Active(mid, blend)
+        b.t = t_new - blend.path.t_leave
+        b.blend_prev = a.mid
+        self.blends_started += 1
+        return b
 
     def _evaluate(self, a: _Active):
         u, ud, udd = a.law.at(a.t)
@@ -409,8 +471,10 @@ class MotionExecutor:
     def _abort_all(self) -> list[int]:
         ids = list(getattr(self, '_pending_aborted', []))
         if getattr(self, '_active', None) is not None:
-            ids.append(self._active.mid)
+            ids.extend(self._active.ids())
             self._active = None
+        if hasattr(self, '_blends'):
+            self._blends.clear()
         if hasattr(self, '_queue'):
             ids.extend(mid for mid, _ in self._queue)
             self._queue.clear()

@@ -46,6 +46,16 @@ class TimeLaw:
         p, v, a = self.profile.at_scalar(t, self.dof)
         return (p - self.offset) * self.scale, v * self.scale, a * self.scale
 
+    @property
+    def end_u(self) -> float:
+        return (float(self.profile.target[self.dof]) - self.offset) * self.scale
+
+    def states(self, times):
+        """``(u, ud, udd, uddd)`` at many times (clamped to the law), each ``(len(times),)``."""
+        S = self.profile.states_with_jerk(times, self.dof)
+        return ((S[:, 0] - self.offset) * self.scale, S[:, 1] * self.scale,
+                S[:, 2] * self.scale, S[:, 3] * self.scale)
+
 
 def joint_peaks(spline, prof, Jk, limits) -> tuple[float, float, float]:
     """Largest ratios (velocity, acceleration, jerk) of any joint to its own limit when the

@@ -109,7 +109,7 @@ class Profile:
     duration: float
     start: np.ndarray
     target: np.ndarray
-    _pieces: tuple | None = None
+    _pieces: dict | None = None
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity and acceleration at time ``t`` (clamped to [0, duration])."""
@@ -134,11 +134,14 @@ class Profile:
         traj = self._traj
         return np.array([traj.at_time(float(t)) for t in times])[:, :, dof]
 
-    def pieces(self) -> tuple[np.ndarray, ...]:
-        """A 1-D profile as constant-jerk pieces: start times, and position, velocity,
-        acceleration at each start, jerk of each (the brake / accel pre-phases first)."""
+    def pieces(self, dof: int = 0) -> tuple[np.ndarray, ...]:
+        """One DoF of the profile as constant-jerk pieces: start times, and position,
+        velocity, acceleration at each start, jerk of each (the brake / accel pre-phases
+        first)."""
         if self._pieces is None:
-            pr = self._traj.profiles[0][0]
+            self._pieces = {}
+        if dof not in self._pieces:
+            pr = self._traj.profiles[0][dof]
             t0, p0, v0, a0, jk = [], [], [], [], []
             t = 0.0
             for pre in (pr.brake, pr.accel):
@@ -157,13 +160,13 @@ class Profile:
                 a0.append(pr.a[k])
                 jk.append(pr.j[k])
                 t += pr.t[k]
-            self._pieces = tuple(np.array(x) for x in (t0, p0, v0, a0, jk))
-        return self._pieces
+            self._pieces[dof] = tuple(np.array(x) for x in (t0, p0, v0, a0, jk))
+        return self._pieces[dof]
 
-    def states_with_jerk(self, times) -> np.ndarray:
-        """``(len(times), 4)``: position, velocity, acceleration and jerk of a 1-D profile at
-        each time (clamped to [0, duration]), from its constant-jerk pieces at once."""
-        t0, p0, v0, a0, jk = self.pieces()
+    def states_with_jerk(self, times, dof: int = 0) -> np.ndarray:
+        """``(len(times), 4)``: position, velocity, acceleration and jerk of one DoF at each
+        time (clamped to [0, duration]), from its constant-jerk pieces at once."""
+        t0, p0, v0, a0, jk = self.pieces(dof)
         t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
         k = np.maximum(np.searchsorted(t0, t, side='right') - 1, 0)
         h = t - t0[k]

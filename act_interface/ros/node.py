@@ -52,7 +52,8 @@ class ActNode(Node):
         objects = parse_objects(values['objects'])
         add_objects(self.sim, objects)
         self.core = ActCore(self.cfg, self.sim, self.units,
-                            collision_check=values['collision_check'], objects=objects)
+                            collision_check=values['collision_check'], objects=objects,
+                            blend_radius_m=values['blend_radius_mm'] / 1000.0)
         self.realtime = values['realtime']
         self.time_scale = values['time_scale']
         self.frame_id = values['frame_id']

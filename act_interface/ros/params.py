@@ -79,6 +79,9 @@ PARAMETERS = (
           '(mm in the arm base frame, kg; mass 0 = fixed), see act_interface/sim/scene.py'),
     Param('collision_check', True, 'refuse motions that collide (self, floor, the fixed objects) '
           'at planning time, before anything moves; the simulation\'s collision alarm 0x401 stays'),
+    Param('blend_radius_mm', 0.0, 'blend consecutive queued arm motions within this radius of '
+          'each target, without stopping (0 = stop at every target, the spec\'s behaviour)',
+          low=0.0, high=500.0),
     Param('cmd_cycle_ms', 0, 'command cycle of the control loop and the simulation in ms '
           '(0 = the robot config\'s cmd_cycle_ms; e.g. 1 for a 1 kHz loop)', low=0, high=100),
 )

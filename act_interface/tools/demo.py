@@ -22,8 +22,8 @@ import numpy as np
 
 from act_interface.geometry import matrix_to_rpy
 
-__all__ = ['LAYOUTS', 'POS_TOL_MM', 'ROT_TOL_DEG', 'main', 'run_program', 'start_node',
-           'stop_node']
+__all__ = ['LAYOUTS', 'POS_TOL_MM', 'ROT_TOL_DEG', 'main', 'pick_and_place_cycle', 'run_program',
+           'start_node', 'stop_node']
 
 # act_interface.ros.client (it loads rclpy) is imported inside the functions: main() puts DDS
 # on loopback first.
@@ -159,6 +159,56 @@ def _pick_and_place(program, lay, p0, R0):
     move('moveLinearCartesianRel', above_place, car_point=carpos((0, 0, lift)))
 
 
+def pick_and_place_cycle(client, layout=None, repeats: int = 3, clock=time.monotonic) -> dict:
+    """The pick-and-place of :func:`run_program` queued as one program (every motion queued
+    by its service, which answers once it is queued, in order; then the robot awaited idle),
+    timed from the first call to the end; the node's ``blend_radius_mm`` decides whether
+    consecutive arm motions blend.  Every other cycle carries the part back (so each cycle
+    picks where a part stands).  (Action goals sent back to back are accepted before they are
+    queued, so their order is not guaranteed: services here.)
+
+    :param clock: seconds (default wall clock; a benchmark passes the node's simulated time).
+    :returns: ``{'cycle_s': [...], 'median_s': ..., 'ok': bool, 'failures': [...]}``.
+    """
+    lay = dict(LAYOUTS['default'], **(layout or {}))
+    program = _Program(client, lambda *_: None)
+    _prepare(program, lay)
+    p0, R0 = program.pose()
+    cycles, failures = [], []
+    for k in range(repeats):
+        steps = _queued_steps(lay, p0, R0, -1.0 if k % 2 == 0 else 1.0)
+        program.move('goHome')
+        t0 = clock()
+        for name, kw in steps:
+            res = client.call(name, **kw)
+            if res.return_id.id != 0:
+                failures.append(f'{name}: {res.return_id.id} {res.return_id.comment}')
+        client.wait_idle(timeout=120.0)
+        cycles.append(clock() - t0)
+        if client.call('getActiveAlarm').alarms:
+            failures.append('alarm: ' + '; '.join(
+                f'0x{a.code:x} {a.description}' for a in client.call('getActiveAlarm').alarms))
+            break
+    return {'cycle_s': cycles, 'median_s': float(np.median(cycles)), 'ok': not failures,
+            'failures': failures}
+
+
+def _queued_steps(lay, p0, R0, side: float):
+    """The pick-and-place motions from the ``side`` (-1: as :func:`run_program`) to the other."""
+    from act_interface.ros.client import carpos
+    rpy = _rpy_deg(R0)
+    fw, lat, up, down = lay['forward'], lay['lateral'] * side, lay['above'], lay['depth']
+    t = lambda dx, dy, dz: carpos(_near_home(p0, R0, dx, dy, dz)[0], rpy)
+    return [('movePTPCartesianAbs', {'car_point': t(fw, lat, up)}), ('openGripper', {}),
+            ('moveLinearCartesianAbs', {'car_point': t(fw, lat, down)}), ('closeGripper', {}),
+            ('moveLinearCartesianAbs', {'car_point': t(fw, lat, up)}),
+            ('moveCircularCartesianAbs', {'car_point_r': t(lay['via_forward'], 0, up),
+                                          'car_point_t': t(fw, -lat, up)}),
+            ('moveLinearCartesianAbs', {'car_point': t(fw, -lat, down)}),
+            ('moveGripper', {'angle_ratio': 80}),
+            ('moveLinearCartesianAbs', {'car_point': t(fw, -lat, up)}), ('goHome', {})]
+
+
 def _joint_moves_and_home(program, home, p0, R0):
     """Joint moves, a relative half circle, and back home (measured there)."""
     from act_interface.ros.client import carpos
@@ -225,6 +275,11 @@ def main(argv=None) -> int:
     ap.add_argument('--namespace', default='/demo')
     ap.add_argument('--record', default='bags/demo_articulated_6axis.mcap',
                     help='bag path ("" = no recording)')
+    ap.add_argument('--blend-radius-mm', type=float, default=0.0,
+                    help='the node\'s blend_radius_mm (default 0: stop at every target)')
+    ap.add_argument('--cycles', type=int, default=0,
+                    help='after the program, time the pick-and-place queued as one program '
+                    'this many times (the cycle time; default 0: not measured)')
     args = ap.parse_args(argv)
 
     from act_interface.ros import env as ros_env
@@ -236,6 +291,8 @@ def main(argv=None) -> int:
     layout = LAYOUTS.get(args.robot, LAYOUTS['default'] if args.robot == 'articulated_6axis'
                          else {'tool_mm': 0.0, 'objects': ''})
     extra = ['-p', f'objects:={layout["objects"]}'] if layout.get('objects') else []
+    if args.blend_radius_mm:
+        extra += ['-p', f'blend_radius_mm:={float(args.blend_radius_mm)}']
     node = start_node(args.robot, args.namespace, args.record, extra=extra)
 
     import rclpy
@@ -256,6 +313,12 @@ def main(argv=None) -> int:
         for f in summary['failures']:
             print(f'  failure: {f}')
         rc = 0 if summary['ok'] else 1
+        if args.cycles:
+            cyc = pick_and_place_cycle(client, layout, args.cycles)
+            runs = ', '.join(f'{c:.3f}' for c in cyc['cycle_s'])
+            print(f'pick-and-place queued, blend radius {args.blend_radius_mm:g} mm: cycle '
+                  f'median {cyc["median_s"]:.3f} s ({runs})')
+            rc = rc or (0 if cyc['ok'] else 1)
     finally:
         client.close()
         rclpy.try_shutdown()
