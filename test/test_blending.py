@@ -7,6 +7,8 @@ radius (the default) nothing changes.  Positions are checked with the independen
 test_planning.
 """
 
+import time
+
 import numpy as np
 import pytest
 from ros_helpers import NodeUnderTest
@@ -167,3 +169,46 @@ def test_demo_pick_and_place_cycle_is_shorter_with_a_10mm_blend():
             n.close()
     assert cycles[0.0][1] == 0 and cycles[10.0][1] >= 2
     assert cycles[10.0][0] < cycles[0.0][0] - 0.1
+
+
+@pytest.mark.ros
+def test_pause_resume_and_stop_inside_a_blend_through_the_node():
+    from ros_helpers import carpos, rpy_deg
+    n = NodeUnderTest('articulated_6axis', '/blendp', time_scale=2.0, blend_radius_mm=30.0)
+    try:
+        n.reset()
+        n.ok('setSpeedCartesian', spd_ratio=10)
+        ex = n.node.core.executor
+        for what in ('pause', 'stop'):
+            p, R = n.pose()
+            rpy = rpy_deg(R)
+            corner, end = p + [0.0, 80.0, 0.0], p + [0.0, 80.0, -80.0]
+            n.ok('moveLinearCartesianAbs', car_point=carpos(corner, rpy))
+            n.ok('moveLinearCartesianAbs', car_point=carpos(end, rpy))
+            t_end = time.monotonic() + 30.0
+            while not (ex._active is not None and ex._active.blend_prev is not None):
+                assert time.monotonic() < t_end, 'no blend'
+                time.sleep(0.002)
+            n.ok(what)              # inside the window: both motions still running
+            if what == 'pause':
+                t_end = time.monotonic() + 10.0
+                while not n.ok('getState').state & 0x10 or ex.moving:
+                    assert time.monotonic() < t_end
+                    time.sleep(0.01)
+                held = n.pose()[0]
+                time.sleep(0.2)
+                np.testing.assert_allclose(n.pose()[0], held, atol=1e-3)
+                assert np.linalg.norm(held - corner) < 2 * 30.0
+                n.ok('resume')
+                n.wait_idle()
+                np.testing.assert_allclose(n.pose()[0], end, atol=1e-3)
+            else:
+                n.wait_idle()
+                st = n.ok('getState').state
+                assert not st & 0x1a and ex.queue_length == 0
+                assert np.linalg.norm(n.pose()[0] - end) > 1.0      # it did not go on
+            assert not n.ok('getActiveAlarm').alarms
+            n.ok('goHome')
+            n.wait_idle()
+    finally:
+        n.close()

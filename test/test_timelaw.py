@@ -167,3 +167,42 @@ def test_joint_limited_arc_runs_on_the_path_law_within_the_limits():
         if sp.active_id is not None:
             assert np.linalg.norm(r.tcp(sp.q)[:3, 3] - m.cart_path.position(sp.progress)) < 1e-6
     assert math.isfinite(m.info['fir_window_s'])
+
+
+@pytest.mark.ros
+def test_joint_limited_arc_through_the_node_holds_the_joint_limits():
+    """The same arc through the node: accepted with the path law's duration (shorter than the
+    uniform slowdown), the commanded joints within every joint's limits, the target reached."""
+    import re
+
+    from ros_helpers import NodeUnderTest, carpos, rpy_deg
+    n = NodeUnderTest('articulated_7axis', '/tlaw', time_scale=2.0)
+    try:
+        n.reset()
+        n.ok('setSpeedCartesian', spd_ratio=50)
+        core = n.node.core
+        q0 = core.snapshot().q.copy()
+        p, R = n.pose()
+        rpy = rpy_deg(R)
+        via, tgt = p + [-150.0, 150.0, 0.0], p + [0.0, 300.0, 0.0]
+        s = core.settings.for_planner(core.cfg)
+        T = lambda x: np.vstack([np.hstack([R, (x / 1000.0).reshape(3, 1)]), [0, 0, 0, 1]])
+        m = core.planner.plan_circular(q0, T(via), T(tgt), s, struct_flag=0x40)
+        sps = []
+        step = core.executor.step
+        core.executor.step = lambda dt: sps.append(step(dt)) or sps[-1]
+        res = n.ok('moveCircularCartesianAbs', car_point_r=carpos(via, rpy, struct_flag=0x40),
+                   car_point_t=carpos(tgt, rpy, struct_flag=0x40))
+        n.wait_idle()
+        core.executor.step = step
+        dur = float(re.search(r'([0-9.]+) s\)', res.return_id.comment).group(1))
+        assert m.info['time_law'] == 'path' and dur == pytest.approx(m.duration, abs=2e-3)
+        assert dur < m.info['duration_uniform_s']
+        r = Robot('articulated_7axis')
+        r.dt = core.cycle_s
+        moving = [sp for sp in sps if sp.active_id is not None]
+        joint_limit_check(r, moving)
+        np.testing.assert_allclose(n.pose()[0], tgt, atol=1e-3)
+        assert not n.ok('getActiveAlarm').alarms
+    finally:
+        n.close()
