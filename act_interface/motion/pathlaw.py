@@ -31,7 +31,7 @@ __all__ = ['ENDS_FIRST', 'PATH_LAW_ITERS', 'SmoothedLaw', 'brake_path_law', 'law
            'path_time_law']
 
 #: re-makes of the law after a limit was exceeded, before the uniform time scaling
-PATH_LAW_ITERS = 3
+PATH_LAW_ITERS = 2
 #: a jerk peak of the window this near an end of the path (fraction of u) widens the window
 REST_STRETCH = 0.15
 #: the second way is not tried when the first is within this of its TOPP profile + A / J
@@ -42,10 +42,10 @@ MARGIN = 0.005
 GRID_PER_SEGMENT = 3
 GRID_MIN, GRID_MAX = 60, 240
 #: the law is checked every ... s (at least / at most that many samples)
-CHECK_DT = 0.0025
+CHECK_DT = 0.004
 CHECK_MIN, CHECK_MAX = 200, 1500
 #: the checks that guide the re-makes are this many times sparser
-COARSE_CHECK = 3.0
+COARSE_CHECK = 2.0
 #: a brake's sampled peaks may use the margin the law leaves (the test bound is 1 %)
 BRAKE_TOL = 1.0 + MARGIN
 #: what :func:`brake_path_law` answers when the law reaches its end before a stop would

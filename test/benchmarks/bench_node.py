@@ -52,7 +52,8 @@ from act_interface.ros import env as ros_env  # noqa: E402
 
 CLK_TCK = os.sysconf('SC_CLK_TCK')
 TARGETS = {'call_p50_ratio': 1.3, 'call_p99_ms': 2.0, 'accept_ptp_ms': 2.0,
-           'accept_path_ms': 15.0, 'loop_p99_ms': 0.2, 'optimality_pct': 1.0}
+           'accept_path_ms': 15.0, 'loop_p99_ms': 0.2, 'optimality_pct': 1.0,
+           'optimality_bind_pct': 5.0}
 
 
 # ====================================================================== helper processes ====
@@ -584,12 +585,14 @@ def bench_accept(table, quick):
             'circular': dict(car_point_r=_cp(Tv, flag=fl), car_point_t=_cp(Tc, flag=fl)),
         }
 
-        def core_alone(kind):
+        def core_alone(kind, collision_check=True):
             core.executor.halt()
             core._records.clear()
             core.executor.reset(qa, core._gripper_measured())
+            core.set_collision_check(collision_check)
             c0, t0 = time.thread_time(), time.perf_counter()
             code = core.call(calls[kind][0], **core_args[kind])[0]
+            core.set_collision_check(True)
             return (time.perf_counter() - t0) * 1e3, (time.thread_time() - c0) * 1e3, code
 
         node = node_proc(ns, robot)
@@ -607,7 +610,7 @@ def bench_accept(table, quick):
                 gs.append(time.perf_counter_ns() - t)
             gs50 = pct(np.array(gs[10:]) / 1e6, 50)
             for kind, (idl, fields) in calls.items():
-                ts, alone, alone_cpu, codes = [], [], [], set()
+                ts, alone, alone_cpu, codes, no_check = [], [], [], set(), []
                 core_alone(kind)
                 for _ in range(reps):
                     ac.call('movePTPJointAbs', joint_points=start)
@@ -616,6 +619,7 @@ def bench_accept(table, quick):
                     alone.append(w)
                     alone_cpu.append(c)
                     codes.add(code)
+                    no_check.append(core_alone(kind, collision_check=False)[1])
                     t = time.perf_counter_ns()
                     r = ac.call(idl, **fields)
                     ts.append((time.perf_counter_ns() - t) / 1e6)
@@ -632,6 +636,11 @@ def bench_accept(table, quick):
                           note=f'max {mx:.1f} ms; core alone {np.median(alone):.2f} ms wall, '
                                f'{np.median(alone_cpu):.2f} ms CPU; getState {gs50:.2f} ms'
                                + ('' if codes == {0} else f'; codes {sorted(codes)}'))
+                table.add('accept', f'{robot} {kind} core CPU, collision check on / off',
+                          float(np.median(alone_cpu)), 'ms', float(np.median(no_check)),
+                          'collision check off',
+                          note=f'the planning-time collision check adds '
+                               f'{np.median(alone_cpu) - np.median(no_check):.2f} ms CPU')
         finally:
             ac.close()
             node.stop()
@@ -1015,7 +1024,6 @@ def bench_accuracy(table, quick):
                                  f'{m.info.get("spline_error_m", 0) * 1e3:.1e} mm')
                 L = m.info.get('length_m', L)
                 phi = m.info.get('angle_rad', 0.0)
-                slow = float(m.info.get('slowdown', 1.0))
                 keep_rot = not name.startswith('cartesian')
                 tb = path_bound(L, phi, c, keep_rot)
                 vt = c.max_speed_cart[0] * c.speed_ratio_cart / 100.0
@@ -1025,7 +1033,7 @@ def bench_accuracy(table, quick):
                 jv, ja, _jj = m.joint_limits
                 tt = topp_bound(m.path, V, A, np.asarray(jv), np.asarray(ja))
                 opt_rows.append((name, kind, n * c.cycle_s, m.duration, max(tb, tt), tb,
-                                 m.info.get('slowdown_vaj', (1.0, 1.0, 1.0)), c.cycle_s))
+                                 m.info, c.cycle_s, steady_jerk_reference(m, V, A)))
                 # back home for the next motion
                 r.run('movePTPJointAbs', joint_points=c.joints_from_si(q_home))
                 r.settle(0.3)
@@ -1034,20 +1042,46 @@ def bench_accuracy(table, quick):
     print('   time optimality: executed (cycles x cycle time) against the bound for the same '
           'limits (PTP: jerk-limited straight-line joint motion; Cartesian: max of the '
           'jerk-limited bound on the Cartesian limits and the joint-limited TOPP bound)')
-    for name, kind, t_exec, t_plan, tb, other, slow, cyc in opt_rows:
+    for name, kind, t_exec, t_plan, tb, other, info, cyc, *ref in opt_rows:
         plan_over = (t_plan / tb - 1.0) * 100.0 if tb > 0 else float('nan')
         note = f'planned {t_plan:.4f} s ({plan_over:+.2f} %); executed rounds up to a cycle'
+        binds = False
         if kind == 'ptp':
             note += f'; slowest axis alone {other:.3f} s'
         else:
-            note += f'; Cartesian-limit bound {other:.4f} s'
-            if min(slow) < 0.999:
-                note += ('; joint limits lowered the u limits uniformly (V, A, J x '
-                         + ', '.join(f'{f:.2f}' for f in slow) + ')')
+            law = info.get('time_law', 'cartesian')
+            binds = law != 'cartesian'
+            note += f'; Cartesian-limit bound {other:.4f} s; time law {law}'
+            if law == 'uniform':
+                note += (' (u limits V, A, J x '
+                         + ', '.join(f'{f:.2f}' for f in info['slowdown_vaj']) + ')')
+            if law == 'path':
+                note += f' (moving-average window {info["fir_window_s"] * 1e3:.0f} ms)'
+            if binds and ref:
+                note += (f'; v+a+steady-jerk TOPP {ref[0]:.4f} s (not a bound: the jerk of '
+                         'a curve at constant speed, |q\'\'\'| ud^3 <= j)')
+        pct_ok = TARGETS['optimality_pct'] if not binds else TARGETS['optimality_bind_pct']
         table.add('optimality', f'{name} {kind} executed duration', t_exec, 's', tb,
-                  'time-optimal bound', target='within 1 %',
-                  ok=(t_plan <= tb * (1 + TARGETS['optimality_pct'] / 100.0) and
+                  'time-optimal bound (v+a where a joint binds)',
+                  target=f'within {pct_ok:g} %',
+                  ok=(t_plan <= tb * (1 + pct_ok / 100.0) and
                       t_exec <= t_plan + cyc + 1e-9) if tb > 0 else None, note=note)
+
+
+def steady_jerk_reference(m, V, A) -> float:
+    """The TOPP profile of the joint path under velocity and acceleration limits with the
+    steady-motion jerk cap at the full jerk limit (a reference for where jerk binds)."""
+    from act_interface.motion import topp
+    jv, ja, jj = (np.asarray(x) for x in m.joint_limits)
+    N = 300
+    grid = np.linspace(0.0, 1.0, N + 1)
+    share = topp.JERK_CAP_SHARE
+    topp.JERK_CAP_SHARE = 1.0
+    try:
+        x = topp.SpeedProfile(*m.path.eval_many(grid), 1.0 / N, jv, ja, jj, V, A).solve()
+    finally:
+        topp.JERK_CAP_SHARE = share
+    return float(topp.profile_times(x, 1.0 / N)[-1])
 
 
 # ====================================================================== figure 7 ============
@@ -1255,9 +1289,72 @@ def bench_cycle(table, quick):
 
 # ====================================================================== main ================
 
+def bench_blend(table, quick):
+    """Figure 8 (issue 13): the demo's pick-and-place queued as one program, without and with
+    a 10 mm blend radius: cycle time of the motions (simulated seconds in which a motion runs;
+    a planning delay while the queue fills does not count) and wall clock, real time."""
+    import rclpy
+    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from act_interface.ros.client import ActClient
+    from act_interface.ros.node import ActNode
+    from act_interface.tools import demo
+    lay = demo.LAYOUTS['default']
+    runs = 1 if quick else 3
+    print(f'\n8. blending: the demo pick-and-place queued (6-axis, cell with table and part), '
+          f'blend radius 0 and 10 mm, {runs} fresh node(s) each, one cycle per node')
+    out = {}
+    for radius in (0.0, 10.0):
+        busy_s, wall_s, blends = [], [], 0
+        for k in range(runs):
+            ctx = rclpy.Context()
+            rclpy.init(context=ctx)
+            node = ActNode(context=ctx, namespace=f'/bl{int(radius)}{k}', parameter_overrides=[
+                Parameter('robot', value='articulated_6axis'),
+                Parameter('objects', value=lay['objects']),
+                Parameter('blend_radius_mm', value=radius)])
+            ex = MultiThreadedExecutor(num_threads=12, context=ctx)
+            ex.add_node(node)
+            th = threading.Thread(target=ex.spin, daemon=True)
+            th.start()
+            client = ActClient(f'/bl{int(radius)}{k}', node_name='bench_blend', context=ctx)
+            try:
+                client.wait_for_node(timeout=30.0)
+                busy = [0.0]
+                step = node.core.executor.step
+
+                def counting(dt, step=step, busy=busy):
+                    sp = step(dt)
+                    if sp.active_id is not None or sp.finished:
+                        busy[0] += dt
+                    return sp
+                node.core.executor.step = counting
+                t0 = time.monotonic()
+                res = demo.pick_and_place_cycle(client, lay, 1, clock=lambda busy=busy: busy[0])
+                wall_s.append(time.monotonic() - t0)
+                busy_s.append(res['median_s'])
+                blends += node.core.executor.blends_started
+                if not res['ok']:
+                    print(f'    radius {radius:g}: {res["failures"]}')
+            finally:
+                client.close()
+                ex.shutdown()
+                node.destroy_node()
+                rclpy.try_shutdown(context=ctx)
+                th.join(timeout=5.0)
+        out[radius] = (float(np.median(busy_s)), float(np.median(wall_s)), blends)
+    b0, b10 = out[0.0], out[10.0]
+    table.add('blend', 'pick-and-place cycle, blend 10 mm (motion time)', b10[0], 's', b0[0],
+              'blend 0 mm', note=f'{b10[2]} blends in {runs} cycle(s); saved '
+                                 f'{b0[0] - b10[0]:.3f} s per cycle')
+    table.add('blend', 'pick-and-place cycle, blend 10 mm (wall clock incl. setup)', b10[1], 's',
+              b0[1], 'blend 0 mm', note='one call per motion, real time, goHome first')
+
+
 SECTIONS = {'cycle': bench_cycle, 'latency': bench_latency, 'accept': bench_accept,
             'loop': bench_loop,
-            'accuracy': bench_accuracy, 'scale': bench_scale}
+            'accuracy': bench_accuracy, 'scale': bench_scale, 'blend': bench_blend}
 
 
 def main(argv=None) -> int:

@@ -3,9 +3,12 @@
 Run as a script (``python test/benchmarks/bench_planning.py [--repeat N]``).  Prints median
 and p99 of the planning time of each kind, wall-clock and this thread's CPU time (the machine
 is shared; the target verdict uses CPU time), the target (PTP < 1 ms, linear and circular
-< 10 ms), and each figure as a ratio against two baselines measured in the same run: one
-1-DoF Ruckig calculation and one ``Kinematics.ik_track`` call.  Also prints the executor's
-per-cycle CPU cost (``step``) for each kind.  No assertions: figures only.
+< 5 ms: issue 12's acceptance targets, planning within them), and each figure as a ratio
+against two baselines measured in the same run: one 1-DoF Ruckig calculation and one
+``Kinematics.ik_track`` call.  Also prints the executor's per-cycle CPU cost (``step``), the
+time law chosen and the planning-time collision check's cost (the collision world's
+1 deg / 2 mm sampling, checked configurations) for each kind (issue 13).  No assertions:
+figures only.
 """
 
 from __future__ import annotations
@@ -30,9 +33,11 @@ from act_interface.motion import (  # noqa: E402
     MotionSettings,
     trajectory,  # noqa: E402
 )
+from act_interface.motion.collision import CollisionCheck  # noqa: E402
 from act_interface.robot import load_config  # noqa: E402
+from act_interface.sim import CollisionWorld  # noqa: E402
 
-TARGET_MS = {'ptp': 1.0, 'linear': 10.0, 'circular': 10.0}
+TARGET_MS = {'ptp': 1.0, 'linear': 5.0, 'circular': 5.0}
 
 
 def timed(fn, repeat):
@@ -90,17 +95,19 @@ def main():
         s = MotionSettings.from_config(cfg, joint_speed_ratio=0.5, cart_speed_ratio=0.5)
         ruck = timed(lambda: trajectory.plan_position(0.0, 1.0, 1.0, 2.0, 30.0), args.repeat * 5)
         T_probe = kin.tcp_in_robot(qa)
-        ikt = timed(lambda: kin.ik_track(T_probe, qa + 1e-3), args.repeat)
+        ikt = timed(lambda kin=kin, T=T_probe, q=qa: kin.ik_track(T, q + 1e-3), args.repeat)
         print(f'\n{name}: baselines (CPU median)  ruckig 1-DoF {ruck[2] * 1e3:.1f} us, '
               f'ik_track {ikt[2] * 1e3:.1f} us')
         plans = {
-            'ptp': lambda: planner.plan_ptp(qa, q_ptp, s),
-            'linear': lambda: planner.plan_linear(qa, Tl, s),
-            'circular': lambda: planner.plan_circular(qa, Tv, Tc, s),
+            'ptp': lambda p=planner, q=qa, g=q_ptp, s=s: p.plan_ptp(q, g, s),
+            'linear': lambda p=planner, q=qa, g=Tl, s=s: p.plan_linear(q, g, s),
+            'circular': lambda p=planner, q=qa, v=Tv, g=Tc, s=s: p.plan_circular(q, v, g, s),
         }
         print(f'  {"kind":9s} {"wall med":>8s} {"p99":>7s} {"cpu med":>8s} {"p99":>7s} '
               f'{"target":>6s}  {"x ruckig":>8s} {"x ik_track":>10s}  {"samples":>7s} '
-              f'{"motion s":>8s} {"step us":>7s}')
+              f'{"motion s":>8s} {"step us":>7s} {"law":>9s} {"coll ms":>7s} {"checked":>7s}')
+        world = CollisionWorld(cfg)
+        check = CollisionCheck(world, planner.joint_limits)
         for kind, fn in plans.items():
             m = fn()
             med, p99, cmed, cp99 = timed(fn, args.repeat)
@@ -115,9 +122,13 @@ def main():
             step_us = (time.thread_time() - c0) / max(n, 1) * 1e6
             ok = 'ok' if cp99 < TARGET_MS[kind] else ('median ok' if cmed < TARGET_MS[kind]
                                                        else 'MISSED')
+            coll = timed(lambda c=check, m=m: c.first_collision(m), max(3, args.repeat // 20))
+            checked = len(world.sample(check.path_of(m)))
             print(f'  {kind:9s} {med:8.3f} {p99:7.3f} {cmed:8.3f} {cp99:7.3f} '
                   f'{TARGET_MS[kind]:6.1f}  {cmed / ruck[2]:8.0f} {cmed / ikt[2]:10.1f}  '
-                  f'{m.info.get("segments", 0):7d} {m.duration:8.3f} {step_us:7.1f}  {ok}')
+                  f'{m.info.get("segments", 0):7d} {m.duration:8.3f} {step_us:7.1f} '
+                  f'{m.info.get("time_law", "-"):>9s} {coll[2]:7.2f} {checked:7d}  {ok}')
+        world.close()
 
 
 if __name__ == '__main__':
