@@ -88,6 +88,10 @@ class NodeUnderTest:
                                                              rotation=w * s.angle))
         self.ok('setMinAccelTimeCartesian', acl_time=cfg.min_accel_time_cartesian)
         self.ok('setAccelTimeCartesian', acl_time=cfg.min_accel_time_cartesian)
+        # offsets may not put the standing arm outside the box (spec sec. 8): open the box
+        # while the offsets go back to identity (whatever a test left), then set it
+        wide = limits([(-1e6, 1e6)] * 3)
+        self.call('setSoftLimitCartesian', x_limit=wide[0], y_limit=wide[1], z_limit=wide[2])
         self.ok('setBaseOffset', offset=hg([0, 0, 0]))
         self.ok('setControlPointOffset', offset=hg([0, 0, 0]))
         lim = np.array([[j.soft_lower, j.soft_upper] for j in cfg.joints])
