@@ -85,8 +85,11 @@ class ActNode(Node):
         self.frame_id = self.frame_tree.names.robot
         self.units = Units(values['units'])
         self.sim = Simulation(self.cfg, gui=values['gui'])
-        add_objects(self.sim, parse_objects(values['objects']))
-        self.core = ActCore(self.cfg, self.sim, self.units)
+        objects = parse_objects(values['objects'])
+        add_objects(self.sim, objects)
+        self.core = ActCore(self.cfg, self.sim, self.units,
+                            collision_check=values['collision_check'], objects=objects,
+                            blend_radius_m=values['blend_radius_mm'] / 1000.0)
         self.realtime = values['realtime']
         self.time_scale = values['time_scale']
         self.clock = StampClock(self, simulated=not self.realtime or self.time_scale != 1.0,
@@ -217,6 +220,7 @@ class ActNode(Node):
         self._closed = True
         if self.recorder is not None:
             self.recorder.close()
+        self.core.close()
         self.sim.close()
 
     def destroy_node(self):
