@@ -41,8 +41,9 @@ import numpy as np
 import pybullet as pb
 
 from act_interface import errors
-from act_interface.sim import path_sampling
+from act_interface.sim import path_sampling, swept
 from act_interface.sim.boxes import Boxes
+from act_interface.sim.clearance import Clearance, PairSpec, checked_pairs
 from act_interface.sim.contacts import CONTACT_TOLERANCE_M, filter_collisions
 from act_interface.sim.drives import check_joints
 from act_interface.sim.model import load_robot
@@ -82,21 +83,32 @@ class Collision:
                 f'({self.distance_m * MM_PER_M:.2f} mm)')
 
 
-@dataclass(frozen=True, eq=False)
 class PathCollision:
     """The first colliding configuration of a path.
 
-    :ivar index: its sample index.
+    :ivar index: its index among the samples of :meth:`CollisionWorld.sample` (or of the
+        samples given to :meth:`CollisionWorld.check_path`).  The swept check does not visit
+        every sample, so it counts them on first access (the path is sampled then, while the
+        world is open).
     :ivar fraction: where on the path, 0..1 (the path parameter ``u`` of the sample, or
         ``index / (samples - 1)`` when only the samples were given).
     :ivar q: its joint values (rad | m).
     :ivar collision: the worst pair there.
     """
 
-    index: int
-    fraction: float
-    q: np.ndarray
-    collision: Collision
+    __slots__ = ('_index', 'fraction', 'q', 'collision')
+
+    def __init__(self, index, fraction: float, q: np.ndarray, collision: Collision):
+        self._index = index       # an int, or a function that counts it
+        self.fraction = fraction
+        self.q = q
+        self.collision = collision
+
+    @property
+    def index(self) -> int:
+        if callable(self._index):
+            self._index = int(self._index())
+        return self._index
 
     def __str__(self) -> str:
         return (f'collision at {self.fraction * 100.0:.1f} % of the path (sample '
@@ -160,6 +172,17 @@ class CollisionWorld(OwnsWorld):
         self._gripper = None
         self._fingers = None  # Bullet values of the fingers at self._gripper
         self._set(np.zeros(self.n), None)
+        self_pairs, floor_links = checked_pairs(model, sim_filter)
+        boxes = tuple((s.name, tuple(v * M_PER_MM for v in s.center_mm),
+                       tuple(v * M_PER_MM + grow for v in s.size_mm)) for s in specs)
+        self.clearance = Clearance(self.cfg, PairSpec(self_pairs, floor_links, boxes,
+                                                      self.margin_m), self._finger_reach())
+        self._moving = frozenset(k[1:] for k in self.clearance.keys)
+        # pairs that never move apart: touching here, they touch in every configuration
+        static = {k[1:] for k in self.clearance.static_keys}
+        self._static_touch = any((c.link_a, c.link_b) in static for c in self.pairs(self.cfg.home))
+        self._bounds: dict[tuple, path_sampling.SamplingBound] = {}
+        self.last_walk = swept.WalkStats()
 
     # ------------------------------------------------------------------ one configuration
 
@@ -186,8 +209,7 @@ class CollisionWorld(OwnsWorld):
     def pairs(self, q, gripper: float | None = None) -> list[Collision]:
         """Every colliding pair at ``q``, the worst first."""
         self._set(_config(q, self.n, self.cfg.name, 'pairs'), gripper)
-        found = self._touching()
-        return [self._collision(k, found) for k in sorted(found, key=lambda k: (found[k], k))]
+        return self._sorted_pairs(self._touching())
 
     def link_origins(self, q, gripper: float | None = None) -> np.ndarray:
         """``(L, 3)`` positions of the origins of every link but the base (world = base
@@ -239,13 +261,53 @@ class CollisionWorld(OwnsWorld):
                      max_step_rad: float = path_sampling.DEFAULT_MAX_STEP_RAD,
                      max_step_m: float = path_sampling.DEFAULT_MAX_STEP_M,
                      max_link_step_m: float = path_sampling.DEFAULT_MAX_LINK_STEP_M,
-                     min_intervals: int = path_sampling.DEFAULT_MIN_INTERVALS
+                     min_intervals: int = path_sampling.DEFAULT_MIN_INTERVALS, *,
+                     leave_start_contacts: bool = False, dense: bool = False
                      ) -> PathCollision | None:
-        """Sample ``path`` as :meth:`sample` does and return its first colliding configuration
-        (``fraction`` = its ``u``), or None if every sample is free.
+        """The first colliding configuration among the samples :meth:`sample` takes of
+        ``path`` (``fraction`` = its ``u``), or None if every one is free.
 
-        Each configuration is checked while its forward kinematics is read (one pose each).
+        The swept check (default, :func:`~act_interface.sim.swept.walk`) proves stretches of
+        the path free with at least 1 mm clearance (coal distances, a bound of how fast they
+        change) and checks with Bullet only the samples where the arm comes closer; its answer
+        is that of the dense check, which checks every sample (``dense=True``, one pose each:
+        the reference it is tested against).  :attr:`last_walk` tells what it measured.
+
+        :param path: a function ``u -> q``, a :class:`~act_interface.sim.path_sampling.
+            MonotonePieces` or ``(m, n)`` waypoints.
+        :param leave_start_contacts: a pair touching at the start does not count while the arm
+            moves out of it; it counts again once it has come free (a new pair always counts).
         """
+        bound = self._bound(max_step_rad, max_step_m, max_link_step_m)
+        rule = _StartContacts(leave_start_contacts, self._moving)
+        if dense:
+            return self._check_dense(path, gripper, rule, bound, min_intervals)
+        jp = path_sampling.parametrise(path, self.n, int(min_intervals))
+        fingers = np.array([v[0] for v in self._finger_values(
+            None if gripper is None else _gripper_value(gripper))])
+
+        def index_of(u):     # the sample's index in sample() (counted when asked for)
+            return lambda: int(np.searchsorted(self.sample(
+                path, gripper, max_step_rad, max_step_m, max_link_step_m, min_intervals).u, u))
+
+        def visit(node, near):
+            if near or (rule.start is None and self._static_touch):
+                self._set(node.q, gripper)
+                c = rule.hit(self._sorted_pairs(self._touching()))
+            else:                # every moving pair keeps the clearance: nothing touches
+                c = rule.hit(None if rule.start is not None else [])
+            if c is None:
+                return None
+            return PathCollision(0 if node.u == 0.0 else index_of(node.u), node.u,
+                                 node.q.copy(), c)
+
+        self.last_walk = swept.WalkStats()
+        return swept.walk(jp, bound, self.clearance.rates,
+                          lambda q: self.clearance.distances(q, fingers),
+                          lambda q: self.link_origins(q, gripper), visit, self.last_walk)
+
+    def _check_dense(self, path, gripper, rule, bound, min_intervals) -> PathCollision | None:
+        """Every sample checked (one pose each for its forward kinematics and contacts)."""
         seen: dict[bytes, dict] = {}
 
         def fk_and_check(q):  # q: a finite row of n values (densify checks them)
@@ -253,14 +315,11 @@ class CollisionWorld(OwnsWorld):
             seen[q.tobytes()] = self._touching()
             return self._origins()
 
-        sampled = path_sampling.densify(path, fk_and_check, self.cfg.joint_kinds, max_step_rad,
-                                        max_step_m, max_link_step_m, min_intervals,
-                                        _BULLET_FK_ERROR_M)
+        sampled = path_sampling.densify_with(path, fk_and_check, bound, min_intervals)
         for i, q in enumerate(sampled.q):
-            found = seen[q.tobytes()]
-            if found:
-                return PathCollision(i, float(sampled.u[i]), q.copy(),
-                                     self._collision(_worst(found), found))
+            c = rule.hit(self._sorted_pairs(seen[q.tobytes()]))
+            if c is not None:
+                return PathCollision(i, float(sampled.u[i]), q.copy(), c)
         return None
 
     # ------------------------------------------------------------------ internals
@@ -309,6 +368,26 @@ class CollisionWorld(OwnsWorld):
                 found[key] = d
         return found
 
+    def _bound(self, max_step_rad, max_step_m, max_link_step_m) -> path_sampling.SamplingBound:
+        key = (max_step_rad, max_step_m, max_link_step_m)
+        if key not in self._bounds:
+            self._bounds[key] = path_sampling.sampling_bound(
+                self.cfg.joint_kinds, max_step_rad, max_step_m, max_link_step_m,
+                _BULLET_FK_ERROR_M)
+        return self._bounds[key]
+
+    def _sorted_pairs(self, found: dict) -> list[Collision]:
+        """The touching pairs of :meth:`_touching`, the worst first."""
+        return [self._collision(k, found) for k in sorted(found, key=lambda k: (found[k], k))]
+
+    def _finger_reach(self) -> dict[str, float]:
+        """Per finger joint, the largest |value| it takes over the gripper's travel."""
+        spec, m = self.cfg.gripper, self._model
+        if spec is None:
+            return {}
+        ends = np.outer(m.finger_mult, [spec.open, spec.closed]) + m.finger_offset[:, None]
+        return dict(zip(spec.joints, np.abs(ends).max(axis=1).tolist()))
+
     def _collision(self, key: tuple, found: dict) -> Collision:
         kind, a, b = key
         name = self._model.link_name
@@ -326,6 +405,39 @@ class CollisionWorld(OwnsWorld):
 
     # ------------------------------------------------------------------ end
 
+
+
+class _StartContacts:
+    """Which contacts count along a path, configuration by configuration in path order.
+
+    Every contact counts; with ``leave``, a pair touching at the start does not while the arm
+    moves out of it (after alarm 0x401, say), and counts again once it has come free (not
+    touching at a checked configuration).  ``moving``: the pairs the clearance measures (a
+    configuration where they all keep it frees those; the others never change).
+    """
+
+    def __init__(self, leave: bool, moving: frozenset):
+        self.leave, self.moving = leave, moving
+        self.start: frozenset | None = None
+        self.released: set = set()
+
+    def hit(self, pairs: list[Collision] | None) -> Collision | None:
+        """The pair that counts at the next configuration (``pairs``: its touching pairs, the
+        worst first; ``None``: no moving pair touches), or None."""
+        if self.start is None:           # the start
+            if pairs and not self.leave:
+                return pairs[0]
+            self.start = frozenset((c.link_a, c.link_b) for c in pairs or ())
+            return None
+        if pairs is None:
+            self.released |= self.start & self.moving
+            return None
+        self.released |= self.start - {(c.link_a, c.link_b) for c in pairs}
+        for c in pairs:
+            key = (c.link_a, c.link_b)
+            if key not in self.start or key in self.released:
+                return c
+        return None
 
 
 def _worst(found: dict) -> tuple:

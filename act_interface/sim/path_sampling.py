@@ -20,6 +20,7 @@ of the initial grid (``min_intervals``).
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -28,8 +29,9 @@ import numpy as np
 
 from act_interface import errors, units
 
-__all__ = ['DEFAULT_MAX_LINK_STEP_M', 'DEFAULT_MAX_STEP_M', 'DEFAULT_MAX_STEP_RAD',
-           'SampledPath', 'densify', 'joint_step_limits']
+__all__ = ['DEFAULT_MAX_LINK_STEP_M', 'DEFAULT_MAX_STEP_M', 'DEFAULT_MAX_STEP_RAD', 'MAX_SAMPLES',
+           'JointPath', 'MonotonePieces', 'SampledPath', 'SamplingBound', 'densify', 'densify_with',
+           'joint_step_limits', 'parametrise', 'sampling_bound', 'split_interval']
 
 #: default largest step of a revolute joint between two checked configurations (1 deg).
 DEFAULT_MAX_STEP_RAD = math.radians(1.0)
@@ -40,9 +42,9 @@ DEFAULT_MAX_LINK_STEP_M = 2e-3
 #: a path function is first evaluated on this many equal intervals of u.
 DEFAULT_MIN_INTERVALS = 16
 # Refinement gives up (the path jumps: it is not continuous) when an interval needing a split
-# is narrower than this in u, or the samples exceed _MAX_SAMPLES.
+# is narrower than this in u, or the samples exceed MAX_SAMPLES.
 _MIN_DU = 1e-12
-_MAX_SAMPLES = 1_000_000
+MAX_SAMPLES = 1_000_000
 # Pieces per split interval are ceil(ratio * _SPLIT_SAFETY), so that an interval exactly at an
 # integer multiple of the bound is not split again because of rounding.
 _SPLIT_SAFETY = 1.0 + 1e-9
@@ -78,21 +80,30 @@ def joint_step_limits(joint_kinds, max_step_rad: float = DEFAULT_MAX_STEP_RAD,
     return np.array([max_step_rad if k == units.REVOLUTE else max_step_m for k in joint_kinds])
 
 
-def densify(path, link_origins: Callable[[np.ndarray], np.ndarray], joint_kinds,
-            max_step_rad: float = DEFAULT_MAX_STEP_RAD, max_step_m: float = DEFAULT_MAX_STEP_M,
-            max_link_step_m: float = DEFAULT_MAX_LINK_STEP_M,
-            min_intervals: int = DEFAULT_MIN_INTERVALS, fk_error_m: float = 0.0) -> SampledPath:
-    """Sample ``path`` so that consecutive samples meet the bound of the module docstring.
+class SamplingBound:
+    """The sampling bound as a ratio: how many times an interval breaks it.
 
-    :param path: a function ``u -> q`` (``0 <= u <= 1``), or ``(m, n)`` waypoints joined by
-        straight joint-space segments (every waypoint is a sample).
-    :param link_origins: forward kinematics, ``q -> (L, 3)`` positions of the link origins, m.
-    :param joint_kinds: ``'revolute'`` / ``'prismatic'`` per joint.
-    :param min_intervals: a path function is first evaluated on this many equal intervals.
-    :param fk_error_m: absolute error of ``link_origins``, m (``< max_link_step_m / 4``).
-    :raises errors.ActValueError: malformed path or bounds, NaN or infinity, or a path that
-        jumps (no sampling meets the bound).
+    :param limits: largest step per joint (:func:`joint_step_limits`).
+    :param link_step_m: largest link-origin displacement the samples aim for, m.
     """
+
+    def __init__(self, limits: np.ndarray, link_step_m: float):
+        self.limits = limits
+        self.link_step_m = link_step_m
+
+    def ratios(self, q: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """Per interval between consecutive rows of ``q`` ``(k, n)`` and link origins ``p``
+        ``(k, L, 3)``: the largest step over its bound (``<= 1``: the interval meets it)."""
+        dq = np.abs(np.diff(q, axis=0)) / self.limits
+        dp = np.linalg.norm(np.diff(p, axis=0), axis=2) / self.link_step_m
+        return np.maximum(dq.max(axis=1, initial=0.0), dp.max(axis=1, initial=0.0))
+
+
+def sampling_bound(joint_kinds, max_step_rad: float = DEFAULT_MAX_STEP_RAD,
+                   max_step_m: float = DEFAULT_MAX_STEP_M,
+                   max_link_step_m: float = DEFAULT_MAX_LINK_STEP_M,
+                   fk_error_m: float = 0.0) -> SamplingBound:
+    """The bound of the module docstring, checked (``ActValueError`` names a bad value)."""
     limits = joint_step_limits(joint_kinds, max_step_rad, max_step_m)
     if not (math.isfinite(max_link_step_m) and max_link_step_m > 0.0):
         raise errors.ActValueError(f'max_link_step_m must be finite and > 0 '
@@ -100,23 +111,47 @@ def densify(path, link_origins: Callable[[np.ndarray], np.ndarray], joint_kinds,
     if not 0.0 <= fk_error_m < max_link_step_m / 4:
         raise errors.ActValueError(f'fk_error_m {fk_error_m} must be >= 0 and below a quarter '
                                    f'of max_link_step_m')
-    link_step = max_link_step_m - 2.0 * fk_error_m   # two positions per displacement
-    n = len(limits)
-    evaluate, u = _parametrise(path, n, int(min_intervals))
-    q = evaluate(u)
+    return SamplingBound(limits, max_link_step_m - 2.0 * fk_error_m)  # two positions per step
+
+
+def densify(path, link_origins: Callable[[np.ndarray], np.ndarray], joint_kinds,
+            max_step_rad: float = DEFAULT_MAX_STEP_RAD, max_step_m: float = DEFAULT_MAX_STEP_M,
+            max_link_step_m: float = DEFAULT_MAX_LINK_STEP_M,
+            min_intervals: int = DEFAULT_MIN_INTERVALS, fk_error_m: float = 0.0) -> SampledPath:
+    """Sample ``path`` so that consecutive samples meet the bound of the module docstring.
+
+    :param path: a function ``u -> q`` (``0 <= u <= 1``), a :class:`MonotonePieces`, or
+        ``(m, n)`` waypoints joined by straight joint-space segments (every waypoint is a
+        sample).
+    :param link_origins: forward kinematics, ``q -> (L, 3)`` positions of the link origins, m.
+    :param joint_kinds: ``'revolute'`` / ``'prismatic'`` per joint.
+    :param min_intervals: a path function is first evaluated on this many equal intervals.
+    :param fk_error_m: absolute error of ``link_origins``, m (``< max_link_step_m / 4``).
+    :raises errors.ActValueError: malformed path or bounds, NaN or infinity, or a path that
+        jumps (no sampling meets the bound).
+    """
+    bound = sampling_bound(joint_kinds, max_step_rad, max_step_m, max_link_step_m, fk_error_m)
+    return densify_with(path, link_origins, bound, min_intervals)
+
+
+def densify_with(path, link_origins: Callable[[np.ndarray], np.ndarray], bound: SamplingBound,
+                 min_intervals: int = DEFAULT_MIN_INTERVALS) -> SampledPath:
+    """:func:`densify` with its bound given."""
+    jp = parametrise(path, len(bound.limits), int(min_intervals))
+    u = jp.grid
+    q = jp.grid_q
     p = np.array([link_origins(row) for row in q])
     while True:
-        dq = np.abs(np.diff(q, axis=0)) / limits
-        dp = np.linalg.norm(np.diff(p, axis=0), axis=2) / link_step
-        ratio = np.maximum(dq.max(axis=1, initial=0.0), dp.max(axis=1, initial=0.0))
+        ratio = bound.ratios(q, p)
         bad = np.flatnonzero(ratio > 1.0)
         if bad.size == 0:
             break
-        u_new = _split(u, bad, ratio[bad])
-        if len(u) + len(u_new) > _MAX_SAMPLES:
-            raise errors.ActValueError(f'the path needs more than {_MAX_SAMPLES} samples to '
+        u_new = np.concatenate([split_interval(float(u[i]), float(u[i + 1]), float(ratio[i]))
+                                for i in bad])
+        if len(u) + len(u_new) > MAX_SAMPLES:
+            raise errors.ActValueError(f'the path needs more than {MAX_SAMPLES} samples to '
                                        f'meet the sampling bound (does it jump?)')
-        q_new = evaluate(u_new)
+        q_new = jp.evaluate(u_new)
         p_new = np.array([link_origins(row) for row in q_new])
         order = np.argsort(np.concatenate([u, u_new]), kind='stable')
         u = np.concatenate([u, u_new])[order]
@@ -128,23 +163,66 @@ def densify(path, link_origins: Callable[[np.ndarray], np.ndarray], joint_kinds,
                        float(link_steps.max(initial=0.0)))
 
 
-def _split(u: np.ndarray, bad: np.ndarray, ratio: np.ndarray) -> np.ndarray:
-    """Interior points that cut each interval ``[u[i], u[i+1]]`` of ``bad`` into
-    ``ceil(ratio)`` equal pieces."""
-    width = u[bad + 1] - u[bad]
-    if np.any(width < _MIN_DU):
-        where = float(u[bad[np.argmin(width)]])
-        raise errors.ActValueError(f'the path jumps near u = {where:.9g}: no sampling meets '
+def split_interval(lo: float, hi: float, ratio: float) -> np.ndarray:
+    """The interior points that cut ``[lo, hi]``, which breaks the bound ``ratio`` times,
+    into ``ceil(ratio)`` (at least 2) equal pieces: the refinement's one step."""
+    w = hi - lo
+    if w < _MIN_DU:
+        raise errors.ActValueError(f'the path jumps near u = {lo:.9g}: no sampling meets '
                                    f'the bound there')
-    out = []
-    for lo, w, r in zip(u[bad], width, ratio):
-        pieces = max(2, math.ceil(r * _SPLIT_SAFETY))
-        out.append(lo + w * np.arange(1, pieces) / pieces)
-    return np.concatenate(out)
+    pieces = max(2, math.ceil(ratio * _SPLIT_SAFETY))
+    return lo + w * np.arange(1, pieces) / pieces
 
 
-def _parametrise(path, n: int, min_intervals: int):
-    """``(evaluate, initial u grid)`` of a path function or a waypoint array."""
+@dataclass(frozen=True)
+class MonotonePieces:
+    """A path ``u -> q`` given by a batched evaluation and the path parameters between which
+    every joint is monotone (so that a joint's travel between two configurations is known
+    exactly: :meth:`JointPath.travel`).
+
+    :ivar q_many: ``(k,) u -> (k, n)`` joint values.
+    :ivar breaks: increasing path parameters from 0 to 1 (knots, turning points).
+    """
+
+    q_many: Callable[[np.ndarray], np.ndarray]
+    breaks: np.ndarray
+
+
+class JointPath:
+    """A checked path: its evaluation, its initial grid and each joint's travel.
+
+    Each joint is monotone between consecutive :attr:`breaks`: the waypoints, the breaks of a
+    :class:`MonotonePieces`, or (a plain function) the initial grid, as assumed above.
+    """
+
+    def __init__(self, evaluate, grid: np.ndarray, breaks: np.ndarray | None = None):
+        self.evaluate = evaluate
+        self.grid = grid
+        self.grid_q = evaluate(grid)
+        self.breaks = grid if breaks is None else breaks
+        self.breaks_q = self.grid_q if breaks is None else evaluate(self.breaks)
+        self._breaks = self.breaks.tolist()     # bisect on a list: faster for one value
+        steps = np.abs(np.diff(self.breaks_q, axis=0))
+        self._cum = np.concatenate([np.zeros((1, self.breaks_q.shape[1])),
+                                    np.cumsum(steps, axis=0)])
+
+    def travel(self, u0: float, q0: np.ndarray, u1: float, q1: np.ndarray) -> np.ndarray:
+        """Per joint, the distance it travels from ``q0 = q(u0)`` to ``q1 = q(u1)``
+        (``u0 <= u1``): the sum of its monotone stretches."""
+        k0 = bisect.bisect_right(self._breaks, u0)
+        k1 = bisect.bisect_left(self._breaks, u1)
+        if k0 >= k1:   # no turning point between them
+            return np.abs(q1 - q0)
+        bq = self.breaks_q
+        return (np.abs(bq[k0] - q0) + (self._cum[k1 - 1] - self._cum[k0])
+                + np.abs(q1 - bq[k1 - 1]))
+
+
+def parametrise(path, n: int, min_intervals: int = DEFAULT_MIN_INTERVALS) -> JointPath:
+    """The :class:`JointPath` of a path function, a :class:`MonotonePieces` or a waypoint
+    array (``ActValueError`` for a malformed one)."""
+    if isinstance(path, MonotonePieces):
+        return _pieces(path, n, min_intervals)
     if callable(path):
         if min_intervals < 1:
             raise errors.ActValueError(f'min_intervals must be >= 1 (got {min_intervals})')
@@ -152,7 +230,7 @@ def _parametrise(path, n: int, min_intervals: int):
         def evaluate(u):
             return np.array([_row(path(float(x)), n, f'path({float(x):.6g})') for x in u])
 
-        return evaluate, np.linspace(0.0, 1.0, min_intervals + 1)
+        return JointPath(evaluate, np.linspace(0.0, 1.0, min_intervals + 1))
     try:
         w = np.asarray(path, dtype=float)
     except (TypeError, ValueError):
@@ -165,13 +243,35 @@ def _parametrise(path, n: int, min_intervals: int):
         raise errors.ActValueError('waypoints must be finite (NaN or infinity given)')
     m = w.shape[0]
     if m == 1:
-        return (lambda u: np.repeat(w, len(u), axis=0)), np.zeros(1)
+        return JointPath(lambda u: np.repeat(w, len(u), axis=0), np.zeros(1))
     knots = np.linspace(0.0, 1.0, m)
 
-    def evaluate(u):
-        return np.column_stack([np.interp(u, knots, w[:, j]) for j in range(n)])
+    def evaluate(u):     # per segment (1 - t) w[i] + t w[i + 1]: exact at the waypoints
+        u = np.asarray(u, dtype=float)
+        i = np.clip(np.searchsorted(knots, u, side='right') - 1, 0, m - 2)
+        t = ((u - knots[i]) / (knots[i + 1] - knots[i]))[:, None]
+        return w[i] * (1.0 - t) + w[i + 1] * t
 
-    return evaluate, knots
+    return JointPath(evaluate, knots)
+
+
+def _pieces(path: MonotonePieces, n: int, min_intervals: int) -> JointPath:
+    if min_intervals < 1:
+        raise errors.ActValueError(f'min_intervals must be >= 1 (got {min_intervals})')
+    b = np.asarray(path.breaks, dtype=float).reshape(-1)
+    if b.size < 2 or b[0] != 0.0 or b[-1] != 1.0 or np.any(np.diff(b) <= 0.0):
+        raise errors.ActValueError('MonotonePieces.breaks must increase from 0 to 1')
+
+    def evaluate(u):
+        q = np.asarray(path.q_many(np.asarray(u, dtype=float)), dtype=float)
+        if q.shape != (len(u), n):
+            raise errors.ActValueError(f'MonotonePieces.q_many returned shape {q.shape}, '
+                                       f'expected ({len(u)}, {n})')
+        if not np.all(np.isfinite(q)):
+            raise errors.ActValueError('the path is not finite (NaN or infinity)')
+        return q
+
+    return JointPath(evaluate, np.linspace(0.0, 1.0, min_intervals + 1), b)
 
 
 def _row(q, n: int, what: str) -> np.ndarray:
