@@ -35,7 +35,6 @@ One world is one PyBullet client and its state: use one per thread.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pybullet as pb
@@ -44,12 +43,13 @@ from act_interface import errors
 from act_interface.sim import path_sampling, swept
 from act_interface.sim.boxes import Boxes
 from act_interface.sim.clearance import Clearance, PairSpec, checked_pairs
+from act_interface.sim.collision_types import Collision, PathCollision, StartContacts
 from act_interface.sim.contacts import CONTACT_TOLERANCE_M, filter_collisions
 from act_interface.sim.drives import check_joints
 from act_interface.sim.model import load_robot
 from act_interface.sim.scene import BoxSpec, parse_objects
 from act_interface.sim.world import FLOOR, OwnsWorld, World
-from act_interface.units import M_PER_MM, MM_PER_M
+from act_interface.units import M_PER_MM
 
 __all__ = ['MAX_MARGIN_M', 'Collision', 'CollisionWorld', 'PathCollision']
 
@@ -61,58 +61,6 @@ _BREAKING_THRESHOLD_M = CONTACT_TOLERANCE_M + 2e-3
 # Error of the link positions Bullet reports (single precision inside: measured 3e-8 m against
 # Pinocchio); the sampling aims below the bound by twice this.
 _BULLET_FK_ERROR_M = 1e-6
-
-
-@dataclass(frozen=True)
-class Collision:
-    """A colliding pair: touching (0.1 mm), or within the margin of the floor or a box.
-
-    :ivar kind: ``'self'`` (two links of the arm), ``'floor'`` or ``'object'`` (a box).
-    :ivar link_a: the arm link (URDF name).
-    :ivar link_b: the other arm link, ``'floor'`` or the box name.
-    :ivar distance_m: signed distance, m (negative: penetration depth).
-    """
-
-    kind: str
-    link_a: str
-    link_b: str
-    distance_m: float
-
-    def __str__(self) -> str:
-        return (f'{self.kind}: {self.link_a} - {self.link_b} '
-                f'({self.distance_m * MM_PER_M:.2f} mm)')
-
-
-class PathCollision:
-    """The first colliding configuration of a path.
-
-    :ivar index: its index among the samples of :meth:`CollisionWorld.sample` (or of the
-        samples given to :meth:`CollisionWorld.check_path`).  The swept check does not visit
-        every sample, so it counts them on first access (the path is sampled then, while the
-        world is open).
-    :ivar fraction: where on the path, 0..1 (the path parameter ``u`` of the sample, or
-        ``index / (samples - 1)`` when only the samples were given).
-    :ivar q: its joint values (rad | m).
-    :ivar collision: the worst pair there.
-    """
-
-    __slots__ = ('_index', 'fraction', 'q', 'collision')
-
-    def __init__(self, index, fraction: float, q: np.ndarray, collision: Collision):
-        self._index = index       # an int, or a function that counts it
-        self.fraction = fraction
-        self.q = q
-        self.collision = collision
-
-    @property
-    def index(self) -> int:
-        if callable(self._index):
-            self._index = int(self._index())
-        return self._index
-
-    def __str__(self) -> str:
-        return (f'collision at {self.fraction * 100.0:.1f} % of the path (sample '
-                f'{self.index}, joints {np.round(self.q, 6).tolist()}): {self.collision}')
 
 
 class CollisionWorld(OwnsWorld):
@@ -171,6 +119,11 @@ class CollisionWorld(OwnsWorld):
         self._links = list(range(model.num_links))  # link origins for the sampling bound
         self._gripper = None
         self._fingers = None  # Bullet values of the fingers at self._gripper
+        self._with_points: set[int] = set()  # links with contact points at the last detection
+        # each link's collision filter group and mask as Bullet loaded it (dynamic, static)
+        self._filter_group = {k: (1, -1) if pb.getDynamicsInfo(model.body, k,
+                                                               physicsClientId=self._pc)[0] > 0
+                              else (2, -3) for k in self._links}
         self._set(np.zeros(self.n), None)
         self_pairs, floor_links = checked_pairs(model, sim_filter)
         boxes = tuple((s.name, tuple(v * M_PER_MM for v in s.center_mm),
@@ -178,6 +131,14 @@ class CollisionWorld(OwnsWorld):
         self.clearance = Clearance(self.cfg, PairSpec(self_pairs, floor_links, boxes,
                                                       self.margin_m), self._finger_reach())
         self._moving = frozenset(k[1:] for k in self.clearance.keys)
+        self._pair_rows: dict[tuple, list[int]] = {}     # pair -> its rows in the clearance
+        for row, key in enumerate(self.clearance.keys):
+            self._pair_rows.setdefault(key, []).append(row)
+        index = model.link_index
+        self._row_links = [{index[k[1]]} | ({index[k[2]]} if k[0] == 'self' else set())
+                           for k in self.clearance.keys]
+        for links in self._row_links:
+            links.discard(-1)
         # pairs that never move apart: touching here, they touch in every configuration
         static = {k[1:] for k in self.clearance.static_keys}
         self._static_touch = any((c.link_a, c.link_b) in static for c in self.pairs(self.cfg.home))
@@ -279,7 +240,7 @@ class CollisionWorld(OwnsWorld):
             moves out of it; it counts again once it has come free (a new pair always counts).
         """
         bound = self._bound(max_step_rad, max_step_m, max_link_step_m)
-        rule = _StartContacts(leave_start_contacts, self._moving)
+        rule = StartContacts(leave_start_contacts, self._moving)
         if dense:
             return self._check_dense(path, gripper, rule, bound, min_intervals)
         jp = path_sampling.parametrise(path, self.n, int(min_intervals))
@@ -290,10 +251,10 @@ class CollisionWorld(OwnsWorld):
             return lambda: int(np.searchsorted(self.sample(
                 path, gripper, max_step_rad, max_step_m, max_link_step_m, min_intervals).u, u))
 
-        def visit(node, near):
+        def visit(node, near, step):
             if near or (rule.start is None and self._static_touch):
                 self._set(node.q, gripper)
-                c = rule.hit(self._sorted_pairs(self._touching()))
+                c = rule.hit(self._genuine(self._touching(self._near_links(node.d)), node.d))
             else:                # every moving pair keeps the clearance: nothing touches
                 c = rule.hit(None if rule.start is not None else [])
             if c is None:
@@ -309,15 +270,21 @@ class CollisionWorld(OwnsWorld):
     def _check_dense(self, path, gripper, rule, bound, min_intervals) -> PathCollision | None:
         """Every sample checked (one pose each for its forward kinematics and contacts)."""
         seen: dict[bytes, dict] = {}
+        fingers = None
 
         def fk_and_check(q):  # q: a finite row of n values (densify checks them)
+            nonlocal fingers
             self._set(q, gripper)
-            seen[q.tobytes()] = self._touching()
+            if fingers is None:
+                fingers = np.array([v[0] for v in self._fingers])
+            d = self.clearance.distances(q, fingers)
+            seen[q.tobytes()] = self._touching(self._near_links(d)), d
             return self._origins()
 
         sampled = path_sampling.densify_with(path, fk_and_check, bound, min_intervals)
         for i, q in enumerate(sampled.q):
-            c = rule.hit(self._sorted_pairs(seen[q.tobytes()]))
+            found, d = seen[q.tobytes()]
+            c = rule.hit(self._genuine(found, d))
             if c is not None:
                 return PathCollision(i, float(sampled.u[i]), q.copy(), c)
         return None
@@ -348,13 +315,30 @@ class CollisionWorld(OwnsWorld):
         m = self._model
         return [[v] for v in (m.finger_mult * g + m.finger_offset).tolist()]
 
-    def _touching(self) -> dict[tuple, float]:
+    def _touching(self, fresh=None) -> dict[tuple, float]:
         """``{pair key: distance}`` of every touching pair (floor and boxes: the distance to
-        the real ones, the margin added back)."""
+        the real ones, the margin added back).
+
+        :param fresh: links (besides those with contact points now) whose pairs are detected
+            afresh, so that their answer depends on this configuration alone (path checks).
+            Bullet keeps contact points and refreshes them with the new poses; after a jump
+            along their normal they can report a contact that is not there (-593 mm for a box
+            510 mm away), and its distance algorithms start from the last answer (0.01 mm
+            apart).  Re-adding a link's collider (its group and mask again) resets them.
+            :meth:`check` and :meth:`pairs` keep them, as the live simulation does.
+        """
         pc, body = self._pc, self._model.body
+        if fresh is not None:
+            for link in self._with_points | fresh:
+                pb.setCollisionFilterGroupMask(body, link, *self._filter_group[link],
+                                               physicsClientId=pc)
         pb.performCollisionDetection(physicsClientId=pc)
         found: dict[tuple, float] = {}
-        for cp in pb.getContactPoints(bodyA=body, physicsClientId=pc):
+        points = pb.getContactPoints(bodyA=body, physicsClientId=pc)
+        self._with_points = {cp[3] for cp in points} | {cp[4] for cp in points
+                                                         if cp[2] == body}
+        self._with_points.discard(-1)
+        for cp in points:
             d = cp[8]
             if d >= CONTACT_TOLERANCE_M:
                 continue
@@ -368,6 +352,11 @@ class CollisionWorld(OwnsWorld):
                 found[key] = d
         return found
 
+    def _near_links(self, d: np.ndarray) -> set[int]:
+        """The moving links of the pairs closer than the clearance in ``d``."""
+        rows = np.flatnonzero(d < swept.CLEARANCE_M)
+        return set().union(*(self._row_links[r] for r in rows)) if rows.size else set()
+
     def _bound(self, max_step_rad, max_step_m, max_link_step_m) -> path_sampling.SamplingBound:
         key = (max_step_rad, max_step_m, max_link_step_m)
         if key not in self._bounds:
@@ -379,6 +368,18 @@ class CollisionWorld(OwnsWorld):
     def _sorted_pairs(self, found: dict) -> list[Collision]:
         """The touching pairs of :meth:`_touching`, the worst first."""
         return [self._collision(k, found) for k in sorted(found, key=lambda k: (found[k], k))]
+
+    def _genuine(self, found: dict, d: np.ndarray | None) -> list[Collision]:
+        """:meth:`_sorted_pairs` without the pairs the clearance ``d`` (here) puts at least
+        :data:`~act_interface.sim.swept.CLEARANCE_M` apart: Bullet's shapes lie inside the
+        exact ones, so such a report is a stale contact point (Bullet keeps them across a jump
+        along their normal, e.g. -593 mm between a link and a box 510 mm away)."""
+        pairs = self._sorted_pairs(found)
+        if not pairs:
+            return pairs
+        where = self._pair_rows
+        return [c for c in pairs if (c.kind, c.link_a, c.link_b) not in where
+                or d[where[(c.kind, c.link_a, c.link_b)]].min() < swept.CLEARANCE_M]
 
     def _finger_reach(self) -> dict[str, float]:
         """Per finger joint, the largest |value| it takes over the gripper's travel."""
@@ -405,39 +406,6 @@ class CollisionWorld(OwnsWorld):
 
     # ------------------------------------------------------------------ end
 
-
-
-class _StartContacts:
-    """Which contacts count along a path, configuration by configuration in path order.
-
-    Every contact counts; with ``leave``, a pair touching at the start does not while the arm
-    moves out of it (after alarm 0x401, say), and counts again once it has come free (not
-    touching at a checked configuration).  ``moving``: the pairs the clearance measures (a
-    configuration where they all keep it frees those; the others never change).
-    """
-
-    def __init__(self, leave: bool, moving: frozenset):
-        self.leave, self.moving = leave, moving
-        self.start: frozenset | None = None
-        self.released: set = set()
-
-    def hit(self, pairs: list[Collision] | None) -> Collision | None:
-        """The pair that counts at the next configuration (``pairs``: its touching pairs, the
-        worst first; ``None``: no moving pair touches), or None."""
-        if self.start is None:           # the start
-            if pairs and not self.leave:
-                return pairs[0]
-            self.start = frozenset((c.link_a, c.link_b) for c in pairs or ())
-            return None
-        if pairs is None:
-            self.released |= self.start & self.moving
-            return None
-        self.released |= self.start - {(c.link_a, c.link_b) for c in pairs}
-        for c in pairs:
-            key = (c.link_a, c.link_b)
-            if key not in self.start or key in self.released:
-                return c
-        return None
 
 
 def _worst(found: dict) -> tuple:

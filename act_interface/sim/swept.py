@@ -73,9 +73,10 @@ def walk(path: JointPath, bound: SamplingBound, rates: np.ndarray,
     :param rates: ``(pairs, n)`` rate bounds of the pairs ``distances`` measures.
     :param distances: ``q -> (pairs,)`` signed distances, m.
     :param origins: ``q -> (L, 3)`` link origins (the sampling bound's forward kinematics).
-    :param visit: ``(node, near) -> result | None``, called in path order for the start and
-        for every sample the walk stops at: the end of each proved stretch, and each sample
-        where the stretch before it could not be proved (``near``: some pair is closer than
+    :param visit: ``(node, near, step) -> result | None``, called in path order for the start
+        and for every sample the walk stops at: the end of each proved stretch, and each sample
+        where the stretch before it could not be proved (``step``: it follows the sample
+        visited before it in the dense sampling; ``near``: some pair is closer than
         :data:`CLEARANCE_M` there).  Samples inside proved stretches keep at least
         :data:`CLEARANCE_M` to everything.
     :raises errors.ActValueError: the path jumps (as :func:`densify`).
@@ -89,14 +90,15 @@ def walk(path: JointPath, bound: SamplingBound, rates: np.ndarray,
     w.measure(start)
     stats.visited += 1
     stats.near += start.near
-    hit = visit(start, start.near)
+    hit = visit(start, start.near, False)
     if hit is not None or len(grid) == 1:
         return hit
     stack = [(grid, 0, len(grid) - 1, True)]
     while stack:
         us, i, j, try_proof = stack.pop()
         a, b = w.node(float(us[i])), w.node(float(us[j]))
-        if not (try_proof and w.proved(a, b)):
+        step = not (try_proof and w.proved(a, b))
+        if step:
             if j > i + 1:                    # halve the stretch (by sample index)
                 mid = (i + j) // 2
                 stack.append((us, mid, j, True))
@@ -115,7 +117,7 @@ def walk(path: JointPath, bound: SamplingBound, rates: np.ndarray,
         near = b.near
         stats.visited += 1
         stats.near += near
-        hit = visit(b, near)
+        hit = visit(b, near, step)
         if hit is not None:
             return hit
     return None
