@@ -32,7 +32,14 @@ import pinocchio as pin
 from act_interface import errors
 from act_interface.sim.contacts import rigid_groups
 
-__all__ = ['Clearance', 'PairSpec', 'checked_pairs']
+__all__ = ['DISTANCE_TOLERANCE_M', 'DISTANCE_TOLERANCE_REL', 'Clearance', 'PairSpec',
+           'checked_pairs']
+
+#: coal's distances are exact to its GJK tolerance (measured: 3e-6 m at 0.5 m): the distances
+#: given out are lower bounds, this much (plus :data:`DISTANCE_TOLERANCE_REL` of the distance)
+#: below coal's.
+DISTANCE_TOLERANCE_M = 1e-5
+DISTANCE_TOLERANCE_REL = 1e-5
 
 
 @dataclass(frozen=True)
@@ -145,16 +152,30 @@ class Clearance:
     def __len__(self) -> int:
         return len(self.keys)
 
-    def distances(self, q, finger_values=()) -> np.ndarray:
-        """Signed distance of every measured pair (m, negative: penetration) at arm joints
-        ``q`` with the fingers at ``finger_values`` (URDF joint values)."""
+    def distances(self, q, finger_values=(), rows=None, exact: bool = False) -> np.ndarray:
+        """Lower bounds of the signed distance of the measured pairs (m, negative:
+        penetration) at arm joints ``q`` with the fingers at ``finger_values`` (URDF joint
+        values): coal's, less its tolerance (``exact``: coal's own).
+
+        :param rows: the pairs wanted (indices into :attr:`keys`), default all of them (one
+            call for all; a few are cheaper one by one).
+        """
         qf = self._q
         qf[self._arm_q] = q
         if len(self._finger_q):
             qf[self._finger_q] = finger_values
-        pin.computeDistances(self.model, self._data, self.geom, self._gdata, qf)
-        return np.fromiter((r.min_distance for r in self._gdata.distanceResults), float,
-                           len(self.keys))
+        m, data, geom, gdata = self.model, self._data, self.geom, self._gdata
+        if rows is None:
+            pin.computeDistances(m, data, geom, gdata, qf)
+            d = np.fromiter((r.min_distance for r in gdata.distanceResults), float,
+                            len(self.keys))
+        else:
+            pin.updateGeometryPlacements(m, data, geom, gdata, qf)
+            d = np.array([pin.computeDistance(geom, gdata, k).min_distance
+                          for k in rows.tolist()])
+        if exact:
+            return d
+        return d - (DISTANCE_TOLERANCE_M + DISTANCE_TOLERANCE_REL * np.abs(d))
 
 
 class _Radii:

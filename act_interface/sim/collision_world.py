@@ -264,7 +264,7 @@ class CollisionWorld(OwnsWorld):
 
         self.last_walk = swept.WalkStats()
         return swept.walk(jp, bound, self.clearance.rates,
-                          lambda q: self.clearance.distances(q, fingers),
+                          lambda q, rows: self.clearance.distances(q, fingers, rows),
                           lambda q: self.link_origins(q, gripper), visit, self.last_walk)
 
     def _check_dense(self, path, gripper, rule, bound, min_intervals) -> PathCollision | None:
