@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import math
-import threading
 import time
 
 import numpy as np
 import pytest
 import rclpy
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
 
 from act_interface.geometry import matrix_to_rpy
@@ -33,11 +31,9 @@ class NodeUnderTest:
         overrides = [Parameter('robot', value=robot), Parameter('time_scale', value=time_scale)]
         overrides += [Parameter(k, value=v) for k, v in params.items()]
         self.node = ActNode(context=self.ctx, namespace=namespace, parameter_overrides=overrides)
-        self.executor = MultiThreadedExecutor(num_threads=10 + self.node.cfg.queue_depth,
-                                              context=self.ctx)
-        self.executor.add_node(self.node)
-        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self._thread.start()
+        # The node's executor, as act_node runs it (its `executor` parameter, default events).
+        self.spinner = self.node.spin()
+        self.executor = self.spinner.executor
         self.client = ActClient(namespace, node_name='test_client', context=self.ctx)
         if not self.client.wait_for_node(timeout=30.0):
             raise RuntimeError('node did not come up')
@@ -104,10 +100,10 @@ class NodeUnderTest:
 
     def close(self):
         self.client.close()
-        self.executor.shutdown()
+        self.node.stop_control_loop()
+        self.spinner.stop(timeout=5.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.ctx)
-        self._thread.join(timeout=5.0)
 
 
 def arm_fixture(robot: str, namespace: str, **params):

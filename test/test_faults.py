@@ -45,6 +45,10 @@ def test_collision_with_the_floor_alarms_stops_and_recovers(a):
     assert [al.code for al in alarms] == [0x401] and 'floor' in alarms[0].description
     st = a.ok('getState').state
     assert st & 0x04 and not st & 0x02
+    # The abort is answered at the alarm (within a millisecond or two since the goals end by
+    # callback); the arm, blocked mid-motion, comes to rest within ~40 ms of simulated time
+    # (0.48 deg of travel, 10 ms wall at time_scale 4): look once it has stopped.
+    time.sleep(0.1)
     q = a.joints()
     time.sleep(0.3)
     np.testing.assert_allclose(a.joints(), q, atol=0.1)  # it stays where it stopped (on the floor)

@@ -68,20 +68,18 @@ class MotionQueue:
         for mid in sp.finished:
             rec = self.records.pop(mid, None)
             if rec:
-                rec.code, rec.comment = errors.OK, 'motion finished'
-                rec.done.set()
+                rec.end(errors.OK, 'motion finished')
         for mid in sp.aborted:
             rec = self.records.pop(mid, None)
             if rec:
-                rec.code, rec.comment = errors.NG, rec.abort_reason
-                rec.done.set()
+                rec.end(errors.NG, rec.abort_reason)
 
     def abort_all(self, reason: str) -> None:
         """End every record at once (servo off, alarm)."""
-        for rec in self.records.values():
-            rec.code, rec.comment = errors.NG, reason
-            rec.done.set()
+        records = list(self.records.values())
         self.records.clear()
+        for rec in records:
+            rec.end(errors.NG, reason)
 
     def stop(self) -> None:
         """Stop: decelerate along the path, discard the queue (the next steps report every

@@ -82,7 +82,11 @@ class Answer:
 
 @dataclass
 class MotionRecord:
-    """What the core knows of a queued motion (for actions and the status topic)."""
+    """What the core knows of a queued motion (for actions and the status topic).
+
+    Its end is told twice: ``done`` is set, and every done callback runs (in the thread that
+    ends it, the control loop's mostly: a callback must return at once).
+    """
 
     motion_id: int
     op: str
@@ -90,6 +94,25 @@ class MotionRecord:
     code: int = errors.OK
     comment: str = ''
     abort_reason: str = 'aborted'
+    _callbacks: list = field(default_factory=list, repr=False)
+    _callbacks_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    def end(self, code: int, comment: str) -> None:
+        """The motion ended (finished, aborted): set its outcome, then tell."""
+        self.code, self.comment = code, comment
+        with self._callbacks_lock:
+            self.done.set()
+            callbacks, self._callbacks = self._callbacks, []
+        for callback in callbacks:
+            callback(self)
+
+    def add_done_callback(self, callback) -> None:
+        """``callback(record)`` once the motion ended (at once if it has)."""
+        with self._callbacks_lock:
+            if not self.done.is_set():
+                self._callbacks.append(callback)
+                return
+        callback(self)
 
 
 @dataclass

@@ -16,15 +16,20 @@ Two ways a goal went unanswered, both seen here (``docs/reliability.md``):
    :class:`ReliableActionServer` answers a repeated request for a goal it already has with the
    same acceptance instead of rejecting it, so the client may ask again with the same UUID
    without the motion being queued twice.
+
+:class:`CallbackActionServer` ends its goals by a callback instead of an execute coroutine
+that waits: no thread and no task waits for the length of a motion (``ros/executors.py``,
+rough edge 3: a task awaiting a future that another thread completes is never resumed).
 """
 
 from __future__ import annotations
 
 import threading
+import traceback
 
 from rclpy.action import ActionClient, ActionServer
 
-__all__ = ['ReliableActionClient', 'ReliableActionServer']
+__all__ = ['CallbackActionServer', 'ReliableActionClient', 'ReliableActionServer']
 
 
 class ReliableActionClient(ActionClient):
@@ -97,3 +102,98 @@ class ReliableActionServer(ActionServer):
             self._handle.send_goal_response(request_header, response)
         except Exception as exc:  # noqa: BLE001 - the client may have gone away
             self._logger.warning(f'failed to answer a repeated goal request: {exc}')
+
+
+class CallbackActionServer(ReliableActionServer):
+    """A reliable action server whose goals start and end by callbacks; nothing waits.
+
+    :param start_callback: ``(goal_handle, end) -> None``, called on the executor when a goal
+        starts executing; it must not block.  ``end(conclude)`` may be called once, from any
+        thread: ``conclude(goal_handle) -> Result`` then runs on the executor, sets the goal's
+        terminal state (succeed / abort / canceled) and returns its result.
+    :param cancel_requested_callback: ``(goal_handle) -> None``, called on the executor once
+        a goal has entered CANCELING (after the cancel answer's state change, so a
+        ``conclude`` that follows sees it).
+    Other arguments as ``ActionServer`` (no ``execute_callback``).
+    """
+
+    def __init__(self, node, action_type, action_name, start_callback,
+                 cancel_requested_callback=None, **kwargs):
+        super().__init__(node, action_type, action_name, execute_callback=self._no_execute,
+                         **kwargs)
+        self._start_callback = start_callback
+        self._cancel_requested_callback = cancel_requested_callback
+        # Cancel handling and goal ends run as executor tasks; a multi-threaded executor
+        # could run them at once: they take turns.
+        self._end_lock = threading.Lock()
+        self.running: dict[bytes, object] = {}   # goal UUID -> goal handle, started, not ended
+        self._cancel_told: set[bytes] = set()     # running goals whose cancel was passed on
+
+    @staticmethod
+    def _no_execute(goal_handle):  # pragma: no cover - notify_execute replaces it
+        raise RuntimeError('CallbackActionServer goals start by start_callback')
+
+    def notify_execute(self, goal_handle, execute_callback):
+        self._node.executor.create_task(self._start_goal, goal_handle)
+
+    def _start_goal(self, goal_handle) -> None:
+        key = bytes(goal_handle.goal_id.uuid)
+        with self._end_lock:
+            self.running[key] = goal_handle
+        try:
+            self._start_callback(goal_handle, lambda conclude: self.end_goal(goal_handle,
+                                                                             conclude))
+        except Exception as exc:  # noqa: BLE001 - the goal must still end with a result
+            self._logger.error(f'start of goal {key.hex()} raised {exc!r}')
+            traceback.print_exc()
+            self._end_goal(goal_handle, None)
+            return
+        if goal_handle.is_cancel_requested:   # cancelled before it started
+            self._tell_cancel([goal_handle])
+
+    def end_goal(self, goal_handle, conclude) -> None:
+        """End ``goal_handle`` with ``conclude`` on the executor (thread-safe, returns at once)."""
+        executor = self._node.executor
+        if executor is not None:   # None: the node left its executor (shutdown)
+            executor.create_task(self._end_goal, goal_handle, conclude)
+
+    def _end_goal(self, goal_handle, conclude) -> None:
+        key = bytes(goal_handle.goal_id.uuid)
+        with self._end_lock:
+            if self.running.pop(key, None) is None:
+                return   # ended before
+            self._cancel_told.discard(key)
+            result = None
+            if conclude is not None:
+                try:
+                    result = conclude(goal_handle)
+                except Exception as exc:  # noqa: BLE001
+                    self._logger.error(f'end of goal {key.hex()} raised {exc!r}')
+                    traceback.print_exc()
+            if result is None:
+                result = self._action_type.Result()
+            if goal_handle.is_active:   # as ActionServer: no terminal state set means aborted
+                goal_handle.abort()
+            response = self._action_type.Impl.GetResultService.Response()
+            response.status = goal_handle.status
+            response.result = result
+            future = self._result_futures.get(key)
+            if future is not None and not future.done():
+                future.set_result(response)
+
+    async def _execute_cancel_request(self, request_header_and_message):
+        with self._end_lock:
+            # The cancel callback does not await: this runs through without yielding.
+            await super()._execute_cancel_request(request_header_and_message)
+            canceling = [gh for gh in self.running.values() if gh.is_cancel_requested]
+        self._tell_cancel(canceling)
+
+    def _tell_cancel(self, goal_handles) -> None:
+        if self._cancel_requested_callback is None:
+            return
+        with self._end_lock:
+            new = [gh for gh in goal_handles if bytes(gh.goal_id.uuid) in self.running
+                   and bytes(gh.goal_id.uuid) not in self._cancel_told]
+            self._cancel_told.update(bytes(gh.goal_id.uuid) for gh in new)
+        for goal_handle in new:
+            self._cancel_requested_callback(goal_handle)

@@ -1,6 +1,8 @@
 """A small rclpy client of the ACT interface, used by the demo, ``actctl`` and the tests.
 
-``ActClient`` owns a node spun by a background executor, so calls block the caller only.
+``ActClient`` owns a node spun by a background executor (an ``EventsExecutor`` by default,
+``ros/executors.py``), so calls block the caller only.  A call's wait ends by the future's
+done callback (a ``threading.Event``), not by polling the future.
 """
 
 from __future__ import annotations
@@ -12,13 +14,13 @@ import uuid
 import numpy as np
 import rclpy
 from action_msgs.msg import GoalStatus
-from rclpy.executors import MultiThreadedExecutor
 from unique_identifier_msgs.msg import UUID
 
 from act_interface import geometry
 from act_interface.codes import MOVING
 from act_interface.operations import BY_IDL, OPERATIONS, action_class, lookup, srv_class
 from act_interface.ros.actions import ReliableActionClient
+from act_interface.ros.executors import DEFAULT_EXECUTOR, Spinner, create_executor
 from act_interface_msgs.msg import CarPosWithElbow, HgMatrix, LimitValue
 
 __all__ = ['ActCallError', 'ActClient', 'carpos', 'hg', 'limits', 'pose_of']
@@ -64,6 +66,7 @@ class ActClient:
 
     :param namespace: the arm's namespace (``/arm1``); ``''`` for the root.
     :param context: an initialised rclpy context (the default one if ``None``).
+    :param executor: the executor kind of this client's node (``ros/executors.py``).
     """
 
     #: A goal request unanswered for this long is sent again with the same UUID (the server
@@ -72,10 +75,11 @@ class ActClient:
     #: A result not received this long after the goal's status says it ended is asked again.
     RESULT_RETRY_S = 1.0
 
-    def __init__(self, namespace: str = '', node_name: str = 'act_client', context=None):
+    def __init__(self, namespace: str = '', node_name: str = 'act_client', context=None,
+                 executor: str = DEFAULT_EXECUTOR):
         self.namespace = namespace.rstrip('/')
         self.node = rclpy.create_node(node_name, context=context)
-        self._executor = MultiThreadedExecutor(num_threads=4, context=context)
+        self._executor = create_executor(executor, context, num_threads=4)
         self._executor.add_node(self.node)
         self._lock = threading.Lock()
         self._matched = False
@@ -89,8 +93,8 @@ class ActClient:
         self._clients = {op.idl: self.node.create_client(srv_class(op), self.full_name(op))
                          for op in OPERATIONS if op is not last}
         self._clients[last.idl] = self.node.create_client(srv_class(last), self.full_name(last))
-        self._thread = threading.Thread(target=self._executor.spin, daemon=True)
-        self._thread.start()
+        self._spinner = Spinner(self._executor, 'act_client_executor',
+                                self.node.get_logger()).start()
 
     def full_name(self, op) -> str:
         """The service / action name of ``op`` in this client's namespace."""
@@ -147,18 +151,10 @@ class ActClient:
 
     @staticmethod
     def _wait(future, timeout: float, what: str):
-        # The polling strategy behind every wait of this client (a subclass may change it).
-        # Poll every 0.2 ms for the first 20 ms (a service answers in 1-3 ms; a done callback
-        # would be no faster: the executor runs it one spin after the result arrives), then
-        # back off to 5 ms: a long wait (a motion's result) must not keep taking the GIL from
-        # a node's control loop in the same process.
-        t0 = time.monotonic()
-        t_end = t0 + timeout
-        while not future.done():
-            now = time.monotonic()
-            if now > t_end:
-                raise ActCallError(f'{what}: no answer within {timeout:g} s')
-            time.sleep(0.0002 if now - t0 < 0.02 else 0.005)
+        # The wait behind every call of this client (a subclass may change it): woken by the
+        # future's done callback, which the executor runs as soon as the answer is taken.
+        if not future.done() and not _done_event([future]).wait(timeout) and not future.done():
+            raise ActCallError(f'{what}: no answer within {timeout:g} s')
         return future.result()
 
     def call(self, name: str, timeout: float = 10.0, **fields):
@@ -195,15 +191,20 @@ class ActClient:
         goal_id = UUID(uuid=list(uuid.uuid4().bytes))
         t_end = time.monotonic() + timeout
         futures = []
+        answered = threading.Event()
         while True:
             futures.append(ac.send_goal_async(goal, feedback_callback=feedback,
                                               goal_uuid=goal_id))
+            futures[-1].add_done_callback(lambda _f: answered.set())
             t_retry = min(t_end, time.monotonic() + self.GOAL_RETRY_S)
-            while time.monotonic() < t_retry:
+            while True:
                 for f in futures:
                     if f.done():
                         return f.result()
-                time.sleep(0.0005)
+                left = t_retry - time.monotonic()
+                if left <= 0:
+                    break
+                answered.wait(left)
             if time.monotonic() >= t_end:
                 raise ActCallError(f'{op.idl} goal: no answer within {timeout:g} s')
 
@@ -214,6 +215,7 @@ class ActClient:
         """
         t_end = time.monotonic() + timeout
         futures = [goal_handle.get_result_async()]
+        answered = _done_event(futures)
         t_ended = None
         while True:
             for f in futures:
@@ -226,8 +228,10 @@ class ActClient:
                 t_ended = t_ended or now
                 if now - t_ended > self.RESULT_RETRY_S:
                     futures.append(goal_handle.get_result_async())
+                    futures[-1].add_done_callback(lambda _f: answered.set())
                     t_ended = now
-            time.sleep(0.005)
+            # Woken by an answer at once; otherwise look at the goal's status now and then.
+            answered.wait(min(t_end - now, self.RESULT_RETRY_S / 4))
 
     def move(self, name: str, timeout: float = 120.0, feedback=None, **fields):
         """Run a motion through its action and wait for the result (``Result`` message)."""
@@ -246,8 +250,15 @@ class ActClient:
             time.sleep(poll)
 
     def close(self) -> None:
-        self._executor.shutdown()
+        self._spinner.stop(timeout=2.0)
         for ac in self._action_clients.values():
             ac.destroy()
         self.node.destroy_node()
-        self._thread.join(timeout=2.0)
+
+
+def _done_event(futures) -> threading.Event:
+    """An event set once any of ``futures`` is done (by their done callbacks)."""
+    event = threading.Event()
+    for future in futures:
+        future.add_done_callback(lambda _f: event.set())
+    return event

@@ -1,8 +1,10 @@
 """The ACT operations as ROS endpoints: a service per operation, an action per motion.
 
 Each callback converts the request to plain values, calls ``ActCore.call`` and converts the
-answer back; any exception becomes a ReturnId (the node always answers).  An action's execute
-callback waits for the motion's end, sending feedback and passing a cancel on to the core.
+answer back; any exception becomes a ReturnId (the node always answers).  An action goal
+queues its motion and returns; the motion's end (told by the control loop through the
+record's done callback) ends the goal on the executor.  Nothing waits for a motion: a timer
+sends the feedback of the goals that run, a cancel is passed on to the core when it comes.
 """
 
 from __future__ import annotations
@@ -14,12 +16,12 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 
 from act_interface import errors
 from act_interface.operations import OPERATIONS, action_class, srv_class
-from act_interface.ros.actions import ReliableActionServer
+from act_interface.ros.actions import CallbackActionServer
 from act_interface.ros.convert import carpos_msg, fill_response, request_to_args, return_id
 
 __all__ = ['FEEDBACK_PERIOD_S', 'OperationEndpoints']
 
-#: How often an action's execute callback sends feedback (and looks for a cancel request).
+#: How often the goals that run get feedback.
 FEEDBACK_PERIOD_S = 0.05
 
 
@@ -42,13 +44,18 @@ class OperationEndpoints:
             node.create_service(srv_class(op), op.service, self._service_callback(op),
                                 callback_group=self._services_group)
             for op in OPERATIONS]
+        # Motion goals that run: goal UUID -> (goal handle, action class, MotionRecord).
+        self._following: dict[bytes, tuple] = {}
         self.actions = [
-            ReliableActionServer(node, action_class(op), op.service,
-                                 execute_callback=self._action_callback(op),
+            CallbackActionServer(node, action_class(op), op.service,
+                                 start_callback=self._action_start(op),
+                                 cancel_requested_callback=self._cancel_requested,
                                  goal_callback=lambda _g: GoalResponse.ACCEPT,
                                  cancel_callback=lambda _g: CancelResponse.ACCEPT,
                                  callback_group=self._actions_group)
             for op in OPERATIONS if op.motion]
+        self._feedback_timer = node.create_timer(FEEDBACK_PERIOD_S, self._publish_feedback,
+                                                 callback_group=self._actions_group)
 
     def _service_callback(self, op):
         def callback(request, response):
@@ -67,36 +74,50 @@ class OperationEndpoints:
             return response
         return callback
 
-    def _action_callback(self, op):
+    def _action_start(self, op):
         cls = action_class(op)
 
-        def execute(goal_handle):
+        def start(goal_handle, end) -> None:
+            """Queue the motion; its record's end (the control loop) ends the goal."""
             t0 = time.monotonic()
             stamp = self.node.get_clock().now().to_msg()
-            result = cls.Result()
             try:
                 code, comment, ans = self.core.call(op.idl, **request_to_args(goal_handle.request))
             except Exception as exc:  # noqa: BLE001
                 (code, comment), ans = errors.to_return_id(exc), None
-            if code != errors.OK:
-                result.return_id = return_id(code, comment)
-                goal_handle.abort()
-            else:
-                result.return_id = self._follow_motion(cls, goal_handle, ans.record)
-            if self.recorder is not None:
-                self.recorder.log_call(op, 'action', stamp, goal_handle.request, result,
-                                       time.monotonic() - t0)
-            return result
-        return execute
 
-    def _follow_motion(self, cls, goal_handle, rec):
-        """Feedback until the queued motion ``rec`` ends; end the goal as it did (ReturnId)."""
-        cancelled = False
-        while not rec.done.wait(FEEDBACK_PERIOD_S):
-            if goal_handle.is_cancel_requested and not cancelled:
-                cancelled = True
-                self.core.cancel_motion(rec.motion_id)
-            goal_handle.publish_feedback(self._feedback(cls, rec.motion_id))
+            def conclude(gh):
+                if code != errors.OK:
+                    result_id = return_id(code, comment)
+                    gh.abort()
+                else:
+                    result_id = self._end_as_motion(gh, ans.record)
+                result = cls.Result(return_id=result_id)
+                if self.recorder is not None:
+                    self.recorder.log_call(op, 'action', stamp, gh.request, result,
+                                           time.monotonic() - t0)
+                return result
+            if code != errors.OK:
+                end(conclude)
+                return
+            key = bytes(goal_handle.goal_id.uuid)
+            self._following[key] = (goal_handle, cls, ans.record)
+
+            def motion_ended(_rec):   # the control loop (or a service) ended the motion
+                self._following.pop(key, None)
+                end(conclude)
+            ans.record.add_done_callback(motion_ended)
+        return start
+
+    def _cancel_requested(self, goal_handle) -> None:
+        """An action cancel: decelerate the goal's motion (or drop it if it waits)."""
+        following = self._following.get(bytes(goal_handle.goal_id.uuid))
+        if following is not None:
+            self.core.cancel_motion(following[2].motion_id)
+
+    @staticmethod
+    def _end_as_motion(goal_handle, rec):
+        """End the goal as its motion ``rec`` ended; its ReturnId."""
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
             return return_id(errors.OK, f'cancelled: {rec.comment}')
@@ -105,6 +126,12 @@ class OperationEndpoints:
         else:
             goal_handle.abort()
         return return_id(rec.code, rec.comment)
+
+    def _publish_feedback(self) -> None:
+        """Feedback of every motion goal that runs (a timer, every FEEDBACK_PERIOD_S)."""
+        for goal_handle, cls, rec in list(self._following.values()):
+            if not rec.done.is_set():
+                goal_handle.publish_feedback(self._feedback(cls, rec.motion_id))
 
     def _feedback(self, cls, motion_id: int):
         snap = self.core.snapshot()

@@ -25,7 +25,6 @@ def main(argv=None) -> int:
     ros_env.configure()  # DDS on loopback before rclpy starts
 
     import rclpy
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
     from act_interface.errors import ActError
@@ -50,19 +49,7 @@ def main(argv=None) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    executor = MultiThreadedExecutor(num_threads=8 + node.cfg.queue_depth)
-    executor.add_node(node)
-
-    def spin():
-        try:
-            executor.spin()
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        finally:
-            stop.set()
-
-    spinner = threading.Thread(target=spin, name='act_executor', daemon=True)
-    spinner.start()
+    spinner = node.spin(on_exit=stop.set)
     try:
         while not stop.wait(0.5):  # the main thread stays in Python: signals arrive at once
             pass
@@ -70,8 +57,7 @@ def main(argv=None) -> int:
         pass
     finally:
         node.stop_control_loop()
-        executor.shutdown(timeout_sec=5.0)
-        spinner.join(timeout=5.0)
+        spinner.stop(timeout=5.0)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

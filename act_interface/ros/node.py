@@ -3,9 +3,10 @@
 Its parameters (:mod:`~act_interface.ros.params`), the 44 services and 12 actions
 (:mod:`~act_interface.ros.endpoints`), the topics of the control loop
 (:mod:`~act_interface.ros.publishers`) and the recording (:mod:`~act_interface.ros.recording`)
-all talk to one :class:`act_interface.core.ActCore`.  Services and actions run on a
-``MultiThreadedExecutor`` (reentrant callback groups); the control loop runs in its own thread
-at the robot's command cycle and never waits for a service.
+all talk to one :class:`act_interface.core.ActCore`.  Services and actions run on the executor
+the ``executor`` parameter names (:mod:`~act_interface.ros.executors`; :meth:`ActNode.spin`);
+the control loop runs in its own thread at the robot's command cycle and never waits for a
+service.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from act_interface.core import ActCore
 from act_interface.robot import load_config
 from act_interface.ros import params
 from act_interface.ros.endpoints import OperationEndpoints
+from act_interface.ros.executors import Spinner, create_executor
 from act_interface.ros.publishers import LoopPublishers
 from act_interface.sim import Simulation, add_objects, parse_objects
 from act_interface.units import Units
@@ -54,6 +56,7 @@ class ActNode(Node):
         self.realtime = values['realtime']
         self.time_scale = values['time_scale']
         self.frame_id = values['frame_id']
+        self.executor_kind = values['executor']
         # Messages published per topic (what a recording must hold).
         self.published = {'joint_states': 0, 'tcp_pose': 0, 'status': 0, 'act_calls': 0}
         self.recorder = None
@@ -136,6 +139,19 @@ class ActNode(Node):
     def status_msg(self, snap):
         """The status message of a snapshot (ACT units, no stamp)."""
         return self.loop_publishers.status_msg(snap)
+
+    # ------------------------------------------------------------------ executor -----------
+
+    def spin(self, on_exit=None) -> Spinner:
+        """Serve this node on a new executor of its ``executor`` parameter, in a thread.
+
+        :param on_exit: called in that thread when spinning ends.
+        :returns: the running :class:`~act_interface.ros.executors.Spinner` (``stop()`` it).
+        """
+        executor = create_executor(self.executor_kind, self.context,
+                                   num_threads=8 + self.cfg.queue_depth)
+        executor.add_node(self)
+        return Spinner(executor, 'act_executor', self.get_logger(), on_exit).start()
 
     # ------------------------------------------------------------------ shutdown -----------
 

@@ -77,6 +77,10 @@ PARAMETERS = (
     Param('record', '', 'record an MCAP bag to this path ("" = off)'),
     Param('objects', '', 'boxes in the simulated cell: "NAME X Y Z SX SY SZ MASS; ..." '
           '(mm in the arm base frame, kg; mass 0 = fixed), see act_interface/sim/scene.py'),
+    Param('executor', 'events', 'executor of the services and actions: events (rclpy\'s '
+          'EventsExecutor, one thread, the fastest) or multi_threaded (rclpy\'s '
+          'MultiThreadedExecutor), see act_interface/ros/executors.py',
+          choices=('events', 'multi_threaded')),
     Param('cmd_cycle_ms', 0, 'command cycle of the control loop and the simulation in ms '
           '(0 = the robot config\'s cmd_cycle_ms; e.g. 1 for a 1 kHz loop)', low=0, high=100),
 )

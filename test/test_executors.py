@@ -1,0 +1,357 @@
+"""The executors (act_interface/ros/executors.py): EventsExecutor's rough edges, and the node
+served by each executor kind.
+
+Part 1 pins down the rough edges of rclpy's experimental ``EventsExecutor`` (Jazzy, rclpy
+7.1.6) that the project's design works around; a test here that starts failing after an rclpy
+update says a workaround may go.  Part 2 runs the node on both executors (``events``, the
+default, and ``multi_threaded``): services, actions (feedback, cancel, abort, a repeated
+goal, many goals at once without a thread each), the node's parameter services, timers,
+shutdown with goals in flight, and ``act_node`` under SIGINT / SIGTERM.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+import uuid
+
+import pytest
+import rclpy
+from ros_helpers import NodeUnderTest, wait_future
+from unique_identifier_msgs.msg import UUID
+
+from act_interface.operations import BY_IDL, action_class
+from act_interface.ros.executors import EXECUTORS, Spinner, create_executor
+from act_interface_msgs.msg import ReturnId
+
+pytestmark = pytest.mark.ros
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture
+def ctx():
+    c = rclpy.Context()
+    rclpy.init(context=c)
+    yield c
+    rclpy.try_shutdown(context=c)
+
+
+class _Log:
+    def __init__(self):
+        self.errors = []
+
+    def error(self, msg):
+        self.errors.append(msg)
+
+
+# --- part 1: the EventsExecutor's rough edges --------------------------------------------------
+
+def test_events_spin_without_timeout_runs_no_callback():
+    """Rough edge 1: ``spin()`` without a timeout runs nothing (and cannot be shut down), so
+    the Spinner spins in slices with a timeout.  In a process of its own: it hangs."""
+    code = f'''
+import sys, threading, time, os
+sys.path.insert(0, {REPO!r})
+from act_interface.ros import env
+env.configure()
+import rclpy
+from rclpy.experimental.events_executor import EventsExecutor
+rclpy.init()
+n = rclpy.create_node('spin_forever')
+ticks = []
+n.create_timer(0.01, lambda: ticks.append(1))
+ex = EventsExecutor()
+ex.add_node(n)
+threading.Thread(target=ex.spin, daemon=True).start()
+time.sleep(0.5)
+print('TICKS', len(ticks), flush=True)
+os._exit(0)
+'''
+    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+    assert 'TICKS 0' in r.stdout, r.stdout + r.stderr[-500:]
+
+
+def test_spinner_runs_timers_at_their_rate(ctx):
+    node = rclpy.create_node('timers', context=ctx)
+    ticks = []
+    node.create_timer(0.01, lambda: ticks.append(time.monotonic()))
+    ex = create_executor('events', ctx)
+    ex.add_node(node)
+    sp = Spinner(ex).start()
+    time.sleep(1.0)
+    assert sp.stop(2.0)
+    assert 60 <= len(ticks) <= 110, len(ticks)
+
+
+def test_events_blocked_coroutine_is_not_resumed_by_another_thread(ctx):
+    """Rough edge 3: a task awaiting a future another thread completes stays blocked until
+    some rmw event or a new spin comes (none here for 1 s), which is why the node's goals end
+    by a callback handed over with ``create_task``, not by an awaiting coroutine."""
+    node = rclpy.create_node('blocked', context=ctx)
+    ex = create_executor('events', ctx)
+    ex.add_node(node)
+    never = rclpy.task.Future()
+    spin = threading.Thread(target=lambda: ex.spin_until_future_complete(never, timeout_sec=4.0))
+    spin.start()
+    fut = rclpy.task.Future(executor=ex)
+    resumed = threading.Event()
+
+    async def waiter():
+        await fut
+        resumed.set()
+    ex.create_task(waiter)
+    time.sleep(0.2)
+    fut.set_result(1)
+    assert not resumed.wait(1.0)
+    # ... while work handed over with create_task (what CallbackActionServer does) runs at once
+    ran = threading.Event()
+    threading.Thread(target=lambda: ex.create_task(ran.set)).start()
+    assert ran.wait(2.0)
+    never.set_result(True)
+    spin.join(5.0)
+    ex.shutdown(timeout_sec=2.0)
+
+
+def test_events_guard_condition_is_refused(ctx):
+    """Rough edge 4: a node with a guard condition gets no callbacks at all on an
+    EventsExecutor (RuntimeError on every entity update, logged by the Spinner)."""
+    node = rclpy.create_node('guarded', context=ctx)
+    ticks = []
+    node.create_timer(0.01, lambda: ticks.append(1))
+    node.create_guard_condition(lambda: None)
+    ex = create_executor('events', ctx)
+    ex.add_node(node)
+    log = _Log()
+    sp = Spinner(ex, logger=log).start()
+    time.sleep(0.5)
+    sp.stop(2.0)
+    assert not ticks
+    assert any('Guard conditions not supported' in e for e in log.errors), log.errors
+
+
+@pytest.mark.parametrize('kind', EXECUTORS)
+def test_spinner_goes_on_after_a_callback_raises(ctx, kind):
+    """Rough edge 5: a callback's exception leaves spin; the Spinner logs it and spins on."""
+    node = rclpy.create_node(f'raiser_{kind}', context=ctx)
+    calls = []
+
+    def cb():
+        calls.append(1)
+        if len(calls) == 3:
+            raise ValueError('boom')
+    node.create_timer(0.01, cb)
+    ex = create_executor(kind, ctx)
+    ex.add_node(node)
+    log = _Log()
+    sp = Spinner(ex, logger=log).start()
+    t_end = time.monotonic() + 5.0
+    while len(calls) < 20 and time.monotonic() < t_end:
+        time.sleep(0.01)
+    sp.stop(2.0)
+    assert len(calls) >= 20
+    assert any('boom' in e for e in log.errors)
+
+
+def test_events_run_every_callback_on_one_thread(ctx):
+    """Rough edge 6: callback groups are ignored: a slow service callback delays another."""
+    from rclpy.callback_groups import ReentrantCallbackGroup
+    from std_srvs.srv import Trigger
+    server = rclpy.create_node('serial_server', context=ctx)
+    group = ReentrantCallbackGroup()
+    threads = set()
+
+    def slow(_req, resp):
+        threads.add(threading.get_ident())
+        time.sleep(0.3)
+        return resp
+    server.create_service(Trigger, 'slow_a', slow, callback_group=group)
+    server.create_service(Trigger, 'slow_b', slow, callback_group=group)
+    ex = create_executor('events', ctx)
+    ex.add_node(server)
+    sp = Spinner(ex).start()
+    client = rclpy.create_node('serial_client', context=ctx)
+    cex = create_executor('events', ctx)
+    cex.add_node(client)
+    csp = Spinner(cex).start()
+    try:
+        a = client.create_client(Trigger, 'slow_a')
+        b = client.create_client(Trigger, 'slow_b')
+        assert a.wait_for_service(10) and b.wait_for_service(10)
+        t0 = time.monotonic()
+        fa, fb = a.call_async(Trigger.Request()), b.call_async(Trigger.Request())
+        wait_future(fa, 10)
+        wait_future(fb, 10)
+        assert time.monotonic() - t0 >= 0.55   # one after the other
+        assert len(threads) == 1
+    finally:
+        csp.stop(2.0)
+        sp.stop(2.0)
+
+
+@pytest.mark.parametrize('kind', EXECUTORS)
+def test_spinner_stops_at_once_and_on_context_shutdown(kind):
+    for how in ('stop', 'context'):
+        c = rclpy.Context()
+        rclpy.init(context=c)
+        node = rclpy.create_node(f'stopper_{kind}', context=c)
+        node.create_timer(0.01, lambda: None)
+        ex = create_executor(kind, c)
+        ex.add_node(node)
+        ended = threading.Event()
+        sp = Spinner(ex, on_exit=ended.set).start()
+        time.sleep(0.2)
+        t0 = time.monotonic()
+        if how == 'stop':
+            assert sp.stop(5.0)
+        else:
+            rclpy.shutdown(context=c)
+        assert ended.wait(5.0), how
+        assert time.monotonic() - t0 < 3.0
+        node.destroy_node()
+        rclpy.try_shutdown(context=c)
+
+
+# --- part 2: the node on each executor -------------------------------------------------------
+
+@pytest.fixture(scope='module', params=EXECUTORS)
+def arm(request):
+    n = NodeUnderTest('articulated_6axis', f'/ex_{request.param}', time_scale=8.0,
+                      executor=request.param)
+    yield n
+    n.close()
+
+
+def test_node_runs_on_the_executor_of_its_parameter(arm):
+    assert arm.node.executor_kind == arm.node.get_parameter('executor').value
+    assert arm.node.executor is arm.spinner.executor
+    arm.ok('getState')
+
+
+def test_parameters_through_the_node_parameter_services(arm):
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    pc = AsyncParameterClient(arm.client.node, f'{arm.namespace}/act_interface')
+    assert pc.wait_for_services(timeout_sec=10.0)
+    names = wait_future(pc.list_parameters(), 10).result.names
+    assert {'robot', 'executor', 'status_rate_hz'} <= set(names)
+    got = wait_future(pc.get_parameters(['executor', 'robot']), 10).values
+    assert [v.string_value for v in got] == [arm.node.executor_kind, 'articulated_6axis']
+    res = wait_future(pc.set_parameters([Parameter('status_rate_hz', value=25.0)]), 10)
+    assert res.results[0].successful
+    assert arm.node.get_parameter('status_rate_hz').value == 25.0
+    res = wait_future(pc.set_parameters([Parameter('executor', value='events')]), 10)
+    assert not res.results[0].successful and 'read-only' in res.results[0].reason
+    desc = wait_future(pc.describe_parameters(['executor']), 10).descriptors[0]
+    choices = set(desc.additional_constraints.replace(',', ' ').split())
+    assert {'events', 'multi_threaded'} <= choices
+    wait_future(pc.set_parameters([Parameter('status_rate_hz', value=20.0)]), 10)
+
+
+def test_action_with_feedback_cancel_and_abort(a):
+    progress = []
+    res = a.client.move('movePTPJointAbs', joint_points=[20.0, 0, 0, 0, 90, 0],
+                        feedback=lambda m: progress.append(m.feedback.progress))
+    assert res.return_id.id == ReturnId.OK
+    assert progress and progress == sorted(progress)
+    # refused at once: the goal ends with the core's code
+    assert a.client.move('movePTPJointAbs', joint_points=[1.0]).return_id.id == ReturnId.VALUE_ERR
+    # cancel mid-motion: decelerates, ends CANCELED
+    from action_msgs.msg import GoalStatus
+    a.ok('setSpeedJoint', spd_ratio=5)
+    gh = a.client.send_motion('movePTPJointAbs', joint_points=[80.0, 0, 0, 0, 90, 0])
+    time.sleep(0.3)
+    wait_future(gh.cancel_goal_async(), 10)
+    res = a.client.wait_future(gh.get_result_async(), 30.0, 'result')
+    assert res.status == GoalStatus.STATUS_CANCELED and 'cancel' in res.result.return_id.comment
+    a.wait_idle()
+    # servo off mid-motion: the goal is aborted with the reason
+    gh = a.client.send_motion('movePTPJointAbs', joint_points=[-60.0, 0, 0, 0, 90, 0])
+    time.sleep(0.3)
+    a.ok('servoOFF')
+    res = a.client.wait_future(gh.get_result_async(), 10.0, 'result')
+    assert res.status == GoalStatus.STATUS_ABORTED and 'servoOFF' in res.result.return_id.comment
+
+
+def test_goal_cancelled_while_it_waits_in_the_queue(a):
+    from action_msgs.msg import GoalStatus
+    a.ok('setSpeedJoint', spd_ratio=10)
+    first = a.client.send_motion('movePTPJointAbs', joint_points=[40.0, 0, 0, 0, 90, 0])
+    second = a.client.send_motion('movePTPJointAbs', joint_points=[0.0, 0, 0, 0, 90, 0])
+    wait_future(second.cancel_goal_async(), 10)
+    res2 = a.client.wait_future(second.get_result_async(), 30.0, 'result')
+    assert res2.status == GoalStatus.STATUS_CANCELED
+    assert 'before it started' in res2.result.return_id.comment
+    res1 = a.client.wait_future(first.get_result_async(), 60.0, 'result')
+    assert res1.status == GoalStatus.STATUS_SUCCEEDED
+
+
+def test_many_goals_at_once_take_no_thread_each(a):
+    """A full queue of goals in flight: no executor thread is held per goal; all succeed."""
+    depth = a.cfg.queue_depth
+    a.ok('setSpeedJoint', spd_ratio=100)
+    threads_before = threading.active_count()
+    handles = [a.client.send_motion('movePTPJointRel',
+                                    joint_points=[(2.0 if k % 2 else -2.0), 0, 0, 0, 0, 0])
+               for k in range(depth)]
+    assert all(h.accepted for h in handles)
+    time.sleep(0.2)
+    # getState still answers at once while every goal runs or waits
+    t0 = time.monotonic()
+    a.ok('getState')
+    assert time.monotonic() - t0 < 2.0
+    assert threading.active_count() <= threads_before + 2
+    for h in handles:
+        assert a.client.result(h, 60.0).result.return_id.id == ReturnId.OK
+
+
+def test_repeated_goal_request_runs_once(a):
+    q0 = a.joints()
+    op = BY_IDL['movePTPJointRel']
+    ac = a.client.action_client(op)
+    goal = action_class(op).Goal(joint_points=[5.0, 0, 0, 0, 0, 0])
+    goal_id = UUID(uuid=list(uuid.uuid4().bytes))
+    first = wait_future(ac.send_goal_async(goal, goal_uuid=goal_id))
+    again = wait_future(ac.send_goal_async(goal, goal_uuid=goal_id))
+    assert first.accepted and again.accepted
+    assert wait_future(first.get_result_async()).result.return_id.id == ReturnId.OK
+    a.wait_idle()
+    assert abs((a.joints() - q0)[0] - 5.0) < 0.01
+
+
+def test_shutdown_with_goals_in_flight_is_quick(arm):
+    n = NodeUnderTest('articulated_6axis', f'{arm.namespace}_down', time_scale=1.0,
+                      executor=arm.node.executor_kind)
+    try:
+        n.ok('servoON')
+        n.ok('setSpeedJoint', spd_ratio=5)
+        gh = n.client.send_motion('movePTPJointAbs', joint_points=[90.0, 0, 0, 0, 90, 0])
+        assert gh.accepted
+        time.sleep(0.2)
+    finally:
+        t0 = time.monotonic()
+        n.close()
+    assert time.monotonic() - t0 < 5.0
+
+
+@pytest.mark.parametrize('kind', EXECUTORS)
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_act_node_stops_cleanly_on_a_signal(kind, sig):
+    proc = subprocess.Popen([sys.executable, '-m', 'act_interface.ros.main', '--ros-args',
+                             '-r', f'__ns:=/sig_{kind}_{int(sig)}', '-p', 'robot:=scara_4axis',
+                             '-p', f'executor:={kind}'], cwd=REPO,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        t_end = time.monotonic() + 60
+        for line in proc.stdout:
+            if 'ACT interface up' in line:
+                break
+            assert time.monotonic() < t_end and proc.poll() is None
+        time.sleep(0.5)
+        proc.send_signal(sig)
+        assert proc.wait(timeout=30) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
