@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
-__all__ = ['exp_so3', 'inv_transform', 'log_so3', 'matrix_to_quat', 'matrix_to_rpy',
-           'orthonormal_error', 'rot_x', 'rot_y', 'rot_z', 'rpy_to_matrix', 'skew', 'slerp',
-           'transform']
+__all__ = ['RotationSweep', 'exp_so3', 'inv_transform', 'log_so3', 'matrix_to_quat',
+           'matrix_to_rpy', 'orthonormal_error', 'rot_x', 'rot_y', 'rot_z', 'rpy_to_matrix', 'skew',
+           'slerp', 'transform']
 
 
 def rot_x(a: float) -> np.ndarray:
@@ -47,12 +47,15 @@ def matrix_to_rpy(R: np.ndarray) -> tuple[float, float, float]:
 
 def transform(R: np.ndarray | None = None, p=None) -> np.ndarray:
     """A 4x4 homogeneous transform from a rotation and a translation."""
-    T = np.eye(4)
+    T = _EYE4.copy()
     if R is not None:
         T[:3, :3] = R
     if p is not None:
         T[:3, 3] = p
     return T
+
+
+_EYE4 = np.eye(4)
 
 
 def inv_transform(T: np.ndarray) -> np.ndarray:
@@ -90,10 +93,12 @@ def exp_so3(w) -> np.ndarray:
 def log_so3(R: np.ndarray) -> np.ndarray:
     """Rotation vector (axis * angle, angle in [0, pi]) of a rotation matrix."""
     R = np.asarray(R, dtype=float)
-    cos_th = max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0))
+    # Plain floats: ~3x faster than numpy scalar indexing (it runs in every control cycle).
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    cos_th = max(-1.0, min(1.0, (r00 + r11 + r22 - 1.0) / 2.0))
     th = math.acos(cos_th)
     if th < 1e-9:
-        return np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2.0
+        return np.array([r21 - r12, r02 - r20, r10 - r01]) / 2.0
     if math.pi - th < 1e-6:
         # Near pi: the axis from the symmetric part, sign from the largest diagonal.
         B = (R + np.eye(3)) / 2.0
@@ -101,13 +106,38 @@ def log_so3(R: np.ndarray) -> np.ndarray:
         axis = B[:, i] / math.sqrt(max(B[i, i], 1e-300))
         axis /= np.linalg.norm(axis)
         return axis * th
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    return v * (th / (2.0 * math.sin(th)))
+    k = th / (2.0 * math.sin(th))
+    return np.array([(r21 - r12) * k, (r02 - r20) * k, (r10 - r01) * k])
 
 
 def slerp(R0: np.ndarray, R1: np.ndarray, s: float) -> np.ndarray:
     """Rotation a fraction ``s`` of the way from ``R0`` to ``R1`` about one fixed axis."""
     return R0 @ exp_so3(s * log_so3(R0.T @ R1))
+
+
+class RotationSweep:
+    """``R(s) = R0 exp(s w)`` for many ``s``: Rodrigues on products computed once.
+
+    ``R0 exp(s w) = R0 + sin(s th) R0 K + (1 - cos(s th)) R0 K^2`` with ``K`` the unit
+    axis's skew matrix: three 3x3 operations per ``s`` instead of an ``exp_so3`` and a product
+    (the executor evaluates a path's rotation in every control cycle).  Equal to
+    ``R0 @ exp_so3(s * w)`` to rounding.
+    """
+
+    def __init__(self, R0: np.ndarray, w):
+        self.R0 = np.asarray(R0, dtype=float)
+        self.w = np.asarray(w, dtype=float)
+        self.angle = float(np.linalg.norm(self.w))
+        if self.angle >= 1e-12:
+            K = skew(self.w / self.angle)
+            self._A = self.R0 @ K
+            self._B = self._A @ K
+
+    def at(self, s: float) -> np.ndarray:
+        if self.angle < 1e-12:
+            return self.R0 @ exp_so3(s * self.w)
+        a = s * self.angle
+        return self.R0 + math.sin(a) * self._A + (1.0 - math.cos(a)) * self._B
 
 
 def matrix_to_quat(R: np.ndarray) -> tuple[float, float, float, float]:

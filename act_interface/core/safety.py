@@ -63,6 +63,17 @@ class SafetyMonitor:
               settings) -> None:
         """The checks of one cycle (see the module docstring)."""
         contacts = sim.contacts()
+        if contacts or self._contact_keys:   # (no contact now nor before: nothing changes)
+            self._check_contacts(contacts)
+        if sim.emergency_stop_active and ALARM_EMERGENCY_STOP not in alarms:
+            self._raise(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop')
+        if not servo_on:
+            return
+        if not alarms and self._tracking(snap.q, q_command):
+            return
+        self._soft_limits(snap, settings)
+
+    def _check_contacts(self, contacts) -> None:
         keys = {(c.kind, c.link_a, c.link_b) for c in contacts}
         with self._lock:
             # Contacts acknowledged by clearAlarms may persist while the arm moves away;
@@ -73,13 +84,6 @@ class SafetyMonitor:
         if new:
             self._raise(ALARM_COLLISION, FAULT,
                         'collision in simulation: ' + ', '.join(str(c) for c in new))
-        if sim.emergency_stop_active and ALARM_EMERGENCY_STOP not in alarms:
-            self._raise(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop')
-        if not servo_on:
-            return
-        if not alarms and self._tracking(snap.q, q_command):
-            return
-        self._soft_limits(snap, settings)
 
     def _tracking(self, q, q_command) -> bool:
         """Measured far from commanded: blocked, overloaded or a motor too weak (0x400)."""

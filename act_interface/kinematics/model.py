@@ -154,9 +154,13 @@ class ArmModel:
         J = pin.computeFrameJacobian(m, d, self.q_model(q), self._fid, pin.LOCAL_WORLD_ALIGNED)
         if J.ndim == 1:
             J = J.reshape(6, 1)
-        Rb = self._base_inv[:3, :3]
-        Tf = self._base_inv @ d.oMf[self._fid].homogeneous
-        Jv, Jw = Rb @ J[:3], Rb @ J[3:]
+        Tf = d.oMf[self._fid].homogeneous
+        if self._base_identity:   # the usual case: skip two products (the executor's cycle)
+            Jv, Jw = J[:3], J[3:]
+        else:
+            Rb = self._base_inv[:3, :3]
+            Tf = self._base_inv @ Tf
+            Jv, Jw = Rb @ J[:3], Rb @ J[3:]
         if not self._identity_order:
             Jv, Jw = Jv[:, self._idx], Jw[:, self._idx]
         if tcp_in_flange is None:

@@ -107,7 +107,7 @@ class PoseTask(Task):
                                geo.log_so3(T_target[:3, :3] @ T[:3, :3].T)])
 
     def jacobian(self, T, Jv, Jw, frame=None):
-        return np.vstack([Jv, Jw])
+        return np.concatenate((Jv, Jw))  # = vstack, half the overhead
 
     def miss(self, T, T_target, frame=None):
         pe = Task.miss(self, T, T_target)[0]
@@ -133,7 +133,7 @@ class XDirectionTask(Task):
 
     def jacobian(self, T, Jv, Jw, frame=None):
         x = T[:3, 0]
-        return np.vstack([Jv, (_EYE3 - np.outer(x, x)) @ Jw])
+        return np.concatenate((Jv, (_EYE3 - np.outer(x, x)) @ Jw))
 
     def miss(self, T, T_target, frame=None):
         pe = Task.miss(self, T, T_target)[0]

@@ -45,6 +45,7 @@ class LinePath:
         self.length_m = float(np.linalg.norm(self.delta))
         self._w_local = geometry.log_so3(self.R0.T @ self.R1)
         self.angle_rad = float(np.linalg.norm(self._w_local))
+        self._sweep = geometry.RotationSweep(self.R0, self._w_local)
         # R(u) = R0 exp(u w): the world angular velocity R(u) w = R0 w is constant.
         self.omega_in_robot = self.R0 @ self._w_local
 
@@ -52,7 +53,7 @@ class LinePath:
         return self.p0 + u * self.delta
 
     def rotation(self, u: float) -> np.ndarray:
-        return self.R0 @ geometry.exp_so3(u * self._w_local)
+        return self._sweep.at(u)
 
     def pose(self, u: float) -> np.ndarray:
         return geometry.transform(self.rotation(u), self.position(u))
@@ -119,6 +120,7 @@ class ArcPath:
         self.length_m = self.radius_m * self.sweep_rad
         self._w_local = geometry.log_so3(self.R0.T @ self.R1)
         self.angle_rad = float(np.linalg.norm(self._w_local))
+        self._sweep = geometry.RotationSweep(self.R0, self._w_local)
         self.omega_in_robot = self.R0 @ self._w_local
 
     def _angle_of(self, p) -> float:
@@ -131,7 +133,7 @@ class ArcPath:
         return self.center + self.radius_m * (math.cos(th) * self.e1 + math.sin(th) * self.e2)
 
     def rotation(self, u: float) -> np.ndarray:
-        return self.R0 @ geometry.exp_so3(u * self._w_local)
+        return self._sweep.at(u)
 
     def pose(self, u: float) -> np.ndarray:
         return geometry.transform(self.rotation(u), self.position(u))

@@ -67,6 +67,9 @@ def install_motors(model: RobotModel, kp: float) -> None:
 
 def check_joints(q, n: int, robot: str, what: str) -> np.ndarray:
     """``q`` as a new array of ``n`` finite values, else :class:`errors.ActValueError`."""
+    if type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (n,) and \
+            np.isfinite(q).all():
+        return q.copy()   # the control loop's setpoints, every cycle: the short way
     q = np.asarray(q, dtype=float).reshape(-1)
     if q.size != n:
         raise errors.ActValueError(f'{what}: {q.size} joint values given, '
@@ -90,6 +93,12 @@ class ArmDrives:
         self.dt = dt
         self.kp = kp
         self.effort = np.array([js.max_effort for js in joints], dtype=float)
+        # The motor call's constant arguments, built once (it runs every cycle).
+        self._gains = [float(kp)] * self.n
+        self._ones = [1.0] * self.n
+        self._zeros = [0.0] * self.n
+        self._forces = self.effort.tolist()
+        self._brake_forces = (BRAKE_EFFORT_FACTOR * self.effort).tolist()
         self._i_zone = np.array([INTEGRAL_ZONE[js.kind] for js in joints])
         self.mode = HOLD  # a robot starts servo-off
         self._joint_states = None
@@ -140,7 +149,7 @@ class ArmDrives:
         """Motor (or brake) targets for the next step."""
         if not self.n:
             return
-        pc, r, idx, n = self._model.client, self._model.body, self._model.arm_joints, self.n
+        pc, r, idx = self._model.client, self._model.body, self._model.arm_joints
         if self.mode == SERVO:
             # Bullet's motor velocity target is kp*(target - q)/dt + qd_target; aiming at
             # the setpoint one cycle back along the mean velocity makes a motion track
@@ -148,18 +157,17 @@ class ArmDrives:
             aim = self._q_target + self._integral - self._qd_target * self.dt
             pb.setJointMotorControlArray(
                 r, idx, pb.POSITION_CONTROL, targetPositions=aim.tolist(),
-                targetVelocities=self._qd_target.tolist(), forces=self.effort.tolist(),
-                positionGains=[self.kp] * n, velocityGains=[1.0] * n, physicsClientId=pc)
+                targetVelocities=self._qd_target.tolist(), forces=self._forces,
+                positionGains=self._gains, velocityGains=self._ones, physicsClientId=pc)
         elif self.mode == BRAKE:
             pb.setJointMotorControlArray(
-                r, idx, pb.VELOCITY_CONTROL, targetVelocities=[0.0] * n,
-                forces=(BRAKE_EFFORT_FACTOR * self.effort).tolist(), physicsClientId=pc)
+                r, idx, pb.VELOCITY_CONTROL, targetVelocities=self._zeros,
+                forces=self._brake_forces, physicsClientId=pc)
         else:  # HOLD
             pb.setJointMotorControlArray(
                 r, idx, pb.POSITION_CONTROL, targetPositions=self._hold_q.tolist(),
-                targetVelocities=[0.0] * n,
-                forces=(BRAKE_EFFORT_FACTOR * self.effort).tolist(),
-                positionGains=[self.kp] * n, velocityGains=[1.0] * n, physicsClientId=pc)
+                targetVelocities=self._zeros, forces=self._brake_forces,
+                positionGains=self._gains, velocityGains=self._ones, physicsClientId=pc)
 
     def after_step(self) -> None:
         """Read the joints after a step: integral action (servo) or brake -> hold."""

@@ -42,6 +42,11 @@ class Gripper:
         self.target = float(spec.open)
         self._last_cmd = float(spec.open)
         self._velocity = 0.0  # feed-forward of the current cycle, m/s
+        # The finger motor call's constant arguments, built once (it runs every cycle).
+        k = len(model.fingers)
+        self._forces = [float(spec.max_force)] * k
+        self._gains = [kp] * k
+        self._ones = [1.0] * k
 
     def clamp(self, value, what: str) -> float:
         """``value`` within the gripper's travel; :class:`errors.ActValueError` if not
@@ -79,14 +84,13 @@ class Gripper:
         within one cycle)."""
         m = self._model
         vel = self._velocity if servo_on else 0.0
-        k = len(m.fingers)
         pb.setJointMotorControlArray(
             m.body, m.fingers, pb.POSITION_CONTROL,
             targetPositions=(m.finger_mult * (self.target - vel * self.dt)
                              + m.finger_offset).tolist(),
             targetVelocities=(m.finger_mult * vel).tolist(),
-            forces=[float(self.spec.max_force)] * k,
-            positionGains=[self.kp] * k, velocityGains=[1.0] * k, physicsClientId=m.client)
+            forces=self._forces, positionGains=self._gains, velocityGains=self._ones,
+            physicsClientId=m.client)
 
     def measure(self) -> tuple[float, float, float]:
         """Measured position (m), velocity (m/s) and force in the closing direction (N) of
