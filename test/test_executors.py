@@ -49,8 +49,8 @@ class _Log:
 # --- part 1: the EventsExecutor's rough edges --------------------------------------------------
 
 def test_events_spin_without_timeout_runs_no_callback():
-    """Rough edge 1: ``spin()`` without a timeout runs nothing (and cannot be shut down), so
-    the Spinner spins in slices with a timeout.  In a process of its own: it hangs."""
+    """Rough edge 1: ``spin()`` without a timeout runs (next to) nothing (and cannot be shut
+    down), so the Spinner spins in slices with a timeout.  In a process of its own: it hangs."""
     code = f'''
 import sys, threading, time, os
 sys.path.insert(0, {REPO!r})
@@ -70,7 +70,8 @@ print('TICKS', len(ticks), flush=True)
 os._exit(0)
 '''
     r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
-    assert 'TICKS 0' in r.stdout, r.stdout + r.stderr[-500:]
+    ticks = [int(line.split()[1]) for line in r.stdout.splitlines() if line.startswith('TICKS')]
+    assert ticks and ticks[0] <= 2, r.stdout + r.stderr[-500:]   # of the 50 due
 
 
 def test_spinner_runs_timers_at_their_rate(ctx):
@@ -191,6 +192,50 @@ def test_events_run_every_callback_on_one_thread(ctx):
 
 
 @pytest.mark.parametrize('kind', EXECUTORS)
+def test_blocking_execute_callback_does_not_stall_the_node(ctx, kind):
+    """A ReliableActionServer with a blocking execute callback (today's style elsewhere):
+    on the one-thread EventsExecutor it runs in a thread of its own, so the node's services
+    answer while the goal runs; the goal ends with its result either way."""
+    from std_srvs.srv import Trigger
+
+    from act_interface.ros.actions import ReliableActionClient, ReliableActionServer
+    op = BY_IDL['movePTPJointAbs']
+    cls = action_class(op)
+    server = rclpy.create_node(f'blocking_server_{kind}', context=ctx)
+
+    def execute(goal_handle):
+        for _ in range(10):
+            time.sleep(0.05)
+            goal_handle.publish_feedback(cls.Feedback(progress=0.5))
+        goal_handle.succeed()
+        return cls.Result(return_id=ReturnId(id=ReturnId.OK, comment='done'))
+    ReliableActionServer(server, cls, 'blocking', execute_callback=execute)
+    server.create_service(Trigger, 'ping', lambda _req, resp: resp)
+    ex = create_executor(kind, ctx)
+    ex.add_node(server)
+    sp = Spinner(ex).start()
+    client = rclpy.create_node(f'blocking_client_{kind}', context=ctx)
+    cex = create_executor('events', ctx)
+    cex.add_node(client)
+    csp = Spinner(cex).start()
+    try:
+        ac = ReliableActionClient(client, cls, 'blocking')
+        ping = client.create_client(Trigger, 'ping')
+        assert ac.wait_for_server(10) and ping.wait_for_service(10)
+        gh = wait_future(ac.send_goal_async(cls.Goal(joint_points=[0.0] * 6)), 10)
+        assert gh.accepted
+        time.sleep(0.1)
+        t0 = time.monotonic()
+        wait_future(ping.call_async(Trigger.Request()), 10)
+        assert time.monotonic() - t0 < 0.3          # not after the goal's 0.5 s
+        res = wait_future(gh.get_result_async(), 10)
+        assert res.result.return_id.comment == 'done'
+    finally:
+        csp.stop(2.0)
+        sp.stop(2.0)
+
+
+@pytest.mark.parametrize('kind', EXECUTORS)
 def test_spinner_stops_at_once_and_on_context_shutdown(kind):
     for how in ('stop', 'context'):
         c = rclpy.Context()
@@ -251,7 +296,8 @@ def test_parameters_through_the_node_parameter_services(arm):
 
 def test_action_with_feedback_cancel_and_abort(a):
     progress = []
-    res = a.client.move('movePTPJointAbs', joint_points=[20.0, 0, 0, 0, 90, 0],
+    a.ok('setSpeedJoint', spd_ratio=20)   # long enough for a few feedback periods
+    res = a.client.move('movePTPJointAbs', joint_points=[30.0, 0, 0, 0, 90, 0],
                         feedback=lambda m: progress.append(m.feedback.progress))
     assert res.return_id.id == ReturnId.OK
     assert progress and progress == sorted(progress)

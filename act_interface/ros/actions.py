@@ -19,15 +19,20 @@ Two ways a goal went unanswered, both seen here (``docs/reliability.md``):
 
 :class:`CallbackActionServer` ends its goals by a callback instead of an execute coroutine
 that waits: no thread and no task waits for the length of a motion (``ros/executors.py``,
-rough edge 3: a task awaiting a future that another thread completes is never resumed).
+rough edge 3: a task awaiting a future that another thread completes is not resumed).
+A :class:`ReliableActionServer` with a *blocking* execute callback on a one-thread executor
+(the EventsExecutor) runs that callback in a thread of its own, so it does not stall every
+other callback of the node for the goal's length.
 """
 
 from __future__ import annotations
 
+import inspect
 import threading
 import traceback
 
 from rclpy.action import ActionClient, ActionServer
+from rclpy.executors import MultiThreadedExecutor
 
 __all__ = ['CallbackActionServer', 'ReliableActionClient', 'ReliableActionServer']
 
@@ -84,7 +89,48 @@ class ReliableActionClient(ActionClient):
 
 
 class ReliableActionServer(ActionServer):
-    """An ``ActionServer`` for which a goal request is idempotent by the goal's UUID."""
+    """An ``ActionServer`` for which a goal request is idempotent by the goal's UUID.
+
+    A blocking (not ``async``) execute callback runs in a thread of its own unless the node
+    is on a ``MultiThreadedExecutor`` (which has threads to spare): on a one-thread executor
+    it would hold every other callback of the node for the goal's length.  Its result comes
+    back to the executor as a task.
+    """
+
+    def notify_execute(self, goal_handle, execute_callback):
+        callback = execute_callback or self._execute_callback
+        executor = self._node.executor
+        if (callback is None or inspect.iscoroutinefunction(callback)
+                or isinstance(executor, MultiThreadedExecutor)):
+            return super().notify_execute(goal_handle, execute_callback)
+        threading.Thread(target=self._execute_in_thread, args=(callback, goal_handle),
+                         name='act_goal', daemon=True).start()
+
+    def _execute_in_thread(self, callback, goal_handle) -> None:
+        try:
+            result = callback(goal_handle)
+        except Exception as exc:  # noqa: BLE001 - the goal must still end with a result
+            self._logger.error(f'Error raised in execute callback: {exc!r}')
+            traceback.print_exc()
+            result = None
+        executor = self._node.executor
+        if executor is not None:   # None: the node left its executor (shutdown)
+            executor.create_task(self._set_result, goal_handle, result)
+
+    def _set_result(self, goal_handle, result) -> None:
+        """End a goal as ``ActionServer._execute_goal`` does (on the executor)."""
+        if result is None:
+            result = self._action_type.Result()
+        if goal_handle.is_active:   # no terminal state set means aborted
+            self._logger.warning('Goal state not set, assuming aborted. Goal ID: '
+                                 f'{bytes(goal_handle.goal_id.uuid).hex()}')
+            goal_handle.abort()
+        response = self._action_type.Impl.GetResultService.Response()
+        response.status = goal_handle.status
+        response.result = result
+        future = self._result_futures.get(bytes(goal_handle.goal_id.uuid))
+        if future is not None and not future.done():
+            future.set_result(response)
 
     async def _execute_goal_request(self, request_header_and_message):
         request_header, goal_request = request_header_and_message
@@ -126,7 +172,8 @@ class CallbackActionServer(ReliableActionServer):
         # Cancel handling and goal ends run as executor tasks; a multi-threaded executor
         # could run them at once: they take turns.
         self._end_lock = threading.Lock()
-        self.running: dict[bytes, object] = {}   # goal UUID -> goal handle, started, not ended
+        self.running: dict[bytes, object] = {}   # goal UUID -> goal handle, not ended
+        self._started: set[bytes] = set()         # running goals whose start callback returned
         self._cancel_told: set[bytes] = set()     # running goals whose cancel was passed on
 
     @staticmethod
@@ -148,8 +195,12 @@ class CallbackActionServer(ReliableActionServer):
             traceback.print_exc()
             self._end_goal(goal_handle, None)
             return
-        if goal_handle.is_cancel_requested:   # cancelled before it started
-            self._tell_cancel([goal_handle])
+        with self._end_lock:
+            # A cancel that came while it started is passed on now (exactly once: a cancel
+            # request passes on only what has started, under the same lock).
+            if key in self.running:   # (not ended meanwhile)
+                self._started.add(key)
+        self._tell_cancel([goal_handle])
 
     def end_goal(self, goal_handle, conclude) -> None:
         """End ``goal_handle`` with ``conclude`` on the executor (thread-safe, returns at once)."""
@@ -163,6 +214,7 @@ class CallbackActionServer(ReliableActionServer):
             if self.running.pop(key, None) is None:
                 return   # ended before
             self._cancel_told.discard(key)
+            self._started.discard(key)
             result = None
             if conclude is not None:
                 try:
@@ -170,16 +222,7 @@ class CallbackActionServer(ReliableActionServer):
                 except Exception as exc:  # noqa: BLE001
                     self._logger.error(f'end of goal {key.hex()} raised {exc!r}')
                     traceback.print_exc()
-            if result is None:
-                result = self._action_type.Result()
-            if goal_handle.is_active:   # as ActionServer: no terminal state set means aborted
-                goal_handle.abort()
-            response = self._action_type.Impl.GetResultService.Response()
-            response.status = goal_handle.status
-            response.result = result
-            future = self._result_futures.get(key)
-            if future is not None and not future.done():
-                future.set_result(response)
+            self._set_result(goal_handle, result)
 
     async def _execute_cancel_request(self, request_header_and_message):
         with self._end_lock:
@@ -192,7 +235,8 @@ class CallbackActionServer(ReliableActionServer):
         if self._cancel_requested_callback is None:
             return
         with self._end_lock:
-            new = [gh for gh in goal_handles if bytes(gh.goal_id.uuid) in self.running
+            new = [gh for gh in goal_handles if gh.is_cancel_requested
+                   and bytes(gh.goal_id.uuid) in self._started
                    and bytes(gh.goal_id.uuid) not in self._cancel_told]
             self._cancel_told.update(bytes(gh.goal_id.uuid) for gh in new)
         for goal_handle in new:

@@ -3,8 +3,9 @@
 Each callback converts the request to plain values, calls ``ActCore.call`` and converts the
 answer back; any exception becomes a ReturnId (the node always answers).  An action goal
 queues its motion and returns; the motion's end (told by the control loop through the
-record's done callback) ends the goal on the executor.  Nothing waits for a motion: a timer
-sends the feedback of the goals that run, a cancel is passed on to the core when it comes.
+record's done callback) ends the goal on the executor.  Nothing waits for a motion: the
+control loop sends the feedback of the goals that run (:meth:`OperationEndpoints.publish_feedback`),
+a cancel is passed on to the core when it comes.
 """
 
 from __future__ import annotations
@@ -54,8 +55,7 @@ class OperationEndpoints:
                                  cancel_callback=lambda _g: CancelResponse.ACCEPT,
                                  callback_group=self._actions_group)
             for op in OPERATIONS if op.motion]
-        self._feedback_timer = node.create_timer(FEEDBACK_PERIOD_S, self._publish_feedback,
-                                                 callback_group=self._actions_group)
+        self._feedback_due = 0.0   # monotonic s (the control loop's clock)
 
     def _service_callback(self, op):
         def callback(request, response):
@@ -127,14 +127,18 @@ class OperationEndpoints:
             goal_handle.abort()
         return return_id(rec.code, rec.comment)
 
-    def _publish_feedback(self) -> None:
-        """Feedback of every motion goal that runs (a timer, every FEEDBACK_PERIOD_S)."""
+    def publish_feedback(self, snap, now: float) -> None:
+        """Feedback of every motion goal that runs, every FEEDBACK_PERIOD_S (the control loop
+        calls it each cycle with its snapshot, as it publishes the topics: an executor timer
+        starves while the loop runs behind its cycle, ``ros/executors.py`` rough edge 8)."""
+        if not self._following or now < self._feedback_due:
+            return
+        self._feedback_due = now + FEEDBACK_PERIOD_S
         for goal_handle, cls, rec in list(self._following.values()):
             if not rec.done.is_set():
-                goal_handle.publish_feedback(self._feedback(cls, rec.motion_id))
+                goal_handle.publish_feedback(self._feedback(cls, rec.motion_id, snap))
 
-    def _feedback(self, cls, motion_id: int):
-        snap = self.core.snapshot()
+    def _feedback(self, cls, motion_id: int, snap):
         fb = cls.Feedback()
         ex = self.core.executor
         fb.progress = float(ex.progress) if ex.active_id == motion_id else 0.0

@@ -10,6 +10,7 @@ complete on disk, ``docs/recording.md``).
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -50,6 +51,10 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     spinner = node.spin(on_exit=stop.set)
+    # What the start built (models, modules, messages) lives as long as the process: frozen,
+    # a full garbage collection no longer walks it (17-35 ms here: a stall of the control
+    # loop; after the freeze well under 0.1 ms).
+    gc.freeze()
     try:
         while not stop.wait(0.5):  # the main thread stays in Python: signals arrive at once
             pass
@@ -60,6 +65,7 @@ def main(argv=None) -> int:
         spinner.stop(timeout=5.0)
         node.destroy_node()
         rclpy.try_shutdown()
+        gc.unfreeze()  # collectable again at exit (nanobind would report frozen ones as leaks)
     return 0
 
 

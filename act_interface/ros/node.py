@@ -133,8 +133,10 @@ class ActNode(Node):
                 next_t = time.monotonic()  # fell behind by more than a cycle: do not spiral
 
     def _publish(self, snap, due: dict) -> None:
-        """One cycle's topics (the loop's step after ``core.step``; benchmarks time it)."""
+        """One cycle's topics and action feedback (the loop's step after ``core.step``;
+        benchmarks time it)."""
         self.loop_publishers.publish(snap, due)
+        self.endpoints.publish_feedback(snap, time.monotonic())
 
     def status_msg(self, snap):
         """The status message of a snapshot (ACT units, no stamp)."""
