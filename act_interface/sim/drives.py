@@ -174,18 +174,23 @@ class ArmDrives:
         st = pb.getJointStates(self._model.body, self._model.arm_joints,
                                physicsClientId=self._model.client)
         self._joint_states = st
+        # Position, velocity and applied torque of each joint, once per step (feedback reads
+        # them too): rows of Bullet's (q, qd, reaction forces, torque) tuples.
+        q = np.array([x[0] for x in st], dtype=float)
+        qd = np.array([x[1] for x in st], dtype=float)
+        eff = np.array([x[3] for x in st], dtype=float)
+        self._measured = (q, qd, eff)
         if self.mode == SERVO:
             # Integral action on small errors of joints the motor can still push.
-            err = self._q_target - np.array([x[0] for x in st])
-            eff = np.array([x[3] for x in st])
+            err = self._q_target - q
             act = (np.abs(err) < self._i_zone) & ~self.saturated(eff)
-            self._integral = np.clip(self._integral + INTEGRAL_GAIN * err * act,
-                                     -self._i_zone, self._i_zone)
+            # = np.clip(..., -zone, zone), without its wrapper's cost (every cycle)
+            self._integral = np.minimum(np.maximum(self._integral + INTEGRAL_GAIN * err * act,
+                                                   -self._i_zone), self._i_zone)
         elif self.mode == BRAKE:
-            qd = np.array([x[1] for x in st])
             if not qd.size or np.max(np.abs(qd)) < BRAKE_STANDSTILL_SPEED:
                 self.mode = HOLD
-                self._hold_q = np.array([x[0] for x in st])
+                self._hold_q = q.copy()
 
     def saturated(self, effort: np.ndarray) -> np.ndarray:
         """Per joint, the motor pushes with its full ``max_effort``."""
@@ -197,6 +202,14 @@ class ArmDrives:
             return pb.getJointStates(self._model.body, self._model.arm_joints,
                                      physicsClientId=self._model.client)
         return self._joint_states
+
+    def measured(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """New arrays of the joints' position, velocity and applied torque after the last
+        step (read now if none since reset)."""
+        if self._joint_states is None:
+            st = self.joint_states()
+            return tuple(np.array([x[k] for x in st], dtype=float) for k in (0, 1, 3))
+        return tuple(a.copy() for a in self._measured)
 
     def measured_q(self) -> np.ndarray:
         if not self.n:

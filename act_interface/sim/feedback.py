@@ -52,10 +52,7 @@ def measure(time_s: float, drives: ArmDrives, gripper: Gripper | None,
             alarms: tuple[int, ...]) -> Feedback:
     """The feedback after the last step: Bullet's joint states (position, velocity, applied
     motor torque) and the gripper axis."""
-    st = drives.joint_states()
-    q = np.array([s[0] for s in st], dtype=float)
-    qd = np.array([s[1] for s in st], dtype=float)
-    eff = np.array([s[3] for s in st], dtype=float)
+    q, qd, eff = drives.measured()
     servo = drives.servo_on
     saturated = servo & drives.saturated(eff)
     if gripper is None:
