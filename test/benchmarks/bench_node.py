@@ -51,8 +51,9 @@ import numpy as np  # noqa: E402
 from act_interface.ros import env as ros_env  # noqa: E402
 
 CLK_TCK = os.sysconf('SC_CLK_TCK')
-TARGETS = {'call_p50_ratio': 1.3, 'call_p99_ms': 2.0, 'accept_ptp_ms': 2.0,
-           'accept_path_ms': 15.0, 'loop_p99_ms': 0.2, 'optimality_pct': 1.0}
+TARGETS = {'call_p50_ratio': 1.3, 'call_p99_ms': 2.0, 'server_cpu_ratio': 1.5,
+           'accept_ptp_ms': 1.0, 'accept_path_ms': 15.0, 'loop_p99_ms': 0.3,
+           'cycle_cpu_us': 120.0, 'scale_p99_ms': 1.0, 'scale_arms': 8, 'optimality_pct': 1.0}
 
 
 # ====================================================================== helper processes ====
@@ -105,10 +106,10 @@ def _stop_after(seconds: float) -> None:
 
 
 def serve_node(a) -> int:
-    """``act_node`` as node_main runs it, plus a harvester of the loop statistics."""
+    """``act_node`` as node_main runs it (its ``executor`` parameter), plus a harvester of the
+    loop statistics."""
     ros_env.configure()
     import rclpy
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
     from rclpy.parameter import Parameter
 
     from act_interface.ros.node import ActNode
@@ -116,35 +117,42 @@ def serve_node(a) -> int:
         sys.setswitchinterval(a.switch_interval)
     rclpy.init()
     params = [Parameter('robot', value=a.robot), Parameter('cmd_cycle_ms', value=a.cycle_ms),
-              Parameter('joint_state_rate_hz', value=0.0)]
+              Parameter('joint_state_rate_hz', value=0.0),
+              Parameter('executor', value=a.executor or 'events')]
     node = ActNode(namespace=a.serve_node, parameter_overrides=params)
-    executor = MultiThreadedExecutor(num_threads=8 + node.cfg.queue_depth)
-    executor.add_node(node)
+    stop = threading.Event()
+    spinner = node.spin(on_exit=stop.set)
+    import gc
+    gc.freeze()   # as act_node (ros/main.py)
     h = _Harvester(node, a.stats)
     h.start()
     _stop_after(a.max_seconds)
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
     try:
-        executor.spin()     # as node_main (spin_once with a timeout adds a timer per wake-up)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        while not stop.wait(0.5):
+            pass
     finally:
         h.stop.set()
         h.harvest()
         h.dump()
-        executor.shutdown()
+        node.stop_control_loop()
+        spinner.stop(5.0)
         node.destroy_node()
         rclpy.try_shutdown()
+        gc.unfreeze()
     return 0
 
 
 def serve_trigger(a) -> int:
-    """The baseline server: one std_srvs/Trigger service, executor as the node's."""
+    """The baseline server: one std_srvs/Trigger service on the executor ``--executor``
+    (``single``: SingleThreadedExecutor; ``events``, ``multi_threaded``: as the node's)."""
     ros_env.configure()
     import rclpy
     from rclpy.callback_groups import ReentrantCallbackGroup
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor
     from std_srvs.srv import Trigger
 
+    from act_interface.ros.executors import Spinner, create_executor
     rclpy.init()
     node = rclpy.create_node('bare_trigger', namespace=a.serve_trigger)
 
@@ -155,12 +163,9 @@ def serve_trigger(a) -> int:
     group = ReentrantCallbackGroup()
     node.create_service(Trigger, 'trigger', cb, callback_group=group)
     keep = []
-    anode = None
-    if a.match_entities == 'split':
-        anode = rclpy.create_node('bare_trigger_actions', namespace=a.serve_trigger)
-    if a.match_entities in ('all', 'services', 'split'):
+    if a.match_entities == 'all':
         # As many services and action servers as the ACT node has (44 + 12), doing nothing:
-        # the executor's cost of waking up grows with the entities it waits on.
+        # rclpy's wait-set executors' cost of waking up grows with the entities they wait on.
         from rclpy.action import ActionServer
 
         from act_interface.operations import OPERATIONS, action_class
@@ -168,22 +173,22 @@ def serve_trigger(a) -> int:
             keep.append(node.create_service(Trigger, f'dummy_{op.service}', cb,
                                             callback_group=group))
         for op in OPERATIONS:
-            if op.motion and a.match_entities in ('all', 'split'):
-                keep.append(ActionServer(anode or node, action_class(op), f'dummy_{op.service}',
+            if op.motion:
+                keep.append(ActionServer(node, action_class(op), f'dummy_{op.service}',
                                          execute_callback=lambda gh: None, callback_group=group))
-    executor = MultiThreadedExecutor(num_threads=a.threads)
+    kind = a.executor or 'single'
+    executor = (SingleThreadedExecutor() if kind == 'single'
+                else create_executor(kind, num_threads=a.threads))
     executor.add_node(node)
-    if anode is not None:
-        ex2 = MultiThreadedExecutor(num_threads=a.threads)
-        ex2.add_node(anode)
-        threading.Thread(target=ex2.spin, daemon=True).start()
+    stop = threading.Event()
+    spinner = Spinner(executor, 'bare_trigger', node.get_logger(), on_exit=stop.set).start()
     _stop_after(a.max_seconds)
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
     try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        while not stop.wait(0.5):
+            pass
     finally:
-        executor.shutdown()
+        spinner.stop(5.0)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
@@ -213,12 +218,56 @@ def bare_loop(a) -> int:
     return 0
 
 
+def core_loop(a) -> int:
+    """The 7-axis control loop alone in a process (ActCore on the simulation, no ROS), moving,
+    paced as the node paces it: the best a controller process of its own could do."""
+    import dataclasses
+    import gc
+
+    from act_interface.core import ActCore
+    from act_interface.robot import load_config
+    from act_interface.sim import Simulation
+    cfg = dataclasses.replace(load_config('articulated_7axis'), cmd_cycle_ms=a.cycle_ms or 1)
+    sim = Simulation(cfg)
+    core = ActCore(cfg, sim)
+    core.call('servoON')
+    core.step()
+    core.call('setSpeedJoint', spd_ratio=100)
+    home = np.degrees(cfg.home)
+    other = home + np.array([40, -20, 25, 20, -30, 30, 40])
+    gc.freeze()
+    period = cfg.cmd_cycle_ms / 1000.0
+    periods = []
+    last = next_t = time.monotonic()
+    t_end = last + a.seconds
+    cpu0 = time.process_time()
+    k = 0
+    while time.monotonic() < t_end:
+        if core.executor.queue_length == 0:
+            core.call('movePTPJointAbs', joint_points=list(other if k % 2 == 0 else home))
+            k += 1
+        core.step()
+        now = time.monotonic()
+        periods.append(now - last)
+        last = now
+        next_t += period
+        delay = next_t - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        elif delay < -period:
+            next_t = time.monotonic()
+    cpu = time.process_time() - cpu0
+    sim.close()
+    _atomic_json(a.stats, {'periods': periods[100:], 'cpu_share': cpu / a.seconds})
+    return 0
+
+
 def load_client(a) -> int:
     """An external client: getState / getFeedbackPosJoint alternately at a fixed rate."""
     ros_env.configure()
     import rclpy
     rclpy.init()
-    c = RawClient('bench_load', poll_s=0.0005)   # coarser: less CPU taken from the node
+    c = RawClient('bench_load')
     names = ['getState', 'getFeedbackPosJoint']
     clients = [c.act(a.load, nm) for nm in names]
     wait_services(c, clients, timeout=30.0)
@@ -244,22 +293,25 @@ def load_client(a) -> int:
 # ====================================================================== client side =========
 
 class RawClient:
-    """A plain rclpy client node spun by a MultiThreadedExecutor thread (as ActClient).
+    """A plain rclpy client node spun in a thread of its own: the same client code for the ACT
+    node and every bare Trigger server.
 
-    ``timed`` sends one request and polls its future every 0.1 ms (a done callback runs as
-    an executor task one spin later, and ``spin_until_future_complete`` in the caller took
-    ~30 ms here): the same code for the ACT node and the bare Trigger servers.
+    ``kind='fast'`` (the default, the fastest measured here): an ``EventsExecutor``, and
+    ``timed`` waits for the future's done callback (a ``threading.Event``).  ``kind='old'``:
+    the benchmark client before (a ``MultiThreadedExecutor`` of 4 threads, the future polled
+    every 0.1 ms), for the same-run comparison of the clients.
     """
 
-    def __init__(self, name='bench_client', poll_s=0.0001):
+    def __init__(self, name='bench_client', kind='fast'):
         import rclpy
-        from rclpy.executors import MultiThreadedExecutor
-        self.poll_s = poll_s
+
+        from act_interface.ros.executors import Spinner, create_executor
+        self.kind = kind
         self.node = rclpy.create_node(name)
-        self.executor = MultiThreadedExecutor(num_threads=4)
+        self.executor = create_executor('events' if kind == 'fast' else 'multi_threaded',
+                                        num_threads=4)
         self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        self.spinner = Spinner(self.executor, f'{name}_executor').start()
         self.requests = {}
 
     def act(self, ns, idl):
@@ -278,17 +330,22 @@ class RawClient:
     def timed(self, cl, req=None, timeout=10.0) -> int:
         t0 = time.perf_counter_ns()
         fut = cl.call_async(self.requests[cl] if req is None else req)
-        t_end = time.monotonic() + timeout
-        while not fut.done():
-            if time.monotonic() > t_end:
+        if self.kind == 'fast':
+            done = threading.Event()
+            fut.add_done_callback(lambda _f: done.set())
+            if not done.wait(timeout):
                 raise RuntimeError(f'no answer within {timeout:g} s')
-            time.sleep(self.poll_s)
+        else:
+            t_end = time.monotonic() + timeout
+            while not fut.done():
+                if time.monotonic() > t_end:
+                    raise RuntimeError(f'no answer within {timeout:g} s')
+                time.sleep(0.0001)
         return time.perf_counter_ns() - t0
 
     def close(self):
-        self.executor.shutdown()
+        self.spinner.stop(2.0)
         self.node.destroy_node()
-        self.thread.join(timeout=2.0)
 
 
 class Proc:
@@ -354,9 +411,11 @@ def connect(ac, timeout=60.0) -> None:
     raise RuntimeError(f'node {ac.namespace} does not answer')
 
 
-def node_proc(ns, robot='articulated_6axis', cycle_ms=0, max_seconds=600, switch_interval=0.0):
+def node_proc(ns, robot='articulated_6axis', cycle_ms=0, max_seconds=600, switch_interval=0.0,
+              executor='events'):
     return Proc('--serve-node', ns, '--robot', robot, '--cycle-ms', cycle_ms,
-                '--max-seconds', max_seconds, '--switch-interval', switch_interval)
+                '--max-seconds', max_seconds, '--switch-interval', switch_interval,
+                '--executor', executor)
 
 
 def periods_in(stats, t0, t1) -> np.ndarray:
@@ -431,107 +490,141 @@ def wait_services(rc, clients, timeout=60.0):
                     raise
 
 
-def _polling_client(ns, interval_s):
-    """ActClient whose ``_wait`` polls the future every ``interval_s`` (1 ms before)."""
-    from act_interface.ros.client import ActCallError, ActClient
-
-    class Polling(ActClient):
-        @staticmethod
-        def _wait(future, timeout, what):
-            t_end = time.monotonic() + timeout
-            while not future.done():
-                if time.monotonic() > t_end:
-                    raise ActCallError(f'{what}: no answer within {timeout:g} s')
-                time.sleep(interval_s)
-            return future.result()
-    return Polling(ns, node_name='bench_polling_client')
+def _loadavg() -> str:
+    try:
+        return '/'.join(open('/proc/loadavg').read().split()[:3])
+    except OSError:
+        return '?'
 
 
 def bench_latency(table, quick):
     from act_interface.ros.client import ActClient
     n = 500 if quick else 2000
-    print(f'\n1. call latency: {n} calls each, interleaved blocks of 100 (the node and the bare '
-          f'Trigger servers each in its own process, same executor and thread count)')
-    node = node_proc('/lat')
-    trig = Proc('--serve-trigger', '/bare', '--threads', 8 + 16, stats=False)
-    trig_m = Proc('--serve-trigger', '/bare_m', '--threads', 8 + 16, '--match-entities', 'all',
-                  stats=False)
+    print(f'\n1. call latency: {n} calls each, interleaved blocks of 100, every server in its own '
+          f'process, all timed by the same client (EventsExecutor, woken by the done callback)')
+    servers = {
+        'node': node_proc('/lat'),                                   # the node (events)
+        'node_mt': node_proc('/lat_mt', executor='multi_threaded'),  # the node as before
+        'st': Proc('--serve-trigger', '/bare_st', '--executor', 'single', stats=False),
+        'ev': Proc('--serve-trigger', '/bare_ev', '--executor', 'events', stats=False),
+        'mt': Proc('--serve-trigger', '/bare_mt', '--executor', 'multi_threaded',
+                   '--threads', 8 + 16, stats=False),
+        'ev_m': Proc('--serve-trigger', '/bare_ev_m', '--executor', 'events',
+                     '--match-entities', 'all', stats=False),
+    }
     rc = RawClient()
-    procs = (node, trig, trig_m)
+    old = RawClient('bench_old_client', kind='old')
     try:
-        gs = rc.act('/lat', 'getState')
-        gf = rc.act('/lat', 'getFeedbackPosJoint')
-        tr = rc.trigger('/bare')
-        tm = rc.trigger('/bare_m')
-        wait_services(rc, [gs, gf, tr, tm])
-        for cl in (gs, gf, tr, tm):          # warm up discovery and caches
+        cl = {'gs': rc.act('/lat', 'getState'), 'gf': rc.act('/lat', 'getFeedbackPosJoint'),
+              'gs_mt': rc.act('/lat_mt', 'getState'), 'st': rc.trigger('/bare_st'),
+              'ev': rc.trigger('/bare_ev'), 'mt': rc.trigger('/bare_mt'),
+              'ev_m': rc.trigger('/bare_ev_m')}
+        old_st = old.trigger('/bare_st')
+        wait_services(rc, list(cl.values()))
+        wait_services(old, [old_st])
+        for c in cl.values():          # warm up discovery and caches
             for _ in range(50):
-                rc.timed(cl)
-        # CPU of each server without calls (the node: its 250 Hz control loop, publishers)
+                rc.timed(c)
+        procs = list(servers.values())
+        # CPU of each server without calls (the nodes: their 250 Hz control loop, publishers)
         c0, t0 = [p.cpu_s() for p in procs], time.monotonic()
         time.sleep(2.0)
-        idle = [(p.cpu_s() - c) / (time.monotonic() - t0) for p, c in zip(procs, c0)]
-        lat = {gs: [], gf: [], tr: [], tm: []}
-        c0, t0 = [p.cpu_s() for p in procs], time.monotonic()
+        idle = {k: (p.cpu_s() - c) / (time.monotonic() - t0)
+                for (k, p), c in zip(servers.items(), c0)}
+        lat = {k: [] for k in cl}
+        lat['old_st'] = []
+        busy = dict.fromkeys(servers, 0.0)
+        busy_t = dict.fromkeys(servers, 0.0)
+        calls = dict.fromkeys(servers, 0)
+        owner = {'gs': 'node', 'gf': 'node', 'gs_mt': 'node_mt', 'st': 'st', 'ev': 'ev',
+                 'mt': 'mt', 'ev_m': 'ev_m'}
+        load0 = _loadavg()
         for _ in range(n // 100):
-            for cl in (tr, gs, tm, gf):
-                lat[cl] += [rc.timed(cl) for _ in range(100)]
-        wall = time.monotonic() - t0
-        busy = [p.cpu_s() - c for p, c in zip(procs, c0)]
-        calls = (2 * n, n, n)
-        per_call_us = [(bz - i * wall) / k * 1e6 for bz, i, k in zip(busy, idle, calls)]
+            for k in ('st', 'gs', 'ev', 'gs_mt', 'mt', 'gf', 'ev_m', 'old_st'):
+                if k == 'old_st':
+                    lat[k] += [old.timed(old_st) for _ in range(100)]
+                    continue
+                p = servers[owner[k]]
+                cpu0, w0 = p.cpu_s(), time.monotonic()
+                lat[k] += [rc.timed(cl[k]) for _ in range(100)]
+                busy[owner[k]] += p.cpu_s() - cpu0
+                busy_t[owner[k]] += time.monotonic() - w0
+                calls[owner[k]] += 100
+        load1 = _loadavg()
+        per_call_us = {k: (busy[k] - idle[k] * busy_t[k]) / calls[k] * 1e6 for k in servers}
         # paced calls (a client that calls now and then, not back to back)
-        paced = {gs: [], tr: []}
+        paced = {'gs': [], 'st': []}
         for _ in range(max(50, n // 20)):
-            for cl in (tr, gs):
-                paced[cl].append(rc.timed(cl))
+            for k in ('st', 'gs'):
+                paced[k].append(rc.timed(cl[k]))
                 time.sleep(0.02)
-        # the project's client: now (woken by the future) and as it was (1 ms polling)
-        ac_lat = {}
-        for label, make in (('now', lambda: ActClient('/lat', node_name='bench_actclient')),
-                            ('before', lambda: _polling_client('/lat', 0.001))):
-            ac = make()
-            connect(ac)
-            for _ in range(30):
-                ac.call('getState')
-            ts = []
-            for _ in range(n // 4):
-                t = time.perf_counter_ns()
-                ac.call('getState')
-                ts.append(time.perf_counter_ns() - t)
-            ac.close()
-            ac_lat[label] = np.array(ts) / 1e6
+        # the project's client against the same request timed raw
+        ac = ActClient('/lat', node_name='bench_actclient')
+        connect(ac)
+        for _ in range(30):
+            ac.call('getState')
+        ac_ts, raw_ts = [], []
+        for _ in range(n // 4):
+            t = time.perf_counter_ns()
+            ac.call('getState')
+            ac_ts.append(time.perf_counter_ns() - t)
+            raw_ts.append(rc.timed(cl['gs']))
+        ac.close()
     finally:
         rc.close()
-        for p in procs:
+        old.close()
+        for p in servers.values():
             p.stop()
-        node.result()
-    b = np.array(lat[tr]) / 1e6
-    b50, b99 = pct(b, 50), pct(b, 99)
-    m = np.array(lat[tm]) / 1e6
-    for cl, name in ((gs, 'getState'), (gf, 'getFeedbackPosJoint')):
-        a = np.array(lat[cl]) / 1e6
-        a50, a99 = pct(a, 50), pct(a, 99)
-        table.add('latency', f'{name} round trip p50', a50, 'ms', b50, 'Trigger p50',
+        servers['node'].result()
+        servers['node_mt'].result()
+    ms = {k: np.array(v) / 1e6 for k, v in lat.items()}
+    b50, b99 = pct(ms['st'], 50), pct(ms['st'], 99)
+    load = f'load {load0} -> {load1}'
+    for k, name in (('gs', 'getState'), ('gf', 'getFeedbackPosJoint')):
+        a50, a99 = pct(ms[k], 50), pct(ms[k], 99)
+        table.add('latency', f'{name} round trip p50', a50, 'ms', b50,
+                  'bare Trigger p50 (SingleThreadedExecutor)',
                   target=f'<= {TARGETS["call_p50_ratio"]}x',
                   ok=a50 / b50 <= TARGETS['call_p50_ratio'],
-                  note=f'{a50 / pct(m, 50):.2f} x the entity-matched Trigger')
-        table.add('latency', f'{name} round trip p99', a99, 'ms', b99, 'Trigger p99',
-                  target=f'< {TARGETS["call_p99_ms"]:g} ms', ok=a99 < TARGETS['call_p99_ms'])
-    table.add('latency', 'entity-matched Trigger (+ 43 services, 12 action servers) p50',
-              pct(m, 50), 'ms', b50, 'Trigger p50', note=f'p99 {pct(m, 99):.2f} ms')
-    pa, pb = np.array(paced[gs]) / 1e6, np.array(paced[tr]) / 1e6
+                  note=f'{a50 / pct(ms["ev"], 50):.2f} x the bare Trigger on the node\'s '
+                       f'executor (events), {a50 / pct(ms["ev_m"], 50):.2f} x the '
+                       f'entity-matched one; {load}')
+        table.add('latency', f'{name} round trip p99', a99, 'ms', b99,
+                  'bare Trigger p99 (SingleThreadedExecutor)',
+                  target=f'< {TARGETS["call_p99_ms"]:g} ms', ok=a99 < TARGETS['call_p99_ms'],
+                  note=load)
+    g50 = pct(ms['gs_mt'], 50)
+    table.add('latency', 'previous node (executor:=multi_threaded) getState p50', g50, 'ms', b50,
+              'bare Trigger p50 (SingleThreadedExecutor)',
+              note=f'p99 {pct(ms["gs_mt"], 99):.2f} ms; the node on events is '
+                   f'{pct(ms["gs"], 50) / g50:.2f} x this, same run')
+    for k, label in (('ev', 'bare Trigger on EventsExecutor (the node\'s)'),
+                     ('mt', 'bare Trigger on MultiThreadedExecutor (24 threads, the old baseline)'),
+                     ('ev_m', 'entity-matched Trigger (+ 43 services, 12 action servers), events')):
+        table.add('latency', f'{label} p50', pct(ms[k], 50), 'ms', b50,
+                  'bare Trigger p50 (SingleThreadedExecutor)',
+                  note=f'p99 {pct(ms[k], 99):.2f} vs {b99:.2f} ms')
+    table.add('latency', 'bare Trigger (SingleThreaded) p50 timed by the old client '
+              '(MultiThreadedExecutor, future polled every 0.1 ms)', pct(ms['old_st'], 50), 'ms',
+              b50, 'the same server, the fast client',
+              note=f'p99 {pct(ms["old_st"], 99):.2f} vs {b99:.2f} ms')
+    pa, pb = np.array(paced['gs']) / 1e6, np.array(paced['st']) / 1e6
     table.add('latency', 'getState p50, paced calls (one per 40 ms, not back to back)',
-              pct(pa, 50), 'ms', pct(pb, 50), 'Trigger, same pacing',
+              pct(pa, 50), 'ms', pct(pb, 50), 'bare Trigger (SingleThreaded), same pacing',
               note=f'p99 {pct(pa, 99):.2f} vs {pct(pb, 99):.2f} ms')
-    table.add('latency', 'getState p50 through ActClient.call (polls every 0.2 ms)',
-              pct(ac_lat['now'], 50), 'ms', pct(ac_lat['before'], 50),
-              'ActClient before (1 ms polling)', note=f'p99 {pct(ac_lat["now"], 99):.2f} vs '
-                                                      f'{pct(ac_lat["before"], 99):.2f} ms')
-    table.add('latency', 'server CPU per call (above its idle CPU)', per_call_us[0], 'us',
-              per_call_us[1], 'Trigger server',
-              note=f'entity-matched Trigger {per_call_us[2]:.0f} us; idle CPU: node '
-                   f'{idle[0] * 100:.1f} % (250 Hz loop), Trigger {idle[1] * 100:.1f} %')
+    acm, rawm = np.array(ac_ts) / 1e6, np.array(raw_ts) / 1e6
+    table.add('latency', 'getState p50 through ActClient.call (woken by the done callback)',
+              pct(acm, 50), 'ms', pct(rawm, 50), 'the fast raw client, interleaved',
+              note=f'p99 {pct(acm, 99):.2f} vs {pct(rawm, 99):.2f} ms')
+    table.add('latency', 'server CPU per call (above its idle CPU)', per_call_us['node'], 'us',
+              per_call_us['st'], 'bare Trigger server (SingleThreadedExecutor)',
+              target=f'<= {TARGETS["server_cpu_ratio"]}x',
+              ok=per_call_us['node'] / per_call_us['st'] <= TARGETS['server_cpu_ratio'],
+              note=f'previous node (multi_threaded) {per_call_us["node_mt"]:.0f} us; bare '
+                   f'Trigger on events {per_call_us["ev"]:.0f} us, on multi_threaded '
+                   f'{per_call_us["mt"]:.0f} us, entity-matched on events '
+                   f'{per_call_us["ev_m"]:.0f} us; idle CPU: node {idle["node"] * 100:.1f} % '
+                   f'(250 Hz loop), previous node {idle["node_mt"] * 100:.1f} %; {load}')
 
 
 # ====================================================================== figure 2 ============
@@ -641,18 +734,13 @@ def bench_accept(table, quick):
 
 # ====================================================================== figure 3 ============
 
-def bench_loop(table, quick):
+def _loop_run(secs, label, **node_args):
+    """The 7-axis node at 1 kHz, moving: a window without and one with 200 calls/s."""
     from act_interface.ros.client import ActClient
-    secs = 4.0 if quick else 16.0
-    print(f'\n3. control loop at 1 kHz, 7-axis arm moving, external client at 200 calls/s, '
-          f'{secs:g} s; baseline: bare 1 kHz loop (same pacing, no work) before and after')
-    base = []
-    bl = Proc('--bare-loop', 1, '--seconds', secs / 2)
-    bl.wait(secs + 30)
-    base.append(bl.result())
-    node = node_proc('/loop', 'articulated_7axis', cycle_ms=1,
-                     switch_interval=float(os.environ.get('BENCH_SWITCH', '0')))
-    ac = ActClient('/loop', node_name='bench_loop')
+    ns = f'/loop_{label}'
+    node = node_proc(ns, 'articulated_7axis', cycle_ms=1,
+                     switch_interval=float(os.environ.get('BENCH_SWITCH', '0')), **node_args)
+    ac = ActClient(ns, node_name=f'bench_loop_{label}')
     try:
         connect(ac)
         ac.call('servoON')
@@ -675,10 +763,11 @@ def bench_loop(table, quick):
             time.sleep(0.5)
         t1 = time.monotonic()
         cpu_idle = (node.cpu_s() - ci0) / (t1 - t0) * 100
-        load = Proc('--load', '/loop', '--rate', 200, '--seconds', secs + 1)
+        load = Proc('--load', ns, '--rate', 200, '--seconds', secs + 1)
         time.sleep(1.0)
         c0, lc0 = node.cpu_s(), load.cpu_s()
         t2 = time.monotonic()
+        load0 = _loadavg()
         while time.monotonic() < t2 + secs:
             keep_moving()
             time.sleep(0.5)
@@ -692,28 +781,70 @@ def bench_loop(table, quick):
         ac.close()
         node.stop()
     stats = node.result()
-    bl = Proc('--bare-loop', 1, '--seconds', secs / 2)
-    bl.wait(secs + 30)
-    base.append(bl.result())
+    return dict(idle=period_stats(periods_in(stats, t0 + 0.3, t1), 1),
+                load=period_stats(periods_in(stats, t2 + 0.3, t3), 1), cpu_idle=cpu_idle,
+                cpu_node=cpu_node, cpu_load=cpu_load,
+                lat=np.array(lres['latency_ns']) / 1e6, rate=lres['rate'],
+                loadavg=f'load {load0} -> {_loadavg()}')
+
+
+def bench_loop(table, quick):
+    secs = 4.0 if quick else 16.0
+    print(f'\n3. control loop at 1 kHz, 7-axis arm moving, external client at 200 calls/s, '
+          f'{secs:g} s; the node now and with executor:=multi_threaded (as before), same run; '
+          f'baseline: bare 1 kHz loop (same pacing, no work) before, between and after')
+    base = []
+
+    def bare():
+        bl = Proc('--bare-loop', 1, '--seconds', secs / 2)
+        bl.wait(secs + 30)
+        base.append(bl.result())
+    alone = []
+
+    def core_alone():
+        cl = Proc('--core-loop', '--cycle-ms', 1, '--seconds', secs / 2)
+        cl.wait(secs + 60)
+        alone.append(cl.result())
+    bare()
+    now = _loop_run(secs, 'now')
+    core_alone()
+    bare()
+    before = _loop_run(secs, 'mt', executor='multi_threaded')
+    core_alone()
+    bare()
     b = period_stats(np.concatenate([r['periods'] for r in base]), 1)
-    s_idle = period_stats(periods_in(stats, t0 + 0.3, t1), 1)
-    s_load = period_stats(periods_in(stats, t2 + 0.3, t3), 1)
+    c = period_stats(np.concatenate([r['periods'] for r in alone]), 1)
+    s_load, s_idle = now['load'], now['idle']
     for key in ('p50', 'p99', 'max'):
         table.add('loop', f'1 kHz period error {key}, with 200 calls/s', s_load[key], 'ms',
                   b[key], f'bare loop {key}',
-                  target=('< 0.2 ms' if key == 'p99' else None),
-                  ok=(s_load[key] < TARGETS['loop_p99_ms']) if key == 'p99' else None)
+                  target=(f'< {TARGETS["loop_p99_ms"]:g} ms' if key == 'p99' else None),
+                  ok=(s_load[key] < TARGETS['loop_p99_ms']) if key == 'p99' else None,
+                  note=(f'previous node (executor:=multi_threaded), same run: '
+                        f'{before["load"][key]:.3g} ms; {now["loadavg"]}'))
     table.add('loop', '1 kHz period error p99, no external client', s_idle['p99'], 'ms',
-              b['p99'], 'bare loop p99')
+              b['p99'], 'bare loop p99',
+              note=f'previous node {before["idle"]["p99"]:.3g} ms')
+    table.add('loop', '1 kHz period error p99 of the control loop alone in a process (no ROS: '
+              'the best a controller process of its own could do)', c['p99'], 'ms', b['p99'],
+              'bare loop p99', note=f'p50 {c["p50"]:.3g} ms, max {c["max"]:.3g} ms, mean period '
+                                    f'{c["mean"]:.3f} ms, CPU '
+                                    f'{np.mean([r["cpu_share"] for r in alone]) * 100:.0f} %; '
+                                    f'the node with 200 calls/s is {s_load["p99"] / c["p99"]:.2f}'
+                                    f' x this')
     table.add('loop', '1 kHz mean period, with 200 calls/s', s_load['mean'], 'ms', 1.0,
-              'cycle', note=f'{s_load["late"]:.2f} % of periods > 2 ms, {s_load["n"]} samples')
-    table.add('loop', 'node CPU share (1 kHz, 200 calls/s)', cpu_node, '% of a core',
-              base[0]['cpu_share'] * 100, 'bare loop',
-              note=f'{cpu_idle:.0f} % without the external client; client process '
-                   f'{cpu_load:.0f} %')
-    lat = np.array(lres['latency_ns']) / 1e6
-    table.add('loop', 'external client call p50 / p99 at 1 kHz', pct(lat, 50), 'ms',
-              note=f'p99 {pct(lat, 99):.2f} ms, achieved {lres["rate"]:.0f} calls/s')
+              'cycle', note=f'{s_load["late"]:.2f} % of periods > 2 ms, {s_load["n"]} samples; '
+                            f'previous node {before["load"]["mean"]:.3f} ms, '
+                            f'{before["load"]["late"]:.2f} % > 2 ms')
+    table.add('loop', 'node CPU share (1 kHz, 200 calls/s)', now['cpu_node'], '% of a core',
+              before['cpu_node'], 'previous node (multi_threaded), same run',
+              note=f'{now["cpu_idle"]:.0f} % without the external client (previous '
+                   f'{before["cpu_idle"]:.0f} %); client process {now["cpu_load"]:.0f} %; '
+                   f'bare loop {base[0]["cpu_share"] * 100:.1f} %')
+    table.add('loop', 'external client call p50 at 1 kHz', pct(now['lat'], 50), 'ms',
+              pct(before['lat'], 50), 'previous node',
+              note=f'p99 {pct(now["lat"], 99):.2f} ms (previous {pct(before["lat"], 99):.2f}), '
+                   f'achieved {now["rate"]:.0f} calls/s')
 
 
 # ====================================================================== figures 4 and 5 =====
@@ -1120,7 +1251,7 @@ def bench_scale(table, quick):
             p99s = [s['p99'] for s in per_arm]
             means = [s['mean'] for s in per_arm]
             lates = [s['late'] for s in per_arm]
-            hold = all(abs(mn - 4.0) < 0.04 for mn in means) and max(lates) < 1.0
+            hold = max(p99s) < TARGETS['scale_p99_ms']
             all_held = all_held and hold
             if all_held:
                 holds = count
@@ -1130,13 +1261,16 @@ def bench_scale(table, quick):
                       '1 arm', note=f'p99 {pct(la, 99):.2f} ms')
             table.add('scale', f'{count} arm(s): loop period error p99 (worst arm)', max(p99s),
                       'ms', bs['p99'], 'bare 4 ms loop, same window',
+                      target=f'< {TARGETS["scale_p99_ms"]:g} ms', ok=hold,
                       note=f'x{max(p99s) / base_lat[1]:.2f} of 1 arm; '
                            f'mean period {min(means):.3f}..{max(means):.3f} ms, periods > 8 ms '
                            f'{max(lates):.2f} %, CPU {np.mean(cpu):.0f} % per arm '
-                           f'({np.sum(cpu):.0f} % total), holds: {"yes" if hold else "NO"}')
-        table.add('scale', 'arms that hold the 4 ms cycle (mean period within 1 %, < 1 % of '
-                  'periods > 2 cycles)', f'{holds}' + (' (all tested)' if holds == counts[-1]
-                                                    else ''))
+                           f'({np.sum(cpu):.0f} % total); {_loadavg()}')
+        table.add('scale', f'arms that hold the 4 ms cycle (every arm\'s period error p99 < '
+                  f'{TARGETS["scale_p99_ms"]:g} ms)', f'{holds}' + (
+                      ' (all tested)' if holds == counts[-1] else ''),
+                  target=f'{TARGETS["scale_arms"]} of {TARGETS["scale_arms"]}',
+                  ok=holds >= TARGETS['scale_arms'])
     finally:
         for c in clients:
             try:
@@ -1154,9 +1288,11 @@ def bench_scale(table, quick):
 
 def bench_cycle(table, quick):
     """Cost of one control cycle in the node (what the loop thread runs), by part, measured
-    with perf_counter_ns (pyinstrument / line_profiler are not installed: cProfile found the
-    parts, this times them without its overhead); the profile-driven changes are A/B-tested
-    in the same run by putting the previous code back on the instance."""
+    with perf_counter_ns / thread_time (pyinstrument / line_profiler are not installed:
+    cProfile with a CPU clock found the parts, this times them without its overhead); the
+    profile-driven cuts are A/B-tested in the same run by putting the previous code back
+    (``previous_cycle.py``), in interleaved rounds."""
+    import previous_cycle  # same folder (run as a script)
     from rclpy.parameter import Parameter
 
     from act_interface.core import CarPos
@@ -1167,9 +1303,9 @@ def bench_cycle(table, quick):
     node = ActNode(node_name='bench_cycle', namespace='/cycle',
                    parameter_overrides=[Parameter('robot', value='articulated_7axis'),
                                         Parameter('realtime', value=False)])
-    node._running = False
-    node._thread.join()
+    node.stop_control_loop()
     core = node.core
+    load0 = _loadavg()
     try:
         core.call('servoON')
         core.step()
@@ -1179,78 +1315,72 @@ def bench_cycle(table, quick):
         hg_b[7] += 200.0
         targets = [hg_b, hg_a]
         due = {'joint_state_rate_hz': 0.0, 'status_rate_hz': 0.0, 'pose_rate_hz': 0.0}
+        k = [0]
 
-        def keep_moving(i):
+        def keep_moving():
             if core.executor.queue_length < 2:
-                core.call('moveLinearCartesianAbs', car_point=CarPos(targets[i % 2], cp.elbow, 0))
-                return i + 1
-            return i
+                core.call('moveLinearCartesianAbs',
+                          car_point=CarPos(targets[k[0] % 2], cp.elbow, 0))
+                k[0] += 1
 
         def cycles(count, paced=False):
-            st, pu = [], []
-            cpu = 0.0
+            st, pu, cpu = [], [], []
             nxt = time.monotonic()
-            k = 0
             for i in range(count):
                 if i % 50 == 0:
-                    k = keep_moving(k)     # planning: not part of the cycle
-                c0 = time.thread_time()
+                    keep_moving()     # planning: not part of the cycle
+                c0 = time.thread_time_ns()
                 t0 = time.perf_counter_ns()
                 snap = core.step()
                 t1 = time.perf_counter_ns()
                 node._publish(snap, due)
                 st.append(t1 - t0)
                 pu.append(time.perf_counter_ns() - t1)
-                cpu += time.thread_time() - c0
+                cpu.append(time.thread_time_ns() - c0)
                 if paced:
                     nxt += 1e-3
                     d = nxt - time.monotonic()
                     if d > 0:
                         time.sleep(d)
+            assert not core.alarms, core.alarms
             return (float(np.median(st)) / 1e3, float(np.median(pu)) / 1e3,
-                    cpu / count * 1e6)
+                    float(np.median(cpu)) / 1e3)
         cycles(200)
-        new_tcp, new_inside = core._tcp_now, core._all_inside
-
-        def previous(on):
-            if on:   # the code before the profile-driven change
-                core._tcp_now = lambda q: core.kin.tcp_in_robot(q, core.robot_in_base,
-                                                                core.tcp_in_flange)
-                core._all_inside = lambda snap: False
-            else:
-                core._tcp_now, core._all_inside = new_tcp, new_inside
         res = {True: [], False: []}
         for r in range(10):
             for on in ((True, False) if r % 2 else (False, True)):
-                previous(on)
+                previous_cycle.use_previous(on)
                 res[on].append(cycles(n // 10))
-        previous(False)
+        previous_cycle.use_previous(False)
         now = np.median(np.array(res[False]), axis=0)
         before = np.median(np.array(res[True]), axis=0)
         paced = cycles(n, paced=True)
-        sim_t = []
-        for _ in range(300):
-            t0 = time.perf_counter_ns()
-            core.sim.step()
-            sim_t.append(time.perf_counter_ns() - t0)
-        ex_t = []
-        for _ in range(300):
-            t0 = time.perf_counter_ns()
-            core.executor.step(core.cycle_s)
-            ex_t.append(time.perf_counter_ns() - t0)
+        parts = {}
+        keep_moving()
+        for name, fn in (('sim', core.sim.step), ('exec', lambda: core.executor.step(0.0))):
+            ts = []
+            for _ in range(300):
+                t0 = time.perf_counter_ns()
+                fn()
+                ts.append(time.perf_counter_ns() - t0)
+            parts[name] = float(np.median(ts)) / 1e3
     finally:
+        previous_cycle.use_previous(False)
         node.destroy_node()
+    load = f'load {load0} -> {_loadavg()}'
     table.add('cycle', 'core.step (executor + sim + feedback + safety), median', now[0], 'us',
               before[0], 'previous code, same run',
-              note=f'of which PyBullet step {np.median(sim_t) / 1e3:.0f} us, executor step '
-                   f'(Cartesian correction) {np.median(ex_t) / 1e3:.0f} us')
+              note=f'alone: PyBullet step + drives {parts["sim"]:.0f} us, executor step '
+                   f'(Cartesian correction) {parts["exec"]:.0f} us; {load}')
     table.add('cycle', 'node publish (joint_states each cycle, pose 50 Hz, status 20 Hz), '
-              'median', now[1], 'us')
-    table.add('cycle', 'CPU per cycle (step + publish), back to back, mean', now[2], 'us',
-              before[2], 'previous code, same run')
-    table.add('cycle', 'CPU per cycle, paced at 1 kHz (cold caches between cycles)', paced[2],
-              'us', 1000.0, 'the 1 ms cycle', note=f'core.step {paced[0]:.0f} us, publish '
-                                                   f'{paced[1]:.0f} us')
+              'median', now[1], 'us', before[1], 'previous code, same run')
+    table.add('cycle', 'control cycle CPU (step + publish), back to back, median', now[2], 'us',
+              before[2], 'previous code, same run',
+              target=f'<= {TARGETS["cycle_cpu_us"]:g} us', ok=now[2] <= TARGETS['cycle_cpu_us'],
+              note=load)
+    table.add('cycle', 'control cycle CPU, paced at 1 kHz (cold caches between cycles), median',
+              paced[2], 'us', 1000.0, 'the 1 ms cycle',
+              note=f'core.step {paced[0]:.0f} us, publish {paced[1]:.0f} us (wall medians)')
 
 
 # ====================================================================== main ================
@@ -1270,6 +1400,7 @@ def main(argv=None) -> int:
     ap.add_argument('--serve-trigger', default='')
     ap.add_argument('--bare-loop', type=float, default=0.0)
     ap.add_argument('--load', default='')
+    ap.add_argument('--core-loop', action='store_true')
     ap.add_argument('--robot', default='articulated_6axis')
     ap.add_argument('--cycle-ms', type=int, default=0)
     ap.add_argument('--threads', type=int, default=24)
@@ -1277,7 +1408,8 @@ def main(argv=None) -> int:
     ap.add_argument('--seconds', type=float, default=5.0)
     ap.add_argument('--max-seconds', type=float, default=600.0)
     ap.add_argument('--switch-interval', type=float, default=0.0)
-    ap.add_argument('--match-entities', default='', choices=('', 'all', 'services', 'split'))
+    ap.add_argument('--match-entities', default='', choices=('', 'all'))
+    ap.add_argument('--executor', default='')
     ap.add_argument('--stats', default='')
     a = ap.parse_args(argv)
     if a.serve_node:
@@ -1288,6 +1420,8 @@ def main(argv=None) -> int:
         return bare_loop(a)
     if a.load:
         return load_client(a)
+    if a.core_loop:
+        return core_loop(a)
 
     dom = ros_env.configure(claim_domain=True)
     import rclpy

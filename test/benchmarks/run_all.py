@@ -36,7 +36,7 @@ ros_env.configure()  # loopback for every child process (they inherit the enviro
 
 # name -> (script, full args, quick args, time limit full / quick in s)
 BENCHES = {
-    'node': ('bench_node.py', [], ['--quick'], 600, 240),
+    'node': ('bench_node.py', [], ['--quick'], 900, 360),
     'ik': ('bench_ik.py', ['--n', '10000', '--baseline-n', '1000'],
            ['--n', '1000', '--baseline-n', '100'], 240, 90),
     'planning': ('bench_planning.py', ['--repeat', '200'], ['--repeat', '30'], 240, 60),
