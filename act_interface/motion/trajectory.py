@@ -49,14 +49,14 @@ def _reason(exc: Exception) -> str:
 
 def _check_finite(name: str, values) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(values, dtype=float))
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():   # (the method: no np.all wrapper, every plan does this)
         raise TrajectoryError(f'trajectory: {name} must be finite numbers (got {arr.tolist()})')
     return arr
 
 
 def _check_positive(name: str, values) -> np.ndarray:
     arr = _check_finite(name, values)
-    if np.any(arr <= 0.0):
+    if (arr <= 0.0).any():
         raise TrajectoryError(f'trajectory: {name} must be > 0 (got {arr.tolist()})')
     return arr
 

@@ -4,8 +4,8 @@ Each callback converts the request to plain values, calls ``ActCore.call`` and c
 answer back; any exception becomes a ReturnId (the node always answers).  An action goal
 queues its motion and returns; the motion's end (told by the control loop through the
 record's done callback) ends the goal on the executor.  Nothing waits for a motion: the
-control loop sends the feedback of the goals that run (:meth:`OperationEndpoints.publish_feedback`),
-a cancel is passed on to the core when it comes.
+control loop sends the feedback of the goals that run
+(:meth:`OperationEndpoints.publish_feedback`), a cancel is passed on to the core when it comes.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ class OperationEndpoints:
     def _service_callback(self, op):
         def callback(request, response):
             t0 = time.monotonic()
-            stamp = self.node.get_clock().now().to_msg()
+            stamp = self._stamp()
             try:
                 code, comment, ans = self.core.call(op.idl, **request_to_args(request))
                 if ans is not None:
@@ -74,13 +74,17 @@ class OperationEndpoints:
             return response
         return callback
 
+    def _stamp(self):
+        """The call's time for the recording (``None`` without one: not needed)."""
+        return None if self.recorder is None else self.node.get_clock().now().to_msg()
+
     def _action_start(self, op):
         cls = action_class(op)
 
         def start(goal_handle, end) -> None:
             """Queue the motion; its record's end (the control loop) ends the goal."""
             t0 = time.monotonic()
-            stamp = self.node.get_clock().now().to_msg()
+            stamp = self._stamp()
             try:
                 code, comment, ans = self.core.call(op.idl, **request_to_args(goal_handle.request))
             except Exception as exc:  # noqa: BLE001

@@ -119,11 +119,11 @@ class Spinner:
         if not self._stop_future.done():
             self._stop_future.set_result(True)
         if self._events:   # first out of spin, then shutdown (it waits for the spin to end)
-            if self._thread.is_alive() and self._thread is not threading.current_thread():
-                self._thread.join(timeout)
-            done = self.executor.shutdown(timeout_sec=timeout)
-        else:
-            done = self.executor.shutdown(timeout_sec=timeout)
-            if self._thread.is_alive() and self._thread is not threading.current_thread():
-                self._thread.join(timeout)
+            self._join(timeout)
+        done = self.executor.shutdown(timeout_sec=timeout)
+        self._join(timeout)   # (a spin still running ends once shut down)
         return bool(done) and not self._thread.is_alive()
+
+    def _join(self, timeout: float) -> None:
+        if self._thread.is_alive() and self._thread is not threading.current_thread():
+            self._thread.join(timeout)
