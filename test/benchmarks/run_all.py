@@ -105,8 +105,9 @@ def rows_node(rows: Rows, json_path: str, text: str) -> None:
     except (OSError, ValueError):
         rows.add('node', 'bench_node produced no figures (see its log)', '-')
         return
-    names = {'cycle': '0 control cycle (profile)', 'latency': '1 latency', 'accept': '2 acceptance', 'loop': '3 loop 1 kHz',
-             'accuracy': '4 accuracy', 'optimality': '5 time optimality', 'scale': '7 scale'}
+    names = {'cycle': '0 control cycle (profile)', 'latency': '1 latency',
+             'accept': '2 acceptance', 'loop': '3 loop 1 kHz', 'accuracy': '4 accuracy',
+             'optimality': '5 time optimality', 'scale': '7 scale'}
     for r in data:
         val = r['value'] if isinstance(r['value'], str) else _f(r['value'], r['unit'])
         fig = r['figure'] + (f' ({r["note"]})' if r['note'] else '')
@@ -185,8 +186,8 @@ def rows_sim(rows: Rows, text: str) -> None:
 
 def rows_recorder(rows: Rows, text: str) -> None:
     n = 0
-    m = re.search(r'serialize_message\s+([\d.]+) us.*?\n\s+exact_cdr\s+([\d.]+) us\s+=\s+([\d.]+) x',
-                  text, re.S)
+    m = re.search(r'serialize_message\s+([\d.]+) us.*?\n\s+exact_cdr\s+([\d.]+) us\s+='
+                  r'\s+([\d.]+) x', text, re.S)
     if m:
         rows.add('6 recording', 'exact_cdr, one JointState', f'{m.group(2)} us',
                  f'{m.group(1)} us rclpy serialize_message', m.group(3))
@@ -261,7 +262,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     log_dir = a.log_dir or tempfile.mkdtemp(prefix='act_bench_')
     os.makedirs(log_dir, exist_ok=True)
-    started = datetime.datetime.now(datetime.timezone.utc)
+    started = datetime.datetime.now(datetime.UTC)
     load0 = loadavg()
     rows = Rows()
     times = {}
