@@ -10,6 +10,7 @@ complete on disk, ``docs/recording.md``).
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -30,7 +31,6 @@ def main(argv=None) -> int:  # ~60 lines: the start and shutdown order read top 
 
     import rclpy
     from rclpy.exceptions import ParameterException
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
     from act_interface.errors import ActError
@@ -56,19 +56,11 @@ def main(argv=None) -> int:  # ~60 lines: the start and shutdown order read top 
     node.get_logger().info(ros_env.describe_discovery(os.environ))
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    executor = MultiThreadedExecutor(num_threads=8 + node.cfg.queue_depth)
-    executor.add_node(node)
-
-    def spin():
-        try:
-            executor.spin()
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        finally:
-            stop.set()
-
-    spinner = threading.Thread(target=spin, name='act_executor', daemon=True)
-    spinner.start()
+    spinner = node.spin(on_exit=stop.set)
+    # What the start built (models, modules, messages) lives as long as the process: frozen,
+    # a full garbage collection no longer walks it (17-35 ms here: a stall of the control
+    # loop; after the freeze well under 0.1 ms).
+    gc.freeze()
     try:
         while not stop.wait(0.5):  # the main thread stays in Python: signals arrive at once
             pass
@@ -76,10 +68,10 @@ def main(argv=None) -> int:  # ~60 lines: the start and shutdown order read top 
         pass
     finally:
         node.stop_control_loop()
-        executor.shutdown(timeout_sec=5.0)
-        spinner.join(timeout=5.0)
+        spinner.stop(timeout=5.0)
         node.destroy_node()
         rclpy.try_shutdown()
+        gc.unfreeze()  # collectable again at exit (nanobind would report frozen ones as leaks)
     return 0
 
 

@@ -31,7 +31,7 @@ sys.path.insert(0, str(REPO / 'test'))
 
 from act_interface.ros import env as ros_env  # noqa: E402
 
-ros_env.configure(claim_domain=True)
+ros_env.configure(claim_domain=True, force_loopback=True)
 
 from trajectory_helpers import collision_free, goal_dict  # noqa: E402
 

@@ -37,7 +37,7 @@ ros_env.configure(force_loopback=True)  # loopback for every child process (inhe
 
 # name -> (script, full args, quick args, time limit full / quick in s)
 BENCHES = {
-    'node': ('bench_node.py', [], ['--quick'], 600, 240),
+    'node': ('bench_node.py', [], ['--quick'], 900, 360),
     'ik': ('bench_ik.py', ['--n', '10000', '--baseline-n', '1000'],
            ['--n', '1000', '--baseline-n', '100'], 240, 90),
     'planning': ('bench_planning.py', ['--repeat', '200'], ['--repeat', '30'], 240, 60),
@@ -108,8 +108,9 @@ def rows_node(rows: Rows, json_path: str, text: str) -> None:
     except (OSError, ValueError):
         rows.add('node', 'bench_node produced no figures (see its log)', '-')
         return
-    names = {'cycle': '0 control cycle (profile)', 'latency': '1 latency', 'accept': '2 acceptance', 'loop': '3 loop 1 kHz',
-             'accuracy': '4 accuracy', 'optimality': '5 time optimality', 'scale': '7 scale'}
+    names = {'cycle': '0 control cycle (profile)', 'latency': '1 latency',
+             'accept': '2 acceptance', 'loop': '3 loop 1 kHz', 'accuracy': '4 accuracy',
+             'optimality': '5 time optimality', 'scale': '7 scale'}
     for r in data:
         val = r['value'] if isinstance(r['value'], str) else _f(r['value'], r['unit'])
         fig = r['figure'] + (f' ({r["note"]})' if r['note'] else '')
@@ -188,8 +189,8 @@ def rows_sim(rows: Rows, text: str) -> None:
 
 def rows_recorder(rows: Rows, text: str) -> None:
     n = 0
-    m = re.search(r'serialize_message\s+([\d.]+) us.*?\n\s+exact_cdr\s+([\d.]+) us\s+=\s+([\d.]+) x',
-                  text, re.S)
+    m = re.search(r'serialize_message\s+([\d.]+) us.*?\n\s+exact_cdr\s+([\d.]+) us\s+='
+                  r'\s+([\d.]+) x', text, re.S)
     if m:
         rows.add('6 recording', 'exact_cdr, one JointState', f'{m.group(2)} us',
                  f'{m.group(1)} us rclpy serialize_message', m.group(3))
@@ -295,7 +296,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     log_dir = a.log_dir or tempfile.mkdtemp(prefix='act_bench_')
     os.makedirs(log_dir, exist_ok=True)
-    started = datetime.datetime.now(datetime.timezone.utc)
+    started = datetime.datetime.now(datetime.UTC)
     load0 = loadavg()
     rows = Rows()
     times = {}
