@@ -12,10 +12,35 @@ import rclpy
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
 
+from act_interface.codes import MOVING, PAUSED
 from act_interface.geometry import matrix_to_rpy
 from act_interface.ros.client import ActClient, carpos, hg, limits, pose_of
 from act_interface.ros.node import ActNode
 from act_interface_msgs.msg import CartesianSpeed
+
+#: The upper bound of every wait of the tests (s). Generous: on a loaded machine the node, DDS
+#: and the simulation are slow; a passing test waits for its condition, never this long.
+WAIT_S = 60.0
+#: The bound for a node started as a process (imports, PyBullet, discovery) to answer.
+START_S = 120.0
+
+
+def wait_until(predicate, timeout: float = WAIT_S, what='the condition', poll: float = 0.01):
+    """Poll ``predicate()`` until it returns a true value; return that value.
+
+    :param what: names the condition in the failure (a string, or a callable giving one:
+        it can then say what was seen).
+    :raises AssertionError: not true within ``timeout`` s.
+    """
+    t_end = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > t_end:
+            raise AssertionError(f'{what() if callable(what) else what}: not within '
+                                 f'{timeout:g} s')
+        time.sleep(poll)
 
 
 class NodeUnderTest:
@@ -39,7 +64,7 @@ class NodeUnderTest:
         self._thread = threading.Thread(target=self.executor.spin, daemon=True)
         self._thread.start()
         self.client = ActClient(namespace, node_name='test_client', context=self.ctx)
-        if not self.client.wait_for_node(timeout=30.0):
+        if not self.client.wait_for_node(timeout=WAIT_S):
             raise RuntimeError('node did not come up')
         self.namespace = namespace
         self.cfg = self.node.cfg
@@ -47,19 +72,58 @@ class NodeUnderTest:
     # convenience --------------------------------------------------------------------------
 
     def call(self, name, **kw):
+        kw.setdefault('timeout', WAIT_S)
         return self.client.call(name, **kw)
 
     def ok(self, name, **kw):
-        res = self.client.call(name, **kw)
+        res = self.call(name, **kw)
         assert res.return_id.id == 0, f'{name}: {res.return_id.id} {res.return_id.comment}'
         return res
 
     def code(self, name, **kw):
-        res = self.client.call(name, **kw)
+        res = self.call(name, **kw)
         return res.return_id.id, res.return_id.comment
 
-    def wait_idle(self, timeout=60.0):
+    def wait_idle(self, timeout=2 * WAIT_S):
         return self.client.wait_idle(timeout=timeout)
+
+    # waits on the node's own state (instead of wall-clock sleeps) ---------------------------
+
+    def state(self) -> int:
+        return self.ok('getState').state
+
+    def wait_state(self, test, what: str, timeout: float = WAIT_S) -> int:
+        """Poll getState until ``test(state)`` holds; returns that state."""
+        seen = []
+
+        def check():
+            seen[:] = [self.state()]
+            return test(seen[0])
+        wait_until(check, timeout, lambda: f'{what} (last state 0x{seen[0]:x})', poll=0.02)
+        return seen[0]
+
+    def wait_sim(self, sim_s: float, timeout: float = WAIT_S) -> None:
+        """Wait until the control loop has run ``sim_s`` simulated seconds more.
+
+        A wall-clock sleep lets the arm brake, settle or stand still for a time that depends
+        on the machine's load; this waits for the same simulated time on any machine.
+        """
+        cycle_s = self.cfg.cmd_cycle_ms / 1000.0
+        end = self.node.core.snapshot().cycle + max(1, math.ceil(sim_s / cycle_s))
+        wait_until(lambda: self.node.core.snapshot().cycle >= end, timeout,
+                   f'{sim_s:g} s of simulated time')
+
+    def wait_progress(self, fraction: float, timeout: float = WAIT_S) -> None:
+        """Wait until the running motion has covered ``fraction`` (0..1) of its path."""
+        def under_way():
+            snap = self.node.core.snapshot()
+            return snap.state & MOVING and snap.progress >= fraction
+        wait_until(under_way, timeout, f'a motion under way past {fraction:.0%} of its path')
+
+    def wait_held(self, timeout: float = WAIT_S) -> int:
+        """Wait until a paused motion has braked and holds (PAUSED set, MOVING clear)."""
+        return self.wait_state(lambda st: st & PAUSED and not st & MOVING,
+                               'paused and at rest', timeout)
 
     def joints(self):
         return np.array(self.ok('getFeedbackPosJoint').pos[:self.cfg.axis_num])
@@ -70,8 +134,7 @@ class NodeUnderTest:
     def reset(self):
         """Back to a known state: no alarm, servo on, default settings, at home, idle."""
         node = self.node
-        node.core.release_estop()
-        time.sleep(0.05)
+        node.core.release_estop()  # at once (no control cycle needed)
         self.call('stop')
         self.call('clearAlarms')
         self.call('servoON')
@@ -124,7 +187,7 @@ def arm_fixture(robot: str, namespace: str, **params):
     return arm
 
 
-def wait_future(future, timeout: float = 30.0):
+def wait_future(future, timeout: float = WAIT_S):
     """The result of an rclpy future (service, goal, result), waiting at most ``timeout`` s."""
     t_end = time.monotonic() + timeout
     while not future.done():
@@ -139,5 +202,5 @@ def rpy_deg(R) -> list[float]:
     return [math.degrees(v) for v in matrix_to_rpy(R)]
 
 
-__all__ = ['NodeUnderTest', 'arm_fixture', 'carpos', 'hg', 'limits', 'pose_of', 'rpy_deg',
-           'wait_future']
+__all__ = ['START_S', 'WAIT_S', 'NodeUnderTest', 'arm_fixture', 'carpos', 'hg', 'limits',
+           'pose_of', 'rpy_deg', 'wait_future', 'wait_until']

@@ -7,11 +7,10 @@ keep answering OK with correct values while the robot is alarmed and servo-off).
 
 import math
 import re
-import time
 
 import numpy as np
 import pytest
-from ros_helpers import arm_fixture, carpos, hg, rpy_deg
+from ros_helpers import WAIT_S, arm_fixture, carpos, hg, rpy_deg, wait_future, wait_until
 
 from act_interface.operations import OPERATIONS
 from act_interface_msgs.msg import CartesianSpeed, LimitValue, ReturnId, Status
@@ -34,13 +33,10 @@ def _duration(comment: str) -> float:
 # --- presence and types --------------------------------------------------------------------
 
 def test_all_services_and_actions_present(a):
-    t_end = time.monotonic() + 15.0
-    while True:  # let discovery see every service
+    def seen():  # discovery of every service (the graph of the client's node)
         names = dict(a.client.node.get_service_names_and_types())
-        if all(f'{a.namespace}/{op.service}' in names for op in OPERATIONS) or \
-                time.monotonic() > t_end:
-            break
-        time.sleep(0.1)
+        return names if all(f'{a.namespace}/{op.service}' in names for op in OPERATIONS) else {}
+    names = wait_until(seen, what='every service in the graph')
     for op in OPERATIONS:
         full = f'{a.namespace}/{op.service}'
         assert names.get(full) == [op.srv_type], full
@@ -62,7 +58,7 @@ def test_servo_on_off(a):
 
 def test_servo_on_refused_while_alarmed_and_clear_alarms(a):
     a.node.core.emergency_stop()
-    time.sleep(0.1)
+    a.wait_sim(0.01)  # the control loop applies the press (a release before it is lost: core)
     alarms = a.ok('getActiveAlarm').alarms
     assert [al.code for al in alarms] == [0x1] and alarms[0].type == 0
     st = a.ok('getState').state
@@ -71,8 +67,7 @@ def test_servo_on_refused_while_alarmed_and_clear_alarms(a):
     assert code == STATUS_ERR and 'clearAlarms' in comment
     code, comment = a.code('clearAlarms')
     assert code == STATUS_ERR and 'release' in comment
-    a.node.core.release_estop()
-    time.sleep(0.05)
+    a.node.core.release_estop()  # at once
     a.ok('clearAlarms')
     assert list(a.ok('getActiveAlarm').alarms) == []
     a.ok('servoON')
@@ -80,7 +75,7 @@ def test_servo_on_refused_while_alarmed_and_clear_alarms(a):
 
 def test_getters_answer_while_alarmed_and_servo_off(a):
     a.node.core.emergency_stop()
-    time.sleep(0.05)
+    a.wait_sim(0.01)
     for op in OPERATIONS:
         if op.idl.startswith('get'):
             res = a.call(op.idl)
@@ -96,7 +91,7 @@ def test_feedback_pos_joint_is_measured(a):
     target = [20.0, -10.0, 10.0, 0.0, 70.0, 15.0]
     a.ok('movePTPJointAbs', joint_points=target)
     a.wait_idle()
-    time.sleep(0.1)
+    a.wait_sim(0.4)  # settled (0.1 s of wall time at time_scale 4 before)
     pos = a.ok('getFeedbackPosJoint').pos
     np.testing.assert_allclose(pos[:6], target, atol=0.01)
     # The same measured values on joint_states, in rad.
@@ -119,10 +114,10 @@ def test_soft_limit_joint(a):
 def test_get_state_bits(a):
     a.ok('setSpeedJoint', spd_ratio=20)
     a.ok('movePTPJointRel', joint_points=[40.0, 0, 0, 0, 0, 0])
-    time.sleep(0.1)
+    a.wait_progress(0.01)
     assert a.ok('getState').state & 0x03 == 0x03
     a.ok('pause')
-    time.sleep(0.5)
+    a.wait_held()
     assert a.ok('getState').state & 0x10
     a.ok('stop')
     a.wait_idle()
@@ -359,12 +354,12 @@ def test_pause_resume_stop_services(a):
     assert 'ignored' in a.ok('resume').return_id.comment  # not paused: ignored
     a.ok('moveLinearCartesianAbs', car_point=carpos(target, rpy_deg(R0)))
     a.ok('moveLinearCartesianRel', car_point=carpos((0, 0, 50)))
-    time.sleep(0.3)
+    a.wait_progress(0.05)
     a.ok('pause')
-    time.sleep(0.8)
+    a.wait_held()
     assert a.ok('getState').state & 0x10
     pa, _ = a.pose()
-    time.sleep(0.3)
+    a.wait_sim(1.2)  # held for 1.2 s of simulated time
     pb, _ = a.pose()
     assert np.linalg.norm(pb - pa) < 0.05  # holds
     # On the line from p0 to the target.
@@ -378,7 +373,7 @@ def test_pause_resume_stop_services(a):
     # stop: decelerates and discards the queue.
     a.ok('moveLinearCartesianRel', car_point=carpos((0, 150, 0)))
     a.ok('moveLinearCartesianRel', car_point=carpos((0, 0, 50)))
-    time.sleep(0.3)
+    a.wait_progress(0.05)  # part-way along the first line (150 mm)
     a.ok('stop')
     a.wait_idle()
     st = a.ok('getState')
@@ -405,12 +400,9 @@ def test_action_cancel_stops_with_deceleration(a):
     a.ok('setSpeedJoint', spd_ratio=5)
     gh = a.client.send_motion('movePTPJointAbs', joint_points=[90.0, 0, 0, 0, 90, 0])
     assert gh.accepted
-    time.sleep(0.4)
-    fut = gh.cancel_goal_async()
-    t_end = time.monotonic() + 10
-    while not fut.done() and time.monotonic() < t_end:
-        time.sleep(0.01)
-    res = a.client.wait_future(gh.get_result_async(), 30.0, 'result')
+    wait_until(lambda: a.node.core.snapshot().q[0] > math.radians(3.0), what='J1 past 3 deg')
+    wait_future(gh.cancel_goal_async())
+    res = a.client.result(gh, WAIT_S)
     from action_msgs.msg import GoalStatus
     assert res.status == GoalStatus.STATUS_CANCELED
     assert 'cancel' in res.result.return_id.comment
@@ -432,7 +424,9 @@ def test_topics_joint_states_status_pose(a):
                                      lambda m: got['st'].append(m), 10),
             node.create_subscription(PoseStamped, f'{a.namespace}/tcp_pose',
                                      lambda m: got['ps'].append(m), 10)]
-    time.sleep(1.0)
+    # Until each topic has delivered (discovery of the new subscriptions comes first).
+    wait_until(lambda: all(len(v) >= 3 for v in got.values()),
+               what=lambda: f'3 messages on each topic (got {[len(v) for v in got.values()]})')
     for s in subs:
         node.destroy_subscription(s)
     assert got['js'] and got['st'] and got['ps']
