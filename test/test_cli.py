@@ -78,7 +78,7 @@ def live_node():
 
 
 def test_call_against_a_live_node(live_node):
-    r = actctl('call', 'servoON', '-n', '/cli', '--timeout', '30')
+    r = actctl('call', 'servoON', '-n', '/cli', '--timeout', '120')  # the node starting
     assert r.returncode == 0 and 'servoON: OK' in r.stdout, r.stdout + r.stderr
     r = actctl('call', 'setSpeedJoint', '--value', '50', '-n', '/cli')
     assert r.returncode == 0

@@ -12,7 +12,7 @@ import rclpy
 from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
-from ros_helpers import wait_future
+from ros_helpers import WAIT_S, wait_future, wait_until
 
 from act_interface_msgs.action import MovePTPJointAbs as MovePTPJointAbsAction
 from act_interface_msgs.msg import ReturnId
@@ -65,7 +65,7 @@ def test_service_round_trip(ros):
     server.create_service(MovePTPJointAbs, 'move_ptp_joint_abs', move)
     c1 = client.create_client(ServoON, 'servo_on')
     c2 = client.create_client(MovePTPJointAbs, 'move_ptp_joint_abs')
-    assert c1.wait_for_service(timeout_sec=10) and c2.wait_for_service(timeout_sec=10)
+    assert c1.wait_for_service(timeout_sec=WAIT_S) and c2.wait_for_service(timeout_sec=WAIT_S)
     assert wait_future(c1.call_async(ServoON.Request())).return_id.id == ReturnId.OK
     bad = wait_future(c2.call_async(MovePTPJointAbs.Request(joint_points=[1.0, 2.0])))
     assert bad.return_id.id == ReturnId.VALUE_ERR and 'got 2' in bad.return_id.comment
@@ -97,7 +97,7 @@ def test_action_feedback_and_cancel(ros):
                  goal_callback=lambda g: GoalResponse.ACCEPT,
                  cancel_callback=lambda g: CancelResponse.ACCEPT, callback_group=group)
     ac = ActionClient(client, MovePTPJointAbsAction, 'move_ptp_joint_abs')
-    assert ac.wait_for_server(timeout_sec=10)
+    assert ac.wait_for_server(timeout_sec=WAIT_S)
 
     # A goal that runs to the end, with feedback.
     feedback = []
@@ -106,14 +106,15 @@ def test_action_feedback_and_cancel(ros):
     assert gh.accepted
     res = wait_future(gh.get_result_async())
     assert res.result.return_id.comment == 'done'
-    t_end = time.monotonic() + 2
-    while len(feedback) < 5 and time.monotonic() < t_end:
-        time.sleep(0.01)
+    # Feedback and result travel on different topics: the last feedback may come after.
+    wait_until(lambda: feedback and feedback[-1] >= 1.0 - 1e-9, what='the last feedback')
     assert feedback == sorted(feedback) and feedback[-1] == pytest.approx(1.0)
 
     # A long goal cancelled part-way.
-    gh = wait_future(ac.send_goal_async(MovePTPJointAbsAction.Goal(joint_points=[500.0] * 6)))
-    time.sleep(0.1)
+    feedback.clear()
+    gh = wait_future(ac.send_goal_async(MovePTPJointAbsAction.Goal(joint_points=[500.0] * 6),
+                                        feedback_callback=lambda m: feedback.append(1)))
+    wait_until(lambda: feedback, what='the long goal under way')
     cancel = wait_future(gh.cancel_goal_async())
     assert len(cancel.goals_canceling) == 1
     res = wait_future(gh.get_result_async())

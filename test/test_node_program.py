@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 import pytest
-from ros_helpers import NodeUnderTest, carpos, rpy_deg
+from ros_helpers import START_S, WAIT_S, NodeUnderTest, carpos, rpy_deg, wait_until
 from sensor_msgs.msg import JointState
 
 from act_interface.robot import available_configs
@@ -37,10 +37,9 @@ def test_demo_program_ends_where_it_should():
         assert summary['worst_rot_error_deg'] <= 0.1
         # On joint_states (SI), the arm is back home: a message stamped after the program.
         t_mark = time.time_ns()
-        t_end = time.monotonic() + 5.0
-        while (not states or states[-1].header.stamp.sec * 10**9 + states[-1].header.stamp.nanosec
-               < t_mark) and time.monotonic() < t_end:
-            time.sleep(0.02)
+        wait_until(lambda: states and (states[-1].header.stamp.sec * 10**9 +
+                                       states[-1].header.stamp.nanosec >= t_mark),
+                   what='a joint_states message stamped after the program')
         home = np.radians(n.ok('getHome').joint_point)
         last = states[-1]
         np.testing.assert_allclose(last.position[:6], home, atol=math.radians(0.1))
@@ -53,13 +52,10 @@ def test_two_arms_in_two_namespaces_at_once():
     a1 = NodeUnderTest('articulated_6axis', '/arm1', time_scale=4.0)
     a2 = NodeUnderTest('scara_4axis', '/arm2', time_scale=4.0)
     try:
-        t_end = time.monotonic() + 15.0
-        while True:  # discovery of the other arm's services takes a moment
+        def both():  # discovery of the other arm's services takes a moment
             names = dict(a1.client.node.get_service_names_and_types())
-            if ('/arm1/servo_on' in names and '/arm2/servo_on' in names) or \
-                    time.monotonic() > t_end:
-                break
-            time.sleep(0.1)
+            return names if '/arm1/servo_on' in names and '/arm2/servo_on' in names else {}
+        names = wait_until(both, what='both arms in the graph')
         assert '/arm1/servo_on' in names and '/arm2/servo_on' in names
         results = {}
 
@@ -72,7 +68,8 @@ def test_two_arms_in_two_namespaces_at_once():
         t1 = threading.Thread(target=program, args=(a1, 1, [30.0, 10.0, 0.0, 0.0, 60.0, 0.0]))
         t2 = threading.Thread(target=program, args=(a2, 2, [20.0, 40.0, -50.0, 90.0]))
         t1.start(), t2.start()
-        t1.join(60), t2.join(60)
+        t1.join(2 * WAIT_S), t2.join(2 * WAIT_S)
+        assert not t1.is_alive() and not t2.is_alive()
         assert results == {1: ReturnId.OK, 2: ReturnId.OK}
         np.testing.assert_allclose(a1.joints(), [30.0, 10.0, 0.0, 0.0, 60.0, 0.0], atol=0.01)
         np.testing.assert_allclose(a2.joints(), [20.0, 40.0, -50.0, 90.0], atol=0.01)
@@ -181,12 +178,12 @@ def test_sigterm_shuts_down_cleanly_and_finalises_the_bag(tmp_path):
                              '-r', '__ns:=/term', '-p', 'robot:=cartesian_3axis',
                              '-p', f'record:={path}'], cwd=repo)
     try:
-        t_end = time.monotonic() + 60
-        while not (os.path.exists(path) and bag.info(path)['messages'] > 10):
-            assert time.monotonic() < t_end and proc.poll() is None
-            time.sleep(0.2)
+        def recording():
+            assert proc.poll() is None, 'act_node exited'
+            return os.path.exists(path) and bag.info(path)['messages'] > 10
+        wait_until(recording, START_S, 'the node recording', poll=0.2)
         proc.send_signal(signal.SIGTERM)
-        assert proc.wait(timeout=30) == 0
+        assert proc.wait(timeout=WAIT_S) == 0
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -204,5 +201,5 @@ def test_bad_parameters_fail_at_start():
                         (['-p', 'time_scale:=0.0'], 'time_scale'),
                         (['-p', 'objects:=box 1 2 3'], 'expected NAME X Y Z SX SY SZ MASS')):
         r = subprocess.run([sys.executable, '-m', 'act_interface.ros.main', '--ros-args', *args],
-                           cwd=repo, capture_output=True, text=True, timeout=60)
+                           cwd=repo, capture_output=True, text=True, timeout=START_S)
         assert r.returncode != 0 and words in (r.stderr + r.stdout), (args, r.stderr[-500:])

@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from ros_helpers import NodeUnderTest, pose_of
+from ros_helpers import START_S, WAIT_S, NodeUnderTest, pose_of, wait_until
 
 from act_interface.recording import bag
 from act_interface.tools.demo import run_program
@@ -110,11 +110,15 @@ def test_kill_9_while_recording_keeps_everything_before_the_last_chunk(tmp_path)
     client.node.create_subscription(JointState, '/k9/joint_states',
                                     lambda m: received.append(m.header.stamp), 1000)
     try:
-        assert client.wait_for_node(timeout=60)
-        client.call('servoON')
-        client.call('setSpeedJoint', spd_ratio=50)
-        client.call('movePTPJointRel', joint_points=[30.0, 30.0, -20.0, 45.0])
-        time.sleep(2.0)
+        assert client.wait_for_node(timeout=START_S)
+        client.call('servoON', timeout=WAIT_S)
+        client.call('setSpeedJoint', spd_ratio=50, timeout=WAIT_S)
+        client.call('movePTPJointRel', joint_points=[30.0, 30.0, -20.0, 45.0], timeout=WAIT_S)
+
+        def on_disk():  # joint_states received here and in closed chunks of the bag
+            stamps = [m.log_time_ns for m in bag.read_messages(path, topics=['/k9/joint_states'])]
+            return len(received) >= 100 and len(stamps) >= 100
+        wait_until(on_disk, what='100 joint_states received and in the bag', poll=0.1)
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
