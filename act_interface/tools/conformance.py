@@ -102,6 +102,27 @@ class Conformance:
                 raise CheckFailed('the robot did not come to rest')
             time.sleep(0.02)
 
+    def until(self, predicate, what: str, poll: float = 0.02):
+        """Poll ``predicate()`` until true (the node's answers and topics are asynchronous:
+        wait for the condition, not a fixed time); CheckFailed after the settle timeout."""
+        t_end = time.monotonic() + self.timeout
+        while not predicate():
+            if time.monotonic() > t_end:
+                raise CheckFailed(f'{what}: not within {self.timeout:g} s')
+            time.sleep(poll)
+
+    def at_rest(self, what: str):
+        """Wait until two joint readings 0.1 s apart agree within 0.01 (braking is over)."""
+        last = [self.joints()]
+
+        def still():
+            time.sleep(0.1)
+            q = self.joints()
+            done = np.max(np.abs(q - last[0])) <= 0.01
+            last[0] = q
+            return done
+        self.until(still, what, poll=0.0)
+
     def joints(self):
         return np.array(self.call('getFeedbackPosJoint').pos[:self.n])
 
@@ -359,12 +380,8 @@ class Conformance:
         r = self.expect(OK, 'pause')
         if 'ignor' in r.return_id.comment.lower():
             raise CheckFailed(f'pause during a motion was ignored: {r.return_id.comment!r}')
-        t_end = time.monotonic() + 10
-        while not self.call('getState').state & PAUSED:
-            if time.monotonic() > t_end:
-                raise CheckFailed('PAUSED bit not set')
-            time.sleep(0.02)
-        time.sleep(0.5)
+        self.until(lambda: self.call('getState').state & PAUSED, 'PAUSED bit set')
+        self.at_rest('the arm braked to rest after pause')
         qa = self.joints()
         time.sleep(0.3)
         if np.max(np.abs(self.joints() - qa)) > 0.01:
@@ -439,20 +456,21 @@ class Conformance:
             raise CheckSkipped(f'no subscriber on {topic}: the node offers no e-stop input')
         pub = self.c.node.create_publisher(Bool, topic, 10)
         try:
+            # A message published before the node's subscription matched would be lost.
+            self.until(lambda: pub.get_subscription_count() >= 1,
+                       f'the node subscribed to {topic}')
             pub.publish(Bool(data=True))
-            t_end = time.monotonic() + 5
-            while not self.call('getState').state & ALARMED:
-                if time.monotonic() > t_end:
-                    raise CheckFailed('no ALARM bit after emergency stop')
-                time.sleep(0.02)
+            self.until(lambda: self.call('getState').state & ALARMED,
+                       'ALARM bit after emergency stop')
             alarms = self.call('getActiveAlarm').alarms
             if not any(a.code == ALARM_EMERGENCY_STOP for a in alarms):
                 raise CheckFailed(f'alarm 0x1 not listed: {[a.code for a in alarms]}')
             self.expect(STATUS_ERR, 'servoON')
             self.expect(STATUS_ERR, 'clearAlarms')
             pub.publish(Bool(data=False))
-            time.sleep(0.2)
-            self.expect(OK, 'clearAlarms')
+            # The release arrives on a topic: clearAlarms succeeds once the node has it.
+            self.until(lambda: self.call('clearAlarms').return_id.id == OK,
+                       'clearAlarms OK after the e-stop release')
             if list(self.call('getActiveAlarm').alarms):
                 raise CheckFailed('alarms remain after clearAlarms')
             self.expect(OK, 'servoON')
