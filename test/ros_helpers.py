@@ -166,6 +166,7 @@ class NodeUnderTest:
         self.wait_idle()
 
     def close(self):
+        self.node.end_goals()  # as act_node does: goals in flight answered before the executor
         self.client.close()
         self.executor.shutdown()
         self.node.destroy_node()

@@ -79,7 +79,48 @@ class ReliableActionClient(ActionClient):
 
 
 class ReliableActionServer(ActionServer):
-    """An ``ActionServer`` for which a goal request is idempotent by the goal's UUID."""
+    """An ``ActionServer`` for which a goal request is idempotent by the goal's UUID.
+
+    It also knows when it owes nothing (:meth:`wait_idle`): no execute callback running, no
+    result request waiting for its answer; a node shutting down waits for that before its
+    executor stops (rclpy 7.1.6's ``Executor.shutdown`` does not wait for callbacks).
+    """
+
+    def __init__(self, *args, **kwargs):
+        self._idle = threading.Condition()
+        self._executing = 0       # execute callbacks running
+        self._results_owed = 0    # result requests of known goals not yet answered
+        super().__init__(*args, **kwargs)
+
+    def _count(self, attr: str, delta: int) -> None:
+        with self._idle:
+            setattr(self, attr, getattr(self, attr) + delta)
+            self._idle.notify_all()
+
+    def wait_idle(self, timeout_s: float) -> bool:
+        """Wait until no goal executes and every result asked for was sent; False on timeout."""
+        with self._idle:
+            return self._idle.wait_for(lambda: not self._executing and not self._results_owed,
+                                       timeout_s)
+
+    async def _execute_goal(self, execute_callback, goal_handle):
+        self._count('_executing', 1)
+        try:
+            await super()._execute_goal(execute_callback, goal_handle)
+        finally:
+            self._count('_executing', -1)
+
+    async def _execute_get_result_request(self, request_header_and_message):
+        _, result_request = request_header_and_message
+        if bytes(result_request.goal_id.uuid) in self._goal_handles:
+            self._count('_results_owed', 1)  # answered by _send_result_response
+        await super()._execute_get_result_request(request_header_and_message)
+
+    def _send_result_response(self, request_header, future):
+        try:
+            super()._send_result_response(request_header, future)
+        finally:
+            self._count('_results_owed', -1)
 
     async def _execute_goal_request(self, request_header_and_message):
         request_header, goal_request = request_header_and_message

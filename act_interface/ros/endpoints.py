@@ -7,6 +7,7 @@ callback waits for the motion's end, sending feedback and passing a cancel on to
 
 from __future__ import annotations
 
+import threading
 import time
 
 from rclpy.action import CancelResponse, GoalResponse
@@ -38,6 +39,7 @@ class OperationEndpoints:
         self.recorder = recorder
         self._services_group = ReentrantCallbackGroup()
         self._actions_group = ReentrantCallbackGroup()
+        self._closing = threading.Event()  # shutdown: new goals refused, running ones end
         self.services = [
             node.create_service(srv_class(op), op.service, self._service_callback(op),
                                 callback_group=self._services_group)
@@ -45,10 +47,24 @@ class OperationEndpoints:
         self.actions = [
             ReliableActionServer(node, action_class(op), op.service,
                                  execute_callback=self._action_callback(op),
-                                 goal_callback=lambda _g: GoalResponse.ACCEPT,
+                                 goal_callback=self._accept_goal,
                                  cancel_callback=lambda _g: CancelResponse.ACCEPT,
                                  callback_group=self._actions_group)
             for op in OPERATIONS if op.motion]
+
+    def _accept_goal(self, _goal) -> GoalResponse:
+        return GoalResponse.REJECT if self._closing.is_set() else GoalResponse.ACCEPT
+
+    def end_goals(self, timeout_s: float) -> bool:
+        """Shutdown, with the control loop stopped: refuse new goals, abort every goal in
+        flight (its client gets the result), and wait until every result asked for was sent.
+
+        Call it while the executor still spins (it sends the results); False on timeout.
+        """
+        self._closing.set()
+        t_end = time.monotonic() + timeout_s
+        return all(server.wait_idle(max(0.0, t_end - time.monotonic()))
+                   for server in self.actions)
 
     def _service_callback(self, op):
         def callback(request, response):
@@ -93,6 +109,9 @@ class OperationEndpoints:
         """Feedback until the queued motion ``rec`` ends; end the goal as it did (ReturnId)."""
         cancelled = False
         while not rec.done.wait(FEEDBACK_PERIOD_S):
+            if self._closing.is_set():  # the control loop has stopped: the motion cannot end
+                goal_handle.abort()
+                return return_id(errors.NG, 'aborted: the node is shutting down')
             if goal_handle.is_cancel_requested and not cancelled:
                 cancelled = True
                 self.core.cancel_motion(rec.motion_id)

@@ -2,10 +2,11 @@
 
 Example: ``act_node --ros-args -r __ns:=/arm1 -p robot:=scara_4axis -p record:=run.mcap``
 
-Shutdown order (the first SIGINT/SIGTERM): the control loop stops, the executor stops, the
-bag is finalised and the simulation closed, and only then the ROS context goes; exit code 0.
-A second signal during that exits at once (code 130); the bag stays readable (its chunks are
-complete on disk, ``docs/recording.md``).
+Shutdown order (the first SIGINT/SIGTERM): the control loop stops, every action goal in
+flight is aborted and answered, the executor stops, the bag is finalised and the simulation
+closed, and only then the ROS context goes; exit code 0. A second signal during that exits at
+once (code 130); the bag stays readable (its chunks are complete on disk,
+``docs/recording.md``).
 """
 
 from __future__ import annotations
@@ -69,7 +70,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         pass
     finally:
-        node.stop_control_loop()
+        node.end_goals(timeout_s=5.0)  # stops the control loop first
         executor.shutdown(timeout_sec=5.0)
         spinner.join(timeout=5.0)
         node.destroy_node()

@@ -145,9 +145,20 @@ class ActNode(Node):
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout=5.0)
 
+    def end_goals(self, timeout_s: float = 5.0) -> bool:
+        """Stop the control loop, then answer every action goal in flight (aborted: the node
+        shuts down) and wait until the results are sent; call it before the executor stops.
+        False if some were not answered within ``timeout_s``."""
+        self.stop_control_loop()
+        done = self.endpoints.end_goals(timeout_s)
+        if not done:
+            self.get_logger().warning(f'shutdown: goals still in flight after {timeout_s:g} s')
+        return done
+
     def shutdown(self) -> None:
         """Stop the control loop, finish the recording, close the simulation (idempotent)."""
         self.stop_control_loop()
+        self.endpoints.end_goals(0.0)  # execute callbacks still waiting end now
         if self._closed:
             return
         self._closed = True

@@ -198,14 +198,18 @@ def _rpy_deg(R):
 
 def start_node(robot: str, namespace: str, record: str | None, realtime: bool = True,
                extra=()) -> subprocess.Popen:
-    """Start ``act_node`` as a process (inherits the loopback DDS environment)."""
+    """Start ``act_node`` as a process (inherits the loopback DDS environment).
+
+    In a session of its own: a Ctrl-C in the terminal reaches this program only, which then
+    stops the node with one signal (a second one would make the node exit at once).
+    """
     args = [sys.executable, '-m', 'act_interface.ros.main', '--ros-args',
             '-r', f'__ns:={namespace}', '-p', f'robot:={robot}',
             '-p', f'realtime:={"true" if realtime else "false"}']
     if record:
         args += ['-p', f'record:={os.path.abspath(record)}']
     args += list(extra)
-    return subprocess.Popen(args)
+    return subprocess.Popen(args, start_new_session=True)
 
 
 def stop_node(proc: subprocess.Popen, timeout: float = 20.0) -> int:
@@ -217,6 +221,36 @@ def stop_node(proc: subprocess.Popen, timeout: float = 20.0) -> int:
             proc.kill()
             proc.wait()
     return proc.returncode
+
+
+class _Signals:
+    """SIGINT/SIGTERM for the demo: the first ends the program (KeyboardInterrupt in the main
+    thread; the node is then stopped and the bag finalised), one during that shutdown is
+    noted, and another exits at once (the node gets its second signal: it exits at once too).
+
+    rclpy's own handlers are off: they would shut the ROS context down under a waiting call.
+    """
+
+    def __init__(self, node: subprocess.Popen):
+        self.node = node
+        self.received: list[int] = []
+        self.stopping = False
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, self._on_signal)
+
+    def _on_signal(self, signum, _frame):
+        self.received.append(signum)
+        if len(self.received) > 1:
+            if self.node.poll() is None:
+                self.node.send_signal(signal.SIGINT)
+            os._exit(128 + self.received[0])
+        if not self.stopping:
+            raise KeyboardInterrupt
+
+    @property
+    def exit_code(self) -> int | None:
+        """128 + the first signal's number; None when no signal came."""
+        return 128 + self.received[0] if self.received else None
 
 
 def main(argv=None) -> int:
@@ -237,32 +271,23 @@ def main(argv=None) -> int:
                          else {'tool_mm': 0.0, 'objects': ''})
     extra = ['-p', f'objects:={layout["objects"]}'] if layout.get('objects') else []
     node = start_node(args.robot, args.namespace, args.record, extra=extra)
-
+    signals = _Signals(node)
     import rclpy
-
-    from act_interface.ros.client import ActClient
-    rclpy.init()
-    client = ActClient(args.namespace, node_name='act_demo')
     rc = 1
     try:
-        if not client.wait_for_node(timeout=60.0):
-            print('demo: the node did not come up', file=sys.stderr)
-            return 1
-        summary = run_program(client, layout=layout)
-        print(f'summary: {summary["moves"]} moves, {summary["calls"]} calls, '
-              f'{summary["duration_s"]:.1f} s, worst pose error '
-              f'{summary["worst_pos_error_mm"]:.3f} mm / {summary["worst_rot_error_deg"]:.3f} deg, '
-              f'final joint error {summary["final_joint_error_deg"]:.4f} deg')
-        for f in summary['failures']:
-            print(f'  failure: {f}')
-        rc = 0 if summary['ok'] else 1
+        rc = _run_client(args.namespace, layout)
+    except KeyboardInterrupt:
+        signals.stopping = True
+        print(f'demo: interrupted by {signal.Signals(signals.received[0]).name}; stopping the '
+              f'node', file=sys.stderr)
     finally:
-        client.close()
+        signals.stopping = True
         rclpy.try_shutdown()
         node_rc = stop_node(node)
         if node_rc != 0:
             print(f'demo: the node exited with {node_rc}', file=sys.stderr)
             rc = rc or 1
+    rc = signals.exit_code or rc
     if args.record and os.path.exists(args.record):
         from act_interface.recording import bag
         inf = bag.info(args.record)
@@ -270,6 +295,30 @@ def main(argv=None) -> int:
         for t in inf.get('topics', []):
             print(f'  {t["name"]:<24} {t["type"]:<40} {t["count"]} messages')
     return rc
+
+
+def _run_client(namespace: str, layout: dict) -> int:
+    """Connect, run the program, print the summary; the exit code (0: every check passed)."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    from act_interface.ros.client import ActClient
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    client = ActClient(namespace, node_name='act_demo')
+    try:
+        if not client.wait_for_node(timeout=60.0):
+            print('demo: the node did not come up', file=sys.stderr)
+            return 1
+        summary = run_program(client, layout=layout)
+    finally:
+        client.close()
+    print(f'summary: {summary["moves"]} moves, {summary["calls"]} calls, '
+          f'{summary["duration_s"]:.1f} s, worst pose error '
+          f'{summary["worst_pos_error_mm"]:.3f} mm / {summary["worst_rot_error_deg"]:.3f} deg, '
+          f'final joint error {summary["final_joint_error_deg"]:.4f} deg')
+    for f in summary['failures']:
+        print(f'  failure: {f}')
+    return 0 if summary['ok'] else 1
 
 
 if __name__ == '__main__':
