@@ -8,7 +8,8 @@ from __future__ import annotations
 
 __all__ = [
     'ALARMED', 'ALARM_CARTESIAN_SOFT_LIMIT', 'ALARM_COLLISION', 'ALARM_EMERGENCY_STOP',
-    'ALARM_JOINT_SOFT_LIMIT', 'ALARM_OVERLOAD', 'ALARM_OVERSPEED', 'ALARM_SIMULATION_FAULT',
+    'ALARM_JOINT_SOFT_LIMIT', 'ALARM_OVERLOAD', 'ALARM_OVERSPEED', 'ALARM_RECORDER_FAULT',
+    'ALARM_SIMULATION_FAULT',
     'ALARM_TRACKING_ERROR', 'BUFFER_FULL', 'FAULT', 'MOVING', 'PAUSED', 'SERVO_ON',
     'STATE_BIT_NAMES', 'UNKNOWN', 'WARNING', 'state_names',
 ]
@@ -31,6 +32,9 @@ ALARM_CARTESIAN_SOFT_LIMIT = 0x5
 ALARM_TRACKING_ERROR = 0x400
 ALARM_COLLISION = 0x401
 ALARM_SIMULATION_FAULT = 0x402  # a fault of the control loop or the simulation
+# The node's recording failed (disk full...): a WARNING on the status topic only; the arm
+# is not halted and getActiveAlarm does not list it (it is no fault of the robot).
+ALARM_RECORDER_FAULT = 0x403
 
 # Alarm types.
 FAULT, WARNING, UNKNOWN = 0, 1, 2

@@ -131,3 +131,115 @@ def test_the_bag_keeps_everything_up_to_the_faults(arm):
     wait_until(lambda: len(calls()) > 20, what=lambda: f'act_calls in the bag ({len(calls())})',
                poll=0.1)
     assert len(calls()) > 20
+
+
+# --- the disk fills up while recording ------------------------------------------------------
+
+DISK_BYTES = 512 * 1024  # the bag's room: full after a few seconds of the 6-axis arm's topics
+
+
+def _mount_small_disk(where) -> str:
+    """Mount a tmpfs of DISK_BYTES at ``where``; '' on success, else why not."""
+    os.makedirs(where, exist_ok=True)
+    try:
+        r = subprocess.run(['mount', '-t', 'tmpfs', '-o', f'size={DISK_BYTES}', 'tmpfs',
+                            str(where)], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return f'mount: {exc}'
+    return '' if r.returncode == 0 else f'mount -t tmpfs: {r.stderr.strip() or r.returncode}'
+
+
+def _limit_file_size():
+    """In the node's process: files may not grow past DISK_BYTES (EFBIG; Python ignores
+    SIGXFSZ), the same failure of os.write as a full disk."""
+    import resource
+    resource.setrlimit(resource.RLIMIT_FSIZE, (DISK_BYTES, DISK_BYTES))
+
+
+@pytest.fixture(params=['tmpfs', 'file_size_limit'])
+def full_disk(request, tmp_path):
+    """(bag path, preexec_fn for the node, the error expected): a bag that cannot grow."""
+    if request.param == 'tmpfs':
+        disk = tmp_path / 'disk'
+        why = _mount_small_disk(disk)
+        if why:
+            pytest.skip(f'cannot mount a small tmpfs here ({why}); the file_size_limit case '
+                        f'covers the same failure')
+        yield str(disk / 'full.mcap'), None, 'No space left on device'
+        # The node is gone by now (the test stops it): nothing holds the mount.
+        if subprocess.run(['umount', str(disk)], capture_output=True).returncode != 0:
+            subprocess.run(['umount', '-l', str(disk)], capture_output=True)
+    else:
+        yield str(tmp_path / 'limited.mcap'), _limit_file_size, 'File too large'
+
+
+def test_disk_full_while_recording_node_goes_on_and_reports_it(full_disk, tmp_path):
+    import rclpy
+
+    from act_interface.codes import ALARM_RECORDER_FAULT
+    from act_interface.recording import bag
+    from act_interface.ros.client import ActClient
+    from act_interface_msgs.msg import Status
+    path, preexec, expected = full_disk
+    log_path = tmp_path / 'node.log'
+    with open(log_path, 'w') as log:
+        proc = subprocess.Popen([sys.executable, '-m', 'act_interface.ros.main', '--ros-args',
+                                 '-r', '__ns:=/full', '-p', 'robot:=articulated_6axis',
+                                 '-p', 'time_scale:=4.0', '-p', f'record:={path}'],
+                                cwd=REPO, stdout=log, stderr=subprocess.STDOUT,
+                                preexec_fn=preexec)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    c = ActClient('/full', node_name='full_client', context=ctx)
+    status = []
+    c.node.create_subscription(Status, '/full/status', status.append, 10)
+
+    def recorder_alarm():
+        return next((al for m in status[-3:] for al in m.alarms
+                     if al.code == ALARM_RECORDER_FAULT), None)
+    try:
+        assert c.wait_for_node(timeout=START_S)
+        assert c.call('servoON', timeout=WAIT_S).return_id.id == ReturnId.OK
+        assert c.call('setSpeedJoint', spd_ratio=100, timeout=WAIT_S).return_id.id == ReturnId.OK
+        targets = ([30.0, 10.0, 10.0, 0.0, 60.0, 0.0], [-30.0, 0.0, 0.0, 0.0, 90.0, 0.0])
+        moves = 0
+        while recorder_alarm() is None:  # moving (the bag grows) until the disk is full
+            assert proc.poll() is None, log_path.read_text()[-3000:]
+            assert moves < 200, 'the recording never failed'
+            res = c.move('movePTPJointAbs', joint_points=targets[moves % 2], timeout=2 * WAIT_S)
+            assert res.return_id.id == ReturnId.OK, res.return_id.comment
+            moves += 1
+        alarm = recorder_alarm()
+        assert expected in alarm.description and alarm.type == 1  # a WARNING
+        failed_at = os.path.getsize(path)
+        # The node goes on: it answers, moves exactly, and the arm is not alarmed.
+        st = c.call('getState', timeout=WAIT_S).state
+        assert not st & 0x04 and st & 0x01, hex(st)
+        assert list(c.call('getActiveAlarm', timeout=WAIT_S).alarms) == []
+        for target in targets:
+            res = c.move('movePTPJointAbs', joint_points=target, timeout=2 * WAIT_S)
+            assert res.return_id.id == ReturnId.OK, res.return_id.comment
+            pos = c.call('getFeedbackPosJoint', timeout=WAIT_S).pos[:6]
+            np.testing.assert_allclose(pos, target, atol=0.01)
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=WAIT_S) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        c.close()
+        rclpy.try_shutdown(context=ctx)
+    text = log_path.read_text()
+    assert 'Traceback' not in text and 'recording to' in text and expected in text, text[-3000:]
+    # The bag up to the failure stays readable: whole messages, in order, on every topic.
+    msgs = list(bag.read_messages(path))
+    by_topic = {}
+    for m in msgs:
+        by_topic.setdefault(m.topic, []).append(m.sequence)
+    assert set(by_topic) == {f'/full/{t}' for t in ('joint_states', 'status', 'tcp_pose',
+                                                     'act_calls')}
+    assert all(seq == list(range(len(seq))) for seq in by_topic.values())
+    assert bag.info(path)['messages'] == len(msgs)
+    print(f'\ndisk full ({full_disk[2]}): recording failed at {failed_at} B after {moves} '
+          f'moves; {len(msgs)} messages readable afterwards; the node answered and moved on, '
+          f'exit code 0')

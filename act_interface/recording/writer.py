@@ -367,6 +367,13 @@ class BagRecorder:
     def closed(self) -> bool:
         return self._closed
 
+    @property
+    def failure(self) -> str:
+        """Why writing stopped (disk full...: ``'OSError: [Errno 28] ...'``), '' while it
+        works; the file then holds every chunk closed before it."""
+        exc = self._fatal
+        return f'{type(exc).__name__}: {exc}' if exc is not None else ''
+
     def close(self, timeout_s: float = 30.0) -> RecorderStats:
         """Write what is queued, then the final metadata, summary and footer; idempotent.
 

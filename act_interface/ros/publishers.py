@@ -15,6 +15,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from act_interface import geometry
+from act_interface.codes import ALARM_RECORDER_FAULT, WARNING
 from act_interface.ros.convert import carpos_msg
 from act_interface_msgs.msg import Alarm, Status
 
@@ -109,6 +110,10 @@ class LoopPublishers:
         st.state = snap.state
         st.alarms = [Alarm(code=a.code, type=a.type, description=a.description)
                      for a in snap.alarms]
+        failure = self.recorder.failure if self.recorder is not None else ''
+        if failure:
+            st.alarms.append(Alarm(code=ALARM_RECORDER_FAULT, type=WARNING,
+                                   description=f'recording failed: {failure}'))
         st.queue_length = snap.queue_length
         st.queue_depth = self.cfg.queue_depth
         st.progress = snap.progress

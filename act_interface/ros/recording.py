@@ -13,7 +13,7 @@ from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 
 from act_interface.errors import ActError
-from act_interface.recording import BagRecorder, exact_cdr
+from act_interface.recording import BagRecorder, RecorderError, exact_cdr
 from act_interface.ros.convert import message_to_text
 from act_interface_msgs.msg import CommandLog, ReturnId, Status
 
@@ -37,16 +37,29 @@ class NodeRecording:
             self.bag.add_topic(full, cls, qos)
         self.pub_calls = node.create_publisher(CommandLog, 'act_calls', 50)
         self.closed = False
-        self.errors = 0  # writes refused (recorder failed or closed): counted, never raised
+        self.errors = 0  # writes refused (queue full, recorder failed or closed): counted
+        self._failure_logged = False
+
+    @property
+    def failure(self) -> str:
+        """Why the recording stopped ('' while it works): the status topic reports it."""
+        return self.bag.failure
 
     def write(self, name: str, msg, stamp_ns: int) -> None:
         if self.closed:
             return
         try:
-            self.bag.write(self._names[name], msg, stamp_ns)
+            if self.bag.write(self._names[name], msg, stamp_ns):
+                return
         except ActError:
-            # A failing disk must not take the control loop or a service down with it.
-            self.errors += 1
+            pass
+        # A failing disk must not take the control loop or a service down with it.
+        self.errors += 1
+        if not self._failure_logged and self.bag.failure:
+            self._failure_logged = True
+            self.node.get_logger().error(
+                f'recording to {self.path} failed: {self.bag.failure}; the node goes on, the '
+                f'bag keeps every chunk written before')
 
     def log_call(self, op, kind: str, stamp, request, response, duration_s: float) -> None:
         """Record one ACT call with its request and its answer (also published on act_calls)."""
@@ -69,5 +82,10 @@ class NodeRecording:
         self.write('act_calls', log, time.time_ns())
 
     def close(self) -> None:
+        """Finalise the bag; a failed recording is logged (already), not raised: the node's
+        shutdown goes on (the file stays readable up to the failure)."""
         self.closed = True
-        self.bag.close()
+        try:
+            self.bag.close()
+        except RecorderError as exc:
+            self.node.get_logger().error(f'closing the bag: {exc}')
