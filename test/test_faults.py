@@ -243,3 +243,62 @@ def test_disk_full_while_recording_node_goes_on_and_reports_it(full_disk, tmp_pa
     print(f'\ndisk full ({full_disk[2]}): recording failed at {failed_at} B after {moves} '
           f'moves; {len(msgs)} messages readable afterwards; the node answered and moved on, '
           f'exit code 0')
+
+
+# --- requests undone before the control cycle applied them (core races, reported) ----------
+
+def _core(robot='articulated_6axis'):
+    from act_interface.core import ActCore
+    from act_interface.robot import load_config
+    from act_interface.sim import Simulation
+    cfg = load_config(robot)
+    sim = Simulation(cfg)
+    return ActCore(cfg, sim), sim
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    'core (act_interface/core/actcore.py, emergency_stop/release_estop/step): an e-stop '
+    'pressed and released before the next control cycle is applied to the simulation after '
+    'the release (step() runs the queued "estop" request), so alarm 0x1 comes back after '
+    'clearAlarms and servoON and the arm stays stopped; reported to the lead'))
+def test_estop_pressed_and_released_within_one_cycle_leaves_no_alarm():
+    core, sim = _core()
+    try:
+        assert core.call('servoON')[0] == 0
+        for _ in range(3):
+            core.step()
+        core.emergency_stop()
+        core.release_estop()  # before any control cycle ran
+        for _ in range(3):
+            core.step()
+        assert core.call('clearAlarms')[0] == 0
+        assert core.call('servoON')[0] == 0
+        for _ in range(3):
+            snap = core.step()
+        assert snap.alarms == [] and snap.state & 0x01, (hex(snap.state), snap.alarms)
+    finally:
+        sim.close()
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    'core (act_interface/core/actcore.py, op_servoOFF/op_servoON/step): servoOFF then servoON '
+    'within one control cycle during a fast joint motion: servoON resets the command to the '
+    'last snapshot while the arm, never braked (both servo requests are applied in the same '
+    'cycle), coasts on: tracking error alarm 0x400 (J1 ~1.1 deg); reported to the lead'))
+def test_servo_off_and_on_within_one_cycle_mid_motion_raises_no_alarm():
+    core, sim = _core()
+    try:
+        assert core.call('servoON')[0] == 0
+        assert core.call('setSpeedJoint', spd_ratio=100)[0] == 0
+        for _ in range(5):
+            core.step()
+        assert core.call('movePTPJointAbs', joint_points=[40, 30, -30, 40, 60, 40])[0] == 0
+        for _ in range(47):  # well into the motion, near its top speed
+            core.step()
+        assert core.call('servoOFF')[0] == 0
+        assert core.call('servoON')[0] == 0  # before the next control cycle
+        for _ in range(300):
+            snap = core.step()
+        assert snap.alarms == [], snap.alarms
+    finally:
+        sim.close()

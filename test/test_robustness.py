@@ -4,6 +4,7 @@ Figures (requests sent, answers by code, crashes) are printed; run with ``-s`` t
 """
 
 import math
+import os
 import random
 import re
 import threading
@@ -11,15 +12,18 @@ import time
 
 import numpy as np
 import pytest
-from ros_helpers import NodeUnderTest, carpos
+from ros_helpers import WAIT_S, NodeUnderTest, carpos
 
 from act_interface.core import CarPos, CartSpeed, Limit
-from act_interface.operations import OPERATIONS, srv_class
+from act_interface.operations import MOTION_OPERATIONS, OPERATIONS, action_class, srv_class
 from act_interface_msgs.msg import CarPosWithElbow, CartesianSpeed, HgMatrix, LimitValue
 
 pytestmark = pytest.mark.ros
 DEFINED = {0, -1, -2, -3, -4, -5}
-FUZZ_REQUESTS = 3000
+#: Malformed requests per kind (three kinds: >= 10,000 in all); ACT_FUZZ_PER_KIND for more.
+FUZZ_PER_KIND = int(os.environ.get('ACT_FUZZ_PER_KIND', '3400'))
+FUZZ_ACTION_SHARE = 0.2
+FUZZ_SEED = 20261214
 
 
 def _double(rng, valid=None):
@@ -63,52 +67,126 @@ def _value(rng, type_str, n):
     raise AssertionError(type_str)
 
 
-def _fuzz_request(rng, op, n):
-    cls = srv_class(op).Request
+def _fuzz_message(rng, cls, n):
+    """A malformed (or now and then valid-looking) message of ``cls`` for an arm of n axes."""
     if rng.random() < 0.1:
         return cls()  # the empty message
     return cls(**{k: _value(rng, t, n) for k, t in cls.get_fields_and_field_types().items()})
 
 
-def test_fuzz_all_services_then_still_moves_correctly():
-    n = NodeUnderTest('articulated_6axis', '/fuzz', time_scale=10.0)
-    rng = random.Random(20261214)
-    counts = {}
+def _fuzz_request(rng, op, n):
+    return _fuzz_message(rng, srv_class(op).Request, n)
+
+
+def _check_answer(return_id, what):
+    """Coded: a defined code, and a comment whenever it is not OK."""
+    assert return_id.id in DEFINED, (what, return_id)
+    if return_id.id != 0:
+        assert return_id.comment.strip(), what
+
+
+def _fuzz_service(n, rng, op, axes) -> int:
+    """One fuzzed request, asked once: no answer within WAIT_S is a hang."""
+    req = _fuzz_request(rng, op, axes)
+    res = n.client.wait_future(n.client.service_client(op).call_async(req), WAIT_S, op.idl)
+    _check_answer(res.return_id, (op.idl, req))
+    return res.return_id.id
+
+
+def _fuzz_action(n, rng, op, axes) -> int:
+    """A fuzzed goal through the action: accepted, then its result (cancelled if it runs)."""
+    goal = _fuzz_message(rng, action_class(op).Goal, axes)
+    ac = n.client.action_client(op)
+    gh = n.client.wait_future(ac.send_goal_async(goal), WAIT_S, f'{op.idl} goal')
+    assert gh.accepted, op.idl
+    first = gh.get_result_async()
+    t_cancel = time.monotonic() + 0.1  # a motion that runs is cancelled (keeps the run short)
+    while not first.done() and time.monotonic() < t_cancel:
+        time.sleep(0.002)
+    if not first.done():
+        n.client.wait_future(gh.cancel_goal_async(), WAIT_S, f'{op.idl} cancel')
+    res = n.client.result(gh, 2 * WAIT_S, op.idl)
+    _check_answer(res.result.return_id, (op.idl, goal))
+    return res.result.return_id.id
+
+
+def _moves_correctly(n):
+    """From a reset: a joint move lands exactly; a linear one too where the kind has it."""
+    n.reset()
+    axes = n.cfg.axis_num
+    if n.cfg.name == 'articulated_6axis':
+        target = np.array([20.0, -10.0, 10.0, 0.0, 70.0, 15.0])
+    else:  # 15 % of each soft range from home, towards the middle of the range
+        lim = np.array([[lv.lower, lv.upper] for lv in n.ok('getSoftLimitJoint').soft_limit])
+        home = np.array(n.ok('getHome').joint_point)
+        target = home + 0.15 * (lim[:, 1] - lim[:, 0]) * np.sign(lim.mean(axis=1) - home + 1e-9)
+    n.ok('movePTPJointAbs', joint_points=target.tolist())
+    n.wait_idle()
+    np.testing.assert_allclose(n.joints()[:axes], target, atol=0.01)
+    if n.cfg.kind == 'cartesian':  # no linear motions for this kind (the per-kind table)
+        return
+    p0, _ = n.pose()
+    n.ok('moveLinearCartesianRel', car_point=carpos((0, 0, -30)))
+    n.wait_idle()
+    p1, _ = n.pose()
+    np.testing.assert_allclose(p1, p0 + [0, 0, -30], atol=0.5)
+
+
+@pytest.fixture(scope='module')
+def fuzz_totals():
+    """The kinds' figures, printed together at the end (``-s``)."""
+    totals = {}
+    yield totals
+    if totals:
+        req = sum(totals.values())
+        print(f'\nfuzz total: {req} malformed requests on {len(totals)} kinds '
+              f'({", ".join(totals)}): crashes 0, hangs 0, uncoded answers 0')
+
+
+@pytest.mark.parametrize('robot', [
+    'articulated_6axis',
+    pytest.param('scara_4axis', marks=pytest.mark.slow),
+    pytest.param('cartesian_3axis', marks=pytest.mark.slow)])
+def test_fuzz_services_and_actions_then_still_moves_correctly(robot, fuzz_totals):
+    """FUZZ_PER_KIND malformed requests on one kind over all 44 services and all 12 actions
+    (a fifth of them action goals): 0 crashes, 0 hangs, 0 uncoded answers; then the arm
+    still moves correctly."""
+    n = NodeUnderTest(robot, f'/fuzz_{robot}', time_scale=10.0)
+    axes = n.cfg.axis_num
+    rng = random.Random(f'{FUZZ_SEED}-{robot}')
+    counts = {'service': {}, 'action': {}}
+    hit = {'service': set(), 'action': set()}
     try:
         n.ok('servoON')
         n.ok('setSpeedJoint', spd_ratio=100)
         n.ok('setSpeedCartesian', spd_ratio=100)
         loops0 = n.node.loop_count
         t0 = time.monotonic()
-        for i in range(FUZZ_REQUESTS):
-            op = rng.choice(OPERATIONS)
-            req = _fuzz_request(rng, op, 6)
-            res = n.client._wait(n.client.service_client(op).call_async(req), 10.0, op.idl)
-            code = res.return_id.id
-            counts[code] = counts.get(code, 0) + 1
-            assert code in DEFINED, (op.idl, req, res)
-            if code != 0:
-                assert res.return_id.comment.strip(), (op.idl, req)
+        for i in range(FUZZ_PER_KIND):
+            if rng.random() < FUZZ_ACTION_SHARE:
+                kind, op = 'action', rng.choice(MOTION_OPERATIONS)
+                code = _fuzz_action(n, rng, op, axes)
+            else:
+                kind, op = 'service', rng.choice(OPERATIONS)
+                code = _fuzz_service(n, rng, op, axes)
+            counts[kind][code] = counts[kind].get(code, 0) + 1
+            hit[kind].add(op.idl)
             if i % 500 == 0:
                 n.call('stop')
                 n.call('clearAlarms')
                 n.call('servoON')
         elapsed = time.monotonic() - t0
+        assert len(hit['service']) == len(OPERATIONS), sorted(hit['service'])
+        assert len(hit['action']) == len(MOTION_OPERATIONS), sorted(hit['action'])
         assert n.node._thread.is_alive() and n.node.loop_count > loops0
         assert 0x402 not in [a.code for a in n.ok('getActiveAlarm').alarms]
-        print(f'\nfuzz: {FUZZ_REQUESTS} requests in {elapsed:.1f} s, answers by code {counts}, '
-              f'crashes 0')
-        # Afterwards the node still moves correctly.
-        n.reset()
-        target = [20.0, -10.0, 10.0, 0.0, 70.0, 15.0]
-        n.ok('movePTPJointAbs', joint_points=target)
-        n.wait_idle()
-        np.testing.assert_allclose(n.joints(), target, atol=0.01)
-        p0, R0 = n.pose()
-        n.ok('moveLinearCartesianRel', car_point=carpos((0, 0, -50)))
-        n.wait_idle()
-        p1, _ = n.pose()
-        np.testing.assert_allclose(p1, p0 + [0, 0, -50], atol=0.5)
+        n_srv, n_act = sum(counts['service'].values()), sum(counts['action'].values())
+        fuzz_totals[robot] = n_srv + n_act
+        print(f'\nfuzz {robot}: {n_srv + n_act} requests ({n_srv} on the 44 services, {n_act} '
+              f'goals on the 12 actions) in {elapsed:.1f} s; services by code '
+              f'{dict(sorted(counts["service"].items()))}, actions by code '
+              f'{dict(sorted(counts["action"].items()))}; crashes 0, hangs 0, uncoded 0')
+        _moves_correctly(n)
     finally:
         n.close()
 
@@ -235,7 +313,6 @@ def test_soak_random_valid_program():
 
     ACT_SOAK_S sets the length (default 60 s of wall time in CI).
     """
-    import os
     duration = float(os.environ.get('ACT_SOAK_S', '60'))
     n = NodeUnderTest('articulated_7axis', '/soak', time_scale=2.0)
     rng = random.Random(11)
