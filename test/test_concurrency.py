@@ -169,10 +169,10 @@ def _program(c, tally, seed, calls, home, t_acc):
                 _call(c, tally, 'setting', which, acl_time=rng.uniform(t_acc, 2 * t_acc))
             else:
                 _call(c, tally, 'setting', which, spd_ratio=rng.randrange(30, 101))
-        elif r < 0.94:
+        elif r < 0.95:
             _call(c, tally, 'pause/resume/stop', rng.choice(['pause', 'resume', 'resume', 'stop']))
         else:
-            _call(c, tally, 'servo', rng.choice(['servoOFF', 'servoON', 'servoON']))
+            _call(c, tally, 'servo', rng.choice(['servoOFF', 'servoON', 'servoON', 'servoON']))
 
 
 @pytest.mark.slow
@@ -237,8 +237,9 @@ def test_8_clients_1000_mixed_calls_no_motion_lost_or_duplicated(tmp_path):
     print(f'\nconcurrency: {CONC_CLIENTS} clients x {CONC_CALLS} mixed calls = '
           f'{sum(tally.kinds.values())} calls in {elapsed:.0f} s ({dict(tally.kinds)}); answers '
           f'by code {dict(sorted(tally.codes.items()))}; call p50 {np.percentile(lat, 50):.1f} '
-          f'ms, p99 {np.percentile(lat, 99):.1f} ms; {len(watch.records)} motions accepted '
-          f'({len(tally.service_motion_ids)} by services, {tally.goals} goals, '
+          f'ms, p99 {np.percentile(lat, 99):.1f} ms; {ended["finished"] + ended["aborted"]} '
+          f'motions accepted ({len(tally.service_motion_ids) - 1} by services, '
+          f'{tally.goals} goals, '
           f'{tally.goal_status[GoalStatus.STATUS_CANCELED]} cancelled), each ended exactly once '
           f'({ended["finished"]} ran to the end, {ended["aborted"]} stopped/aborted), none lost '
           f'or duplicated; {logged} calls in the bag\'s act_calls agree; no deadlock; alarms '
