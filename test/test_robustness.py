@@ -307,11 +307,17 @@ def _rss_mb():
     return math.nan
 
 
+def _p99(values) -> float:
+    return float(np.percentile(values, 99)) if len(values) else math.nan
+
+
 @pytest.mark.slow
 def test_soak_random_valid_program():
-    """A long random valid motion program: memory and loop timing do not drift.
+    """A long random valid motion program: memory, loop timing and call latency do not drift.
 
-    ACT_SOAK_S sets the length (default 60 s of wall time in CI).
+    ACT_SOAK_S sets the length (default 60 s of wall time in CI; ``ACT_SOAK_S=3600`` for the
+    hour). Printed: RSS, the control loop's p99 period and the service calls' p99 latency over
+    the first and the last quarter of the run.
     """
     duration = float(os.environ.get('ACT_SOAK_S', '60'))
     n = NodeUnderTest('articulated_7axis', '/soak', time_scale=2.0)
@@ -319,26 +325,36 @@ def test_soak_random_valid_program():
     try:
         n.reset()
         home = np.array(n.ok('getHome').joint_point)
-        lim = np.array([[l.lower, l.upper] for l in n.ok('getSoftLimitJoint').soft_limit])
+        lim = np.array([[lv.lower, lv.upper] for lv in n.ok('getSoftLimitJoint').soft_limit])
         t_end = time.monotonic() + duration
-        rss, periods = [], []
+        rss, periods, call_s = [], [], []  # per round: MB, loop p99 (s), call latencies (s)
+
+        def timed(name, **kw):
+            t0 = time.monotonic()
+            res = n.call(name, **kw)
+            call_s[-1].append(time.monotonic() - t0)
+            return res
         moves = 0
         while time.monotonic() < t_end:
+            call_s.append([])
             kind = rng.choice(['ptp', 'rel', 'linear', 'gripper'])
             if kind == 'ptp':
                 q = home + rng.uniform(-0.3, 0.3) * (lim[:, 1] - lim[:, 0]) * 0.3
-                res = n.call('movePTPJointAbs', joint_points=np.clip(q, lim[:, 0], lim[:, 1]).tolist())
+                res = timed('movePTPJointAbs',
+                            joint_points=np.clip(q, lim[:, 0], lim[:, 1]).tolist())
             elif kind == 'rel':
-                res = n.call('movePTPJointRel', joint_points=[rng.uniform(-5, 5)] * 7)
+                res = timed('movePTPJointRel', joint_points=[rng.uniform(-5, 5)] * 7)
             elif kind == 'linear':
-                res = n.call('moveLinearCartesianRel',
-                             car_point=carpos([rng.uniform(-30, 30) for _ in range(3)]))
+                res = timed('moveLinearCartesianRel',
+                            car_point=carpos([rng.uniform(-30, 30) for _ in range(3)]))
             else:
-                res = n.call('moveGripper', angle_ratio=rng.randrange(0, 101))
+                res = timed('moveGripper', angle_ratio=rng.randrange(0, 101))
             moves += res.return_id.id == 0
             n.wait_idle()
+            for name in ('getState', 'getFeedbackPosJoint', 'getFeedbackPosCartesian'):
+                timed(name)
             if rng.random() < 0.2:
-                n.ok('goHome')
+                timed('goHome')
                 n.wait_idle()
             rss.append(_rss_mb())
             k = min(n.node.loop_count, len(n.node.loop_periods))
@@ -347,9 +363,12 @@ def test_soak_random_valid_program():
         assert q >= 2, 'soak too short to compare'
         growth = np.mean(rss[-q:]) - np.mean(rss[:q])
         p_first, p_last = np.mean(periods[:q]), np.mean(periods[-q:])
-        print(f'\nsoak: {duration:.0f} s, {moves} motions, RSS {rss[0]:.0f} -> {rss[-1]:.0f} MB '
+        c_first = _p99([v for r in call_s[:q] for v in r])
+        c_last = _p99([v for r in call_s[-q:] for v in r])
+        print(f'\nsoak: {duration:.0f} s, {moves} motions, {sum(map(len, call_s))} timed calls; '
+              f'first -> last quarter: RSS {np.mean(rss[:q]):.0f} -> {np.mean(rss[-q:]):.0f} MB '
               f'(growth {growth:.1f} MB), loop p99 period {p_first * 1e3:.2f} -> '
-              f'{p_last * 1e3:.2f} ms')
+              f'{p_last * 1e3:.2f} ms, call p99 {c_first * 1e3:.1f} -> {c_last * 1e3:.1f} ms')
         assert growth < 50.0
         assert p_last < 3 * p_first + 0.002
     finally:
