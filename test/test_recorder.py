@@ -690,7 +690,7 @@ def test_writer_failure_drops_and_close_raises(tmp_path):
     rec.add_topic('/n/js', JointState)
     for i in range(10):
         rec.write('/n/js', JointState(name=[str(i)]), T0_NS + i)
-    deadline = time.monotonic() + 5
+    deadline = time.monotonic() + 30  # a bound: each loop ends on its condition
     while rec.stats().written < 10 and time.monotonic() < deadline:
         time.sleep(0.01)
     os.close(rec._file._fd)                 # white-box: the next write to the file fails
