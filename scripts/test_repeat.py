@@ -20,7 +20,8 @@ import xml.etree.ElementTree as ET
 REPO = pathlib.Path(__file__).resolve().parents[1]
 DEFAULT_FILES = ('test/test_node.py', 'test/test_node_program.py', 'test/test_node_recording.py',
                  'test/test_faults.py', 'test/test_robustness.py', 'test/test_reliability.py',
-                 'test/test_conformance.py', 'test/test_cli.py', 'test/test_dds.py')
+                 'test/test_conformance.py', 'test/test_cli.py', 'test/test_dds.py',
+                 'test/test_shutdown.py', 'test/test_concurrency.py')
 
 
 def outcomes(junit_xml: pathlib.Path) -> dict[str, str]:
