@@ -70,6 +70,48 @@ def test_answer_before_the_future_is_registered_still_completes(arm):
     assert done
 
 
+def test_late_repeated_answer_after_the_goal_is_gone_is_dropped(arm):
+    """A repeated goal request answered after its caller is done with the goal is dropped.
+
+    Seen in the demo under load: the node matched the client late, then the answers to the
+    repeated requests came in a burst; the goal ran and its caller dropped the handle before
+    the last of them was handled, while its entry was still in the client's table. rclpy
+    raised "Two goals were accepted with the same ID" in the client's executor, which stopped
+    spinning: every later call of that client went unanswered. Here that state is made
+    directly (an entry whose handle is gone, a repeat's answer pending).
+    """
+    import gc
+    import weakref
+
+    from rclpy.task import Future
+    arm.reset()
+    op = BY_IDL['movePTPJointRel']
+    ac = arm.client.action_client(op)
+    impl = action_class(op).Impl
+    goal_id = UUID(uuid=list(uuid.uuid4().bytes))
+
+    class Gone:
+        pass
+    gone = Gone()
+    seq = 10 ** 9  # a sequence number this client never uses
+    future = Future()
+    with ac._pending_lock:
+        ac._goal_handles[bytes(goal_id.uuid)] = weakref.ref(gone)
+        ac._goal_sequence_number_to_goal_id[seq] = goal_id
+        ac._pending_goal_requests[seq] = future
+        ac.add_future(future)  # as send_goal_async does
+        del gone
+        gc.collect()
+    answer = impl.SendGoalService.Response(accepted=True)
+    coro = ac.execute({'goal': (seq, answer)})
+    with pytest.raises(StopIteration):
+        coro.send(None)  # handled without raising: the answer is dropped
+    assert seq not in ac._pending_goal_requests and not future.done()
+    del ac._goal_handles[bytes(goal_id.uuid)]
+    res = arm.client.move('movePTPJointRel', joint_points=[1.0] + [0.0] * 5, timeout=60.0)
+    assert res.return_id.id == ReturnId.OK, res.return_id.comment
+
+
 def test_fresh_clients_send_at_once_and_lose_nothing(arm):
     arm.reset()
     answered = 0

@@ -64,17 +64,26 @@ class ReliableActionClient(ActionClient):
             await super().execute(rest)
 
     def _answer_repeated_goal(self, sequence_number, goal_response) -> bool:
-        """Resolve the answer of a repeated request whose goal already has a handle."""
+        """Resolve the answer of a repeated request whose goal already has a handle.
+
+        A late answer whose goal's handle is gone (its caller got the first answer and is
+        done with the goal) is dropped: rclpy would raise "Two goals were accepted with the
+        same ID" in the executor, which ends the client's spinning.
+        """
         goal_id = self._goal_sequence_number_to_goal_id.get(sequence_number)
         if goal_id is None or not goal_response.accepted:
             return False
-        ref = self._goal_handles.get(bytes(goal_id.uuid))
+        uuid = bytes(goal_id.uuid)
+        if uuid not in self._goal_handles:
+            return False  # the first answer: rclpy makes the handle
+        ref = self._goal_handles[uuid]
         handle = ref() if ref is not None else None
-        if handle is None:
-            return False
         future = self._pending_goal_requests.get(sequence_number)
         if future is not None and not future.done():
-            future.set_result(handle)
+            if handle is not None:
+                future.set_result(handle)
+            else:  # nobody waits for it: forget it
+                self._remove_pending_goal_request(future)
         return True
 
 

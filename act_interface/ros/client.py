@@ -71,6 +71,10 @@ class ActClient:
     GOAL_RETRY_S = 1.0
     #: A result not received this long after the goal's status says it ended is asked again.
     RESULT_RETRY_S = 1.0
+    #: How long a goal request is repeated before giving up (no answer at all). On an
+    #: overloaded machine the node's DDS was seen to match a client's goal endpoints up to
+    #: ~11 s after wait_for_node's proof; the repeats get through as soon as it has.
+    GOAL_ANSWER_S = 60.0
 
     def __init__(self, namespace: str = '', node_name: str = 'act_client', context=None):
         self.namespace = namespace.rstrip('/')
@@ -182,7 +186,7 @@ class ActClient:
                 raise
             return self._wait(client.call_async(req), timeout - first, op.idl)
 
-    def send_motion(self, name: str, feedback=None, timeout: float = 10.0, **fields):
+    def send_motion(self, name: str, feedback=None, timeout: float = GOAL_ANSWER_S, **fields):
         """Send a motion as an action goal; returns the goal handle (accepted or not).
 
         A goal unanswered for :attr:`GOAL_RETRY_S` is sent again with the same UUID; the node
