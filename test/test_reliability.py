@@ -29,6 +29,24 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 arm = arm_fixture('articulated_6axis', '/rel6', time_scale=8.0)
 
 
+# First in the module: the module's node (the arm fixture, a 2 kHz loop at time_scale 8) does
+# not exist yet, so it does not load the machine under the 20 demo processes.
+@pytest.mark.slow
+def test_demo_program_20_runs_against_fresh_nodes():
+    runs = int(os.environ.get('ACT_DEMO_RUNS', '20'))
+    failures = []
+    for k in range(runs):
+        r = subprocess.run([sys.executable, '-m', 'act_interface.tools.demo', '--record', '',
+                            '--namespace', f'/demo_rep{k}'], cwd=REPO, capture_output=True,
+                           text=True, timeout=300)
+        bad = [ln for ln in (r.stdout + r.stderr).splitlines()
+               if 'ERROR' in ln or 'Traceback' in ln]
+        if r.returncode != 0 or bad:
+            failures.append((k, r.returncode, bad, r.stderr[-2000:]))
+    assert not failures, failures
+    assert runs >= 20 or 'ACT_DEMO_RUNS' in os.environ
+
+
 def test_repeated_goal_request_is_answered_again_and_runs_once(arm):
     arm.reset()
     q0 = arm.joints()
@@ -127,19 +145,3 @@ def test_fresh_clients_send_at_once_and_lose_nothing(arm):
         finally:
             c.close()
     assert answered == 12
-
-
-@pytest.mark.slow
-def test_demo_program_20_runs_against_fresh_nodes():
-    runs = int(os.environ.get('ACT_DEMO_RUNS', '20'))
-    failures = []
-    for k in range(runs):
-        r = subprocess.run([sys.executable, '-m', 'act_interface.tools.demo', '--record', '',
-                            '--namespace', f'/demo_rep{k}'], cwd=REPO, capture_output=True,
-                           text=True, timeout=300)
-        bad = [ln for ln in (r.stdout + r.stderr).splitlines()
-               if 'ERROR' in ln or 'Traceback' in ln]
-        if r.returncode != 0 or bad:
-            failures.append((k, r.returncode, bad or r.stderr[-2000:]))
-    assert not failures, failures
-    assert runs >= 20 or 'ACT_DEMO_RUNS' in os.environ

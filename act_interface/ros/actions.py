@@ -97,7 +97,7 @@ class ReliableActionServer(ActionServer):
 
     def __init__(self, *args, **kwargs):
         self._idle = threading.Condition()
-        self._executing = 0       # execute callbacks running
+        self._executing = 0       # execute callbacks scheduled or running
         self._results_owed = 0    # result requests of known goals not yet answered
         super().__init__(*args, **kwargs)
 
@@ -112,8 +112,15 @@ class ReliableActionServer(ActionServer):
             return self._idle.wait_for(lambda: not self._executing and not self._results_owed,
                                        timeout_s)
 
-    async def _execute_goal(self, execute_callback, goal_handle):
+    def notify_execute(self, goal_handle, execute_callback):
+        # Counted when scheduled, not when started: a goal accepted just before a shutdown
+        # is waited for too.
+        if execute_callback is None and self._execute_callback is None:
+            return
         self._count('_executing', 1)
+        super().notify_execute(goal_handle, execute_callback)
+
+    async def _execute_goal(self, execute_callback, goal_handle):
         try:
             await super()._execute_goal(execute_callback, goal_handle)
         finally:
