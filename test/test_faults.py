@@ -6,11 +6,10 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 
 import numpy as np
 import pytest
-from ros_helpers import NodeUnderTest
+from ros_helpers import START_S, WAIT_S, NodeUnderTest, wait_until
 from std_msgs.msg import Bool
 
 from act_interface_msgs.msg import ReturnId
@@ -31,12 +30,11 @@ def arm(tmp_path_factory):
     n.close()
 
 
-def _wait_state(a, bit, timeout=10.0):
-    t_end = time.monotonic() + timeout
-    while not a.ok('getState').state & bit:
-        if time.monotonic() > t_end:
-            raise AssertionError(f'state bit 0x{bit:x} never set')
-        time.sleep(0.02)
+def _estop_publisher(a):
+    """A publisher on the node's emergency_stop input, matched before its first message."""
+    pub = a.client.node.create_publisher(Bool, '/faults/emergency_stop', 10)
+    wait_until(lambda: pub.get_subscription_count() >= 1, what='the node subscribed to e-stop')
+    return pub
 
 
 def test_collision_with_the_floor_alarms_stops_and_recovers(a):
@@ -50,10 +48,10 @@ def test_collision_with_the_floor_alarms_stops_and_recovers(a):
     assert st & 0x04 and not st & 0x02
     # The abort is answered at the alarm (within a millisecond or two since the goals end by
     # callback); the arm, blocked mid-motion, comes to rest within ~40 ms of simulated time
-    # (0.48 deg of travel, 10 ms wall at time_scale 4): look once it has stopped.
-    time.sleep(0.1)
+    # (0.48 deg of travel): look after 0.2 s of simulated time, whatever the machine's load.
+    a.wait_sim(0.2)
     q = a.joints()
-    time.sleep(0.3)
+    a.wait_sim(1.2)
     np.testing.assert_allclose(a.joints(), q, atol=0.1)  # it stays where it stopped (on the floor)
     code, comment = a.code('movePTPJointAbs', joint_points=[0, 0, 0, 0, 90, 0])
     assert code == ReturnId.STATUS_ERR and '0x401' in comment
@@ -68,21 +66,21 @@ def test_emergency_stop_mid_motion(a):
     a.ok('setSpeedJoint', spd_ratio=10)
     a.ok('movePTPJointAbs', joint_points=[60, 0, 0, 0, 90, 0])
     a.ok('movePTPJointAbs', joint_points=[-60, 0, 0, 0, 90, 0])
-    time.sleep(0.3)
-    pub = a.client.node.create_publisher(Bool, '/faults/emergency_stop', 10)
+    pub = _estop_publisher(a)
+    a.wait_progress(0.05)
     pub.publish(Bool(data=True))
-    _wait_state(a, 0x04)
-    time.sleep(0.2)
+    a.wait_state(lambda st: st & 0x04, 'alarm bit 0x04')
+    a.wait_sim(0.8)
     st = a.ok('getState').state
     assert st & 0x04 and not st & 0x01 and not st & 0x02
     assert [al.code for al in a.ok('getActiveAlarm').alarms] == [0x1]
     q = a.joints()
-    time.sleep(0.3)
+    a.wait_sim(1.2)
     np.testing.assert_allclose(a.joints(), q, atol=0.01)  # brakes hold
     assert a.node.core.executor.queue_length == 0
     assert a.code('servoON')[0] == ReturnId.STATUS_ERR
     pub.publish(Bool(data=False))
-    time.sleep(0.2)
+    wait_until(lambda: not a.node.core.estop_input, what='the e-stop released')
     a.ok('clearAlarms')
     a.ok('servoON')
     # pub stays until the client closes (destroying it while the client spins races in rclpy)
@@ -91,9 +89,9 @@ def test_emergency_stop_mid_motion(a):
 def test_servo_off_mid_motion_aborts_the_action(a):
     a.ok('setSpeedJoint', spd_ratio=10)
     gh = a.client.send_motion('movePTPJointAbs', joint_points=[80, 0, 0, 0, 90, 0])
-    time.sleep(0.3)
+    a.wait_progress(0.05)
     a.ok('servoOFF')
-    res = a.client._wait(gh.get_result_async(), 10.0, 'result')
+    res = a.client.result(gh, WAIT_S)
     assert res.result.return_id.id == ReturnId.NG and 'servoOFF' in res.result.return_id.comment
     assert a.ok('getState').state == 0
 
@@ -107,8 +105,8 @@ CLIENT = textwrap.dedent('''
     rclpy.init()
     from act_interface.ros.client import ActClient
     c = ActClient('/faults', node_name='doomed_client')
-    c.wait_for_node(30)
-    gh = c.send_motion('movePTPJointAbs', joint_points=[70.0, 0, 0, 0, 90, 0])
+    c.wait_for_node({start_s})
+    gh = c.send_motion('movePTPJointAbs', joint_points=[70.0, 0, 0, 0, 90, 0], timeout={start_s})
     print('SENT', gh.accepted, flush=True)
     time.sleep(60)
 ''')
@@ -116,17 +114,17 @@ CLIENT = textwrap.dedent('''
 
 def test_client_that_disappears_mid_action(a):
     a.ok('setSpeedJoint', spd_ratio=20)
-    proc = subprocess.Popen([sys.executable, '-c', CLIENT.format(repo=REPO)],
+    proc = subprocess.Popen([sys.executable, '-c', CLIENT.format(repo=REPO, start_s=START_S)],
                             stdout=subprocess.PIPE, text=True, cwd=REPO)
     try:
         line = proc.stdout.readline()
         assert line.strip() == 'SENT True'
-        time.sleep(0.2)
+        a.wait_state(lambda st: st & 0x02, 'the motion under way')
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
     # The motion goes on to its end; the node keeps answering.
-    a.wait_idle(timeout=60)
+    a.wait_idle()
     np.testing.assert_allclose(a.joints(), [70, 0, 0, 0, 90, 0], atol=0.01)
     assert a.ok('getState').state == 0x01
 
@@ -134,6 +132,181 @@ def test_client_that_disappears_mid_action(a):
 def test_the_bag_keeps_everything_up_to_the_faults(arm):
     """After the faults above the recording is still intact and readable."""
     from act_interface.recording import bag
-    time.sleep(0.6)  # the recorder closes a chunk at least every 0.25 s
-    calls = [m for m in bag.read_messages(arm.bag_path) if m.topic == '/faults/act_calls']
-    assert len(calls) > 20
+
+    def calls():  # on disk once the recorder closed the chunk (at least every 0.25 s)
+        return [m for m in bag.read_messages(arm.bag_path) if m.topic == '/faults/act_calls']
+    wait_until(lambda: len(calls()) > 20, what=lambda: f'act_calls in the bag ({len(calls())})',
+               poll=0.1)
+    assert len(calls()) > 20
+
+
+# --- the disk fills up while recording ------------------------------------------------------
+
+DISK_BYTES = 512 * 1024  # the bag's room: full after a few seconds of the 6-axis arm's topics
+
+
+def _mount_small_disk(where) -> str:
+    """Mount a tmpfs of DISK_BYTES at ``where``; '' on success, else why not."""
+    os.makedirs(where, exist_ok=True)
+    try:
+        r = subprocess.run(['mount', '-t', 'tmpfs', '-o', f'size={DISK_BYTES}', 'tmpfs',
+                            str(where)], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return f'mount: {exc}'
+    return '' if r.returncode == 0 else f'mount -t tmpfs: {r.stderr.strip() or r.returncode}'
+
+
+def _limit_file_size():
+    """In the node's process: files may not grow past DISK_BYTES (EFBIG; Python ignores
+    SIGXFSZ), the same failure of os.write as a full disk."""
+    import resource
+    resource.setrlimit(resource.RLIMIT_FSIZE, (DISK_BYTES, DISK_BYTES))
+
+
+@pytest.fixture(params=['tmpfs', 'file_size_limit'])
+def full_disk(request, tmp_path):
+    """(bag path, preexec_fn for the node, the error expected): a bag that cannot grow."""
+    if request.param == 'tmpfs':
+        disk = tmp_path / 'disk'
+        why = _mount_small_disk(disk)
+        if why:
+            pytest.skip(f'cannot mount a small tmpfs here ({why}); the file_size_limit case '
+                        f'covers the same failure')
+        yield str(disk / 'full.mcap'), None, 'No space left on device'
+        # The node is gone by now (the test stops it): nothing holds the mount.
+        if subprocess.run(['umount', str(disk)], capture_output=True).returncode != 0:
+            subprocess.run(['umount', '-l', str(disk)], capture_output=True)
+    else:
+        yield str(tmp_path / 'limited.mcap'), _limit_file_size, 'File too large'
+
+
+def test_disk_full_while_recording_node_goes_on_and_reports_it(full_disk, tmp_path):
+    import rclpy
+
+    from act_interface.codes import ALARM_RECORDER_FAULT
+    from act_interface.recording import bag
+    from act_interface.ros.client import ActClient
+    from act_interface_msgs.msg import Status
+    path, preexec, expected = full_disk
+    log_path = tmp_path / 'node.log'
+    with open(log_path, 'w') as log:
+        proc = subprocess.Popen([sys.executable, '-m', 'act_interface.ros.main', '--ros-args',
+                                 '-r', '__ns:=/full', '-p', 'robot:=articulated_6axis',
+                                 '-p', 'time_scale:=4.0', '-p', f'record:={path}'],
+                                cwd=REPO, stdout=log, stderr=subprocess.STDOUT,
+                                preexec_fn=preexec)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    c = ActClient('/full', node_name='full_client', context=ctx)
+    status = []
+    c.node.create_subscription(Status, '/full/status', status.append, 10)
+
+    def recorder_alarm():
+        return next((al for m in status[-3:] for al in m.alarms
+                     if al.code == ALARM_RECORDER_FAULT), None)
+    try:
+        assert c.wait_for_node(timeout=START_S)
+        assert c.call('servoON', timeout=WAIT_S).return_id.id == ReturnId.OK
+        assert c.call('setSpeedJoint', spd_ratio=100, timeout=WAIT_S).return_id.id == ReturnId.OK
+        targets = ([30.0, 10.0, 10.0, 0.0, 60.0, 0.0], [-30.0, 0.0, 0.0, 0.0, 90.0, 0.0])
+        moves = 0
+        while recorder_alarm() is None:  # moving (the bag grows) until the disk is full
+            assert proc.poll() is None, log_path.read_text()[-3000:]
+            assert moves < 200, 'the recording never failed'
+            res = c.move('movePTPJointAbs', joint_points=targets[moves % 2], timeout=2 * WAIT_S)
+            assert res.return_id.id == ReturnId.OK, res.return_id.comment
+            moves += 1
+        alarm = recorder_alarm()
+        assert expected in alarm.description and alarm.type == 1  # a WARNING
+        failed_at = os.path.getsize(path)
+        # The node goes on: it answers, moves exactly, and the arm is not alarmed.
+        st = c.call('getState', timeout=WAIT_S).state
+        assert not st & 0x04 and st & 0x01, hex(st)
+        assert list(c.call('getActiveAlarm', timeout=WAIT_S).alarms) == []
+        for target in targets:
+            res = c.move('movePTPJointAbs', joint_points=target, timeout=2 * WAIT_S)
+            assert res.return_id.id == ReturnId.OK, res.return_id.comment
+            pos = c.call('getFeedbackPosJoint', timeout=WAIT_S).pos[:6]
+            np.testing.assert_allclose(pos, target, atol=0.01)
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=WAIT_S) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        c.close()
+        rclpy.try_shutdown(context=ctx)
+    text = log_path.read_text()
+    assert 'Traceback' not in text and 'recording to' in text and expected in text, text[-3000:]
+    # The bag up to the failure stays readable: whole messages, in order, on every topic.
+    msgs = list(bag.read_messages(path))
+    by_topic = {}
+    for m in msgs:
+        by_topic.setdefault(m.topic, []).append(m.sequence)
+    assert set(by_topic) == ({f'/full/{t}' for t in ('joint_states', 'status', 'tcp_pose',
+                                                      'act_calls', 'robot_description')}
+                             | {'/tf', '/tf_static', '/diagnostics'})
+    assert all(seq == list(range(len(seq))) for seq in by_topic.values())
+    assert bag.info(path)['messages'] == len(msgs)
+    print(f'\ndisk full ({full_disk[2]}): recording failed at {failed_at} B after {moves} '
+          f'moves; {len(msgs)} messages readable afterwards; the node answered and moved on, '
+          f'exit code 0')
+
+
+# --- requests undone before the control cycle applied them (core races, reported) ----------
+
+def _core(robot='articulated_6axis'):
+    from act_interface.core import ActCore
+    from act_interface.robot import load_config
+    from act_interface.sim import Simulation
+    cfg = load_config(robot)
+    sim = Simulation(cfg)
+    return ActCore(cfg, sim), sim
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    'core (act_interface/core/actcore.py, emergency_stop/release_estop/step): an e-stop '
+    'pressed and released before the next control cycle is applied to the simulation after '
+    'the release (step() runs the queued "estop" request), so alarm 0x1 comes back after '
+    'clearAlarms and servoON and the arm stays stopped; reported to the lead'))
+def test_estop_pressed_and_released_within_one_cycle_leaves_no_alarm():
+    core, sim = _core()
+    try:
+        assert core.call('servoON')[0] == 0
+        for _ in range(3):
+            core.step()
+        core.emergency_stop()
+        core.release_estop()  # before any control cycle ran
+        for _ in range(3):
+            core.step()
+        assert core.call('clearAlarms')[0] == 0
+        assert core.call('servoON')[0] == 0
+        for _ in range(3):
+            snap = core.step()
+        assert snap.alarms == [] and snap.state & 0x01, (hex(snap.state), snap.alarms)
+    finally:
+        sim.close()
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    'core (act_interface/core/actcore.py, op_servoOFF/op_servoON/step): servoOFF then servoON '
+    'within one control cycle during a fast joint motion: servoON resets the command to the '
+    'last snapshot while the arm, never braked (both servo requests are applied in the same '
+    'cycle), coasts on: tracking error alarm 0x400 (J1 ~1.1 deg); reported to the lead'))
+def test_servo_off_and_on_within_one_cycle_mid_motion_raises_no_alarm():
+    core, sim = _core()
+    try:
+        assert core.call('servoON')[0] == 0
+        assert core.call('setSpeedJoint', spd_ratio=100)[0] == 0
+        for _ in range(5):
+            core.step()
+        assert core.call('movePTPJointAbs', joint_points=[40, 30, -30, 40, 60, 40])[0] == 0
+        for _ in range(47):  # well into the motion, near its top speed
+            core.step()
+        assert core.call('servoOFF')[0] == 0
+        assert core.call('servoON')[0] == 0  # before the next control cycle
+        for _ in range(300):
+            snap = core.step()
+        assert snap.alarms == [], snap.alarms
+    finally:
+        sim.close()

@@ -74,17 +74,26 @@ class ReliableActionClient(ActionClient):
             await super().execute(rest)
 
     def _answer_repeated_goal(self, sequence_number, goal_response) -> bool:
-        """Resolve the answer of a repeated request whose goal already has a handle."""
+        """Resolve the answer of a repeated request whose goal already has a handle.
+
+        A late answer whose goal's handle is gone (its caller got the first answer and is
+        done with the goal) is dropped: rclpy would raise "Two goals were accepted with the
+        same ID" in the executor, which ends the client's spinning.
+        """
         goal_id = self._goal_sequence_number_to_goal_id.get(sequence_number)
         if goal_id is None or not goal_response.accepted:
             return False
-        ref = self._goal_handles.get(bytes(goal_id.uuid))
+        uuid = bytes(goal_id.uuid)
+        if uuid not in self._goal_handles:
+            return False  # the first answer: rclpy makes the handle
+        ref = self._goal_handles[uuid]
         handle = ref() if ref is not None else None
-        if handle is None:
-            return False
         future = self._pending_goal_requests.get(sequence_number)
         if future is not None and not future.done():
-            future.set_result(handle)
+            if handle is not None:
+                future.set_result(handle)
+            else:  # nobody waits for it: forget it
+                self._remove_pending_goal_request(future)
         return True
 
 
@@ -95,16 +104,47 @@ class ReliableActionServer(ActionServer):
     is on a ``MultiThreadedExecutor`` (which has threads to spare): on a one-thread executor
     it would hold every other callback of the node for the goal's length.  Its result comes
     back to the executor as a task.
+
+    It also knows when it owes nothing (:meth:`wait_idle`): no goal executing, no result
+    request waiting for its answer; a node shutting down waits for that before its executor
+    stops (rclpy 7.1.6's ``Executor.shutdown`` does not wait for callbacks).
     """
+
+    def __init__(self, *args, **kwargs):
+        self._idle = threading.Condition()
+        self._executing = 0       # goals scheduled to execute and not ended
+        self._results_owed = 0    # result requests of known goals not yet answered
+        super().__init__(*args, **kwargs)
+
+    def _count(self, attr: str, delta: int) -> None:
+        with self._idle:
+            setattr(self, attr, getattr(self, attr) + delta)
+            self._idle.notify_all()
+
+    def wait_idle(self, timeout_s: float) -> bool:
+        """Wait until no goal executes and every result asked for was sent; False on timeout."""
+        with self._idle:
+            return self._idle.wait_for(lambda: not self._executing and not self._results_owed,
+                                       timeout_s)
 
     def notify_execute(self, goal_handle, execute_callback):
         callback = execute_callback or self._execute_callback
+        if callback is None:
+            return
+        # Counted when scheduled, not when started: a goal accepted just before a shutdown
+        # is waited for too.
+        self._count('_executing', 1)
         executor = self._node.executor
-        if (callback is None or inspect.iscoroutinefunction(callback)
-                or isinstance(executor, MultiThreadedExecutor)):
+        if inspect.iscoroutinefunction(callback) or isinstance(executor, MultiThreadedExecutor):
             return super().notify_execute(goal_handle, execute_callback)
         threading.Thread(target=self._execute_in_thread, args=(callback, goal_handle),
                          name='act_goal', daemon=True).start()
+
+    async def _execute_goal(self, execute_callback, goal_handle):
+        try:
+            await super()._execute_goal(execute_callback, goal_handle)
+        finally:
+            self._count('_executing', -1)
 
     def _execute_in_thread(self, callback, goal_handle) -> None:
         try:
@@ -116,21 +156,38 @@ class ReliableActionServer(ActionServer):
         executor = self._node.executor
         if executor is not None:   # None: the node left its executor (shutdown)
             executor.create_task(self._set_result, goal_handle, result)
+        else:
+            self._count('_executing', -1)
 
     def _set_result(self, goal_handle, result) -> None:
         """End a goal as ``ActionServer._execute_goal`` does (on the executor)."""
-        if result is None:
-            result = self._action_type.Result()
-        if goal_handle.is_active:   # no terminal state set means aborted
-            self._logger.warning('Goal state not set, assuming aborted. Goal ID: '
-                                 f'{bytes(goal_handle.goal_id.uuid).hex()}')
-            goal_handle.abort()
-        response = self._action_type.Impl.GetResultService.Response()
-        response.status = goal_handle.status
-        response.result = result
-        future = self._result_futures.get(bytes(goal_handle.goal_id.uuid))
-        if future is not None and not future.done():
-            future.set_result(response)
+        try:
+            if result is None:
+                result = self._action_type.Result()
+            if goal_handle.is_active:   # no terminal state set means aborted
+                self._logger.warning('Goal state not set, assuming aborted. Goal ID: '
+                                     f'{bytes(goal_handle.goal_id.uuid).hex()}')
+                goal_handle.abort()
+            response = self._action_type.Impl.GetResultService.Response()
+            response.status = goal_handle.status
+            response.result = result
+            future = self._result_futures.get(bytes(goal_handle.goal_id.uuid))
+            if future is not None and not future.done():
+                future.set_result(response)
+        finally:
+            self._count('_executing', -1)
+
+    async def _execute_get_result_request(self, request_header_and_message):
+        _, result_request = request_header_and_message
+        if bytes(result_request.goal_id.uuid) in self._goal_handles:
+            self._count('_results_owed', 1)  # answered by _send_result_response
+        await super()._execute_get_result_request(request_header_and_message)
+
+    def _send_result_response(self, request_header, future):
+        try:
+            super()._send_result_response(request_header, future)
+        finally:
+            self._count('_results_owed', -1)
 
     async def _execute_goal_request(self, request_header_and_message):
         request_header, goal_request = request_header_and_message
@@ -181,6 +238,7 @@ class CallbackActionServer(ReliableActionServer):
         raise RuntimeError('CallbackActionServer goals start by start_callback')
 
     def notify_execute(self, goal_handle, execute_callback):
+        self._count('_executing', 1)   # until _set_result
         self._node.executor.create_task(self._start_goal, goal_handle)
 
     def _start_goal(self, goal_handle) -> None:
@@ -207,6 +265,13 @@ class CallbackActionServer(ReliableActionServer):
         executor = self._node.executor
         if executor is not None:   # None: the node left its executor (shutdown)
             executor.create_task(self._end_goal, goal_handle, conclude)
+
+    def end_all(self, conclude) -> None:
+        """End every running goal with ``conclude`` (shutdown: the motions cannot end)."""
+        with self._end_lock:
+            running = list(self.running.values())
+        for goal_handle in running:
+            self.end_goal(goal_handle, conclude)
 
     def _end_goal(self, goal_handle, conclude) -> None:
         key = bytes(goal_handle.goal_id.uuid)

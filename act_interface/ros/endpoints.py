@@ -10,6 +10,7 @@ control loop sends the feedback of the goals that run
 
 from __future__ import annotations
 
+import threading
 import time
 
 from rclpy.action import CancelResponse, GoalResponse
@@ -20,10 +21,12 @@ from act_interface.operations import OPERATIONS, action_class, srv_class
 from act_interface.ros.actions import CallbackActionServer
 from act_interface.ros.convert import carpos_msg, fill_response, request_to_args, return_id
 
-__all__ = ['FEEDBACK_PERIOD_S', 'OperationEndpoints']
+__all__ = ['FEEDBACK_PERIOD_S', 'SHUTDOWN_TEXT', 'OperationEndpoints']
 
 #: How often the goals that run get feedback.
 FEEDBACK_PERIOD_S = 0.05
+#: why a goal in flight ended when the node shut down (the control loop had stopped)
+SHUTDOWN_TEXT = 'aborted: the node is shutting down'
 
 
 class OperationEndpoints:
@@ -41,6 +44,7 @@ class OperationEndpoints:
         self.recorder = recorder
         self._services_group = ReentrantCallbackGroup()
         self._actions_group = ReentrantCallbackGroup()
+        self.closing = threading.Event()  # shutdown: new goals refused, running ones end
         self.services = [
             node.create_service(srv_class(op), op.service, self._service_callback(op),
                                 callback_group=self._services_group)
@@ -51,11 +55,42 @@ class OperationEndpoints:
             CallbackActionServer(node, action_class(op), op.service,
                                  start_callback=self._action_start(op),
                                  cancel_requested_callback=self._cancel_requested,
-                                 goal_callback=lambda _g: GoalResponse.ACCEPT,
+                                 goal_callback=self._accept_goal,
                                  cancel_callback=lambda _g: CancelResponse.ACCEPT,
                                  callback_group=self._actions_group)
             for op in OPERATIONS if op.motion]
         self._feedback_due = 0.0   # monotonic s (the control loop's clock)
+
+    def _accept_goal(self, _goal) -> GoalResponse:
+        return GoalResponse.REJECT if self.closing.is_set() else GoalResponse.ACCEPT
+
+    def end_goals(self, timeout_s: float, others=()) -> bool:
+        """Shutdown, with the control loop stopped: refuse new goals, abort every goal in
+        flight (its client gets the result), and wait until every result asked for was sent.
+
+        Call it while the executor still spins (it sends the results); False on timeout.
+        """
+        self.closing.set()
+        t_end = time.monotonic() + timeout_s
+        for server in self.actions:
+            conclude = self._shutdown_conclusion(server.action_type)
+            # A goal whose start was already scheduled may join ``running`` meanwhile: again
+            # until the server is idle.
+            while True:
+                server.end_all(conclude)
+                if server.wait_idle(min(0.1, max(0.0, t_end - time.monotonic()))):
+                    break
+                if time.monotonic() >= t_end:
+                    return False
+        # The standard actions' execute threads see ``closing`` and abort their goals.
+        return all(server.wait_idle(max(0.0, t_end - time.monotonic())) for server in others)
+
+    @staticmethod
+    def _shutdown_conclusion(cls):
+        def conclude(goal_handle):
+            goal_handle.abort()
+            return cls.Result(return_id=return_id(errors.NG, SHUTDOWN_TEXT))
+        return conclude
 
     def _service_callback(self, op):
         def callback(request, response):
@@ -104,6 +139,10 @@ class OperationEndpoints:
                 return result
             if code != errors.OK:
                 end(conclude)
+                return
+            if self.closing.is_set():   # queued as the node shuts down: it will not run
+                self.core.cancel_motion(ans.record.motion_id)
+                end(self._shutdown_conclusion(cls))
                 return
             key = bytes(goal_handle.goal_id.uuid)
             self._following[key] = (goal_handle, cls, ans.record)

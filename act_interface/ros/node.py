@@ -230,9 +230,26 @@ class ActNode(Node):
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout=5.0)
 
+    @property
+    def closing(self):
+        """Set once the node shuts down: goals are refused, those in flight end (aborted)."""
+        return self.endpoints.closing
+
+    def end_goals(self, timeout_s: float = 5.0) -> bool:
+        """Stop the control loop, then answer every action goal in flight (aborted: the node
+        shuts down) and wait until the results are sent; call it before the executor stops.
+        False if some were not answered within ``timeout_s``."""
+        self.stop_control_loop()
+        others = [a.server for a in (self.trajectory_action, self.gripper_action) if a]
+        done = self.endpoints.end_goals(timeout_s, others)
+        if not done:
+            self.get_logger().warning(f'shutdown: goals still in flight after {timeout_s:g} s')
+        return done
+
     def shutdown(self) -> None:
         """Stop the control loop, finish the recording, close the simulation (idempotent)."""
         self.stop_control_loop()
+        self.endpoints.end_goals(0.0)  # execute callbacks still waiting end now
         if self._closed:
             return
         self._closed = True

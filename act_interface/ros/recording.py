@@ -17,7 +17,7 @@ import time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 
 from act_interface.errors import ActError
-from act_interface.recording import BagRecorder, QosSpec, exact_cdr
+from act_interface.recording import BagRecorder, QosSpec, RecorderError, exact_cdr
 from act_interface.ros.convert import message_to_text
 from act_interface_msgs.msg import CommandLog, ReturnId
 
@@ -49,7 +49,13 @@ class NodeRecording:
         self.pub_calls = node.create_publisher(CommandLog, 'act_calls', 50)
         self.add('act_calls', self.pub_calls)
         self.closed = False
-        self.errors = 0  # writes refused (recorder failed or closed): counted, never raised
+        self.errors = 0  # writes refused (queue full, recorder failed or closed): counted
+        self._failure_logged = False
+
+    @property
+    def failure(self) -> str:
+        """Why the recording stopped ('' while it works): the status topic reports it."""
+        return self.bag.failure
 
     def add(self, key: str, publisher) -> None:
         """Record what ``publisher`` sends (its topic, type and offered QoS) under ``key``."""
@@ -64,10 +70,17 @@ class NodeRecording:
         if topic is None:
             return  # a topic the recording does not hold (e.g. /clock)
         try:
-            self.bag.write(topic, msg, stamp_ns)
+            if self.bag.write(topic, msg, stamp_ns):
+                return
         except ActError:
-            # A failing disk must not take the control loop or a service down with it.
-            self.errors += 1
+            pass
+        # A failing disk must not take the control loop or a service down with it.
+        self.errors += 1
+        if not self._failure_logged and self.bag.failure:
+            self._failure_logged = True
+            self.node.get_logger().error(
+                f'recording to {self.path} failed: {self.bag.failure}; the node goes on, the '
+                f'bag keeps every chunk written before')
 
     def log_call(self, op, kind: str, stamp, request, response, duration_s: float,
                  return_id=None) -> None:
@@ -93,5 +106,10 @@ class NodeRecording:
         self.node.send('act_calls', self.pub_calls, log, time.time_ns())
 
     def close(self) -> None:
+        """Finalise the bag; a failed recording is logged (already), not raised: the node's
+        shutdown goes on (the file stays readable up to the failure)."""
         self.closed = True
-        self.bag.close()
+        try:
+            self.bag.close()
+        except RecorderError as exc:
+            self.node.get_logger().error(f'closing the bag: {exc}')
