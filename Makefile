@@ -16,10 +16,13 @@ setup:
 run: setup
 	$(ENV) python -m act_interface.tools.demo --robot articulated_6axis --record bags/demo_articulated_6axis.mcap
 
+# ruff first (scripts/lint.sh, ruff.toml): a lint finding fails the target like a test.
 test: setup
+	$(ENV) scripts/lint.sh
 	$(ENV) python -m pytest
 
 test-fast: setup
+	$(ENV) scripts/lint.sh
 	$(ENV) python -m pytest -m "not slow"
 
 # The whole suite while a bounded CPU hog keeps every core busy (scripts/cpu_hog.py: local

@@ -239,7 +239,7 @@ def test_settings_round_trip(arm6):
 def test_soft_limits_enforced(arm6):
     arm6.ready()
     lims = arm6.ok('getSoftLimitJoint')['soft_limit']
-    new = [Limit(l.upper, l.lower) for l in lims]
+    new = [Limit(lim.upper, lim.lower) for lim in lims]
     new[0] = Limit(20.0, -20.0)
     arm6.ok('setSoftLimitJoint', soft_limit=new)
     code, comment, _ = arm6.call('movePTPJointAbs', joint_points=[25, 0, 0, 0, 90, 0])

@@ -27,7 +27,7 @@ def make(name, ratio=0.5):
 def run(ex, dt, max_steps=200000, until_idle=True, steps=None):
     """Step the executor, return arrays of q, qd, qdd and the setpoints."""
     out = []
-    for k in range(max_steps if steps is None else steps):
+    for _ in range(max_steps if steps is None else steps):
         sp = ex.step(dt)
         out.append(sp)
         if until_idle and steps is None and ex.active_id is None and ex.queue_length == 0:
@@ -216,7 +216,7 @@ def test_queue_depth_and_full_queue():
     cfg, planner, s, _ = make('articulated_6axis')
     ex = MotionExecutor(cfg, queue_depth=3, q_initial=cfg.home)
     q = cfg.home
-    for k in range(3):
+    for _ in range(3):
         q1 = q + np.radians([5, 0, 0, 0, 0, 0])
         ex.enqueue(planner.plan_ptp(q, q1, s))
         q = q1
@@ -239,7 +239,7 @@ def test_remove_and_stop_current():
     cfg, planner, s, ex = make('articulated_6axis', ratio=0.5)
     dt = cfg.cmd_cycle_ms / 1000.0
     q = [cfg.home]
-    for k in range(4):
+    for _ in range(4):
         q.append(q[-1] + np.radians([10, 0, 0, 0, 0, 0]))
         ex.enqueue(planner.plan_ptp(q[-2], q[-1], s))
     run(ex, dt, steps=10)

@@ -24,7 +24,8 @@ def test_build_products_exist():
         assert (py / sub / '__init__.py').is_file()
     assert len(list((msgs / 'share' / 'act_interface_msgs' / 'srv').glob('*.srv'))) == 44
     assert len(list((msgs / 'share' / 'act_interface_msgs' / 'action').glob('*.action'))) == 12
-    assert (REPO / 'install' / 'act_interface' / 'share' / 'act_interface' / 'package.xml').is_file()
+    share = REPO / 'install' / 'act_interface' / 'share' / 'act_interface'
+    assert (share / 'package.xml').is_file()
 
 
 def test_second_setup_is_a_no_op():

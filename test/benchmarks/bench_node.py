@@ -678,7 +678,8 @@ def bench_accept(table, quick):
             'circular': dict(car_point_r=_cp(Tv, flag=fl), car_point_t=_cp(Tc, flag=fl)),
         }
 
-        def core_alone(kind, collision_check=True):
+        def core_alone(kind, collision_check=True, core=core, qa=qa, calls=calls,
+                       core_args=core_args):
             core.executor.halt()
             core._records.clear()
             core.executor.reset(qa, core._gripper_measured())
@@ -1076,7 +1077,7 @@ def bench_accuracy(table, quick):
         try:
             c, kin, cfg = r.core, r.kin, r.cfg
             q_home = np.array(cfg.home, float)
-            fk = (lambda q: kin.tcp_in_robot(q, c.robot_in_base, c.tcp_in_flange))
+            fk = (lambda q, kin=kin, c=c: kin.tcp_in_robot(q, c.robot_in_base, c.tcp_in_flange))
             # PTP joint move (every kind): half-way towards the farther soft limit, joint units
             lim = cfg.soft_limits
             up, down = lim[:, 1] - q_home, q_home - lim[:, 0]
@@ -1244,7 +1245,7 @@ def bench_scale(table, quick):
                 c.call('setSpeedJoint', spd_ratio=100)
                 homes.append(list(c.call('getHome').joint_point))
 
-            def keep_moving():
+            def keep_moving(homes=homes):
                 for c, h in zip(clients, homes):
                     if c.call('getState').state & 0x08:
                         continue
