@@ -20,6 +20,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from act_interface import errors
 from act_interface.ros.actions import ReliableActionServer
 from act_interface.ros.convert import return_id
+from act_interface.ros.endpoints import SHUTDOWN_TEXT
 from act_interface.ros.trajectory_action import FEEDBACK_PERIOD_S, StandardAction, action_name
 
 __all__ = ['GRIPPER_ACTION', 'SETTLE_TIMEOUT_S', 'GripperAction']
@@ -41,7 +42,8 @@ class GripperAction:
                                 values['gripper_action_name'])
         self.server = ReliableActionServer(
             node, GripperCommand, self.name, execute_callback=self.execute,
-            goal_callback=lambda _g: GoalResponse.ACCEPT,
+            goal_callback=lambda _g: (GoalResponse.REJECT if node.closing.is_set()
+                                     else GoalResponse.ACCEPT),
             cancel_callback=lambda _g: CancelResponse.ACCEPT,
             callback_group=ReentrantCallbackGroup())
 
@@ -62,6 +64,9 @@ class GripperAction:
             rec = ans.record
             cancelled = False
             while not rec.done.wait(FEEDBACK_PERIOD_S):
+                if self.node.closing.is_set():   # the control loop stopped: no end comes
+                    goal_handle.abort()
+                    return GripperCommand.Result(), errors.NG, SHUTDOWN_TEXT
                 if goal_handle.is_cancel_requested and not cancelled:
                     cancelled = True
                     self.core.cancel_motion(rec.motion_id)
@@ -69,7 +74,8 @@ class GripperAction:
                                                            target_m))
             code, comment = rec.code, rec.comment
         t_end = time.monotonic() + SETTLE_TIMEOUT_S
-        while code == errors.OK and not goal_handle.is_cancel_requested:
+        while (code == errors.OK and not goal_handle.is_cancel_requested
+               and not self.node.closing.is_set()):
             out = self.core.gripper_outcome(target_m)
             if out.reached_goal or out.stalled or time.monotonic() > t_end:
                 break

@@ -2,14 +2,16 @@
 
 Example: ``act_node --ros-args -r __ns:=/arm1 -p robot:=scara_4axis -p record:=run.mcap``
 
-Shutdown order (the first SIGINT/SIGTERM): the control loop stops, the executor stops, the
-bag is finalised and the simulation closed, and only then the ROS context goes; exit code 0.
-A second signal during that exits at once (code 130); the bag stays readable (its chunks are
-complete on disk, ``docs/recording.md``).
+Shutdown order (the first SIGINT/SIGTERM): the control loop stops, every action goal in
+flight is aborted and answered, the executor stops, the bag is finalised and the simulation
+closed, and only then the ROS context goes; exit code 0. A second signal during that exits at
+once (code 130); the bag stays readable (its chunks are complete on disk,
+``docs/recording.md``).
 """
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -30,7 +32,6 @@ def main(argv=None) -> int:  # ~60 lines: the start and shutdown order read top 
 
     import rclpy
     from rclpy.exceptions import ParameterException
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
     from act_interface.errors import ActError
@@ -56,30 +57,22 @@ def main(argv=None) -> int:  # ~60 lines: the start and shutdown order read top 
     node.get_logger().info(ros_env.describe_discovery(os.environ))
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    executor = MultiThreadedExecutor(num_threads=8 + node.cfg.queue_depth)
-    executor.add_node(node)
-
-    def spin():
-        try:
-            executor.spin()
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        finally:
-            stop.set()
-
-    spinner = threading.Thread(target=spin, name='act_executor', daemon=True)
-    spinner.start()
+    spinner = node.spin(on_exit=stop.set)
+    # What the start built (models, modules, messages) lives as long as the process: frozen,
+    # a full garbage collection no longer walks it (17-35 ms here: a stall of the control
+    # loop; after the freeze well under 0.1 ms).
+    gc.freeze()
     try:
         while not stop.wait(0.5):  # the main thread stays in Python: signals arrive at once
             pass
     except KeyboardInterrupt:
         pass
     finally:
-        node.stop_control_loop()
-        executor.shutdown(timeout_sec=5.0)
-        spinner.join(timeout=5.0)
+        node.end_goals(timeout_s=5.0)  # stops the control loop first
+        spinner.stop(timeout=5.0)
         node.destroy_node()
         rclpy.try_shutdown()
+        gc.unfreeze()  # collectable again at exit (nanobind would report frozen ones as leaks)
     return 0
 
 

@@ -3,9 +3,10 @@
 Its parameters (:mod:`~act_interface.ros.params`), the 44 services and 12 actions
 (:mod:`~act_interface.ros.endpoints`), the topics of the control loop
 (:mod:`~act_interface.ros.publishers`) and the recording (:mod:`~act_interface.ros.recording`)
-all talk to one :class:`act_interface.core.ActCore`.  Services and actions run on a
-``MultiThreadedExecutor`` (reentrant callback groups); the control loop runs in its own thread
-at the robot's command cycle and never waits for a service.
+all talk to one :class:`act_interface.core.ActCore`.  Services and actions run on the executor
+the ``executor`` parameter names (:mod:`~act_interface.ros.executors`; :meth:`ActNode.spin`);
+the control loop runs in its own thread at the robot's command cycle and never waits for a
+service.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from act_interface.ros import params
 from act_interface.ros.clock import StampClock
 from act_interface.ros.diagnostics import Diagnostics
 from act_interface.ros.endpoints import OperationEndpoints
+from act_interface.ros.executors import Spinner, create_executor
 from act_interface.ros.frames import FramePublishers
 from act_interface.ros.gripper_action import GripperAction
 from act_interface.ros.publishers import LoopPublishers
@@ -94,6 +96,7 @@ class ActNode(Node):
         self.time_scale = values['time_scale']
         self.clock = StampClock(self, simulated=not self.realtime or self.time_scale != 1.0,
                                 cycle_ns=self.cfg.cmd_cycle_ms * 1_000_000)
+        self.executor_kind = values['executor']
         # Messages published per topic (what a recording must hold).
         self.published = dict.fromkeys(RECORDED, 0)
         self.recorder = None
@@ -197,12 +200,27 @@ class ActNode(Node):
                 next_t = time.monotonic()  # fell behind by more than a cycle: do not spiral
 
     def _publish(self, snap, due: dict) -> None:
-        """One cycle's topics (the loop's step after ``core.step``; benchmarks time it)."""
+        """One cycle's topics and action feedback (the loop's step after ``core.step``;
+        benchmarks time it)."""
         self.loop_publishers.publish(snap, due)
+        self.endpoints.publish_feedback(snap, time.monotonic())
 
     def status_msg(self, snap):
         """The status message of a snapshot (ACT units, no stamp)."""
         return self.loop_publishers.status_msg(snap)
+
+    # ------------------------------------------------------------------ executor -----------
+
+    def spin(self, on_exit=None) -> Spinner:
+        """Serve this node on a new executor of its ``executor`` parameter, in a thread.
+
+        :param on_exit: called in that thread when spinning ends.
+        :returns: the running :class:`~act_interface.ros.executors.Spinner` (``stop()`` it).
+        """
+        executor = create_executor(self.executor_kind, self.context,
+                                   num_threads=8 + self.cfg.queue_depth)
+        executor.add_node(self)
+        return Spinner(executor, 'act_executor', self.get_logger(), on_exit).start()
 
     # ------------------------------------------------------------------ shutdown -----------
 
@@ -212,9 +230,26 @@ class ActNode(Node):
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout=5.0)
 
+    @property
+    def closing(self):
+        """Set once the node shuts down: goals are refused, those in flight end (aborted)."""
+        return self.endpoints.closing
+
+    def end_goals(self, timeout_s: float = 5.0) -> bool:
+        """Stop the control loop, then answer every action goal in flight (aborted: the node
+        shuts down) and wait until the results are sent; call it before the executor stops.
+        False if some were not answered within ``timeout_s``."""
+        self.stop_control_loop()
+        others = [a.server for a in (self.trajectory_action, self.gripper_action) if a]
+        done = self.endpoints.end_goals(timeout_s, others)
+        if not done:
+            self.get_logger().warning(f'shutdown: goals still in flight after {timeout_s:g} s')
+        return done
+
     def shutdown(self) -> None:
         """Stop the control loop, finish the recording, close the simulation (idempotent)."""
         self.stop_control_loop()
+        self.endpoints.end_goals(0.0)  # execute callbacks still waiting end now
         if self._closed:
             return
         self._closed = True

@@ -116,6 +116,10 @@ PARAMETERS = (
     Param('blend_radius_mm', 0.0, 'blend consecutive queued arm motions within this radius of '
           'each target, without stopping (0 = stop at every target, the spec\'s behaviour)',
           low=0.0, high=500.0),
+    Param('executor', 'events', 'executor of the services and actions: events (rclpy\'s '
+          'EventsExecutor, one thread, the fastest) or multi_threaded (rclpy\'s '
+          'MultiThreadedExecutor), see act_interface/ros/executors.py',
+          choices=('events', 'multi_threaded')),
     Param('cmd_cycle_ms', 0, 'command cycle of the control loop and the simulation in ms '
           '(0 = the robot config\'s cmd_cycle_ms; e.g. 1 for a 1 kHz loop)', low=0, high=100),
     # --- the robot model and TF (act_interface/frames) ---

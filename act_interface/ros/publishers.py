@@ -17,6 +17,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from act_interface import geometry
+from act_interface.codes import ALARM_RECORDER_FAULT, WARNING
 from act_interface.ros.clock import stamp_msg
 from act_interface.ros.convert import carpos_msg
 from act_interface_msgs.msg import Alarm, Status
@@ -42,6 +43,7 @@ class LoopPublishers:
     """
 
     def __init__(self, node, core, frame_id: str, rates: dict, frames=None, diagnostics=None):
+        self.node = node
         self.core = core
         self.cfg = core.cfg
         self.frame_id = frame_id
@@ -128,6 +130,11 @@ class LoopPublishers:
         st.state = snap.state
         st.alarms = [Alarm(code=a.code, type=a.type, description=a.description)
                      for a in snap.alarms]
+        recorder = self.node.recorder   # the recording's failure, if it failed
+        failure = recorder.failure if recorder is not None else ''
+        if failure:
+            st.alarms.append(Alarm(code=ALARM_RECORDER_FAULT, type=WARNING,
+                                   description=f'recording failed: {failure}'))
         st.queue_length = snap.queue_length
         st.queue_depth = self.cfg.queue_depth
         st.progress = snap.progress

@@ -24,6 +24,7 @@ from trajectory_msgs.msg import JointTrajectoryPoint
 from act_interface import errors
 from act_interface.core.trajectory_goal import (
     FJT_CODE_NAMES,
+    INVALID_GOAL,
     SUCCESSFUL,
     JointTolerance,
     TrajectoryDefaults,
@@ -32,6 +33,7 @@ from act_interface.core.trajectory_goal import (
 )
 from act_interface.ros.actions import ReliableActionServer
 from act_interface.ros.convert import return_id
+from act_interface.ros.endpoints import SHUTDOWN_TEXT
 
 __all__ = ['FEEDBACK_PERIOD_S', 'StandardAction', 'TrajectoryAction', 'action_name',
            'defaults_from_params', 'goal_from_msg']
@@ -118,7 +120,8 @@ class TrajectoryAction:
         self.pub_state = node.create_publisher(JointTrajectoryControllerState, state_topic, 10)
         self.server = ReliableActionServer(
             node, FollowJointTrajectory, self.name, execute_callback=self.execute,
-            goal_callback=lambda _g: GoalResponse.ACCEPT,
+            goal_callback=lambda _g: (GoalResponse.REJECT if node.closing.is_set()
+                                     else GoalResponse.ACCEPT),
             cancel_callback=lambda _g: CancelResponse.ACCEPT,
             callback_group=ReentrantCallbackGroup())
         self.published_states = 0
@@ -148,6 +151,10 @@ class TrajectoryAction:
         rec = run.record
         cancelled = False
         while not rec.done.wait(FEEDBACK_PERIOD_S):
+            if self.node.closing.is_set():   # the control loop stopped: no end comes
+                result.error_code, result.error_string = INVALID_GOAL, SHUTDOWN_TEXT
+                goal_handle.abort()
+                return result
             if goal_handle.is_cancel_requested and not cancelled:
                 cancelled = True
                 self.core.cancel_motion(run.motion_id)

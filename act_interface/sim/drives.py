@@ -67,6 +67,9 @@ def install_motors(model: RobotModel, kp: float) -> None:
 
 def check_joints(q, n: int, robot: str, what: str) -> np.ndarray:
     """``q`` as a new array of ``n`` finite values, else :class:`errors.ActValueError`."""
+    if type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (n,) and \
+            np.isfinite(q).all():
+        return q.copy()   # the control loop's setpoints, every cycle: the short way
     q = np.asarray(q, dtype=float).reshape(-1)
     if q.size != n:
         raise errors.ActValueError(f'{what}: {q.size} joint values given, '
@@ -90,6 +93,12 @@ class ArmDrives:
         self.dt = dt
         self.kp = kp
         self.effort = np.array([js.max_effort for js in joints], dtype=float)
+        # The motor call's constant arguments, built once (it runs every cycle).
+        self._gains = [float(kp)] * self.n
+        self._ones = [1.0] * self.n
+        self._zeros = [0.0] * self.n
+        self._forces = self.effort.tolist()
+        self._brake_forces = (BRAKE_EFFORT_FACTOR * self.effort).tolist()
         self._i_zone = np.array([INTEGRAL_ZONE[js.kind] for js in joints])
         self.mode = HOLD  # a robot starts servo-off
         self._joint_states = None
@@ -140,7 +149,7 @@ class ArmDrives:
         """Motor (or brake) targets for the next step."""
         if not self.n:
             return
-        pc, r, idx, n = self._model.client, self._model.body, self._model.arm_joints, self.n
+        pc, r, idx = self._model.client, self._model.body, self._model.arm_joints
         if self.mode == SERVO:
             # Bullet's motor velocity target is kp*(target - q)/dt + qd_target; aiming at
             # the setpoint one cycle back along the mean velocity makes a motion track
@@ -148,36 +157,40 @@ class ArmDrives:
             aim = self._q_target + self._integral - self._qd_target * self.dt
             pb.setJointMotorControlArray(
                 r, idx, pb.POSITION_CONTROL, targetPositions=aim.tolist(),
-                targetVelocities=self._qd_target.tolist(), forces=self.effort.tolist(),
-                positionGains=[self.kp] * n, velocityGains=[1.0] * n, physicsClientId=pc)
+                targetVelocities=self._qd_target.tolist(), forces=self._forces,
+                positionGains=self._gains, velocityGains=self._ones, physicsClientId=pc)
         elif self.mode == BRAKE:
             pb.setJointMotorControlArray(
-                r, idx, pb.VELOCITY_CONTROL, targetVelocities=[0.0] * n,
-                forces=(BRAKE_EFFORT_FACTOR * self.effort).tolist(), physicsClientId=pc)
+                r, idx, pb.VELOCITY_CONTROL, targetVelocities=self._zeros,
+                forces=self._brake_forces, physicsClientId=pc)
         else:  # HOLD
             pb.setJointMotorControlArray(
                 r, idx, pb.POSITION_CONTROL, targetPositions=self._hold_q.tolist(),
-                targetVelocities=[0.0] * n,
-                forces=(BRAKE_EFFORT_FACTOR * self.effort).tolist(),
-                positionGains=[self.kp] * n, velocityGains=[1.0] * n, physicsClientId=pc)
+                targetVelocities=self._zeros, forces=self._brake_forces,
+                positionGains=self._gains, velocityGains=self._ones, physicsClientId=pc)
 
     def after_step(self) -> None:
         """Read the joints after a step: integral action (servo) or brake -> hold."""
         st = pb.getJointStates(self._model.body, self._model.arm_joints,
                                physicsClientId=self._model.client)
         self._joint_states = st
+        # Position, velocity and applied torque of each joint, once per step (feedback reads
+        # them too): rows of Bullet's (q, qd, reaction forces, torque) tuples.
+        q = np.array([x[0] for x in st], dtype=float)
+        qd = np.array([x[1] for x in st], dtype=float)
+        eff = np.array([x[3] for x in st], dtype=float)
+        self._measured = (q, qd, eff)
         if self.mode == SERVO:
             # Integral action on small errors of joints the motor can still push.
-            err = self._q_target - np.array([x[0] for x in st])
-            eff = np.array([x[3] for x in st])
+            err = self._q_target - q
             act = (np.abs(err) < self._i_zone) & ~self.saturated(eff)
-            self._integral = np.clip(self._integral + INTEGRAL_GAIN * err * act,
-                                     -self._i_zone, self._i_zone)
+            # = np.clip(..., -zone, zone), without its wrapper's cost (every cycle)
+            self._integral = np.minimum(np.maximum(self._integral + INTEGRAL_GAIN * err * act,
+                                                   -self._i_zone), self._i_zone)
         elif self.mode == BRAKE:
-            qd = np.array([x[1] for x in st])
             if not qd.size or np.max(np.abs(qd)) < BRAKE_STANDSTILL_SPEED:
                 self.mode = HOLD
-                self._hold_q = np.array([x[0] for x in st])
+                self._hold_q = q.copy()
 
     def saturated(self, effort: np.ndarray) -> np.ndarray:
         """Per joint, the motor pushes with its full ``max_effort``."""
@@ -189,6 +202,14 @@ class ArmDrives:
             return pb.getJointStates(self._model.body, self._model.arm_joints,
                                      physicsClientId=self._model.client)
         return self._joint_states
+
+    def measured(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """New arrays of the joints' position, velocity and applied torque after the last
+        step (read now if none since reset)."""
+        if self._joint_states is None:
+            st = self.joint_states()
+            return tuple(np.array([x[k] for x in st], dtype=float) for k in (0, 1, 3))
+        return tuple(a.copy() for a in self._measured)
 
     def measured_q(self) -> np.ndarray:
         if not self.n:
