@@ -20,7 +20,7 @@ from act_interface.kinematics import Kinematics
 from act_interface.motion import MotionPlanner, MotionSettings
 from act_interface.motion.collision import CollisionCheck
 from act_interface.robot import load_config
-from act_interface.sim import CollisionWorld, Simulation, add_objects, parse_objects
+from act_interface.sim import BoxSpec, CollisionWorld, Simulation, add_objects, parse_objects
 
 FLOOR_PTP = [0, 105, 60, 0, 0, 0]          # the 6-axis arm folds down into the floor
 # a fixed box 110 mm in front of the 6-axis arm's home pose, and a free part (not an obstacle)
@@ -243,3 +243,88 @@ def test_sampling_bound_is_the_worlds():
     assert path_sampling.DEFAULT_MAX_STEP_RAD == pytest.approx(math.radians(1.0))
     assert path_sampling.DEFAULT_MAX_STEP_M == pytest.approx(2e-3)
     assert path_sampling.DEFAULT_MAX_LINK_STEP_M == pytest.approx(2e-3)
+
+
+# ---------------------------------------------------------- swept check = dense check -------
+
+def planned_motions():
+    """The planning benchmark's PTP, 500 mm line and 180 deg arc on the 6-axis arm."""
+    cfg = load_config('articulated_6axis')
+    kin = Kinematics(cfg)
+    planner = MotionPlanner(kin, cfg)
+    s = MotionSettings.from_config(cfg, joint_speed_ratio=0.5, cart_speed_ratio=0.5)
+    q0 = np.radians([0.0, 10.0, -20.0, 0.0, 60.0, 0.0])
+    Ta = kin.tcp_in_robot(q0)
+    Ta[1, 3] = -0.25
+    qa = kin.ik(Ta, q0).q
+    Tl, Tv, Tc = Ta.copy(), Ta.copy(), Ta.copy()
+    Tl[1, 3] = 0.25
+    Tv[:3, 3] += [-0.15, 0.15, 0.0]
+    Tc[:3, 3] += [0.0, 0.3, 0.0]
+    q_ptp = qa + np.radians([40.0, -20.0, 25.0, 30.0, -30.0, 45.0])
+    return cfg, Ta, {'ptp': planner.plan_ptp(qa, q_ptp, s),
+                     'linear': planner.plan_linear(qa, Tl, s),
+                     'circular': planner.plan_circular(qa, Tv, Tc, s)}
+
+
+def answer(hit):
+    if hit is None:
+        return None
+    c = hit.collision
+    return hit.index, hit.fraction, c.kind, c.link_a, c.link_b, round(c.distance_m, 6)
+
+
+@pytest.mark.parametrize('kind', ['ptp', 'linear', 'circular'])
+def test_the_swept_check_answers_as_the_dense_one_near_contact(kind):
+    """A plate under the motion at 20, 3, 0.5 and -1 mm from where the dense check (every
+    sample) first finds contact: the swept check gives the same answer (sample, pair,
+    distance), with and without leave_start_contacts, and at 20 mm it skips samples."""
+    cfg, Ta, motions = planned_motions()
+    path = CollisionCheck.path_of(motions[kind])
+    x_mm, y_mm = Ta[0, 3] * 1000.0, 0.0
+
+    def world_at(top_mm):
+        return CollisionWorld(cfg, objects=[BoxSpec('plate', (x_mm, y_mm, top_mm - 10.0),
+                                                    (300.0, 900.0, 20.0), 0.0)])
+
+    def dense_hits(top_mm):
+        with world_at(top_mm) as w:
+            return w.check_motion(path, dense=True) is not None
+
+    lo, hi = 0.0, Ta[2, 3] * 1000.0          # free with the plate on the floor, hit at the TCP
+    assert not dense_hits(lo) and dense_hits(hi)
+    while hi - lo > 0.05:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if dense_hits(mid) else (mid, hi)
+    for gap_mm in (20.0, 3.0, 0.5, -1.0):
+        with world_at(hi - 0.05 - gap_mm) as w:
+            for leave in (False, True):
+                swept = w.check_motion(path, leave_start_contacts=leave)
+                dense = w.check_motion(path, leave_start_contacts=leave, dense=True)
+                assert answer(swept) == answer(dense), (gap_mm, leave)
+                assert (dense is None) == (gap_mm > 0.0) or leave, (gap_mm, dense)
+            if gap_mm == 20.0:
+                assert w.last_walk.visited < len(w.sample(path)) / 2
+
+
+def test_the_swept_check_answers_as_the_dense_one_on_random_paths():
+    """Random joint lines (up to 45 deg or 80 mm per joint, soft limits) on the 6- and 7-axis
+    arms and the SCARA, some into the floor or the arm itself: the same first collision
+    (sample, pair, distance)."""
+    rng = np.random.default_rng(11)
+    hits = inside = 0
+    for name in ('articulated_6axis', 'articulated_7axis', 'scara_4axis'):
+        cfg = load_config(name)
+        lo, hi = cfg.soft_limits.T
+        with CollisionWorld(cfg) as w:
+            step = np.array([0.8 if k == 'revolute' else 0.08 for k in cfg.joint_kinds])
+            for _ in range(12):
+                a = rng.uniform(lo, hi)
+                path = [a, np.clip(a + rng.uniform(-step, step), lo, hi)]
+                for leave in (False, True):
+                    swept = w.check_motion(path, leave_start_contacts=leave)
+                    assert answer(swept) == answer(w.check_motion(
+                        path, leave_start_contacts=leave, dense=True)), (name, path, leave)
+                    hits += swept is not None
+                    inside += swept is not None and swept.index > 0
+    assert hits >= 6 and inside >= 4

@@ -7,8 +7,9 @@ is shared; the target verdict uses CPU time), the target (PTP < 1 ms, linear and
 against two baselines measured in the same run: one 1-DoF Ruckig calculation and one
 ``Kinematics.ik_track`` call.  Also prints the executor's per-cycle CPU cost (``step``), the
 time law chosen and the planning-time collision check's cost (the collision world's
-1 deg / 2 mm sampling, checked configurations) for each kind (issue 13).  No assertions:
-figures only.
+1 deg / 2 mm sampling, checked configurations) for each kind, and the planning time with
+the check (:func:`with_check`: the swept check against the dense one, same run).  No
+assertions: figures only.
 """
 
 from __future__ import annotations
@@ -56,6 +57,28 @@ def timed(fn, repeat):
     a = np.array(wall) * 1e3
     return float(np.median(a)), float(np.percentile(a, 99)), float(np.median(cpu) * 1e3), \
         float(np.percentile(np.array(cpu) * 1e3, 99))
+
+
+def with_check(plan, world, check, repeat):
+    """CPU ms (median, p99) of planning alone, planning + swept check, planning + dense check
+    (every sample checked: ``dense=True``), and of the two checks alone: each run plans once
+    and checks that motion both ways, so the three figures share the machine's load."""
+    plan_ms, swept_ms, dense_ms = [], [], []
+    for _ in range(repeat):
+        c0 = time.thread_time()
+        m = plan()
+        c1 = time.thread_time()
+        check.first_collision(m)
+        c2 = time.thread_time()
+        world.check_motion(check.path_of(m), leave_start_contacts=True, dense=True)
+        c3 = time.thread_time()
+        plan_ms.append((c1 - c0) * 1e3)
+        swept_ms.append((c2 - c1) * 1e3)
+        dense_ms.append((c3 - c2) * 1e3)
+    p, s, d = (np.array(v) for v in (plan_ms, swept_ms, dense_ms))
+    stat = lambda a: (float(np.median(a)), float(np.percentile(a, 99)))
+    return {'plan': stat(p), 'plan+swept': stat(p + s), 'plan+dense': stat(p + d),
+            'swept': stat(s), 'dense': stat(d)}
 
 
 def scenario(name):
@@ -128,6 +151,14 @@ def main():
                   f'{TARGET_MS[kind]:6.1f}  {cmed / ruck[2]:8.0f} {cmed / ikt[2]:10.1f}  '
                   f'{m.info.get("segments", 0):7d} {m.duration:8.3f} {step_us:7.1f} '
                   f'{m.info.get("time_law", "-"):>9s} {coll[2]:7.2f} {checked:7d}  {ok}')
+        print(f'  planning with the collision check, CPU ms median / p99 ({args.repeat} runs, '
+              f'each checked both ways):')
+        print(f'  {"":9s} {"plan":>13s} {"plan + swept":>13s} {"plan + dense":>13s} '
+              f'{"swept check":>13s} {"dense check":>13s} {"dense/swept":>11s}')
+        for kind, fn in plans.items():
+            r = with_check(fn, world, check, args.repeat)
+            cells = ' '.join(f'{f"{a:.2f} / {b:.2f}":>13s}' for a, b in r.values())
+            print(f'  with {kind:9s}{cells} {r["plan+dense"][0] / r["plan+swept"][0]:8.1f}x')
         world.close()
 
 
