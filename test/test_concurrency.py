@@ -19,10 +19,11 @@ import time
 import numpy as np
 import pytest
 from action_msgs.msg import GoalStatus
-from ros_helpers import START_S, WAIT_S, NodeUnderTest, carpos
+from ros_helpers import START_S, WAIT_S, NodeUnderTest, carpos, wait_until
 
 from act_interface.ros.client import ActCallError, ActClient
 from act_interface.tools.rerun import recorded_calls
+from act_interface_msgs.msg import ReturnId
 
 pytestmark = pytest.mark.ros
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -207,13 +208,13 @@ def test_8_clients_1000_mixed_calls_no_motion_lost_or_duplicated(tmp_path):
         elapsed = time.monotonic() - t0
         assert failures == []
         assert tally.bad == []
-        # Let what is queued run out, then the node's state is consistent. (Alarms may have
-        # been raised: a servoOFF and a servoON within one control cycle during a fast motion
-        # raise a tracking error, the core's race held in test_faults.py; every motion then
-        # ends, aborted, with its reason.)
+        # Let what is queued run out, then the node's state is consistent (a servoON while
+        # the arm still brakes is refused, test_faults.py; alarms a random motion may have
+        # raised are cleared).
         n.ok('resume')
         n.call('clearAlarms')
-        n.ok('servoON')
+        wait_until(lambda: n.call('servoON').return_id.id == ReturnId.OK,
+                   what='servoON accepted once the arm stands still')
         n.wait_idle()
         core = n.node.core
         with core._lock:

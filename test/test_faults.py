@@ -12,6 +12,7 @@ import pytest
 from ros_helpers import START_S, WAIT_S, NodeUnderTest, wait_until
 from std_msgs.msg import Bool
 
+from act_interface.errors import STATUS_ERR
 from act_interface_msgs.msg import ReturnId
 
 pytestmark = pytest.mark.ros
@@ -264,11 +265,6 @@ def _core(robot='articulated_6axis'):
     return ActCore(cfg, sim), sim
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'core (act_interface/core/actcore.py, emergency_stop/release_estop/step): an e-stop '
-    'pressed and released before the next control cycle is applied to the simulation after '
-    'the release (step() runs the queued "estop" request), so alarm 0x1 comes back after '
-    'clearAlarms and servoON and the arm stays stopped; reported to the lead'))
 def test_estop_pressed_and_released_within_one_cycle_leaves_no_alarm():
     core, sim = _core()
     try:
@@ -288,12 +284,10 @@ def test_estop_pressed_and_released_within_one_cycle_leaves_no_alarm():
         sim.close()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'core (act_interface/core/actcore.py, op_servoOFF/op_servoON/step): servoOFF then servoON '
-    'within one control cycle during a fast joint motion: servoON resets the command to the '
-    'last snapshot while the arm, never braked (both servo requests are applied in the same '
-    'cycle), coasts on: tracking error alarm 0x400 (J1 ~1.1 deg); reported to the lead'))
-def test_servo_off_and_on_within_one_cycle_mid_motion_raises_no_alarm():
+def test_servo_on_refused_while_the_arm_brakes_then_no_alarm():
+    """servoOFF then servoON within one control cycle during a fast joint motion: the motors
+    would take over at a position the braking arm coasts past (tracking error): servoON is
+    refused, with the reason, until the arm stands still; then it works, with no alarm."""
     core, sim = _core()
     try:
         assert core.call('servoON')[0] == 0
@@ -304,9 +298,13 @@ def test_servo_off_and_on_within_one_cycle_mid_motion_raises_no_alarm():
         for _ in range(47):  # well into the motion, near its top speed
             core.step()
         assert core.call('servoOFF')[0] == 0
-        assert core.call('servoON')[0] == 0  # before the next control cycle
-        for _ in range(300):
+        code, comment, _ = core.call('servoON')  # before the next control cycle
+        assert code == STATUS_ERR and 'still braking' in comment, comment
+        for _ in range(300):   # 1.2 s: braked and held
             snap = core.step()
-        assert snap.alarms == [], snap.alarms
+        assert core.call('servoON')[0] == 0
+        for _ in range(50):
+            snap = core.step()
+        assert snap.alarms == [] and snap.state & 0x01, snap.alarms
     finally:
         sim.close()

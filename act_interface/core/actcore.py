@@ -59,6 +59,10 @@ from act_interface.errors import ActError, NotServoOnError, StatusError
 from act_interface.motion import MotionExecutor, MotionPlanner
 from act_interface.units import Units
 
+#: servoON is refused while a joint moves faster than this (rad/s | m/s): braking after a
+#: servoOFF mid-motion (at rest the held arm measures below 1e-3).
+SERVO_ON_MAX_SPEED = 0.01
+
 # CarPos, CartSpeed, Limit: ros/convert.py still reads them from this module
 __all__ = ['ActCore', 'CarPos', 'CartSpeed', 'Limit']
 
@@ -187,8 +191,6 @@ class ActCore:
                         self.servo_on = False
                         self.executor.halt()
                         self.queue.abort_all(f'servo on failed: {exc}')
-                elif req[0] == 'estop':
-                    self.sim.emergency_stop()
             if self.servo_on and not self.alarms:
                 sp = self.executor.step(self.cycle_s)
                 if sp.gripper_force != self._gripper_force:   # a GripperCommand's max_effort
@@ -270,7 +272,9 @@ class ActCore:
         """The e-stop input: alarm 0x1 and servos off (released by :meth:`release_estop`)."""
         with self._lock:
             self.estop_input = True
-            self._pending.append(('estop',))
+            # The input latches in the simulation now (a flag: a release before the next
+            # cycle cannot come before it); the brakes come with the servo off request.
+            self.sim.press_emergency_stop()
             self._servo_off_locked('emergency stop')
             self.raise_alarm(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop pressed')
 
@@ -371,6 +375,12 @@ class ActCore:
                                   + ' (remove the cause, then clearAlarms)')
             if self.servo_on:
                 return Answer('servo already on (ignored)')
+            # The motors take over at the measured position: not while the arm still brakes
+            # after a servoOFF mid-motion (it would coast past them: tracking error).
+            speed = float(np.max(np.abs(self._snapshot.qd))) if self._snapshot.qd.size else 0.0
+            if speed > SERVO_ON_MAX_SPEED:
+                raise StatusError(f'servoON refused: the arm is still braking ({speed:.3f} '
+                                  f'rad/s or m/s); call servoON once it stands still')
             self.executor.reset(self._snapshot.q, self._gripper_measured())
             self._pending.append(('servo', True))
             self.servo_on = True

@@ -157,6 +157,11 @@ class Simulation(OwnsWorld):
         self._estop.press()
         self.set_servo(False)
 
+    def press_emergency_stop(self) -> None:
+        """Latch the emergency-stop input and its alarm 0x1 only (a flag, safe from any
+        thread); the caller switches the servos off in its next cycle (:meth:`set_servo`)."""
+        self._estop.press()
+
     def release_emergency_stop(self) -> None:
         """Release the emergency-stop input (the alarm stays until :meth:`clear_alarms`)."""
         self._estop.release()
