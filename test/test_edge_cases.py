@@ -1,4 +1,4 @@
-"""The spec's edge cases through the node (issue 13 section 4, spec section 8).
+"""The spec's edge cases through the node (spec section 8).
 
 - the 2-axis robot's circle against the Cartesian box with a base offset (refused before
   anything moves, no alarm 0x5 mid-path), a PTP joint line leaving the box;
@@ -172,6 +172,27 @@ def test_5axis_relative_roll_changes_nothing_pitch_and_yaw_do(five):
     _, R = n.pose()
     want = geometry.rot_z(math.radians(-15)) @ geometry.rot_y(math.radians(10)) @ R0[:, 0]
     np.testing.assert_allclose(R[:, 0], want, atol=1e-4)
+
+
+def test_5axis_worked_example_of_the_ignored_roll(five):
+    """README's worked example: at home the tool points down, X along -X (rpy (180, 0, 180));
+    rpy (150, 0, 180) has the same tool X: the arm stands; rpy (180, 20, 180) tilts X by
+    20 deg: X = Rz(180 deg) Ry(20 deg) e_x."""
+    n = ready(five)
+    p0, R0 = n.pose()
+    np.testing.assert_allclose(R0[:, 0], [-1.0, 0.0, 0.0], atol=1e-4)
+    np.testing.assert_allclose(R0[:, 2], [0.0, 0.0, -1.0], atol=1e-4)
+    q0 = n.joints()
+    n.ok('movePTPCartesianAbs', car_point=carpos(p0, (150.0, 0.0, 180.0)))
+    n.wait_idle()
+    np.testing.assert_allclose(n.joints(), q0, atol=0.01)     # the 30 deg roll: not applied
+    n.ok('movePTPCartesianAbs', car_point=carpos(p0, (180.0, 20.0, 180.0)))
+    n.wait_idle()
+    p, R = n.pose()
+    want = geometry.rot_z(math.pi) @ geometry.rot_y(math.radians(20.0)) @ [1.0, 0.0, 0.0]
+    np.testing.assert_allclose(R[:, 0], want, atol=1e-4)
+    assert math.degrees(math.asin(abs(R[2, 0]))) == pytest.approx(20.0, abs=0.01)
+    np.testing.assert_allclose(p, p0, atol=1e-3)
 
 
 @pytest.mark.parametrize('robot', ['2', '3'])
