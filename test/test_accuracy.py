@@ -1,4 +1,4 @@
-"""Accuracy measured in the simulation, at README's figures (issue 15).
+"""Accuracy measured in the simulation, at README's figures.
 
 The core runs on the PyBullet simulation, stepped here cycle by cycle (no ROS).  During each
 linear and circular move the *measured* control point (``Snapshot.tcp_in_robot``, the pose
@@ -44,7 +44,7 @@ MOVES = {
 
 def test_every_kind_has_its_moves():
     assert sorted(MOVES) == sorted(available_configs())
-    for name in ('scara_4axis', 'articulated_6axis', 'articulated_7axis'):   # the issue's
+    for name in ('scara_4axis', 'articulated_6axis', 'articulated_7axis'):   # lines and arcs
         assert set(MOVES[name]) == {'line', 'circle'}
 
 

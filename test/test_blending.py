@@ -1,4 +1,4 @@
-"""Blending (issue 13 section 3, opt-in ``blend_radius_mm``): executor, core and node.
+"""Blending (opt-in ``blend_radius_mm``): executor, core and node.
 
 Two queued linear moves with a corner: with a radius the tool does not stop at the corner,
 leaves the first path within the radius of its target and joins the second, within every

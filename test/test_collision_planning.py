@@ -1,4 +1,4 @@
-"""Collisions refused at planning time (issue 13 section 2): in the core and through the node.
+"""Collisions refused at planning time: in the core and through the node.
 
 Every motion type is checked against self collision, the floor and the cell's fixed boxes in a
 collision world of the core's own before it is queued; a colliding motion answers VALUE_ERR

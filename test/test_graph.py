@@ -1,4 +1,4 @@
-"""The node as a member of a ROS 2 graph (issue 14): robot model, TF, diagnostics, clock,
+"""The node as a member of a ROS 2 graph: robot model, TF, diagnostics, clock,
 parameter services from another process, params files, two arms, self-contained 3D bags,
 ``actctl up``.  Everything over real DDS on loopback (the harness)."""
 

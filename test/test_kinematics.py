@@ -34,7 +34,7 @@ from act_interface.robot import (
 
 NAMES = available_configs()
 ARMS = [n for n in NAMES if n != 'cartesian_1axis']
-# 1e-6 mm and 1e-6 deg (the bound for the kept components)
+# 1e-6 mm and 1e-6 deg (the required bound for the kept components)
 POS_OK = 1e-9
 ROT_OK = math.radians(1e-6)
 # PyBullet (float32 link states): measured worst cases are 1.0e-7 m and 5.9e-7 rad over

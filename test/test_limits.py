@@ -1,4 +1,4 @@
-"""README's limits and thresholds, checked on both sides of each figure (issue 15).
+"""README's limits and thresholds, checked on both sides of each figure.
 
 "Behaviour and decisions of the core" states: rotations orthonormal within 1e-6, ratios
 0..100, accel times up to 60 s, the soft-limit alarms (0x4 / 0x5) past a 0.5 deg / 0.5 mm

@@ -44,7 +44,7 @@ def test_anyreader_reads_every_message_and_counts_match(recorded):
             reader.deserialize(raw, conn.msgtype)
             counts[conn.topic] = counts.get(conn.topic, 0) + 1
             assert t0 <= stamp <= t1
-    # The namespace's topics, and the absolute TF topics and /diagnostics (issue 14).
+    # The namespace's topics, and the absolute TF topics and /diagnostics.
     assert {k: topics[k] for k in ('joint_states', 'tcp_pose', 'status', 'act_calls',
                                    'robot_description')} == {
         k: f'/rec/{k}' for k in ('joint_states', 'tcp_pose', 'status', 'act_calls',

@@ -311,7 +311,7 @@ def test_fast_linear_is_slowed_for_the_joints_not_rejected():
     rj = np.max(np.abs(np.diff(QDD, axis=0)) / r.dt, axis=0) / jj
     assert max(np.max(rv), np.max(ra), np.max(rj)) > 0.9
     # the uniformly lowered law has the duration of the time-optimal profile at the lowered
-    # limits; the law chosen is never slower (issue 13: the path law follows the joint-limited
+    # limits; the law chosen is never slower (the path law follows the joint-limited
     # speed curve where that is faster)
     fv, fa, fj = m.info['slowdown_vaj'] if m.info['time_law'] == 'uniform' else \
         m.info['uniform_slowdown_vaj']

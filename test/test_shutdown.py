@@ -28,7 +28,7 @@ from act_interface_msgs.msg import ReturnId, Status
 
 pytestmark = pytest.mark.ros
 REPO = pathlib.Path(__file__).resolve().parents[1]
-#: What a clean log never holds (the issue's "control loop fault: RCLError(... context is
+#: What a clean log never holds (the once-seen "control loop fault: RCLError(... context is
 #: invalid)" and "Failed to publish log message to rosout" included).
 BAD = ('ERROR', 'Traceback', 'Failed to publish', 'exception was never retrieved')
 

@@ -1,4 +1,4 @@
-"""The joint-limited time law (issue 13 section 1): TOPP profile, moving average, joint limits.
+"""The joint-limited time law: TOPP profile, moving average, joint limits.
 
 Seeded random joint paths; the reference for the profile is the ``toppra`` package (an
 independent TOPP-RA implementation), the limits are checked by finite differences of the

@@ -1,6 +1,6 @@
 """The core's checks of planned motions before they are queued, and blending.
 
-- the planning-time collision check (issue 13 section 2): every planned motion against self
+- the planning-time collision check: every planned motion against self
   collision, the floor and the cell's fixed boxes in a collision world of the core's own
   (:class:`~act_interface.motion.collision.CollisionCheck`); switched by the node parameter
   ``collision_check``;

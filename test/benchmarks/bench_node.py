@@ -1,5 +1,5 @@
 """Benchmark of the ACT node: call latency, motion acceptance, 1 kHz loop, accuracy, time
-optimality, scale (issue 7, figures 1-5 and 7).
+optimality, scale (figures 1-5 and 7 of docs/benchmarks.md).
 
 Run:  ``python test/benchmarks/bench_node.py [--quick] [--sections cycle,latency,...]
 [--json out.json]`` (after ``source scripts/env.sh``).  Every figure is printed next to a
@@ -1421,7 +1421,7 @@ def bench_cycle(table, quick):
 # ====================================================================== main ================
 
 def bench_blend(table, quick):
-    """Figure 8 (issue 13): the demo's pick-and-place queued as one program, without and with
+    """Figure 8: the demo's pick-and-place queued as one program, without and with
     a 10 mm blend radius: cycle time of the motions (simulated seconds in which a motion runs;
     a planning delay while the queue fills does not count) and wall clock, real time."""
     import rclpy

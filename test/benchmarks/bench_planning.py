@@ -3,11 +3,11 @@
 Run as a script (``python test/benchmarks/bench_planning.py [--repeat N]``).  Prints median
 and p99 of the planning time of each kind, wall-clock and this thread's CPU time (the machine
 is shared; the target verdict uses CPU time), the target (PTP < 1 ms, linear and circular
-< 5 ms: issue 12's acceptance targets, planning within them), and each figure as a ratio
+< 5 ms: README's planning targets), and each figure as a ratio
 against two baselines measured in the same run: one 1-DoF Ruckig calculation and one
 ``Kinematics.ik_track`` call.  Also prints the executor's per-cycle CPU cost (``step``), the
 time law chosen and the planning-time collision check's cost (the collision world's
-1 deg / 2 mm sampling, checked configurations) for each kind (issue 13).  No assertions:
+1 deg / 2 mm sampling, checked configurations) for each kind.  No assertions:
 figures only.
 """
 

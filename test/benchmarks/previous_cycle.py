@@ -1,4 +1,4 @@
-"""The per-cycle code as it was before issue 12's cuts, for a same-run A/B of the control cycle.
+"""The per-cycle code as it was before the control-cycle cuts, for a same-run A/B of the cycle.
 
 ``use_previous(True)`` puts the previous functions back on the classes and modules the control
 cycle calls (what each one was: the git history of the named module); ``use_previous(False)``

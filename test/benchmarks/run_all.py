@@ -1,4 +1,4 @@
-"""Every benchmark of the project in one command, one table (issue 7).
+"""Every benchmark of the project in one command, one table.
 
 Run:  ``python test/benchmarks/run_all.py [--quick] [--only node,ik,planning,sim,recorder]
 [--markdown table.md] [--log-dir DIR]`` (``make bench`` runs the full version).
