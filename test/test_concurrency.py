@@ -69,7 +69,7 @@ class _MotionEnds:
 
         with core._lock:
             assert not core._records
-            core._records = Records()
+            core.queue.records = Records()   # the queue owns the records
             ex = core.executor
             step = ex.step
 

@@ -622,14 +622,24 @@ def test_a_trajectory_into_the_floor_is_refused_before_it_moves(arm6):
     """The planning-time collision check covers sampled trajectories like every motion: a
     trajectory whose end lies in the floor is refused (INVALID_GOAL, the collision named) and
     nothing moves; the same trajectory without the check would be queued."""
+    from act_interface.core.types import Limit
     core = arm6.core
     assert core.collision_check
-    q0 = core.snapshot().q.copy()
-    floor = np.radians([0.0, 105.0, 60.0, 0.0, 0.0, 0.0])   # test_faults.py: in the floor
-    goal = TrajectoryGoal(NAMES6, [TrajectoryPoint(3.0, list(floor), [0.0] * 6)])
-    run = core.follow_joint_trajectory(goal)
-    assert not run.accepted and run.error_code == INVALID_GOAL
-    assert 'collision' in run.error_string and 'floor' in run.error_string, run.error_string
-    assert not core.executor.queue_length
-    _hold(arm6, 0.05)
-    np.testing.assert_allclose(core.snapshot().q, q0, atol=1e-6)
+    box = core.call('getSoftLimitCartesian')[2].values
+    # The box's floor (z above -5 mm by default) would refuse the path first: opened, so
+    # the collision check is what answers.
+    wide = Limit(box['z_limit'].upper, -5.0)       # SI units: m
+    assert core.call('setSoftLimitCartesian', x_limit=Limit(5.0, -5.0),
+                     y_limit=Limit(5.0, -5.0), z_limit=wide)[0] == errors.OK
+    try:
+        q0 = core.snapshot().q.copy()
+        floor = np.radians([0.0, 105.0, 60.0, 0.0, 0.0, 0.0])   # test_faults.py: in the floor
+        goal = TrajectoryGoal(NAMES6, [TrajectoryPoint(3.0, list(floor), [0.0] * 6)])
+        run = core.follow_joint_trajectory(goal)
+        assert not run.accepted and run.error_code == INVALID_GOAL
+        assert 'collision' in run.error_string and 'floor' in run.error_string, run.error_string
+        assert not core.executor.queue_length
+        _hold(arm6, 0.05)
+        np.testing.assert_allclose(core.snapshot().q, q0, atol=1e-6)
+    finally:
+        assert core.call('setSoftLimitCartesian', **box)[0] == errors.OK
