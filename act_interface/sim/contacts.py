@@ -26,8 +26,10 @@ __all__ = ['CONTACT_SOLVER_ITERATIONS', 'CONTACT_TOLERANCE_M', 'Contact', 'Conta
 CONTACT_TOLERANCE_M = 1e-4
 #: solver iterations while the robot touches something: contact rows never reach the residual
 #: threshold, so every step would run all :data:`~act_interface.sim.world.SOLVER_ITERATIONS`
-#: (10x the cost for a held part).
-CONTACT_SOLVER_ITERATIONS = 100
+#: (10x the cost for a held part).  200, not 100: a 50 g part squeezed by two 40 N
+#: fingers is not converged at 100 (its left-over impulses kick it: it slides and tilts, the
+#: fingers sink in, the demo's 30 mm part read 19-23 mm); from 150 on the jaws stop at 30.00 mm.
+CONTACT_SOLVER_ITERATIONS = 200
 
 
 @dataclass(frozen=True)
