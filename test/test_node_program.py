@@ -56,6 +56,8 @@ def test_demo_program_ends_where_it_should():
         assert 25.0 < 2.0 + 2.0 * summary['gripper_closed_at_mm'] < 31.0
         # The part may slip a few mm in the jaws on the way (friction in the simulation).
         part = n.node.sim.box_in_world('part')[:3, 3] * 1000.0
+        print(f'closed at {summary["gripper_closed_at_mm"]:.3f} mm per finger; the part '
+              f'placed {np.linalg.norm(part - [360.0, 150.0, 315.0]):.2f} mm from its place')
         np.testing.assert_allclose(part, [360.0, 150.0, 315.0], atol=15.0)
         assert summary['moves'] >= 12
         assert summary['worst_pos_error_mm'] <= 0.5

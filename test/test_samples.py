@@ -24,9 +24,18 @@ def test_sample_reads_with_rosbags_and_mcap(path):
         for conn, _, raw in reader.messages():
             reader.deserialize(raw, conn.msgtype)
             counts[conn.msgtype] = counts.get(conn.msgtype, 0) + 1
+    # The node's topics and its part of the ROS graph: the robot model (one latched
+    # message), TF (static and moving) and diagnostics (1 Hz).
     assert set(counts) == {'sensor_msgs/msg/JointState', 'geometry_msgs/msg/PoseStamped',
-                           'act_interface_msgs/msg/Status', 'act_interface_msgs/msg/CommandLog'}
-    assert all(n > 10 for n in counts.values())
+                           'act_interface_msgs/msg/Status', 'act_interface_msgs/msg/CommandLog',
+                           'std_msgs/msg/String', 'tf2_msgs/msg/TFMessage',
+                           'diagnostic_msgs/msg/DiagnosticArray'}
+    assert counts['std_msgs/msg/String'] == 1
+    assert counts['diagnostic_msgs/msg/DiagnosticArray'] >= 3
+    assert all(counts[t] > 10 for t in ('sensor_msgs/msg/JointState', 'tf2_msgs/msg/TFMessage',
+                                        'geometry_msgs/msg/PoseStamped',
+                                        'act_interface_msgs/msg/Status',
+                                        'act_interface_msgs/msg/CommandLog'))
     with open(path, 'rb') as f:
         summary = make_reader(f).get_summary()
     assert summary.statistics.message_count == sum(counts.values())
