@@ -125,8 +125,12 @@ def test_kill_9_while_recording_keeps_everything_before_the_last_chunk(tmp_path)
 
         def on_disk():  # joint_states received here and in closed chunks of the bag
             stamps = [m.log_time_ns for m in bag.read_messages(path, topics=['/k9/joint_states'])]
-            return len(received) >= 100 and len(stamps) >= 100
-        wait_until(on_disk, what='100 joint_states received and in the bag', poll=0.1)
+            # enough closed chunks to measure their spacing (the first closes early: it
+            # holds the start's latched messages)
+            return (len(received) >= 100 and len(stamps) >= 100
+                    and len(_chunk_start_times_ns(path)) >= 6)
+        wait_until(on_disk, what='100 joint_states received and 6 chunks in the bag',
+                   poll=0.1)
     finally:
         t_kill = time.time_ns()
         proc.send_signal(signal.SIGKILL)

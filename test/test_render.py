@@ -269,14 +269,35 @@ def test_the_namespace_is_chosen_or_the_bag_refused_when_ambiguous(tmp_path):
 
 # -- bad input ---------------------------------------------------------------------------------
 
-@pytest.mark.parametrize('sample', SAMPLES, ids=lambda p: p.name)
-def test_sample_bags_without_robot_description_are_refused_clearly(sample, tmp_path):
-    out = tmp_path / 'out.gif'
-    r = actctl('render', sample, '-o', out)
+def old_format_bag(path, n=30) -> str:
+    """A bag as the node recorded before it published its robot model: joint_states only."""
+    q = motion(n)
+    rec = BagRecorder(os.fspath(path))
+    rec.add_topic('/demo/joint_states', JointState, qos='sensor')
+    for i in range(n):
+        rec.write('/demo/joint_states', JointState(name=[*ARM], position=list(q[i])),
+                  T0_NS + i * 1_000_000_000 // RATE_HZ)
+    rec.close()
+    return os.fspath(path)
+
+
+def test_a_bag_without_robot_description_is_refused_clearly(tmp_path):
+    old = old_format_bag(tmp_path / 'old.mcap')
+    out = tmp_path / 'out'
+    out.mkdir()
+    r = actctl('render', old, '-o', out / 'out.gif')
     assert r.returncode == 1, (r.stdout, r.stderr)
-    assert f'{sample.name} has no robot_description topic' in r.stderr
+    assert 'old.mcap has no robot_description topic' in r.stderr
     assert 'record with a node that publishes robot_description' in r.stderr
-    assert os.listdir(tmp_path) == []
+    assert os.listdir(out) == []
+
+
+@pytest.mark.parametrize('sample', SAMPLES, ids=lambda p: p.name)
+def test_the_sample_bags_draw_from_their_own_model(sample, tmp_path):
+    out = tmp_path / 'keys.png'
+    r = actctl('render', sample, '-o', out, '--frames', '2', '--size', '160x120')
+    assert r.returncode == 0, (r.stdout, r.stderr)
+    assert Image.open(out).size == (2 * 160 + 3, 120)   # two frames and a 3 px rule
 
 
 def test_actctl_render_writes_a_gif(bag, tmp_path):
@@ -378,11 +399,12 @@ def test_options_are_checked_before_anything_is_read(tmp_path):
 def test_make_pictures_draws_bags_with_a_model_and_skips_the_others(tmp_path, capsys):
     from act_interface.tools.render import pictures
     two = make_bag(tmp_path / 'two.mcap', arms=('/arm1', '/arm2'), n=30)
+    old = old_format_bag(tmp_path / 'old.mcap')
     out = tmp_path / 'out'
     out.mkdir()
-    assert pictures.main([os.fspath(SAMPLES[0]), two, '--out-dir', os.fspath(out)]) == 0
+    assert pictures.main([old, two, '--out-dir', os.fspath(out)]) == 0
     text = capsys.readouterr().out
-    assert f'skipped {SAMPLES[0]}: no robot model in it' in text
+    assert f'skipped {old}: no robot model in it' in text
     assert sorted(os.listdir(out)) == ['two_arm1.gif', 'two_arm1.png', 'two_arm2.gif',
                                        'two_arm2.png']
     bad = tmp_path / 'bad.mcap'
