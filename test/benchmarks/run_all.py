@@ -163,8 +163,18 @@ def rows_planning(rows: Rows, text: str) -> None:
             rows.add('6 planning', f'{robot} {kind} plan, CPU median (p99 {cp99} ms; wall '
                      f'{wmed} ms; executor step {step} us)', f'{cmed} ms',
                      f'{ruck:.1f} us Ruckig 1-DoF', xr, f'< {tgt} ms',
-                     ok.strip().startswith('ok'))
+                     ok.split()[-1] == 'ok')   # the last column: the target checked
             n += 1
+            continue
+        # planning with the collision check: plan, plan + swept, plan + dense, the checks
+        m = re.match(r'^\s+with (ptp|linear|circular)\s+([\d.]+) / ([\d.]+)\s+([\d.]+) / '
+                     r'([\d.]+)\s+([\d.]+) / ([\d.]+)\s+([\d.]+) / ([\d.]+)', line)
+        if m and robot:
+            kind, plan, _, swept, swept99, dense, _, check, _ = m.groups()
+            rows.add('6 planning', f'{robot} {kind} plan + swept collision check, CPU median '
+                     f'(p99 {swept99} ms; the check alone {check} ms)', f'{swept} ms',
+                     f'{dense} ms plan + dense check (every sample)',
+                     f'{float(swept) / float(dense):.3f}', '', None)
     if not n:
         rows.add('6 planning', 'bench_planning printed no table (see its log)', '-')
 
