@@ -32,6 +32,7 @@ import threading
 import traceback
 
 from rclpy.action import ActionClient, ActionServer
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import MultiThreadedExecutor
 
 __all__ = ['CallbackActionServer', 'ReliableActionClient', 'ReliableActionServer']
@@ -110,11 +111,21 @@ class ReliableActionServer(ActionServer):
     stops (rclpy 7.1.6's ``Executor.shutdown`` does not wait for callbacks).
     """
 
-    def __init__(self, *args, **kwargs):
+    def __init__(self, node, *args, **kwargs):
         self._idle = threading.Condition()
         self._executing = 0       # goals scheduled to execute and not ended
         self._results_owed = 0    # result requests of known goals not yet answered
-        super().__init__(*args, **kwargs)
+        # rcl gives every action server a goal-expiry timer on the clock it is handed; the
+        # node's 14 servers on its one clock made the EventsExecutor print "the number of
+        # timers associated with this clock is large" 7 times at every start.  Each server's
+        # timer gets a system clock of its own (only while rcl makes the server: the goals'
+        # stamps still come from the node's clock).
+        self._expiry_clock = Clock(clock_type=ClockType.SYSTEM_TIME)
+        node.get_clock = lambda: self._expiry_clock
+        try:
+            super().__init__(node, *args, **kwargs)
+        finally:
+            del node.get_clock
 
     def _count(self, attr: str, delta: int) -> None:
         with self._idle:
