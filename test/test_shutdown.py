@@ -30,7 +30,10 @@ pytestmark = pytest.mark.ros
 REPO = pathlib.Path(__file__).resolve().parents[1]
 #: What a clean log never holds (the once-seen "control loop fault: RCLError(... context is
 #: invalid)" and "Failed to publish log message to rosout" included).
-BAD = ('ERROR', 'Traceback', 'Failed to publish', 'exception was never retrieved')
+# (the last: the EventsExecutor's warning when many timers share one clock, once printed 7
+# times at every start: the action servers' expiry timers)
+BAD = ('ERROR', 'Traceback', 'Failed to publish', 'exception was never retrieved',
+       'number of timers associated with this clock')
 
 
 def _bad_lines(text: str) -> list[str]:
