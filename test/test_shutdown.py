@@ -167,8 +167,12 @@ def test_second_signal_during_shutdown_exits_at_once_bag_readable(tmp_path):
     c = _Client('/sd_force', 'sd_force_client')
     try:
         _start_long_motion(c.client)
-        wait_until(lambda: os.path.exists(path) and bag.info(path)['messages'] > 50,
-                   what='messages in closed chunks of the bag', poll=0.1)
+        def in_closed_chunks():   # the run's joint_states and the calls before the motion
+            if not os.path.exists(path) or bag.info(path)['messages'] <= 50:
+                return False
+            return any(True for _ in bag.read_messages(path, topics=['/sd_force/act_calls']))
+        wait_until(in_closed_chunks, what='joint_states and act_calls in closed chunks',
+                   poll=0.1)
         proc.send_signal(signal.SIGTERM)
         proc.send_signal(signal.SIGINT)  # another signal number: not merged with the first
         assert proc.wait(timeout=WAIT_S) == FORCED_EXIT

@@ -68,12 +68,15 @@ class OperationEndpoints:
         """Shutdown, with the control loop stopped: refuse new goals, abort every goal in
         flight (its client gets the result), and wait until every result asked for was sent.
 
+        :param others: ``(server, conclude)`` of the node's other callback action servers
+            (the standard actions), ``conclude`` ending one of their goals at shutdown.
         Call it while the executor still spins (it sends the results); False on timeout.
         """
         self.closing.set()
         t_end = time.monotonic() + timeout_s
-        for server in self.actions:
-            conclude = self._shutdown_conclusion(server.action_type)
+        ends = [(server, self._shutdown_conclusion(server.action_type))
+                for server in self.actions] + list(others)
+        for server, conclude in ends:
             # A goal whose start was already scheduled may join ``running`` meanwhile: again
             # until the server is idle.
             while True:
@@ -82,8 +85,7 @@ class OperationEndpoints:
                     break
                 if time.monotonic() >= t_end:
                     return False
-        # The standard actions' execute threads see ``closing`` and abort their goals.
-        return all(server.wait_idle(max(0.0, t_end - time.monotonic())) for server in others)
+        return True
 
     @staticmethod
     def _shutdown_conclusion(cls):

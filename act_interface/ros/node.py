@@ -203,7 +203,11 @@ class ActNode(Node):
         """One cycle's topics and action feedback (the loop's step after ``core.step``;
         benchmarks time it)."""
         self.loop_publishers.publish(snap, due)
-        self.endpoints.publish_feedback(snap, time.monotonic())
+        now = time.monotonic()
+        self.endpoints.publish_feedback(snap, now)
+        self.trajectory_action.publish_feedback(now)
+        if self.gripper_action is not None:
+            self.gripper_action.publish_feedback(now)
 
     def status_msg(self, snap):
         """The status message of a snapshot (ACT units, no stamp)."""
@@ -240,16 +244,20 @@ class ActNode(Node):
         shuts down) and wait until the results are sent; call it before the executor stops.
         False if some were not answered within ``timeout_s``."""
         self.stop_control_loop()
-        others = [a.server for a in (self.trajectory_action, self.gripper_action) if a]
-        done = self.endpoints.end_goals(timeout_s, others)
+        done = self.endpoints.end_goals(timeout_s, self._standard_ends())
         if not done:
             self.get_logger().warning(f'shutdown: goals still in flight after {timeout_s:g} s')
         return done
 
+    def _standard_ends(self) -> list:
+        """``(server, conclude at shutdown)`` of FollowJointTrajectory and GripperCommand."""
+        actions = (getattr(self, 'trajectory_action', None), getattr(self, 'gripper_action', None))
+        return [(a.server, a.shutdown_conclusion) for a in actions if a is not None]
+
     def shutdown(self) -> None:
         """Stop the control loop, finish the recording, close the simulation (idempotent)."""
         self.stop_control_loop()
-        self.endpoints.end_goals(0.0)  # execute callbacks still waiting end now
+        self.endpoints.end_goals(0.0, self._standard_ends())  # goals still running end now
         if self._closed:
             return
         self._closed = True

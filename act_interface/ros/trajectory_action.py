@@ -4,8 +4,8 @@
 
 Every goal is accepted; one the core refuses ends at once as aborted with its control_msgs
 error code and reason in the result (control_msgs codes travel only in results).  An accepted
-goal waits for its motion in the ACT queue, sends feedback (desired, actual, error) and
-``controller_state`` while its trajectory runs, and passes a cancel on to the core (the arm
+goal's motion waits in the ACT queue; while its trajectory runs the control loop sends feedback
+(desired, actual, error) and ``controller_state``; a cancel is passed on to the core (the arm
 decelerates on the trajectory's path).  Every goal is logged in ``act_calls`` when recording.
 """
 
@@ -31,7 +31,7 @@ from act_interface.core.trajectory_goal import (
     TrajectoryGoal,
     TrajectoryPoint,
 )
-from act_interface.ros.actions import ReliableActionServer
+from act_interface.ros.actions import CallbackActionServer
 from act_interface.ros.convert import return_id
 from act_interface.ros.endpoints import SHUTDOWN_TEXT
 
@@ -106,7 +106,13 @@ def _point(state, t_s: float | None = None) -> JointTrajectoryPoint:
 
 
 class TrajectoryAction:
-    """The FollowJointTrajectory server and the controller_state publisher of one node."""
+    """The FollowJointTrajectory server and the controller_state publisher of one node.
+
+    Goals start and end by callback (:class:`~act_interface.ros.actions.CallbackActionServer`):
+    the start queues the trajectory's motion, the motion record's end (the control loop)
+    ends the goal, the control loop sends the feedback (:meth:`publish_feedback`); nothing
+    waits for a trajectory.
+    """
 
     def __init__(self, node, core, values: dict, recorder=None):
         self.node = node
@@ -118,49 +124,58 @@ class TrajectoryAction:
                                 values['trajectory_action_name'])
         state_topic = action_name(values['trajectory_controller_prefix'], 'controller_state')
         self.pub_state = node.create_publisher(JointTrajectoryControllerState, state_topic, 10)
-        self.server = ReliableActionServer(
-            node, FollowJointTrajectory, self.name, execute_callback=self.execute,
+        # Goals whose trajectory is queued or runs: goal UUID -> (goal handle, TrajectoryRun).
+        self._following: dict[bytes, tuple] = {}
+        self._feedback_due = 0.0   # monotonic s (the control loop's clock)
+        self.server = CallbackActionServer(
+            node, FollowJointTrajectory, self.name, start_callback=self._start,
+            cancel_requested_callback=self._cancel_requested,
             goal_callback=lambda _g: (GoalResponse.REJECT if node.closing.is_set()
                                      else GoalResponse.ACCEPT),
             cancel_callback=lambda _g: CancelResponse.ACCEPT,
             callback_group=ReentrantCallbackGroup())
         self.published_states = 0
 
-    def execute(self, goal_handle):
+    def _start(self, goal_handle, end) -> None:
+        """Check and queue the goal's trajectory; its motion's end ends the goal."""
         t0 = time.monotonic()
         stamp = self.node.get_clock().now()
         goal = goal_from_msg(goal_handle.request, stamp.nanoseconds)
         run = self.core.follow_joint_trajectory(goal)
-        result = self.follow(goal_handle, run)
-        if self.recorder is not None:
-            ok = result.error_code == SUCCESSFUL
-            rid = return_id(errors.OK if ok else errors.NG,
-                            f'{FJT_CODE_NAMES.get(result.error_code, result.error_code)}: '
-                            f'{result.error_string}')
-            self.recorder.log_call(FJT_ACTION, 'action', stamp.to_msg(), goal_handle.request,
-                                   result, time.monotonic() - t0, return_id=rid)
-        return result
 
-    def follow(self, goal_handle, run) -> FollowJointTrajectory.Result:
-        """Wait for the run's motion (feedback, cancel), then end the goal as it ended."""
+        def conclude(gh):
+            result = self.conclude(gh, run)
+            self._log(gh, stamp, result, time.monotonic() - t0)
+            return result
+        if not run.accepted:
+            end(conclude)
+            return
+        if self.node.closing.is_set():   # queued as the node shuts down: it will not run
+            self.core.cancel_motion(run.motion_id)
+            end(self.shutdown_conclusion)
+            return
+        key = bytes(goal_handle.goal_id.uuid)
+        self._following[key] = (goal_handle, run)
+
+        def motion_ended(_rec):   # the control loop (or a service) ended the motion
+            self._following.pop(key, None)
+            end(conclude)
+        run.record.add_done_callback(motion_ended)
+
+    def _cancel_requested(self, goal_handle) -> None:
+        """A cancel: the arm decelerates on the trajectory's path (or the motion is dropped)."""
+        following = self._following.get(bytes(goal_handle.goal_id.uuid))
+        if following is not None:
+            self.core.cancel_motion(following[1].motion_id)
+
+    @staticmethod
+    def conclude(goal_handle, run) -> FollowJointTrajectory.Result:
+        """End the goal as its trajectory ended (or was refused); its result."""
         result = FollowJointTrajectory.Result()
         if not run.accepted:
             result.error_code, result.error_string = run.error_code, run.error_string
             goal_handle.abort()
             return result
-        rec = run.record
-        cancelled = False
-        while not rec.done.wait(FEEDBACK_PERIOD_S):
-            if self.node.closing.is_set():   # the control loop stopped: no end comes
-                result.error_code, result.error_string = INVALID_GOAL, SHUTDOWN_TEXT
-                goal_handle.abort()
-                return result
-            if goal_handle.is_cancel_requested and not cancelled:
-                cancelled = True
-                self.core.cancel_motion(run.motion_id)
-            fb = run.feedback()
-            if fb is not None and self.core.executor.active_id == run.motion_id:
-                self._publish(goal_handle, fb)
         code, text = run.result()
         if goal_handle.is_cancel_requested:
             result.error_code, result.error_string = SUCCESSFUL, f'cancelled: {text}'
@@ -169,6 +184,35 @@ class TrajectoryAction:
             result.error_code, result.error_string = code, text
             (goal_handle.succeed if code == SUCCESSFUL else goal_handle.abort)()
         return result
+
+    @staticmethod
+    def shutdown_conclusion(goal_handle) -> FollowJointTrajectory.Result:
+        """End a goal in flight at shutdown (the control loop has stopped)."""
+        goal_handle.abort()
+        return FollowJointTrajectory.Result(error_code=INVALID_GOAL, error_string=SHUTDOWN_TEXT)
+
+    def _log(self, goal_handle, stamp, result, duration_s: float) -> None:
+        if self.recorder is None:
+            return
+        ok = result.error_code == SUCCESSFUL
+        rid = return_id(errors.OK if ok else errors.NG,
+                        f'{FJT_CODE_NAMES.get(result.error_code, result.error_code)}: '
+                        f'{result.error_string}')
+        self.recorder.log_call(FJT_ACTION, 'action', stamp.to_msg(), goal_handle.request,
+                               result, duration_s, return_id=rid)
+
+    def publish_feedback(self, now: float) -> None:
+        """Feedback and controller_state of the running trajectory, every FEEDBACK_PERIOD_S
+        (the control loop calls it each cycle, after the cycle's topics)."""
+        if not self._following or now < self._feedback_due:
+            return
+        self._feedback_due = now + FEEDBACK_PERIOD_S
+        active = self.core.executor.active_id
+        for goal_handle, run in list(self._following.values()):
+            if run.motion_id == active:
+                fb = run.feedback()
+                if fb is not None:
+                    self._publish(goal_handle, fb)
 
     def _publish(self, goal_handle, fb) -> None:
         header_stamp = self.node.get_clock().now().to_msg()
