@@ -142,7 +142,12 @@ class NodeUnderTest:
         node.core.release_estop()  # at once (no control cycle needed)
         self.call('stop')
         self.call('clearAlarms')
-        self.call('servoON')
+        # servoON is refused while the arm still brakes (a test may have left it braking
+        # after a servoOFF mid-motion): again until the arm stands and it is accepted.
+        wait_until(lambda: self.call('servoON').return_id.id == 0,
+                   what=lambda: f'servoON accepted (state 0x{self.state():x}, alarms '
+                                f'{[hex(a.code) for a in self.ok("getActiveAlarm").alarms]})',
+                   poll=0.05)
         self.wait_idle()
         cfg = self.cfg
         s = node.units
