@@ -54,11 +54,11 @@ def test_demo_program_ends_where_it_should():
         # A real pick and place: the gripper closed on the 30 mm part (jaws 2 mm + 2 x finger),
         # which now stands on the table at the place position.
         assert 25.0 < 2.0 + 2.0 * summary['gripper_closed_at_mm'] < 31.0
-        # The part may slip a few mm in the jaws on the way (friction in the simulation).
+        # The part may slip a little in the jaws on the way (friction in the simulation).
         part = n.node.sim.box_in_world('part')[:3, 3] * 1000.0
         print(f'closed at {summary["gripper_closed_at_mm"]:.3f} mm per finger; the part '
               f'placed {np.linalg.norm(part - [360.0, 150.0, 315.0]):.2f} mm from its place')
-        np.testing.assert_allclose(part, [360.0, 150.0, 315.0], atol=15.0)
+        np.testing.assert_allclose(part, [360.0, 150.0, 315.0], atol=5.0)   # seen 0.8-1.6 mm
         assert summary['moves'] >= 12
         assert summary['worst_pos_error_mm'] <= 0.5
         assert summary['worst_rot_error_deg'] <= 0.1

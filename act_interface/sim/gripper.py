@@ -17,12 +17,15 @@ import pybullet as pb
 from act_interface import errors
 from act_interface.sim.model import RobotModel
 
-__all__ = ['GRIPPER_BLOCKED_ERROR_M', 'GRIPPER_BLOCKED_FORCE_RATIO', 'Gripper', 'finger_gap']
+__all__ = ['FINGER_FRICTION', 'GRIPPER_BLOCKED_ERROR_M', 'GRIPPER_BLOCKED_FORCE_RATIO', 'Gripper',
+           'finger_gap']
 
 #: "blocked" = gripper force >= this fraction of max_force and target not reached ...
 GRIPPER_BLOCKED_FORCE_RATIO = 0.8
 #: ... and the finger stands further than this (m) from its target.
 GRIPPER_BLOCKED_ERROR_M = 2e-4
+#: lateral (Coulomb) friction of the finger pads (Bullet multiplies it with the part's)
+FINGER_FRICTION = 1.5
 
 
 class Gripper:
@@ -49,6 +52,11 @@ class Gripper:
         self._forces = [self.force_limit] * k
         self._gains = [kp] * k
         self._ones = [1.0] * k
+        # Rubber-like finger pads: Bullet's default (0.5, times the part's 1.0) let a held
+        # part slide and tilt in the jaws while carried.
+        for link in model.fingers:
+            pb.changeDynamics(model.body, link, lateralFriction=FINGER_FRICTION,
+                              physicsClientId=model.client)
 
     def set_force_limit(self, force_n: float | None) -> None:
         """Each finger motor's force limit (N): ``None`` = ``max_force``; at most that."""
