@@ -31,7 +31,7 @@ import inspect
 import threading
 import traceback
 
-from rclpy.action import ActionClient, ActionServer
+from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import MultiThreadedExecutor
 
@@ -228,13 +228,20 @@ class CallbackActionServer(ReliableActionServer):
     :param cancel_requested_callback: ``(goal_handle) -> None``, called on the executor once
         a goal has entered CANCELING (after the cancel answer's state change, so a
         ``conclude`` that follows sees it).
-    Other arguments as ``ActionServer`` (no ``execute_callback``).
+    :param closing: a ``threading.Event`` set when the node shuts down: goals are refused
+        from then on; every cancel request is accepted.
+    Other arguments as ``ActionServer`` (no ``execute_callback``, ``goal_callback`` or
+    ``cancel_callback``).
     """
 
     def __init__(self, node, action_type, action_name, start_callback,
-                 cancel_requested_callback=None, **kwargs):
+                 cancel_requested_callback=None, closing: threading.Event | None = None,
+                 **kwargs):
+        closing = closing if closing is not None else threading.Event()
         super().__init__(node, action_type, action_name, execute_callback=self._no_execute,
-                         **kwargs)
+                         goal_callback=lambda _g: (GoalResponse.REJECT if closing.is_set()
+                                                   else GoalResponse.ACCEPT),
+                         cancel_callback=lambda _g: CancelResponse.ACCEPT, **kwargs)
         self._start_callback = start_callback
         self._cancel_requested_callback = cancel_requested_callback
         # Cancel handling and goal ends run as executor tasks; a multi-threaded executor

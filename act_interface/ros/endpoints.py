@@ -13,7 +13,6 @@ from __future__ import annotations
 import threading
 import time
 
-from rclpy.action import CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 
 from act_interface import errors
@@ -55,14 +54,9 @@ class OperationEndpoints:
             CallbackActionServer(node, action_class(op), op.service,
                                  start_callback=self._action_start(op),
                                  cancel_requested_callback=self._cancel_requested,
-                                 goal_callback=self._accept_goal,
-                                 cancel_callback=lambda _g: CancelResponse.ACCEPT,
-                                 callback_group=self._actions_group)
+                                 closing=self.closing, callback_group=self._actions_group)
             for op in OPERATIONS if op.motion]
         self._feedback_due = 0.0   # monotonic s (the control loop's clock)
-
-    def _accept_goal(self, _goal) -> GoalResponse:
-        return GoalResponse.REJECT if self.closing.is_set() else GoalResponse.ACCEPT
 
     def end_goals(self, timeout_s: float, others=()) -> bool:
         """Shutdown, with the control loop stopped: refuse new goals, abort every goal in

@@ -16,7 +16,6 @@ import time
 from dataclasses import dataclass
 
 from control_msgs.action import GripperCommand
-from rclpy.action import CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 
 from act_interface import errors
@@ -47,10 +46,7 @@ class GripperAction:
         self._feedback_due = 0.0   # monotonic s (the control loop's clock)
         self.server = CallbackActionServer(
             node, GripperCommand, self.name, start_callback=self._start,
-            cancel_requested_callback=self._cancel_requested,
-            goal_callback=lambda _g: (GoalResponse.REJECT if node.closing.is_set()
-                                     else GoalResponse.ACCEPT),
-            cancel_callback=lambda _g: CancelResponse.ACCEPT,
+            cancel_requested_callback=self._cancel_requested, closing=node.closing,
             callback_group=ReentrantCallbackGroup())
 
     def _start(self, goal_handle, end) -> None:

@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from builtin_interfaces.msg import Duration
 from control_msgs.action import FollowJointTrajectory
 from control_msgs.msg import JointTrajectoryControllerState
-from rclpy.action import CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from trajectory_msgs.msg import JointTrajectoryPoint
 
@@ -129,10 +128,7 @@ class TrajectoryAction:
         self._feedback_due = 0.0   # monotonic s (the control loop's clock)
         self.server = CallbackActionServer(
             node, FollowJointTrajectory, self.name, start_callback=self._start,
-            cancel_requested_callback=self._cancel_requested,
-            goal_callback=lambda _g: (GoalResponse.REJECT if node.closing.is_set()
-                                     else GoalResponse.ACCEPT),
-            cancel_callback=lambda _g: CancelResponse.ACCEPT,
+            cancel_requested_callback=self._cancel_requested, closing=node.closing,
             callback_group=ReentrantCallbackGroup())
         self.published_states = 0
 
