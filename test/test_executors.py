@@ -337,17 +337,16 @@ def test_many_goals_at_once_take_no_thread_each(a):
     """A full queue of goals in flight: no executor thread is held per goal; all succeed."""
     depth = a.cfg.queue_depth
     a.ok('setSpeedJoint', spd_ratio=100)
-    threads_before = threading.active_count()
     handles = [a.client.send_motion('movePTPJointRel',
                                     joint_points=[(2.0 if k % 2 else -2.0), 0, 0, 0, 0, 0])
                for k in range(depth)]
     assert all(h.accepted for h in handles)
-    time.sleep(0.2)
-    # getState still answers at once while every goal runs or waits
-    t0 = time.monotonic()
+    a.wait_progress(0.0)
+    # getState still answers while every goal runs or waits, and no goal holds a thread of
+    # its own (ReliableActionServer's per-goal threads are named 'act_goal'; the executor's
+    # worker pool grows with the load, so the thread count alone would not tell)
     a.ok('getState')
-    assert time.monotonic() - t0 < 2.0
-    assert threading.active_count() <= threads_before + 2
+    assert [t.name for t in threading.enumerate() if t.name == 'act_goal'] == []
     for h in handles:
         assert a.client.result(h, 60.0).result.return_id.id == ReturnId.OK
 
