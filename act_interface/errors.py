@@ -78,12 +78,12 @@ class JointLimitError(ActValueError):
     """
 
     def __init__(self, joint: str, value: float, lower: float, upper: float, unit: str,
-                 where: str = 'target'):
+                 where: str = 'target', recovery: str = ''):
         side = 'above its soft limit' if value > upper else 'below its soft limit'
         bound = upper if value > upper else lower
         super().__init__(
             f'joint {joint} {where} {value:.4g} {unit} is {side} {bound:.4g} {unit} '
-            f'(allowed {lower:.4g} .. {upper:.4g} {unit})')
+            f'(allowed {lower:.4g} .. {upper:.4g} {unit})' + (f', {recovery}' if recovery else ''))
         self.joint = joint
         self.value = value
         self.lower = lower
@@ -95,10 +95,11 @@ class CartesianLimitError(ActValueError):
     """The control point leaves the Cartesian soft limit box (values in mm)."""
 
     def __init__(self, axis: str, value: float, lower: float, upper: float, unit: str = 'mm',
-                 where: str = 'target'):
+                 where: str = 'target', recovery: str = ''):
         super().__init__(
             f'{where}: control point {axis} = {value:.4g} {unit} is outside the Cartesian soft '
-            f'limit {lower:.4g} .. {upper:.4g} {unit} (see setSoftLimitCartesian)')
+            f'limit {lower:.4g} .. {upper:.4g} {unit} '
+            + (f'and {recovery}' if recovery else '(see setSoftLimitCartesian)'))
         self.axis = axis
         self.value = value
         self.lower = lower

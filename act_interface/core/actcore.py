@@ -114,7 +114,7 @@ class ActCore:
         self.checks = PlanningChecks(cfg, self.planner, lambda: self.settings.for_planner(cfg),
                                      objects, collision_check, blend_radius_m)
         self.queue = MotionQueue(self.executor, self._lock, self._check_can_move,
-                                 lambda: self.settings.for_planner(cfg), self.checks.check,
+                                 self._settings_from, self.checks.check,
                                  self.checks.blend)
         self.motions = MotionOps(cfg, self.kin, self.planner, self.queue, self.ru,
                                  lambda: self.settings, self._queue_end)
@@ -476,6 +476,14 @@ class ActCore:
     def _queue_end(self) -> np.ndarray:
         with self._lock:
             return self.executor.end_state()[0]
+
+    def _settings_from(self, q_start):
+        """The planner's settings for a motion from ``q_start`` (SI): the limits widened where
+        the start is outside them (limit recovery, shared spec section 9)."""
+        s = self.settings.for_planner(self.cfg)
+        tcp = (self.kin.tcp_in_robot(q_start, s.robot_in_base, s.tcp_in_flange)
+               if self.kin.spec.has_cartesian else None)
+        return s.recovering_from(q_start, tcp)
 
 
 def _setting_view(name: str) -> property:

@@ -15,6 +15,7 @@ from act_interface.core.targets import CartesianTargets
 from act_interface.core.types import Answer, CarPos
 from act_interface.core.validation import joint_vector_reasons, ratio_reasons
 from act_interface.errors import ActValueError, NotSupportedError
+from act_interface.motion import JointLimits
 
 __all__ = ['MotionOps']
 
@@ -45,28 +46,31 @@ class MotionOps:
     def _joint_target(self, joint_points, relative: bool, q_ref, limits_si) -> np.ndarray:
         ru = self.ru
         ref_act = np.asarray(q_ref) * ru.scales if relative else None
+        limits_act = None if limits_si is None else ru.limits_to_act(limits_si)
         reasons = joint_vector_reasons('joint_points', joint_points, ru.names, ru.unit_names,
-                                       limits=ru.limits_to_act(limits_si), relative_to=ref_act)
+                                       limits=limits_act, relative_to=ref_act)
         if reasons:
             raise ActValueError('; '.join(reasons))
         target = ru.joints_to_si(joint_points)
         return target + np.asarray(q_ref) if relative else target
 
-    def _ptp_joints(self, idl: str, joint_points, relative: bool, q_ref, limits_si) -> Answer:
-        self._joint_target(joint_points, relative, q_ref, limits_si)  # validate first
+    def _ptp_joints(self, idl: str, joint_points, relative: bool) -> Answer:
+        q_end = self._queue_end()
+        limits = self._settings().soft_limit_joint
+        if JointLimits(limits).recovering_from(q_end).configured is not None:
+            limits = None   # outside a limit: the plan checks the path from its start
+        self._joint_target(joint_points, relative, q_end, limits)  # validate first
+        # the planner checks the target against the plan's limits (spec 9: limit recovery)
         return self.queue.queue(
             idl, lambda q0, g0, s: self.planner.plan_ptp(
-                q0, self._joint_target(joint_points, relative, q0, s.joint_soft_limits), s),
+                q0, self._joint_target(joint_points, relative, q0, None), s),
             *_JOINT)
 
     def op_movePTPJointAbs(self, joint_points) -> Answer:
-        return self._ptp_joints('movePTPJointAbs', joint_points, False, None,
-                                self._settings().soft_limit_joint)
+        return self._ptp_joints('movePTPJointAbs', joint_points, False)
 
     def op_movePTPJointRel(self, joint_points) -> Answer:
-        q_ref = self._queue_end()
-        return self._ptp_joints('movePTPJointRel', joint_points, True, q_ref,
-                                self._settings().soft_limit_joint)
+        return self._ptp_joints('movePTPJointRel', joint_points, True)
 
     def op_goHome(self) -> Answer:
         home = np.array(self._settings().home, dtype=float)

@@ -24,7 +24,9 @@ class MotionQueue:
     :param lock: the core's state lock.
     :param check_can_move: ``(ratio_field | None, ratio_op | None) -> None``: raises when the
         state refuses motions (call under the lock).
-    :param planner_settings: ``() -> MotionSettings``: the settings a plan is made with.
+    :param planner_settings: ``(q_start) -> MotionSettings``: the settings a plan from
+        ``q_start`` is made with (its soft limits widened when the start is outside them:
+        :meth:`~act_interface.motion.MotionSettings.recovering_from`).
     :param check_motion: ``(motion, gripper_start, idl) -> None``: raises when a planned
         motion may not be queued (the planning-time collision check); called outside the
         state lock, one plan at a time.
@@ -63,7 +65,7 @@ class MotionQueue:
                     epoch = self.epoch
                     q_start, g_start = self.executor.end_state()[:2]
                     before = self.executor.blend_candidate() if self._blend else None
-                    settings = self._planner_settings()
+                    settings = self._planner_settings(q_start)
                 motion = plan(np.array(q_start, dtype=float), g_start, settings)
                 if self._check_motion is not None:
                     self._check_motion(motion, g_start, idl)

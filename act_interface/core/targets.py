@@ -17,7 +17,6 @@ import numpy as np
 from act_interface.core.robot_units import RobotUnits
 from act_interface.core.types import CarPos
 from act_interface.errors import NotSupportedError
-from act_interface.motion import CartesianBox
 
 __all__ = ['CartesianTargets', 'Target']
 
@@ -87,8 +86,8 @@ class CartesianTargets:
         # Rotations ignored (and z on the 2-axis robot): keep the reference's.
         T = self.spec.with_ignored(T, T_ref)
         if not arm_frame:
-            CartesianBox(settings.cart_soft_limits, self.units.length,
-                         self.units.length_name).check_point(T[:3, 3], where or name)
+            settings.cartesian_box(self.units.length, self.units.length_name).check_point(
+                T[:3, 3], where or name)
         el = self.spec.elbow_target(flag, elbow)
         if el is not None and relative:
             el = el + e_ref

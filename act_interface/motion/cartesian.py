@@ -26,7 +26,7 @@ from act_interface.errors import (
 )
 from act_interface.motion.batch import BatchKinematics
 from act_interface.motion.jointpath import SINGULAR_SIGMA_MIN, JointPathSolver, fmt_mm
-from act_interface.motion.limits import CartesianBox, JointLimits
+from act_interface.motion.limits import JointLimits
 from act_interface.motion.motion import Motion, null_motion
 from act_interface.motion.path import ArcPath, JointLine, LinePath
 from act_interface.motion.settings import MotionSettings, check_vector
@@ -141,7 +141,7 @@ class CartesianPlanner:
                             'length_m': L, 'angle_rad': phi, 'cart_limits': pl.cart_limits})
 
     def _start(self, q0, settings, elbow, struct_flag) -> _Plan:
-        limits = self.joint_limits.with_array(settings.joint_soft_limits)
+        limits = settings.soft_joint_limits(self.joint_limits)
         cart_limits = settings.cartesian_limits()   # checked before any work
         # identity frames as None: Kinematics then skips the transforms (cheaper per call)
         rib = _none_if_identity(settings.robot_in_base)
@@ -194,7 +194,7 @@ class CartesianPlanner:
             tip = np.zeros(3) if tif is None else cp.R0 @ tif[:3, 3]
             Rr = rib[:3, :3].T
             cp = cp.transformed(Rr, Rr @ (tip - rib[:3, 3]))
-        CartesianBox(s.cart_soft_limits).check_path(
+        s.cartesian_box().check_path(
             cp, lambda u, p: f'{self.kind} path at {u * 100:.1f} % {fmt_mm(p)}')
 
     # ---- check arrival posture

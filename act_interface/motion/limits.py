@@ -5,6 +5,12 @@ Every soft-limit check of act_interface goes through :class:`JointLimits` or
 core's request validation and its safety monitor (measured values, with a margin).  The
 objects are unit-agnostic (SI inside the core, ACT units for request validation); only the
 errors they build name a unit, given at construction (the ``scale`` per joint / ``length``).
+
+Limit recovery (shared spec section 9): after alarm 0x4 / 0x5 the arm may stand outside a
+limit.  A motion from such a start keeps the limits :meth:`JointLimits.recovering_from` /
+:meth:`CartesianBox.recovering_from` give: each violated bound widened to the start value, so
+every existing check accepts exactly the motions on which no sample is further outside than the
+start (a way back in), and refuses the others with a message naming the configured limit.
 """
 
 from __future__ import annotations
@@ -14,9 +20,28 @@ import numpy as np
 from act_interface.errors import CartesianLimitError, JointLimitError
 from act_interface.units import MM_PER_M
 
-__all__ = ['AXES', 'CartesianBox', 'JointLimits']
+__all__ = ['AXES', 'RECOVERY_HINT', 'CartesianBox', 'JointLimits']
 
 AXES = 'xyz'
+
+#: the reason a recovering motion was refused (appended to the limit error)
+RECOVERY_HINT = ('further outside than where the motion starts ({start}); the arm stands '
+                 'outside its soft limit (after a limit alarm): only motions that stay no '
+                 'further outside on that axis are accepted, move it back inside')
+
+
+def _widened(array: np.ndarray, start, tol: float) -> np.ndarray | None:
+    """``array`` ([lower, upper] rows) with each bound the start lies beyond moved to the
+    start, or ``None`` when the start is inside (within ``tol``)."""
+    start = np.asarray(start, dtype=float)
+    below = start < array[:, 0] - tol
+    above = start > array[:, 1] + tol
+    if not (below.any() or above.any()):
+        return None
+    out = array.copy()
+    out[below, 0] = start[below]
+    out[above, 1] = start[above]
+    return out
 
 
 class JointLimits:
@@ -26,11 +51,13 @@ class JointLimits:
     :param names: joint names for errors (``J1`` ...).
     :param scales: per joint, error units per unit of the values (deg per rad, mm per m).
     :param units: per joint, the name of the error unit.
+    :param configured: the soft limits as set, when ``lower_upper`` is widened for a
+        recovering motion (:meth:`recovering_from`); the errors name these.
     """
 
-    __slots__ = ('array', 'lower', 'upper', 'names', 'scales', 'units')
+    __slots__ = ('array', 'lower', 'upper', 'names', 'scales', 'units', 'configured')
 
-    def __init__(self, lower_upper, names=None, scales=None, units=None):
+    def __init__(self, lower_upper, names=None, scales=None, units=None, configured=None):
         self.array = np.asarray(lower_upper, dtype=float)
         self.lower = self.array[:, 0]
         self.upper = self.array[:, 1]
@@ -38,10 +65,21 @@ class JointLimits:
         self.names = list(names) if names is not None else [f'J{i + 1}' for i in range(n)]
         self.scales = np.ones(n) if scales is None else np.asarray(scales, dtype=float)
         self.units = list(units) if units is not None else [''] * n
+        self.configured = None if configured is None else np.asarray(configured, dtype=float)
 
-    def with_array(self, lower_upper) -> JointLimits:
-        """The same joints and units with other limit values."""
-        return JointLimits(lower_upper, self.names, self.scales, self.units)
+    def with_array(self, lower_upper, configured=None) -> JointLimits:
+        """The same joints and units with other limit values (``configured``: the limits as
+        set when ``lower_upper`` is widened for a recovering motion)."""
+        return JointLimits(lower_upper, self.names, self.scales, self.units, configured)
+
+    def recovering_from(self, q_start, tol: float = 1e-9) -> JointLimits:
+        """The limits a motion starting at ``q_start`` must keep: these, with each bound the
+        start lies beyond widened to the start (itself when the start is inside)."""
+        widened = _widened(self.array, q_start, tol)
+        if widened is None:
+            return self
+        return self.with_array(widened, self.array if self.configured is None
+                               else self.configured)
 
     # ---- checks
     def violation(self, q) -> np.ndarray:
@@ -67,10 +105,18 @@ class JointLimits:
 
     # ---- errors
     def error(self, q, i: int, where: str) -> JointLimitError:
-        """The error for joint ``i`` of ``q`` (in the error units)."""
+        """The error for joint ``i`` of ``q`` (in the error units); for widened limits it names
+        the configured limit and the start the motion may not pass."""
         s = self.scales[i]
-        return JointLimitError(self.names[i], q[i] * s, self.lower[i] * s, self.upper[i] * s,
-                               self.units[i], where=where)
+        if self.configured is None:
+            return JointLimitError(self.names[i], q[i] * s, self.lower[i] * s,
+                                   self.upper[i] * s, self.units[i], where=where)
+        lower, upper = self.configured[i]
+        start = self.upper[i] if q[i] > self.upper[i] else self.lower[i]
+        unit = self.units[i]
+        return JointLimitError(
+            self.names[i], q[i] * s, lower * s, upper * s, unit,
+            where=where, recovery=RECOVERY_HINT.format(start=f'{start * s:.4g} {unit}'))
 
     def worst_error(self, q, where: str) -> JointLimitError:
         """The error for the joint furthest outside its range."""
@@ -89,19 +135,32 @@ class CartesianBox:
     :param lower_upper: (3, 2) array ``[lower, upper]`` per axis x, y, z.
     :param length: error units per unit of the values (mm per m).
     :param unit: the name of the error unit.
+    :param configured: the box as set, when ``lower_upper`` is widened for a recovering
+        motion (:meth:`recovering_from`); the errors name it.
     """
 
-    __slots__ = ('array', 'lower', 'upper', 'length', 'unit')
+    __slots__ = ('array', 'lower', 'upper', 'length', 'unit', 'configured')
 
     #: sample count of the search for the first exit along a path
     EXIT_SAMPLES = 2001
 
-    def __init__(self, lower_upper, length: float = MM_PER_M, unit: str = 'mm'):
+    def __init__(self, lower_upper, length: float = MM_PER_M, unit: str = 'mm',
+                 configured=None):
         self.array = np.asarray(lower_upper, dtype=float)
         self.lower = self.array[:, 0]
         self.upper = self.array[:, 1]
         self.length = length
         self.unit = unit
+        self.configured = None if configured is None else np.asarray(configured, dtype=float)
+
+    def recovering_from(self, p_start, tol: float = 1e-9) -> CartesianBox:
+        """The box a motion whose control point starts at ``p_start`` must keep: this one,
+        with each face the start lies beyond moved to the start (itself when inside)."""
+        widened = _widened(self.array, p_start, tol)
+        if widened is None:
+            return self
+        return CartesianBox(widened, self.length, self.unit,
+                            self.array if self.configured is None else self.configured)
 
     def inside(self, p, margin: float = 0.0) -> bool:
         """The point inside the box widened by ``margin``."""
@@ -119,9 +178,17 @@ class CartesianBox:
         return [k for k in range(3) if p[k] < self.lower[k] - tol or p[k] > self.upper[k] + tol]
 
     def error(self, p, k: int, where: str) -> CartesianLimitError:
+        """The error for axis ``k`` of ``p`` (in the error unit); for a widened box it names
+        the configured box and the start the motion may not pass."""
         L = self.length
-        return CartesianLimitError(AXES[k], p[k] * L, self.lower[k] * L, self.upper[k] * L,
-                                   self.unit, where=where)
+        if self.configured is None:
+            return CartesianLimitError(AXES[k], p[k] * L, self.lower[k] * L,
+                                       self.upper[k] * L, self.unit, where=where)
+        lower, upper = self.configured[k]
+        start = self.upper[k] if p[k] > self.upper[k] else self.lower[k]
+        return CartesianLimitError(
+            AXES[k], p[k] * L, lower * L, upper * L, self.unit, where=where,
+            recovery=RECOVERY_HINT.format(start=f'{AXES[k]} = {start * L:.4g} {self.unit}'))
 
     def check_point(self, p, where: str, tol: float = 1e-9) -> None:
         """Raise :class:`CartesianLimitError` if ``p`` is outside by more than ``tol``."""

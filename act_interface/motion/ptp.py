@@ -15,7 +15,7 @@ import numpy as np
 
 from act_interface.motion import trajectory
 from act_interface.motion.batch import BatchKinematics
-from act_interface.motion.limits import CartesianBox, JointLimits
+from act_interface.motion.limits import JointLimits
 from act_interface.motion.motion import Motion, null_motion
 from act_interface.motion.path import JointLine
 from act_interface.motion.settings import MotionSettings, check_vector
@@ -60,7 +60,7 @@ class PtpPlanner:
         """
         q0 = check_vector('start joints', q_start, self.n)
         q1 = check_vector('target joints', q_goal, self.n)
-        self.joint_limits.with_array(settings.joint_soft_limits).check(q1, 'target')
+        settings.soft_joint_limits(self.joint_limits).check(q1, 'target')
         v, a, j = settings.ptp_limits(self.n)
         dq = q1 - q0
         moving = np.abs(dq) > 1e-12
@@ -86,8 +86,9 @@ class PtpPlanner:
         """The control point along the joint line against the Cartesian soft-limit box (robot
         frame), sampled every :data:`BOX_STEP_RAD` / :data:`BOX_STEP_M` of the joint that
         moves most (between samples the point strays from the chord by ~r dq^2 / 8, < 0.02 mm
-        for a 1 m reach).  A path that starts outside (after an alarm) may come back in; it
-        may not leave after it.  :raises CartesianLimitError: with the place."""
+        for a 1 m reach).  A path that starts outside (after an alarm) has the box widened to
+        its start (:meth:`MotionSettings.recovering_from`).
+        :raises CartesianLimitError: with the place."""
         if self.batch is None:
             return
         dq = np.abs(q1 - q0) / self._box_steps
@@ -96,10 +97,8 @@ class PtpPlanner:
         p = self.batch.positions(q0 + us[:, None] * (q1 - q0), settings.tcp_in_flange)
         rib = np.asarray(settings.robot_in_base, dtype=float)
         p = (p - rib[:3, 3]) @ rib[:3, :3]          # robot frame: R^T (p - t), row by row
-        box = CartesianBox(settings.cart_soft_limits)
-        outside = np.any((p < box.lower - 1e-9) | (p > box.upper + 1e-9), axis=1)
-        inside_once = np.cumsum(~outside) > 0
-        bad = np.flatnonzero(outside & inside_once)
+        box = settings.cartesian_box()
+        bad = np.flatnonzero(np.any((p < box.lower - 1e-9) | (p > box.upper + 1e-9), axis=1))
         if bad.size:
             i = int(bad[0])
             box.check_point(p[i], f'ptp path at {us[i] * 100:.1f} % ('

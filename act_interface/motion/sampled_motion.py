@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from act_interface.errors import ActValueError
-from act_interface.motion.limits import CartesianBox, JointLimits
+from act_interface.motion.limits import JointLimits
 from act_interface.motion.motion import Motion
 from act_interface.motion.sampled import SampledPath, knots_from_points
 from act_interface.motion.timelaw import TimeLaw
@@ -154,7 +154,7 @@ class SampledPlanner:
         box at every ``BOX_SAMPLE_STRIDE``-th sample."""
         ts = path.sample_times(LIMIT_SAMPLES_PER_SEGMENT)
         q, qd, qdd, _ = path.states(ts)
-        lim = self.joint_limits.with_array(settings.joint_soft_limits)
+        lim = settings.soft_joint_limits(self.joint_limits)
         for k in np.nonzero((q < lim.lower - 1e-9).any(axis=1)
                             | (q > lim.upper + 1e-9).any(axis=1))[0][:1]:
             raise lim.worst_error(q[k], f'at t = {ts[k]:.4g} s of the trajectory:')
@@ -171,7 +171,7 @@ class SampledPlanner:
                     f'{tol * 100:.3g} %')
         if self.kin is None:
             return
-        box = CartesianBox(settings.cart_soft_limits)
+        box = settings.cartesian_box()
         eye = np.eye(4)   # identity offsets are skipped (the same pose, half the FK time)
         frames = [None if np.array_equal(T, eye) else T
                   for T in (settings.robot_in_base, settings.tcp_in_flange)]

@@ -8,12 +8,15 @@ a motion type needs (ratio, accel time, positive speeds) and the limits they giv
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from act_interface.errors import ActValueError, StatusError
+from act_interface.motion.limits import CartesianBox, JointLimits
+from act_interface.units import MM_PER_M
 
 __all__ = ['MotionSettings', 'check_vector']
 
@@ -53,7 +56,10 @@ class MotionSettings:
     """What the ACT set* operations configure, SI.
 
     Ratios are fractions (0..1; the ACT % / 100).  Accel times are the time to reach the
-    commanded speed from rest (the decel time is the same).
+    commanded speed from rest (the decel time is the same).  ``joint_soft_limits`` and
+    ``cart_soft_limits`` are the limits a plan keeps; for a motion that starts outside them
+    (limit recovery, :meth:`recovering_from`) they are widened to the start and
+    ``*_configured`` hold the limits as set, which the errors name.
     """
 
     joint_max_speed: np.ndarray
@@ -70,6 +76,8 @@ class MotionSettings:
     cart_soft_limits: np.ndarray
     robot_in_base: np.ndarray = field(default_factory=lambda: np.eye(4))
     tcp_in_flange: np.ndarray = field(default_factory=lambda: np.eye(4))
+    joint_soft_limits_configured: np.ndarray | None = None
+    cart_soft_limits_configured: np.ndarray | None = None
 
     @classmethod
     def from_config(cls, cfg, joint_speed_ratio: float = 0.0, cart_speed_ratio: float = 0.0):
@@ -90,6 +98,35 @@ class MotionSettings:
                                        dtype=float),
             cart_soft_limits=np.array(cfg.cartesian_soft_limits, dtype=float).copy(),
         )
+
+    # ---- soft limits (the checks themselves: motion/limits.py)
+    def soft_joint_limits(self, joints: JointLimits) -> JointLimits:
+        """The joint soft limits a plan keeps, with the names and units of ``joints``."""
+        return joints.with_array(self.joint_soft_limits, self.joint_soft_limits_configured)
+
+    def cartesian_box(self, length: float = MM_PER_M, unit: str = 'mm') -> CartesianBox:
+        """The Cartesian box a plan keeps (robot frame, SI), its errors in ``unit``."""
+        return CartesianBox(self.cart_soft_limits, length, unit,
+                            self.cart_soft_limits_configured)
+
+    def recovering_from(self, q_start, tcp_start_in_robot=None) -> MotionSettings:
+        """The settings of a motion that starts at ``q_start`` (control point at
+        ``tcp_start_in_robot``, a 4x4 or ``None`` for robots without one): these, with every
+        soft limit the start lies outside widened to the start (shared spec section 9: no
+        sample of the path may be further outside than its start).  ``self`` when inside."""
+        joints = JointLimits(self.joint_soft_limits).recovering_from(q_start)
+        box = CartesianBox(self.cart_soft_limits)
+        if tcp_start_in_robot is not None:
+            box = box.recovering_from(np.asarray(tcp_start_in_robot)[:3, 3])
+        if joints.configured is None and box.configured is None:
+            return self
+        changes = {}
+        if joints.configured is not None:
+            changes.update(joint_soft_limits=joints.array,
+                           joint_soft_limits_configured=joints.configured)
+        if box.configured is not None:
+            changes.update(cart_soft_limits=box.array, cart_soft_limits_configured=box.configured)
+        return dataclasses.replace(self, **changes)
 
     def joint_limits(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Each joint's own limits (velocity, acceleration, jerk), independent of the ratio."""
