@@ -7,9 +7,9 @@ struct_flag posture bits with the per-kind table (:mod:`act_interface.robot.kind
 from __future__ import annotations
 
 __all__ = [
-    'ALARMED', 'ALARM_CARTESIAN_SOFT_LIMIT', 'ALARM_COLLISION', 'ALARM_EMERGENCY_STOP',
-    'ALARM_JOINT_SOFT_LIMIT', 'ALARM_OVERLOAD', 'ALARM_OVERSPEED', 'ALARM_RECORDER_FAULT',
-    'ALARM_SIMULATION_FAULT',
+    'ALARMED', 'ALARM_BACKEND_FAULT', 'ALARM_CARTESIAN_SOFT_LIMIT', 'ALARM_COLLISION',
+    'ALARM_EMERGENCY_STOP', 'ALARM_JOINT_SOFT_LIMIT', 'ALARM_OVERLOAD', 'ALARM_OVERSPEED',
+    'ALARM_RECORDER_FAULT', 'ALARM_SIMULATION_FAULT',
     'ALARM_TRACKING_ERROR', 'BUFFER_FULL', 'FAULT', 'MOVING', 'PAUSED', 'SERVO_ON',
     'STATE_BIT_NAMES', 'UNKNOWN', 'WARNING', 'state_names',
 ]
@@ -35,6 +35,10 @@ ALARM_SIMULATION_FAULT = 0x402  # a fault of the control loop or the simulation
 # The node's recording failed (disk full...): a WARNING on the status topic only; the arm
 # is not halted and getActiveAlarm does not list it (it is no fault of the robot).
 ALARM_RECORDER_FAULT = 0x403
+# The arm's backend cannot be commanded: its feedback is stale (older than
+# feedback_timeout_s), lacks a joint, or never came, or its controller is missing (a
+# ros2_control arm).  A FAULT: nothing is commanded, motions end; clearAlarms once it is back.
+ALARM_BACKEND_FAULT = 0x404
 
 # Alarm types.
 FAULT, WARNING, UNKNOWN = 0, 1, 2

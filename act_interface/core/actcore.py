@@ -12,9 +12,16 @@ The core is composed of one object per responsibility: the settings and their op
 (:mod:`~act_interface.core.queue`) and the safety monitor (:mod:`~act_interface.core.safety`);
 this class holds the state machine (servo, alarms, e-stop), the control loop and the dispatch.
 
+The arm is a :class:`~act_interface.backend.Backend` (the PyBullet simulation, or a
+ros2_control arm): the core commands and reads it through that interface only.  A backend
+whose feedback lags the command (``immediate_feedback`` false) gets its tracking checked
+against the commanded path and its motions ended once the arm arrived
+(:mod:`~act_interface.core.arrival`); its ``fault()`` (stale feedback, a missing controller)
+raises alarm 0x404 before anything is commanded in that cycle.
+
 Threading: one short lock (``_lock``) guards the state shared with the control loop; motion
 commands are serialised by the queue and plan *outside* ``_lock``, so a long plan never stalls
-the loop.  The simulation is touched only by the control thread (requests such as servo on/off
+the loop.  The backend is touched only by the control thread (requests such as servo on/off
 and e-stop are handed over through flags).
 """
 
@@ -26,7 +33,9 @@ import time
 import numpy as np
 
 from act_interface import errors
+from act_interface.backend import JointCommand
 from act_interface.codes import (
+    ALARM_BACKEND_FAULT,
     ALARM_EMERGENCY_STOP,
     ALARMED,
     BUFFER_FULL,
@@ -35,6 +44,7 @@ from act_interface.codes import (
     PAUSED,
     SERVO_ON,
 )
+from act_interface.core.arrival import ArrivalGate, CommandHistory
 from act_interface.core.gripper_command import GripperCommandOps, GripperOutcome
 from act_interface.core.motions import MotionOps
 from act_interface.core.planchecks import PlanningChecks
@@ -71,7 +81,8 @@ class ActCore:
     """One robot arm behind the ACT interface.
 
     :param cfg: the robot configuration.
-    :param backend: the simulation (or a real driver) with the ``Simulation`` API.
+    :param backend: the arm: a :class:`~act_interface.backend.Backend` (the simulation, a
+        ros2_control arm).
     :param units: the ACT units of every value passed in and out.
     :param collision_check: refuse motions that collide at planning time (self, floor, the
         cell's fixed ``objects``), in a collision world of the core's own
@@ -80,14 +91,17 @@ class ActCore:
         ``objects`` text) for the collision check.
     :param blend_radius_m: blend consecutive arm motions within this radius of each target
         (0: stop at every target, the spec's behaviour; :meth:`set_blend_radius`).
+    :param now_ns: the node's clock (ns), for the stamps of alarms (:attr:`alarm_stamps`);
+        default the wall clock.
     """
 
     def __init__(self, cfg, backend, units: Units | None = None, collision_check: bool = True,
-                 objects=(), blend_radius_m: float = 0.0):
+                 objects=(), blend_radius_m: float = 0.0, now_ns=None):
         from act_interface.kinematics import Kinematics  # Pinocchio: loaded with a core only
 
         self.cfg = cfg
-        self.sim = backend
+        self.backend = backend
+        self._now_ns = now_ns or time.time_ns
         self.units = units or Units()
         self.kin = Kinematics(cfg)
         self.planner = MotionPlanner(self.kin, cfg)
@@ -99,6 +113,8 @@ class ActCore:
         # State.
         self.servo_on = False
         self.alarms: dict[int, AlarmInfo] = {}
+        #: node time (ns) at which each active alarm was raised
+        self.alarm_stamps: dict[int, int] = {}
         self.estop_input = False
         self._pending: list = []  # requests for the control thread: ('servo', bool), ('estop',)
         self._cycle = 0
@@ -127,10 +143,36 @@ class ActCore:
         self._ops = {name[3:]: getattr(part, name)
                      for part in (self, self.settings_ops, self.motions)
                      for name in dir(part) if name.startswith('op_')}
+        if cfg.gripper is not None and not backend.has_gripper:
+            for idl in ('moveGripper', 'openGripper', 'closeGripper'):
+                self._ops[idl] = self._no_gripper
+        # A lagging backend: tracking against the recent commands, motions end on arrival.
+        self.lagging = not backend.immediate_feedback
+        window = int(np.ceil(backend.tracking_window_s / self.cycle_s)) if self.lagging else 1
+        self.commands = CommandHistory(window + 1, self.n)
+        self.arrivals = (ArrivalGate(self.queue, backend, self.commands,
+                                     self._arrival_tolerance(), backend.arrival_timeout_s,
+                                     self.cycle_s, self.raise_alarm, self.ru)
+                         if self.lagging else None)
         q0 = np.array(self.settings.home, dtype=float)
-        self.sim.reset(q0, cfg.gripper.open if cfg.gripper else None)
+        self.backend.start(q0, cfg.gripper.open if cfg.gripper else None)
         self.executor.reset(q0, cfg.gripper.open if cfg.gripper else None)
         self._read_feedback()
+
+    @property
+    def sim(self):
+        """The backend under its first name (the simulation's tests and benchmarks use it)."""
+        return self.backend
+
+    def _arrival_tolerance(self) -> np.ndarray:
+        from act_interface.units import PRISMATIC
+        b = self.backend
+        return np.array([b.arrival_tolerance_m if k == PRISMATIC else b.arrival_tolerance_rad
+                         for k in self.ru.joint_kinds])
+
+    def _no_gripper(self, **_args) -> Answer:
+        raise errors.NotSupportedError(
+            f'the {self.backend.name} backend has no gripper connected (set gripper_action)')
 
     # ------------------------------------------------------------------ planning checks -----
 
@@ -180,32 +222,73 @@ class ActCore:
     # ------------------------------------------------------------------ the control loop -----
 
     def step(self) -> Snapshot:
-        """One command cycle: executor -> backend command -> physics -> feedback -> safety."""
+        """One command cycle: backend fault -> executor -> backend command -> backend step
+        (physics, or sending) -> feedback -> arrivals -> safety."""
+        fault = self.backend.fault()
+        if fault:   # before anything is commanded in this cycle
+            self.raise_alarm(ALARM_BACKEND_FAULT, FAULT, f'{self.backend.name}: {fault}')
         with self._lock:
             pending, self._pending = self._pending, []
             for req in pending:
                 if req[0] == 'servo':
                     try:
-                        self.sim.set_servo(req[1])
+                        self.backend.set_servo(req[1])
                     except ActError as exc:  # e.g. the e-stop was pressed meanwhile
                         self.servo_on = False
                         self.executor.halt()
                         self.queue.abort_all(f'servo on failed: {exc}')
-            if self.servo_on and not self.alarms:
+            for motion_id, reason in self.backend.motion_failures():
+                self._controller_failed(motion_id, reason)
+            if self.servo_on and not self.alarms and self._snapshot.feedback_fresh:
                 sp = self.executor.step(self.cycle_s)
                 if sp.gripper_force != self._gripper_force:   # a GripperCommand's max_effort
                     self._gripper_force = sp.gripper_force
-                    self.sim.set_gripper_force(sp.gripper_force)
-                self.sim.command(sp.q, sp.qd, sp.gripper)
+                    self.backend.set_gripper_force(sp.gripper_force)
+                self.backend.command_setpoint(JointCommand(
+                    sp.q, sp.qd, sp.qdd, self.cycle_s, sp.gripper, sp.gripper_force,
+                    self.executor.segment()))
                 self.trajectories.on_setpoint(sp)
-                self.queue.finish(sp)
-        self.sim.step()
+                if self.lagging:
+                    self.commands.push(self._cycle, sp.q)
+                    self.arrivals.on_setpoint(sp, self._cycle)
+                else:
+                    self.queue.finish(sp)
+        self.backend.step()
         self._cycle += 1
         snap = self._read_feedback()
+        if self.lagging and snap.feedback_fresh:
+            with self._lock:
+                self.arrivals.poll(snap.q)
         self.trajectories.on_feedback(snap.q, snap.qd)
-        self.safety.check(snap, self.sim, self.alarms, self.servo_on,
-                          self.executor.command()[0], self.settings)
+        self.safety.check(snap, self.backend, self.alarms, self.servo_on, self._commanded(),
+                          self.settings)
         return snap
+
+    def _commanded(self) -> np.ndarray:
+        """What the measured joints are checked against: this cycle's command, or (a lagging
+        backend) the commands of the tracking window."""
+        if self.lagging and self.commands.count:
+            return self.commands.window()[1]
+        return self.executor.command()[0]
+
+    def _controller_failed(self, motion_id: int, reason: str) -> None:
+        """The arm's controller refused or aborted a motion (under the lock): it ends NG with
+        the controller's reason; the motions queued after it are dropped (planned from its
+        end) and the command restarts from where the arm is."""
+        if self.arrivals is not None and self.arrivals.fail(motion_id, reason):
+            return
+        rec = self.queue.records.get(motion_id)
+        if rec is None:
+            return
+        rec.abort_reason = reason
+        for mid, other in self.queue.records.items():
+            if mid != motion_id:
+                other.abort_reason = (f'dropped: motion {motion_id} before it was refused by '
+                                      f'the controller ({reason})')
+        self.queue.discard()
+        self.executor.reset(self._snapshot.q, self._gripper_measured())
+        self.commands.clear()
+        self.commands.push(self._cycle, self._snapshot.q)
 
     def _tcp_now(self, q) -> np.ndarray:
         """``tcp_in_robot(q)`` with the offsets in force; an identity offset is skipped
@@ -220,7 +303,7 @@ class ActCore:
         return self.kin.tcp_in_robot(q, *self._offsets_args)
 
     def _read_feedback(self) -> Snapshot:
-        fb = self.sim.feedback()
+        fb = self.backend.feedback()
         tcp = self._tcp_now(fb.q)
         with self._lock:
             snap = Snapshot(
@@ -232,7 +315,8 @@ class ActCore:
                 gripper_blocked=bool(fb.gripper_blocked),
                 tcp_in_robot=tcp, state=self._state_bits(), alarms=list(self.alarms.values()),
                 queue_length=self.executor.queue_length - (self.executor.active_id is not None),
-                progress=float(self.executor.progress), cycle=self._cycle)
+                progress=float(self.executor.progress), cycle=self._cycle,
+                feedback_fresh=bool(fb.fresh), feedback_stale=fb.stale_reason)
             self._snapshot = snap
         return snap
 
@@ -264,6 +348,7 @@ class ActCore:
             if code in self.alarms:
                 return
             self.alarms[code] = AlarmInfo(code, type_, description)
+            self.alarm_stamps[code] = int(self._now_ns())
             self.executor.halt()
             self.queue.discard()
             self.queue.abort_all(f'aborted by alarm 0x{code:x}: {description}')
@@ -274,7 +359,7 @@ class ActCore:
             self.estop_input = True
             # The input latches in the simulation now (a flag: a release before the next
             # cycle cannot come before it); the brakes come with the servo off request.
-            self.sim.press_emergency_stop()
+            self.backend.press_emergency_stop()
             self._servo_off_locked('emergency stop')
             self.raise_alarm(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop pressed')
 
@@ -283,7 +368,7 @@ class ActCore:
             self.estop_input = False
             # Only a flag in the simulation: release at once so a clearAlarms right after
             # this sees the input released (no wait for the next control cycle).
-            self.sim.release_emergency_stop()
+            self.backend.release_emergency_stop()
 
     # ------------------------------------------------------------------ dispatch -------------
 
@@ -317,27 +402,38 @@ class ActCore:
                     still.append(f'0x{code:x} ({cause})')
                 else:
                     del self.alarms[code]
+                    self.alarm_stamps.pop(code, None)
             if ALARM_EMERGENCY_STOP not in self.alarms:
-                self.sim.clear_alarms()
+                self.backend.clear_alarms()
             self.safety.acknowledge(self.alarms)
             if still:
                 raise StatusError('alarm(s) not cleared, their cause is still present: '
                                   + '; '.join(still))
             # The commanded position restarts from where the arm is.
             self.executor.reset(self._snapshot.q, self._gripper_measured())
+            self.commands.clear()
             return Answer('alarms cleared')
 
     def _alarm_cause_present(self, code: int) -> str:
         if code == ALARM_EMERGENCY_STOP and self.estop_input:
             return 'emergency stop still engaged: release it first'
+        if code == ALARM_BACKEND_FAULT:
+            return self.backend.fault() or self._snapshot.feedback_stale
         return ''
 
     def op_getActiveAlarm(self) -> Answer:
         with self._lock:
             return Answer(values={'alarms': list(self.alarms.values())})
 
-    def op_getFeedbackPosJoint(self) -> Answer:
+    def _measured(self) -> Snapshot:
+        """The snapshot, if its feedback is fresh (a stale one is no measurement of now)."""
         snap = self.snapshot()
+        if not snap.feedback_fresh:
+            raise StatusError(f'no fresh feedback from the arm: {snap.feedback_stale}')
+        return snap
+
+    def op_getFeedbackPosJoint(self) -> Answer:
+        snap = self._measured()
         vals = self.joints_from_si(snap.q)
         if self.cfg.gripper is not None and len(snap.gripper_q):
             vals.append(float(snap.gripper_q[0] * self.units.length))
@@ -345,8 +441,9 @@ class ActCore:
 
     def op_getManipInfo(self) -> Answer:
         c = self.cfg
-        return Answer(values={'m_info': ManipInfoData(c.manufacturer, c.type_name, c.axis_num,
-                                                      int(c.cmd_cycle_ms), c.gripper is not None)})
+        return Answer(values={'m_info': ManipInfoData(
+            c.manufacturer, c.type_name, c.axis_num, int(c.cmd_cycle_ms),
+            c.gripper is not None and self.backend.has_gripper)})
 
     def op_getState(self) -> Answer:
         with self._lock:
@@ -375,6 +472,9 @@ class ActCore:
                                   + ' (remove the cause, then clearAlarms)')
             if self.servo_on:
                 return Answer('servo already on (ignored)')
+            if not self._snapshot.feedback_fresh:
+                raise StatusError(f'servoON refused: no fresh feedback from the arm: '
+                                  f'{self._snapshot.feedback_stale}')
             # The motors take over at the measured position: not while the arm still brakes
             # after a servoOFF mid-motion (it would coast past them: tracking error).
             speed = float(np.max(np.abs(self._snapshot.qd))) if self._snapshot.qd.size else 0.0
@@ -382,6 +482,7 @@ class ActCore:
                 raise StatusError(f'servoON refused: the arm is still braking ({speed:.3f} '
                                   f'rad/s or m/s); call servoON once it stands still')
             self.executor.reset(self._snapshot.q, self._gripper_measured())
+            self.commands.clear()
             self._pending.append(('servo', True))
             self.servo_on = True
             return Answer('servo on')
@@ -399,7 +500,7 @@ class ActCore:
         return self.ru.carpos_from_si(tcp, elbow, self.kin.posture(snap.q))
 
     def op_getFeedbackPosCartesian(self) -> Answer:
-        return Answer(values={'pos': self.carpos_of(self.snapshot())})
+        return Answer(values={'pos': self.carpos_of(self._measured())})
 
     # ------------------------------------------------------------------ pause/resume/stop ----
 
@@ -444,6 +545,8 @@ class ActCore:
     def gripper_command(self, position_m: float, max_effort_n: float):
         """Queue a GripperCommand goal (never raises): ``(code, comment, answer | None)``."""
         try:
+            if self.cfg.gripper is not None and not self.backend.has_gripper:
+                self._no_gripper()
             ans = self.gripper_commands.command(position_m, max_effort_n)
         except Exception as exc:  # noqa: BLE001 - every failure becomes an answer
             code, comment = errors.to_return_id(exc)

@@ -1,7 +1,8 @@
 """The safety monitor: the alarms the control loop raises from what it measures.
 
 Once per cycle, after the feedback: collisions in the simulation (0x401), the e-stop input
-(0x1), the tracking error (0x400: measured far from commanded) and the joint and Cartesian
+(0x1), the tracking error (0x400: measured far from commanded; with a lagging backend, far
+from every command of its tracking window: the commanded path) and the joint and Cartesian
 soft limits (0x4, 0x5: measured beyond them by a margin).  clearAlarms acknowledges what
 persists (:meth:`SafetyMonitor.acknowledge`): a contact already there, or the arm still outside
 a limit it may now move back from.
@@ -59,15 +60,19 @@ class SafetyMonitor:
                             CartesianBox(settings.soft_limit_cart))
         return self._limits[1], self._limits[2]
 
-    def check(self, snap: Snapshot, sim, alarms: dict, servo_on: bool, q_command,
+    def check(self, snap: Snapshot, backend, alarms: dict, servo_on: bool, q_command,
               settings) -> None:
-        """The checks of one cycle (see the module docstring)."""
-        contacts = sim.contacts()
+        """The checks of one cycle (see the module docstring).
+
+        :param q_command: the commanded joints (``(n,)``), or the commands the measured state
+            may match (``(k, n)``: a lagging backend's tracking window).
+        """
+        contacts = backend.contacts()
         if contacts or self._contact_keys:   # (no contact now nor before: nothing changes)
             self._check_contacts(contacts)
-        if sim.emergency_stop_active and ALARM_EMERGENCY_STOP not in alarms:
+        if backend.emergency_stop_active and ALARM_EMERGENCY_STOP not in alarms:
             self._raise(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop')
-        if not servo_on:
+        if not servo_on or not snap.feedback_fresh:
             return
         if not alarms and self._tracking(snap.q, q_command):
             return
@@ -86,16 +91,24 @@ class SafetyMonitor:
                         'collision in simulation: ' + ', '.join(str(c) for c in new))
 
     def _tracking(self, q, q_command) -> bool:
-        """Measured far from commanded: blocked, overloaded or a motor too weak (0x400)."""
-        err = np.abs(q - q_command)
+        """Measured far from commanded: blocked, overloaded or a motor too weak (0x400).
+        Against a window of commands: far from the nearest of them (the arm lags, but on
+        the commanded path)."""
         lim = self.tracking_limit
-        if not np.any(err > lim):
+        window = np.ndim(q_command) == 2
+        err_all = np.abs(np.atleast_2d(q_command) - q)
+        ratio = np.max(err_all / lim, axis=1)
+        k = int(np.argmin(ratio))
+        if ratio[k] <= 1.0:
             return False
+        err = err_all[k]
         i = int(np.argmax(err / lim))
         s, u = self.ru.scales[i], self.ru.unit_names[i]
+        what = (f'the commanded path (the nearest command of the last {len(ratio)} cycles)'
+                if window else 'its command')
         self._raise(ALARM_TRACKING_ERROR, FAULT,
-                    f'tracking error: joint {self.ru.names[i]} is {err[i] * s:.3g} {u} from its '
-                    f'command (limit {lim[i] * s:.3g} {u}): blocked or overloaded')
+                    f'tracking error: joint {self.ru.names[i]} is {err[i] * s:.3g} {u} from '
+                    f'{what} (limit {lim[i] * s:.3g} {u}): blocked or overloaded')
         return True
 
     def all_inside(self, snap: Snapshot, settings) -> bool:

@@ -133,3 +133,6 @@ class Snapshot:
     progress: float
     cycle: int
     gripper_blocked: bool = False
+    #: the backend's feedback is fresh (a stale one: ``feedback_stale`` says why; alarm 0x404)
+    feedback_fresh: bool = True
+    feedback_stale: str = ''

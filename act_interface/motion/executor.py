@@ -32,6 +32,7 @@ import numpy as np
 from act_interface.codes import BUFFER_FULL, MOVING, PAUSED
 from act_interface.errors import ActValueError, QueueFullError, StatusError
 from act_interface.motion.motion import Motion
+from act_interface.motion.segment import LawSegment
 from act_interface.motion.timelaw import TimeLaw
 from act_interface.units import MM_PER_M
 
@@ -183,6 +184,15 @@ class MotionExecutor:
     def command(self) -> tuple[np.ndarray, float | None]:
         """The last commanded joints and gripper position."""
         return self._q.copy(), self._g
+
+    def segment(self) -> LawSegment | None:
+        """The running segment read ahead (the setpoints of the next cycles as planned now;
+        ``None`` while idle or held by a pause).  A backend that streams or sends whole
+        trajectories reads it after each :meth:`step`."""
+        a = self._active
+        if a is None or a.law is None:
+            return None
+        return LawSegment(a.mid, a.motion, a.law, a.t, self._q, self._g)
 
     def end_state(self) -> EndState:
         """Where the last queued motion ends (joints, gripper, control-point pose in the robot

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from act_interface.backend import Feedback as BackendFeedback
 from act_interface.sim.drives import ArmDrives
 from act_interface.sim.gripper import Gripper
 
@@ -14,8 +15,10 @@ __all__ = ['Feedback', 'measure']
 
 
 @dataclass(frozen=True)
-class Feedback:
-    """What the simulated sensors measure at the end of the last step (SI).
+class Feedback(BackendFeedback):
+    """What the simulated sensors measure at the end of the last step (SI): the backend's
+    :class:`~act_interface.backend.Feedback` (always fresh, ``stamp_ns`` on the simulated
+    clock since the last reset) and what only a simulation knows.
 
     :ivar time: simulated time, s (number of steps x cycle).
     :ivar q: measured joint positions (rad | m), ``axis_num`` values.
@@ -35,14 +38,7 @@ class Feedback:
         raise an overload / tracking alarm from it.
     """
 
-    time: float
-    q: np.ndarray
-    qd: np.ndarray
-    effort: np.ndarray
-    gripper: float | None = None
-    gripper_velocity: float | None = None
-    gripper_force: float | None = None
-    gripper_blocked: bool = False
+    time: float = 0.0
     servo_on: bool = False
     alarms: tuple[int, ...] = ()
     saturated: np.ndarray | None = None
@@ -54,9 +50,10 @@ def measure(time_s: float, drives: ArmDrives, gripper: Gripper | None,
     motor torque) and the gripper axis."""
     q, qd, eff = drives.measured()
     servo = drives.servo_on
-    saturated = servo & drives.saturated(eff)
+    common = dict(q=q, qd=qd, effort=eff, stamp_ns=int(round(time_s * 1e9)), time=time_s,
+                  servo_on=servo, alarms=alarms, saturated=servo & drives.saturated(eff))
     if gripper is None:
-        return Feedback(time_s, q, qd, eff, servo_on=servo, alarms=alarms, saturated=saturated)
+        return Feedback(**common)
     gpos, gvel, gforce = gripper.measure()
-    return Feedback(time_s, q, qd, eff, gpos, gvel, gforce, gripper.blocked(gpos, gforce),
-                    servo, alarms, saturated)
+    return Feedback(gripper=gpos, gripper_velocity=gvel, gripper_force=gforce,
+                    gripper_blocked=gripper.blocked(gpos, gforce), **common)

@@ -1,7 +1,8 @@
 """PyBullet simulation backend: one simulated arm (+ gripper) per :class:`Simulation`.
 
-ROS-free.  The clock owner (the node's control thread, or a test) calls, once per command
-cycle::
+ROS-free.  It implements :class:`act_interface.backend.Backend` (what the core commands and
+reads; its feedback is always fresh and measures the cycle's command at once).  The clock
+owner (the node's control thread, or a test) calls, once per command cycle::
 
     sim.command(q, qd, gripper)     # setpoint of the executor for the end of this cycle
     sim.step()                      # one command cycle of physics
@@ -58,6 +59,12 @@ class Simulation(OwnsWorld):
     #: contact points closer than this (m) count as touching (the contacts' constant; each
     #: tuning constant lives in the module of its part).
     CONTACT_TOLERANCE_M = CONTACT_TOLERANCE_M
+    #: :class:`~act_interface.backend.Backend`: the feedback after :meth:`step` measures the
+    #: cycle's command (no transport between the core and the arm)
+    name = 'simulation'
+    immediate_feedback = True
+    tracking_window_s = 0.0
+    arrival_tolerance_rad = arrival_tolerance_m = arrival_timeout_s = 0.0   # (not lagging)
 
     def __init__(self, cfg, gui: bool = False, cycle_s: float | None = None,
                  realtime: bool = False, position_gain: float | None = None):
@@ -111,6 +118,27 @@ class Simulation(OwnsWorld):
             g.reset(gpos)
         self._world.restart_clock()
         self._contacts.invalidate()
+
+    def start(self, q, gripper: float | None = None) -> None:
+        """:class:`~act_interface.backend.Backend`: the core's start places the arm
+        (:meth:`reset`)."""
+        self.reset(q, gripper)
+
+    @property
+    def has_gripper(self) -> bool:
+        return self._gripper is not None
+
+    def fault(self) -> str:
+        """Nothing stands between the core and the simulated arm: never a fault."""
+        return ''
+
+    def motion_failures(self) -> list:
+        """No controller of its own refuses motions: always empty."""
+        return []
+
+    def gripper_outcome(self, motion_id: int):
+        """Not needed: a gripper motion ends with its time law (``immediate_feedback``)."""
+        return None
 
     @property
     def servo_on(self) -> bool:
@@ -198,6 +226,11 @@ class Simulation(OwnsWorld):
                 self._gripper.command(gripper)
             else:
                 self._gripper.stop()
+
+    def command_setpoint(self, cmd) -> None:
+        """:class:`~act_interface.backend.Backend`: a :class:`~act_interface.backend.
+        JointCommand` as :meth:`command` (positions, velocities, gripper)."""
+        self.command(cmd.q, cmd.qd, cmd.gripper)
 
     def set_gripper_force(self, force_n: float | None) -> None:
         """The fingers' force limit from now on (N; ``None`` = the config's ``max_force``,

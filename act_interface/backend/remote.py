@@ -1,0 +1,390 @@
+"""A remote arm (ros2_control): the :class:`~act_interface.backend.Backend` the core sees,
+fed by ROS subscriptions and clients that live in ``act_interface/ros/ros2_control.py``.
+
+ROS-free: the rclpy side is a :class:`Transport` (it publishes and sends what this object asks
+for, and calls back :meth:`RemoteArm.on_joint_state`, :meth:`RemoteArm.goal_ended`,
+:meth:`RemoteArm.gripper_ended`, :meth:`RemoteArm.set_controller_problem` from its threads).
+
+Two command modes, as the arm's joint_trajectory_controller (JTC) takes commands:
+
+- ``stream``: every cycle one JointTrajectory of the executor's next :data:`STREAM_POINTS`
+  setpoints (stamp 0: "start now"), which replaces the controller's trajectory, as MoveIt Servo
+  streams; a pause or stop brakes along the path from the next message on;
+- ``goal``: every new segment of the executor (a motion, a pause's brake, a resume) as one
+  FollowJointTrajectory goal with its setpoints every command cycle to its end; the next goal
+  replaces the running one (JTC preempts).
+
+The gripper is a GripperCommand action: one goal per gripper segment (its end and force).
+Nothing is sent while the core does not command (servo off, alarm, e-stop) or while the
+feedback is stale; when commanding stops the controller is told to hold (an empty trajectory
+in ``stream`` mode, a cancel in ``goal`` mode: JTC holds its position on both).
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Protocol
+
+import numpy as np
+
+from act_interface.backend.interface import Feedback, GripperOutcome, JointCommand
+from act_interface.backend.watchdog import JointFeedback
+from act_interface.errors import StatusError
+
+__all__ = ['CHECK_PERIOD_S', 'COMMAND_MODES', 'CONNECT_GRACE_S', 'RemoteArm', 'STREAM_POINTS',
+           'Transport']
+
+COMMAND_MODES = ('stream', 'goal')
+#: how often (node time) the controllers are looked up in the ROS graph
+CHECK_PERIOD_S = 0.1
+#: setpoints per streamed JointTrajectory (the executor's next ones, one command cycle apart):
+#: the controller has the path for this long if a message is late, and holds after it
+STREAM_POINTS = 10
+#: node time after start before missing feedback or a missing controller is an alarm
+#: (discovery of the arm's topics and actions takes a moment)
+CONNECT_GRACE_S = 5.0
+
+
+class Transport(Protocol):
+    """What the ROS side sends for a :class:`RemoteArm` (joint order: the robot config's)."""
+
+    def send_stream(self, times_s: np.ndarray, q: np.ndarray, qd: np.ndarray,
+                    qdd: np.ndarray) -> None:
+        """One JointTrajectory on the controller's topic, starting now."""
+
+    def hold(self) -> None:
+        """Tell the controller to hold where it is (an empty JointTrajectory)."""
+
+    def send_goal(self, serial: int, times_s: np.ndarray, q: np.ndarray, qd: np.ndarray,
+                  qdd: np.ndarray) -> None:
+        """One FollowJointTrajectory goal, starting now; its end is told back by
+        :meth:`RemoteArm.goal_ended` with ``serial``."""
+
+    def cancel_goal(self) -> None:
+        """Cancel the running FollowJointTrajectory goal (the controller holds)."""
+
+    def send_gripper(self, serial: int, position_m: float, max_effort_n: float) -> None:
+        """One GripperCommand goal; its end: :meth:`RemoteArm.gripper_ended`."""
+
+    def cancel_gripper(self) -> None:
+        """Cancel the running GripperCommand goal."""
+
+    def controller_problem(self) -> str:
+        """'' when the controllers are in the ROS graph, else what is missing (called from
+        the control loop every :data:`CHECK_PERIOD_S`: it must be quick)."""
+
+
+class RemoteArm:
+    """One ros2_control arm behind the core (implements
+    :class:`~act_interface.backend.Backend`).
+
+    :param cfg: the robot config (joint names, gripper).
+    :param transport: the ROS side (:class:`Transport`).
+    :param now_ns: the node's clock (ns; simulated time when the node runs on one).
+    :param mode: ``'stream'`` or ``'goal'``.
+    :param feedback_timeout_s: feedback older than this is stale (alarm 0x404).
+    :param joint_states_topic: the feedback topic (named in the reasons).
+    :param controller: the controller's action or topic (named in the reasons).
+    :param has_gripper: a GripperCommand action is connected.
+    :param arrival_tolerance_rad: a motion has ended once each revolute joint is this close
+        to its end (rad); :param arrival_tolerance_m: prismatic joints (m).
+    :param arrival_timeout_s: the time the arm may take to get there (then alarm 0x400).
+    """
+
+    name = 'ros2_control'
+    immediate_feedback = False
+
+    def __init__(self, cfg, transport: Transport, now_ns, mode: str, feedback_timeout_s: float,
+                 joint_states_topic: str, controller: str, has_gripper: bool = False,
+                 arrival_tolerance_rad: float = 1e-4, arrival_tolerance_m: float = 1e-5,
+                 arrival_timeout_s: float = 2.0):
+        if mode not in COMMAND_MODES:
+            raise ValueError(f'command_mode must be one of {", ".join(COMMAND_MODES)}, '
+                             f'not {mode!r}')
+        self.cfg = cfg
+        self.transport = transport
+        self.now_ns = now_ns
+        self.mode = mode
+        self.controller = controller
+        self.n = int(cfg.axis_num)
+        self.dt = float(cfg.cmd_cycle_s)
+        self.has_gripper = bool(has_gripper and cfg.gripper is not None)
+        self.tracking_window_s = float(feedback_timeout_s)
+        self.feedback_timeout_s = float(feedback_timeout_s)
+        self.arrival_tolerance_rad = float(arrival_tolerance_rad)
+        self.arrival_tolerance_m = float(arrival_tolerance_m)
+        self.arrival_timeout_s = float(arrival_timeout_s)
+        gripper_joint = cfg.gripper.joints[0] if self.has_gripper else None
+        self.joints = JointFeedback(cfg.joint_names, gripper_joint, feedback_timeout_s,
+                                    joint_states_topic)
+        self._lock = threading.Lock()
+        self._started_ns = int(now_ns())
+        self._servo = False
+        self._estop = False
+        self._cmd: JointCommand | None = None
+        self._commanding = False
+        self._sent = None            # the segment of the last goal (kept: its key's law lives)
+        self._serial = 0             # of goals sent (arm and gripper share the count)
+        self._goal_motion: dict[int, int] = {}     # goal serial -> motion id
+        self._goal_latest = 0        # the serial whose end matters (older ones were replaced)
+        self._gripper_key = None
+        self._gripper_latest = 0
+        self._gripper_target = None
+        self._gripper_motion = None
+        self._gripper_outcomes: dict[int, GripperOutcome] = {}
+        self._stalled = False
+        self._failures: list[tuple[int, str]] = []
+        self._controller_problem = ''
+        self._controller_since_ns = self._started_ns
+        self._controller_seen = False
+        self.check_every = max(1, round(CHECK_PERIOD_S / self.dt))
+        self._steps = 0
+        # figures for diagnostics and tests
+        self.stream_messages = 0
+        self.goals_sent = 0
+        self.goals_refused = 0
+        self.gripper_goals_sent = 0
+        self.holds_sent = 0
+
+    # ------------------------------------------------------------------ inputs (ROS threads)
+
+    def on_joint_state(self, names, positions, velocities, efforts) -> str:
+        """A joint_states message, now; '' or why it was refused."""
+        return self.joints.update(names, positions, velocities, efforts, self.now_ns())
+
+    def goal_ended(self, serial: int, accepted: bool, succeeded: bool, reason: str) -> None:
+        """A FollowJointTrajectory goal ended (or was refused at its goal response)."""
+        with self._lock:
+            mid = self._goal_motion.pop(serial, None)
+            if mid is None:
+                return
+            if not accepted:
+                self.goals_refused += 1
+                self._failures.append((mid, f'the controller {self.controller} rejected the '
+                                            f'trajectory{": " + reason if reason else ""}'))
+            elif not succeeded and serial == self._goal_latest:
+                self._failures.append((mid, f'the controller {self.controller} aborted the '
+                                            f'trajectory: {reason}'))
+
+    def gripper_ended(self, serial: int, accepted: bool, ok: bool, reason: str,
+                      stalled: bool = False) -> None:
+        """A GripperCommand goal ended (or was refused)."""
+        with self._lock:
+            mid = self._goal_motion.pop(serial, None)
+            if mid is None:
+                return
+            if serial == self._gripper_latest:
+                self._stalled = bool(stalled)
+            if not accepted:
+                why = f': {reason}' if reason else ''
+                self._gripper_outcomes[mid] = GripperOutcome(
+                    False, f'the gripper controller rejected the command{why}')
+            elif serial == self._gripper_latest or not ok:
+                self._gripper_outcomes[mid] = GripperOutcome(ok, reason, stalled)
+
+    def set_controller_problem(self, problem: str) -> None:
+        """'' while the controller (and gripper controller) are there; else what is missing."""
+        with self._lock:
+            if bool(problem) != bool(self._controller_problem):
+                self._controller_since_ns = int(self.now_ns())
+            if not problem:
+                self._controller_seen = True
+            self._controller_problem = problem
+
+    # ------------------------------------------------------------------ Backend: state
+
+    def start(self, q, gripper) -> None:
+        """A real arm stays where it is: the placeholders until its first feedback."""
+        with self._lock:
+            self._started_ns = int(self.now_ns())
+        seed = list(np.asarray(q, dtype=float))
+        if self.has_gripper:
+            seed.append(float(gripper if gripper is not None else self.cfg.gripper.open))
+        self.joints.seed(seed)
+
+    def set_servo(self, on: bool) -> None:
+        if on:
+            why = self.fault() or self.joints.stale_reason(self.now_ns())
+            if why:
+                raise StatusError(f'the arm cannot be commanded: {why}')
+            if self._estop:
+                raise StatusError('emergency stop active: release it, then clearAlarms')
+        self._servo = bool(on)
+
+    def fault(self) -> str:
+        now = int(self.now_ns())
+        in_grace = now - self._started_ns < CONNECT_GRACE_S * 1e9
+        stale = self.joints.stale_reason(now)
+        if stale and (self.joints.ever or not in_grace):
+            return stale
+        with self._lock:
+            problem, since = self._controller_problem, self._controller_since_ns
+            seen = self._controller_seen
+        if problem:
+            if not seen and not in_grace:
+                return problem
+            if seen and now - since > self.feedback_timeout_s * 1e9:
+                return problem
+        return ''
+
+    def feedback(self) -> Feedback:
+        now = int(self.now_ns())
+        pos, vel, eff, oldest_ns = self.joints.state()
+        stale = self.joints.stale_reason(now)
+        n = self.n
+        grip = dict(gripper=float(pos[n]), gripper_velocity=float(vel[n]),
+                    gripper_force=float(eff[n]), gripper_blocked=self._stalled) \
+            if self.has_gripper else {}
+        return Feedback(q=pos[:n], qd=vel[:n], effort=eff[:n], stamp_ns=max(oldest_ns, 0),
+                        fresh=not stale, stale_reason=stale, **grip)
+
+    def motion_failures(self) -> list[tuple[int, str]]:
+        with self._lock:
+            out, self._failures = self._failures, []
+        return out
+
+    def gripper_outcome(self, motion_id: int) -> GripperOutcome | None:
+        with self._lock:
+            return self._gripper_outcomes.pop(motion_id, None)
+
+    def contacts(self) -> list:
+        return []
+
+    @property
+    def emergency_stop_active(self) -> bool:
+        return self._estop
+
+    def press_emergency_stop(self) -> None:
+        """The e-stop input: nothing more is sent and the controller is told to hold at the
+        next cycle (a software stop: the arm's own e-stop circuit is the safety function)."""
+        self._estop = True
+
+    def release_emergency_stop(self) -> None:
+        self._estop = False
+
+    def clear_alarms(self) -> bool:
+        return True
+
+    def close(self) -> None:
+        self._servo = False
+
+    # ------------------------------------------------------------------ Backend: the cycle
+
+    def command_setpoint(self, cmd: JointCommand) -> None:
+        self._cmd = cmd
+
+    def set_gripper_force(self, force_n: float | None) -> None:
+        """Taken from each cycle's command (the next GripperCommand goal carries it)."""
+
+    def step(self) -> None:
+        """Send this cycle's command, or hold when there is none (or it may not be sent)."""
+        if self._steps % self.check_every == 0:
+            self.set_controller_problem(self.transport.controller_problem())
+        self._steps += 1
+        cmd, self._cmd = self._cmd, None
+        allowed = (cmd is not None and self._servo and not self._estop
+                   and not self.joints.stale_reason(self.now_ns()))
+        if not allowed:
+            if self._commanding:
+                self._stop_commanding()
+            return
+        self._commanding = True
+        seg = cmd.segment
+        if self.mode == 'stream':
+            self._stream(cmd)
+        elif seg is not None and seg.kind != 'gripper' and (
+                self._sent is None or seg.key != self._sent.key):
+            self._send_goal(cmd, seg)
+        if seg is not None and seg.kind == 'gripper' and self.has_gripper:
+            self._gripper(cmd, seg)
+
+    def _stream(self, cmd: JointCommand) -> None:
+        seg = cmd.segment
+        k = STREAM_POINTS
+        times = self.dt * np.arange(1, k + 1)
+        if seg is None:
+            q = np.tile(cmd.q, (k, 1))
+            qd = np.zeros_like(q)
+            qdd = np.zeros_like(q)
+        else:
+            _, q_ahead, qd_ahead, qdd_ahead, _ = seg.samples(self.dt, k - 1)
+            q = np.vstack([cmd.q, q_ahead])
+            qd = np.vstack([cmd.qd, qd_ahead])
+            qdd = np.vstack([cmd.qdd, qdd_ahead])
+        self.transport.send_stream(times, q, qd, qdd)
+        self.stream_messages += 1
+
+    def _send_goal(self, cmd: JointCommand, seg) -> None:
+        times, q, qd, qdd, _ = seg.samples(self.dt)
+        times = np.concatenate([[self.dt], times + self.dt])
+        q = np.vstack([cmd.q, q])
+        qd = np.vstack([cmd.qd, qd])
+        qdd = np.vstack([cmd.qdd, qdd])
+        with self._lock:
+            self._serial += 1
+            serial = self._goal_latest = self._serial
+            self._goal_motion[serial] = seg.motion_id
+        self._sent = seg
+        self.transport.send_goal(serial, times, q, qd, qdd)
+        self.goals_sent += 1
+
+    def _gripper(self, cmd: JointCommand, seg) -> None:
+        if self._gripper_key == seg.key:
+            return
+        self._gripper_key = seg.key
+        target = seg.gripper_end
+        if target is None or (self._gripper_target is not None
+                              and abs(target - self._gripper_target) < 1e-9
+                              and seg.motion_id == self._gripper_motion):
+            return
+        with self._lock:
+            self._serial += 1
+            serial = self._gripper_latest = self._serial
+            self._goal_motion[serial] = seg.motion_id
+            self._stalled = False
+        self._gripper_target = target
+        self._gripper_motion = seg.motion_id
+        force = cmd.gripper_force if cmd.gripper_force is not None else 0.0
+        self.transport.send_gripper(serial, target, float(force))
+        self.gripper_goals_sent += 1
+
+    def _stop_commanding(self) -> None:
+        """Commanding ends (servo off, alarm, e-stop, stale feedback): the controller holds."""
+        self._commanding = False
+        with self._lock:
+            self._goal_latest = 0          # the ends of the goals cancelled now do not matter
+            self._gripper_latest = 0
+            self._goal_motion.clear()
+        self._sent = None
+        self._gripper_key = None
+        self._gripper_target = None
+        self._gripper_motion = None
+        if self.mode == 'stream':
+            self.transport.hold()
+        else:
+            self.transport.cancel_goal()
+        if self.has_gripper:
+            self.transport.cancel_gripper()
+        self.holds_sent += 1
+
+    # ------------------------------------------------------------------ diagnostics
+
+    def status(self) -> dict:
+        """What diagnostics shows of the connection (plain values)."""
+        now = int(self.now_ns())
+        age = self.joints.age_s(now)
+        with self._lock:
+            problem = self._controller_problem
+        return {'mode': self.mode, 'controller': self.controller,
+                'joint_states topic': self.joints.topic,
+                'feedback age (s)': 'none yet' if age == float('inf') else f'{age:.4f}',
+                'feedback timeout (s)': f'{self.feedback_timeout_s:g}',
+                'feedback problem': self.joints.stale_reason(now) or 'none',
+                'controller problem': problem or 'none',
+                'joint_states taken': str(self.joints.messages),
+                'joint_states refused': str(self.joints.refused),
+                'commanding': str(self._commanding),
+                'stream messages': str(self.stream_messages), 'goals sent': str(self.goals_sent),
+                'goals rejected': str(self.goals_refused),
+                'gripper goals sent': str(self.gripper_goals_sent),
+                'holds sent': str(self.holds_sent), 'fault': self.fault() or 'none'}

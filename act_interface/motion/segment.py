@@ -1,0 +1,94 @@
+"""The executor's running segment, read ahead: the setpoints of the next cycles as planned now.
+
+A segment is one motion on one time law (a new motion, a pause's brake, a resume, a blend each
+start a new one).  A backend that streams (a JointTrajectory of the next few setpoints every
+cycle, as MoveIt Servo does) or sends a whole trajectory (one FollowJointTrajectory goal per
+segment) reads it with :meth:`LawSegment.samples`: pure evaluations of the motion's path and
+the segment's time law, nothing of the executor changes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ['LawSegment']
+
+
+class LawSegment:
+    """The active execution of the executor at one instant (immutable: laws and motions are).
+
+    :param motion_id: the motion's id. :param motion: the :class:`~act_interface.motion.Motion`.
+    :param law: its time law in force (``t -> u``). :param t_s: the law's time now.
+    :param q_hold: the commanded arm joints (held during a gripper motion).
+    :param gripper_hold: the commanded gripper (held during an arm motion), m or ``None``.
+    """
+
+    __slots__ = ('motion_id', 'motion', 'kind', 'law', 't_s', '_q', '_g')
+
+    def __init__(self, motion_id: int, motion, law, t_s: float, q_hold: np.ndarray,
+                 gripper_hold: float | None):
+        self.motion_id = int(motion_id)
+        self.motion = motion
+        self.kind = motion.kind
+        self.law = law
+        self.t_s = float(t_s)
+        self._q = np.asarray(q_hold, dtype=float)
+        self._g = gripper_hold
+
+    @property
+    def key(self) -> tuple:
+        """Equal for two instants of the same segment (the law object's identity: a holder
+        of the key's segment keeps the law alive, so the id is not reused)."""
+        return self.motion_id, id(self.law)
+
+    @property
+    def remaining_s(self) -> float:
+        """Time left on the law, s."""
+        return max(0.0, self.law.duration - self.t_s)
+
+    @property
+    def gripper_end(self) -> float | None:
+        """Where a gripper segment's law brings the gripper (m), ``None`` for an arm one."""
+        if self.kind != 'gripper':
+            return None
+        return float(self.motion.path.eval(self.law.at(self.law.duration)[0])[0])
+
+    def samples(self, dt_s: float, count: int | None = None) -> tuple[np.ndarray, ...]:
+        """``(times_s, q, qd, qdd, gripper)`` at ``dt_s, 2 dt_s, ...`` from now: ``count`` of
+        them (held at the law's end once it is reached), or every ``dt_s`` until the end of
+        the law, whose exact end state is the last (``count=None``; at most one ``dt_s``
+        after the law's end).
+
+        ``q``, ``qd``, ``qdd`` are ``(k, axis_num)`` (rad | m and their derivatives),
+        ``gripper`` is ``(k,)`` (m; NaN without a gripper).
+        """
+        dt_s = float(dt_s)
+        if count is None:
+            k = max(1, int(np.ceil(self.remaining_s / dt_s - 1e-6)))
+        else:
+            k = int(count)
+        ahead = dt_s * np.arange(1, k + 1)
+        law_t = np.minimum(self.t_s + ahead, self.law.duration)
+        if count is None:
+            law_t[-1] = self.law.duration   # the exact end state last
+        # law.at per sample: every law has it (a sampled trajectory's clock has no batch form)
+        states = np.array([self.law.at(float(t)) for t in law_t], dtype=float).reshape(-1, 3)
+        u, ud, udd = states[:, 0], states[:, 1], states[:, 2]
+        n = len(self._q)
+        q = np.empty((len(ahead), n))
+        qd = np.zeros((len(ahead), n))
+        qdd = np.zeros((len(ahead), n))
+        grip = np.full(len(ahead), np.nan if self._g is None else float(self._g))
+        m = self.motion
+        if self.kind == 'gripper':
+            q[:] = self._q
+            for i, ui in enumerate(u):
+                g, dg, _ = m.path.eval(float(ui))
+                grip[i] = g
+        else:
+            for i, ui in enumerate(u):
+                qi, dqi, ddqi = m.joints_at(float(ui))
+                q[i] = qi
+                qd[i] = dqi * ud[i]
+                qdd[i] = ddqi * (ud[i] * ud[i]) + dqi * udd[i]
+        return ahead, q, qd, qdd, grip
