@@ -51,6 +51,47 @@ def test_simulation_and_remote_arm_implement_the_backend_interface():
         ctl.close()
 
 
+@pytest.mark.parametrize('cartesian', [False, True])
+def test_a_segment_read_ahead_is_what_the_executor_commands_next(cartesian):
+    cfg = load_config('articulated_6axis')
+    sim = Simulation(cfg)
+    core = ActCore(cfg, sim, collision_check=False)
+    try:
+        core.step()
+        assert core.call('servoON')[0] == OK
+        core.call('setSpeedJoint', spd_ratio=50)
+        core.call('setSpeedCartesian', spd_ratio=50)
+        core.step()
+        if cartesian:
+            tcp = core.kin.tcp_in_robot(core.snapshot().q)
+            hg = [*tcp[0, :3], tcp[0, 3] * 1000.0, *tcp[1, :3], tcp[1, 3] * 1000.0 + 200.0,
+                  *tcp[2, :3], tcp[2, 3] * 1000.0 - 50.0]
+            assert core.call('moveLinearCartesianAbs', car_point=CarPos(hg))[0] == OK
+        else:
+            assert core.call('movePTPJointAbs', joint_points=[40.0, 10.0, 20.0, 0.0, 30.0,
+                                                               0.0])[0] == OK
+        for _ in range(30):
+            core.step()
+        seg = core.executor.segment()
+        dt = cfg.cmd_cycle_s
+        times, q, qd, qdd, _ = seg.samples(dt, 12)
+        rough = seg.samples(dt, 12, corrected=False)[1]
+        whole = seg.samples(dt)
+        steps = [core.executor.step(dt) for _ in range(12)]
+        np.testing.assert_allclose(times, dt * np.arange(1, 13))
+        np.testing.assert_allclose(q, [s.q for s in steps], atol=1e-12)
+        np.testing.assert_allclose(qd, [s.qd for s in steps], atol=1e-12)
+        np.testing.assert_allclose(qdd, [s.qdd for s in steps], atol=1e-9)
+        assert np.max(np.abs(rough - q)) < (1e-4 if cartesian else 1e-15)
+        # the whole rest: to the law's end, the exact end state last, at rest
+        assert whole[0][-1] >= seg.remaining_s - 1e-12
+        assert np.max(np.abs(whole[2][-1])) < 1e-12
+        np.testing.assert_allclose(whole[1][:12], q, atol=1e-12)
+    finally:
+        core.close()
+        sim.close()
+
+
 # ------------------------------------------------------------------ joint_states matching
 
 def test_joint_feedback_matches_names_in_any_order_and_ignores_extra_joints():

@@ -64,9 +64,11 @@ class Segment(Protocol):
     @property
     def key(self) -> tuple: ...
 
-    def samples(self, dt_s: float, count: int | None = None) -> tuple[np.ndarray, ...]:
+    def samples(self, dt_s: float, count: int | None = None,
+                corrected: bool = True) -> tuple[np.ndarray, ...]:
         """``(times_s, q, qd, qdd, gripper)`` from one ``dt_s`` after now on, every ``dt_s``
-        (``count`` of them, or up to the end of the segment, its end included)."""
+        (``count`` of them, or up to the end of the segment, its end included);
+        ``corrected=False``: a Cartesian path's joint spline without the correction step."""
         ...
 
 

@@ -307,7 +307,9 @@ class RemoteArm:
             qd = np.zeros_like(q)
             qdd = np.zeros_like(q)
         else:
-            _, q_ahead, qd_ahead, qdd_ahead, _ = seg.samples(self.dt, k - 1)
+            # the previews uncorrected (the first point is the corrected setpoint; the next
+            # message replaces the rest one cycle later)
+            _, q_ahead, qd_ahead, qdd_ahead, _ = seg.samples(self.dt, k - 1, corrected=False)
             q = np.vstack([cmd.q, q_ahead])
             qd = np.vstack([cmd.qd, qd_ahead])
             qdd = np.vstack([cmd.qdd, qdd_ahead])

@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from act_interface.motion.path import JointSpline
+from act_interface.motion.tracker import PathTracker
+
 __all__ = ['LawSegment']
 
 
@@ -53,14 +56,17 @@ class LawSegment:
             return None
         return float(self.motion.path.eval(self.law.at(self.law.duration)[0])[0])
 
-    def samples(self, dt_s: float, count: int | None = None) -> tuple[np.ndarray, ...]:
+    def samples(self, dt_s: float, count: int | None = None,
+                corrected: bool = True) -> tuple[np.ndarray, ...]:
         """``(times_s, q, qd, qdd, gripper)`` at ``dt_s, 2 dt_s, ...`` from now: ``count`` of
         them (held at the law's end once it is reached), or every ``dt_s`` until the end of
         the law, whose exact end state is the last (``count=None``; at most one ``dt_s``
         after the law's end).
 
         ``q``, ``qd``, ``qdd`` are ``(k, axis_num)`` (rad | m and their derivatives),
-        ``gripper`` is ``(k,)`` (m; NaN without a gripper).
+        ``gripper`` is ``(k,)`` (m; NaN without a gripper).  ``corrected=False`` skips the
+        Cartesian correction step (the joint spline alone: within the planner's spline target,
+        20 um, of the path; a few hundred us cheaper per call).
         """
         dt_s = float(dt_s)
         if count is None:
@@ -71,24 +77,40 @@ class LawSegment:
         law_t = np.minimum(self.t_s + ahead, self.law.duration)
         if count is None:
             law_t[-1] = self.law.duration   # the exact end state last
-        # law.at per sample: every law has it (a sampled trajectory's clock has no batch form)
-        states = np.array([self.law.at(float(t)) for t in law_t], dtype=float).reshape(-1, 3)
-        u, ud, udd = states[:, 0], states[:, 1], states[:, 2]
+        u, ud, udd = self._law_states(law_t)
         n = len(self._q)
-        q = np.empty((len(ahead), n))
-        qd = np.zeros((len(ahead), n))
-        qdd = np.zeros((len(ahead), n))
-        grip = np.full(len(ahead), np.nan if self._g is None else float(self._g))
-        m = self.motion
+        grip = np.full(k, np.nan if self._g is None else float(self._g))
         if self.kind == 'gripper':
-            q[:] = self._q
-            for i, ui in enumerate(u):
-                g, dg, _ = m.path.eval(float(ui))
-                grip[i] = g
+            q, qd, qdd = np.tile(self._q, (k, 1)), np.zeros((k, n)), np.zeros((k, n))
+            grip = np.array([self.motion.path.eval(float(ui))[0] for ui in u])
         else:
-            for i, ui in enumerate(u):
-                qi, dqi, ddqi = m.joints_at(float(ui))
-                q[i] = qi
-                qd[i] = dqi * ud[i]
-                qdd[i] = ddqi * (ud[i] * ud[i]) + dqi * udd[i]
+            q, dq, ddq = self._path_states(u, corrected)
+            qd = dq * ud[:, None]
+            qdd = ddq * (ud * ud)[:, None] + dq * udd[:, None]
         return ahead, q, qd, qdd, grip
+
+    def _law_states(self, law_t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``u, du/dt, d2u/dt2`` at the law's times (batched where the law can)."""
+        try:
+            states = self.law.states(law_t)
+            return (np.asarray(states[0], dtype=float), np.asarray(states[1], dtype=float),
+                    np.asarray(states[2], dtype=float))
+        except (AttributeError, TypeError):   # e.g. a sampled trajectory's own clock
+            rows = np.array([self.law.at(float(t)) for t in law_t], dtype=float).reshape(-1, 3)
+            return rows[:, 0], rows[:, 1], rows[:, 2]
+
+    def _path_states(self, u, corrected: bool = True) -> tuple[np.ndarray, ...]:
+        """``q(u)`` (corrected onto a Cartesian path as the executor does: one Gauss-Newton
+        step), ``dq/du``, ``d2q/du2`` at many ``u``."""
+        m = self.motion
+        if isinstance(m.path, JointSpline):
+            q = m.path.eval_many_q(u)
+            dq, ddq, _ = m.path.eval_many(u)
+            if m.corrector is not None and corrected:
+                if isinstance(m.corrector, PathTracker):
+                    q = m.corrector.track_many(q, u, iters=1)[0]
+                else:
+                    q = np.array([m.corrector(qi, float(ui)) for qi, ui in zip(q, u)])
+            return q, dq, ddq
+        rows = [m.joints_at(float(ui)) for ui in u]
+        return tuple(np.array([r[i] for r in rows]) for i in range(3))
