@@ -267,6 +267,7 @@ def test_stale_feedback_alarms_within_the_timeout_plus_one_cycle_and_commands_no
     assert rig.arm.feedback_timeout_s < age <= rig.arm.feedback_timeout_s + rig.cfg.cmd_cycle_s
     alarm = rig.core.alarms[ALARM_BACKEND_FAULT]
     assert 'no joint_states on /robot/joint_states' in alarm.description
+    assert ALARM_TRACKING_ERROR not in rig.core.alarms   # a frozen feedback is not a lag
     assert ans.record.done.is_set() and ans.record.code == NG
     sent = dict(rig.ctl.sent)
     rig.cycles(50)

@@ -24,7 +24,17 @@ def write(tmp_path, text: str) -> str:
 
 
 def test_one_params_file_per_kind_and_the_two_arm_example():
-    assert {p.stem for p in PARAMS.glob('*.yaml')} == set(available_configs()) | {'two_arms'}
+    assert {p.stem for p in PARAMS.glob('*.yaml')} == set(available_configs()) | {
+        'two_arms', 'ros2_control_cell'}
+
+
+def test_ros2_control_cell_file_is_one_arm_on_its_controllers():
+    (arm,) = read_arms(str(PARAMS / 'ros2_control_cell.yaml'), namespace='/act')
+    p = arm.parameters
+    assert p['backend'] == 'ros2_control' and p['realtime'] is True
+    assert p['controller_action'].endswith('/follow_joint_trajectory')
+    assert p['controller_topic'].endswith('/joint_trajectory')
+    assert params.override_reasons(p) == []
 
 
 @pytest.mark.parametrize('robot', available_configs())

@@ -113,6 +113,7 @@ class Backend(Protocol):
         the transport's latency; the core then checks tracking against the commands of the
         last ``tracking_window_s`` and ends a motion once the arm has arrived.
     :ivar tracking_window_s: how far back (s) a measured state may match the command.
+    :ivar feedback_timeout_s: how old a fresh feedback may be (s; 0: always of this cycle).
     :ivar has_gripper: gripper motions can be commanded.
     :ivar arrival_tolerance_rad: (lagging feedback only) a motion has ended once every
         revolute joint is this close to its end (rad); :ivar arrival_tolerance_m: prismatic
@@ -123,6 +124,7 @@ class Backend(Protocol):
     name: str
     immediate_feedback: bool
     tracking_window_s: float
+    feedback_timeout_s: float
     has_gripper: bool
     arrival_tolerance_rad: float
     arrival_tolerance_m: float

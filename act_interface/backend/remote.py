@@ -89,6 +89,9 @@ class RemoteArm:
     :param arrival_tolerance_rad: a motion has ended once each revolute joint is this close
         to its end (rad); :param arrival_tolerance_m: prismatic joints (m).
     :param arrival_timeout_s: the time the arm may take to get there (then alarm 0x400).
+    :param tracking_window_s: how far the arm may lag its command (the transport's and the
+        controller's delay, a goal's acceptance): the measured joints are checked against the
+        commands of this window before the measurement (default: ``feedback_timeout_s``).
     """
 
     name = 'ros2_control'
@@ -97,7 +100,7 @@ class RemoteArm:
     def __init__(self, cfg, transport: Transport, now_ns, mode: str, feedback_timeout_s: float,
                  joint_states_topic: str, controller: str, has_gripper: bool = False,
                  arrival_tolerance_rad: float = 1e-4, arrival_tolerance_m: float = 1e-5,
-                 arrival_timeout_s: float = 2.0):
+                 arrival_timeout_s: float = 2.0, tracking_window_s: float | None = None):
         if mode not in COMMAND_MODES:
             raise ValueError(f'command_mode must be one of {", ".join(COMMAND_MODES)}, '
                              f'not {mode!r}')
@@ -109,7 +112,8 @@ class RemoteArm:
         self.n = int(cfg.axis_num)
         self.dt = float(cfg.cmd_cycle_s)
         self.has_gripper = bool(has_gripper and cfg.gripper is not None)
-        self.tracking_window_s = float(feedback_timeout_s)
+        self.tracking_window_s = float(feedback_timeout_s if tracking_window_s is None
+                                       else tracking_window_s)
         self.feedback_timeout_s = float(feedback_timeout_s)
         self.arrival_tolerance_rad = float(arrival_tolerance_rad)
         self.arrival_tolerance_m = float(arrival_tolerance_m)

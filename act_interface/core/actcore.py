@@ -148,8 +148,12 @@ class ActCore:
                 self._ops[idl] = self._no_gripper
         # A lagging backend: tracking against the recent commands, motions end on arrival.
         self.lagging = not backend.immediate_feedback
-        window = int(np.ceil(backend.tracking_window_s / self.cycle_s)) if self.lagging else 1
-        self.commands = CommandHistory(window + 1, self.n)
+        self._window = int(np.ceil(backend.tracking_window_s / self.cycle_s)) if self.lagging \
+            else 1
+        # a feedback up to its timeout old is checked against the window before it was measured
+        age = int(np.ceil(backend.feedback_timeout_s / self.cycle_s)) if self.lagging else 0
+        self.commands = CommandHistory(self._window + age + 1, self.n)
+        self._feedback_ns = 0
         self.arrivals = (ArrivalGate(self.queue, backend, self.commands,
                                      self._arrival_tolerance(), backend.arrival_timeout_s,
                                      self.cycle_s, self.raise_alarm, self.ru)
@@ -266,9 +270,10 @@ class ActCore:
 
     def _commanded(self) -> np.ndarray:
         """What the measured joints are checked against: this cycle's command, or (a lagging
-        backend) the commands of the tracking window."""
+        backend) the commands of the tracking window before the feedback was measured."""
         if self.lagging and self.commands.count:
-            return self.commands.window()[1]
+            age = max(0, int(self._now_ns()) - self._feedback_ns) / (self.cycle_s * 1e9)
+            return self.commands.window(self._cycle - self._window - int(np.ceil(age)))[1]
         return self.executor.command()[0]
 
     def _controller_failed(self, motion_id: int, reason: str) -> None:
@@ -304,6 +309,7 @@ class ActCore:
 
     def _read_feedback(self) -> Snapshot:
         fb = self.backend.feedback()
+        self._feedback_ns = int(fb.stamp_ns)
         tcp = self._tcp_now(fb.q)
         with self._lock:
             snap = Snapshot(

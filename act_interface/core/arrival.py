@@ -6,7 +6,8 @@ later (the command travels to the controller, the measured state back).  So for 
 backend the core
 
 - checks tracking against the commanded *path* (:class:`CommandHistory`): the measured state
-  must be near one of the commands of the last ``tracking_window_s``, else alarm 0x400;
+  must be near one of the commands of the ``tracking_window_s`` before it was measured (a
+  feedback that stops coming is the watchdog's, not a tracking error), else alarm 0x400;
 - ends a motion's record only once the arm has arrived (:class:`ArrivalGate`): the measured
   joints within the arrival tolerance of the motion's end, or following a later command
   already (a next motion, a blend); a gripper motion once the gripper controller has answered.
@@ -52,13 +53,20 @@ class CommandHistory:
         self._next = (self._next + 1) % self.size
         self.count = min(self.count + 1, self.size)
 
-    def window(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(cycles, q)`` of the kept commands, oldest first (``(k,)``, ``(k, n)``)."""
+    def window(self, since_cycle: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``(cycles, q)`` of the kept commands (from ``since_cycle`` on), oldest first
+        (``(k,)``, ``(k, n)``)."""
         if self.count < self.size:
             idx = np.arange(self.count)
         else:
             idx = (np.arange(self.size) + self._next) % self.size
-        return self._cycle[idx], self._q[idx]
+        cycles, q = self._cycle[idx], self._q[idx]
+        if since_cycle is not None:
+            keep = cycles >= since_cycle
+            if np.any(keep):
+                return cycles[keep], q[keep]
+            return cycles[-1:], q[-1:]
+        return cycles, q
 
     def best_match(self, q, scale) -> tuple[int, float]:
         """The command nearest ``q`` in units of ``scale`` per joint (the largest joint's

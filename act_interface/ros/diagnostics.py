@@ -9,7 +9,11 @@ Four statuses, named ``<node>: <part>`` with the robot config as hardware id:
 - ``simulation``: the step time (``core.step``: motion, physics, feedback, safety) p50 / p99 /
   max, WARN / ERROR above ``diag_step_warn`` / ``diag_step_error`` of the command cycle;
 - ``robot``: alarms (a FAULT alarm: ERROR, a WARNING alarm: WARN), servo, motion, queue;
-- ``recorder`` (when recording): drops (WARN), write errors (ERROR), file size.
+- ``recorder`` (when recording): drops (WARN), write errors (ERROR), file size;
+- ``ros2_control`` (with that backend; the step status is then ``backend step``): the
+  connection to the arm (:func:`connection_status`): ERROR while the backend's fault stands
+  (stale or missing feedback, a missing controller: alarm 0x404), WARN while feedback or a
+  controller is missing within the start's grace, else OK; feedback age, messages, goals.
 
 The levels are pure functions of the numbers (:func:`level_above`, :func:`loop_status`...), the
 message building is :class:`Diagnostics`.
@@ -22,8 +26,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from act_interface.codes import FAULT, SERVO_ON, WARNING, state_names
 
-__all__ = ['ERROR', 'OK', 'WARN', 'Diagnostics', 'level_above', 'loop_status', 'recorder_status',
-           'robot_status', 'step_status', 'window']
+__all__ = ['ERROR', 'OK', 'WARN', 'Diagnostics', 'connection_status', 'level_above',
+           'loop_status', 'recorder_status', 'robot_status', 'step_status', 'window']
 
 OK, WARN, ERROR = (int.from_bytes(v, 'little') if isinstance(v, bytes) else int(v)
                    for v in (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR))
@@ -121,6 +125,19 @@ def recorder_status(stats, errors: int, path: str) -> tuple[int, str, dict]:
                       'errors': str(failed), 'queued': str(stats.queued)}
 
 
+def connection_status(values: dict) -> tuple[int, str, dict]:
+    """(level, message, values) of a ros2_control arm's connection, from
+    :meth:`~act_interface.backend.RemoteArm.status` (plain strings; ``'none'``: no problem)."""
+    fault = values.get('fault', 'none')
+    problems = [values.get(k, 'none') for k in ('feedback problem', 'controller problem')]
+    if fault != 'none':
+        return ERROR, fault, values
+    waiting = [p for p in problems if p != 'none']
+    if waiting:
+        return WARN, 'waiting: ' + '; '.join(waiting), values
+    return OK, f'connected ({values.get("mode", "?")} to {values.get("controller", "?")})', values
+
+
 def _status(name: str, hardware_id: str, result) -> DiagnosticStatus:
     lvl, msg, values = result
     return DiagnosticStatus(level=bytes([lvl]), name=name, message=msg, hardware_id=hardware_id,
@@ -152,14 +169,19 @@ class Diagnostics:
         overruns = node.loop_overruns - self._overruns_since
         self._since, self._overruns_since = count, node.loop_overruns
         hw = node.cfg.name
+        link = getattr(node, 'link', None)
+        step_name = 'simulation' if link is None else 'backend step'
         statuses = [
             _status(f'{self.name}: control loop', hw,
                     loop_status(periods, overruns, node.loop_overruns,
                                 period_s if node.realtime else None, self.live)),
-            _status(f'{self.name}: simulation', hw, step_status(steps, period_s, self.live)),
+            _status(f'{self.name}: {step_name}', hw, step_status(steps, period_s, self.live)),
             _status(f'{self.name}: robot', hw,
                     robot_status(snap.state, snap.alarms, snap.queue_length,
                                  node.cfg.queue_depth, snap.progress))]
+        if link is not None:
+            statuses.append(_status(f'{self.name}: ros2_control', hw,
+                                    connection_status(link.arm.status())))
         if node.recorder is not None:
             statuses.append(_status(f'{self.name}: recorder', hw,
                                     recorder_status(node.recorder.bag.stats(),

@@ -3,10 +3,12 @@
 Its parameters (:mod:`~act_interface.ros.params`), the 44 services and 12 actions
 (:mod:`~act_interface.ros.endpoints`), the topics of the control loop
 (:mod:`~act_interface.ros.publishers`) and the recording (:mod:`~act_interface.ros.recording`)
-all talk to one :class:`act_interface.core.ActCore`.  Services and actions run on the executor
-the ``executor`` parameter names (:mod:`~act_interface.ros.executors`; :meth:`ActNode.spin`);
-the control loop runs in its own thread at the robot's command cycle and never waits for a
-service.
+all talk to one :class:`act_interface.core.ActCore`, which commands the arm's backend (the
+``backend`` parameter): the PyBullet simulation, or a ros2_control arm
+(:mod:`~act_interface.ros.ros2_control`, docs/hardware.md).  Services and actions run on the
+executor the ``executor`` parameter names (:mod:`~act_interface.ros.executors`;
+:meth:`ActNode.spin`); the control loop runs in its own thread at the robot's command cycle
+and never waits for a service.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 
 from act_interface.codes import ALARM_SIMULATION_FAULT, FAULT
@@ -38,7 +41,12 @@ from act_interface.ros.endpoints import OperationEndpoints
 from act_interface.ros.executors import Spinner, create_executor
 from act_interface.ros.frames import FramePublishers
 from act_interface.ros.gripper_action import GripperAction
-from act_interface.ros.publishers import LoopPublishers
+from act_interface.ros.publishers import JOINT_STATES_QOS, LoopPublishers
+from act_interface.ros.ros2_control import (
+    Ros2ControlLink,
+    backend_reasons,
+    own_joint_states_clash,
+)
 from act_interface.ros.trajectory_action import TrajectoryAction
 from act_interface.sim import Simulation, add_objects, parse_objects
 from act_interface.units import Units
@@ -50,6 +58,15 @@ LOOP_PERIOD_SAMPLES = 4096
 #: The topics a recording holds (``ActNode.published`` counts each): /clock is not one.
 RECORDED = ('joint_states', 'tcp_pose', 'status', 'act_calls', 'robot_description', 'tf_static',
             'tf', 'diagnostics')
+
+
+@dataclasses.dataclass(frozen=True)
+class _Received:
+    """A topic the node records but does not publish (what ``NodeRecording.add`` reads)."""
+
+    topic_name: str
+    msg_type: type
+    qos_profile: object
 
 
 def _frame_tree(cfg, values: dict, namespace: str) -> FrameTree:
@@ -86,16 +103,32 @@ class ActNode(Node):
         self.frame_tree = _frame_tree(self.cfg, values, self.get_namespace())
         self.frame_id = self.frame_tree.names.robot
         self.units = Units(values['units'])
-        self.sim = Simulation(self.cfg, gui=values['gui'])
-        objects = parse_objects(values['objects'])
-        add_objects(self.sim, objects)
-        self.core = ActCore(self.cfg, self.sim, self.units,
-                            collision_check=values['collision_check'], objects=objects,
-                            blend_radius_m=values['blend_radius_mm'] / 1000.0)
+        reasons = backend_reasons(self, values)
+        if reasons:
+            raise ValueError('; '.join(reasons))
         self.realtime = values['realtime']
         self.time_scale = values['time_scale']
         self.clock = StampClock(self, simulated=not self.realtime or self.time_scale != 1.0,
                                 cycle_ns=self.cfg.cmd_cycle_ms * 1_000_000)
+        objects = parse_objects(values['objects'])   # the planning check's cell, any backend
+        self.backend_kind = values['backend']
+        #: the node's own joint_states go out unless the backend reads that very topic
+        self.own_joint_states = not own_joint_states_clash(self, values)
+        self.sim = None     # the simulation backend (None with ros2_control)
+        self.link = None    # the ros2_control backend's ROS side
+        if self.backend_kind == 'simulation':
+            self.sim = Simulation(self.cfg, gui=values['gui'])
+            add_objects(self.sim, objects)
+            backend = self.sim
+        else:
+            self.link = Ros2ControlLink(self, self.cfg, values, self.clock.now_ns,
+                                        record=None if self.own_joint_states
+                                        else self._record_joint_states)
+            backend = self.link.arm
+        self.core = ActCore(self.cfg, backend, self.units,
+                            collision_check=values['collision_check'], objects=objects,
+                            blend_radius_m=values['blend_radius_mm'] / 1000.0,
+                            now_ns=self.clock.now_ns)
         self.executor_kind = values['executor']
         # Messages published per topic (what a recording must hold).
         self.published = dict.fromkeys(RECORDED, 0)
@@ -113,11 +146,15 @@ class ActNode(Node):
         self.gripper_action = (GripperAction(self, self.core, values, self.recorder)
                                if self.cfg.gripper is not None else None)
         self.loop_publishers = LoopPublishers(self, self.core, self.frame_id, self._rates,
-                                              self.frames, self.diagnostics)
+                                              self.frames, self.diagnostics,
+                                              joint_states=self.own_joint_states)
         if self.recorder is not None:
             for key, pub in {**self.loop_publishers.publishers(), **self.frames.publishers(),
                              'diagnostics': self.diagnostics.pub}.items():
                 self.recorder.add(key, pub)
+            if not self.own_joint_states:   # the arm's own joint_states are recorded instead
+                self.recorder.add('joint_states', _Received(
+                    self.link.joint_states_topic, JointState, JOINT_STATES_QOS))
         self.create_subscription(Bool, 'emergency_stop', self._on_estop, 10,
                                  callback_group=MutuallyExclusiveCallbackGroup())
 
@@ -139,7 +176,26 @@ class ActNode(Node):
             f'frames {self.frame_tree.names.base_link} .. {self.frame_tree.names.tcp}, '
             f'{"simulated time on /clock" if self.clock.simulated else "wall-clock stamps"}, '
             f'{self.trajectory_action.name}'
-            + (f', {self.gripper_action.name}' if self.gripper_action else ''))
+            + (f', {self.gripper_action.name}' if self.gripper_action else '')
+            + f', backend {self._backend_text()}')
+
+    def _backend_text(self) -> str:
+        if self.link is None:
+            return 'simulation (PyBullet)'
+        link = self.link
+        own = ('' if self.own_joint_states else
+               f'; this node publishes no joint_states of its own ({link.joint_states_topic} '
+               f'is the arm\'s)')
+        return (f'ros2_control ({link.mode} to '
+                f'{link.topic_name if link.mode == "stream" else link.action_name}, feedback '
+                f'{link.joint_states_topic}, gripper {link.gripper_name or "none"}{own})')
+
+    def _record_joint_states(self, msg) -> None:
+        """The arm's joint_states, recorded when the node publishes none of its own."""
+        recorder = getattr(self, 'recorder', None)
+        if recorder is not None:
+            self.published['joint_states'] += 1
+            recorder.write('joint_states', msg, time.time_ns())
 
     def send(self, key: str, publisher, msg, log_time_ns: int) -> None:
         """Publish ``msg``, count it, and record it when the topic is recorded."""
@@ -264,7 +320,9 @@ class ActNode(Node):
         if self.recorder is not None:
             self.recorder.close()
         self.core.close()
-        self.sim.close()
+        if self.link is not None:
+            self.link.close()
+        self.core.backend.close()
 
     def destroy_node(self):
         self.shutdown()

@@ -185,6 +185,36 @@ PARAMETERS = (
           low=0.0, high=1.0),
     Param('gripper_allow_stalling', True, 'a GripperCommand that stalls on an object succeeds '
           '(False: it aborts, as ros2_controllers\' allow_stalling false)'),
+    # --- the backend: what moves the arm (docs/hardware.md) ---
+    Param('backend', 'simulation', 'what moves the arm: simulation (PyBullet) or ros2_control '
+          '(an arm\'s joint_trajectory_controller and /joint_states, docs/hardware.md)',
+          choices=('simulation', 'ros2_control')),
+    Param('controller_action', 'joint_trajectory_controller/follow_joint_trajectory',
+          'ros2_control: the FollowJointTrajectory action of the arm\'s controller (command_mode '
+          'goal; a relative name resolves in the namespace)'),
+    Param('controller_topic', 'joint_trajectory_controller/joint_trajectory', 'ros2_control: '
+          'the JointTrajectory topic of the arm\'s controller (command_mode stream)'),
+    Param('command_mode', 'stream', 'ros2_control: stream (every command cycle the next '
+          'setpoints on controller_topic, as MoveIt Servo) or goal (each motion, brake and '
+          'resume as one FollowJointTrajectory goal on controller_action)',
+          choices=('stream', 'goal')),
+    Param('joint_states_topic', '/joint_states', 'ros2_control: the arm\'s measured joints '
+          '(sensor_msgs/JointState, matched by name; the node then publishes its own '
+          'joint_states only where this is not that topic)'),
+    Param('gripper_action', '', 'ros2_control: the GripperCommand action of the gripper\'s '
+          'controller ("" = no gripper connected: gripper operations are refused)'),
+    Param('feedback_timeout_s', 0.1, 'ros2_control: feedback older than this (node time) is '
+          'stale: alarm 0x404, nothing is commanded', low=0.001, high=60.0),
+    Param('tracking_window_s', 0.5, 'ros2_control: how far the arm may lag its command (the '
+          'transport, the controller, a goal\'s acceptance): measured joints farther than the '
+          'tracking limit from every command of this window raise alarm 0x400', low=0.001,
+          high=60.0),
+    Param('arrival_tolerance_rad', 1e-5, 'ros2_control: a motion ends once every revolute '
+          'joint is this close to its end (rad)', low=1e-9, high=0.5),
+    Param('arrival_tolerance_m', 1e-6, 'ros2_control: the same for prismatic joints (m)',
+          low=1e-10, high=0.1),
+    Param('arrival_timeout_s', 2.0, 'ros2_control: how long after the end of its command the '
+          'arm may take to arrive (then the tracking alarm 0x400)', low=0.01, high=600.0),
 )
 PARAMS_BY_NAME = {p.name: p for p in PARAMETERS}
 #: The parameters that may change while the node runs.
@@ -206,9 +236,19 @@ def coerce(spec: Param, value):
 
 
 def consistency_reasons(values: dict) -> list[str]:
-    """Why a set of values is inconsistent across parameters (a warn level above its error)."""
-    return [f'{w} = {values[w]} is above {e} = {values[e]} (the warning level must not exceed '
-            f'the error level)' for w, e in _PAIRS if values[w] > values[e]]
+    """Why a set of values is inconsistent across parameters (a warn level above its error;
+    simulation-only settings with the ros2_control backend)."""
+    reasons = [f'{w} = {values[w]} is above {e} = {values[e]} (the warning level must not '
+               f'exceed the error level)' for w, e in _PAIRS if values[w] > values[e]]
+    if values.get('backend') == 'ros2_control':   # (a run-time check has the settable ones)
+        if not values['realtime']:
+            reasons.append('realtime false runs the control loop as fast as possible: an '
+                           'arm\'s controllers run in real time (backend ros2_control needs '
+                           'realtime true)')
+        if values['gui']:
+            reasons.append('gui opens the PyBullet simulation\'s window: there is none with '
+                           'backend ros2_control (set gui false)')
+    return reasons
 
 
 def override_reasons(overrides: dict, source: str = '') -> list[str]:

@@ -40,9 +40,12 @@ class LoopPublishers:
     :param frames: the node's :class:`~act_interface.ros.frames.FramePublishers` or ``None``.
     :param diagnostics: the node's :class:`~act_interface.ros.diagnostics.Diagnostics` or
         ``None``.
+    :param joint_states: publish ``joint_states`` (false: the ros2_control backend reads the
+        arm's own on that topic; one publisher per joint_states topic).
     """
 
-    def __init__(self, node, core, frame_id: str, rates: dict, frames=None, diagnostics=None):
+    def __init__(self, node, core, frame_id: str, rates: dict, frames=None, diagnostics=None,
+                 joint_states: bool = True):
         self.node = node
         self.core = core
         self.cfg = core.cfg
@@ -52,8 +55,9 @@ class LoopPublishers:
         self.clock = node.clock
         self.frames = frames
         self.diagnostics = diagnostics
-        self.pub_joint_states = node.create_publisher(JointState, 'joint_states',
-                                                      JOINT_STATES_QOS)
+        self.pub_joint_states = (node.create_publisher(JointState, 'joint_states',
+                                                       JOINT_STATES_QOS)
+                                 if joint_states else None)
         self.pub_status = node.create_publisher(Status, 'status', 10)
         self.pub_pose = node.create_publisher(PoseStamped, 'tcp_pose', 10)
         self.joint_names = [j.name for j in self.cfg.joints]
@@ -62,8 +66,9 @@ class LoopPublishers:
 
     def publishers(self) -> dict:
         """``{key: publisher}`` of the topics this object records."""
-        return {'joint_states': self.pub_joint_states, 'tcp_pose': self.pub_pose,
+        pubs = {'joint_states': self.pub_joint_states, 'tcp_pose': self.pub_pose,
                 'status': self.pub_status}
+        return {key: pub for key, pub in pubs.items() if pub is not None}
 
     def publish(self, snap, due: dict) -> None:
         """Publish what is due at this cycle; ``due`` holds each rate's next time (monotonic s)."""
@@ -81,7 +86,7 @@ class LoopPublishers:
 
         self.clock.tick(snap)
         stamp = stamp_msg(self.clock.stamp_ns(snap))
-        if is_due('joint_state_rate_hz'):
+        if self.pub_joint_states is not None and is_due('joint_state_rate_hz'):
             self.send('joint_states', self.pub_joint_states, self.joint_state_msg(snap, stamp),
                       snap.stamp_ns)
         if is_due('pose_rate_hz'):

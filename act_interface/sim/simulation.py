@@ -64,6 +64,7 @@ class Simulation(OwnsWorld):
     name = 'simulation'
     immediate_feedback = True
     tracking_window_s = 0.0
+    feedback_timeout_s = 0.0
     arrival_tolerance_rad = arrival_tolerance_m = arrival_timeout_s = 0.0   # (not lagging)
 
     def __init__(self, cfg, gui: bool = False, cycle_s: float | None = None,

@@ -1,0 +1,123 @@
+"""A stand-in robot for the ros2_control backend's tests: the project's own simulation node in
+another process and namespace, serving what a ros2_control arm serves.
+
+``StandIn('articulated_6axis')`` starts ``act_node`` in ``/robot`` with
+``trajectory_controller_prefix:=arm_controller`` and ``gripper_controller_prefix:=
+gripper_controller``: ``/robot/arm_controller/follow_joint_trajectory`` (FollowJointTrajectory,
+as ros2_controllers' joint_trajectory_controller), ``/robot/arm_controller/joint_trajectory``
+(its topic), ``/robot/joint_states`` (as joint_state_broadcaster) and
+``/robot/gripper_controller/gripper_cmd`` (GripperCommand).  Its servo is switched on (a
+ros2_control arm's controllers are active once loaded).  :func:`act_params` are the ACT node's
+parameters that point its ros2_control backend at it.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+
+import rclpy
+from ros_helpers import START_S, WAIT_S, wait_until
+
+from act_interface.ros.client import ActClient
+
+__all__ = ['StandIn', 'act_params']
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+ARM_PREFIX = 'arm_controller'
+GRIPPER_PREFIX = 'gripper_controller'
+
+
+def act_params(namespace: str = '/robot', mode: str = 'stream', timeout_s: float = 2.0,
+               gripper: bool = True, window_s: float = 4.0) -> dict:
+    """The ACT node's parameters for a ros2_control backend on the stand-in in ``namespace``.
+
+    The stand-in plans each goal it accepts (its collision check, limits: tens of ms, more on
+    a loaded machine, times 4 in its simulated time), so its arm may lag the ACT command by
+    a good part of a second: the tracking window is wide here (a real JTC accepts in well
+    under a millisecond).
+    """
+    return dict(backend='ros2_control', command_mode=mode,
+                controller_action=f'{namespace}/{ARM_PREFIX}/follow_joint_trajectory',
+                controller_topic=f'{namespace}/{ARM_PREFIX}/joint_trajectory',
+                joint_states_topic=f'{namespace}/joint_states',
+                gripper_action=f'{namespace}/{GRIPPER_PREFIX}/gripper_cmd' if gripper else '',
+                feedback_timeout_s=timeout_s, tracking_window_s=window_s)
+
+
+class StandIn:
+    """The stand-in robot: an ``act_node`` process (simulation backend) and a client of it.
+
+    :param robot: its robot config. :param namespace: its namespace. :param time_scale: as
+        the ACT node's (both step their cycles at the same pace).
+    :param log_path: where its output goes (read on failure).
+    :param params: more ``name:=value`` parameters; :param remaps: ``from:=to`` remappings.
+    """
+
+    def __init__(self, robot: str, log_path, namespace: str = '/robot',
+                 time_scale: float = 4.0, params=(), remaps=()):
+        self.robot = robot
+        self.namespace = namespace
+        self.time_scale = time_scale
+        self.log_path = pathlib.Path(log_path)
+        self.params = list(params)
+        self.remaps = list(remaps)
+        self.proc = None
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        self.client = None
+        self.start()
+
+    def start(self) -> None:
+        """Start the process (again), wait until it answers, servo on.  A new client each
+        time: the old one's endpoints still match the killed process's until its lease ends."""
+        if self.client is not None:
+            self.client.close()
+        self.client = ActClient(self.namespace, node_name='standin_client', context=self.ctx)
+        args = [sys.executable, '-m', 'act_interface.ros.main', '--ros-args',
+                '-r', f'__ns:={self.namespace}', '-p', f'robot:={self.robot}',
+                '-p', f'time_scale:={self.time_scale}',
+                '-p', f'trajectory_controller_prefix:={ARM_PREFIX}',
+                '-p', f'gripper_controller_prefix:={GRIPPER_PREFIX}']
+        for p in self.params:
+            args += ['-p', p]
+        for r in self.remaps:
+            args += ['-r', r]
+        with open(self.log_path, 'a') as log:
+            self.proc = subprocess.Popen(args, cwd=REPO, stdout=log, stderr=subprocess.STDOUT,
+                                         start_new_session=True, env=os.environ.copy())
+        if not self.client.wait_for_node(timeout=START_S):
+            raise RuntimeError(f'the stand-in did not come up: {self.log()}')
+        wait_until(lambda: self.client.call('servoON', timeout=WAIT_S).return_id.id == 0,
+                   what='the stand-in accepts servoON')
+
+    def call(self, name: str, **kw):
+        kw.setdefault('timeout', WAIT_S)
+        return self.client.call(name, **kw)
+
+    def log(self) -> str:
+        return self.log_path.read_text()[-4000:] if self.log_path.exists() else ''
+
+    def kill(self) -> None:
+        """kill -9: the arm's driver dies (no goodbye on the graph)."""
+        self.proc.send_signal(signal.SIGKILL)
+        self.proc.wait(timeout=WAIT_S)
+
+    def stop(self) -> int:
+        """SIGINT (an ordered shutdown); the exit code."""
+        if self.proc is None or self.proc.poll() is not None:
+            return self.proc.returncode if self.proc else 0
+        self.proc.send_signal(signal.SIGINT)
+        try:
+            return self.proc.wait(timeout=WAIT_S)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            return self.proc.wait()
+
+    def close(self) -> None:
+        self.stop()
+        self.client.close()
+        rclpy.try_shutdown(context=self.ctx)

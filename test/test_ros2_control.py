@@ -1,0 +1,227 @@
+"""The ros2_control backend over real DDS, against a stand-in robot (``standin.py``: the
+project's own simulation node in another process, serving a joint_trajectory_controller's
+action and topic, joint_states and a GripperCommand action).
+
+The ACT node runs in-process with ``backend:=ros2_control``; both run at the same time scale.
+Checked: moves in both command modes land where the stand-in measures them (its pose equals
+the ACT node's feedback), the conformance kit passes (6- and 7-axis, both modes, ``slow``),
+the stand-in killed mid-motion raises alarm 0x404 within ``feedback_timeout_s`` plus one cycle
+(node time), motions answer STATUS_ERR and clearAlarms + servoON work once it is back, a
+joint_states lacking a joint is named, a goal the controller refuses ends NG with its reason,
+and one publisher per joint_states topic.
+"""
+
+import numpy as np
+import pytest
+from ros_helpers import WAIT_S, NodeUnderTest, carpos, pose_of, wait_until
+from standin import StandIn, act_params
+
+from act_interface.codes import ALARM_BACKEND_FAULT, MOVING
+from act_interface.ros.client import limits
+from act_interface.tools.conformance import Conformance, format_table
+
+pytestmark = pytest.mark.ros
+OK, NG, STATUS_ERR = 0, -1, -2
+TIME_SCALE = 4.0
+
+
+def _wait_connected(n: NodeUnderTest) -> None:
+    """Until the ACT node's backend has fresh feedback; then no alarm of the start remains."""
+    wait_until(lambda: n.node.core.snapshot().feedback_fresh, what=lambda: (
+        f'fresh feedback ({n.node.core.snapshot().feedback_stale})'))
+    n.call('clearAlarms')
+
+
+def _act(robot: str, mode: str, namespace='/arm', **params) -> NodeUnderTest:
+    n = NodeUnderTest(robot, namespace, time_scale=TIME_SCALE,
+                      **{**act_params(mode=mode), **params})
+    _wait_connected(n)
+    return n
+
+
+def _pose_gap(n: NodeUnderTest, robot: StandIn) -> float:
+    """The stand-in's measured pose against the ACT node's feedback (mm)."""
+    mine = pose_of(n.ok('getFeedbackPosCartesian').pos)
+    theirs = pose_of(robot.call('getFeedbackPosCartesian').pos)
+    return float(np.max(np.abs(mine[0] - theirs[0])))
+
+
+def _same_pose(n: NodeUnderTest, robot: StandIn, tol_mm: float = 1e-6) -> None:
+    """At rest, the ACT node's feedback is the stand-in's measurement: equal (1e-6 mm) once the
+    last settling micrometres have reached both (two calls are never at the same instant)."""
+    gaps = []
+    wait_until(lambda: gaps.append(_pose_gap(n, robot)) or gaps[-1] < tol_mm,
+               what=lambda: f'the same pose in both nodes (gaps {gaps[-5:]} mm)', poll=0.05)
+
+
+@pytest.fixture(scope='module')
+def standin6(tmp_path_factory):
+    robot = StandIn('articulated_6axis', tmp_path_factory.mktemp('standin') / 'robot.log',
+                    time_scale=TIME_SCALE)
+    yield robot
+    robot.close()
+
+
+@pytest.mark.parametrize('mode', ['stream', 'goal'])
+def test_moves_land_where_the_standin_measures_them(standin6, mode):
+    n = _act('articulated_6axis', mode)
+    try:
+        n.reset()
+        target = [20.0, 10.0, 30.0, 0.0, 45.0, 10.0]
+        res = n.client.move('movePTPJointAbs', joint_points=target, timeout=2 * WAIT_S)
+        assert res.return_id.id == OK, res.return_id.comment
+        np.testing.assert_allclose(n.joints(), target, atol=1e-3)
+        theirs = standin6.call('getFeedbackPosJoint').pos[:6]
+        np.testing.assert_allclose(theirs, n.joints(), atol=1e-6)
+        res = n.client.move('moveLinearCartesianRel', car_point=carpos((0.0, 60.0, -40.0)),
+                            timeout=2 * WAIT_S)
+        assert res.return_id.id == OK, res.return_id.comment
+        res = n.client.move('moveCircularCartesianRel', car_point_r=carpos((30.0, 30.0, 0.0)),
+                            car_point_t=carpos((0.0, 60.0, 0.0)), timeout=2 * WAIT_S)
+        assert res.return_id.id == OK, res.return_id.comment
+        _same_pose(n, standin6)
+        res = n.client.move('closeGripper', timeout=2 * WAIT_S)
+        assert res.return_id.id == OK, res.return_id.comment
+        assert n.ok('getFeedbackPosJoint').pos[6] == pytest.approx(
+            standin6.call('getFeedbackPosJoint').pos[6], abs=1e-6)
+        n.client.move('openGripper', timeout=2 * WAIT_S)
+    finally:
+        n.close()
+
+
+def test_a_goal_the_controller_refuses_ends_ng_with_its_reason(standin6):
+    n = _act('articulated_6axis', 'goal')
+    try:
+        n.reset()
+        # the arm's controller knows a narrower J1 range than the ACT node
+        lim = standin6.call('getSoftLimitJoint').soft_limit
+        narrow = [(lv.lower, lv.upper) for lv in lim]
+        narrow[0] = (-10.0, 10.0)
+        assert standin6.call('setSoftLimitJoint', soft_limit=limits(narrow)).return_id.id == OK
+        try:
+            res = n.client.move('movePTPJointAbs', joint_points=[40.0, 0.0, 0.0, 0.0, 30.0, 0.0],
+                                timeout=2 * WAIT_S)
+            comment = res.return_id.comment
+            assert res.return_id.id == NG and '/robot/arm_controller' in comment, comment
+            assert 'soft limit' in comment or 'rejected' in comment, comment
+            assert not n.ok('getActiveAlarm').alarms
+            # the next motion starts where the arm is
+            res = n.client.move('movePTPJointAbs', joint_points=[5.0, 0.0, 0.0, 0.0, 30.0, 0.0],
+                                timeout=2 * WAIT_S)
+            assert res.return_id.id == OK, res.return_id.comment
+        finally:
+            wide = [(lv.lower, lv.upper) for lv in lim]
+            standin6.call('setSoftLimitJoint', soft_limit=limits(wide))
+    finally:
+        n.close()
+
+
+def test_joint_states_lacking_a_joint_are_named(standin6):
+    # a 7-axis config against the 6-axis arm: J7 never comes
+    n = NodeUnderTest('articulated_7axis', '/arm7', time_scale=TIME_SCALE,
+                      **act_params(mode='goal'))
+    try:
+        wait_until(lambda: 'J7' in n.node.core.snapshot().feedback_stale,
+                   what=lambda: n.node.core.snapshot().feedback_stale)
+        code, comment = n.code('servoON')
+        assert code == STATUS_ERR and 'lack joint(s) J7' in comment, comment
+        assert '/robot/joint_states' in comment
+        code, comment = n.code('getFeedbackPosJoint')
+        assert code == STATUS_ERR and 'J7' in comment
+    finally:
+        n.close()
+
+
+def test_one_publisher_per_joint_states_topic(tmp_path):
+    """An ACT node whose own joint_states topic is the arm's publishes none of its own."""
+    robot = StandIn('articulated_6axis', tmp_path / 'robot.log', namespace='/cell',
+                    time_scale=TIME_SCALE, remaps=['joint_states:=/shared/joint_states'])
+    n = None
+    try:
+        n = _act('articulated_6axis', 'goal', namespace='/shared',
+                 **{**act_params('/cell', mode='goal'), 'joint_states_topic': 'joint_states'})
+        assert not n.node.own_joint_states
+        wait_until(lambda: n.client.node.count_publishers('/shared/joint_states') >= 1,
+                   what='the arm\'s joint_states publisher')
+        assert n.client.node.count_publishers('/shared/joint_states') == 1
+        n.reset()
+        res = n.client.move('movePTPJointAbs', joint_points=[10.0, 0.0, 0.0, 0.0, 20.0, 0.0],
+                            timeout=2 * WAIT_S)
+        assert res.return_id.id == OK, res.return_id.comment
+        assert n.client.node.count_publishers('/shared/joint_states') == 1
+    finally:
+        if n is not None:
+            n.close()
+        robot.close()
+
+
+@pytest.mark.parametrize('mode', ['stream', 'goal'])
+def test_standin_killed_mid_motion_alarms_in_time_and_recovers(tmp_path, mode):
+    robot = StandIn('articulated_6axis', tmp_path / 'robot.log', namespace='/dying',
+                    time_scale=TIME_SCALE)
+    n = None
+    try:
+        n = _act('articulated_6axis', mode, namespace='/dyingact',
+                 **act_params('/dying', mode=mode, timeout_s=0.5))
+        n.reset()
+        core, cycle_s = n.node.core, n.cfg.cmd_cycle_s
+        n.ok('setSpeedJoint', spd_ratio=20)
+        goal = n.client.send_motion('movePTPJointAbs', joint_points=[90.0, 20.0, 30.0, 0.0,
+                                                                      60.0, 0.0])
+        n.wait_progress(0.2)
+        robot.kill()
+        wait_until(lambda: ALARM_BACKEND_FAULT in core.alarms, what='alarm 0x404')
+        last_ns = n.node.link.arm.joints.state()[3]
+        age_s = (core.alarm_stamps[ALARM_BACKEND_FAULT] - last_ns) / 1e9
+        timeout_s = n.node.link.arm.feedback_timeout_s
+        assert timeout_s < age_s <= timeout_s + cycle_s + 1e-9, age_s
+        res = n.client.result(goal, timeout=WAIT_S).result
+        assert res.return_id.id == NG and '0x404' in res.return_id.comment, res.return_id
+        code, comment = n.code('movePTPJointAbs', joint_points=[0.0] * 6)
+        assert code == STATUS_ERR and '0x404' in comment, comment
+        assert n.code('clearAlarms')[0] == STATUS_ERR   # the cause is still there
+        assert not n.state() & MOVING
+        robot.start()                                   # back
+        _wait_connected(n)
+        n.ok('clearAlarms')
+        n.ok('servoON')
+        res = n.client.move('movePTPJointAbs', joint_points=[10.0, 0.0, 10.0, 0.0, 30.0, 0.0],
+                            timeout=2 * WAIT_S)
+        assert res.return_id.id == OK, res.return_id.comment
+        _same_pose(n, robot)
+    finally:
+        if n is not None:
+            n.close()
+        robot.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('robot,mode', [('articulated_6axis', 'stream'),
+                                        ('articulated_6axis', 'goal'),
+                                        ('articulated_7axis', 'stream'),
+                                        ('articulated_7axis', 'goal')])
+def test_conformance_kit_passes_through_ros2_control(tmp_path, robot, mode):
+    stand = StandIn(robot, tmp_path / 'robot.log', namespace='/kitrobot',
+                    time_scale=TIME_SCALE)
+    n = None
+    try:
+        n = _act(robot, mode, namespace='/kit', **act_params('/kitrobot', mode=mode))
+        results = Conformance(n.client).run()
+        table = format_table(results)
+        print(table)
+        failed = [r for r in results if r.passed is False]
+        assert not failed, table + '\n' + stand.log()
+        n.ok('servoON')
+        _same_pose(n, stand)
+    finally:
+        if n is not None:
+            n.close()
+        stand.close()
+
+
+def test_the_node_refuses_names_that_clash_with_its_own():
+    with pytest.raises(ValueError, match='this node.s own FollowJointTrajectory'):
+        NodeUnderTest('articulated_6axis', '/clash', time_scale=TIME_SCALE,
+                      **{**act_params('/clash'), 'trajectory_controller_prefix': 'arm_controller',
+                         'command_mode': 'goal'})
+
