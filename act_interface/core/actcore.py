@@ -335,8 +335,10 @@ class ActCore:
         if self.servo_on:
             bits |= SERVO_ON
         ex = self.executor
-        # Busy from the moment a motion is queued (not only once it has started).
-        if ex.moving or (ex.queue_length and not ex.paused):
+        # Busy from the moment a motion is queued (not only once it has started) until the
+        # arm has arrived (a lagging backend's motions end after the executor's).
+        if ex.moving or (ex.queue_length and not ex.paused) or (
+                self.arrivals is not None and self.arrivals.waiting):
             bits |= MOVING
         if self.alarms:
             bits |= ALARMED
