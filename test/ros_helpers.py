@@ -70,7 +70,10 @@ class NodeUnderTest:
         self.executor = self.spinner.executor
         self.client = ActClient(namespace, node_name='test_client', context=self.ctx)
         if not self.client.wait_for_node(timeout=WAIT_S):
-            raise RuntimeError('node did not come up')
+            # the half-started node must go: left alive, it would answer the next test's
+            # client in the same namespace (seen: a 6-axis node answering a 7-axis test)
+            self.close()
+            raise RuntimeError(f'node did not come up within {WAIT_S:g} s')
         self.namespace = namespace
         self.cfg = self.node.cfg
 
