@@ -5,7 +5,10 @@ may use rclpy.
 - no other module's source imports rclpy, not even lazily inside a function (a static scan:
   a function of the core that needs rclpy is a violation even if nothing calls it at import);
 - ``act_interface.ros`` and ``act_interface.tools`` themselves import nothing at load, so that
-  ``act_interface.ros.env`` can put DDS on loopback before rclpy is imported.
+  ``act_interface.ros.env`` can put DDS on loopback before rclpy is imported;
+- layers (:data:`FORBIDDEN`): the core, the motion planner and the kinematics import no
+  simulator (the planning-time collision check is ``act_interface.collision``, usable with any
+  backend), and no subpackage imports one above it.
 """
 
 import ast
@@ -17,6 +20,15 @@ import sys
 REPO = pathlib.Path(__file__).resolve().parents[1]
 PACKAGE = REPO / 'act_interface'
 ROS_LAYERS = ('ros', 'tools')  # the subpackages that may use rclpy
+#: subpackage -> the subpackages of act_interface its source may not import (at any depth).
+FORBIDDEN = {
+    'core': ('sim', 'ros', 'tools'),
+    'motion': ('sim', 'core', 'ros', 'tools'),
+    'kinematics': ('sim', 'core', 'collision', 'ros', 'tools'),
+    'collision': ('core', 'motion', 'kinematics', 'ros', 'tools'),
+    'sim': ('collision', 'core', 'motion', 'kinematics', 'ros', 'tools'),
+    'robot': ('sim', 'collision', 'core', 'motion', 'kinematics', 'ros', 'tools'),
+}
 
 # Run in a fresh interpreter: a finder first on sys.meta_path refuses rclpy and its submodules;
 # each module named in argv is imported, and why it failed (if it did) is printed as JSON.
@@ -96,8 +108,10 @@ def test_ros_and_tools_packages_and_env_load_before_rclpy():
                           'before rclpy loads):\n' + _report(failures))
 
 
-def _rclpy_imports(path: pathlib.Path) -> list[str]:
-    """``file:line statement`` of every import of rclpy in the file (at any depth)."""
+def _imports(path: pathlib.Path, wanted) -> list[str]:
+    """``file:line statement`` of every import (at any depth) of a module for which
+    ``wanted(module name)`` is true (``from act_interface import sim`` names
+    ``act_interface.sim``)."""
     tree = ast.parse(path.read_text(), filename=str(path))
     found = []
     for node in ast.walk(tree):
@@ -105,15 +119,27 @@ def _rclpy_imports(path: pathlib.Path) -> list[str]:
         if isinstance(node, ast.Import):
             names = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            names = [node.module]
+            names = [node.module] + [f'{node.module}.{a.name}' for a in node.names]
         elif (isinstance(node, ast.Call) and node.args
               and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)
               and ast.unparse(node.func) in ('__import__', 'importlib.import_module',
                                              'import_module')):
             names = [node.args[0].value]
-        if any(n == 'rclpy' or n.startswith('rclpy.') for n in names):
+        if any(wanted(n) for n in names):
             found.append(f'{path.relative_to(REPO)}:{node.lineno} {ast.unparse(node)}')
     return found
+
+
+def _rclpy_imports(path: pathlib.Path) -> list[str]:
+    """``file:line statement`` of every import of rclpy in the file (at any depth)."""
+    return _imports(path, lambda n: n == 'rclpy' or n.startswith('rclpy.'))
+
+
+def _layer_violations(layer: str, forbidden) -> list[str]:
+    def wanted(name: str) -> bool:
+        parts = name.split('.')
+        return len(parts) > 1 and parts[0] == 'act_interface' and parts[1] in forbidden
+    return [hit for p in sorted((PACKAGE / layer).rglob('*.py')) for hit in _imports(p, wanted)]
 
 
 def test_only_ros_and_tools_import_rclpy_in_their_source():
@@ -130,3 +156,17 @@ def test_the_static_scan_sees_the_ros_layer_imports():
 def test_the_import_check_catches_a_module_that_needs_rclpy():
     failures = _import_without_rclpy(['act_interface.ros.node'])
     assert failures['act_interface.ros.node']['needs_rclpy'], failures
+
+
+def test_layers_import_only_below_them():
+    found = [hit for layer, forbidden in FORBIDDEN.items()
+             for hit in _layer_violations(layer, forbidden)]
+    assert not found, ('imports across the layers (core, motion and kinematics import no '
+                       'simulator: planning-time collision checks live in '
+                       'act_interface.collision):\n  ' + '\n  '.join(found))
+
+
+def test_the_layer_scan_sees_imports():
+    # The scan must find what is there: the collision world loads the arm with sim's model.
+    assert _layer_violations('collision', ('sim',))
+    assert _layer_violations('core', ('motion',))

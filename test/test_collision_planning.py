@@ -15,12 +15,13 @@ from ros_helpers import NodeUnderTest, carpos, rpy_deg
 
 from act_interface import errors
 from act_interface.codes import ALARM_COLLISION
+from act_interface.collision import CollisionWorld
 from act_interface.core import ActCore, CarPos
 from act_interface.kinematics import Kinematics
 from act_interface.motion import MotionPlanner, MotionSettings
 from act_interface.motion.collision import CollisionCheck
 from act_interface.robot import load_config
-from act_interface.sim import BoxSpec, CollisionWorld, Simulation, add_objects, parse_objects
+from act_interface.sim import BoxSpec, Simulation, add_objects, parse_objects
 
 FLOOR_PTP = [0, 105, 60, 0, 0, 0]          # the 6-axis arm folds down into the floor
 # a fixed box 110 mm in front of the 6-axis arm's home pose, and a free part (not an obstacle)
@@ -239,7 +240,7 @@ def test_node_parameter_switches_the_check_off():
 
 def test_sampling_bound_is_the_worlds():
     # the check samples with the collision world's bound (docs/collision.md)
-    from act_interface.sim import path_sampling
+    from act_interface.collision import path_sampling
     assert path_sampling.DEFAULT_MAX_STEP_RAD == pytest.approx(math.radians(1.0))
     assert path_sampling.DEFAULT_MAX_STEP_M == pytest.approx(2e-3)
     assert path_sampling.DEFAULT_MAX_LINK_STEP_M == pytest.approx(2e-3)

@@ -1,4 +1,4 @@
-"""Tests of the planning-time collision world (act_interface.sim.CollisionWorld) and its path
+"""Tests of the planning-time collision world (act_interface.collision.CollisionWorld) and its path
 sampling, on the seven robot configs.
 
 Independent references: coal (hpp-fcl) on the URDF's collision geometry placed by Pinocchio
@@ -16,8 +16,9 @@ import pytest
 from test_sim import CoalReference
 
 from act_interface import errors
+from act_interface.collision import CollisionWorld
 from act_interface.robot import available_configs, load_config
-from act_interface.sim import BoxSpec, CollisionWorld, Simulation, parse_objects
+from act_interface.sim import BoxSpec, Simulation, parse_objects
 from act_interface.sim.contacts import CONTACT_TOLERANCE_M
 
 CONFIGS = available_configs()

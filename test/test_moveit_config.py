@@ -17,8 +17,8 @@ import pytest
 import yaml
 from test_sim import CoalReference
 
+from act_interface.collision import CollisionWorld
 from act_interface.robot import load_config
-from act_interface.sim import CollisionWorld
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 MOVEIT = REPO / 'config' / 'moveit'

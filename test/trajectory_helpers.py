@@ -85,7 +85,7 @@ def collision_free(cfg, q_start, seed=0, scaling=0.5, margin_m=0.01, objects='',
     collisions (``objects``: the node parameter's boxes, parts included) with ``margin_m``
     clearance (as a planner would give), from the first seed ``seed, seed + 1, ...`` that
     gives one."""
-    from act_interface.sim import CollisionWorld
+    from act_interface.collision import CollisionWorld
     key = (cfg.name, margin_m, objects)
     if key not in _WORLDS:
         _WORLDS[key] = CollisionWorld(cfg, objects=objects, margin_m=margin_m,

@@ -49,8 +49,8 @@ class PlanningChecks:
 
     def set_collision_check(self, enabled: bool) -> None:
         if enabled and self.collisions is None:
+            from act_interface.collision import CollisionWorld  # PyBullet: only when on
             from act_interface.motion.collision import CollisionCheck
-            from act_interface.sim import CollisionWorld  # PyBullet: only with the check on
             self.collisions = CollisionCheck(CollisionWorld(self.cfg, self._objects),
                                              self.planner.joint_limits)
         self.collision_check = bool(enabled)

@@ -4,11 +4,11 @@ The one check of the planning pipeline every motion type goes through before it 
 (:meth:`CollisionCheck.check`): PTP and home moves (the straight joint line, as two waypoints),
 linear and circular moves (their joint spline), sampled joint trajectories (their piecewise
 polynomial), and any other motion whose path is ``u -> (q, ...)`` (``path.eval``).  The world is
-any object with the API of :class:`act_interface.sim.CollisionWorld` (its own PyBullet client:
+any object with the API of :class:`act_interface.collision.CollisionWorld` (its own PyBullet client:
 self collision, the floor, the cell's fixed boxes; its swept check proves stretches of the path
 free with 1 mm clearance and checks the rest no more than 1 deg per revolute joint, 2 mm per
 prismatic joint and 2 mm per link origin apart).  Splines and trajectories are handed over with
-the parameters where a joint turns back (:class:`~act_interface.sim.path_sampling.
+the parameters where a joint turns back (:class:`~act_interface.collision.path_sampling.
 MonotonePieces`), so that the world knows each joint's travel between two configurations
 exactly.
 
@@ -22,10 +22,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from act_interface.collision import MonotonePieces
 from act_interface.errors import CollisionError
 from act_interface.motion.path import JointLine, JointSpline
 from act_interface.motion.sampled import SampledPath
-from act_interface.sim.path_sampling import MonotonePieces
 
 __all__ = ['CollisionCheck', 'turning_points']
 
@@ -34,7 +34,7 @@ class CollisionCheck:
     """Checks planned motions against one collision world (use it from one thread at a time:
     the core calls it under its motion lock).
 
-    :param world: a :class:`~act_interface.sim.CollisionWorld` (or the same API).
+    :param world: a :class:`~act_interface.collision.CollisionWorld` (or the same API).
     :param joint_limits: the planner's :class:`~act_interface.motion.JointLimits` (joint names
         and message units).
     """
@@ -67,7 +67,7 @@ class CollisionCheck:
 
     def first_collision(self, motion, gripper=None):
         """The first colliding configuration of the motion's path
-        (:class:`~act_interface.sim.PathCollision`), or ``None``."""
+        (:class:`~act_interface.collision.PathCollision`), or ``None``."""
         path = self.path_of(motion)
         if path is None:
             return None

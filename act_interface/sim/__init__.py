@@ -5,17 +5,14 @@ clock), ``model`` (the URDF in the physics), ``drives`` (motors and brakes), ``g
 ``contacts``, ``boxes`` (objects of the cell), ``estop``, ``feedback``; ``scene`` parses the
 node's ``objects`` parameter.
 
-:class:`CollisionWorld` (``collision_world``) is a separate world for planning: its own client
-with the arm, the floor and the cell's fixed boxes, the simulation's collision filter, and
-path sampling with a bound on the gap between checked configurations (``path_sampling``).
+The planning-time collision world is not part of the simulation: :mod:`act_interface.collision`
+(it loads the arm with this subpackage's ``model`` and ``contacts`` filter into a client of its
+own).
 """
 
-from act_interface.sim.collision_world import Collision, CollisionWorld, PathCollision
 from act_interface.sim.contacts import Contact
 from act_interface.sim.feedback import Feedback
-from act_interface.sim.path_sampling import SampledPath, densify
 from act_interface.sim.scene import BoxSpec, add_objects, parse_objects
 from act_interface.sim.simulation import Simulation
 
-__all__ = ['BoxSpec', 'Collision', 'CollisionWorld', 'Contact', 'Feedback', 'PathCollision',
-           'SampledPath', 'Simulation', 'add_objects', 'densify', 'parse_objects']
+__all__ = ['BoxSpec', 'Contact', 'Feedback', 'Simulation', 'add_objects', 'parse_objects']

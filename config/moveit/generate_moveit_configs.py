@@ -21,7 +21,7 @@ gets the first that applies): ``Adjacent`` (parent and child link of a URDF join
 ``Default`` (touching at the home state), ``Always`` (touching in at least 95 % of the
 samples), ``Never`` (touching in none).  Samples: :data:`SAMPLES` random configurations within
 the soft limits, gripper anywhere in its travel, seed :data:`SEED`, checked by
-:class:`act_interface.sim.CollisionWorld` with every pair measured (``sim_filter=False``).
+:class:`act_interface.collision.CollisionWorld` with every pair measured (``sim_filter=False``).
 
 ``--out DIR`` writes into another directory (the tests compare a fresh run with the files).
 """
@@ -41,8 +41,8 @@ REPO = HERE.parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
+from act_interface.collision import CollisionWorld  # noqa: E402
 from act_interface.robot import load_config  # noqa: E402
-from act_interface.sim import CollisionWorld  # noqa: E402
 
 ROBOTS = ('cartesian_3axis', 'scara_4axis', 'articulated_5axis', 'articulated_6axis',
           'articulated_7axis')

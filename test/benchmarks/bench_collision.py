@@ -1,4 +1,4 @@
-"""Cost of the planning-time collision world (act_interface.sim.CollisionWorld), per config.
+"""Cost of the planning-time collision world (act_interface.collision.CollisionWorld), per config.
 
 Run as a script (``python test/benchmarks/bench_collision.py [--repeat N]``).  For each of the
 seven configs it prints:
@@ -28,8 +28,8 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
+from act_interface.collision import CollisionWorld  # noqa: E402
 from act_interface.robot import available_configs, load_config  # noqa: E402
-from act_interface.sim import CollisionWorld  # noqa: E402
 
 
 def paths(cfg):

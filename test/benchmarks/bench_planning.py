@@ -27,6 +27,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from act_interface import geometry  # noqa: E402
+from act_interface.collision import CollisionWorld  # noqa: E402
 from act_interface.kinematics import Kinematics  # noqa: E402
 from act_interface.motion import (  # noqa: E402
     MotionExecutor,  # noqa: E402
@@ -36,7 +37,6 @@ from act_interface.motion import (  # noqa: E402
 )
 from act_interface.motion.collision import CollisionCheck  # noqa: E402
 from act_interface.robot import load_config  # noqa: E402
-from act_interface.sim import CollisionWorld  # noqa: E402
 
 TARGET_MS = {'ptp': 1.0, 'linear': 5.0, 'circular': 5.0}
 

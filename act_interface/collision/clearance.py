@@ -1,6 +1,6 @@
 """Clearance of the arm: signed distances of its checked pairs, and how fast they can change.
 
-The planning-time collision world (:mod:`~act_interface.sim.collision_world`) decides contact
+The planning-time collision world (:mod:`~act_interface.collision.world`) decides contact
 with Bullet, exactly as the live simulation does.  Bullet does not report the distance of a pair
 that is apart (box-box pairs give none at all), so the distances that let a path be proved free
 between two checked configurations come from here: coal (hpp-fcl) on the URDF's collision

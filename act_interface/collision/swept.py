@@ -2,11 +2,11 @@
 contact.
 
 :func:`walk` goes along a path from ``u = 0`` to ``1`` over the configurations of its dense
-sampling (:func:`~act_interface.sim.path_sampling.densify`: no two consecutive ones more than
+sampling (:func:`~act_interface.collision.path_sampling.densify`: no two consecutive ones more than
 1 deg / 2 mm per joint and 2 mm per link origin apart), but without visiting them all.  For a
 stretch between two configurations ``a`` and ``b`` it knows, per checked pair ``p``, the
 signed distances ``d_p(a)``, ``d_p(b)`` and a bound of how fast they can change
-(:class:`~act_interface.sim.clearance.Clearance`: ``|d_p(x) - d_p(y)| <= rates_p @ travel``,
+(:class:`~act_interface.collision.clearance.Clearance`: ``|d_p(x) - d_p(y)| <= rates_p @ travel``,
 ``travel`` the joints' travel between ``x`` and ``y``).  Along the stretch ``d_p`` is then at
 least ``(d_p(a) + d_p(b) - rates_p @ travel(a, b)) / 2``; when that is at least
 :data:`CLEARANCE_M` for every pair, every configuration of the stretch keeps that clearance
@@ -16,8 +16,8 @@ where the arm comes close.  A pair proved on a stretch is proved on its parts: t
 measure the pairs their parent stretch did not prove.
 
 The proof assumes each joint monotone between the path's breaks
-(:class:`~act_interface.sim.path_sampling.JointPath`), exactly for waypoints and for
-:class:`~act_interface.sim.path_sampling.MonotonePieces`.
+(:class:`~act_interface.collision.path_sampling.JointPath`), exactly for waypoints and for
+:class:`~act_interface.collision.path_sampling.MonotonePieces`.
 """
 
 from __future__ import annotations
@@ -28,7 +28,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from act_interface import errors
-from act_interface.sim.path_sampling import MAX_SAMPLES, JointPath, SamplingBound, split_interval
+from act_interface.collision.path_sampling import (
+    MAX_SAMPLES,
+    JointPath,
+    SamplingBound,
+    split_interval,
+)
 
 __all__ = ['CLEARANCE_M', 'Node', 'WalkStats', 'walk']
 

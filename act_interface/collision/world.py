@@ -25,7 +25,7 @@ links of the gripper and the base group against the floor are never checked.
   pose is only where they start.  A part held in the gripper is not modelled.
 
 Paths: :meth:`CollisionWorld.sample` and :meth:`CollisionWorld.check_motion` sample a path
-with the bound of :mod:`~act_interface.sim.path_sampling` (between consecutive checked
+with the bound of :mod:`~act_interface.collision.path_sampling` (between consecutive checked
 configurations: 1 deg per revolute joint, 2 mm per prismatic joint, 2 mm for every link origin,
 by the forward kinematics of this world's model).
 
@@ -40,10 +40,10 @@ import numpy as np
 import pybullet as pb
 
 from act_interface import errors
-from act_interface.sim import path_sampling, swept
+from act_interface.collision import path_sampling, swept
+from act_interface.collision.clearance import Clearance, PairSpec, checked_pairs
+from act_interface.collision.results import Collision, PathCollision, StartContacts
 from act_interface.sim.boxes import Boxes
-from act_interface.sim.clearance import Clearance, PairSpec, checked_pairs
-from act_interface.sim.collision_types import Collision, PathCollision, StartContacts
 from act_interface.sim.contacts import CONTACT_TOLERANCE_M, filter_collisions
 from act_interface.sim.drives import check_joints
 from act_interface.sim.model import load_robot
@@ -210,7 +210,7 @@ class CollisionWorld(OwnsWorld):
                min_intervals: int = path_sampling.DEFAULT_MIN_INTERVALS
                ) -> path_sampling.SampledPath:
         """Configurations of ``path`` that meet the sampling bound
-        (:func:`~act_interface.sim.path_sampling.densify`, link origins by this world's FK).
+        (:func:`~act_interface.collision.path_sampling.densify`, link origins by this world's FK).
 
         :param path: a function ``u -> q`` on 0..1, or ``(m, n)`` waypoints.
         """
@@ -228,13 +228,13 @@ class CollisionWorld(OwnsWorld):
         """The first colliding configuration among the samples :meth:`sample` takes of
         ``path`` (``fraction`` = its ``u``), or None if every one is free.
 
-        The swept check (default, :func:`~act_interface.sim.swept.walk`) proves stretches of
+        The swept check (default, :func:`~act_interface.collision.swept.walk`) proves stretches of
         the path free with at least 1 mm clearance (coal distances, a bound of how fast they
         change) and checks with Bullet only the samples where the arm comes closer; its answer
         is that of the dense check, which checks every sample (``dense=True``, one pose each:
         the reference it is tested against).  :attr:`last_walk` tells what it measured.
 
-        :param path: a function ``u -> q``, a :class:`~act_interface.sim.path_sampling.
+        :param path: a function ``u -> q``, a :class:`~act_interface.collision.path_sampling.
             MonotonePieces` or ``(m, n)`` waypoints.
         :param leave_start_contacts: a pair touching at the start does not count while the arm
             moves out of it; it counts again once it has come free (a new pair always counts).
@@ -371,7 +371,7 @@ class CollisionWorld(OwnsWorld):
 
     def _genuine(self, found: dict, d: np.ndarray | None) -> list[Collision]:
         """:meth:`_sorted_pairs` without the pairs the clearance ``d`` (here) puts at least
-        :data:`~act_interface.sim.swept.CLEARANCE_M` apart: Bullet's shapes lie inside the
+        :data:`~act_interface.collision.swept.CLEARANCE_M` apart: Bullet's shapes lie inside the
         exact ones, so such a report is a stale contact point (Bullet keeps them across a jump
         along their normal, e.g. -593 mm between a link and a box 510 mm away)."""
         pairs = self._sorted_pairs(found)
