@@ -61,9 +61,10 @@ class SimController:
         self.sent['stream'] += 1
         self._deliver(('traj', None, np.array(times_s), np.array(q), np.array(qd)))
 
-    def hold(self) -> None:
+    def hold(self, q, time_s) -> None:
         self.sent['hold'] += 1
-        self._deliver(('hold',))
+        self._deliver(('traj', None, np.array([time_s]), np.array([q]),
+                       np.zeros((1, len(q)))))
 
     def send_goal(self, serial, times_s, q, qd, qdd) -> None:
         self.sent['goal'] += 1
@@ -132,7 +133,10 @@ class SimController:
             return
         if self._goal is not None and serial is not None and self.arm is not None:
             self.arm.goal_ended(self._goal[0], True, False, 'preempted')
-        self._traj = (self.cycle, times, q, qd)
+        # as JTC: from the state it holds now to the first point (its time > 0)
+        zero = np.zeros((1, q.shape[1]))
+        self._traj = (self.cycle, np.concatenate([[0.0], times]),
+                      np.vstack([self._q_target[None, :], q]), np.vstack([zero, qd]))
         self._goal = None if serial is None else (
             serial, self.cycle + int(round(times[-1] / self.dt)))
 

@@ -28,6 +28,8 @@ FORBIDDEN = {
     'collision': ('core', 'motion', 'kinematics', 'ros', 'tools'),
     'sim': ('collision', 'core', 'motion', 'kinematics', 'ros', 'tools'),
     'robot': ('sim', 'collision', 'core', 'motion', 'kinematics', 'ros', 'tools'),
+    # the interface every arm implements (the simulation, a ros2_control arm): below them all
+    'backend': ('sim', 'collision', 'core', 'motion', 'kinematics', 'ros', 'tools'),
 }
 
 # Run in a fresh interpreter: a finder first on sys.meta_path refuses rclpy and its submodules;

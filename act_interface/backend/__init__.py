@@ -17,12 +17,13 @@ from act_interface.backend.interface import (
 from act_interface.backend.remote import (
     COMMAND_MODES,
     CONNECT_GRACE_S,
+    HOLD_CYCLES,
     STREAM_POINTS,
     RemoteArm,
     Transport,
 )
 from act_interface.backend.watchdog import JointFeedback
 
-__all__ = ['COMMAND_MODES', 'CONNECT_GRACE_S', 'STREAM_POINTS', 'Backend', 'Feedback',
+__all__ = ['COMMAND_MODES', 'CONNECT_GRACE_S', 'HOLD_CYCLES', 'STREAM_POINTS', 'Backend', 'Feedback',
            'GripperOutcome', 'JointCommand', 'JointFeedback', 'RemoteArm', 'Segment',
            'Transport']

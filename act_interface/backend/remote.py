@@ -16,8 +16,11 @@ Two command modes, as the arm's joint_trajectory_controller (JTC) takes commands
 
 The gripper is a GripperCommand action: one goal per gripper segment (its end and force).
 Nothing is sent while the core does not command (servo off, alarm, e-stop) or while the
-feedback is stale; when commanding stops the controller is told to hold (an empty trajectory
-in ``stream`` mode, a cancel in ``goal`` mode: JTC holds its position on both).
+feedback is stale; when commanding stops the controller is told to hold: in ``stream`` mode a
+trajectory of one point at rest at the last commanded position :data:`HOLD_CYCLES` ahead (JTC
+refuses an empty trajectory on its topic), in ``goal`` mode a cancel (JTC holds on cancel).
+Like a servo-off on the simulation, that stops at once, not along the path (pause and stop
+brake along the path).
 """
 
 from __future__ import annotations
@@ -31,8 +34,8 @@ from act_interface.backend.interface import Feedback, GripperOutcome, JointComma
 from act_interface.backend.watchdog import JointFeedback
 from act_interface.errors import StatusError
 
-__all__ = ['CHECK_PERIOD_S', 'COMMAND_MODES', 'CONNECT_GRACE_S', 'RemoteArm', 'STREAM_POINTS',
-           'Transport']
+__all__ = ['CHECK_PERIOD_S', 'COMMAND_MODES', 'CONNECT_GRACE_S', 'HOLD_CYCLES', 'RemoteArm',
+           'STREAM_POINTS', 'Transport']
 
 COMMAND_MODES = ('stream', 'goal')
 #: how often (node time) the controllers are looked up in the ROS graph
@@ -40,6 +43,9 @@ CHECK_PERIOD_S = 0.1
 #: setpoints per streamed JointTrajectory (the executor's next ones, one command cycle apart):
 #: the controller has the path for this long if a message is late, and holds after it
 STREAM_POINTS = 10
+#: a hold (stream mode): at rest at the last commanded position this many cycles ahead (the
+#: arm lags its command by a few cycles: it stops where it was commanded to be, not behind)
+HOLD_CYCLES = 4
 #: node time after start before missing feedback or a missing controller is an alarm
 #: (discovery of the arm's topics and actions takes a moment)
 CONNECT_GRACE_S = 5.0
@@ -52,8 +58,8 @@ class Transport(Protocol):
                     qdd: np.ndarray) -> None:
         """One JointTrajectory on the controller's topic, starting now."""
 
-    def hold(self) -> None:
-        """Tell the controller to hold where it is (an empty JointTrajectory)."""
+    def hold(self, q: np.ndarray, time_s: float) -> None:
+        """Tell the controller to stop: one point, ``q`` at rest, ``time_s`` from now."""
 
     def send_goal(self, serial: int, times_s: np.ndarray, q: np.ndarray, qd: np.ndarray,
                   qdd: np.ndarray) -> None:
@@ -127,6 +133,7 @@ class RemoteArm:
         self._estop = False
         self._cmd: JointCommand | None = None
         self._commanding = False
+        self._last_q = None          # the last commanded joints (where a hold stops)
         self._sent = None            # the segment of the last goal (kept: its key's law lives)
         self._serial = 0             # of goals sent (arm and gripper share the count)
         self._goal_motion: dict[int, int] = {}     # goal serial -> motion id
@@ -293,6 +300,7 @@ class RemoteArm:
                 self._stop_commanding()
             return
         self._commanding = True
+        self._last_q = cmd.q
         seg = cmd.segment
         if self.mode == 'stream':
             self._stream(cmd)
@@ -366,7 +374,7 @@ class RemoteArm:
         self._gripper_target = None
         self._gripper_motion = None
         if self.mode == 'stream':
-            self.transport.hold()
+            self.transport.hold(self._last_q, HOLD_CYCLES * self.dt)
         else:
             self.transport.cancel_goal()
         if self.has_gripper:

@@ -133,8 +133,9 @@ class Ros2ControlLink:
                                              callback_group=group)
                         if self.gripper_name else None)
         self.refused_logged = ''
-        self._goal_handle = None        # the running FollowJointTrajectory goal
-        self._gripper_handle = None
+        # the goals accepted and not ended, per kind: serial -> handle (a hold cancels them
+        # all: a controller that queues goals instead of preempting has more than one)
+        self._live = {'arm': {}, 'gripper': {}}
         self._handles_lock = threading.Lock()
         # goals sent up to a cancel: one accepted after it is cancelled at once
         self._sent = {'arm': 0, 'gripper': 0}
@@ -175,8 +176,11 @@ class Ros2ControlLink:
         msg = JointTrajectory(joint_names=self.names, points=_points(times_s, q, qd, qdd))
         self.pub.publish(msg)   # header.stamp 0: the controller starts it on receipt
 
-    def hold(self) -> None:
-        self.pub.publish(JointTrajectory(joint_names=self.names))   # empty: JTC holds
+    def hold(self, q, time_s: float) -> None:
+        zero = [0.0] * len(self.names)
+        point = JointTrajectoryPoint(positions=[float(v) for v in q], velocities=zero,
+                                     accelerations=zero, time_from_start=_duration(time_s))
+        self.pub.publish(JointTrajectory(joint_names=self.names, points=[point]))
 
     def send_goal(self, serial: int, times_s, q, qd, qdd) -> None:
         self._outbox.put(('goal', serial, times_s, q, qd, qdd))
@@ -231,10 +235,8 @@ class Ros2ControlLink:
     def _cancel(self, which: str) -> None:
         with self._handles_lock:
             self._cancelled_upto[which] = self._sent[which]
-            attr = '_goal_handle' if which == 'arm' else '_gripper_handle'
-            handle = getattr(self, attr)
-            setattr(self, attr, None)
-        if handle is not None:
+            handles, self._live[which] = list(self._live[which].values()), {}
+        for handle in handles:
             handle.cancel_goal_async()
 
     def _goal_answered(self, future, serial: int, which: str) -> None:
@@ -251,13 +253,15 @@ class Ros2ControlLink:
         with self._handles_lock:
             cancelled = serial <= self._cancelled_upto[which]
             if not cancelled:
-                setattr(self, '_goal_handle' if which == 'arm' else '_gripper_handle', handle)
+                self._live[which][serial] = handle
         if cancelled:   # a hold came while its goal response was on its way
             handle.cancel_goal_async()
         handle.get_result_async().add_done_callback(
             lambda f: self._result(f, serial, which))
 
     def _result(self, future, serial: int, which: str) -> None:
+        with self._handles_lock:
+            self._live[which].pop(serial, None)
         try:
             response = future.result()
         except Exception as exc:  # noqa: BLE001
