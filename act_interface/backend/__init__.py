@@ -24,6 +24,6 @@ from act_interface.backend.remote import (
 )
 from act_interface.backend.watchdog import JointFeedback
 
-__all__ = ['COMMAND_MODES', 'CONNECT_GRACE_S', 'HOLD_CYCLES', 'STREAM_POINTS', 'Backend', 'Feedback',
-           'GripperOutcome', 'JointCommand', 'JointFeedback', 'RemoteArm', 'Segment',
+__all__ = ['COMMAND_MODES', 'CONNECT_GRACE_S', 'HOLD_CYCLES', 'STREAM_POINTS', 'Backend',
+           'Feedback', 'GripperOutcome', 'JointCommand', 'JointFeedback', 'RemoteArm', 'Segment',
            'Transport']
