@@ -381,3 +381,29 @@ def test_gripper_through_its_controller_and_refused_without_one():
         assert not r.ok('getManipInfo').values['m_info'].is_gripper
     finally:
         r.close()
+
+
+# ------------------------------------------------------------------ parameters, diagnostics
+
+def test_simulation_only_settings_are_refused_with_ros2_control():
+    from act_interface.ros import params
+    assert params.override_reasons({'backend': 'ros2_control'}) == []
+    reasons = params.override_reasons({'backend': 'ros2_control', 'realtime': False,
+                                       'gui': True})
+    assert any('needs realtime true' in r for r in reasons), reasons
+    assert any('set gui false' in r for r in reasons), reasons
+    assert params.override_reasons({'backend': 'hardware'})[0].startswith(
+        'backend must be one of simulation, ros2_control')
+    assert params.override_reasons({'command_mode': 'stream'}) == []
+
+
+def test_connection_status_levels():
+    from act_interface.ros.diagnostics import ERROR, OK, WARN, connection_status
+    ok = {'fault': 'none', 'feedback problem': 'none', 'controller problem': 'none',
+          'mode': 'stream', 'controller': '/jtc/joint_trajectory'}
+    assert connection_status(ok)[:2] == (OK, 'connected (stream to /jtc/joint_trajectory)')
+    waiting = {**ok, 'feedback problem': 'no joint_states received on /js yet'}
+    assert connection_status(waiting)[:2] == (WARN, 'waiting: no joint_states received on /js '
+                                                    'yet')
+    lost = {**waiting, 'fault': 'no joint_states on /js for 0.2 s'}
+    assert connection_status(lost)[:2] == (ERROR, 'no joint_states on /js for 0.2 s')

@@ -219,6 +219,42 @@ def test_conformance_kit_passes_through_ros2_control(tmp_path, robot, mode):
         stand.close()
 
 
+def test_an_arm_missing_at_start_is_an_alarm_and_a_diagnostic(tmp_path):
+    from act_interface.ros.diagnostics import ERROR, OK, WARN
+    n = NodeUnderTest('articulated_6axis', '/lonely', time_scale=TIME_SCALE,
+                      **act_params('/nobody', mode='goal'))
+    robot = None
+    try:
+        def connection():
+            msg = n.node.diagnostics.message(n.node.core.snapshot(), n.node.clock.now_msg())
+            (st,) = [s for s in msg.status if s.name.endswith(': ros2_control')]
+            return int.from_bytes(st.level, 'little'), st.message
+        level, text = connection()
+        assert level in (WARN, ERROR) and 'no joint_states received' in text
+        wait_until(lambda: ALARM_BACKEND_FAULT in n.node.core.alarms, what='alarm 0x404')
+        text = n.node.core.alarms[ALARM_BACKEND_FAULT].description
+        assert 'no joint_states received on /nobody/joint_states' in text, text
+        level, text = connection()
+        assert level == ERROR, text
+        code, comment = n.code('servoON')
+        assert code == STATUS_ERR and '/nobody/joint_states' in comment
+        assert n.code('clearAlarms')[0] == STATUS_ERR
+        robot = StandIn('articulated_6axis', tmp_path / 'robot.log', namespace='/nobody',
+                        time_scale=TIME_SCALE)                 # the arm comes up late
+        _wait_connected(n)
+        wait_until(lambda: connection()[0] == OK, what=lambda: connection()[1])
+        n.ok('clearAlarms')
+        n.ok('servoON')
+        n.ok('setSpeedJoint', spd_ratio=50)
+        res = n.client.move('movePTPJointRel', joint_points=[5.0, 0, 0, 0, 0, 0],
+                            timeout=2 * WAIT_S)
+        assert res.return_id.id == OK, res.return_id.comment
+    finally:
+        n.close()
+        if robot is not None:
+            robot.close()
+
+
 def test_the_node_refuses_names_that_clash_with_its_own():
     with pytest.raises(ValueError, match='this node.s own FollowJointTrajectory'):
         NodeUnderTest('articulated_6axis', '/clash', time_scale=TIME_SCALE,

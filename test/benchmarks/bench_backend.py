@@ -215,18 +215,24 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     import rclpy  # noqa: F401 - NodeUnderTest inits its own context
     tmp = pathlib.Path(tempfile.mkdtemp(prefix='act_bench_backend_'))
+    failed = False
     print(f'{ROBOT}, time scale {args.time_scale:g}, {args.repeat} repeats; the stand-in is '
           f'the project\'s node (simulation backend) in another process')
     for arm in args.arms.split(','):
         label = arm if arm == 'simulation' else f'ros2_control {arm}'
-        r = run_arm(label, args.time_scale, args.repeat, tmp)
+        try:
+            r = run_arm(label, args.time_scale, args.repeat, tmp)
+        except Exception as exc:  # noqa: BLE001 - one arm's failure is its row, not the run's
+            print(f'backend {label}: failed: {type(exc).__name__}: {exc}', flush=True)
+            failed = True
+            continue
         lat = r['lat'] or [0]
         print(f'backend {label}: end error ptp {max(r["ptp"]):.5f} mm linear '
               f'{max(r["linear"]):.5f} mm circular {max(r["circular"]):.5f} mm; line deviation '
               f'{max(r["line"]):.5f} mm, with pause/resume {max(r["pause"]):.5f} mm; latency '
               f'p50 {np.percentile(lat, 50):.0f} p99 {np.percentile(lat, 99):.0f} cycles '
               f'({len(lat)} cycles)', flush=True)
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == '__main__':

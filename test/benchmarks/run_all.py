@@ -4,8 +4,9 @@ Run:  ``python test/benchmarks/run_all.py [--quick] [--only node,ik,planning,sim
 [--markdown table.md] [--log-dir DIR]`` (``make bench`` runs the full version).
 
 Runs ``bench_node.py`` (call latency, motion acceptance, 1 kHz loop, accuracy, time optimality,
-scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_sim.py``, ``bench_recorder.py`` and
-``bench_trajectory.py`` (FollowJointTrajectory acceptance and tracking),
+scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_sim.py``, ``bench_recorder.py``,
+``bench_trajectory.py`` (FollowJointTrajectory acceptance and tracking) and
+``bench_backend.py`` (the ros2_control backend against the simulation backend),
 each as its own process with a time limit, keeps their full output in the log directory, and
 prints one Markdown table with the machine and the date: every figure next to the baseline
 measured in the same run, the ratio, the target and whether it holds.  The full run takes
@@ -45,6 +46,7 @@ BENCHES = {
     'recorder': ('bench_recorder.py', ['--seconds', '8'], ['--seconds', '2'], 240, 60),
     'trajectory': ('bench_trajectory.py', ['--goals', '20', '--trajectories', '5'],
                    ['--goals', '5', '--trajectories', '2'], 300, 120),
+    'backend': ('bench_backend.py', ['--repeat', '3'], ['--repeat', '1'], 600, 300),
 }
 
 
@@ -259,6 +261,36 @@ def rows_trajectory(rows: Rows, text: str) -> None:
         rows.add(group, 'bench_trajectory printed no figures (see its log)', '-')
 
 
+def rows_backend(rows: Rows, text: str) -> None:
+    group = '8 ros2_control'
+    pat = re.compile(r'^backend (simulation|ros2_control stream|ros2_control goal): end error ptp '
+                     r'([\d.]+) mm linear ([\d.]+) mm circular ([\d.]+) mm; line deviation '
+                     r'([\d.]+) mm, with pause/resume ([\d.]+) mm; latency p50 (\d+) p99 (\d+) '
+                     r'cycles \((\d+) cycles\)', re.M)
+    found = {m.group(1): m.groups()[1:] for m in pat.finditer(text)}
+    base = found.get('simulation')
+    if base is None or len(found) < 2:
+        rows.add(group, 'bench_backend printed no figures (see its log)', '-')
+        return
+    bp, bl, bc, bline, bpause = (float(v) for v in base[:5])
+    for label in ('ros2_control stream', 'ros2_control goal'):
+        if label not in found:
+            rows.add(group, f'{label}: no figures (see the log)', '-')
+            continue
+        p, lin, c, line, pause, l50, l99, n = found[label]
+        p, lin, c, line, pause = (float(v) for v in (p, lin, c, line, pause))
+        worst = max(abs(p - bp), abs(lin - bl), abs(c - bc))
+        rows.add(group, f'{label}: end pose error PTP / linear / circular', f'{p:.4f} / '
+                 f'{lin:.4f} / {c:.4f} mm', f'{bp:.4f} / {bl:.4f} / {bc:.4f} mm simulation '
+                 f'backend', '', 'within 0.01 mm of the simulation\'s', worst <= 0.01)
+        rows.add(group, f'{label}: deviation from the line during linear moves / with pause '
+                 f'and resume', f'{line:.4f} / {pause:.4f} mm', f'{bline:.4f} / {bpause:.4f} '
+                 f'mm simulation backend', '', '<= 0.1 mm', max(line, pause) <= 0.1)
+        rows.add(group, f'{label}: command-to-feedback latency p50 / p99 ({n} cycles of '
+                 f'motion)', f'{l50} / {l99} cycles', '0 / 0 cycles simulation backend', '',
+                 'p99 <= 2 cycles', int(l99) <= 2)
+
+
 # ------------------------------------------------------------------ main ---------------------
 
 def run(name, quick, log_dir, extra=()):
@@ -322,10 +354,11 @@ def main(argv=None) -> int:
         else:
             out, rc, dt = run(name, a.quick, log_dir)
             {'ik': rows_ik, 'planning': rows_planning, 'sim': rows_sim,
-             'recorder': rows_recorder, 'trajectory': rows_trajectory}[name](rows, out)
+             'recorder': rows_recorder, 'trajectory': rows_trajectory,
+             'backend': rows_backend}[name](rows, out)
         times[name] = (dt, rc)
     total = sum(t for t, _ in times.values())
-    order = {'0': -1, '1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6}
+    order = {'0': -1, '1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6, '8': 7}
     rows.rows.sort(key=lambda r: order.get(r[0][:1], 9))   # stable: keeps each group's order
     header = (f'## Benchmarks ({"quick" if a.quick else "full"} run)\n\n'
               f'- date: {started:%Y-%m-%d %H:%M} UTC, {total:.0f} s in all ('
