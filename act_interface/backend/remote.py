@@ -184,13 +184,14 @@ class RemoteArm:
             mid = self._goal_motion.pop(serial, None)
             if mid is None:
                 return
-            if serial == self._gripper_latest:
-                self._stalled = bool(stalled)
+            if serial != self._gripper_latest:
+                return   # replaced by a later command of the gripper (a pause, a resume)
+            self._stalled = bool(stalled)
             if not accepted:
                 why = f': {reason}' if reason else ''
                 self._gripper_outcomes[mid] = GripperOutcome(
                     False, f'the gripper controller rejected the command{why}')
-            elif serial == self._gripper_latest or not ok:
+            else:
                 self._gripper_outcomes[mid] = GripperOutcome(ok, reason, stalled)
 
     def set_controller_problem(self, problem: str) -> None:
