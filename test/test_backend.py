@@ -348,6 +348,26 @@ def test_a_missing_controller_is_an_alarm_after_the_start_grace():
         ctl.close()
 
 
+def test_a_controller_that_disappears_is_an_alarm_and_stops_commanding():
+    r = Rig(mode='goal')
+    try:
+        r.ok('setSpeedJoint', spd_ratio=10)
+        ans = r.ok('movePTPJointAbs', joint_points=[40.0, 0.0, 20.0, 0.0, 40.0, 0.0])
+        r.cycles(20)
+        r.ctl.problem = 'no FollowJointTrajectory server /robot/jtc'   # unloaded
+        bound = (r.arm.feedback_timeout_s + 2 * 0.1) / r.cfg.cmd_cycle_s   # + the look-ups
+        cycles = 0
+        while ALARM_BACKEND_FAULT not in r.core.alarms and cycles <= bound:
+            r.cycles(1)
+            cycles += 1
+        assert 'no FollowJointTrajectory server' in r.core.alarms[ALARM_BACKEND_FAULT].description
+        assert cycles < bound and ans.record.code == NG
+        assert r.ctl.sent['cancel'] >= 1 and r.ok('getState').values['state'] & 0x04
+        assert 'no FollowJointTrajectory server' in ans.record.comment
+    finally:
+        r.close()
+
+
 def test_tracking_is_checked_against_the_commanded_path_not_this_cycles_command():
     r = Rig(latency=5)
     try:
