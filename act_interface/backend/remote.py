@@ -105,7 +105,7 @@ class RemoteArm:
 
     def __init__(self, cfg, transport: Transport, now_ns, mode: str, feedback_timeout_s: float,
                  joint_states_topic: str, controller: str, has_gripper: bool = False,
-                 arrival_tolerance_rad: float = 1e-4, arrival_tolerance_m: float = 1e-5,
+                 arrival_tolerance_rad: float = 1e-5, arrival_tolerance_m: float = 1e-6,
                  arrival_timeout_s: float = 2.0, tracking_window_s: float | None = None):
         if mode not in COMMAND_MODES:
             raise ValueError(f'command_mode must be one of {", ".join(COMMAND_MODES)}, '
