@@ -11,7 +11,7 @@ type: 5-axis arm (Mitsubishi RV-2AJ class)
 urdf: urdf/articulated_5axis.urdf
 frames:
   base_link: base_link
-  flange_link: flange
+  flange_link: flange_plate
   shoulder_link: link2
   elbow_link: link3
   wrist_link: link4

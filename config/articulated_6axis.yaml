@@ -11,7 +11,7 @@ type: 6-axis arm (ABB IRB 120 class)
 urdf: urdf/articulated_6axis.urdf
 frames:
   base_link: base_link
-  flange_link: flange
+  flange_link: flange_plate
   shoulder_link: link2
   elbow_link: link3
   wrist_link: link5

@@ -11,7 +11,7 @@ type: 7-axis arm (KUKA LBR iiwa 14 R820 class)
 urdf: urdf/articulated_7axis.urdf
 frames:
   base_link: base_link
-  flange_link: flange
+  flange_link: flange_plate
   shoulder_link: link2
   elbow_link: link4
   wrist_link: link6

@@ -11,7 +11,7 @@ type: linear slider 800 mm (IAI RCS3-SA8C class)
 urdf: urdf/cartesian_1axis.urdf
 frames:
   base_link: base_link
-  flange_link: flange
+  flange_link: flange_plate
   shoulder_link: null
   elbow_link: null
   wrist_link: null

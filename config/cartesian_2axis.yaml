@@ -11,7 +11,7 @@ type: XY table 600 x 400 mm (Yamaha XY-X class)
 urdf: urdf/cartesian_2axis.urdf
 frames:
   base_link: base_link
-  flange_link: flange
+  flange_link: flange_plate
   shoulder_link: null
   elbow_link: null
   wrist_link: null

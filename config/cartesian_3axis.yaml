@@ -11,7 +11,7 @@ type: XYZ gantry 600 x 400 x 250 mm (Yamaha XYZ-X class)
 urdf: urdf/cartesian_3axis.urdf
 frames:
   base_link: base_link
-  flange_link: flange
+  flange_link: flange_plate
   shoulder_link: null
   elbow_link: null
   wrist_link: null

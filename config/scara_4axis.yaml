@@ -11,7 +11,7 @@ type: SCARA 600 mm (Yamaha YK600XG class)
 urdf: urdf/scara_4axis.urdf
 frames:
   base_link: base_link
-  flange_link: flange
+  flange_link: flange_plate
   shoulder_link: null
   elbow_link: null
   wrist_link: null

@@ -413,7 +413,7 @@ def test_a_box_in_the_way_of_a_path(cfgs, make_world):
     q_mid = home.copy()
     q_mid[0] = 90 * DEG
     probe = make_world(cfg)
-    flange = probe.link_origins(q_mid)[probe.link_names.index('flange') - 1]
+    flange = probe.link_origins(q_mid)[probe.link_names.index(cfg.flange_link) - 1]
     box = [BoxSpec('post', tuple(flange / MM), (30.0, 30.0, 30.0), 0.0)]
     start, end = home.copy(), home.copy()
     start[0], end[0] = 0.0, 180 * DEG - 15 * DEG
@@ -437,12 +437,12 @@ def test_never_touches_the_live_simulation(cfgs):
         for _ in range(5):
             sim.command(cfg.home)
             sim.step()
-        before = (sim.feedback(), sim.link_in_world('flange'), sim.time)
+        before = (sim.feedback(), sim.link_in_world(cfg.flange_link), sim.time)
         q_floor = cfg.home.copy()
         q_floor[1] = 110 * DEG
         assert world.check(q_floor).kind == 'floor'
         assert world.check_motion([cfg.home, q_floor]) is not None
-        after = (sim.feedback(), sim.link_in_world('flange'), sim.time)
+        after = (sim.feedback(), sim.link_in_world(cfg.flange_link), sim.time)
         np.testing.assert_array_equal(before[0].q, after[0].q)
         np.testing.assert_array_equal(before[0].qd, after[0].qd)
         np.testing.assert_array_equal(before[1], after[1])

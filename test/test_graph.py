@@ -128,8 +128,9 @@ def rot_err(Ra, Rb) -> float:
 def check_urdf(description: str, prefix: str, js: JointState, transforms: dict) -> None:
     """The URDF, joint_states and TF agree: names, and every movable joint animated."""
     root = ET.fromstring(description)
-    links = {el.get('name') for el in root.findall('link')}
-    assert links and all(name.startswith(prefix) for name in links)
+    # robot_description carries no prefix (robot_state_publisher's frame_prefix): TF does.
+    links = {prefix + el.get('name') for el in root.findall('link')}
+    assert links and not any(el.get('name').startswith(prefix) for el in root.findall('link'))
     movable = {el.get('name'): el for el in root.findall('joint')
                if el.get('type') in ('revolute', 'continuous', 'prismatic')}
     assert set(js.name) <= set(movable)
@@ -139,7 +140,7 @@ def check_urdf(description: str, prefix: str, js: JointState, transforms: dict) 
     frames = set(transforms) | {parent for parent, _ in transforms.values()}
     assert links <= frames, links - frames
     assert {in_root(transforms, f)[0] for f in frames} == {f'{prefix}base_link'}
-    assert {f'{prefix}{f}' for f in ('base', 'tool0', 'robot', 'tcp')} <= frames
+    assert {f'{prefix}{f}' for f in ('base', 'flange', 'tool0', 'robot', 'tcp')} <= frames
 
 
 def compare(n: NodeUnderTest, lis: Listener, prefix: str) -> float:
@@ -261,7 +262,7 @@ def test_bag_is_self_contained_for_3d(tmp_path):
         'RELIABLE', 50)
     (desc,) = msgs['/b3d/robot_description']
     root = ET.fromstring(desc.data)
-    links = {el.get('name') for el in root.findall('link')}
+    links = {'b3d/' + el.get('name') for el in root.findall('link')}   # TF's frame_prefix
     tf_frames = {t.child_frame_id for m in msgs['/tf_static'] + msgs['/tf'] for t in m.transforms}
     assert links <= tf_frames | {'b3d/base_link'}
     joints = {el.get('name') for el in root.findall('joint')}

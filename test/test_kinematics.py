@@ -114,7 +114,7 @@ def test_pybullet_link_states_are_single_precision():
         for _ in range(20):
             for jn in cfg.joint_names:
                 pb.resetJointState(body, joints[jn], rng.uniform(-1, 1), physicsClientId=cid)
-            st = pb.getLinkState(body, links['flange'], computeForwardKinematics=True,
+            st = pb.getLinkState(body, links[cfg.flange_link], computeForwardKinematics=True,
                                  physicsClientId=cid)
             values += list(st[4]) + list(st[5])
         q = pb.getJointState(body, joints['J2'], physicsClientId=cid)[0]

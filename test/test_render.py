@@ -18,7 +18,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from act_interface.errors import ActValueError
+from act_interface.frames import FrameTree
 from act_interface.recording import BagError, BagRecorder
+from act_interface.robot import load_config
 from act_interface.tools import cli
 from act_interface.tools.render import (
     ArmScene,
@@ -35,7 +37,10 @@ from act_interface.tools.render.output import gif_durations_ms
 from act_interface.tools.render.pipeline import STRIP_GAP_PX
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-URDF6 = (REPO / 'config' / 'urdf' / 'articulated_6axis.urdf').read_text()
+# The 6-axis model as the node publishes it (REP 199 frames, mimic finger), and as the
+# config ships it (no tool0, no <mimic>).
+RAW6 = (REPO / 'config' / 'urdf' / 'articulated_6axis.urdf').read_text()
+URDF6 = FrameTree(load_config('articulated_6axis')).description
 SAMPLES = sorted((REPO / 'bags' / 'samples').glob('*.mcap'))
 ARM = ['J1', 'J2', 'J3', 'J4', 'J5', 'J6']
 T0_NS = 1_700_000_000_000_000_000
@@ -130,7 +135,7 @@ def test_gif_has_one_frame_per_tenth_of_a_second_of_the_run(gif):
         im.seek(k)
         total_ms += im.info['duration']
     assert total_ms == 3000              # real time: 30 frames of 1/10 s
-    assert res.namespace == '/arm' and res.tip_link == 'flange' and res.ignored_joints == []
+    assert res.namespace == '/arm' and res.tip_link == 'tool0' and res.ignored_joints == []
 
 
 def test_gif_changes_where_the_arm_moves_and_not_where_it_stands_still(gif):
@@ -174,9 +179,9 @@ def test_png_is_a_strip_of_key_frames_each_with_the_whole_path(png):
 
 def test_forward_kinematics_and_projection_agree_with_the_rendered_arm(png):
     facts = read_urdf(URDF6)
-    assert tip_link_of(facts) == 'flange' and tip_link_of(facts, 'link3') == 'link3'
+    assert tip_link_of(facts) == 'tool0' and tip_link_of(facts, 'link3') == 'link3'
     camera = png[1].camera
-    with ArmScene(URDF6, facts, 'flange') as scene:
+    with ArmScene(URDF6, facts, 'tool0') as scene:
         # home pose of the IRB 120 class arm, wrist down: the flange at 302 mm / 558 mm
         scene.set_joints({'J5': np.pi / 2})
         assert np.allclose(scene.tip_position(), [0.302, 0.0, 0.558], atol=1e-6)
@@ -189,19 +194,19 @@ def test_forward_kinematics_and_projection_agree_with_the_rendered_arm(png):
 
 
 def test_missing_joints_stay_at_zero_and_mimic_joints_follow(tmp_path):
-    facts = read_urdf(URDF6)
-    with ArmScene(URDF6, facts, 'flange') as scene:
+    facts = read_urdf(RAW6)
+    with ArmScene(RAW6, facts, 'flange_plate') as scene:
         scene.set_joints({'J1': 0.3, 'gripper_finger_joint': 0.015})
         v = scene.joint_values()
     assert v['J1'] == pytest.approx(0.3) and v['J6'] == 0.0
     assert v['gripper_finger_mirror_joint'] == 0.0      # no <mimic> in this URDF
-    mimic = URDF6.replace(
+    mimic = RAW6.replace(
         '<joint name="gripper_finger_mirror_joint" type="prismatic">',
         '<joint name="gripper_finger_mirror_joint" type="prismatic">'
         '<mimic joint="gripper_finger_joint" multiplier="1" offset="0"/>')
     facts = read_urdf(mimic)
     assert facts.mimics['gripper_finger_mirror_joint'].leader == 'gripper_finger_joint'
-    with ArmScene(mimic, facts, 'flange') as scene:
+    with ArmScene(mimic, facts, 'flange_plate') as scene:
         scene.set_joints({'gripper_finger_joint': 0.015})
         assert scene.joint_values()['gripper_finger_mirror_joint'] == pytest.approx(0.015)
         scene.set_joints({'gripper_finger_joint': 0.015, 'gripper_finger_mirror_joint': 0.004})
@@ -356,7 +361,7 @@ def test_bags_that_cannot_be_drawn_exit_1_with_the_reason(kind, tmp_path, capsys
     elif kind == 'no_joint_messages':
         make_bag(bag, messages=False)
     elif kind == 'meshes':
-        make_bag(bag, n=5, description=URDF6.replace(
+        make_bag(bag, n=5, description=RAW6.replace(
             '<cylinder radius="0.09" length="0.158"/>',
             '<mesh filename="package://arm/base.stl"/>'))
     elif kind == 'foreign_names':

@@ -1,11 +1,13 @@
 """The arm's frames for the ROS graph: the published robot model, frame names, TF transforms.
 
 Free of ROS: :mod:`~act_interface.frames.names` (the frame names and the ``frame_prefix``
-rules), :mod:`~act_interface.frames.urdf` (URDF joints, the description published on
-``robot_description``), :mod:`~act_interface.frames.tree` (the static and moving transforms
+rules), :mod:`~act_interface.frames.urdf` (URDF links, joints and rigid poses),
+:mod:`~act_interface.frames.description` (the description published on ``robot_description``:
+REP 199 frames, no prefix), :mod:`~act_interface.frames.tree` (the static and moving transforms
 of one arm).  The ROS layer (``act_interface.ros.frames``) turns them into messages.
 """
 
+from act_interface.frames.description import AXIS_TOLERANCE, RosDescription, ros_description
 from act_interface.frames.names import (
     AUTO_PREFIX,
     FRAME_ROLES,
@@ -16,8 +18,16 @@ from act_interface.frames.names import (
     prefix_reasons,
 )
 from act_interface.frames.tree import FrameTree, Transform
-from act_interface.frames.urdf import UrdfJoint, parse_joints, published_description
+from act_interface.frames.urdf import (
+    UrdfJoint,
+    fixed_pose,
+    joint_origin,
+    parse_joints,
+    parse_links,
+    root_link,
+)
 
-__all__ = ['AUTO_PREFIX', 'FRAME_ROLES', 'FrameNameError', 'FrameNames', 'FrameTree', 'Transform',
-           'UrdfJoint', 'default_prefix', 'frame_id_reasons', 'parse_joints', 'prefix_reasons',
-           'published_description']
+__all__ = ['AUTO_PREFIX', 'AXIS_TOLERANCE', 'FRAME_ROLES', 'FrameNameError', 'FrameNames',
+           'FrameTree', 'RosDescription', 'Transform', 'UrdfJoint', 'default_prefix',
+           'fixed_pose', 'frame_id_reasons', 'joint_origin', 'parse_joints', 'parse_links',
+           'prefix_reasons', 'ros_description', 'root_link']

@@ -1,8 +1,9 @@
-"""Frame names of one arm (REP 103, ROS-Industrial, ACT) and the ``frame_prefix`` rules.
+"""Frame names of one arm (REP 103 / 199, ACT) and the ``frame_prefix`` rules.
 
-Every frame of an arm carries its prefix (``arm1/base_link``), so several arms share one TF
-tree.  The prefix defaults to the node's namespace without its leading ``/`` plus ``/`` (empty
-at the root).  A prefix holds letters, digits, ``_`` and ``/`` only (the characters of ROS
+Every TF frame id of an arm carries its prefix (``arm1/base_link``), so several arms share one
+TF tree; the published description does not (robot_state_publisher's ``frame_prefix``).
+The prefix defaults to the node's namespace without its leading ``/`` plus ``/`` (empty at
+the root).  A prefix holds letters, digits, ``_`` and ``/`` only (the characters of ROS
 names), and does not start with ``/``: tf2 refuses frame ids that do.
 """
 
@@ -19,17 +20,21 @@ __all__ = ['AUTO_PREFIX', 'FRAME_ROLES', 'FrameNameError', 'FrameNames', 'defaul
 #: The ``frame_prefix`` value that means "from the namespace".
 AUTO_PREFIX = 'auto'
 
-#: role -> (frame name without prefix, what it is).  ``base_link`` is the URDF's root link;
-#: the others are added by the node (``robot`` and ``tcp`` move with the ACT offsets).
+#: role -> (frame name without prefix, what it is).  REP 199's frames are links of the
+#: published description (:mod:`~act_interface.frames.description` adds those a URDF lacks);
+#: ``robot`` and ``tcp`` are ACT's, on tf_static (they move with the ACT offsets).
 FRAME_ROLES = {
-    'base_link': ('base_link', 'the URDF root link (REP 103: x forward, z up)'),
-    'base': ('base', "ROS-Industrial 'base': the arm base frame of the ACT kinematics, fixed "
-             'to base_link (identity)'),
-    'flange': ('flange', "the URDF's flange link: the tool mount, z out of the flange"),
-    'tool0': ('tool0', "ROS-Industrial 'tool0': z out of the flange, identity to flange "
-              '(the flange link already points z out)'),
+    'base_link': ('base_link', 'the URDF root link (REP 103 / 199: x forward, z up); its real '
+                  'name is the URDF\'s'),
+    'base': ('base', "REP 199 'base': the controller's Cartesian base frame, here the ACT arm "
+             'base frame (identity to base_link on the shipped arms)'),
+    'flange': ('flange', "REP 199 'flange': X+ out of the flange (REP 103 oriented), where an "
+               'end effector attaches'),
+    'tool0': ('tool0', "REP 199 'tool0': the all-zeros tool, Z+ out of the flange: the ACT "
+              'flange frame'),
     'robot': ('robot', 'the ACT robot coordinate system: base after setBaseOffset'),
-    'tcp': ('tcp', 'the ACT control point: tool0 after setControlPointOffset'),
+    'tcp': ('tcp', 'the ACT control point: the ACT flange (tool0) after setControlPointOffset; '
+            'a child of flange, as REP 199 wants application tool frames'),
 }
 
 _NAME_CHARS = re.compile(r'[A-Za-z0-9_/]')
@@ -87,16 +92,15 @@ def default_prefix(namespace: str) -> str:
 
 @dataclass(frozen=True)
 class FrameNames:
-    """The prefixed frame names of one arm (``names.tcp`` -> ``'arm1/tcp'``).
+    """The prefixed TF frame ids of one arm (``names.tcp`` -> ``'arm1/tcp'``).
 
     :param prefix: the frame prefix (checked: :class:`FrameNameError` when unusable).
-    :param base_link: the name of the URDF root link (``base_link`` in every shipped model).
-    :param flange: the name of the URDF's flange link.
+    :param root: the URDF root link (TF's ``base_link`` role: ``base_link`` on every shipped
+        model).
     """
 
     prefix: str = ''
-    base_link_name: str = 'base_link'
-    flange_name: str = 'flange'
+    root: str = 'base_link'
 
     def __post_init__(self):
         reasons = prefix_reasons(self.prefix)
@@ -104,12 +108,12 @@ class FrameNames:
             raise FrameNameError('frame_prefix', self.prefix, reasons)
 
     def link(self, urdf_link: str) -> str:
-        """The frame of a URDF link."""
+        """The TF frame id of a link of the published description."""
         return self.prefix + urdf_link
 
     @property
     def base_link(self) -> str:
-        return self.prefix + self.base_link_name
+        return self.prefix + self.root
 
     @property
     def base(self) -> str:
@@ -117,7 +121,7 @@ class FrameNames:
 
     @property
     def flange(self) -> str:
-        return self.prefix + self.flange_name
+        return self.prefix + FRAME_ROLES['flange'][0]
 
     @property
     def tool0(self) -> str:

@@ -1,15 +1,20 @@
 """The TF tree of one arm: static transforms (fixed joints, ACT offsets) and moving ones.
 
-The tree (every name with the arm's prefix)::
+The tree (every frame id with the arm's prefix; link names those of the published
+description, :mod:`~act_interface.frames.description`)::
 
-    [world_frame] -> base_link -> (URDF joints) ... -> flange -> gripper_body -> fingers
-                     base_link -> base -> robot          (robot = base after setBaseOffset)
-                                  flange -> tool0 -> tcp  (tcp = tool0 after setControlPointOffset)
+    [world_frame] -> base_link -> (URDF joints) ... -> flange_plate -> gripper_body -> fingers
+                     base_link -> base -> robot     (robot = base after setBaseOffset)
+                     base_link -> base_link_inertia
+                                  flange_plate -> flange -> tool0   (tool0 = the ACT flange)
+                                                  flange -> tcp     (the ACT control point)
 
-Static: the URDF's fixed joints, ``base_link-base`` and ``flange-tool0`` (identity), ``base ->
-robot`` (the base offset), ``tool0 -> tcp`` (the control point offset) and, with a world frame,
-``world -> base_link``.  Moving: every movable URDF joint, from the measured joint values (a
-mimic joint from the joint it follows), computed in plain floats (it runs in the control loop).
+Static: every fixed joint of the description, ``base -> robot`` (the base offset),
+``flange -> tcp`` (the control point offset, composed with ``tool0`` in ``flange``) and, with a
+world frame, ``world -> base_link``.  Moving: every movable joint, from the measured joint
+values (a mimic joint from the joint it follows), computed in plain floats (it runs in the
+control loop).  It is what robot_state_publisher with ``frame_prefix`` publishes from
+``robot_description`` and ``joint_states``, plus the ACT frames and the world placement.
 """
 
 from __future__ import annotations
@@ -21,8 +26,9 @@ import numpy as np
 
 from act_interface import geometry
 from act_interface.errors import ActValueError
+from act_interface.frames.description import ros_description
 from act_interface.frames.names import FrameNameError, FrameNames
-from act_interface.frames.urdf import UrdfJoint, parse_joints, published_description
+from act_interface.frames.urdf import UrdfJoint, parse_joints
 
 __all__ = ['FrameTree', 'Transform']
 
@@ -81,17 +87,23 @@ class FrameTree:
 
     def __init__(self, cfg, prefix: str = '', world_frame: str = '',
                  base_link_in_world=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)):
-        self.names = FrameNames(prefix, cfg.base_link, cfg.flange_link)
-        self.world_frame = world_frame
-        self._world = np.asarray(base_link_in_world, dtype=float)
-        text = cfg.urdf_path.read_text()
         gripper = tuple(cfg.gripper.joints) if cfg.gripper is not None else ()
         mimics = {j: gripper[0] for j in gripper[1:]}
-        self.description = published_description(text, prefix, cfg.base_link, cfg.flange_link,
-                                                  mimics)
+        model = ros_description(cfg.urdf_path.read_text(), cfg.base_link, cfg.flange_link,
+                                mimics)
+        #: The URDF published on ``robot_description`` (no prefix).
+        self.description = model.text
+        self.names = FrameNames(prefix, model.root)
+        self.world_frame = world_frame
+        self._world = np.asarray(base_link_in_world, dtype=float)
+        # The ACT offsets are relative to the ACT base and flange links; TF hangs robot on
+        # base and tcp on flange (REP 199: tool frames are children of flange).
+        self._act_base_in_base = geometry.inv_transform(model.base_in_act_base)
+        self._act_flange_in_flange = geometry.inv_transform(model.flange_in_act_flange)
+        #: The joints of the description (link names without prefix).
         self.joints: list[UrdfJoint] = parse_joints(self.description)
-        own = {j.child for j in self.joints} | {self.names.base_link, self.names.robot,
-                                                 self.names.tcp}
+        own = {prefix + j.child for j in self.joints} | {self.names.base_link, self.names.robot,
+                                                         self.names.tcp}
         if world_frame in own:
             raise FrameNameError('world_frame', world_frame, [
                 'it is a frame of this arm (the tree would loop): name the cell\'s frame, '
@@ -112,14 +124,16 @@ class FrameTree:
         R = geometry.rpy_to_matrix(*j.rpy)
         a = np.asarray(j.axis, dtype=float)
         a = a / np.linalg.norm(a)
-        return _Moving(j.parent, j.child, j.xyz, geometry.matrix_to_quat(R),
+        return _Moving(self.names.link(j.parent), self.names.link(j.child), j.xyz,
+                       geometry.matrix_to_quat(R),
                        tuple(float(v) for v in a), tuple(float(v) for v in R @ a),
                        j.type != 'prismatic', source, mult, off)
 
     # ------------------------------------------------------------------ static -------------
 
     def static_transforms(self, robot_in_base, tcp_in_flange) -> list[Transform]:
-        """Every static transform, the ACT offsets (4x4, SI) as they are set now."""
+        """Every static transform, the ACT offsets (4x4, SI; relative to the ACT base and
+        flange links) as they are set now."""
         n = self.names
         out = []
         if self.world_frame:
@@ -129,10 +143,11 @@ class FrameTree:
                                                                                 yaw))))
         for j in self.joints:
             if j.type == 'fixed':
-                out.append(Transform(j.parent, j.child, j.xyz,
+                out.append(Transform(n.link(j.parent), n.link(j.child), j.xyz,
                                      geometry.matrix_to_quat(geometry.rpy_to_matrix(*j.rpy))))
-        out.append(Transform.of_matrix(n.base, n.robot, robot_in_base))
-        out.append(Transform.of_matrix(n.tool0, n.tcp, tcp_in_flange))
+        out.append(Transform.of_matrix(n.base, n.robot, self._act_base_in_base @ robot_in_base))
+        out.append(Transform.of_matrix(n.flange, n.tcp,
+                                       self._act_flange_in_flange @ tcp_in_flange))
         return out
 
     # ------------------------------------------------------------------ moving -------------

@@ -1,17 +1,7 @@
-"""The URDF as the ROS graph sees it: its joints, and the description the node publishes.
+"""The URDF as the frames code reads it: links, joints, the root and rigid (fixed) poses.
 
-The robot configs' URDFs are written for the simulation and the kinematics (no ``<mimic>``,
-which PyBullet ignores).  The description published on ``robot_description`` is the same model
-with three changes, so that a viewer needs no setting and no other file:
-
-- every link name carries the arm's frame prefix (``arm1/link2``): the TF frames are the link
-  names as they stand in the description (Foxglove applies no prefix of its own; RViz's
-  RobotModel needs none either); joint names stay as they are (``J1``...), the names of
-  ``joint_states``;
-- the ROS-Industrial frames ``base`` (on ``base_link``) and ``tool0`` (on the flange) are added
-  as links on fixed joints ``base_link-base`` and ``flange-tool0``;
-- the gripper's mirrored finger becomes a ``<mimic>`` of the gripper axis (the simulation drives
-  it to the same value), so ``joint_states`` carries one gripper joint, as before.
+Parsing only (SI: m, rad); the description the node publishes is built by
+:mod:`act_interface.frames.description`.
 """
 
 from __future__ import annotations
@@ -19,13 +9,15 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
+import numpy as np
+
+from act_interface import geometry
 from act_interface.errors import ActValueError
 
-__all__ = ['MOVABLE_TYPES', 'UrdfJoint', 'parse_joints', 'parse_links', 'published_description']
+__all__ = ['MOVABLE_TYPES', 'UrdfJoint', 'fixed_pose', 'joint_origin', 'parse_joints',
+           'parse_links', 'root_link']
 
 MOVABLE_TYPES = ('revolute', 'continuous', 'prismatic')
-#: The fixed joints the published description adds: (joint name, parent role, child frame).
-ADDED_JOINTS = (('base_link-base', 'base_link', 'base'), ('flange-tool0', 'flange', 'tool0'))
 
 
 @dataclass(frozen=True)
@@ -101,51 +93,40 @@ def parse_joints(text: str) -> list[UrdfJoint]:
     return joints
 
 
-def published_description(text: str, prefix: str, base_link: str, flange: str,
-                          mimics: dict[str, str]) -> str:
-    """The URDF published on ``robot_description`` (see the module's docstring).
+def joint_origin(joint: UrdfJoint) -> np.ndarray:
+    """The 4x4 of a joint's ``<origin>`` (the child frame in the parent at joint value 0)."""
+    return geometry.transform(geometry.rpy_to_matrix(*joint.rpy), joint.xyz)
 
-    :param text: the robot config's URDF.
-    :param prefix: the frame prefix (checked by the caller).
-    :param base_link: the link ``base`` is fixed to; ``flange``: the link ``tool0`` is fixed to.
-    :param mimics: ``{mimic joint: joint it follows}`` (the gripper's mirrored fingers).
-    :raises ActValueError: the URDF already has a ``base`` or ``tool0`` link, or lacks a link
-        or joint named here.
+
+def root_link(links: list[str], joints: list[UrdfJoint]) -> str:
+    """The one link that is no joint's child.
+
+    :raises ActValueError: none or several (a URDF is one tree).
     """
-    parser = ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))
-    try:
-        root = ET.fromstring(text, parser=parser)
-    except ET.ParseError as exc:
-        raise ActValueError(f'URDF: not well-formed XML: {exc}') from None
-    links = {el.get('name') for el in root.findall('link')}
-    for _, _, added in ADDED_JOINTS:
-        if added in links:
-            raise ActValueError(f'URDF: it already has a link {added!r}; the node adds that '
-                                f'frame itself: rename the link in the URDF')
-    for needed in (base_link, flange):
-        if needed not in links:
-            raise ActValueError(f'URDF: no link {needed!r}')
-    joints = {el.get('name'): el for el in root.findall('joint')}
-    for mimic, leader in mimics.items():
-        if mimic not in joints or leader not in joints:
-            raise ActValueError(f'URDF: no joint {mimic!r} or {leader!r} (gripper joints)')
-        if joints[mimic].find('mimic') is None:
-            ET.SubElement(joints[mimic], 'mimic', joint=leader, multiplier='1', offset='0')
-    for el in root.findall('link'):
-        el.set('name', prefix + el.get('name'))
-    for el in root.findall('joint'):
-        for tag in ('parent', 'child'):
-            sub = el.find(tag)
-            sub.set('link', prefix + sub.get('link'))
-    for joint_name, role, added in ADDED_JOINTS:
-        parent = base_link if role == 'base_link' else flange
-        ET.SubElement(root, 'link', name=prefix + added)
-        j = ET.SubElement(root, 'joint', name=joint_name, type='fixed')
-        ET.SubElement(j, 'parent', link=prefix + parent)
-        ET.SubElement(j, 'child', link=prefix + added)
-        ET.SubElement(j, 'origin', xyz='0 0 0', rpy='0 0 0')
-    note = (f' Published by act_interface: link names prefixed {prefix!r}, ROS-Industrial '
-            f'frames base and tool0 added, the mirrored gripper finger a mimic joint. ')
-    root.insert(0, ET.Comment(note))
-    ET.indent(root, space='  ')
-    return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding='unicode') + '\n'
+    children = {j.child for j in joints}
+    roots = [name for name in links if name not in children]
+    if len(roots) != 1:
+        raise ActValueError(f'URDF: {len(roots)} root links ({", ".join(roots) or "none"}); a '
+                            f'URDF is one tree with one root: join them with a fixed joint')
+    return roots[0]
+
+
+def _rigid_root(link: str, by_child: dict[str, UrdfJoint]) -> tuple[str, np.ndarray]:
+    """(the top of ``link``'s rigid group, ``link``'s pose in it) up the fixed joints."""
+    pose = np.eye(4)
+    while link in by_child and by_child[link].type == 'fixed':
+        joint = by_child[link]
+        pose = joint_origin(joint) @ pose
+        link = joint.parent
+    return link, pose
+
+
+def fixed_pose(joints: list[UrdfJoint], frame: str, link: str) -> np.ndarray | None:
+    """The pose (4x4) of ``link`` in ``frame`` when fixed joints alone join them, else ``None``
+    (a movable joint between them, or not one tree)."""
+    by_child = {j.child: j for j in joints}
+    top_a, frame_in_top = _rigid_root(frame, by_child)
+    top_b, link_in_top = _rigid_root(link, by_child)
+    if top_a != top_b:
+        return None
+    return geometry.inv_transform(frame_in_top) @ link_in_top

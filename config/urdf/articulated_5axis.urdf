@@ -141,10 +141,10 @@
   </link>
   <joint name="flange_mount" type="fixed">
     <parent link="link5"/>
-    <child link="flange"/>
+    <child link="flange_plate"/>
     <origin xyz="0 0 0.021999999999999992" rpy="0 0 0"/>
   </joint>
-  <link name="flange">
+  <link name="flange_plate">
     <inertial>
       <origin xyz="0 0 0.004" rpy="0 0 0"/>
       <mass value="0.05"/>
@@ -161,7 +161,7 @@
     </collision>
   </link>
   <joint name="gripper_mount" type="fixed">
-    <parent link="flange"/>
+    <parent link="flange_plate"/>
     <child link="gripper_body"/>
     <origin xyz="0 0 0.012" rpy="0 0 0"/>
   </joint>

@@ -96,10 +96,10 @@
   </link>
   <joint name="flange_mount" type="fixed">
     <parent link="y_carriage"/>
-    <child link="flange"/>
+    <child link="flange_plate"/>
     <origin xyz="0 0 -0.03" rpy="3.141592653589793 0 0"/>
   </joint>
-  <link name="flange">
+  <link name="flange_plate">
     <inertial>
       <origin xyz="0 0 0.004" rpy="0 0 0"/>
       <mass value="0.05"/>
@@ -116,7 +116,7 @@
     </collision>
   </link>
   <joint name="gripper_mount" type="fixed">
-    <parent link="flange"/>
+    <parent link="flange_plate"/>
     <child link="gripper_body"/>
     <origin xyz="0 0 0.012" rpy="0 0 0"/>
   </joint>

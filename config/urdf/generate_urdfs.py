@@ -9,8 +9,12 @@ robots of each class (see the YAML files).
 Conventions (see docs/kinematics.md):
 - ``base_link`` frame on the floor plane z = 0; collision shapes of the base start 2 mm above
   the floor so that the base does not touch the floor plane of the simulation.
-- A ``flange`` link (fixed joint) at the tool mount, its Z axis pointing out of the flange.
-- A 1-axis parallel gripper hangs below the flange: ``gripper_body`` (fixed) and two prismatic
+- A ``flange_plate`` link (fixed joint ``flange_mount``) at the tool mount: the mounting plate,
+  whose frame is the ACT flange frame, Z pointing out of the flange (``frames.flange_link`` of
+  the YAMLs).  The REP 199 frames ``flange`` (X out) and ``tool0`` (Z out, = this frame) are not
+  in these files: the node adds them to the description it publishes
+  (``act_interface/frames/description.py``), as it adds them to any URDF that lacks them.
+- A 1-axis parallel gripper hangs below the flange plate: ``gripper_body`` (fixed) and two prismatic
   fingers, ``gripper_finger_joint`` (the axis) and ``gripper_finger_mirror_joint`` (driven to the
   same value by the simulation; no ``<mimic>``, which PyBullet ignores).
 - Gaps of 1-20 mm between the collision shapes of neighbouring links at the home poses.
@@ -23,6 +27,7 @@ import pathlib
 
 HERE = pathlib.Path(__file__).resolve().parent
 PI = math.pi
+FLANGE_LINK = 'flange_plate'   # not 'flange': REP 199's flange has X out, this link Z
 
 
 def _f(x: float) -> str:
@@ -97,8 +102,8 @@ class Urdf:
         out.append('  </joint>')
         self.parts.append('\n'.join(out))
 
-    def gripper(self, parent='flange'):
-        """Flange disc already exists as ``parent``; add the gripper body and two fingers."""
+    def gripper(self, parent=FLANGE_LINK):
+        """Flange plate already exists as ``parent``; add the gripper body and two fingers."""
         self.joint('gripper_mount', 'fixed', parent, 'gripper_body', xyz=(0, 0, 0.012))
         self.link('gripper_body', 0.3, [('box', (0.08, 0.03, 0.04), (0, 0, 0.02), (0, 0, 0))])
         for side, sgn in (('', 1.0), ('_mirror', -1.0)):
@@ -111,9 +116,9 @@ class Urdf:
                                     (0, 0, 0))])
 
     def flange(self, parent, xyz, rpy):
-        self.joint('flange_mount', 'fixed', parent, 'flange', xyz=xyz, rpy=rpy)
+        self.joint('flange_mount', 'fixed', parent, FLANGE_LINK, xyz=xyz, rpy=rpy)
         # Disc in the flange frame, on the outward (+z) side.
-        self.link('flange', 0.05, [('cyl', (0.03, 0.008), (0, 0, 0.004), (0, 0, 0))])
+        self.link(FLANGE_LINK, 0.05, [('cyl', (0.03, 0.008), (0, 0, 0.004), (0, 0, 0))])
 
     def write(self, comment: str):
         text = ['<?xml version="1.0"?>',

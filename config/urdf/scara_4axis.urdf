@@ -117,10 +117,10 @@
   </link>
   <joint name="flange_mount" type="fixed">
     <parent link="link4"/>
-    <child link="flange"/>
+    <child link="flange_plate"/>
     <origin xyz="0 0 -0.015" rpy="3.141592653589793 0 0"/>
   </joint>
-  <link name="flange">
+  <link name="flange_plate">
     <inertial>
       <origin xyz="0 0 0.004" rpy="0 0 0"/>
       <mass value="0.05"/>
@@ -137,7 +137,7 @@
     </collision>
   </link>
   <joint name="gripper_mount" type="fixed">
-    <parent link="flange"/>
+    <parent link="flange_plate"/>
     <child link="gripper_body"/>
     <origin xyz="0 0 0.012" rpy="0 0 0"/>
   </joint>
