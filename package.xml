@@ -45,6 +45,7 @@
   <exec_depend>python3-pil</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-scipy</test_depend>
   <test_depend>std_srvs</test_depend>
   <test_depend>type_description_interfaces</test_depend>
 

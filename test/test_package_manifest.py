@@ -26,7 +26,9 @@ README = (REPO / 'README.md').read_text()
 PYTHON_KEYS = {'numpy': 'python3-numpy', 'yaml': 'python3-yaml', 'pinocchio': 'pinocchio',
                'coal': 'coal', 'pybullet': 'python3-pybullet-pip',
                'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil',
-               'pytest': 'python3-pytest'}
+               'pytest': 'python3-pytest', 'scipy': 'python3-scipy'}
+#: ROS packages a full Jazzy install has and this environment (PyPI wheels) does not.
+ROS_ELSEWHERE = {'launch', 'launch_ros'}
 #: Import name -> pip name of the libraries README lists as having no rosdep key.
 PIP_NAMES = {'mcap': 'mcap', 'rosbags': 'rosbags', 'ruckig': 'ruckig',
              'imageio_ffmpeg': 'imageio-ffmpeg', 'toppra': 'toppra'}
@@ -72,8 +74,10 @@ def ros_packages() -> set[str]:
 
 def no_key_pins() -> dict[str, str]:
     """``{pip name: version}`` of README's list of libraries without a rosdep key."""
-    (line,) = [ln for ln in README.splitlines() if NO_KEY_LINE in ln]
-    return dict(re.findall(r'`([A-Za-z0-9_.-]+)==([0-9][^`]*)`', line))
+    (paragraph,) = [p for p in README.split('\n\n') if NO_KEY_LINE in ' '.join(p.split())]
+    text = ' '.join(paragraph.split())
+    listed = text.split(NO_KEY_LINE, 1)[1].split('. ', 1)[0]
+    return dict(re.findall(r'`([A-Za-z0-9_.-]+)==([0-9][^`]*)`', listed))
 
 
 def requirement_pins() -> dict[str, str]:
@@ -91,7 +95,7 @@ def unmapped(modules: dict[str, set[str]], declared: set[str], local: set[str]) 
     for module, where in sorted(modules.items()):
         if module in sys.stdlib_module_names or module in local:
             continue
-        if module in ros or module.endswith('_msgs'):
+        if module in ros or module in ROS_ELSEWHERE or module.endswith('_msgs'):
             if module not in declared:
                 problems.append(f'{module} (ROS package, imported by {sorted(where)[0]}) is '
                                 f'not in package.xml')
@@ -115,7 +119,8 @@ def test_every_import_of_the_package_has_a_rosdep_key_or_a_readme_line():
 
 def test_every_import_of_the_tests_is_declared_too():
     files = sorted((REPO / 'test').rglob('*.py'))
-    local = {p.stem for p in files} | {'act_interface'}
+    local = {p.stem for p in files} | {p.stem for p in (REPO / 'scripts').glob('*.py')} | {
+        'act_interface'}
     assert unmapped(imported_modules(files), manifest()['all'], local) == []
 
 
@@ -135,9 +140,9 @@ def test_rosdep_keys_are_not_invented():
     """Each key is a ROS package or one of the rosdep keys named above (no typo such as
     python-yaml)."""
     declared = manifest()['all']
-    known = ros_packages() | set(PYTHON_KEYS.values()) | {
-        'act_interface_msgs', 'control_msgs', 'tf2_msgs', 'launch', 'launch_ros',
-        'std_srvs', 'type_description_interfaces'}
+    known = ros_packages() | ROS_ELSEWHERE | set(PYTHON_KEYS.values()) | {
+        'act_interface_msgs', 'control_msgs', 'tf2_msgs', 'std_srvs',
+        'type_description_interfaces'}
     assert declared <= known, declared - known
 
 
@@ -151,7 +156,7 @@ def readme_parameter_rows() -> dict[str, str]:
         m = re.match(r'\| (`[^|]+`) \|', ln)
         if not m:
             continue
-        names = re.findall(r'`([a-z_0-9]+)`', m.group(1))
+        names = re.findall(r'`([a-z][a-z_0-9]*)`', m.group(1))
         for suffix in re.findall(r'/ `(_[a-z]+)`', m.group(1)):   # `x_rad` / `_m`
             names.append(names[0].rsplit('_', 1)[0] + suffix)
         for name in names:

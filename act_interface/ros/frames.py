@@ -6,7 +6,8 @@ still gets it.  ``tf_static`` holds every static transform of the arm in one mes
 (transient local, depth 1, as tf2's static broadcaster) and is published again whenever
 setBaseOffset or setControlPointOffset changes the ``robot`` or ``tcp`` frame; ``tf`` carries
 the movable joints at ``tf_rate_hz`` (QoS of tf2's broadcaster: reliable, volatile, depth 100).
-The transforms themselves are :class:`act_interface.frames.FrameTree`'s.
+The description (no frame prefix) and the transforms (every frame id prefixed, as
+robot_state_publisher's ``frame_prefix`` does) are :class:`act_interface.frames.FrameTree`'s.
 """
 
 from __future__ import annotations
