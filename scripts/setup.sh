@@ -2,7 +2,8 @@
 # Set up act_interface from nothing, idempotently:
 #   1. a project-local venv (.venv) with every pinned dependency of requirements.txt,
 #   2. the CMake path fix for the ROS 2 wheels (scripts/fix_ros_cmake_paths.py),
-#   3. colcon build of act_interface_msgs (msg_defs/) and act_interface into build/ and install/.
+#   3. colcon build of act_interface_msgs (msg_defs/), act_interface and the MoveIt configuration
+#      packages (moveit/*_moveit_config) into build/ and install/.
 # Each step is skipped when its inputs have not changed since it last succeeded.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -52,18 +53,19 @@ for pkg_dir in vendor_msgs/*/; do
 done
 
 # Inputs of the colcon build: the interface packages and the ament_python metadata.
-build_hash=$( (echo "$deps_hash ${vendor_paths[*]}"; find msg_defs vendor_msgs package.xml setup.py setup.cfg resource -type f | LC_ALL=C sort | xargs sha256sum) | sha256sum | cut -d' ' -f1)
+build_hash=$( (echo "$deps_hash ${vendor_paths[*]}"; find msg_defs vendor_msgs moveit package.xml setup.py setup.cfg resource -type f -not -name '*.pyc' | LC_ALL=C sort | xargs sha256sum) | sha256sum | cut -d' ' -f1)
 mkdir -p log
 if [ "$(cat install/.build-ok 2>/dev/null)" != "$build_hash" ] ||
    [ ! -f install/act_interface_msgs/share/act_interface_msgs/package.xml ] ||
+   [ ! -f install/articulated_6axis_moveit_config/share/articulated_6axis_moveit_config/package.xml ] ||
    { [ ${#vendor_paths[@]} -gt 0 ] && [ ! -d "install/$(basename "${vendor_paths[0]}")" ]; }; then
-  echo "setup: colcon build (act_interface_msgs, act_interface${vendor_paths[*]:+, vendored: ${vendor_paths[*]##*/}})"
+  echo "setup: colcon build (act_interface_msgs, act_interface, moveit/*_moveit_config${vendor_paths[*]:+, vendored: ${vendor_paths[*]##*/}})"
   (
     # shellcheck disable=SC1091
     source "$venv/bin/activate"
     # The wheels live in the venv prefix: CMake packages and the ament index both.
     export CMAKE_PREFIX_PATH="$venv" AMENT_PREFIX_PATH="$venv"
-    colcon build --base-paths . msg_defs "${vendor_paths[@]}" --symlink-install \
+    colcon build --base-paths . msg_defs moveit "${vendor_paths[@]}" --symlink-install \
       --event-handlers console_cohesion- status- \
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$venv/bin/python"
   ) > "$top/log/setup-build.log" 2>&1 || {

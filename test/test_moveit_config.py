@@ -586,10 +586,16 @@ def test_the_generated_files_are_up_to_date(gen, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(map(package, ROBOTS))
 
 
-def test_a_robot_without_gripper(gen):
+def test_a_robot_without_gripper(gen, tmp_path):
     """No gripper: no gripper group, end effector, finger limits or gripper controller."""
     cfg = load_config('articulated_6axis')
-    cfg = dataclasses.replace(cfg, gripper=None, home=np.array(cfg.home))
+    root = ET.fromstring(cfg.urdf_path.read_text())
+    for el in list(root):
+        if el.tag in ('link', 'joint') and el.get('name').startswith('gripper'):
+            root.remove(el)
+    path = tmp_path / 'no_gripper.urdf'
+    path.write_text(ET.tostring(root, encoding='unicode'))
+    cfg = dataclasses.replace(cfg, gripper=None, home=np.array(cfg.home), urdf_path=path)
     tree = gen.UrdfTree(FrameTree(cfg, '').description)
     srdf = ET.fromstring(gen.srdf(cfg, tree, gen.disabled_pairs(cfg, tree, samples=200)))
     assert [g.get('name') for g in srdf.findall('group')] == ['arm']

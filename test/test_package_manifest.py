@@ -10,6 +10,7 @@ exactly where the node's parameter schema does."""
 from __future__ import annotations
 
 import ast
+import os
 import pathlib
 import re
 import sys
@@ -67,9 +68,15 @@ def manifest() -> dict[str, set[str]]:
 
 
 def ros_packages() -> set[str]:
-    """Every package of the ament index of this environment (ROS wheels, install/)."""
-    from ament_index_python.packages import get_packages_with_prefixes
-    return set(get_packages_with_prefixes())
+    """Every package of the ament indexes of this environment: the prefixes of
+    ``AMENT_PREFIX_PATH`` (install/) and the interpreter's (the ROS wheels)."""
+    prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    found = set()
+    for prefix in prefixes + [sys.prefix]:
+        index = pathlib.Path(prefix) / 'share' / 'ament_index' / 'resource_index' / 'packages'
+        if index.is_dir():
+            found |= {p.name for p in index.iterdir()}
+    return found
 
 
 def no_key_pins() -> dict[str, str]:
