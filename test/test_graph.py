@@ -181,10 +181,15 @@ def test_tf_walk_equals_tcp_pose_and_feedback(robot):
         t_end = time.monotonic() + 10   # tf_static again after each change
         while True:
             static = lis.wait('static', k_static)
-            by = {t.child_frame_id: t.transform.translation for t in static.transforms}
-            if np.allclose([by[f'{prefix}robot'].x, by[f'{prefix}tcp'].z], [0.02, 0.03]):
+            by = {t.child_frame_id: (t.header.frame_id, matrix_of_tf(t.transform))
+                  for t in static.transforms}
+            # the offsets as set: robot in base, tcp in tool0 (= the ACT flange; tcp hangs
+            # on flange, as REP 199 wants tool frames)
+            robot_x = walk(by, f'{prefix}base', f'{prefix}robot')[0, 3]
+            tcp_z = walk(by, f'{prefix}tool0', f'{prefix}tcp')[2, 3]
+            if np.allclose([robot_x, tcp_z], [0.02, 0.03]):
                 break
-            assert time.monotonic() < t_end, by
+            assert time.monotonic() < t_end, (robot_x, tcp_z)
             time.sleep(0.01)
         after = compare(n, lis, prefix)
         print(f'{robot}: TF vs tcp_pose / feedback {before:.1e} m, after the offsets '
