@@ -26,7 +26,7 @@ Setup Assistant writes, in its order (a pair gets the first that applies): ``Adj
 and the nearest link with geometry above it), ``Default`` (touching at the home state),
 ``Always`` (touching in at least 95 % of the samples), ``Never`` (touching in none).  Samples:
 :data:`SAMPLES` random configurations within the soft limits, gripper anywhere in its travel,
-seed :data:`SEED`, checked by :class:`act_interface.sim.CollisionWorld` with every pair
+seed :data:`SEED`, checked by :class:`act_interface.collision.CollisionWorld` with every pair
 measured (``sim_filter=False``).
 
 ``--out DIR`` writes into another directory (the tests compare a fresh run with the files).
@@ -43,7 +43,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 HERE = pathlib.Path(__file__).resolve().parent
-REPO = HERE.parents[1]
+REPO = HERE.parent
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
@@ -52,9 +52,9 @@ if str(HERE) not in sys.path:
 
 import package_files  # noqa: E402
 
+from act_interface.collision import CollisionWorld  # noqa: E402
 from act_interface.frames import FrameTree  # noqa: E402
 from act_interface.robot import load_config  # noqa: E402
-from act_interface.sim import CollisionWorld  # noqa: E402
 
 ROBOTS = ('cartesian_3axis', 'scara_4axis', 'articulated_5axis', 'articulated_6axis',
           'articulated_7axis')
