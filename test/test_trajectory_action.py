@@ -50,7 +50,8 @@ arm = arm_fixture('articulated_6axis', NS, time_scale=4.0, objects=OBJECTS, reco
 
 
 def controllers(robot):
-    path = os.path.join(REPO, 'config', 'moveit', robot, 'moveit_controllers.yaml')
+    path = os.path.join(REPO, 'moveit', f'{robot}_moveit_config', 'config',
+                        'moveit_controllers.yaml')
     with open(path) as f:
         data = yaml.safe_load(f)['moveit_simple_controller_manager']
     return {name: data[name] for name in data['controller_names']}
