@@ -156,8 +156,8 @@ PARAMETERS = (
     Param('trajectory_action_name', 'follow_joint_trajectory', 'name of the '
           'FollowJointTrajectory action, under the namespace and trajectory_controller_prefix'),
     Param('trajectory_controller_prefix', '', 'controller-like prefix of the trajectory action '
-          '(<namespace>/<prefix>/<name>; "" = directly in the namespace; the MoveIt configs '
-          'of config/moveit use arm_controller)'),
+          '(<namespace>/<prefix>/<name>; "" = directly in the namespace; the MoveIt config '
+          'packages of moveit/ use arm_controller)'),
     Param('gripper_action_name', 'gripper_cmd', 'name of the GripperCommand action, under the '
           'namespace and gripper_controller_prefix'),
     Param('gripper_controller_prefix', '', 'controller-like prefix of the gripper action '
