@@ -88,14 +88,41 @@ def _bad(tmp_path, mutate, name='articulated_6axis'):
     return ei.value
 
 
-def test_missing_key(tmp_path):
-    e = _bad(tmp_path, lambda d: d.pop('queue_depth'))
-    assert e.key == 'queue_depth' and e.value is None and 'missing' in str(e)
+def _load(tmp_path, mutate, name='articulated_6axis'):
+    data = yaml.safe_load((CONFIG_DIR / f'{name}.yaml').read_text())
+    data['urdf'] = str(CONFIG_DIR / data['urdf'])
+    mutate(data)
+    p = pathlib.Path(tmp_path) / 'edited.yaml'
+    p.write_text(yaml.safe_dump(data))
+    return load_config(str(p))
 
 
-def test_missing_joint_key(tmp_path):
-    e = _bad(tmp_path, lambda d: d['joints'][2].pop('max_speed'))
-    assert e.key == 'joints[2].max_speed' and 'missing' in str(e)
+def test_missing_required_key(tmp_path):
+    e = _bad(tmp_path, lambda d: d.pop('urdf'))
+    assert e.key == 'urdf' and e.value is None and 'missing' in str(e)
+    e = _bad(tmp_path, lambda d: d['frames'].pop('flange_link'))
+    assert e.key == 'frames.flange_link' and 'missing' in str(e)
+
+
+def test_left_out_values_get_their_documented_defaults(tmp_path):
+    # every key but urdf and the chain has a default derived from the URDF
+    full = load_config('articulated_6axis')
+    cfg = _load(tmp_path, lambda d: d.pop('queue_depth'))
+    assert cfg.queue_depth == 16
+    cfg = _load(tmp_path, lambda d: d['joints'][2].pop('max_speed'))
+    assert cfg.joints[2].max_speed == pytest.approx(4.4)   # the URDF velocity, rad/s
+    assert cfg.joints[1] == full.joints[1]
+    cfg = _load(tmp_path, lambda d: [d.pop(k) for k in list(d) if k not in ('urdf', 'frames')])
+    assert (cfg.kind, cfg.axis_num, cfg.name) == ('articulated', 6, 'articulated_6axis')
+    assert cfg.joint_names == full.joint_names and cfg.gripper is None
+    np.testing.assert_allclose(cfg.hard_limits, full.hard_limits)
+    np.testing.assert_allclose(cfg.soft_limits, full.hard_limits)   # the URDF limits
+    assert np.all(cfg.min_accel_times == 0.2) and cfg.cmd_cycle_ms == 4
+    np.testing.assert_allclose(cfg.max_jerks, 4 * cfg.max_speeds / 0.2 ** 2)
+    assert np.all(cfg.home == 0.0)
+    assert (cfg.shoulder_link, cfg.elbow_link, cfg.wrist_link) == ('link2', 'link3', 'link5')
+    box = cfg.cartesian_soft_limits
+    assert box[2, 0] == 0.0 and np.all(box[:, 1] > 0.7) and np.all(box[:2, 0] < -0.7)
 
 
 def test_wrong_type(tmp_path):

@@ -18,6 +18,8 @@ shapes placed by Pinocchio, the floor as a half-space, the cell's boxes, all in 
   links of a self pair move them together and do not count.
 - Bullet's shapes are the exact ones shrunk by its collision margin and rounded: a pair Bullet
   finds touching (closer than 0.1 mm) is at most that close here, up to coal's tolerance.
+  Meshes are measured as Bullet shapes them: convex hulls grown by its 1 mm margin
+  (:mod:`~act_interface.collision.hulls`).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from act_interface import errors
+from act_interface.collision.hulls import convex_geometry
 from act_interface.sim.contacts import rigid_groups
 
 __all__ = ['DISTANCE_TOLERANCE_M', 'DISTANCE_TOLERANCE_REL', 'Clearance', 'PairSpec',
@@ -102,7 +105,7 @@ class Clearance:
     def __init__(self, cfg, spec: PairSpec, finger_reach: dict[str, float] | None = None):
         urdf = str(cfg.urdf_path)
         self.model = m = pin.buildModelFromUrdf(urdf)
-        self.geom = pin.buildGeomFromUrdf(m, urdf, pin.GeometryType.COLLISION)
+        self.geom = convex_geometry(pin.buildGeomFromUrdf(m, urdf, pin.GeometryType.COLLISION))
         self._data = m.createData()
         objs = list(self.geom.geometryObjects)
         by_link: dict[str, list[int]] = {}

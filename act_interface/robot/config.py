@@ -6,6 +6,7 @@ a :class:`RobotConfig`; the per-kind rules are in :mod:`act_interface.robot.kind
 
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 from dataclasses import dataclass
 
@@ -97,9 +98,16 @@ class RobotConfig:
     max_jerk_cartesian: tuple[float, float]
     cartesian_soft_limits: np.ndarray
     source: str
+    #: the user's URDF (``urdf_path`` is the file the engines load: this one, or its
+    #: normalised copy with meshes resolved and the tree cut at the base link)
+    urdf_source: pathlib.Path | None = None
+    #: pose of the base link in the user's URDF root at zero joint values (4x4)
+    base_in_root: np.ndarray = dataclasses.field(default_factory=lambda: np.eye(4))
+    #: self-collision pairs never checked (``(link, link)``, from the YAML's ``srdf``)
+    disabled_collisions: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self):
-        for a in (self.home, self.cartesian_soft_limits):
+        for a in (self.home, self.cartesian_soft_limits, self.base_in_root):
             a.setflags(write=False)  # shared by every user of the config: read-only
 
     @property
