@@ -33,7 +33,7 @@ import pinocchio as pin
 
 from act_interface import errors
 from act_interface.collision.hulls import convex_geometry
-from act_interface.sim.contacts import rigid_groups
+from act_interface.sim.contacts import disabled_pairs, rigid_groups
 
 __all__ = ['DISTANCE_TOLERANCE_M', 'DISTANCE_TOLERANCE_REL', 'Clearance', 'PairSpec',
            'checked_pairs']
@@ -61,31 +61,22 @@ class PairSpec:
     floor_z_m: float = 0.0
 
 
-def checked_pairs(model, sim_filter: bool = True):
+def checked_pairs(model, sim_filter: bool = True, disabled=()):
     """``(self pairs, floor links)`` by URDF link name that Bullet checks in a world whose arm
     ``model`` (:class:`~act_interface.sim.model.RobotModel`) went through
-    :func:`~act_interface.sim.contacts.filter_collisions` (``sim_filter``) or not.
-
-    The filter's rule, read the same way (the physics cannot be asked which pairs it keeps):
-    not two links of one rigid group, of groups joined by one joint, or of the gripper; not the
-    base group against the floor.  Self pairs come in Bullet's link order.
+    :func:`~act_interface.sim.contacts.filter_collisions` (``sim_filter``, with the
+    ``disabled`` name pairs) or not: the filter's own rule
+    (:func:`~act_interface.sim.contacts.disabled_pairs`; the physics cannot be asked which
+    pairs it keeps).  Self pairs come in Bullet's link order.
     """
     name, links = model.link_name, model.links
     if not sim_filter:
         return (tuple((name[a], name[b]) for a, b in itertools.combinations(links, 2)),
                 tuple(name[k] for k in links))
+    off = disabled_pairs(model, disabled)
     group = rigid_groups(model)
-    gripper = set(model.fingers)
-    for f in model.fingers:
-        gripper.update(k for k in links if group[k] == group[model.parent[f]])
-
-    def joined(a, b):
-        ga, gb = group[a], group[b]
-        return (ga == gb or (gb != -1 and group[model.parent[gb]] == ga)
-                or (ga != -1 and group[model.parent[ga]] == gb))
-
     pairs = tuple((name[a], name[b]) for a, b in itertools.combinations(links, 2)
-                  if not joined(a, b) and not (a in gripper and b in gripper))
+                  if (a, b) not in off)
     return pairs, tuple(name[k] for k in links if group[k] != -1)
 
 

@@ -108,7 +108,7 @@ class CollisionWorld(OwnsWorld):
                                                [0.0, 0.0, 0.0, 1.0], physicsClientId=self._pc)
         self._model = model = load_robot(self._pc, self.cfg)
         if sim_filter:
-            filter_collisions(model, w.floor)
+            filter_collisions(model, w.floor, self.cfg.disabled_collisions)
         self._boxes = Boxes(self._pc)
         grow = 2.0 * self.margin_m  # the clearance to a box: grow it on each face
         for s in specs:
@@ -125,7 +125,8 @@ class CollisionWorld(OwnsWorld):
                                                                physicsClientId=self._pc)[0] > 0
                               else (2, -3) for k in self._links}
         self._set(np.zeros(self.n), None)
-        self_pairs, floor_links = checked_pairs(model, sim_filter)
+        self_pairs, floor_links = checked_pairs(model, sim_filter,
+                                                self.cfg.disabled_collisions)
         boxes = tuple((s.name, tuple(v * M_PER_MM for v in s.center_mm),
                        tuple(v * M_PER_MM + grow for v in s.size_mm)) for s in specs)
         self.clearance = Clearance(self.cfg, PairSpec(self_pairs, floor_links, boxes,

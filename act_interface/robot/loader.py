@@ -39,7 +39,7 @@ from act_interface.robot.srdf import read_disabled_pairs
 from act_interface.robot.urdf import UrdfJoint, UrdfTree, read_urdf
 from act_interface.units import M_PER_MM, PRISMATIC, RAD_PER_DEG, REVOLUTE
 
-__all__ = ['load_config']
+__all__ = ['config_from_data', 'load_config']
 
 
 class _Reader:
@@ -411,9 +411,14 @@ def load_config(name_or_path: str) -> RobotConfig:
     :raises ConfigError: naming the bad key (or URDF element) and value.
     """
     path = _resolve(str(name_or_path))
+    return config_from_data(_read_yaml(path, str(path)), path)
+
+
+def config_from_data(data, path: pathlib.Path) -> RobotConfig:
+    """:func:`load_config` of YAML content already read (``data``) as if it stood in the file
+    ``path`` (relative paths start from its folder; errors name it)."""
     src = str(path)
     r = _Reader(src)
-    data = _read_yaml(path, src)
     r.mapping(data, '', _TOP_REQUIRED, _TOP_OPTIONAL)
     tree = _urdf(data, path, r)
     frames = r.mapping(data['frames'], 'frames', _FRAME_KEYS[:2], _FRAME_KEYS[2:])

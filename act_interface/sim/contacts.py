@@ -3,7 +3,8 @@ other touching pair (self, floor, a box) is reported.
 
 Pairs switched off (``setCollisionFilterPair``), so they neither push each other nor get
 reported: links of one rigid group (joined by fixed joints), groups joined by one movable
-joint, any two links of the gripper, the base group against the floor.  Fingers touching a
+joint, any two links of the gripper, the pairs an SRDF disables (the config's
+``disabled_collisions``), the base group against the floor.  Fingers touching a
 box are a grasp, not a collision: they push it but are not reported.
 """
 
@@ -20,7 +21,7 @@ from act_interface.sim.world import FLOOR, SOLVER_ITERATIONS, World
 from act_interface.units import MM_PER_M
 
 __all__ = ['CONTACT_SOLVER_ITERATIONS', 'CONTACT_TOLERANCE_M', 'Contact', 'ContactMonitor',
-           'filter_collisions', 'rigid_groups']
+           'disabled_pairs', 'filter_collisions', 'rigid_groups']
 
 #: contact points closer than this (m) count as touching.
 CONTACT_TOLERANCE_M = 1e-4
@@ -63,9 +64,10 @@ def rigid_groups(model: RobotModel) -> dict[int, int]:
     return group
 
 
-def filter_collisions(model: RobotModel, floor: int) -> None:
-    """Switch off the contacts that happen by design, keep every other pair."""
-    pc, r = model.client, model.body
+def disabled_pairs(model: RobotModel, disabled=()) -> set[tuple[int, int]]:
+    """Link index pairs ``(a, b)``, ``a < b``, never checked: links of one rigid group, of
+    groups joined by one joint, two links of the gripper, and the ``disabled`` name pairs
+    (the config's ``disabled_collisions``, from an SRDF)."""
     group = rigid_groups(model)
     links = model.links
     # Links of the gripper: the fingers and the rigid group that carries them (the hand).
@@ -73,14 +75,27 @@ def filter_collisions(model: RobotModel, floor: int) -> None:
     for f in model.fingers:
         hand = group[model.parent[f]]
         gripper_links.update(k for k in links if group[k] == hand)
+    named = {frozenset(p) for p in disabled}
+    out = set()
     for a, b in itertools.combinations(links, 2):
         ga, gb = group[a], group[b]
         adjacent = (ga == gb or (gb != -1 and group[model.parent[gb]] == ga)
                     or (ga != -1 and group[model.parent[ga]] == gb))
-        if adjacent or (a in gripper_links and b in gripper_links):
-            pb.setCollisionFilterPair(r, r, a, b, 0, physicsClientId=pc)
+        if (adjacent or (a in gripper_links and b in gripper_links)
+                or frozenset((model.link_name[a], model.link_name[b])) in named):
+            out.add((a, b))
+    return out
+
+
+def filter_collisions(model: RobotModel, floor: int, disabled=()) -> None:
+    """Switch off the contacts that happen by design (and the ``disabled`` name pairs), keep
+    every other pair."""
+    pc, r = model.client, model.body
+    for a, b in sorted(disabled_pairs(model, disabled)):
+        pb.setCollisionFilterPair(r, r, a, b, 0, physicsClientId=pc)
     # The base (and everything rigidly fixed to it) stands on the floor.
-    for link in links:
+    group = rigid_groups(model)
+    for link in model.links:
         if group[link] == -1:
             pb.setCollisionFilterPair(r, floor, link, -1, 0, physicsClientId=pc)
 

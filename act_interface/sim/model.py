@@ -98,8 +98,11 @@ def load_robot(client: int, cfg) -> RobotModel:
     # Implicit cylinders: PyBullet's hulls of them were ~1.5 mm off the exact geometry.
     flags = (pb.URDF_USE_SELF_COLLISION | pb.URDF_USE_INERTIA_FROM_FILE
              | pb.URDF_MAINTAIN_LINK_ORDER | pb.URDF_USE_IMPLICIT_CYLINDER)
-    body = pb.loadURDF(str(urdf), [0, 0, 0], [0, 0, 0, 1], useFixedBase=True,
-                       flags=flags, physicsClientId=client)
+    try:
+        body = pb.loadURDF(str(urdf), [0, 0, 0], [0, 0, 0, 1], useFixedBase=True,
+                           flags=flags, physicsClientId=client)
+    except pb.error:
+        body = -1
     if body < 0:
         raise errors.ConfigError(src, 'urdf', str(urdf), 'PyBullet could not load the URDF')
     model = RobotModel(client, body)

@@ -85,7 +85,7 @@ class Simulation(OwnsWorld):
         """The world, the arm and its parts, in the order the physics is set up."""
         self._world.build()
         self._model = load_robot(self._pc, self.cfg)
-        filter_collisions(self._model, self._world.floor)
+        filter_collisions(self._model, self._world.floor, self.cfg.disabled_collisions)
         install_motors(self._model, self.kp)
         self._world.place_camera()
         self._boxes = Boxes(self._pc, self.gui)

@@ -1,0 +1,134 @@
+"""``actctl robot-config URDF --base LINK --tip LINK [--gripper JOINT ...]``: a robot YAML with
+every value derived from the URDF, commented, ready to edit (README "Your own arm").
+
+The values are :func:`~act_interface.robot.load_config`'s defaults, with one exception: the
+home.  The loader's default (0, or mid-range) can stand in the floor or stretch the arm into a
+singularity (a UR arm at zero lies on the floor, stretched out), so the generator chooses one:
+among the zero pose and 3000 seeded configurations on a 15 deg grid within the soft limits,
+of the collision-free ones (self, and 20 mm above the floor, checked by the planning-time
+collision world) whose distance to a singularity (the smallest singular value of the flange
+Jacobian, translation scaled by the reach) is at least 70 % of the best's, the nearest to zero
+(smallest sum of |q|).
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import sys
+
+import numpy as np
+
+__all__ = ['add_parsers', 'choose_home', 'robot_config_text']
+
+_HOME_SAMPLES = 3000
+_HOME_GRID_DEG = 15.0
+_HOME_FLOOR_MARGIN_M = 0.02
+_SEED = 21
+#: a candidate is far enough from a singularity with this share of the best's score
+_HOME_GOOD_SHARE = 0.7
+
+
+def choose_home(cfg) -> tuple[np.ndarray, str]:
+    """A home for ``cfg`` (SI) and how it was chosen (the module docstring)."""
+    from act_interface.collision import CollisionWorld
+    from act_interface.kinematics import Kinematics
+    from act_interface.robot import kind_of
+    from act_interface.units import RAD_PER_DEG, REVOLUTE
+
+    lim = cfg.soft_limits
+    rng = np.random.default_rng(_SEED)
+    step = _HOME_GRID_DEG * RAD_PER_DEG
+    rev = np.array([k == REVOLUTE for k in cfg.joint_kinds])
+    lo, hi = np.maximum(lim[:, 0], -np.pi), np.minimum(lim[:, 1], np.pi)
+    raw = lo + rng.random((_HOME_SAMPLES, cfg.axis_num)) * (hi - lo)
+    grid = np.where(rev, np.clip(np.round(raw / step) * step, lim[:, 0], lim[:, 1]), raw)
+    cands = np.vstack([cfg.home[None], grid])
+    if not kind_of(cfg).keeps_rotation:           # Cartesian robots: mid-stroke is fine
+        cands = cands[:1]
+    kin = Kinematics(cfg)
+    scale = np.ones(6)
+    free, scores = [], []
+    with CollisionWorld(cfg, margin_m=_HOME_FLOOR_MARGIN_M) as world:
+        reach = float(np.abs(cfg.cartesian_soft_limits).max())
+        scale[:3] = 1.0 / max(reach, 1e-3)
+        for q in cands:
+            if world.check(q) is None:
+                J = kin.jacobian(q) * scale[:, None]
+                free.append(q)
+                scores.append(float(np.linalg.svd(J, compute_uv=False)[-1]))
+    if not free:
+        return cfg.home, ('0 / mid-range: NO COLLISION-FREE HOME FOUND among the samples; '
+                          'set one')
+    scores = np.array(scores)
+    good = np.flatnonzero(scores >= _HOME_GOOD_SHARE * scores.max())
+    best = free[int(good[np.argmin([np.abs(free[k]).sum() for k in good])])]
+    if np.array_equal(best, cfg.home):
+        return best, 'the zero pose: collision-free, far from a singularity'
+    return best, ('chosen by actctl robot-config: collision-free (20 mm above the floor), far '
+                  'from a singularity, near zero, on a 15 deg grid')
+
+
+def robot_config_text(urdf: str, base: str, tip: str, gripper=(), kind: str | None = None,
+                      name: str | None = None, packages: dict[str, str] | None = None,
+                      pick_home: bool = True) -> str:
+    """The commented YAML of an arm (raises :class:`~act_interface.errors.ConfigError` as
+    :func:`~act_interface.robot.load_config` would)."""
+    from act_interface.robot.loader import config_from_data
+    from act_interface.robot.template import config_yaml
+
+    urdf_path = pathlib.Path(urdf).expanduser().resolve()
+    data: dict = {'urdf': str(urdf_path), 'frames': {'base_link': base, 'flange_link': tip}}
+    if gripper:
+        data['gripper'] = {'joints': list(gripper)}
+    if kind:
+        data['kind'] = kind
+    if name:
+        data['name'] = name
+    if packages:
+        data['packages'] = dict(packages)
+    cfg = config_from_data(data, pathlib.Path.cwd() / 'robot.yaml')
+    notes = {}
+    if pick_home:
+        import dataclasses
+        home, how = choose_home(cfg)
+        cfg = dataclasses.replace(cfg, home=np.array(home))
+        notes['home'] = how
+    return config_yaml(cfg, json.dumps(str(urdf_path)), notes, packages)
+
+
+def cmd_robot_config(args) -> int:
+    packages = {}
+    for item in args.package or ():
+        pkg, sep, folder = item.partition('=')
+        if not sep or not pkg or not folder:
+            print(f'actctl robot-config: --package takes NAME=FOLDER (got {item!r})',
+                  file=sys.stderr)
+            return 2
+        packages[pkg] = str(pathlib.Path(folder).expanduser().resolve())
+    text = robot_config_text(args.urdf, args.base, args.tip, args.gripper or (), args.kind,
+                             args.name, packages, pick_home=not args.no_home_search)
+    if args.output:
+        pathlib.Path(args.output).write_text(text)
+        print(f'actctl robot-config: wrote {args.output}', file=sys.stderr)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser('robot-config', help='a robot YAML derived from a URDF, commented',
+                       description=__doc__.split('\n\n')[0])
+    p.add_argument('urdf', help='the URDF file (run xacro first)')
+    p.add_argument('--base', required=True, help='base link of the chain')
+    p.add_argument('--tip', required=True, help='tip (flange) link of the chain')
+    p.add_argument('--gripper', nargs='+', metavar='JOINT',
+                   help='finger joints, the axis first (joints that mimic it are added)')
+    p.add_argument('--kind', help='robot kind (default: from the chain)')
+    p.add_argument('--name', help='robot name (default: the URDF robot name)')
+    p.add_argument('--package', action='append', metavar='NAME=FOLDER',
+                   help='where a package:// package lives (repeatable)')
+    p.add_argument('--no-home-search', action='store_true',
+                   help='keep the default home (0, or mid-range)')
+    p.add_argument('-o', '--output', help='write to this file instead of stdout')
+    p.set_defaults(func=cmd_robot_config)
