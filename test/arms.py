@@ -27,3 +27,14 @@ def minimal_yaml(arm: str, folder: pathlib.Path, extra: str = '') -> pathlib.Pat
     path.write_text(f'urdf: {URDFS[arm]}\nframes: {{base_link: {base}, flange_link: {tip}}}\n'
                     + extra)
     return path
+
+
+def generated_yaml(arm: str, folder: pathlib.Path) -> pathlib.Path:
+    """What ``actctl robot-config`` writes for the arm (the home searched), in ``folder``."""
+    from act_interface.tools.robot_config import robot_config_text
+
+    base, tip = CHAINS[arm]
+    path = folder / f'{arm}_generated.yaml'
+    if not path.is_file():
+        path.write_text(robot_config_text(str(URDFS[arm]), base, tip))
+    return path

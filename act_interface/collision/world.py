@@ -173,6 +173,15 @@ class CollisionWorld(OwnsWorld):
         self._set(_config(q, self.n, self.cfg.name, 'pairs'), gripper)
         return self._sorted_pairs(self._touching())
 
+    def clearance_at(self, q, gripper: float | None = None) -> float:
+        """The smallest distance of every checked moving pair at ``q`` (coal, a lower bound;
+        negative: penetration), m; ``inf`` when no pair moves."""
+        q = _config(q, self.n, self.cfg.name, 'clearance_at')
+        fingers = [v[0] for v in self._finger_values(
+            None if gripper is None else _gripper_value(gripper))]
+        d = self.clearance.distances(q, np.array(fingers))
+        return float(d.min()) if d.size else math.inf
+
     def link_origins(self, q, gripper: float | None = None) -> np.ndarray:
         """``(L, 3)`` positions of the origins of every link but the base (world = base
         frame), m: the forward kinematics of the sampling bound."""

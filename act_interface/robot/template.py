@@ -68,7 +68,9 @@ def config_yaml(cfg: RobotConfig, urdf_text: str, notes: dict[str, str] | None =
             'joints:   # ACT order J1..Jn = the chain from base_link to flange_link']
     for j in cfg.joints:
         unit = 'mm' if j.kind == PRISMATIC else 'deg'
-        lo, hi = _act(j.soft_lower, j.kind), _act(j.soft_upper, j.kind)
+        # rounded inwards: written limits stay inside the URDF's
+        lo = math.ceil(_act(j.soft_lower, j.kind) * 1e4) / 1e4
+        hi = math.floor(_act(j.soft_upper, j.kind) * 1e4) / 1e4
         if math.isinf(j.hard_lower):
             where = (f'continuous joint: no URDF limit, default +-'
                      f'{_num(dflt.CONTINUOUS_SOFT_LIMIT_DEG)} deg: SET YOUR ARM\'S RANGE')

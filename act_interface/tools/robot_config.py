@@ -6,9 +6,10 @@ home.  The loader's default (0, or mid-range) can stand in the floor or stretch 
 singularity (a UR arm at zero lies on the floor, stretched out), so the generator chooses one:
 among the zero pose and 3000 seeded configurations on a 15 deg grid within the soft limits,
 of the collision-free ones (self, and 20 mm above the floor, checked by the planning-time
-collision world) whose distance to a singularity (the smallest singular value of the flange
-Jacobian, translation scaled by the reach) is at least 70 % of the best's, the nearest to zero
-(smallest sum of |q|).
+collision world; the flange, elbow and wrist points 150 mm above it) whose distance to a
+singularity (the smallest singular value of the flange Jacobian, translation scaled by the
+reach) is at least 70 % of the best's and whose smallest distance of any checked pair is at
+least 30 mm (or half the best's), the nearest to zero (smallest sum of |q|).
 """
 
 from __future__ import annotations
@@ -24,6 +25,10 @@ __all__ = ['add_parsers', 'choose_home', 'robot_config_text']
 _HOME_SAMPLES = 3000
 _HOME_GRID_DEG = 15.0
 _HOME_FLOOR_MARGIN_M = 0.02
+#: distance of every checked pair (self, floor) at home, at least, m
+_HOME_CLEARANCE_M = 0.03
+#: height of the flange, the elbow and the wrist above the floor at home, at least, m
+_HOME_LIFT_M = 0.15
 _SEED = 21
 #: a candidate is far enough from a singularity with this share of the best's score
 _HOME_GOOD_SHARE = 0.7
@@ -48,25 +53,36 @@ def choose_home(cfg) -> tuple[np.ndarray, str]:
         cands = cands[:1]
     kin = Kinematics(cfg)
     scale = np.ones(6)
-    free, scores = [], []
+    free, scores, clear = [], [], []
     with CollisionWorld(cfg, margin_m=_HOME_FLOOR_MARGIN_M) as world:
         reach = float(np.abs(cfg.cartesian_soft_limits).max())
         scale[:3] = 1.0 / max(reach, 1e-3)
         for q in cands:
-            if world.check(q) is None:
+            if world.check(q) is None and _lifted(kin, q):
                 J = kin.jacobian(q) * scale[:, None]
                 free.append(q)
                 scores.append(float(np.linalg.svd(J, compute_uv=False)[-1]))
+                clear.append(world.clearance_at(q))
     if not free:
         return cfg.home, ('0 / mid-range: NO COLLISION-FREE HOME FOUND among the samples; '
                           'set one')
-    scores = np.array(scores)
-    good = np.flatnonzero(scores >= _HOME_GOOD_SHARE * scores.max())
+    scores, clear = np.array(scores), np.array(clear)
+    good = np.flatnonzero((scores >= _HOME_GOOD_SHARE * scores.max())
+                          & (clear >= min(_HOME_CLEARANCE_M, 0.5 * clear.max())))
     best = free[int(good[np.argmin([np.abs(free[k]).sum() for k in good])])]
     if np.array_equal(best, cfg.home):
         return best, 'the zero pose: collision-free, far from a singularity'
-    return best, ('chosen by actctl robot-config: collision-free (20 mm above the floor), far '
-                  'from a singularity, near zero, on a 15 deg grid')
+    return best, ('chosen by actctl robot-config: clear of collisions, flange, elbow and wrist '
+                  '150 mm above the floor, far from a singularity, near zero')
+
+
+def _lifted(kin, q) -> bool:
+    """The flange (and the elbow and wrist points, where the arm names them) at least
+    :data:`_HOME_LIFT_M` above the floor."""
+    points = [kin.flange_in_base(q)[:3, 3]]
+    if kin.has_sew_frames:
+        points += kin.sew_points(q)[1:]
+    return min(float(p[2]) for p in points) >= _HOME_LIFT_M
 
 
 def robot_config_text(urdf: str, base: str, tip: str, gripper=(), kind: str | None = None,
