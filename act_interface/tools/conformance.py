@@ -274,7 +274,8 @@ class Conformance:
         self.expect(VALUE_ERR, 'setMaxSpeedJoint', speed=[1.0] * (self.n + 1))
         self.expect(VALUE_ERR, 'setMaxSpeedCartesian',
                     speed=CartesianSpeed(translation=math.inf, rotation=10.0))
-        self.expect(VALUE_ERR, 'moveGripper', angle_ratio=101)
+        # without a gripper every gripper operation answers NG first (spec section 5)
+        self.expect(VALUE_ERR if self.gripper else NG, 'moveGripper', angle_ratio=101)
 
     def _bad_joints(self):
         from act_interface.ros.client import limits
