@@ -3,13 +3,14 @@ every value derived from the URDF, commented, ready to edit (README "Your own ar
 
 The values are :func:`~act_interface.robot.load_config`'s defaults, with one exception: the
 home.  The loader's default (0, or mid-range) can stand in the floor or stretch the arm into a
-singularity (a UR arm at zero lies on the floor, stretched out), so the generator chooses one:
-among the zero pose and 3000 seeded configurations on a 15 deg grid within the soft limits,
-of the collision-free ones (self, and 20 mm above the floor, checked by the planning-time
-collision world; the flange, elbow and wrist points 150 mm above it) whose distance to a
-singularity (the smallest singular value of the flange Jacobian, translation scaled by the
-reach) is at least 70 % of the best's and whose smallest distance of any checked pair is at
-least 30 mm (or half the best's), the nearest to zero (smallest sum of |q|).
+singularity (a UR arm at zero lies on the floor, stretched out), so the generator chooses one
+among the zero pose and 3000 seeded configurations on a 15 deg grid within the soft limits:
+of those free of collisions (self, and 20 mm above the floor, by the planning-time collision
+world) with the flange, elbow and wrist points 150 mm above the floor, those whose distance to
+a singularity (the smallest singular value of the flange Jacobian, translation scaled by the
+reach; on a 7-axis arm also of its 6-joint sub-Jacobians) is at least 70 % of the best's and
+whose smallest distance of any checked pair is 30 mm (or half the best's), the nearest to
+zero (smallest sum of |q|).
 """
 
 from __future__ import annotations
@@ -59,9 +60,8 @@ def choose_home(cfg) -> tuple[np.ndarray, str]:
         scale[:3] = 1.0 / max(reach, 1e-3)
         for q in cands:
             if world.check(q) is None and _lifted(kin, q):
-                J = kin.jacobian(q) * scale[:, None]
                 free.append(q)
-                scores.append(float(np.linalg.svd(J, compute_uv=False)[-1]))
+                scores.append(_singularity_distance(kin.jacobian(q) * scale[:, None]))
                 clear.append(world.clearance_at(q))
     if not free:
         return cfg.home, ('0 / mid-range: NO COLLISION-FREE HOME FOUND among the samples; '
@@ -74,6 +74,16 @@ def choose_home(cfg) -> tuple[np.ndarray, str]:
         return best, 'the zero pose: collision-free, far from a singularity'
     return best, ('chosen by actctl robot-config: clear of collisions, flange, elbow and wrist '
                   '150 mm above the floor, far from a singularity, near zero')
+
+
+def _singularity_distance(J: np.ndarray) -> float:
+    """The smallest singular value of the Jacobian, and on a redundant arm of each of its
+    6-joint sub-Jacobians too (a 7-axis arm with J5 and J7 in line has a full-rank Jacobian,
+    yet its wrist is singular)."""
+    cols = J.shape[1]
+    subsets = [list(range(cols))] + ([[k for k in range(cols) if k != drop]
+                                      for drop in range(cols)] if cols > 6 else [])
+    return min(float(np.linalg.svd(J[:, s], compute_uv=False)[-1]) for s in subsets)
 
 
 def _lifted(kin, q) -> bool:
