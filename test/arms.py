@@ -14,6 +14,8 @@ URDFS = {
     'ur5': (SITE / 'cmeel.prefix' / 'share' / 'example-robot-data' / 'robots' / 'ur_description'
             / 'urdf' / 'ur5_robot.urdf'),
 }
+#: SRDFs shipped with a description (MoveIt's disabled self-collision pairs)
+SRDFS = {'ur5': URDFS['ur5'].parents[1] / 'srdf' / 'ur5.srdf'}
 #: the chain of each: (base link, tip link)
 CHAINS = {'xarm6': ('link_base', 'link6'), 'iiwa': ('lbr_iiwa_link_0', 'lbr_iiwa_link_7'),
           'ur5': ('base_link', 'tool0')}
@@ -30,11 +32,14 @@ def minimal_yaml(arm: str, folder: pathlib.Path, extra: str = '') -> pathlib.Pat
 
 
 def generated_yaml(arm: str, folder: pathlib.Path) -> pathlib.Path:
-    """What ``actctl robot-config`` writes for the arm (the home searched), in ``folder``."""
+    """What ``actctl robot-config`` writes for the arm (the home searched, the SRDF named
+    where the description ships one), in ``folder``."""
     from act_interface.tools.robot_config import robot_config_text
 
     base, tip = CHAINS[arm]
     path = folder / f'{arm}_generated.yaml'
     if not path.is_file():
-        path.write_text(robot_config_text(str(URDFS[arm]), base, tip))
+        srdf = SRDFS.get(arm)
+        path.write_text(robot_config_text(str(URDFS[arm]), base, tip,
+                                          srdf=str(srdf) if srdf else None))
     return path

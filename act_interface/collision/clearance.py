@@ -15,7 +15,8 @@ shapes placed by Pinocchio, the floor as a half-space, the cell's boxes, all in 
   revolute joint it bounds the distance from the joint's axis to any point of the link's
   shapes, in any configuration (the joint offsets down the chain, the finger travel, the
   shapes' far corners); a prismatic joint moves every point by ``|dq|``.  Joints above both
-  links of a self pair move them together and do not count.
+  links of a self pair move them together and do not count, nor does a first joint turning
+  about the vertical for a pair with the floor (no point changes height).
 - Bullet's shapes are the exact ones shrunk by its collision margin and rounded: a pair Bullet
   finds touching (closer than 0.1 mm) is at most that close here, up to coal's tolerance.
   Meshes are measured as Bullet shapes them: convex hulls grown by its 1 mm margin
@@ -87,16 +88,21 @@ class Clearance:
     :param spec: the pairs to measure.
     :param finger_reach: per finger joint (URDF name), the largest ``|value|`` it takes over
         the gripper's travel.
+    :param mesh_hulls: meshes as convex hulls (:mod:`~act_interface.collision.hulls`);
+        ``False``: their triangles (slow; a benchmark's baseline).
     :ivar keys: per measured pair ``(kind, link_a, link_b)`` (``'self'`` pairs sorted as the
         spec gives them; ``link_b`` is ``'floor'`` or the box name).
     :ivar rates: ``(pairs, axis_num)`` rate bounds (see the module docstring), m per rad | m.
     :ivar static_keys: keys of the pairs left out (no arm joint moves them apart).
     """
 
-    def __init__(self, cfg, spec: PairSpec, finger_reach: dict[str, float] | None = None):
+    def __init__(self, cfg, spec: PairSpec, finger_reach: dict[str, float] | None = None,
+                 mesh_hulls: bool = True):
         urdf = str(cfg.urdf_path)
         self.model = m = pin.buildModelFromUrdf(urdf)
-        self.geom = convex_geometry(pin.buildGeomFromUrdf(m, urdf, pin.GeometryType.COLLISION))
+        self.geom = pin.buildGeomFromUrdf(m, urdf, pin.GeometryType.COLLISION)
+        if mesh_hulls:
+            self.geom = convex_geometry(self.geom)
         self._data = m.createData()
         objs = list(self.geom.geometryObjects)
         by_link: dict[str, list[int]] = {}
@@ -131,7 +137,7 @@ class Clearance:
         keys, rates, static = [], [], set()
         for key, ga, gb in wanted:
             for a, b in itertools.product(ga, gb):
-                r = radius.pair(a, b if b < arm_objects else None)
+                r = radius.pair(a, b if b < arm_objects else None, floor=b == floor)
                 if not np.any(r > 0.0):
                     static.add(key)
                     continue
@@ -197,14 +203,23 @@ class _Radii:
             joint = self.m.parents[joint]
         return out
 
-    def pair(self, a: int, b: int | None) -> np.ndarray:
-        """Rates of object ``a`` against object ``b`` (``None``: the static cell)."""
+    def vertical(self, j: int) -> bool:
+        """Joint ``j`` turns about a vertical axis fixed in the base (a first joint): turning
+        it changes no point's height, so no distance to the floor."""
+        if self.m.parents[j] != 0 or not self.axis[j][1]:
+            return False
+        axis = self.m.jointPlacements[j].rotation @ self.axis[j][0]
+        return abs(float(axis[2])) > 1.0 - 1e-9
+
+    def pair(self, a: int, b: int | None, floor: bool = False) -> np.ndarray:
+        """Rates of object ``a`` against object ``b`` (``None``: the static cell; ``floor``:
+        the floor's half-space, whose distance a vertical first joint does not change)."""
         ca = self.chain(self.objs[a].parentJoint)
         cb = self.chain(self.objs[b].parentJoint) if b is not None else []
         common = set(ca) & set(cb)
         out = np.zeros(len(self.arm))
         for i, j in enumerate(self.arm):
-            if j in common:
+            if j in common or (floor and self.vertical(j)):
                 continue
             for obj, chain in ((a, ca), (b, cb)):
                 if obj is not None and j in chain:

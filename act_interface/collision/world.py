@@ -74,12 +74,14 @@ class CollisionWorld(OwnsWorld):
     :param sim_filter: apply the live simulation's collision filter (default).  ``False``
         measures every pair of links, adjacent ones included (for a collision matrix such as
         MoveIt's); then :meth:`check` reports pairs the simulation never would.
+    :param mesh_hulls: measure meshes as their convex hulls (default; what Bullet decides
+        contact on).  ``False`` measures the triangles (the benchmark's baseline: slow).
     :raises errors.ActValueError: a bad margin or object spec.
     :raises errors.ConfigError: the URDF does not match the config.
     """
 
     def __init__(self, cfg, objects=(), margin_m: float = 0.0, include_parts: bool = False,
-                 sim_filter: bool = True):
+                 sim_filter: bool = True, mesh_hulls: bool = True):
         self.cfg = cfg
         self.n = int(cfg.axis_num)
         margin = float(margin_m)
@@ -87,6 +89,7 @@ class CollisionWorld(OwnsWorld):
             raise errors.ActValueError(f'margin_m {margin_m} must be within 0 .. '
                                        f'{MAX_MARGIN_M} m')
         self.margin_m = margin
+        self._mesh_hulls = bool(mesh_hulls)
         specs = _box_specs(objects)
         self.skipped_parts = tuple(s.name for s in specs if s.mass_kg > 0 and not include_parts)
         self._world = World(cfg.cmd_cycle_s)
@@ -130,7 +133,8 @@ class CollisionWorld(OwnsWorld):
         boxes = tuple((s.name, tuple(v * M_PER_MM for v in s.center_mm),
                        tuple(v * M_PER_MM + grow for v in s.size_mm)) for s in specs)
         self.clearance = Clearance(self.cfg, PairSpec(self_pairs, floor_links, boxes,
-                                                      self.margin_m), self._finger_reach())
+                                                      self.margin_m), self._finger_reach(),
+                                   mesh_hulls=self._mesh_hulls)
         self._moving = frozenset(k[1:] for k in self.clearance.keys)
         self._pair_rows: dict[tuple, list[int]] = {}     # pair -> its rows in the clearance
         for row, key in enumerate(self.clearance.keys):

@@ -31,12 +31,13 @@ def _act(value: float, kind: str) -> float:
 
 
 def config_yaml(cfg: RobotConfig, urdf_text: str, notes: dict[str, str] | None = None,
-                packages: dict[str, str] | None = None) -> str:
+                packages: dict[str, str] | None = None, srdf_text: str | None = None) -> str:
     """The YAML text of ``cfg`` (ACT units), commented.
 
     :param urdf_text: how the ``urdf:`` line names the URDF (a path as the user gave it).
     :param notes: extra comments by key (``'home'``: how it was chosen).
     :param packages: a ``packages:`` map to write (package name -> folder).
+    :param srdf_text: how the ``srdf:`` line names the SRDF (none: no such line).
     """
     notes = notes or {}
     out = [f'# {cfg.name}: robot configuration for act_interface, written by actctl '
@@ -114,8 +115,9 @@ def config_yaml(cfg: RobotConfig, urdf_text: str, notes: dict[str, str] | None =
                 f'  open_mm: {_num(g.open * MM_PER_M)}',
                 f'  max_speed_mm_s: {_num(g.max_speed * MM_PER_M)}   # URDF velocity',
                 f'  max_force_n: {_num(g.max_force)}   # URDF effort']
-    if cfg.disabled_collisions:
-        out.append('# srdf: the self-collision pairs it disables are not checked')
+    if srdf_text:
+        out.append(f'srdf: {srdf_text}   # its {len(cfg.disabled_collisions)} '
+                   '<disable_collisions> pairs are not checked')
     return '\n'.join(out) + '\n'
 
 

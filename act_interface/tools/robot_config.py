@@ -97,7 +97,7 @@ def _lifted(kin, q) -> bool:
 
 def robot_config_text(urdf: str, base: str, tip: str, gripper=(), kind: str | None = None,
                       name: str | None = None, packages: dict[str, str] | None = None,
-                      pick_home: bool = True) -> str:
+                      pick_home: bool = True, srdf: str | None = None) -> str:
     """The commented YAML of an arm (raises :class:`~act_interface.errors.ConfigError` as
     :func:`~act_interface.robot.load_config` would)."""
     from act_interface.robot.loader import config_from_data
@@ -113,6 +113,10 @@ def robot_config_text(urdf: str, base: str, tip: str, gripper=(), kind: str | No
         data['name'] = name
     if packages:
         data['packages'] = dict(packages)
+    srdf_text = None
+    if srdf:
+        srdf_text = json.dumps(str(pathlib.Path(srdf).expanduser().resolve()))
+        data['srdf'] = json.loads(srdf_text)
     cfg = config_from_data(data, pathlib.Path.cwd() / 'robot.yaml')
     notes = {}
     if pick_home:
@@ -120,7 +124,7 @@ def robot_config_text(urdf: str, base: str, tip: str, gripper=(), kind: str | No
         home, how = choose_home(cfg)
         cfg = dataclasses.replace(cfg, home=np.array(home))
         notes['home'] = how
-    return config_yaml(cfg, json.dumps(str(urdf_path)), notes, packages)
+    return config_yaml(cfg, json.dumps(str(urdf_path)), notes, packages, srdf_text)
 
 
 def cmd_robot_config(args) -> int:
@@ -133,7 +137,8 @@ def cmd_robot_config(args) -> int:
             return 2
         packages[pkg] = str(pathlib.Path(folder).expanduser().resolve())
     text = robot_config_text(args.urdf, args.base, args.tip, args.gripper or (), args.kind,
-                             args.name, packages, pick_home=not args.no_home_search)
+                             args.name, packages, pick_home=not args.no_home_search,
+                             srdf=args.srdf)
     if args.output:
         pathlib.Path(args.output).write_text(text)
         print(f'actctl robot-config: wrote {args.output}', file=sys.stderr)
@@ -154,6 +159,7 @@ def add_parsers(sub) -> None:
     p.add_argument('--name', help='robot name (default: the URDF robot name)')
     p.add_argument('--package', action='append', metavar='NAME=FOLDER',
                    help='where a package:// package lives (repeatable)')
+    p.add_argument('--srdf', help='an SRDF whose <disable_collisions> pairs are not checked')
     p.add_argument('--no-home-search', action='store_true',
                    help='keep the default home (0, or mid-range)')
     p.add_argument('-o', '--output', help='write to this file instead of stdout')

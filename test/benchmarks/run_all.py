@@ -4,7 +4,8 @@ Run:  ``python test/benchmarks/run_all.py [--quick] [--only node,ik,planning,sim
 [--markdown table.md] [--log-dir DIR]`` (``make bench`` runs the full version).
 
 Runs ``bench_node.py`` (call latency, motion acceptance, 1 kHz loop, accuracy, time optimality,
-scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_sim.py``, ``bench_recorder.py`` and
+scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_meshed.py`` (PTP acceptance on meshed
+third-party arms), ``bench_sim.py``, ``bench_recorder.py`` and
 ``bench_trajectory.py`` (FollowJointTrajectory acceptance and tracking),
 each as its own process with a time limit, keeps their full output in the log directory, and
 prints one Markdown table with the machine and the date: every figure next to the baseline
@@ -43,6 +44,8 @@ BENCHES = {
     'planning': ('bench_planning.py', ['--repeat', '200'], ['--repeat', '30'], 240, 60),
     'sim': ('bench_sim.py', ['--cycles', '1500'], ['--cycles', '300'], 240, 60),
     'recorder': ('bench_recorder.py', ['--seconds', '8'], ['--seconds', '2'], 240, 60),
+    'meshed': ('bench_meshed.py', ['--repeat', '100', '--baseline-repeat', '3'],
+               ['--repeat', '20', '--baseline-repeat', '1'], 300, 150),
     'trajectory': ('bench_trajectory.py', ['--goals', '20', '--trajectories', '5'],
                    ['--goals', '5', '--trajectories', '2'], 300, 120),
 }
@@ -177,6 +180,21 @@ def rows_planning(rows: Rows, text: str) -> None:
                      f'{float(swept) / float(dense):.3f}', '', None)
     if not n:
         rows.add('6 planning', 'bench_planning printed no table (see its log)', '-')
+
+
+def rows_meshed(rows: Rows, text: str) -> None:
+    pat = re.compile(r'^meshed (\S+) ptp: accept \(plan \+ check\) ([\d.]+) / ([\d.]+) ms, plan '
+                     r'([\d.]+) / [\d.]+ ms, hull check ([\d.]+) / [\d.]+ ms, triangle check '
+                     r'\(before\) ([\d.]+) / [\d.]+ ms, (\d+) motions', re.M)
+    found = list(pat.finditer(text))
+    for m in found:
+        arm, med, p99, plan, hull, tri, n = m.groups()
+        rows.add('6 planning', f'meshed {arm} PTP acceptance (plan + collision check on convex '
+                 f'hulls), CPU median (p99 {p99} ms; plan {plan} ms, check {hull} ms; {n} '
+                 f'motions)', f'{med} ms', f'{tri} ms check on the triangles (before)',
+                 f'{float(hull) / float(tri):.5f}', '< 5 ms', float(med) < 5.0)
+    if not found:
+        rows.add('6 planning', 'bench_meshed printed no table (see its log)', '-')
 
 
 def rows_sim(rows: Rows, text: str) -> None:
@@ -322,7 +340,8 @@ def main(argv=None) -> int:
         else:
             out, rc, dt = run(name, a.quick, log_dir)
             {'ik': rows_ik, 'planning': rows_planning, 'sim': rows_sim,
-             'recorder': rows_recorder, 'trajectory': rows_trajectory}[name](rows, out)
+             'recorder': rows_recorder, 'trajectory': rows_trajectory,
+             'meshed': rows_meshed}[name](rows, out)
         times[name] = (dt, rc)
     total = sum(t for t, _ in times.values())
     order = {'0': -1, '1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6}
