@@ -23,7 +23,8 @@ The rules (README "Your own arm" and docs/kinematics.md list them for users):
 - **shoulder / elbow / wrist links** (5-7 axes, the posture and the 7-axis swivel): the child
   links of J2, J3, J4 (5-axis), J2, J3, J5 (6-axis), J2, J4, J6 (7-axis).
 - **gripper** (only when named): closed = the finger's limit nearer 0, open = the other, speed
-  and force the URDF velocity and effort.
+  and force the URDF velocity and effort (none: :data:`DEFAULT_GRIPPER_SPEED`,
+  :data:`DEFAULT_GRIPPER_FORCE_N`); joints that mimic the axis are fingers too.
 """
 
 from __future__ import annotations
@@ -34,20 +35,22 @@ import numpy as np
 
 from act_interface.robot.kinds import AXES_OF_KIND, kind_of
 from act_interface.robot.urdf import UrdfJoint
-from act_interface.units import M_PER_MM, PRISMATIC, RAD_PER_DEG, REVOLUTE
+from act_interface.units import PRISMATIC, RAD_PER_DEG, REVOLUTE
 
 __all__ = ['BOX_MARGIN_M', 'CONTINUOUS_SOFT_LIMIT_DEG', 'DEFAULT_CYCLE_MS',
-           'DEFAULT_GRIPPER_FORCE_N', 'DEFAULT_MIN_ACCEL_TIME_S', 'DEFAULT_QUEUE_DEPTH',
-           'DEFAULT_SPEED', 'MAX_CARTESIAN_SPEED', 'SEW_JOINTS', 'cartesian_box',
-           'cartesian_speeds', 'chain_kinds', 'default_effort', 'default_home', 'jerk',
-           'kinds_of_pattern', 'reach', 'tip_positions']
+           'DEFAULT_GRIPPER_FORCE_N', 'DEFAULT_GRIPPER_SPEED', 'DEFAULT_MIN_ACCEL_TIME_S',
+           'DEFAULT_QUEUE_DEPTH', 'DEFAULT_SPEED', 'MAX_CARTESIAN_SPEED', 'SEW_JOINTS',
+           'cartesian_box', 'cartesian_speeds', 'chain_kinds', 'default_effort',
+           'default_home', 'is_finite_positive', 'jerk', 'kinds_of_pattern', 'reach',
+           'tip_positions']
 
 #: soft limits of a continuous joint when the YAML gives none, deg (+- one turn, as UR arms).
 CONTINUOUS_SOFT_LIMIT_DEG = 360.0
 #: max speed when the URDF gives no velocity: rad/s (revolute), m/s (prismatic).
 DEFAULT_SPEED = {REVOLUTE: 90.0 * RAD_PER_DEG, PRISMATIC: 0.25}
 DEFAULT_MIN_ACCEL_TIME_S = 0.2
-#: gripper force when the URDF finger joint gives no effort, N.
+#: gripper speed and force when the URDF finger joint gives no velocity / effort: m/s, N.
+DEFAULT_GRIPPER_SPEED = 0.05
 DEFAULT_GRIPPER_FORCE_N = 20.0
 DEFAULT_CYCLE_MS = 4
 DEFAULT_QUEUE_DEPTH = 16
@@ -165,11 +168,6 @@ def default_effort(urdf_path, joint_names: list[str], limits: np.ndarray) -> np.
         tau = pin.computeGeneralizedGravity(model, data, q)
         worst = np.maximum(worst, np.abs(tau[vdx]))
     return np.maximum(2.0 * worst, 1.0)
-
-
-def mm_or_deg(kind: str) -> float:
-    """SI per ACT unit of a joint kind (m per mm, rad per deg)."""
-    return M_PER_MM if kind == PRISMATIC else RAD_PER_DEG
 
 
 def is_finite_positive(value: float) -> bool:

@@ -373,7 +373,7 @@ def _gripper(data, arm_names: list[str], tree: UrdfTree, flange: str,
                    f'{hlo / M_PER_MM:.6g} .. {hhi / M_PER_MM:.6g} mm')
     speed = (r.number(g['max_speed_mm_s'], 'gripper.max_speed_mm_s', positive=True) * M_PER_MM
              if 'max_speed_mm_s' in g else axis.velocity
-             if dflt.is_finite_positive(axis.velocity) else dflt.DEFAULT_SPEED[PRISMATIC] / 5)
+             if dflt.is_finite_positive(axis.velocity) else dflt.DEFAULT_GRIPPER_SPEED)
     force = (r.number(g['max_force_n'], 'gripper.max_force_n', positive=True)
              if 'max_force_n' in g else axis.effort
              if dflt.is_finite_positive(axis.effort) else dflt.DEFAULT_GRIPPER_FORCE_N)

@@ -24,6 +24,7 @@ import pathlib
 import tempfile
 import xml.etree.ElementTree as ET
 
+from act_interface.errors import ConfigError
 from act_interface.robot.meshes import MeshResolver
 from act_interface.robot.urdf import UrdfTree
 
@@ -76,9 +77,16 @@ def prepare_urdf(tree: UrdfTree, base: str, resolver: MeshResolver) -> pathlib.P
             + (f', tree cut at {base}' if base != tree.root else '') + ') -->\n'
             + ET.tostring(root, encoding='unicode') + '\n')
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
-    out = cache_dir() / f'{tree.path.stem}-{digest}.urdf'
-    if not out.is_file():
-        tmp = out.with_suffix(f'.{os.getpid()}.tmp')
-        tmp.write_text(text)
-        os.replace(tmp, out)        # atomic: several nodes may load the same robot at once
+    try:
+        folder = cache_dir()
+        out = folder / f'{tree.path.stem}-{digest}.urdf'
+        if not out.is_file():
+            # atomic: several nodes (processes or threads) may load the same robot at once
+            with tempfile.NamedTemporaryFile('w', dir=folder, suffix='.tmp',
+                                             delete=False) as f:
+                f.write(text)
+            os.replace(f.name, out)
+    except OSError as exc:
+        raise ConfigError(tree.source, 'urdf', str(tree.path),
+                          f'cannot write the normalised URDF: {exc}') from None
     return out
