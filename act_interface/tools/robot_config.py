@@ -10,7 +10,8 @@ world) with the flange, elbow and wrist points 150 mm above the floor, those who
 a singularity (the smallest singular value of the flange Jacobian, translation scaled by the
 reach; on a 7-axis arm also of its 6-joint sub-Jacobians) is at least 70 % of the best's and
 whose smallest distance of any checked pair is 30 mm (or half the best's), the nearest to
-zero (smallest sum of |q|).
+zero (smallest sum of |q|) from which joint moves of 5 % of every axis' range, towards the
+middle and away from it, are free of collisions.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ _HOME_CLEARANCE_M = 0.03
 #: height of the flange, the elbow and the wrist above the floor at home, at least, m
 _HOME_LIFT_M = 0.15
 _SEED = 21
+#: room to move from home, a share of each axis' range (the conformance kit steps 5 %)
+_HOME_ROOM = 0.05
 #: a candidate is far enough from a singularity with this share of the best's score
 _HOME_GOOD_SHARE = 0.7
 
@@ -63,17 +66,30 @@ def choose_home(cfg) -> tuple[np.ndarray, str]:
                 free.append(q)
                 scores.append(_singularity_distance(kin.jacobian(q) * scale[:, None]))
                 clear.append(world.clearance_at(q))
-    if not free:
-        return cfg.home, ('0 / mid-range: NO COLLISION-FREE HOME FOUND among the samples; '
-                          'set one')
-    scores, clear = np.array(scores), np.array(clear)
-    good = np.flatnonzero((scores >= _HOME_GOOD_SHARE * scores.max())
-                          & (clear >= min(_HOME_CLEARANCE_M, 0.5 * clear.max())))
-    best = free[int(good[np.argmin([np.abs(free[k]).sum() for k in good])])]
+        if not free:
+            return cfg.home, ('0 / mid-range: NO COLLISION-FREE HOME FOUND among the samples; '
+                              'set one')
+        scores, clear = np.array(scores), np.array(clear)
+        good = np.flatnonzero((scores >= _HOME_GOOD_SHARE * scores.max())
+                              & (clear >= min(_HOME_CLEARANCE_M, 0.5 * clear.max())))
+        good = sorted(good.tolist(), key=lambda k: float(np.abs(free[k]).sum()))
+        roomy = (k for k in good if _room_to_move(world, free[k], lim))
+        best = free[next(roomy, good[0])]
     if np.array_equal(best, cfg.home):
         return best, 'the zero pose: collision-free, far from a singularity'
     return best, ('chosen by actctl robot-config: clear of collisions, flange, elbow and wrist '
                   '150 mm above the floor, far from a singularity, near zero')
+
+
+def _room_to_move(world, q, lim) -> bool:
+    """Joint moves of :data:`_HOME_ROOM` of each axis' range from ``q``, all axes at once,
+    towards the middle of the ranges and away from it, are free of collisions."""
+    towards = np.where(q < lim.mean(axis=1), 1.0, -1.0) * _HOME_ROOM * (lim[:, 1] - lim[:, 0])
+    for d in (towards, -towards):
+        end = np.clip(q + d, lim[:, 0], lim[:, 1])
+        if world.check_motion(np.array([q, end])) is not None:
+            return False
+    return True
 
 
 def _singularity_distance(J: np.ndarray) -> float:
