@@ -415,10 +415,14 @@ class Conformance:
 
     def _queue_full(self):
         self.expect(OK, 'setSpeedJoint', spd_ratio=1)
-        step = (np.array(self.small_step()) * 0.5).tolist()  # long enough not to drain
+        step = np.array(self.small_step()) * 0.5  # long enough not to drain
         codes = []
-        for _ in range(1000):
-            code = self.call('movePTPJointRel', joint_points=step).return_id.id
+        for k in range(1000):
+            # back and forth: the queued steps never add up to more than one (an arm with
+            # wide ranges would otherwise run into the floor or itself before the queue fills)
+            sign = 1.0 if k % 2 == 0 else -1.0
+            code = self.call('movePTPJointRel', joint_points=(sign * step).tolist()
+                             ).return_id.id
             codes.append(code)
             if code != OK:
                 break
