@@ -77,24 +77,24 @@ def test_unknown_name_lists_the_alternatives():
 
 
 # ---------------------------------------------------------------- bad files
-def _bad(tmp_path, mutate, name='articulated_6axis'):
-    data = yaml.safe_load((CONFIG_DIR / f'{name}.yaml').read_text())
-    data['urdf'] = str(CONFIG_DIR / data['urdf'])
-    mutate(data)
-    p = pathlib.Path(tmp_path) / 'bad.yaml'
-    p.write_text(yaml.safe_dump(data))
-    with pytest.raises(ConfigError) as ei:
-        load_config(str(p))
-    return ei.value
-
-
-def _load(tmp_path, mutate, name='articulated_6axis'):
+def _edited(tmp_path, mutate, name='articulated_6axis') -> str:
+    """A shipped config, changed by ``mutate``, written to a file (its path)."""
     data = yaml.safe_load((CONFIG_DIR / f'{name}.yaml').read_text())
     data['urdf'] = str(CONFIG_DIR / data['urdf'])
     mutate(data)
     p = pathlib.Path(tmp_path) / 'edited.yaml'
     p.write_text(yaml.safe_dump(data))
-    return load_config(str(p))
+    return str(p)
+
+
+def _bad(tmp_path, mutate, name='articulated_6axis'):
+    with pytest.raises(ConfigError) as ei:
+        load_config(_edited(tmp_path, mutate, name))
+    return ei.value
+
+
+def _load(tmp_path, mutate, name='articulated_6axis'):
+    return load_config(_edited(tmp_path, mutate, name))
 
 
 def test_missing_required_key(tmp_path):

@@ -24,7 +24,7 @@ def test_a_third_party_arm_loads_from_two_lines(arm, tmp_path):
     cfg = load_config(str(minimal_yaml(arm, tmp_path)))
     n = {'xarm6': 6, 'iiwa': 7, 'ur5': 6}[arm]
     assert (cfg.kind, cfg.axis_num) == ('articulated', n)
-    assert cfg.base_link, cfg.flange_link == CHAINS[arm]
+    assert (cfg.base_link, cfg.flange_link) == CHAINS[arm]
     assert cfg.urdf_source == URDFS[arm] and cfg.urdf_path != URDFS[arm]   # meshes resolved
     text = cfg.urdf_path.read_text()
     uris = re.findall(r'<mesh filename="([^"]+)"', text)
