@@ -239,3 +239,12 @@ def test_srdf_disabled_pairs(tmp_path):
     srdf.write_text('<robot name="a"><disable_collisions link1="link9" link2="link1"/></robot>')
     e = _error(_urdf_yaml(tmp_path, BUILTIN_URDF.read_text(), extra=f'srdf: {srdf}\n'))
     assert e.key == 'srdf' and e.value == 'link9'
+
+
+def test_an_articulated_arm_without_posture_links_is_refused(tmp_path):
+    # today's failure mode: loaded, then every Cartesian operation answered NG
+    extra = 'frames: {base_link: base_link, flange_link: flange, elbow_link: null}\n'
+    p = _urdf_yaml(tmp_path, BUILTIN_URDF.read_text())
+    p.write_text(p.read_text().split('frames:')[0] + extra)
+    e = _error(p)
+    assert e.key == 'frames' and 'leave them out for the defaults' in str(e)

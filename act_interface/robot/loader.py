@@ -193,9 +193,11 @@ def _frames(data, spec, tree: UrdfTree, arm: list[UrdfJoint], r: _Reader) -> dic
     for k, number in zip(('shoulder_link', 'elbow_link', 'wrist_link'), sew or ()):
         if k not in frames:                      # absent: derived; null: none
             fr[k] = arm[number - 1].child
-    if spec.swivel and None in (fr['shoulder_link'], fr['elbow_link'], fr['wrist_link']):
-        r.fail('frames', frames, 'a 7-axis arm needs shoulder_link, elbow_link and wrist_link '
-               '(for the elbow swivel angle); leave them out for the defaults')
+    if spec.kind == 'articulated' and None in (fr['shoulder_link'], fr['elbow_link'],
+                                               fr['wrist_link']):
+        r.fail('frames', frames, 'an articulated arm needs shoulder_link, elbow_link and '
+               'wrist_link (the posture bits; the 7-axis elbow swivel angle); leave them out '
+               'for the defaults')
     return fr
 
 
