@@ -96,6 +96,7 @@ def test_every_pair_bullet_finds_touching_is_that_close_by_coal(world):
     assert seen > 20        # the random poses did collide
 
 
+@pytest.mark.slow   # the dense check visits every sample: about 20 s per arm here
 def test_the_swept_check_gives_the_dense_checks_answer(world):
     cfg = world.cfg
     lim = cfg.soft_limits
