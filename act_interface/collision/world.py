@@ -74,12 +74,14 @@ class CollisionWorld(OwnsWorld):
     :param sim_filter: apply the live simulation's collision filter (default).  ``False``
         measures every pair of links, adjacent ones included (for a collision matrix such as
         MoveIt's); then :meth:`check` reports pairs the simulation never would.
+    :param mesh_hulls: measure meshes as their convex hulls (default; what Bullet decides
+        contact on).  ``False`` measures the triangles (the benchmark's baseline: slow).
     :raises errors.ActValueError: a bad margin or object spec.
     :raises errors.ConfigError: the URDF does not match the config.
     """
 
     def __init__(self, cfg, objects=(), margin_m: float = 0.0, include_parts: bool = False,
-                 sim_filter: bool = True):
+                 sim_filter: bool = True, mesh_hulls: bool = True):
         self.cfg = cfg
         self.n = int(cfg.axis_num)
         margin = float(margin_m)
@@ -87,6 +89,7 @@ class CollisionWorld(OwnsWorld):
             raise errors.ActValueError(f'margin_m {margin_m} must be within 0 .. '
                                        f'{MAX_MARGIN_M} m')
         self.margin_m = margin
+        self._mesh_hulls = bool(mesh_hulls)
         specs = _box_specs(objects)
         self.skipped_parts = tuple(s.name for s in specs if s.mass_kg > 0 and not include_parts)
         self._world = World(cfg.cmd_cycle_s)
@@ -108,7 +111,7 @@ class CollisionWorld(OwnsWorld):
                                                [0.0, 0.0, 0.0, 1.0], physicsClientId=self._pc)
         self._model = model = load_robot(self._pc, self.cfg)
         if sim_filter:
-            filter_collisions(model, w.floor)
+            filter_collisions(model, w.floor, self.cfg.disabled_collisions)
         self._boxes = Boxes(self._pc)
         grow = 2.0 * self.margin_m  # the clearance to a box: grow it on each face
         for s in specs:
@@ -125,11 +128,13 @@ class CollisionWorld(OwnsWorld):
                                                                physicsClientId=self._pc)[0] > 0
                               else (2, -3) for k in self._links}
         self._set(np.zeros(self.n), None)
-        self_pairs, floor_links = checked_pairs(model, sim_filter)
+        self_pairs, floor_links = checked_pairs(model, sim_filter,
+                                                self.cfg.disabled_collisions)
         boxes = tuple((s.name, tuple(v * M_PER_MM for v in s.center_mm),
                        tuple(v * M_PER_MM + grow for v in s.size_mm)) for s in specs)
         self.clearance = Clearance(self.cfg, PairSpec(self_pairs, floor_links, boxes,
-                                                      self.margin_m), self._finger_reach())
+                                                      self.margin_m), self._finger_reach(),
+                                   mesh_hulls=self._mesh_hulls)
         self._moving = frozenset(k[1:] for k in self.clearance.keys)
         self._pair_rows: dict[tuple, list[int]] = {}     # pair -> its rows in the clearance
         for row, key in enumerate(self.clearance.keys):
@@ -171,6 +176,15 @@ class CollisionWorld(OwnsWorld):
         """Every colliding pair at ``q``, the worst first."""
         self._set(_config(q, self.n, self.cfg.name, 'pairs'), gripper)
         return self._sorted_pairs(self._touching())
+
+    def clearance_at(self, q, gripper: float | None = None) -> float:
+        """The smallest distance of every checked moving pair at ``q`` (coal, a lower bound;
+        negative: penetration), m; ``inf`` when no pair moves."""
+        q = _config(q, self.n, self.cfg.name, 'clearance_at')
+        fingers = [v[0] for v in self._finger_values(
+            None if gripper is None else _gripper_value(gripper))]
+        d = self.clearance.distances(q, np.array(fingers))
+        return float(d.min()) if d.size else math.inf
 
     def link_origins(self, q, gripper: float | None = None) -> np.ndarray:
         """``(L, 3)`` positions of the origins of every link but the base (world = base
