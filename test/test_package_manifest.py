@@ -26,13 +26,15 @@ README = (REPO / 'README.md').read_text()
 #: or the ROS 2 Jazzy package of the same library).
 PYTHON_KEYS = {'numpy': 'python3-numpy', 'yaml': 'python3-yaml', 'pinocchio': 'pinocchio',
                'coal': 'coal', 'pybullet': 'python3-pybullet-pip',
+               'pybullet_data': 'python3-pybullet-pip',  # ships in the pybullet wheel
                'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil',
                'pytest': 'python3-pytest', 'scipy': 'python3-scipy'}
 #: ROS packages a full Jazzy install has and this environment (PyPI wheels) does not.
 ROS_ELSEWHERE = {'launch', 'launch_ros'}
 #: Import name -> pip name of the libraries README lists as having no rosdep key.
 PIP_NAMES = {'mcap': 'mcap', 'rosbags': 'rosbags', 'ruckig': 'ruckig',
-             'imageio_ffmpeg': 'imageio-ffmpeg', 'toppra': 'toppra'}
+             'imageio_ffmpeg': 'imageio-ffmpeg', 'toppra': 'toppra',
+             'example_robot_data': 'example-robot-data'}
 #: The README sentence that lists them.
 NO_KEY_LINE = 'Python libraries without a rosdep key'
 

@@ -52,7 +52,7 @@ def test_a_gripper_and_its_mimic_finger(tmp_path):
         1)
     urdf = tmp_path / 'arm.urdf'
     urdf.write_text(text)
-    r = _actctl(str(urdf), '--base', 'base_link', '--tip', 'flange', '--gripper',
+    r = _actctl(str(urdf), '--base', 'base_link', '--tip', 'flange_plate', '--gripper',
                 'gripper_finger_joint', '-o', str(tmp_path / 'arm.yaml'))
     assert r.returncode == 0, r.stderr[-2000:]
     cfg = load_config(str(tmp_path / 'arm.yaml'))
@@ -65,15 +65,15 @@ def test_continuous_joints_are_flagged_for_editing(tmp_path):
         '<joint name="J6" type="revolute">', '<joint name="J6" type="continuous">')
     urdf = tmp_path / 'arm.urdf'
     urdf.write_text(text)
-    r = _actctl(str(urdf), '--base', 'base_link', '--tip', 'flange', '--no-home-search')
+    r = _actctl(str(urdf), '--base', 'base_link', '--tip', 'flange_plate', '--no-home-search')
     line = next(ln for ln in r.stdout.splitlines() if 'name: J6' in ln)
     assert 'soft_limits: [-360, 360]' in line and 'continuous joint' in line
 
 
 @pytest.mark.parametrize('args, key', [
     (('--base', 'base_link', '--tip', 'nowhere'), 'frames.flange_link'),
-    (('--base', 'base_link', '--tip', 'flange', '--kind', 'scara'), 'kind'),
-    (('--base', 'base_link', '--tip', 'flange', '--gripper', 'J3'), 'gripper.joints[0]'),
+    (('--base', 'base_link', '--tip', 'flange_plate', '--kind', 'scara'), 'kind'),
+    (('--base', 'base_link', '--tip', 'flange_plate', '--gripper', 'J3'), 'gripper.joints[0]'),
 ])
 def test_bad_input_is_a_message_not_a_traceback(args, key):
     r = _actctl(str(CONFIG_DIR / 'urdf' / 'articulated_6axis.urdf'), *args)

@@ -115,7 +115,7 @@ def _with_mesh(tmp_path, filename: str, content: bytes | None) -> pathlib.Path:
     if content is not None:
         (tmp_path / 'part.stl').write_bytes(content)
     p = tmp_path / 'arm.yaml'
-    p.write_text(f'urdf: {urdf}\nframes: {{base_link: base_link, flange_link: flange}}\n')
+    p.write_text(f'urdf: {urdf}\nframes: {{base_link: base_link, flange_link: flange_plate}}\n')
     return p
 
 
@@ -138,7 +138,7 @@ def test_an_unreadable_mesh_is_a_config_error(tmp_path):
 # ---------------------------------------------------------------- bad descriptions
 
 
-def _urdf_yaml(tmp_path, text: str, base='base_link', tip='flange', extra='') -> pathlib.Path:
+def _urdf_yaml(tmp_path, text: str, base='base_link', tip='flange_plate', extra='') -> pathlib.Path:
     urdf = tmp_path / 'arm.urdf'
     urdf.write_text(text)
     p = tmp_path / 'arm.yaml'
@@ -182,7 +182,7 @@ def test_a_branch_between_base_and_tip(tmp_path):
 def test_unknown_links(tmp_path):
     e = _error(_urdf_yaml(tmp_path, BUILTIN_URDF.read_text(), 'base_link', 'tool9'))
     assert e.key == 'frames.flange_link' and e.value == 'tool9' and 'link6' in str(e)
-    e = _error(_urdf_yaml(tmp_path, BUILTIN_URDF.read_text(), 'base', 'flange'))
+    e = _error(_urdf_yaml(tmp_path, BUILTIN_URDF.read_text(), 'base', 'flange_plate'))
     assert e.key == 'frames.base_link'
 
 
@@ -243,7 +243,7 @@ def test_srdf_disabled_pairs(tmp_path):
 
 def test_an_articulated_arm_without_posture_links_is_refused(tmp_path):
     # today's failure mode: loaded, then every Cartesian operation answered NG
-    extra = 'frames: {base_link: base_link, flange_link: flange, elbow_link: null}\n'
+    extra = 'frames: {base_link: base_link, flange_link: flange_plate, elbow_link: null}\n'
     p = _urdf_yaml(tmp_path, BUILTIN_URDF.read_text())
     p.write_text(p.read_text().split('frames:')[0] + extra)
     e = _error(p)
