@@ -141,7 +141,7 @@ def test_the_libraries_without_a_key_are_pinned_as_requirements_txt_pins_them():
     # ... and README's pip line for a Jazzy workspace installs them at those versions.
     (pip_line,) = [ln for ln in README.splitlines() if ln.startswith('pip install ')]
     for name, version in pins.items():
-        if name != 'toppra':                # tests only
+        if name not in ('toppra', 'example-robot-data'):     # tests only
             assert f'{name}=={version}' in pip_line, name
 
 
