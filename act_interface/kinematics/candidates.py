@@ -55,6 +55,9 @@ def closed_form(solver, pb):
     # 7-axis
     if not pb.free:
         return a.solve(pb.T_ft, float(pb.elbow), pb.q_cur)
+    if hasattr(a, 'solve_free'):      # J7 the parameter (LockedJointSolver)
+        return a.solve_free(pb.T_ft, pb.q_cur, lambda c: solver.select(
+            c, pb.q_cur, pb.lim, pb.want, pb.mask)[0])
     return _swivel_search(solver, pb)
 
 

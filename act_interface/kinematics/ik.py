@@ -92,7 +92,7 @@ class IkSolver:
     """IK of one arm on its task (see the module docstring)."""
 
     def __init__(self, model: ArmModel, spec: KindSpec, task: Task | None, postures: Postures,
-                 units: Units):
+                 units: Units, seeder=None):
         cfg = model.cfg
         self.cfg = cfg
         self.n = model.n
@@ -102,6 +102,8 @@ class IkSolver:
         self.postures = postures
         self.analytic = postures.analytic
         self.units = units
+        #: closed form of a nearby arm whose branches seed the numerical search (or None)
+        self.seeder = seeder
         self.revolute = np.array([k == REVOLUTE for k in cfg.joint_kinds])
         self._vmax = cfg.max_speeds
         kinds = cfg.joint_kinds
@@ -150,7 +152,9 @@ class IkSolver:
         lam = 1e-6
         eye = np.eye(self.n)
         for _ in range(iters):
-            if err < 1e-26:
+            # |e| < 3e-12: well inside POS_TOL / ROT_TOL; below it float noise of the FK
+            # rejects every step and only grows the damping
+            if err < 1e-23:
                 break
             g = J.T @ e
             H = J.T @ J
@@ -315,23 +319,32 @@ class IkSolver:
         return None
 
     def _numeric_search(self, pb: IkTarget, restarts=24):
-        """LM from the current joints, the analytic seeds and random seeds; branch-filtered."""
+        """Damped Newton from the seeder's branches (nearest first), the current joints, home,
+        mid-range and random seeds: the first solution in the branch and inside the limits."""
         rng = np.random.default_rng(12345)
         lim = pb.lim
-        seeds = [pb.q_cur, self.cfg.home, lim.array.mean(axis=1)]
-        found = []
-        for i in range(restarts):
+
+        def good(q):
+            return (self.meets(q, pb.T_t, pb.T_tf, pb.T_rb) and self._inside(q, lim)
+                    and (not pb.mask or self.postures.posture(q) & pb.mask == pb.want))
+
+        seeds = []
+        if self.seeder is not None:
+            # the approximate arm's branches (and least-squares answers), nearest first
+            approx, _ = self.seeder.solve6(pb.T_ft, pb.q_cur, least_squares=True)
+            if approx:
+                A = self.wrap_into(np.array(approx), pb.q_cur, lim)
+                seeds = list(A[np.argsort(self.distance(A, pb.q_cur))])
+        seeds += [pb.q_cur, self.cfg.home, lim.array.mean(axis=1)]
+        for i in range(len(seeds) + restarts - 3):
             s = seeds[i] if i < len(seeds) else rng.uniform(lim.lower, lim.upper)
-            q, _ = self.lm(s, pb.T_t, pb.T_tf, pb.T_rb, lim)
-            if self.meets(q, pb.T_t, pb.T_tf, pb.T_rb) and self._inside(q, lim):
-                if not pb.mask or self.postures.posture(q) & pb.mask == pb.want:
-                    found.append(q)
-                    if i < len(seeds):
-                        break
-        if not found:
-            return None
-        F = np.array(found)
-        return F[int(np.argmin(self.distance(F, pb.q_cur)))]
+            q = self._newton(s, pb.T_t, pb.T_tf, pb.T_rb, steps=20, damped=True)
+            if q is None:
+                continue
+            q = self.wrap_into(q[None, :], pb.q_cur, lim)[0]
+            if good(q):
+                return q
+        return None
 
     def _ik_cartesian(self, pb: IkTarget) -> IkResult:
         A, F0 = self._cart_A, self._cart_F0
@@ -361,6 +374,16 @@ class IkSolver:
         lim = self.limits_of(limits)
         q_seed = np.asarray(q_seed, dtype=float)
         if self.spec.swivel and elbow is not None and self.analytic is not None:
+            near = getattr(self.analytic, 'solve_near', None)
+            if near is not None:     # J7 the parameter: secant steps from the seed's q7
+                T_t = T_rb @ T_c
+                T_ft = T_t @ geo.inv_transform(T_tf) if T_tf is not None else T_t
+                q = near(T_ft, float(elbow), q_seed)
+                if q is not None:
+                    q = self.wrap_into(q[None, :], q_seed, lim)[0]
+                if q is not None and self.meets(q, T_t, T_tf, T_rb) and self._inside(q, lim) \
+                        and np.max(np.abs(q - q_seed) / self._vmax) <= 0.5:
+                    return self.result(q, T_c, T_rb, T_tf)
             return self.ik(T_c, q_seed, 0, elbow, T_rb, T_tf, lim)
         q = self._newton(q_seed, T_rb @ T_c, T_tf, T_rb)
         if q is None or np.max(np.abs(q - q_seed) / self._vmax) > 0.5:
@@ -370,16 +393,25 @@ class IkSolver:
             raise lim.worst_error(q, 'path point')
         return self.result(q, T_c, T_rb, T_tf)
 
-    def _newton(self, q_seed, T_t, T_tf, T_rb):
-        """A few Newton steps on the kept residual; ``None`` when 8 do not converge."""
+    def _newton(self, q_seed, T_t, T_tf, T_rb, steps=8, damped=False):
+        """A few Newton steps on the kept residual; ``None`` when ``steps`` do not converge.
+
+        :param damped: damped least-squares steps of at most 0.4 rad (seeds far from the
+            solution, near singular ones: the least-squares answers of a closed form)."""
         q = q_seed.copy()
-        for it in range(9):
+        for it in range(steps + 1):
             e, J = self.residual(q, T_t, T_tf, T_rb)
             pe, re = self.task.norms(e)
             if pe <= POS_TOL and re <= ROT_TOL:
                 break
-            if it == 8:
-                return None      # 8 Newton steps did not converge
+            if it == steps:
+                return None      # the Newton steps did not converge
+            if damped:
+                lam = 1e-8 + 1e-2 * float(e @ e)
+                dq = np.linalg.solve(J.T @ J + lam * np.eye(self.n), J.T @ e)
+                big = float(np.abs(dq).max())
+                q = q + (dq if big <= 0.4 else dq * (0.4 / big))
+                continue
             if J.shape[0] == self.n:
                 try:
                     dq = np.linalg.solve(J, e)

@@ -19,28 +19,103 @@ from act_interface.kinematics.analytic import (
     ScaraSolver,
     SrsSolver,
 )
+from act_interface.kinematics.decomposed import (
+    DecomposedSolver,
+    snap_geometry,
+    spherical_wrist_approximation,
+)
 from act_interface.kinematics.ik import IkResult, IkSolver
 from act_interface.kinematics.model import ArmModel
 from act_interface.kinematics.posture import Postures
+from act_interface.kinematics.redundant import LockedJointSolver
 from act_interface.kinematics.tasks import task_for
 from act_interface.robot import RobotConfig, kind_of
 from act_interface.units import Units
 
-__all__ = ['Kinematics']
+__all__ = ['Kinematics', 'choose_solver']
 
 
-def _analytic_solver(spec, geometry):
-    """The closed-form solver of the arm's family, or ``None`` (numerical IK only)."""
+def _first(attempts):
+    """The first solver an attempt builds: ``(solver, name, reason)``; the reasons of the
+    failed attempts are kept for the log."""
+    failed = []
+    for name, build in attempts:
+        try:
+            solver = build()
+        except GeometryMismatch as exc:
+            failed.append(f'{name}: {exc}')
+            continue
+        return solver, name, failed
+    return None, None, failed
+
+
+def choose_solver(spec, geometry):
+    """The IK solver of an arm: ``(closed-form solver or None, name, reason)``.
+
+    The families are tried in order (docs/kinematics.md, "Solvers"): the project's own
+    closed forms on the chain as it is, then on the chain with rounded URDF values snapped
+    (refined on the real model), then EAIK's subproblem decompositions; the numerical solver
+    only when none applies.
+    """
+    if spec.kind == 'cartesian':
+        return None, 'linear (Cartesian axes)', 'prismatic axes: the pose is linear in q'
+    snapped, dev = snap_geometry(geometry)
+    approx = (f' (URDF values snapped by {dev:.2g}, refined on the real model)'
+              if dev > 0.0 else '')
+    attempts = []
+    if spec.kind == 'scara':
+        attempts = [('closed form: SCARA', lambda: ScaraSolver(geometry)),
+                    ('closed form: SCARA' + approx, lambda: ScaraSolver(snapped))]
+    elif spec.axis_num == 5:
+        attempts = [('closed form: 5-axis planar arm', lambda: PlanarArmSolver(geometry)),
+                    ('closed form: 5-axis planar arm' + approx,
+                     lambda: PlanarArmSolver(snapped))]
+    elif spec.axis_num == 6:
+        attempts = [('closed form: planar arm, spherical wrist',
+                     lambda: PlanarArmSolver(geometry)),
+                    ('closed form: planar arm, spherical wrist' + approx,
+                     lambda: PlanarArmSolver(snapped)),
+                    ('closed form: subproblem decomposition (EAIK)',
+                     lambda: DecomposedSolver(geometry))]
+    elif spec.axis_num == 7:
+        attempts = [('closed form: S-R-S at the swivel angle', lambda: SrsSolver(geometry)),
+                    ('closed form: S-R-S at the swivel angle' + approx,
+                     lambda: SrsSolver(snapped)),
+                    ('closed form J1-J6 (EAIK) + 1-D search of J7 for the swivel',
+                     lambda: LockedJointSolver(geometry))]
+    solver, name, failed = _first(attempts)
+    if solver is None:
+        return None, 'numerical (Levenberg-Marquardt, seeded restarts)', \
+            'no closed form applies: ' + '; '.join(failed)
+    return solver, _named(solver, name), ('the chain has the structure' if not failed
+                                          else '; '.join(failed))
+
+
+def numeric_seeder(spec, geometry):
+    """Closed-form seeds for the numerical IK of a 6-axis arm without a closed form: the
+    branches of the same arm with a spherical wrist through its J4 / J5 crossing, or
+    ``None``."""
+    if spec.kind != 'articulated' or spec.axis_num != 6:
+        return None
+    approx = spherical_wrist_approximation(geometry)
+    if approx is None:
+        return None
     try:
-        if spec.kind == 'scara':
-            return ScaraSolver(geometry)
-        if spec.kind == 'articulated' and spec.axis_num in (5, 6):
-            return PlanarArmSolver(geometry)
-        if spec.kind == 'articulated' and spec.axis_num == 7:
-            return SrsSolver(geometry)
+        return DecomposedSolver(approx)       # its least-squares answers seed too
     except GeometryMismatch:
-        pass        # the model lacks the family's structure: the numerical solver does it
-    return None
+        return None
+
+
+def _named(solver, name):
+    if isinstance(solver, DecomposedSolver):
+        name = f'{name}: {solver.family}' + (
+            f' (URDF values snapped by {solver.deviation:.2g}, refined on the real model)'
+            if solver.deviation else '')
+    elif isinstance(solver, LockedJointSolver):
+        name = f'{name}: {solver.inner.family}' + (
+            f' (snapped by {solver.inner.deviation:.2g}, refined)' if solver.inner.deviation
+            else '')
+    return name
 
 
 class Kinematics(ArmModel):
@@ -51,6 +126,8 @@ class Kinematics(ArmModel):
     :param units: ACT units used in error messages (default mm / deg).
     :ivar spec: the kind's rules (:class:`~act_interface.robot.KindSpec`).
     :ivar task: its task space (``None`` for the 1-axis robot: no Cartesian motion).
+    :ivar solver_name: the IK solver the arm got (closed-form family or numerical).
+    :ivar solver_reason: why: the structure found, or why each closed form did not apply.
     """
 
     def __init__(self, cfg: RobotConfig, units: Units | None = None):
@@ -59,9 +136,18 @@ class Kinematics(ArmModel):
         self.kind = cfg.kind
         self.spec = kind_of(cfg)
         self.task = task_for(self.spec)
-        self.analytic = _analytic_solver(self.spec, self.geometry)
+        self.analytic, self.solver_name, self.solver_reason = choose_solver(self.spec,
+                                                                            self.geometry)
         self.postures = Postures(self, self.spec, self.analytic)
-        self.solver = IkSolver(self, self.spec, self.task, self.postures, self.units)
+        if isinstance(self.analytic, LockedJointSolver):
+            self.analytic.bind(self.postures.elbow_angle, self)
+        seeder = None
+        if self.analytic is None:
+            seeder = numeric_seeder(self.spec, self.geometry)
+            if seeder is not None:
+                self.solver_name = ('numerical (Levenberg-Marquardt from the closed-form '
+                                    'branches of the arm with a spherical wrist, restarts)')
+        self.solver = IkSolver(self, self.spec, self.task, self.postures, self.units, seeder)
         self._revolute = self.solver.revolute
 
     # ------------------------------------------------------------------ posture, elbow

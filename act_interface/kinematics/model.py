@@ -168,6 +168,36 @@ class ArmModel:
         T = Tf @ tcp_in_flange
         return T, Jv - geo.skew(T[:3, 3] - Tf[:3, 3]) @ Jw, Jw
 
+    def joint_points(self, q, attached) -> list[np.ndarray]:
+        """Points fixed to joint frames, in the base frame at ``q``.
+
+        :param attached: ``(joint index (ACT order), point in that joint's frame)`` pairs, as
+            :meth:`attach_points` returns them.
+        """
+        m, d = self.model, self.data
+        pin.forwardKinematics(m, d, self.q_model(q))
+        out = []
+        for jid, local in attached:
+            M = d.oMi[jid]
+            pw = M.rotation @ local + M.translation
+            out.append(pw if self._base_identity else
+                       self._base_inv[:3, :3] @ pw + self._base_inv[:3, 3])
+        return out
+
+    def attach_points(self, points) -> list[tuple[int, np.ndarray]]:
+        """Attach base-frame points at q = 0 to joint frames: ``(joint index, point)`` pairs
+        for :meth:`joint_points` (a point on joint i's axis stays on it whatever q_i)."""
+        m, d = self.model, self.data
+        pin.forwardKinematics(m, d, pin.neutral(m))
+        base = geo.inv_transform(self._base_inv)
+        out = []
+        for i, p in points:
+            jid = m.getJointId(self.cfg.joint_names[i])
+            M = d.oMi[jid]
+            pw = base[:3, :3] @ np.asarray(p, dtype=float) + base[:3, 3]
+            out.append((jid, M.rotation.T @ (pw - M.translation)))
+        return out
+
     def sew_points(self, q):
         """Shoulder, elbow and wrist points (base frame) of an arm that names them."""
         if not self.has_sew_frames:

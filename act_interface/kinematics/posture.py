@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from act_interface.errors import ActValueError
-from act_interface.kinematics.analytic import PlanarArmSolver, swivel_angle
+from act_interface.kinematics.analytic import Geometry, PlanarArmSolver, swivel_angle
 from act_interface.kinematics.model import ArmModel
 from act_interface.robot.kinds import (
     ABOVE,
@@ -26,9 +26,78 @@ from act_interface.robot.kinds import (
     KindSpec,
 )
 
-__all__ = ['Postures', 'posture_mask']
+__all__ = ['ArmPlane', 'Postures', 'axis_sense', 'posture_mask']
 
 _Y = np.array([0.0, 1.0, 0.0])
+
+
+def axis_sense(axis) -> float:
+    """+1 / -1: the sign of the axis's largest base component at q = 0 (a joint turning about
+    -y counts as turning about +y with its value negated)."""
+    a = np.asarray(axis, dtype=float)
+    return 1.0 if a[int(np.argmax(np.abs(a)))] >= 0 else -1.0
+
+
+def _nearest_on(p, a, p_other, a_other) -> np.ndarray:
+    """The point of line (p, a) nearest line (p_other, a_other) (p itself when parallel)."""
+    w = p - p_other
+    b = float(a @ a_other)
+    den = 1.0 - b * b
+    if den < 1e-12:
+        # parallel: the foot of the perpendicular from p_other
+        return p + float((p_other - p) @ a) * a
+    t = (b * float(a_other @ w) - float(a @ w)) / den
+    return p + t * a
+
+
+class ArmPlane:
+    """Shoulder / elbow / wrist points and the arm plane of any 5- or 6-axis chain.
+
+    S = the point of the J2 axis nearest the J1 axis, E = the point of the J3 axis nearest
+    S's line (J2), W = the point of the J4 axis nearest the J5 axis (the wrist centre of a
+    spherical wrist, the J4 / J5 crossing of UR and xArm wrists); forward = the J1 rotation of
+    the horizontal direction from the J1 axis to W at q = 0 (of J2 x J1 when W is on the J1
+    axis).  Posture bits of these points: docs/kinematics.md.
+    """
+
+    def __init__(self, model, g: Geometry):
+        a, p = g.axis, g.point
+        self.h1 = a[0].copy()
+        S = _nearest_on(p[1], a[1], p[0], a[0])
+        E = _nearest_on(p[2], a[2], S, a[1])
+        W = _nearest_on(p[3], a[3], p[4], a[4])
+        self.model = model
+        self.attached = model.attach_points([(1, S), (2, E), (3, W)])
+        v = W - S
+        v = v - (v @ a[0]) * a[0] - (v @ a[1]) * a[1]
+        if np.linalg.norm(v) < 1e-3:
+            v = np.cross(a[1], a[0])
+        self.f0 = v / np.linalg.norm(v)
+        # J5 = q5s makes J6 parallel to J4 (the wrist singularity), usually 0
+        h4, h5, h6 = a[3], a[4], a[5] if g.n > 5 else a[4]
+        u, w = h6 - (h6 @ h5) * h5, h4 - (h4 @ h5) * h5
+        self.q5s = (math.atan2(float(h5 @ np.cross(u, w)), float(u @ w))
+                    if np.linalg.norm(u) > 1e-9 and np.linalg.norm(w) > 1e-9 else 0.0)
+        if abs(self.q5s) > math.pi / 2:     # J6 antiparallel to J4 at that angle: use it
+            self.q5s = math.remainder(self.q5s + math.pi, 2 * math.pi)
+        self.s5 = axis_sense(h5)
+
+    def bits(self, q) -> int:
+        """Righty / lefty and above / below of ``q``."""
+        S, E, W = self.model.joint_points(q, self.attached)
+        c, s = math.cos(q[0]), math.sin(q[0])
+        h, f0 = self.h1, self.f0
+        # Rodrigues rotation of f0 (perpendicular to h) about h by q1
+        f = f0 * c + np.cross(h, f0) * s
+        ws, es = W - S, E - S
+        wx, wz, ex, ez = ws @ f, ws @ h, es @ f, es @ h
+        bits = RIGHTY if wx >= 0 else LEFTY
+        bits |= ABOVE if wx * ez - wz * ex > 0 else BELOW
+        return bits
+
+    def flip(self, q5) -> int:
+        """No-flip / flip of a 6-axis J5 value (sign of sin(J5 - q5s), J5's sense)."""
+        return NOFLIP if self.s5 * math.sin(q5 - self.q5s) >= 0 else FLIP
 
 
 def posture_mask(want: int) -> int:
@@ -51,15 +120,24 @@ class Postures:
         self.model = model
         self.spec = spec
         self.analytic = analytic
+        g = model.geometry
+        self.plane = None
+        if spec.kind == 'articulated' and not spec.swivel and not isinstance(
+                analytic, PlanarArmSolver):
+            self.plane = ArmPlane(model, g)
+        #: 7-axis: the senses of J2, J4, J6
+        self.senses = [axis_sense(g.axis[i]) for i in (1, 3, 5)] if spec.swivel else None
 
     def posture(self, q) -> int:
         """struct_flag bits of ``q``: one bit of each pair meaningful for the kind.
 
         Definitions (docs/kinematics.md): SCARA righty = J2 turned counter-clockwise
         (seen from above, J2 >= 0 about +z); 5/6-axis righty = wrist point in front of the J1
-        axis, above = elbow on the upper side of the shoulder-wrist line in the arm plane,
-        no-flip = J5 >= 0 (6-axis) / cos J5 >= 0 (5-axis); 7-axis: the signs of J2, J4, J6
-        (rotation about +y: J2 >= 0 righty, -J4 >= 0 above, J6 >= 0 no-flip).
+        axis, above = elbow on the upper side of the shoulder-wrist line in the arm plane
+        (:class:`ArmPlane` for any geometry), no-flip = J5 >= 0 (6-axis, from the wrist
+        singularity) / cos J5 >= 0 (5-axis); 7-axis: the signs of sin J2, sin J4, sin J6 in
+        each axis's sense (:func:`axis_sense`: J2 >= 0 righty, -J4 >= 0 above on an arm whose
+        J4 turns about -y, J6 >= 0 no-flip).
         """
         q = np.asarray(q, dtype=float)
         a = self.analytic
@@ -69,29 +147,23 @@ class Postures:
         if spec.kind == 'scara':
             s2 = a.s[1] if a is not None else 1.0
             return RIGHTY if s2 * q[1] >= 0 else LEFTY
-        g = self.model.geometry
         if spec.swivel:
-            sg = [float(np.dot(g.axis[i], _Y)) for i in (1, 3, 5)]
-            bits = RIGHTY if sg[0] * q[1] >= 0 else LEFTY
-            bits |= ABOVE if sg[1] * q[3] >= 0 else BELOW
-            bits |= NOFLIP if sg[2] * q[5] >= 0 else FLIP
+            sg = self.senses
+            bits = RIGHTY if sg[0] * math.sin(q[1]) >= 0 else LEFTY
+            bits |= ABOVE if sg[1] * math.sin(q[3]) >= 0 else BELOW
+            bits |= NOFLIP if sg[2] * math.sin(q[5]) >= 0 else FLIP
             return bits
-        if isinstance(a, PlanarArmSolver):
+        if self.plane is None:
             bits = RIGHTY if a.wrist_forward(q) >= 0 else LEFTY
             bits |= ABOVE if a.elbow_side(q) > 0 else BELOW
+            if spec.axis_num == 6:
+                s5 = float(np.dot(self.model.geometry.axis[4], _Y)) or 1.0
+                return bits | (NOFLIP if s5 * q[4] >= 0 else FLIP)
         else:
-            S, E, W = self.model.sew_points(q)
-            f = np.array([math.cos(q[0]), math.sin(q[0])])
-            ws = (f @ (W - S)[:2], (W - S)[2])
-            es = (f @ (E - S)[:2], (E - S)[2])
-            bits = RIGHTY if ws[0] >= 0 else LEFTY
-            bits |= ABOVE if ws[0] * es[1] - ws[1] * es[0] > 0 else BELOW
-        if spec.axis_num == 6:
-            s5 = float(np.dot(g.axis[4], _Y)) or 1.0
-            bits |= NOFLIP if s5 * q[4] >= 0 else FLIP
-        else:
-            bits |= NOFLIP if math.cos(q[4]) >= 0 else FLIP
-        return bits
+            bits = self.plane.bits(q)
+            if spec.axis_num == 6:
+                return bits | self.plane.flip(q[4])
+        return bits | (NOFLIP if math.cos(q[4]) >= 0 else FLIP)
 
     def elbow_angle(self, q) -> float:
         """Swivel angle of the elbow (rad, 7-axis; 0 for other kinds)."""
