@@ -1,33 +1,49 @@
-"""IK benchmark, method of the TRAC-IK evaluation (Beeson & Ames 2015).
+"""IK benchmark, method of the TRAC-IK evaluation (Beeson & Ames 2015), TRAC-IK in the same run.
 
-For each articulated robot: random joint configurations uniformly inside the (soft) joint
-limits -> forward kinematics -> solve from the mid-range seed; success = a solution inside the
-limits whose kept components meet 1e-5 m and 1e-5 rad.  Prints success rate, mean and p99 time
-of ``Kinematics.ik`` and, as the baseline measured in the same run, a plain numerical solver
-(Levenberg-Marquardt on Pinocchio with random restarts, 5 ms budget as TRAC-IK's default
-timeout) on a subset; times are also given as ratios to the cost of one FK call.
+For each arm (the built-in SCARA, 5-, 6- and 7-axis and the third-party descriptions of
+test/data/robots: UR5, xArm6, iiwa, Panda): random joint configurations uniformly inside the
+soft joint limits (seeded) -> forward kinematics -> solve from the mid-range seed; success = a
+solution inside the soft limits whose kept components meet 1e-5 m and 1e-5 rad.  Rows:
 
-Run:  python test/benchmarks/bench_ik.py [--n 10000] [--baseline-n 1000] [--seed 1]
-Anchors (TRAC-IK paper): 99.17 % in 0.37 ms (UR5), 99.92 % in 0.28 ms (iiwa),
-99.88 % in 0.37 ms (Panda).  Target here: >= 99.9 % on the 6- and 7-axis arms, mean <= 0.5 ms.
+- ``ik``: ``Kinematics.ik`` with struct_flag 0 (7-axis: 0x40, swivel free, as TRAC-IK solves
+  the pose only); the solver the arm got is printed (closed form or numerical);
+- ``ik, elbow given``: 7-axis with the swivel of the sampled configuration;
+- ``ik_track, 1 mm steps``: 50 mm lines from random configurations;
+- ``TRAC-IK``: ``pytracik`` 0.0.3 on the same poses from the same seed,
+  ``TRAC_IK(base, tip, urdf, 0.005, 1e-5, SolveType.Speed)`` (5 ms timeout, the ROS default),
+  its joint limits set to the same soft limits; success checked by our FK as ours.
+
+Run:  python test/benchmarks/bench_ik.py [--n 10000] [--trac-n 10000] [--seed 1] [--robots ...]
+Target (issue 21): >= 99.9 % on every arm, mean <= 0.05 ms where a closed form applies and
+<= 0.5 ms elsewhere, ahead of TRAC-IK on every arm in the same run.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import pathlib
 import sys
 import time
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2]))
+REPO = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO))
 
 from act_interface.errors import ActError  # noqa: E402
 from act_interface.kinematics import Kinematics  # noqa: E402
 from act_interface.robot import ELBOW_FREE, load_config  # noqa: E402
 
 TOL = 1e-5
+THIRD_PARTY = REPO / 'test' / 'data' / 'robots'
+ROBOTS = ['scara_4axis', 'articulated_5axis', 'articulated_6axis', 'articulated_7axis',
+          'ur5', 'xarm6', 'iiwa', 'panda']
+
+
+def config_of(name: str):
+    path = THIRD_PARTY / f'{name}.yaml'
+    return load_config(str(path) if path.is_file() else name)
 
 
 def _ok(k, q, T, lim):
@@ -53,27 +69,42 @@ def run_ik(k, targets, seed_q, flag, elbows=None):
     return ok / len(targets), times
 
 
-def run_baseline(k, targets, seed_q, budget_s=0.005, seed=0):
-    """Numerical only: LM from the seed, then from random seeds until the budget is spent."""
-    lim = k.cfg.soft_limits
-    rng = np.random.default_rng(seed)
+def quaternion_xyzw(R) -> tuple[float, float, float, float]:
+    """Unit quaternion (x, y, z, w) of a rotation matrix (Shepperd's method)."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        return ((R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s,
+                0.25 * s)
+    i = int(np.argmax([R[0, 0], R[1, 1], R[2, 2]]))
+    j, m = (i + 1) % 3, (i + 2) % 3
+    s = 2.0 * math.sqrt(1.0 + R[i, i] - R[j, j] - R[m, m])
+    v = [0.0, 0.0, 0.0]
+    v[i] = 0.25 * s
+    v[j] = (R[j, i] + R[i, j]) / s
+    v[m] = (R[m, i] + R[i, m]) / s
+    return v[0], v[1], v[2], (R[m, j] - R[j, m]) / s
+
+
+def run_tracik(k, targets, seed_q):
+    """TRAC-IK (pytracik) on the flange poses, limits = our soft limits."""
+    import pytracik
+
+    cfg = k.cfg
+    solver = pytracik.TRAC_IK(cfg.base_link, cfg.flange_link, pathlib.Path(cfg.urdf_path)
+                              .read_text(), 0.005, 1e-5, pytracik.SolveType.Speed)
+    lim = cfg.soft_limits
+    pytracik.set_joint_limits(solver, lim[:, 0].copy(), lim[:, 1].copy())
     times = np.empty(len(targets))
     ok = 0
-    eye = np.eye(4)
+    seed = np.asarray(seed_q, dtype=float)
     for i, T in enumerate(targets):
+        qx, qy, qz, qw = quaternion_xyzw(T[:3, :3])
         t0 = time.perf_counter()
-        s = seed_q
-        good = False
-        while True:
-            q, _ = k._lm(s, T, None, eye, lim, iters=100)
-            if _ok(k, q, T, lim):
-                good = True
-                break
-            if time.perf_counter() - t0 > budget_s:
-                break
-            s = rng.uniform(lim[:, 0], lim[:, 1])
+        r = pytracik.ik(solver, seed, T[0, 3], T[1, 3], T[2, 3], qx, qy, qz, qw)
         times[i] = time.perf_counter() - t0
-        ok += good
+        if r[0] >= 0:
+            ok += _ok(k, np.asarray(r[1:], dtype=float), T, lim)
     return ok / len(targets), times
 
 
@@ -115,14 +146,14 @@ def fk_cost(k, n=2000):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--n', type=int, default=10000)
-    ap.add_argument('--baseline-n', type=int, default=1000)
+    ap.add_argument('--trac-n', type=int, default=10000, help='poses for TRAC-IK (0: none)')
     ap.add_argument('--seed', type=int, default=1)
-    ap.add_argument('--robots', nargs='*', default=['scara_4axis', 'articulated_5axis',
-                                                    'articulated_6axis', 'articulated_7axis'])
+    ap.add_argument('--robots', nargs='*', default=ROBOTS)
     a = ap.parse_args()
-    rows = []
+    rows, solvers = [], {}
     for name in a.robots:
-        k = Kinematics(load_config(name))
+        k = Kinematics(config_of(name))
+        solvers[name] = k.solver_name
         lim = k.cfg.soft_limits
         rng = np.random.default_rng(a.seed)
         qs = rng.uniform(lim[:, 0], lim[:, 1], size=(a.n, k.n))
@@ -138,11 +169,14 @@ def main():
         succ, t = run_track(k, np.random.default_rng(a.seed + 1))
         rows.append((name, 'ik_track, 1 mm steps', len(t), succ, t.mean(), np.percentile(t, 99),
                      fk))
-        if a.baseline_n and k.n >= 6:
-            succ, t = run_baseline(k, targets[:a.baseline_n], mid)
-            rows.append((name, 'baseline: LM + restarts', a.baseline_n, succ, t.mean(),
-                         np.percentile(t, 99), fk))
+        if a.trac_n and k.n >= 6:
+            m = min(a.trac_n, a.n)
+            succ, t = run_tracik(k, targets[:m], mid)
+            rows.append((name, 'TRAC-IK', m, succ, t.mean(), np.percentile(t, 99), fk))
+        print(f'{name}: done', file=sys.stderr, flush=True)
     print(f'IK benchmark (TRAC-IK method, tolerance {TOL:g} m / {TOL:g} rad, seed {a.seed})')
+    for name, s in solvers.items():
+        print(f'solver {name}: {s}')
     hdr = (f'{"robot":<18} {"solver":<24} {"poses":>6} {"success %":>10} {"mean ms":>8} '
            f'{"p99 ms":>8} {"mean/FK":>8}')
     print(hdr)
@@ -152,11 +186,17 @@ def main():
               f'{p99 * 1e3:>8.3f} {mean / fk:>8.0f}')
     print('ik_track: success = calls answered within tolerance; a path (random 50 mm line) '
           'ends at its first refusal (joint limit or reach), which counts as one failure')
-    base = {r[0]: r for r in rows if r[1].startswith('baseline')}
+    trac = {r[0]: r for r in rows if r[1] == 'TRAC-IK'}
     for r in rows:
-        if r[1] == 'ik' and r[0] in base:
-            print(f'{r[0]}: ik mean time = {r[4] / base[r[0]][4]:.3f} x the baseline\'s, '
-                  f'success {100 * r[3]:.2f} % vs {100 * base[r[0]][3]:.2f} %')
+        if r[1] == 'ik' and r[0] in trac:
+            b = trac[r[0]]
+            closed = not solvers[r[0]].startswith('numerical')
+            target = 0.05e-3 if closed else 0.5e-3
+            holds = r[3] >= 0.999 and r[4] <= target and r[3] >= b[3] and r[4] < b[4]
+            print(f'{r[0]}: ik mean time = {r[4] / b[4]:.3f} x TRAC-IK\'s, success '
+                  f'{100 * r[3]:.2f} % vs {100 * b[3]:.2f} %; target {target * 1e3:g} ms '
+                  f'({"closed form" if closed else "numerical"}): '
+                  f'{"holds" if holds else "not met"}')
 
 
 if __name__ == '__main__':
