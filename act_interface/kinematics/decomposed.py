@@ -33,7 +33,7 @@ __all__ = ['SNAP_M', 'SNAP_RAD', 'DecomposedSolver', 'spherical_wrist_approximat
 #: structure within these counts as exact (rounded URDF angles and lengths)
 SNAP_RAD = 1e-4
 SNAP_M = 1e-4
-#: a least-squares answer of EAIK this close (m, rad) on the snapped chain is a candidate
+#: a least-squares answer of EAIK this close (m, rad) is a candidate (plus 20 x the snapping)
 LS_ACCEPT = 1e-6
 #: a chain snapped by less than this is solved as it is (float noise of the URDF parse)
 EXACT = 1e-9
@@ -116,6 +116,41 @@ def spherical_wrist_approximation(g: Geometry) -> Geometry | None:
     return Geometry(g.axis, p, g.kinds, g.F0)
 
 
+def _poe(g: Geometry, tip, q) -> np.ndarray:
+    """End frame of the first six axes at ``q`` (product of exponentials, 4x4)."""
+    T = np.eye(4)
+    for i in range(6):
+        R = _rodrigues(g.axis[i], q[i])
+        M = np.eye(4)
+        M[:3, :3] = R
+        M[:3, 3] = g.point[i] - R @ g.point[i]
+        T = T @ M
+    return T @ tip
+
+
+def _rodrigues(a, t):
+    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return np.eye(3) + math.sin(t) * K + (1.0 - math.cos(t)) * (K @ K)
+
+
+def _close(robot, g: Geometry, tip, samples: int = 12) -> bool:
+    """Whether the snapped chain's branches land near the real chain's configurations: the
+    real FK of seeded random q, solved on the snapped chain, finds q within 1e-2 rad (a
+    snapping that changed the structure more than it should is refused)."""
+    rng = np.random.default_rng(0)
+    R0T = tip[:3, :3].T
+    for q in rng.uniform(-math.pi, math.pi, size=(samples, 6)):
+        T = _poe(g, tip, q)
+        T[:3, :3] = T[:3, :3] @ R0T
+        Q = robot.calculate_IK(T).Q
+        if not len(Q):
+            return False
+        d = np.abs(np.remainder(Q - q + math.pi, 2 * math.pi) - math.pi).max(axis=1)
+        if d.min() > 1e-2:
+            return False
+    return True
+
+
 def _crossing(p1, a1, p2, a2) -> np.ndarray:
     """The point of line 1 nearest line 2 (their crossing when they intersect)."""
     w = p1 - p2
@@ -146,7 +181,7 @@ class DecomposedSolver:
             H, pts = gg.axis[:6], gg.point[:6]
             P = np.vstack([pts[0], np.diff(pts, axis=0), tip[:3, 3] - pts[-1]])
             robot = eaik.Robot(H.T.copy(), P.T.copy(), np.eye(3), [], True)
-            if robot.has_known_decomposition():
+            if robot.has_known_decomposition() and (not snap or _close(robot, g, tip)):
                 break
             robot = None
         if robot is None:
@@ -156,6 +191,9 @@ class DecomposedSolver:
         self.family = str(robot.get_kinematic_family())
         self.deviation = dev
         self.exact = dev == 0.0
+        # a pose of the real chain may be a least-squares one of the snapped chain, off by
+        # about the snapping times the reach: such answers are refined on the real model
+        self.ls_accept = LS_ACCEPT + 20.0 * dev
         self.R0T = tip[:3, :3].T.copy()
         self._T = np.eye(4)
 
@@ -186,7 +224,7 @@ class DecomposedSolver:
             pe = float(np.linalg.norm(F[:3, 3] - T[:3, 3]))
             R = F[:3, :3].T @ T[:3, :3]
             re = math.acos(max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0)))
-            if pe < LS_ACCEPT and re < LS_ACCEPT:
+            if pe < self.ls_accept and re < self.ls_accept:
                 keep.append(i)
             miss = min(miss, pe)
         return Q[keep], (0.0 if keep else miss)

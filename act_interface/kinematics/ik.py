@@ -283,6 +283,11 @@ class IkSolver:
             if q is not None and pb.mask and self.postures.posture(q) & pb.mask != pb.want:
                 q = None
             numeric = q is None      # the closed form disagrees with the model: search
+        if q is None and outside is None and getattr(self.analytic, 'deviation', 0.0) > 0.0 \
+                and hasattr(self.analytic, 'solve6'):
+            # a chain snapped from rounded values: a pose near the border of the snapped
+            # chain's reach is a least-squares one there; its answers seed the search
+            numeric = True
         if q is None and numeric:
             q = self._numeric_search(pb)
         if q is None:
@@ -310,12 +315,40 @@ class IkSolver:
         return self.unreachable(pe, re, '')
 
     def _polish(self, q, pb: IkTarget):
-        """Newton polish of an analytic candidate (needed with offsets the closed form skips)."""
+        """Newton polish of an analytic candidate (needed with offsets the closed form skips,
+        and on a chain snapped from rounded URDF values: there with the swivel kept too)."""
         if self.meets(q, pb.T_t, pb.T_tf, pb.T_rb):
             return q
+        if self.spec.swivel and not pb.free:
+            qn = self._newton_swivel(q, pb)
+            if qn is not None and self._inside(qn, pb.lim):
+                return qn
         qn, _ = self.lm(q, pb.T_t, pb.T_tf, pb.T_rb, pb.lim)
         if self.meets(qn, pb.T_t, pb.T_tf, pb.T_rb) and self._inside(qn, pb.lim):
             return qn
+        return None
+
+    def _newton_swivel(self, q, pb: IkTarget, steps=8):
+        """Newton on the pose and the swivel together (7 x 7); ``None`` if not converged."""
+        q = np.array(q, dtype=float)
+        psi = float(pb.elbow)
+        swivel = self.postures.elbow_angle
+        for _ in range(steps + 1):
+            e, J = self.residual(q, pb.T_t, pb.T_tf, pb.T_rb)
+            s0 = swivel(q)
+            f = math.remainder(s0 - psi, TWO_PI)
+            pe, re = self.task.norms(e)
+            if pe <= POS_TOL and re <= ROT_TOL and abs(f) < 1e-10:
+                return q
+            grad = np.empty(self.n)
+            for i in range(self.n):
+                qh = q.copy()
+                qh[i] += 1e-7
+                grad[i] = math.remainder(swivel(qh) - s0, TWO_PI) / 1e-7
+            try:
+                q = q + np.linalg.solve(np.vstack([J, grad]), np.append(e, -f))
+            except np.linalg.LinAlgError:
+                return None
         return None
 
     def _numeric_search(self, pb: IkTarget, restarts=24):
@@ -329,9 +362,13 @@ class IkSolver:
                     and (not pb.mask or self.postures.posture(q) & pb.mask == pb.want))
 
         seeds = []
-        if self.seeder is not None:
+        seeder = self.seeder
+        if seeder is None and hasattr(self.analytic, 'solve6') and \
+                getattr(self.analytic, 'deviation', 0.0) > 0.0:
+            seeder = self.analytic
+        if seeder is not None:
             # the approximate arm's branches (and least-squares answers), nearest first
-            approx, _ = self.seeder.solve6(pb.T_ft, pb.q_cur, least_squares=True)
+            approx, _ = seeder.solve6(pb.T_ft, pb.q_cur, least_squares=True)
             if approx:
                 A = self.wrap_into(np.array(approx), pb.q_cur, lim)
                 seeds = list(A[np.argsort(self.distance(A, pb.q_cur))])

@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from act_interface.errors import ActValueError
-from act_interface.kinematics.analytic import Geometry, PlanarArmSolver, swivel_angle
+from act_interface.kinematics.analytic import Geometry, PlanarArmSolver, cross, swivel_angle
 from act_interface.kinematics.model import ArmModel
 from act_interface.robot.kinds import (
     ABOVE,
@@ -55,9 +55,12 @@ class ArmPlane:
 
     S = the point of the J2 axis nearest the J1 axis, E = the point of the J3 axis nearest
     S's line (J2), W = the point of the J4 axis nearest the J5 axis (the wrist centre of a
-    spherical wrist, the J4 / J5 crossing of UR and xArm wrists); forward = the J1 rotation of
+    spherical wrist, the J4 / J5 crossing of UR and xArm wrists), and the flange-side wrist
+    point Wf = the point of the J6 axis nearest the J5 axis (fixed in the flange frame: the
+    same for every branch of a pose; = W for a spherical wrist); forward = the J1 rotation of
     the horizontal direction from the J1 axis to W at q = 0 (of J2 x J1 when W is on the J1
-    axis).  Posture bits of these points: docs/kinematics.md.
+    axis).  Righty: Wf in front of the J1 axis; above: E above the S-W line in the arm plane
+    (docs/kinematics.md).
     """
 
     def __init__(self, model, g: Geometry):
@@ -67,12 +70,16 @@ class ArmPlane:
         E = _nearest_on(p[2], a[2], S, a[1])
         W = _nearest_on(p[3], a[3], p[4], a[4])
         self.model = model
-        self.attached = model.attach_points([(1, S), (2, E), (3, W)])
+        pts = [(1, S), (2, E), (3, W)]
+        if g.n > 5:
+            pts.append((5, _nearest_on(p[5], a[5], p[4], a[4])))
+        self.attached = model.attach_points(pts)
         v = W - S
         v = v - (v @ a[0]) * a[0] - (v @ a[1]) * a[1]
         if np.linalg.norm(v) < 1e-3:
             v = np.cross(a[1], a[0])
         self.f0 = v / np.linalg.norm(v)
+        self.hf0 = cross(self.h1, self.f0)
         # J5 = q5s makes J6 parallel to J4 (the wrist singularity), usually 0
         h4, h5, h6 = a[3], a[4], a[5] if g.n > 5 else a[4]
         u, w = h6 - (h6 @ h5) * h5, h4 - (h4 @ h5) * h5
@@ -84,14 +91,15 @@ class ArmPlane:
 
     def bits(self, q) -> int:
         """Righty / lefty and above / below of ``q``."""
-        S, E, W = self.model.joint_points(q, self.attached)
+        pts = self.model.joint_points(q, self.attached)
+        S, E, W = pts[:3]
         c, s = math.cos(q[0]), math.sin(q[0])
         h, f0 = self.h1, self.f0
         # Rodrigues rotation of f0 (perpendicular to h) about h by q1
-        f = f0 * c + np.cross(h, f0) * s
+        f = f0 * c + self.hf0 * s
         ws, es = W - S, E - S
         wx, wz, ex, ez = ws @ f, ws @ h, es @ f, es @ h
-        bits = RIGHTY if wx >= 0 else LEFTY
+        bits = RIGHTY if (pts[3] - S if len(pts) > 3 else ws) @ f >= 0 else LEFTY
         bits |= ABOVE if wx * ez - wz * ex > 0 else BELOW
         return bits
 

@@ -7,7 +7,8 @@ shoulder) solves with every branch.  The elbow swivel angle (docs/kinematics.md)
 function of q7 along each branch: a given swivel is found by a scan of q7 (10 deg steps) and
 secant steps on each bracket, which leave the pose exact and the swivel within 1e-10 rad.
 With the swivel free, q7 keeps its current value when a solution there is inside the limits
-(the redundancy parameter of the arm, as Franka's own IK), else the nearest q7 that has one.
+(the redundancy parameter of the arm, as Franka's own IK), else the nearest q7 that has one
+(20 deg scan both ways, refined back towards the current q7 in 5 deg steps).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ TWO_PI = 2.0 * math.pi
 #: the q7 scan (rad) and the swivel tolerance of a root (rad)
 SCAN_STEP = math.radians(10.0)
 FREE_STEP = math.radians(5.0)
+COARSE_STEP = math.radians(20.0)
 PSI_TOL = 1e-10
 #: a branch continues between scan samples when no joint jumps by more than this (rad)
 TRACK_JUMP = 0.6
@@ -113,17 +115,28 @@ class LockedJointSolver:
         if len(Q) and accept(list(Q)) is not None:
             return list(Q), 0.0
         first = list(Q)
-        for k in range(1, int(math.pi / FREE_STEP) + 1):
-            hits = []
+        # coarse scan of the whole range, then back towards the seed's q7 in fine steps
+        best = None
+        for k in range(1, int(math.pi / COARSE_STEP) + 1):
             for sgn in (1.0, -1.0):
-                Qk, m = self.at(T_flange, _wrap(q7 + sgn * k * FREE_STEP))
+                Qk, m = self.at(T_flange, _wrap(q7 + sgn * k * COARSE_STEP))
                 miss = min(miss, m)
                 if len(Qk) and accept(list(Qk)) is not None:
-                    hits.extend(Qk)
-                elif len(Qk) and not first:
+                    best = (k, sgn, Qk)
+                    break
+                if len(Qk) and not first:
                     first = list(Qk)        # reached, but not in the limits or the branch
-            if hits:
-                return hits, 0.0
+            if best:
+                break
+        if best:
+            k, sgn, Qk = best
+            fine = int(round(COARSE_STEP / FREE_STEP))
+            for j in range(1, fine):
+                Qj, _ = self.at(T_flange, _wrap(q7 + sgn * (k * COARSE_STEP - j * FREE_STEP)))
+                if not len(Qj) or accept(list(Qj)) is None:
+                    break
+                Qk = Qj
+            return list(Qk), 0.0
         return first, (0.0 if first else miss)
 
     # ------------------------------------------------------------------ swivel given

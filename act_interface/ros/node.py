@@ -140,6 +140,8 @@ class ActNode(Node):
             f'{"simulated time on /clock" if self.clock.simulated else "wall-clock stamps"}, '
             f'{self.trajectory_action.name}'
             + (f', {self.gripper_action.name}' if self.gripper_action else ''))
+        kin = self.core.kin
+        self.get_logger().info(f'IK of {self.cfg.name}: {kin.solver_name} ({kin.solver_reason})')
 
     def send(self, key: str, publisher, msg, log_time_ns: int) -> None:
         """Publish ``msg``, count it, and record it when the topic is recorded."""

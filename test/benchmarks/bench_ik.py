@@ -13,7 +13,8 @@ solution inside the soft limits whose kept components meet 1e-5 m and 1e-5 rad. 
   ``TRAC_IK(base, tip, urdf, 0.005, 1e-5, SolveType.Speed)`` (5 ms timeout, the ROS default),
   its joint limits set to the same soft limits; success checked by our FK as ours.
 
-Run:  python test/benchmarks/bench_ik.py [--n 10000] [--trac-n 10000] [--seed 1] [--robots ...]
+Run:  python test/benchmarks/bench_ik.py [--n 10000] [--trac-n 10000] [--n-elbow 1000] [--seed 1]
+[--robots ...]
 Target (issue 21): >= 99.9 % on every arm, mean <= 0.05 ms where a closed form applies and
 <= 0.5 ms elsewhere, ahead of TRAC-IK on every arm in the same run.
 """
@@ -147,6 +148,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--n', type=int, default=10000)
     ap.add_argument('--trac-n', type=int, default=10000, help='poses for TRAC-IK (0: none)')
+    ap.add_argument('--n-elbow', type=int, default=1000,
+                    help='poses of the 7-axis "elbow given" rows (the Panda\'s J7 search is slow)')
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--robots', nargs='*', default=ROBOTS)
     a = ap.parse_args()
@@ -162,10 +165,12 @@ def main():
         fk = fk_cost(k)
         cases = [('ik', ELBOW_FREE if k.n == 7 else 0, None)]
         if k.n == 7:
-            cases.append(('ik, elbow given', 0, [k.elbow_angle(q) for q in qs]))
+            m = min(a.n, a.n_elbow)
+            cases.append(('ik, elbow given', 0, [k.elbow_angle(q) for q in qs[:m]]))
         for label, flag, elbows in cases:
-            succ, t = run_ik(k, targets, mid, flag, elbows)
-            rows.append((name, label, a.n, succ, t.mean(), np.percentile(t, 99), fk))
+            m = a.n if elbows is None else len(elbows)
+            succ, t = run_ik(k, targets[:m], mid, flag, elbows)
+            rows.append((name, label, m, succ, t.mean(), np.percentile(t, 99), fk))
         succ, t = run_track(k, np.random.default_rng(a.seed + 1))
         rows.append((name, 'ik_track, 1 mm steps', len(t), succ, t.mean(), np.percentile(t, 99),
                      fk))

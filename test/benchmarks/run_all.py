@@ -38,8 +38,8 @@ ros_env.configure(force_loopback=True)  # loopback for every child process (inhe
 # name -> (script, full args, quick args, time limit full / quick in s)
 BENCHES = {
     'node': ('bench_node.py', [], ['--quick'], 900, 360),
-    'ik': ('bench_ik.py', ['--n', '10000', '--baseline-n', '1000'],
-           ['--n', '1000', '--baseline-n', '100'], 240, 90),
+    'ik': ('bench_ik.py', ['--n', '10000', '--trac-n', '10000', '--n-elbow', '1000'],
+           ['--n', '1000', '--trac-n', '1000', '--n-elbow', '100'], 3600, 900),
     'planning': ('bench_planning.py', ['--repeat', '200'], ['--repeat', '30'], 240, 60),
     'sim': ('bench_sim.py', ['--cycles', '1500'], ['--cycles', '300'], 240, 60),
     'recorder': ('bench_recorder.py', ['--seconds', '8'], ['--seconds', '2'], 240, 60),
@@ -121,28 +121,31 @@ def rows_node(rows: Rows, json_path: str, text: str) -> None:
 
 
 def rows_ik(rows: Rows, text: str) -> None:
-    pat = re.compile(r'^(\S+)\s+(ik|ik, elbow given|ik_track, 1 mm steps|baseline: LM \+ restarts)'
+    pat = re.compile(r'^(\S+)\s+(ik|ik, elbow given|ik_track, 1 mm steps|TRAC-IK)'
                      r'\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+(\d+)\s*$', re.M)
-    ratio = {m.group(1): float(m.group(2)) for m in re.finditer(
-        r'^(\S+): ik mean time = ([\d.]+) x the baseline', text, re.M)}
+    verdict = {m.group(1): (float(m.group(2)), m.group(3), m.group(4)) for m in re.finditer(
+        r'^(\S+): ik mean time = ([\d.]+) x TRAC-IK.*?target ([\d.]+) ms \((?:closed form|'
+        r'numerical)\): (holds|not met)', text, re.M)}
+    solver = {m.group(1): m.group(2) for m in re.finditer(r'^solver (\S+): (.*)$', text, re.M)}
     base = {}
     found = list(pat.finditer(text))
     for m in found:
-        if m.group(2).startswith('baseline'):
-            base[m.group(1)] = (float(m.group(4)), float(m.group(5)))
+        if m.group(2) == 'TRAC-IK':
+            base[m.group(1)] = (float(m.group(4)), float(m.group(5)), m.group(6))
     for m in found:
-        robot, solver, n, succ, mean, p99, per_fk = m.groups()
-        if solver.startswith('baseline'):
+        robot, label, n, succ, mean, p99, per_fk = m.groups()
+        if label == 'TRAC-IK':
             continue
         succ, mean = float(succ), float(mean)
         b = base.get(robot)
-        is_target = solver == 'ik' and robot in ('articulated_6axis', 'articulated_7axis')
-        rows.add('6 IK', f'{robot} {solver}: success % / mean ms (p99 {p99} ms, {n} poses, '
+        v = verdict.get(robot) if label == 'ik' else None
+        name = f' [{solver[robot]}]' if label == 'ik' and robot in solver else ''
+        rows.add('6 IK', f'{robot} {label}{name}: success % / mean ms (p99 {p99} ms, {n} poses, '
                  f'{per_fk} FK calls)', f'{succ:.2f} % / {mean:.3f} ms',
-                 f'{b[0]:.1f} % / {b[1]:.2f} ms LM + restarts' if b and solver == 'ik' else '',
-                 f'{ratio[robot]:.3f}' if solver == 'ik' and robot in ratio else '',
-                 '>= 99.9 %, <= 0.5 ms' if is_target else '',
-                 (succ >= 99.9 and mean <= 0.5) if is_target else None)
+                 f'{b[0]:.2f} % / {b[1]:.3f} ms (p99 {b[2]} ms) TRAC-IK' if b and label == 'ik'
+                 else '', f'{v[0]:.3f}' if v else '',
+                 f'>= 99.9 %, <= {v[1]} ms, ahead of TRAC-IK' if v else '',
+                 (v[2] == 'holds') if v else None)
     if not found:
         rows.add('6 IK', 'bench_ik printed no table (see its log)', '-')
 
