@@ -228,8 +228,9 @@ class IkSolver:
             msg += f' and the orientation by {rot_miss * A:.4g} {self.units.angle_name}'
         return UnreachableError(msg, position_miss_m=pos_miss, rotation_miss_rad=rot_miss)
 
-    def result(self, q, T_c, T_rb, T_tf) -> IkResult:
-        pe, re = self.kept_error(q, T_c, T_rb, T_tf)
+    def result(self, q, T_c, T_rb, T_tf, errors=None) -> IkResult:
+        """The :class:`IkResult` of ``q`` (``errors``: its kept errors when just measured)."""
+        pe, re = self.kept_error(q, T_c, T_rb, T_tf) if errors is None else errors
         return IkResult(q=q, position_error_m=pe, rotation_error_rad=re,
                         struct_flag=self.postures.posture(q),
                         elbow=self.postures.elbow_angle(q))
@@ -278,8 +279,11 @@ class IkSolver:
             cands = [self.lm(c, pb.T_t, pb.T_tf, pb.T_rb, pb.lim)[0] for c in seeds]
             cands = [c for c in cands if self.meets(c, pb.T_t, pb.T_tf, pb.T_rb)]
         q, outside = self.select(cands, pb.q_cur, pb.lim, pb.want, pb.mask)
+        errors = None
         if q is not None and not numeric:
-            q = self._polish(q, pb)
+            errors = self.miss(q, pb.T_t, pb.T_tf, pb.T_rb)
+            if errors[0] > POS_TOL or errors[1] > ROT_TOL:
+                q, errors = self._polish(q, pb), None
             if q is not None and pb.mask and self.postures.posture(q) & pb.mask != pb.want:
                 q = None
             numeric = q is None      # the closed form disagrees with the model: search
@@ -289,10 +293,10 @@ class IkSolver:
             # chain's reach is a least-squares one there; its answers seed the search
             numeric = True
         if q is None and numeric:
-            q = self._numeric_search(pb)
+            q, errors = self._numeric_search(pb), None
         if q is None:
             raise self._failure(pb, cands, miss, outside)
-        return self.result(q, pb.T_c, pb.T_rb, pb.T_tf)
+        return self.result(q, pb.T_c, pb.T_rb, pb.T_tf, errors)
 
     def _failure(self, pb: IkTarget, cands, miss, outside) -> Exception:
         """The error of an IK without solution: limits, branch, or out of reach."""
