@@ -229,6 +229,12 @@ class DecomposedSolver:
             miss = min(miss, pe)
         return Q[keep], (0.0 if keep else miss)
 
+    def tip_pose(self, q) -> np.ndarray:
+        """End frame of the (snapped / approximated) chain at ``q`` (4x4, base frame)."""
+        T = self._robot.fwdkin(np.asarray(q, dtype=float)[:6])
+        T[:3, :3] = T[:3, :3] @ self.R0T.T
+        return T
+
     def solve6(self, T_flange, seed, least_squares: bool = False):
         """Candidates of a flange pose (the :class:`~act_interface.kinematics.analytic.
         PlanarArmSolver` interface): ``(list of joint vectors, miss_m)``."""
