@@ -8,7 +8,8 @@ function of q7 along each branch: a given swivel is found by a scan of q7 (10 de
 secant steps on each bracket, which leave the pose exact and the swivel within 1e-10 rad.
 With the swivel free, q7 keeps its current value when a solution there is inside the limits
 (the redundancy parameter of the arm, as Franka's own IK), else the nearest q7 that has one
-(20 deg scan both ways, refined back towards the current q7 in 5 deg steps).
+(20 deg scan both ways, refined back towards the current q7 in 5 deg steps; a full 5 deg scan
+catches feasible windows narrower than 20 deg).
 """
 
 from __future__ import annotations
@@ -31,10 +32,72 @@ COARSE_STEP = math.radians(20.0)
 PSI_TOL = 1e-10
 #: a branch continues between scan samples when no joint jumps by more than this (rad)
 TRACK_JUMP = 0.6
+#: Newton seeds per call for the steep branches
+NEWTON_SEEDS = 8
 
 
 def _wrap(a):
     return (a + math.pi) % TWO_PI - math.pi
+
+
+def _cross_rows(a, b) -> np.ndarray:
+    """Row-wise cross products of (N, 3) arrays (or a 3-vector and rows); np.cross's
+    overhead dominates at these sizes."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _swivel_many(S, E, W) -> np.ndarray:
+    """:func:`~act_interface.kinematics.analytic.swivel_angle` of (N, 3) point rows."""
+    sw = W - S
+    L = np.linalg.norm(sw, axis=1)
+    u = sw / np.maximum(L, 1e-300)[:, None]
+    e = E - S
+    e = e - np.sum(e * u, axis=1)[:, None] * u
+    v0 = np.array([0.0, 0.0, 1.0]) - u[:, 2:3] * u
+    nv = np.linalg.norm(v0, axis=1)
+    vertical = nv < 1e-9
+    if vertical.any():
+        v0[vertical] = np.array([1.0, 0.0, 0.0]) - u[vertical, 0:1] * u[vertical]
+        nv[vertical] = np.linalg.norm(v0[vertical], axis=1)
+    v0 = v0 / nv[:, None]
+    out = np.arctan2(np.sum(_cross_rows(v0, e) * u, axis=1), np.sum(v0 * e, axis=1))
+    out[(L < 1e-10) | (np.linalg.norm(e, axis=1) < 1e-9)] = 0.0
+    return out
+
+
+class _SewPoints:
+    """Shoulder, elbow and wrist points of many joint vectors at once, by the product of
+    exponentials of the joints before each (the same points as the model's sew frames)."""
+
+    def __init__(self, model, g: Geometry):
+        q0 = np.zeros(g.n)
+        self.points = [np.asarray(p, dtype=float) for p in model.sew_points(q0)]
+        self.upto = []
+        for p in self.points:
+            # the number of joints that move the point: the first k whose motion moves it
+            k = 0
+            for i in range(g.n):
+                q = q0.copy()
+                q[i] = 0.5
+                if np.linalg.norm(model.sew_points(q)[len(self.upto)] - p) > 1e-12:
+                    k = i + 1
+            self.upto.append(k)
+        self.axis, self.point = g.axis, g.point
+
+    def __call__(self, Q) -> list[np.ndarray]:
+        Q = np.atleast_2d(Q)
+        out = []
+        for P0, k in zip(self.points, self.upto):
+            P = np.repeat(P0[None, :], len(Q), axis=0)
+            for i in range(k - 1, -1, -1):
+                a, c = self.axis[i], self.point[i]
+                v = P - c
+                cs, sn = np.cos(Q[:, i])[:, None], np.sin(Q[:, i])[:, None]
+                P = c + v * cs + _cross_rows(a, v) * sn + (v @ a)[:, None] * a * (1.0 - cs)
+            out.append(P)
+        return out
 
 
 class LockedJointSolver:
@@ -62,6 +125,11 @@ class LockedJointSolver:
         arm model (:class:`~act_interface.kinematics.model.ArmModel`, for Newton steps)."""
         self._swivel = swivel
         self._model = model
+        self._sew = _SewPoints(model, model.geometry)
+
+    def swivels(self, Q) -> np.ndarray:
+        """Swivel angles (rad) of the rows of ``Q`` (vectorised)."""
+        return _swivel_many(*self._sew(Q))
 
     def newton(self, T_flange, psi: float, q0, iters: int = 10):
         """Newton steps on the pose and the swivel together (7 equations, 7 unknowns), for
@@ -71,16 +139,13 @@ class LockedJointSolver:
         for _ in range(iters):
             T, Jv, Jw = self._model.control_point(q)
             e = np.concatenate([pt - T[:3, 3], geo.log_so3(Rt @ T[:3, :3].T)])
-            s0 = self._swivel(q)
+            h = 1e-7
+            sw = self.swivels(np.vstack([q, q + h * np.eye(7)]))
+            s0 = float(sw[0])
             f = _wrap(s0 - psi)
             if abs(f) < PSI_TOL and float(np.abs(e).max()) < 1e-11:
                 return q
-            h = 1e-7
-            grad = np.empty(7)
-            for i in range(7):
-                qh = q.copy()
-                qh[i] += h
-                grad[i] = _wrap(self._swivel(qh) - s0) / h
+            grad = _wrap(sw[1:] - s0) / h
             J = np.vstack([Jv, Jw, grad])
             try:
                 dq = np.linalg.solve(J, np.append(e, -f))
@@ -137,6 +202,17 @@ class LockedJointSolver:
                     break
                 Qk = Qj
             return list(Qk), 0.0
+        # a feasible window narrower than the coarse step: the whole range in fine steps
+        for k in range(1, int(math.pi / FREE_STEP) + 1):
+            if k % int(round(COARSE_STEP / FREE_STEP)) == 0:
+                continue                        # seen by the coarse scan
+            hits = []
+            for sgn in (1.0, -1.0):
+                Qk, m = self.at(T_flange, _wrap(q7 + sgn * k * FREE_STEP))
+                if len(Qk) and accept(list(Qk)) is not None:
+                    hits.extend(Qk)
+            if hits:
+                return hits, 0.0
         return first, (0.0 if first else miss)
 
     # ------------------------------------------------------------------ swivel given
@@ -176,49 +252,58 @@ class LockedJointSolver:
         """Every solution found with the swivel ``psi``: ``(candidates, miss)``."""
         n = int(round(TWO_PI / SCAN_STEP))
         grid = -math.pi + (np.arange(n) + 0.5) * (TWO_PI / n)
-        samples = []
+        samples = []          # per q7: (Q (m, 7), swivel errors (m,))
         miss = math.inf
         for q7 in grid:
             Q, m = self.at(T_flange, float(q7))
             miss = min(miss, m)
-            samples.append([(q, self._psi_err(q, psi)) for q in Q])
-        if not any(samples):
+            f = _wrap(self.swivels(Q) - psi) if len(Q) else np.empty(0)
+            samples.append((Q, f))
+        if not any(len(Q) for Q, _ in samples):
             return [], miss
         out = []
-        tried = []
         for k in range(n):
-            nxt = samples[(k + 1) % n]
-            for q, f in samples[k]:
-                if abs(f) < PSI_TOL:
-                    out.append(q)
+            Q, F = samples[k]
+            Qn, Fn = samples[(k + 1) % n]
+            for i in np.flatnonzero(np.abs(F) < PSI_TOL):
+                out.append(Q[i])
+            if not len(Q) or not len(Qn):
+                continue
+            # follow each branch to the next sample: the nearest solution there
+            D = np.abs(_wrap(Q[:, None, :6] - Qn[None, :, :6])).max(axis=2)
+            J = np.argmin(D, axis=1)
+            for i, j in enumerate(J):
+                f, f2 = float(F[i]), float(Fn[j])
+                if D[i, j] > TRACK_JUMP or (f > 0) == (f2 > 0) or abs(f - f2) >= math.pi \
+                        or abs(f) < PSI_TOL:
                     continue
-                if not nxt:
-                    continue
-                d = [np.abs(_wrap(q2[:6] - q[:6])).max() for q2, _ in nxt]
-                j = int(np.argmin(d))
-                if d[j] > TRACK_JUMP:
-                    continue
-                q2, f2 = nxt[j]
-                if (f > 0) != (f2 > 0) and abs(f - f2) < math.pi:
-                    qb = q2.copy()
-                    if k == n - 1:
-                        qb[6] += TWO_PI             # across the +-pi seam of the scan
-                    r = self._root(T_flange, psi, q, qb, f, f2)
-                    if r is None:
-                        r = self.newton(T_flange, psi, q if abs(f) < abs(f2) else q2)
-                        tried.append(k)
-                    if r is not None:
-                        r = r.copy()
-                        r[6] = _wrap(r[6])
-                        out.append(r)
-        if not out:
-            # no bracket held: Newton from the samples nearest the swivel (steep branches)
-            flat = sorted((abs(f), k, i) for k, smp in enumerate(samples)
-                          for i, (_, f) in enumerate(smp))
-            for _, k, i in flat[:6]:
-                r = self.newton(T_flange, psi, samples[k][i][0])
+                qb = Qn[j].copy()
+                if k == n - 1:
+                    qb[6] += TWO_PI             # across the +-pi seam of the scan
+                r = self._root(T_flange, psi, Q[i], qb, f, f2)
+                if r is None:
+                    r = self.newton(T_flange, psi, Q[i] if abs(f) < abs(f2) else Qn[j])
                 if r is not None:
+                    r = r.copy()
+                    r[6] = _wrap(r[6])
                     out.append(r)
+        # Newton from the samples nearest the swivel that no root found so far is close to
+        # (branches too steep in q7 to bracket: near singular)
+        flat = sorted((abs(float(f)), k, i) for k, (_, F) in enumerate(samples)
+                      for i, f in enumerate(F))
+        tries = 0
+        for _, k, i in flat:
+            if tries >= NEWTON_SEEDS:
+                break
+            q0 = samples[k][0][i]
+            if any(np.abs(_wrap(r - q0)).max() < 0.3 for r in out):
+                continue
+            tries += 1
+            r = self.newton(T_flange, psi, q0)
+            if r is not None:
+                r = r.copy()
+                r[6] = _wrap(r[6])
+                out.append(r)
         return out, 0.0
 
     def solve_near(self, T_flange, psi: float, seed):
