@@ -222,8 +222,8 @@ def test_tilted_ur5_still_exact(tmp_path):
 
 def test_panda_swivel_given_is_met():
     """Panda with a given swivel: the 1-D search of J7 meets the swivel to 1e-9 rad where it
-    finds a solution; it finds 15 of these 20 (near-singular samples are missed: a limit of
-    the search written in docs/kinematics.md)."""
+    finds a solution; it finds 18 of these 20 (near-singular samples can be missed: a limit
+    of the search written in docs/kinematics.md)."""
     k = kin('panda')
     rng = np.random.default_rng(9)
     mid = k.cfg.soft_limits.mean(axis=1)
@@ -239,7 +239,7 @@ def test_panda_swivel_given_is_met():
         assert abs(math.remainder(k.elbow_angle(r.q) - psi, 2 * math.pi)) < 1e-9
         pe, re = k.kept_error(r.q, T)
         assert pe < TOL and re < TOL
-    assert ok >= 15
+    assert ok >= 18
 
 
 def test_kinematics_needs_no_meshes():

@@ -727,3 +727,17 @@ def test_ik_solves_all_of_10000_random_poses(name):
     print(f'{name}: {IK_POSES - len(failed)} of {IK_POSES} solved, worst kept error '
           f'{worst_p:.1e} m {worst_r:.1e} rad')
     assert len(qs) == IK_POSES and failed == [], failed[:5]
+
+
+def test_every_builtin_robot_gets_its_closed_form():
+    """The solver each built-in robot gets (logged by the node at start): its closed form,
+    on the chain as written (no snapping), with the reason."""
+    expect = {'cartesian_1axis': 'linear', 'cartesian_2axis': 'linear',
+              'cartesian_3axis': 'linear', 'scara_4axis': 'closed form: SCARA',
+              'articulated_5axis': 'closed form: 5-axis planar arm',
+              'articulated_6axis': 'closed form: planar arm, spherical wrist',
+              'articulated_7axis': 'closed form: S-R-S at the swivel angle'}
+    for name in NAMES:
+        k = kin(name)
+        assert k.solver_name.startswith(expect[name]), (name, k.solver_name)
+        assert 'snapped' not in k.solver_name and k.solver_reason
