@@ -9,7 +9,8 @@ solution inside the soft limits whose kept components meet 1e-5 m and 1e-5 rad. 
   the pose only); the solver the arm got is printed (closed form or numerical);
 - ``ik, elbow given``: 7-axis with the swivel of the sampled configuration;
 - ``ik_track, 1 mm steps``: 50 mm lines from random configurations;
-- ``TRAC-IK``: ``pytracik`` 0.0.3 on the same poses from the same seed,
+- ``TRAC-IK``: ``pytracik`` 0.0.3 on the same poses from the same seed, alternating with
+  ``ik`` pose by pose (both see the same load of the shared machine),
   ``TRAC_IK(base, tip, urdf, 0.005, 1e-5, SolveType.Speed)`` (5 ms timeout, the ROS default),
   its joint limits set to the same soft limits; success checked by our FK as ours.
 
@@ -87,26 +88,50 @@ def quaternion_xyzw(R) -> tuple[float, float, float, float]:
     return v[0], v[1], v[2], (R[m, j] - R[j, m]) / s
 
 
-def run_tracik(k, targets, seed_q):
-    """TRAC-IK (pytracik) on the flange poses, limits = our soft limits."""
-    import pytracik
+class TracIk:
+    """TRAC-IK (pytracik) on the flange poses of one arm, its limits = our soft limits."""
 
-    cfg = k.cfg
-    solver = pytracik.TRAC_IK(cfg.base_link, cfg.flange_link, pathlib.Path(cfg.urdf_path)
-                              .read_text(), 0.005, 1e-5, pytracik.SolveType.Speed)
-    lim = cfg.soft_limits
-    pytracik.set_joint_limits(solver, lim[:, 0].copy(), lim[:, 1].copy())
-    times = np.empty(len(targets))
-    ok = 0
-    seed = np.asarray(seed_q, dtype=float)
-    for i, T in enumerate(targets):
+    def __init__(self, k):
+        import pytracik
+
+        cfg = k.cfg
+        self._pt = pytracik
+        self.solver = pytracik.TRAC_IK(cfg.base_link, cfg.flange_link,
+                                       pathlib.Path(cfg.urdf_path).read_text(), 0.005, 1e-5,
+                                       pytracik.SolveType.Speed)
+        lim = cfg.soft_limits
+        pytracik.set_joint_limits(self.solver, lim[:, 0].copy(), lim[:, 1].copy())
+
+    def __call__(self, T, seed):
+        """``(q or None, seconds)``."""
         qx, qy, qz, qw = quaternion_xyzw(T[:3, :3])
         t0 = time.perf_counter()
-        r = pytracik.ik(solver, seed, T[0, 3], T[1, 3], T[2, 3], qx, qy, qz, qw)
-        times[i] = time.perf_counter() - t0
-        if r[0] >= 0:
-            ok += _ok(k, np.asarray(r[1:], dtype=float), T, lim)
-    return ok / len(targets), times
+        r = self._pt.ik(self.solver, seed, T[0, 3], T[1, 3], T[2, 3], qx, qy, qz, qw)
+        dt = time.perf_counter() - t0
+        return (np.asarray(r[1:], dtype=float) if r[0] >= 0 else None), dt
+
+
+def run_side_by_side(k, targets, seed_q, flag, n_trac):
+    """Ours and TRAC-IK on the same poses, alternating pose by pose, so that both see the
+    same load of the shared machine: ``((success, times), (success, times))``."""
+    lim = k.cfg.soft_limits
+    trac = TracIk(k)
+    seed = np.asarray(seed_q, dtype=float)
+    ours_t, trac_t = np.empty(len(targets)), np.empty(n_trac)
+    ours_ok = trac_ok = 0
+    for i, T in enumerate(targets):
+        t0 = time.perf_counter()
+        try:
+            r = k.ik(T, seed_q, flag, 0.0)
+            good = True
+        except ActError:
+            good = False
+        ours_t[i] = time.perf_counter() - t0
+        ours_ok += good and _ok(k, r.q, T, lim)
+        if i < n_trac:
+            q, trac_t[i] = trac(T, seed)
+            trac_ok += q is not None and _ok(k, q, T, lim)
+    return (ours_ok / len(targets), ours_t), (trac_ok / max(1, n_trac), trac_t)
 
 
 def run_track(k, rng, paths=40, steps=50, step_m=0.001):
@@ -163,21 +188,19 @@ def main():
         targets = [k.tcp_in_robot(q) for q in qs]
         mid = lim.mean(axis=1)
         fk = fk_cost(k)
-        cases = [('ik', ELBOW_FREE if k.n == 7 else 0, None)]
+        flag = ELBOW_FREE if k.n == 7 else 0
+        m_trac = min(a.trac_n, a.n) if k.n >= 6 else 0
+        (succ, t), (tsucc, tt) = run_side_by_side(k, targets, mid, flag, m_trac)
+        rows.append((name, 'ik', a.n, succ, t.mean(), np.percentile(t, 99), fk))
         if k.n == 7:
             m = min(a.n, a.n_elbow)
-            cases.append(('ik, elbow given', 0, [k.elbow_angle(q) for q in qs[:m]]))
-        for label, flag, elbows in cases:
-            m = a.n if elbows is None else len(elbows)
-            succ, t = run_ik(k, targets[:m], mid, flag, elbows)
-            rows.append((name, label, m, succ, t.mean(), np.percentile(t, 99), fk))
+            succ, t = run_ik(k, targets[:m], mid, 0, [k.elbow_angle(q) for q in qs[:m]])
+            rows.append((name, 'ik, elbow given', m, succ, t.mean(), np.percentile(t, 99), fk))
         succ, t = run_track(k, np.random.default_rng(a.seed + 1))
         rows.append((name, 'ik_track, 1 mm steps', len(t), succ, t.mean(), np.percentile(t, 99),
                      fk))
-        if a.trac_n and k.n >= 6:
-            m = min(a.trac_n, a.n)
-            succ, t = run_tracik(k, targets[:m], mid)
-            rows.append((name, 'TRAC-IK', m, succ, t.mean(), np.percentile(t, 99), fk))
+        if m_trac:
+            rows.append((name, 'TRAC-IK', m_trac, tsucc, tt.mean(), np.percentile(tt, 99), fk))
         print(f'{name}: done', file=sys.stderr, flush=True)
     print(f'IK benchmark (TRAC-IK method, tolerance {TOL:g} m / {TOL:g} rad, seed {a.seed})')
     for name, s in solvers.items():
