@@ -195,7 +195,6 @@ class DecomposedSolver:
         # about the snapping times the reach: such answers are refined on the real model
         self.ls_accept = LS_ACCEPT + 20.0 * dev
         self.R0T = tip[:3, :3].T.copy()
-        self._T = np.eye(4)
 
     def solve_tip(self, T_tip: np.ndarray, least_squares: bool = False):
         """Every branch placing the end frame at ``T_tip`` (4x4, base frame).
@@ -205,7 +204,7 @@ class DecomposedSolver:
         :returns: ``(Q, miss)``: an (m, 6) array of joint vectors, and the position miss (m)
             of the best least-squares answer when there is no exact one (0.0 otherwise).
         """
-        T = self._T
+        T = np.eye(4)       # per call: the solver is shared by the node's threads
         T[:3, :3] = T_tip[:3, :3] @ self.R0T
         T[:3, 3] = T_tip[:3, 3]
         sol = self._robot.calculate_IK(T)

@@ -118,7 +118,6 @@ class LockedJointSolver:
         self.h7_local = R0.T @ g.axis[6]            # J7 axis in the flange frame at q = 0
         self.c = R0.T @ (g.F0[:3, 3] - g.point[6])  # joint-7 origin -> flange, flange frame
         self._swivel = None
-        self._T = np.eye(4)
 
     def bind(self, swivel, model) -> None:
         """Give the swivel function ``swivel(q) -> rad`` (the posture's elbow angle) and the
@@ -158,7 +157,7 @@ class LockedJointSolver:
     # ------------------------------------------------------------------ one q7
     def at(self, T_flange, q7: float):
         """All joint vectors reaching ``T_flange`` with J7 = ``q7``: ``((m, 7) array, miss)``."""
-        T = self._T
+        T = np.eye(4)       # per call: the solver is shared by the node's threads
         Rl = _rot_axis(self.h7_local, q7)
         R = T_flange[:3, :3]
         T[:3, :3] = R @ Rl.T
