@@ -358,8 +358,8 @@ class IkSolver:
     def _corrected_seed(self, seeder, s, pb: IkTarget):
         """One fixed-point step on a seed of the approximate arm: solve it again for the
         target moved by the two arms' difference at the seed (``T inv(F_real) F_approx``),
-        keep the branch nearest the seed; the seeds' median distance to the answer drops
-        from about 0.4 to 0.07 rad on the xArm6 (fewer Newton steps)."""
+        keep the branch nearest the seed (closer seeds, fewer Newton steps; figures in
+        docs/kinematics.md)."""
         try:
             F_real = self.model.flange_in_base(s)
             T2 = pb.T_ft @ geo.inv_transform(F_real) @ seeder.tip_pose(s)
