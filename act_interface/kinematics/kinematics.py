@@ -197,9 +197,3 @@ class Kinematics(ArmModel):
         """
         return self.solver.ik_track(tcp_in_robot, q_seed, elbow, robot_in_base, tcp_in_flange,
                                     limits)
-
-    def _lm(self, q0, T_t, T_tf, T_rb, lim, iters=60, clip=True):
-        """Levenberg-Marquardt on the kept residual from ``q0`` (the IK benchmark's baseline);
-        ``lim``: (n, 2) array or ``None``."""
-        lim = None if lim is None else self.solver.limits_of(lim)
-        return self.solver.lm(q0, T_t, T_tf, T_rb, lim, iters, clip)
