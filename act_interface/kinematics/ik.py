@@ -92,7 +92,7 @@ class IkSolver:
     """IK of one arm on its task (see the module docstring)."""
 
     def __init__(self, model: ArmModel, spec: KindSpec, task: Task | None, postures: Postures,
-                 units: Units):
+                 units: Units, seeder=None):
         cfg = model.cfg
         self.cfg = cfg
         self.n = model.n
@@ -102,6 +102,8 @@ class IkSolver:
         self.postures = postures
         self.analytic = postures.analytic
         self.units = units
+        #: closed form of a nearby arm whose branches seed the numerical search (or None)
+        self.seeder = seeder
         self.revolute = np.array([k == REVOLUTE for k in cfg.joint_kinds])
         self._vmax = cfg.max_speeds
         kinds = cfg.joint_kinds
@@ -150,7 +152,9 @@ class IkSolver:
         lam = 1e-6
         eye = np.eye(self.n)
         for _ in range(iters):
-            if err < 1e-26:
+            # |e| < 3e-12: well inside POS_TOL / ROT_TOL; below it float noise of the FK
+            # rejects every step and only grows the damping
+            if err < 1e-23:
                 break
             g = J.T @ e
             H = J.T @ J
@@ -224,8 +228,9 @@ class IkSolver:
             msg += f' and the orientation by {rot_miss * A:.4g} {self.units.angle_name}'
         return UnreachableError(msg, position_miss_m=pos_miss, rotation_miss_rad=rot_miss)
 
-    def result(self, q, T_c, T_rb, T_tf) -> IkResult:
-        pe, re = self.kept_error(q, T_c, T_rb, T_tf)
+    def result(self, q, T_c, T_rb, T_tf, errors=None) -> IkResult:
+        """The :class:`IkResult` of ``q`` (``errors``: its kept errors when just measured)."""
+        pe, re = self.kept_error(q, T_c, T_rb, T_tf) if errors is None else errors
         return IkResult(q=q, position_error_m=pe, rotation_error_rad=re,
                         struct_flag=self.postures.posture(q),
                         elbow=self.postures.elbow_angle(q))
@@ -274,16 +279,24 @@ class IkSolver:
             cands = [self.lm(c, pb.T_t, pb.T_tf, pb.T_rb, pb.lim)[0] for c in seeds]
             cands = [c for c in cands if self.meets(c, pb.T_t, pb.T_tf, pb.T_rb)]
         q, outside = self.select(cands, pb.q_cur, pb.lim, pb.want, pb.mask)
+        errors = None
         if q is not None and not numeric:
-            q = self._polish(q, pb)
+            errors = self.miss(q, pb.T_t, pb.T_tf, pb.T_rb)
+            if errors[0] > POS_TOL or errors[1] > ROT_TOL:
+                q, errors = self._polish(q, pb), None
             if q is not None and pb.mask and self.postures.posture(q) & pb.mask != pb.want:
                 q = None
             numeric = q is None      # the closed form disagrees with the model: search
+        if q is None and outside is None and getattr(self.analytic, 'deviation', 0.0) > 0.0 \
+                and hasattr(self.analytic, 'solve6'):
+            # a chain snapped from rounded values: a pose near the border of the snapped
+            # chain's reach is a least-squares one there; its answers seed the search
+            numeric = True
         if q is None and numeric:
-            q = self._numeric_search(pb)
+            q, errors = self._numeric_search(pb), None
         if q is None:
             raise self._failure(pb, cands, miss, outside)
-        return self.result(q, pb.T_c, pb.T_rb, pb.T_tf)
+        return self.result(q, pb.T_c, pb.T_rb, pb.T_tf, errors)
 
     def _failure(self, pb: IkTarget, cands, miss, outside) -> Exception:
         """The error of an IK without solution: limits, branch, or out of reach."""
@@ -306,32 +319,93 @@ class IkSolver:
         return self.unreachable(pe, re, '')
 
     def _polish(self, q, pb: IkTarget):
-        """Newton polish of an analytic candidate (needed with offsets the closed form skips)."""
+        """Newton polish of an analytic candidate (needed with offsets the closed form skips,
+        and on a chain snapped from rounded URDF values: there with the swivel kept too)."""
         if self.meets(q, pb.T_t, pb.T_tf, pb.T_rb):
             return q
+        if self.spec.swivel and not pb.free:
+            qn = self._newton_swivel(q, pb)
+            if qn is not None and self._inside(qn, pb.lim):
+                return qn
         qn, _ = self.lm(q, pb.T_t, pb.T_tf, pb.T_rb, pb.lim)
         if self.meets(qn, pb.T_t, pb.T_tf, pb.T_rb) and self._inside(qn, pb.lim):
             return qn
         return None
 
+    def _newton_swivel(self, q, pb: IkTarget, steps=8):
+        """Newton on the pose and the swivel together (7 x 7); ``None`` if not converged."""
+        q = np.array(q, dtype=float)
+        psi = float(pb.elbow)
+        swivel = self.postures.elbow_angle
+        for _ in range(steps + 1):
+            e, J = self.residual(q, pb.T_t, pb.T_tf, pb.T_rb)
+            s0 = swivel(q)
+            f = math.remainder(s0 - psi, TWO_PI)
+            pe, re = self.task.norms(e)
+            if pe <= POS_TOL and re <= ROT_TOL and abs(f) < 1e-10:
+                return q
+            grad = np.empty(self.n)
+            for i in range(self.n):
+                qh = q.copy()
+                qh[i] += 1e-7
+                grad[i] = math.remainder(swivel(qh) - s0, TWO_PI) / 1e-7
+            try:
+                q = q + np.linalg.solve(np.vstack([J, grad]), np.append(e, -f))
+            except np.linalg.LinAlgError:
+                return None
+        return None
+
+    def _corrected_seed(self, seeder, s, pb: IkTarget):
+        """One fixed-point step on a seed of the approximate arm: solve it again for the
+        target moved by the two arms' difference at the seed (``T inv(F_real) F_approx``),
+        keep the branch nearest the seed (closer seeds, fewer Newton steps; figures in
+        docs/kinematics.md)."""
+        try:
+            F_real = self.model.flange_in_base(s)
+            T2 = pb.T_ft @ geo.inv_transform(F_real) @ seeder.tip_pose(s)
+            C, _ = seeder.solve6(T2, s, least_squares=True)
+        except (AttributeError, ValueError):
+            return s
+        if not C:
+            return s
+        C = np.asarray(C)
+        d = np.abs(np.remainder(C - s + math.pi, TWO_PI) - math.pi).max(axis=1)
+        return C[int(np.argmin(d))] if d.min() < 0.5 else s
+
     def _numeric_search(self, pb: IkTarget, restarts=24):
-        """LM from the current joints, the analytic seeds and random seeds; branch-filtered."""
+        """Damped Newton from the seeder's branches (nearest first), the current joints, home,
+        mid-range and random seeds: the first solution in the branch and inside the limits."""
         rng = np.random.default_rng(12345)
         lim = pb.lim
-        seeds = [pb.q_cur, self.cfg.home, lim.array.mean(axis=1)]
-        found = []
-        for i in range(restarts):
+
+        def good(q):
+            return (self.meets(q, pb.T_t, pb.T_tf, pb.T_rb) and self._inside(q, lim)
+                    and (not pb.mask or self.postures.posture(q) & pb.mask == pb.want))
+
+        seeds = []
+        seeder = self.seeder
+        if seeder is None and hasattr(self.analytic, 'solve6') and \
+                getattr(self.analytic, 'deviation', 0.0) > 0.0:
+            seeder = self.analytic
+        if seeder is not None:
+            # the approximate arm's branches (and least-squares answers), nearest first
+            approx, _ = seeder.solve6(pb.T_ft, pb.q_cur, least_squares=True)
+            if approx:
+                A = self.wrap_into(np.array(approx), pb.q_cur, lim)
+                seeds = list(A[np.argsort(self.distance(A, pb.q_cur))])
+        seeds += [pb.q_cur, self.cfg.home, lim.array.mean(axis=1)]
+        n_approx = len(seeds) - 3
+        for i in range(len(seeds) + restarts - 3):
             s = seeds[i] if i < len(seeds) else rng.uniform(lim.lower, lim.upper)
-            q, _ = self.lm(s, pb.T_t, pb.T_tf, pb.T_rb, lim)
-            if self.meets(q, pb.T_t, pb.T_tf, pb.T_rb) and self._inside(q, lim):
-                if not pb.mask or self.postures.posture(q) & pb.mask == pb.want:
-                    found.append(q)
-                    if i < len(seeds):
-                        break
-        if not found:
-            return None
-        F = np.array(found)
-        return F[int(np.argmin(self.distance(F, pb.q_cur)))]
+            if i < n_approx:
+                s = self._corrected_seed(seeder, s, pb)
+            q = self._newton(s, pb.T_t, pb.T_tf, pb.T_rb, steps=20, damped=True)
+            if q is None:
+                continue
+            q = self.wrap_into(q[None, :], pb.q_cur, lim)[0]
+            if good(q):
+                return q
+        return None
 
     def _ik_cartesian(self, pb: IkTarget) -> IkResult:
         A, F0 = self._cart_A, self._cart_F0
@@ -361,6 +435,16 @@ class IkSolver:
         lim = self.limits_of(limits)
         q_seed = np.asarray(q_seed, dtype=float)
         if self.spec.swivel and elbow is not None and self.analytic is not None:
+            near = getattr(self.analytic, 'solve_near', None)
+            if near is not None:     # J7 the parameter: secant steps from the seed's q7
+                T_t = T_rb @ T_c
+                T_ft = T_t @ geo.inv_transform(T_tf) if T_tf is not None else T_t
+                q = near(T_ft, float(elbow), q_seed)
+                if q is not None:
+                    q = self.wrap_into(q[None, :], q_seed, lim)[0]
+                if q is not None and self.meets(q, T_t, T_tf, T_rb) and self._inside(q, lim) \
+                        and np.max(np.abs(q - q_seed) / self._vmax) <= 0.5:
+                    return self.result(q, T_c, T_rb, T_tf)
             return self.ik(T_c, q_seed, 0, elbow, T_rb, T_tf, lim)
         q = self._newton(q_seed, T_rb @ T_c, T_tf, T_rb)
         if q is None or np.max(np.abs(q - q_seed) / self._vmax) > 0.5:
@@ -370,16 +454,25 @@ class IkSolver:
             raise lim.worst_error(q, 'path point')
         return self.result(q, T_c, T_rb, T_tf)
 
-    def _newton(self, q_seed, T_t, T_tf, T_rb):
-        """A few Newton steps on the kept residual; ``None`` when 8 do not converge."""
+    def _newton(self, q_seed, T_t, T_tf, T_rb, steps=8, damped=False):
+        """A few Newton steps on the kept residual; ``None`` when ``steps`` do not converge.
+
+        :param damped: damped least-squares steps of at most 0.4 rad (seeds far from the
+            solution, near singular ones: the least-squares answers of a closed form)."""
         q = q_seed.copy()
-        for it in range(9):
+        for it in range(steps + 1):
             e, J = self.residual(q, T_t, T_tf, T_rb)
             pe, re = self.task.norms(e)
             if pe <= POS_TOL and re <= ROT_TOL:
                 break
-            if it == 8:
-                return None      # 8 Newton steps did not converge
+            if it == steps:
+                return None      # the Newton steps did not converge
+            if damped:
+                lam = 1e-8 + 1e-2 * float(e @ e)
+                dq = np.linalg.solve(J.T @ J + lam * np.eye(self.n), J.T @ e)
+                big = float(np.abs(dq).max())
+                q = q + (dq if big <= 0.4 else dq * (0.4 / big))
+                continue
             if J.shape[0] == self.n:
                 try:
                     dq = np.linalg.solve(J, e)
