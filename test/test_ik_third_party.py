@@ -164,9 +164,11 @@ def test_posture_fed_back_returns_the_branch(name):
 
 
 def _rounded_copy(k, tmp_path, subs) -> pathlib.Path:
-    text = pathlib.Path(k.cfg.urdf_path).read_text()
+    """The arm's URDF as the loader wrote it (meshes as absolute URIs) with ``subs`` made;
+    attributes are compared whitespace-blind (the loader writes ``<origin ... />``)."""
+    text = pathlib.Path(k.cfg.urdf_path).read_text().replace(' />', '/>')
     for old, new in subs:
-        assert old in text
+        assert old in text, old
         text = text.replace(old, new)
     out = tmp_path / 'rounded.urdf'
     out.write_text(text)
