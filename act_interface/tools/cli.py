@@ -2,7 +2,7 @@
 
 Subcommands: ``call``, ``list``, ``status``, ``info``, ``plot``, ``replay``, ``rerun``,
 ``conformance``, ``render``, ``up``, ``trajectory`` and ``gripper`` (the control_msgs
-actions).
+actions), ``view`` (the web page: ``act_interface/tools/view/``).
 Exit codes: 0 success, 1 the node answered an error / a check failed, 2 bad arguments,
 3 no node answered.
 """
@@ -344,9 +344,10 @@ def make_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest='command', metavar='COMMAND')
     sub.required = True
     from act_interface.tools.trajectory_cmd import add_parsers as _add_standard_actions
+    from act_interface.tools.view.command import add_parser as _add_view
     for add in (_add_list, _add_call, _add_status, _add_arm_pose, _add_info, _add_plot,
                 _add_replay, _add_conformance, _add_rerun, _add_render_parser, _add_up,
-                _add_standard_actions):
+                _add_standard_actions, _add_view):
         add(sub)
     return ap
 
