@@ -57,7 +57,7 @@ class ArmModel:
             self.urdf = yourdfpy.URDF.load(
                 io.StringIO(urdf_text), build_scene_graph=True, load_meshes=True,
                 build_collision_scene_graph=False, load_collision_meshes=False,
-                filename_handler=lambda name: self.resolver.resolve(name) or name)
+                filename_handler=lambda fname: self.resolver.resolve(fname) or fname)
         except Exception as exc:  # noqa: BLE001 - lxml, KeyError, ValueError...: one message
             raise ViewError(f'the robot_description URDF cannot be read ({type(exc).__name__}: '
                             f'{exc})', 'check it with check_urdf (liburdfdom) if installed') \
