@@ -5,7 +5,8 @@ Run:  ``python test/benchmarks/run_all.py [--quick] [--only node,ik,planning,sim
 
 Runs ``bench_node.py`` (call latency, motion acceptance, 1 kHz loop, accuracy, time optimality,
 scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_sim.py``, ``bench_recorder.py`` and
-``bench_trajectory.py`` (FollowJointTrajectory acceptance and tracking),
+``bench_trajectory.py`` (FollowJointTrajectory acceptance and tracking), ``bench_view.py``
+(the page: joint_states-to-page latency in the browser, the page server's CPU per arm),
 each as its own process with a time limit, keeps their full output in the log directory, and
 prints one Markdown table with the machine and the date: every figure next to the baseline
 measured in the same run, the ratio, the target and whether it holds.  The full run takes
@@ -45,6 +46,7 @@ BENCHES = {
     'recorder': ('bench_recorder.py', ['--seconds', '8'], ['--seconds', '2'], 240, 60),
     'trajectory': ('bench_trajectory.py', ['--goals', '20', '--trajectories', '5'],
                    ['--goals', '5', '--trajectories', '2'], 300, 120),
+    'view': ('bench_view.py', ['--seconds', '20'], ['--seconds', '8'], 600, 400),
 }
 
 
@@ -259,6 +261,23 @@ def rows_trajectory(rows: Rows, text: str) -> None:
         rows.add(group, 'bench_trajectory printed no figures (see its log)', '-')
 
 
+def rows_view(rows: Rows, text: str) -> None:
+    group = '9 page (actctl view)'
+    m = re.search(r'view latency: p50 ([\d.]+) ms p99 ([\d.]+) ms; dds p50 ([\d.]+) ms p99 '
+                  r'([\d.]+) ms; rate ([\d.]+) Hz; cpu per arm ([\d.]+) % \(1 arm\) ([\d.]+) % '
+                  r'\(2 arms\)', text)
+    if not m:
+        rows.add(group, 'bench_view printed no figures (see its log)', '-')
+        return
+    p50, p99, d50, d99, rate, cpu1, cpu2 = (float(v) for v in m.groups())
+    rows.add(group, f'joint_states -> page latency in the browser, one arm, p50 / p99 (page '
+             f'updates {rate:.0f} Hz)', f'{p50:.1f} / {p99:.1f} ms',
+             f'{d50:.2f} / {d99:.2f} ms DDS alone (rclpy subscription)', '', 'p99 <= 100 ms',
+             p99 <= 100.0)
+    rows.add(group, 'page server CPU per arm, 1 arm / 2 arms (% of a core)',
+             f'{cpu1:.1f} / {cpu2:.1f} %')
+
+
 # ------------------------------------------------------------------ main ---------------------
 
 def run(name, quick, log_dir, extra=()):
@@ -322,7 +341,8 @@ def main(argv=None) -> int:
         else:
             out, rc, dt = run(name, a.quick, log_dir)
             {'ik': rows_ik, 'planning': rows_planning, 'sim': rows_sim,
-             'recorder': rows_recorder, 'trajectory': rows_trajectory}[name](rows, out)
+             'recorder': rows_recorder, 'trajectory': rows_trajectory,
+             'view': rows_view}[name](rows, out)
         times[name] = (dt, rc)
     total = sum(t for t, _ in times.values())
     order = {'0': -1, '1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6}
