@@ -6,7 +6,7 @@ ENV := source scripts/env.sh &&
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ACT_INTERFACE_FORCE_LOOPBACK := 1
 
-.PHONY: setup run test test-fast test-loaded test-repeat bench pictures clean
+.PHONY: setup run test test-fast test-loaded test-repeat bench pictures view view-picture clean
 
 setup:
 	bash scripts/setup.sh
@@ -50,6 +50,16 @@ bench: setup
 PICTURE_BAGS ?= bags/samples/*.mcap
 pictures: setup
 	$(ENV) python -m act_interface.tools.render.pictures $(PICTURE_BAGS) --out-dir bags
+
+# The page (actctl view, docs/view.md): the node on the simulated arm, the demo's pick-and-place
+# in a loop, and the page on http://127.0.0.1:$(VIEW_PORT)/ (printed); Ctrl-C stops all three.
+VIEW_PORT ?= 8080
+view: setup
+	$(ENV) python -m act_interface.tools.view.session --port $(VIEW_PORT)
+
+# README's picture of the page (docs/view.png): the demo arm after a pick, in headless Chromium.
+view-picture: setup
+	$(ENV) python scripts/view_picture.py docs/view.png
 
 clean:
 	rm -rf build install log .venv

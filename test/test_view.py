@@ -304,7 +304,9 @@ def test_the_status_text_names_bits_alarms_queue_ratios_and_offsets():
     tcp_offset = np.eye(4)
     tcp_offset[2, 3] = 0.09
     text = status_markdown('/arm1', status, facts, tcp_offset, connected=True)
-    for words in ('**/arm1** · ACME arm', 'state 0x05', '**SERVO_ON**', '~~MOVING~~', '**ALARM**',
+    assert 'MOVING' not in text and 'state 0x00: **idle, servo off**' in status_markdown(
+        '/arm1', Status(units='mm_deg'), facts, None, True)
+    for words in ('**/arm1** · ACME arm', 'state 0x05: **SERVO_ON · ALARM**',
                   'ALARM 0x401 FAULT: collision: link3 / floor', 'queue 2 waiting / depth 16',
                   'joint 30 % · Cartesian 40 %', 'tcp xyz (400.0, 0.0, 300.0) mm',
                   'base offset xyz (10.0, 0.0, 0.0) mm',

@@ -66,7 +66,7 @@ def test_the_page_loads_from_this_machine_alone_without_console_errors(page, vie
     host = view.url.split('/')[2]
     assert page.request_hosts == {host}, page.request_hosts     # nothing from a CDN
     text = body(page)
-    for words in (NS, 'SERVO_ON', 'queue', 'speed ratio joint', 'soft-limit box'):
+    for words in (NS, 'state 0x', 'queue', 'speed ratio joint', 'soft-limit box'):
         assert words in text, (words, text)
 
 

@@ -17,10 +17,9 @@ _ALARM_TYPES = {FAULT: 'FAULT', WARNING: 'WARNING'}
 
 
 def state_line(state: int) -> str:
-    """``0x03: SERVO_ON, MOVING`` (every bit named, set ones in bold)."""
-    bits = ' · '.join(f'**{name}**' if state & bit else f'~~{name}~~'
-                      for bit, name in STATE_BIT_NAMES)
-    return f'state 0x{state:02x}: {bits}'
+    """``state 0x03: **SERVO_ON · MOVING**`` (the bits set; ``idle, servo off`` when none)."""
+    bits = ' · '.join(name for bit, name in STATE_BIT_NAMES if state & bit)
+    return f'state 0x{state:02x}: **{bits or "idle, servo off"}**'
 
 
 def alarm_lines(alarms) -> list[str]:
