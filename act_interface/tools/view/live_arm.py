@@ -41,6 +41,7 @@ class LiveArm:
         self.model: ArmModel | None = None
         self.error: str | None = None
         self._seq = -1
+        self._joints: dict | None = None
         self._slow_due = 0.0
         self._tip = None
 
@@ -80,10 +81,11 @@ class LiveArm:
         if snap.status is not None:
             facts.units = snap.status.units
         scale = 1.0 if facts.units == 'si' else 0.001
-        moved = snap.joint_seq != self._seq
+        moved = snap.joint_seq != self._seq and self._changed(snap.joints)
+        self._seq = snap.joint_seq
         with self.server.atomic():
             if moved:
-                self._seq = snap.joint_seq
+                self._joints = snap.joints
                 self.scene.set_joints(snap.joints)
                 self.panel.set_stamp(snap.joint_stamp_ns)
             base = None
@@ -101,7 +103,14 @@ class LiveArm:
                 self._slow_update(snap, facts, frames, scale)
         return moved
 
+    def _changed(self, joints: dict) -> bool:
+        """New joint values differ from those on screen (an arm at rest is not re-sent)."""
+        last = self._joints
+        return (last is None or last.keys() != joints.keys() or
+                any(abs(joints[k] - v) > 1e-9 for k, v in last.items()))
+
     def _slow_update(self, snap, facts, frames, scale: float) -> None:
+        self.panel.set_stamp(snap.joint_stamp_ns)   # the newest, at rest too
         if facts.box_lower_upper is not None:
             lo, hi = (np.asarray(v, dtype=float) * scale for v in facts.box_lower_upper)
             self.scene.set_box(lo, hi)

@@ -83,6 +83,7 @@ class LiveView:
                 try:
                     if arm.update(self.tf, now):
                         self.updates += 1
+                        self.server.flush()     # no 16 ms window: the page gets it now
                 except Exception as exc:  # noqa: BLE001 - one arm's fault: said, page goes on
                     print(f'actctl view: {arm.namespace or "/"}: update failed: '
                           f'{type(exc).__name__}: {exc}', file=sys.stderr)

@@ -99,6 +99,7 @@ class ArmScene:
         self.box = None
         self._box_limits = None
         self.trail = None
+        self._poses: dict[int, np.ndarray] = {}   # id(handle) -> the pose last sent
         self._trail_m: list[np.ndarray] = []
         self._trail_version = 0       # one more per point added or clear
         self._trail_sent = 0
@@ -108,28 +109,33 @@ class ArmScene:
     def set_visible(self, visible: bool) -> None:
         self.root.visible = visible
 
+    def _place(self, handle, pose: np.ndarray) -> None:
+        """Send a node's pose, unless it is the one last sent (an arm at rest costs nothing)."""
+        last = self._poses.get(id(handle))
+        if last is not None and np.allclose(last, pose, rtol=0.0, atol=1e-9):
+            return
+        self._poses[id(handle)] = pose.copy()
+        handle.position = pose[:3, 3]
+        handle.wxyz = wxyz_of(pose[:3, :3])
+
     def set_root(self, root_in_world: np.ndarray) -> None:
-        self.root.position = root_in_world[:3, 3]
-        self.root.wxyz = wxyz_of(root_in_world[:3, :3])
+        self._place(self.root, root_in_world)
 
     def set_joints(self, values: dict[str, float]) -> None:
         """Pose the links (joint values in rad | m, by name)."""
         self.model.set_joints(values)
         for link, pose in self.model.link_poses().items():
             for handle in self.links.get(link, ()):
-                handle.position = pose[:3, 3]
-                handle.wxyz = wxyz_of(pose[:3, :3])
+                self._place(handle, pose)
 
     def set_frames(self, robot_in_root: np.ndarray | None,
                    tcp_in_robot: np.ndarray | None) -> None:
         """Place the ``robot`` frame (in the root link's frame) and ``tcp`` (in ``robot``); the
         trail gains the control point when it moved a millimetre."""
         if robot_in_root is not None:
-            self.robot.position = robot_in_root[:3, 3]
-            self.robot.wxyz = wxyz_of(robot_in_root[:3, :3])
+            self._place(self.robot, robot_in_root)
         if tcp_in_robot is not None:
-            self.tcp.position = tcp_in_robot[:3, 3]
-            self.tcp.wxyz = wxyz_of(tcp_in_robot[:3, :3])
+            self._place(self.tcp, tcp_in_robot)
             if robot_in_root is not None:
                 self.add_trail_point((robot_in_root @ tcp_in_robot)[:3, 3])
 
