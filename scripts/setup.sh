@@ -2,7 +2,9 @@
 # Set up act_interface from nothing, idempotently:
 #   1. a project-local venv (.venv) with every pinned dependency of requirements.txt,
 #   2. the CMake path fix for the ROS 2 wheels (scripts/fix_ros_cmake_paths.py),
-#   3. colcon build of act_interface_msgs (msg_defs/) and act_interface into build/ and install/.
+#   3. colcon build of act_interface_msgs (msg_defs/) and act_interface into build/ and install/,
+#   4. the browser of the page's tests (actctl view): Debian's chromium, with apt when missing
+#      (Playwright drives it; no browser is ever downloaded by Playwright).
 # Each step is skipped when its inputs have not changed since it last succeeded.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -74,5 +76,22 @@ if [ "$(cat install/.build-ok 2>/dev/null)" != "$build_hash" ] ||
   echo "$build_hash" > install/.build-ok
 else
   echo "setup: build up to date"
+fi
+# The page's browser tests (test/test_view*.py) and `make bench` drive a real headless
+# Chromium through Playwright: the distribution's package, never a download of Playwright's.
+if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; then
+  echo "setup: chromium present"
+elif [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+  echo "setup: installing chromium with apt (the browser of the page's tests)"
+  export DEBIAN_FRONTEND=noninteractive
+  { apt-get update -qq && apt-get install -y -qq chromium; } \
+    > "$top/log/setup-chromium.log" 2>&1 || {
+    tail -n 20 "$top/log/setup-chromium.log" >&2
+    echo "setup: apt-get install chromium failed; full log in log/setup-chromium.log" >&2
+    exit 1
+  }
+else
+  echo "setup: chromium is missing and cannot be installed here (not root, or no apt):" \
+       "install it (Debian/Ubuntu: apt-get install chromium) for the page's browser tests" >&2
 fi
 echo "setup: done in $(( $(date +%s) - t0 )) s"

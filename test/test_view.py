@@ -315,3 +315,34 @@ def test_the_status_text_names_bits_alarms_queue_ratios_and_offsets():
         assert words in text, (words, text)
     assert 'does not answer' in status_markdown('/arm1', status, facts, None, connected=False)
     assert 'no status received yet' in status_markdown('/arm1', None, facts, None, True)
+
+
+# ---------------------------------------------------------------- the command line ----------
+
+def _actctl_view(*args):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, '-m', 'act_interface.tools.cli', 'view', *args],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_view_help_names_its_options():
+    r = _actctl_view('--help')
+    assert r.returncode == 0
+    for option in ('--namespace', '--port', '--host', '--token', '--read-only',
+                   '--package-path'):
+        assert option in r.stdout, option
+
+
+@pytest.mark.parametrize('args, words', [
+    (('--token', 'short', '--host', '127.0.0.2'), '16-128 characters'),
+    (('--port', '70000'), '--port must be 0-65535'),
+    (('--rate', '0'), '--rate must be'),
+    (('--host', ''), '--host is empty'),
+    (('--host', '203.0.113.9'), 'cannot bind'),     # numeric: no name lookup, no packet
+    (('/nonexistent/run.mcap',), 'no such bag'),
+])
+def test_bad_options_exit_2_with_the_reason(args, words):
+    r = _actctl_view(*args)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert words in r.stderr, r.stderr

@@ -173,7 +173,7 @@ def test_a_bag_plays_pauses_and_scrubs_from_its_own_robot_model(browser):
         start = wait_page(lambda: page_stamp(page), 'the bag\'s first joint_states')
         first = screenshot(page)
         page.get_by_role('button', name='Play', exact=True).click()
-        wait_page(lambda: page_stamp(page) > start + 1.0, 'playing: one bag second shown')
+        wait_page(lambda: page_stamp(page) > start + 2.0, 'playing: two bag seconds shown')
         page.get_by_role('button', name='Pause', exact=True).click()
 
         def still() -> bool:
@@ -181,14 +181,17 @@ def test_a_bag_plays_pauses_and_scrubs_from_its_own_robot_model(browser):
             page.wait_for_timeout(300)       # one look 0.3 s later: unchanged while paused
             return a == page_stamp(page)
         wait_page(still, 'paused: the time stands')
+        # scrub by typing a time: the demo picks beside its home pose at 2.5 s
+        page.locator('.mantine-NumberInput-input').first.fill('2.5')
+        wait_page(lambda: abs(page_stamp(page) - (start + 2.5)) < 0.02, 'scrubbed to 2.5 s')
+        wait_page(lambda: changed_pixels(first, screenshot(page), SCENE_REGION) >
+                  MIN_CHANGED_PX, 'the arm drawn where the bag has it at 2.5 s')
         slider = page.get_by_role('slider').first
         slider.focus()
-        slider.press('Home')
-        wait_page(lambda: abs(page_stamp(page) - start) < 0.02, 'scrubbed back to the start')
         slider.press('End')
         wait_page(lambda: page_stamp(page) > start + 6.0, 'scrubbed to the end')
-        wait_page(lambda: changed_pixels(first, screenshot(page), SCENE_REGION) >
-                  MIN_CHANGED_PX, 'the arm of the bag\'s end drawn elsewhere')
+        slider.press('Home')
+        wait_page(lambda: abs(page_stamp(page) - start) < 0.02, 'scrubbed back to the start')
         assert 'Servo ON' not in body(page) and page.console_errors == [], page.console_errors
         page.close()
     finally:
