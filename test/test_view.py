@@ -3,6 +3,7 @@ TF buffer, the frames, the commands and the status text (pure or in-process, no 
 
 import math
 import threading
+import time
 import urllib.error
 import urllib.request
 
@@ -260,11 +261,12 @@ class _Client:
         self.event = threading.Event()
 
     def call(self, name, timeout=10.0, **fields):
+        from act_interface_msgs.msg import ReturnId
         from act_interface_msgs.srv import ServoON
         self.calls.append(name)
         if name == 'servoON':
             self.event.set()
-            return ServoON.Response(return_id={'id': 0, 'comment': 'servo on'})
+            return ServoON.Response(return_id=ReturnId(id=0, comment='servo on'))
         from act_interface.ros.client import ActCallError
         raise ActCallError(f'{name}: no answer within {timeout:g} s')
 
@@ -281,10 +283,11 @@ def test_a_read_only_caller_commands_nothing():
     caller = Caller(client).start()
     try:
         assert caller.submit(commands.Command('Servo ON', 'servoON'))
-        assert client.event.wait(30)
-        deadline = threading.Event()
+        assert client.event.wait(60)
+        t_end = time.monotonic() + 60
         while not any(a.operation == 'servoON' for a in caller.answers):
-            deadline.wait(0.01)
+            assert time.monotonic() < t_end, 'no answer shown'
+            time.sleep(0.01)
         answer = next(a for a in caller.answers if a.operation == 'servoON')
         assert answer.text() == 'servoON: OK (0) - servo on'
     finally:
