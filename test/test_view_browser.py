@@ -19,6 +19,7 @@ from view_helpers import (
     changed_pixels,
     page_stamp,
     screenshot,
+    wait_changed,
     wait_connected,
     wait_page,
 )
@@ -73,13 +74,10 @@ def test_the_page_loads_from_this_machine_alone_without_console_errors(page, vie
 def test_the_screenshot_shows_the_arm(page):
     shown = screenshot(page)
     page.get_by_text('Show arm').first.click()          # the checkbox's label: hides the arm
-    hidden = wait_page(lambda: (lambda s: s if changed_pixels(shown, s, SCENE_REGION) >
-                                MIN_CHANGED_PX else None)(screenshot(page)),
-                       'the scene changes when the arm is hidden')
+    hidden = wait_changed(page, shown, 'the scene changes when the arm is hidden',
+                          SCENE_REGION, MIN_CHANGED_PX)
     page.get_by_text('Show arm').first.click()
-    again = wait_page(lambda: (lambda s: s if changed_pixels(hidden, s, SCENE_REGION) >
-                               MIN_CHANGED_PX else None)(screenshot(page)),
-                      'the arm comes back')
+    again = wait_changed(page, hidden, 'the arm comes back', SCENE_REGION, MIN_CHANGED_PX)
     assert changed_pixels(shown, again, SCENE_REGION) < MIN_CHANGED_PX   # the same arm
 
 
@@ -92,8 +90,7 @@ def test_after_a_move_the_arm_is_drawn_elsewhere(page, arm):
     assert res.return_id.id == 0, res.return_id.comment
     wait_page(lambda: re.search(r'joints \[90\.00, -20\.00', body(page)),
               'the page shows the arm at J1 90, J2 -20')
-    wait_page(lambda: changed_pixels(before, screenshot(page), SCENE_REGION) > MIN_CHANGED_PX,
-              'the arm drawn where it moved')
+    wait_changed(page, before, 'the arm drawn where it moved', SCENE_REGION, MIN_CHANGED_PX)
     assert page.console_errors == [], page.console_errors
 
 
@@ -114,8 +111,8 @@ def test_jog_buttons_move_one_joint_and_the_tcp_by_the_step(page, arm):
     page.get_by_role('button', name='J2 +', exact=True).click()
     wait_page(lambda: 'movePTPJointRel: OK (0)' in body(page), 'the jog\'s answer')
     arm.wait_idle()
-    j1 = wait_until(lambda: (lambda j: j if abs(j[1] - j0[1] - 5.0) < 0.01 else None)(
-        arm.joints()), what='J2 5 deg further')
+    wait_until(lambda: abs(arm.joints()[1] - j0[1] - 5.0) < 0.01, what='J2 5 deg further')
+    j1 = arm.joints()
     assert abs(j1[0] - j0[0]) < 0.01 and abs(j1[2] - j0[2]) < 0.01
     p0, _ = arm.pose()
     page.get_by_role('button', name='Z -', exact=True).click()
@@ -184,8 +181,8 @@ def test_a_bag_plays_pauses_and_scrubs_from_its_own_robot_model(browser):
         # scrub by typing a time: the demo picks beside its home pose at 2.5 s
         page.locator('.mantine-NumberInput-input').first.fill('2.5')
         wait_page(lambda: abs(page_stamp(page) - (start + 2.5)) < 0.02, 'scrubbed to 2.5 s')
-        wait_page(lambda: changed_pixels(first, screenshot(page), SCENE_REGION) >
-                  MIN_CHANGED_PX, 'the arm drawn where the bag has it at 2.5 s')
+        wait_changed(page, first, 'the arm drawn where the bag has it at 2.5 s', SCENE_REGION,
+                     MIN_CHANGED_PX)
         slider = page.get_by_role('slider').first
         slider.focus()
         slider.press('End')

@@ -89,14 +89,17 @@ def page_stamp(page) -> float | None:
         return None
 
 
-def wait_page(predicate, what: str, timeout: float = PAGE_WAIT_S, poll: float = 0.1):
+def wait_page(predicate, what, timeout: float = PAGE_WAIT_S, poll: float = 0.1):
+    """Poll ``predicate()`` until true; its value.  ``what`` names the condition (or a
+    callable saying what was seen)."""
     t_end = time.monotonic() + timeout
     while True:
         value = predicate()
         if value:
             return value
         if time.monotonic() > t_end:
-            raise AssertionError(f'{what}: not within {timeout:g} s')
+            raise AssertionError(f'{what() if callable(what) else what}: not within '
+                                 f'{timeout:g} s')
         time.sleep(poll)
 
 
@@ -113,6 +116,20 @@ def changed_pixels(a: np.ndarray, b: np.ndarray, region=None, threshold: int = 4
         x0, y0, x1, y1 = region
         a, b = a[y0:y1, x0:x1], b[y0:y1, x0:x1]
     return int((np.abs(a.astype(int) - b.astype(int)).sum(axis=2) > threshold).sum())
+
+
+def wait_changed(page, reference: np.ndarray, what: str, region=None,
+                 min_px: int = 1500) -> np.ndarray:
+    """Screenshots until one differs from ``reference`` in more than ``min_px`` pixels of
+    ``region`` (the page renders at its own pace); that screenshot."""
+    seen = []
+
+    def differs():
+        shot = screenshot(page)
+        seen[:] = [changed_pixels(reference, shot, region)]
+        return shot if seen[0] > min_px else None
+    return wait_page(lambda: (lambda shot: (shot,) if shot is not None else None)(differs()),
+                     lambda: f'{what} (last: {seen[0] if seen else "-"} px changed)')[0]
 
 
 #: The 3D scene's part of a 1280 x 800 page: left of the side panel (which is ~440 px wide).
