@@ -177,6 +177,33 @@ def test_every_built_in_robot_loads_with_every_joint():
         assert model.reach_m() >= 0.2
 
 
+def test_the_forward_kinematics_equals_yourdfpys_on_every_published_description():
+    """The page's own FK (origins, axes, mimic) against yourdfpy's scene graph, on the URDFs
+    the node publishes (prefixed links, the mirrored finger a mimic), random joints."""
+    import io
+
+    import yourdfpy
+
+    from act_interface.frames import FrameTree
+    from act_interface.robot import available_configs, load_config
+    rng = np.random.default_rng(7)
+    for name in available_configs():
+        text = FrameTree(load_config(name), prefix='arm1/').description
+        model = ArmModel(text, MeshResolver(environ={}))
+        reference = yourdfpy.URDF.load(io.StringIO(text))
+        assert model.root_link == 'arm1/base_link'
+        assert 'gripper_finger_mirror_joint' not in model.joint_names      # a mimic
+        for _ in range(10):
+            q = {j: float(rng.uniform(-0.02, 0.02) if reference.joint_map[j].type == 'prismatic'
+                          else rng.uniform(-1.5, 1.5)) for j in model.joint_names}
+            model.set_joints(q)
+            reference.update_cfg(q)
+            for link in model.links:
+                assert np.allclose(model.link_pose(link),
+                                   reference.get_transform(link, model.root_link),
+                                   rtol=0.0, atol=1e-12), (name, link)
+
+
 # ---------------------------------------------------------------- TF, frames, scene ---------
 
 def test_tf_tree_composes_to_the_root_and_looks_up_across_branches():
@@ -349,3 +376,33 @@ def test_bad_options_exit_2_with_the_reason(args, words):
     r = _actctl_view(*args)
     assert r.returncode == 2, (r.stdout, r.stderr)
     assert words in r.stderr, r.stderr
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_make_view_runs_the_node_the_demo_loop_and_the_page():
+    """``make view``'s program: the page's URL printed and served, a demo loop done, all
+    three stopped at the end (exit 0)."""
+    import re
+    import subprocess
+    import sys
+    proc = subprocess.Popen([sys.executable, '-m', 'act_interface.tools.view.session', '--port',
+                             '0', '--cycles', '1'], stdout=subprocess.PIPE, text=True,
+                            stderr=subprocess.STDOUT, start_new_session=True)
+    lines = []
+    try:
+        for line in proc.stdout:
+            lines.append(line)
+            match = re.search(r'the page: (http://127\.0\.0\.1:\d+/)', line)
+            if match:
+                with urllib.request.urlopen(match.group(1), timeout=60) as page:
+                    assert page.status == 200
+            if line.startswith('demo loop 1:'):
+                assert '(ok)' in line, ''.join(lines)
+        assert proc.wait(timeout=120) == 0, ''.join(lines)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    text = ''.join(lines)
+    assert 'the page: http://127.0.0.1:' in text and 'demo loop 1:' in text, text

@@ -61,7 +61,8 @@ def _mover(namespace: str, stop: threading.Event, context) -> threading.Thread:
     from act_interface.ros.client import ActClient
 
     def run():
-        client = ActClient(namespace, node_name='bench_view_mover', context=context)
+        client = ActClient(namespace, node_name=f'bench_view_mover_{namespace.strip("/")}',
+                           context=context)
         try:
             assert client.wait_for_node(timeout=120.0), f'{namespace}: no node'
             client.call('servoON')
