@@ -112,7 +112,7 @@ class ArmScene:
     def _place(self, handle, pose: np.ndarray) -> None:
         """Send a node's pose, unless it is the one last sent (an arm at rest costs nothing)."""
         last = self._poses.get(id(handle))
-        if last is not None and np.allclose(last, pose, rtol=0.0, atol=1e-9):
+        if last is not None and float(np.abs(last - pose).max()) < 1e-9:
             return
         self._poses[id(handle)] = pose.copy()
         handle.position = pose[:3, 3]

@@ -109,6 +109,9 @@ def start_server(access: Access, port: int, label: str):
     _no_share(server)
     server.gui.configure_theme(control_width='large', show_share_button=False,
                                show_logo=False)
+    # No shadow maps: they cost most of a frame in a software-rendered browser (no GPU),
+    # where the page then shows fewer frames per second (docs/view.md).
+    server.scene.configure_default_lights(enabled=True, cast_shadow=False)
     if server.get_port() != port and port:
         print(f'actctl view: port {port} is busy, serving on {server.get_port()}',
               file=sys.stderr)

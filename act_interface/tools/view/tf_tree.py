@@ -33,7 +33,8 @@ def matrix_from_xyz_quat(xyz, quat_xyzw) -> np.ndarray:
 
 
 def wxyz_of(rotation: np.ndarray) -> tuple[float, float, float, float]:
-    """The unit quaternion (w, x, y, z) of a 3x3 rotation matrix (viser's order)."""
+    """The unit quaternion (w, x, y, z) of a 3x3 rotation matrix (viser's order; the
+    project's :func:`~act_interface.geometry.matrix_to_quat`, whose w >= 0)."""
     x, y, z, w = matrix_to_quat(rotation)
     return w, x, y, z
 
