@@ -57,9 +57,11 @@ def main(argv=None) -> int:
         client.move('moveCircularCartesianAbs', car_point_r=carpos((x0 + 138, y0, z0 - 68), rpy),
                     car_point_t=carpos((x0 + 58, y0 + 150, z0 - 68), rpy))
         client.call('setSpeedJoint', spd_ratio=20)
-        client.call('movePTPJointRel', joint_points=[-40.0, 0, 0, 0, 0, 0])  # under way
-        wait_page(lambda: re.search(r'state 0x03: SERVO_ON · MOVING', page.inner_text('body')),
-                  'the page shows the motion')
+        client.move('movePTPJointRel', joint_points=[-40.0, 0, 0, 0, 0, 0])
+        client.call('setSpeedJoint', spd_ratio=0)   # a refused Home: an answer to show
+        page.get_by_role('button', name='Home', exact=True).click()
+        wait_page(lambda: re.search(r'goHome: STATUS_ERR', page.inner_text('body')),
+                  'the page shows the answer')
         page.screenshot(path=a.output)
         print(f'wrote {a.output}')
         client.call('stop')

@@ -36,6 +36,8 @@ class ArmPanel:
         with gui.add_folder(title):
             self.status = gui.add_markdown('waiting for the node ...')
             self.stamp = gui.add_html('<small class="act-view-stamp">joint_states: -</small>')
+            # the answers next to the status: what a click did is seen without scrolling
+            self.answers = gui.add_markdown('') if caller is not None else None
             self.show_arm = gui.add_checkbox('Show arm', initial_value=True)
             self.clear_trail = gui.add_button('Clear trail')
             if on_show_arm is not None:
@@ -46,7 +48,6 @@ class ArmPanel:
                 self._controls(gui)
             else:
                 gui.add_markdown('*read-only: this page commands nothing*')
-            self.answers = gui.add_markdown('') if caller is not None else None
 
     # -- building -----------------------------------------------------------------------------
 

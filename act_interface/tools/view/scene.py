@@ -44,7 +44,7 @@ def frame_camera(server, centre_m, reach_m: float) -> None:
     above; a floor grid under it.  New pages start there, open ones are moved there."""
     centre = np.asarray(centre_m, dtype=float)
     look_at = centre + (0.0, 0.0, 0.35 * reach_m)
-    position = centre + np.array([2.2, -1.6, 1.4]) * reach_m
+    position = centre + np.array([1.3, -1.0, 0.8]) * reach_m
     server.initial_camera.position = tuple(position)
     server.initial_camera.look_at = tuple(look_at)
     for client in server.get_clients().values():
