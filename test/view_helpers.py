@@ -43,13 +43,13 @@ class Browser:
     """A headless Chromium with a fresh profile; :meth:`page` opens a page that records its
     console errors, page errors and every request's host."""
 
-    def __init__(self):
+    def __init__(self, viewport=(1280, 800)):
         from playwright.sync_api import sync_playwright
         self._profile = tempfile.mkdtemp(prefix='act_view_chromium_')
         self._pw = sync_playwright().start()
         self.context = self._pw.chromium.launch_persistent_context(
             self._profile, executable_path=chromium_path(), headless=True,
-            args=CHROMIUM_ARGS, viewport={'width': 1280, 'height': 800})
+            args=CHROMIUM_ARGS, viewport={'width': viewport[0], 'height': viewport[1]})
         self.context.set_default_timeout(PAGE_WAIT_S * 1000)
 
     def page(self, url: str):

@@ -47,6 +47,13 @@ OBSERVER_JS = '''() => {
 }'''
 
 
+FRAMES_JS = '''() => {
+  window.__frames = 0;
+  const count = () => { window.__frames++; requestAnimationFrame(count); };
+  requestAnimationFrame(count);
+}'''
+
+
 def _cpu_s(pid: int) -> float:
     fields = open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
@@ -98,10 +105,12 @@ def window(browser, namespaces, seconds: float) -> dict:
         wait_connected(page)
         wait_page(lambda: page_stamp(page), 'the page shows joint_states')
         page.evaluate(OBSERVER_JS)
+        page.evaluate(FRAMES_JS)
         cpu0, t0 = _cpu_s(view.proc.pid), time.monotonic()
         wait_page(lambda: time.monotonic() - t0 >= seconds, 'the window', seconds + 60)
         cpu1, t1 = _cpu_s(view.proc.pid), time.monotonic()
         stamps = page.evaluate('window.__stamps')
+        frames = page.evaluate('window.__frames')
         errors = list(page.console_errors)
         page.close()
     finally:
@@ -112,7 +121,24 @@ def window(browser, namespaces, seconds: float) -> dict:
             'rate_hz': len(stamps) / max(received[-1] - received[0], 1e-9) if len(stamps) > 1
             else 0.0, 'p50_ms': _pct(latency_ms, 50), 'p99_ms': _pct(latency_ms, 99),
             'max_ms': float(latency_ms.max()), 'cpu_pct': 100.0 * (cpu1 - cpu0) / (t1 - t0),
+            'frames_hz': frames / (t1 - t0),
             'console_errors': errors}
+
+
+def _dds_window(context, namespace: str, seconds: float) -> list:
+    """joint_states latency of a plain rclpy subscription over ``seconds`` (s, each)."""
+    from act_interface.ros.executors import Spinner, create_executor
+    samples: list = []
+    node = _dds_baseline(context, namespace, samples)
+    executor = create_executor('events', context)
+    executor.add_node(node)
+    spinner = Spinner(executor, 'bench_view_baseline').start()
+    t_end = time.monotonic() + seconds
+    while time.monotonic() < t_end:
+        time.sleep(0.1)
+    spinner.stop(timeout=2.0)
+    node.destroy_node()
+    return samples
 
 
 def main(argv=None) -> int:
@@ -121,43 +147,39 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     import rclpy
 
-    from act_interface.ros.executors import Spinner, create_executor
     from act_interface.tools.demo import start_node, stop_node
-    nodes = [start_node('articulated_6axis', ns, None) for ns in ('/bench_view1',
-                                                                   '/bench_view2')]
+    # Only the nodes a window needs: on 2 cores every process more takes CPU from the
+    # software-rendered browser whose latency is measured.
+    nodes = [start_node('articulated_6axis', '/bench_view1', None)]
     context = rclpy.Context()
     rclpy.init(context=context)
     stop = threading.Event()
-    movers = [_mover(ns, stop, context) for ns in ('/bench_view1', '/bench_view2')]
-    dds = []
-    baseline_node = _dds_baseline(context, '/bench_view1', dds)
-    executor = create_executor('events', context)
-    executor.add_node(baseline_node)
-    spinner = Spinner(executor, 'bench_view_baseline').start()
+    movers = [_mover('/bench_view1', stop, context)]
     browser = Browser()
     try:
         one = window(browser, ['/bench_view1'], a.seconds)
-        dds_window = list(dds)
+        dds = _dds_window(context, '/bench_view1', min(a.seconds, 10.0))   # page closed
+        nodes.append(start_node('articulated_6axis', '/bench_view2', None))
+        movers.append(_mover('/bench_view2', stop, context))
         two = window(browser, ['/bench_view1', '/bench_view2'], a.seconds)
     finally:
         browser.close()
         stop.set()
         for mover in movers:
             mover.join(timeout=60.0)
-        spinner.stop(timeout=2.0)
-        baseline_node.destroy_node()
         rclpy.try_shutdown(context=context)
         for node in nodes:
             stop_node(node)
-    dds_ms = np.asarray(dds_window) * 1000.0
+    dds_ms = np.asarray(dds) * 1000.0
     print('page latency, joint_states stamp -> the page shows it (browser clock = this '
           'machine\'s)')
     for w in (one, two):
         print(f'  {w["arms"]} arm(s): p50 {w["p50_ms"]:.1f} ms p99 {w["p99_ms"]:.1f} ms max '
-              f'{w["max_ms"]:.1f} ms ({w["updates"]} updates, {w["rate_hz"]:.1f} Hz); server '
-              f'CPU {w["cpu_pct"]:.1f} % of a core = {w["cpu_pct"] / w["arms"]:.1f} % per arm; '
-              f'console errors {len(w["console_errors"])}')
-    print(f'  baseline: DDS alone (rclpy subscription, same joint_states): p50 '
+              f'{w["max_ms"]:.1f} ms ({w["updates"]} updates, {w["rate_hz"]:.1f} Hz; the page '
+              f'drew {w["frames_hz"]:.1f} frames/s); server CPU {w["cpu_pct"]:.1f} % of a core '
+              f'= {w["cpu_pct"] / w["arms"]:.1f} % per arm; console errors '
+              f'{len(w["console_errors"])}')
+    print(f'  baseline: DDS alone (rclpy subscription, same joint_states, page closed): p50 '
           f'{_pct(dds_ms, 50):.2f} ms p99 {_pct(dds_ms, 99):.2f} ms ({len(dds_ms)} messages)')
     print(f'view latency: p50 {one["p50_ms"]:.1f} ms p99 {one["p99_ms"]:.1f} ms; dds p50 '
           f'{_pct(dds_ms, 50):.2f} ms p99 {_pct(dds_ms, 99):.2f} ms; rate {one["rate_hz"]:.1f} '

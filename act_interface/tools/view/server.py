@@ -109,9 +109,12 @@ def start_server(access: Access, port: int, label: str):
     _no_share(server)
     server.gui.configure_theme(control_width='large', show_share_button=False,
                                show_logo=False)
-    # No shadow maps: they cost most of a frame in a software-rendered browser (no GPU),
-    # where the page then shows fewer frames per second (docs/view.md).
+    # No shadow maps and no environment map (image-based lighting): in a software-rendered
+    # browser (no GPU) they cost most of a frame; measured 0.8 -> 5.3 frames/s at 1280 x 800
+    # (docs/benchmarks.md, "The page").  A hemisphere light keeps the arm readable.
     server.scene.configure_default_lights(enabled=True, cast_shadow=False)
+    server.scene.configure_environment_map(hdri=None)
+    server.scene.add_light_hemisphere('/hemisphere_light', intensity=1.6)
     if server.get_port() != port and port:
         print(f'actctl view: port {port} is busy, serving on {server.get_port()}',
               file=sys.stderr)
