@@ -191,7 +191,7 @@ def test_the_forward_kinematics_equals_yourdfpys_on_every_published_description(
         text = FrameTree(load_config(name), prefix='arm1/').description
         model = ArmModel(text, MeshResolver(environ={}))
         reference = yourdfpy.URDF.load(io.StringIO(text))
-        assert model.root_link == 'arm1/base_link'
+        assert model.root_link in ('base_link', 'arm1/base_link')   # prefixed or REP 199
         assert 'gripper_finger_mirror_joint' not in model.joint_names      # a mimic
         for _ in range(10):
             q = {j: float(rng.uniform(-0.02, 0.02) if reference.joint_map[j].type == 'prismatic'

@@ -22,6 +22,7 @@ from view_helpers import (
     wait_changed,
     wait_connected,
     wait_page,
+    wait_stable,
 )
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -72,12 +73,13 @@ def test_the_page_loads_from_this_machine_alone_without_console_errors(page, vie
 
 
 def test_the_screenshot_shows_the_arm(page):
-    shown = screenshot(page)
+    shown = wait_stable(page)
     page.get_by_text('Show arm').first.click()          # the checkbox's label: hides the arm
     hidden = wait_changed(page, shown, 'the scene changes when the arm is hidden',
                           SCENE_REGION, MIN_CHANGED_PX)
     page.get_by_text('Show arm').first.click()
-    again = wait_changed(page, hidden, 'the arm comes back', SCENE_REGION, MIN_CHANGED_PX)
+    wait_changed(page, hidden, 'the arm comes back', SCENE_REGION, MIN_CHANGED_PX)
+    again = wait_stable(page)
     assert changed_pixels(shown, again, SCENE_REGION) < MIN_CHANGED_PX   # the same arm
 
 

@@ -132,6 +132,19 @@ def wait_changed(page, reference: np.ndarray, what: str, region=None,
                      lambda: f'{what} (last: {seen[0] if seen else "-"} px changed)')[0]
 
 
+def wait_stable(page, what: str = 'the scene stands still', max_px: int = 100) -> np.ndarray:
+    """Screenshots until two in a row differ in at most ``max_px`` pixels (the page has drawn
+    what it was sent, the camera has settled); the last one."""
+    shots = [screenshot(page)]
+
+    def settled():
+        shots.append(screenshot(page))
+        del shots[:-2]
+        return changed_pixels(shots[0], shots[1]) <= max_px
+    wait_page(settled, what)
+    return shots[-1]
+
+
 #: The 3D scene's part of a 1280 x 800 page: left of the side panel (which is ~440 px wide).
 SCENE_REGION = (0, 0, 820, 800)
 
