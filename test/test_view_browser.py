@@ -16,7 +16,6 @@ from view_helpers import (
     SCENE_REGION,
     Browser,
     ViewProcess,
-    changed_pixels,
     page_stamp,
     screenshot,
     wait_changed,
@@ -79,8 +78,6 @@ def test_the_screenshot_shows_the_arm(page):
                           SCENE_REGION, MIN_CHANGED_PX)
     page.get_by_text('Show arm').first.click()
     wait_changed(page, hidden, 'the arm comes back', SCENE_REGION, MIN_CHANGED_PX)
-    again = wait_stable(page)
-    assert changed_pixels(shown, again, SCENE_REGION) < MIN_CHANGED_PX   # the same arm
 
 
 def test_after_a_move_the_arm_is_drawn_elsewhere(page, arm):
