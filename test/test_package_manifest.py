@@ -35,7 +35,8 @@ ROS_ELSEWHERE = {'launch', 'launch_ros'}
 PIP_NAMES = {'mcap': 'mcap', 'rosbags': 'rosbags', 'ruckig': 'ruckig',
              'imageio_ffmpeg': 'imageio-ffmpeg', 'toppra': 'toppra',
              'example_robot_data': 'example-robot-data', 'eaik': 'eaik',
-             'pytracik': 'pytracik'}
+             'pytracik': 'pytracik', 'viser': 'viser', 'yourdfpy': 'yourdfpy',
+             'trimesh': 'trimesh', 'websockets': 'websockets', 'playwright': 'playwright'}
 #: The README sentence that lists them.
 NO_KEY_LINE = 'Python libraries without a rosdep key'
 
@@ -142,7 +143,7 @@ def test_the_libraries_without_a_key_are_pinned_as_requirements_txt_pins_them():
     # ... and README's pip line for a Jazzy workspace installs them at those versions.
     (pip_line,) = [ln for ln in README.splitlines() if ln.startswith('pip install ')]
     for name, version in pins.items():
-        if name not in ('toppra', 'example-robot-data', 'pytracik'):   # tests only
+        if name not in ('toppra', 'example-robot-data', 'pytracik', 'playwright'):  # tests
             assert f'{name}=={version}' in pip_line, name
 
 
