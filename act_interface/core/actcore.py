@@ -121,7 +121,7 @@ class ActCore:
         self.safety = SafetyMonitor(self.ru, self.kin.spec, self.raise_alarm, self._lock)
         # the standard ROS entry points (FollowJointTrajectory, GripperCommand): not ACT ops
         self.trajectories = TrajectoryOps(cfg, self.planner, self.queue, self._lock,
-                                          self.executor, self.cycle_s)
+                                          self.executor, self.cycle_s, self._check_can_move)
         self.gripper_commands = GripperCommandOps(cfg, self.planner, self.queue)
         self._gripper_force = None
         self._ops = {name[3:]: getattr(part, name)
@@ -434,7 +434,9 @@ class ActCore:
     # ------------------------------------------------------------------ standard ROS goals ---
 
     def follow_joint_trajectory(self, goal: TrajectoryGoal) -> TrajectoryRun:
-        """Queue a FollowJointTrajectory goal as a sampled joint trajectory (never raises).
+        """Check and place a FollowJointTrajectory goal as a sampled joint trajectory, with
+        joint_trajectory_controller's replacement rules (never raises; the ROS adapter checks
+        first, to reject at the goal response: ``trajectories.check`` / ``.follow``).
 
         :returns: the run: refused (``error_code`` set, nothing queued) or accepted (its
             ``record`` ends like any motion's; then ``result()``).

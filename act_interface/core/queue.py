@@ -13,7 +13,7 @@ import numpy as np
 
 from act_interface import errors
 from act_interface.core.types import Answer, MotionRecord
-from act_interface.errors import StatusError
+from act_interface.errors import QueueFullError, StatusError
 
 __all__ = ['MotionQueue']
 
@@ -81,6 +81,49 @@ class MotionQueue:
                     return Answer(f'{idl} queued (motion {mid}, {motion.duration:.3f} s)',
                                   motion_id=mid, record=rec)
             raise StatusError('the queue kept being discarded while planning; try again')
+
+    def replace(self, idl: str, prepare, plan, on_queued=None, attempts: int = 6) -> Answer:
+        """Queue a motion whose start and place the caller decides (a FollowJointTrajectory
+        goal that replaces the trajectory running or waiting, as joint_trajectory_controller
+        does); planned outside the state lock like :meth:`queue`.
+
+        :param prepare: ``() -> (start, gripper, commit, grows)``, under the lock: the state
+            the motion starts from, the gripper position meanwhile, ``commit(motion) -> id |
+            None`` (under the lock: places it, ``None`` when the start no longer holds) and
+            whether it lengthens the queue (a queue full of what it replaces is not full).
+        :param plan: ``plan(start, settings) -> Motion``.
+        :param attempts: plans at most (a start that no longer holds is planned again).
+        """
+        def check(grows: bool) -> None:
+            try:
+                self._check_can_move(None, None)
+            except QueueFullError:
+                if grows:
+                    raise
+        with self._motion_lock:
+            for _attempt in range(attempts):
+                with self._lock:
+                    start, gripper, commit, grows = prepare()
+                    check(grows)
+                    epoch = self.epoch
+                    settings = self._planner_settings()
+                motion = plan(start, settings)
+                if self._check_motion is not None:
+                    self._check_motion(motion, gripper, idl)
+                with self._lock:
+                    if epoch != self.epoch:
+                        continue
+                    check(grows)
+                    mid = commit(motion)
+                    if mid is None:
+                        continue   # the arm went on meanwhile: plan again from its state
+                    rec = self.records[mid] = MotionRecord(mid, idl)
+                    if on_queued is not None:
+                        on_queued(mid, motion, rec)
+                    return Answer(f'{idl} queued (motion {mid}, {motion.duration:.3f} s)',
+                                  motion_id=mid, record=rec)
+            raise StatusError('the arm kept changing its state while the trajectory was '
+                              'planned; send it again')
 
     def finish(self, sp) -> None:
         """End the records of the motions a setpoint reports finished or aborted."""

@@ -1,11 +1,19 @@
-"""FollowJointTrajectory goals in the ACT motion queue (a part of the core).
+"""FollowJointTrajectory goals and joint_trajectory messages in the ACT motion queue (a part
+of the core), with joint_trajectory_controller's (JTC's) replacement rules.
 
-A goal is checked (:func:`~act_interface.core.trajectory_goal.prepare`), planned from the end
-of the queue as a "sampled joint trajectory" motion
-(:class:`~act_interface.motion.sampled_motion.SampledPlanner`) and queued like every ACT
-motion, so the servo, alarm, queue, soft-limit, pause / resume / stop rules are the same;
-each accepted goal gets a :class:`~act_interface.core.trajectory_monitor.TrajectoryRun` that
-the control loop feeds every cycle (tolerances, feedback, outcome).
+A goal is checked (:meth:`TrajectoryOps.check`: what JTC rejects at the goal response, and the
+ACT state rules), then planned as a "sampled joint trajectory" motion
+(:class:`~act_interface.motion.sampled_motion.SampledPlanner`).  Where it goes:
+
+- The trajectories at the end of the queue (no ACT motion after them) are **replaced**, as JTC
+  replaces its trajectory: a running one from its commanded state a few cycles ahead
+  (:meth:`~act_interface.motion.MotionExecutor.takeover`; the executor switches at that
+  time, so the command stays continuous), waiting ones at once.  Their goals end aborted
+  ("preempted"), or, replaced by a joint_trajectory message, go on with it (as in JTC).
+- Otherwise it queues behind the ACT motions, in order, starting at rest where they end.
+
+Each accepted trajectory gets a :class:`~act_interface.core.trajectory_monitor.TrajectoryRun`
+that the control loop feeds every cycle (tolerances, feedback, outcome).
 """
 
 from __future__ import annotations
@@ -15,18 +23,26 @@ import numpy as np
 from act_interface import errors
 from act_interface.core.trajectory_goal import (
     INVALID_GOAL,
+    OLD_HEADER_TIMESTAMP,
+    PreparedGoal,
     TrajectoryDefaults,
     TrajectoryGoal,
     TrajectoryGoalError,
     prepare,
 )
-from act_interface.core.trajectory_monitor import TrajectoryRun
+from act_interface.core.trajectory_monitor import PREEMPTED_TEXT, TrajectoryRun
+from act_interface.motion import points_ahead
 from act_interface.units import PRISMATIC
 
 __all__ = ['TRAJECTORY_OP', 'TrajectoryOps']
 
 #: the operation name of these motions in the records and the act_calls log
 TRAJECTORY_OP = 'FollowJointTrajectory'
+#: the shortest time ahead a running trajectory is replaced at, in command cycles; the time
+#: is learned from how far the arm goes on while a replacement is planned
+MIN_LEAD_CYCLES = 3
+#: the longest (s of the arm's time)
+MAX_LEAD_S = 1.0
 
 
 class TrajectoryOps:
@@ -34,67 +50,238 @@ class TrajectoryOps:
 
     :param planner: the :class:`~act_interface.motion.MotionPlanner` (its ``sampled`` part).
     :param queue: the core's :class:`~act_interface.core.queue.MotionQueue`.
-    :param executor: the core's motion executor (to end a settling hold).
+    :param executor: the core's motion executor (takeover, settling hold).
+    :param check_can_move: ``(ratio_field, ratio_op) -> None``, raises when the state refuses
+        motions (servo off, alarm, full queue); under the lock.
     :ivar defaults: the tolerances and checks of goals that give none (node parameters).
+    :ivar now_ns: ``() -> int``: the node's clock (ns) at the last control cycle; the time of
+        ``header.stamp`` (set by the node; 0 without one: stamps are then ignored).
     """
 
-    def __init__(self, cfg, planner, queue, lock, executor, cycle_s: float):
+    def __init__(self, cfg, planner, queue, lock, executor, cycle_s: float,
+                 check_can_move=None):
         self.cfg = cfg
         self.planner = planner
         self.queue = queue
         self.executor = executor
         self._lock = lock
         self.cycle_s = cycle_s
+        self._check_can_move = check_can_move
         self.names = list(cfg.joint_names)
         self.kinds = list(cfg.joint_kinds)
         self.units = ['m' if k == PRISMATIC else 'rad' for k in self.kinds]
         self.gripper_joints = list(cfg.gripper.joints) if cfg.gripper is not None else []
         self.defaults = TrajectoryDefaults()
+        self.now_ns = lambda: 0
+        self.lead_s = MIN_LEAD_CYCLES * cycle_s
+        self.last_command = None     # (q, qd, qdd) of the last setpoint
         self._runs: dict[int, TrajectoryRun] = {}
 
-    # ------------------------------------------------------------------ the entry point
-    def follow(self, goal: TrajectoryGoal) -> TrajectoryRun:
-        """Check, plan and queue a goal; a refused one answers its code and moves nothing."""
+    # ------------------------------------------------------------------ the entry points
+    def check(self, goal: TrajectoryGoal) -> PreparedGoal:
+        """What JTC checks before it accepts a goal (and what this node cannot run whatever
+        the arm's state), then the ACT state rules (servo on, no alarm).
+
+        :raises TrajectoryGoalError: rejected, with the code and the reason.
+        """
         try:
-            g = prepare(goal, self.names, self.kinds, self.gripper_joints, self.defaults)
+            g = prepare(goal, self.names, self.kinds, self.gripper_joints, self.defaults,
+                        self.now_ns())
+        except TrajectoryGoalError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - malformed values: refused, never raised
+            raise TrajectoryGoalError(INVALID_GOAL, errors.to_return_id(exc)[1]) from exc
+        if self._check_can_move is not None:
+            with self._lock:
+                try:
+                    self._check_can_move(None, None)
+                except errors.QueueFullError:
+                    pass                      # a goal may replace what fills the queue
+                except errors.ActError as exc:
+                    raise TrajectoryGoalError(INVALID_GOAL,
+                                              errors.to_return_id(exc)[1]) from exc
+        return g
+
+    def follow(self, goal, source: str = 'goal') -> TrajectoryRun:
+        """Plan and place a checked goal (:meth:`check`; a plain goal is checked first).  A goal
+        that cannot run (its points off the start, a limit, a collision) ends at once with its
+        code and reason: what it was to replace stops on its path all the same (JTC: an
+        accepted goal preempts the one before, whatever becomes of it).
+
+        :param source: ``'goal'`` (an action goal) or ``'topic'`` (a joint_trajectory message).
+        """
+        try:
+            g = goal if isinstance(goal, PreparedGoal) else self.check(goal)
         except TrajectoryGoalError as exc:
             return TrajectoryRun.refused(exc.error_code, exc.message)
-        except Exception as exc:  # noqa: BLE001 - malformed values: refused, never raised
-            return TrajectoryRun.refused(INVALID_GOAL, errors.to_return_id(exc)[1])
-
-        def full(values, q0):
-            out = q0.copy()
-            out[g.joints] = values
-            return out
-
-        def plan(q0, _g0, s):
-            zero = np.zeros_like(q0)
-            return self.planner.plan_sampled(
-                q0, g.times, [full(p, q0) for p in g.positions],
-                [None if v is None else full(v, zero) for v in g.velocities],
-                [None if a is None else full(a, zero) for a in g.accelerations], s,
-                g.start_tolerance, g.stopped_velocity, g.limit_tolerance, g.goal_time_s,
-                g.delay_s)
-
+        attempt = {'lead_s': self.lead_s, 'replaced': [], 'inherit': None}
         runs = []
 
+        def prepare_start():
+            return self._replacement(attempt, source)
+
+        def plan(start, settings):
+            return self._plan(g, start, settings, attempt, source)
+
         def on_queued(mid, motion, rec):
-            run = TrajectoryRun(mid, rec, g.path, g.goal, self.names, self.units, motion.path,
-                                self.cycle_s)
-            self._runs[mid] = run
-            runs.append(run)
+            runs.append(self._queued(g, mid, motion, rec, attempt, source))
 
         try:
-            self.queue.queue(TRAJECTORY_OP, plan, None, None, on_queued=on_queued)
-        except TrajectoryGoalError as exc:
-            return TrajectoryRun.refused(exc.error_code, exc.message)
+            self.queue.replace(TRAJECTORY_OP, prepare_start, plan, on_queued)
         except Exception as exc:  # noqa: BLE001 - servo off, alarm, queue full, limits
-            return TrajectoryRun.refused(INVALID_GOAL, errors.to_return_id(exc)[1])
+            code = exc.error_code if isinstance(exc, TrajectoryGoalError) else INVALID_GOAL
+            message = errors.to_return_id(exc)[1]
+            self._abandon(attempt, message)
+            return TrajectoryRun.refused(code, message)
         return runs[0]
+
+    # ------------------------------------------------------------------ placing a trajectory
+    def _tail(self) -> list[int]:
+        """The trajectories at the end of the queue (no other motion after them), in order."""
+        tail = []
+        for mid in reversed(self.executor.motion_ids()):
+            if mid not in self._runs:
+                break
+            tail.insert(0, mid)
+        return tail
+
+    def _replacement(self, attempt: dict, source: str):
+        """Under the lock: where the new trajectory starts and how it is placed."""
+        ex = self.executor
+        if 'elapsed_at' in attempt:     # the arm went on past the takeover: look further ahead
+            went_on = ex.elapsed_s - attempt['elapsed_at']
+            attempt['lead_s'] = min(max(2.0 * attempt['lead_s'], 2.0 * went_on
+                                        + 2.0 * self.cycle_s), MAX_LEAD_S)
+        attempt['elapsed_at'] = ex.elapsed_s
+        now = self.now_ns()
+        tail = self._tail()
+        attempt['inherit'] = None
+        if source == 'topic':           # the goal whose trajectory it replaces goes on with it
+            goals = [self._runs[m] for m in tail if self._runs[m].carries_goal
+                     and self._runs[m].error_code is None]
+            attempt['inherit'] = goals[-1] if goals else None
+        if tail and tail[0] == ex.active_id:
+            tk = ex.takeover(attempt['lead_s'])
+            if tk is not None:
+                attempt['replaced'] = tail
+                attempt['start_ns'] = now + int(tk.ahead_s * 1e9)
+                return ((tk.q, tk.qd, tk.qdd), ex.end_state().gripper,
+                        lambda motion: ex.preempt(tk, motion), False)
+            tail = tail[1:]             # it ends (or stops) first: the new one queues after it
+        attempt['replaced'] = tail
+        if attempt['inherit'] is not None and attempt['inherit'].motion_id not in tail:
+            attempt['inherit'] = None
+        if tail:
+            first = tail[0]
+            st = ex.state_before(first)
+            behind = sum(self._runs[m].duration_s for m in tail)
+            attempt['start_ns'] = now + int(max(ex.time_to_idle() - behind, 0.0) * 1e9)
+
+            def commit(motion):
+                ex.remove(first)
+                return ex.enqueue(motion)
+            return st.q, st.gripper, commit, False
+        st = ex.end_state()
+        attempt['start_ns'] = now + int(ex.time_to_idle() * 1e9)
+        return st.q, st.gripper, ex.enqueue, True
+
+    def _plan(self, g: PreparedGoal, start, settings, attempt: dict, source: str):
+        """The motion from ``start`` through the points still ahead at its takeover."""
+        q0 = np.asarray(start[0] if isinstance(start, tuple) else start, dtype=float)
+        tau_s = (attempt['start_ns'] - g.stamp_ns) * 1e-9 if g.stamp_ns else 0.0
+        ahead = points_ahead(g.times, tau_s)
+        if ahead is None or ahead[0][-1] <= 1e-6:
+            raise TrajectoryGoalError(OLD_HEADER_TIMESTAMP, 'the trajectory ends before its turn '
+                                      'comes (header.stamp + the last time_from_start)')
+        rel, first = ahead
+
+        def full(values, base):
+            out = base.copy()
+            out[g.joints] = values
+            return out
+        zero = np.zeros_like(q0)
+        # a point at the takeover stands for the state there; taking over from a moving arm,
+        # it was the state when the client planned (the arm has moved on since): no start
+        # tolerance then, the limit checks of the segment to the next point keep it sane
+        moving = isinstance(start, tuple) and bool(np.any(np.abs(start[1]) > 1e-9))
+        start_tolerance = np.full_like(q0, np.inf) if moving else g.start_tolerance
+        inherit = attempt['inherit']
+        settle = g.goal_time_s if source == 'goal' else \
+            inherit.settle_s if inherit is not None else 0.0
+        return self.planner.plan_sampled(
+            start, rel, [full(p, q0) for p in g.positions[first:]],
+            [None if v is None else full(v, zero) for v in g.velocities[first:]],
+            [None if a is None else full(a, zero) for a in g.accelerations[first:]],
+            settings, start_tolerance, g.limit_tolerance, settle, tau_s)
+
+    def _queued(self, g: PreparedGoal, mid: int, motion, rec, attempt: dict,
+                source: str) -> TrajectoryRun:
+        """Under the lock, right after the motion is placed: its run; the runs it replaced
+        end (preempted) or hand their goal over."""
+        inherit = attempt['inherit']
+        path, goal = (inherit.path, inherit.goal) if inherit is not None else \
+            (g.path, g.goal if source == 'goal' else None)
+        run = TrajectoryRun(mid, rec, path, goal, self.names, self.units, motion.path,
+                            self.cycle_s, time_offset_s=motion.info['time_offset_s'],
+                            source=source, settle_s=motion.info['settle_s'])
+        run.duration_s = motion.duration
+        run.notes = list(g.notes)
+        for old_mid in attempt['replaced']:
+            old = self._runs.get(old_mid)
+            if old is None:
+                continue
+            if old is inherit:
+                old.hand_over(run)
+                old.record.abort_reason = 'replaced by a joint_trajectory message'
+            else:
+                old.preempted()
+                old.record.abort_reason = PREEMPTED_TEXT
+        self._runs[mid] = run
+        if attempt.get('start_ns') is not None and attempt['replaced']:
+            went_on = self.executor.elapsed_s - attempt['elapsed_at']
+            self.lead_s = min(max(1.5 * went_on + 2.0 * self.cycle_s,
+                                  MIN_LEAD_CYCLES * self.cycle_s), MAX_LEAD_S)
+        return run
+
+    def _abandon(self, attempt: dict, message: str) -> None:
+        """A replacement that could not be planned: what it replaces stops all the same."""
+        with self._lock:
+            replaced = [m for m in attempt['replaced'] if m in self._runs]
+            for m in replaced:
+                run = self._runs[m]
+                if run is attempt['inherit']:
+                    run.fail('a joint_trajectory message replaced this trajectory with one '
+                             f'that cannot run: {message}')
+                else:
+                    run.preempted()
+        if replaced:
+            self.queue.cancel(replaced[0], reason=PREEMPTED_TEXT)
+
+    # ------------------------------------------------------------------ query_state
+    def active_run(self) -> TrajectoryRun | None:
+        """The run of the trajectory the arm follows now, if one."""
+        return self._runs.get(self.executor.active_id)
+
+    def query(self, time_ns: int):
+        """The reference of the running trajectory at ``time_ns`` of the node's clock (JTC's
+        ``query_state``): ``(q, qd, qdd)``, or the reason it has none there."""
+        with self._lock:
+            run = self.active_run()
+            if run is None or run.successor is not None:
+                return 'no trajectory is running'
+            t_now = run.time_offset_s + run.progress * run.reference_s
+        t_s = t_now + (int(time_ns) - self.now_ns()) * 1e-9
+        state = run.sample(t_s)
+        if state is not None:
+            return state
+        if t_s < run.time_offset_s:
+            return 'the requested time is before the running trajectory started'
+        return 'the requested time is at or after the end of the running trajectory'
 
     # ------------------------------------------------------------------ the control loop
     def on_setpoint(self, sp) -> None:
         """Every cycle's setpoint, under the core's lock, before the records end."""
+        self.last_command = (sp.q, sp.qd, sp.qdd)
         for mid, run in list(self._runs.items()):
             run.on_setpoint(sp)
             if mid in sp.aborted:

@@ -1,10 +1,15 @@
 """A FollowJointTrajectory goal as plain values, its refusals and its tolerances (SI).
 
-The ROS adapter converts the control_msgs goal into :class:`TrajectoryGoal`; :func:`prepare`
-checks everything that does not depend on the arm's state (names, sizes, numbers, times,
-tolerances, the header stamp) and answers each refusal with the control_msgs error code
-(:class:`TrajectoryGoalError`).  Tolerances follow control_msgs: per joint, ``0`` = the
-default, ``-1`` = none (erased), ``> 0`` = that tolerance; a joint not named keeps the default.
+The ROS adapter converts the control_msgs goal (or a ``joint_trajectory`` message) into
+:class:`TrajectoryGoal`; :func:`prepare` checks everything that does not depend on the arm's
+state, as ros2_controllers' joint_trajectory_controller (JTC) validates a trajectory before it
+accepts it, plus the checks JTC leaves to chance (NaN, duplicate names, negative times).  A
+refusal is a :class:`TrajectoryGoalError`: the goal is rejected at the goal response.
+
+Tolerances follow JTC (``tolerances.hpp``): per joint, ``0`` = the default, ``-1`` = erased
+(not checked), ``> 0`` = that tolerance; a default of 0 is "not checked".  A goal whose
+tolerances JTC cannot use (another negative value, an unknown joint) keeps every default, with
+a note saying why (JTC logs it and goes on).
 """
 
 from __future__ import annotations
@@ -18,9 +23,9 @@ from act_interface.errors import ActValueError
 from act_interface.units import PRISMATIC
 
 __all__ = ['FJT_CODE_NAMES', 'GOAL_TOLERANCE_VIOLATED', 'INVALID_GOAL', 'INVALID_JOINTS',
-           'OLD_HEADER_TIMESTAMP', 'PATH_TOLERANCE_VIOLATED', 'SUCCESSFUL', 'JointTolerance',
-           'PreparedGoal', 'Tolerances', 'TrajectoryDefaults', 'TrajectoryGoal',
-           'TrajectoryGoalError', 'TrajectoryPoint', 'prepare']
+           'OLD_HEADER_TIMESTAMP', 'PATH_TOLERANCE_VIOLATED', 'SUCCESSFUL', 'UNLIMITED_S',
+           'JointTolerance', 'PreparedGoal', 'Tolerances', 'TrajectoryDefaults',
+           'TrajectoryGoal', 'TrajectoryGoalError', 'TrajectoryPoint', 'prepare']
 
 # control_msgs/action/FollowJointTrajectory result codes (a test checks they agree).
 SUCCESSFUL = 0
@@ -33,6 +38,11 @@ FJT_CODE_NAMES = {SUCCESSFUL: 'SUCCESSFUL', INVALID_GOAL: 'INVALID_GOAL',
                   INVALID_JOINTS: 'INVALID_JOINTS', OLD_HEADER_TIMESTAMP: 'OLD_HEADER_TIMESTAMP',
                   PATH_TOLERANCE_VIOLATED: 'PATH_TOLERANCE_VIOLATED',
                   GOAL_TOLERANCE_VIOLATED: 'GOAL_TOLERANCE_VIOLATED'}
+#: a goal time tolerance of 0 in JTC waits for the goal tolerance without limit: the settling
+#: hold then lasts this long (s), in effect for ever (a float the executor can add to)
+UNLIMITED_S = 1.0e9
+#: JTC's "zero" for the last point's velocities and for the erase value -1 (float epsilon)
+FLOAT_EPS = float(np.finfo(np.float32).eps)
 
 
 class TrajectoryGoalError(ActValueError):
@@ -64,12 +74,12 @@ class JointTolerance:
 
 @dataclass
 class TrajectoryGoal:
-    """The goal of a FollowJointTrajectory action as plain values (SI, ns)."""
+    """The goal of a FollowJointTrajectory action (or a joint_trajectory message) as plain
+    values (SI, ns of the node's clock)."""
 
     joint_names: list
     points: list
     start_stamp_ns: int = 0          # header.stamp; 0 = start when its turn comes
-    received_ns: int = 0             # the clock of the stamp, when the goal arrived
     path_tolerance: list = field(default_factory=list)
     goal_tolerance: list = field(default_factory=list)
     goal_time_tolerance_s: float = 0.0
@@ -79,17 +89,21 @@ class TrajectoryGoal:
 
 @dataclass(frozen=True)
 class TrajectoryDefaults:
-    """The defaults of the tolerances and checks (node parameters)."""
+    """The defaults of the tolerances and checks (node parameters; JTC's names in comments).
 
-    path_tolerance_rad: float = 0.01             # 0 = not checked (the same for each below)
-    path_tolerance_m: float = 0.0005
-    goal_tolerance_rad: float = 0.001
-    goal_tolerance_m: float = 0.0001
-    stopped_velocity_tolerance: float = 0.01    # rad/s | m/s (as the JTC default)
-    goal_time_tolerance_s: float = 1.0
-    start_tolerance_rad: float = 0.01           # as MoveIt's allowed_start_tolerance
-    start_tolerance_m: float = 0.001
-    limit_tolerance: float = 0.05               # fraction above the speed / accel limits
+    :ivar trajectory: ``{joint: path position tolerance}`` (``constraints.<joint>.trajectory``;
+        a joint not named, or 0: not checked), rad | m.
+    :ivar goal: ``{joint: goal position tolerance}`` (``constraints.<joint>.goal``).
+    """
+
+    trajectory: dict = field(default_factory=dict)
+    goal: dict = field(default_factory=dict)
+    stopped_velocity_tolerance: float = 0.01    # constraints.stopped_velocity_tolerance
+    goal_time_s: float = 0.0                    # constraints.goal_time; 0 = no limit
+    allow_partial_joints_goal: bool = False     # allow_partial_joints_goal
+    start_tolerance_rad: float = 0.01           # ours: a point at the takeover (MoveIt's
+    start_tolerance_m: float = 0.001            # allowed_start_tolerance)
+    limit_tolerance: float = 0.05               # ours: fraction above speed / accel limits
 
 
 @dataclass
@@ -100,23 +114,29 @@ class Tolerances:
     velocity: np.ndarray
     acceleration: np.ndarray
 
+    def copy(self) -> Tolerances:
+        return Tolerances(self.position.copy(), self.velocity.copy(), self.acceleration.copy())
+
 
 @dataclass
 class PreparedGoal:
-    """A goal that passed every state-free check, mapped onto the arm's joints."""
+    """A goal that passed every state-free check, mapped onto the arm's joints.
+
+    ``times`` count from ``stamp_ns`` (the trajectory's time 0; ``0`` = its takeover).
+    """
 
     joints: np.ndarray               # arm index of each goal joint
-    times: np.ndarray                # (m,) s from the trajectory's start
+    times: np.ndarray                # (m,) s from the trajectory's time 0
     positions: np.ndarray            # (m, k)
     velocities: list                 # per point (k,) or None
     accelerations: list
+    stamp_ns: int
     path: Tolerances
     goal: Tolerances
-    goal_time_s: float
+    goal_time_s: float               # UNLIMITED_S when 0 (JTC waits without limit)
     start_tolerance: np.ndarray      # (n,)
-    stopped_velocity: np.ndarray     # (n,)
     limit_tolerance: float
-    delay_s: float = 0.0             # hold at the start before it (a stamp in the future)
+    notes: list = field(default_factory=list)   # what JTC would log and pass over
 
 
 def _finite(values) -> bool:
@@ -130,7 +150,7 @@ def _refuse(code: int, message: str):
     raise TrajectoryGoalError(code, message)
 
 
-def _joint_map(goal: TrajectoryGoal, arm: list, gripper: list) -> np.ndarray:
+def _joint_map(goal: TrajectoryGoal, arm: list, gripper: list, partial_ok: bool) -> np.ndarray:
     if goal.multi_dof_joint_names or goal.component_tolerance_joints:
         _refuse(INVALID_JOINTS, 'multi-DOF trajectories and component tolerances are not '
                 'accepted: this arm has no multi-DOF joint (joints: ' + ', '.join(arm) + ')')
@@ -147,6 +167,11 @@ def _joint_map(goal: TrajectoryGoal, arm: list, gripper: list) -> np.ndarray:
         if n not in arm:
             _refuse(INVALID_JOINTS, f'unknown joint {n!r}; this arm\'s joints are '
                     + ', '.join(arm))
+    if not partial_ok and len(names) != len(arm):
+        missing = [n for n in arm if n not in names]
+        _refuse(INVALID_JOINTS, 'the trajectory must name every joint of the arm (missing: '
+                + ', '.join(missing) + '); set allow_partial_joints_goal to true to let the '
+                'others hold')
     return np.array([arm.index(n) for n in names], dtype=int)
 
 
@@ -165,86 +190,105 @@ def _points(goal: TrajectoryGoal, k: int):
                     f'point\'s ({times[i - 1]:.6g} s): times must increase strictly')
         for name, values, required in (('positions', p.positions, True),
                                        ('velocities', p.velocities, False),
-                                       ('accelerations', p.accelerations, False),
-                                       ('effort', p.effort, False)):
+                                       ('accelerations', p.accelerations, False)):
             if len(values) != k and (required or len(values)):
                 _refuse(INVALID_GOAL, f'{where}: {len(values)} {name} for {k} joints '
                         f'({"required" if required else "give none or one per joint"})')
             if not _finite(values):
                 _refuse(INVALID_GOAL, f'{where}: {name} must be finite numbers (no NaN or inf)')
+        if len(p.effort):
+            _refuse(INVALID_GOAL, f'{where}: efforts are not accepted: the drives are '
+                    'position-controlled (as JTC with a position command interface)')
         if len(p.accelerations) and not len(p.velocities):
-            _refuse(INVALID_GOAL, f'{where}: accelerations without velocities')
+            _refuse(INVALID_GOAL, f'{where}: accelerations without velocities (give the '
+                    'velocities too, or no accelerations)')
         vel.append(np.asarray(p.velocities, dtype=float) if len(p.velocities) else None)
         acc.append(np.asarray(p.accelerations, dtype=float) if len(p.accelerations) else None)
-    if times[-1] <= 0.0:
-        _refuse(INVALID_GOAL, 'the last point must have time_from_start > 0 (a single point '
-                'at time 0 is where the arm stands)')
+    last = vel[-1]
+    if last is not None and np.any(np.abs(last) > FLOAT_EPS):
+        j = int(np.argmax(np.abs(last)))
+        _refuse(INVALID_GOAL, f'the last point must be at rest: joint {goal.joint_names[j]} '
+                f'velocity {last[j]:.6g} rad/s | m/s is not 0 (as JTC\'s '
+                'allow_nonzero_velocity_at_trajectory_end: false)')
+    if times[-1] <= 0.0 and not goal.start_stamp_ns:
+        _refuse(INVALID_GOAL, 'a single point at time 0 asks the arm to jump there: give it a '
+                'time_from_start > 0 (the time to get there)')
     return times, np.array([np.asarray(p.positions, dtype=float) for p in pts]), vel, acc
 
 
-def _tolerances(entries, arm: list, default: Tolerances, what: str) -> Tolerances:
-    tol = Tolerances(default.position.copy(), default.velocity.copy(),
-                     default.acceleration.copy())
-    for e in entries:
-        if e.name not in arm:
-            _refuse(INVALID_JOINTS, f'{what} names unknown joint {e.name!r} (joints: '
-                    + ', '.join(arm) + ')')
-        i = arm.index(e.name)
-        for comp in ('position', 'velocity', 'acceleration'):
-            v = float(getattr(e, comp))
-            if not math.isfinite(v) or (v < 0.0 and v != -1.0):
-                _refuse(INVALID_GOAL, f'{what} of {e.name}: {comp} {v} must be > 0, 0 (the '
-                        'default) or -1 (no tolerance)')
-            if v > 0.0:
-                getattr(tol, comp)[i] = v
-            elif v == -1.0:
-                getattr(tol, comp)[i] = math.inf
-    return tol
+def _resolve(default: float, given: float) -> float:
+    """JTC's ``resolve_tolerance_source``: > 0 that, -1 erased (0: not checked), 0 the
+    default; ValueError for anything else."""
+    if not math.isfinite(given):
+        raise ValueError(f'{given}')
+    if given > 0.0:
+        return given
+    if abs(given + 1.0) < FLOAT_EPS:
+        return 0.0
+    if given < 0.0:
+        raise ValueError(f'{given}')
+    return default
 
 
-def _timing(goal: TrajectoryGoal, times: np.ndarray):
-    """``(times, delay_s, kept)``: the times from the trajectory's start as the motion plays
-    it, the hold before it (a stamp in the future) and the points kept (a stamp in the past:
-    the elapsed points are skipped, the rest starts from where the arm stands)."""
-    if goal.start_stamp_ns == 0:
-        return times, 0.0, slice(None)
-    offset_s = (goal.start_stamp_ns - goal.received_ns) * 1e-9
-    if offset_s + times[-1] <= 0.0:
-        _refuse(OLD_HEADER_TIMESTAMP, f'the trajectory ended {-(offset_s + times[-1]):.3f} s '
-                'ago (header.stamp + the last time_from_start is in the past; stamp 0 = now)')
-    if offset_s >= 0.0:
-        return times, offset_s, slice(None)
-    shifted = times + offset_s
-    first = int(np.argmax(shifted > 0.0))
-    return shifted[first:], 0.0, slice(first, None)
+def _goal_tolerances(goal: TrajectoryGoal, arm: list, path: Tolerances, goal_tol: Tolerances,
+                     goal_time_s: float):
+    """The goal's tolerances over the defaults (0 = not checked, as inf here), or the defaults
+    with a note when JTC would refuse to use them."""
+    zero_is_inf = lambda v: math.inf if v <= 0.0 else v  # noqa: E731
+    unset = lambda v: 0.0 if math.isinf(v) else v        # noqa: E731
+    out_path, out_goal = path.copy(), goal_tol.copy()
+    try:
+        gt = _resolve(goal_time_s, float(goal.goal_time_tolerance_s))
+    except ValueError:
+        return path, goal_tol, goal_time_s, [
+            f'goal_time_tolerance {goal.goal_time_tolerance_s} s is not a tolerance (> 0, 0 '
+            'the default, -1 none): the default tolerances are used']
+    for what, entries, tol in (('path_tolerance', goal.path_tolerance, out_path),
+                               ('goal_tolerance', goal.goal_tolerance, out_goal)):
+        for e in entries:
+            if e.name not in arm:
+                return path, goal_tol, goal_time_s, [
+                    f'{what} names unknown joint {e.name!r} (joints: {", ".join(arm)}): the '
+                    'default tolerances are used']
+            i = arm.index(e.name)
+            for comp in ('position', 'velocity', 'acceleration'):
+                values = getattr(tol, comp)
+                try:
+                    values[i] = zero_is_inf(_resolve(unset(values[i]), float(getattr(e, comp))))
+                except ValueError:
+                    return path, goal_tol, goal_time_s, [
+                        f'{what} of {e.name}: {comp} {getattr(e, comp)} is not a tolerance '
+                        '(> 0, 0 the default, -1 none): the default tolerances are used']
+    return out_path, out_goal, gt, []
 
 
 def prepare(goal: TrajectoryGoal, arm: list, kinds: list, gripper: list,
-            defaults: TrajectoryDefaults) -> PreparedGoal:
+            defaults: TrajectoryDefaults, now_ns: int = 0) -> PreparedGoal:
     """Check a goal and map it onto the arm's joints (``arm``: names J1..Jn, ``kinds``:
-    revolute / prismatic each).
+    revolute / prismatic each; ``now_ns``: the node's clock, for a stamped trajectory).
 
-    :raises TrajectoryGoalError: with the control_msgs code and the reason.
+    :raises TrajectoryGoalError: with the control_msgs code and the reason (a goal JTC
+        rejects, or one this node cannot run whatever the arm's state).
     """
-    joints = _joint_map(goal, arm, gripper)
-    times, positions, vel, acc = _points(goal, len(joints))
     d = defaults
+    joints = _joint_map(goal, arm, gripper, d.allow_partial_joints_goal)
+    times, positions, vel, acc = _points(goal, len(joints))
+    stamp = int(goal.start_stamp_ns)
+    if stamp and stamp + times[-1] * 1e9 < now_ns:
+        ago_s = (now_ns - stamp) * 1e-9 - times[-1]
+        _refuse(OLD_HEADER_TIMESTAMP, f'the trajectory ended {ago_s:.3f} s ago (header.stamp + '
+                'the last time_from_start is in the past; stamp 0 = now)')
     prism = np.array([k == PRISMATIC for k in kinds])
-    per_kind = lambda rad, m: np.where(prism, m, rad).astype(float)  # noqa: E731
-    checked = lambda x: np.where(x > 0.0, x, math.inf)  # noqa: E731 - a default 0: unchecked
+    checked = lambda values: np.array([v if v > 0.0 else math.inf  # noqa: E731 - 0: unchecked
+                                       for v in values], dtype=float)
     inf = np.full(len(arm), math.inf)
-    stopped = np.full(len(arm), float(d.stopped_velocity_tolerance))
-    path = _tolerances(goal.path_tolerance, arm,
-                       Tolerances(checked(per_kind(d.path_tolerance_rad, d.path_tolerance_m)),
-                                  inf.copy(), inf.copy()), 'path_tolerance')
-    goal_tol = _tolerances(goal.goal_tolerance, arm,
-                           Tolerances(checked(per_kind(d.goal_tolerance_rad, d.goal_tolerance_m)),
-                                      checked(stopped), inf.copy()), 'goal_tolerance')
-    gt = float(goal.goal_time_tolerance_s)
-    if not math.isfinite(gt) or gt < 0.0:
-        _refuse(INVALID_GOAL, f'goal_time_tolerance {gt} s must be >= 0 (0 = the default)')
-    times, delay, kept = _timing(goal, times)
-    return PreparedGoal(joints, times, positions[kept], vel[kept], acc[kept], path, goal_tol,
-                        gt if gt > 0.0 else float(d.goal_time_tolerance_s),
-                        per_kind(d.start_tolerance_rad, d.start_tolerance_m), stopped,
-                        float(d.limit_tolerance), delay)
+    path = Tolerances(checked([float(d.trajectory.get(n, 0.0)) for n in arm]), inf.copy(),
+                      inf.copy())
+    goal_tol = Tolerances(checked([float(d.goal.get(n, 0.0)) for n in arm]),
+                          checked([float(d.stopped_velocity_tolerance)] * len(arm)), inf.copy())
+    path, goal_tol, goal_time, notes = _goal_tolerances(goal, arm, path, goal_tol,
+                                                        float(d.goal_time_s))
+    return PreparedGoal(joints, times, positions, vel, acc, stamp, path, goal_tol,
+                        goal_time if goal_time > 0.0 else UNLIMITED_S,
+                        np.where(prism, d.start_tolerance_m, d.start_tolerance_rad).astype(float),
+                        float(d.limit_tolerance), notes)

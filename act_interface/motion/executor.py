@@ -12,7 +12,11 @@ gripper motions in the same queue.  Every motion is a path ``u -> q`` plus a tim
   ``u = 1``: the same path to the same target;
 - :meth:`~MotionExecutor.stop` brakes the same way, then drops the motion and the queue;
 - :meth:`~MotionExecutor.halt` (servo off, alarm) stops at once: the command freezes where it
-  is (brakes hold) and every motion is aborted.
+  is (brakes hold) and every motion is aborted;
+- :meth:`~MotionExecutor.preempt` replaces the running motion by one planned from its state
+  at a given time ahead (:meth:`~MotionExecutor.takeover`): at that time of its law the
+  executor switches to the new motion, so the command stays continuous (a FollowJointTrajectory
+  goal replacing the one that runs, as ros2_controllers' joint_trajectory_controller does).
 
 Finished and aborted motions are reported by id in the setpoints, so the node can answer
 its actions.  The per-cycle work is a Ruckig ``at_time``, a spline evaluation and, for
@@ -24,75 +28,21 @@ from __future__ import annotations
 
 import collections
 import math
-from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 
 from act_interface.codes import BUFFER_FULL, MOVING, PAUSED
 from act_interface.errors import ActValueError, QueueFullError, StatusError
+from act_interface.motion.execution import EndState, Setpoint, Takeover
+from act_interface.motion.execution import PendingSwitch as _Switch
+from act_interface.motion.execution import RunningMotion as _Active
 from act_interface.motion.motion import Motion
-from act_interface.motion.timelaw import TimeLaw
 from act_interface.units import MM_PER_M
 
-__all__ = ['EndState', 'MotionExecutor', 'Setpoint']
+__all__ = ['EndState', 'MotionExecutor', 'Setpoint', 'Takeover']
 
 #: a motion must start where the queue ends, within this (joint units, SI)
 START_MATCH_TOL = 1e-6
-
-
-@dataclass
-class Setpoint:
-    """What to command this cycle (SI).
-
-    :ivar q: arm joint positions. :ivar qd: velocities. :ivar qdd: accelerations.
-    :ivar gripper: gripper axis position (m), ``None`` for a robot without one.
-    :ivar gripper_velocity: m/s.
-    :ivar finished: ids of the motions that reached their target during this step.
-    :ivar aborted: ids of the motions dropped during this step (stop, halt).
-    :ivar active_id: the motion being executed (or held by pause), ``None`` when idle.
-    :ivar progress: path parameter of the active motion (0..1), 0 when idle.
-    :ivar gripper_force: the fingers' force limit (N) the last gripper motion set, ``None``
-        before any (the gripper's max force).
-    """
-
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    gripper: float | None
-    gripper_velocity: float
-    finished: list = field(default_factory=list)
-    aborted: list = field(default_factory=list)
-    active_id: int | None = None
-    progress: float = 0.0
-    gripper_force: float | None = None
-
-
-class EndState(NamedTuple):
-    """End of the queue: ``q`` (SI), ``gripper`` (m or None), ``tcp`` (4x4 or None)."""
-
-    q: np.ndarray
-    gripper: float | None
-    tcp: np.ndarray | None
-
-
-class _Active:
-    """Execution state of the motion in progress."""
-
-    __slots__ = ('mid', 'motion', 'law', 't', 'after', 'u', 'blend_prev')
-
-    def __init__(self, mid: int, motion: Motion):
-        self.mid = mid
-        self.motion = motion
-        self.law: TimeLaw = motion.law
-        self.t = 0.0
-        self.after = 'finish'  # what happens when the law ends: 'finish' | 'hold' | 'abort'
-        self.u = 0.0
-        self.blend_prev = None  # a blend: the id of the motion still ending in its window
-
-    def ids(self) -> list[int]:
-        """The ids this execution ends (a blend: the motion in its window too)."""
-        return ([self.blend_prev] if self.blend_prev is not None else []) + [self.mid]
 
 
 class MotionExecutor:
@@ -119,6 +69,8 @@ class MotionExecutor:
         self._pending_aborted: list[int] = []
         self._blends: dict[int, Motion] = {}   # motion id -> its blend with the one before
         self.blends_started = 0                # how many blends have run (a figure)
+        self._switch: _Switch | None = None    # a preemption waiting for its time
+        self.elapsed_s = 0.0                   # time stepped in total (s)
         self._zero = np.zeros(self.n)
         self._gforce = None  # the last gripper motion's force limit (kept over resets)
         g0 = None
@@ -156,7 +108,15 @@ class MotionExecutor:
     @property
     def queue_length(self) -> int:
         """Motions not yet finished, the running one included."""
-        return len(self._queue) + (1 if self._active is not None else 0)
+        return len(self._queue) + (1 if self._active is not None else 0) + \
+            (1 if self._switch is not None else 0)
+
+    def motion_ids(self) -> list[int]:
+        """The ids of the motions not yet ended, in order (the running one first)."""
+        ids = [self._active.mid] if self._active is not None else []
+        if self._switch is not None:
+            ids.append(self._switch.mid)
+        return ids + [mid for mid, _ in self._queue]
 
     @property
     def queue_full(self) -> bool:
@@ -199,6 +159,8 @@ class MotionExecutor:
     def blend_candidate(self) -> Motion | None:
         """The arm motion a motion queued now would start after, if it still runs on its
         planned time law (a blend with it can be planned), else ``None``."""
+        if self._switch is not None:
+            return None
         if self._queue:
             m = self._queue[-1][1]
         elif self._active is not None and self._active.after == 'finish' and \
@@ -253,8 +215,8 @@ class MotionExecutor:
             return False
         self._paused = True
         a = self._active
-        if a is not None and a.after == 'finish':
-            self._brake(a, 'hold')
+        if a is not None and a.after == 'finish' and self._switch is None:
+            self._brake(a, 'hold')   # (a preemption under way: the new motion brakes)
         return True
 
     def resume(self) -> bool:
@@ -276,6 +238,9 @@ class MotionExecutor:
             self._paused = False
             return False
         self._paused = False
+        if self._switch is not None:
+            self._pending_aborted.append(self._switch.mid)
+            self._switch = None
         self._pending_aborted.extend(mid for mid, _ in self._queue)
         self._queue.clear()
         self._blends.clear()
@@ -297,7 +262,8 @@ class MotionExecutor:
         The motions queued after it were planned from its end, so they are dropped too
         (reported as aborted).  :returns: the ids that will be reported as aborted.
         """
-        ids = [mid for mid, _ in self._queue]
+        ids = ([self._switch.mid] if self._switch is not None else []) + \
+            [mid for mid, _ in self._queue]
         if self._active is not None:
             ids[:0] = self._active.ids()
         self.stop()
@@ -306,26 +272,20 @@ class MotionExecutor:
     def remove(self, motion_id: int) -> list[int]:
         """Drop a waiting motion and every motion queued after it (they were planned from its
         end).  :returns: the dropped ids (also reported as aborted by the next step)."""
+        if self._switch is not None and self._switch.mid == motion_id:
+            # the motion that was to replace the running one: that one stops on its path
+            return self.stop_current()[1:]
         ids = [mid for mid, _ in self._queue]
         if motion_id not in ids:
             return []
         k = ids.index(motion_id)
         dropped = ids[k:]
-        kept = list(self._queue)[:k]
-        self._queue = collections.deque(kept)
+        self._queue = collections.deque(list(self._queue)[:k])
         for mid in dropped:
             self._blends.pop(mid, None)
         self._pending_aborted.extend(dropped)
         # the queue now ends where the last kept motion (or the running one) ends
-        chain = ([self._active.motion] if self._active is not None else []) + \
-            [m for _, m in kept]
-        self._tail_q, self._tail_tcp, self._tail_g = self._q.copy(), None, self._g
-        for m in chain:
-            if m.kind == 'gripper':
-                self._tail_g = m.gripper_end
-            else:
-                self._tail_q = np.array(m.q_end, dtype=float)
-                self._tail_tcp = None if m.tcp_end is None else np.array(m.tcp_end)
+        self._tail_q, self._tail_g, self._tail_tcp = self.state_before(-1)
         return dropped
 
     def end_settle(self, motion_id: int) -> bool:
@@ -333,13 +293,100 @@ class MotionExecutor:
         of its path (a sampled trajectory's settling hold, ended once the arm is within its
         goal tolerance); the next step reports it finished.  ``False`` otherwise."""
         a = self._active
-        if a is None or a.mid != motion_id or a.after != 'finish' or a.law is None:
+        if a is None or a.mid != motion_id or a.after != 'finish' or a.law is None or \
+                self._switch is not None:
             return False
         u, ud, _ = a.law.at(a.t)
         if u < 1.0 - 1e-9 or ud != 0.0:
             return False
         a.t = a.law.duration
         return True
+
+    def takeover(self, ahead_s: float) -> Takeover | None:
+        """The running arm motion's commanded state ``ahead_s`` from now on its time law (where
+        a motion replacing it would start, :meth:`preempt`); at rest where it holds when held
+        by pause.  ``None`` when nothing runs that can be replaced: idle, a gripper motion, a
+        motion being stopped, a blend, a preemption already under way, or a motion whose law
+        ends within ``ahead_s`` (the next motion then simply starts where it ends)."""
+        a = self._active
+        if a is None or self._switch is not None or a.after == 'abort' or \
+                a.blend_prev is not None or a.motion.kind in ('gripper', 'blend'):
+            return None
+        if a.law is None:
+            return Takeover(a.mid, None, a.t, self._q.copy(), self._zero.copy(),
+                            self._zero.copy(), 0.0)
+        t_switch = a.t + float(ahead_s)
+        if t_switch >= a.law.duration - 1e-9:
+            return None
+        u, ud, udd = a.law.at(t_switch)
+        q, dq, ddq = a.motion.joints_at(u)
+        return Takeover(a.mid, a.law, t_switch, q, dq * ud, ddq * (ud * ud) + dq * udd,
+                        float(ahead_s))
+
+    def preempt(self, takeover: Takeover, motion: Motion) -> int | None:
+        """Replace the running motion by ``motion``, planned from ``takeover`` (its state at
+        ``t_switch``); the motions queued after it are dropped (reported aborted), the replaced
+        one is reported aborted at the switch.  A motion held by pause is replaced at once (the
+        new one waits for resume at the head of the queue).
+
+        :returns: the new motion's id, or ``None`` when the takeover no longer holds (the law
+            changed: paused, stopped, ended; or its time has passed): plan again.
+        """
+        a = self._active
+        if a is None or a.mid != takeover.motion_id or self._switch is not None:
+            return None
+        if takeover.law is None:
+            if a.law is not None:
+                return None
+        elif a.law is not takeover.law or a.t > takeover.t_switch - 1e-12:
+            return None
+        if float(np.max(np.abs(np.asarray(motion.q_start) - takeover.q))) > START_MATCH_TOL:
+            raise StatusError('a replacing motion must start at the takeover state')
+        self._pending_aborted.extend(mid for mid, _ in self._queue)
+        self._queue.clear()
+        self._blends.clear()
+        mid = self._next_id
+        self._next_id += 1
+        if takeover.law is None:      # held by pause: at rest, replaced now
+            self._pending_aborted.append(a.mid)
+            self._active = None
+            self._queue.append((mid, motion))
+        else:
+            self._switch = _Switch(a.mid, a.law, takeover.t_switch, mid, motion)
+        self._tail_q = np.asarray(motion.q_end, dtype=float).copy()
+        self._tail_tcp = None if motion.tcp_end is None else np.array(motion.tcp_end)
+        return mid
+
+    def state_before(self, motion_id: int) -> EndState:
+        """Where the queue would end without the waiting motion ``motion_id`` and those after
+        it (what :meth:`remove` would leave)."""
+        ids = [mid for mid, _ in self._queue]
+        kept = [m for _, m in list(self._queue)[:ids.index(motion_id)]] \
+            if motion_id in ids else [m for _, m in self._queue]
+        running = self._switch.motion if self._switch is not None else \
+            self._active.motion if self._active is not None else None
+        q, tcp, g = self._q.copy(), None, self._g
+        for m in ([running] if running is not None else []) + kept:
+            if m.kind == 'gripper':
+                g = m.gripper_end
+            else:
+                q = np.array(m.q_end, dtype=float)
+                tcp = None if m.tcp_end is None else np.array(m.tcp_end)
+        return EndState(q, g, tcp)
+
+    def time_to_idle(self) -> float:
+        """Time until every motion queued now has ended on its present time law (s; a held
+        motion counts its resume as its remaining planned time)."""
+        total = sum(m.duration for _, m in self._queue)
+        a = self._active
+        if a is not None:
+            if self._switch is not None:
+                total += max(self._switch.t_switch - a.t, 0.0) + self._switch.motion.duration
+            elif a.law is not None:
+                total += max(a.law.duration - a.t, 0.0)
+            else:
+                total += a.motion.duration * max(1.0 - a.u, 0.0)
+        return total
 
     def halt(self) -> list[int]:
         """Servo off / alarm: freeze the command where it is, abort everything at once.
@@ -365,6 +412,7 @@ class MotionExecutor:
         aborted = self._pending_aborted
         self._pending_aborted = []
         remaining = float(dt)
+        self.elapsed_s += remaining
         while True:
             a = self._active
             if a is None:
@@ -375,6 +423,15 @@ class MotionExecutor:
                 a = self._active = _Active(mid, motion)
             if a.law is None:       # held by pause
                 break
+            sw = self._switch
+            if sw is not None and sw.old == a.mid and a.t + remaining >= sw.t_switch:
+                remaining = a.t + remaining - sw.t_switch
+                aborted.append(a.mid)   # replaced: the new motion starts at its state
+                self._switch = None
+                b = self._active = _Active(sw.mid, sw.motion)
+                if self._paused:        # paused meanwhile: the new motion brakes on its path
+                    self._brake(b, 'hold')
+                continue
             blend = self._blend_start(a, a.t + remaining)
             if blend is not None:
                 a = blend
@@ -421,7 +478,8 @@ class MotionExecutor:
         """Open the next motion's blend window when ``a`` crosses its start during this step
         on its planned law (one isolated branch of :meth:`step`): the blend becomes the active
         execution, its clock ``t_new - t_leave``."""
-        if not self._queue or a.after != 'finish' or a.law is not a.motion.law:
+        if not self._queue or a.after != 'finish' or a.law is not a.motion.law or \
+                self._switch is not None:
             return None
         mid = self._queue[0][0]
         blend = self._blends.get(mid)
@@ -493,6 +551,9 @@ class MotionExecutor:
             self._active = None
         if hasattr(self, '_blends'):
             self._blends.clear()
+        if getattr(self, '_switch', None) is not None:
+            ids.append(self._switch.mid)
+            self._switch = None
         if hasattr(self, '_queue'):
             ids.extend(mid for mid, _ in self._queue)
             self._queue.clear()

@@ -75,14 +75,15 @@ class MotionPlanner:
         return self.circular.plan_circular(q_start, tcp_via, tcp_goal, settings, elbow,
                                            struct_flag, goal)
 
-    def plan_sampled(self, q_start, times, positions, velocities, accelerations,
-                     settings: MotionSettings, start_tolerance, stopped_velocity,
-                     limit_tolerance: float, settle_s: float, delay_s: float = 0.0) -> Motion:
-        """A sampled joint trajectory through timed points, interpolated as ros2_control's
-        joint_trajectory_controller does (see :meth:`SampledPlanner.plan`)."""
-        return self.sampled.plan(q_start, times, positions, velocities, accelerations,
-                                 settings, start_tolerance, stopped_velocity, limit_tolerance,
-                                 settle_s, delay_s)
+    def plan_sampled(self, start, times, positions, velocities, accelerations,
+                     settings: MotionSettings, start_tolerance, limit_tolerance: float,
+                     settle_s: float, time_offset_s: float = 0.0) -> Motion:
+        """A sampled joint trajectory through timed points from the state ``start`` (``q`` at
+        rest or ``(q, qd, qdd)``), interpolated as ros2_control's joint_trajectory_controller
+        does (see :meth:`SampledPlanner.plan`)."""
+        return self.sampled.plan(start, times, positions, velocities, accelerations,
+                                 settings, start_tolerance, limit_tolerance, settle_s,
+                                 time_offset_s)
 
     def plan_gripper(self, *args, q_hold=None, max_effort_n: float | None = None) -> Motion:
         """The gripper axis from its start to its goal position (m) at its max speed.

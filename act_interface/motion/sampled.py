@@ -8,10 +8,11 @@ A trajectory is a list of knots ``(t, q, qd?, qdd?)``; between two knots the joi
 - a **straight line** otherwise,
 
 honouring the knots' times.  :func:`knots_from_points` adds the edges: the trajectory starts
-from the state the arm stands in (at rest: every queued motion ends at rest), either through a
-first segment to a first point in the future, or from a point at time 0 that stands for that
-state; after the last point the joints hold it.  :class:`SampledPath` is the result, a
-path in ``u = t / T`` for the motion executor (``eval`` / ``eval_many`` like
+from the state it takes over from (where the arm stands at rest, or, when a trajectory replaces
+a running one, the commanded state of that moment with its velocities and accelerations), either
+through a first segment to a first point still ahead, or from a point at the takeover that
+stands for that state; after the last point the joints hold it.  :class:`SampledPath` is the
+result, a path in ``u = t / T`` for the motion executor (``eval`` / ``eval_many`` like
 :class:`~act_interface.motion.path.JointSpline`) and in time (``at_time``).
 All SI.
 """
@@ -22,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ['Knot', 'SampledPath', 'knots_from_points', 'segment_coefficients']
+__all__ = ['Knot', 'SampledPath', 'knots_from_points', 'points_ahead', 'segment_coefficients']
 
 #: polynomial coefficients stored per segment (quintic: c0 .. c5)
 COEFFS = 6
@@ -64,44 +65,63 @@ def segment_coefficients(a: Knot, b: Knot) -> tuple[np.ndarray, str]:
     return c, 'linear'
 
 
-def knots_from_points(q_start, times, positions, velocities, accelerations,
-                      delay_s: float = 0.0) -> list[Knot]:
-    """The knots of a trajectory that starts at rest at ``q_start`` (the edges).
+def knots_from_points(start, times, positions, velocities, accelerations) -> list[Knot]:
+    """The knots of a trajectory that takes over from the state ``start`` at time 0.
 
-    - First point at ``t > 0``: a first knot ``(0, q_start, 0, 0)`` (the state the arm stands
-      in; it has velocities and accelerations, so the first segment's kind is the first
-      point's).
-    - First point at ``t = 0``: it stands for that state, its positions are replaced by
-      ``q_start`` and its velocities / accelerations (if given) by 0 (the caller checked
-      they are within the start tolerance).
-    - ``delay_s > 0`` (a start in the future): the joints hold ``q_start`` until then, the
-      points' times count from there.
-    - Last point: its velocities (if given) are 0 (the caller checked they are within the
-      stopped-velocity tolerance), so the reference ends at rest; after it, the joints hold.
+    - First point at ``t > 0``: a first knot ``(0, q, qd, qdd)`` of the start state (it has
+      velocities and accelerations, so the first segment's kind is the first point's, as
+      JTC's segment from the state before the trajectory).
+    - First point at ``t = 0``: it stands for that state: its positions are replaced by the
+      state's, and its velocities / accelerations (where given) by the state's (the caller
+      checked it is within the start tolerance), so the command never jumps.
+    - Last point: its velocities (if given) are 0 (the caller checked they are), so the
+      reference ends at rest; after it, the joints hold.
 
-    :param times: (m,) strictly increasing, ``>= 0``.
+    :param start: ``q`` (at rest) or ``(q, qd, qdd)``, every joint.
+    :param times: (m,) s after the takeover, strictly increasing, ``>= 0``.
     :param positions: (m, n) every joint (the caller fills the joints a goal leaves out).
     :param velocities: per point an (n,) array or ``None``; the same for ``accelerations``.
     """
-    q_start = np.asarray(q_start, dtype=float)
-    zero = np.zeros_like(q_start)
-    rest = lambda t: Knot(t, q_start.copy(), zero.copy(), zero.copy())  # noqa: E731
-    knots = [Knot(float(t) + delay_s, np.asarray(p, dtype=float).copy(),
+    if isinstance(start, tuple):
+        q0, qd0, qdd0 = (np.asarray(x, dtype=float) for x in start)
+    else:
+        q0 = np.asarray(start, dtype=float)
+        qd0, qdd0 = np.zeros_like(q0), np.zeros_like(q0)
+    knots = [Knot(float(t), np.asarray(p, dtype=float).copy(),
                   None if v is None else np.asarray(v, dtype=float).copy(),
                   None if a is None else np.asarray(a, dtype=float).copy())
              for t, p, v, a in zip(times, positions, velocities, accelerations)]
     first = knots[0]
     if times[0] > 0.0:
-        knots.insert(0, rest(delay_s))
+        knots.insert(0, Knot(0.0, q0.copy(), qd0.copy(), qdd0.copy()))
     else:
-        first.q = q_start.copy()
-        first.qd = None if first.qd is None else zero.copy()
-        first.qdd = None if first.qdd is None else zero.copy()
-    if delay_s > 0.0:
-        knots.insert(0, rest(0.0))
+        first.t = 0.0
+        first.q = q0.copy()
+        first.qd = None if first.qd is None else qd0.copy()
+        first.qdd = None if first.qdd is None else qdd0.copy()
     if knots[-1].qd is not None:
-        knots[-1].qd = zero.copy()
+        knots[-1].qd = np.zeros_like(q0)
     return knots
+
+
+def points_ahead(times, takeover_s: float, eps_s: float = 1e-9):
+    """Which points a trajectory still has ahead when it takes over at ``takeover_s`` of its
+    own time (``times`` count from its time 0: ``header.stamp``, or the takeover when the
+    stamp is 0; ``takeover_s < 0``: the stamp is still in the future).
+
+    :returns: ``(times after the takeover, index of the first point kept)``; a point at the
+        takeover itself (within ``eps_s``) is kept at time 0; ``None`` when every point is
+        behind.  Points already behind are skipped (the trajectory goes from the state to
+        the first point ahead: it never jumps into the middle of a segment).
+    """
+    times = np.asarray(times, dtype=float)
+    ahead = np.nonzero(times > takeover_s - eps_s)[0]
+    if not len(ahead):
+        return None
+    first = int(ahead[0])
+    rel = times[first:] - takeover_s
+    rel[0] = max(rel[0], 0.0) if rel[0] > eps_s else 0.0
+    return rel, first
 
 
 class SampledPath:

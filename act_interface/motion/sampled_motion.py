@@ -4,7 +4,9 @@ Pipeline (as for the other motion types): validate the start and end states -> i
 (:mod:`~act_interface.motion.sampled`) -> check the interpolated reference against the joint
 soft limits, the Cartesian box and each joint's speed and acceleration limit -> time law.
 
-The time law is the trajectory's own clock, ``u = t / T`` (:class:`ReferenceClock`), so the
+A trajectory starts from the state it takes over from (at rest where the queue ends, or the
+commanded state of a trajectory it replaces, velocities included).  The time law is the
+trajectory's own clock, ``u = t / T`` (:class:`ReferenceClock`), so the
 executor plays the reference exactly as timed; it then holds ``u = 1`` for a settling time
 (the goal time tolerance), which the caller ends early once the arm is within its goal
 tolerance (``MotionExecutor.end_settle``).  Pause and stop brake ``u`` (a 1-D Ruckig profile,
@@ -24,7 +26,6 @@ from act_interface.motion.limits import CartesianBox, JointLimits
 from act_interface.motion.motion import Motion
 from act_interface.motion.sampled import SampledPath, knots_from_points
 from act_interface.motion.timelaw import TimeLaw
-from act_interface.units import MM_PER_M
 
 __all__ = ['LIMIT_SAMPLES_PER_SEGMENT', 'ReferenceClock', 'SampledMotion', 'SampledPlanner',
            'SettledProfile']
@@ -78,34 +79,39 @@ class SampledMotion(Motion):
 class SampledPlanner:
     """Plans sampled joint trajectories of one arm.
 
-    :param joint_limits: the joints' names and error units (values come with each plan).
+    :param joint_limits: the joints' names (values come with each plan); the messages of this
+        planner are in SI (rad, m), the units of control_msgs.
     """
 
     def __init__(self, kin, n: int, joint_limits: JointLimits):
         self.kin = kin
         self.n = n
-        self.joint_limits = joint_limits
+        si = {'deg': 'rad', 'mm': 'm'}
+        self.joint_limits = JointLimits(joint_limits.array, joint_limits.names, None,
+                                        [si.get(u, u) for u in joint_limits.units])
 
-    def plan(self, q_start, times, positions, velocities, accelerations, settings,
-             start_tolerance, stopped_velocity, limit_tolerance: float,
-             settle_s: float, delay_s: float = 0.0) -> SampledMotion:
-        """The motion through the points, starting at rest at ``q_start``.
+    def plan(self, start, times, positions, velocities, accelerations, settings,
+             start_tolerance, limit_tolerance: float, settle_s: float,
+             time_offset_s: float = 0.0) -> SampledMotion:
+        """The motion through the points, taking over from the state ``start``.
 
-        :param times: (m,) s, strictly increasing, ``>= 0``, last ``> 0``.
-        :param positions: (m, n); ``velocities`` / ``accelerations``: per point (n,) or None.
-        :param start_tolerance: (n,) how far a point at time 0 may be from ``q_start``.
-        :param stopped_velocity: (n,) the largest velocity a point at time 0 or the last point
-            may give (the arm is at rest there).
+        :param start: ``q`` (at rest) or ``(q, qd, qdd)`` at the takeover (every joint, SI).
+        :param times: (m,) s after the takeover, strictly increasing, ``>= 0``, last ``> 0``.
+        :param positions: (m, n); ``velocities`` / ``accelerations``: per point (n,) or None;
+            the last point's velocities are 0 (checked by the caller).
+        :param start_tolerance: (n,) how far a point at the takeover may be from the start.
         :param limit_tolerance: fraction by which the reference may exceed a joint's speed or
             acceleration limit.
         :param settle_s: the settling hold after the end (goal time tolerance).
-        :param delay_s: a hold at ``q_start`` before the points' times start counting.
+        :param time_offset_s: the trajectory's own time at the takeover (``header.stamp`` to
+            the takeover; feedback counts ``time_from_start`` from the stamp, as JTC).
         :raises ActValueError / JointLimitError / CartesianLimitError: the reason and where.
         """
-        q0 = np.asarray(q_start, dtype=float)
-        self._check_edges(q0, times, positions, velocities, start_tolerance, stopped_velocity)
-        path = SampledPath(knots_from_points(q0, times, positions, velocities, accelerations,
-                                             delay_s))
+        state = start if isinstance(start, tuple) else (start, None, None)
+        q0 = np.asarray(state[0], dtype=float)
+        self._check_edges(q0, times, positions, start_tolerance)
+        path = SampledPath(knots_from_points(start, times, positions, velocities,
+                                             accelerations))
         v, a, _ = settings.joint_limits()
         self._check_reference(path, settings, v * (1.0 + limit_tolerance),
                               a * (1.0 + limit_tolerance), limit_tolerance)
@@ -114,7 +120,7 @@ class SampledPlanner:
         J = A / BRAKE_JERK_TIME_S
         tcp = (lambda q: self.kin.tcp_in_robot(q, settings.robot_in_base, settings.tcp_in_flange))
         info = {'settle_s': float(settle_s), 'reference_s': path.T, 'points': len(times),
-                'segment_kinds': sorted(set(path.kinds))}
+                'segment_kinds': sorted(set(path.kinds)), 'time_offset_s': float(time_offset_s)}
         # joint check of brake / resume: speed and acceleration as accepted; no jerk limit
         # (the reference's own jerk is the trajectory's, a brake cannot lower it)
         inf = np.full(self.n, math.inf)
@@ -123,31 +129,20 @@ class SampledPlanner:
             q0.copy(), path.q_end.copy(), tcp(q0), tcp(path.q_end), info=info,
             joint_limits=(v * (1.0 + limit_tolerance), a * (1.0 + limit_tolerance), inf))
 
-    def _check_edges(self, q0, times, positions, velocities, start_tolerance, stopped):
+    def _check_edges(self, q0, times, positions, start_tolerance):
         lim = self.joint_limits
         if times[0] <= 0.0:
             d = np.abs(np.asarray(positions[0], dtype=float) - q0)
             bad = np.nonzero(d > start_tolerance)[0]
             if len(bad):
                 i = int(bad[0])
-                s, unit = lim.scales[i], lim.units[i]
                 raise ActValueError(
-                    f'the point at time 0 must be the state the trajectory starts from (where '
-                    f'the arm stands, or where the queued motions end): joint {lim.names[i]} '
-                    f'is {d[i] * s:.4g} {unit} away, more than the start tolerance '
-                    f'{start_tolerance[i] * s:.4g} {unit} (start the trajectory with a point '
-                    f'in the future, or at the current state)')
-        for k, what in ((0, 'the point at time 0'), (len(times) - 1, 'the last point')):
-            if (k == 0 and times[0] > 0.0) or velocities[k] is None:
-                continue
-            fast = np.nonzero(np.abs(velocities[k]) > stopped)[0]
-            if len(fast):
-                i = int(fast[0])
-                s, unit = lim.scales[i], lim.units[i]
-                raise ActValueError(
-                    f'{what} must be at rest: joint {lim.names[i]} velocity '
-                    f'{velocities[k][i] * s:.4g} {unit}/s is above the stopped-velocity '
-                    f'tolerance {stopped[i] * s:.4g} {unit}/s')
+                    f'the point at the start of the trajectory must be the state it starts '
+                    f'from (where the arm stands, where the queued motions end, or where the '
+                    f'trajectory it replaces has brought the arm): joint {lim.names[i]} is '
+                    f'{d[i]:.4g} {lim.units[i]} away, more than the start tolerance '
+                    f'{start_tolerance[i]:.4g} {lim.units[i]} (start the trajectory with a '
+                    f'point in the future, or at the current state)')
 
     def _check_reference(self, path: SampledPath, settings, v_max, a_max, tol: float):
         """Soft limits, speeds and accelerations of the interpolated reference; the Cartesian
@@ -162,16 +157,16 @@ class SampledPlanner:
             ratio = np.abs(values) / limit
             k, i = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
             if ratio[k, i] > 1.0:
-                s, unit = lim.scales[i], lim.units[i]
+                unit = lim.units[i]
                 per = 's' if what == 'speed' else 's^2'
                 raise ActValueError(
-                    f'joint {lim.names[i]} {what} {values[k, i] * s:.4g} {unit}/{per} at '
+                    f'joint {lim.names[i]} {what} {values[k, i]:.4g} {unit}/{per} at '
                     f't = {ts[k]:.4g} s (interpolated) is above its limit '
-                    f'{limit[i] / (1.0 + tol) * s:.4g} {unit}/{per} by more than '
+                    f'{limit[i] / (1.0 + tol):.4g} {unit}/{per} by more than '
                     f'{tol * 100:.3g} %')
         if self.kin is None:
             return
-        box = CartesianBox(settings.cart_soft_limits)
+        box = CartesianBox(settings.cart_soft_limits, 1.0, 'm')
         eye = np.eye(4)   # identity offsets are skipped (the same pose, half the FK time)
         frames = [None if np.array_equal(T, eye) else T
                   for T in (settings.robot_in_base, settings.tcp_in_flange)]
@@ -179,4 +174,4 @@ class SampledPlanner:
             p = self.kin.tcp_in_robot(q[k], *frames)[:3, 3]
             if box.first_outside(p, 1e-9) is not None:
                 box.check_point(p, f'trajectory at t = {ts[k]:.4g} s '
-                                f'(control point {np.round(p * MM_PER_M, 3).tolist()} mm)')
+                                f'(control point {np.round(p, 6).tolist()} m)')

@@ -16,6 +16,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/JointTrajectoryControllerState.msg"
   "action/FollowJointTrajectory.action"
   "action/GripperCommand.action"
+  "srv/QueryTrajectoryState.srv"
   DEPENDENCIES action_msgs builtin_interfaces std_msgs trajectory_msgs
 )
 
