@@ -7,6 +7,7 @@ given positions / velocities / accelerations at both knots, as ros2_control's
 joint_trajectory_controller uses), not taken from the module under test.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -28,8 +29,10 @@ from act_interface.core.trajectory_goal import (
     OLD_HEADER_TIMESTAMP,
     PATH_TOLERANCE_VIOLATED,
     SUCCESSFUL,
+    UNLIMITED_S,
     prepare,
 )
+from act_interface.core.trajectory_monitor import SUCCESS_TEXT
 from act_interface.kinematics import Kinematics
 from act_interface.motion import (
     Knot,
@@ -38,7 +41,7 @@ from act_interface.motion import (
     MotionSettings,
     SampledPath,
 )
-from act_interface.motion.sampled import knots_from_points
+from act_interface.motion.sampled import knots_from_points, points_ahead
 from act_interface.robot import load_config
 from act_interface.sim import Simulation
 from act_interface.units import Units
@@ -98,32 +101,47 @@ def test_segment_kind_follows_the_fields_of_both_knots():
     np.testing.assert_allclose([qu, du, ddu], [qt, vt * path.T, at * path.T ** 2], atol=1e-12)
 
 
-def test_edges_first_point_in_the_future_at_zero_and_a_delayed_start():
+def test_edges_first_point_ahead_at_the_takeover_and_from_a_moving_state():
     q0 = np.array([0.2, -0.1])
     p = [np.array([0.5, 0.0]), np.array([0.8, 0.4])]
-    v = [np.array([0.3, 0.1]), np.array([1e-9, 0.0])]
-    # first point in the future: a first segment from the state the arm stands in (at rest)
+    v = [np.array([0.3, 0.1]), np.array([0.0, 0.0])]
+    # first point ahead: a first segment from the state the arm stands in (at rest)
     k = knots_from_points(q0, [0.5, 1.0], p, v, [None, None])
     path = SampledPath(k)
     assert [kn.t for kn in k] == [0.0, 0.5, 1.0] and path.kinds == ['cubic', 'cubic']
     np.testing.assert_allclose(path.at_time(0.0)[0], q0)
     assert not path.at_time(0.0)[1].any()
     np.testing.assert_allclose(path.at_time(0.5)[1], v[0])
-    assert not k[-1].qd.any()              # the last point's (tiny) velocity: rest
-    # a point at 0 stands for that state: its positions become the start, velocities 0
+    # a point at the takeover stands for that state: its positions become the start, its
+    # velocities the state's (0 at rest); no velocities given: a line
     k = knots_from_points(q0, [0.0, 1.0], [q0 + 0.001, p[1]], [np.array([0.001, 0.0]), None],
                           [None, None])
     assert [kn.t for kn in k] == [0.0, 1.0]
     np.testing.assert_allclose(k[0].q, q0)
     assert not k[0].qd.any()
     assert SampledPath(k).kinds == ['linear']
-    # a start 0.4 s in the future: hold, then the points' times count from there
-    k = knots_from_points(q0, [0.5, 1.0], p, v, [None, None], delay_s=0.4)
-    path = SampledPath(k)
-    assert [kn.t for kn in k] == [0.0, 0.4, 0.9, 1.4]
-    for t in (0.0, 0.2, 0.4):
-        np.testing.assert_allclose(path.at_time(t)[0], q0, atol=1e-15)
-    np.testing.assert_allclose(path.at_time(0.9)[0], p[0], atol=1e-12)
+    # taking over from a moving state: the first segment starts with its velocity and
+    # acceleration (continuous command), the kind of the first point's
+    qd0, qdd0 = np.array([0.4, -0.2]), np.array([1.0, 0.5])
+    a = [np.zeros(2), np.zeros(2)]
+    path = SampledPath(knots_from_points((q0, qd0, qdd0), [0.5, 1.0], p, v, a))
+    assert path.kinds == ['quintic', 'quintic']
+    for got, want in zip(path.at_time(0.0), (q0, qd0, qdd0)):
+        np.testing.assert_allclose(got, want, atol=1e-12)
+
+
+def test_points_ahead_of_a_takeover():
+    times = [0.0, 0.5, 1.0, 1.5]
+    # stamp 0 (takeover at the trajectory's time 0): every point, the first one at 0
+    rel, first = points_ahead(times, 0.0)
+    assert first == 0 and rel.tolist() == times
+    # the stamp 0.3 s ahead: the takeover is at -0.3 s of the trajectory's time
+    rel, first = points_ahead(times, -0.3)
+    assert first == 0 and rel.tolist() == pytest.approx([0.3, 0.8, 1.3, 1.8])
+    # the stamp 0.7 s ago: the points behind are skipped, the next one 0.3 s ahead
+    rel, first = points_ahead(times, 0.7)
+    assert first == 2 and rel.tolist() == pytest.approx([0.3, 0.8])
+    assert points_ahead(times, 1.6) is None
 
 
 # ------------------------------------------------------------------ goal refusals ------------
@@ -143,7 +161,8 @@ def _goal(names=None, points=None, **kw):
 
 def _code(goal):
     try:
-        prepare(goal, NAMES6, KINDS6, list(CFG6.gripper.joints), TrajectoryDefaults())
+        prepare(goal, NAMES6, KINDS6, list(CFG6.gripper.joints), TrajectoryDefaults(),
+                now_ns=12_000_000_000)
     except errors.ActError as exc:
         return exc.error_code, exc.message
     return SUCCESSFUL, ''
@@ -151,12 +170,12 @@ def _code(goal):
 
 @pytest.mark.parametrize('goal, code, words', [
     (_goal(names=[]), INVALID_JOINTS, 'names no joint'),
-    (_goal(names=['J1', 'J7']), INVALID_JOINTS, "unknown joint 'J7'"),
+    (_goal(names=NAMES6[:5] + ['J7']), INVALID_JOINTS, "unknown joint 'J7'"),
     (_goal(names=['J1', 'J1']), INVALID_JOINTS, 'more than once: J1'),
     (_goal(names=['J1', 'gripper_finger_joint']), INVALID_JOINTS, 'gripper_cmd'),
+    (_goal(names=['J1', 'J3']), INVALID_JOINTS, 'allow_partial_joints_goal'),
     (_goal(multi_dof_joint_names=['base']), INVALID_JOINTS, 'multi-DOF'),
     (_goal(component_tolerance_joints=['J1']), INVALID_JOINTS, 'multi-DOF'),
-    (_goal(path_tolerance=[JointTolerance('J9', 0.1)]), INVALID_JOINTS, "unknown joint 'J9'"),
     (_goal(points=[]), INVALID_GOAL, 'no points'),
     (_goal(points=[TrajectoryPoint(1.0, [0.1] * 6), TrajectoryPoint(1.0, [0.2] * 6)]),
      INVALID_GOAL, 'increase strictly'),
@@ -170,19 +189,22 @@ def _code(goal):
      '3 velocities for 6'),
     (_goal(points=[TrajectoryPoint(1.0, [0.1] * 6, [0.0] * 6, [0.0] * 7)]), INVALID_GOAL,
      '7 accelerations'),
-    (_goal(points=[TrajectoryPoint(1.0, [0.1] * 6, effort=[0.0] * 2)]), INVALID_GOAL,
-     '2 effort'),
+    (_goal(points=[TrajectoryPoint(1.0, [0.1] * 6, effort=[0.0] * 6)]), INVALID_GOAL,
+     'efforts are not accepted'),
     (_goal(points=[TrajectoryPoint(1.0, [0.1] * 6, [], [0.0] * 6)]), INVALID_GOAL,
      'accelerations without velocities'),
     (_goal(points=[TrajectoryPoint(1.0, [0.1] * 5 + [math.nan])]), INVALID_GOAL, 'finite'),
     (_goal(points=[TrajectoryPoint(1.0, [0.1] * 6, [math.inf] + [0.0] * 5)]), INVALID_GOAL,
      'finite'),
     (_goal(points=[TrajectoryPoint(math.nan, [0.1] * 6)]), INVALID_GOAL, '>= 0'),
-    (_goal(goal_tolerance=[JointTolerance('J2', -0.5)]), INVALID_GOAL, '-1 (no tolerance)'),
-    (_goal(path_tolerance=[JointTolerance('J2', 0.1, math.nan)]), INVALID_GOAL, 'velocity'),
-    (_goal(goal_time_tolerance_s=-1.0), INVALID_GOAL, 'goal_time_tolerance'),
-    (_goal(start_stamp_ns=10_000_000_000, received_ns=12_000_000_000), OLD_HEADER_TIMESTAMP,
-     'in the past'),
+    # a single point (the last) that is not at rest: JTC's
+    # allow_nonzero_velocity_at_trajectory_end false (the edge check skipped it once)
+    (_goal(points=[TrajectoryPoint(1.0, [0.1] * 6, [0.0] * 5 + [0.2])]), INVALID_GOAL,
+     'last point must be at rest: joint J6'),
+    (_goal(points=[TrajectoryPoint(0.5, [0.1] * 6, [0.1] * 6),
+                   TrajectoryPoint(1.0, [0.2] * 6, [1e-6] + [0.0] * 5)]), INVALID_GOAL,
+     'last point must be at rest: joint J1'),
+    (_goal(start_stamp_ns=10_000_000_000), OLD_HEADER_TIMESTAMP, 'in the past'),
 ])
 def test_each_refusal_answers_its_code(goal, code, words):
     got, message = _code(goal)
@@ -190,31 +212,48 @@ def test_each_refusal_answers_its_code(goal, code, words):
     assert words in message, message
 
 
-def test_tolerances_default_erase_and_override():
-    g = prepare(_goal(path_tolerance=[JointTolerance('J2', 0.3, -1.0), JointTolerance('J3', -1)],
+def test_partial_goals_when_allowed_and_the_end_at_rest_to_float_epsilon():
+    partial = TrajectoryDefaults(allow_partial_joints_goal=True)
+    g = prepare(_goal(names=['J3', 'J1']), NAMES6, KINDS6, [], partial)
+    assert g.joints.tolist() == [2, 0]
+    # JTC's zero for the last velocity: |v| <= float epsilon
+    pts = [TrajectoryPoint(1.0, [0.1] * 6, [1e-8] * 6)]
+    assert prepare(_goal(points=pts), NAMES6, KINDS6, [], TrajectoryDefaults()).times[-1] == 1.0
+
+
+def test_tolerances_default_erase_override_and_bad_ones_keep_the_defaults():
+    d = TrajectoryDefaults(trajectory={'J1': 0.02, 'J4': 0.03}, goal={'J6': 0.001},
+                           goal_time_s=2.0)
+    g = prepare(_goal(path_tolerance=[JointTolerance('J2', 0.3, -1.0), JointTolerance('J1', -1)],
                       goal_tolerance=[JointTolerance('J6', 0.0, 0.5, 2.0)],
-                      goal_time_tolerance_s=0.0),
-                NAMES6, KINDS6, [], TrajectoryDefaults(path_tolerance_rad=0.02))
-    assert g.path.position.tolist() == [0.02, 0.3, math.inf, 0.02, 0.02, 0.02]
-    assert g.path.velocity.tolist() == [math.inf] * 6
-    assert g.goal.position.tolist() == [0.001] * 6
-    assert g.goal.velocity.tolist() == [0.01] * 5 + [0.5]
-    assert g.goal.acceleration.tolist() == [math.inf] * 5 + [2.0]
-    assert g.goal_time_s == 1.0                       # 0 = the default
-    # a default of 0 is "not checked"
-    g = prepare(_goal(), NAMES6, KINDS6, [], TrajectoryDefaults(path_tolerance_rad=0.0))
-    assert g.path.position.tolist() == [math.inf] * 6
+                      goal_time_tolerance_s=0.0), NAMES6, KINDS6, [], d)
+    inf = math.inf
+    assert g.path.position.tolist() == [inf, 0.3, inf, 0.03, inf, inf]   # 0: not checked
+    assert g.path.velocity.tolist() == [inf] * 6
+    assert g.goal.position.tolist() == [inf] * 5 + [0.001]
+    assert g.goal.velocity.tolist() == [0.01] * 5 + [0.5]     # stopped_velocity_tolerance
+    assert g.goal.acceleration.tolist() == [inf] * 5 + [2.0]
+    assert g.goal_time_s == 2.0 and not g.notes               # 0 = the default
+    # JTC's defaults: nothing checked but the stopped velocity, the goal time unlimited
+    g = prepare(_goal(), NAMES6, KINDS6, [], TrajectoryDefaults())
+    assert g.path.position.tolist() == [inf] * 6 and g.goal.position.tolist() == [inf] * 6
+    assert g.goal_time_s == UNLIMITED_S
+    # a tolerance JTC cannot use (unknown joint, a negative value): every default, noted
+    for bad in (dict(path_tolerance=[JointTolerance('J9', 0.1)]),
+                dict(goal_tolerance=[JointTolerance('J2', 0.2), JointTolerance('J3', -0.5)]),
+                dict(path_tolerance=[JointTolerance('J2', 0.1, math.nan)]),
+                dict(goal_time_tolerance_s=-2.0)):
+        g = prepare(_goal(**bad), NAMES6, KINDS6, [], d)
+        assert g.path.position.tolist() == [0.02, inf, inf, 0.03, inf, inf], bad
+        assert g.goal.position.tolist() == [inf] * 5 + [0.001] and g.goal_time_s == 2.0, bad
+        assert len(g.notes) == 1 and 'default tolerances are used' in g.notes[0], g.notes
 
 
-def test_header_stamp_future_delays_past_skips_elapsed_points():
+def test_a_stamp_in_the_past_with_its_end_ahead_is_accepted():
     pts = [TrajectoryPoint(t, [0.1 * t] * 6) for t in (0.5, 1.0, 1.5)]
-    g = prepare(_goal(points=pts, start_stamp_ns=5_300_000_000, received_ns=5_000_000_000),
-                NAMES6, KINDS6, [], TrajectoryDefaults())
-    assert g.delay_s == pytest.approx(0.3) and g.times.tolist() == [0.5, 1.0, 1.5]
-    g = prepare(_goal(points=pts, start_stamp_ns=5_000_000_000, received_ns=5_700_000_000),
-                NAMES6, KINDS6, [], TrajectoryDefaults())
-    assert g.delay_s == 0.0 and g.times.tolist() == pytest.approx([0.3, 0.8])
-    np.testing.assert_allclose(g.positions[0], [0.1] * 6)   # the point of t = 1.0
+    g = prepare(_goal(points=pts, start_stamp_ns=5_000_000_000), NAMES6, KINDS6, [],
+                TrajectoryDefaults(), now_ns=6_200_000_000)
+    assert g.stamp_ns == 5_000_000_000 and g.times.tolist() == [0.5, 1.0, 1.5]
 
 
 # ------------------------------------------------------------------ the planner -------------
@@ -225,14 +264,14 @@ def plan6():
     planner = MotionPlanner(Kinematics(cfg), cfg)
     s = MotionSettings.from_config(cfg, 0.5, 0.5)
     n = cfg.axis_num
-    start_tol, stopped = np.full(n, 0.01), np.full(n, 0.01)
+    start_tol = np.full(n, 0.01)
 
     def plan(times, q, v=None, a=None, q0=cfg.home, tol=0.05, settle=0.5, settings=s):
         v = v if v is not None else [None] * len(times)
         a = a if a is not None else [None] * len(times)
         return planner.plan_sampled(np.array(q0, dtype=float), np.array(times, dtype=float),
                                     [np.asarray(x, dtype=float) for x in q], v, a, settings,
-                                    start_tol, stopped, tol, settle)
+                                    start_tol, tol, settle)
     return cfg, plan, s
 
 
@@ -248,15 +287,12 @@ def test_planner_refusals_name_the_place(plan6):
     up = h.copy()
     up[1] = 105 * DEG                         # J2 limit 110 deg
     msg = _refusal(lambda: plan([0.0, 1.0], [h + 0.02, up]))        # point at 0 too far
-    assert 'J1' in msg and 'start tolerance' in msg
-    msg = _refusal(lambda: plan([0.0, 1.0], [h, up], [np.full(6, 0.5), np.zeros(6)]))
-    assert 'must be at rest' in msg and 'point at time 0' in msg
-    msg = _refusal(lambda: plan([1.0, 2.0], [up, up], [np.zeros(6), np.full(6, 0.2)]))
-    assert 'last point must be at rest' in msg
+    assert 'J1 is 0.02 rad away' in msg and 'start tolerance 0.01 rad' in msg
     over = h.copy()
     over[1] = 115 * DEG
     msg = _refusal(lambda: plan([1.0], [over]))
     assert 'J2' in msg and 'soft limit' in msg and 't = 1 s' in msg
+    assert '2.007 rad' in msg and 'deg' not in msg             # SI, as control_msgs
     # between the points: a cubic overshoots the limit although both points are inside
     msg = _refusal(lambda: plan([1.0, 1.5], [up, up], [np.array([0, 3.0, 0, 0, 0, 0]),
                                                        np.zeros(6)]))
@@ -265,7 +301,7 @@ def test_planner_refusals_name_the_place(plan6):
     fast = h.copy()
     fast[0] = 1.2
     msg = _refusal(lambda: plan([0.25], [fast]))
-    assert 'J1 speed' in msg and 'above its limit 250' in msg
+    assert 'J1 speed' in msg and 'above its limit 4.363 rad/s' in msg
     # acceleration 1667 deg/s^2 (250 / 0.15): a quintic rest-to-rest of 0.5 rad in 0.35 s
     # peaks at 5.77 * 0.5 / 0.35^2 = 23.6 rad/s^2 = 1350 deg/s^2 ... 0.3 s: 1837 deg/s^2
     a_ok = h.copy()
@@ -277,7 +313,7 @@ def test_planner_refusals_name_the_place(plan6):
     # the Cartesian box: z of the control point below 0 (the floor)
     low = np.array([0, 100, 0, 0, 0, 0]) * DEG   # the control point 137 mm below the floor
     msg = _refusal(lambda: plan([2.0], [low]))
-    assert 'Cartesian soft limit' in msg and 'z' in msg
+    assert 'Cartesian soft limit' in msg and 'z' in msg and ' m ' in msg and 'mm' not in msg
 
 
 def test_speed_limit_tolerance(plan6):
@@ -400,7 +436,7 @@ def test_moveit_like_trajectory_tracks_and_a_ptp_queues_behind(arm):
     assert code == 0, comment
     assert ans.record.motion_id == run.motion_id + 1
     hist = arm.step_until(lambda: run.record.done.is_set())
-    assert run.result() == (SUCCESSFUL, 'trajectory finished, within the goal tolerance')
+    assert run.result() == (SUCCESSFUL, SUCCESS_TEXT)
     prismatic = np.array(cfg.joint_kinds) == 'prismatic'
     # measured against the interpolated reference (the command while it plays), each cycle
     Q = np.array([h[0].q for h in hist])
@@ -408,9 +444,9 @@ def test_moveit_like_trajectory_tracks_and_a_ptp_queues_behind(arm):
     ref = run.reference.states(t_ref)[0]
     playing = (t_ref < run.reference_s) & (np.array([h[3] for h in hist]) == run.motion_id)
     err = np.abs(Q - ref)[playing]
-    assert np.all(err < np.where(prismatic, 0.0005, 0.01))      # the default path tolerance
+    assert np.all(err < np.where(prismatic, 0.0005, 0.01))      # MoveIt-like tolerances
     final = np.abs(hist[-1][0].q - tr.q[-1])
-    assert np.all(final < np.where(prismatic, 1e-4, 1e-3))      # the default goal tolerance
+    assert np.all(final < np.where(prismatic, 1e-4, 1e-3))
     # the interpolation itself against the time parameterisation it was sampled from
     t = np.linspace(0.0, tr.duration, 3000)
     interp = np.abs(run.reference.states(t)[0] - tr.reference(t)[0]).max()
@@ -520,7 +556,8 @@ def test_path_and_goal_tolerance_violations(arm6):
     code, text = run.result()
     assert code == GOAL_TOLERANCE_VIOLATED and 'J1 position error' in text, text
     assert len(hist) * core.cycle_s == pytest.approx(run.reference_s + 0.1, abs=0.02)
-    # reached at once (the default tolerance): the settling hold ends within a few cycles
+    # within the default (stopped velocity) tolerance at once: the settling hold ends
+    # within a few cycles
     tr = arm6.trajectory(seed=8)
     run = core.follow_joint_trajectory(tr.goal(cfg.joint_names))
     hist = arm6.step_until(lambda: run.record.done.is_set())
@@ -532,7 +569,15 @@ def test_a_subset_of_joints_in_any_order_the_others_hold(arm6):
     core, cfg = arm6.core, arm6.cfg
     q0 = core.snapshot().q.copy()
     tr = arm6.trajectory(seed=9, moving=[0, 2, 4])
-    run = core.follow_joint_trajectory(tr.goal(cfg.joint_names, joints=[4, 0, 2]))
+    goal = tr.goal(cfg.joint_names, joints=[4, 0, 2])
+    run = core.follow_joint_trajectory(goal)          # JTC's default: every joint
+    assert run.error_code == INVALID_JOINTS and 'missing: J2, J4, J6' in run.error_string
+    before = core.trajectories.defaults
+    core.trajectories.defaults = dataclasses.replace(before, allow_partial_joints_goal=True)
+    try:
+        run = core.follow_joint_trajectory(goal)
+    finally:
+        core.trajectories.defaults = before
     hist = arm6.step_until(lambda: run.record.done.is_set())
     assert run.result()[0] == SUCCESSFUL, run.result()
     Q = np.array([h[0].q for h in hist])

@@ -230,17 +230,19 @@ class CallbackActionServer(ReliableActionServer):
         ``conclude`` that follows sees it).
     :param closing: a ``threading.Event`` set when the node shuts down: goals are refused
         from then on; every cancel request is accepted.
-    Other arguments as ``ActionServer`` (no ``execute_callback``, ``goal_callback`` or
-    ``cancel_callback``).
+    :param goal_callback: ``(goal) -> bool``: accept the goal request (default: every one);
+        called on the executor, it must not block.
+    Other arguments as ``ActionServer`` (no ``execute_callback`` or ``cancel_callback``).
     """
 
     def __init__(self, node, action_type, action_name, start_callback,
                  cancel_requested_callback=None, closing: threading.Event | None = None,
-                 **kwargs):
+                 goal_callback=None, **kwargs):
         closing = closing if closing is not None else threading.Event()
+        accept = goal_callback if goal_callback is not None else (lambda _goal: True)
         super().__init__(node, action_type, action_name, execute_callback=self._no_execute,
-                         goal_callback=lambda _g: (GoalResponse.REJECT if closing.is_set()
-                                                   else GoalResponse.ACCEPT),
+                         goal_callback=lambda g: (GoalResponse.REJECT if closing.is_set()
+                                                  or not accept(g) else GoalResponse.ACCEPT),
                          cancel_callback=lambda _g: CancelResponse.ACCEPT, **kwargs)
         self._start_callback = start_callback
         self._cancel_requested_callback = cancel_requested_callback

@@ -47,6 +47,9 @@ __all__ = ['ActNode']
 
 #: Samples of the control loop's period kept (a ring), for the loop's statistics.
 LOOP_PERIOD_SAMPLES = 4096
+#: How the start message names the node's clock (ros/clock.py).
+CLOCK_WORDS = {'simulated': 'simulated time on /clock', 'ros': 'ROS time (use_sim_time)',
+               'wall': 'wall-clock stamps'}
 #: The topics a recording holds (``ActNode.published`` counts each): /clock is not one.
 RECORDED = ('joint_states', 'tcp_pose', 'status', 'act_calls', 'robot_description', 'tf_static',
             'tf', 'diagnostics')
@@ -95,7 +98,8 @@ class ActNode(Node):
         self.realtime = values['realtime']
         self.time_scale = values['time_scale']
         self.clock = StampClock(self, simulated=not self.realtime or self.time_scale != 1.0,
-                                cycle_ns=self.cfg.cmd_cycle_ms * 1_000_000)
+                                cycle_ns=self.cfg.cmd_cycle_ms * 1_000_000,
+                                cycle_source=lambda: self.core.snapshot().cycle)
         self.executor_kind = values['executor']
         # Messages published per topic (what a recording must hold).
         self.published = dict.fromkeys(RECORDED, 0)
@@ -109,7 +113,8 @@ class ActNode(Node):
                                       self.send)
         self.diagnostics = Diagnostics(self, self._rates)
         # the standard ROS actions (control_msgs): MoveIt, rqt, scripts drive the same queue
-        self.trajectory_action = TrajectoryAction(self, self.core, values, self.recorder)
+        self.trajectory_action = TrajectoryAction(self, self.core, values, self.recorder,
+                                                  self._rates)
         self.gripper_action = (GripperAction(self, self.core, values, self.recorder)
                                if self.cfg.gripper is not None else None)
         self.loop_publishers = LoopPublishers(self, self.core, self.frame_id, self._rates,
@@ -137,7 +142,7 @@ class ActNode(Node):
             f'axes), units {self.units.mode}, cycle {self.cfg.cmd_cycle_ms} ms, '
             f'{len(self.endpoints.services)} services, {len(self.endpoints.actions)} actions, '
             f'frames {self.frame_tree.names.base_link} .. {self.frame_tree.names.tcp}, '
-            f'{"simulated time on /clock" if self.clock.simulated else "wall-clock stamps"}, '
+            f'{CLOCK_WORDS[self.clock.mode]}, '
             f'{self.trajectory_action.name}'
             + (f', {self.gripper_action.name}' if self.gripper_action else ''))
 
@@ -205,7 +210,7 @@ class ActNode(Node):
         self.loop_publishers.publish(snap, due)
         now = time.monotonic()
         self.endpoints.publish_feedback(snap, now)
-        self.trajectory_action.publish_feedback(now)
+        self.trajectory_action.publish_feedback(snap, now)
         if self.gripper_action is not None:
             self.gripper_action.publish_feedback(now)
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from dataclasses import dataclass
 
 from rcl_interfaces.msg import (
@@ -21,8 +22,10 @@ from rcl_interfaces.msg import (
     ParameterType,
 )
 
-__all__ = ['PARAMETERS', 'PARAMS_BY_NAME', 'RATE_PARAMETERS', 'REMOVED', 'RUNTIME_PARAMETERS',
-           'Param', 'coerce', 'consistency_reasons', 'declare', 'override_reasons', 'refusals']
+__all__ = ['JOINT_CONSTRAINT', 'PARAMETERS', 'PARAMS_BY_NAME', 'RATE_PARAMETERS', 'REMOVED',
+           'RUNTIME_PARAMETERS', 'TRAJECTORY_PARAMETERS', 'Param', 'coerce',
+           'consistency_reasons', 'declare', 'declare_joint_constraints',
+           'joint_constraint_param', 'override_reasons', 'refusals']
 
 _PARAMETER_TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
                     float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
@@ -30,8 +33,22 @@ _PARAMETER_TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAM
 #: Parameters rclpy declares on every node (not this schema's, never refused).
 ROS_OWN = ('use_sim_time', 'start_type_description_service')
 #: Parameters that existed once: the fix to give when a file or ``-p`` still sets one.
+_JTC = 'joint_trajectory_controller\'s parameter'
 REMOVED = {'frame_id': 'tcp_pose and status are now in the frame "<frame_prefix>robot"; set '
-                       'frame_prefix instead'}
+                       'frame_prefix instead',
+           'trajectory_path_tolerance_rad': f'use {_JTC} constraints.<joint>.trajectory (rad | m '
+                                            'per joint; 0 = not checked, the default)',
+           'trajectory_path_tolerance_m': f'use {_JTC} constraints.<joint>.trajectory',
+           'trajectory_goal_tolerance_rad': f'use {_JTC} constraints.<joint>.goal (rad | m per '
+                                            'joint; 0 = not checked, the default)',
+           'trajectory_goal_tolerance_m': f'use {_JTC} constraints.<joint>.goal',
+           'trajectory_stopped_velocity_tolerance': f'use {_JTC} '
+                                                    'constraints.stopped_velocity_tolerance',
+           'trajectory_goal_time_tolerance_s': f'use {_JTC} constraints.goal_time (s; 0 = no '
+                                               'limit, the default)'}
+#: joint_trajectory_controller's per-joint tolerances, declared for the arm's joints
+#: (``constraints.J2.trajectory``): rad | m, 0 = not checked
+JOINT_CONSTRAINT = re.compile(r'^constraints\.([^.]+)\.(trajectory|goal)$')
 
 
 @dataclass(frozen=True)
@@ -162,22 +179,20 @@ PARAMETERS = (
           'namespace and gripper_controller_prefix'),
     Param('gripper_controller_prefix', '', 'controller-like prefix of the gripper action '
           '("" = directly in the namespace; the MoveIt configs use gripper_controller)'),
-    Param('trajectory_path_tolerance_rad', 0.01, 'default path tolerance of revolute joints '
-          '(rad; 0 = not checked)', low=0.0, high=3.2),
-    Param('trajectory_path_tolerance_m', 0.0005, 'default path tolerance of prismatic joints '
-          '(m; 0 = not checked)', low=0.0, high=1.0),
-    Param('trajectory_goal_tolerance_rad', 0.001, 'default goal tolerance of revolute joints '
-          '(rad; 0 = not checked)', low=0.0, high=3.2),
-    Param('trajectory_goal_tolerance_m', 0.0001, 'default goal tolerance of prismatic joints '
-          '(m; 0 = not checked)', low=0.0, high=1.0),
-    Param('trajectory_stopped_velocity_tolerance', 0.01, 'default goal velocity tolerance, and '
-          'the largest velocity of a first point at time 0 or a last point (rad/s | m/s)',
-          low=0.0, high=10.0),
-    Param('trajectory_goal_time_tolerance_s', 1.0, 'default goal time tolerance: how long after '
-          'the trajectory\'s end the joints may take to get within the goal tolerance (s)',
-          low=0.0, high=60.0),
-    Param('trajectory_start_tolerance_rad', 0.01, 'how far a point at time 0 may be from the '
-          'state the trajectory starts from, revolute joints (rad)', low=0.0, high=3.2),
+    # joint_trajectory_controller's own parameters (same names, defaults and meaning), besides
+    # constraints.<joint>.trajectory / .goal declared per joint (joint_constraint_param)
+    Param('allow_partial_joints_goal', False, 'accept trajectories naming only some of the '
+          'arm\'s joints (the others hold); false: every joint, as JTC', read_only=False),
+    Param('constraints.stopped_velocity_tolerance', 0.01, 'goal velocity tolerance of every '
+          'joint (rad/s | m/s; 0 = not checked), as JTC', read_only=False, low=0.0, high=100.0),
+    Param('constraints.goal_time', 0.0, 'default goal time tolerance: how long after the '
+          'trajectory\'s end the joints may take to get within the goal tolerance (s; 0 = no '
+          'limit, as JTC)', read_only=False, low=0.0, high=3600.0),
+    Param('controller_state_rate_hz', 50.0, 'controller_state rate, whether a trajectory runs '
+          'or not; 0 = every command cycle', read_only=False, low=0.0, high=1000.0),
+    Param('trajectory_start_tolerance_rad', 0.01, 'how far a point at the start of a trajectory '
+          '(time 0) may be from the state at rest it starts from, revolute joints (rad)',
+          low=0.0, high=3.2),
     Param('trajectory_start_tolerance_m', 0.001, 'the same for prismatic joints (m)',
           low=0.0, high=1.0),
     Param('trajectory_limit_tolerance', 0.05, 'fraction by which an interpolated trajectory '
@@ -187,6 +202,9 @@ PARAMETERS = (
           '(False: it aborts, as ros2_controllers\' allow_stalling false)'),
 )
 PARAMS_BY_NAME = {p.name: p for p in PARAMETERS}
+#: The parameters of the trajectory controller (docs/trajectory.md), per joint ones aside.
+TRAJECTORY_PARAMETERS = tuple(p.name for p in PARAMETERS if p.name.startswith(
+    ('trajectory_', 'constraints.', 'allow_partial_joints_goal')))
 #: The parameters that may change while the node runs.
 RUNTIME_PARAMETERS = tuple(p.name for p in PARAMETERS if not p.read_only)
 #: The publishing rates (each a ``due`` time in the control loop).
@@ -194,6 +212,45 @@ RATE_PARAMETERS = tuple(n for n in RUNTIME_PARAMETERS if n.endswith('_rate_hz'))
 #: (warn, error) pairs: warn must not exceed error.
 _PAIRS = (('diag_period_warn', 'diag_period_error'), ('diag_overruns_warn', 'diag_overruns_error'),
           ('diag_step_warn', 'diag_step_error'))
+
+
+def joint_constraint_param(name: str) -> Param | None:
+    """The schema of a per-joint tolerance ``constraints.<joint>.trajectory | goal``
+    (``None`` for any other name); which joints exist is the robot's (the node declares
+    them for its joints)."""
+    m = JOINT_CONSTRAINT.match(name)
+    if m is None:
+        return None
+    what = 'path' if m.group(2) == 'trajectory' else 'goal'
+    return Param(name, 0.0, f'{what} position tolerance of joint {m.group(1)} (rad | m; 0 = '
+                 'not checked), as joint_trajectory_controller', read_only=False, low=0.0,
+                 high=1.0e3)
+
+
+def _spec(name: str) -> Param | None:
+    return PARAMS_BY_NAME.get(name) or joint_constraint_param(name)
+
+
+def declare_joint_constraints(node, joint_names) -> dict:
+    """Declare ``constraints.<joint>.trajectory`` and ``.goal`` for every arm joint (after the
+    robot is known); ``{name: value}``.
+
+    :raises ValueError: a value given at start for a joint the arm does not have, naming it.
+    """
+    overrides = {name: p.value for name, p in getattr(node, '_parameter_overrides', {}).items()}
+    unknown = sorted({JOINT_CONSTRAINT.match(n).group(1) for n in overrides
+                      if JOINT_CONSTRAINT.match(n)} - set(joint_names))
+    if unknown:
+        raise ValueError('constraints.<joint>: no joint ' + ', '.join(unknown) + ' on this arm '
+                         '(its joints: ' + ', '.join(joint_names) + ')')
+    values = {}
+    for joint in joint_names:
+        for kind in ('trajectory', 'goal'):
+            spec = joint_constraint_param(f'constraints.{joint}.{kind}')
+            value = coerce(spec, overrides.get(spec.name, spec.default))
+            node.declare_parameter(spec.name, value, spec.descriptor(), ignore_override=True)
+            values[spec.name] = float(node.get_parameter(spec.name).value)
+    return values
 
 
 def coerce(spec: Param, value):
@@ -220,7 +277,7 @@ def override_reasons(overrides: dict, source: str = '') -> list[str]:
     at = f' ({source})' if source else ''
     reasons = []
     for name, value in overrides.items():
-        spec = PARAMS_BY_NAME.get(name)
+        spec = _spec(name)
         if spec is None:
             if name in ROS_OWN or name.startswith('qos_overrides.'):
                 continue
@@ -273,7 +330,7 @@ def refusals(params, current: dict | None = None) -> list[str]:
     reasons = []
     changed = {}
     for p in params:
-        spec = PARAMS_BY_NAME.get(p.name)
+        spec = _spec(p.name)
         if spec is None:
             continue
         if spec.read_only:

@@ -1,12 +1,19 @@
-"""The ``follow_joint_trajectory`` action (control_msgs/FollowJointTrajectory) and the
-``controller_state`` topic of one arm: the ROS adapter of
-:meth:`act_interface.core.ActCore.follow_joint_trajectory`.
+"""The trajectory controller of one arm on the ROS graph, as ros2_controllers'
+joint_trajectory_controller (JTC): the ``follow_joint_trajectory`` action
+(control_msgs/FollowJointTrajectory) and the ``joint_trajectory`` topic
+(trajectory_msgs/JointTrajectory), beside them ``controller_state`` and ``query_state``
+(:mod:`~act_interface.ros.trajectory_state`); the ROS adapter of
+:class:`act_interface.core.trajectories.TrajectoryOps`.
 
-Every goal is accepted; one the core refuses ends at once as aborted with its control_msgs
-error code and reason in the result (control_msgs codes travel only in results).  An accepted
-goal's motion waits in the ACT queue; while its trajectory runs the control loop sends feedback
-(desired, actual, error) and ``controller_state``; a cancel is passed on to the core (the arm
-decelerates on the trajectory's path).  Every goal is logged in ``act_calls`` when recording.
+A goal JTC would reject (and one this node cannot run whatever the arm's state, or one sent
+while the servos are off or an alarm is active) is **rejected at the goal response**, the
+reason logged (and recorded in ``act_calls``).  An accepted goal replaces the trajectory that
+runs or waits at the end of the queue (that goal ends aborted, "preempted", as in JTC) or
+queues behind the ACT motions; one that cannot run after all (a limit, a collision) ends at
+once aborted with its code and reason.  A ``joint_trajectory`` message does the same without
+a goal; a goal whose trajectory it replaces goes on with the new one (JTC).  While a trajectory
+runs the control loop sends the feedback (desired, actual, error); a cancel is passed on to
+the core (the arm decelerates on the trajectory's path).
 """
 
 from __future__ import annotations
@@ -14,11 +21,9 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from builtin_interfaces.msg import Duration
 from control_msgs.action import FollowJointTrajectory
-from control_msgs.msg import JointTrajectoryControllerState
 from rclpy.callback_groups import ReentrantCallbackGroup
-from trajectory_msgs.msg import JointTrajectoryPoint
+from trajectory_msgs.msg import JointTrajectory
 
 from act_interface import errors
 from act_interface.core.trajectory_goal import (
@@ -28,17 +33,20 @@ from act_interface.core.trajectory_goal import (
     JointTolerance,
     TrajectoryDefaults,
     TrajectoryGoal,
+    TrajectoryGoalError,
     TrajectoryPoint,
 )
+from act_interface.ros import params
 from act_interface.ros.actions import CallbackActionServer
 from act_interface.ros.convert import return_id
 from act_interface.ros.endpoints import SHUTDOWN_TEXT
+from act_interface.ros.trajectory_state import TrajectoryState, point_msg
 
 __all__ = ['FEEDBACK_PERIOD_S', 'StandardAction', 'TrajectoryAction', 'action_name',
            'defaults_from_params', 'goal_from_msg']
 
-#: feedback and controller_state period while a trajectory runs (50 Hz asked: >= 20 Hz with a
-#: margin for a loaded machine; measured 47 Hz on 2 shared cores)
+#: feedback period while a trajectory runs (50 Hz asked: >= 20 Hz with a margin for a loaded
+#: machine; JTC's action_monitor_rate is 20 Hz)
 FEEDBACK_PERIOD_S = 0.02
 
 
@@ -60,10 +68,21 @@ def action_name(prefix: str, name: str) -> str:
     return f'{prefix}/{name}' if prefix else name
 
 
-def defaults_from_params(values: dict) -> TrajectoryDefaults:
-    """The core's tolerance defaults from the node parameters ``trajectory_*``."""
-    fields = TrajectoryDefaults.__dataclass_fields__
-    return TrajectoryDefaults(**{k: float(values[f'trajectory_{k}']) for k in fields})
+def defaults_from_params(values: dict, joint_names) -> TrajectoryDefaults:
+    """The core's tolerance defaults from the node parameters (JTC's names:
+    ``constraints.<joint>.trajectory / goal``, ``constraints.goal_time``,
+    ``constraints.stopped_velocity_tolerance``, ``allow_partial_joints_goal``; ours:
+    ``trajectory_start_tolerance_rad / _m``, ``trajectory_limit_tolerance``)."""
+    return TrajectoryDefaults(
+        trajectory={j: float(values.get(f'constraints.{j}.trajectory', 0.0))
+                    for j in joint_names},
+        goal={j: float(values.get(f'constraints.{j}.goal', 0.0)) for j in joint_names},
+        stopped_velocity_tolerance=float(values['constraints.stopped_velocity_tolerance']),
+        goal_time_s=float(values['constraints.goal_time']),
+        allow_partial_joints_goal=bool(values['allow_partial_joints_goal']),
+        start_tolerance_rad=float(values['trajectory_start_tolerance_rad']),
+        start_tolerance_m=float(values['trajectory_start_tolerance_m']),
+        limit_tolerance=float(values['trajectory_limit_tolerance']))
 
 
 def _seconds(d) -> float:
@@ -74,76 +93,112 @@ def _tolerances(items) -> list[JointTolerance]:
     return [JointTolerance(t.name, t.position, t.velocity, t.acceleration) for t in items]
 
 
-def goal_from_msg(msg, now_ns: int) -> TrajectoryGoal:
-    """The core's plain goal of a FollowJointTrajectory goal message received at ``now_ns``."""
-    traj = msg.trajectory
+def trajectory_from_msg(traj, **extra) -> TrajectoryGoal:
+    """The core's plain goal of a trajectory_msgs/JointTrajectory (stamp in ns)."""
     stamp = traj.header.stamp
     points = [TrajectoryPoint(_seconds(p.time_from_start), list(p.positions),
                               list(p.velocities), list(p.accelerations), list(p.effort))
               for p in traj.points]
+    return TrajectoryGoal(list(traj.joint_names), points,
+                          start_stamp_ns=stamp.sec * 1_000_000_000 + stamp.nanosec, **extra)
+
+
+def goal_from_msg(msg) -> TrajectoryGoal:
+    """The core's plain goal of a FollowJointTrajectory goal message."""
     multi = list(msg.multi_dof_trajectory.joint_names)
     if msg.multi_dof_trajectory.points and not multi:
         multi = ['(unnamed)']
     components = [t.joint_name for t in (*msg.component_path_tolerance,
                                          *msg.component_goal_tolerance)]
-    return TrajectoryGoal(list(traj.joint_names), points,
-                          start_stamp_ns=stamp.sec * 1_000_000_000 + stamp.nanosec,
-                          received_ns=int(now_ns),
-                          path_tolerance=_tolerances(msg.path_tolerance),
-                          goal_tolerance=_tolerances(msg.goal_tolerance),
-                          goal_time_tolerance_s=_seconds(msg.goal_time_tolerance),
-                          multi_dof_joint_names=multi, component_tolerance_joints=components)
-
-
-def _point(state, t_s: float | None = None) -> JointTrajectoryPoint:
-    q, qd, qdd = state
-    p = JointTrajectoryPoint(positions=q.tolist(), velocities=qd.tolist(),
-                             accelerations=qdd.tolist())
-    if t_s is not None:
-        p.time_from_start = Duration(sec=int(t_s), nanosec=int((t_s % 1.0) * 1e9))
-    return p
+    return trajectory_from_msg(msg.trajectory, path_tolerance=_tolerances(msg.path_tolerance),
+                               goal_tolerance=_tolerances(msg.goal_tolerance),
+                               goal_time_tolerance_s=_seconds(msg.goal_time_tolerance),
+                               multi_dof_joint_names=multi,
+                               component_tolerance_joints=components)
 
 
 class TrajectoryAction:
-    """The FollowJointTrajectory server and the controller_state publisher of one node.
+    """The FollowJointTrajectory server, the joint_trajectory subscription, controller_state
+    and query_state of one node.
 
     Goals start and end by callback (:class:`~act_interface.ros.actions.CallbackActionServer`):
-    the start queues the trajectory's motion, the motion record's end (the control loop)
+    the start places the trajectory's motion, the motion record's end (the control loop)
     ends the goal, the control loop sends the feedback (:meth:`publish_feedback`); nothing
     waits for a trajectory.
     """
 
-    def __init__(self, node, core, values: dict, recorder=None):
+    def __init__(self, node, core, values: dict, recorder=None, rates: dict | None = None):
         self.node = node
         self.core = core
         self.recorder = recorder
+        self.log = node.get_logger()
         self.joint_names = list(core.cfg.joint_names)
-        core.trajectories.defaults = defaults_from_params(values)
-        self.name = action_name(values['trajectory_controller_prefix'],
-                                values['trajectory_action_name'])
-        state_topic = action_name(values['trajectory_controller_prefix'], 'controller_state')
-        self.pub_state = node.create_publisher(JointTrajectoryControllerState, state_topic, 10)
+        # JTC's per-joint tolerances, for this arm's joints; like JTC's, they may change at
+        # run time (for the goals that come next)
+        self._values = {**values, **params.declare_joint_constraints(node, self.joint_names)}
+        core.trajectories.defaults = defaults_from_params(self._values, self.joint_names)
+        core.trajectories.now_ns = node.clock.now_ns
+        node.add_post_set_parameters_callback(self._on_parameters_set)
+        prefix = values['trajectory_controller_prefix']
+        self.name = action_name(prefix, values['trajectory_action_name'])
+        self.state = TrajectoryState(node, core, lambda n: action_name(prefix, n),
+                                     rates if rates is not None else {})
         # Goals whose trajectory is queued or runs: goal UUID -> (goal handle, TrajectoryRun).
         self._following: dict[bytes, tuple] = {}
         self._feedback_due = 0.0   # monotonic s (the control loop's clock)
+        group = ReentrantCallbackGroup()
         self.server = CallbackActionServer(
             node, FollowJointTrajectory, self.name, start_callback=self._start,
             cancel_requested_callback=self._cancel_requested, closing=node.closing,
-            callback_group=ReentrantCallbackGroup())
-        self.published_states = 0
+            goal_callback=self._goal_received, callback_group=group)
+        self.topic = action_name(prefix, 'joint_trajectory')
+        self.sub = node.create_subscription(JointTrajectory, self.topic, self._on_trajectory,
+                                            10, callback_group=group)
+        self.rejected = 0
+
+    @property
+    def published_states(self) -> int:
+        return self.state.published
+
+    def _on_parameters_set(self, changed) -> None:
+        """New tolerance defaults (parameters changed, checked by the node): for the goals
+        that come next."""
+        mine = {p.name: p.value for p in changed if p.name in params.TRAJECTORY_PARAMETERS
+                or params.JOINT_CONSTRAINT.match(p.name)}
+        if mine:
+            self._values.update(mine)
+            self.core.trajectories.defaults = defaults_from_params(self._values,
+                                                                   self.joint_names)
+
+    # ------------------------------------------------------------------ goals
+    def _goal_received(self, goal_msg) -> bool:
+        """Accept or reject at the goal response (JTC's goal_received_callback)."""
+        t0 = time.monotonic()
+        try:
+            prepared = self.core.trajectories.check(goal_from_msg(goal_msg))
+        except TrajectoryGoalError as exc:
+            self.rejected += 1
+            self.log.error(f'{self.name}: goal rejected: {exc.message}')
+            self._log(goal_msg, FollowJointTrajectory.Result(
+                error_code=exc.error_code, error_string=f'rejected: {exc.message}'),
+                time.monotonic() - t0)
+            return False
+        for note in prepared.notes:
+            self.log.error(f'{self.name}: {note}')
+        return True
 
     def _start(self, goal_handle, end) -> None:
-        """Check and queue the goal's trajectory; its motion's end ends the goal."""
+        """Place the goal's trajectory; its motion's end (or its successor's) ends the goal."""
         t0 = time.monotonic()
-        stamp = self.node.get_clock().now()
-        goal = goal_from_msg(goal_handle.request, stamp.nanoseconds)
-        run = self.core.follow_joint_trajectory(goal)
+        run = self.core.trajectories.follow(goal_from_msg(goal_handle.request))
+        holder = [run]
 
         def conclude(gh):
-            result = self.conclude(gh, run)
-            self._log(gh, stamp, result, time.monotonic() - t0)
+            result = self.conclude(gh, holder[0])
+            self._log(gh.request, result, time.monotonic() - t0)
             return result
         if not run.accepted:
+            self.log.error(f'{self.name}: goal aborted before it moved: {run.error_string}')
             end(conclude)
             return
         if self.node.closing.is_set():   # queued as the node shuts down: it will not run
@@ -154,6 +209,12 @@ class TrajectoryAction:
         self._following[key] = (goal_handle, run)
 
         def motion_ended(_rec):   # the control loop (or a service) ended the motion
+            successor = holder[0].successor
+            if successor is not None:      # a joint_trajectory message carries it on
+                holder[0] = successor
+                self._following[key] = (goal_handle, successor)
+                successor.record.add_done_callback(motion_ended)
+                return
             self._following.pop(key, None)
             end(conclude)
         run.record.add_done_callback(motion_ended)
@@ -161,7 +222,7 @@ class TrajectoryAction:
     def _cancel_requested(self, goal_handle) -> None:
         """A cancel: the arm decelerates on the trajectory's path (or the motion is dropped)."""
         following = self._following.get(bytes(goal_handle.goal_id.uuid))
-        if following is not None:
+        if following is not None and following[1].error_code is None:
             self.core.cancel_motion(following[1].motion_id)
 
     @staticmethod
@@ -173,8 +234,10 @@ class TrajectoryAction:
             goal_handle.abort()
             return result
         code, text = run.result()
-        if goal_handle.is_cancel_requested:
-            result.error_code, result.error_string = SUCCESSFUL, f'cancelled: {text}'
+        if goal_handle.is_cancel_requested and code != SUCCESSFUL:
+            # JTC's canceled result: SUCCESSFUL; the text says what the arm did
+            result.error_code = SUCCESSFUL
+            result.error_string = text if text.startswith('cancelled') else f'cancelled: {text}'
             goal_handle.canceled()
         else:
             result.error_code, result.error_string = code, text
@@ -187,19 +250,43 @@ class TrajectoryAction:
         goal_handle.abort()
         return FollowJointTrajectory.Result(error_code=INVALID_GOAL, error_string=SHUTDOWN_TEXT)
 
-    def _log(self, goal_handle, stamp, result, duration_s: float) -> None:
+    def _log(self, request, result, duration_s: float) -> None:
         if self.recorder is None:
             return
         ok = result.error_code == SUCCESSFUL
         rid = return_id(errors.OK if ok else errors.NG,
                         f'{FJT_CODE_NAMES.get(result.error_code, result.error_code)}: '
                         f'{result.error_string}')
-        self.recorder.log_call(FJT_ACTION, 'action', stamp.to_msg(), goal_handle.request,
+        self.recorder.log_call(FJT_ACTION, 'action', self.node.clock.now_msg(), request,
                                result, duration_s, return_id=rid)
 
-    def publish_feedback(self, now: float) -> None:
-        """Feedback and controller_state of the running trajectory, every FEEDBACK_PERIOD_S
-        (the control loop calls it each cycle, after the cycle's topics)."""
+    # ------------------------------------------------------------------ the topic
+    def _on_trajectory(self, msg) -> None:
+        """A joint_trajectory message: replaces the trajectory as a goal would (JTC's
+        topic_callback: an invalid message is logged and changes nothing)."""
+        traj = self.core.trajectories
+        try:
+            prepared = traj.check(trajectory_from_msg(msg))
+        except TrajectoryGoalError as exc:
+            self.log.error(f'{self.topic}: message ignored: {exc.message}')
+            return
+        run = traj.follow(prepared, source='topic')
+        if not run.accepted:
+            self.log.error(f'{self.topic}: the trajectory cannot run: {run.error_string}')
+            return
+
+        def ended(_rec):
+            code, text = run.result()
+            if code != SUCCESSFUL and run.successor is None:
+                self.log.warning(f'{self.topic}: {FJT_CODE_NAMES.get(code, code)}: {text}')
+        run.record.add_done_callback(ended)
+
+    # ------------------------------------------------------------------ the control loop
+    def publish_feedback(self, snap, now: float) -> None:
+        """controller_state when due, and the feedback of the running goal every
+        FEEDBACK_PERIOD_S (the control loop calls it each cycle, after the cycle's topics;
+        ``now``: monotonic s)."""
+        self.state.publish(snap, now)
         if not self._following or now < self._feedback_due:
             return
         self._feedback_due = now + FEEDBACK_PERIOD_S
@@ -211,21 +298,11 @@ class TrajectoryAction:
                     self._publish(goal_handle, fb)
 
     def _publish(self, goal_handle, fb) -> None:
-        header_stamp = self.node.get_clock().now().to_msg()
         msg = FollowJointTrajectory.Feedback()
-        msg.header.stamp = header_stamp
+        msg.header.stamp = self.node.clock.now_msg()
         msg.joint_names = self.joint_names
-        msg.desired = _point(fb.desired, fb.t_s)
-        msg.actual = _point(fb.actual, fb.t_s)
-        msg.error = _point(fb.error, fb.t_s)
+        msg.desired = point_msg(*fb.desired, t_s=fb.t_s)
+        # as JTC with position + velocity state interfaces: no measured accelerations
+        msg.actual = point_msg(fb.actual[0], fb.actual[1], t_s=fb.t_s)
+        msg.error = point_msg(fb.error[0], fb.error[1], t_s=fb.t_s)
         goal_handle.publish_feedback(msg)
-        st = JointTrajectoryControllerState()
-        st.header.stamp = header_stamp
-        st.joint_names = self.joint_names
-        st.reference = msg.desired
-        st.feedback = msg.actual
-        st.error = msg.error
-        st.output = msg.desired         # position-controlled drives: the command is the reference
-        st.speed_scaling_factor = 1.0
-        self.pub_state.publish(st)
-        self.published_states += 1
