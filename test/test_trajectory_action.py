@@ -20,16 +20,11 @@ from builtin_interfaces.msg import Time as TimeMsg
 from control_msgs.action import FollowJointTrajectory, GripperCommand
 from control_msgs.msg import JointTrajectoryControllerState
 from rclpy.qos import QoSProfile
-from ros_helpers import NodeUnderTest, arm_fixture, carpos, hg, wait_future
+from ros_helpers import NodeUnderTest, arm_fixture, carpos, hg, wait_future, wait_until
 from sensor_msgs.msg import JointState
 from trajectory_helpers import collision_free, curve_distance, goal_dict
 
-from act_interface.core.trajectory_goal import (
-    INVALID_GOAL,
-    INVALID_JOINTS,
-    OLD_HEADER_TIMESTAMP,
-    SUCCESSFUL,
-)
+from act_interface.core.trajectory_goal import INVALID_GOAL, SUCCESSFUL
 from act_interface.motion import SampledPath
 from act_interface.motion.sampled import knots_from_points
 from act_interface.ros.actions import ReliableActionClient
@@ -168,42 +163,82 @@ def test_moveit_like_trajectory_feedback_state_and_a_ptp_behind(a, clients):
     np.testing.assert_allclose(a.joints(), target, atol=0.01)
 
 
-def test_refusals_answer_their_code_and_move_nothing(a, clients):
+class RosoutLog:
+    """The node's log lines on /rosout (rcl_interfaces/Log)."""
+
+    def __init__(self, node, name):
+        from rcl_interfaces.msg import Log
+        from rclpy.qos import DurabilityPolicy, QoSProfile
+        self.lines, self.name = [], name
+        qos = QoSProfile(depth=1000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.sub = node.create_subscription(Log, '/rosout', self._on, qos)
+
+    def _on(self, msg):
+        if msg.name.endswith(self.name):
+            self.lines.append((msg.level, msg.msg))
+
+    def wait_for(self, words):
+        return wait_until(lambda: [m for _lv, m in self.lines if words in m],
+                          what=f'a /rosout line with {words!r}')
+
+
+def test_invalid_goals_are_rejected_at_the_goal_response_with_the_reason_logged(a, clients):
     fjt, _ = clients
     tr = trajectory(a, 12)
     before = a.joints()
+    log = RosoutLog(a.client.node, a.node.get_name())
     good = goal_dict(tr, a.cfg.joint_names)
     cases = []
     g = goal_message(good)
     g.trajectory.joint_names[2] = 'elbow'
-    cases.append(('unknown joint', g, INVALID_JOINTS, "unknown joint 'elbow'"))
+    cases.append(('unknown joint', g, "unknown joint 'elbow'"))
+    g = goal_message(good)
+    g.trajectory.joint_names = []
+    cases.append(('no names', g, 'names no joint'))
+    g = goal_message(good)
+    g.trajectory.joint_names[3] = g.trajectory.joint_names[2]
+    cases.append(('a name twice', g, 'more than once'))
     g = goal_message(good)
     g.trajectory.joint_names.append('gripper_finger_joint')
     for p in g.trajectory.points:
         p.positions.append(0.01)
-    cases.append(('gripper joint', g, INVALID_JOINTS, 'gripper_cmd'))
+    cases.append(('gripper joint', g, 'gripper_cmd'))
+    g = goal_message(goal_dict(tr, a.cfg.joint_names, joints=[0, 1, 2]))
+    cases.append(('partial', g, 'allow_partial_joints_goal'))
+    g = goal_message(good)
+    g.trajectory.points = []
+    cases.append(('no points', g, 'has no points'))
     g = goal_message(good)
     g.trajectory.points[5].time_from_start = g.trajectory.points[4].time_from_start
-    cases.append(('times', g, INVALID_GOAL, 'increase strictly'))
+    cases.append(('times', g, 'increase strictly'))
     g = goal_message(good)
     g.trajectory.points[7].positions[1] = math.nan
-    cases.append(('nan', g, INVALID_GOAL, 'finite'))
+    cases.append(('nan', g, 'finite'))
     g = goal_message(good)
     g.trajectory.points[9].velocities = g.trajectory.points[9].velocities[:3]
-    cases.append(('sizes', g, INVALID_GOAL, '3 velocities for 6'))
+    cases.append(('sizes', g, '3 velocities for 6'))
+    g = goal_message(good)
+    g.trajectory.points = g.trajectory.points[-1:]
+    g.trajectory.points[0].velocities[4] = 0.3        # a single point, not at rest
+    cases.append(('single point moving', g, 'last point must be at rest: joint J5'))
     g = goal_message(good)
     g.trajectory.header.stamp = TimeMsg(sec=1000, nanosec=0)
-    cases.append(('old stamp', g, OLD_HEADER_TIMESTAMP, 'in the past'))
+    cases.append(('old stamp', g, 'in the past'))
+    for what, goal, words in cases:
+        gh = send_goal(fjt, goal)
+        assert not gh.accepted, what
+        log.wait_for(words)
+    assert a.node.trajectory_action.rejected >= len(cases)
+    # accepted, then it cannot run: aborted at once with the reason, in SI units
     g = goal_message(good)
     g.trajectory.points[-1].positions[1] = math.radians(115)   # J2 soft limit 110 deg
-    cases.append(('soft limit', g, INVALID_GOAL, 'soft limit'))
-    for what, goal, code, words in cases:
-        status, res = run_goal(fjt, goal)
-        assert status == GoalStatus.STATUS_ABORTED, what
-        assert res.error_code == code and words in res.error_string, (what, res.error_string)
+    status, res = run_goal(fjt, g)
+    assert status == GoalStatus.STATUS_ABORTED and res.error_code == INVALID_GOAL
+    assert 'soft limit' in res.error_string and 'rad' in res.error_string, res.error_string
+    assert 'deg' not in res.error_string
     a.ok('servoOFF')
-    status, res = run_goal(fjt, goal_message(good))
-    assert res.error_code == INVALID_GOAL and 'servo is off' in res.error_string
+    assert not send_goal(fjt, goal_message(good)).accepted     # the controller is not running
+    log.wait_for('servo is off')
     a.ok('servoON')
     np.testing.assert_allclose(a.joints(), before, atol=1e-3)
 
@@ -217,13 +252,16 @@ def test_cancel_decelerates_on_the_path(a, clients):
     tr = trajectory(a, 13)
     js = _joint_states(a)
     gh = send_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)))
-    time.sleep(0.5 * tr.duration / 4.0)
+    a.wait_progress(0.5)
     wait_future(gh.cancel_goal_async(), 10.0)
     res = result_of(gh, 30.0)
     assert res.status == GoalStatus.STATUS_CANCELED
-    assert res.result.error_code == SUCCESSFUL and 'cancelled' in res.result.error_string
+    text = res.result.error_string
+    assert res.result.error_code == SUCCESSFUL and text.startswith('cancelled: ') and \
+        'cancelled: cancelled' not in text, text
     a.wait_idle()
-    time.sleep(0.1)
+    seen = len(js.msgs)
+    wait_until(lambda: len(js.msgs) > seen + 10, what='joint_states at rest')
     Q = np.array([m.position[:6] for m in js.msgs])
     moved = np.abs(Q[-1] - tr.q[0]).max()
     left = np.abs(Q[-1] - tr.q[-1]).max()
@@ -238,12 +276,11 @@ def test_pause_resume_through_the_act_services(a, clients):
     tr = trajectory(a, 14)
     js = _joint_states(a)
     gh = send_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)))
-    time.sleep(0.4 * tr.duration / 4.0)
+    a.wait_progress(0.4)
     a.ok('pause')
-    time.sleep(0.3)
-    assert a.ok('getState').state & 0x10
+    a.wait_held()
     held = a.joints()
-    time.sleep(0.2)
+    a.wait_sim(0.2)
     np.testing.assert_allclose(a.joints(), held, atol=1e-4)
     a.ok('resume')
     res = result_of(gh, 60.0)
@@ -253,6 +290,145 @@ def test_pause_resume_through_the_act_services(a, clients):
     print(f'\npause / resume at 40 %: {len(Q)} joint_states, distance from the path '
           f'{dev:.3g} rad (from the time parameterisation {dev_param:.3g} rad)')
     assert dev < 1e-4 and dev_param < 5e-4
+
+
+def _later(goal, seconds):
+    """The goal's points ``seconds`` later (the first one ahead: a replanning client's)."""
+    for p in goal.trajectory.points:
+        t = p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 + seconds
+        p.time_from_start.sec, p.time_from_start.nanosec = int(t), int(round(t % 1 * 1e9))
+    return goal
+
+
+def _max_rates(js, cfg):
+    """Largest joint speed and acceleration between consecutive joint_states (by their
+    stamps: the arm's time), as fractions of each joint's limit."""
+    t = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in js.msgs])
+    Q = np.array([m.position[:cfg.axis_num] for m in js.msgs])
+    keep = np.diff(t) > 0
+    v = np.diff(Q, axis=0)[keep] / np.diff(t)[keep, None]
+    v_lim = np.array([j.max_speed for j in cfg.joints])
+    return float(np.max(np.abs(v) / v_lim))
+
+
+def test_a_new_goal_preempts_the_running_one_from_its_state(a, clients):
+    fjt, _ = clients
+    js = _joint_states(a)
+    tr_a = trajectory(a, 17)
+    gh_a = send_goal(fjt, goal_message(goal_dict(tr_a, a.cfg.joint_names)))
+    assert gh_a.accepted
+    a.wait_progress(0.3)
+    q_now = a.node.core.executor.command()[0]
+    tr_b = collision_free(a.cfg, q_now, 18, objects=OBJECTS)
+    gh_b = send_goal(fjt, _later(goal_message(goal_dict(tr_b, a.cfg.joint_names)), 0.5))
+    assert gh_b.accepted
+    res_a = result_of(gh_a, 30.0)        # JTC: the old goal aborted, "preempted", at once
+    assert res_a.status == GoalStatus.STATUS_ABORTED
+    assert res_a.result.error_code == INVALID_GOAL
+    assert res_a.result.error_string == 'Current goal preempted by new incoming action.'
+    res_b = result_of(gh_b, 60.0)
+    assert res_b.status == GoalStatus.STATUS_SUCCEEDED, res_b.result.error_string
+    assert res_b.result.error_string == 'Goal successfully reached!'
+    np.testing.assert_allclose(a.joints(), np.degrees(tr_b.q[-1]), atol=0.05)
+    # it left A's path without stopping: no step in the measured joints (speed within limits)
+    peak = _max_rates(js, a.cfg)
+    print(f'\npreempted at 30 %: {len(js.msgs)} joint_states, peak speed {peak:.2f} of the '
+          f'limits')
+    assert peak < 1.05
+    Q = np.array([m.position[:6] for m in js.msgs])
+    dev, _ = path_distance(tr_a, Q[-20:])
+    assert dev > 0.05                    # it ended on B's path, far from A's
+
+
+def test_joint_trajectory_topic_replaces_and_a_goal_goes_on_with_it(a, clients):
+    from trajectory_msgs.msg import JointTrajectory
+    fjt, _ = clients
+    log = RosoutLog(a.client.node, a.node.get_name())
+    pub = a.client.node.create_publisher(JointTrajectory, f'{NS}/arm_controller/joint_trajectory',
+                                         10)
+    wait_until(lambda: pub.get_subscription_count() > 0, what='the node on joint_trajectory')
+    # fire and forget: the arm follows it
+    tr = trajectory(a, 19)
+    pub.publish(goal_message(goal_dict(tr, a.cfg.joint_names)).trajectory)
+    a.wait_state(lambda st: st & 0x02, 'moving')
+    a.wait_idle()
+    np.testing.assert_allclose(a.joints(), np.degrees(tr.q[-1]), atol=0.05)
+    # an invalid message changes nothing, and says why (the empty one too: JTC's code)
+    before = a.joints()
+    empty = JointTrajectory(joint_names=list(a.cfg.joint_names))
+    pub.publish(empty)
+    log.wait_for('joint_trajectory: message ignored: the trajectory has no points')
+    a.wait_sim(0.2)
+    assert not a.state() & 0x02
+    np.testing.assert_allclose(a.joints(), before, atol=1e-4)
+    # a goal whose trajectory the topic replaces is not aborted: it ends with the new one
+    tr_a = trajectory(a, 20)
+    gh = send_goal(fjt, goal_message(goal_dict(tr_a, a.cfg.joint_names)))
+    a.wait_progress(0.3)
+    tr_t = collision_free(a.cfg, a.node.core.executor.command()[0], 21, objects=OBJECTS)
+    pub.publish(_later(goal_message(goal_dict(tr_t, a.cfg.joint_names)), 0.5).trajectory)
+    res = result_of(gh, 60.0)
+    assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.error_string
+    np.testing.assert_allclose(a.joints(), np.degrees(tr_t.q[-1]), atol=0.05)
+    a.client.node.destroy_publisher(pub)
+
+
+def test_query_state_and_controller_state_all_the_time(a, clients):
+    from control_msgs.srv import QueryTrajectoryState
+    fjt, _ = clients
+    srv = a.client.node.create_client(QueryTrajectoryState, f'{NS}/arm_controller/query_state')
+    assert srv.wait_for_service(timeout_sec=20.0)
+    states = Recorder(a.client.node, JointTrajectoryControllerState,
+                      f'{NS}/arm_controller/controller_state')
+    # idle: controller_state goes on (its rate), query_state has no trajectory to sample
+    wait_until(lambda: len(states.msgs) >= 5, what='controller_state while idle')
+    s = states.msgs[-1]
+    np.testing.assert_allclose(s.reference.positions, np.radians(a.joints()), atol=1e-3)
+    assert len(s.feedback.velocities) == 6 and not s.feedback.accelerations
+    now = a.node.clock.now_msg()
+    ans = wait_future(srv.call_async(QueryTrajectoryState.Request(time=now)))
+    assert not ans.success and 'no trajectory' in ans.message and len(ans.position) == 6
+    tr = trajectory(a, 22)
+    gh = send_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)))
+    a.wait_progress(0.3)
+    run = a.node.core.trajectories.active_run()
+    t_ns = a.node.clock.now_ns() + 300_000_000
+    ans = wait_future(srv.call_async(QueryTrajectoryState.Request(
+        time=TimeMsg(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000))))
+    assert ans.success, ans.message
+    assert list(ans.name) == list(a.cfg.joint_names)
+    # the reference 0.3 s (node clock) ahead: within the time the control loop ran meanwhile
+    q_ref = [run.reference.at_time(t)[0] for t in np.linspace(0.0, run.reference_s, 4001)]
+    assert curve_distance(np.array(q_ref), np.array([ans.position])) < 1e-6
+    res = result_of(gh, 60.0)
+    assert res.status == GoalStatus.STATUS_SUCCEEDED
+    states.clear()
+    a.wait_sim(0.5)
+    assert len(states.msgs) >= 3          # still published after the trajectory
+
+
+def test_tolerance_parameters_are_jtcs(a, clients):
+    from rclpy.parameter import Parameter
+    fjt, _ = clients
+    names = {n for n in a.node._parameters}
+    for j in a.cfg.joint_names:
+        assert {f'constraints.{j}.trajectory', f'constraints.{j}.goal'} <= names
+    assert {'constraints.goal_time', 'constraints.stopped_velocity_tolerance',
+            'allow_partial_joints_goal'} <= names
+    assert a.node.get_parameter('constraints.J2.trajectory').value == 0.0      # not checked
+    res = a.node.set_parameters([Parameter('constraints.J2.trajectory', value=1e-9)])
+    assert res[0].successful, res[0].reason
+    try:
+        status, result = run_goal(fjt, goal_message(goal_dict(trajectory(a, 23),
+                                                              a.cfg.joint_names)))
+        assert status == GoalStatus.STATUS_ABORTED
+        assert result.error_code == -4 and 'J2 position error' in result.error_string
+        assert result.error_string.startswith('Aborted due to path tolerance violation')
+    finally:
+        a.node.set_parameters([Parameter('constraints.J2.trajectory', value=0.0)])
+    bad = a.node.set_parameters([Parameter('constraints.J2.goal', value=-1.0)])
+    assert not bad[0].successful and 'constraints.J2.goal' in bad[0].reason
+    a.wait_idle()
 
 
 @pytest.mark.parametrize('robot', ['articulated_7axis', 'scara_4axis'])
@@ -267,7 +443,7 @@ def test_moveit_like_trajectory_on_other_arms(robot):
         status, res = run_goal(fjt, goal_message(goal_dict(tr, n.cfg.joint_names)))
         assert status == GoalStatus.STATUS_SUCCEEDED and res.error_code == SUCCESSFUL, \
             res.error_string
-        time.sleep(0.05)
+        n.wait_sim(0.05)
         q = n.node.core.snapshot().q
         prismatic = np.array(n.cfg.joint_kinds) == 'prismatic'
         assert np.all(np.abs(q - tr.q[-1]) < np.where(prismatic, 1e-4, 1e-3))
@@ -354,14 +530,21 @@ def test_goals_are_recorded_in_act_calls(a, clients):
     fjt, _ = clients
     tr = trajectory(a, 16)
     run_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)))
-    time.sleep(0.6)                                 # the recorder closes a chunk every 0.25 s
-    logs = [deserialize_message(m.data, CommandLog) for m in bag.read_messages(RECORD)
-            if m.type_name == 'act_interface_msgs/msg/CommandLog']
-    ops = {}
-    for log in logs:
-        ops.setdefault(log.operation, []).append(log)
-    assert 'FollowJointTrajectory' in ops and 'GripperCommand' in ops
-    last = ops['FollowJointTrajectory'][-1]
+
+    def fjt_logged():   # the recorder closes a chunk every 0.25 s: read until it is there
+        logs = [deserialize_message(m.data, CommandLog) for m in bag.read_messages(RECORD)
+                if m.type_name == 'act_interface_msgs/msg/CommandLog']
+        ops = {}
+        for log in logs:
+            ops.setdefault(log.operation, []).append(log)
+        for log in ops.get('FollowJointTrajectory', []):
+            goal = deserialize_message(bytes(log.request_cdr), FollowJointTrajectory.Goal)
+            if goal.trajectory.points and np.allclose(goal.trajectory.points[-1].positions,
+                                                      tr.q[-1], atol=1e-12):
+                return ops, log     # this test's goal (its own end point)
+        return None
+    ops, last = wait_until(fjt_logged, what='this goal in the bag\'s act_calls')
+    assert 'GripperCommand' in ops
     assert last.interface_type == 'control_msgs/action/FollowJointTrajectory'
     assert last.kind == 'action' and last.return_id.id == 0
     goal = deserialize_message(bytes(last.request_cdr), FollowJointTrajectory.Goal)
@@ -369,7 +552,7 @@ def test_goals_are_recorded_in_act_calls(a, clients):
     result = deserialize_message(bytes(last.response_cdr), FollowJointTrajectory.Result)
     assert result.error_code == SUCCESSFUL
     refused = [x for x in ops['FollowJointTrajectory'] if x.return_id.id != 0]
-    assert any('INVALID_JOINTS' in x.return_id.comment for x in refused)
+    assert any('INVALID_JOINTS: rejected: ' in x.return_id.comment for x in refused)
 
 
 def test_goals_in_flight_end_when_the_node_shuts_down():

@@ -167,7 +167,8 @@ def _run_action(args, action_type, name: str, goal, feedback=None):
             return None
         gh = send_goal(client, goal, feedback, timeout=min(args.timeout, 10.0))
         if not gh.accepted:
-            print(f'actctl: {full} rejected the goal', file=sys.stderr)
+            print(f'actctl: {full} rejected the goal (the node logs why, on /rosout)',
+                  file=sys.stderr)
             return None
         res = result_of(gh, args.timeout)
         return res.status, res.result
