@@ -6,6 +6,7 @@ Run:  ``python test/benchmarks/run_all.py [--quick] [--only node,ik,planning,sim
 Runs ``bench_node.py`` (call latency, motion acceptance, 1 kHz loop, accuracy, time optimality,
 scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_sim.py``, ``bench_recorder.py`` and
 ``bench_trajectory.py`` (FollowJointTrajectory acceptance and tracking),
+``bench_trajectory_preempt.py`` (FollowJointTrajectory acceptance and preemption latency),
 each as its own process with a time limit, keeps their full output in the log directory, and
 prints one Markdown table with the machine and the date: every figure next to the baseline
 measured in the same run, the ratio, the target and whether it holds.  The full run takes
@@ -45,6 +46,8 @@ BENCHES = {
     'recorder': ('bench_recorder.py', ['--seconds', '8'], ['--seconds', '2'], 240, 60),
     'trajectory': ('bench_trajectory.py', ['--goals', '20', '--trajectories', '5'],
                    ['--goals', '5', '--trajectories', '2'], 300, 120),
+    'trajectory_preempt': ('bench_trajectory_preempt.py', ['--goals', '20'], ['--goals', '5'],
+                           300, 120),
 }
 
 
@@ -259,6 +262,33 @@ def rows_trajectory(rows: Rows, text: str) -> None:
         rows.add(group, 'bench_trajectory printed no figures (see its log)', '-')
 
 
+def rows_trajectory_preempt(rows: Rows, text: str) -> None:
+    group = '6 FollowJointTrajectory'
+    n = 0
+    m = re.search(r'n=(\d+)\nacceptance send -> goal response: p50 ([\d.]+) ms p99 ([\d.]+) ms; '
+                  r'movePTPJointAbs action send -> goal handle p50 ([\d.]+) ms p99 ([\d.]+) ms',
+                  text)
+    if m:
+        cnt, p50, p99, b50, b99 = m.groups()
+        rows.add(group, f'6-axis, 50 points, time_scale 1: acceptance, send -> goal response, '
+                 f'p50 / p99 (n = {cnt})', f'{p50} / {p99} ms',
+                 f'{b50} / {b99} ms movePTPJointAbs action', f'{float(p50) / float(b50):.2f}',
+                 '< 50 ms', float(p99) < 50.0)
+        n += 1
+    m = re.search(r'preemption send B -> B commanded: p50 ([\d.]+) ms p99 ([\d.]+) ms; -> '
+                  r'measured joints (\S+) rad off A\'s path: p50 ([\d.]+) ms p99 ([\d.]+) ms; '
+                  r'B\'s goal response p50 ([\d.]+) ms; takeover lead p50 ([\d.]+) ms', text)
+    if m:
+        s50, s99, thr, l50, l99, resp, lead = m.groups()
+        rows.add(group, f'preemption: goal B sent while A runs -> the arm leaves A\'s path '
+                 f'(measured joints {thr} rad off it), p50 / p99', f'{l50} / {l99} ms',
+                 f'-> B commanded {s50} / {s99} ms (B\'s goal response {resp} ms, lead {lead} '
+                 f'ms)', '', '< 100 ms', float(l99) < 100.0)
+        n += 1
+    if not n:
+        rows.add(group, 'bench_trajectory_preempt printed no figures (see its log)', '-')
+
+
 # ------------------------------------------------------------------ main ---------------------
 
 def run(name, quick, log_dir, extra=()):
@@ -322,7 +352,8 @@ def main(argv=None) -> int:
         else:
             out, rc, dt = run(name, a.quick, log_dir)
             {'ik': rows_ik, 'planning': rows_planning, 'sim': rows_sim,
-             'recorder': rows_recorder, 'trajectory': rows_trajectory}[name](rows, out)
+             'recorder': rows_recorder, 'trajectory': rows_trajectory,
+             'trajectory_preempt': rows_trajectory_preempt}[name](rows, out)
         times[name] = (dt, rc)
     total = sum(t for t, _ in times.values())
     order = {'0': -1, '1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6}
