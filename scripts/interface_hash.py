@@ -1,9 +1,10 @@
 """RIHS01 type hashes computed from interface definition text, without building anything.
 
 ``python scripts/interface_hash.py PACKAGE FILE... [--share DIR ...]``: each FILE is a
-``msg/X.msg`` or ``action/X.action`` of PACKAGE (its path relative to the package root is
-taken from the last two components); dependencies are looked up in the ``share/`` directories
-given (default: the venv's and install/'s). Prints ``type_name hash`` for every top-level type.
+``msg/X.msg``, ``srv/X.srv`` or ``action/X.action`` of PACKAGE (its path relative to the
+package root is taken from the last two components); dependencies are looked up in the
+``share/`` directories given (default: the venv's and install/'s). Prints ``type_name hash``
+for every top-level type.
 
 Used to show that the vendored interface packages (``vendor_msgs/``) have the type hashes of
 the official Jazzy definitions: the same rosidl code (rosidl_adapter, rosidl_parser,
@@ -30,6 +31,7 @@ def compute(package: str, files: list[pathlib.Path], share_dirs: list[pathlib.Pa
     """{type_name: 'RIHS01_...'} of the top-level types defined by ``files``."""
     from rosidl_adapter.action import convert_action_to_idl
     from rosidl_adapter.msg import convert_msg_to_idl
+    from rosidl_adapter.srv import convert_srv_to_idl
     from rosidl_generator_type_description import generate_type_hash
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -39,11 +41,12 @@ def compute(package: str, files: list[pathlib.Path], share_dirs: list[pathlib.Pa
         out_dir = tmp / 'out'
         tuples = []
         for f in files:
-            sub = f.parent.name  # msg | action
+            sub = f.parent.name  # msg | srv | action
             dst = pkg_dir / sub / f.name
             dst.parent.mkdir(parents=True, exist_ok=True)
             dst.write_bytes(f.read_bytes())
-            convert = convert_msg_to_idl if f.suffix == '.msg' else convert_action_to_idl
+            convert = {'.msg': convert_msg_to_idl, '.srv': convert_srv_to_idl}.get(
+                f.suffix, convert_action_to_idl)
             out = convert(pkg_dir, package, pathlib.Path(sub) / f.name, idl_dir / sub)
             tuples.append(f'{idl_dir}:{sub}/{out.name}')
         includes = {}

@@ -46,7 +46,7 @@ def test_every_vendored_file_is_listed_with_its_upstream_checksum():
             data = (VENDOR / pkg / rel).read_bytes()
             assert hashlib.sha256(data).hexdigest() == sha, f'{pkg}/{rel} differs from upstream'
             checked += 1
-    assert checked == 7
+    assert checked == 8
 
 
 def test_type_hashes_computed_from_the_text_are_the_official_ones():
@@ -62,7 +62,7 @@ def test_type_hashes_computed_from_the_text_are_the_official_ones():
         for _rel, _sha, type_name, official in TABLE[pkg]:
             assert computed[type_name] == official, type_name
             checked += 1
-    assert checked == 7
+    assert checked == 8
 
 
 def _installed_hash(type_name: str) -> tuple[str, pathlib.Path]:
@@ -80,10 +80,11 @@ def test_the_types_in_use_have_the_official_hashes():
             got, _ = _installed_hash(type_name)
             assert got == official, type_name
             checked += 1
-    assert checked == 7
+    assert checked == 8
     # And the Python classes load (what the node imports).
     from control_msgs.action import FollowJointTrajectory, GripperCommand  # noqa: F401
     from control_msgs.msg import JointTrajectoryControllerState  # noqa: F401
+    from control_msgs.srv import QueryTrajectoryState  # noqa: F401
     from tf2_msgs.msg import TFMessage
     assert TFMessage().transforms == []
 

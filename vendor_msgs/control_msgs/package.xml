@@ -5,7 +5,8 @@
   <version>5.8.0</version>
   <description>
     The subset of ROS 2 Jazzy's control_msgs that act_interface needs (FollowJointTrajectory,
-    GripperCommand and the messages they use, JointTrajectoryControllerState), vendored for
+    GripperCommand and the messages they use, JointTrajectoryControllerState, the
+    QueryTrajectoryState service), vendored for
     environments without control_msgs (the PyPI wheels). Built only when the environment lacks
     control_msgs, so it never shadows the real package. Definition text byte-identical to
     upstream (vendor_msgs/SOURCES.md).
