@@ -27,7 +27,8 @@ from act_interface.ros.trajectory_action import FEEDBACK_PERIOD_S, StandardActio
 __all__ = ['GRIPPER_ACTION', 'SETTLE_TIMEOUT_S', 'GripperAction']
 
 GRIPPER_ACTION = StandardAction('GripperCommand', 'control_msgs/action/GripperCommand')
-#: after its motion, how long (wall-clock s) the goal waits for the fingers to reach or stall
+#: after its motion, how long (s of the node's clock: simulated time when simulated) the goal
+#: waits for the fingers to reach or stall
 SETTLE_TIMEOUT_S = 2.0
 
 
@@ -54,7 +55,7 @@ class GripperAction:
         the target or stalled (:meth:`publish_feedback`)."""
         cmd = goal_handle.request.command
         g = _GripperGoal(goal_handle, end, float(cmd.position), time.monotonic(),
-                         self.node.get_clock().now().to_msg())
+                         self.node.clock.now_msg())
         g.code, g.comment, ans = self.core.gripper_command(cmd.position, cmd.max_effort)
         if g.code != errors.OK:
             end(lambda gh: self.conclude(gh, g))
@@ -68,7 +69,7 @@ class GripperAction:
 
         def motion_ended(rec):   # the fingers settle next (the control loop looks)
             g.code, g.comment = rec.code, rec.comment
-            g.settle_until = time.monotonic() + SETTLE_TIMEOUT_S
+            g.settle_until = self.node.clock.now_ns() + int(SETTLE_TIMEOUT_S * 1e9)
         ans.record.add_done_callback(motion_ended)
 
     def _cancel_requested(self, goal_handle) -> None:
@@ -92,7 +93,7 @@ class GripperAction:
                 continue
             out = self.core.gripper_outcome(g.target_m)
             if (g.code != errors.OK or g.goal_handle.is_cancel_requested or out.reached_goal
-                    or out.stalled or now > g.settle_until):
+                    or out.stalled or self.node.clock.now_ns() > g.settle_until):
                 del self._following[key]
                 g.end(lambda gh, g=g: self.conclude(gh, g))
 
@@ -151,4 +152,4 @@ class _GripperGoal:
     code: int = errors.OK
     comment: str = ''
     record: object = None       # the gripper motion's MotionRecord
-    settle_until: float | None = None   # monotonic s; set once the motion ended
+    settle_until: int | None = None     # ns of the node clock; set once the motion ended
