@@ -287,3 +287,22 @@ def test_a_topic_trajectory_carries_the_goal_on(a):
     assert run_u.accepted and run_u.goal is None and not run_u.carries_goal
     a.until(lambda: run_u.record.done.is_set())
     assert run_u.result()[0] == SUCCESSFUL
+
+
+def test_a_third_goal_replaces_one_still_waiting_for_its_switch(a):
+    core, cfg = a.core, a.cfg
+    run_a = core.follow_joint_trajectory(a.trajectory(81).goal(cfg.joint_names))
+    a.until_progress(run_a, 0.3)
+    q_now = core.executor.command()[0]
+    run_b = core.follow_joint_trajectory(ahead(a.trajectory(82, q_start=q_now),
+                                               cfg.joint_names, 0.5))
+    run_c = core.follow_joint_trajectory(ahead(a.trajectory(83, q_start=q_now),
+                                               cfg.joint_names, 0.5))
+    assert run_b.accepted and run_c.accepted, (run_b.error_string, run_c.error_string)
+    a.until(lambda: run_c.record.done.is_set())
+    assert run_a.result() == (INVALID_GOAL, PREEMPTED_TEXT)
+    assert run_b.result() == (INVALID_GOAL, PREEMPTED_TEXT) and not run_b.started
+    assert run_c.result() == (SUCCESSFUL, SUCCESS_TEXT)
+    v, acc = command_rates(a.commands, core.cycle_s)
+    v_lim, a_lim, _ = core.settings.for_planner(cfg).joint_limits()
+    assert np.all(v <= v_lim * 1.06) and np.all(acc <= a_lim * 1.06 + 1.0)

@@ -305,16 +305,19 @@ class MotionExecutor:
     def takeover(self, ahead_s: float) -> Takeover | None:
         """The running arm motion's commanded state ``ahead_s`` from now on its time law (where
         a motion replacing it would start, :meth:`preempt`); at rest where it holds when held
-        by pause.  ``None`` when nothing runs that can be replaced: idle, a gripper motion, a
-        motion being stopped, a blend, a preemption already under way, or a motion whose law
-        ends within ``ahead_s`` (the next motion then simply starts where it ends)."""
+        by pause.  A preemption already under way is replaced in its turn: the time is then no
+        later than its switch.  ``None`` when nothing runs that can be replaced: idle, a
+        gripper motion, a motion being stopped, a blend, or a motion whose law ends within
+        ``ahead_s`` (the next motion then simply starts where it ends)."""
         a = self._active
-        if a is None or self._switch is not None or a.after == 'abort' or \
-                a.blend_prev is not None or a.motion.kind in ('gripper', 'blend'):
+        if a is None or a.after == 'abort' or a.blend_prev is not None or \
+                a.motion.kind in ('gripper', 'blend'):
             return None
         if a.law is None:
             return Takeover(a.mid, None, a.t, self._q.copy(), self._zero.copy(),
                             self._zero.copy(), 0.0)
+        if self._switch is not None:
+            ahead_s = min(float(ahead_s), self._switch.t_switch - a.t)
         t_switch = a.t + float(ahead_s)
         if t_switch >= a.law.duration - 1e-9:
             return None
@@ -333,7 +336,7 @@ class MotionExecutor:
             changed: paused, stopped, ended; or its time has passed): plan again.
         """
         a = self._active
-        if a is None or a.mid != takeover.motion_id or self._switch is not None:
+        if a is None or a.mid != takeover.motion_id:
             return None
         if takeover.law is None:
             if a.law is not None:
@@ -342,6 +345,9 @@ class MotionExecutor:
             return None
         if float(np.max(np.abs(np.asarray(motion.q_start) - takeover.q))) > START_MATCH_TOL:
             raise StatusError('a replacing motion must start at the takeover state')
+        if self._switch is not None:  # the preemption under way is itself replaced
+            self._pending_aborted.append(self._switch.mid)
+            self._switch = None
         self._pending_aborted.extend(mid for mid, _ in self._queue)
         self._queue.clear()
         self._blends.clear()
