@@ -313,6 +313,8 @@ rclpy.shutdown()
 
 
 def _new_value(spec):
+    if isinstance(spec.default, bool):
+        return not spec.default
     if isinstance(spec.default, int):
         return spec.default + 1
     return {'diag_period_warn': 1.8, 'diag_period_error': 3.5, 'diag_step_warn': 0.6,
