@@ -45,10 +45,10 @@ def _pct(values, p):
 def _instrument(core):
     """Record when the core has queued a trajectory / an ACT motion (perf_counter)."""
     stamps = {'traj': [], 'act': []}
-    follow, call = core.follow_joint_trajectory, core.call
+    follow, call = core.trajectories.follow, core.call
 
-    def timed_follow(goal):
-        run = follow(goal)
+    def timed_follow(goal, source='goal'):
+        run = follow(goal, source)
         stamps['traj'].append((time.perf_counter(), run))
         return run
 
@@ -57,7 +57,7 @@ def _instrument(core):
         if idl == 'movePTPJointAbs':
             stamps['act'].append(time.perf_counter())
         return out
-    core.follow_joint_trajectory, core.call = timed_follow, timed_call
+    core.trajectories.follow, core.call = timed_follow, timed_call
     return stamps
 
 
@@ -184,7 +184,7 @@ def main(argv=None) -> int:
         e = tr[key]
         print(f'tracking vs {what}: p50 {_pct(e, 50):.3g} rad p99 {_pct(e, 99):.3g} rad max '
               f'{max(e):.3g} rad ({len(e)} cycles, {tr["n"]} trajectories)')
-    print(f'final error max {max(tr["final"]):.3g} rad (goal tolerance 0.001 rad)')
+    print(f'final error max {max(tr["final"]):.3g} rad')
     return 0
 
 

@@ -255,7 +255,7 @@ def rows_trajectory(rows: Rows, text: str) -> None:
         target = what == 'interpolated reference'
         rows.add(group, f'tracking error vs the {what}, p50 / p99 (max {mx} rad; {cycles} '
                  f'cycles, {trajs} trajectories)', f'{p50} / {p99} rad',
-                 '0.01 rad default path tolerance' if target else '', '',
+                 '0.01 rad, a MoveIt-like path tolerance' if target else '', '',
                  'p99 < 0.01 rad' if target else '', float(p99) < 0.01 if target else None)
         n += 1
     if not n:
