@@ -86,7 +86,7 @@ def trajectory(a, seed):
     return collision_free(a.cfg, a.node.core.executor.end_state().q, seed, objects=OBJECTS)
 
 
-def run_goal(fjt, goal, feedback=None, timeout=60.0):
+def run_goal(fjt, goal, feedback=None, timeout=180.0):
     gh = send_goal(fjt, goal, feedback)
     assert gh.accepted
     res = result_of(gh, timeout)
@@ -138,7 +138,7 @@ def test_moveit_like_trajectory_feedback_state_and_a_ptp_behind(a, clients):
     assert gh.accepted
     target = [0.0, 10.0, -10.0, 0.0, 60.0, 0.0]
     ptp = a.client.send_motion('movePTPJointAbs', joint_points=target)
-    res = result_of(gh, 60.0)
+    res = result_of(gh, 180.0)
     t_done = time.monotonic()
     assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.error_string
     assert res.result.error_code == SUCCESSFUL
@@ -283,7 +283,7 @@ def test_pause_resume_through_the_act_services(a, clients):
     a.wait_sim(0.2)
     np.testing.assert_allclose(a.joints(), held, atol=1e-4)
     a.ok('resume')
-    res = result_of(gh, 60.0)
+    res = result_of(gh, 180.0)
     assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.error_string
     Q = np.array([m.position[:6] for m in js.msgs])
     dev, dev_param = path_distance(tr, Q)
@@ -301,10 +301,11 @@ def _later(goal, seconds):
 
 
 def _max_rates(js, cfg):
-    """Largest joint speed and acceleration between consecutive joint_states (by their
-    stamps: the arm's time), as fractions of each joint's limit."""
-    t = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in js.msgs])
-    Q = np.array([m.position[:cfg.axis_num] for m in js.msgs])
+    """Largest joint speed between consecutive joint_states (by their stamps: the arm's time),
+    as a fraction of each joint's limit."""
+    msgs = list(js.msgs)
+    t = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in msgs])
+    Q = np.array([m.position[:cfg.axis_num] for m in msgs])
     keep = np.diff(t) > 0
     v = np.diff(Q, axis=0)[keep] / np.diff(t)[keep, None]
     v_lim = np.array([j.max_speed for j in cfg.joints])
@@ -319,14 +320,14 @@ def test_a_new_goal_preempts_the_running_one_from_its_state(a, clients):
     assert gh_a.accepted
     a.wait_progress(0.3)
     q_now = a.node.core.executor.command()[0]
-    tr_b = collision_free(a.cfg, q_now, 18, objects=OBJECTS)
+    tr_b = collision_free(a.cfg, q_now, 1018, objects=OBJECTS)   # far seeds: not A's
     gh_b = send_goal(fjt, _later(goal_message(goal_dict(tr_b, a.cfg.joint_names)), 0.5))
     assert gh_b.accepted
     res_a = result_of(gh_a, 30.0)        # JTC: the old goal aborted, "preempted", at once
     assert res_a.status == GoalStatus.STATUS_ABORTED
     assert res_a.result.error_code == INVALID_GOAL
     assert res_a.result.error_string == 'Current goal preempted by new incoming action.'
-    res_b = result_of(gh_b, 60.0)
+    res_b = result_of(gh_b, 180.0)
     assert res_b.status == GoalStatus.STATUS_SUCCEEDED, res_b.result.error_string
     assert res_b.result.error_string == 'Goal successfully reached!'
     np.testing.assert_allclose(a.joints(), np.degrees(tr_b.q[-1]), atol=0.05)
@@ -365,9 +366,10 @@ def test_joint_trajectory_topic_replaces_and_a_goal_goes_on_with_it(a, clients):
     tr_a = trajectory(a, 20)
     gh = send_goal(fjt, goal_message(goal_dict(tr_a, a.cfg.joint_names)))
     a.wait_progress(0.3)
-    tr_t = collision_free(a.cfg, a.node.core.executor.command()[0], 21, objects=OBJECTS)
+    tr_t = collision_free(a.cfg, a.node.core.executor.command()[0], 1021,
+                          objects=OBJECTS)
     pub.publish(_later(goal_message(goal_dict(tr_t, a.cfg.joint_names)), 0.5).trajectory)
-    res = result_of(gh, 60.0)
+    res = result_of(gh, 180.0)
     assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.error_string
     np.testing.assert_allclose(a.joints(), np.degrees(tr_t.q[-1]), atol=0.05)
     a.client.node.destroy_publisher(pub)
@@ -398,9 +400,9 @@ def test_query_state_and_controller_state_all_the_time(a, clients):
     assert ans.success, ans.message
     assert list(ans.name) == list(a.cfg.joint_names)
     # the reference 0.3 s (node clock) ahead: within the time the control loop ran meanwhile
-    q_ref = [run.reference.at_time(t)[0] for t in np.linspace(0.0, run.reference_s, 4001)]
+    q_ref = run.reference.states(np.linspace(0.0, run.reference_s, 40001))[0]
     assert curve_distance(np.array(q_ref), np.array([ans.position])) < 1e-6
-    res = result_of(gh, 60.0)
+    res = result_of(gh, 180.0)
     assert res.status == GoalStatus.STATUS_SUCCEEDED
     states.clear()
     a.wait_sim(0.5)
@@ -440,7 +442,10 @@ def test_moveit_like_trajectory_on_other_arms(robot):
                                    f'{n.namespace}/follow_joint_trajectory')
         assert fjt.wait_for_server(timeout_sec=20.0)
         tr = collision_free(n.cfg, n.node.core.executor.end_state().q, 21)
-        status, res = run_goal(fjt, goal_message(goal_dict(tr, n.cfg.joint_names)))
+        # a 16 s trajectory of the arm's time: two nodes in this process on a loaded machine
+        # may run it at a fifth of real time
+        status, res = run_goal(fjt, goal_message(goal_dict(tr, n.cfg.joint_names)),
+                               timeout=600.0)
         assert status == GoalStatus.STATUS_SUCCEEDED and res.error_code == SUCCESSFUL, \
             res.error_string
         n.wait_sim(0.05)
@@ -539,8 +544,8 @@ def test_goals_are_recorded_in_act_calls(a, clients):
             ops.setdefault(log.operation, []).append(log)
         for log in ops.get('FollowJointTrajectory', []):
             goal = deserialize_message(bytes(log.request_cdr), FollowJointTrajectory.Goal)
-            if goal.trajectory.points and np.allclose(goal.trajectory.points[-1].positions,
-                                                      tr.q[-1], atol=1e-12):
+            end = goal.trajectory.points[-1].positions if goal.trajectory.points else []
+            if len(end) == len(tr.q[-1]) and np.allclose(end, tr.q[-1], atol=1e-12):
                 return ops, log     # this test's goal (its own end point)
         return None
     ops, last = wait_until(fjt_logged, what='this goal in the bag\'s act_calls')

@@ -82,6 +82,10 @@ def a(arm):
     return arm
 
 
+# seeds of the trajectories replacing another are far from the other's: collision_free tries
+# seed, seed + 1, ... and two near seeds can give the same waypoints
+
+
 def ahead(tr, names, lead_s):
     """The trajectory's points ``lead_s`` later: the first is ahead of the takeover (a
     replanning client sends such a trajectory while the arm moves)."""
@@ -102,7 +106,7 @@ def test_a_new_trajectory_replaces_the_running_one_from_its_state(a):
     assert run_a.accepted, run_a.error_string
     a.until_progress(run_a, 0.4)
     k_sent = len(a.commands)
-    tr_b = a.trajectory(12, q_start=core.executor.command()[0])
+    tr_b = a.trajectory(512, q_start=core.executor.command()[0])
     run_b = core.follow_joint_trajectory(ahead(tr_b, cfg.joint_names, 0.5))
     assert run_b.accepted, run_b.error_string
     # A ends preempted (JTC's result), a few cycles later, where B takes over
@@ -138,11 +142,11 @@ def test_waiting_trajectories_are_replaced_act_motions_go_first(a):
     away = home + np.array([0.3, 0.1, -0.1, 0.0, 0.2, 0.0])
     ptp = core.call('movePTPJointAbs', joint_points=away.tolist())[2].record
     run_a = core.follow_joint_trajectory(a.trajectory(21).goal(cfg.joint_names))
-    run_b = core.follow_joint_trajectory(a.trajectory(22, q_start=away).goal(cfg.joint_names))
+    run_b = core.follow_joint_trajectory(a.trajectory(522, q_start=away).goal(cfg.joint_names))
     assert run_a.accepted and run_b.accepted
     after_b = core.call('movePTPJointAbs', joint_points=home.tolist())[2].record
     # an ACT motion follows B: C queues behind it and replaces nothing
-    run_c = core.follow_joint_trajectory(a.trajectory(23, q_start=home).goal(cfg.joint_names))
+    run_c = core.follow_joint_trajectory(a.trajectory(623, q_start=home).goal(cfg.joint_names))
     assert run_c.accepted
     order = []
     for rec in (ptp, run_a.record, run_b.record, after_b, run_c.record):
@@ -182,7 +186,7 @@ def test_replacing_a_paused_trajectory_waits_for_resume(a):
     assert core.call('pause')[0] == 0
     a.until(lambda: not core.executor.moving)
     held = core.executor.command()[0].copy()
-    run_b = core.follow_joint_trajectory(a.trajectory(42, q_start=held).goal(cfg.joint_names))
+    run_b = core.follow_joint_trajectory(a.trajectory(542, q_start=held).goal(cfg.joint_names))
     assert run_b.accepted, run_b.error_string
     a.until(lambda: run_a.record.done.is_set())
     assert run_a.result() == (INVALID_GOAL, PREEMPTED_TEXT)
@@ -199,7 +203,7 @@ def test_pause_cancel_and_stop_while_a_replacement_waits_for_its_switch(a, how):
     run_a = core.follow_joint_trajectory(a.trajectory(51).goal(cfg.joint_names))
     a.until_progress(run_a, 0.3)
     k = len(a.commands)
-    tr_b = a.trajectory(52, q_start=core.executor.command()[0])
+    tr_b = a.trajectory(552, q_start=core.executor.command()[0])
     run_b = core.follow_joint_trajectory(ahead(tr_b, cfg.joint_names, 0.5))
     assert run_b.accepted and core.executor.active_id == run_a.motion_id   # not switched
     if how == 'pause':       # the switch happens, then B brakes on its path and holds
@@ -273,7 +277,7 @@ def test_a_topic_trajectory_carries_the_goal_on(a):
     core, cfg = a.core, a.cfg
     run_a = core.follow_joint_trajectory(a.trajectory(71).goal(cfg.joint_names))
     a.until_progress(run_a, 0.3)
-    tr_t = a.trajectory(72, q_start=core.executor.command()[0])
+    tr_t = a.trajectory(572, q_start=core.executor.command()[0])
     run_t = core.trajectories.follow(ahead(tr_t, cfg.joint_names, 0.5), source='topic')
     assert run_t.accepted, run_t.error_string
     a.until(lambda: run_a.record.done.is_set())
@@ -283,7 +287,7 @@ def test_a_topic_trajectory_carries_the_goal_on(a):
     a.until(lambda: run_t.record.done.is_set())
     assert run_t.result() == (SUCCESSFUL, SUCCESS_TEXT)
     # without a goal to carry, a topic trajectory checks no goal tolerance
-    run_u = core.trajectories.follow(a.trajectory(73).goal(cfg.joint_names), source='topic')
+    run_u = core.trajectories.follow(a.trajectory(673).goal(cfg.joint_names), source='topic')
     assert run_u.accepted and run_u.goal is None and not run_u.carries_goal
     a.until(lambda: run_u.record.done.is_set())
     assert run_u.result()[0] == SUCCESSFUL
@@ -294,9 +298,9 @@ def test_a_third_goal_replaces_one_still_waiting_for_its_switch(a):
     run_a = core.follow_joint_trajectory(a.trajectory(81).goal(cfg.joint_names))
     a.until_progress(run_a, 0.3)
     q_now = core.executor.command()[0]
-    run_b = core.follow_joint_trajectory(ahead(a.trajectory(82, q_start=q_now),
+    run_b = core.follow_joint_trajectory(ahead(a.trajectory(582, q_start=q_now),
                                                cfg.joint_names, 0.5))
-    run_c = core.follow_joint_trajectory(ahead(a.trajectory(83, q_start=q_now),
+    run_c = core.follow_joint_trajectory(ahead(a.trajectory(683, q_start=q_now),
                                                cfg.joint_names, 0.5))
     assert run_b.accepted and run_c.accepted, (run_b.error_string, run_c.error_string)
     a.until(lambda: run_c.record.done.is_set())
