@@ -534,6 +534,9 @@ def test_goals_are_recorded_in_act_calls(a, clients):
     from act_interface_msgs.msg import CommandLog
     fjt, _ = clients
     tr = trajectory(a, 16)
+    bad = goal_message(goal_dict(tr, a.cfg.joint_names))
+    bad.trajectory.joint_names[0] = 'shoulder'
+    assert not send_goal(fjt, bad).accepted            # rejected: logged all the same
     run_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)))
 
     def fjt_logged():   # the recorder closes a chunk every 0.25 s: read until it is there
@@ -542,11 +545,15 @@ def test_goals_are_recorded_in_act_calls(a, clients):
         ops = {}
         for log in logs:
             ops.setdefault(log.operation, []).append(log)
-        for log in ops.get('FollowJointTrajectory', []):
+        for log in reversed(ops.get('FollowJointTrajectory', [])):     # the newest first
             goal = deserialize_message(bytes(log.request_cdr), FollowJointTrajectory.Goal)
-            end = goal.trajectory.points[-1].positions if goal.trajectory.points else []
-            if len(end) == len(tr.q[-1]) and np.allclose(end, tr.q[-1], atol=1e-12):
-                return ops, log     # this test's goal (its own end point)
+            pts = goal.trajectory.points
+            if list(goal.trajectory.joint_names) == list(a.cfg.joint_names) and \
+                    len(pts) == len(tr.times) and all(
+                    len(pts[k].positions) == 6 and np.allclose(pts[k].positions, tr.q[k],
+                                                               atol=1e-12) for k in (0, -1)):
+                return ops, log     # this test's goal (its start and end: the same seed
+                #                     from home may have served an earlier test)
         return None
     ops, last = wait_until(fjt_logged, what='this goal in the bag\'s act_calls')
     assert 'GripperCommand' in ops
@@ -557,7 +564,8 @@ def test_goals_are_recorded_in_act_calls(a, clients):
     result = deserialize_message(bytes(last.response_cdr), FollowJointTrajectory.Result)
     assert result.error_code == SUCCESSFUL
     refused = [x for x in ops['FollowJointTrajectory'] if x.return_id.id != 0]
-    assert any('INVALID_JOINTS: rejected: ' in x.return_id.comment for x in refused)
+    assert any("INVALID_JOINTS: rejected: unknown joint 'shoulder'" in x.return_id.comment
+               for x in refused)
 
 
 def test_goals_in_flight_end_when_the_node_shuts_down():
