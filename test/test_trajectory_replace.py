@@ -243,7 +243,8 @@ def test_a_stamped_trajectory_reaches_its_first_point_at_stamp_plus_its_time(a):
     assert run.accepted, run.error_string
     # as JTC: from the state to the first point, arriving at stamp + 0.25 s
     t_first = run.reference.knot_times[1] + run.time_offset_s
-    assert run.time_offset_s == pytest.approx(-0.5, abs=2 * core.cycle_s)
+    # taken over a few cycles ahead (the lead), its time 0 still the stamp
+    assert -0.5 <= run.time_offset_s <= -0.5 + 10 * core.cycle_s
     assert t_first == pytest.approx(0.25, abs=1e-9)
     k0 = core.snapshot().cycle
     a.until(lambda: run.record.done.is_set())

@@ -87,9 +87,9 @@ class Client:
 
 
 def _stamped_goal_runs_on_the_node_clock(n: NodeUnderTest, client: Client, exact: bool):
-    """``exact``: simulated time, where the control loop's time is the clock; on the wall
-    clock (or ROS time paced by it) a loaded machine makes the loop lag the clock, so only
-    gross errors are told apart (the bug this guards against was seconds off)."""
+    """``exact``: simulated time, where the control loop's time is the clock: the stamp must
+    be the trajectory's time 0 within a cycle or so all along.  On the wall clock (or ROS time
+    paced by it) the loop keeps its own pace."""
     wait_until(lambda: client.now_ns() > 0, what='the client\'s clock running')
     q0 = n.node.core.executor.end_state().q
     stamp = client.now_ns() + 2_000_000_000
@@ -108,14 +108,21 @@ def _stamped_goal_runs_on_the_node_clock(n: NodeUnderTest, client: Client, exact
     # the trajectory's time 0 is the stamp, on the node's clock: within a cycle or two
     # (feedback is stamped after the cycle it reports)
     off = np.array(origins) - stamp
-    bound = 3 * cycle_ns if exact else 1_000_000_000
-    assert len(off) > 5 and np.all(np.abs(off) <= bound), off / 1e6
-    # the arm at the first point when the node's clock says stamp + 0.5 s
-    with client._lock:
-        js = list(client.js)
-    at = min(js, key=lambda r: abs(r[0] - (stamp + 500_000_000)))
-    assert abs(at[0] - (stamp + 500_000_000)) <= (2 * cycle_ns if exact else bound)
-    np.testing.assert_allclose(at[1], q1, atol=2e-3 if exact else 0.03)
+    assert len(off) > 5, off
+    if exact:
+        assert np.all(np.abs(off) <= 3 * cycle_ns), off / 1e6
+        # the arm at the first point when the node's clock says stamp + 0.5 s
+        with client._lock:
+            js = list(client.js)
+        at = min(js, key=lambda r: abs(r[0] - (stamp + 500_000_000)))
+        assert abs(at[0] - (stamp + 500_000_000)) <= 2 * cycle_ns
+        np.testing.assert_allclose(at[1], q1, atol=2e-3)
+    else:
+        # the loop keeps its own pace: on a loaded machine it falls behind the clock as the
+        # goal runs (an overloaded real-time loop; /diagnostics reports it), so only the
+        # takeover is compared: the first feedback, within a second (a wrong clock is off by
+        # the difference of two clocks: seconds at least, here decades)
+        assert abs(off[0]) <= 1_000_000_000, off[:5] / 1e6
     return off
 
 

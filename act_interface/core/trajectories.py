@@ -76,6 +76,9 @@ class TrajectoryOps:
         self.lead_s = MIN_LEAD_CYCLES * cycle_s
         self.last_command = None     # (q, qd, qdd) of the last setpoint
         self._runs: dict[int, TrajectoryRun] = {}
+        # (executor time, node clock) of the last control cycle: the node's time of a moment
+        # of the executor's, exact whichever thread asks in which part of the cycle
+        self._clock_at = None
 
     # ------------------------------------------------------------------ the entry points
     def check(self, goal: TrajectoryGoal) -> PreparedGoal:
@@ -153,7 +156,7 @@ class TrajectoryOps:
             attempt['lead_s'] = min(max(2.0 * attempt['lead_s'], 2.0 * went_on
                                         + 2.0 * self.cycle_s), MAX_LEAD_S)
         attempt['elapsed_at'] = ex.elapsed_s
-        now = self.now_ns()
+        now = self._now_of_executor()
         tail = self._tail()
         attempt['inherit'] = None
         if source == 'topic':           # the goal whose trajectory it replaces goes on with it
@@ -171,19 +174,23 @@ class TrajectoryOps:
         attempt['replaced'] = tail
         if attempt['inherit'] is not None and attempt['inherit'].motion_id not in tail:
             attempt['inherit'] = None
-        if tail:
-            first = tail[0]
-            st = ex.state_before(first)
-            behind = sum(self._runs[m].duration_s for m in tail)
-            attempt['start_ns'] = now + int(max(ex.time_to_idle() - behind, 0.0) * 1e9)
+        # from rest where the queue ends (without the waiting trajectories it replaces), at
+        # a set time of the executor: its points are then timed exactly on the node's clock
+        first = tail[0] if tail else None
+        st = ex.state_before(first) if first is not None else ex.end_state()
+        behind = sum(self._runs[m].duration_s for m in tail)
+        wait_s = max(attempt['lead_s'], ex.time_to_idle() - behind)
+        start_at = ex.elapsed_s + wait_s
+        attempt['start_ns'] = now + int(round(wait_s * 1e9))
 
-            def commit(motion):
+        def commit(motion):
+            ahead_of_it = [m for m in ex.motion_ids() if m not in tail]
+            if not ahead_of_it and ex.elapsed_s > start_at:
+                return None         # planning took longer than the lead: plan again
+            if first is not None:
                 ex.remove(first)
-                return ex.enqueue(motion)
-            return st.q, st.gripper, commit, False
-        st = ex.end_state()
-        attempt['start_ns'] = now + int(ex.time_to_idle() * 1e9)
-        return st.q, st.gripper, ex.enqueue, True
+            return ex.enqueue(motion, not_before=start_at)
+        return st.q, st.gripper, commit, first is None
 
     def _plan(self, g: PreparedGoal, start, settings, attempt: dict, source: str):
         """The motion from ``start`` through the points still ahead at its takeover."""
@@ -237,7 +244,7 @@ class TrajectoryOps:
                 old.preempted()
                 old.record.abort_reason = PREEMPTED_TEXT
         self._runs[mid] = run
-        if attempt.get('start_ns') is not None and attempt['replaced']:
+        if attempt.get('start_ns') is not None:
             went_on = self.executor.elapsed_s - attempt['elapsed_at']
             self.lead_s = min(max(1.5 * went_on + 2.0 * self.cycle_s,
                                   MIN_LEAD_CYCLES * self.cycle_s), MAX_LEAD_S)
@@ -257,6 +264,13 @@ class TrajectoryOps:
         if replaced:
             self.queue.cancel(replaced[0], reason=PREEMPTED_TEXT)
 
+    def _now_of_executor(self) -> int:
+        """The node's clock (ns) at the executor's present time (under the lock)."""
+        at = self._clock_at
+        if at is None:
+            return self.now_ns()
+        return at[1] + int(round((self.executor.elapsed_s - at[0]) * 1e9))
+
     # ------------------------------------------------------------------ query_state
     def active_run(self) -> TrajectoryRun | None:
         """The run of the trajectory the arm follows now, if one."""
@@ -270,7 +284,8 @@ class TrajectoryOps:
             if run is None or run.successor is not None:
                 return 'no trajectory is running'
             t_now = run.time_offset_s + run.progress * run.reference_s
-        t_s = t_now + (int(time_ns) - self.now_ns()) * 1e-9
+            now = self._now_of_executor()
+        t_s = t_now + (int(time_ns) - now) * 1e-9
         state = run.sample(t_s)
         if state is not None:
             return state
@@ -293,6 +308,7 @@ class TrajectoryOps:
         """The measured joints after every cycle: path and goal tolerances of the running
         trajectory (stop it on a path violation, end its settling hold once within the goal
         tolerance)."""
+        self._clock_at = (self.executor.elapsed_s, self.now_ns())
         if not self._runs:
             return
         with self._lock:

@@ -70,6 +70,7 @@ class MotionExecutor:
         self._blends: dict[int, Motion] = {}   # motion id -> its blend with the one before
         self.blends_started = 0                # how many blends have run (a figure)
         self._switch: _Switch | None = None    # a preemption waiting for its time
+        self._not_before: dict[int, float] = {}  # motion id -> its earliest start (s)
         self.elapsed_s = 0.0                   # time stepped in total (s)
         self._zero = np.zeros(self.n)
         self._gforce = None  # the last gripper motion's force limit (kept over resets)
@@ -171,12 +172,16 @@ class MotionExecutor:
             return None
         return m if m.kind not in ('gripper', 'blend') else None
 
-    def enqueue(self, motion: Motion, blend: Motion | None = None) -> int:
+    def enqueue(self, motion: Motion, blend: Motion | None = None,
+                not_before: float | None = None) -> int:
         """Append a planned motion; returns its id.
 
         :param blend: its blend with the motion before it (:func:`~act_interface.motion.blend.
             plan_blend` with that motion): run instead when that motion reaches the window
             on its planned time law, else the motion runs after it as usual.
+        :param not_before: the executor time (:attr:`elapsed_s`) it starts at, at the
+            earliest (a sampled trajectory timed on a clock: it holds at rest until then,
+            and starts exactly then if the queue is idle).
 
         :raises QueueFullError: the queue holds ``queue_depth`` motions.
         :raises StatusError: the motion does not start where the queue ends.
@@ -202,6 +207,8 @@ class MotionExecutor:
         self._queue.append((mid, motion))
         if blend is not None:
             self._blends[mid] = blend
+        if not_before is not None:
+            self._not_before[mid] = float(not_before)
         if motion.kind == 'gripper':
             self._tail_g = motion.gripper_end
         else:
@@ -244,6 +251,7 @@ class MotionExecutor:
         self._pending_aborted.extend(mid for mid, _ in self._queue)
         self._queue.clear()
         self._blends.clear()
+        self._not_before.clear()
         a = self._active
         if a is not None:
             if a.after == 'hold' and a.law is None:
@@ -283,6 +291,7 @@ class MotionExecutor:
         self._queue = collections.deque(list(self._queue)[:k])
         for mid in dropped:
             self._blends.pop(mid, None)
+            self._not_before.pop(mid, None)
         self._pending_aborted.extend(dropped)
         # the queue now ends where the last kept motion (or the running one) ends
         self._tail_q, self._tail_g, self._tail_tcp = self.state_before(-1)
@@ -351,6 +360,7 @@ class MotionExecutor:
         self._pending_aborted.extend(mid for mid, _ in self._queue)
         self._queue.clear()
         self._blends.clear()
+        self._not_before.clear()
         mid = self._next_id
         self._next_id += 1
         if takeover.law is None:      # held by pause: at rest, replaced now
@@ -424,6 +434,12 @@ class MotionExecutor:
             if a is None:
                 if self._paused or not self._queue:
                     break
+                not_before = self._not_before.pop(self._queue[0][0], None)
+                if not_before is not None:
+                    if self.elapsed_s < not_before:      # its time has not come: hold
+                        self._not_before[self._queue[0][0]] = not_before
+                        break
+                    remaining = min(remaining, self.elapsed_s - not_before)
                 mid, motion = self._queue.popleft()
                 self._blends.pop(mid, None)
                 a = self._active = _Active(mid, motion)
@@ -557,6 +573,7 @@ class MotionExecutor:
             self._active = None
         if hasattr(self, '_blends'):
             self._blends.clear()
+        self._not_before.clear()
         if getattr(self, '_switch', None) is not None:
             ids.append(self._switch.mid)
             self._switch = None

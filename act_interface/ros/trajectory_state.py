@@ -21,8 +21,9 @@ __all__ = ['TrajectoryState', 'duration_msg', 'point_msg']
 
 
 def duration_msg(t_s: float) -> Duration:
-    """A ``builtin_interfaces/Duration`` of ``t_s`` seconds (>= 0)."""
-    ns = max(int(round(t_s * 1e9)), 0)
+    """A ``builtin_interfaces/Duration`` of ``t_s`` seconds; negative before a trajectory's
+    stamp (as JTC's time_from_start: ``sec`` < 0, ``nanosec`` in [0, 1e9))."""
+    ns = int(round(t_s * 1e9))
     return Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
