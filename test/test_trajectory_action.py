@@ -534,6 +534,7 @@ def test_goals_are_recorded_in_act_calls(a, clients):
     from act_interface_msgs.msg import CommandLog
     fjt, _ = clients
     tr = trajectory(a, 16)
+    t0_ns = a.node.clock.now_ns()          # act_calls stamps are the node's clock
     bad = goal_message(goal_dict(tr, a.cfg.joint_names))
     bad.trajectory.joint_names[0] = 'shoulder'
     assert not send_goal(fjt, bad).accepted            # rejected: logged all the same
@@ -545,15 +546,16 @@ def test_goals_are_recorded_in_act_calls(a, clients):
         ops = {}
         for log in logs:
             ops.setdefault(log.operation, []).append(log)
-        for log in reversed(ops.get('FollowJointTrajectory', [])):     # the newest first
+        for log in ops.get('FollowJointTrajectory', []):
+            if log.stamp.sec * 1_000_000_000 + log.stamp.nanosec < t0_ns:
+                continue            # an earlier test's (the same seed from home: the same goal)
             goal = deserialize_message(bytes(log.request_cdr), FollowJointTrajectory.Goal)
             pts = goal.trajectory.points
             if list(goal.trajectory.joint_names) == list(a.cfg.joint_names) and \
                     len(pts) == len(tr.times) and all(
                     len(pts[k].positions) == 6 and np.allclose(pts[k].positions, tr.q[k],
                                                                atol=1e-12) for k in (0, -1)):
-                return ops, log     # this test's goal (its start and end: the same seed
-                #                     from home may have served an earlier test)
+                return ops, log     # this test's accepted goal
         return None
     ops, last = wait_until(fjt_logged, what='this goal in the bag\'s act_calls')
     assert 'GripperCommand' in ops
@@ -563,7 +565,8 @@ def test_goals_are_recorded_in_act_calls(a, clients):
     assert len(goal.trajectory.points) == 50
     result = deserialize_message(bytes(last.response_cdr), FollowJointTrajectory.Result)
     assert result.error_code == SUCCESSFUL
-    refused = [x for x in ops['FollowJointTrajectory'] if x.return_id.id != 0]
+    refused = [x for x in ops['FollowJointTrajectory'] if x.return_id.id != 0
+               and x.stamp.sec * 1_000_000_000 + x.stamp.nanosec >= t0_ns]
     assert any("INVALID_JOINTS: rejected: unknown joint 'shoulder'" in x.return_id.comment
                for x in refused)
 
