@@ -114,9 +114,12 @@ def run(goals: int) -> dict:
         accept, base, switch, left, response, leads = [], [], [], [], [], []
         for k in range(goals + 1):          # the first one warms up
             tr_a = collision_free(n.cfg, core.executor.end_state().q, 300 + 7 * k, scaling=0.3)
+            before = len(runs)
             gh_a, t_acc = _timed_send(fjt, goal_message(goal_dict(tr_a, names)))
             assert gh_a.accepted
+            wait_until(lambda b=before: len(runs) > b, 30.0, 'A placed')
             run_a = runs[-1]
+            assert run_a.accepted, run_a.error_string
             n.wait_progress(0.3)
             q_now = core.executor.command()[0]
             tr_b = collision_free(n.cfg, q_now, 5000 + 7 * k, scaling=0.3)
@@ -127,10 +130,10 @@ def run(goals: int) -> dict:
             t_send = time.perf_counter()
             gh_b, t_resp = _timed_send(fjt, goal_b)
             assert gh_b.accepted
-            wait_until(lambda a=run_a: runs[-1] is not a and runs[-1].started, 30.0,
-                       'B under way')
+            wait_until(lambda a=run_a: runs[-1] is not a, 30.0, 'B placed')
             run_b = runs[-1]
             assert run_b.accepted, run_b.error_string
+            wait_until(lambda b=run_b: b.started, 30.0, 'B under way')
             res_a = result_of(gh_a, 30.0)
             assert res_a.result.error_code == -1 and 'preempted' in res_a.result.error_string
             n.wait_progress(0.05)
