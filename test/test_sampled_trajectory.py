@@ -683,6 +683,7 @@ def test_a_trajectory_into_the_floor_is_refused_before_it_moves(arm6):
         run = core.follow_joint_trajectory(goal)
         assert not run.accepted and run.error_code == INVALID_GOAL
         assert 'collision' in run.error_string and 'floor' in run.error_string, run.error_string
+        assert ' rad' in run.error_string and 'deg' not in run.error_string   # SI
         assert not core.executor.queue_length
         _hold(arm6, 0.05)
         np.testing.assert_allclose(core.snapshot().q, q0, atol=1e-6)

@@ -133,7 +133,8 @@ class TrajectoryOps:
             self.queue.replace(TRAJECTORY_OP, prepare_start, plan, on_queued)
         except Exception as exc:  # noqa: BLE001 - servo off, alarm, queue full, limits
             code = exc.error_code if isinstance(exc, TrajectoryGoalError) else INVALID_GOAL
-            message = errors.to_return_id(exc)[1]
+            message = self._collision_text(exc) if isinstance(exc, errors.CollisionError) \
+                else errors.to_return_id(exc)[1]
             self._abandon(attempt, message)
             return TrajectoryRun.refused(code, message)
         return runs[0]
@@ -249,6 +250,15 @@ class TrajectoryOps:
             self.lead_s = min(max(1.5 * went_on + 2.0 * self.cycle_s,
                                   MIN_LEAD_CYCLES * self.cycle_s), MAX_LEAD_S)
         return run
+
+    def _collision_text(self, exc) -> str:
+        """The planning-time collision in SI (the ACT message gives the joints in ACT units)."""
+        joints = ', '.join(f'{n} {v:.4g} {u}' for n, v, u in zip(self.names, exc.q, self.units))
+        return (f'the trajectory would collide at {exc.fraction * 100.0:.1f} % of its path '
+                f'({joints}): {exc.kind} contact of {exc.link_a} and {exc.link_b}, '
+                f'{exc.distance_m:.4g} m apart; nothing was queued (planning-time collision '
+                'check: self, floor and the cell\'s fixed objects; node parameter '
+                'collision_check)')
 
     def _abandon(self, attempt: dict, message: str) -> None:
         """A replacement that could not be planned: what it replaces stops all the same."""

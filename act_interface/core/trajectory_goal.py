@@ -175,7 +175,7 @@ def _joint_map(goal: TrajectoryGoal, arm: list, gripper: list, partial_ok: bool)
     return np.array([arm.index(n) for n in names], dtype=int)
 
 
-def _points(goal: TrajectoryGoal, k: int):
+def _points(goal: TrajectoryGoal, k: int, units: list):
     pts = list(goal.points)
     if not pts:
         _refuse(INVALID_GOAL, 'the trajectory has no points')
@@ -208,7 +208,7 @@ def _points(goal: TrajectoryGoal, k: int):
     if last is not None and np.any(np.abs(last) > FLOAT_EPS):
         j = int(np.argmax(np.abs(last)))
         _refuse(INVALID_GOAL, f'the last point must be at rest: joint {goal.joint_names[j]} '
-                f'velocity {last[j]:.6g} rad/s | m/s is not 0 (as JTC\'s '
+                f'velocity {last[j]:.6g} {units[j]}/s is not 0 (as JTC\'s '
                 'allow_nonzero_velocity_at_trajectory_end: false)')
     if times[-1] <= 0.0 and not goal.start_stamp_ns:
         _refuse(INVALID_GOAL, 'a single point at time 0 asks the arm to jump there: give it a '
@@ -272,7 +272,8 @@ def prepare(goal: TrajectoryGoal, arm: list, kinds: list, gripper: list,
     """
     d = defaults
     joints = _joint_map(goal, arm, gripper, d.allow_partial_joints_goal)
-    times, positions, vel, acc = _points(goal, len(joints))
+    times, positions, vel, acc = _points(
+        goal, len(joints), ['m' if kinds[i] == PRISMATIC else 'rad' for i in joints])
     stamp = int(goal.start_stamp_ns)
     if stamp and stamp + times[-1] * 1e9 < now_ns:
         ago_s = (now_ns - stamp) * 1e-9 - times[-1]
