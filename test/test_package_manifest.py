@@ -167,7 +167,7 @@ def readme_parameter_rows() -> dict[str, str]:
         m = re.match(r'\| (`[^|]+`) \|', ln)
         if not m:
             continue
-        names = re.findall(r'`([a-z][a-z_0-9]*)`', m.group(1))
+        names = re.findall(r'`([a-z][a-z_0-9.]*)`', m.group(1))   # constraints.goal_time
         for suffix in re.findall(r'/ `(_[a-z]+)`', m.group(1)):   # `x_rad` / `_m`
             names.append(names[0].rsplit('_', 1)[0] + suffix)
         for name in names:
