@@ -196,9 +196,10 @@ class RemoteArm:
 
     def set_controller_problem(self, problem: str) -> None:
         """'' while the controller (and gripper controller) are there; else what is missing."""
+        now = int(self.now_ns())   # before the lock: the clock may take the core's
         with self._lock:
             if bool(problem) != bool(self._controller_problem):
-                self._controller_since_ns = int(self.now_ns())
+                self._controller_since_ns = now
             if not problem:
                 self._controller_seen = True
             self._controller_problem = problem

@@ -137,7 +137,7 @@ class ActCore:
         self.safety = SafetyMonitor(self.ru, self.kin.spec, self.raise_alarm, self._lock)
         # the standard ROS entry points (FollowJointTrajectory, GripperCommand): not ACT ops
         self.trajectories = TrajectoryOps(cfg, self.planner, self.queue, self._lock,
-                                          self.executor, self.cycle_s)
+                                          self.executor, self.cycle_s, self._check_can_move)
         self.gripper_commands = GripperCommandOps(cfg, self.planner, self.queue)
         self._gripper_force = None
         self._ops = {name[3:]: getattr(part, name)
@@ -329,6 +329,11 @@ class ActCore:
     def snapshot(self) -> Snapshot:
         with self._lock:
             return self._snapshot
+
+    @property
+    def cycle(self) -> int:
+        """Control cycles stepped so far (read without the lock: an int)."""
+        return self._cycle
 
     def _state_bits(self) -> int:
         bits = 0
@@ -543,7 +548,9 @@ class ActCore:
     # ------------------------------------------------------------------ standard ROS goals ---
 
     def follow_joint_trajectory(self, goal: TrajectoryGoal) -> TrajectoryRun:
-        """Queue a FollowJointTrajectory goal as a sampled joint trajectory (never raises).
+        """Check and place a FollowJointTrajectory goal as a sampled joint trajectory, with
+        joint_trajectory_controller's replacement rules (never raises; the ROS adapter checks
+        first, to reject at the goal response: ``trajectories.check`` / ``.follow``).
 
         :returns: the run: refused (``error_code`` set, nothing queued) or accepted (its
             ``record`` ends like any motion's; then ``result()``).

@@ -6,8 +6,10 @@ Run:  ``python test/benchmarks/run_all.py [--quick] [--only node,ik,planning,sim
 Runs ``bench_node.py`` (call latency, motion acceptance, 1 kHz loop, accuracy, time optimality,
 scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_meshed.py`` (PTP acceptance on meshed
 third-party arms), ``bench_sim.py``, ``bench_recorder.py``,
-``bench_trajectory.py`` (FollowJointTrajectory acceptance and tracking) and
-``bench_backend.py`` (the ros2_control backend against the simulation backend),
+``bench_trajectory.py`` (FollowJointTrajectory acceptance and tracking),
+``bench_trajectory_preempt.py`` (FollowJointTrajectory acceptance and preemption latency),
+``bench_view.py`` (the page: joint_states-to-page latency in the browser, the page server's CPU
+per arm) and ``bench_backend.py`` (the ros2_control backend against the simulation backend),
 each as its own process with a time limit, keeps their full output in the log directory, and
 prints one Markdown table with the machine and the date: every figure next to the baseline
 measured in the same run, the ratio, the target and whether it holds.  The full run takes
@@ -40,8 +42,8 @@ ros_env.configure(force_loopback=True)  # loopback for every child process (inhe
 # name -> (script, full args, quick args, time limit full / quick in s)
 BENCHES = {
     'node': ('bench_node.py', [], ['--quick'], 900, 360),
-    'ik': ('bench_ik.py', ['--n', '10000', '--baseline-n', '1000'],
-           ['--n', '1000', '--baseline-n', '100'], 240, 90),
+    'ik': ('bench_ik.py', ['--n', '10000', '--trac-n', '10000', '--n-elbow', '1000'],
+           ['--n', '1000', '--trac-n', '1000', '--n-elbow', '100'], 3600, 900),
     'planning': ('bench_planning.py', ['--repeat', '200'], ['--repeat', '30'], 240, 60),
     'sim': ('bench_sim.py', ['--cycles', '1500'], ['--cycles', '300'], 240, 60),
     'recorder': ('bench_recorder.py', ['--seconds', '8'], ['--seconds', '2'], 240, 60),
@@ -50,6 +52,9 @@ BENCHES = {
     'trajectory': ('bench_trajectory.py', ['--goals', '20', '--trajectories', '5'],
                    ['--goals', '5', '--trajectories', '2'], 300, 120),
     'backend': ('bench_backend.py', ['--repeat', '3'], ['--repeat', '1'], 600, 300),
+    'view': ('bench_view.py', ['--seconds', '20'], ['--seconds', '8'], 600, 400),
+    'trajectory_preempt': ('bench_trajectory_preempt.py', ['--goals', '20'], ['--goals', '5'],
+                           300, 120),
 }
 
 
@@ -126,28 +131,31 @@ def rows_node(rows: Rows, json_path: str, text: str) -> None:
 
 
 def rows_ik(rows: Rows, text: str) -> None:
-    pat = re.compile(r'^(\S+)\s+(ik|ik, elbow given|ik_track, 1 mm steps|baseline: LM \+ restarts)'
+    pat = re.compile(r'^(\S+)\s+(ik|ik, elbow given|ik_track, 1 mm steps|TRAC-IK)'
                      r'\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+(\d+)\s*$', re.M)
-    ratio = {m.group(1): float(m.group(2)) for m in re.finditer(
-        r'^(\S+): ik mean time = ([\d.]+) x the baseline', text, re.M)}
+    verdict = {m.group(1): (float(m.group(2)), m.group(3), m.group(4)) for m in re.finditer(
+        r'^(\S+): ik mean time = ([\d.]+) x TRAC-IK.*?target ([\d.]+) ms \((?:closed form|'
+        r'numerical)\): (holds|not met)', text, re.M)}
+    solver = {m.group(1): m.group(2) for m in re.finditer(r'^solver (\S+): (.*)$', text, re.M)}
     base = {}
     found = list(pat.finditer(text))
     for m in found:
-        if m.group(2).startswith('baseline'):
-            base[m.group(1)] = (float(m.group(4)), float(m.group(5)))
+        if m.group(2) == 'TRAC-IK':
+            base[m.group(1)] = (float(m.group(4)), float(m.group(5)), m.group(6))
     for m in found:
-        robot, solver, n, succ, mean, p99, per_fk = m.groups()
-        if solver.startswith('baseline'):
+        robot, label, n, succ, mean, p99, per_fk = m.groups()
+        if label == 'TRAC-IK':
             continue
         succ, mean = float(succ), float(mean)
         b = base.get(robot)
-        is_target = solver == 'ik' and robot in ('articulated_6axis', 'articulated_7axis')
-        rows.add('6 IK', f'{robot} {solver}: success % / mean ms (p99 {p99} ms, {n} poses, '
+        v = verdict.get(robot) if label == 'ik' else None
+        name = f' [{solver[robot]}]' if label == 'ik' and robot in solver else ''
+        rows.add('6 IK', f'{robot} {label}{name}: success % / mean ms (p99 {p99} ms, {n} poses, '
                  f'{per_fk} FK calls)', f'{succ:.2f} % / {mean:.3f} ms',
-                 f'{b[0]:.1f} % / {b[1]:.2f} ms LM + restarts' if b and solver == 'ik' else '',
-                 f'{ratio[robot]:.3f}' if solver == 'ik' and robot in ratio else '',
-                 '>= 99.9 %, <= 0.5 ms' if is_target else '',
-                 (succ >= 99.9 and mean <= 0.5) if is_target else None)
+                 f'{b[0]:.2f} % / {b[1]:.3f} ms (p99 {b[2]} ms) TRAC-IK' if b and label == 'ik'
+                 else '', f'{v[0]:.3f}' if v else '',
+                 f'>= 99.9 %, <= {v[1]} ms, ahead of TRAC-IK' if v else '',
+                 (v[2] == 'holds') if v else None)
     if not found:
         rows.add('6 IK', 'bench_ik printed no table (see its log)', '-')
 
@@ -272,7 +280,7 @@ def rows_trajectory(rows: Rows, text: str) -> None:
         target = what == 'interpolated reference'
         rows.add(group, f'tracking error vs the {what}, p50 / p99 (max {mx} rad; {cycles} '
                  f'cycles, {trajs} trajectories)', f'{p50} / {p99} rad',
-                 '0.01 rad default path tolerance' if target else '', '',
+                 '0.01 rad, a MoveIt-like path tolerance' if target else '', '',
                  'p99 < 0.01 rad' if target else '', float(p99) < 0.01 if target else None)
         n += 1
     if not n:
@@ -307,6 +315,51 @@ def rows_backend(rows: Rows, text: str) -> None:
         rows.add(group, f'{label}: command-to-feedback latency p50 / p99 ({n} cycles of '
                  f'motion)', f'{l50} / {l99} cycles', '0 / 0 cycles simulation backend', '',
                  'p99 <= 2 cycles', int(l99) <= 2)
+
+
+def rows_view(rows: Rows, text: str) -> None:
+    group = '9 page (actctl view)'
+    m = re.search(r'view latency: p50 ([\d.]+) ms p99 ([\d.]+) ms; dds p50 ([\d.]+) ms p99 '
+                  r'([\d.]+) ms; rate ([\d.]+) Hz; cpu per arm ([\d.]+) % \(1 arm\) ([\d.]+) % '
+                  r'\(2 arms\)', text)
+    if not m:
+        rows.add(group, 'bench_view printed no figures (see its log)', '-')
+        return
+    p50, p99, d50, d99, rate, cpu1, cpu2 = (float(v) for v in m.groups())
+    rows.add(group, f'joint_states -> page latency in the browser, one arm, p50 / p99 (page '
+             f'updates {rate:.0f} Hz)', f'{p50:.1f} / {p99:.1f} ms',
+             f'{d50:.2f} / {d99:.2f} ms DDS alone (rclpy subscription)', '', 'p99 <= 100 ms',
+             p99 <= 100.0)
+    rows.add(group, 'page server CPU per arm, 1 arm / 2 arms (% of a core)',
+             f'{cpu1:.1f} / {cpu2:.1f} %')
+
+
+def rows_trajectory_preempt(rows: Rows, text: str) -> None:
+    group = '6 FollowJointTrajectory'
+    n = 0
+    m = re.search(r'n=(\d+)\nacceptance send -> goal response: p50 ([\d.]+) ms p99 ([\d.]+) ms; '
+                  r'movePTPJointAbs action send -> goal handle p50 ([\d.]+) ms p99 ([\d.]+) ms',
+                  text)
+    if m:
+        cnt, p50, p99, b50, b99 = m.groups()
+        rows.add(group, f'6-axis, 50 points, time_scale 1: acceptance, send -> goal response, '
+                 f'p50 / p99 (n = {cnt})', f'{p50} / {p99} ms',
+                 f'{b50} / {b99} ms movePTPJointAbs action', f'{float(p50) / float(b50):.2f}',
+                 '< 50 ms', float(p99) < 50.0)
+        n += 1
+    m = re.search(r'preemption send B -> B commanded: p50 ([\d.]+) ms p99 ([\d.]+) ms; -> '
+                  r'measured joints (\S+) rad off A\'s path: p50 ([\d.]+) ms p99 ([\d.]+) ms; '
+                  r'B\'s goal response p50 ([\d.]+) ms; takeover lead p50 ([\d.]+) ms', text)
+    if m:
+        s50, s99, thr, l50, l99, resp, lead = m.groups()
+        rows.add(group, f'preemption: goal B sent while A runs -> the arm leaves A\'s path (the '
+                 f'first cycle commanding B; B\'s goal response {resp} ms, takeover lead {lead} '
+                 f'ms), p50 / p99', f'{s50} / {s99} ms',
+                 f'measured joints {thr} rad off A\'s path {l50} / {l99} ms', '', '< 100 ms',
+                 float(s99) < 100.0)
+        n += 1
+    if not n:
+        rows.add(group, 'bench_trajectory_preempt printed no figures (see its log)', '-')
 
 
 # ------------------------------------------------------------------ main ---------------------
@@ -373,10 +426,12 @@ def main(argv=None) -> int:
             out, rc, dt = run(name, a.quick, log_dir)
             {'ik': rows_ik, 'planning': rows_planning, 'sim': rows_sim,
              'recorder': rows_recorder, 'trajectory': rows_trajectory,
-             'backend': rows_backend, 'meshed': rows_meshed}[name](rows, out)
+             'meshed': rows_meshed, 'view': rows_view,
+             'trajectory_preempt': rows_trajectory_preempt,
+             'backend': rows_backend}[name](rows, out)
         times[name] = (dt, rc)
     total = sum(t for t, _ in times.values())
-    order = {'0': -1, '1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6, '8': 7}
+    order = {'0': -1, '1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6, '8': 7, '9': 8}
     rows.rows.sort(key=lambda r: order.get(r[0][:1], 9))   # stable: keeps each group's order
     header = (f'## Benchmarks ({"quick" if a.quick else "full"} run)\n\n'
               f'- date: {started:%Y-%m-%d %H:%M} UTC, {total:.0f} s in all ('
