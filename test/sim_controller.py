@@ -57,18 +57,18 @@ class SimController:
     def _deliver(self, what) -> None:
         self._inbox.append((self.cycle + self.latency, what))
 
-    def send_stream(self, times_s, q, qd, qdd) -> None:
+    def send_stream(self, stamp_ns, times_s, q, qd, qdd) -> None:
         self.sent['stream'] += 1
-        self._deliver(('traj', None, np.array(times_s), np.array(q), np.array(qd)))
+        self._deliver(('traj', None, np.array(times_s), np.array(q), np.array(qd), stamp_ns))
 
     def hold(self, q, time_s) -> None:
         self.sent['hold'] += 1
         self._deliver(('traj', None, np.array([time_s]), np.array([q]),
-                       np.zeros((1, len(q)))))
+                       np.zeros((1, len(q))), 0))
 
-    def send_goal(self, serial, times_s, q, qd, qdd) -> None:
+    def send_goal(self, serial, stamp_ns, times_s, q, qd, qdd) -> None:
         self.sent['goal'] += 1
-        self._deliver(('traj', serial, np.array(times_s), np.array(q), np.array(qd)))
+        self._deliver(('traj', serial, np.array(times_s), np.array(q), np.array(qd), stamp_ns))
 
     def cancel_goal(self) -> None:
         self.sent['cancel'] += 1
@@ -106,7 +106,8 @@ class SimController:
             for seq in (names, q, qd, eff):
                 del seq[k]
         if self.alive:
-            self._outbox.append((self.cycle + self.latency - 1, names, q, qd, eff))
+            self._outbox.append((self.cycle + self.latency - 1, names, q, qd, eff,
+                                 self.now_ns()))
         while self._outbox and self._outbox[0][0] <= self.cycle:
             _, *msg = self._outbox.popleft()
             if self.arm is not None:
@@ -127,7 +128,7 @@ class SimController:
             self._gripper = (serial, self.cycle + int(round(0.3 / self.dt)))
             self._gripper_target = pos
             return
-        _, serial, times, q, qd = what
+        _, serial, times, q, qd, stamp_ns = what
         if serial is not None and self.refuse_goals:
             self.arm.goal_ended(serial, False, False, self.refuse_goals)
             return
@@ -135,7 +136,9 @@ class SimController:
             self.arm.goal_ended(self._goal[0], True, False, 'preempted')
         # as JTC: from the state it holds now to the first point (its time > 0)
         zero = np.zeros((1, q.shape[1]))
-        self._traj = (self.cycle, np.concatenate([[0.0], times]),
+        # time 0: the stamp on this controller's clock (in cycles), or now (stamp 0)
+        start = self.cycle if not stamp_ns else stamp_ns / (self.dt * 1e9)
+        self._traj = (start, np.concatenate([[0.0], times]),
                       np.vstack([self._q_target[None, :], q]), np.vstack([zero, qd]))
         self._goal = None if serial is None else (
             serial, self.cycle + int(round(times[-1] / self.dt)))

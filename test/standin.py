@@ -32,20 +32,27 @@ GRIPPER_PREFIX = 'gripper_controller'
 
 
 def act_params(namespace: str = '/robot', mode: str = 'stream', timeout_s: float = 2.0,
-               gripper: bool = True, window_s: float = 4.0) -> dict:
+               gripper: bool = True, window_s: float = 4.0, lead_s: float = 0.4,
+               every: int = 25) -> dict:
     """The ACT node's parameters for a ros2_control backend on the stand-in in ``namespace``.
 
     The stand-in plans each goal it accepts (its collision check, limits: tens of ms, more on
     a loaded machine, times 4 in its simulated time), so its arm may lag the ACT command by
     a good part of a second: the tracking window is wide here (a real JTC accepts in well
-    under a millisecond).
+    under a millisecond).  For the same reason every change of plan is announced ``lead_s``
+    ahead (``command_lead_s``): the stand-in takes a new trajectory from its own commanded
+    state after planning and checking it, and refuses one it could only reach by exceeding a
+    joint's limits; a real JTC takes it at its next update.  And it plans each one (~15 ms of
+    wall clock): streamed every ``every`` cycles, not every cycle (a newer trajectory that
+    comes before the last one took over replaces it before it ran).
     """
     return dict(backend='ros2_control', command_mode=mode,
                 controller_action=f'{namespace}/{ARM_PREFIX}/follow_joint_trajectory',
                 controller_topic=f'{namespace}/{ARM_PREFIX}/joint_trajectory',
                 joint_states_topic=f'{namespace}/joint_states',
                 gripper_action=f'{namespace}/{GRIPPER_PREFIX}/gripper_cmd' if gripper else '',
-                feedback_timeout_s=timeout_s, tracking_window_s=window_s)
+                feedback_timeout_s=timeout_s, tracking_window_s=window_s,
+                command_lead_s=lead_s, stream_every_cycles=every)
 
 
 class StandIn:

@@ -18,6 +18,7 @@ from sim_controller import SimController
 from act_interface import errors
 from act_interface.backend import (
     CONNECT_GRACE_S,
+    REST_TAIL_S,
     STREAM_POINTS,
     Backend,
     JointFeedback,
@@ -138,10 +139,10 @@ class Rig:
         self.arm = RemoteArm(self.cfg, self.ctl, self.ctl.now_ns, mode, timeout_s,
                              '/robot/joint_states', 'jtc', has_gripper=gripper,
                              arrival_tolerance_rad=1e-5, arrival_tolerance_m=1e-6,
-                             arrival_timeout_s=2.0)
+                             arrival_timeout_s=2.0, grace_clock_ns=self.ctl.now_ns)
         self.ctl.arm = self.arm
         self.core = ActCore(self.cfg, self.arm, collision_check=False, now_ns=self.ctl.now_ns)
-        self.cycles(2 * latency + 2)
+        self.cycles(2 * latency + 20)       # (the controller's clock known by then)
         assert self.core.snapshot().feedback_fresh
         self.ok('servoON')
         self.ok('setSpeedJoint', spd_ratio=100)
@@ -204,18 +205,35 @@ def test_ptp_ends_once_the_arm_has_arrived_where_the_simulation_lands(rig):
         assert sent['goal'] == 1 and sent['stream'] == 0   # one goal for the motion
 
 
-def test_stream_sends_the_next_setpoints_each_cycle():
+def test_stream_sends_the_next_setpoints_then_the_rest_of_the_motion():
     r = Rig(mode='stream')
     sent = []
-    r.ctl.send_stream = lambda t, q, qd, qdd: sent.append((t, q, qd))
+    r.ctl.send_stream = lambda stamp, t, q, qd, qdd: sent.append((stamp, t, q, qd, qdd))
     try:
-        r.ok('movePTPJointAbs', joint_points=[10.0, 0.0, 0.0, 0.0, 30.0, 0.0])
-        r.cycles(20)
-        t, q, qd = sent[-1]
-        assert len(t) == STREAM_POINTS and np.allclose(np.diff(t), r.cfg.cmd_cycle_s)
-        # the points are the executor's next setpoints: q advances by qd over a cycle
-        np.testing.assert_allclose(q[1] - q[0], qd[0] * r.cfg.cmd_cycle_s, rtol=0.05,
-                                   atol=1e-9)
+        q0 = r.core.snapshot().q.copy()
+        target = np.radians([40.0, 0.0, 0.0, 0.0, 30.0, 0.0])
+        r.ok('movePTPJointAbs', joint_points=np.degrees(target).tolist())
+        r.cycles(40)
+        stamp, t, q, qd, qdd = sent[-1]
+        dt, k = r.cfg.cmd_cycle_s, STREAM_POINTS
+        # stamped on the controller's clock (its joint_states' stamps), one offset per session
+        assert stamp > 0 and len({s[0] - int(round(i * dt * 1e9))
+                                  for i, s in enumerate(sent[-20:])}) <= 2
+        np.testing.assert_allclose(t[:k], dt * np.arange(1, k + 1))
+        assert np.all(np.diff(t) > 0) and len(t) > k
+        # the executor's next setpoints: q advances by qd over a cycle
+        np.testing.assert_allclose(q[1] - q[0], qd[0] * dt, rtol=0.05, atol=1e-9)
+        # then the rest of the motion on its joint line to rest at the target, held
+        np.testing.assert_allclose(q[-1], target, atol=1e-12)
+        np.testing.assert_allclose(q[-2], target, atol=1e-12)
+        assert t[-1] - t[-2] == pytest.approx(REST_TAIL_S)
+        assert np.max(np.abs(qd[-2:])) < 1e-9 and np.max(np.abs(qdd[-2:])) < 1e-6
+        along = (q - q0) @ (target - q0) / np.dot(target - q0, target - q0)
+        off = q - (q0 + np.outer(along, target - q0))
+        assert np.max(np.abs(off)) < 1e-6 and np.all(np.diff(along) >= -1e-12)
+        vmax = np.array([j.max_speed for j in r.cfg.joints])
+        amax = np.array([j.max_accel for j in r.cfg.joints])
+        assert np.all(np.abs(qd) <= vmax * 1.001) and np.all(np.abs(qdd) <= amax * 1.001)
     finally:
         r.close()
 
@@ -323,7 +341,7 @@ def test_a_missing_controller_is_an_alarm_after_the_start_grace():
     cfg = load_config('articulated_6axis')
     ctl = SimController(cfg)
     ctl.problem = 'no FollowJointTrajectory server /robot/jtc'
-    arm = RemoteArm(cfg, ctl, ctl.now_ns, 'goal', 0.2, '/js', 'jtc')
+    arm = RemoteArm(cfg, ctl, ctl.now_ns, 'goal', 0.2, '/js', 'jtc', grace_clock_ns=ctl.now_ns)
     ctl.arm = arm
     core = ActCore(cfg, arm, collision_check=False, now_ns=ctl.now_ns)
     try:
@@ -377,6 +395,7 @@ def test_tracking_is_checked_against_the_commanded_path_not_this_cycles_command(
         ans = r.ok('movePTPJointAbs', joint_points=[0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
         r.cycles(30)
         r.ctl._traj = None                                   # the controller stops following
+        r.ctl._inbox.clear()
         r.ctl._q_target = np.array(r.ctl.sim.feedback().q)
         r.ctl.send_stream = lambda *a: None
         r.run(ans.record)
@@ -427,3 +446,47 @@ def test_connection_status_levels():
                                                     'yet')
     lost = {**waiting, 'fault': 'no joint_states on /js for 0.2 s'}
     assert connection_status(lost)[:2] == (ERROR, 'no joint_states on /js for 0.2 s')
+
+
+# ------------------------------------------------------------------ against the stand-in's core
+
+@pytest.mark.parametrize('mode', ['stream', 'goal'])
+def test_the_standins_own_core_takes_every_message_with_the_lead(mode):
+    """The stand-in robot of the ROS tests is the project's node: it plans every trajectory
+    it is sent from its own commanded state and refuses one it could only follow beyond a
+    joint's limits.  Stamped on its clock, with the changes of plan announced ahead, every
+    message fits what it already runs, through a motion paused and resumed midway."""
+    from core_standin import CoreStandIn
+    cfg = load_config('articulated_6axis')
+    stand = CoreStandIn(cfg, latency=2)
+    arm = RemoteArm(cfg, stand, stand.our_ns, mode, 0.5, '/js', 'stand-in',
+                    tracking_window_s=1.0, command_lead_s=0.05, stream_every=6,
+                    grace_clock_ns=stand.our_ns)
+    stand.arm = arm
+    core = ActCore(cfg, arm, collision_check=False, now_ns=stand.our_ns)
+
+    def cycles(n):
+        for _ in range(n):
+            core.step()
+            stand.step()
+    try:
+        cycles(30)
+        assert core.call('servoON')[0] == OK
+        core.call('setSpeedJoint', spd_ratio=20)
+        ans = core.call('movePTPJointRel', joint_points=[40.0, 10.0, 0.0, 0.0, 0.0, 0.0])[2]
+        while core.executor.progress < 0.3:
+            cycles(1)
+        assert core.call('pause')[0] == OK
+        while core.executor.moving:
+            cycles(1)
+        cycles(20)
+        assert core.call('resume')[0] == OK
+        while not ans.record.done.is_set():
+            cycles(1)
+        assert ans.record.code == OK, ans.record.comment
+        assert stand.refused == [] and stand.taken >= 3
+        np.testing.assert_allclose(np.degrees(stand.core.snapshot().q[:2]), [40.0, 10.0],
+                                   atol=1e-3)
+    finally:
+        core.close()
+        stand.close()

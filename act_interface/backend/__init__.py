@@ -18,12 +18,15 @@ from act_interface.backend.remote import (
     COMMAND_MODES,
     CONNECT_GRACE_S,
     HOLD_CYCLES,
+    REST_TAIL_S,
     STREAM_POINTS,
+    TAIL_CYCLES,
     RemoteArm,
     Transport,
 )
 from act_interface.backend.watchdog import JointFeedback
 
-__all__ = ['COMMAND_MODES', 'CONNECT_GRACE_S', 'HOLD_CYCLES', 'STREAM_POINTS', 'Backend',
+__all__ = ['COMMAND_MODES', 'CONNECT_GRACE_S', 'HOLD_CYCLES', 'REST_TAIL_S', 'STREAM_POINTS',
+           'TAIL_CYCLES', 'Backend',
            'Feedback', 'GripperOutcome', 'JointCommand', 'JointFeedback', 'RemoteArm', 'Segment',
            'Transport']

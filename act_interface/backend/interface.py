@@ -71,6 +71,11 @@ class Segment(Protocol):
         ``corrected=False``: a Cartesian path's joint spline without the correction step."""
         ...
 
+    def later(self, after_s: float, step_s: float) -> tuple[np.ndarray, ...]:
+        """The rest of the segment from ``after_s`` from now, every ``step_s`` to its end:
+        ``(times_s from after_s, q, qd, qdd, gripper)``."""
+        ...
+
 
 @dataclass(frozen=True)
 class JointCommand:
@@ -114,6 +119,9 @@ class Backend(Protocol):
         last ``tracking_window_s`` and ends a motion once the arm has arrived.
     :ivar tracking_window_s: how far back (s) a measured state may match the command.
     :ivar feedback_timeout_s: how old a fresh feedback may be (s; 0: always of this cycle).
+    :ivar command_lead_s: how long before it takes effect a change of plan must be sent (a
+        motion's start, a pause's brake, a resume): the controller's delay in taking a new
+        trajectory (0: at once; the executor's ``lead_s``, ``motion/deferred.py``).
     :ivar has_gripper: gripper motions can be commanded.
     :ivar arrival_tolerance_rad: (lagging feedback only) a motion has ended once every
         revolute joint is this close to its end (rad); :ivar arrival_tolerance_m: prismatic
@@ -125,6 +133,7 @@ class Backend(Protocol):
     immediate_feedback: bool
     tracking_window_s: float
     feedback_timeout_s: float
+    command_lead_s: float
     has_gripper: bool
     arrival_tolerance_rad: float
     arrival_tolerance_m: float

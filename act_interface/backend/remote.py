@@ -7,12 +7,21 @@ for, and calls back :meth:`RemoteArm.on_joint_state`, :meth:`RemoteArm.goal_ende
 
 Two command modes, as the arm's joint_trajectory_controller (JTC) takes commands:
 
-- ``stream``: every cycle one JointTrajectory of the executor's next :data:`STREAM_POINTS`
-  setpoints (stamp 0: "start now"), which replaces the controller's trajectory, as MoveIt Servo
-  streams; a pause or stop brakes along the path from the next message on;
+- ``stream``: every cycle one JointTrajectory (which replaces the controller's, as MoveIt Servo
+  streams): the executor's next :data:`STREAM_POINTS` setpoints one cycle apart, then the rest
+  of the running segment every :data:`TAIL_CYCLES` to its end at rest (what JTC accepts by
+  default), then that rest again :data:`REST_TAIL_S` later; a pause or stop brakes along the
+  path from the next message on;
 - ``goal``: every new segment of the executor (a motion, a pause's brake, a resume) as one
   FollowJointTrajectory goal with its setpoints every command cycle to its end; the next goal
   replaces the running one (JTC preempts).
+
+Both are stamped on the controller's clock (estimated from its joint_states,
+:mod:`~act_interface.backend.timebase`; one offset while the arm moves, so that successive
+messages agree in time and the controller is on the same plan whichever it takes when; taken
+anew while it stands; stamp 0, "on receipt", while the clock is not known), and every change
+of plan is announced ``command_lead_s`` ahead (the executor's lead, ``motion/deferred.py``)
+for a controller that takes new trajectories late.
 
 The gripper is a GripperCommand action: one goal per gripper segment (its end and force).
 Nothing is sent while the core does not command (servo off, alarm, e-stop) or while the
@@ -26,45 +35,57 @@ brake along the path).
 from __future__ import annotations
 
 import threading
+import time
 from typing import Protocol
 
 import numpy as np
 
 from act_interface.backend.interface import Feedback, GripperOutcome, JointCommand
+from act_interface.backend.timebase import ClockOffset
 from act_interface.backend.watchdog import JointFeedback
 from act_interface.errors import StatusError
 
-__all__ = ['CHECK_PERIOD_S', 'COMMAND_MODES', 'CONNECT_GRACE_S', 'HOLD_CYCLES', 'RemoteArm',
-           'STREAM_POINTS', 'Transport']
+__all__ = ['CHECK_PERIOD_S', 'COMMAND_MODES', 'CONNECT_GRACE_S',
+           'HOLD_CYCLES', 'MAX_TAIL_POINTS', 'REST_TAIL_S', 'RemoteArm', 'STREAM_POINTS',
+           'TAIL_CYCLES', 'Transport']
 
 COMMAND_MODES = ('stream', 'goal')
 #: how often (node time) the controllers are looked up in the ROS graph
 CHECK_PERIOD_S = 0.1
-#: setpoints per streamed JointTrajectory (the executor's next ones, one command cycle apart):
-#: the controller has the path for this long if a message is late, and holds after it
-STREAM_POINTS = 10
+#: setpoints per streamed JointTrajectory (the executor's next ones, one command cycle apart),
+#: followed by the rest of the segment every TAIL_CYCLES (at most MAX_TAIL_POINTS, farther
+#: apart for a long one: the controller interpolates between exact states): a late message
+#: costs nothing, a lost ACT node lets the arm finish the segment it runs and stop at its end
+STREAM_POINTS = 5
+TAIL_CYCLES = 4
+MAX_TAIL_POINTS = 60
+#: the rest at the end of a streamed trajectory is repeated this long after it (s), so that a
+#: late message is never one that "ended in the past"
+REST_TAIL_S = 1.0
+
 #: a hold (stream mode): at rest at the last commanded position this many cycles ahead (the
 #: arm lags its command by a few cycles: it stops where it was commanded to be, not behind)
 HOLD_CYCLES = 4
-#: node time after start before missing feedback or a missing controller is an alarm
-#: (discovery of the arm's topics and actions takes a moment)
+#: wall-clock time after start before missing feedback or a missing controller is an alarm
+#: (discovery of the arm's topics and actions takes a moment: a wall-clock matter)
 CONNECT_GRACE_S = 5.0
 
 
 class Transport(Protocol):
     """What the ROS side sends for a :class:`RemoteArm` (joint order: the robot config's)."""
 
-    def send_stream(self, times_s: np.ndarray, q: np.ndarray, qd: np.ndarray,
+    def send_stream(self, stamp_ns: int, times_s: np.ndarray, q: np.ndarray, qd: np.ndarray,
                     qdd: np.ndarray) -> None:
-        """One JointTrajectory on the controller's topic, starting now."""
+        """One JointTrajectory on the controller's topic: its time 0 ``stamp_ns`` on the
+        controller's clock (0: when the controller takes it)."""
 
     def hold(self, q: np.ndarray, time_s: float) -> None:
         """Tell the controller to stop: one point, ``q`` at rest, ``time_s`` from now."""
 
-    def send_goal(self, serial: int, times_s: np.ndarray, q: np.ndarray, qd: np.ndarray,
-                  qdd: np.ndarray) -> None:
-        """One FollowJointTrajectory goal, starting now; its end is told back by
-        :meth:`RemoteArm.goal_ended` with ``serial``."""
+    def send_goal(self, serial: int, stamp_ns: int, times_s: np.ndarray, q: np.ndarray,
+                  qd: np.ndarray, qdd: np.ndarray) -> None:
+        """One FollowJointTrajectory goal, its time 0 ``stamp_ns`` (as ``send_stream``); its
+        end is told back by :meth:`RemoteArm.goal_ended` with ``serial``."""
 
     def cancel_goal(self) -> None:
         """Cancel the running FollowJointTrajectory goal (the controller holds)."""
@@ -98,6 +119,12 @@ class RemoteArm:
     :param tracking_window_s: how far the arm may lag its command (the transport's and the
         controller's delay, a goal's acceptance): the measured joints are checked against the
         commands of this window before the measurement (default: ``feedback_timeout_s``).
+    :param command_lead_s: how far ahead a change of plan is announced (the executor's lead:
+        a controller that plans and checks every new trajectory takes it that late).
+    :param stream_every: ``stream`` mode: a message every this many cycles (1: every cycle,
+        as JTC takes them), and at once when the plan changes (a new segment).
+    :param grace_clock_ns: the clock of the start's grace (:data:`CONNECT_GRACE_S`; default
+        the wall clock: discovery takes wall-clock time whatever the node's time scale).
     """
 
     name = 'ros2_control'
@@ -106,7 +133,9 @@ class RemoteArm:
     def __init__(self, cfg, transport: Transport, now_ns, mode: str, feedback_timeout_s: float,
                  joint_states_topic: str, controller: str, has_gripper: bool = False,
                  arrival_tolerance_rad: float = 1e-5, arrival_tolerance_m: float = 1e-6,
-                 arrival_timeout_s: float = 2.0, tracking_window_s: float | None = None):
+                 arrival_timeout_s: float = 2.0, tracking_window_s: float | None = None,
+                 command_lead_s: float = 0.0, grace_clock_ns=time.monotonic_ns,
+                 stream_every: int = 1):
         if mode not in COMMAND_MODES:
             raise ValueError(f'command_mode must be one of {", ".join(COMMAND_MODES)}, '
                              f'not {mode!r}')
@@ -124,16 +153,24 @@ class RemoteArm:
         self.arrival_tolerance_rad = float(arrival_tolerance_rad)
         self.arrival_tolerance_m = float(arrival_tolerance_m)
         self.arrival_timeout_s = float(arrival_timeout_s)
+        self.command_lead_s = float(command_lead_s)
+        self.stream_every = max(1, int(stream_every))
+        self._since_stream = 0       # cycles since the last streamed message
+        self._stream_key = None      # the segment of the last one
         gripper_joint = cfg.gripper.joints[0] if self.has_gripper else None
         self.joints = JointFeedback(cfg.joint_names, gripper_joint, feedback_timeout_s,
                                     joint_states_topic)
+        #: the controller's clock, from the stamps of its joint_states
+        self.their_clock = ClockOffset()
         self._lock = threading.Lock()
-        self._started_ns = int(now_ns())
+        self._grace_clock = grace_clock_ns
+        self._started_ns = int(grace_clock_ns())
         self._servo = False
         self._estop = False
         self._cmd: JointCommand | None = None
         self._commanding = False
         self._last_q = None          # the last commanded joints (where a hold stops)
+        self._anchor = None          # the controller's clock offset of this session (ns)
         self._sent = None            # the segment of the last goal (kept: its key's law lives)
         self._serial = 0             # of goals sent (arm and gripper share the count)
         self._goal_motion: dict[int, int] = {}     # goal serial -> motion id
@@ -159,9 +196,14 @@ class RemoteArm:
 
     # ------------------------------------------------------------------ inputs (ROS threads)
 
-    def on_joint_state(self, names, positions, velocities, efforts) -> str:
-        """A joint_states message, now; '' or why it was refused."""
-        return self.joints.update(names, positions, velocities, efforts, self.now_ns())
+    def on_joint_state(self, names, positions, velocities, efforts, stamp_ns: int = 0) -> str:
+        """A joint_states message (stamped ``stamp_ns`` on the arm's clock), now; '' or why
+        it was refused."""
+        now = self.now_ns()
+        why = self.joints.update(names, positions, velocities, efforts, now)
+        if not why:
+            self.their_clock.add(stamp_ns, now)
+        return why
 
     def goal_ended(self, serial: int, accepted: bool, succeeded: bool, reason: str) -> None:
         """A FollowJointTrajectory goal ended (or was refused at its goal response)."""
@@ -209,7 +251,7 @@ class RemoteArm:
     def start(self, q, gripper) -> None:
         """A real arm stays where it is: the placeholders until its first feedback."""
         with self._lock:
-            self._started_ns = int(self.now_ns())
+            self._started_ns = int(self._grace_clock())
         seed = list(np.asarray(q, dtype=float))
         if self.has_gripper:
             seed.append(float(gripper if gripper is not None else self.cfg.gripper.open))
@@ -226,7 +268,7 @@ class RemoteArm:
 
     def fault(self) -> str:
         now = int(self.now_ns())
-        in_grace = now - self._started_ns < CONNECT_GRACE_S * 1e9
+        in_grace = self._grace_clock() - self._started_ns < CONNECT_GRACE_S * 1e9
         stale = self.joints.stale_reason(now)
         if stale and (self.joints.ever or not in_grace):
             return stale
@@ -305,14 +347,33 @@ class RemoteArm:
         self._last_q = cmd.q
         seg = cmd.segment
         if self.mode == 'stream':
-            self._stream(cmd)
+            key = seg.key if seg is not None else None
+            self._since_stream += 1
+            if self._since_stream >= self.stream_every or key != self._stream_key:
+                self._since_stream = 0
+                self._stream_key = key
+                self._stream(cmd)
         elif seg is not None and seg.kind != 'gripper' and (
                 self._sent is None or seg.key != self._sent.key):
             self._send_goal(cmd, seg)
         if seg is not None and seg.kind == 'gripper' and self.has_gripper:
             self._gripper(cmd, seg)
 
+    def _stamp(self, at_rest: bool) -> int:
+        """Now on the controller's clock (ns; 0: unstamped, "when taken"), with one offset
+        while the arm moves (successive messages must agree in time: the controller switches
+        between them at any moment), taken anew while it stands (then any timing agrees)."""
+        if at_rest or self._anchor is None:
+            estimate = self.their_clock.offset_ns()
+            self._anchor = 'unstamped' if estimate is None else estimate
+        if self._anchor == 'unstamped':
+            return 0
+        return int(self.now_ns()) + self._anchor
+
     def _stream(self, cmd: JointCommand) -> None:
+        """The next setpoints, the rest of the segment to rest, and that rest held (a
+        trajectory that ends at rest within the joints' limits: what JTC accepts by default;
+        where the arm stops if no message follows)."""
         seg = cmd.segment
         k = STREAM_POINTS
         times = self.dt * np.arange(1, k + 1)
@@ -324,10 +385,25 @@ class RemoteArm:
             # the previews uncorrected (the first point is the corrected setpoint; the next
             # message replaces the rest one cycle later)
             _, q_ahead, qd_ahead, qdd_ahead, _ = seg.samples(self.dt, k - 1, corrected=False)
-            q = np.vstack([cmd.q, q_ahead])
-            qd = np.vstack([cmd.qd, qd_ahead])
-            qdd = np.vstack([cmd.qdd, qdd_ahead])
-        self.transport.send_stream(times, q, qd, qdd)
+            times_list, q_list = [times], [cmd.q[None, :], q_ahead]
+            qd_list, qdd_list = [cmd.qd[None, :], qd_ahead], [cmd.qdd[None, :], qdd_ahead]
+            # (the setpoint of time dt is the law's state now: time tau is the law's tau - dt)
+            left = seg.remaining_s - (k - 1) * self.dt
+            if left > 1e-9:
+                step = max(TAIL_CYCLES * self.dt, left / MAX_TAIL_POINTS)
+                t_tail, q_tail, qd_tail, qdd_tail, _ = seg.later((k - 1) * self.dt, step)
+                times_list.append(t_tail + k * self.dt)
+                q_list.append(q_tail)
+                qd_list.append(qd_tail)
+                qdd_list.append(qdd_tail)
+            times = np.concatenate(times_list)
+            q, qd, qdd = np.vstack(q_list), np.vstack(qd_list), np.vstack(qdd_list)
+        times = np.append(times, times[-1] + REST_TAIL_S)
+        q = np.vstack([q, q[-1:]])
+        qd = np.vstack([qd, np.zeros((1, qd.shape[1]))])
+        qdd = np.vstack([qdd, np.zeros((1, qdd.shape[1]))])
+        at_rest = not (np.any(cmd.qd) or np.any(cmd.qdd))
+        self.transport.send_stream(self._stamp(at_rest), times, q, qd, qdd)
         self.stream_messages += 1
 
     def _send_goal(self, cmd: JointCommand, seg) -> None:
@@ -340,8 +416,11 @@ class RemoteArm:
             self._serial += 1
             serial = self._goal_latest = self._serial
             self._goal_motion[serial] = seg.motion_id
+        # a new motion starts from rest (the one before ended): the clock may be taken anew
+        at_rest = self._sent is None or self._sent.motion_id != seg.motion_id or not (
+            np.any(cmd.qd) or np.any(cmd.qdd))
         self._sent = seg
-        self.transport.send_goal(serial, times, q, qd, qdd)
+        self.transport.send_goal(serial, self._stamp(at_rest), times, q, qd, qdd)
         self.goals_sent += 1
 
     def _gripper(self, cmd: JointCommand, seg) -> None:
@@ -367,6 +446,9 @@ class RemoteArm:
     def _stop_commanding(self) -> None:
         """Commanding ends (servo off, alarm, e-stop, stale feedback): the controller holds."""
         self._commanding = False
+        self._anchor = None
+        self._stream_key = None
+        self._since_stream = 0
         with self._lock:
             self._goal_latest = 0          # the ends of the goals cancelled now do not matter
             self._gripper_latest = 0

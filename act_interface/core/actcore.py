@@ -148,6 +148,8 @@ class ActCore:
                 self._ops[idl] = self._no_gripper
         # A lagging backend: tracking against the recent commands, motions end on arrival.
         self.lagging = not backend.immediate_feedback
+        # a controller that takes a new trajectory late gets every change announced ahead
+        self.executor.lead_s = float(backend.command_lead_s) if self.lagging else 0.0
         self._window = int(np.ceil(backend.tracking_window_s / self.cycle_s)) if self.lagging \
             else 1
         # a feedback up to its timeout old is checked against the window before it was measured

@@ -33,6 +33,7 @@ import numpy as np
 
 from act_interface.codes import BUFFER_FULL, MOVING, PAUSED
 from act_interface.errors import ActValueError, QueueFullError, StatusError
+from act_interface.motion.deferred import DeferredLaw, HoldLaw
 from act_interface.motion.execution import EndState, Setpoint, Takeover
 from act_interface.motion.execution import PendingSwitch as _Switch
 from act_interface.motion.execution import RunningMotion as _Active
@@ -73,6 +74,10 @@ class MotionExecutor:
         self._switch: _Switch | None = None    # a preemption waiting for its time
         self._not_before: dict[int, float] = {}  # motion id -> its earliest start (s)
         self.elapsed_s = 0.0                   # time stepped in total (s)
+        #: the lead (s) of every change of plan: a motion starts this long after its turn, a
+        #: pause / stop / resume takes effect this long after it is asked (0: at once; a
+        #: remote arm's controller needs the change announced, motion/deferred.py)
+        self.lead_s = 0.0
         self._zero = np.zeros(self.n)
         self._gforce = None  # the last gripper motion's force limit (kept over resets)
         g0 = None
@@ -245,7 +250,16 @@ class MotionExecutor:
         a = self._active
         if a is not None and a.after == 'hold':
             # from rest where it holds, or from the current state if still braking
-            a.law, a.t, a.after = a.motion.resume_law(a.law, a.t, a.u), 0.0, 'finish'
+            lead = self.lead_s
+            if lead <= 0.0:
+                a.law, a.t = a.motion.resume_law(a.law, a.t, a.u), 0.0
+            elif a.law is None:
+                a.law, a.t = DeferredLaw(HoldLaw(a.u), 0.0, lead,
+                                         a.motion.resume_law(None, 0.0, a.u)), 0.0
+            else:
+                a.law, a.t = DeferredLaw(a.law, a.t, lead,
+                                         a.motion.resume_law(a.law, a.t + lead, a.u)), 0.0
+            a.after = 'finish'
         return True
 
     def stop(self) -> bool:
@@ -453,6 +467,8 @@ class MotionExecutor:
                 mid, motion = self._queue.popleft()
                 self._blends.pop(mid, None)
                 a = self._active = _Active(mid, motion)
+                if self.lead_s > 0.0:   # announced: it holds at its start for the lead
+                    a.law = DeferredLaw(HoldLaw(0.0), 0.0, self.lead_s, motion.law)
             if a.law is None:       # held by pause
                 break
             sw = self._switch
@@ -552,12 +568,16 @@ class MotionExecutor:
         """Replace the running time law by a brake to du/dt = 0 (on the same path)."""
         if a.motion.duration <= 0.0:
             return              # a zero-length motion ends on the next step anyway
-        law = a.motion.brake_law(a.law, a.t)
+        t_brake = a.t + self.lead_s         # the lead: the brake starts that much later
+        law = (a.motion.brake_law(a.law, t_brake)
+               if self.lead_s <= 0.0 or t_brake < a.law.duration else None)
         if law is None:
             # the motion's own deceleration stops it sooner: let it end at its target
             if after == 'abort':
                 a.after = 'abort'
             return
+        if self.lead_s > 0.0:
+            law = DeferredLaw(a.law, a.t, self.lead_s, law)
         a.law, a.t, a.after = law, 0.0, after
 
     def _set_tail_to_rest(self):

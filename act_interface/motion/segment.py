@@ -2,19 +2,39 @@
 
 A segment is one motion on one time law (a new motion, a pause's brake, a resume, a blend each
 start a new one).  A backend that streams (a JointTrajectory of the next few setpoints every
-cycle, as MoveIt Servo does) or sends a whole trajectory (one FollowJointTrajectory goal per
-segment) reads it with :meth:`LawSegment.samples`: pure evaluations of the motion's path and
-the segment's time law, nothing of the executor changes.
+cycle, as MoveIt Servo does, then the rest of the segment: :meth:`LawSegment.later`) or sends
+a whole trajectory (one FollowJointTrajectory goal per segment) reads it with
+:meth:`LawSegment.samples`: pure evaluations of the motion's path and the segment's time law,
+nothing of the executor changes.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from act_interface.motion.deferred import DeferredLaw
 from act_interface.motion.path import JointSpline
 from act_interface.motion.tracker import PathTracker
 
-__all__ = ['LawSegment']
+__all__ = ['LawSegment', 'law_breaks']
+
+
+def law_breaks(law, t_from: float, t_to: float) -> np.ndarray:
+    """The times in ``(t_from, t_to)`` where a time law's jerk steps: the pieces of a Ruckig
+    profile, the switch of a deferred law; none for smooth laws."""
+    if isinstance(law, DeferredLaw):
+        before = law_breaks(law.before, law.t0, law.t0 + law.delay_s) - law.t0
+        after = law_breaks(law.after, 0.0, law.after.duration) + law.delay_s
+        out = np.concatenate([before, [law.delay_s], after])
+    else:
+        pieces = getattr(getattr(law, 'profile', None), 'pieces', None)
+        if pieces is None:
+            return np.empty(0)
+        try:
+            out = np.asarray(pieces(getattr(law, 'dof', 0))[0], dtype=float)
+        except (AttributeError, IndexError, TypeError):
+            return np.empty(0)
+    return out[(out > t_from) & (out < t_to)]
 
 
 class LawSegment:
@@ -74,9 +94,14 @@ class LawSegment:
         else:
             k = int(count)
         ahead = dt_s * np.arange(1, k + 1)
-        law_t = np.minimum(self.t_s + ahead, self.law.duration)
+        law_t = np.clip(self.t_s + ahead, 0.0, self.law.duration)
         if count is None:
             law_t[-1] = self.law.duration   # the exact end state last
+        return (ahead, *self._states_at(law_t, corrected))
+
+    def _states_at(self, law_t, corrected: bool) -> tuple[np.ndarray, ...]:
+        """``q, qd, qdd, gripper`` at the law's times."""
+        k = len(law_t)
         u, ud, udd = self._law_states(law_t)
         n = len(self._q)
         grip = np.full(k, np.nan if self._g is None else float(self._g))
@@ -87,7 +112,26 @@ class LawSegment:
             q, dq, ddq = self._path_states(u, corrected)
             qd = dq * ud[:, None]
             qdd = ddq * (ud * ud)[:, None] + dq * udd[:, None]
-        return ahead, q, qd, qdd, grip
+        return q, qd, qdd, grip
+
+    def later(self, after_s: float, step_s: float) -> tuple[np.ndarray, ...]:
+        """The rest of the segment from ``after_s`` from now to its end (uncorrected), every
+        ``step_s`` and at every break of the time law (where its jerk steps: a quintic through
+        exact states between two breaks reproduces the law, one across a break overshoots):
+        ``(times_s from after_s, q, qd, qdd, gripper)``."""
+        t0 = self.t_s + float(after_s)
+        end = self.law.duration
+        if end - t0 <= 1e-9:
+            return tuple(np.empty((0,) + shape) for shape in ((), (len(self._q),),
+                                                               (len(self._q),),
+                                                               (len(self._q),), ()))
+        k = max(1, int(np.ceil((end - t0) / float(step_s) - 1e-6)))
+        grid = t0 + float(step_s) * np.arange(1, k + 1)
+        law_t = np.union1d(np.clip(grid, None, end), law_breaks(self.law, t0, end))
+        law_t = law_t[law_t > t0 + 1e-6]
+        law_t = law_t[np.concatenate([[True], np.diff(law_t) > 1e-4])]   # no near-twins
+        law_t[-1] = end
+        return (law_t - t0, *self._states_at(law_t, corrected=False))
 
     def _law_states(self, law_t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``u, du/dt, d2u/dt2`` at the law's times (batched where the law can)."""

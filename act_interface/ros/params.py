@@ -224,6 +224,13 @@ PARAMETERS = (
           'transport, the controller, a goal\'s acceptance): measured joints farther than the '
           'tracking limit from every command of this window raise alarm 0x400', low=0.001,
           high=60.0),
+    Param('stream_every_cycles', 1, 'ros2_control, stream mode: a JointTrajectory every this '
+          'many command cycles (1 = every cycle, as MoveIt Servo; more for a controller that '
+          'plans each one), and at once when the plan changes', low=1, high=1000),
+    Param('command_lead_s', 0.0, 'ros2_control: how long before it takes effect each change of '
+          'plan (a motion\'s start, a pause, stop or resume) is sent: the controller\'s delay in '
+          'taking a new trajectory (0 = at once, as joint_trajectory_controller; a controller '
+          'that plans and checks each trajectory needs its planning time)', low=0.0, high=5.0),
     Param('arrival_tolerance_rad', 1e-5, 'ros2_control: a motion ends once every revolute '
           'joint is this close to its end (rad)', low=1e-9, high=0.5),
     Param('arrival_tolerance_m', 1e-6, 'ros2_control: the same for prismatic joints (m)',

@@ -21,7 +21,7 @@ from __future__ import annotations
 import queue
 import threading
 
-from builtin_interfaces.msg import Duration
+from builtin_interfaces.msg import Duration, Time
 from control_msgs.action import FollowJointTrajectory, GripperCommand
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
@@ -44,6 +44,11 @@ _SUCCEEDED, _CANCELED, _ABORTED = 4, 5, 6
 def _duration(t_s: float) -> Duration:
     ns = int(round(t_s * 1e9))
     return Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def _stamp(ns: int) -> Time:
+    ns = max(0, int(ns))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def _points(times, q, qd, qdd) -> list:
@@ -96,7 +101,7 @@ class Ros2ControlLink:
     :param node: the ACT node. :param cfg: the robot config. :param values: the node's
         parameters (``command_mode``, ``controller_action``, ``controller_topic``,
         ``joint_states_topic``, ``gripper_action``, ``feedback_timeout_s``, ``arrival_*``,
-        ``tracking_window_s``).
+        ``tracking_window_s``, ``command_lead_s``, ``stream_every_cycles``).
     :param now_ns: the node's clock (ns) for the feedback's ages.
     :param record: ``(msg) -> None`` for each joint_states message received, or ``None``
         (the node records them when it publishes none of its own).
@@ -119,7 +124,9 @@ class Ros2ControlLink:
             arrival_tolerance_rad=values['arrival_tolerance_rad'],
             arrival_tolerance_m=values['arrival_tolerance_m'],
             arrival_timeout_s=values['arrival_timeout_s'],
-            tracking_window_s=values['tracking_window_s'])
+            tracking_window_s=values['tracking_window_s'],
+            command_lead_s=values['command_lead_s'],
+            stream_every=values['stream_every_cycles'])
         group = ReentrantCallbackGroup()
         self.sub = node.create_subscription(JointState, values['joint_states_topic'],
                                             self._on_joint_state, qos_profile_sensor_data,
@@ -148,7 +155,9 @@ class Ros2ControlLink:
     # ------------------------------------------------------------------ feedback in
 
     def _on_joint_state(self, msg: JointState) -> None:
-        why = self.arm.on_joint_state(msg.name, msg.position, msg.velocity, msg.effort)
+        stamp = msg.header.stamp
+        why = self.arm.on_joint_state(msg.name, msg.position, msg.velocity, msg.effort,
+                                      stamp.sec * 1_000_000_000 + stamp.nanosec)
         if why and why != self.refused_logged:   # once per distinct reason
             self.refused_logged = why
             self.node.get_logger().error(f'joint_states on {self.joint_states_topic} refused: '
@@ -172,9 +181,10 @@ class Ros2ControlLink:
 
     # ------------------------------------------------------------------ Transport (control loop)
 
-    def send_stream(self, times_s, q, qd, qdd) -> None:
+    def send_stream(self, stamp_ns: int, times_s, q, qd, qdd) -> None:
         msg = JointTrajectory(joint_names=self.names, points=_points(times_s, q, qd, qdd))
-        self.pub.publish(msg)   # header.stamp 0: the controller starts it on receipt
+        msg.header.stamp = _stamp(stamp_ns)   # 0: the controller starts it on receipt
+        self.pub.publish(msg)
 
     def hold(self, q, time_s: float) -> None:
         zero = [0.0] * len(self.names)
@@ -182,8 +192,8 @@ class Ros2ControlLink:
                                      accelerations=zero, time_from_start=_duration(time_s))
         self.pub.publish(JointTrajectory(joint_names=self.names, points=[point]))
 
-    def send_goal(self, serial: int, times_s, q, qd, qdd) -> None:
-        self._outbox.put(('goal', serial, times_s, q, qd, qdd))
+    def send_goal(self, serial: int, stamp_ns: int, times_s, q, qd, qdd) -> None:
+        self._outbox.put(('goal', serial, stamp_ns, times_s, q, qd, qdd))
 
     def cancel_goal(self) -> None:
         self._outbox.put(('cancel',))
@@ -210,8 +220,9 @@ class Ros2ControlLink:
                 elif item[0] == 'gripper':
                     self.arm.gripper_ended(item[1], False, False, f'could not be sent: {exc}')
 
-    def _do_goal(self, serial, times_s, q, qd, qdd) -> None:
+    def _do_goal(self, serial, stamp_ns, times_s, q, qd, qdd) -> None:
         goal = FollowJointTrajectory.Goal()
+        goal.trajectory.header.stamp = _stamp(stamp_ns)
         goal.trajectory.joint_names = self.names
         goal.trajectory.points = _points(times_s, q, qd, qdd)
         self._sent['arm'] = serial

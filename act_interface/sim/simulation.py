@@ -65,6 +65,7 @@ class Simulation(OwnsWorld):
     immediate_feedback = True
     tracking_window_s = 0.0
     feedback_timeout_s = 0.0
+    command_lead_s = 0.0
     arrival_tolerance_rad = arrival_tolerance_m = arrival_timeout_s = 0.0   # (not lagging)
 
     def __init__(self, cfg, gui: bool = False, cycle_s: float | None = None,
