@@ -32,15 +32,14 @@ GRIPPER_PREFIX = 'gripper_controller'
 
 
 def act_params(namespace: str = '/robot', mode: str = 'stream', timeout_s: float = 2.0,
-               gripper: bool = True, window_s: float = 4.0, lead_s: float = 0.4,
+               gripper: bool = True, window_s: float = 1.0, lead_s: float = 0.3,
                every: int = 25) -> dict:
     """The ACT node's parameters for a ros2_control backend on the stand-in in ``namespace``.
 
     The stand-in plans each goal it accepts (its collision check, limits: tens of ms, more on
-    a loaded machine, times 4 in its simulated time), so its arm may lag the ACT command by
-    a good part of a second: the tracking window is wide here (a real JTC accepts in well
-    under a millisecond).  For the same reason every change of plan is announced ``lead_s``
-    ahead (``command_lead_s``): the stand-in takes a new trajectory from its own commanded
+    a loaded machine), so its arm may lag the ACT command by a good part of a second: the
+    tracking window is wide here (a real JTC accepts in well under a millisecond).  For the
+    same reason every change of plan is announced ``lead_s`` ahead (``command_lead_s``): the stand-in takes a new trajectory from its own commanded
     state after planning and checking it, and refuses one it could only reach by exceeding a
     joint's limits; a real JTC takes it at its next update.  And it plans each one (~15 ms of
     wall clock): streamed every ``every`` cycles, not every cycle (a newer trajectory that
@@ -59,13 +58,15 @@ class StandIn:
     """The stand-in robot: an ``act_node`` process (simulation backend) and a client of it.
 
     :param robot: its robot config. :param namespace: its namespace. :param time_scale: as
-        the ACT node's (both step their cycles at the same pace).
+        the ACT node's.  1 (the default): both on the wall clock.  Two nodes on simulated time
+        keep their own clocks, which drift apart as either loop falls behind on a loaded
+        machine; the trajectories stamped on the arm's clock then arrive early or late.
     :param log_path: where its output goes (read on failure).
     :param params: more ``name:=value`` parameters; :param remaps: ``from:=to`` remappings.
     """
 
     def __init__(self, robot: str, log_path, namespace: str = '/robot',
-                 time_scale: float = 4.0, params=(), remaps=()):
+                 time_scale: float = 1.0, params=(), remaps=()):
         self.robot = robot
         self.namespace = namespace
         self.time_scale = time_scale

@@ -2,7 +2,8 @@
 project's own simulation node in another process, serving a joint_trajectory_controller's
 action and topic, joint_states and a GripperCommand action).
 
-The ACT node runs in-process with ``backend:=ros2_control``; both run at the same time scale.
+The ACT node runs in-process with ``backend:=ros2_control``; both run in real time (the wall
+clock: two nodes on simulated time would each keep a clock of their own, which drift apart).
 Checked: moves in both command modes land where the stand-in measures them (its pose equals
 the ACT node's feedback), the conformance kit passes (6- and 7-axis, both modes, ``slow``),
 the stand-in killed mid-motion raises alarm 0x404 within ``feedback_timeout_s`` plus one cycle
@@ -22,7 +23,10 @@ from act_interface.tools.conformance import Conformance, format_table
 
 pytestmark = pytest.mark.ros
 OK, NG, STATUS_ERR = 0, -1, -2
-TIME_SCALE = 4.0
+TIME_SCALE = 1.0
+#: the stand-in checks every trajectory it takes against the joints' limits (a real JTC
+#: checks none): the margin it allows (its trajectory_limit_tolerance) at its widest
+STANDIN_PARAMS = ('trajectory_limit_tolerance:=1.0',)
 
 
 def _wait_connected(n: NodeUnderTest) -> None:
@@ -202,7 +206,7 @@ def test_standin_killed_mid_motion_alarms_in_time_and_recovers(tmp_path, mode):
                                         ('articulated_7axis', 'goal')])
 def test_conformance_kit_passes_through_ros2_control(tmp_path, robot, mode):
     stand = StandIn(robot, tmp_path / 'robot.log', namespace='/kitrobot',
-                    time_scale=TIME_SCALE)
+                    time_scale=TIME_SCALE, params=STANDIN_PARAMS)
     n = None
     try:
         n = _act(robot, mode, namespace='/kit', **act_params('/kitrobot', mode=mode))

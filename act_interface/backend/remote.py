@@ -45,8 +45,8 @@ from act_interface.backend.timebase import ClockOffset
 from act_interface.backend.watchdog import JointFeedback
 from act_interface.errors import StatusError
 
-__all__ = ['CHECK_PERIOD_S', 'COMMAND_MODES', 'CONNECT_GRACE_S',
-           'HOLD_CYCLES', 'MAX_TAIL_POINTS', 'REST_TAIL_S', 'RemoteArm', 'STREAM_POINTS',
+__all__ = ['CHECK_PERIOD_S', 'COMMAND_MODES', 'CONNECT_GRACE_S', 'HOLD_CYCLES',
+           'MAX_GOAL_POINTS', 'MAX_TAIL_POINTS', 'REST_TAIL_S', 'RemoteArm', 'STREAM_POINTS',
            'TAIL_CYCLES', 'Transport']
 
 COMMAND_MODES = ('stream', 'goal')
@@ -59,6 +59,8 @@ CHECK_PERIOD_S = 0.1
 STREAM_POINTS = 5
 TAIL_CYCLES = 4
 MAX_TAIL_POINTS = 60
+#: points of one FollowJointTrajectory goal at most (a slow motion's are farther apart)
+MAX_GOAL_POINTS = 300
 #: the rest at the end of a streamed trajectory is repeated this long after it (s), so that a
 #: late message is never one that "ended in the past"
 REST_TAIL_S = 1.0
@@ -407,7 +409,10 @@ class RemoteArm:
         self.stream_messages += 1
 
     def _send_goal(self, cmd: JointCommand, seg) -> None:
-        times, q, qd, qdd, _ = seg.samples(self.dt)
+        # every cycle for a short segment, farther apart for a long one (at most
+        # MAX_GOAL_POINTS: the controller plans every point), and at the time law's breaks
+        step = max(self.dt, seg.remaining_s / MAX_GOAL_POINTS)
+        times, q, qd, qdd, _ = seg.later(0.0, step, corrected=True)
         times = np.concatenate([[self.dt], times + self.dt])
         q = np.vstack([cmd.q, q])
         qd = np.vstack([cmd.qd, qd])
@@ -416,11 +421,10 @@ class RemoteArm:
             self._serial += 1
             serial = self._goal_latest = self._serial
             self._goal_motion[serial] = seg.motion_id
-        # a new motion starts from rest (the one before ended): the clock may be taken anew
-        at_rest = self._sent is None or self._sent.motion_id != seg.motion_id or not (
-            np.any(cmd.qd) or np.any(cmd.qdd))
         self._sent = seg
-        self.transport.send_goal(serial, self._stamp(at_rest), times, q, qd, qdd)
+        # stamp 0, as MoveIt sends goals: each starts when the controller takes it (a goal
+        # replaces the whole trajectory, changes of plan come with the lead)
+        self.transport.send_goal(serial, 0, times, q, qd, qdd)
         self.goals_sent += 1
 
     def _gripper(self, cmd: JointCommand, seg) -> None:

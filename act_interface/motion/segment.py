@@ -114,11 +114,12 @@ class LawSegment:
             qdd = ddq * (ud * ud)[:, None] + dq * udd[:, None]
         return q, qd, qdd, grip
 
-    def later(self, after_s: float, step_s: float) -> tuple[np.ndarray, ...]:
-        """The rest of the segment from ``after_s`` from now to its end (uncorrected), every
-        ``step_s`` and at every break of the time law (where its jerk steps: a quintic through
-        exact states between two breaks reproduces the law, one across a break overshoots):
-        ``(times_s from after_s, q, qd, qdd, gripper)``."""
+    def later(self, after_s: float, step_s: float,
+              corrected: bool = False) -> tuple[np.ndarray, ...]:
+        """The rest of the segment from ``after_s`` from now to its end, every ``step_s`` and
+        at every break of the time law (where its jerk steps: a quintic through exact states
+        between two breaks reproduces the law, one across a break overshoots):
+        ``(times_s from after_s, q, qd, qdd, gripper)``; ``corrected`` as :meth:`samples`."""
         t0 = self.t_s + float(after_s)
         end = self.law.duration
         if end - t0 <= 1e-9:
@@ -131,7 +132,7 @@ class LawSegment:
         law_t = law_t[law_t > t0 + 1e-6]
         law_t = law_t[np.concatenate([[True], np.diff(law_t) > 1e-4])]   # no near-twins
         law_t[-1] = end
-        return (law_t - t0, *self._states_at(law_t, corrected=False))
+        return (law_t - t0, *self._states_at(law_t, corrected=corrected))
 
     def _law_states(self, law_t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``u, du/dt, d2u/dt2`` at the law's times (batched where the law can)."""
