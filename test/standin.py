@@ -39,11 +39,12 @@ def act_params(namespace: str = '/robot', mode: str = 'stream', timeout_s: float
     The stand-in plans each goal it accepts (its collision check, limits: tens of ms, more on
     a loaded machine), so its arm may lag the ACT command by a good part of a second: the
     tracking window is wide here (a real JTC accepts in well under a millisecond).  For the
-    same reason every change of plan is announced ``lead_s`` ahead (``command_lead_s``): the stand-in takes a new trajectory from its own commanded
-    state after planning and checking it, and refuses one it could only reach by exceeding a
-    joint's limits; a real JTC takes it at its next update.  And it plans each one (~15 ms of
-    wall clock): streamed every ``every`` cycles, not every cycle (a newer trajectory that
-    comes before the last one took over replaces it before it ran).
+    same reason every change of plan is announced ``lead_s`` ahead (``command_lead_s``): the
+    stand-in takes a new trajectory from its own commanded state after planning and checking
+    it, and refuses one it could only reach by exceeding a joint's limits; a real JTC takes it
+    at its next update.  And it plans each one (~15 ms of wall clock): streamed every
+    ``every`` cycles, not every cycle (a newer trajectory that comes before the last one took
+    over replaces it before it ran).
     """
     return dict(backend='ros2_control', command_mode=mode,
                 controller_action=f'{namespace}/{ARM_PREFIX}/follow_joint_trajectory',

@@ -129,6 +129,7 @@ def program(n, rec: Recorder, repeat: int) -> dict:
     from ros_helpers import WAIT_S
 
     out = {'ptp': [], 'linear': [], 'circular': [], 'line': [], 'pause': [], 'lat': []}
+    # (a pause that fails ends the repeats: its reason is the figure)
     for _ in range(repeat):
         res = n.client.move('movePTPJointAbs', joint_points=START, timeout=2 * WAIT_S)
         assert res.return_id.id == 0, res.return_id.comment
@@ -161,17 +162,25 @@ def program(n, rec: Recorder, repeat: int) -> dict:
         out['lat'] += _latencies(rec.stop()[1])
         # the line again, paused at 40 % and resumed
         n.ok('setSpeedCartesian', spd_ratio=30)
-        rec.start()
-        gh = n.client.send_motion('moveLinearCartesianAbs', car_point=_carpos(b, R0))
-        n.wait_progress(0.4)
-        n.ok('pause')
-        n.wait_held()
-        n.wait_sim(0.3)
-        n.ok('resume')
-        res = n.client.result(gh, 2 * WAIT_S).result
-        assert res.return_id.id == 0, res.return_id.comment
-        points, cycles = rec.stop()
-        out['pause'].append(_line_deviation(points, a, b))
+        try:
+            rec.start()
+            gh = n.client.send_motion('moveLinearCartesianAbs', car_point=_carpos(b, R0))
+            n.wait_progress(0.4)
+            n.ok('pause')
+            n.wait_held()
+            n.wait_sim(0.3)
+            n.ok('resume')
+            res = n.client.result(gh, 2 * WAIT_S).result
+            assert res.return_id.id == 0, res.return_id.comment
+            points, cycles = rec.stop()
+            out['pause'].append(_line_deviation(points, a, b))
+        except AssertionError as exc:       # the figure is the failure, the others stand
+            rec.stop()
+            out['pause_failed'] = str(exc)[:200]
+            n.call('stop')
+            n.call('clearAlarms')
+            n.call('servoON')
+            break
         n.ok('setSpeedCartesian', spd_ratio=60)
     return out
 
@@ -227,9 +236,11 @@ def main(argv=None) -> int:
             failed = True
             continue
         lat = r['lat'] or [0]
+        pause = (f'{max(r["pause"]):.5f} mm' if r['pause'] else
+                 f'failed ({r.get("pause_failed", "no run")})')
         print(f'backend {label}: end error ptp {max(r["ptp"]):.5f} mm linear '
               f'{max(r["linear"]):.5f} mm circular {max(r["circular"]):.5f} mm; line deviation '
-              f'{max(r["line"]):.5f} mm, with pause/resume {max(r["pause"]):.5f} mm; latency '
+              f'{max(r["line"]):.5f} mm, with pause/resume {pause}; latency '
               f'p50 {np.percentile(lat, 50):.0f} p99 {np.percentile(lat, 99):.0f} cycles '
               f'({len(lat)} cycles)', flush=True)
     return 1 if failed else 0

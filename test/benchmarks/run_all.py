@@ -291,27 +291,30 @@ def rows_backend(rows: Rows, text: str) -> None:
     group = '8 ros2_control'
     pat = re.compile(r'^backend (simulation|ros2_control stream|ros2_control goal): end error ptp '
                      r'([\d.]+) mm linear ([\d.]+) mm circular ([\d.]+) mm; line deviation '
-                     r'([\d.]+) mm, with pause/resume ([\d.]+) mm; latency p50 (\d+) p99 (\d+) '
-                     r'cycles \((\d+) cycles\)', re.M)
+                     r'([\d.]+) mm, with pause/resume ([\d.]+ mm|failed \(.*?\)); latency '
+                     r'p50 (\d+) p99 (\d+) cycles \((\d+) cycles\)', re.M)
     found = {m.group(1): m.groups()[1:] for m in pat.finditer(text)}
     base = found.get('simulation')
     if base is None or len(found) < 2:
         rows.add(group, 'bench_backend printed no figures (see its log)', '-')
         return
-    bp, bl, bc, bline, bpause = (float(v) for v in base[:5])
+    bp, bl, bc, bline = (float(v) for v in base[:4])
+    bpause = base[4]
     for label in ('ros2_control stream', 'ros2_control goal'):
         if label not in found:
             rows.add(group, f'{label}: no figures (see the log)', '-')
             continue
         p, lin, c, line, pause, l50, l99, n = found[label]
-        p, lin, c, line, pause = (float(v) for v in (p, lin, c, line, pause))
+        p, lin, c, line = (float(v) for v in (p, lin, c, line))
+        pause_mm = float(pause.split()[0]) if pause.endswith(' mm') else None
         worst = max(abs(p - bp), abs(lin - bl), abs(c - bc))
         rows.add(group, f'{label}: end pose error PTP / linear / circular', f'{p:.4f} / '
                  f'{lin:.4f} / {c:.4f} mm', f'{bp:.4f} / {bl:.4f} / {bc:.4f} mm simulation '
                  f'backend', '', 'within 0.01 mm of the simulation\'s', worst <= 0.01)
         rows.add(group, f'{label}: deviation from the line during linear moves / with pause '
-                 f'and resume', f'{line:.4f} / {pause:.4f} mm', f'{bline:.4f} / {bpause:.4f} '
-                 f'mm simulation backend', '', '<= 0.1 mm', max(line, pause) <= 0.1)
+                 f'and resume', f'{line:.4f} mm / {pause}', f'{bline:.4f} mm / {bpause} '
+                 f'simulation backend', '', '<= 0.1 mm',
+                 pause_mm is not None and max(line, pause_mm) <= 0.1)
         rows.add(group, f'{label}: command-to-feedback latency p50 / p99 ({n} cycles of '
                  f'motion)', f'{l50} / {l99} cycles', '0 / 0 cycles simulation backend', '',
                  'p99 <= 2 cycles', int(l99) <= 2)
