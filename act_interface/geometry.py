@@ -8,7 +8,7 @@ import numpy as np
 
 __all__ = ['RotationSweep', 'exp_so3', 'inv_transform', 'log_so3', 'matrix_to_quat',
            'matrix_to_rpy', 'orthonormal_error', 'rot_x', 'rot_y', 'rot_z', 'rpy_to_matrix', 'skew',
-           'slerp', 'transform']
+           'slerp', 'swing_twist', 'transform']
 
 
 def rot_x(a: float) -> np.ndarray:
@@ -165,3 +165,28 @@ def matrix_to_quat(R: np.ndarray) -> tuple[float, float, float, float]:
     if q[3] < 0:
         q = -q
     return float(q[0]), float(q[1]), float(q[2]), float(q[3])
+
+
+#: a swing within this of a half-turn leaves the twist undefined (taken as none)
+TWIST_UNDEFINED = 1e-9
+
+
+def swing_twist(R: np.ndarray, axis) -> tuple[np.ndarray, float]:
+    """Swing-twist decomposition ``R = swing @ twist`` with ``twist = exp(angle * axis)``.
+
+    The twist is the part of ``R`` about the unit ``axis`` (the quaternion's vector part
+    projected on it), the swing turns about an axis perpendicular to it.  Unlike Euler angles
+    it has no gimbal lock: it is undefined only when the swing is a half-turn (the twist is
+    then taken as none, ``angle`` 0, swing = ``R``).
+
+    :param R: 3x3 rotation.
+    :param axis: 3 components, a unit vector (in the frame ``R`` acts in).
+    :returns: ``(swing 3x3, twist angle in rad, -pi .. pi)``.
+    """
+    axis = np.asarray(axis, dtype=float)
+    x, y, z, w = matrix_to_quat(R)
+    along = float(axis @ (x, y, z))
+    if math.hypot(along, w) < TWIST_UNDEFINED:
+        return np.asarray(R, dtype=float).copy(), 0.0
+    angle = math.remainder(2.0 * math.atan2(along, w), 2.0 * math.pi)
+    return np.asarray(R, dtype=float) @ exp_so3(-angle * axis), angle

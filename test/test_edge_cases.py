@@ -149,11 +149,14 @@ def test_scara_relative_rotations_about_x_and_y_change_nothing(scara):
         n.wait_idle()
         _, R = n.pose()
         assert abs(yaw_deg(R) - yaw_deg(R0)) < 1e-3, (name, yaw_deg(R), yaw_deg(R0))
-    # a yaw with them: exactly the yaw
+    # with a yaw: the twist about Z of the whole rotation (spec sec. 9, swing-twist): roll and
+    # pitch together turn about Z by -2 atan(tan(b/2) tan(a/2))
     n.ok('moveLinearCartesianRel', car_point=rel((0, 0, 0), (20, 10, 15)))
     n.wait_idle()
     _, R = n.pose()
-    assert yaw_deg(R) - yaw_deg(R0) == pytest.approx(15.0, abs=1e-3)
+    twist = 15.0 - 2 * math.degrees(math.atan(math.tan(math.radians(5)) *
+                                              math.tan(math.radians(10))))
+    assert yaw_deg(R) - yaw_deg(R0) == pytest.approx(twist, abs=1e-3)
     p, _ = n.pose()
     np.testing.assert_allclose(p, p0 + [0, 10.0, 0], atol=1e-3)
 

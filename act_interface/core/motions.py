@@ -7,6 +7,8 @@ the queue and the settings in force.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from act_interface.core.queue import MotionQueue
@@ -15,11 +17,15 @@ from act_interface.core.targets import CartesianTargets
 from act_interface.core.types import Answer, CarPos
 from act_interface.core.validation import joint_vector_reasons, ratio_reasons
 from act_interface.errors import ActValueError, NotSupportedError
+from act_interface.geometry import log_so3
 
 __all__ = ['MotionOps']
 
 _JOINT = ('speed_ratio_joint', 'setSpeedJoint')
 _CART = ('speed_ratio_cart', 'setSpeedCartesian')
+#: a line shorter and turning less than this is no line (the planner's own null motion)
+STILL_LINE_M = 1e-9
+STILL_LINE_RAD = 1e-9
 
 
 class MotionOps:
@@ -92,25 +98,48 @@ class MotionOps:
         t.require(idl, family)
         arm_frame = self.spec.arm_frame
         names = ['car_point'] if len(cps) == 1 else ['car_point_r', 'car_point_t']
-        for cp, name in zip(cps, names):
-            t.validate(cp, name)
+        vias = [False] if len(cps) == 1 else [True, False]
+        for cp, name, via in zip(cps, names, vias):
+            t.validate(cp, name, via=via)
 
         def plan(q0, g0, s):
             T_ref = t.reference_pose(q0, s, arm_frame)
             e_ref = self.kin.elbow_angle(q0) if self.spec.swivel else 0.0
-            targets = [t.resolve(cp, name, relative, T_ref, e_ref, s, arm_frame)
-                       for cp, name in zip(cps, names)]
+            targets = [t.resolve(cp, name, relative, T_ref, e_ref, s, arm_frame, via=via)
+                       for cp, name, via in zip(cps, names, vias)]
             # The goal must be reachable in the requested posture; the path keeps its branch
             # (the planner checks it arrives there) and gets this solution.
             goal = targets[-1]
             ik = t.solve(goal, q0, s, arm_frame)
             if family == 'linear':
+                self._refuse_still_line(idl, q0, T_ref, goal, ik.q, s)
                 return self.planner.plan_linear(q0, goal.T, s, elbow=goal.elbow,
                                                 struct_flag=goal.struct_flag, goal=ik)
             return self.planner.plan_circular(q0, targets[0].T, goal.T, s, elbow=goal.elbow,
                                               struct_flag=goal.struct_flag, goal=ik)
 
         return self.queue.queue(idl, plan, *_CART)
+
+    def _refuse_still_line(self, idl: str, q0, T_ref, goal, q_goal, settings) -> None:
+        """A linear move of no length is refused where one with length would be (spec sec. 9):
+        another posture (a path cannot change it), or, on the 7-axis arm, another elbow (the
+        line has no length to turn it along: VALUE_ERR rather than OK and nothing)."""
+        T_goal = self.kin.tcp_in_robot(q_goal, settings.robot_in_base, settings.tcp_in_flange)
+        length_m = float(np.linalg.norm(T_goal[:3, 3] - T_ref[:3, 3]))
+        angle_rad = float(np.linalg.norm(log_so3(T_ref[:3, :3].T @ T_goal[:3, :3])))
+        if length_m >= STILL_LINE_M or (self.spec.keeps_rotation and angle_rad >= STILL_LINE_RAD):
+            return
+        self.planner.linear.check_arrival_posture(q0, goal.struct_flag)
+        if goal.elbow is None:
+            return
+        turn = math.remainder(goal.elbow - self.kin.elbow_angle(q0), 2 * math.pi)
+        if abs(turn) >= STILL_LINE_RAD:
+            units = self.ru.units
+            raise ActValueError(
+                f'{idl}: the target is the start pose and only the elbow changes (by '
+                f'{turn * units.angle:.6g} {units.angle_name}); a line of no '
+                f'length cannot turn the elbow: use movePTPCartesianAbs/Rel for it, or give '
+                f'the line a length')
 
     def op_movePTPCartesianAbs(self, car_point) -> Answer:
         return self._move_ptp_cartesian('movePTPCartesianAbs', car_point, False)

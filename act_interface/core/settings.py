@@ -6,12 +6,18 @@ the pure functions of :mod:`act_interface.core.validation`), builds the new valu
 ``dataclasses.replace`` and swaps it in under the core's lock, so whoever reads
 :attr:`SettingsOps.current` once holds a consistent set.  :meth:`CoreSettings.for_planner`
 is the planner's view of it (:class:`~act_interface.motion.MotionSettings`).
+
+Getters return exactly the ACT values their setters were given (spec sec. 9: getHome after
+setHome([30, ...]) reads 30.0, not the 29.999999999999996 of a round trip through radians):
+each setter keeps the values as given (:attr:`CoreSettings.given`) next to the SI ones used
+inside; until a setter runs, a getter converts the config's value (in mm and deg rounded to
+12 significant digits, which gives back the figures of the YAML).
 """
 
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -53,6 +59,10 @@ class CoreSettings:
     robot_in_base: np.ndarray          # 4x4: the base offset
     tcp_in_flange: np.ndarray          # 4x4: the control point offset
     home: np.ndarray                   # (n,)
+    #: the ACT values the setters were given, by getter: ``'home'``, ``'soft_limit'``,
+    #: ``'cart_limit'``, ``'offset'``, ``'max_speed_joint'``, ``'max_speed_cart'`` (plain
+    #: floats and tuples; a new dict per change)
+    given: dict = field(default_factory=dict)
 
     def __post_init__(self):
         for name in ('max_speed_joint', 'soft_limit_joint', 'soft_limit_cart', 'robot_in_base',
@@ -122,15 +132,31 @@ class SettingsOps:
     def current(self) -> CoreSettings:
         return self._current
 
-    def _replace(self, **changes) -> None:
+    def _replace(self, given: dict | None = None, **changes) -> None:
+        """Swap in the settings with ``changes`` (SI) and ``given`` (the ACT values as the
+        setter got them, by getter)."""
         with self._lock:
+            if given:
+                changes['given'] = {**self._current.given, **given}
             self._current = dataclasses.replace(self._current, **changes)
+
+    def _from_config(self, value: float) -> float:
+        """An ACT value converted from the config's SI value: in mm and deg as the YAML wrote
+        it (12 significant digits: the conversion's rounding goes, the figure stays); in SI
+        as it is."""
+        return float(f'{float(value):.12g}') if self.units.mode == 'mm_deg' else float(value)
+
+    def _given(self, key: str):
+        """The ACT values a setter was given for getter ``key`` (``None``: never set)."""
+        return self._current.given.get(key)
 
     # ------------------------------------------------------------------ soft limits
     def op_getSoftLimitJoint(self) -> Answer:
-        lim = self._current.soft_limit_joint
-        return Answer(values={'soft_limit': [Limit(float(hi * s), float(lo * s))
-                                             for (lo, hi), s in zip(lim, self.ru.scales)]})
+        pairs = self._given('soft_limit')
+        if pairs is None:
+            pairs = [(self._from_config(hi * s), self._from_config(lo * s))
+                     for (lo, hi), s in zip(self._current.soft_limit_joint, self.ru.scales)]
+        return Answer(values={'soft_limit': [Limit(hi, lo) for hi, lo in pairs]})
 
     def op_setSoftLimitJoint(self, soft_limit) -> Answer:
         ru = self.ru
@@ -153,14 +179,18 @@ class SettingsOps:
                            f'it inside first')
         if reasons:
             raise ActValueError('; '.join(reasons))
-        self._replace(soft_limit_joint=new)
+        self._replace(soft_limit_joint=new,
+                      given={'soft_limit': [(float(lim.upper), float(lim.lower))
+                                            for lim in soft_limit]})
         return Answer('joint soft limits set')
 
     def op_getSoftLimitCartesian(self) -> Answer:
-        L = self.units.length
-        lim = self._current.soft_limit_cart
-        return Answer(values={f'{a}_limit': Limit(float(hi * L), float(lo * L))
-                              for a, (lo, hi) in zip('xyz', lim)})
+        pairs = self._given('cart_limit')
+        if pairs is None:
+            L = self.units.length
+            pairs = [(self._from_config(hi * L), self._from_config(lo * L))
+                     for lo, hi in self._current.soft_limit_cart]
+        return Answer(values={f'{a}_limit': Limit(hi, lo) for a, (hi, lo) in zip('xyz', pairs)})
 
     def op_setSoftLimitCartesian(self, x_limit, y_limit, z_limit) -> Answer:
         L = self.units.length
@@ -174,12 +204,16 @@ class SettingsOps:
             reasons = self._outside_box(self._measured_tcp(), new, 'now, outside the new limit')
         if reasons:
             raise ActValueError('; '.join(reasons))
-        self._replace(soft_limit_cart=new)
+        self._replace(soft_limit_cart=new,
+                      given={'cart_limit': [(float(lim.upper), float(lim.lower))
+                                            for lim in (x_limit, y_limit, z_limit)]})
         return Answer('Cartesian soft limits set')
 
     # ------------------------------------------------------------------ offsets
     def op_getBaseOffset(self) -> Answer:
-        return Answer(values={'offset': self.units.hg_from_si(self._current.robot_in_base)})
+        given = self._given('offset')
+        return Answer(values={'offset': list(given) if given is not None else
+                              self.units.hg_from_si(self._current.robot_in_base)})
 
     def op_setBaseOffset(self, offset) -> Answer:
         return self._set_offset('robot_in_base', offset, 'base offset')
@@ -207,7 +241,8 @@ class SettingsOps:
                                             f'with this {what}, outside the Cartesian soft limit')
                 if reasons:
                     raise ActValueError('; '.join(reasons) + ' (see setSoftLimitCartesian)')
-            self._replace(**{field: T})
+            given = {'offset': [float(v) for v in offset]} if field == 'robot_in_base' else None
+            self._replace(given, **{field: T})
         return Answer(f'{what} set')
 
     def _outside_box(self, tcp, box_si, how: str) -> list[str]:
@@ -223,8 +258,12 @@ class SettingsOps:
 
     # ------------------------------------------------------------------ speeds
     def op_getMaxSpeedCartesian(self) -> Answer:
-        v, w = self._current.max_speed_cart
-        return Answer(values={'speed': CartSpeed(v * self.units.length, w * self.units.angle)})
+        given = self._given('max_speed_cart')
+        if given is None:
+            v, w = self._current.max_speed_cart
+            given = (self._from_config(v * self.units.length),
+                     self._from_config(w * self.units.angle))
+        return Answer(values={'speed': CartSpeed(*given)})
 
     def op_setMaxSpeedCartesian(self, speed) -> Answer:
         L, A = self.units.length, self.units.angle
@@ -235,11 +274,15 @@ class SettingsOps:
                                     f'{self.units.angle_name}/s', upper=wmax * A)
         if reasons:
             raise ActValueError('; '.join(reasons) + ' (the upper bounds are the model values)')
-        self._replace(max_speed_cart=(speed.translation / L, speed.rotation / A))
+        self._replace(max_speed_cart=(speed.translation / L, speed.rotation / A),
+                      given={'max_speed_cart': (float(speed.translation),
+                                                float(speed.rotation))})
         return Answer('maximum Cartesian speed set')
 
     def op_getMaxSpeedJoint(self) -> Answer:
-        return Answer(values={'speed': self.ru.joints_from_si(self._current.max_speed_joint)})
+        given = self._given('max_speed_joint')
+        return Answer(values={'speed': list(given) if given is not None else [
+            self._from_config(v) for v in self.ru.joints_from_si(self._current.max_speed_joint)]})
 
     def op_setMaxSpeedJoint(self, speed) -> Answer:
         ru = self.ru
@@ -252,7 +295,8 @@ class SettingsOps:
                                         f'{ru.unit_names[i]}/s', upper=model[i])
         if reasons:
             raise ActValueError('; '.join(reasons) + ' (the upper bounds are the model values)')
-        self._replace(max_speed_joint=ru.joints_to_si(speed))
+        self._replace(max_speed_joint=ru.joints_to_si(speed),
+                      given={'max_speed_joint': [float(v) for v in speed]})
         return Answer('maximum joint speeds set')
 
     def op_setSpeedCartesian(self, spd_ratio) -> Answer:
@@ -317,8 +361,11 @@ class SettingsOps:
                                        limits=lim)
         if reasons:
             raise ActValueError('; '.join(reasons))
-        self._replace(home=ru.joints_to_si(joint_point))
+        self._replace(home=ru.joints_to_si(joint_point),
+                      given={'home': [float(v) for v in joint_point]})
         return Answer('home set')
 
     def op_getHome(self) -> Answer:
-        return Answer(values={'joint_point': self.ru.joints_from_si(self._current.home)})
+        given = self._given('home')
+        return Answer(values={'joint_point': list(given) if given is not None else [
+            self._from_config(v) for v in self.ru.joints_from_si(self._current.home)]})

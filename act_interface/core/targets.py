@@ -1,10 +1,11 @@
 """Cartesian targets of the ACT motion operations: from a CarPos to a solved goal.
 
 An ACT CarPos becomes a pose in the robot frame (or the 2-axis robot's arm frame) once:
-the fields the kind ignores are neither checked nor used, relative targets add to the
-reference pose (the end of the queue; the relative rotation loses its ignored components
-before it is composed, spec sec. 8), the components the kind ignores are taken from the
-reference (:meth:`~act_interface.robot.KindSpec.with_ignored`),
+the fields the kind ignores are neither checked nor used (nor the via point's rotation, elbow
+and struct_flag), relative targets add to the reference pose (the end of the queue), the
+rotation loses the components the kind ignores by swing-twist about the kept axis
+(:meth:`~act_interface.robot.KindSpec.target_rotation`, spec sec. 9), what a kind ignores
+entirely is taken from the reference (:meth:`~act_interface.robot.KindSpec.with_ignored`),
 the point is checked against the Cartesian soft-limit box, and the goal is solved by IK in the
 requested posture and swivel.  The planner gets the pose, the swivel, the struct_flag and that
 solution (no second IK of the goal).
@@ -52,12 +53,16 @@ class CartesianTargets:
                 + ('' if family == 'circular' or not spec.supports('circular') else
                    ', or moveCircularCartesianAbs/Rel'))
 
-    def validate(self, cp: CarPos, name: str, use_rotation: bool | None = None):
+    def validate(self, cp: CarPos, name: str, use_rotation: bool | None = None,
+                 via: bool = False):
         """The CarPos in SI, checked (before any state check); the fields this kind ignores
-        are neither checked nor used (:meth:`RobotUnits.carpos_to_si`)."""
+        are neither checked nor used (:meth:`RobotUnits.carpos_to_si`), nor are a circle's
+        via point's rotation, elbow and struct_flag (``via``: only its position is used)."""
         rot = self.spec.keeps_rotation if use_rotation is None else use_rotation
-        return self.ru.carpos_to_si(cp, name, use_rotation=rot, use_z=not self.spec.arm_frame,
-                                    use_elbow=self.spec.uses_elbow(self.struct_flag(cp)))
+        return self.ru.carpos_to_si(cp, name, use_rotation=rot and not via,
+                                    use_z=not self.spec.arm_frame,
+                                    use_elbow=not via and self.spec.uses_elbow(
+                                        self.struct_flag(cp)))
 
     def struct_flag(self, cp: CarPos) -> int:
         """The target's struct_flag, 0 where the kind ignores it (Cartesian robots)."""
@@ -70,26 +75,25 @@ class CartesianTargets:
         return self.kin.tcp_in_robot(q_ref, settings.robot_in_base, settings.tcp_in_flange)
 
     def resolve(self, cp: CarPos, name: str, relative: bool, T_ref, e_ref: float,
-                settings, arm_frame: bool, where: str | None = None) -> Target:
+                settings, arm_frame: bool, where: str | None = None, via: bool = False) -> Target:
         """Target pose (SI, robot frame or arm frame) from an ACT CarPos, per-kind rules;
         checked against the Cartesian soft limits (``where``: the place for the message,
-        default ``name``)."""
-        use_rot = self.spec.keeps_rotation
-        T, elbow = self.validate(cp, name, use_rot)
-        flag = self.struct_flag(cp)
-        if relative:
-            # spec sec. 8: the relative rotation without its ignored components, composed in
-            # the robot frame about the control point
-            out = np.eye(4)
-            out[:3, 3] = T_ref[:3, 3] + T[:3, 3]
-            out[:3, :3] = self.spec.drop_ignored_rotation(T[:3, :3]) @ T_ref[:3, :3]
-            T = out
+        default ``name``).  ``via``: a circle's via point, of which only the position is used
+        (its rotation, elbow and struct_flag are ignored whatever they hold)."""
+        T, elbow = self.validate(cp, name, via=via)
+        flag = 0 if via else self.struct_flag(cp)
+        out = np.eye(4)
+        # relative: translation deltas add in the robot frame, the rotation (without its
+        # ignored components, spec sec. 9) composes in it about the control point
+        out[:3, 3] = T_ref[:3, 3] + T[:3, 3] if relative else T[:3, 3]
+        out[:3, :3] = (T_ref[:3, :3] if via else
+                       self.spec.target_rotation(T[:3, :3], T_ref[:3, :3], relative))
         # Rotations ignored (and z on the 2-axis robot): keep the reference's.
-        T = self.spec.with_ignored(T, T_ref)
+        T = self.spec.with_ignored(out, T_ref)
         if not arm_frame:
             CartesianBox(settings.cart_soft_limits, self.units.length,
                          self.units.length_name).check_point(T[:3, 3], where or name)
-        el = self.spec.elbow_target(flag, elbow)
+        el = None if via else self.spec.elbow_target(flag, elbow)
         if el is not None and relative:
             el = el + e_ref
         return Target(T, el, flag)

@@ -19,18 +19,19 @@ offsets, z and rotations (the start's are kept).  Components a kind does not kee
 (rotation on Cartesian robots, roll about tool X on the 5-axis, roll and pitch on the SCARA),
 and so are the fields it does not use, whatever they hold (spec sec. 8): the elbow on 1-6 axes,
 z and rotations of 2-axis circles, rotations on 1-3 axes, struct_flag on Cartesian robots.  A
-relative rotation loses its ignored components before it is composed
-(:meth:`KindSpec.drop_ignored_rotation`).
+target's rotation loses its ignored components by swing-twist decomposition about the kept
+axis (:meth:`KindSpec.target_rotation`, spec sec. 9).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from act_interface.errors import ActValueError
-from act_interface.geometry import matrix_to_rpy, rot_y, rot_z
+from act_interface.geometry import matrix_to_rpy, rot_z, swing_twist
 from act_interface.units import PRISMATIC, REVOLUTE
 
 __all__ = [
@@ -61,7 +62,9 @@ KEEP_YAW = 'position+yaw'       # position + yaw c = atan2(R[1,0], R[0,0]), robo
 KEEP_XDIR = 'position+xdir'     # position + direction of the tool X axis R[:, 0]
 KEEP_POSE = 'pose'              # full pose
 
-_EYE3 = np.eye(3)
+_Z_AXIS = np.array([0.0, 0.0, 1.0])
+#: a tool X axis within this (rad) of vertical has no yaw
+_VERTICAL = 1e-9
 
 #: the Cartesian operations of the ACT interface
 CARTESIAN_OPS = ('linear', 'ptp', 'circular')
@@ -118,18 +121,37 @@ class KindSpec:
         ignored, whatever it holds)."""
         return self.swivel and not (int(struct_flag) & ELBOW_FREE)
 
-    def drop_ignored_rotation(self, R_rel):
-        """A relative rotation without the components this kind ignores (spec sec. 8): with
-        ``R_rel = Rz(c) Ry(b) Rx(a)``, the SCARA keeps ``Rz(c)``, the 5-axis ``Rz(c) Ry(b)``
-        (``a`` is the roll about the tool's own X), Cartesian robots nothing; the 6- and 7-axis
-        arms keep all of it.  Composing ``R_rel' R_ref`` then leaves an ignored component of a
-        relative command without effect."""
-        if self.keeps == KEEP_POSE:
-            return R_rel
+    def target_rotation(self, R, R_ref, relative: bool):
+        """The rotation of a target without the components this kind ignores (spec sec. 9:
+        by swing-twist about the kept axis, not by Euler angles, which lose the yaw at pitch
+        +-90 deg and read a relative Ry(120 deg) as a yaw of 180 deg).
+
+        :param R: the target's rotation (3x3, robot frame); for a relative target the relative
+            rotation, composed in the robot frame about the control point (``R' R_ref``).
+        :param R_ref: the reference (the end of the queue), 3x3.
+        :returns: 3x3.  Relative: the SCARA keeps the twist of ``R`` about the robot Z axis,
+            the 5-axis arm the swing of ``R`` about the reference's tool X (the twist about it
+            is the roll about the tool's own X it ignores), Cartesian robots nothing, the 6-
+            and 7-axis arms all of it; so an ignored component of a relative command changes
+            nothing.  Absolute: the SCARA keeps the yaw ``c`` of ``R = Rz(c) Ry(b) Rx(a)``
+            (spec sec. 6; at pitch +-90 deg, where the tool X is vertical and no Euler yaw
+            exists, the twist of ``R`` about Z, ``matrix_to_rpy``'s yaw with roll 0), turning
+            ``R_ref`` about Z to it (a rotation the arm reaches exactly); the others keep
+            ``R`` (the 5-axis arm uses only its tool X, always defined).
+        """
+        R, R_ref = np.asarray(R, dtype=float), np.asarray(R_ref, dtype=float)
         if not self.keeps_rotation:
-            return _EYE3.copy()
-        roll, pitch, yaw = matrix_to_rpy(R_rel)
-        return rot_z(yaw) if self.keeps == KEEP_YAW else rot_z(yaw) @ rot_y(pitch)
+            return R_ref.copy()
+        if self.keeps == KEEP_POSE:
+            return R @ R_ref if relative else R.copy()
+        if self.keeps == KEEP_XDIR:
+            return swing_twist(R, R_ref[:, 0])[0] @ R_ref if relative else R.copy()
+        if relative:
+            return rot_z(swing_twist(R, _Z_AXIS)[1]) @ R_ref
+        if math.hypot(R_ref[0, 0], R_ref[1, 0]) < _VERTICAL:
+            return R.copy()          # the arm's own yaw is undefined: the IK says so
+        heading_ref = math.atan2(R_ref[1, 0], R_ref[0, 0])
+        return rot_z(matrix_to_rpy(R)[2] - heading_ref) @ R_ref
 
     def with_ignored(self, T, T_ref):
         """A copy of the target ``T`` whose ignored components are those of ``T_ref``: the
