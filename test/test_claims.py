@@ -63,11 +63,26 @@ def _words(text: str) -> str:
     return ' '.join(text.split())
 
 
-def readme_prose() -> str:
-    """README without code blocks, tables and the Benchmarks section, whitespace collapsed."""
+def _readme_blocks() -> tuple[str, list[str]]:
+    """README without code blocks: its prose and its table rows outside the Benchmarks
+    section (that table has its own rule, test_every_benchmark_row_says_what_holds_it)."""
     text = re.sub(r'```.*?```', '', README.read_text(), flags=re.S)
     text = re.sub(r'\n## Benchmarks\n.*?(?=\n## )', '\n', text, flags=re.S)
-    return _words('\n'.join(ln for ln in text.split('\n') if not ln.lstrip().startswith('|')))
+    lines = text.split('\n')
+    prose = [ln for ln in lines if not ln.lstrip().startswith('|')]
+    rows = [_words(ln) for ln in lines if ln.lstrip().startswith('|')
+            and not re.match(r'\s*\|[-| ]+\|\s*$', ln)]
+    return _words('\n'.join(prose)), rows
+
+
+def readme_prose() -> str:
+    """README without code blocks, tables and the Benchmarks section, whitespace collapsed."""
+    return _readme_blocks()[0]
+
+
+def readme_table_rows() -> list[str]:
+    """README's table rows outside the Benchmarks section, whitespace collapsed."""
+    return _readme_blocks()[1]
 
 
 def claims_quotes() -> list[str]:
@@ -88,17 +103,32 @@ def test_every_claims_row_quotes_readme():
     assert not missing, f'docs/claims.md quotes README text that README no longer has: {missing}'
 
 
+def _uncovered(text: str, quotes: list[str]) -> list[str]:
+    """The figures of ``text`` that no quote of docs/claims.md covers."""
+    covered = [False] * len(text)
+    for q in quotes:
+        for m in re.finditer(re.escape(q), text):
+            covered[m.start():m.end()] = [True] * (m.end() - m.start())
+    return [text[max(0, f.start() - 40):f.end() + 10] for f in FIGURE.finditer(text)
+            if not all(covered[f.start():f.end()])]
+
+
 def test_every_figure_of_readme_has_a_claims_row():
     prose = readme_prose()
-    covered = [False] * len(prose)
-    for q in claims_quotes():
-        for m in re.finditer(re.escape(q), prose):
-            covered[m.start():m.end()] = [True] * (m.end() - m.start())
-    figures = list(FIGURE.finditer(prose))
-    assert len(figures) >= 40, len(figures)       # the scan finds README's figures at all
-    loose = [prose[max(0, f.start() - 40):f.end() + 10] for f in figures
-             if not all(covered[f.start():f.end()])]
+    assert len(list(FIGURE.finditer(prose))) >= 40    # the scan finds README's figures at all
+    loose = _uncovered(prose, claims_quotes())
     assert not loose, 'README figures without a row in docs/claims.md:\n' + '\n'.join(loose)
+
+
+def test_every_figure_in_readme_tables_has_a_claims_row():
+    """The tables outside Benchmarks (layout, parameters, the IK and planning tables, the
+    robustness table): each figure lies inside a quote of docs/claims.md (one cell)."""
+    rows = readme_table_rows()
+    assert sum(len(list(FIGURE.finditer(r))) for r in rows) >= 50, rows
+    quotes = claims_quotes()
+    loose = [f for row in rows for f in _uncovered(row, quotes)]
+    assert not loose, 'README table figures without a row in docs/claims.md:\n' + \
+        '\n'.join(loose)
 
 
 def test_every_benchmark_row_says_what_holds_it():
@@ -112,6 +142,62 @@ def test_every_benchmark_row_says_what_holds_it():
         assert last == 'bench only' or re.search(r'test_\w+\.py', last), row
         for name in re.findall(r'test_\w+\.py', last):
             assert (REPO / 'test' / name).exists(), (name, row)
+
+
+# The tolerance column: a figure there is the tolerance of the test named in the row; it
+# must be one of that test module's numbers (as written, or in the SI unit: mm -> m, um -> m,
+# deg -> rad, % -> fraction), so that the column cannot drift from what the tests assert.
+_TOL_FIGURE = re.compile(r'(?<![\w.])(\d[\d,]*(?:\.\d+)?(?:e-?\d+)?)\s*(mm|um|deg|rad|m|s|ms|x|%)?'
+                         r'(?![\w.])')
+
+
+def _number_literals(path: pathlib.Path) -> set[float]:
+    import io
+    import tokenize
+    out = set()
+    for tok in tokenize.generate_tokens(io.StringIO(path.read_text()).readline):
+        if tok.type == tokenize.NUMBER:
+            try:
+                out.add(float(tok.string.replace('_', '')))
+            except ValueError:
+                pass
+    return out
+
+
+def claims_rows() -> list[tuple[str, str, str]]:
+    """``(quote, held by, tolerance)`` of every row of docs/claims.md's tables."""
+    rows = []
+    for line in CLAIMS.read_text().split('\n'):
+        m = re.match(r'\| `([^`]+)` \| (.*?) \| (.*?) \|\s*$', line)
+        if m:
+            rows.append(tuple(m.groups()))
+    return rows
+
+
+def test_the_tolerance_column_is_what_the_tests_assert():
+    import math
+    helpers = set()
+    for p in (REPO / 'test').glob('*.py'):
+        if not p.name.startswith('test_'):
+            helpers |= _number_literals(p)
+    checked, wrong = 0, []
+    for quote, held, tol in claims_rows():
+        files = set(re.findall(r'(test_\w+\.py)', held))
+        if not files or not tol.strip():
+            continue
+        numbers = set(helpers)
+        for name in files:
+            numbers |= _number_literals(REPO / 'test' / name)
+        for figure, unit in _TOL_FIGURE.findall(tol):
+            v = float(figure.replace(',', ''))
+            candidates = [v, v * 1e-3, v * 1e-6, v / 100.0] + \
+                ([math.radians(v)] if unit == 'deg' else [])
+            checked += 1
+            if not any(abs(c - n) <= 1e-9 * max(1.0, abs(c)) for c in candidates
+                       for n in numbers):
+                wrong.append(f'{quote[:50]!r}: {figure} {unit} is in none of {sorted(files)}')
+    assert checked >= 60, checked
+    assert not wrong, 'tolerances of docs/claims.md no test asserts:\n' + '\n'.join(wrong)
 
 
 def test_every_test_claims_md_names_exists():

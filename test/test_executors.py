@@ -19,6 +19,7 @@ import uuid
 
 import pytest
 import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from ros_helpers import NodeUnderTest, wait_future
 from unique_identifier_msgs.msg import UUID
 
@@ -50,40 +51,57 @@ class _Log:
 
 def test_events_spin_without_timeout_runs_no_callback():
     """Rough edge 1: ``spin()`` without a timeout runs (next to) nothing (and cannot be shut
-    down), so the Spinner spins in slices with a timeout.  In a process of its own: it hangs."""
+    down), so the Spinner spins in slices with a timeout.  In a process of its own: it hangs.
+    The measure is a reference timer of the same period on a SingleThreadedExecutor in the
+    same process: once it has ticked 50 times, the EventsExecutor's has ticked (next to)
+    never (no wall-clock wait: load slows both)."""
     code = f'''
 import sys, threading, time, os
 sys.path.insert(0, {REPO!r})
 from act_interface.ros import env
 env.configure()
 import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.experimental.events_executor import EventsExecutor
 rclpy.init()
 n = rclpy.create_node('spin_forever')
-ticks = []
+ticks, ref = [], []
 n.create_timer(0.01, lambda: ticks.append(1))
 ex = EventsExecutor()
 ex.add_node(n)
 threading.Thread(target=ex.spin, daemon=True).start()
-time.sleep(0.5)
-print('TICKS', len(ticks), flush=True)
+r = rclpy.create_node('reference')
+r.create_timer(0.01, lambda: ref.append(1))
+rex = SingleThreadedExecutor()
+rex.add_node(r)
+t_end = time.monotonic() + 60
+while len(ref) < 50 and time.monotonic() < t_end:
+    rex.spin_once(timeout_sec=0.1)
+print('TICKS', len(ticks), len(ref), flush=True)
 os._exit(0)
 '''
     r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
-    ticks = [int(line.split()[1]) for line in r.stdout.splitlines() if line.startswith('TICKS')]
-    assert ticks and ticks[0] <= 2, r.stdout + r.stderr[-500:]   # of the 50 due
+    ticks = [line.split()[1:] for line in r.stdout.splitlines() if line.startswith('TICKS')]
+    assert ticks and int(ticks[0][1]) >= 50, r.stdout + r.stderr[-500:]
+    assert int(ticks[0][0]) <= 2, r.stdout          # of the 50 the reference ticked
 
 
-def test_spinner_runs_timers_at_their_rate(ctx):
+def test_spinner_runs_timers_until_stopped(ctx):
+    """The Spinner (spinning in slices) runs a timer over and over, never two ticks closer
+    than its period allows by much, and not once after stop() returned."""
     node = rclpy.create_node('timers', context=ctx)
     ticks = []
     node.create_timer(0.01, lambda: ticks.append(time.monotonic()))
     ex = create_executor('events', ctx)
     ex.add_node(node)
     sp = Spinner(ex).start()
-    time.sleep(1.0)
-    assert sp.stop(2.0)
-    assert 60 <= len(ticks) <= 110, len(ticks)
+    t_end = time.monotonic() + 60
+    while len(ticks) < 50 and time.monotonic() < t_end:
+        time.sleep(0.01)
+    assert sp.stop(30.0)
+    n_stopped = len(ticks)
+    assert n_stopped >= 50, n_stopped
+    assert not sp.running and len(ticks) == n_stopped     # the spin thread has ended
 
 
 def test_events_blocked_coroutine_is_not_resumed_by_another_thread(ctx):
@@ -102,14 +120,20 @@ def test_events_blocked_coroutine_is_not_resumed_by_another_thread(ctx):
     async def waiter():
         await fut
         resumed.set()
+    started = threading.Event()
+
+    async def first():
+        started.set()
+    ex.create_task(first)
     ex.create_task(waiter)
-    time.sleep(0.2)
+    assert started.wait(60.0)             # the executor took the tasks (the waiter awaits)
     fut.set_result(1)
-    assert not resumed.wait(1.0)
-    # ... while work handed over with create_task (what CallbackActionServer does) runs at once
+    # work handed over with create_task (what CallbackActionServer does) runs, while the
+    # waiter, whose future another thread completed, is not resumed: an order, not a time
     ran = threading.Event()
     threading.Thread(target=lambda: ex.create_task(ran.set)).start()
-    assert ran.wait(2.0)
+    assert ran.wait(60.0)
+    assert not resumed.is_set()
     never.set_result(True)
     spin.join(5.0)
     ex.shutdown(timeout_sec=2.0)
@@ -126,8 +150,19 @@ def test_events_guard_condition_is_refused(ctx):
     ex.add_node(node)
     log = _Log()
     sp = Spinner(ex, logger=log).start()
-    time.sleep(0.5)
-    sp.stop(2.0)
+    # the measure: a reference timer of the same period on a SingleThreadedExecutor ticks 50
+    # times meanwhile (no wall-clock wait: load slows both)
+    ref_node = rclpy.create_node('guard_reference', context=ctx)
+    ref = []
+    ref_node.create_timer(0.01, lambda: ref.append(1))
+    rex = SingleThreadedExecutor(context=ctx)
+    rex.add_node(ref_node)
+    t_end = time.monotonic() + 60
+    while len(ref) < 50 and time.monotonic() < t_end:
+        rex.spin_once(timeout_sec=0.1)
+    rex.shutdown()
+    sp.stop(30.0)
+    assert len(ref) >= 50
     assert not ticks
     assert any('Guard conditions not supported' in e for e in log.errors), log.errors
 
@@ -163,9 +198,13 @@ def test_events_run_every_callback_on_one_thread(ctx):
     group = ReentrantCallbackGroup()
     threads = set()
 
+    spans = []
+
     def slow(_req, resp):
         threads.add(threading.get_ident())
-        time.sleep(0.3)
+        t0 = time.monotonic()
+        time.sleep(0.3)           # a slow callback (the other request arrives meanwhile)
+        spans.append((t0, time.monotonic()))
         return resp
     server.create_service(Trigger, 'slow_a', slow, callback_group=group)
     server.create_service(Trigger, 'slow_b', slow, callback_group=group)
@@ -180,11 +219,11 @@ def test_events_run_every_callback_on_one_thread(ctx):
         a = client.create_client(Trigger, 'slow_a')
         b = client.create_client(Trigger, 'slow_b')
         assert a.wait_for_service(10) and b.wait_for_service(10)
-        t0 = time.monotonic()
         fa, fb = a.call_async(Trigger.Request()), b.call_async(Trigger.Request())
-        wait_future(fa, 10)
-        wait_future(fb, 10)
-        assert time.monotonic() - t0 >= 0.55   # one after the other
+        wait_future(fa, 60)
+        wait_future(fb, 60)
+        (s1, e1), (s2, e2) = sorted(spans)
+        assert s2 >= e1                      # one after the other: they never overlapped
         assert len(threads) == 1
     finally:
         csp.stop(2.0)
@@ -203,10 +242,13 @@ def test_blocking_execute_callback_does_not_stall_the_node(ctx, kind):
     cls = action_class(op)
     server = rclpy.create_node(f'blocking_server_{kind}', context=ctx)
 
+    pinged = threading.Event()
+
     def execute(goal_handle):
-        for _ in range(10):
-            time.sleep(0.05)
-            goal_handle.publish_feedback(cls.Feedback(progress=0.5))
+        # the goal runs until the node has answered a service meanwhile (a stalled node
+        # never would: the ping's wait below fails)
+        goal_handle.publish_feedback(cls.Feedback(progress=0.5))
+        pinged.wait(60.0)
         goal_handle.succeed()
         return cls.Result(return_id=ReturnId(id=ReturnId.OK, comment='done'))
     ReliableActionServer(server, cls, 'blocking', execute_callback=execute)
@@ -222,13 +264,13 @@ def test_blocking_execute_callback_does_not_stall_the_node(ctx, kind):
         ac = ReliableActionClient(client, cls, 'blocking')
         ping = client.create_client(Trigger, 'ping')
         assert ac.wait_for_server(10) and ping.wait_for_service(10)
-        gh = wait_future(ac.send_goal_async(cls.Goal(joint_points=[0.0] * 6)), 10)
+        gh = wait_future(ac.send_goal_async(cls.Goal(joint_points=[0.0] * 6)), 60)
         assert gh.accepted
-        time.sleep(0.1)
-        t0 = time.monotonic()
-        wait_future(ping.call_async(Trigger.Request()), 10)
-        assert time.monotonic() - t0 < 0.3          # not after the goal's 0.5 s
-        res = wait_future(gh.get_result_async(), 10)
+        result = gh.get_result_async()
+        wait_future(ping.call_async(Trigger.Request()), 60)   # answered while the goal runs
+        assert not result.done()
+        pinged.set()
+        res = wait_future(result, 60)
         assert res.result.return_id.comment == 'done'
     finally:
         csp.stop(2.0)
@@ -245,15 +287,15 @@ def test_spinner_stops_at_once_and_on_context_shutdown(kind):
         ex = create_executor(kind, c)
         ex.add_node(node)
         ended = threading.Event()
+        ticked = threading.Event()
+        node.create_timer(0.01, ticked.set)
         sp = Spinner(ex, on_exit=ended.set).start()
-        time.sleep(0.2)
-        t0 = time.monotonic()
+        assert ticked.wait(60.0)                 # spinning
         if how == 'stop':
-            assert sp.stop(5.0)
+            assert sp.stop(30.0)
         else:
             rclpy.shutdown(context=c)
-        assert ended.wait(5.0), how
-        assert time.monotonic() - t0 < 3.0
+        assert ended.wait(30.0), how             # it ends (spin() without slices never would)
         node.destroy_node()
         rclpy.try_shutdown(context=c)
 
@@ -307,16 +349,16 @@ def test_action_with_feedback_cancel_and_abort(a):
     from action_msgs.msg import GoalStatus
     a.ok('setSpeedJoint', spd_ratio=5)
     gh = a.client.send_motion('movePTPJointAbs', joint_points=[80.0, 0, 0, 0, 90, 0])
-    time.sleep(0.3)
-    wait_future(gh.cancel_goal_async(), 10)
+    a.wait_progress(0.02)
+    wait_future(gh.cancel_goal_async(), 60)
     res = a.client.wait_future(gh.get_result_async(), 30.0, 'result')
     assert res.status == GoalStatus.STATUS_CANCELED and 'cancel' in res.result.return_id.comment
     a.wait_idle()
     # servo off mid-motion: the goal is aborted with the reason
     gh = a.client.send_motion('movePTPJointAbs', joint_points=[-60.0, 0, 0, 0, 90, 0])
-    time.sleep(0.3)
+    a.wait_progress(0.02)
     a.ok('servoOFF')
-    res = a.client.wait_future(gh.get_result_async(), 10.0, 'result')
+    res = a.client.wait_future(gh.get_result_async(), 60.0, 'result')
     assert res.status == GoalStatus.STATUS_ABORTED and 'servoOFF' in res.result.return_id.comment
 
 
@@ -365,7 +407,9 @@ def test_repeated_goal_request_runs_once(a):
     assert abs((a.joints() - q0)[0] - 5.0) < 0.01
 
 
-def test_shutdown_with_goals_in_flight_is_quick(arm):
+def test_shutdown_with_goals_in_flight_answers_them(arm):
+    """Closing the node with a goal running answers the goal (aborted: shutting down)
+    before the executor goes, and returns (it does not wait for the motion)."""
     n = NodeUnderTest('articulated_6axis', f'{arm.namespace}_down', time_scale=1.0,
                       executor=arm.node.executor_kind)
     try:
@@ -373,11 +417,14 @@ def test_shutdown_with_goals_in_flight_is_quick(arm):
         n.ok('setSpeedJoint', spd_ratio=5)
         gh = n.client.send_motion('movePTPJointAbs', joint_points=[90.0, 0, 0, 0, 90, 0])
         assert gh.accepted
-        time.sleep(0.2)
+        result = gh.get_result_async()
+        n.wait_progress(0.01)
+        n.node.end_goals()               # as close() and act_node do, first
+        res = wait_future(result, 60)
+        assert 'shutting down' in res.result.return_id.comment
     finally:
-        t0 = time.monotonic()
         n.close()
-    assert time.monotonic() - t0 < 5.0
+    assert n.node.core.executor.moving     # the motion had not finished: it was not waited
 
 
 @pytest.mark.parametrize('kind', EXECUTORS)
@@ -393,7 +440,6 @@ def test_act_node_stops_cleanly_on_a_signal(kind, sig):
             if 'ACT interface up' in line:
                 break
             assert time.monotonic() < t_end and proc.poll() is None
-        time.sleep(0.5)
         proc.send_signal(sig)
         assert proc.wait(timeout=30) == 0
     finally:

@@ -235,26 +235,50 @@ def test_bad_parameters_fail_at_start():
 
 
 def test_action_feedback_every_50_ms():
-    """README (Actions): feedback at 20 Hz.  The node publishes it every 50 ms of wall clock
-    while the motion runs: never faster, and not much slower unless it gets no CPU."""
+    """README (Actions): feedback at 20 Hz, every 50 ms of wall clock, never faster, slower
+    only while the node waits for the CPU.  Held exactly, without timing the machine: the
+    control loop's own iterations (their wall-clock instants, recorded in the node) are the
+    schedule, and a feedback goes out at the first iteration at least 50 ms after the last
+    one, never at another; every feedback sent arrives."""
+    from act_interface.ros.endpoints import FEEDBACK_PERIOD_S
     n = NodeUnderTest('articulated_6axis', '/fb', time_scale=1.0)
+    calls = []                    # (loop instant, feedback messages sent then)
+    endpoints = n.node.endpoints
+    real_publish, real_feedback = endpoints.publish_feedback, endpoints._feedback
+    sent = []
+
+    def feedback(*args):
+        sent.append(1)
+        return real_feedback(*args)
+
+    def publish(snap, now):
+        before = len(sent)
+        real_publish(snap, now)
+        calls.append((now, len(sent) - before))
     try:
         n.reset()
         n.ok('setSpeedJoint', spd_ratio=15)
         got = []
-        t0 = time.monotonic()
+        endpoints._feedback, endpoints.publish_feedback = feedback, publish
         res = n.client.move('movePTPJointRel', joint_points=[40.0, 0, 0, 0, 0, 0],
-                            feedback=lambda m: got.append((time.monotonic(),
-                                                           m.feedback.progress)))
-        wall_s = time.monotonic() - t0
+                            feedback=lambda m: got.append(m.feedback.progress))
         assert res.return_id.id == ReturnId.OK, res.return_id.comment
+        wait_until(lambda: len(got) >= len(sent), what=lambda: f'{len(sent)} feedbacks sent, '
+                   f'{len(got)} received')
     finally:
+        endpoints._feedback, endpoints.publish_feedback = real_feedback, real_publish
         n.close()
-    progress = [p for _, p in got]
-    print(f'feedback: {len(got)} messages in {wall_s:.2f} s '
-          f'({len(got) / wall_s:.1f} Hz, median interval '
-          f'{float(np.median(np.diff([t for t, _ in got]))) * 1000:.0f} ms)')
-    assert wall_s > 1.0 and progress == sorted(progress) and progress[-1] > 0.9
-    assert len(got) <= wall_s / 0.05 + 2                  # never faster than 20 Hz
-    # How many arrive depends on the CPU the node gets (the rate is printed): some did.
-    assert len(got) >= 3
+    sends = [t for t, k in calls if k]
+    assert len(sends) >= 20 and all(k in (0, 1) for _, k in calls)
+    # the schedule: after a feedback at t, none before t + 50 ms, one at the first iteration
+    # from then on (the loop's instants between sends are all too early)
+    running = [t for t, _ in calls if sends[0] <= t <= sends[-1]]
+    late = []
+    for t0, t1 in zip(sends, sends[1:]):
+        assert t1 - t0 >= FEEDBACK_PERIOD_S - 1e-9, (t0, t1)
+        between = [t for t in running if t0 < t < t1]
+        assert all(t < t0 + FEEDBACK_PERIOD_S for t in between), (t0, t1, between)
+        late.append(t1 - t0 - FEEDBACK_PERIOD_S)
+    assert got == sorted(got) and got[-1] > 0.9 and len(got) == len(sent)
+    print(f'feedback: {len(sends)} sent and received, intervals 50 ms + median '
+          f'{np.median(late) * 1000:.1f} ms / max {max(late) * 1000:.1f} ms (the loop period)')

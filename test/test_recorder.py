@@ -766,11 +766,77 @@ def test_kill_9_loses_nothing_before_the_last_completed_chunk(tmp_path):
     assert d['topics'][0]['count'] == len(seen)
 
 
-# README ("Recording and replay", "Faults"): with the default chunk interval (0.25 s; the
-# writer looks every 20 ms, then writes and fsyncs the chunk) a kill -9 loses the messages of
-# the last 0.25 s plus one chunk write: held at 0.5 s.  Measured largest gap: 0.26-0.29 s on a
-# quiet machine, 0.43 s once while other work loaded the disk and both cores (load 8).
-KILL_LOSS_S = 0.5
+# README ("Recording and replay", "Faults"): a chunk closes 0.25 s of the writer's clock
+# after the previous one (the writer looks every 20 ms), and after kill -9 everything up to
+# the last closed chunk is read back: what is lost is the last chunk interval.  Held without
+# timing the machine: the writer's clock is replaced by one the test moves (a chunk closes at
+# 0.25 s of it, not at 0.2499 s, however long the test takes), and the kill test below checks
+# what is read back against the chunks the writer reported closed before the kill.  The
+# wall-clock gap between the last message read back and the kill is printed (measured
+# largest: 0.26-0.29 s quiet, 0.43 s once with the disk and both cores loaded).
+
+class _WriterClock:
+    """Stands in for the ``time`` module of the writer: a clock the test sets."""
+
+    def __init__(self):
+        self.now = 1000.0
+
+    def monotonic(self):
+        return self.now
+
+    @staticmethod
+    def sleep(s):
+        time.sleep(s)
+
+    @staticmethod
+    def time_ns():
+        return time.time_ns()
+
+
+class _CountingEvent(threading.Event):
+    """The writer's stop event, counting the writer's polls (each one a wait on it)."""
+
+    def __init__(self):
+        super().__init__()
+        self.polls = 0
+
+    def wait(self, timeout=None):
+        self.polls += 1
+        return super().wait(timeout)
+
+
+def test_a_chunk_closes_one_interval_of_the_writer_clock_after_the_previous(tmp_path,
+                                                                            monkeypatch):
+    from act_interface.recording import bag, writer
+    clock = _WriterClock()
+    monkeypatch.setattr(writer, 'time', clock)
+    rec = BagRecorder(tmp_path / 'clock.mcap')
+    stop = rec._stop = _CountingEvent()
+    assert rec.chunk_interval_s == 0.25                  # the default
+    rec.add_topic('/a/js', JointState)
+
+    def polls_pass(k=3):
+        target = stop.polls + k
+        t_end = time.monotonic() + 60
+        while stop.polls < target:
+            assert time.monotonic() < t_end, 'the writer thread stopped polling'
+            time.sleep(0.005)
+    t_chunk = clock.now
+    for chunk in range(3):
+        for i in range(50):
+            rec.write('/a/js', JointState(name=[str(chunk * 50 + i)]), T0_NS + chunk * 50 + i)
+        polls_pass()
+        assert rec.stats().pending == 50 and rec.stats().chunks == chunk
+        clock.now = t_chunk + 0.2499                    # just before: the writer keeps it open
+        polls_pass()
+        assert rec.stats().chunks == chunk and rec.stats().pending == 50
+        clock.now = t_chunk + 0.25                      # one interval: it closes
+        polls_pass()
+        assert rec.stats().chunks == chunk + 1 and rec.stats().written == 50 * (chunk + 1)
+        t_chunk = clock.now
+    rec.close()
+    assert [m.sequence for m in bag.read_messages(tmp_path / 'clock.mcap')] == list(range(150))
+
 
 DEFAULT_INTERVAL_SCRIPT = r'''
 import sys, time
@@ -778,66 +844,70 @@ from act_interface.recording import BagRecorder
 from sensor_msgs.msg import JointState
 rec = BagRecorder(sys.argv[1])                       # the default chunk interval
 rec.add_topic('/arm/joint_states', JointState, 'sensor')
-rec.on_chunk(lambda s: print('CHUNK', time.monotonic(), rec.chunk_interval_s, flush=True))
+rec.on_chunk(lambda s: print('CHUNK', time.monotonic(), rec.chunk_interval_s, s.written,
+                             flush=True))
 t0 = time.monotonic()
 i = 0
 while True:                         # 1 kHz, stamped with the wall clock, until killed
     rec.write('/arm/joint_states', JointState(name=['j1'], position=[float(i)]), time.time_ns())
     i += 1
+    if i % 25 == 0:
+        print('WROTE', i, flush=True)
     delay = t0 + i * 1e-3 - time.monotonic()
     if delay > 0:
         time.sleep(delay)
 '''
 
 
-def _kill_after_a_chunk(proc, phase_s) -> int:
-    """Wait for a chunk to close, kill -9 ``phase_s`` after it; the kill's wall-clock time."""
-    while True:
+def _kill_after_writes(proc, count: int) -> tuple[int, int, int]:
+    """Kill -9 once the child reported ``count`` messages written (a point of the chunk
+    cycle that differs from run to run); ``(the kill's wall-clock time, the messages the child
+    reported durable before it, the messages it reported written)``."""
+    durable = written = 0
+    while written < count:
         line = proc.stdout.readline()
         assert line, 'the recorder subprocess ended'
-        _, t_closed, interval = line.split()
-        assert float(interval) == 0.25                # the default
-        t_kill = float(t_closed) + phase_s            # CLOCK_MONOTONIC: shared by processes
-        if time.monotonic() < t_kill - 0.005:         # a fresh report, not one from the pipe
-            break
-    time.sleep(max(0.0, t_kill - time.monotonic()))
+        fields = line.split()
+        if fields[0] == 'CHUNK':
+            assert float(fields[2]) == 0.25                # the default
+            durable = int(fields[3])
+        else:
+            written = int(fields[1])
     t_ns = time.time_ns()
     proc.send_signal(signal.SIGKILL)
     proc.wait(10)
-    return t_ns
+    return t_ns, durable, written
 
 
-def test_kill_9_with_the_default_chunk_interval_loses_at_most_the_last_0_5_s(tmp_path):
-    """Kills at five phases of the chunk cycle, up to just before the next chunk closes (the
-    worst case); the gap between the last message read back and the kill is measured."""
+def test_kill_9_with_the_default_chunk_interval_keeps_every_closed_chunk(tmp_path):
+    """Kills at different points of the chunk cycle (after 1000 + 37 k messages written);
+    what is read back is every message the writer reported durable, and in order (the
+    wall-clock gap to the kill is printed)."""
     from act_interface.recording import bag
     env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get('PYTHONPATH', ''))
-    phases = (0.1, 0.2, 0.245, 0.255, 0.265)      # the next chunk closes 0.25-0.27 s after one
-    runs = []
+    runs, gaps = [], []
     try:
-        for k in range(len(phases)):
+        for k in range(5):
             path = tmp_path / f'kill{k}.mcap'
             runs.append((subprocess.Popen([sys.executable, '-c', DEFAULT_INTERVAL_SCRIPT,
                                            str(path)], stdout=subprocess.PIPE, text=True,
-                                          env=env), path))
-        gaps = []
-        for (proc, path), phase in zip(runs, phases):
-            t_kill = _kill_after_a_chunk(proc, phase)
+                                          env=env), path, 1000 + 37 * k))
+        for proc, path, count in runs:
+            t_kill, durable, written = _kill_after_writes(proc, count)
             assert proc.returncode == -signal.SIGKILL
             msgs = list(bag.read_messages(path))
             seen = [rclpy_ser.deserialize_message(m.data, JointState).position[0] for m in msgs]
-            assert seen == [float(i) for i in range(len(seen))] and len(seen) > 100
+            assert seen == [float(i) for i in range(len(seen))]
+            assert written >= count and 100 < durable <= len(seen)
             gaps.append((t_kill - max(m.log_time_ns for m in msgs)) / 1e9)
     finally:
-        for proc, _ in runs:
+        for proc, _, _ in runs:
             if proc.poll() is None:
                 proc.kill()
                 proc.wait(10)
             proc.stdout.close()
-    print(f'kill -9 at {phases} s after a chunk: gaps {[round(g, 3) for g in gaps]} s')
-    assert len(gaps) == len(phases)
-    assert max(gaps) < KILL_LOSS_S, gaps
-    assert max(gaps) > 0.2, gaps        # the kills were aimed: the worst case was measured
+    print(f'kill -9 at 5 points of the chunk cycle: gaps to the last message read back '
+          f'{[round(g, 3) for g in gaps]} s')
 
 
 def test_interpreter_exit_without_close_finalises_the_file(tmp_path):

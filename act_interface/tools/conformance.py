@@ -1,44 +1,71 @@
 """A black-box conformance kit for any node that offers the ACT interface over ROS 2.
 
-It talks to the node only through its services, actions and topics (``ActClient``), works out
-the robot kind from getManipInfo (the revision's scope: 1-3 axes Cartesian, 4 SCARA, 5-7
-articulated), and checks presence and types, every operation's answers to good and bad input,
-the per-kind rules of the contract and the state machine.  ``actctl conformance`` prints the
-table and exits non-zero when a check fails.
+It talks to the node only through its services, actions and topics (``ActClient``,
+``joint_states``, ``status``), works out the robot kind from getManipInfo (the revision's
+scope: 1-3 axes Cartesian, 4 SCARA, 5-7 articulated) and checks every operation for its
+*effect*, not only its answer: a joint step measured, the second queued motion never running
+after stop, home reached after setting it elsewhere, gripper positions measured, speeds and
+accel times measured on ``joint_states``, limits refusing, offsets moving the reported pose,
+alarms halting the arm.  A check is skipped only where the kind has no such feature
+(:data:`SKIP_ALLOWED`, per axis count) or the feature lies outside the contract
+(:data:`OPTIONAL`); any other skip fails.  Nothing depends on the wording of the node's
+comments (a correct third-party node passes).  ``actctl conformance`` prints the table and
+exits non-zero when a check fails.
 
-The kit moves the robot (small motions around where it stands): run it on a simulated arm or a
-cleared cell only.
+The kit moves the robot (small motions around where it stands) and changes its settings
+(restored at the end; the control point offset, which has no getter, is left at identity):
+run it on a simulated arm or a cleared cell only.  Values in mm and deg (the node's default
+units).  The checks live in :mod:`conformance_basic` (presence, getters, refusals, bad input,
+moves per kind), :mod:`conformance_motion` (gripper, home, pause, stop, queue, servo off,
+alarms), :mod:`conformance_settings` (speeds, accel times, limits, offsets) and
+:mod:`conformance_edges` (the contract's edge cases, spec sections 8 and 9).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections import defaultdict
 from dataclasses import dataclass
 
 import numpy as np
 
-from act_interface.codes import (
-    ALARM_EMERGENCY_STOP,
-    ALARMED,
-    BUFFER_FULL,
-    MOVING,
-    PAUSED,
-    SERVO_ON,
-)
+from act_interface.codes import ALARMED, MOVING, SERVO_ON
 from act_interface.errors import CODE_NAMES as NAMES
-from act_interface.errors import FULL_MOTION_QUEUE_ERR as FULL
-from act_interface.errors import NG, NOT_SV_ON_ERR, OK, STATUS_ERR, VALUE_ERR
-from act_interface.operations import OPERATIONS
+from act_interface.errors import NG, OK
+from act_interface.operations import BY_IDL
 
-__all__ = ['Check', 'CheckFailed', 'CheckSkipped', 'Conformance', 'format_table', 'kind_of']
+__all__ = ['Check', 'CheckFailed', 'CheckSkipped', 'Conformance', 'OPTIONAL', 'SKIP_ALLOWED',
+           'format_table', 'kind_of']
+
+_NO_CARTESIAN = 'a 1-axis robot has no Cartesian motion (spec sec. 6: NG)'
+_NO_BOX = 'a 1-axis robot has no Cartesian motion, so no Cartesian soft-limit box'
+#: check id -> {axis count: why the kind has no such feature}; the only skips that pass
+SKIP_ALLOWED: dict[str, dict[int, str]] = {
+    'speed_cartesian': {1: _NO_CARTESIAN},
+    'max_speed_cartesian': {1: _NO_CARTESIAN},
+    'accel_cartesian': {1: _NO_CARTESIAN},
+    'soft_limit_cartesian': {1: _NO_BOX},
+    'limit_alarm_cartesian': {1: _NO_BOX},
+    'path_box': {1: _NO_BOX},
+    'offsets_box': {1: _NO_BOX},
+    'cartesian_path_shape': {1: _NO_CARTESIAN},
+}
+#: check id -> the feature outside the contract a node may lack (skipped, not failed, when the
+#: node shows it has none)
+OPTIONAL: dict[str, str] = {
+    'estop': 'an emergency_stop input topic (std_msgs/Bool)',
+    'limit_alarm_joint': 'accepting setSoftLimitJoint while a motion runs',
+    'limit_alarm_cartesian': 'accepting setSoftLimitCartesian while a motion runs',
+}
 
 
 @dataclass
 class Check:
     name: str
-    passed: bool | None   # None = skipped
+    passed: bool | None   # None = skipped (allowed)
     detail: str = ''
+    id: str = ''
 
 
 class CheckFailed(Exception):
@@ -60,30 +87,73 @@ def kind_of(axis_num: int) -> str:
 
 
 class Conformance:
-    """Run the checks against the node in ``namespace`` through ``client`` (an ActClient)."""
+    """Run the checks against the node in ``namespace`` through ``client`` (an ActClient).
+
+    :param settle_timeout: the upper bound of every wait for a condition (s); a passing node
+        meets each condition long before it (waits poll, they never sleep a fixed time).
+    """
 
     def __init__(self, client, settle_timeout: float = 120.0):
         self.c = client
         self.results: list[Check] = []
         self.timeout = settle_timeout
+        #: ReturnId codes seen per operation: services, and results of action goals
+        self.codes: dict[str, set[int]] = defaultdict(set)
+        self.goal_codes: dict[str, set[int]] = defaultdict(set)
+        #: operations whose effect a passing check observed
+        self.effects: set[str] = set()
+        self._effects_pending: set[str] = set()
+        self.n = 0
+        self.kind = 'unknown'
+        self.gripper = False
+        self.js = self.status = None
 
-    # -- helpers --------------------------------------------------------------------------
-
-    def check(self, name: str, fn) -> bool:
+    # ------------------------------------------------------------------ running checks
+    def check(self, check_id: str, name: str, fn) -> bool:
+        """Run one check; its effects count only if it passes."""
+        allowed = SKIP_ALLOWED.get(check_id, {}).get(self.n)
+        if allowed:
+            self.results.append(Check(name, None, f'skipped: {allowed}', check_id))
+            return True
+        self._effects_pending = set()
         try:
             detail = fn() or ''
-            self.results.append(Check(name, True, detail))
+            self.results.append(Check(name, True, detail, check_id))
+            self.effects |= self._effects_pending
             return True
         except CheckFailed as exc:
-            self.results.append(Check(name, False, str(exc)))
+            self.results.append(Check(name, False, str(exc), check_id))
         except CheckSkipped as exc:
-            self.results.append(Check(name, None, str(exc)))
+            if check_id in OPTIONAL:
+                self.results.append(Check(name, None, f'skipped (optional: '
+                                          f'{OPTIONAL[check_id]}): {exc}', check_id))
+                return True
+            self.results.append(Check(name, False, f'skipped without an allowed reason: {exc}',
+                                      check_id))
         except Exception as exc:  # noqa: BLE001 - a crash of a check is a failure, not the end
-            self.results.append(Check(name, False, f'{type(exc).__name__}: {exc}'))
+            self.results.append(Check(name, False, f'{type(exc).__name__}: {exc}', check_id))
+        self.recover()
         return False
 
+    def effect(self, *idls: str) -> None:
+        """The running check observed the effect of these operations."""
+        self._effects_pending.update(idls)
+
+    def coverage(self) -> dict:
+        """What this run exercised: codes per operation (services, goals) and effects seen."""
+        return {'axis_num': self.n,
+                'codes': {k: sorted(v) for k, v in sorted(self.codes.items())},
+                'goal_codes': {k: sorted(v) for k, v in sorted(self.goal_codes.items())},
+                'effects': sorted(self.effects)}
+
+    # ------------------------------------------------------------------ calls
     def call(self, name, **kw):
-        return self.c.call(name, timeout=10.0, **kw)
+        res = self.c.call(name, timeout=max(10.0, self.timeout / 4), **kw)
+        self.codes[BY_IDL[name].idl if name in BY_IDL else name].add(res.return_id.id)
+        return res
+
+    def code(self, name, **kw) -> int:
+        return self.call(name, **kw).return_id.id
 
     def expect(self, code: int, name: str, **kw):
         res = self.call(name, **kw)
@@ -95,60 +165,268 @@ class Conformance:
             raise CheckFailed(f'{name} answered {NAMES[got]} without a comment')
         return res
 
-    def idle(self):
-        t_end = time.monotonic() + self.timeout
-        while self.call('getState').state & MOVING:
-            if time.monotonic() > t_end:
-                raise CheckFailed('the robot did not come to rest')
-            time.sleep(0.02)
+    def expect_any(self, codes, name: str, **kw) -> int:
+        """The answer must be one of ``codes`` (an operation the kind may lack: NG)."""
+        res = self.call(name, **kw)
+        if res.return_id.id not in codes:
+            raise CheckFailed(f'{name} answered {NAMES.get(res.return_id.id)} '
+                              f'({res.return_id.comment!r}), expected one of '
+                              f'{[NAMES[c] for c in codes]}')
+        return res.return_id.id
 
-    def until(self, predicate, what: str, poll: float = 0.02):
+    def goal(self, name, **fields):
+        """Send a motion as an action goal; the goal handle (accepted or not)."""
+        return self.c.send_motion(name, timeout=max(60.0, self.timeout / 2), **fields)
+
+    def result(self, handle, name: str) -> int:
+        """The ReturnId code of a goal's result (recorded)."""
+        if not handle.accepted:
+            raise CheckFailed(f'the {name} goal was not accepted')
+        code = self.c.result(handle, self.timeout, name).result.return_id.id
+        self.goal_codes[name].add(code)
+        return code
+
+    def move(self, name, **fields) -> int:
+        """A motion through its action, to its result; the result's code."""
+        return self.result(self.goal(name, **fields), name)
+
+    def move_ok(self, name, **fields) -> None:
+        code = self.move(name, **fields)
+        if code != OK:
+            raise CheckFailed(f'the {name} goal ended {NAMES.get(code, code)}, expected OK')
+
+    # ------------------------------------------------------------------ waits
+    def until(self, predicate, what: str, poll: float = 0.02, timeout: float | None = None):
         """Poll ``predicate()`` until true (the node's answers and topics are asynchronous:
         wait for the condition, not a fixed time); CheckFailed after the settle timeout."""
-        t_end = time.monotonic() + self.timeout
-        while not predicate():
+        t_end = time.monotonic() + (self.timeout if timeout is None else timeout)
+        while True:
+            value = predicate()
+            if value:
+                return value
             if time.monotonic() > t_end:
                 raise CheckFailed(f'{what}: not within {self.timeout:g} s')
             time.sleep(poll)
 
-    def at_rest(self, what: str):
-        """Wait until two joint readings 0.1 s apart agree within 0.01 (braking is over)."""
+    def state(self) -> int:
+        return self.call('getState').state
+
+    def idle(self):
+        self.until(lambda: not self.state() & MOVING, 'the robot comes to rest (MOVING clear)')
+
+    def at_rest(self, what: str = 'the arm stands still'):
+        """Wait until two joint readings 0.1 s apart agree within 1e-3 (braking is over)."""
         last = [self.joints()]
 
         def still():
             time.sleep(0.1)
             q = self.joints()
-            done = np.max(np.abs(q - last[0])) <= 0.01
+            done = np.max(np.abs(q - last[0])) <= 1e-3
             last[0] = q
             return done
         self.until(still, what, poll=0.0)
 
-    def joints(self):
+    def moving_away(self, q0, tol: float = 0.01):
+        """Wait until the joints have left ``q0`` (a queued motion is under way)."""
+        self.until(lambda: np.max(np.abs(self.joints() - q0)) > tol, 'the motion starts',
+                   poll=0.005)
+
+    # ------------------------------------------------------------------ readings
+    def joints(self) -> np.ndarray:
         return np.array(self.call('getFeedbackPosJoint').pos[:self.n])
 
-    def rel(self, xyz):
-        from act_interface.ros.client import carpos
-        return carpos(xyz)
+    def gripper_pos(self) -> float:
+        return float(self.call('getFeedbackPosJoint').pos[self.n])
 
-    def small_step(self):
-        """A joint step of 2 % of each axis' soft range, towards its middle."""
-        lim = self.call('getSoftLimitJoint').soft_limit
-        q = self.joints()
-        step = []
-        for qi, lv in zip(q, lim):
-            span = (lv.upper - lv.lower) * 0.02
-            step.append(span if qi < (lv.upper + lv.lower) / 2 else -span)
-        return step
+    def pose(self):
+        """``(position mm, rotation 3x3, CarPosWithElbow)`` measured."""
+        cp = self.call('getFeedbackPosCartesian').pos
+        m = np.asarray(cp.car_pos.data, dtype=float).reshape(3, 4)
+        return m[:, 3].copy(), m[:, :3].copy(), cp
 
-    # -- the suite ----------------------------------------------------------------------------
+    def soft_limits(self) -> np.ndarray:
+        return np.array([(lv.lower, lv.upper) for lv in self.call('getSoftLimitJoint').soft_limit])
 
+    def box(self) -> np.ndarray:
+        r = self.call('getSoftLimitCartesian')
+        return np.array([(lv.lower, lv.upper) for lv in (r.x_limit, r.y_limit, r.z_limit)])
+
+    def small_step(self, fraction: float = 0.02) -> list[float]:
+        """A joint step of ``fraction`` of each axis' soft range, towards its middle."""
+        lim, q = self.soft_limits(), self.joints()
+        return [float(s) for s in np.where(q < lim.mean(axis=1), 1.0, -1.0)
+                * (lim[:, 1] - lim[:, 0]) * fraction]
+
+    def inward(self) -> np.ndarray:
+        """Per Cartesian axis, +1 or -1: towards the middle of the box from where it stands
+        (on Cartesian robots, whose J1, J2, J3 are X, Y, Z: towards the middle of the joint
+        ranges)."""
+        if self.n <= 3:
+            lim, q = self.soft_limits(), self.joints()
+            out = np.ones(3)
+            out[:self.n] = np.where(q < lim.mean(axis=1), 1.0, -1.0)
+            return out
+        p, _, _ = self.pose()
+        return np.where(p < self.box().mean(axis=1), 1.0, -1.0)
+
+    # ------------------------------------------------------------------ messages
+    @staticmethod
+    def carpos(xyz, R=None, elbow: float = 0.0, flag: int = 0):
+        from act_interface_msgs.msg import CarPosWithElbow, HgMatrix
+        R = np.eye(3) if R is None else np.asarray(R, dtype=float)
+        m = np.hstack([R, np.asarray(xyz, dtype=float).reshape(3, 1)])
+        return CarPosWithElbow(car_pos=HgMatrix(data=[float(v) for v in m.reshape(12)]),
+                               elbow=float(elbow), struct_flag=int(flag))
+
+    def rel(self, xyz, rpy_deg=(0.0, 0.0, 0.0), elbow: float = 0.0, flag: int = 0):
+        from act_interface.geometry import rpy_to_matrix
+        return self.carpos(xyz, rpy_to_matrix(*np.radians(rpy_deg)), elbow, flag)
+
+    @staticmethod
+    def hg(xyz, R=None):
+        from act_interface_msgs.msg import HgMatrix
+        R = np.eye(3) if R is None else np.asarray(R, dtype=float)
+        m = np.hstack([R, np.asarray(xyz, dtype=float).reshape(3, 1)])
+        return HgMatrix(data=[float(v) for v in m.reshape(12)])
+
+    @staticmethod
+    def limits(pairs):
+        from act_interface_msgs.msg import LimitValue
+        return [LimitValue(lower=float(lo), upper=float(hi)) for lo, hi in pairs]
+
+    # ------------------------------------------------------------------ motion requests
+    #: the motion operations and their families: the speed ratio of PTP (joint and Cartesian
+    #: targets, goHome) is the joint one, of lines and circles the Cartesian one (spec sec. 5)
+    FAMILY = {'moveLinearCartesianAbs': 'line', 'moveLinearCartesianRel': 'line',
+              'movePTPCartesianAbs': 'ptp_cartesian', 'movePTPCartesianRel': 'ptp_cartesian',
+              'moveCircularCartesianAbs': 'circle', 'moveCircularCartesianRel': 'circle',
+              'movePTPJointAbs': 'joint', 'movePTPJointRel': 'joint', 'goHome': 'joint',
+              'moveGripper': 'gripper', 'openGripper': 'gripper', 'closeGripper': 'gripper'}
+
+    def supported(self, idl: str) -> bool:
+        """Whether the kind has the motion operation (spec sec. 6; else it answers NG)."""
+        fam = self.FAMILY[idl]
+        if fam in ('line', 'ptp_cartesian'):
+            return self.arm
+        if fam == 'circle':
+            return self.n >= 2
+        if fam == 'gripper':
+            return self.gripper
+        return True
+
+    def motion_requests(self, d: float = 2.0) -> dict[str, dict]:
+        """A small valid request of every motion operation from where the arm stands (the
+        request fields; ``d`` mm of Cartesian travel towards the middle of the box)."""
+        q, step = self.joints(), self.small_step(0.01)
+        p, R, cp = self.pose()
+        s = self.inward() if self.has_cartesian else np.ones(3)
+        via, tgt = np.array([d * s[0], d * s[1], 0.0]), np.array([0.0, 2 * d * s[1], 0.0])
+        down = np.array([0.0, 0.0, d * s[2]])
+        elbow = cp.elbow if self.n == 7 else 0.0
+        line_abs = {'car_point': self.carpos(p + down, R, elbow)}
+        line_rel = {'car_point': self.rel(down)}
+        return {
+            'movePTPJointAbs': {'joint_points': [float(v) for v in q + step]},
+            'movePTPJointRel': {'joint_points': step},
+            'goHome': {},
+            'moveLinearCartesianAbs': line_abs, 'movePTPCartesianAbs': line_abs,
+            'moveLinearCartesianRel': line_rel, 'movePTPCartesianRel': line_rel,
+            'moveCircularCartesianAbs': {'car_point_r': self.carpos(p + via, R, elbow),
+                                         'car_point_t': self.carpos(p + tgt, R, elbow)},
+            'moveCircularCartesianRel': {'car_point_r': self.rel(via),
+                                         'car_point_t': self.rel(tgt)},
+            'moveGripper': {'angle_ratio': 50}, 'openGripper': {}, 'closeGripper': {},
+        }
+
+    def refuse_every_motion(self, code: int, what: str, skip=(), still: bool = True) -> int:
+        """Every motion operation (a valid request) answers ``code``, or NG where the kind
+        lacks it; the arm does not move (``still``).  Returns how many were asked."""
+        q0 = self.joints()
+        asked = 0
+        for idl, req in self.motion_requests().items():
+            if idl in skip:
+                continue
+            self.expect(code if self.supported(idl) else NG, idl, **req)
+            asked += 1
+        if still and np.max(np.abs(self.joints() - q0)) > 1e-3:
+            raise CheckFailed(f'the arm moved while every motion was refused ({what})')
+        return asked
+
+    # ------------------------------------------------------------------ state of the kit
+    @property
+    def has_cartesian(self) -> bool:
+        return self.n >= 2
+
+    @property
+    def arm(self) -> bool:
+        """SCARA or articulated: linear and PTP Cartesian moves exist."""
+        return self.n >= 4
+
+    def baseline(self) -> None:
+        """Read the settings the kit restores after each check (and at the end)."""
+        self.base = {
+            'soft_limit': self.soft_limits(), 'box': self.box(),
+            'max_speed_joint': list(self.call('getMaxSpeedJoint').speed),
+            'max_speed_cart': self.call('getMaxSpeedCartesian').speed,
+            'min_accel_joint': self.call('getMinAccelTimeJoint').acl_time,
+            'min_accel_cart': self.call('getMinAccelTimeCartesian').acl_time,
+            'home': list(self.call('getHome').joint_point),
+            'base_offset': list(self.call('getBaseOffset').offset.data),
+        }
+
+    def restore(self, ratio: int = 50) -> None:
+        """The kit's working settings: the baseline values, ratios ``ratio`` %, identity
+        offsets (answers ignored: a check reports its own failures)."""
+        b = self.base
+        wide = self.limits([(-1e6, 1e6)] * 3)
+        self.call('setSoftLimitCartesian', x_limit=wide[0], y_limit=wide[1], z_limit=wide[2])
+        self.call('setSoftLimitJoint', soft_limit=self.limits(b['soft_limit']))
+        self.call('setMaxSpeedJoint', speed=b['max_speed_joint'])
+        self.call('setMaxSpeedCartesian', speed=b['max_speed_cart'])
+        for which in ('Joint', 'Cartesian'):
+            t = b['min_accel_joint' if which == 'Joint' else 'min_accel_cart']
+            self.call(f'setMinAccelTime{which}', acl_time=t)
+            self.call(f'setAccelTime{which}', acl_time=t)
+        self.call('setHome', joint_point=b['home'])
+        self.call('setControlPointOffset', offset=self.hg([0.0, 0.0, 0.0]))
+        self.call('setBaseOffset', offset=self.hg([0.0, 0.0, 0.0]))
+        box = b['box']
+        xl, yl, zl = self.limits(box)
+        self.call('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
+        self.call('setSpeedJoint', spd_ratio=ratio)
+        self.call('setSpeedCartesian', spd_ratio=ratio)
+
+    def recover(self) -> None:
+        """After a failed check: no motion, no alarm, servo on, the working settings."""
+        try:
+            from std_msgs.msg import Bool
+            if self._estop is not None:
+                self._estop.publish(Bool(data=False))
+            self.call('stop')
+            t_end = time.monotonic() + self.timeout
+            while self.state() & ALARMED and time.monotonic() < t_end:
+                self.call('clearAlarms')
+                time.sleep(0.05)
+            while not self.state() & SERVO_ON and time.monotonic() < t_end:
+                self.call('servoON')
+                time.sleep(0.05)
+            self.idle()
+            self.restore()
+        except Exception:  # noqa: BLE001 - the next checks report what is still wrong
+            pass
+
+    # ------------------------------------------------------------------ the suite
     def run(self) -> list[Check]:
-        c = self.c
-        if not c.wait_for_node(timeout=30.0):
+        from act_interface.tools.conformance_basic import BasicChecks
+        from act_interface.tools.conformance_edges import EdgeChecks
+        from act_interface.tools.conformance_motion import AlarmChecks, MotionChecks
+        from act_interface.tools.conformance_observe import TopicRecorder
+        from act_interface.tools.conformance_settings import SettingsChecks
+
+        self._estop = None
+        if not self.c.wait_for_node(timeout=30.0):
             self.results.append(Check('node answers getState', False, 'no answer within 30 s'))
             return self.results
-        self.check('services present with their types', self._services)
-        self.check('actions present with their types', self._actions)
         info = self.call('getManipInfo').m_info
         self.n = int(info.axis_num)
         self.kind = kind_of(self.n)
@@ -156,328 +434,38 @@ class Conformance:
         self.results.append(Check('getManipInfo', self.kind != 'unknown',
                                   f'{info.manufactur} / {info.type}: {self.n} axes -> '
                                   f'{self.kind}, cycle {info.cmd_cycle} ms, gripper '
-                                  f'{self.gripper}'))
-        self.check('getters answer OK with the right sizes', self._getters)
-        self.call('stop')
-        self.call('servoOFF')
-        self.check('servo off refuses motion (NOT_SV_ON_ERR)', self._servo_off_refuses)
-        self.check('servoON sets state bit 0x01', self._servo_on)
-        self.check('speed ratio 0 refuses motion (STATUS_ERR)', self._ratio_zero)
-        self.check('bad ratios and times (VALUE_ERR)', self._bad_settings)
-        self.check('bad joint vectors (VALUE_ERR)', self._bad_joints)
-        self.check('bad HgMatrix (VALUE_ERR)', self._bad_hg)
-        self.check('movePTPJointRel moves by the step, PTP Abs returns', self._ptp_joint)
-        self.check('per-kind: linear / PTP Cartesian', self._per_kind_cartesian)
-        self.check('per-kind: circular', self._per_kind_circular)
-        self.check('gripper', self._gripper)
-        self.check('home: setHome / getHome / goHome', self._home)
-        self.check('pause / resume (ignored when idle, PAUSED bit, same target)', self._pause)
-        self.check('stop discards the queue', self._stop)
-        self.check('queue full (FULL_MOTION_QUEUE_ERR, bit 0x08)', self._queue_full)
-        from act_interface.tools.conformance_edges import EdgeChecks  # it imports this module
-        EdgeChecks(self).run()
-        self.check('servoOFF during motion stops at once', self._servo_off_motion)
-        self.check('alarms (emergency_stop topic)', self._alarms)
-        self.call('servoOFF')
+                                  f'{self.gripper}', 'manip_info'))
+        if self.kind == 'unknown':
+            return self.results
+        ns = self.c.namespace or ''
+        self.js = TopicRecorder(self.c.node, 'joint_states', f'{ns}/joint_states', self.n)
+        self.status = TopicRecorder(self.c.node, 'status', f'{ns}/status', self.n)
+        try:
+            self.call('stop')
+            self.call('servoOFF')
+            self.baseline()
+            self.restore()
+            self.call('setSpeedJoint', spd_ratio=0)       # as the node starts (spec sec. 5)
+            self.call('setSpeedCartesian', spd_ratio=0)
+            basic = BasicChecks(self)
+            basic.run_servo_off()
+            basic.run()
+            MotionChecks(self).run()
+            SettingsChecks(self).run()
+            EdgeChecks(self).run()
+            AlarmChecks(self).run()
+        finally:
+            self.recover()
+            self.call('setBaseOffset', offset=self._hg_data(self.base['base_offset']))
+            self.call('servoOFF')
+            self.js.close()
+            self.status.close()
         return self.results
 
-    def _graph(self, getter, expected: int, timeout: float = 10.0) -> dict:
-        """Graph names and types, waiting for discovery to see ``expected`` of ours."""
-        prefix = (self.c.namespace or '') + '/'
-        t_end = time.monotonic() + timeout
-        while True:
-            names = dict(getter())
-            ours = [k for k in names if k.startswith(prefix) and '/_action/' not in k]
-            if len(ours) >= expected or time.monotonic() > t_end:
-                return names
-            time.sleep(0.1)
-
-    def _services(self):
-        names = self._graph(self.c.node.get_service_names_and_types, len(OPERATIONS))
-        missing, wrong = [], []
-        for op in OPERATIONS:
-            full = self.c.full_name(op)
-            full = full if full.startswith('/') else '/' + full
-            if full not in names:
-                missing.append(op.service)
-            elif names[full] != [op.srv_type]:
-                wrong.append(f'{op.service}: {names[full]}')
-        if missing or wrong:
-            raise CheckFailed(f'missing {missing} wrong types {wrong}')
-        return '44 services'
-
-    def _actions(self):
-        from rclpy.action import get_action_names_and_types
-        names = self._graph(lambda: get_action_names_and_types(self.c.node),
-                            sum(op.motion for op in OPERATIONS))
-        bad = []
-        for op in OPERATIONS:
-            if not op.motion:
-                continue
-            full = self.c.full_name(op)
-            full = full if full.startswith('/') else '/' + full
-            if names.get(full) != [op.action_type]:
-                bad.append(f'{op.service}: {names.get(full)}')
-        if bad:
-            raise CheckFailed('; '.join(bad))
-        return '12 actions'
-
-    def _getters(self):
-        n = self.n
-        sizes = {'getFeedbackPosJoint': ('pos', n + (1 if self.gripper else 0)),
-                 'getSoftLimitJoint': ('soft_limit', n), 'getMaxSpeedJoint': ('speed', n),
-                 'getHome': ('joint_point', n)}
-        for op in OPERATIONS:
-            if not op.idl.startswith('get'):
-                continue
-            res = self.expect(OK, op.idl)
-            if op.idl in sizes:
-                field, size = sizes[op.idl]
-                if len(getattr(res, field)) != size:
-                    raise CheckFailed(f'{op.idl}.{field} has {len(getattr(res, field))} values, '
-                                      f'expected {size}')
-        if self.call('getMinAccelTimeJoint').acl_time <= 0:
-            raise CheckFailed('getMinAccelTimeJoint is not positive')
-
-    def _servo_off_refuses(self):
-        self.expect(NOT_SV_ON_ERR, 'movePTPJointRel', joint_points=[0.0] * self.n)
-        self.expect(NOT_SV_ON_ERR, 'goHome')
-        if self.call('getState').state & SERVO_ON:
-            raise CheckFailed('state bit 0x01 set after servoOFF')
-
-    def _servo_on(self):
-        self.expect(OK, 'servoON')
-        if not self.call('getState').state & SERVO_ON:
-            raise CheckFailed('state bit 0x01 not set')
-
-    def _ratio_zero(self):
-        self.expect(OK, 'setSpeedJoint', spd_ratio=0)
-        self.expect(STATUS_ERR, 'movePTPJointRel', joint_points=self.small_step())
-        self.expect(OK, 'setSpeedCartesian', spd_ratio=0)
-        if self.kind != 'cartesian' or self.n > 1:
-            self.expect(STATUS_ERR, 'moveCircularCartesianRel', car_point_r=self.rel((5, 5, 0)),
-                        car_point_t=self.rel((0, 10, 0)))
-        self.expect(OK, 'setSpeedJoint', spd_ratio=50)
-        self.expect(OK, 'setSpeedCartesian', spd_ratio=50)
-
-    def _bad_settings(self):
-        from act_interface_msgs.msg import CartesianSpeed
-        self.expect(VALUE_ERR, 'setSpeedJoint', spd_ratio=101)
-        self.expect(VALUE_ERR, 'setSpeedCartesian', spd_ratio=1000)
-        t = self.call('getMinAccelTimeJoint').acl_time
-        self.expect(VALUE_ERR, 'setAccelTimeJoint', acl_time=t / 2)
-        self.expect(VALUE_ERR, 'setAccelTimeJoint', acl_time=math.nan)
-        tc = self.call('getMinAccelTimeCartesian').acl_time
-        self.expect(VALUE_ERR, 'setAccelTimeCartesian', acl_time=tc / 2)
-        self.expect(VALUE_ERR, 'setMinAccelTimeJoint', acl_time=-1.0)
-        self.expect(VALUE_ERR, 'setMaxSpeedJoint', speed=[-1.0] * self.n)
-        self.expect(VALUE_ERR, 'setMaxSpeedJoint', speed=[1.0] * (self.n + 1))
-        self.expect(VALUE_ERR, 'setMaxSpeedCartesian',
-                    speed=CartesianSpeed(translation=math.inf, rotation=10.0))
-        self.expect(VALUE_ERR, 'moveGripper', angle_ratio=101)
-
-    def _bad_joints(self):
-        from act_interface.ros.client import limits
-        self.expect(VALUE_ERR, 'movePTPJointAbs', joint_points=[0.0] * (self.n + 1))
-        self.expect(VALUE_ERR, 'movePTPJointAbs', joint_points=[math.nan] * self.n)
-        lim = self.call('getSoftLimitJoint').soft_limit
-        far = [lv.upper + 10.0 for lv in lim]
-        self.expect(VALUE_ERR, 'movePTPJointAbs', joint_points=far)
-        self.expect(VALUE_ERR, 'setSoftLimitJoint', soft_limit=limits([(1.0, -1.0)] * self.n))
-        self.expect(VALUE_ERR, 'setSoftLimitJoint', soft_limit=limits([(-1.0, 1.0)]
-                                                                      * (self.n + 2)))
-        self.expect(VALUE_ERR, 'setHome', joint_point=[0.0] * (self.n + 1))
-
-    def _bad_hg(self):
-        from act_interface.ros.client import hg
-        bad = hg([0, 0, 0])
-        bad.data[0] = 3.0
-        self.expect(VALUE_ERR, 'setBaseOffset', offset=bad)
-        nan = hg([0, 0, 0])
-        nan.data[7] = math.nan
-        self.expect(VALUE_ERR, 'setControlPointOffset', offset=nan)
-
-    def _ptp_joint(self):
-        q0 = self.joints()
-        step = self.small_step()
-        self.expect(OK, 'movePTPJointRel', joint_points=step)
-        self.idle()
-        q1 = self.joints()
-        if np.max(np.abs((q1 - q0) - step)) > 0.05:
-            raise CheckFailed(f'moved by {np.round(q1 - q0, 3).tolist()}, expected {step}')
-        self.expect(OK, 'movePTPJointAbs', joint_points=q0.tolist())
-        self.idle()
-        if np.max(np.abs(self.joints() - q0)) > 0.05:
-            raise CheckFailed('movePTPJointAbs did not return to the start')
-        return f'step {np.round(step, 2).tolist()}'
-
-    def _per_kind_cartesian(self):
-        pos = self.call('getFeedbackPosCartesian').pos
-        for name in ('moveLinearCartesianRel', 'movePTPCartesianRel'):
-            if self.kind == 'cartesian':
-                self.expect(NG, name, car_point=self.rel((0, 0, 0)))
-            else:
-                self.expect(OK, name, car_point=self.rel((0, 0, -5.0)))
-                self.idle()
-                self.expect(OK, name, car_point=self.rel((0, 0, 5.0)))
-                self.idle()
-        for name in ('moveLinearCartesianAbs', 'movePTPCartesianAbs'):
-            self.expect(NG if self.kind == 'cartesian' else OK, name, car_point=pos)
-            self.idle()
-        return {'cartesian': 'NG on a Cartesian robot'}.get(self.kind, 'OK on an arm')
-
-    def _per_kind_circular(self):
-        if self.kind == 'cartesian' and self.n == 1:
-            self.expect(NG, 'moveCircularCartesianRel', car_point_r=self.rel((5, 5, 0)),
-                        car_point_t=self.rel((0, 10, 0)))
-            return 'NG on the 1-axis robot'
-        self.expect(VALUE_ERR, 'moveCircularCartesianRel', car_point_r=self.rel((0, 5, 0)),
-                    car_point_t=self.rel((0, 10, 0)))  # collinear
-        if self.kind == 'cartesian':
-            lim = self.call('getSoftLimitJoint').soft_limit
-            q = self.joints()
-            sx = 5.0 if q[0] < (lim[0].upper + lim[0].lower) / 2 else -5.0
-            sy = 5.0 if q[1] < (lim[1].upper + lim[1].lower) / 2 else -5.0
-            self.expect(OK, 'moveCircularCartesianRel', car_point_r=self.rel((sx, sy, 0)),
-                        car_point_t=self.rel((0, 2 * sy, 0)))
-            self.idle()
-            d = self.joints() - q
-            if abs(d[0]) > 0.05 or abs(d[1] - 2 * sy) > 0.05:
-                raise CheckFailed(f'2-/3-axis arc ended at J1,J2 delta {d[:2].round(3).tolist()}')
-            return 'arc in the J1 = X, J2 = Y frame'
-        self.expect(OK, 'moveCircularCartesianRel', car_point_r=self.rel((5, 5, 0)),
-                    car_point_t=self.rel((0, 10, 0)))
-        self.idle()
-        self.expect(OK, 'moveCircularCartesianRel', car_point_r=self.rel((-5, -5, 0)),
-                    car_point_t=self.rel((0, -10, 0)))
-        self.idle()
-
-    def _gripper(self):
-        if not self.gripper:
-            self.expect(NG, 'closeGripper')
-            return 'no gripper: NG'
-        for name, kw in (('closeGripper', {}), ('moveGripper', {'angle_ratio': 50}),
-                         ('openGripper', {})):
-            self.expect(OK, name, **kw)
-            self.idle()
-
-    def _home(self):
-        home = list(self.call('getHome').joint_point)
-        self.expect(OK, 'setHome', joint_point=home)
-        self.expect(OK, 'goHome')
-        self.idle()
-        if np.max(np.abs(self.joints() - home)) > 0.05:
-            raise CheckFailed('goHome did not reach getHome')
-
-    def _pause(self):
-        r = self.expect(OK, 'pause')
-        if 'ignor' not in r.return_id.comment.lower():
-            raise CheckFailed('pause while idle should say it was ignored')
-        self.expect(OK, 'resume')
-        self.expect(OK, 'setSpeedJoint', spd_ratio=1)
-        q0 = self.joints()
-        step = np.array(self.small_step()) * 2.5
-        self.expect(OK, 'movePTPJointRel', joint_points=step.tolist())
-        time.sleep(0.05)
-        r = self.expect(OK, 'pause')
-        if 'ignor' in r.return_id.comment.lower():
-            raise CheckFailed(f'pause during a motion was ignored: {r.return_id.comment!r}')
-        self.until(lambda: self.call('getState').state & PAUSED, 'PAUSED bit set')
-        self.at_rest('the arm braked to rest after pause')
-        qa = self.joints()
-        time.sleep(0.3)
-        if np.max(np.abs(self.joints() - qa)) > 0.01:
-            raise CheckFailed('moving while paused')
-        self.expect(OK, 'resume')
-        self.idle()
-        if np.max(np.abs(self.joints() - (q0 + step))) > 0.05:
-            raise CheckFailed('after resume the motion did not end at its target')
-        self.expect(OK, 'setSpeedJoint', spd_ratio=50)
-        self.expect(OK, 'movePTPJointAbs', joint_points=q0.tolist())
-        self.idle()
-
-    def _stop(self):
-        self.expect(OK, 'setSpeedJoint', spd_ratio=1)
-        q0 = self.joints()
-        step = np.array(self.small_step()) * 2.5
-        self.expect(OK, 'movePTPJointRel', joint_points=step.tolist())
-        self.expect(OK, 'movePTPJointRel', joint_points=(-step).tolist())
-        time.sleep(0.05)
-        self.expect(OK, 'stop')
-        self.idle()
-        st = self.call('getState').state
-        if st & (MOVING | BUFFER_FULL):
-            raise CheckFailed(f'state 0x{st:x} after stop')
-        self.expect(OK, 'setSpeedJoint', spd_ratio=50)
-        self.expect(OK, 'movePTPJointAbs', joint_points=q0.tolist())
-        self.idle()
-
-    def _queue_full(self):
-        self.expect(OK, 'setSpeedJoint', spd_ratio=1)
-        step = (np.array(self.small_step()) * 0.5).tolist()  # long enough not to drain
-        codes = []
-        for _ in range(1000):
-            code = self.call('movePTPJointRel', joint_points=step).return_id.id
-            codes.append(code)
-            if code != OK:
-                break
-        st = self.call('getState').state
-        self.expect(OK, 'stop')
-        self.expect(OK, 'setSpeedJoint', spd_ratio=50)
-        self.idle()
-        if codes[-1] != FULL:
-            raise CheckFailed(f'after {len(codes)} motions the answer was {codes[-1]}')
-        if not st & BUFFER_FULL:
-            raise CheckFailed('queue full but state bit 0x08 not set')
-        return f'full after {len(codes) - 1} motions'
-
-    def _servo_off_motion(self):
-        self.expect(OK, 'setSpeedJoint', spd_ratio=1)
-        q0 = self.joints()
-        step = np.array(self.small_step()) * 2.5
-        self.expect(OK, 'movePTPJointRel', joint_points=step.tolist())
-        time.sleep(0.1)
-        self.expect(OK, 'servoOFF')
-        time.sleep(0.2)
-        st = self.call('getState').state
-        qa = self.joints()
-        time.sleep(0.3)
-        if np.max(np.abs(self.joints() - qa)) > 0.01:
-            raise CheckFailed('still moving after servoOFF')
-        if st & (SERVO_ON | MOVING):
-            raise CheckFailed(f'state 0x{st:x} after servoOFF')
-        self.expect(OK, 'servoON')
-        self.expect(OK, 'setSpeedJoint', spd_ratio=50)
-        self.expect(OK, 'movePTPJointAbs', joint_points=q0.tolist())
-        self.idle()
-
-    def _alarms(self):
-        from std_msgs.msg import Bool
-        topic = f'{self.c.namespace}/emergency_stop' if self.c.namespace else '/emergency_stop'
-        if not self.c.node.count_subscribers(topic):
-            raise CheckSkipped(f'no subscriber on {topic}: the node offers no e-stop input')
-        pub = self.c.node.create_publisher(Bool, topic, 10)
-        try:
-            # A message published before the node's subscription matched would be lost.
-            self.until(lambda: pub.get_subscription_count() >= 1,
-                       f'the node subscribed to {topic}')
-            pub.publish(Bool(data=True))
-            self.until(lambda: self.call('getState').state & ALARMED,
-                       'ALARM bit after emergency stop')
-            alarms = self.call('getActiveAlarm').alarms
-            if not any(a.code == ALARM_EMERGENCY_STOP for a in alarms):
-                raise CheckFailed(f'alarm 0x1 not listed: {[a.code for a in alarms]}')
-            self.expect(STATUS_ERR, 'servoON')
-            self.expect(STATUS_ERR, 'clearAlarms')
-            pub.publish(Bool(data=False))
-            # The release arrives on a topic: clearAlarms succeeds once the node has it.
-            self.until(lambda: self.call('clearAlarms').return_id.id == OK,
-                       'clearAlarms OK after the e-stop release')
-            if list(self.call('getActiveAlarm').alarms):
-                raise CheckFailed('alarms remain after clearAlarms')
-            self.expect(OK, 'servoON')
-        finally:
-            self.c.node.destroy_publisher(pub)
+    @staticmethod
+    def _hg_data(data):
+        from act_interface_msgs.msg import HgMatrix
+        return HgMatrix(data=[float(v) for v in data])
 
 
 def format_table(results: list[Check]) -> str:
@@ -491,3 +479,9 @@ def format_table(results: list[Check]) -> str:
     n_skip = sum(1 for r in results if r.passed is None)
     lines.append(f'{n_pass} passed, {n_fail} failed' + (f', {n_skip} skipped' if n_skip else ''))
     return '\n'.join(lines)
+
+
+def angle_deg(R0, R1) -> float:
+    """The angle between two rotations (deg)."""
+    c = (np.trace(np.asarray(R0).T @ np.asarray(R1)) - 1.0) / 2.0
+    return math.degrees(math.acos(max(-1.0, min(1.0, float(c)))))

@@ -1,0 +1,136 @@
+"""Alarms raised during motion, through the node: a soft limit crossed (0x4, 0x5) and a fault
+of the control loop (0x402, injected here, test-side).
+
+A soft limit is crossed legitimately: a slow motion is planned and queued inside the limits,
+then setSoftLimitJoint / setSoftLimitCartesian tightens the limit just ahead of the moving arm
+(accepted: the arm stands inside it), and the arm runs into it.  The fault is injected by
+replacing the simulation's step of the node under test (in this process) with one that
+raises once.  Each ends in the defined state: the arm halted, the running goal NG, the queued
+motion never run, every motion refused until clearAlarms, then (soft limits, spec sec. 9)
+only a way back inside.
+"""
+
+import numpy as np
+import pytest
+from ros_helpers import arm_fixture, carpos, limits, wait_until
+
+from act_interface.codes import (
+    ALARM_CARTESIAN_SOFT_LIMIT,
+    ALARM_JOINT_SOFT_LIMIT,
+    ALARM_SIMULATION_FAULT,
+    ALARMED,
+    FAULT,
+    MOVING,
+)
+from act_interface_msgs.msg import ReturnId
+
+pytestmark = pytest.mark.ros
+OK, NG, STATUS_ERR, VALUE_ERR = ReturnId.OK, ReturnId.NG, ReturnId.STATUS_ERR, \
+    ReturnId.VALUE_ERR
+
+arm = arm_fixture('articulated_6axis', '/alarms', time_scale=5.0)
+
+
+def _alarm_state(a, code):
+    """Alarm ``code`` listed (a FAULT), the arm halted and nothing queued."""
+    a.wait_state(lambda st: st & ALARMED, f'alarm 0x{code:x}')
+    alarms = a.ok('getActiveAlarm').alarms
+    assert [(al.code, al.type) for al in alarms] == [(code, FAULT)], alarms
+    a.wait_state(lambda st: not st & MOVING, 'halted')
+    status = a.node.core.snapshot()
+    assert status.queue_length == 0 and not a.node.core.executor.queue_length
+
+
+def _refused_while_alarmed(a):
+    for name, kw in (('movePTPJointRel', {'joint_points': [1.0] + [0.0] * 5}),
+                     ('moveLinearCartesianRel', {'car_point': carpos((0, 0, -1.0))}),
+                     ('goHome', {}), ('openGripper', {})):
+        assert a.code(name, **kw)[0] == STATUS_ERR, name
+
+
+def test_a_joint_limit_crossed_during_motion_halts_and_aborts_the_queue(a):
+    q0 = a.joints()
+    a.ok('setSpeedJoint', spd_ratio=2)
+    step = [17.0, 0, 0, 0, 0, 0]
+    goal = a.client.send_motion('movePTPJointRel', joint_points=step)
+    a.ok('movePTPJointRel', joint_points=step)              # queued behind: must never run
+    wait_until(lambda: a.joints()[0] > q0[0] + 0.5, what='J1 under way')
+    lim = [[lv.lower, lv.upper] for lv in a.ok('getSoftLimitJoint').soft_limit]
+    tight = [list(p) for p in lim]
+    tight[0][1] = a.joints()[0] + 4.0          # ahead of the moving arm, inside its path
+    a.ok('setSoftLimitJoint', soft_limit=limits(tight))
+    _alarm_state(a, ALARM_JOINT_SOFT_LIMIT)
+    assert a.client.result(goal, 60.0).result.return_id.id == NG
+    a.wait_idle()
+    q_halt = a.joints()
+    assert tight[0][1] + 0.5 < q_halt[0] < q0[0] + 17.0       # crossed, halted, not finished
+    _refused_while_alarmed(a)
+    assert a.code('clearAlarms')[0] == OK
+    # spec sec. 9: outside the limit, further out is refused, back in is accepted
+    code, comment = a.code('movePTPJointRel', joint_points=[1.0, 0, 0, 0, 0, 0])
+    assert code == VALUE_ERR and 'J1' in comment, comment
+    a.ok('movePTPJointRel', joint_points=[-3.0, 0, 0, 0, 0, 0])
+    a.wait_idle()
+    assert a.joints()[0] == pytest.approx(q_halt[0] - 3.0, abs=0.05)
+    assert not a.ok('getActiveAlarm').alarms
+
+
+def test_the_box_crossed_during_a_line_halts_and_aborts_the_queue(a):
+    p0, _ = a.pose()
+    a.ok('setSpeedCartesian', spd_ratio=2)
+    goal = a.client.send_motion('moveLinearCartesianRel', car_point=carpos((-40.0, 0, 0)))
+    a.ok('moveLinearCartesianRel', car_point=carpos((-40.0, 0, 0)))
+    wait_until(lambda: a.pose()[0][0] < p0[0] - 0.5, what='the line under way')
+    box = [[lv.lower, lv.upper] for lv in (lambda r: (r.x_limit, r.y_limit, r.z_limit))(
+        a.ok('getSoftLimitCartesian'))]
+    tight = [list(b) for b in box]
+    tight[0][0] = a.pose()[0][0] - 8.0
+    xl, yl, zl = limits(tight)
+    a.ok('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
+    _alarm_state(a, ALARM_CARTESIAN_SOFT_LIMIT)
+    assert a.client.result(goal, 60.0).result.return_id.id == NG
+    a.wait_idle()
+    p_halt, _ = a.pose()
+    assert p0[0] - 40.0 < p_halt[0] < tight[0][0] - 0.5
+    _refused_while_alarmed(a)
+    assert a.code('clearAlarms')[0] == OK
+    code, comment = a.code('moveLinearCartesianRel', car_point=carpos((-2.0, 0, 0)))
+    assert code == VALUE_ERR, comment
+    a.ok('moveLinearCartesianRel', car_point=carpos((5.0, 0, 0)))
+    a.wait_idle()
+    assert a.pose()[0][0] == pytest.approx(p_halt[0] + 5.0, abs=0.05)
+
+
+def test_a_fault_of_the_control_loop_raises_0x402_halts_and_clears(a):
+    sim = a.node.core.sim
+    real_step = sim.step
+    faults = []
+
+    def failing_step():
+        if not faults:
+            faults.append(1)
+            raise RuntimeError('injected by the test')
+        return real_step()
+
+    q0 = a.joints()
+    a.ok('setSpeedJoint', spd_ratio=2)
+    goal = a.client.send_motion('movePTPJointRel', joint_points=[17.0, 0, 0, 0, 0, 0])
+    a.ok('movePTPJointRel', joint_points=[17.0, 0, 0, 0, 0, 0])
+    wait_until(lambda: a.joints()[0] > q0[0] + 0.5, what='J1 under way')
+    sim.step = failing_step
+    try:
+        _alarm_state(a, ALARM_SIMULATION_FAULT)
+        assert 'injected by the test' in a.ok('getActiveAlarm').alarms[0].description
+        assert a.client.result(goal, 60.0).result.return_id.id == NG
+        a.wait_idle()
+        assert a.joints()[0] < q0[0] + 17.0
+        _refused_while_alarmed(a)
+        assert a.code('clearAlarms')[0] == OK       # the cause is gone (it raised once)
+    finally:
+        sim.step = real_step
+    q = a.joints()
+    a.ok('setSpeedJoint', spd_ratio=50)
+    a.ok('movePTPJointAbs', joint_points=q0.tolist())
+    a.wait_idle()
+    np.testing.assert_allclose(a.joints(), q0, atol=0.01)
+    assert np.max(np.abs(q - q0)) > 0.5
