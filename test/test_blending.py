@@ -196,7 +196,7 @@ def test_pause_resume_and_stop_inside_a_blend_through_the_node():
                     assert time.monotonic() < t_end
                     time.sleep(0.01)
                 held = n.pose()[0]
-                time.sleep(0.2)
+                n.wait_sim(0.2)        # it holds for 0.2 s of simulated time
                 np.testing.assert_allclose(n.pose()[0], held, atol=1e-3)
                 assert np.linalg.norm(held - corner) < 2 * 30.0
                 n.ok('resume')

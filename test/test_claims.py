@@ -120,15 +120,36 @@ def test_every_figure_of_readme_has_a_claims_row():
     assert not loose, 'README figures without a row in docs/claims.md:\n' + '\n'.join(loose)
 
 
+def _first_cell(row: str) -> str:
+    return row.strip().strip('|').split('|')[0].strip().replace('`', '')
+
+
+def claims_table_rows() -> list[str]:
+    """The README rows docs/claims.md names (``| row: FIRST CELL | ...``)."""
+    return [_words(m.group(1)) for m in re.finditer(r'^\| row: (.*?) \|', CLAIMS.read_text(),
+                                                    flags=re.M)]
+
+
 def test_every_figure_in_readme_tables_has_a_claims_row():
     """The tables outside Benchmarks (layout, parameters, the IK and planning tables, the
-    robustness table): each figure lies inside a quote of docs/claims.md (one cell)."""
-    rows = readme_table_rows()
+    robustness table): every row stating a figure has a row in docs/claims.md, named by its
+    first cell, and every such claims row names a README row."""
+    rows = [r for r in readme_table_rows() if FIGURE.search(r)]
     assert sum(len(list(FIGURE.finditer(r))) for r in rows) >= 50, rows
-    quotes = claims_quotes()
-    loose = [f for row in rows for f in _uncovered(row, quotes)]
-    assert not loose, 'README table figures without a row in docs/claims.md:\n' + \
-        '\n'.join(loose)
+    named = claims_table_rows()
+    cells = [_words(_first_cell(r)) for r in rows]
+    missing = [c for c in cells if not any(c.startswith(n) for n in named)]
+    assert not missing, 'README table rows with figures and no row in docs/claims.md:\n' + \
+        '\n'.join(missing)
+    stale = [n for n in named if not any(c.startswith(n) for c in cells)]
+    assert not stale, f'docs/claims.md names README table rows README no longer has: {stale}'
+
+
+def test_the_interface_package_has_its_9_messages_44_services_12_actions():
+    """README's layout table: msg_defs/ holds 9 messages, 44 services, 12 actions."""
+    defs = REPO / 'msg_defs'
+    counts = [len(list((defs / kind).glob(f'*.{kind}'))) for kind in ('msg', 'srv', 'action')]
+    assert counts == [9, 44, 12], counts
 
 
 def test_every_benchmark_row_says_what_holds_it():
@@ -146,7 +167,8 @@ def test_every_benchmark_row_says_what_holds_it():
 
 # The tolerance column: a figure there is the tolerance of the test named in the row; it
 # must be one of that test module's numbers (as written, or in the SI unit: mm -> m, um -> m,
-# deg -> rad, % -> fraction), so that the column cannot drift from what the tests assert.
+# deg -> rad, % -> fraction; numbers in its strings count: environment defaults, child
+# scripts), so that the column cannot drift from what the tests assert.
 _TOL_FIGURE = re.compile(r'(?<![\w.])(\d[\d,]*(?:\.\d+)?(?:e-?\d+)?)\s*(mm|um|deg|rad|m|s|ms|x|%)?'
                          r'(?![\w.])')
 
@@ -157,18 +179,25 @@ def _number_literals(path: pathlib.Path) -> set[float]:
     out = set()
     for tok in tokenize.generate_tokens(io.StringIO(path.read_text()).readline):
         if tok.type == tokenize.NUMBER:
+            texts = [tok.string.replace('_', '')]
+        elif tok.type == tokenize.STRING:    # environment defaults ('3400'), child scripts
+            texts = re.findall(r'(?<![\w.])\d+(?:\.\d+)?(?:e-?\d+)?(?![\w.])', tok.string)
+        else:
+            continue
+        for text in texts:
             try:
-                out.add(float(tok.string.replace('_', '')))
+                out.add(float(text))
             except ValueError:
                 pass
     return out
 
 
 def claims_rows() -> list[tuple[str, str, str]]:
-    """``(quote, held by, tolerance)`` of every row of docs/claims.md's tables."""
+    """``(quote or README row, held by, tolerance)`` of every row of docs/claims.md's
+    tables."""
     rows = []
     for line in CLAIMS.read_text().split('\n'):
-        m = re.match(r'\| `([^`]+)` \| (.*?) \| (.*?) \|\s*$', line)
+        m = re.match(r'\| (`[^`]+`|row: [^|]+?) \| (.*?) \| (.*?) \|\s*$', line)
         if m:
             rows.append(tuple(m.groups()))
     return rows

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from ros_helpers import NodeUnderTest, hg
+from ros_helpers import NodeUnderTest, hg, wait_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 from tf2_msgs.msg import TFMessage
@@ -32,7 +32,10 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 PARAMS = REPO / 'config' / 'params'
 LATCHED = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)   # as RViz / tf2 subscribe
-TOL_M = 1e-6
+#: README: the TF walk robot -> tcp equals tcp_pose and getFeedbackPosCartesian ("measured 0 to
+#: 2.5e-16 m"): held to the rounding of a few float64 products, in metres and in radians
+TOL_M = 1e-12
+TOL_RAD = 1e-12
 
 
 def matrix_of_tf(t) -> np.ndarray:
@@ -154,8 +157,8 @@ def compare(n: NodeUnderTest, lis: Listener, prefix: str) -> float:
     p_fb = p_fb / 1000.0
     errs = [np.linalg.norm(T_tf[:3, 3] - T_pose[:3, 3]), np.linalg.norm(T_tf[:3, 3] - p_fb)]
     assert max(errs) < TOL_M, errs
-    assert rot_err(T_tf[:3, :3], T_pose[:3, :3]) < TOL_M
-    assert rot_err(T_tf[:3, :3], R_fb) < TOL_M
+    assert rot_err(T_tf[:3, :3], T_pose[:3, :3]) < TOL_RAD
+    assert rot_err(T_tf[:3, :3], R_fb) < TOL_RAD
     return float(max(errs))
 
 
@@ -241,7 +244,7 @@ def test_bag_is_self_contained_for_3d(tmp_path):
         n.ok('setSpeedJoint', spd_ratio=80)
         res = n.client.move('movePTPJointRel', joint_points=[30.0, -20.0, -30.0, 45.0])
         assert res.return_id.id == 0
-        time.sleep(0.2)
+        n.wait_sim(0.2)             # the arm at rest in the bag for a while (simulated time)
     finally:
         n.close()
     msgs = {}
@@ -380,7 +383,7 @@ def test_diagnostics_levels_and_alarm():
         assert 'alarm: 0x1' in robot[-1].message
     finally:
         estop.publish(Bool(data=False))
-        time.sleep(0.1)
+        wait_until(lambda: not n.node.core.estop_input, what='the release applied')
         n.close()
 
 
@@ -401,15 +404,14 @@ def test_simulated_time_on_clock_and_a_use_sim_time_client():
         t_end = time.monotonic() + 30.0
         while not (clocks and states) and time.monotonic() < t_end:
             time.sleep(0.01)
-        c0, w0 = clocks[-1].clock, time.monotonic()
-        time.sleep(1.0)
-        c1, w1 = clocks[-1].clock, time.monotonic()
-        rate = ((c1.sec - c0.sec) + (c1.nanosec - c0.nanosec) * 1e-9) / (w1 - w0)
-        # Simulated time advances, and never faster than time_scale (4x; a loaded machine
-        # runs it slower, so no lower bound beyond "it moves").
-        assert 0.0 < rate < 4.5, rate
-        # Stamps are simulated time: whole command cycles after the node's start.
+        # Simulated time advances by whole command cycles, message after message (how fast
+        # against the wall clock is the loop's pacing: test_sim; no wall-clock wait here).
         cycle_ns = n.cfg.cmd_cycle_ms * 1_000_000
+        wait_until(lambda: len(clocks) >= 50, what='50 /clock messages')
+        ticks = [c.clock.sec * 10**9 + c.clock.nanosec for c in clocks[:50]]
+        steps = np.diff(ticks)
+        assert np.all(steps > 0) and np.all(steps % cycle_ns == 0), steps
+        # Stamps are simulated time: whole command cycles after the node's start.
         s = states[-1].header.stamp
         assert (s.sec * 10**9 + s.nanosec - n.node.clock.start_ns) % cycle_ns == 0
         # A use_sim_time node's clock follows /clock.

@@ -19,7 +19,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 @pytest.mark.parametrize('mutant', MUTANTS, ids=[m.name for m in MUTANTS])
 def test_the_kit_fails_a_node_that_drops_an_effect(mutant):
-    n = NodeUnderTest(mutant.robot, f'/mut_{mutant.name}', time_scale=5.0)
+    n = NodeUnderTest(mutant.robot, f'/mut_{mutant.name}', time_scale=10.0)
     try:
         mutant.apply(n.node.core)
         results = Conformance(n.client, settle_timeout=20.0).run()

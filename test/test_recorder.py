@@ -812,7 +812,7 @@ def test_a_chunk_closes_one_interval_of_the_writer_clock_after_the_previous(tmp_
     monkeypatch.setattr(writer, 'time', clock)
     rec = BagRecorder(tmp_path / 'clock.mcap')
     stop = rec._stop = _CountingEvent()
-    assert rec.chunk_interval_s == 0.25                  # the default
+    assert rec.chunk_interval_s == 0.25 and rec._poll_s == 0.02       # the defaults
     rec.add_topic('/a/js', JointState)
 
     def polls_pass(k=3):

@@ -11,12 +11,12 @@
 import os
 import subprocess
 import sys
-import time
+import threading
 import uuid
 
 import numpy as np
 import pytest
-from ros_helpers import arm_fixture, wait_future
+from ros_helpers import arm_fixture, wait_future, wait_until
 from unique_identifier_msgs.msg import UUID
 
 from act_interface.operations import BY_IDL, action_class
@@ -67,6 +67,26 @@ def test_repeated_goal_request_is_answered_again_and_runs_once(arm):
     assert np.all(np.abs(moved[1:]) < 0.01)
 
 
+class _WatchedLock:
+    """The client's re-entrant lock, counting the acquisitions of threads other than the
+    test's (each counted before it waits)."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.owner = threading.get_ident()
+        self.others = 0
+
+    def __enter__(self):
+        if threading.get_ident() != self.owner:
+            self.others += 1
+        self.inner.acquire()
+        return self
+
+    def __exit__(self, *exc):
+        self.inner.release()
+        return False
+
+
 def test_answer_before_the_future_is_registered_still_completes(arm):
     """The client registers the future under a lock the answer handling takes too.
 
@@ -78,10 +98,15 @@ def test_answer_before_the_future_is_registered_still_completes(arm):
     ac = arm.client.action_client(op)
     goal = action_class(op).Goal(joint_points=[0.0] * 6)
     done = []
-    with ac._pending_lock:
-        fut = ac.send_goal_async(goal)
-        time.sleep(0.3)  # the answer arrives and is taken while the lock is held
-        fut.add_done_callback(lambda f: done.append(f))
+    watched = ac._pending_lock = _WatchedLock(ac._pending_lock)
+    try:
+        with watched:
+            fut = ac.send_goal_async(goal)
+            # the answer arrives and its handling waits for the lock (no wall-clock wait)
+            wait_until(lambda: watched.others >= 1, what='the answer taken, waiting for the lock')
+            fut.add_done_callback(lambda f: done.append(f))
+    finally:
+        ac._pending_lock = watched.inner
     gh = wait_future(fut)
     assert gh.accepted
     assert wait_future(gh.get_result_async()).result.return_id.id == ReturnId.OK

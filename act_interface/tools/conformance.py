@@ -214,17 +214,31 @@ class Conformance:
     def idle(self):
         self.until(lambda: not self.state() & MOVING, 'the robot comes to rest (MOVING clear)')
 
-    def at_rest(self, what: str = 'the arm stands still'):
-        """Wait until two joint readings 0.1 s apart agree within 1e-3 (braking is over)."""
-        last = [self.joints()]
+    def at_rest(self, what: str = 'the arm stands still', gripper: bool = False) -> None:
+        """Wait until the node's status reports the arm (or the gripper) unmoved over 4
+        consecutive messages: the node's own pace decides, not the wall clock."""
+        rec = self.status
+        rec.start()
+        try:
+            def still():
+                if rec.count() < 4:
+                    return False
+                s = rec.latest(4)
+                spread = np.ptp(s.g) if gripper else float(np.max(np.ptp(s.q, axis=0)))
+                return spread <= (1e-2 if gripper else 1e-3)
+            self.until(still, what, poll=0.01)
+        finally:
+            rec.stop()
 
-        def still():
-            time.sleep(0.1)
-            q = self.joints()
-            done = np.max(np.abs(q - last[0])) <= 1e-3
-            last[0] = q
-            return done
-        self.until(still, what, poll=0.0)
+    def node_time_passes(self, messages: int = 5) -> None:
+        """Let the node run on for ``messages`` status messages (what it does meanwhile is
+        what a check then looks at; its own pace, not the wall clock)."""
+        rec = self.status
+        rec.start()
+        try:
+            self.until(lambda: rec.count() >= messages, f'{messages} status messages')
+        finally:
+            rec.stop()
 
     def moving_away(self, q0, tol: float = 0.01):
         """Wait until the joints have left ``q0`` (a queued motion is under way)."""

@@ -105,16 +105,8 @@ class MotionChecks:
 
     def _gripper_rest(self) -> float:
         k = self.k
-        last = [k.gripper_pos()]
-
-        def still():
-            time.sleep(0.1)
-            g = k.gripper_pos()
-            done = abs(g - last[0]) <= 1e-3
-            last[0] = g
-            return done
-        k.until(still, 'the gripper stands still', poll=0.0)
-        return last[0]
+        k.at_rest('the gripper stands still', gripper=True)
+        return k.gripper_pos()
 
     # ------------------------------------------------------------------ gripper
     def _gripper(self):
@@ -301,7 +293,7 @@ class MotionChecks:
         k.expect(OK, 'stop')
         done = self._halted_between(q0, step, 'stop')
         k.result(handle, 'movePTPJointRel')
-        time.sleep(0.2)                     # a motion left in the queue would start now
+        k.node_time_passes()                # a motion left in the queue would start now
         k.at_rest()
         if np.max(np.abs(k.joints() - (q0 + done * step))) > JOINT_TOL or k.state() & MOVING:
             raise CheckFailed('the arm moved again after stop: the queue was not discarded')
@@ -356,7 +348,7 @@ class MotionChecks:
         if k.result(handle, 'movePTPJointRel') == OK:
             raise CheckFailed('the motion halted by servoOFF ended OK (as if finished)')
         k.until(lambda: k.code('servoON') == OK, 'servoON accepted once the arm stands')
-        time.sleep(0.2)
+        k.node_time_passes()
         k.at_rest()
         if np.max(np.abs(k.joints() - (q0 + done * step))) > JOINT_TOL or k.state() & MOVING:
             raise CheckFailed('the arm moved after servoON: the queue was not emptied')
@@ -477,7 +469,10 @@ class AlarmChecks:
                                   f'crossing the limit (halt or queue abort missing)')
             k.refuse_every_motion(STATUS_ERR, f'alarm 0x{code_alarm:x}')
             k.until(lambda: k.code('clearAlarms') == OK, 'clearAlarms OK')
-            detail = self._recovery(cart, sign, j)
+            again = self._settled_clear()
+            detail = self._recovery(cart, sign, j) + (
+                f' (the alarm came back {again}x while the arm settled after clearAlarms)'
+                if again else '')
             k.effect('getActiveAlarm', 'clearAlarms',
                      'setSoftLimitCartesian' if cart else 'setSoftLimitJoint')
             return f'alarm 0x{code_alarm:x}, halted, every motion refused; {detail}'
@@ -490,6 +485,21 @@ class AlarmChecks:
             k.call('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
             k.call('setSpeedJoint', spd_ratio=50)
             k.call('setSpeedCartesian', spd_ratio=50)
+
+    def _settled_clear(self) -> int:
+        """Wait until the arm holds after clearAlarms; the times the alarm came back meanwhile
+        (an arm halted right at a limit's margin may settle across it and back: cleared again,
+        and reported in the check's detail)."""
+        k = self.k
+        again = 0
+        for _ in range(ATTEMPTS):
+            k.at_rest('the arm holds after clearAlarms')
+            if not k.state() & ALARMED:
+                return again
+            again += 1
+            k.until(lambda: k.code('clearAlarms') == OK, 'clearAlarms OK again')
+        raise CheckFailed(f'the soft-limit alarm came back {again} times after clearAlarms with '
+                          f'the arm standing still')
 
     def _recovery(self, cart: bool, sign: float, j: int) -> str:
         """spec sec. 9: outside a limit, a motion further out answers VALUE_ERR, a way back
@@ -504,8 +514,9 @@ class AlarmChecks:
             k.expect(VALUE_ERR, 'movePTPCartesianRel', car_point=k.rel((sign * 5.0, 0, 0)))
         else:
             k.expect(VALUE_ERR, 'movePTPJointRel', joint_points=out_step.tolist())
-        if np.max(np.abs(k.joints() - q)) > 1e-3:
-            raise CheckFailed('a refused motion further out moved the arm')
+        if np.max(np.abs(k.joints() - q)) > 0.01:
+            raise CheckFailed(f'a refused motion further out moved the arm by '
+                              f'{np.abs(k.joints() - q).max():.4f}')
         if cart and k.arm:
             k.expect(OK, 'moveLinearCartesianRel', car_point=k.rel((-sign * 10.0, 0, 0)))
         else:

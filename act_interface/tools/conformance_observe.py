@@ -32,12 +32,14 @@ def joint_scales(axis_num: int) -> np.ndarray:
 @dataclass
 class Samples:
     """Recorded messages as arrays: ``t`` (s, the node's stamps), ``q`` and ``v`` (ACT units
-    and per second, one row per message), ``p`` (control point position in mm, status only)."""
+    and per second, one row per message), ``p`` (control point position in mm) and ``g``
+    (gripper opening in %), status only."""
 
     t: np.ndarray
     q: np.ndarray
     v: np.ndarray
     p: np.ndarray
+    g: np.ndarray
 
     def __len__(self) -> int:
         return len(self.t)
@@ -80,11 +82,11 @@ class TopicRecorder:
             q = np.asarray(msg.position[:self.n], dtype=float) * self.scales
             v = (np.asarray(msg.velocity[:self.n], dtype=float) * self.scales
                  if len(msg.velocity) >= self.n else np.full(self.n, np.nan))
-            row = (t, q, v, np.full(3, np.nan))
+            row = (t, q, v, np.full(3, np.nan), math.nan)
         else:
             q = np.asarray(msg.joint_pos[:self.n], dtype=float)
             p = np.asarray(msg.car_pos.car_pos.data, dtype=float).reshape(3, 4)[:, 3]
-            row = (t, q, np.full(self.n, np.nan), p)
+            row = (t, q, np.full(self.n, np.nan), p, float(msg.gripper_ratio))
         with self._lock:
             self._rows.append(row)
 
@@ -99,10 +101,15 @@ class TopicRecorder:
             rows, self._rows = self._rows, []
         if not rows:
             empty = np.zeros((0, self.n))
-            return Samples(np.zeros(0), empty, empty, np.zeros((0, 3)))
+            return Samples(np.zeros(0), empty, empty, np.zeros((0, 3)), np.zeros(0))
         rows.sort(key=lambda r: r[0])
-        return Samples(np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
-                       np.array([r[2] for r in rows]), np.array([r[3] for r in rows]))
+        return Samples(*(np.array([r[i] for r in rows]) for i in range(5)))
+
+    def latest(self, count: int) -> Samples:
+        """The last ``count`` messages received since :meth:`start` (recording goes on)."""
+        with self._lock:
+            rows = list(self._rows[-count:])
+        return Samples(*(np.array([r[i] for r in rows]) for i in range(5)))
 
     def count(self) -> int:
         with self._lock:
