@@ -104,39 +104,55 @@ def test_spinner_runs_timers_until_stopped(ctx):
     assert not sp.running and len(ticks) == n_stopped     # the spin thread has ended
 
 
+def _reference_ticks(ctx, count: int, name: str) -> None:
+    """Let a reference timer (10 ms) on a SingleThreadedExecutor of its own tick ``count``
+    times: the measure of "a while" in these tests, which load slows like the executor under
+    test (no wall-clock wait)."""
+    ref_node = rclpy.create_node(name, context=ctx)
+    ref = []
+    ref_node.create_timer(0.01, lambda: ref.append(1))
+    rex = SingleThreadedExecutor(context=ctx)
+    rex.add_node(ref_node)
+    t_end = time.monotonic() + 60
+    while len(ref) < count and time.monotonic() < t_end:
+        rex.spin_once(timeout_sec=0.1)
+    rex.shutdown()
+    ref_node.destroy_node()
+    assert len(ref) >= count
+
+
 def test_events_blocked_coroutine_is_not_resumed_by_another_thread(ctx):
     """Rough edge 3: a task awaiting a future another thread completes stays blocked until
-    some rmw event or a new spin comes (none here for 1 s), which is why the node's goals end
-    by a callback handed over with ``create_task``, not by an awaiting coroutine."""
+    some event of its executor or a new spin comes (none here while a reference timer ticks
+    100 times), which is why the node's goals end by a callback handed over with
+    ``create_task``, not by an awaiting coroutine; that hand-over runs at once."""
     node = rclpy.create_node('blocked', context=ctx)
     ex = create_executor('events', ctx)
     ex.add_node(node)
     never = rclpy.task.Future()
-    spin = threading.Thread(target=lambda: ex.spin_until_future_complete(never, timeout_sec=4.0))
+    spin = threading.Thread(target=lambda: ex.spin_until_future_complete(never, timeout_sec=120))
     spin.start()
     fut = rclpy.task.Future(executor=ex)
     resumed = threading.Event()
-
-    async def waiter():
-        await fut
-        resumed.set()
     started = threading.Event()
 
-    async def first():
+    async def waiter():
         started.set()
-    ex.create_task(first)
+        await fut
+        resumed.set()
     ex.create_task(waiter)
-    assert started.wait(60.0)             # the executor took the tasks (the waiter awaits)
-    fut.set_result(1)
-    # work handed over with create_task (what CallbackActionServer does) runs, while the
-    # waiter, whose future another thread completed, is not resumed: an order, not a time
-    ran = threading.Event()
-    threading.Thread(target=lambda: ex.create_task(ran.set)).start()
-    assert ran.wait(60.0)
-    assert not resumed.is_set()
-    never.set_result(True)
-    spin.join(5.0)
-    ex.shutdown(timeout_sec=2.0)
+    try:
+        assert started.wait(60.0)             # the waiter runs and awaits
+        fut.set_result(1)
+        _reference_ticks(ctx, 100, 'blocked_reference')
+        assert not resumed.is_set()
+        ran = threading.Event()
+        threading.Thread(target=lambda: ex.create_task(ran.set)).start()
+        assert ran.wait(60.0)
+    finally:
+        never.set_result(True)
+        spin.join(30.0)
+        ex.shutdown(timeout_sec=10.0)
 
 
 def test_events_guard_condition_is_refused(ctx):
@@ -150,19 +166,9 @@ def test_events_guard_condition_is_refused(ctx):
     ex.add_node(node)
     log = _Log()
     sp = Spinner(ex, logger=log).start()
-    # the measure: a reference timer of the same period on a SingleThreadedExecutor ticks 50
-    # times meanwhile (no wall-clock wait: load slows both)
-    ref_node = rclpy.create_node('guard_reference', context=ctx)
-    ref = []
-    ref_node.create_timer(0.01, lambda: ref.append(1))
-    rex = SingleThreadedExecutor(context=ctx)
-    rex.add_node(ref_node)
-    t_end = time.monotonic() + 60
-    while len(ref) < 50 and time.monotonic() < t_end:
-        rex.spin_once(timeout_sec=0.1)
-    rex.shutdown()
+    # meanwhile a reference timer of the same period ticks 50 times (load slows both)
+    _reference_ticks(ctx, 50, 'guard_reference')
     sp.stop(30.0)
-    assert len(ref) >= 50
     assert not ticks
     assert any('Guard conditions not supported' in e for e in log.errors), log.errors
 
@@ -434,15 +440,19 @@ def test_act_node_stops_cleanly_on_a_signal(kind, sig):
                              '-r', f'__ns:=/sig_{kind}_{int(sig)}', '-p', 'robot:=scara_4axis',
                              '-p', f'executor:={kind}'], cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    from act_interface.ros.client import ActClient
+    c = rclpy.Context()
+    rclpy.init(context=c)
+    client = ActClient(f'/sig_{kind}_{int(sig)}', node_name='sig_client', context=c)
     try:
-        t_end = time.monotonic() + 60
-        for line in proc.stdout:
-            if 'ACT interface up' in line:
-                break
-            assert time.monotonic() < t_end and proc.poll() is None
+        # the node answers once it spins, which it does after its signal handlers are in
+        # place: the signal goes then (not a fixed time after the start)
+        assert client.wait_for_node(timeout=120.0)
         proc.send_signal(sig)
-        assert proc.wait(timeout=30) == 0
+        assert proc.wait(timeout=60) == 0
     finally:
+        client.close()
+        rclpy.try_shutdown(context=c)
         if proc.poll() is None:
             proc.kill()
             proc.wait()

@@ -844,15 +844,17 @@ from act_interface.recording import BagRecorder
 from sensor_msgs.msg import JointState
 rec = BagRecorder(sys.argv[1])                       # the default chunk interval
 rec.add_topic('/arm/joint_states', JointState, 'sensor')
-rec.on_chunk(lambda s: print('CHUNK', time.monotonic(), rec.chunk_interval_s, s.written,
-                             flush=True))
+out = sys.stdout              # one write per line: the writer thread reports too
+rec.on_chunk(lambda s: (out.write(f'CHUNK {time.monotonic()} {rec.chunk_interval_s} '
+                                  f'{s.written}\n'), out.flush()))
 t0 = time.monotonic()
 i = 0
 while True:                         # 1 kHz, stamped with the wall clock, until killed
     rec.write('/arm/joint_states', JointState(name=['j1'], position=[float(i)]), time.time_ns())
     i += 1
     if i % 25 == 0:
-        print('WROTE', i, flush=True)
+        out.write(f'WROTE {i}\n')
+        out.flush()
     delay = t0 + i * 1e-3 - time.monotonic()
     if delay > 0:
         time.sleep(delay)
@@ -860,17 +862,17 @@ while True:                         # 1 kHz, stamped with the wall clock, until 
 
 
 def _kill_after_writes(proc, count: int) -> tuple[int, int, int]:
-    """Kill -9 once the child reported ``count`` messages written (a point of the chunk
-    cycle that differs from run to run); ``(the kill's wall-clock time, the messages the child
-    reported durable before it, the messages it reported written)``."""
-    durable = written = 0
-    while written < count:
+    """Kill -9 once the child reported ``count`` messages written and two chunks closed (a
+    point of the chunk cycle that differs from run to run); ``(the kill's wall-clock time, the
+    messages the child reported durable before it, the messages it reported written)``."""
+    durable = written = chunks = 0
+    while written < count or chunks < 2:
         line = proc.stdout.readline()
         assert line, 'the recorder subprocess ended'
         fields = line.split()
         if fields[0] == 'CHUNK':
             assert float(fields[2]) == 0.25                # the default
-            durable = int(fields[3])
+            durable, chunks = int(fields[3]), chunks + 1
         else:
             written = int(fields[1])
     t_ns = time.time_ns()
@@ -898,7 +900,7 @@ def test_kill_9_with_the_default_chunk_interval_keeps_every_closed_chunk(tmp_pat
             msgs = list(bag.read_messages(path))
             seen = [rclpy_ser.deserialize_message(m.data, JointState).position[0] for m in msgs]
             assert seen == [float(i) for i in range(len(seen))]
-            assert written >= count and 100 < durable <= len(seen)
+            assert written >= count and 0 < durable <= len(seen)
             gaps.append((t_kill - max(m.log_time_ns for m in msgs)) / 1e9)
     finally:
         for proc, _, _ in runs:

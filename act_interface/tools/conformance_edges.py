@@ -190,7 +190,29 @@ class EdgeChecks:
             raise CheckFailed(f'a relative rotation about a kept axis: off by {err:.3g} deg, '
                               f'the control point moved {np.abs(p - p0).max():.3g} mm')
         self._back(q0)
+        if k.n == 4:
+            detail.append(self._scara_pitch_90(q0))
         return '; '.join(detail) + f'; a kept rotation applied within {err:.1e} deg'
+
+    def _scara_pitch_90(self, q0) -> str:
+        """An absolute SCARA target at pitch exactly 90 deg keeps the yaw its matrix has
+        (Rz(c) Ry(90) Rx(a) = Rz(c - a) Ry(90): the twist about Z), not one from rounding: the
+        matrix from rpy and the one written with exact zeros reach the same joints."""
+        k = self.k
+        p0, _, _ = k.pose()
+        rounded = rot_z(math.radians(40.0)) @ rot_y(math.pi / 2) @ rot_x(math.radians(10.0))
+        exact = np.where(np.abs(rounded) < 1e-12, 0.0, rounded)
+        ends = []
+        for R in (rounded, exact):
+            k.expect(OK, 'movePTPCartesianAbs', car_point=k.carpos(p0, R))
+            k.idle()
+            k.at_rest()
+            ends.append(k.joints())
+            self._back(q0)
+        if np.max(np.abs(ends[0] - ends[1])) > 0.01:
+            raise CheckFailed(f'a pitch-90 target reached {ends[0].round(3).tolist()} as built '
+                              f'from rpy and {ends[1].round(3).tolist()} with exact zeros')
+        return 'a pitch-90 target reaches the same joints however rounded'
 
     def _ignored_rotations(self, R0):
         """Relative rotations this kind ignores entirely (spec sec. 9, swing-twist)."""
