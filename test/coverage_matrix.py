@@ -87,8 +87,10 @@ def _explanation(idl: str, n: int) -> str | None:
 
 
 def _seen(run: dict, idl: str) -> tuple[set[int], bool, bool]:
-    codes = set(run['codes'].get(idl, ())) | set(run['goal_codes'].get(idl, ()))
-    return codes, idl in run['effects'], OK in run['goal_codes'].get(idl, ())
+    """The service answers' codes, the effect, an action goal ended OK (a goal halted by
+    stop, servoOFF or an alarm ends NG: that NG is its motion's end, not an answer)."""
+    return (set(run['codes'].get(idl, ())), idl in run['effects'],
+            OK in run['goal_codes'].get(idl, ()))
 
 
 def holes(runs: dict[str, dict]) -> list[str]:
@@ -133,11 +135,12 @@ def render(runs: dict[str, dict]) -> str:
             'without an explanation below (`test/coverage_matrix.py`). Regenerate with '
             '`ACT_WRITE_COVERAGE=1 python -m pytest test/test_conformance.py`.',
             '',
-            'A cell lists the ReturnId codes the operation answered on that kind (services and '
-            'action goals): OK, NG, VE = VALUE_ERR, NS = NOT_SV_ON_ERR, SE = STATUS_ERR, '
+            'A cell lists the ReturnId codes the operation\'s service answered on that kind: '
+            'OK, NG, VE = VALUE_ERR, NS = NOT_SV_ON_ERR, SE = STATUS_ERR, '
             'FQ = FULL_MOTION_QUEUE_ERR; E = its effect was observed by a passing check '
             '(measured motion, positions, speeds, durations, refusals of what a setting '
-            'forbids, values read back exactly); A = an action goal of it ran to its end, OK.',
+            'forbids, values read back exactly); A = an action goal of it ran to its end, OK '
+            '(goals halted by stop, servoOFF or an alarm, which end NG, are checked too).',
             '']
     cols = [robot for robot, _ in KINDS]
     lines = ['| # | operation | ' + ' | '.join(cols) + ' |',

@@ -172,7 +172,8 @@ class BasicChecks:
                     k.at_rest()
         k.expect(OK, 'setSpeedJoint', spd_ratio=50)
         k.expect(OK, 'setSpeedCartesian', spd_ratio=50)
-        k.effect('setSpeedJoint', 'setSpeedCartesian')
+        # (the 1-axis robot has no motion the Cartesian ratio gates: NG either way)
+        k.effect('setSpeedJoint', *(['setSpeedCartesian'] if k.has_cartesian else []))
 
     # ------------------------------------------------------------------ bad input
     def _bad_input(self):
@@ -408,7 +409,7 @@ class BasicChecks:
                 raise CheckFailed(f'the circle passed {miss:.3f} mm from its via point (allowed '
                                   f'{allowed:.3f} mm with {len(pts)} samples)')
             details.append(f'circle through its via within {miss:.3f} mm ({len(pts)} samples)')
-            k.effect('moveLinearCartesianRel', 'moveCircularCartesianRel')
+            k.effect('moveCircularCartesianRel', *(['moveLinearCartesianRel'] if k.arm else []))
             return ', '.join(details)
         finally:
             k.call('setSpeedCartesian', spd_ratio=50)

@@ -439,17 +439,19 @@ class AlarmChecks:
                 k.expect(OK, 'movePTPJointRel', joint_points=step.tolist())
                 dist = abs(step[j])
             k.moving_away(q0, tol=0.2)
-            ahead = 0.25 * dist
-            if cart:
-                new = box0.copy()
-                x = k.pose()[0][0]
-                new[0, 1 if sign > 0 else 0] = x + sign * ahead
-                xl, yl, zl = k.limits(new)
-                res = k.call('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
-            else:
-                new = lim0.copy()
-                new[j, 1 if sign > 0 else 0] = k.joints()[j] + sign * ahead
-                res = k.call('setSoftLimitJoint', soft_limit=k.limits(new))
+            ahead = 0.2 * dist
+            for _attempt in range(ATTEMPTS):   # the arm moves on while the call travels
+                if cart:
+                    new = box0.copy()
+                    new[0, 1 if sign > 0 else 0] = k.pose()[0][0] + sign * ahead
+                    xl, yl, zl = k.limits(new)
+                    res = k.call('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
+                else:
+                    new = lim0.copy()
+                    new[j, 1 if sign > 0 else 0] = k.joints()[j] + sign * ahead
+                    res = k.call('setSoftLimitJoint', soft_limit=k.limits(new))
+                if res.return_id.id != VALUE_ERR:
+                    break
             if res.return_id.id == STATUS_ERR:
                 raise CheckSkipped(f'refused while moving: {res.return_id.comment}')
             if res.return_id.id != OK:
