@@ -203,7 +203,7 @@ MUTANTS = (
            _lying('setControlPointOffset', 'tcp_in_flange'), 'answers, not applied'),
     Mutant('cm', 'cartesian_2axis', ('circular',), _centimetres,
            'Cartesian command translations in cm, not mm'),
-    Mutant('via', 'cartesian_2axis', ('ignored_fields',), _via_validated,
+    Mutant('via', 'scara_4axis', ('ignored_fields',), _via_validated,
            "the via point's unused rotation and elbow validated (NaN refused)"),
     Mutant('relative', 'scara_4axis', ('relative_rotation',), _relative_rotation_kept,
            'relative rotations composed whole (Rx, Ry kept on a SCARA)'),
