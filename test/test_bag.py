@@ -359,7 +359,7 @@ def test_replay_loop_progress_filter_and_unknown_types(tmp_path):
     assert 'fake_msgs' in res.skipped_topics['/r/thing']
     assert calls[-1] == (21, 21, pytest.approx(0.19), pytest.approx(0.19))
     assert res.bag_s == pytest.approx(0.19)
-    assert res.wall_s == pytest.approx(2 * 0.19 / 20, abs=0.2)
+    assert res.wall_s >= 0.9 * 2 * 0.19 / 20    # paced at 20x (a lower bound: load-proof)
     only = replay(path, rate=50.0, topics=['r/status'])
     assert only.per_topic == {'/r/status': 1} and only.skipped_topics == {}
     with pytest.raises(bag.BagError, match='no messages'):

@@ -4,7 +4,6 @@ import os
 import pathlib
 import subprocess
 import sys
-import time
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / 'scripts'))
@@ -29,12 +28,12 @@ def test_build_products_exist():
 
 
 def test_second_setup_is_a_no_op():
-    t0 = time.monotonic()
+    """Nothing slow runs again: no pip, no colcon (what it prints says so; no wall-clock
+    bound, which a loaded machine could break)."""
     out = subprocess.run(['bash', str(REPO / 'scripts' / 'setup.sh')], capture_output=True,
                          text=True, timeout=600, check=True).stdout
-    elapsed = time.monotonic() - t0
     assert 'dependencies up to date' in out and 'build up to date' in out, out
-    assert elapsed < 60, f'second set-up took {elapsed:.1f} s'
+    assert 'installing requirements' not in out and 'colcon build' not in out, out
 
 
 def test_cmake_path_fix(tmp_path):
