@@ -15,9 +15,12 @@ shapes placed by Pinocchio, the floor as a half-space, the cell's boxes, all in 
   revolute joint it bounds the distance from the joint's axis to any point of the link's
   shapes, in any configuration (the joint offsets down the chain, the finger travel, the
   shapes' far corners); a prismatic joint moves every point by ``|dq|``.  Joints above both
-  links of a self pair move them together and do not count.
+  links of a self pair move them together and do not count, nor does a first joint turning
+  about the vertical for a pair with the floor (no point changes height).
 - Bullet's shapes are the exact ones shrunk by its collision margin and rounded: a pair Bullet
   finds touching (closer than 0.1 mm) is at most that close here, up to coal's tolerance.
+  Meshes are measured as Bullet shapes them: convex hulls grown by its 1 mm margin
+  (:mod:`~act_interface.collision.hulls`).
 """
 
 from __future__ import annotations
@@ -30,7 +33,8 @@ import numpy as np
 import pinocchio as pin
 
 from act_interface import errors
-from act_interface.sim.contacts import rigid_groups
+from act_interface.collision.hulls import convex_geometry
+from act_interface.sim.contacts import disabled_pairs, rigid_groups
 
 __all__ = ['DISTANCE_TOLERANCE_M', 'DISTANCE_TOLERANCE_REL', 'Clearance', 'PairSpec',
            'checked_pairs']
@@ -58,31 +62,22 @@ class PairSpec:
     floor_z_m: float = 0.0
 
 
-def checked_pairs(model, sim_filter: bool = True):
+def checked_pairs(model, sim_filter: bool = True, disabled=()):
     """``(self pairs, floor links)`` by URDF link name that Bullet checks in a world whose arm
     ``model`` (:class:`~act_interface.sim.model.RobotModel`) went through
-    :func:`~act_interface.sim.contacts.filter_collisions` (``sim_filter``) or not.
-
-    The filter's rule, read the same way (the physics cannot be asked which pairs it keeps):
-    not two links of one rigid group, of groups joined by one joint, or of the gripper; not the
-    base group against the floor.  Self pairs come in Bullet's link order.
+    :func:`~act_interface.sim.contacts.filter_collisions` (``sim_filter``, with the
+    ``disabled`` name pairs) or not: the filter's own rule
+    (:func:`~act_interface.sim.contacts.disabled_pairs`; the physics cannot be asked which
+    pairs it keeps).  Self pairs come in Bullet's link order.
     """
     name, links = model.link_name, model.links
     if not sim_filter:
         return (tuple((name[a], name[b]) for a, b in itertools.combinations(links, 2)),
                 tuple(name[k] for k in links))
+    off = disabled_pairs(model, disabled)
     group = rigid_groups(model)
-    gripper = set(model.fingers)
-    for f in model.fingers:
-        gripper.update(k for k in links if group[k] == group[model.parent[f]])
-
-    def joined(a, b):
-        ga, gb = group[a], group[b]
-        return (ga == gb or (gb != -1 and group[model.parent[gb]] == ga)
-                or (ga != -1 and group[model.parent[ga]] == gb))
-
     pairs = tuple((name[a], name[b]) for a, b in itertools.combinations(links, 2)
-                  if not joined(a, b) and not (a in gripper and b in gripper))
+                  if (a, b) not in off)
     return pairs, tuple(name[k] for k in links if group[k] != -1)
 
 
@@ -93,16 +88,21 @@ class Clearance:
     :param spec: the pairs to measure.
     :param finger_reach: per finger joint (URDF name), the largest ``|value|`` it takes over
         the gripper's travel.
+    :param mesh_hulls: meshes as convex hulls (:mod:`~act_interface.collision.hulls`);
+        ``False``: their triangles (slow; a benchmark's baseline).
     :ivar keys: per measured pair ``(kind, link_a, link_b)`` (``'self'`` pairs sorted as the
         spec gives them; ``link_b`` is ``'floor'`` or the box name).
     :ivar rates: ``(pairs, axis_num)`` rate bounds (see the module docstring), m per rad | m.
     :ivar static_keys: keys of the pairs left out (no arm joint moves them apart).
     """
 
-    def __init__(self, cfg, spec: PairSpec, finger_reach: dict[str, float] | None = None):
+    def __init__(self, cfg, spec: PairSpec, finger_reach: dict[str, float] | None = None,
+                 mesh_hulls: bool = True):
         urdf = str(cfg.urdf_path)
         self.model = m = pin.buildModelFromUrdf(urdf)
         self.geom = pin.buildGeomFromUrdf(m, urdf, pin.GeometryType.COLLISION)
+        if mesh_hulls:
+            self.geom = convex_geometry(self.geom)
         self._data = m.createData()
         objs = list(self.geom.geometryObjects)
         by_link: dict[str, list[int]] = {}
@@ -137,7 +137,7 @@ class Clearance:
         keys, rates, static = [], [], set()
         for key, ga, gb in wanted:
             for a, b in itertools.product(ga, gb):
-                r = radius.pair(a, b if b < arm_objects else None)
+                r = radius.pair(a, b if b < arm_objects else None, floor=b == floor)
                 if not np.any(r > 0.0):
                     static.add(key)
                     continue
@@ -203,14 +203,23 @@ class _Radii:
             joint = self.m.parents[joint]
         return out
 
-    def pair(self, a: int, b: int | None) -> np.ndarray:
-        """Rates of object ``a`` against object ``b`` (``None``: the static cell)."""
+    def vertical(self, j: int) -> bool:
+        """Joint ``j`` turns about a vertical axis fixed in the base (a first joint): turning
+        it changes no point's height, so no distance to the floor."""
+        if self.m.parents[j] != 0 or not self.axis[j][1]:
+            return False
+        axis = self.m.jointPlacements[j].rotation @ self.axis[j][0]
+        return abs(float(axis[2])) > 1.0 - 1e-9
+
+    def pair(self, a: int, b: int | None, floor: bool = False) -> np.ndarray:
+        """Rates of object ``a`` against object ``b`` (``None``: the static cell; ``floor``:
+        the floor's half-space, whose distance a vertical first joint does not change)."""
         ca = self.chain(self.objs[a].parentJoint)
         cb = self.chain(self.objs[b].parentJoint) if b is not None else []
         common = set(ca) & set(cb)
         out = np.zeros(len(self.arm))
         for i, j in enumerate(self.arm):
-            if j in common:
+            if j in common or (floor and self.vertical(j)):
                 continue
             for obj, chain in ((a, ca), (b, cb)):
                 if obj is not None and j in chain:

@@ -310,10 +310,13 @@ class MotionChecks:
         q0 = k.joints()
         try:
             k.expect(OK, 'movePTPJointRel', joint_points=k.small_step(0.1))
-            step = (np.array(k.small_step(0.01)) * 0.5).tolist()
+            # short steps back and forth: the queued path stays within one step (all one way,
+            # sixteen of them could reach a joint's limit or the floor on a +-360 deg joint)
+            step = np.array(k.small_step(0.01)) * 0.5
             codes = [OK]
-            for _ in range(1000):
-                codes.append(k.code('movePTPJointRel', joint_points=step))
+            for i in range(1000):
+                codes.append(k.code('movePTPJointRel',
+                                    joint_points=(step if i % 2 == 0 else -step).tolist()))
                 if codes[-1] != OK:
                     break
             k.expect(OK, 'pause')
