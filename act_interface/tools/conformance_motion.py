@@ -303,23 +303,22 @@ class MotionChecks:
 
     # ------------------------------------------------------------------ queue full
     def _queue_full(self):
-        """Fill the queue (a long first motion, short ones after it), pause it so that it
-        cannot drain, then every motion operation answers FULL_MOTION_QUEUE_ERR."""
+        """Queue a motion and pause it at once (the queue holds: it cannot drain), fill the
+        queue with short steps back and forth (the queued path stays within one step: all one
+        way they could reach a joint limit or the floor), then every motion operation
+        answers FULL_MOTION_QUEUE_ERR."""
         k = self.k
         k.expect(OK, 'setSpeedJoint', spd_ratio=1)
         q0 = k.joints()
         try:
-            k.expect(OK, 'movePTPJointRel', joint_points=k.small_step(0.1))
-            # short steps back and forth: the queued path stays within one step (all one way,
-            # sixteen of them could reach a joint's limit or the floor on a +-360 deg joint)
             step = np.array(k.small_step(0.01)) * 0.5
-            codes = [OK]
-            for i in range(1000):
+            codes = [k.code('movePTPJointRel', joint_points=step.tolist())]
+            k.expect(OK, 'pause')
+            for i in range(1, 1000):
                 codes.append(k.code('movePTPJointRel',
                                     joint_points=(step if i % 2 == 0 else -step).tolist()))
                 if codes[-1] != OK:
                     break
-            k.expect(OK, 'pause')
             st = k.state()
             if codes[-1] != FULL:
                 raise CheckFailed(f'after {len(codes)} motions the answer was {codes[-1]}')
