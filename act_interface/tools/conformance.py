@@ -355,6 +355,8 @@ class Conformance:
     def refuse_every_motion(self, code: int, what: str, skip=(), still: bool = True) -> int:
         """Every motion operation (a valid request) answers ``code``, or NG where the kind
         lacks it; the arm does not move (``still``).  Returns how many were asked."""
+        if still:
+            self.at_rest()
         q0 = self.joints()
         asked = 0
         for idl, req in self.motion_requests().items():

@@ -179,6 +179,7 @@ class BasicChecks:
     def _bad_input(self):
         from act_interface_msgs.msg import CartesianSpeed
         k, n = self.k, self.k.n
+        k.at_rest()
         q0 = k.joints()
         lim = k.soft_limits()
         bad = [('setSpeedJoint', {'spd_ratio': 101}), ('setSpeedCartesian', {'spd_ratio': 1000}),

@@ -154,6 +154,7 @@ class EdgeChecks:
     # -------------------------------------------------------------------- relative rotations
     def _relative(self):
         k = self.k
+        k.at_rest()
         q0 = k.joints()
         if k.n == 1:
             k.expect(NG, 'moveLinearCartesianRel', car_point=k.rel((0, 0, 0), (20, 0, 0)))
@@ -258,6 +259,7 @@ class EdgeChecks:
 
     def _path_box(self):
         k = self.k
+        k.at_rest()
         box = k.box()
         q0 = k.joints()
         s = k.inward()

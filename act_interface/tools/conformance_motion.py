@@ -475,8 +475,8 @@ class AlarmChecks:
             k.until(lambda: k.code('clearAlarms') == OK, 'clearAlarms OK')
             again = self._settled_clear()
             detail = self._recovery(cart, sign, j) + (
-                f' (the alarm came back {again}x while the arm settled after clearAlarms)'
-                if again else '')
+                f' (an alarm came back {again}x while the arm settled after clearAlarms: '
+                f'{"; ".join(self._came_back)})' if again else '')
             k.effect('getActiveAlarm', 'clearAlarms',
                      'setSoftLimitCartesian' if cart else 'setSoftLimitJoint')
             return f'alarm 0x{code_alarm:x}, halted, every motion refused; {detail}'
@@ -496,11 +496,14 @@ class AlarmChecks:
         and reported in the check's detail)."""
         k = self.k
         again = 0
+        self._came_back = []
         for _ in range(ATTEMPTS):
             k.at_rest('the arm holds after clearAlarms')
             if not k.state() & ALARMED:
                 return again
             again += 1
+            self._came_back += [f'0x{a.code:x} {a.description}'
+                                for a in k.call('getActiveAlarm').alarms]
             k.until(lambda: k.code('clearAlarms') == OK, 'clearAlarms OK again')
         raise CheckFailed(f'the soft-limit alarm came back {again} times after clearAlarms with '
                           f'the arm standing still')

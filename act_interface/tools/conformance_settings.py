@@ -291,6 +291,7 @@ class SettingsChecks:
     # ------------------------------------------------------------------ soft limits
     def _soft_limit_joint(self):
         k = self.k
+        k.at_rest()
         lim0, q0 = k.soft_limits(), k.joints()
         span = lim0[0, 1] - lim0[0, 0]
         tight = lim0.copy()
@@ -321,11 +322,13 @@ class SettingsChecks:
             k.call('setSoftLimitJoint', soft_limit=k.limits(lim0))
         k.expect(OK, 'movePTPJointAbs', joint_points=q0.tolist())
         k.idle()
+        k.at_rest()
         k.effect('setSoftLimitJoint', 'getSoftLimitJoint')
         return f'J1 limited to {tight[0].round(3).tolist()}: both sides refused'
 
     def _soft_limit_cartesian(self):
         k = self.k
+        k.at_rest()
         box0, q0 = k.box(), k.joints()
         p0, R0, _ = k.pose()
         s = k.inward()
@@ -373,6 +376,7 @@ class SettingsChecks:
             k.call('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
         k.expect(OK, 'movePTPJointAbs', joint_points=q0.tolist())
         k.idle()
+        k.at_rest()
         k.effect('setSoftLimitCartesian', 'getSoftLimitCartesian')
         return f'a box of 20 mm: {refused} crossing motions refused, one inside accepted'
 
