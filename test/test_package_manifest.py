@@ -26,13 +26,17 @@ README = (REPO / 'README.md').read_text()
 #: or the ROS 2 Jazzy package of the same library).
 PYTHON_KEYS = {'numpy': 'python3-numpy', 'yaml': 'python3-yaml', 'pinocchio': 'pinocchio',
                'coal': 'coal', 'pybullet': 'python3-pybullet-pip',
+               'pybullet_data': 'python3-pybullet-pip',  # ships in the pybullet wheel
                'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil',
                'pytest': 'python3-pytest', 'scipy': 'python3-scipy'}
 #: ROS packages a full Jazzy install has and this environment (PyPI wheels) does not.
 ROS_ELSEWHERE = {'launch', 'launch_ros'}
 #: Import name -> pip name of the libraries README lists as having no rosdep key.
 PIP_NAMES = {'mcap': 'mcap', 'rosbags': 'rosbags', 'ruckig': 'ruckig',
-             'imageio_ffmpeg': 'imageio-ffmpeg', 'toppra': 'toppra'}
+             'imageio_ffmpeg': 'imageio-ffmpeg', 'toppra': 'toppra',
+             'example_robot_data': 'example-robot-data', 'eaik': 'eaik',
+             'pytracik': 'pytracik', 'viser': 'viser', 'yourdfpy': 'yourdfpy',
+             'trimesh': 'trimesh', 'websockets': 'websockets', 'playwright': 'playwright'}
 #: The README sentence that lists them.
 NO_KEY_LINE = 'Python libraries without a rosdep key'
 
@@ -139,7 +143,7 @@ def test_the_libraries_without_a_key_are_pinned_as_requirements_txt_pins_them():
     # ... and README's pip line for a Jazzy workspace installs them at those versions.
     (pip_line,) = [ln for ln in README.splitlines() if ln.startswith('pip install ')]
     for name, version in pins.items():
-        if name != 'toppra':                # tests only
+        if name not in ('toppra', 'example-robot-data', 'pytracik', 'playwright'):  # tests
             assert f'{name}=={version}' in pip_line, name
 
 
@@ -163,7 +167,7 @@ def readme_parameter_rows() -> dict[str, str]:
         m = re.match(r'\| (`[^|]+`) \|', ln)
         if not m:
             continue
-        names = re.findall(r'`([a-z][a-z_0-9]*)`', m.group(1))
+        names = re.findall(r'`([a-z][a-z_0-9.]*)`', m.group(1))   # constraints.goal_time
         for suffix in re.findall(r'/ `(_[a-z]+)`', m.group(1)):   # `x_rad` / `_m`
             names.append(names[0].rsplit('_', 1)[0] + suffix)
         for name in names:
