@@ -181,3 +181,43 @@ def test_after_a_joint_limit_alarm_only_motions_back_in_are_accepted(six):
     six.ok('goHome')
     six.settle()
     assert six.alarms() == []
+
+
+
+def test_an_acknowledged_limit_alarm_stays_acknowledged_in_the_margin_band():
+    """Halted past a limit by its 0.5 deg margin, the arm settles back into the band between
+    the limit and the margin: the acknowledged alarm must not come back while it wavers there,
+    only after the arm was back inside the limit itself.  The safety monitor of a real core,
+    fed measured states that sit exactly where the test wants them."""
+    import dataclasses
+    cfg = load_config('articulated_6axis')
+    sim = Simulation(cfg)
+    core = ActCore(cfg, sim, collision_check=False)
+    try:
+        snap0 = core.step()
+        raised = []
+        monitor = type(core.safety)(core.ru, core.kin.spec,
+                                    lambda code, kind, text: raised.append(code), core._lock)
+        settings = core.settings
+        limits = np.array(settings.soft_limit_joint)
+        limits[0, 1] = snap0.q[0]                       # J1's upper limit where it stands
+        settings = dataclasses.replace(settings, soft_limit_joint=limits)
+
+        def measure(offset_deg):
+            q = snap0.q.copy()
+            q[0] += np.radians(offset_deg)
+            snap = dataclasses.replace(snap0, q=q)
+            monitor.check(snap, sim, {code: None for code in raised}, True, q, settings)
+
+        measure(0.51)
+        assert raised == [ALARM_JOINT_SOFT_LIMIT]
+        raised.clear()
+        monitor.acknowledge({})                          # clearAlarms
+        for offset in (0.49, 0.51, 0.3, 0.52):           # wavering across the band's edge
+            measure(offset)
+            assert raised == [], offset
+        measure(-0.1)                                    # back inside the limit
+        measure(0.51)                                    # a new crossing: the alarm again
+        assert raised == [ALARM_JOINT_SOFT_LIMIT]
+    finally:
+        sim.close()

@@ -129,7 +129,11 @@ class SafetyMonitor:
                             f'control point {"xyz"[k]} = {p[k] * L:.4g} '
                             f'{self.units.length_name} crossed the Cartesian soft limit '
                             f'{box.lower[k] * L:.4g} .. {box.upper[k] * L:.4g}')
-        if i is None and k is None:
+        if self._limit_ack and joints.inside(snap.q) and (
+                not self.spec.has_cartesian or box.inside(snap.tcp_in_robot[:3, 3])):
+            # back inside the limits themselves, not only the alarm's margin band: an arm
+            # halted at the band's edge settles a little back into it, and a reset there
+            # re-raised the alarm as it wavered across the edge
             self._limit_ack = False
 
     def acknowledge(self, alarms: dict) -> None:
