@@ -37,6 +37,10 @@ def _alarm_state(a, code):
     alarms = a.ok('getActiveAlarm').alarms
     assert [(al.code, al.type) for al in alarms] == [(code, FAULT)], alarms
     a.wait_state(lambda st: not st & MOVING, 'halted')
+    # getState answers from the core at once; the cached snapshot is the last finished
+    # cycle's (a cycle that raised left the one before): wait for a cycle after the alarm.
+    wait_until(lambda: code in [al.code for al in a.node.core.snapshot().alarms],
+               what='a control cycle after the alarm')
     status = a.node.core.snapshot()
     assert status.queue_length == 0 and not a.node.core.executor.queue_length
 
