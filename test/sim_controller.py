@@ -134,12 +134,16 @@ class SimController:
             return
         if self._goal is not None and serial is not None and self.arm is not None:
             self.arm.goal_ended(self._goal[0], True, False, 'preempted')
-        # as JTC: from the state it holds now to the first point (its time > 0)
-        zero = np.zeros((1, q.shape[1]))
         # time 0: the stamp on this controller's clock (in cycles), or now (stamp 0)
         start = self.cycle if not stamp_ns else stamp_ns / (self.dt * 1e9)
-        self._traj = (start, np.concatenate([[0.0], times]),
-                      np.vstack([self._q_target[None, :], q]), np.vstack([zero, qd]))
+        # as JTC: from the state it holds now (the time it takes the trajectory) to the first
+        # point when that is still ahead; once past it, among the trajectory's own points
+        now_s = (self.cycle - start) * self.dt
+        if now_s < times[0]:
+            zero = np.zeros((1, q.shape[1]))
+            times = np.concatenate([[now_s], times])
+            q, qd = np.vstack([self._q_target[None, :], q]), np.vstack([zero, qd])
+        self._traj = (start, times, q, qd)
         self._goal = None if serial is None else (
             serial, self.cycle + int(round(times[-1] / self.dt)))
 

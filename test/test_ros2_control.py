@@ -70,6 +70,20 @@ def _same_pose(n: NodeUnderTest, robot: StandIn, tol_mm: float = 1e-6) -> None:
                what=lambda: f'the same pose in both nodes (gaps {gaps[-5:]} mm)', poll=0.05)
 
 
+def _same_joints(n: NodeUnderTest, robot: StandIn, tol_deg: float = 1e-6) -> None:
+    """At rest, the ACT node's joints are the stand-in's measured ones (1e-6 deg) once the
+    last settling micro-degrees have reached both (a motion ends within the arrival
+    tolerance, 1e-5 rad, of its end: the arm may still settle below it)."""
+    gaps = []
+
+    def gap() -> float:
+        theirs = np.asarray(robot.call('getFeedbackPosJoint').pos[:6])
+        gaps.append(float(np.max(np.abs(theirs - np.asarray(n.joints())))))
+        return gaps[-1]
+    wait_until(lambda: gap() < tol_deg, poll=0.05,
+               what=lambda: f'the same joints in both nodes (gaps {gaps[-5:]} deg)')
+
+
 @pytest.fixture(scope='module')
 def standin6(tmp_path_factory):
     robot = StandIn('articulated_6axis', tmp_path_factory.mktemp('standin') / 'robot.log',
@@ -87,8 +101,7 @@ def test_moves_land_where_the_standin_measures_them(standin6, mode):
         res = n.client.move('movePTPJointAbs', joint_points=target, timeout=2 * WAIT_S)
         assert res.return_id.id == OK, res.return_id.comment
         np.testing.assert_allclose(n.joints(), target, atol=1e-3)
-        theirs = standin6.call('getFeedbackPosJoint').pos[:6]
-        np.testing.assert_allclose(theirs, n.joints(), atol=1e-6)
+        _same_joints(n, standin6)
         res = n.client.move('moveLinearCartesianRel', car_point=carpos((0.0, 60.0, -40.0)),
                             timeout=2 * WAIT_S)
         assert res.return_id.id == OK, res.return_id.comment

@@ -142,6 +142,17 @@ def test_points_ahead_of_a_takeover():
     rel, first = points_ahead(times, 0.7)
     assert first == 2 and rel.tolist() == pytest.approx([0.3, 0.8])
     assert points_ahead(times, 1.6) is None
+    # inside the trajectory, a first point closer than min_first_s is skipped (not the last)
+    rel, first = points_ahead(times, 0.45, min_first_s=0.1)
+    assert first == 2 and rel.tolist() == pytest.approx([0.55, 1.05])
+    rel, first = points_ahead(times, 0.45, min_first_s=0.01)
+    assert first == 1 and rel.tolist() == pytest.approx([0.05, 0.55, 1.05])
+    rel, first = points_ahead(times, 1.45, min_first_s=0.1)          # the last is kept
+    assert first == 3 and rel.tolist() == pytest.approx([0.05])
+    rel, first = points_ahead(times, -0.05, min_first_s=0.1)         # before time 0: kept
+    assert first == 0 and rel.tolist() == pytest.approx([0.05, 0.55, 1.05, 1.55])
+    rel, first = points_ahead([0.2, 0.5], 0.15, min_first_s=0.1)     # after time 0: skipped
+    assert first == 1 and rel.tolist() == pytest.approx([0.35])
 
 
 # ------------------------------------------------------------------ goal refusals ------------

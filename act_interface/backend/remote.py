@@ -34,6 +34,7 @@ brake along the path).
 
 from __future__ import annotations
 
+import collections
 import threading
 import time
 from typing import Protocol
@@ -64,6 +65,15 @@ MAX_GOAL_POINTS = 300
 #: the rest at the end of a streamed trajectory is repeated this long after it (s), so that a
 #: late message is never one that "ended in the past"
 REST_TAIL_S = 1.0
+
+#: the arm runs the plan this long after our executor (s): the stamps lie that far ahead, so
+#: that a cycle of ours that runs late (a loaded machine) still commands the arm ahead of
+#: time, and the arm never gets ahead of the commands we have checked it against
+STAMP_DELAY_S = 0.02
+#: cycles over which our clock at a cycle is read (the least late reading is the anchor): a
+#: few, so that a loop that dropped time (fell too far behind) is soon anchored anew (an
+#: anchor of before the drop would stamp the plan in the past; a late one only delays it)
+ANCHOR_CYCLES = 8
 
 #: a hold (stream mode): at rest at the last commanded position this many cycles ahead (the
 #: arm lags its command by a few cycles: it stops where it was commanded to be, not behind)
@@ -189,6 +199,7 @@ class RemoteArm:
         self._controller_seen = False
         self.check_every = max(1, round(CHECK_PERIOD_S / self.dt))
         self._steps = 0
+        self._cycle_clock: collections.deque = collections.deque(maxlen=ANCHOR_CYCLES)
         # figures for diagnostics and tests
         self.stream_messages = 0
         self.goals_sent = 0
@@ -338,6 +349,7 @@ class RemoteArm:
         if self._steps % self.check_every == 0:
             self.set_controller_problem(self.transport.controller_problem())
         self._steps += 1
+        self._cycle_clock.append(int(self.now_ns()) - int(round(self._steps * self.dt * 1e9)))
         cmd, self._cmd = self._cmd, None
         allowed = (cmd is not None and self._servo and not self._estop
                    and not self.joints.stale_reason(self.now_ns()))
@@ -355,22 +367,32 @@ class RemoteArm:
                 self._since_stream = 0
                 self._stream_key = key
                 self._stream(cmd)
-        elif seg is not None and seg.kind != 'gripper' and (
-                self._sent is None or seg.key != self._sent.key):
+        elif seg is None:
+            self._anchor = None          # idle: the next goal's time base is taken anew
+        elif seg.kind != 'gripper' and (self._sent is None or seg.key != self._sent.key):
             self._send_goal(cmd, seg)
         if seg is not None and seg.kind == 'gripper' and self.has_gripper:
             self._gripper(cmd, seg)
 
-    def _stamp(self, at_rest: bool) -> int:
-        """Now on the controller's clock (ns; 0: unstamped, "when taken"), with one offset
-        while the arm moves (successive messages must agree in time: the controller switches
-        between them at any moment), taken anew while it stands (then any timing agrees)."""
-        if at_rest or self._anchor is None:
+    def _stamp(self, idle: bool) -> int:
+        """This cycle on the controller's clock (ns; 0: unstamped, "when taken").
+
+        Counted in command cycles from an anchor (the controller's clock then, from its
+        joint_states), not read off our clock each time: every message places the executor's
+        plan on the same time base, however late our loop ran the cycle that sent it (a
+        controller that takes over from its own state at a time of the new message finds
+        that state on the new message's path).  The anchor is taken anew only while the
+        executor is idle (nothing to keep in time; our cycles and the clock may have parted
+        since) and when commanding (re)starts."""
+        if idle or self._anchor is None:
             estimate = self.their_clock.offset_ns()
-            self._anchor = 'unstamped' if estimate is None else estimate
+            # our clock at cycle 0: the least late of the recent cycles (a late cycle's
+            # reading would put the whole plan that much later)
+            self._anchor = 'unstamped' if estimate is None else \
+                min(self._cycle_clock) + estimate
         if self._anchor == 'unstamped':
             return 0
-        return int(self.now_ns()) + self._anchor
+        return self._anchor + int(round((self._steps * self.dt + STAMP_DELAY_S) * 1e9))
 
     def _stream(self, cmd: JointCommand) -> None:
         """The next setpoints, the rest of the segment to rest, and that rest held (a
@@ -384,16 +406,18 @@ class RemoteArm:
             qd = np.zeros_like(q)
             qdd = np.zeros_like(q)
         else:
-            # the previews uncorrected (the first point is the corrected setpoint; the next
-            # message replaces the rest one cycle later)
-            _, q_ahead, qd_ahead, qdd_ahead, _ = seg.samples(self.dt, k - 1, corrected=False)
+            # corrected as the executor commands them (the corrected setpoints of the next
+            # cycles, exactly): every message's points lie on one path, so the controller
+            # taking over from a state of the last one at any time finds it on the new one
+            _, q_ahead, qd_ahead, qdd_ahead, _ = seg.samples(self.dt, k - 1)
             times_list, q_list = [times], [cmd.q[None, :], q_ahead]
             qd_list, qdd_list = [cmd.qd[None, :], qd_ahead], [cmd.qdd[None, :], qdd_ahead]
             # (the setpoint of time dt is the law's state now: time tau is the law's tau - dt)
             left = seg.remaining_s - (k - 1) * self.dt
             if left > 1e-9:
                 step = max(TAIL_CYCLES * self.dt, left / MAX_TAIL_POINTS)
-                t_tail, q_tail, qd_tail, qdd_tail, _ = seg.later((k - 1) * self.dt, step)
+                t_tail, q_tail, qd_tail, qdd_tail, _ = seg.later((k - 1) * self.dt, step,
+                                                                  corrected=True)
                 times_list.append(t_tail + k * self.dt)
                 q_list.append(q_tail)
                 qd_list.append(qd_tail)
@@ -404,8 +428,7 @@ class RemoteArm:
         q = np.vstack([q, q[-1:]])
         qd = np.vstack([qd, np.zeros((1, qd.shape[1]))])
         qdd = np.vstack([qdd, np.zeros((1, qdd.shape[1]))])
-        at_rest = not (np.any(cmd.qd) or np.any(cmd.qdd))
-        self.transport.send_stream(self._stamp(at_rest), times, q, qd, qdd)
+        self.transport.send_stream(self._stamp(seg is None), times, q, qd, qdd)
         self.stream_messages += 1
 
     def _send_goal(self, cmd: JointCommand, seg) -> None:
@@ -422,9 +445,10 @@ class RemoteArm:
             serial = self._goal_latest = self._serial
             self._goal_motion[serial] = seg.motion_id
         self._sent = seg
-        # stamp 0, as MoveIt sends goals: each starts when the controller takes it (a goal
-        # replaces the whole trajectory, changes of plan come with the lead)
-        self.transport.send_goal(serial, 0, times, q, qd, qdd)
+        # stamped as the stream (not 0, "when taken"): a goal that replaces a running one at
+        # speed (a pause's brake, announced ahead) continues it at the same time of the plan
+        # whatever the transport's and the controller's delay before it takes it
+        self.transport.send_goal(serial, self._stamp(False), times, q, qd, qdd)
         self.goals_sent += 1
 
     def _gripper(self, cmd: JointCommand, seg) -> None:

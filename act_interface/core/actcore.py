@@ -266,16 +266,28 @@ class ActCore:
             with self._lock:
                 self.arrivals.poll(snap.q)
         self.trajectories.on_feedback(snap.q, snap.qd)
-        self.safety.check(snap, self.backend, self.alarms, self.servo_on, self._commanded(),
-                          self.settings)
+        self.safety.check(snap, self.backend, self.alarms, self.servo_on,
+                          self._commanded(snap.q), self.settings)
         return snap
 
-    def _commanded(self) -> np.ndarray:
+    def _commanded(self, q_measured) -> np.ndarray:
         """What the measured joints are checked against: this cycle's command, or (a lagging
-        backend) the commands of the tracking window before the feedback was measured."""
+        backend) the commanded path: the commands of the tracking window before the feedback
+        was measured and, when the arm is near none of them, the running segment's setpoints
+        of the window ahead too (already sent to the arm's controller, which runs them at
+        their stamps: a cycle of ours that ran late has not issued them yet)."""
         if self.lagging and self.commands.count:
             age = max(0, int(self._now_ns()) - self._feedback_ns) / (self.cycle_s * 1e9)
-            return self.commands.window(self._cycle - self._window - int(np.ceil(age)))[1]
+            past = self.commands.window(self._cycle - self._window - int(np.ceil(age)))[1]
+            lim = self.safety.tracking_limit
+            if np.min(np.max(np.abs(past - q_measured) / lim, axis=1)) <= 1.0:
+                return past
+            with self._lock:
+                seg = self.executor.segment()
+            if seg is None or seg.kind == 'gripper':
+                return past
+            ahead = seg.samples(self.cycle_s, self._window, corrected=False)[1]
+            return np.vstack([past, ahead])
         return self.executor.command()[0]
 
     def _controller_failed(self, motion_id: int, reason: str) -> None:

@@ -18,6 +18,8 @@ that the control loop feeds every cycle (tolerances, feedback, outcome).
 
 from __future__ import annotations
 
+import collections
+
 import numpy as np
 
 from act_interface import errors
@@ -43,6 +45,10 @@ TRAJECTORY_OP = 'FollowJointTrajectory'
 MIN_LEAD_CYCLES = 3
 #: the longest (s of the arm's time)
 MAX_LEAD_S = 1.0
+#: how close (rad | m) a trajectory's first points must be to where the arm stands for a hold
+REST_MATCH = 1e-4
+#: cycles over which the least late reading of ``clock - executor time`` is taken
+CLOCK_OFFSET_CYCLES = 64
 
 
 class TrajectoryOps:
@@ -76,9 +82,11 @@ class TrajectoryOps:
         self.lead_s = MIN_LEAD_CYCLES * cycle_s
         self.last_command = None     # (q, qd, qdd) of the last setpoint
         self._runs: dict[int, TrajectoryRun] = {}
-        # (executor time, node clock) of the last control cycle: the node's time of a moment
-        # of the executor's, exact whichever thread asks in which part of the cycle
-        self._clock_at = None
+        # the node's clock minus the executor's time (ns): one value while the arm is
+        # commanded to move (see on_feedback), whichever thread asks in which part of a cycle
+        self._clock_offset = None
+        self._offsets: collections.deque = collections.deque(maxlen=CLOCK_OFFSET_CYCLES)
+        self._elapsed_before = None
 
     # ------------------------------------------------------------------ the entry points
     def check(self, goal: TrajectoryGoal) -> PreparedGoal:
@@ -105,19 +113,23 @@ class TrajectoryOps:
                                               errors.to_return_id(exc)[1]) from exc
         return g
 
-    def follow(self, goal, source: str = 'goal') -> TrajectoryRun:
+    def follow(self, goal, source: str = 'goal', superseded=None) -> TrajectoryRun:
         """Plan and place a checked goal (:meth:`check`; a plain goal is checked first).  A goal
         that cannot run (its points off the start, a limit, a collision) ends at once with its
         code and reason: what it was to replace stops on its path all the same (JTC: an
         accepted goal preempts the one before, whatever becomes of it).
 
         :param source: ``'goal'`` (an action goal) or ``'topic'`` (a joint_trajectory message).
+        :param superseded: ``() -> bool``: a newer message came meanwhile (JTC takes the
+            newest message at its update, those before it never run): then, when its turn to
+            be planned comes, this one is dropped (``run.superseded``), nothing changes.
         """
         try:
             g = goal if isinstance(goal, PreparedGoal) else self.check(goal)
         except TrajectoryGoalError as exc:
             return TrajectoryRun.refused(exc.error_code, exc.message)
-        attempt = {'lead_s': self.lead_s, 'replaced': [], 'inherit': None}
+        attempt = {'lead_s': self.lead_s, 'replaced': [], 'inherit': None, 'goal': g,
+                   'superseded': superseded}
         runs = []
 
         def prepare_start():
@@ -131,6 +143,10 @@ class TrajectoryOps:
 
         try:
             self.queue.replace(TRAJECTORY_OP, prepare_start, plan, on_queued)
+        except _Superseded:
+            run = TrajectoryRun.refused(INVALID_GOAL, 'superseded by a newer message')
+            run.superseded = True
+            return run
         except Exception as exc:  # noqa: BLE001 - servo off, alarm, queue full, limits
             code = exc.error_code if isinstance(exc, TrajectoryGoalError) else INVALID_GOAL
             message = self._collision_text(exc) if isinstance(exc, errors.CollisionError) \
@@ -151,6 +167,8 @@ class TrajectoryOps:
 
     def _replacement(self, attempt: dict, source: str):
         """Under the lock: where the new trajectory starts and how it is placed."""
+        if attempt['superseded'] is not None and attempt['superseded']():
+            raise _Superseded()
         ex = self.executor
         if 'elapsed_at' in attempt:     # the arm went on past the takeover: look further ahead
             went_on = ex.elapsed_s - attempt['elapsed_at']
@@ -181,6 +199,9 @@ class TrajectoryOps:
         st = ex.state_before(first) if first is not None else ex.end_state()
         behind = sum(self._runs[m].duration_s for m in tail)
         wait_s = max(attempt['lead_s'], ex.time_to_idle() - behind)
+        rest_ns = _initial_rest_ends_ns(attempt['goal'], st.q)
+        if rest_ns is not None:     # it holds there first: take it as late as that allows
+            wait_s = max(wait_s, (rest_ns - now) * 1e-9)
         start_at = ex.elapsed_s + wait_s
         attempt['start_ns'] = now + int(round(wait_s * 1e9))
 
@@ -197,7 +218,7 @@ class TrajectoryOps:
         """The motion from ``start`` through the points still ahead at its takeover."""
         q0 = np.asarray(start[0] if isinstance(start, tuple) else start, dtype=float)
         tau_s = (attempt['start_ns'] - g.stamp_ns) * 1e-9 if g.stamp_ns else 0.0
-        ahead = points_ahead(g.times, tau_s)
+        ahead = points_ahead(g.times, tau_s, min_first_s=self.cycle_s)
         if ahead is None or ahead[0][-1] <= 1e-6:
             raise TrajectoryGoalError(OLD_HEADER_TIMESTAMP, 'the trajectory ends before its turn '
                                       'comes (header.stamp + the last time_from_start)')
@@ -276,10 +297,33 @@ class TrajectoryOps:
 
     def _now_of_executor(self) -> int:
         """The node's clock (ns) at the executor's present time (under the lock)."""
-        at = self._clock_at
-        if at is None:
+        if self._clock_offset is None:
             return self.now_ns()
-        return at[1] + int(round((self.executor.elapsed_s - at[0]) * 1e9))
+        return int(round(self.executor.elapsed_s * 1e9)) + self._clock_offset
+
+    def _track_clock(self) -> None:
+        """After each cycle: the offset between the node's clock and the executor's time.
+
+        The executor advances one command cycle per control cycle, the clock by however long
+        the loop took, so ``clock - executor time`` read each cycle jitters by the loop's
+        lateness (ms).  Two trajectories placed through two such readings would be on two
+        time bases: a replacement at speed would take over a few ms off the path it
+        continues (what JTC, sampling every trajectory in ROS time, never does).  So the
+        offset is the smallest reading of the last :data:`CLOCK_OFFSET_CYCLES` (the least
+        late cycle), and it is held while the arm is commanded to move (a replacement then
+        continues the running trajectory exactly); it is taken anew while the command is at
+        rest (the loop may have dropped time meanwhile: then any time base agrees)."""
+        elapsed = self.executor.elapsed_s
+        if self._elapsed_before is None or \
+                abs(elapsed - self._elapsed_before - self.cycle_s) > 1e-9:
+            self._offsets.clear()   # the executor did not step (servo off): a new relation
+        self._elapsed_before = elapsed
+        self._offsets.append(int(self.now_ns()) - int(round(elapsed * 1e9)))
+        command = self.last_command
+        at_rest = command is None or not self.executor.moving or \
+            not (np.any(command[1]) or np.any(command[2]))
+        if self._clock_offset is None or at_rest:
+            self._clock_offset = min(self._offsets)
 
     # ------------------------------------------------------------------ query_state
     def active_run(self) -> TrajectoryRun | None:
@@ -318,7 +362,7 @@ class TrajectoryOps:
         """The measured joints after every cycle: path and goal tolerances of the running
         trajectory (stop it on a path violation, end its settling hold once within the goal
         tolerance)."""
-        self._clock_at = (self.executor.elapsed_s, self.now_ns())
+        self._track_clock()
         if not self._runs:
             return
         with self._lock:
@@ -335,3 +379,27 @@ class TrajectoryOps:
                 self.queue.cancel(active, reason=run.stop_reason)
             elif action == 'settled':
                 self.executor.end_settle(active)
+
+
+class _Superseded(Exception):
+    """A newer joint_trajectory message came before this one's turn to be planned."""
+
+
+def _initial_rest_ends_ns(goal: PreparedGoal | None, q_start) -> int | None:
+    """When a stamped trajectory starting from rest at ``q_start`` first holds there (its
+    first points at ``q_start``, at rest: a motion announced ahead), the node time (ns) of
+    the last of them before it moves; ``None`` otherwise.  Taken over anywhere up to then, it
+    is the same motion: so it is taken then, leaving its planning all the time the hold
+    gives (JTC takes it at once and holds; the arm does the same here)."""
+    if goal is None or not goal.stamp_ns:
+        return None
+    q_goal = np.asarray(q_start, dtype=float)[goal.joints]
+    last = None
+    for k in range(len(goal.times) - 1):        # the last point is never the takeover
+        still = float(np.max(np.abs(goal.positions[k] - q_goal))) <= REST_MATCH
+        for values in (goal.velocities[k], goal.accelerations[k]):
+            still = still and (values is None or not np.any(values))
+        if not still:
+            break
+        last = k
+    return None if last is None else goal.stamp_ns + int(round(goal.times[last] * 1e9))

@@ -61,6 +61,7 @@ class TrajectoryRun:
     :ivar source: ``'goal'`` (an action goal) or ``'topic'`` (a joint_trajectory message).
     :ivar successor: the run that carries this run's goal on (a joint_trajectory message
         replaced its trajectory), or ``None``.
+    :ivar superseded: a joint_trajectory message dropped unplanned: a newer one came first.
     """
 
     def __init__(self, motion_id=None, record=None, path: Tolerances | None = None,
@@ -88,6 +89,7 @@ class TrajectoryRun:
         self.duration_s = 0.0        # the motion's duration, settling hold included
         self.notes: list[str] = []   # what the goal asked that JTC passes over (logged)
         self.successor: TrajectoryRun | None = None
+        self.superseded = False      # dropped: a newer message came before its turn
         self.predecessor: TrajectoryRun | None = None
         self._desired = None
         self._progress = 0.0

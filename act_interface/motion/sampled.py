@@ -104,11 +104,17 @@ def knots_from_points(start, times, positions, velocities, accelerations) -> lis
     return knots
 
 
-def points_ahead(times, takeover_s: float, eps_s: float = 1e-9):
+def points_ahead(times, takeover_s: float, eps_s: float = 1e-9, min_first_s: float = 0.0):
     """Which points a trajectory still has ahead when it takes over at ``takeover_s`` of its
     own time (``times`` count from its time 0: ``header.stamp``, or the takeover when the
     stamp is 0; ``takeover_s < 0``: the stamp is still in the future).
 
+    :param min_first_s: when the takeover falls inside the trajectory (after its time 0),
+        a first point ahead closer than this (s) is skipped too, unless it is the last: the
+        segment from the state to it would be shorter than a command cycle (sampled by no
+        setpoint), and the state, read off the trajectory it replaces, differs from that
+        point by that one's interpolation error: over a fraction of a millisecond, an
+        acceleration of no meaning (the segment to the next point absorbs it).
     :returns: ``(times after the takeover, index of the first point kept)``; a point at the
         takeover itself (within ``eps_s``) is kept at time 0; ``None`` when every point is
         behind.  Points already behind are skipped (the trajectory goes from the state to
@@ -119,6 +125,9 @@ def points_ahead(times, takeover_s: float, eps_s: float = 1e-9):
     if not len(ahead):
         return None
     first = int(ahead[0])
+    if takeover_s > eps_s and first < len(times) - 1 and \
+            eps_s < times[first] - takeover_s < min_first_s:
+        first += 1
     rel = times[first:] - takeover_s
     rel[0] = max(rel[0], 0.0) if rel[0] > eps_s else 0.0
     return rel, first

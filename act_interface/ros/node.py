@@ -55,6 +55,9 @@ __all__ = ['ActNode']
 
 #: Samples of the control loop's period kept (a ring), for the loop's statistics.
 LOOP_PERIOD_SAMPLES = 4096
+#: on wall-clock stamps a late control loop runs its missed cycles back to back up to this
+#: far behind (s); beyond it, the time is dropped (a machine that cannot keep the pace)
+MAX_CATCH_UP_S = 0.5
 #: How the start message names the node's clock (ros/clock.py).
 CLOCK_WORDS = {'simulated': 'simulated time on /clock', 'ros': 'ROS time (use_sim_time)',
                'wall': 'wall-clock stamps'}
@@ -168,6 +171,7 @@ class ActNode(Node):
         self.step_times = np.zeros(LOOP_PERIOD_SAMPLES)
         self.loop_count = 0
         self.loop_overruns = 0
+        self.loop_dropped_s = 0.0   # wall-clock time the loop dropped (fell too far behind)
         self.frames.start(time.time_ns())
         self._running = True
         self._closed = False
@@ -237,6 +241,12 @@ class ActNode(Node):
 
     def _control_loop(self) -> None:
         period = self.cfg.cmd_cycle_s / self.time_scale  # wall-clock seconds
+        # On wall-clock stamps the motions' time is the clock's: trajectories are stamped and
+        # placed in it (here and by a ros2_control arm), so a late loop runs the missed cycles
+        # back to back rather than dropping them (its executor would run behind the clock by
+        # every stall).  Simulated time is the cycles' own: there a stall is simply dropped.
+        catch_up = self.clock.mode == 'wall'
+        late = False
         next_t = time.monotonic()
         last = next_t
         due = dict.fromkeys(params.RATE_PARAMETERS, 0.0)
@@ -263,9 +273,14 @@ class ActNode(Node):
             delay = next_t - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
+                late = False
             elif delay < -period:
-                self.loop_overruns += 1
-                next_t = time.monotonic()  # fell behind by more than a cycle: do not spiral
+                if not late:             # a stall (one, however many cycles it costs)
+                    self.loop_overruns += 1
+                late = True
+                if not catch_up or delay < -MAX_CATCH_UP_S:
+                    next_t = time.monotonic()  # the time is dropped: do not spiral
+                    self.loop_dropped_s += -delay
 
     def _publish(self, snap, due: dict) -> None:
         """One cycle's topics and action feedback (the loop's step after ``core.step``;

@@ -18,6 +18,7 @@ the core (the arm decelerates on the trajectory's path).
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass
 
@@ -155,6 +156,8 @@ class TrajectoryAction:
         self.sub = node.create_subscription(JointTrajectory, self.topic, self._on_trajectory,
                                             10, callback_group=group)
         self.rejected = 0
+        self._topic_serial = 0     # joint_trajectory messages received (the newest wins)
+        self._topic_lock = threading.Lock()
 
     @property
     def published_states(self) -> int:
@@ -270,7 +273,13 @@ class TrajectoryAction:
         except TrajectoryGoalError as exc:
             self.log.error(f'{self.topic}: message ignored: {exc.message}')
             return
-        run = traj.follow(prepared, source='topic')
+        with self._topic_lock:
+            self._topic_serial += 1
+            serial = self._topic_serial
+        run = traj.follow(prepared, source='topic',
+                          superseded=lambda: self._topic_serial != serial)
+        if run.superseded:
+            return
         if not run.accepted:
             self.log.error(f'{self.topic}: the trajectory cannot run: {run.error_string}')
             return
