@@ -310,20 +310,30 @@ class TrajectoryOps:
         time bases: a replacement at speed would take over a few ms off the path it
         continues (what JTC, sampling every trajectory in ROS time, never does).  So the
         offset is the smallest reading of the last :data:`CLOCK_OFFSET_CYCLES` (the least
-        late cycle), and it is held while the arm is commanded to move (a replacement then
-        continues the running trajectory exactly); it is taken anew while the command is at
-        rest (the loop may have dropped time meanwhile: then any time base agrees)."""
+        late cycle), and it is held while the arm is commanded to move or a trajectory
+        placed with it is still to move (a replacement then continues the running trajectory
+        exactly); it is taken anew while nothing is to move (the loop may have dropped time
+        meanwhile: then any time base agrees)."""
         elapsed = self.executor.elapsed_s
         if self._elapsed_before is None or \
                 abs(elapsed - self._elapsed_before - self.cycle_s) > 1e-9:
             self._offsets.clear()   # the executor did not step (servo off): a new relation
         self._elapsed_before = elapsed
         self._offsets.append(int(self.now_ns()) - int(round(elapsed * 1e9)))
-        command = self.last_command
-        at_rest = command is None or not self.executor.moving or \
-            not (np.any(command[1]) or np.any(command[2]))
-        if self._clock_offset is None or at_rest:
+        if self._clock_offset is None or self._nothing_to_keep_in_time():
             self._clock_offset = min(self._offsets)
+
+    def _nothing_to_keep_in_time(self) -> bool:
+        """The arm is commanded to stand and nothing queued moves it: no placed trajectory
+        depends on the clock offset (one that holds first and then moves does: the offset it
+        was placed with is kept until it has run)."""
+        command = self.last_command
+        if command is None or not self.executor.moving:
+            return True
+        if np.any(command[1]) or np.any(command[2]):
+            return False
+        end = self.executor.end_state().q
+        return bool(np.max(np.abs(np.asarray(end) - np.asarray(command[0]))) <= REST_MATCH)
 
     # ------------------------------------------------------------------ query_state
     def active_run(self) -> TrajectoryRun | None:
