@@ -11,6 +11,8 @@ back), a missing joint named, a refused goal answered NG with the controller's r
 missing controller, the tracking check against the commanded path, the gripper.
 """
 
+import re
+
 import numpy as np
 import pytest
 from sim_controller import SimController
@@ -200,7 +202,10 @@ def test_ptp_ends_once_the_arm_has_arrived_where_the_simulation_lands(rig):
                                atol=1e-3)
     sent = rig.ctl.sent
     if rig.arm.mode == 'stream':
-        assert sent['stream'] - before >= n and sent['goal'] == 0   # one per cycle
+        # one per cycle while it moves (none once it stands: the controller holds the end)
+        moving = round(float(re.search(r'([0-9.]+) s\)', ans.comment).group(1))
+                       / rig.cfg.cmd_cycle_s)
+        assert moving <= sent['stream'] - before < n and sent['goal'] == 0
     else:
         assert sent['goal'] == 1 and sent['stream'] == 0   # one goal for the motion
 

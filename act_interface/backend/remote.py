@@ -64,7 +64,7 @@ MAX_TAIL_POINTS = 60
 MAX_GOAL_POINTS = 300
 #: the rest at the end of a streamed trajectory is repeated this long after it (s), so that a
 #: late message is never one that "ended in the past"
-REST_TAIL_S = 1.0
+REST_TAIL_S = 0.25
 
 #: the arm runs the plan this long after our executor (s): the stamps lie that far ahead, so
 #: that a cycle of ours that runs late (a loaded machine) still commands the arm ahead of
@@ -361,12 +361,19 @@ class RemoteArm:
         self._last_q = cmd.q
         seg = cmd.segment
         if self.mode == 'stream':
-            key = seg.key if seg is not None else None
-            self._since_stream += 1
-            if self._since_stream >= self.stream_every or key != self._stream_key:
+            if seg is None or seg.kind == 'gripper':
+                # the arm stands where the last message brought it to rest, and the controller
+                # holds the end of its trajectory: nothing to send (a message would only keep
+                # the arm's controller busy with a hold while the gripper's moves)
+                self._anchor = None
+                self._stream_key = None
+            elif (self._since_stream + 1 >= self.stream_every
+                  or seg.key != self._stream_key):
                 self._since_stream = 0
-                self._stream_key = key
+                self._stream_key = seg.key
                 self._stream(cmd)
+            else:
+                self._since_stream += 1
         elif seg is None:
             self._anchor = None          # idle: the next goal's time base is taken anew
         elif seg.kind != 'gripper' and (self._sent is None or seg.key != self._sent.key):
@@ -374,17 +381,17 @@ class RemoteArm:
         if seg is not None and seg.kind == 'gripper' and self.has_gripper:
             self._gripper(cmd, seg)
 
-    def _stamp(self, idle: bool) -> int:
+    def _stamp(self) -> int:
         """This cycle on the controller's clock (ns; 0: unstamped, "when taken").
 
         Counted in command cycles from an anchor (the controller's clock then, from its
         joint_states), not read off our clock each time: every message places the executor's
         plan on the same time base, however late our loop ran the cycle that sent it (a
         controller that takes over from its own state at a time of the new message finds
-        that state on the new message's path).  The anchor is taken anew only while the
-        executor is idle (nothing to keep in time; our cycles and the clock may have parted
-        since) and when commanding (re)starts."""
-        if idle or self._anchor is None:
+        that state on the new message's path).  The anchor is taken anew (``None``) only
+        while the executor is idle (nothing to keep in time; our cycles and the clock may have
+        parted since) and when commanding (re)starts."""
+        if self._anchor is None:
             estimate = self.their_clock.offset_ns()
             # our clock at cycle 0: the least late of the recent cycles (a late cycle's
             # reading would put the whole plan that much later)
@@ -401,34 +408,29 @@ class RemoteArm:
         seg = cmd.segment
         k = STREAM_POINTS
         times = self.dt * np.arange(1, k + 1)
-        if seg is None:
-            q = np.tile(cmd.q, (k, 1))
-            qd = np.zeros_like(q)
-            qdd = np.zeros_like(q)
-        else:
-            # corrected as the executor commands them (the corrected setpoints of the next
-            # cycles, exactly): every message's points lie on one path, so the controller
-            # taking over from a state of the last one at any time finds it on the new one
-            _, q_ahead, qd_ahead, qdd_ahead, _ = seg.samples(self.dt, k - 1)
-            times_list, q_list = [times], [cmd.q[None, :], q_ahead]
-            qd_list, qdd_list = [cmd.qd[None, :], qd_ahead], [cmd.qdd[None, :], qdd_ahead]
-            # (the setpoint of time dt is the law's state now: time tau is the law's tau - dt)
-            left = seg.remaining_s - (k - 1) * self.dt
-            if left > 1e-9:
-                step = max(TAIL_CYCLES * self.dt, left / MAX_TAIL_POINTS)
-                t_tail, q_tail, qd_tail, qdd_tail, _ = seg.later((k - 1) * self.dt, step,
-                                                                  corrected=True)
-                times_list.append(t_tail + k * self.dt)
-                q_list.append(q_tail)
-                qd_list.append(qd_tail)
-                qdd_list.append(qdd_tail)
-            times = np.concatenate(times_list)
-            q, qd, qdd = np.vstack(q_list), np.vstack(qd_list), np.vstack(qdd_list)
+        # corrected as the executor commands them (the corrected setpoints of the next
+        # cycles, exactly): every message's points lie on one path, so the controller
+        # taking over from a state of the last one at any time finds it on the new one
+        _, q_ahead, qd_ahead, qdd_ahead, _ = seg.samples(self.dt, k - 1)
+        times_list, q_list = [times], [cmd.q[None, :], q_ahead]
+        qd_list, qdd_list = [cmd.qd[None, :], qd_ahead], [cmd.qdd[None, :], qdd_ahead]
+        # (the setpoint of time dt is the law's state now: time tau is the law's tau - dt)
+        left = seg.remaining_s - (k - 1) * self.dt
+        if left > 1e-9:
+            step = max(TAIL_CYCLES * self.dt, left / MAX_TAIL_POINTS)
+            t_tail, q_tail, qd_tail, qdd_tail, _ = seg.later((k - 1) * self.dt, step,
+                                                              corrected=True)
+            times_list.append(t_tail + k * self.dt)
+            q_list.append(q_tail)
+            qd_list.append(qd_tail)
+            qdd_list.append(qdd_tail)
+        times = np.concatenate(times_list)
+        q, qd, qdd = np.vstack(q_list), np.vstack(qd_list), np.vstack(qdd_list)
         times = np.append(times, times[-1] + REST_TAIL_S)
         q = np.vstack([q, q[-1:]])
         qd = np.vstack([qd, np.zeros((1, qd.shape[1]))])
         qdd = np.vstack([qdd, np.zeros((1, qdd.shape[1]))])
-        self.transport.send_stream(self._stamp(seg is None), times, q, qd, qdd)
+        self.transport.send_stream(self._stamp(), times, q, qd, qdd)
         self.stream_messages += 1
 
     def _send_goal(self, cmd: JointCommand, seg) -> None:
@@ -448,7 +450,7 @@ class RemoteArm:
         # stamped as the stream (not 0, "when taken"): a goal that replaces a running one at
         # speed (a pause's brake, announced ahead) continues it at the same time of the plan
         # whatever the transport's and the controller's delay before it takes it
-        self.transport.send_goal(serial, self._stamp(False), times, q, qd, qdd)
+        self.transport.send_goal(serial, self._stamp(), times, q, qd, qdd)
         self.goals_sent += 1
 
     def _gripper(self, cmd: JointCommand, seg) -> None:
