@@ -203,12 +203,20 @@ class TrajectoryOps:
         if rest_ns is not None:     # it holds there first: take it as late as that allows
             wait_s = max(wait_s, (rest_ns - now) * 1e-9)
         start_at = ex.elapsed_s + wait_s
+        due = ex.starts_at(first) if first is not None else None
+        if due is not None and due < start_at:
+            # the trajectory it replaces starts before then: replace it at its start (or,
+            # planned too late for that, take it over once it runs: plan again)
+            start_at = max(due, ex.elapsed_s)
+            wait_s = start_at - ex.elapsed_s
         attempt['start_ns'] = now + int(round(wait_s * 1e9))
 
         def commit(motion):
             ahead_of_it = [m for m in ex.motion_ids() if m not in tail]
             if not ahead_of_it and ex.elapsed_s > start_at:
                 return None         # planning took longer than the lead: plan again
+            if first is not None and ex.active_id == first:
+                return None         # what it replaces started meanwhile: take it over
             if first is not None:
                 ex.remove(first)
             return ex.enqueue(motion, not_before=start_at)

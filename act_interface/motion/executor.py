@@ -125,6 +125,13 @@ class MotionExecutor:
             ids.append(self._switch.mid)
         return ids + [mid for mid, _ in self._queue]
 
+    def starts_at(self, motion_id: int) -> float | None:
+        """The executor time a waiting motion is held for (``enqueue(not_before=)``), or
+        ``None`` (none set, or it is not waiting)."""
+        if not any(mid == motion_id for mid, _ in self._queue):
+            return None
+        return self._not_before.get(motion_id)
+
     @property
     def queue_full(self) -> bool:
         return self.queue_length >= self.queue_depth
