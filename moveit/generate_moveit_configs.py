@@ -38,7 +38,6 @@ import argparse
 import itertools
 import pathlib
 import sys
-import xml.etree.ElementTree as ET
 
 import numpy as np
 
@@ -55,6 +54,7 @@ import package_files  # noqa: E402
 from act_interface.collision import CollisionWorld  # noqa: E402
 from act_interface.frames import FrameTree  # noqa: E402
 from act_interface.robot import load_config  # noqa: E402
+from act_interface.robot.urdf import UrdfTree, parse_urdf  # noqa: E402
 
 ROBOTS = ('cartesian_3axis', 'scara_4axis', 'articulated_5axis', 'articulated_6axis',
           'articulated_7axis')
@@ -84,55 +84,27 @@ def _header(cfg, what: str, comment: str = '# ') -> str:
 
 # ---------------------------------------------------------------- the URDF's structure -------
 
-class UrdfTree:
-    """Links and joints of a URDF text: ``joint name -> (type, parent link, child link)``, and
-    the links with collision geometry (the only ones MoveIt checks)."""
+def fixed_joints_up(tree: UrdfTree, link: str, stop: str) -> list[str]:
+    """The fixed joints from ``link`` up to ``stop`` (exclusive), top first."""
+    joints = tree.chain(stop, link)
+    moving = [j.name for j in joints if j.type != 'fixed']
+    if moving:
+        raise ValueError(f'{moving[0]} between {link} and {stop} is not fixed')
+    return [j.name for j in joints]
 
-    def __init__(self, text: str):
-        root = ET.fromstring(text)
-        self.links = [e.get('name') for e in root.findall('link')]
-        self.solid = {e.get('name') for e in root.findall('link') if e.find('collision')
-                      is not None}
-        self.joints = {e.get('name'): (e.get('type'), e.find('parent').get('link'),
-                                       e.find('child').get('link'))
-                       for e in root.findall('joint')}
-        self.parent_joint = {child: name for name, (_, _, child) in self.joints.items()}
 
-    def parent(self, link: str) -> str | None:
-        joint = self.parent_joint.get(link)
-        return None if joint is None else self.joints[joint][1]
-
-    def fixed_joints_up(self, link: str, stop: str) -> list[str]:
-        """The fixed joints from ``link`` up to ``stop`` (exclusive), top first."""
-        out = []
-        while link != stop:
-            j = self.parent_joint[link]
-            kind, parent, _ = self.joints[j]
-            if kind != 'fixed':
-                raise ValueError(f'{j} between {link} and {stop} is not fixed')
-            out.append(j)
-            link = parent
-        return out[::-1]
-
-    def chain(self, base: str, tip: str) -> list[str]:
-        """The joints from ``base`` down to ``tip``, top first."""
-        out, link = [], tip
-        while link != base:
-            out.append(self.parent_joint[link])
-            link = self.parent(link)
-        return out[::-1]
-
-    def adjacent(self) -> set[tuple[str, str]]:
-        """Pairs of a solid link and the nearest solid link above it (links without geometry
-        are passed through, as the Setup Assistant does)."""
-        out = set()
-        for link in self.solid:
-            up = self.parent(link)
-            while up is not None and up not in self.solid:
-                up = self.parent(up)
-            if up is not None:
-                out.add(tuple(sorted((up, link))))
-        return out
+def adjacent_pairs(tree: UrdfTree) -> set[tuple[str, str]]:
+    """Pairs of a solid link (one with collision geometry, the only ones MoveIt checks) and the
+    nearest solid link above it (links without geometry are passed through, as the Setup
+    Assistant does)."""
+    out = set()
+    for link in tree.solid_links:
+        up = tree.parent_link(link)
+        while up is not None and up not in tree.solid_links:
+            up = tree.parent_link(up)
+        if up is not None:
+            out.add(tuple(sorted((up, link))))
+    return out
 
 
 # ---------------------------------------------------------------- disabled collision pairs ---
@@ -151,9 +123,9 @@ def disabled_pairs(cfg, tree: UrdfTree, samples: int = SAMPLES,
             gq = float(rng.uniform(g.closed, g.open)) if g is not None else None
             for pair in _touching(world, q, gq):
                 counts[pair] = counts.get(pair, 0) + 1
-    adjacent = tree.adjacent()
+    adjacent = adjacent_pairs(tree)
     out = {}
-    for pair in itertools.combinations(sorted(tree.solid), 2):
+    for pair in itertools.combinations(sorted(tree.solid_links), 2):
         if pair in adjacent:
             out[pair] = 'Adjacent'
         elif pair in at_home:
@@ -194,8 +166,8 @@ def srdf(cfg, tree: UrdfTree, disabled: dict[tuple[str, str], str], samples: int
     g = cfg.gripper
     if g is not None:
         axis = g.joints[0]
-        body = tree.joints[axis][1]
-        hand = tree.fixed_joints_up(body, cfg.flange_link)
+        body = tree.joints[axis].parent
+        hand = fixed_joints_up(tree, body, cfg.flange_link)
         lines.append(f'  <group name="{GROUP_GRIPPER}">')
         lines += [f'    <joint name="{j}"/>' for j in hand + [axis]]
         lines.append('  </group>')
@@ -318,7 +290,7 @@ def files(name: str, samples: int = SAMPLES, seed: int = SEED) -> dict[str, str]
     """``{path in the package: text}`` of one robot's package."""
     cfg = load_config(name)
     urdf = FrameTree(cfg, '').description
-    tree = UrdfTree(urdf)
+    tree = parse_urdf(urdf)
     pf = package_files
     return {
         'package.xml': pf.package_xml(name),

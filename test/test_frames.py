@@ -20,11 +20,11 @@ from act_interface.frames import (
     FrameTree,
     default_prefix,
     frame_id_reasons,
-    parse_joints,
     prefix_reasons,
 )
 from act_interface.kinematics import Kinematics
 from act_interface.robot import available_configs, load_config
+from act_interface.robot.urdf import parse_urdf
 
 KINDS = available_configs()
 ADDED_LINKS = {'base_link_inertia', 'base', 'flange', 'tool0'}
@@ -162,7 +162,7 @@ def test_published_description(robot):
     original = ET.fromstring(cfg.urdf_path.read_text())
     raw_links = {el.get('name'): el for el in original.findall('link')}
     assert set(links) == set(raw_links) | ADDED_LINKS
-    joints = {j.name: j for j in parse_joints(tree.description)}
+    joints = {j.name: j for j in parse_urdf(tree.description).joints.values()}
     # Joint names unchanged (the names of joint_states); the added ones fixed.
     assert set(joints) == {el.get('name') for el in original.findall('joint')} | ADDED_JOINTS
     assert all(joints[j].type == 'fixed' for j in ADDED_JOINTS)
@@ -256,7 +256,7 @@ def test_rep199_frames(robot):
     kin = Kinematics(cfg)
     model = pin.buildModelFromXML(tree.description)
     data = model.createData()
-    joints = {j.child: j for j in parse_joints(tree.description)}
+    joints = {j.child: j for j in parse_urdf(tree.description).joints.values()}
     assert 'base_link' not in joints                                  # the root
     assert joints['base'].parent == 'base_link' and joints['base'].type == 'fixed'
     assert joints['tool0'].parent == 'flange' and joints['tool0'].type == 'fixed'

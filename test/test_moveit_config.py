@@ -30,6 +30,7 @@ from test_sim import CoalReference
 from act_interface.collision import CollisionWorld
 from act_interface.frames import FrameTree
 from act_interface.robot import load_config
+from act_interface.robot.urdf import parse_urdf
 from act_interface.ros import params as node_params
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
@@ -596,7 +597,7 @@ def test_a_robot_without_gripper(gen, tmp_path):
     path = tmp_path / 'no_gripper.urdf'
     path.write_text(ET.tostring(root, encoding='unicode'))
     cfg = dataclasses.replace(cfg, gripper=None, home=np.array(cfg.home), urdf_path=path)
-    tree = gen.UrdfTree(FrameTree(cfg, '').description)
+    tree = parse_urdf(FrameTree(cfg, '').description)
     srdf = ET.fromstring(gen.srdf(cfg, tree, gen.disabled_pairs(cfg, tree, samples=200)))
     assert [g.get('name') for g in srdf.findall('group')] == ['arm']
     assert not srdf.findall('end_effector')

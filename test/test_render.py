@@ -178,10 +178,10 @@ def test_png_is_a_strip_of_key_frames_each_with_the_whole_path(png):
 
 
 def test_forward_kinematics_and_projection_agree_with_the_rendered_arm(png):
-    facts = read_urdf(URDF6)
-    assert tip_link_of(facts) == 'tool0' and tip_link_of(facts, 'link3') == 'link3'
+    parsed = read_urdf(URDF6)
+    assert tip_link_of(parsed) == 'tool0' and tip_link_of(parsed, 'link3') == 'link3'
     camera = png[1].camera
-    with ArmScene(URDF6, facts, 'tool0') as scene:
+    with ArmScene(URDF6, parsed, 'tool0') as scene:
         # home pose of the IRB 120 class arm, wrist down: the flange at 302 mm / 558 mm
         scene.set_joints({'J5': np.pi / 2})
         assert np.allclose(scene.tip_position(), [0.302, 0.0, 0.558], atol=1e-6)
@@ -194,8 +194,8 @@ def test_forward_kinematics_and_projection_agree_with_the_rendered_arm(png):
 
 
 def test_missing_joints_stay_at_zero_and_mimic_joints_follow(tmp_path):
-    facts = read_urdf(RAW6)
-    with ArmScene(RAW6, facts, 'flange_plate') as scene:
+    parsed = read_urdf(RAW6)
+    with ArmScene(RAW6, parsed, 'flange_plate') as scene:
         scene.set_joints({'J1': 0.3, 'gripper_finger_joint': 0.015})
         v = scene.joint_values()
     assert v['J1'] == pytest.approx(0.3) and v['J6'] == 0.0
@@ -204,9 +204,9 @@ def test_missing_joints_stay_at_zero_and_mimic_joints_follow(tmp_path):
         '<joint name="gripper_finger_mirror_joint" type="prismatic">',
         '<joint name="gripper_finger_mirror_joint" type="prismatic">'
         '<mimic joint="gripper_finger_joint" multiplier="1" offset="0"/>')
-    facts = read_urdf(mimic)
-    assert facts.mimics['gripper_finger_mirror_joint'].leader == 'gripper_finger_joint'
-    with ArmScene(mimic, facts, 'flange_plate') as scene:
+    parsed = read_urdf(mimic)
+    assert parsed.mimics['gripper_finger_mirror_joint'].leader == 'gripper_finger_joint'
+    with ArmScene(mimic, parsed, 'flange_plate') as scene:
         scene.set_joints({'gripper_finger_joint': 0.015})
         assert scene.joint_values()['gripper_finger_mirror_joint'] == pytest.approx(0.015)
         scene.set_joints({'gripper_finger_joint': 0.015, 'gripper_finger_mirror_joint': 0.004})
@@ -354,7 +354,7 @@ def test_bags_that_cannot_be_drawn_exit_1_with_the_reason(kind, tmp_path, capsys
         'no_joint_messages': '/arm/joint_states holds no message: no motion to draw',
         'meshes': 'names mesh files (package://arm/base.stl): render draws primitive shapes',
         'foreign_names': "no joint_states name (a, b) is a movable joint of the URDF",
-        'bad_xml': 'the robot_description is not valid XML',
+        'bad_xml': 'the robot_description is not a valid URDF: not well-formed XML',
     }[kind]
     if kind == 'not_mcap':
         bag.write_text('hello')

@@ -1,10 +1,10 @@
 """The arm's frames for the ROS graph: the published robot model, frame names, TF transforms.
 
 Free of ROS: :mod:`~act_interface.frames.names` (the frame names and the ``frame_prefix``
-rules), :mod:`~act_interface.frames.urdf` (URDF links, joints and rigid poses),
-:mod:`~act_interface.frames.description` (the description published on ``robot_description``:
-REP 199 frames, no prefix), :mod:`~act_interface.frames.tree` (the static and moving transforms
-of one arm).  The ROS layer (``act_interface.ros.frames``) turns them into messages.
+rules), :mod:`~act_interface.frames.description` (the description published on
+``robot_description``: REP 199 frames, no prefix), :mod:`~act_interface.frames.tree` (the
+static and moving transforms of one arm); the URDF is read by :mod:`act_interface.robot.urdf`.
+The ROS layer (``act_interface.ros.frames``) turns them into messages.
 """
 
 from act_interface.frames.description import AXIS_TOLERANCE, RosDescription, ros_description
@@ -18,16 +18,7 @@ from act_interface.frames.names import (
     prefix_reasons,
 )
 from act_interface.frames.tree import FrameTree, Transform
-from act_interface.frames.urdf import (
-    UrdfJoint,
-    fixed_pose,
-    joint_origin,
-    parse_joints,
-    parse_links,
-    root_link,
-)
 
 __all__ = ['AUTO_PREFIX', 'AXIS_TOLERANCE', 'FRAME_ROLES', 'FrameNameError', 'FrameNames',
-           'FrameTree', 'RosDescription', 'Transform', 'UrdfJoint', 'default_prefix',
-           'fixed_pose', 'frame_id_reasons', 'joint_origin', 'parse_joints', 'parse_links',
-           'prefix_reasons', 'ros_description', 'root_link']
+           'FrameTree', 'RosDescription', 'Transform', 'default_prefix', 'frame_id_reasons',
+           'prefix_reasons', 'ros_description']

@@ -34,7 +34,7 @@ import numpy as np
 
 from act_interface import geometry
 from act_interface.errors import ActValueError
-from act_interface.frames.urdf import fixed_pose, parse_joints, parse_links, root_link
+from act_interface.robot.urdf import UrdfTree, parse_urdf
 
 __all__ = ['AXIS_TOLERANCE', 'RosDescription', 'ros_description']
 
@@ -79,8 +79,8 @@ def _rotation_angle(R: np.ndarray) -> float:
     return float(np.linalg.norm(geometry.log_so3(R)))
 
 
-def _rigid(joints, frame: str, link: str, key: str, what: str) -> np.ndarray:
-    pose = fixed_pose(joints, frame, link)
+def _rigid(urdf: UrdfTree, frame: str, link: str, key: str, what: str) -> np.ndarray:
+    pose = urdf.fixed_pose(frame, link)
     if pose is None:
         raise ActValueError(f'URDF: its link {link!r} ({what}) is not fixed to the config\'s '
                             f'{key} {frame!r} (a movable joint between them, or another tree): '
@@ -88,14 +88,14 @@ def _rigid(joints, frame: str, link: str, key: str, what: str) -> np.ndarray:
     return pose
 
 
-def _check_flange(joints, act_flange: str) -> np.ndarray:
+def _check_flange(urdf: UrdfTree, act_flange: str) -> np.ndarray:
     """The pose of the URDF's own ``flange`` in the ACT flange, checked (X+ out)."""
     if act_flange == 'flange':
         raise ActValueError(
             "URDF: the config's frames.flange_link is named 'flange', but the ACT flange frame "
             "has z out of the flange and REP 199's 'flange' has X out: rename that link (the "
             "shipped models call it 'flange_plate') or name a z-out link such as 'tool0'")
-    pose = _rigid(joints, act_flange, 'flange', 'frames.flange_link', "REP 199's flange")
+    pose = _rigid(urdf, act_flange, 'flange', 'frames.flange_link', "REP 199's flange")
     off = math.acos(max(-1.0, min(1.0, float(pose[:3, 0] @ np.array([0.0, 0.0, 1.0])))))
     if off > AXIS_TOLERANCE:
         raise ActValueError(f"URDF: its 'flange' X axis is {math.degrees(off):.3g} deg off the "
@@ -104,10 +104,10 @@ def _check_flange(joints, act_flange: str) -> np.ndarray:
     return pose
 
 
-def _check_tool0(joints, act_flange: str) -> None:
+def _check_tool0(urdf: UrdfTree, act_flange: str) -> None:
     if act_flange == 'tool0':
         return
-    pose = _rigid(joints, act_flange, 'tool0', 'frames.flange_link', "REP 199's tool0")
+    pose = _rigid(urdf, act_flange, 'tool0', 'frames.flange_link', "REP 199's tool0")
     off_m = float(np.linalg.norm(pose[:3, 3]))
     off_rad = _rotation_angle(pose[:3, :3])
     if off_m > AXIS_TOLERANCE or off_rad > AXIS_TOLERANCE:
@@ -149,39 +149,35 @@ def ros_description(text: str, act_base: str, act_flange: str,
     :param act_base: the config's ``frames.base_link`` (the ACT arm base frame).
     :param act_flange: the config's ``frames.flange_link`` (the ACT flange frame, z out).
     :param mimics: ``{mimic joint: joint it follows}`` (the gripper's mirrored fingers).
-    :raises ActValueError: malformed XML, a link named here missing, or an existing REP 199
-        frame that is not what the REP says (each message names the fix).
+    :raises ActValueError: a URDF :func:`~act_interface.robot.urdf.parse_urdf` refuses
+        (:class:`~act_interface.robot.urdf.UrdfError`), a link named here missing, or an
+        existing REP 199 frame that is not what the REP says (each message names the fix).
     """
-    parser = ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))
-    try:
-        tree = ET.fromstring(text, parser=parser)
-    except ET.ParseError as exc:
-        raise ActValueError(f'URDF: not well-formed XML: {exc}') from None
-    joints = parse_joints(text)
-    link_list = parse_links(text)
-    links = set(link_list)
+    urdf = parse_urdf(text, keep_comments=True)
+    tree = urdf.element
+    links = set(urdf.links)
     for key, needed in (('frames.base_link', act_base), ('frames.flange_link', act_flange)):
         if needed not in links:
             raise ActValueError(f'URDF: no link {needed!r} (the config\'s {key})')
-    root = root_link(link_list, joints)
+    root = urdf.root
     added = []
     inertia = _move_root_inertia(tree, root, links)
     if inertia:
         added.append(inertia)
     if 'base' in links:
-        base_pose = _rigid(joints, act_base, 'base', 'frames.base_link', "REP 199's base")
+        base_pose = _rigid(urdf, act_base, 'base', 'frames.base_link', "REP 199's base")
     else:
         base_pose = np.eye(4)
         _add_fixed(tree, f'{act_base}-base', act_base, 'base', base_pose)
         added.append('base')
     if 'flange' in links:
-        flange_pose = _check_flange(joints, act_flange)
+        flange_pose = _check_flange(urdf, act_flange)
     else:
         flange_pose = _FLANGE_IN_ACT_FLANGE
         _add_fixed(tree, f'{act_flange}-flange', act_flange, 'flange', flange_pose)
         added.append('flange')
     if 'tool0' in links:
-        _check_tool0(joints, act_flange)
+        _check_tool0(urdf, act_flange)
     else:
         _add_fixed(tree, 'flange-tool0', 'flange', 'tool0', geometry.inv_transform(flange_pose))
         added.append('tool0')

@@ -28,7 +28,7 @@ from act_interface import geometry
 from act_interface.errors import ActValueError
 from act_interface.frames.description import ros_description
 from act_interface.frames.names import FrameNameError, FrameNames
-from act_interface.frames.urdf import UrdfJoint, parse_joints
+from act_interface.robot.urdf import UrdfJoint, parse_urdf
 
 __all__ = ['FrameTree', 'Transform']
 
@@ -101,7 +101,7 @@ class FrameTree:
         self._act_base_in_base = geometry.inv_transform(model.base_in_act_base)
         self._act_flange_in_flange = geometry.inv_transform(model.flange_in_act_flange)
         #: The joints of the description (link names without prefix).
-        self.joints: list[UrdfJoint] = parse_joints(self.description)
+        self.joints: list[UrdfJoint] = list(parse_urdf(self.description).joints.values())
         own = {prefix + j.child for j in self.joints} | {self.names.base_link, self.names.robot,
                                                          self.names.tcp}
         if world_frame in own:

@@ -65,7 +65,7 @@ _SEED = 21
 
 def chain_kinds(joints: list[UrdfJoint]) -> list[str]:
     """The ACT joint kind of each movable joint of the chain, in order."""
-    return [j.kind for j in joints if j.movable]
+    return [j.joint_kind for j in joints if j.movable]
 
 
 def kinds_of_pattern(kinds: list[str]) -> list[str]:
@@ -88,7 +88,7 @@ def default_home(limits: np.ndarray) -> np.ndarray:
 def _motion(joint: UrdfJoint, q: np.ndarray) -> np.ndarray:
     """``(N, 4, 4)`` transforms of a movable joint at values ``q`` (N,), SI."""
     T = np.tile(np.eye(4), (len(q), 1, 1))
-    if joint.kind == PRISMATIC:
+    if joint.joint_kind == PRISMATIC:
         T[:, :3, 3] = np.outer(q, joint.axis)
         return T
     x, y, z = joint.axis

@@ -36,7 +36,7 @@ from act_interface.robot.kinds import AXES_OF_KIND, KINDS, kind_of
 from act_interface.robot.meshes import MeshResolver
 from act_interface.robot.prepared import prepare_urdf
 from act_interface.robot.srdf import read_disabled_pairs
-from act_interface.robot.urdf import UrdfJoint, UrdfTree, read_urdf
+from act_interface.robot.urdf import UrdfError, UrdfJoint, UrdfTree, read_urdf
 from act_interface.units import M_PER_MM, PRISMATIC, RAD_PER_DEG, REVOLUTE
 
 __all__ = ['config_from_data', 'load_config']
@@ -206,7 +206,7 @@ def _joint(jd, i: int, uj: UrdfJoint, spec, r: _Reader) -> JointSpec:
     if isinstance(jd, dict) and 'name' in jd:
         jd = {k: v for k, v in jd.items() if k != 'name'}
     r.mapping(jd, key, (), _JOINT_KEYS)
-    jkind = uj.kind
+    jkind = uj.joint_kind
     if 'kind' in jd:
         given = r.string(jd['kind'], f'{key}.kind')
         if given not in (REVOLUTE, PRISMATIC):
@@ -419,6 +419,13 @@ def load_config(name_or_path: str) -> RobotConfig:
 def config_from_data(data, path: pathlib.Path) -> RobotConfig:
     """:func:`load_config` of YAML content already read (``data``) as if it stood in the file
     ``path`` (relative paths start from its folder; errors name it)."""
+    try:
+        return _config(data, path)
+    except UrdfError as exc:   # a link the config names, queried on the URDF's tree
+        raise ConfigError(str(path), exc.key, exc.value, exc.reason) from None
+
+
+def _config(data, path: pathlib.Path) -> RobotConfig:
     src = str(path)
     r = _Reader(src)
     r.mapping(data, '', _TOP_REQUIRED, _TOP_OPTIONAL)

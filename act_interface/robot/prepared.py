@@ -58,18 +58,16 @@ def prepare_urdf(tree: UrdfTree, base: str, resolver: MeshResolver) -> pathlib.P
                     or (el.tag == 'joint' and (el.find('child').get('link') not in keep
                                                or el.find('child').get('link') == base))):
                 root.remove(el)
-    for link in root.findall('link'):
-        for part in ('collision', 'visual'):
-            for k, el in enumerate(link.findall(part)):
-                mesh = el.find('geometry/mesh')
-                if mesh is None:
-                    continue
-                uri = mesh.get('filename') or ''
-                path = resolver.resolve(uri, f'link {link.get("name")} {part}[{k}]')
-                new = 'file://' + str(path)
-                if new != uri:
-                    mesh.set('filename', new)
-                    changed = True
+    links = {el.get('name'): el for el in root.findall('link')}
+    for mesh in tree.meshes:
+        if mesh.link not in links:
+            continue                     # cut away with the links above the base
+        el = links[mesh.link].findall(mesh.part)[mesh.index].find('geometry/mesh')
+        path = resolver.resolve(mesh.filename, f'link {mesh.link} {mesh.part}[{mesh.index}]')
+        new = 'file://' + str(path)
+        if new != mesh.filename:
+            el.set('filename', new)
+            changed = True
     if not changed:
         return tree.path
     text = ('<?xml version="1.0"?>\n<!-- normalised by act_interface from '
@@ -87,6 +85,6 @@ def prepare_urdf(tree: UrdfTree, base: str, resolver: MeshResolver) -> pathlib.P
                 f.write(text)
             os.replace(f.name, out)
     except OSError as exc:
-        raise ConfigError(tree.source, 'urdf', str(tree.path),
+        raise ConfigError(resolver.source, 'urdf', str(tree.path),
                           f'cannot write the normalised URDF: {exc}') from None
     return out

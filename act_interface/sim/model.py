@@ -4,15 +4,15 @@ the config's joints and fingers, mimic joints), checked against the robot config
 from __future__ import annotations
 
 import pathlib
-import xml.etree.ElementTree as ET
 
 import numpy as np
 import pybullet as pb
 
 from act_interface import errors, units
+from act_interface.robot.urdf import parse_urdf
 from act_interface.sim.world import pose_matrix
 
-__all__ = ['RobotModel', 'load_robot', 'read_mimic']
+__all__ = ['RobotModel', 'load_robot']
 
 # Bullet joint type of each config joint kind.
 _BULLET_JOINT_TYPE = {units.REVOLUTE: pb.JOINT_REVOLUTE, units.PRISMATIC: pb.JOINT_PRISMATIC}
@@ -149,33 +149,17 @@ def _read_fingers(model: RobotModel, names, joint_index: dict[str, int], urdf: p
                   src: str) -> None:
     """Finger joints; a finger that mimics finger 0 follows it through its multiplier and
     offset (the others get the same value)."""
-    mimic = read_mimic(urdf)
+    # PyBullet ignores <mimic>: the mirrored finger follows finger 0 by the URDF's rule
+    mimic = parse_urdf(urdf.read_text(), urdf.name, urdf).mimics
     mult, off = [], []
     for k, name in enumerate(names):
         if name not in joint_index:
             raise errors.ConfigError(src, f'gripper.joints[{k}]', name,
                                      f'no such joint in {urdf.name}')
         model.fingers.append(joint_index[name])
-        m, o = (1.0, 0.0)
-        if k > 0 and name in mimic and mimic[name][0] == names[0]:
-            m, o = mimic[name][1], mimic[name][2]
-        mult.append(m)
-        off.append(o)
+        rule = mimic.get(name)
+        follows = k > 0 and rule is not None and rule.leader == names[0]
+        mult.append(rule.multiplier if follows else 1.0)
+        off.append(rule.offset if follows else 0.0)
     model.finger_mult = np.array(mult)
     model.finger_offset = np.array(off)
-
-
-def read_mimic(urdf: pathlib.Path) -> dict[str, tuple[str, float, float]]:
-    """``joint -> (mimicked joint, multiplier, offset)`` from the URDF's ``<mimic>`` tags
-    (PyBullet ignores them; the gripper's mirrored finger follows them)."""
-    try:
-        root = ET.parse(urdf).getroot()
-    except ET.ParseError:
-        return {}
-    out = {}
-    for j in root.iter('joint'):
-        m = j.find('mimic')
-        if m is not None and m.get('joint'):
-            out[j.get('name')] = (m.get('joint'), float(m.get('multiplier', 1.0)),
-                                  float(m.get('offset', 0.0)))
-    return out

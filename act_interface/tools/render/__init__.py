@@ -19,12 +19,12 @@ _HOME = {
     'ArmRun': 'bagdata', 'load_run': 'bagdata', 'Camera': 'camera', 'RenderError': 'errors',
     'CameraSpec': 'options', 'RenderOptions': 'options', 'output_kind': 'options',
     'parse_size': 'options', 'RenderResult': 'pipeline', 'animation_times': 'pipeline',
-    'render': 'pipeline', 'ArmScene': 'scene', 'UrdfFacts': 'urdf', 'read_urdf': 'urdf',
+    'render': 'pipeline', 'ArmScene': 'scene', 'read_urdf': 'urdf',
     'tip_link_of': 'urdf',
 }
 
 __all__ = ['ArmRun', 'ArmScene', 'Camera', 'CameraSpec', 'RenderError', 'RenderOptions',
-           'RenderResult', 'UrdfFacts', 'animation_times', 'load_run', 'output_kind',
+           'RenderResult', 'animation_times', 'load_run', 'output_kind',
            'parse_size', 'read_urdf', 'render', 'tip_link_of']
 
 

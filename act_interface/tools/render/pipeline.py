@@ -87,14 +87,15 @@ def render(bag_path, options: RenderOptions) -> RenderResult:
     exe = find_ffmpeg() if options.kind == 'mp4' else None
     with atomic_output(options.output) as tmp:
         run = load_run(bag_path, options.namespace)
-        facts = read_urdf(run.urdf)
-        tip = tip_link_of(facts, options.tip_link)
-        joints = [n for n in run.joint_names if n in facts.movable]
+        parsed = read_urdf(run.urdf)
+        tip = tip_link_of(parsed, options.tip_link)
+        joints = [n for n in run.joint_names if n in parsed.movable_joints]
         if not joints:
             raise RenderError(f'no joint_states name ({", ".join(run.joint_names)}) is a movable '
-                              f'joint of the URDF {facts.name!r} ({", ".join(facts.movable)})',
+                              f'joint of the URDF {parsed.robot_name!r} '
+                              f'({", ".join(parsed.movable_joints)})',
                               'record joint_states and robot_description from the same node')
-        with ArmScene(run.urdf, facts, tip) as scene:
+        with ArmScene(run.urdf, parsed, tip) as scene:
             path_t, path_xyz = _tip_path(scene, run)
             lower, upper = _reach(scene, run, path_xyz)
             camera = frame_camera(options.camera, lower, upper, options.size_px)
@@ -106,7 +107,7 @@ def render(bag_path, options: RenderOptions) -> RenderResult:
                 frames, frame_s, size = _animation(draw, run, options, tmp, exe)
     return RenderResult(options.output, options.kind, frames, size, run.namespace,
                         run.duration_s, frame_s, tip, joints,
-                        [n for n in run.joint_names if n not in facts.movable], camera,
+                        [n for n in run.joint_names if n not in parsed.movable_joints], camera,
                         time.perf_counter() - t0)
 
 

@@ -16,8 +16,8 @@ import tempfile
 
 import numpy as np
 
+from act_interface.robot.urdf import UrdfTree
 from act_interface.tools.render.errors import RenderError
-from act_interface.tools.render.urdf import UrdfFacts
 
 __all__ = ['ArmScene', 'pybullet_module']
 
@@ -60,13 +60,14 @@ class ArmScene:
 
     :param urdf: the URDF text (primitive shapes only: checked by
         :func:`~act_interface.tools.render.urdf.read_urdf` before).
-    :param tip_link: the link whose origin is the control point (``facts.links``).
+    :param parsed: the URDF as read (:func:`~act_interface.tools.render.urdf.read_urdf`).
+    :param tip_link: the link whose origin is the control point (one of ``parsed.links``).
     :raises RenderError: PyBullet cannot load the URDF.
     """
 
-    def __init__(self, urdf: str, facts: UrdfFacts, tip_link: str):
+    def __init__(self, urdf: str, parsed: UrdfTree, tip_link: str):
         self._pb = pb = pybullet_module()
-        self.facts = facts
+        self.parsed = parsed
         self.client = pb.connect(pb.DIRECT)
         try:
             self.body = self._load(urdf)
@@ -81,7 +82,7 @@ class ArmScene:
             link_index[info[12].decode()] = i
         self._links = [-1, *link_index.values()]
         self.tip_index = link_index.get(tip_link, -1)    # -1: the root link
-        self._movable = [(n, self.joint_index[n]) for n in facts.movable
+        self._movable = [(n, self.joint_index[n]) for n in parsed.movable_joints
                          if n in self.joint_index]
 
     def _load(self, urdf: str) -> int:
@@ -118,7 +119,7 @@ class ArmScene:
         for name, i in self._movable:
             v = values.get(name)
             if v is None:
-                rule = self.facts.mimics.get(name)
+                rule = self.parsed.mimics.get(name)
                 lead = values.get(rule.leader) if rule is not None else None
                 v = rule.multiplier * lead + rule.offset if lead is not None else 0.0
             pb.resetJointState(self.body, i, v, physicsClientId=self.client)

@@ -1,83 +1,42 @@
-"""What ``render`` needs to know about a URDF before PyBullet loads it.
+"""What ``render`` requires of a URDF before PyBullet loads it, and the link it draws.
 
-PyBullet ignores ``<mimic>`` and would look for mesh files on this machine; both are handled
-here, from the XML: meshes are refused (``render`` draws primitive shapes only), mimic joints
-are followed when joint_states does not carry them.
+The URDF is read by :func:`act_interface.robot.urdf.parse_urdf`, like every other URDF of the
+package.  PyBullet ignores ``<mimic>`` and would look for mesh files on this machine: meshes
+are refused here (``render`` draws primitive shapes only); mimic joints are followed by the
+scene when joint_states does not carry them.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import xml.etree.ElementTree as ET
-
+from act_interface.robot.urdf import UrdfError, UrdfTree, parse_urdf
 from act_interface.tools.render.errors import RenderError
 
-__all__ = ['MOVABLE_TYPES', 'TIP_LINK_NAMES', 'Mimic', 'UrdfFacts', 'read_urdf', 'tip_link_of']
+__all__ = ['TIP_LINK_NAMES', 'read_urdf', 'tip_link_of']
 
-MOVABLE_TYPES = ('revolute', 'continuous', 'prismatic')
 TIP_LINK_NAMES = ('tool0', 'tcp', 'flange')     # ROS-Industrial names, in order of preference
 
 
-@dataclasses.dataclass(frozen=True)
-class Mimic:
-    """``joint = multiplier * leader + offset`` (URDF ``<mimic>``)."""
+def read_urdf(text: str) -> UrdfTree:
+    """Parse and check the recorded URDF text.
 
-    leader: str
-    multiplier: float = 1.0
-    offset: float = 0.0
-
-
-@dataclasses.dataclass
-class UrdfFacts:
-    """The parts of a URDF ``render`` uses."""
-
-    name: str
-    movable: list[str]                       # movable joints, in file order
-    mimics: dict[str, Mimic]                 # mimic joint -> its rule
-    links: list[str]
-    leaf_links: list[str]                    # links that are no joint's parent
-
-
-def read_urdf(text: str) -> UrdfFacts:
-    """Parse the URDF text.
-
-    :raises RenderError: not URDF XML, or it names mesh files.
+    :raises RenderError: not a URDF, or it names mesh files.
     """
     try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise RenderError(f'the robot_description is not valid XML ({exc})',
+        urdf = parse_urdf(text, 'robot_description')
+    except UrdfError as exc:
+        raise RenderError(f'the robot_description is not a valid URDF: {exc.reason}',
                           'record the URDF text itself on robot_description') from None
-    if root.tag != 'robot':
-        raise RenderError(f'the robot_description is not a URDF (root element <{root.tag}>, '
-                          f'not <robot>)', 'record the URDF text itself on robot_description')
-    meshes = sorted({m.get('filename', '?') for m in root.iter('mesh')})
+    meshes = sorted({m.filename or '?' for m in urdf.meshes})
     if meshes:
         shown = ', '.join(meshes[:3]) + (f' and {len(meshes) - 3} more' if len(meshes) > 3 else '')
         raise RenderError(f'the robot_description names mesh files ({shown}): render draws '
                           f'primitive shapes only (box, cylinder, sphere), with nothing else '
                           f'installed', 'use a URDF made of primitive shapes, as '
                           'config/urdf/*.urdf are')
-    movable, mimics, parents = [], {}, set()
-    for j in root.findall('joint'):
-        parent = j.find('parent')
-        if parent is not None:
-            parents.add(parent.get('link'))
-        if j.get('type') not in MOVABLE_TYPES:
-            continue
-        movable.append(j.get('name'))
-        m = j.find('mimic')
-        if m is not None and m.get('joint'):
-            mimics[j.get('name')] = Mimic(m.get('joint'), float(m.get('multiplier', 1.0)),
-                                          float(m.get('offset', 0.0)))
-    links = [link.get('name') for link in root.findall('link')]
-    if not links:
-        raise RenderError('the robot_description URDF has no <link>', 'record a complete URDF')
-    return UrdfFacts(root.get('name', ''), movable, mimics, links,
-                     [n for n in links if n not in parents])
+    return urdf
 
 
-def tip_link_of(facts: UrdfFacts, wanted: str | None = None) -> str:
+def tip_link_of(urdf: UrdfTree, wanted: str | None = None) -> str:
     """The link whose origin draws the control point's path.
 
     :param wanted: a link name (``--tip-link``); default: ``tool0``, ``tcp``, ``flange``, else
@@ -85,12 +44,11 @@ def tip_link_of(facts: UrdfFacts, wanted: str | None = None) -> str:
     :raises RenderError: ``wanted`` is not a link of the URDF.
     """
     if wanted is not None:
-        if wanted not in facts.links:
+        if wanted not in urdf.links:
             raise RenderError(f'--tip-link {wanted!r} is not a link of the URDF '
-                              f'{facts.name!r}', f'its links: {", ".join(facts.links)}')
+                              f'{urdf.robot_name!r}', f'its links: {", ".join(urdf.links)}')
         return wanted
     for name in TIP_LINK_NAMES:
-        if name in facts.links:
+        if name in urdf.links:
             return name
-    return facts.leaf_links[-1] if facts.leaf_links else facts.links[-1]
-
+    return urdf.leaf_links[-1] if urdf.leaf_links else urdf.links[-1]
