@@ -290,7 +290,7 @@ FLOODER = textwrap.dedent('''
     ros_env.configure()
     import rclpy
     rclpy.init()
-    from act_interface.operations import BY_IDL, srv_class
+    from act_interface.ros.operations import BY_IDL, srv_class
     from act_interface.ros.client import ActClient
     c = ActClient({ns!r}, node_name='flooder')
     assert c.wait_for_node({start_s})

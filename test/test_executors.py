@@ -22,8 +22,8 @@ import rclpy
 from ros_helpers import NodeUnderTest, wait_future
 from unique_identifier_msgs.msg import UUID
 
-from act_interface.operations import BY_IDL, action_class
 from act_interface.ros.executors import EXECUTORS, Spinner, create_executor
+from act_interface.ros.operations import BY_IDL, action_class
 from act_interface_msgs.msg import ReturnId
 
 pytestmark = pytest.mark.ros

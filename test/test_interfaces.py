@@ -9,7 +9,7 @@ import random
 import pytest
 
 from act_interface import errors
-from act_interface.operations import OPERATIONS, action_class, srv_class
+from act_interface.ros.operations import OPERATIONS, action_class, srv_class
 
 rclpy_serialization = pytest.importorskip('rclpy.serialization')
 from act_interface_msgs import msg as M  # noqa: E402

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from ros_helpers import WAIT_S, arm_fixture, carpos, hg, rpy_deg, wait_future, wait_until
 
-from act_interface.operations import OPERATIONS
+from act_interface.ros.operations import OPERATIONS
 from act_interface_msgs.msg import CartesianSpeed, LimitValue, ReturnId, Status
 
 pytestmark = pytest.mark.ros

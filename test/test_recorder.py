@@ -21,9 +21,10 @@ import numpy as np
 import pytest
 import yaml
 
-from act_interface import operations, recording
+from act_interface import recording
 from act_interface.errors import ActValueError
 from act_interface.recording import BagRecorder, RecorderError, exact_cdr, message_definition
+from act_interface.ros import operations
 
 rclpy_ser = pytest.importorskip('rclpy.serialization')
 from geometry_msgs.msg import PoseStamped  # noqa: E402

@@ -19,8 +19,8 @@ import pytest
 from ros_helpers import arm_fixture, wait_future
 from unique_identifier_msgs.msg import UUID
 
-from act_interface.operations import BY_IDL, action_class
 from act_interface.ros.client import ActClient
+from act_interface.ros.operations import BY_IDL, action_class
 from act_interface_msgs.msg import ReturnId
 
 pytestmark = pytest.mark.ros

@@ -15,7 +15,7 @@ import pytest
 from ros_helpers import WAIT_S, NodeUnderTest, carpos
 
 from act_interface.core import CarPos, CartSpeed, Limit
-from act_interface.operations import MOTION_OPERATIONS, OPERATIONS, action_class, srv_class
+from act_interface.ros.operations import MOTION_OPERATIONS, OPERATIONS, action_class, srv_class
 from act_interface_msgs.msg import CarPosWithElbow, CartesianSpeed, HgMatrix, LimitValue
 
 pytestmark = pytest.mark.ros

@@ -18,9 +18,9 @@ from unique_identifier_msgs.msg import UUID
 
 from act_interface import geometry
 from act_interface.codes import MOVING
-from act_interface.operations import BY_IDL, OPERATIONS, action_class, lookup, srv_class
 from act_interface.ros.actions import ReliableActionClient
 from act_interface.ros.executors import DEFAULT_EXECUTOR, Spinner, create_executor
+from act_interface.ros.operations import BY_IDL, OPERATIONS, action_class, lookup, srv_class
 from act_interface_msgs.msg import CarPosWithElbow, HgMatrix, LimitValue
 
 __all__ = ['ActCallError', 'ActClient', 'arm_frame_pose', 'carpos', 'hg', 'limits', 'pose_of']

@@ -16,9 +16,9 @@ import time
 from rclpy.callback_groups import ReentrantCallbackGroup
 
 from act_interface import errors
-from act_interface.operations import OPERATIONS, action_class, srv_class
 from act_interface.ros.actions import CallbackActionServer
 from act_interface.ros.convert import carpos_msg, fill_response, request_to_args, return_id
+from act_interface.ros.operations import OPERATIONS, action_class, srv_class
 
 __all__ = ['FEEDBACK_PERIOD_S', 'SHUTDOWN_TEXT', 'OperationEndpoints']
 

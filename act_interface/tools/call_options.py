@@ -26,7 +26,7 @@ def _floats(values, what, n=None):
 
 def build_request(op, args) -> dict:
     """Request fields (message values) for ``op`` from the parsed ``call`` arguments."""
-    from act_interface.operations import srv_class
+    from act_interface.ros.operations import srv_class
     fields = srv_class(op).Request.get_fields_and_field_types()
     out = {}
     used = set()  # the options a field took: any other option given is refused

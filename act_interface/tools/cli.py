@@ -86,7 +86,7 @@ def _ros_start():
 
 
 def cmd_list(args) -> int:
-    from act_interface.operations import OPERATIONS, srv_class
+    from act_interface.ros.operations import OPERATIONS, srv_class
     for op in OPERATIONS:
         fields = srv_class(op).Request.get_fields_and_field_types()
         req = ', '.join(f'{k}: {v.replace("act_interface_msgs/", "")}' for k, v in fields.items())
@@ -95,7 +95,7 @@ def cmd_list(args) -> int:
 
 
 def cmd_call(args) -> int:
-    from act_interface.operations import lookup
+    from act_interface.ros.operations import lookup
     try:
         op = lookup(args.operation)
     except KeyError as exc:

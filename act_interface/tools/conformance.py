@@ -29,7 +29,7 @@ from act_interface.codes import (
 from act_interface.errors import CODE_NAMES as NAMES
 from act_interface.errors import FULL_MOTION_QUEUE_ERR as FULL
 from act_interface.errors import NG, NOT_SV_ON_ERR, OK, STATUS_ERR, VALUE_ERR
-from act_interface.operations import OPERATIONS
+from act_interface.ros.operations import OPERATIONS
 
 __all__ = ['Check', 'CheckFailed', 'CheckSkipped', 'Conformance', 'format_table', 'kind_of']
 

@@ -14,7 +14,7 @@ import time
 import numpy as np
 from rclpy.serialization import deserialize_message
 
-from act_interface.operations import BY_IDL, action_class, lookup, srv_class
+from act_interface.ros.operations import BY_IDL, action_class, lookup, srv_class
 
 __all__ = ['compare', 'format_report', 'recorded_calls', 'rerun_bag']
 

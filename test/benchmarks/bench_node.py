@@ -169,7 +169,7 @@ def serve_trigger(a) -> int:
         # rclpy's wait-set executors' cost of waking up grows with the entities they wait on.
         from rclpy.action import ActionServer
 
-        from act_interface.operations import OPERATIONS, action_class
+        from act_interface.ros.operations import OPERATIONS, action_class
         for op in OPERATIONS[1:]:
             keep.append(node.create_service(Trigger, f'dummy_{op.service}', cb,
                                             callback_group=group))
@@ -316,7 +316,7 @@ class RawClient:
         self.requests = {}
 
     def act(self, ns, idl):
-        from act_interface.operations import lookup, srv_class
+        from act_interface.ros.operations import lookup, srv_class
         op = lookup(idl)
         cl = self.node.create_client(srv_class(op), f'{ns}/{op.service}')
         self.requests[cl] = srv_class(op).Request()

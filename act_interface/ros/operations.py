@@ -1,7 +1,8 @@
 """The 44 ACT operations: IDL name, ROS service (and action) name, interface type name.
 
-This registry is what the node, the command-line client, the recorder and the conformance
-kit iterate over. Request and response fields come from the generated interface types.
+This registry is what the node's endpoints, the client, actctl, rerun and the conformance kit
+iterate over: ROS users all (the bag reader and writer need no operation table), so it lives in
+the ROS layer.  Request and response fields come from the generated interface types.
 """
 
 from __future__ import annotations
