@@ -28,7 +28,7 @@ PYTHON_KEYS = {'numpy': 'python3-numpy', 'yaml': 'python3-yaml', 'pinocchio': 'p
                'coal': 'coal', 'pybullet': 'python3-pybullet-pip',
                'pybullet_data': 'python3-pybullet-pip',  # ships in the pybullet wheel
                'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil',
-               'pytest': 'python3-pytest', 'scipy': 'python3-scipy'}
+               'pytest': 'python3-pytest', 'scipy': 'python3-scipy', 'tqdm': 'python3-tqdm'}
 #: ROS packages a full Jazzy install has and this environment (PyPI wheels) does not.
 ROS_ELSEWHERE = {'launch', 'launch_ros'}
 #: Import name -> pip name of the libraries README lists as having no rosdep key.

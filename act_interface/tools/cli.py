@@ -16,11 +16,11 @@ import time
 
 from act_interface.codes import state_names
 from act_interface.tools.call_options import UsageError, add_call_options, build_request
+from act_interface.tools.progress import ProgressBar, bar_text
+from act_interface.tools.session import EXIT_NG, EXIT_NO_NODE, EXIT_OK, EXIT_USAGE, start_ros
 
 __all__ = ['EXIT_NG', 'EXIT_NO_NODE', 'EXIT_OK', 'EXIT_USAGE', 'UsageError', 'build_request',
            'format_value', 'main', 'make_parser', 'render_status', 'state_text']
-
-EXIT_OK, EXIT_NG, EXIT_USAGE, EXIT_NO_NODE = 0, 1, 2, 3
 
 
 # --------------------------------------------------------------------------------------------
@@ -68,22 +68,8 @@ def state_text(state: int) -> str:
     return f'0x{state:02x} ({" | ".join(names) or "idle, servo off"})'
 
 
-def _progress_bar(frac: float, width: int = 30) -> str:
-    frac = min(max(frac, 0.0), 1.0)
-    n = int(round(frac * width))
-    return '[' + '#' * n + '-' * (width - n) + f'] {100 * frac:5.1f} %'
-
-
 # --------------------------------------------------------------------------------------------
 # subcommands
-
-def _ros_start():
-    from act_interface.ros import env as ros_env
-    ros_env.configure()
-    import rclpy
-    rclpy.init()
-    return rclpy
-
 
 def cmd_list(args) -> int:
     from act_interface.ros.operations import OPERATIONS, srv_class
@@ -103,19 +89,16 @@ def cmd_call(args) -> int:
     fields = build_request(op, args)
     if args.wait and not op.motion:
         raise UsageError(f'--wait is for motion operations; {op.idl} is not one')
-    rclpy = _ros_start()
+    rclpy = start_ros()
     from act_interface.ros.client import ActCallError, ActClient
     client = ActClient(args.namespace, node_name='actctl')
     try:
         if args.wait:
-            def feedback(msg):
-                fb = msg.feedback
-                sys.stderr.write('\r' + _progress_bar(fb.progress))
-                sys.stderr.flush()
-            res = client.move(op.idl, timeout=args.timeout, feedback=feedback, **fields)
-            if res.return_id.id == 0:
-                sys.stderr.write('\r' + _progress_bar(1.0))
-            sys.stderr.write('\n')
+            with ProgressBar() as bar:
+                res = client.move(op.idl, timeout=args.timeout,
+                                  feedback=lambda msg: bar.show(msg.feedback.progress), **fields)
+                if res.return_id.id == 0:
+                    bar.show(1.0)
             rid = res.return_id
             values = {}
         else:
@@ -139,7 +122,7 @@ def cmd_call(args) -> int:
 
 
 def cmd_status(args) -> int:
-    rclpy = _ros_start()
+    rclpy = start_ros()
     from act_interface_msgs.msg import Status
     node = rclpy.create_node('actctl_status')
     topic = f'{args.namespace.rstrip("/")}/status' if args.namespace else 'status'
@@ -175,7 +158,7 @@ def cmd_status(args) -> int:
 def render_status(m) -> str:
     lines = [f'state     {state_text(m.state)}',
              f'queue     {m.queue_length} waiting / depth {m.queue_depth}   progress '
-             f'{_progress_bar(m.progress, 20)}',
+             f'{bar_text(m.progress, 20)}',
              f'joints    {format_value(list(m.joint_pos))}   gripper {m.gripper_ratio:.1f} %',
              f'pose      {format_value(m.car_pos)}',
              f'speed     joint {m.spd_ratio_joint} %  Cartesian {m.spd_ratio_cartesian} %'
@@ -186,7 +169,7 @@ def render_status(m) -> str:
 
 
 def cmd_arm_pose(args) -> int:
-    rclpy = _ros_start()
+    rclpy = start_ros()
     from act_interface.ros.client import ActClient, hg
     client = ActClient(args.namespace, node_name='actctl_arm_pose')
     try:
@@ -223,21 +206,19 @@ def cmd_replay(args) -> int:
     ros_env.configure()
     from act_interface.ros.replay import replay
 
-    def progress(i, total, t, duration):
-        frac = t / duration if duration > 0 else 1.0
-        sys.stderr.write(f'\r{_progress_bar(frac)}  {i}/{total} messages  {t:6.2f} / '
-                         f'{duration:.2f} s')
-        sys.stderr.flush()
-    res = replay(args.bag, rate=args.rate, loop=args.loop, topics=args.topics,
-                 progress=progress)
-    sys.stderr.write('\n')
+    with ProgressBar() as bar:
+        def progress(i, total, t, duration):
+            bar.show(t / duration if duration > 0 else 1.0,
+                     f'{i}/{total} messages  {t:6.2f} / {duration:.2f} s')
+        res = replay(args.bag, rate=args.rate, loop=args.loop, topics=args.topics,
+                     progress=progress)
     print(f'replayed: {res}')
     return EXIT_OK
 
 
 def cmd_conformance(args) -> int:
     from act_interface.tools.conformance import Conformance, format_table
-    rclpy = _ros_start()
+    rclpy = start_ros()
     from act_interface.ros.client import ActClient
     client = ActClient(args.namespace, node_name='actctl_conformance')
     try:
@@ -253,7 +234,7 @@ def cmd_conformance(args) -> int:
 
 def cmd_rerun(args) -> int:
     from act_interface.tools import rerun
-    rclpy = _ros_start()
+    rclpy = start_ros()
     try:
         report = rerun.rerun_bag(args.bag, args.namespace, rate=args.rate, timeout=args.timeout)
     finally:

@@ -20,6 +20,10 @@ import sys
 import time
 import uuid
 
+from act_interface.tools.call_options import UsageError
+from act_interface.tools.progress import ProgressBar
+from act_interface.tools.session import EXIT_NG, EXIT_NO_NODE, EXIT_OK, start_ros
+
 __all__ = ['GOAL_RETRY_S', 'cmd_gripper', 'cmd_trajectory', 'goal_message', 'load_trajectory',
            'result_of', 'send_goal']
 
@@ -147,8 +151,7 @@ def result_of(goal_handle, timeout: float):
 
 def _run_action(args, action_type, name: str, goal, feedback=None):
     """Start ROS, send ``goal`` to ``<namespace>/<name>``; ``(status, result)`` or None."""
-    from act_interface.tools.cli import _ros_start
-    rclpy = _ros_start()
+    rclpy = start_ros()
     from rclpy.executors import MultiThreadedExecutor
 
     from act_interface.ros.actions import ReliableActionClient
@@ -188,7 +191,6 @@ def _name(prefix: str, name: str) -> str:
 
 
 def cmd_trajectory(args) -> int:
-    from act_interface.tools.cli import EXIT_NG, EXIT_NO_NODE, EXIT_OK, UsageError, _progress_bar
     try:
         goal = load_trajectory(args.file)
     except (TrajectoryFileError, ValueError, TypeError, KeyError) as exc:
@@ -197,18 +199,14 @@ def cmd_trajectory(args) -> int:
     pts = goal.trajectory.points
     t_last = (pts[-1].time_from_start.sec + pts[-1].time_from_start.nanosec * 1e-9) if pts else 0
 
-    shown = []     # the fractions of the feedback
-
-    def feedback(msg):
-        t = msg.feedback.desired.time_from_start
-        shown.append((t.sec + t.nanosec * 1e-9) / t_last if t_last > 0 else 1.0)
-        sys.stderr.write('\r' + _progress_bar(shown[-1]))
-        sys.stderr.flush()
-    out = _run_action(args, FollowJointTrajectory, _name(args.prefix, args.action_name), goal,
-                      feedback)
-    if shown:
-        done = out is not None and out[1].error_code == 0
-        sys.stderr.write('\r' + _progress_bar(1.0 if done else shown[-1]) + '\n')
+    with ProgressBar() as bar:      # the fraction of the trajectory's time the feedback says
+        def feedback(msg):
+            t = msg.feedback.desired.time_from_start
+            bar.show((t.sec + t.nanosec * 1e-9) / t_last if t_last > 0 else 1.0)
+        out = _run_action(args, FollowJointTrajectory, _name(args.prefix, args.action_name),
+                          goal, feedback)
+        if bar.shown and out is not None and out[1].error_code == 0:
+            bar.show(1.0)
     if out is None:
         return EXIT_NO_NODE
     _status, res = out
@@ -222,7 +220,6 @@ def cmd_gripper(args) -> int:
     from action_msgs.msg import GoalStatus
     from control_msgs.action import GripperCommand
 
-    from act_interface.tools.cli import EXIT_NG, EXIT_NO_NODE, EXIT_OK
     goal = GripperCommand.Goal()
     goal.command.position = float(args.position)
     goal.command.max_effort = float(args.max_effort)
