@@ -3,13 +3,14 @@ actctl up's reading of a file, launch/*.launch.py."""
 
 import ast
 import importlib.util
+import os
 import pathlib
 
 import pytest
 
 from act_interface.robot import available_configs
 from act_interface.ros import params
-from act_interface.ros.params_file import ParamsFileError, read_arms
+from act_interface.ros.params_file import ParamsFileError, entry_matches, read_arms
 from act_interface.tools.up import arm_command
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
@@ -86,6 +87,63 @@ def test_int_for_a_double_and_rclpy_own_parameters_pass(tmp_path):
                              '    use_sim_time: false\n    qos_overrides:\n      /tf:\n'
                              '        publisher: {depth: 10}\n'))
     assert params.coerce(params.PARAMS_BY_NAME['time_scale'], arm.parameters['time_scale']) == 4.0
+
+
+def test_entries_apply_in_file_order_as_rcl_applies_them(tmp_path):
+    (arm,) = read_arms(write(tmp_path, '/arm1/act_interface:\n  ros__parameters:\n'
+                             '    time_scale: 2.0\n    realtime: false\n'
+                             '/**:\n  ros__parameters:\n    time_scale: 3.0\n'
+                             '/*/act_interface:\n  ros__parameters:\n    realtime: true\n'))
+    assert (arm.namespace, arm.parameters) == ('/arm1', {'time_scale': 3.0, 'realtime': True})
+
+
+def test_an_entry_no_arm_gets_is_refused(tmp_path):
+    # rcl gives /* to the nodes of the root namespace only: not to the arm in /arm1
+    with pytest.raises(ParamsFileError, match=r'/\*: applies to none of the arms '
+                       r'\(/arm1/act_interface\)'):
+        read_arms(write(tmp_path, '/*:\n  ros__parameters:\n    time_scale: 2.0\n'),
+                  namespace='/arm1')
+    (arm,) = read_arms(write(tmp_path, '/*:\n  ros__parameters:\n    time_scale: 2.0\n'))
+    assert (arm.namespace, arm.parameters) == ('', {'time_scale': 2.0})
+
+
+#: Entry keys of every form, each setting a parameter of its own name.
+KEYS = ['/**', '**', '/*', '*', '/arm1/*', '/arm1/**', '/arm1/act_interface',
+        'arm1/act_interface', '/act_interface', '/*/act_interface', '/**/act_interface',
+        '/a/b/act_interface', '/a/**', '/arm2/act_interface']
+
+
+@pytest.fixture(scope='module')
+def received(tmp_path_factory) -> dict[str, set[str]]:
+    """``{node fqn: the keys whose parameter it received}``: a real rclpy node per namespace,
+    started with a file of every key form (rcl reads it, as it does for act_node)."""
+    import rclpy
+    from rclpy.node import Node
+    names = {key: f'p{i}' for i, key in enumerate(KEYS)}
+    path = tmp_path_factory.mktemp('params') / 'keys.yaml'
+    path.write_text(''.join(f"'{key}':\n  ros__parameters:\n    {name}: 1\n"
+                            for key, name in names.items()))
+    out = {}
+    for ns in ('/arm1', '/', '/a/b'):
+        context = rclpy.Context()
+        rclpy.init(args=['--ros-args', '--params-file', str(path)], context=context)
+        try:
+            node = Node('act_interface', namespace=ns, context=context,
+                        automatically_declare_parameters_from_overrides=True)
+            got = set(node.get_parameters_by_prefix(''))
+            out[node.get_fully_qualified_name()] = {k for k, n in names.items() if n in got}
+            node.destroy_node()
+        finally:
+            rclpy.shutdown(context=context)
+    return out
+
+
+@pytest.mark.ros
+def test_entry_matching_is_what_a_node_receives(received):
+    assert set(received) == {'/arm1/act_interface', '/act_interface', '/a/b/act_interface'}
+    for fqn, got in received.items():
+        assert {key for key in KEYS if entry_matches(key, fqn)} == got, fqn
+    assert '/*' in received['/act_interface'] and '/*' not in received['/arm1/act_interface']
 
 
 def test_missing_file():
