@@ -3,7 +3,6 @@ actctl up's reading of a file, launch/*.launch.py."""
 
 import ast
 import importlib.util
-import os
 import pathlib
 
 import pytest
