@@ -1,12 +1,13 @@
 """Every benchmark of the project in one command, one table.
 
-Run:  ``python test/benchmarks/run_all.py [--quick] [--only node,ik,planning,sim,recorder]
+Run:  ``python test/benchmarks/run_all.py [--quick] [--only node,ik,planning,sim,recorder,cdr]
 [--markdown table.md] [--log-dir DIR]`` (``make bench`` runs the full version).
 
 Runs ``bench_node.py`` (call latency, motion acceptance, 1 kHz loop, accuracy, time optimality,
 scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_meshed.py`` (PTP acceptance on meshed
-third-party arms), ``bench_sim.py``, ``bench_recorder.py`` and
-``bench_trajectory.py`` (FollowJointTrajectory acceptance and tracking),
+third-party arms), ``bench_sim.py``, ``bench_recorder.py``, ``bench_cdr.py`` (the recorder's
+CDR encoder against rosbags' serializer) and ``bench_trajectory.py`` (FollowJointTrajectory
+acceptance and tracking),
 each as its own process with a time limit, keeps their full output in the log directory, and
 prints one Markdown table with the machine and the date: every figure next to the baseline
 measured in the same run, the ratio, the target and whether it holds.  The full run takes
@@ -44,6 +45,7 @@ BENCHES = {
     'planning': ('bench_planning.py', ['--repeat', '200'], ['--repeat', '30'], 240, 60),
     'sim': ('bench_sim.py', ['--cycles', '1500'], ['--cycles', '300'], 240, 60),
     'recorder': ('bench_recorder.py', ['--seconds', '8'], ['--seconds', '2'], 240, 60),
+    'cdr': ('bench_cdr.py', ['--n', '20000'], ['--n', '3000'], 240, 60),
     'meshed': ('bench_meshed.py', ['--repeat', '100', '--baseline-repeat', '3'],
                ['--repeat', '20', '--baseline-repeat', '1'], 300, 150),
     'trajectory': ('bench_trajectory.py', ['--goals', '20', '--trajectories', '5'],
@@ -249,6 +251,21 @@ def rows_recorder(rows: Rows, text: str) -> None:
         rows.add('6 recording', 'bench_recorder printed no figures (see its log)', '-')
 
 
+def rows_cdr(rows: Rows, text: str) -> None:
+    pat = re.compile(r'^cdr (\S+): exact_cdr ([\d.]+) us, rosbags from rclpy ([\d.]+) us = '
+                     r'([\d.]+) x, rosbags alone ([\d.]+) us = ([\d.]+) x, rclpy ([\d.]+) us, '
+                     r'identical bytes (\w+)', re.M)
+    found = list(pat.finditer(text))
+    for m in found:
+        topic, ours, via, ratio, alone, _, _, same = m.groups()
+        rows.add('6 recording', f'CDR of one {topic} message, exact_cdr (rosbags alone, without '
+                 f'the rclpy conversion: {alone} us; identical bytes: {same})', f'{ours} us',
+                 f'{via} us rosbags from the rclpy message', f'{float(ours) / float(via):.2f}',
+                 '<= 1 (else replace it by rosbags)', float(ours) <= float(via) and same == 'yes')
+    if not found:
+        rows.add('6 recording', 'bench_cdr printed no figures (see its log)', '-')
+
+
 def rows_trajectory(rows: Rows, text: str) -> None:
     group = '6 FollowJointTrajectory'
     n = 0
@@ -343,7 +360,7 @@ def main(argv=None) -> int:
         else:
             out, rc, dt = run(name, a.quick, log_dir)
             {'ik': rows_ik, 'planning': rows_planning, 'sim': rows_sim,
-             'recorder': rows_recorder, 'trajectory': rows_trajectory,
+             'recorder': rows_recorder, 'cdr': rows_cdr, 'trajectory': rows_trajectory,
              'meshed': rows_meshed}[name](rows, out)
         times[name] = (dt, rc)
     total = sum(t for t, _ in times.values())
