@@ -6,9 +6,13 @@ may use rclpy.
   a function of the core that needs rclpy is a violation even if nothing calls it at import);
 - ``act_interface.ros`` and ``act_interface.tools`` themselves import nothing at load, so that
   ``act_interface.ros.env`` can put DDS on loopback before rclpy is imported;
-- layers (:data:`FORBIDDEN`): the core, the motion planner and the kinematics import no
-  simulator (the planning-time collision check is ``act_interface.collision``, usable with any
-  backend), and no subpackage imports one above it.
+- layers (:data:`ALLOWED`): for every subpackage (and foundation module) of act_interface, the
+  others its source may import (at any depth, lazily too); any other import fails, and so does
+  a subpackage the table does not list (a new one gets its row here).  The core, the motion
+  planner and the kinematics import no simulator (the planning-time collision check is
+  ``act_interface.collision``, usable with any backend), and no subpackage imports one above it;
+- no import cycle among the modules of act_interface (:func:`import_cycles`, from the syntax
+  tree, lazy imports included), :data:`KNOWN_CYCLES` aside.
 """
 
 import ast
@@ -20,15 +24,34 @@ import sys
 REPO = pathlib.Path(__file__).resolve().parents[1]
 PACKAGE = REPO / 'act_interface'
 ROS_LAYERS = ('ros', 'tools')  # the subpackages that may use rclpy
-#: subpackage -> the subpackages of act_interface its source may not import (at any depth).
-FORBIDDEN = {
-    'core': ('sim', 'ros', 'tools'),
-    'motion': ('sim', 'core', 'ros', 'tools'),
-    'kinematics': ('sim', 'core', 'collision', 'ros', 'tools'),
-    'collision': ('core', 'motion', 'kinematics', 'ros', 'tools'),
-    'sim': ('collision', 'core', 'motion', 'kinematics', 'ros', 'tools'),
-    'robot': ('sim', 'collision', 'core', 'motion', 'kinematics', 'ros', 'tools'),
+#: The modules at the package root every layer may use: errors, unit factors, rotations and
+#: transforms, state bits and alarm codes.
+FOUNDATION = ('codes', 'errors', 'geometry', 'units')
+#: subpackage (or root module) -> the subpackages and root modules of act_interface its source
+#: may import (at any depth); bottom to top.
+ALLOWED = {
+    'codes': (),
+    'errors': (),
+    'geometry': (),
+    'units': (),
+    'robot': FOUNDATION,                       # what an arm is: config, the URDF reader
+    'recording': FOUNDATION,                   # MCAP bags, no rclpy
+    'frames': FOUNDATION + ('robot',),         # the description and TF of an arm
+    'sim': FOUNDATION + ('robot',),            # the simulated arm (PyBullet)
+    # the planning-time collision world loads the arm with sim's model and contact filter
+    'collision': FOUNDATION + ('robot', 'sim'),
+    'motion': FOUNDATION + ('robot', 'collision'),
+    # ik.py takes JointLimits from motion (issue 25 part B: limits below kinematics)
+    'kinematics': FOUNDATION + ('robot', 'motion'),
+    'core': FOUNDATION + ('robot', 'kinematics', 'motion', 'collision'),
+    'ros': FOUNDATION + ('robot', 'recording', 'frames', 'sim', 'collision', 'motion',
+                         'kinematics', 'core'),
+    'tools': FOUNDATION + ('robot', 'recording', 'frames', 'sim', 'collision', 'motion',
+                           'kinematics', 'core', 'ros'),
 }
+#: Import cycles known and left for issue 25 part B: the conformance kit imports its edge
+#: checks lazily, and they import the kit's CheckFailed / CheckSkipped at load.
+KNOWN_CYCLES = {('act_interface.tools.conformance', 'act_interface.tools.conformance_edges')}
 
 # Run in a fresh interpreter: a finder first on sys.meta_path refuses rclpy and its submodules;
 # each module named in argv is imported, and why it failed (if it did) is printed as JSON.
@@ -135,11 +158,26 @@ def _rclpy_imports(path: pathlib.Path) -> list[str]:
     return _imports(path, lambda n: n == 'rclpy' or n.startswith('rclpy.'))
 
 
-def _layer_violations(layer: str, forbidden) -> list[str]:
+def _units() -> list[str]:
+    """The subpackages and root modules of act_interface (the rows :data:`ALLOWED` needs)."""
+    return sorted({p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / '__init__.py')
+                   .is_file()} | {p.stem for p in PACKAGE.glob('*.py') if p.stem != '__init__'})
+
+
+def _unit_files(unit: str) -> list[pathlib.Path]:
+    folder = PACKAGE / unit
+    return sorted(folder.rglob('*.py')) if folder.is_dir() else [PACKAGE / f'{unit}.py']
+
+
+def _layer_violations(unit: str, allowed) -> list[str]:
+    """Imports in ``unit`` of another unit of act_interface not in ``allowed``."""
+    units = set(_units())
+
     def wanted(name: str) -> bool:
         parts = name.split('.')
-        return len(parts) > 1 and parts[0] == 'act_interface' and parts[1] in forbidden
-    return [hit for p in sorted((PACKAGE / layer).rglob('*.py')) for hit in _imports(p, wanted)]
+        return (len(parts) > 1 and parts[0] == 'act_interface' and parts[1] in units
+                and parts[1] != unit and parts[1] not in allowed)
+    return [hit for p in _unit_files(unit) for hit in _imports(p, wanted)]
 
 
 def test_only_ros_and_tools_import_rclpy_in_their_source():
@@ -158,15 +196,112 @@ def test_the_import_check_catches_a_module_that_needs_rclpy():
     assert failures['act_interface.ros.node']['needs_rclpy'], failures
 
 
-def test_layers_import_only_below_them():
-    found = [hit for layer, forbidden in FORBIDDEN.items()
-             for hit in _layer_violations(layer, forbidden)]
-    assert not found, ('imports across the layers (core, motion and kinematics import no '
-                       'simulator: planning-time collision checks live in '
-                       'act_interface.collision):\n  ' + '\n  '.join(found))
+def test_every_subpackage_has_a_row_of_allowed_imports():
+    assert set(_units()) == set(ALLOWED), (
+        'act_interface units without a row in ALLOWED (add one: what it may import), or rows '
+        f'of units that are gone: {sorted(set(_units()) ^ set(ALLOWED))}')
+
+
+def test_layers_import_only_what_the_table_allows():
+    found = [hit for unit, allowed in ALLOWED.items() for hit in _layer_violations(unit, allowed)]
+    assert not found, ('imports the layer table (ALLOWED) does not allow (core, motion and '
+                       'kinematics import no simulator: planning-time collision checks live in '
+                       'act_interface.collision; no layer imports one above it):\n  '
+                       + '\n  '.join(found))
+
+
+def test_the_layer_table_is_a_partial_order():
+    """No two units may import each other, at any distance: the table itself has no cycle."""
+    cycles = _cycles({unit: set(allowed) for unit, allowed in ALLOWED.items()})
+    assert not cycles, f'the layer table has cycles: {cycles}'
 
 
 def test_the_layer_scan_sees_imports():
-    # The scan must find what is there: the collision world loads the arm with sim's model.
-    assert _layer_violations('collision', ('sim',))
-    assert _layer_violations('core', ('motion',))
+    # The scan must find what is there: the collision world loads the arm with sim's model,
+    # the core plans with motion.
+    assert _layer_violations('collision', ())
+    assert any('act_interface.motion' in hit for hit in _layer_violations('core', ()))
+    assert not _layer_violations('collision', ALLOWED['collision'])
+
+
+# ---------------------------------------------------------------- import cycles --------------
+
+def import_graph() -> dict[str, set[str]]:
+    """``module -> the act_interface modules it imports`` (at any depth, lazily too):
+    ``from act_interface.robot import defaults`` names the module ``act_interface.robot.defaults``,
+    ``from act_interface.robot import load_config`` the package ``act_interface.robot``."""
+    modules = {_module_name(p): p for p in PACKAGE.rglob('*.py')}
+    graph = {}
+    for name, path in modules.items():
+        package = name if path.name == '__init__.py' else name.rsplit('.', 1)[0]
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            found = []
+            if isinstance(node, ast.Import):
+                found = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ''
+                if node.level:
+                    parts = package.split('.')
+                    base = '.'.join(parts[:len(parts) - node.level + 1] + ([base] if base else []))
+                found = [f'{base}.{a.name}' if f'{base}.{a.name}' in modules else base
+                         for a in node.names]
+            for target in found:
+                while target not in modules and '.' in target:
+                    target = target.rsplit('.', 1)[0]
+                if target in modules and target != name:
+                    targets.add(target)
+        graph[name] = targets
+    return graph
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[tuple[str, ...]]:
+    """The strongly connected components of more than one node (Tarjan), each sorted."""
+    index, low, stack, on_stack, out = {}, {}, [], set(), []
+
+    def visit(node: str) -> None:
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for nxt in graph.get(node, ()):
+            if nxt not in index:
+                visit(nxt)
+                low[node] = min(low[node], low[nxt])
+            elif nxt in on_stack:
+                low[node] = min(low[node], index[nxt])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                top = stack.pop()
+                on_stack.discard(top)
+                component.append(top)
+                if top == node:
+                    break
+            if len(component) > 1:
+                out.append(tuple(sorted(component)))
+
+    for node in sorted(graph):
+        if node not in index:
+            visit(node)
+    return out
+
+
+def import_cycles() -> set[tuple[str, ...]]:
+    return set(_cycles(import_graph()))
+
+
+def test_no_import_cycle_among_the_modules():
+    cycles = import_cycles()
+    assert cycles <= KNOWN_CYCLES, (
+        'modules of act_interface that import each other (directly or around a loop): move '
+        'what both need into a third module they import:\n  '
+        + '\n  '.join(' <-> '.join(c) for c in sorted(cycles - KNOWN_CYCLES)))
+    assert cycles == KNOWN_CYCLES, ('a known cycle is gone: remove it from KNOWN_CYCLES: '
+                                    f'{sorted(KNOWN_CYCLES - cycles)}')
+
+
+def test_the_cycle_finder_finds_cycles():
+    assert _cycles({'a': {'b'}, 'b': {'c'}, 'c': {'a'}, 'd': {'a'}}) == [('a', 'b', 'c')]
+    assert _cycles({'a': {'b'}, 'b': set()}) == []
+    graph = import_graph()
+    assert 'act_interface.robot.urdf' in graph['act_interface.frames.tree']
