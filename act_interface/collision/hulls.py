@@ -8,10 +8,9 @@ triangles either: it takes the convex hull of an STL mesh and one convex hull pe
 collision margin of 1 mm.  :func:`convex_geometry` gives coal the convex hull of every mesh,
 grown by the same margin (a swept-sphere radius of :data:`BULLET_MESH_MARGIN_M`): for an STL
 mesh coal's distance is Bullet's; for an OBJ of several objects the one hull contains Bullet's
-parts, so coal's distance is a lower bound of Bullet's, which is what the swept check needs
-(measured on the xArm's V-HACD links: Bullet's distance to a probe is coal's per-part distance
-to 0.01 mm, and at least the whole-hull distance).  One hull per link keeps the pair count of
-primitive models: GJK on convex shapes answers in about 10 us a pair.
+parts, so coal's distance is a lower bound of Bullet's, which is what the swept check needs.
+One hull per link keeps the pair count of primitive models, and GJK on convex shapes is fast
+(the measurements: docs/collision.md "Meshes").
 """
 
 from __future__ import annotations

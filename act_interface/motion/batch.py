@@ -1,7 +1,8 @@
 """Batched kinematics of the path planner: FK, Jacobian and the kind's task for many joints.
 
-The Cartesian planner solves, checks and measures dozens of path samples per motion; one
-Pinocchio call per sample costs ~12 us plus ~20 us of Python around it.  Here the forward
+The Cartesian planner solves, checks and measures dozens of path samples per motion, and one
+Pinocchio call per sample, with the Python around it, costs more than all of them at once here
+(docs/motion.md, "Joint path").  Here the forward
 kinematics is the product of exponentials of the arm's joint screws (the axes and points at
 ``q = 0`` of :attr:`ArmModel.geometry <act_interface.kinematics.model.ArmModel.geometry>`), a
 few numpy operations per joint for every sample at once, and the kept error of each kind's task

@@ -1,39 +1,27 @@
 """The executors that spin the node and the client: the choice, and one way to spin and stop.
 
 ``events`` (the default) is rclpy's ``EventsExecutor`` (``rclpy.experimental``): a C++ event
-queue fed by rmw callbacks, so a wake-up costs the same whatever the number of entities
-(measured here, a Trigger server with 100 extra services: 0.16 ms of server CPU per call
-against 0.6 ms on ``SingleThreadedExecutor`` and 0.8 ms on ``MultiThreadedExecutor``,
-``docs/benchmarks.md``).  ``multi_threaded`` is rclpy's ``MultiThreadedExecutor`` (the node's
-executor before), kept as a switch (node parameter ``executor``).
+queue fed by rmw callbacks, so a wake-up costs the same whatever the number of entities, the
+cheapest of rclpy's executors per call.  ``multi_threaded`` is rclpy's
+``MultiThreadedExecutor``, kept as a switch (node parameter ``executor``).  The measurements
+behind the choice: docs/benchmarks.md "The executor: measured and chosen".
 
-The rough edges of the ``EventsExecutor`` of Jazzy (rclpy 7.1.6), found by
-``test/test_executors.py``, and how this project stays clear of them:
+The ``EventsExecutor`` of Jazzy has rough edges (found by ``test/test_ros_executors.py``, the
+measured symptoms in docs/benchmarks.md); the rules this project keeps because of them:
 
-1. ``spin()`` and ``spin_until_future_complete()`` *without a timeout* busy-loop and run (next
-   to) no callback (a timer at 100 Hz: 0-1 calls in 2 s, 91 % of a core), and ``shutdown()``
-   does not stop them.  :class:`Spinner` spins in slices of :data:`SPIN_SLICE_S` with a
-   timeout.
-2. ``spin_once()`` re-queues every blocked task on each call, so a loop of ``spin_once`` with
-   a coroutine awaiting a pending future busy-loops (80 % of a core).  Not used.
-3. A task awaiting a future that another thread completes is not resumed until some rmw event
-   or a new spin comes (the same holds for rclpy's own executors without a wake-up).  The
-   node's action goals therefore end by a callback the control loop triggers
-   (:class:`~act_interface.ros.actions.CallbackActionServer`), not by an awaiting coroutine.
-4. Guard conditions are refused (``RuntimeError`` in the executor thread): nothing here
-   creates one.
-5. An exception raised by a callback leaves ``spin``: :class:`Spinner` logs it and spins on
-   (the node's callbacks catch everything; this is the last line).
-6. Callback groups are ignored: every callback runs on the one executor thread, in order
-   (a blocking action execute callback runs in a thread of its own, ``ros/actions.py``).
-7. Its timer list warns on stdout above 8 timers per clock ("the number of timers associated
-   with this clock is large"): each action server owns a goal-expiry timer, so a node with 12
-   action servers prints it at start; harmless (a linear scan over 12 timers per tick).
-8. Its timers stall while other Python threads hold the GIL: with the node's control loop
-   behind its cycle (2 kHz asked, ~1 kHz done, so it never sleeps) a 50 ms timer made 0 of
-   the 3-4 calls due during a 0.2 s motion in 2 of 3 runs, while the services answered (on
-   the MultiThreadedExecutor: 4 of 4).  The node has no timer of its own: the control loop
-   sends the action feedback (``ros/endpoints.py``).
+1. never spin without a timeout (a busy loop that runs no callback and that ``shutdown()``
+   cannot stop): :class:`Spinner` spins in slices of :data:`SPIN_SLICE_S`;
+2. no loop of ``spin_once`` (it re-runs every blocked task: a busy loop);
+3. no coroutine awaits a future another thread completes (it is not resumed): the action
+   goals end by a callback the control loop triggers
+   (:class:`~act_interface.ros.actions.CallbackActionServer`);
+4. no guard condition (refused in the executor thread);
+5. a callback's exception leaves ``spin``: :class:`Spinner` logs it and spins on;
+6. callback groups are ignored (one thread): a blocking execute callback runs in a thread of
+   its own (``ros/actions.py``);
+7. no timer of the node's own (timers stall while other threads hold the GIL): the control
+   loop sends the action feedback; each action server's expiry timer gets a clock of its own
+   (more than 8 timers per clock print a warning).
 """
 
 from __future__ import annotations
