@@ -294,75 +294,76 @@ def test_parameters_through_the_node_parameter_services(arm):
     wait_future(pc.set_parameters([Parameter('status_rate_hz', value=20.0)]), 10)
 
 
-def test_action_with_feedback_cancel_and_abort(a):
+def test_action_with_feedback_cancel_and_abort(fresh_arm):
     progress = []
-    a.ok('setSpeedJoint', spd_ratio=20)   # long enough for a few feedback periods
-    res = a.client.move('movePTPJointAbs', joint_points=[30.0, 0, 0, 0, 90, 0],
-                        feedback=lambda m: progress.append(m.feedback.progress))
+    fresh_arm.ok('setSpeedJoint', spd_ratio=20)   # long enough for a few feedback periods
+    res = fresh_arm.client.move('movePTPJointAbs', joint_points=[30.0, 0, 0, 0, 90, 0],
+                                feedback=lambda m: progress.append(m.feedback.progress))
     assert res.return_id.id == ReturnId.OK
     assert progress and progress == sorted(progress)
     # refused at once: the goal ends with the core's code
-    assert a.client.move('movePTPJointAbs', joint_points=[1.0]).return_id.id == ReturnId.VALUE_ERR
+    res = fresh_arm.client.move('movePTPJointAbs', joint_points=[1.0])
+    assert res.return_id.id == ReturnId.VALUE_ERR
     # cancel mid-motion: decelerates, ends CANCELED
     from action_msgs.msg import GoalStatus
-    a.ok('setSpeedJoint', spd_ratio=5)
-    gh = a.client.send_motion('movePTPJointAbs', joint_points=[80.0, 0, 0, 0, 90, 0])
+    fresh_arm.ok('setSpeedJoint', spd_ratio=5)
+    gh = fresh_arm.client.send_motion('movePTPJointAbs', joint_points=[80.0, 0, 0, 0, 90, 0])
     time.sleep(0.3)
     wait_future(gh.cancel_goal_async(), 10)
-    res = a.client.wait_future(gh.get_result_async(), 30.0, 'result')
+    res = fresh_arm.client.wait_future(gh.get_result_async(), 30.0, 'result')
     assert res.status == GoalStatus.STATUS_CANCELED and 'cancel' in res.result.return_id.comment
-    a.wait_idle()
+    fresh_arm.wait_idle()
     # servo off mid-motion: the goal is aborted with the reason
-    gh = a.client.send_motion('movePTPJointAbs', joint_points=[-60.0, 0, 0, 0, 90, 0])
+    gh = fresh_arm.client.send_motion('movePTPJointAbs', joint_points=[-60.0, 0, 0, 0, 90, 0])
     time.sleep(0.3)
-    a.ok('servoOFF')
-    res = a.client.wait_future(gh.get_result_async(), 10.0, 'result')
+    fresh_arm.ok('servoOFF')
+    res = fresh_arm.client.wait_future(gh.get_result_async(), 10.0, 'result')
     assert res.status == GoalStatus.STATUS_ABORTED and 'servoOFF' in res.result.return_id.comment
 
 
-def test_goal_cancelled_while_it_waits_in_the_queue(a):
+def test_goal_cancelled_while_it_waits_in_the_queue(fresh_arm):
     from action_msgs.msg import GoalStatus
-    a.ok('setSpeedJoint', spd_ratio=10)
-    first = a.client.send_motion('movePTPJointAbs', joint_points=[40.0, 0, 0, 0, 90, 0])
-    second = a.client.send_motion('movePTPJointAbs', joint_points=[0.0, 0, 0, 0, 90, 0])
+    fresh_arm.ok('setSpeedJoint', spd_ratio=10)
+    first = fresh_arm.client.send_motion('movePTPJointAbs', joint_points=[40.0, 0, 0, 0, 90, 0])
+    second = fresh_arm.client.send_motion('movePTPJointAbs', joint_points=[0.0, 0, 0, 0, 90, 0])
     wait_future(second.cancel_goal_async(), 10)
-    res2 = a.client.wait_future(second.get_result_async(), 30.0, 'result')
+    res2 = fresh_arm.client.wait_future(second.get_result_async(), 30.0, 'result')
     assert res2.status == GoalStatus.STATUS_CANCELED
     assert 'before it started' in res2.result.return_id.comment
-    res1 = a.client.wait_future(first.get_result_async(), 60.0, 'result')
+    res1 = fresh_arm.client.wait_future(first.get_result_async(), 60.0, 'result')
     assert res1.status == GoalStatus.STATUS_SUCCEEDED
 
 
-def test_many_goals_at_once_take_no_thread_each(a):
+def test_many_goals_at_once_take_no_thread_each(fresh_arm):
     """A full queue of goals in flight: no executor thread is held per goal; all succeed."""
-    depth = a.cfg.queue_depth
-    a.ok('setSpeedJoint', spd_ratio=100)
-    handles = [a.client.send_motion('movePTPJointRel',
-                                    joint_points=[(2.0 if k % 2 else -2.0), 0, 0, 0, 0, 0])
+    depth = fresh_arm.cfg.queue_depth
+    fresh_arm.ok('setSpeedJoint', spd_ratio=100)
+    handles = [fresh_arm.client.send_motion('movePTPJointRel',
+                                            joint_points=[(2.0 if k % 2 else -2.0), 0, 0, 0, 0, 0])
                for k in range(depth)]
     assert all(h.accepted for h in handles)
-    a.wait_progress(0.0)
+    fresh_arm.wait_progress(0.0)
     # getState still answers while every goal runs or waits, and no goal holds a thread of
     # its own (ReliableActionServer's per-goal threads are named 'act_goal'; the executor's
     # worker pool grows with the load, so the thread count alone would not tell)
-    a.ok('getState')
+    fresh_arm.ok('getState')
     assert [t.name for t in threading.enumerate() if t.name == 'act_goal'] == []
     for h in handles:
-        assert a.client.result(h, 60.0).result.return_id.id == ReturnId.OK
+        assert fresh_arm.client.result(h, 60.0).result.return_id.id == ReturnId.OK
 
 
-def test_repeated_goal_request_runs_once(a):
-    q0 = a.joints()
+def test_repeated_goal_request_runs_once(fresh_arm):
+    q0 = fresh_arm.joints()
     op = BY_IDL['movePTPJointRel']
-    ac = a.client.action_client(op)
+    ac = fresh_arm.client.action_client(op)
     goal = action_class(op).Goal(joint_points=[5.0, 0, 0, 0, 0, 0])
     goal_id = UUID(uuid=list(uuid.uuid4().bytes))
     first = wait_future(ac.send_goal_async(goal, goal_uuid=goal_id))
     again = wait_future(ac.send_goal_async(goal, goal_uuid=goal_id))
     assert first.accepted and again.accepted
     assert wait_future(first.get_result_async()).result.return_id.id == ReturnId.OK
-    a.wait_idle()
-    assert abs((a.joints() - q0)[0] - 5.0) < 0.01
+    fresh_arm.wait_idle()
+    assert abs((fresh_arm.joints() - q0)[0] - 5.0) < 0.01
 
 
 def test_shutdown_with_goals_in_flight_is_quick(arm):

@@ -349,14 +349,14 @@ class CollisionWorld(OwnsWorld):
         pb.performCollisionDetection(physicsClientId=pc)
         found: dict[tuple, float] = {}
         points = pb.getContactPoints(bodyA=body, physicsClientId=pc)
-        self._with_points = {cp[3] for cp in points} | {cp[4] for cp in points
-                                                         if cp[2] == body}
+        self._with_points = {point[3] for point in points} | {point[4] for point in points
+                                                         if point[2] == body}
         self._with_points.discard(-1)
-        for cp in points:
-            d = cp[8]
+        for point in points:
+            d = point[8]
             if d >= CONTACT_TOLERANCE_M:
                 continue
-            other, la, lb = cp[2], cp[3], cp[4]
+            other, la, lb = point[2], point[3], point[4]
             if other == body:
                 key = ('self', min(la, lb), max(la, lb))
             else:

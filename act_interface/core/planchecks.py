@@ -72,12 +72,14 @@ class PlanningChecks:
         batch = self.planner.ptp.batch
         if self.blend_radius_m <= 0.0 or batch is None:
             return None
-        s = self._settings()
-        tif, rib = s.tcp_in_flange, np.asarray(s.robot_in_base, dtype=float)
-        box = CartesianBox(s.cart_soft_limits)
+        settings = self._settings()
+        tcp_in_flange = settings.tcp_in_flange
+        robot_in_base = np.asarray(settings.robot_in_base, dtype=float)
+        box = CartesianBox(settings.cart_soft_limits)
 
         def check_window(path, Q):
-            p = (batch.positions(Q, tif) - rib[:3, 3]) @ rib[:3, :3]   # robot frame
+            p = batch.positions(Q, tcp_in_flange)
+            p = (p - robot_in_base[:3, 3]) @ robot_in_base[:3, :3]   # robot frame
             if np.any((p < box.lower - 1e-9) | (p > box.upper + 1e-9)):
                 return False
             if not (self.collision_check and self.collisions is not None):
@@ -87,8 +89,9 @@ class PlanningChecks:
                 lambda x: path.eval_many_q([x * share])[0], gripper)
             return hit is None
 
-        return plan_blend(before, motion, self.blend_radius_m, s.joint_limits(),
-                          lambda Q: batch.positions(Q, tif), self.cfg.cmd_cycle_s, check_window)
+        return plan_blend(before, motion, self.blend_radius_m, settings.joint_limits(),
+                          lambda Q: batch.positions(Q, tcp_in_flange), self.cfg.cmd_cycle_s,
+                          check_window)
 
     def close(self) -> None:
         """Release the collision world."""

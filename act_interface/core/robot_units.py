@@ -38,7 +38,7 @@ class RobotUnits:
         """(n, 2) joint limits in ACT units."""
         return np.asarray(limits_si) * self.scales[:, None]
 
-    def carpos_to_si(self, cp: CarPos, name: str, use_rotation: bool = True,
+    def carpos_to_si(self, carpos: CarPos, name: str, use_rotation: bool = True,
                      use_z: bool = True, use_elbow: bool = True):
         """A validated CarPos as ``(4x4 in m, elbow in rad)``.
 
@@ -46,7 +46,7 @@ class RobotUnits:
         whatever they hold (spec sec. 8): the rotation (``use_rotation`` False: identity),
         z (``use_z`` False: 0) and the elbow (``use_elbow`` False: 0).
         """
-        hg = list(cp.hg)
+        hg = list(carpos.hg)
         if len(hg) == 12:
             if not use_rotation:
                 hg[0:3], hg[4:7], hg[8:11] = [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]
@@ -54,10 +54,10 @@ class RobotUnits:
                 hg[11] = 0.0
         reasons = hg_matrix_reasons(f'{name}.car_pos', hg, check_rotation=use_rotation)
         if use_elbow:
-            reasons += finite_reasons(f'{name}.elbow', [cp.elbow])
+            reasons += finite_reasons(f'{name}.elbow', [carpos.elbow])
         if reasons:
             raise ActValueError('; '.join(reasons))
-        elbow = float(cp.elbow) / self.units.angle if use_elbow else 0.0
+        elbow = float(carpos.elbow) / self.units.angle if use_elbow else 0.0
         return self.units.hg_to_si(hg), elbow
 
     def carpos_from_si(self, T, elbow_rad: float, struct_flag: int) -> CarPos:

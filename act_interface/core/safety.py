@@ -38,13 +38,13 @@ class SafetyMonitor:
     :param lock: the core's state lock (guards the acknowledgement state).
     """
 
-    def __init__(self, ru: RobotUnits, spec, raise_alarm, lock):
-        self.ru = ru
-        self.units = ru.units
+    def __init__(self, robot_units: RobotUnits, spec, raise_alarm, lock):
+        self.robot_units = robot_units
+        self.units = robot_units.units
         self.spec = spec
         self._raise = raise_alarm
         self._lock = lock
-        kinds = ru.joint_kinds
+        kinds = robot_units.joint_kinds
         self.limit_margin = np.array([SOFT_LIMIT_MARGIN[k] for k in kinds])
         self.tracking_limit = np.array([TRACKING_LIMIT[k] for k in kinds])
         self._acked_contacts: set = set()
@@ -92,10 +92,11 @@ class SafetyMonitor:
         if not np.any(err > lim):
             return False
         i = int(np.argmax(err / lim))
-        s, u = self.ru.scales[i], self.ru.unit_names[i]
+        scale, unit = self.robot_units.scales[i], self.robot_units.unit_names[i]
         self._raise(ALARM_TRACKING_ERROR, FAULT,
-                    f'tracking error: joint {self.ru.names[i]} is {err[i] * s:.3g} {u} from its '
-                    f'command (limit {lim[i] * s:.3g} {u}): blocked or overloaded')
+                    f'tracking error: joint {self.robot_units.names[i]} is '
+                    f'{err[i] * scale:.3g} {unit} from its command (limit {lim[i] * scale:.3g} '
+                    f'{unit}): blocked or overloaded')
         return True
 
     def all_inside(self, snap: Snapshot, settings) -> bool:
@@ -114,11 +115,11 @@ class SafetyMonitor:
         joints, box = self._limit_objects(settings)
         i = joints.first_outside(snap.q, self.limit_margin)
         if i is not None and not self._limit_ack:
-            s, u = self.ru.scales[i], self.ru.unit_names[i]
+            scale, unit = self.robot_units.scales[i], self.robot_units.unit_names[i]
             self._raise(ALARM_JOINT_SOFT_LIMIT, FAULT,
-                        f'joint {self.ru.names[i]} at {snap.q[i] * s:.4g} {u} crossed '
-                        f'its soft limit {joints.lower[i] * s:.4g} .. '
-                        f'{joints.upper[i] * s:.4g} {u}')
+                        f'joint {self.robot_units.names[i]} at {snap.q[i] * scale:.4g} {unit} '
+                        f'crossed its soft limit {joints.lower[i] * scale:.4g} .. '
+                        f'{joints.upper[i] * scale:.4g} {unit}')
         k = None
         if self.spec.has_cartesian:
             p = snap.tcp_in_robot[:3, 3]

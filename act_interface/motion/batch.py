@@ -104,9 +104,9 @@ class BatchKinematics:
         Rf = T[:, :, :3] @ self.F0[:3, :3]
         p = T @ self.F0[:, 3]
         if tcp_in_flange is not None:
-            tif = np.asarray(tcp_in_flange, dtype=float)
-            p = Rf @ tif[:3, 3] + p
-            Rf = Rf @ tif[:3, :3]
+            tcp_in_flange = np.asarray(tcp_in_flange, dtype=float)
+            p = Rf @ tcp_in_flange[:3, 3] + p
+            Rf = Rf @ tcp_in_flange[:3, :3]
         d = p[:, :, None] - points
         a0, a1, a2 = axes[:, 0], axes[:, 1], axes[:, 2]
         Jv = np.stack([a1 * d[:, 2] - a2 * d[:, 1], a2 * d[:, 0] - a0 * d[:, 2],

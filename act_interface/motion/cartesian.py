@@ -62,8 +62,8 @@ class _Plan:
     q0: np.ndarray
     settings: MotionSettings
     limits: JointLimits
-    rib: np.ndarray | None     # robot_in_base, None = identity (or the 2-axis arm frame)
-    tif: np.ndarray | None     # tcp_in_flange, likewise
+    robot_in_base: np.ndarray | None   # None = identity (or the 2-axis arm frame)
+    tcp_in_flange: np.ndarray | None   # likewise
     T0: np.ndarray             # the start pose
     elbow: float | None
     struct_flag: int
@@ -113,55 +113,59 @@ class CartesianPlanner:
         :param goal: the goal's IK solution when the caller solved it already (the core),
             with the same frames, ``elbow`` and ``struct_flag``; else it is solved here.
         """
-        pl = self._start(q0, settings, elbow, struct_flag)
+        plan = self._start(q0, settings, elbow, struct_flag)
         if self.spec.arm_frame:
-            T_via = None if T_via is None else self.spec.with_ignored(T_via, pl.T0)
-            T_goal = self.spec.with_ignored(T_goal, pl.T0)
+            T_via = None if T_via is None else self.spec.with_ignored(T_via, plan.T0)
+            T_goal = self.spec.with_ignored(T_goal, plan.T0)
         else:
             T_goal = T_goal.copy()
         if goal is None:
-            goal = self.solve_goal(pl, T_goal)
-        pl.q_goal = np.asarray(goal.q, dtype=float)
-        cp, tcp_goal = self._path_to(pl, T_via, T_goal, goal.q)
-        L, phi = cp.length_m, (cp.angle_rad if self.spec.keeps_rotation else 0.0)
+            goal = self.solve_goal(plan, T_goal)
+        plan.q_goal = np.asarray(goal.q, dtype=float)
+        cart_path, tcp_goal = self._path_to(plan, T_via, T_goal, goal.q)
+        L, phi = cart_path.length_m, (cart_path.angle_rad if self.spec.keeps_rotation else 0.0)
         if L < 1e-9 and phi < 1e-9:
-            return null_motion(self.kind, q0, pl.T0, JointLine(q0, q0))
-        self._check_box(cp, pl)
-        tracker = PathTracker(self.kin, cp, pl.rib, pl.tif, self.batch)
-        joint_path = JointPathSolver(self, pl, tracker, cp)
+            return null_motion(self.kind, q0, plan.T0, JointLine(q0, q0))
+        self._check_box(cart_path, plan)
+        tracker = PathTracker(self.kin, cart_path, plan.robot_in_base, plan.tcp_in_flange,
+                              self.batch)
+        joint_path = JointPathSolver(self, plan, tracker, cart_path)
         spline, Q, spline_err, segs = joint_path.solve(L, phi)
         self.check_arrival_posture(Q[-1], struct_flag)
-        law, u_limits, law_info = cartesian_time_law(spline, L, phi, pl.cart_limits,
+        law, u_limits, law_info = cartesian_time_law(spline, L, phi, plan.cart_limits,
                                                      settings.joint_limits())
         return Motion(self.kind, law, spline, law.duration, u_limits, q0.copy(),
-                      Q[-1].copy(), pl.T0, tcp_goal, cart_path=cp, corrector=tracker,
+                      Q[-1].copy(), plan.T0, tcp_goal, cart_path=cart_path, corrector=tracker,
                       joint_limits=settings.joint_limits(),
                       info={'segments': segs, 'spline_error_m': spline_err,
                             'coarse_samples': joint_path.coarse, **law_info,
-                            'length_m': L, 'angle_rad': phi, 'cart_limits': pl.cart_limits})
+                            'length_m': L, 'angle_rad': phi, 'cart_limits': plan.cart_limits})
 
     def _start(self, q0, settings, elbow, struct_flag) -> _Plan:
         limits = settings.soft_joint_limits(self.joint_limits)
         cart_limits = settings.cartesian_limits()   # checked before any work
         # identity frames as None: Kinematics then skips the transforms (cheaper per call)
-        rib = _none_if_identity(settings.robot_in_base)
-        tif = _none_if_identity(settings.tcp_in_flange)
+        robot_in_base = _none_if_identity(settings.robot_in_base)
+        tcp_in_flange = _none_if_identity(settings.tcp_in_flange)
         if self.spec.arm_frame:
             # the 2-axis robot moves in its arm frame (J1 = X, J2 = Y, contract sec. 6): the
             # targets are arm-frame poses, z and rotations ignored (the start's are kept)
-            rib = tif = None
-        T0 = self.kin.tcp_in_robot(q0, rib, tif)
-        return _Plan(q0, settings, limits, rib, tif, T0, elbow, int(struct_flag), cart_limits)
+            robot_in_base = tcp_in_flange = None
+        T0 = self.kin.tcp_in_robot(q0, robot_in_base, tcp_in_flange)
+        return _Plan(q0, settings, limits, robot_in_base, tcp_in_flange, T0, elbow,
+                     int(struct_flag), cart_limits)
 
     # ---- solve goal
-    def solve_goal(self, pl: _Plan, T_goal):
+    def solve_goal(self, plan: _Plan, T_goal):
         """The IK of the target in the requested posture (the path must arrive there)."""
-        elbow_kw = {} if (pl.elbow is None or not self.spec.swivel) else \
-            {'elbow': float(pl.elbow)}
-        flag = self.spec.goal_flag(pl.struct_flag, pl.elbow)
+        elbow_kw = {} if (plan.elbow is None or not self.spec.swivel) else \
+            {'elbow': float(plan.elbow)}
+        flag = self.spec.goal_flag(plan.struct_flag, plan.elbow)
         try:
-            return self.kin.ik(T_goal, pl.q0, struct_flag=flag, robot_in_base=pl.rib,
-                               tcp_in_flange=pl.tif, limits=pl.limits.array, **elbow_kw)
+            return self.kin.ik(T_goal, plan.q0, struct_flag=flag,
+                               robot_in_base=plan.robot_in_base,
+                               tcp_in_flange=plan.tcp_in_flange, limits=plan.limits.array,
+                               **elbow_kw)
         except UnreachableError as exc:
             raise UnreachableError(f'{self.kind} target {fmt_mm(T_goal[:3, 3])} is unreachable: '
                                    f'{exc.message}', exc.position_miss_m,
@@ -172,30 +176,30 @@ class CartesianPlanner:
                                         f'{fmt_mm(T_goal[:3, 3])}') from None
 
     # ---- build path
-    def _path_to(self, pl: _Plan, T_via, T_goal, q_goal):
+    def _path_to(self, plan: _Plan, T_via, T_goal, q_goal):
         """The Cartesian path to the pose the arm reaches (its kept components are the
         target's) and that pose."""
-        R0 = pl.T0[:3, :3]
-        T_reached = self.kin.tcp_in_robot(q_goal, pl.rib, pl.tif)
+        R0 = plan.T0[:3, :3]
+        T_reached = self.kin.tcp_in_robot(q_goal, plan.robot_in_base, plan.tcp_in_flange)
         R1 = T_reached[:3, :3] if self.spec.keeps_rotation else R0
         p1 = T_reached[:3, 3] if self.spec.arm_frame else T_goal[:3, 3]
         via = None if T_via is None else T_via[:3, 3]
-        return self.build_path(pl.T0[:3, 3], R0, p1, R1, via), geometry.transform(R1, p1)
+        return self.build_path(plan.T0[:3, 3], R0, p1, R1, via), geometry.transform(R1, p1)
 
-    def _check_box(self, cp, pl: _Plan):
+    def _check_box(self, cart_path, plan: _Plan):
         """The path against the Cartesian soft-limit box (robot frame, exact extrema).  The
         2-axis robot's path is in its arm frame: the control point in the robot frame is a
         rigid motion of it there (the tool's rotation is constant), so the same check holds
         on the moved path."""
-        s = pl.settings
-        rib, tif = _none_if_identity(s.robot_in_base), _none_if_identity(s.tcp_in_flange)
-        if self.spec.arm_frame and (rib is not None or tif is not None):
-            rib = np.eye(4) if rib is None else rib
-            tip = np.zeros(3) if tif is None else cp.R0 @ tif[:3, 3]
-            Rr = rib[:3, :3].T
-            cp = cp.transformed(Rr, Rr @ (tip - rib[:3, 3]))
-        s.cartesian_box().check_path(
-            cp, lambda u, p: f'{self.kind} path at {u * 100:.1f} % {fmt_mm(p)}')
+        robot_in_base = _none_if_identity(plan.settings.robot_in_base)
+        tcp_in_flange = _none_if_identity(plan.settings.tcp_in_flange)
+        if self.spec.arm_frame and (robot_in_base is not None or tcp_in_flange is not None):
+            robot_in_base = np.eye(4) if robot_in_base is None else robot_in_base
+            tip = np.zeros(3) if tcp_in_flange is None else cart_path.R0 @ tcp_in_flange[:3, 3]
+            Rr = robot_in_base[:3, :3].T
+            cart_path = cart_path.transformed(Rr, Rr @ (tip - robot_in_base[:3, 3]))
+        plan.settings.cartesian_box().check_path(
+            cart_path, lambda u, p: f'{self.kind} path at {u * 100:.1f} % {fmt_mm(p)}')
 
     # ---- check arrival posture
     def check_arrival_posture(self, q_end, struct_flag: int):

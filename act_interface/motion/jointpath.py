@@ -69,13 +69,13 @@ def fmt_mm(p) -> str:
 class Where:
     """The place on a path for error messages, formatted lazily (the loop is hot)."""
 
-    __slots__ = ('kind', 'u', 'cp')
+    __slots__ = ('kind', 'u', 'cart_path')
 
-    def __init__(self, kind, u, cp):
-        self.kind, self.u, self.cp = kind, u, cp
+    def __init__(self, kind, u, cart_path):
+        self.kind, self.u, self.cart_path = kind, u, cart_path
 
     def __str__(self):
-        return f'{self.kind} path at {self.u * 100:.1f} % {fmt_mm(self.cp.position(self.u))}'
+        return f'{self.kind} path at {self.u * 100:.1f} % {fmt_mm(self.cart_path.position(self.u))}'
 
     def __format__(self, spec):
         return str(self)
@@ -86,27 +86,27 @@ class JointPathSolver:
 
     :param planner: the :class:`~act_interface.motion.cartesian.CartesianPlanner` (kinematics,
         kind, joint names and units).
-    :param pl: the plan's shared values (start joints, limits, frames, elbow).
+    :param plan: the plan's shared values (start joints, limits, frames, elbow).
     :param tracker: the :class:`~act_interface.motion.tracker.PathTracker` of the path.
-    :param cp: the Cartesian path.
+    :param cart_path: the Cartesian path.
     """
 
-    def __init__(self, planner, pl, tracker, cp):
+    def __init__(self, planner, plan, tracker, cart_path):
         self.planner = planner
         self.kin = planner.kin
         self.kind = planner.kind
         self.spec = planner.spec
         self.n = planner.n
-        self.pl = pl
+        self.plan = plan
         self.tracker = tracker
-        self.cp = cp
+        self.cart_path = cart_path
         self.sigma_min = planner.singular_sigma_min
         lim = planner.joint_limits
         self.jump = np.array([BRANCH_JUMP_RAD if u == 'deg' else BRANCH_JUMP_M
                               for u in lim.units])
-        swivel = self.spec.swivel and pl.elbow is not None
-        self.e0 = self.kin.elbow_angle(pl.q0) if swivel else 0.0
-        self.de = math.remainder(float(pl.elbow) - self.e0, 2 * math.pi) if swivel else None
+        swivel = self.spec.swivel and plan.elbow is not None
+        self.e0 = self.kin.elbow_angle(plan.q0) if swivel else 0.0
+        self.de = math.remainder(float(plan.elbow) - self.e0, 2 * math.pi) if swivel else None
 
     def solve(self, length_m: float, angle_rad: float):
         """``(spline, samples Q, spline error m, segments)``."""
@@ -141,15 +141,15 @@ class JointPathSolver:
         """The coarse samples solved at once from the straight joint line to the goal's IK
         solution, or ``None`` when any does not converge or fails a check (then they are
         solved one by one, which follows the branch from the start and reports the reason)."""
-        pl = self.pl
-        if self.de is not None or pl.q_goal is None:
+        plan = self.plan
+        if self.de is not None or plan.q_goal is None:
             return None
-        q0, q1 = pl.q0, pl.q_goal
+        q0, q1 = plan.q0, plan.q_goal
         Q, J, ok = self.tracker.track_many(q0 + us[:, None] * (q1 - q0), us, COARSE_ITERS)
         if not ok.all():
             return None
         Q[0] = q0
-        lim = pl.limits
+        lim = plan.limits
         if np.any((Q < lim.lower - 1e-9) | (Q > lim.upper + 1e-9)):
             return None
         if np.any(np.abs(np.diff(Q, axis=0)) > self.jump * COARSE_JUMP_FACTOR):
@@ -162,21 +162,21 @@ class JointPathSolver:
     # ---------------------------------------------------------------- coarse: one by one
     def track_sequential(self, us) -> np.ndarray:
         """Solve the samples at ``us`` one after the other from the start and check them."""
-        pl, tracker = self.pl, self.tracker
-        q0 = pl.q0
+        plan, tracker = self.plan, self.tracker
+        q0 = plan.q0
         Q = np.empty((len(us), self.n))
         Q[0] = q0
         prev = prev2 = prev3 = q0
         last = len(us) - 1
         for i, u in enumerate(us.tolist()):
-            where = Where(self.kind, u, self.cp)   # formatted only when a check fails
+            where = Where(self.kind, u, self.cart_path)   # formatted only when a check fails
             if i == 0:
                 q, J = q0, tracker.jacobian(q0, 0.0)
             else:
                 # quadratic extrapolation of the previous samples: a close seed
                 seed = 3.0 * (prev - prev2) + prev3 if i >= 3 else 2.0 * prev - prev2
                 q, J = self.track_one(seed, u, where, exact=(i == last))
-                pl.limits.check(q, where)
+                plan.limits.check(q, where)
                 self.branch_check(prev, q, where, COARSE_JUMP_FACTOR)
             self.singularity_check(J, where)
             Q[i] = q
@@ -197,10 +197,11 @@ class JointPathSolver:
         return q, J
 
     def track_by_ik(self, seed, u, elbow, where) -> np.ndarray:
-        pl = self.pl
+        plan = self.plan
         try:
-            res = self.kin.ik_track(self.cp.pose(u), seed, elbow=elbow, robot_in_base=pl.rib,
-                                    tcp_in_flange=pl.tif, limits=pl.limits.array)
+            res = self.kin.ik_track(self.cart_path.pose(u), seed, elbow=elbow,
+                                    robot_in_base=plan.robot_in_base,
+                                    tcp_in_flange=plan.tcp_in_flange, limits=plan.limits.array)
         except UnreachableError as exc:
             raise UnreachableError(f'{where} is unreachable: {exc.message}',
                                    exc.position_miss_m, exc.rotation_miss_rad, u) from None
@@ -223,7 +224,7 @@ class JointPathSolver:
         Q[new] = Qn
         for k in np.flatnonzero(~ok):      # not converged: one by one, the local solver decides
             i = new[k]
-            where = Where(self.kind, float(us[i]), self.cp)
+            where = Where(self.kind, float(us[i]), self.cart_path)
             Q[i], Jn[k] = self.track_one(Q[i - 1] + (Q[i - 1] - Q[i - 2] if i > 1 else 0.0),
                                          float(us[i]), where)
         self.check_many(us, Q, new, Jn)
@@ -232,7 +233,7 @@ class JointPathSolver:
     def check_many(self, us, Q, new, J_new) -> None:
         """Joint limits, branch jumps and singularity of the new samples; the first failure
         along the path raises."""
-        lim = self.pl.limits
+        lim = self.plan.limits
         tol = 1e-9
         bad_lim = np.any((Q[new] < lim.lower - tol) | (Q[new] > lim.upper + tol), axis=1)
         steps = np.abs(np.diff(Q, axis=0))            # step i: from sample i to i + 1
@@ -246,12 +247,12 @@ class JointPathSolver:
             return
         k = int(np.argmax(bad))
         i = int(new[k])
-        where = Where(self.kind, float(us[i]), self.cp)
+        where = Where(self.kind, float(us[i]), self.cart_path)
         if bad_lim[k]:
             lim.check(Q[i], where)
         if bad_jump[k]:
             j = i - 1 if np.any(steps[i - 1] > self.jump) else i
-            self.branch_check(Q[j], Q[j + 1], Where(self.kind, float(us[j + 1]), self.cp))
+            self.branch_check(Q[j], Q[j + 1], Where(self.kind, float(us[j + 1]), self.cart_path))
         self.singularity_check(J_new[k], where)
 
     # ---------------------------------------------------------------- checks
@@ -287,6 +288,6 @@ class JointPathSolver:
         spline = JointSpline(Q, dq0, dq1)
         um = (np.arange(segs) + 0.5) * h
         Qm = spline.eval_many_q(um)
-        pm = self.tracker.batch.positions(Qm, self.pl.tif)
+        pm = self.tracker.batch.positions(Qm, self.plan.tcp_in_flange)
         err = float(np.max(np.linalg.norm(pm - self.tracker.positions_in_base(um), axis=1)))
         return spline, err

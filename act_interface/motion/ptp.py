@@ -95,8 +95,8 @@ class PtpPlanner:
         k = int(min(max(8, np.ceil(dq.max())), BOX_MAX_SAMPLES))
         us = np.linspace(0.0, 1.0, k + 1)
         p = self.batch.positions(q0 + us[:, None] * (q1 - q0), settings.tcp_in_flange)
-        rib = np.asarray(settings.robot_in_base, dtype=float)
-        p = (p - rib[:3, 3]) @ rib[:3, :3]          # robot frame: R^T (p - t), row by row
+        robot_in_base = np.asarray(settings.robot_in_base, dtype=float)
+        p = (p - robot_in_base[:3, 3]) @ robot_in_base[:3, :3]   # robot frame: R^T (p - t), by rows
         box = settings.cartesian_box()
         bad = np.flatnonzero(np.any((p < box.lower - 1e-9) | (p > box.upper + 1e-9), axis=1))
         if bad.size:

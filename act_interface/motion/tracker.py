@@ -117,16 +117,16 @@ class PathTracker:
         p = cp.positions(us)
         R = cp.rotations(us) if self.task.keeps_rotation else np.broadcast_to(
             np.eye(3), (len(p), 3, 3))
-        rib = self.robot_in_base
-        if rib is None:
+        robot_in_base = self.robot_in_base
+        if robot_in_base is None:
             return p, R
-        return p @ rib[:3, :3].T + rib[:3, 3], rib[:3, :3] @ R
+        return p @ robot_in_base[:3, :3].T + robot_in_base[:3, 3], robot_in_base[:3, :3] @ R
 
     def positions_in_base(self, us) -> np.ndarray:
         """The path positions at many ``u`` in the base frame ``(N, 3)``."""
         p = self.cart_path.positions(us)
-        rib = self.robot_in_base
-        return p if rib is None else p @ rib[:3, :3].T + rib[:3, 3]
+        robot_in_base = self.robot_in_base
+        return p if robot_in_base is None else p @ robot_in_base[:3, :3].T + robot_in_base[:3, 3]
 
     def track_many(self, seeds, us, iters=BATCH_ITERS):
         """Gauss-Newton from each row of ``seeds`` onto the path pose at its ``u``, all
@@ -141,10 +141,10 @@ class PathTracker:
         J_out = None
         converged = np.zeros(N, dtype=bool)
         act = np.arange(N)
-        bk, tif, rib = self.batch, self.tcp_in_flange, self.robot_in_base
+        bk, tcp_in_flange, robot_in_base = self.batch, self.tcp_in_flange, self.robot_in_base
         for _ in range(iters):
-            p, R, Jv, Jw = bk.control_point(Q[act], tif)
-            e, J = bk.residual(p, R, Jv, Jw, p_t[act], R_t[act], rib)
+            p, R, Jv, Jw = bk.control_point(Q[act], tcp_in_flange)
+            e, J = bk.residual(p, R, Jv, Jw, p_t[act], R_t[act], robot_in_base)
             if J_out is None:
                 J_out = np.empty((N,) + J.shape[1:])
             J_out[act] = J

@@ -61,9 +61,10 @@ def arm_frame_pose(tcp_in_robot, robot_in_base, tcp_in_flange) -> np.ndarray:
     feedback pose and the two offsets (HgMatrix data or 4x4): ``robot_in_base @ tcp_in_robot
     @ inv(tcp_in_flange)``.  On the 2-axis robot this is the frame of its circular commands
     (J1 = X, J2 = Y), while getFeedbackPosCartesian reports the robot frame."""
-    T, rib, tif = (np.asarray(x, dtype=float) if np.asarray(x).size == 16 else _hg4(x)
-                   for x in (tcp_in_robot, robot_in_base, tcp_in_flange))
-    return rib @ T @ geometry.inv_transform(tif)
+    T, robot_in_base, tcp_in_flange = (
+        np.asarray(x, dtype=float) if np.asarray(x).size == 16 else _hg4(x)
+        for x in (tcp_in_robot, robot_in_base, tcp_in_flange))
+    return robot_in_base @ T @ geometry.inv_transform(tcp_in_flange)
 
 
 _TERMINAL = (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_CANCELED, GoalStatus.STATUS_ABORTED)
@@ -268,8 +269,8 @@ class ActClient:
             (HgMatrix data or 4x4; the interface has no getter for it), default identity.
         """
         fb = self.call('getFeedbackPosCartesian', timeout=timeout).pos.car_pos.data
-        rib = self.call('getBaseOffset', timeout=timeout).offset.data
-        T = arm_frame_pose(fb, rib, np.eye(4) if tcp_in_flange is None else tcp_in_flange)
+        robot_in_base = self.call('getBaseOffset', timeout=timeout).offset.data
+        T = arm_frame_pose(fb, robot_in_base, np.eye(4) if tcp_in_flange is None else tcp_in_flange)
         return T[:3, 3].copy(), T[:3, :3].copy()
 
     def wait_idle(self, timeout: float = 120.0, poll: float = 0.02) -> int:

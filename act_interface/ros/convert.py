@@ -27,10 +27,10 @@ def _hg(values) -> M.HgMatrix:
     return M.HgMatrix(data=[float(v) for v in values])
 
 
-def carpos_msg(cp: CarPos) -> M.CarPosWithElbow:
+def carpos_msg(carpos: CarPos) -> M.CarPosWithElbow:
     """The message of a core ``CarPos`` (pose, elbow, struct_flag)."""
-    return M.CarPosWithElbow(car_pos=_hg(cp.hg), elbow=float(cp.elbow),
-                             struct_flag=int(cp.struct_flag))
+    return M.CarPosWithElbow(car_pos=_hg(carpos.hg), elbow=float(carpos.elbow),
+                             struct_flag=int(carpos.struct_flag))
 
 
 _TO_MSG = {

@@ -138,11 +138,11 @@ class ContactMonitor:
         if not self._fresh:
             self._detect()
         found: dict[tuple, Contact] = {}
-        for cp in self._points:
-            dist = cp[8]
+        for point in self._points:
+            dist = point[8]
             if dist > CONTACT_TOLERANCE_M:
                 continue
-            key_contact = self._classify(cp[2], cp[3], cp[4])
+            key_contact = self._classify(point[2], point[3], point[4])
             if key_contact is None:
                 continue
             key, (kind, name_a, name_b) = key_contact
