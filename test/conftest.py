@@ -23,10 +23,29 @@ try:
 except ros_env.NetworkDiscoveryError as exc:  # fail loudly, before anything ROS starts
     raise pytest.UsageError(f'act_interface test harness: {exc}') from None
 
+#: ``make test-unit`` sets this: no test of the run may start DDS.  The RMW is one that does not
+#: exist, so rclpy.init() fails here and in every child process (a node, actctl): a test that
+#: needs ROS without its ``ros`` mark fails instead of starting DDS.
+NO_DDS_VAR = 'ACT_INTERFACE_TEST_NO_DDS'
+NO_DDS_RMW = 'rmw_none_make_test_unit'
+if os.environ.get(NO_DDS_VAR):
+    os.environ['RMW_IMPLEMENTATION'] = NO_DDS_RMW
+
 
 def pytest_report_header(config):
     return (f'ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]} '
-            f'ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}')
+            f'ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}'
+            + (f' (no DDS: {NO_DDS_VAR})' if os.environ.get(NO_DDS_VAR) else ''))
+
+
+def pytest_collection_modifyitems(config, items):
+    """Without DDS (``make test-unit``), a ``ros`` test selected anyway is skipped, saying why."""
+    if not os.environ.get(NO_DDS_VAR):
+        return
+    for item in items:
+        if item.get_closest_marker('ros') is not None:
+            item.add_marker(pytest.mark.skip(reason=f'a ros test in a run without DDS '
+                                                    f'({NO_DDS_VAR}): select -m "not ros"'))
 
 
 @pytest.fixture(autouse=True)
@@ -46,7 +65,15 @@ def ros_domain_id():
 
 
 @pytest.fixture
-def a(arm):
+def fresh_arm(arm):
     """The module's ``arm`` (a ros_helpers.NodeUnderTest) reset to a known state for one test."""
     arm.reset()
     return arm
+
+
+@pytest.fixture
+def a(fresh_arm):
+    """:func:`fresh_arm` under its old name, for the test modules other branches are editing
+    now (test_node, test_faults, test_trajectory_action); issue 25 part B renames their uses
+    and removes this alias."""
+    return fresh_arm
