@@ -6,7 +6,7 @@ ENV := source scripts/env.sh &&
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ACT_INTERFACE_FORCE_LOOPBACK := 1
 
-.PHONY: setup run test test-fast test-loaded test-repeat bench pictures view view-picture clean
+.PHONY: setup run test test-unit test-fast test-loaded test-repeat bench pictures view view-picture clean
 
 setup:
 	bash scripts/setup.sh
@@ -20,6 +20,13 @@ run: setup
 test: setup
 	$(ENV) scripts/lint.sh
 	$(ENV) python -m pytest
+
+# The unit layer (CONTRIBUTING.md "Tests"): no ROS and no slow test.  Every test that needs
+# ROS is marked `ros`; here the harness makes DDS impossible (test/conftest.py), so a test
+# that starts DDS without the mark fails instead.
+test-unit: setup
+	$(ENV) scripts/lint.sh
+	$(ENV) ACT_INTERFACE_TEST_NO_DDS=1 python -m pytest -m "not ros and not slow"
 
 test-fast: setup
 	$(ENV) scripts/lint.sh
