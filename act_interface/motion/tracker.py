@@ -49,9 +49,9 @@ class PathTracker:
 
     def target(self, u) -> np.ndarray:
         """The path pose at ``u`` in the base frame (the rotation only where it is kept)."""
-        cp = self.cart_path
-        R = cp.rotation(u) if self.task.keeps_rotation else None
-        T = geometry.transform(R, cp.position(u))
+        cart_path = self.cart_path
+        R = cart_path.rotation(u) if self.task.keeps_rotation else None
+        T = geometry.transform(R, cart_path.position(u))
         return T if self.robot_in_base is None else self.robot_in_base @ T
 
     def error_and_jacobian(self, q, target):
@@ -113,9 +113,9 @@ class PathTracker:
     def targets(self, us):
         """The path poses at many ``u`` in the base frame: positions ``(N, 3)`` and
         rotations ``(N, 3, 3)`` (identity where the kind keeps no rotation)."""
-        cp = self.cart_path
-        p = cp.positions(us)
-        R = cp.rotations(us) if self.task.keeps_rotation else np.broadcast_to(
+        cart_path = self.cart_path
+        p = cart_path.positions(us)
+        R = cart_path.rotations(us) if self.task.keeps_rotation else np.broadcast_to(
             np.eye(3), (len(p), 3, 3))
         robot_in_base = self.robot_in_base
         if robot_in_base is None:
