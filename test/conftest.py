@@ -23,13 +23,15 @@ try:
 except ros_env.NetworkDiscoveryError as exc:  # fail loudly, before anything ROS starts
     raise pytest.UsageError(f'act_interface test harness: {exc}') from None
 
-#: ``make test-unit`` sets this: no test of the run may start DDS.  The RMW is one that does not
-#: exist, so rclpy.init() fails here and in every child process (a node, actctl): a test that
-#: needs ROS without its ``ros`` mark fails instead of starting DDS.
+#: ``make test-unit`` sets this: no test of the run may start DDS.  The domain is one no DDS
+#: participant can join (Fast DDS takes 0..232: "Calculated port number is too high"), here and
+#: in every child process (a node, actctl), so a test that needs ROS without its ``ros`` mark
+#: fails instead of starting DDS.  (An RMW that does not exist would not do: rcl exits the
+#: process at ``import rclpy``.)
 NO_DDS_VAR = 'ACT_INTERFACE_TEST_NO_DDS'
-NO_DDS_RMW = 'rmw_none_make_test_unit'
+NO_DDS_DOMAIN = '250'
 if os.environ.get(NO_DDS_VAR):
-    os.environ['RMW_IMPLEMENTATION'] = NO_DDS_RMW
+    os.environ['ROS_DOMAIN_ID'] = NO_DDS_DOMAIN
 
 
 def pytest_report_header(config):
