@@ -702,6 +702,7 @@ def test_ik_track_follows_a_line_continuously(name):
 IK_POSES = 10_000
 
 
+@pytest.mark.slow   # a sweep of 10,000 poses per arm (~10 s each)
 @pytest.mark.parametrize('name', ['scara_4axis', 'articulated_5axis', 'articulated_6axis',
                                   'articulated_7axis'])
 def test_ik_solves_all_of_10000_random_poses(name):

@@ -570,6 +570,7 @@ def test_colcon_builds_and_installs_the_packages_from_scratch(tmp_path):
 
 # ---------------------------------------------------------------- the generator --------------
 
+@pytest.mark.slow   # regenerates five packages with their collision sampling (~30-60 s)
 def test_the_generated_files_are_up_to_date(gen, tmp_path):
     """A fresh run of the generator into a temporary directory writes the same bytes."""
     assert gen.main(['--out', str(tmp_path)]) == 0
