@@ -49,9 +49,9 @@ ALLOWED = {
     'tools': FOUNDATION + ('robot', 'recording', 'frames', 'sim', 'collision', 'motion',
                            'kinematics', 'core', 'ros'),
 }
-#: Import cycles known and left for issue 25 part B: the conformance kit imports its edge
-#: checks lazily, and they import the kit's CheckFailed / CheckSkipped at load.
-KNOWN_CYCLES = {('act_interface.tools.conformance', 'act_interface.tools.conformance_edges')}
+#: Import cycles known and allowed (none: the conformance checks import what they share from
+#: tools/conformance_check, not from the runner that loads them).
+KNOWN_CYCLES: set[tuple[str, ...]] = set()
 
 # Run in a fresh interpreter: a finder first on sys.meta_path refuses rclpy and its submodules;
 # each module named in argv is imported, and why it failed (if it did) is printed as JSON.
