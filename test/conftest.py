@@ -23,10 +23,31 @@ try:
 except ros_env.NetworkDiscoveryError as exc:  # fail loudly, before anything ROS starts
     raise pytest.UsageError(f'act_interface test harness: {exc}') from None
 
+#: ``make test-unit`` sets this: no test of the run may start DDS.  The domain is one no DDS
+#: participant can join (Fast DDS takes 0..232: "Calculated port number is too high"), here and
+#: in every child process (a node, actctl), so a test that needs ROS without its ``ros`` mark
+#: fails instead of starting DDS.  (An RMW that does not exist would not do: rcl exits the
+#: process at ``import rclpy``.)
+NO_DDS_VAR = 'ACT_INTERFACE_TEST_NO_DDS'
+NO_DDS_DOMAIN = '250'
+if os.environ.get(NO_DDS_VAR):
+    os.environ['ROS_DOMAIN_ID'] = NO_DDS_DOMAIN
+
 
 def pytest_report_header(config):
     return (f'ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]} '
-            f'ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}')
+            f'ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}'
+            + (f' (no DDS: {NO_DDS_VAR})' if os.environ.get(NO_DDS_VAR) else ''))
+
+
+def pytest_collection_modifyitems(config, items):
+    """Without DDS (``make test-unit``), a ``ros`` test selected anyway is skipped, saying why."""
+    if not os.environ.get(NO_DDS_VAR):
+        return
+    for item in items:
+        if item.get_closest_marker('ros') is not None:
+            item.add_marker(pytest.mark.skip(reason=f'a ros test in a run without DDS '
+                                                    f'({NO_DDS_VAR}): select -m "not ros"'))
 
 
 @pytest.fixture(autouse=True)
@@ -46,7 +67,15 @@ def ros_domain_id():
 
 
 @pytest.fixture
-def a(arm):
+def fresh_arm(arm):
     """The module's ``arm`` (a ros_helpers.NodeUnderTest) reset to a known state for one test."""
     arm.reset()
     return arm
+
+
+@pytest.fixture
+def a(fresh_arm):
+    """:func:`fresh_arm` under its old name, for the test modules other branches are editing
+    now (test_node, test_faults, test_trajectory_action); issue 25 part B renames their uses
+    and removes this alias."""
+    return fresh_arm

@@ -19,7 +19,7 @@ import numpy as np
 
 from act_interface.errors import NG, OK, VALUE_ERR
 from act_interface.geometry import exp_so3, rot_x, rot_y, rot_z
-from act_interface.tools.conformance import CheckFailed, angle_deg
+from act_interface.tools.conformance_check import CheckFailed, angle_deg
 
 __all__ = ['EdgeChecks']
 
