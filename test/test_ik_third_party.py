@@ -207,8 +207,8 @@ def test_tilted_ur5_still_exact(tmp_path):
     land next to the real ones), every answer meets the real FK to 1e-9 in q's branch."""
     k0 = kin('ur5')
     urdf = _rounded_copy(k0, tmp_path, [(
-        '<origin rpy="0.0 0.0 0.0" xyz="0.0 -0.1197 0.425"/>',
-        '<origin rpy="0.00005 0.0 0.0" xyz="0.0 -0.1197 0.425"/>')])
+        '<origin rpy="0.0 0.0 0.0" xyz="0.0 -0.1197 0.425"',       # either "/>" or " />"
+        '<origin rpy="0.00005 0.0 0.0" xyz="0.0 -0.1197 0.425"')])
     k = _kin('ur5', urdf=urdf, tmp_path=tmp_path)
     rng = np.random.default_rng(4)
     mid = k.cfg.soft_limits.mean(axis=1)
