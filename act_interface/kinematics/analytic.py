@@ -3,7 +3,8 @@
 Each solver is built from the Pinocchio model at q = 0 (joint axes and points in the base
 frame), checks that the model has the structure it assumes (raises :class:`GeometryMismatch`
 otherwise, and :class:`~act_interface.kinematics.kinematics.Kinematics` then falls back to the
-numerical solver), and returns *all* candidate joint vectors of a flange target; the caller
+numerical solver), and returns *all* candidate joint vectors of a flange target (lists of
+floats: the solvers run on Python floats, :mod:`~act_interface.kinematics.rot3`); the caller
 selects the branch, wraps angles into the limits and checks them.
 
 Families (docs/kinematics.md):
@@ -22,6 +23,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from act_interface.kinematics import rot3
 
 __all__ = ['Geometry', 'GeometryMismatch', 'PlanarArmSolver', 'ScaraSolver', 'SrsSolver', 'cross',
            'swivel_angle']
@@ -45,16 +48,6 @@ def _rot_axis(a: np.ndarray, t: float) -> np.ndarray:
                      [z * x * C - y * s, z * y * C + x * s, c + z * z * C]])
 
 
-def _rz(t):
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _ry(t):
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
 def _ry2(v, t):
     """Ry(t) acting on the (x, z) components of a vector of the arm plane."""
     c, s = math.cos(t), math.sin(t)
@@ -65,10 +58,6 @@ def cross(a, b) -> np.ndarray:
     """3-vector cross product (np.cross is slow on single vectors)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                      a[0] * b[1] - a[1] * b[0]])
-
-
-def _polar(v) -> float:
-    return math.atan2(v[1], v[0])
 
 
 def _cross2(a, b) -> float:
@@ -97,28 +86,33 @@ class Geometry:
         return 1.0 if d > 0 else -1.0
 
 
-def _euler_aba(N: np.ndarray, P: np.ndarray, sigma: float, seed_first: float):
-    """Solve ``N = exp(a q1) exp(b q2) exp(sigma a q3)`` with ``P = [a, b, a x b]``.
+def _euler_aba(M, sigma: float, seed_first: float):
+    """Solve ``N = exp(a q1) exp(b q2) exp(sigma a q3)`` from ``M = P^T N P`` (rows), with
+    ``P = [a, b, a x b]``, so that ``M = Rx(q1) Ry(q2) Rx(sigma q3)``.
 
     :returns: two (q1, q2, q3) solutions (sin q2 >= 0 and <= 0); at the singular q2 = 0 the
         first angle is the seed's.
     """
-    M = P.T @ N @ P          # = Rx(q1) Ry(q2) Rx(sigma q3)
-    cb = max(-1.0, min(1.0, M[0, 0]))
+    m0, m1, m2 = M
+    cb = max(-1.0, min(1.0, m0[0]))
     sb = math.sqrt(max(0.0, 1.0 - cb * cb))
     if sb < EPS_SING:
         # q2 = 0 (or pi): only q1 + q3 (or q1 - q3) is determined: keep q1 at the seed.
         beta = 0.0 if cb > 0 else math.pi
-        tot = math.atan2(M[2, 1], M[1, 1])    # Rx(q1 +- q3) part
-        a1 = seed_first
+        tot = math.atan2(m2[1], m1[1])    # Rx(q1 +- q3) part
+        a1 = float(seed_first)
         a3 = (tot - a1) if cb > 0 else (a1 - tot)
         return [(a1, beta, sigma * a3)]
     b = math.atan2(sb, cb)
-    a1 = math.atan2(M[1, 0], -M[2, 0])
-    a3 = math.atan2(M[0, 1], M[0, 2])
-    a1n = math.atan2(-M[1, 0], M[2, 0])
-    a3n = math.atan2(-M[0, 1], -M[0, 2])
-    return [(a1, b, sigma * a3), (a1n, -b, sigma * a3n)]
+    return [(math.atan2(m1[0], -m2[0]), b, sigma * math.atan2(m0[1], m0[2])),
+            (math.atan2(-m1[0], m2[0]), -b, sigma * math.atan2(-m0[1], -m0[2]))]
+
+
+def _p_t_times(PT, Y):
+    """``P^T Y`` (``PT``: the rows of P^T, i.e. the wrist axes)."""
+    (y00, y01, y02), (y10, y11, y12), (y20, y21, y22) = Y
+    return [[p0 * y00 + p1 * y10 + p2 * y20, p0 * y01 + p1 * y11 + p2 * y21,
+             p0 * y02 + p1 * y12 + p2 * y22] for p0, p1, p2 in PT]
 
 
 def _frame_P(a, b):
@@ -160,6 +154,7 @@ class ScaraSolver:
         :returns: (candidates, planar_miss_m)
         """
         x, y = float(p_flange[0]), float(p_flange[1])
+        phi = float(phi)
         r2 = x * x + y * y
         a1, a2 = self.a1, self.a2
         k = (r2 - a1 * a1 - a2 * a2) / (2 * a1 * a2)
@@ -179,7 +174,7 @@ class ScaraSolver:
                 t1 = math.atan2(y, x) - math.atan2(a2 * math.sin(t2), a1 + a2 * math.cos(t2))
             q3 = s3 * (float(p_flange[2]) - self.z0)
             t4 = phi - t1 - t2
-            out.append(np.array([s1 * t1, s2 * t2, q3, s4 * t4]))
+            out.append([s1 * t1, s2 * t2, q3, s4 * t4])
         return out, 0.0
 
 
@@ -214,10 +209,20 @@ class PlanarArmSolver:
             if abs(v[1]) > EPS_GEOM:
                 raise GeometryMismatch('lateral offset in the arm')
         self.S = S
-        self.u0 = (E[0] - S[0], E[2] - S[2])
-        self.f0 = (W[0] - E[0], W[2] - E[2])
+        self.u0 = (float(E[0] - S[0]), float(E[2] - S[2]))
+        self.f0 = (float(W[0] - E[0]), float(W[2] - E[2]))
         self.R0 = F0[:3, :3].copy()
         self.c_f = self.R0.T @ (W - F0[:3, 3])
+        # the same as Python floats for the solve (rot3)
+        self._S = tuple(float(v) for v in S)
+        self._cf = tuple(float(v) for v in self.c_f)
+        self._s = (float(self.s1), float(self.s2), float(self.s3))
+        if n == 6:
+            self._B = (self.R0.T @ self.P).tolist()     # R0^T P: the wrist's target frame
+            self._PT = self.P.T.tolist()
+        else:
+            self._R0c = tuple(float(v) for v in self.R0 @ self.c_f)
+            self._a5 = tuple(float(v) for v in self.a5)
         ux, uz = self.u0
         fx, fz = self.f0
         A = ux * fx + uz * fz
@@ -280,21 +285,24 @@ class PlanarArmSolver:
 
         :param t1s: the J1 angles to try (default: both that put W in the arm plane).
         """
-        S = self.S
-        rxy = math.hypot(W[0], W[1])
+        S = self._S
+        wx, wy, wz = W
+        rxy = math.hypot(wx, wy)
         out = []
         if t1s is not None:
             pass
         elif rxy < EPS_SING:
-            t1s = [self.s1 * seed[0]]
+            t1s = [self.s1 * float(seed[0])]
         else:
-            az = math.atan2(W[1], W[0])
+            az = math.atan2(wy, wx)
             t1s = [az, az + math.pi if az <= 0 else az - math.pi]
         miss = math.inf
+        u0x, u0z = self.u0
+        f0x, f0z = self.f0
         for t1 in t1s:
             c, s = math.cos(t1), math.sin(t1)
-            D = (c * W[0] + s * W[1] - S[0], W[2] - S[2])
-            d2 = D[0] * D[0] + D[1] * D[1]
+            dx, dz = c * wx + s * wy - S[0], wz - S[2]
+            d2 = dx * dx + dz * dz
             d = math.sqrt(d2)
             m = max(0.0, d - self.rmax, self.rmin - d)
             miss = min(miss, m)
@@ -303,57 +311,72 @@ class PlanarArmSolver:
             k = max(-1.0, min(1.0, (d2 - self.L2) / (2 * self.Rr)))
             e = math.acos(k)
             for th in ((self.gam + e, self.gam - e) if e > EPS_SING else (self.gam,)):
-                f = _ry2(self.f0, th)
-                K = (self.u0[0] + f[0], self.u0[1] + f[1])
                 if d < EPS_SING:
-                    t2 = self.s2 * seed[1]
+                    t2 = self.s2 * float(seed[1])
                 else:
-                    t2 = _polar(K) - _polar(D)
+                    ct, st = math.cos(th), math.sin(th)
+                    # K = u0 + Ry(th) f0 in the arm plane; t2 turns D onto K
+                    kx, kz = u0x + f0x * ct + f0z * st, u0z - f0x * st + f0z * ct
+                    t2 = math.atan2(kz, kx) - math.atan2(dz, dx)
                 out.append((t1, t2, th))
         return out, (0.0 if out else miss)
 
     def solve6(self, T_flange, seed):
-        R = T_flange[:3, :3]
-        W = T_flange[:3, 3] + R @ self.c_f
-        arms, miss = self._arm(W, seed)
+        """Every branch of a flange pose (4x4): ``(list of joint lists, miss_m)``."""
+        R, p = rot3.pose_rows(T_flange)
+        cf = self._cf
+        W = rot3.times(R, cf)
+        arms, miss = self._arm((p[0] + W[0], p[1] + W[1], p[2] + W[2]), seed)
+        A = rot3.matmul(R, self._B)            # R R0^T P
+        s1, s2, s3 = self._s
+        sig, PT, seed4 = self.sig6, self._PT, seed[3]
         out = []
         for t1, t2, th in arms:
-            R3 = _rz(t1) @ _ry(t2 + th)
-            N = R3.T @ R @ self.R0.T
-            for q4, q5, q6 in _euler_aba(N, self.P, self.sig6, seed[3]):
-                out.append(np.array([self.s1 * t1, self.s2 * t2, self.s3 * th, q4, q5, q6]))
+            phi = t2 + th
+            # the wrist's M = P^T R3^T R R0^T P with R3 = Rz(t1) Ry(t2 + th)
+            M = _p_t_times(PT, rot3.ry_t(math.cos(phi), math.sin(phi),
+                                         rot3.rz_t(math.cos(t1), math.sin(t1), A)))
+            for q4, q5, q6 in _euler_aba(M, sig, seed4):
+                out.append([s1 * t1, s2 * t2, s3 * th, q4, q5, q6])
         return out, miss
 
     def solve5(self, p_flange, x_dir, seed):
         """Flange position and the direction of the flange X axis (rotation about it free)."""
         out = []
-        rxy = math.hypot(p_flange[0], p_flange[1])
+        px, py, pz = (float(v) for v in p_flange)
+        xd = tuple(float(v) for v in x_dir)
+        rxy = math.hypot(px, py)
         if rxy < EPS_SING:
-            t1s = [self.s1 * seed[0]]
+            t1s = [self.s1 * float(seed[0])]
         else:
-            az = math.atan2(p_flange[1], p_flange[0])
+            az = math.atan2(py, px)
             t1s = [az, az + math.pi if az <= 0 else az - math.pi]
         miss = math.inf
-        by = self.b0[1]
+        by = float(self.b0[1])
+        x0x, x0z = float(self.x0[0]), float(self.x0[2])
+        s1, s2, s3 = self._s
+        s4 = float(self.s4)
+        theta_seed = s2 * float(seed[1]) + s3 * float(seed[2]) + s4 * float(seed[3])
         for t1 in t1s:
-            d = _rz(-t1) @ x_dir
+            c1, sn1 = math.cos(t1), math.sin(t1)
+            d = (c1 * xd[0] + sn1 * xd[1], c1 * xd[1] - sn1 * xd[0], xd[2])   # Rz(-t1) x
             s5 = max(-1.0, min(1.0, d[1] * by))
             c5a = math.sqrt(max(0.0, 1.0 - s5 * s5))
-            theta_seed = self.s2 * seed[1] + self.s3 * seed[2] + self.s4 * seed[3]
             for c5 in ((c5a, -c5a) if c5a > EPS_SING else (0.0,)):
                 q5 = math.atan2(s5, c5)
                 if math.hypot(d[0], d[2]) < EPS_SING:
                     theta = theta_seed
                 else:
-                    theta = _polar((c5 * self.x0[0], c5 * self.x0[2])) - _polar((d[0], d[2]))
-                RF = _rz(t1) @ _ry(theta) @ _rot_axis(self.a5, q5) @ self.R0
-                W = p_flange + RF @ self.c_f
+                    theta = math.atan2(c5 * x0z, c5 * x0x) - math.atan2(d[2], d[0])
+                # W = p + Rz(t1) Ry(theta) Rot(a5, q5) R0 c_f
+                v = rot3.rot_axis_apply(self._a5, math.cos(q5), math.sin(q5), self._R0c)
+                ct, st = math.cos(theta), math.sin(theta)
+                v = (ct * v[0] + st * v[2], v[1], ct * v[2] - st * v[0])
+                W = (px + c1 * v[0] - sn1 * v[1], py + sn1 * v[0] + c1 * v[1], pz + v[2])
                 arms, m = self._arm(W, seed, t1s=[t1])
                 miss = min(miss, m)
                 for _, t2, th in arms:
-                    t4 = theta - t2 - th
-                    out.append(np.array([self.s1 * t1, self.s2 * t2, self.s3 * th,
-                                         self.s4 * t4, q5]))
+                    out.append([s1 * t1, s2 * t2, s3 * th, s4 * (theta - t2 - th), q5])
         return out, (0.0 if out else miss)
 
 
@@ -395,67 +418,87 @@ class SrsSolver:
         self.R0 = F0[:3, :3].copy()
         self.c_f = self.R0.T @ (W - F0[:3, 3])
         self.rmin, self.rmax = abs(self.dse - self.dew), self.dse + self.dew
+        # the same as Python floats for the solve (rot3)
+        self._S = tuple(float(v) for v in S)
+        self._cf = tuple(float(v) for v in self.c_f)
+        self._s = (float(self.s1), float(self.s2), float(self.s3), float(self.s4))
+        self._B = (self.R0.T @ self.P).tolist()     # R0^T P: the wrist's target frame
+        self._PT = self.P.T.tolist()
 
     @staticmethod
-    def reference(u: np.ndarray) -> np.ndarray:
+    def reference(u) -> np.ndarray:
         """Swivel reference: the upward direction perpendicular to the unit S->W vector ``u``.
 
         Zero swivel = the elbow in the vertical plane through S->W, on its upper side.  When
         S->W is vertical the base X axis (made perpendicular) is the reference instead.
         """
-        v = np.array([0.0, 0.0, 1.0]) - u[2] * u
-        nv = math.sqrt(v @ v)
-        if nv < 1e-9:
-            v = np.array([1.0, 0.0, 0.0]) - u[0] * u
-            nv = math.sqrt(v @ v)
-        return v / nv
+        return np.array(_reference(u))
 
     def solve(self, T_flange, psi, seed):
         """All (up to 8) joint vectors of a flange pose at swivel ``psi``; returns (list, miss)."""
-        R = T_flange[:3, :3]
-        W = T_flange[:3, 3] + R @ self.c_f
-        sw = W - self.S
-        D = math.sqrt(sw @ sw)
+        R, p = rot3.pose_rows(T_flange)
+        W = rot3.times(R, self._cf)
+        W = (p[0] + W[0], p[1] + W[1], p[2] + W[2])
+        S = self._S
+        sw = (W[0] - S[0], W[1] - S[1], W[2] - S[2])
+        D = math.sqrt(sw[0] * sw[0] + sw[1] * sw[1] + sw[2] * sw[2])
         miss = max(0.0, D - self.rmax, self.rmin - D)
         if miss > EPS_GEOM or D < EPS_SING:
             return [], max(miss, EPS_SING if D < EPS_SING else 0.0)
-        u = sw / D
+        u = (sw[0] / D, sw[1] / D, sw[2] / D)
         dse, dew = self.dse, self.dew
         c4 = max(-1.0, min(1.0, (D * D - dse * dse - dew * dew) / (2 * dse * dew)))
         ca = max(-1.0, min(1.0, (dse * dse + D * D - dew * dew) / (2 * dse * D)))
         sa = math.sqrt(max(0.0, 1.0 - ca * ca))
-        v0 = self.reference(u)
-        e_dir = math.cos(psi) * v0 + math.sin(psi) * cross(u, v0)
-        E = self.S + dse * (ca * u + sa * e_dir)
-        s_hat = (E - self.S) / dse
-        w_hat = (W - E) / dew
+        v0 = _reference(u)
+        n0 = rot3.cross(u, v0)
+        cp, sp = math.cos(psi), math.sin(psi)
+        # unit vectors shoulder -> elbow and elbow -> wrist
+        s_hat = tuple(ca * u[i] + sa * (cp * v0[i] + sp * n0[i]) for i in range(3))
+        w_hat = tuple((W[i] - S[i] - dse * s_hat[i]) / dew for i in range(3))
+        s1, s2, s3, s4 = self._s
         out = []
         b2 = math.acos(max(-1.0, min(1.0, s_hat[2])))
         sh = []
         if b2 < EPS_SING:
-            sh.append((self.s1 * seed[0], 0.0))
+            sh.append((s1 * float(seed[0]), 0.0))
         else:
             t1 = math.atan2(s_hat[1], s_hat[0])
             sh.append((t1, b2))
             sh.append((t1 + math.pi if t1 <= 0 else t1 - math.pi, -b2))
         b4 = math.acos(c4)
+        A = rot3.matmul(R, self._B)            # R R0^T P
+        sig, PT, seed5 = self.sig7, self._PT, seed[4]
         for t1, t2 in sh:
-            R2 = _rz(t1) @ _ry(t2)
-            v = R2.T @ w_hat
+            c1, sn1, c2, sn2 = math.cos(t1), math.sin(t1), math.cos(t2), math.sin(t2)
+            # v = R2^T w_hat with R2 = Rz(t1) Ry(t2)
+            x, y = c1 * w_hat[0] + sn1 * w_hat[1], c1 * w_hat[1] - sn1 * w_hat[0]
+            v = (c2 * x - sn2 * w_hat[2], y)
+            A2 = rot3.ry_t(c2, sn2, rot3.rz_t(c1, sn1, A))      # R2^T R R0^T P
             elb = []
             if b4 < EPS_SING:
-                elb.append((self.s3 * seed[2], 0.0))
+                elb.append((s3 * float(seed[2]), 0.0))
             else:
                 t3 = math.atan2(v[1], v[0])
                 elb.append((t3, b4))
                 elb.append((t3 + math.pi if t3 <= 0 else t3 - math.pi, -b4))
             for t3, t4 in elb:
-                R4 = R2 @ _rz(t3) @ _ry(t4)
-                N = R4.T @ R @ self.R0.T
-                for q5, q6, q7 in _euler_aba(N, self.P, self.sig7, seed[4]):
-                    out.append(np.array([self.s1 * t1, self.s2 * t2, self.s3 * t3,
-                                         self.s4 * t4, q5, q6, q7]))
+                # the wrist's M = P^T R4^T R R0^T P with R4 = R2 Rz(t3) Ry(t4)
+                M = _p_t_times(PT, rot3.ry_t(math.cos(t4), math.sin(t4),
+                                             rot3.rz_t(math.cos(t3), math.sin(t3), A2)))
+                for q5, q6, q7 in _euler_aba(M, sig, seed5):
+                    out.append([s1 * t1, s2 * t2, s3 * t3, s4 * t4, q5, q6, q7])
         return out, 0.0
+
+
+def _reference(u) -> tuple[float, float, float]:
+    """:meth:`SrsSolver.reference` on Python floats."""
+    vx, vy, vz = -u[2] * u[0], -u[2] * u[1], 1.0 - u[2] * u[2]
+    nv = math.sqrt(vx * vx + vy * vy + vz * vz)
+    if nv < 1e-9:
+        vx, vy, vz = 1.0 - u[0] * u[0], -u[0] * u[1], -u[0] * u[2]
+        nv = math.sqrt(vx * vx + vy * vy + vz * vz)
+    return (vx / nv, vy / nv, vz / nv)
 
 
 def _dist_point_axis(x, p, a) -> float:
@@ -476,15 +519,16 @@ def _closest_point_on_axis(p, a, p_other, a_other):
 
 def swivel_angle(S, E, W) -> float:
     """Swivel angle (rad) of the elbow E about the line S -> W (see SrsSolver.reference)."""
-    sw = W - S
-    L = math.sqrt(sw @ sw)
+    sx, sy, sz = (float(v) for v in S)
+    sw = (float(W[0]) - sx, float(W[1]) - sy, float(W[2]) - sz)
+    L = math.sqrt(sw[0] * sw[0] + sw[1] * sw[1] + sw[2] * sw[2])
     if L < EPS_SING:
         return 0.0
-    u = sw / L
-    e = E - S
-    e = e - (e @ u) * u
-    ne = math.sqrt(e @ e)
-    if ne < 1e-9:
+    u = (sw[0] / L, sw[1] / L, sw[2] / L)
+    e = (float(E[0]) - sx, float(E[1]) - sy, float(E[2]) - sz)
+    k = rot3.dot(e, u)
+    e = (e[0] - k * u[0], e[1] - k * u[1], e[2] - k * u[2])
+    if math.sqrt(rot3.dot(e, e)) < 1e-9:
         return 0.0   # arm straight: the swivel is undefined, report 0
-    v0 = SrsSolver.reference(u)
-    return math.atan2(float(cross(v0, e) @ u), float(v0 @ e))
+    v0 = _reference(u)
+    return math.atan2(rot3.dot(rot3.cross(v0, e), u), rot3.dot(v0, e))

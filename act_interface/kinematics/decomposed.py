@@ -195,6 +195,8 @@ class DecomposedSolver:
         # about the snapping times the reach: such answers are refined on the real model
         self.ls_accept = LS_ACCEPT + 20.0 * dev
         self.R0T = tip[:3, :3].T.copy()
+        self._R0T4 = np.eye(4)          # T_tip @ this = EAIK's end frame (rotation R R0^T)
+        self._R0T4[:3, :3] = self.R0T
 
     def solve_tip(self, T_tip: np.ndarray, least_squares: bool = False):
         """Every branch placing the end frame at ``T_tip`` (4x4, base frame).
@@ -204,9 +206,7 @@ class DecomposedSolver:
         :returns: ``(Q, miss)``: an (m, 6) array of joint vectors, and the position miss (m)
             of the best least-squares answer when there is no exact one (0.0 otherwise).
         """
-        T = np.eye(4)       # per call: the solver is shared by the node's threads
-        T[:3, :3] = T_tip[:3, :3] @ self.R0T
-        T[:3, 3] = T_tip[:3, 3]
+        T = T_tip @ self._R0T4        # a new array: the solver is shared by the threads
         sol = self._robot.calculate_IK(T)
         Q = sol.Q
         ls = sol.is_LS
@@ -215,14 +215,17 @@ class DecomposedSolver:
         if least_squares or not any(ls):
             return Q, 0.0
         keep, miss = [], math.inf
+        t0, t1, t2, _ = T.tolist()
         for i, q in enumerate(Q):
             if not ls[i]:
                 keep.append(i)
                 continue
-            F = self._robot.fwdkin(q)
-            pe = float(np.linalg.norm(F[:3, 3] - T[:3, 3]))
-            R = F[:3, :3].T @ T[:3, :3]
-            re = math.acos(max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0)))
+            f0, f1, f2, _ = self._robot.fwdkin(q).tolist()
+            pe = math.sqrt((f0[3] - t0[3]) ** 2 + (f1[3] - t1[3]) ** 2 + (f2[3] - t2[3]) ** 2)
+            # rotation miss from |R_f - R_t| (Frobenius: 2 sqrt(2) sin(angle / 2))
+            fro = math.sqrt(sum((a - b) ** 2 for fr, tr in ((f0, t0), (f1, t1), (f2, t2))
+                                for a, b in zip(fr[:3], tr[:3])))
+            re = 2.0 * math.asin(min(1.0, fro / math.sqrt(8.0)))
             if pe < self.ls_accept and re < self.ls_accept:
                 keep.append(i)
             miss = min(miss, pe)
@@ -238,4 +241,4 @@ class DecomposedSolver:
         """Candidates of a flange pose (the :class:`~act_interface.kinematics.analytic.
         PlanarArmSolver` interface): ``(list of joint vectors, miss_m)``."""
         Q, miss = self.solve_tip(T_flange, least_squares)
-        return list(Q), miss
+        return Q.tolist(), miss

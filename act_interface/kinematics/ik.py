@@ -20,6 +20,7 @@ from act_interface.errors import ActValueError, NotSupportedError, UnreachableEr
 from act_interface.kinematics import candidates
 from act_interface.kinematics.model import ArmModel
 from act_interface.kinematics.posture import Postures, posture_mask
+from act_interface.kinematics.selection import LIMIT_TOL, Selector
 from act_interface.kinematics.tasks import Task
 from act_interface.motion import JointLimits
 from act_interface.robot.kinds import ELBOW_FREE, KindSpec
@@ -32,9 +33,9 @@ TWO_PI = 2.0 * math.pi
 # the contract asks for.
 POS_TOL = 1e-10      # m
 ROT_TOL = 1e-10      # rad
-#: a joint inside its limit by this (rad | m) counts as inside
-LIMIT_TOL = 1e-12
 _EYE3 = np.eye(3)
+_EYE4 = np.eye(4)
+_EYE4.setflags(write=False)     # the robot frame of calls without one: shared, never written
 
 
 @dataclass
@@ -73,19 +74,32 @@ class IkTarget:
 
 def _as_pose(T, name: str, rotation_used: bool = True) -> np.ndarray:
     T = np.asarray(T, dtype=float)
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+    if T.shape != (4, 4):
+        raise ActValueError(f'{name} must be a finite 4x4 homogeneous transform')
+    r0, r1, r2, r3 = T.tolist()
+    # one sum is finite when every entry is (else the exact check: huge entries overflow it)
+    if not math.isfinite(sum(r0) + sum(r1) + sum(r2) + sum(r3)) and \
+            not np.all(np.isfinite(T)):
         raise ActValueError(f'{name} must be a finite 4x4 homogeneous transform')
     if rotation_used:
-        R = T[:3, :3]
-        E = R.T @ R
-        det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
-               - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
-               + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
-        err = max(float(np.abs(E - _EYE3).max()), abs(det - 1.0))
+        err = _orthonormal_error(r0, r1, r2)
         if err > 1e-6:
             raise ActValueError(f'{name}: the rotation part is not orthonormal (deviation '
                                 f'{err:.3g} > 1e-6)')
     return T
+
+
+def _orthonormal_error(r0, r1, r2) -> float:
+    """Largest entry of ``|R^T R - I|`` and ``|det R - 1|`` from the rows of R."""
+    a0, a1, a2 = r0[0], r1[0], r2[0]     # columns
+    b0, b1, b2 = r0[1], r1[1], r2[1]
+    c0, c1, c2 = r0[2], r1[2], r2[2]
+    det = (a0 * (b1 * c2 - b2 * c1) - b0 * (a1 * c2 - a2 * c1) + c0 * (a1 * b2 - a2 * b1))
+    err = max(abs(a0 * a0 + a1 * a1 + a2 * a2 - 1.0), abs(b0 * b0 + b1 * b1 + b2 * b2 - 1.0),
+              abs(c0 * c0 + c1 * c1 + c2 * c2 - 1.0), abs(a0 * b0 + a1 * b1 + a2 * b2),
+              abs(a0 * c0 + a1 * c1 + a2 * c2), abs(b0 * c0 + b1 * c1 + b2 * c2),
+              abs(det - 1.0))
+    return err if math.isfinite(err) else math.inf
 
 
 class IkSolver:
@@ -106,6 +120,8 @@ class IkSolver:
         self.seeder = seeder
         self.revolute = np.array([k == REVOLUTE for k in cfg.joint_kinds])
         self._vmax = cfg.max_speeds
+        self.selector = Selector(self.revolute, cfg.max_speeds, postures.posture)
+        self._flags = {}          # struct_flag -> (want, swivel free, mask), validated once
         kinds = cfg.joint_kinds
         self.soft_limits = JointLimits(cfg.soft_limits, cfg.joint_names,
                                        units.joint_scales(kinds), units.joint_unit_names(kinds))
@@ -138,8 +154,9 @@ class IkSolver:
 
     def kept_error(self, q, tcp_in_robot, robot_in_base=None, tcp_in_flange=None):
         """(position_error_m, rotation_error_rad) of the components the kind keeps."""
-        T_rb = np.eye(4) if robot_in_base is None else robot_in_base
-        return self.miss(q, T_rb @ tcp_in_robot, tcp_in_flange, T_rb)
+        if robot_in_base is None:
+            return self.miss(q, np.asarray(tcp_in_robot, dtype=float), tcp_in_flange, _EYE4)
+        return self.miss(q, robot_in_base @ tcp_in_robot, tcp_in_flange, robot_in_base)
 
     def lm(self, q0, T_t, T_tf, T_rb, lim: JointLimits | None, iters=60, clip=True):
         """Levenberg-Marquardt on the kept residual; returns (q, |e|)."""
@@ -194,26 +211,13 @@ class IkSolver:
         return r.max(axis=-1) + 1e-3 * r.sum(axis=-1)
 
     def select(self, cands, q_ref, lim: JointLimits, want, mask):
-        """Best candidate: in the branch, inside the limits, nearest q_ref.
+        """Best candidate: in the branch, inside the limits, nearest q_ref (see
+        :meth:`~act_interface.kinematics.selection.Selector.select`).
 
         :returns: (q, None) or (None, (q_best_outside, violation)) when the branch has
             solutions only outside the limits, or (None, None) when there are none.
         """
-        if not cands:
-            return None, None
-        C = self.wrap_into(np.array(cands), q_ref, lim)
-        if mask:
-            keep = [i for i in range(len(C)) if self.postures.posture(C[i]) & mask == want]
-            if not keep:
-                return None, None
-            C = C[keep]
-        viol = lim.violation(C).max(axis=1)
-        ok = viol <= LIMIT_TOL
-        if ok.any():
-            Cok = C[ok]
-            return Cok[int(np.argmin(self.distance(Cok, q_ref)))], None
-        i = int(np.argmin(viol))
-        return None, (C[i], viol[i])
+        return self.selector.select(cands, q_ref, lim, want, mask)
 
     def _inside(self, q, lim: JointLimits) -> bool:
         return lim.violation(q).max() <= LIMIT_TOL
@@ -245,21 +249,35 @@ class IkSolver:
                tcp_in_flange, limits) -> IkTarget:
         """Validate the arguments of :meth:`ik` into an :class:`IkTarget`."""
         T_c = _as_pose(tcp_in_robot, 'tcp_in_robot', self.spec.keeps_rotation)
-        T_rb = np.eye(4) if robot_in_base is None else _as_pose(robot_in_base, 'robot_in_base')
+        if robot_in_base is None:
+            T_rb, T_t = _EYE4, T_c                         # control point target, base frame
+        else:
+            T_rb = _as_pose(robot_in_base, 'robot_in_base')
+            T_t = T_rb @ T_c
         T_tf = None if tcp_in_flange is None else _as_pose(tcp_in_flange, 'tcp_in_flange')
         q_cur = np.asarray(q_current, dtype=float)
-        if q_cur.shape != (self.n,) or not np.all(np.isfinite(q_cur)):
+        if q_cur.shape != (self.n,) or (not math.isfinite(float(q_cur.sum()))
+                                         and not np.all(np.isfinite(q_cur))):
             raise ActValueError(f'q_current must be {self.n} finite joint values')
         lim = self.limits_of(limits)
-        want, free = self.postures.check_flag(struct_flag)
+        want, free, mask = self._flag(struct_flag)
         if elbow is None:
             free = self.spec.swivel            # no swivel given: free (as bit 0x40)
         elif self.spec.swivel and not free and not math.isfinite(float(elbow)):
             raise ActValueError(f'elbow angle must be finite (got {elbow})')
-        T_t = T_rb @ T_c                                   # control point target, base frame
         T_ft = T_t @ geo.inv_transform(T_tf) if T_tf is not None else T_t  # flange target
-        return IkTarget(T_c, T_t, T_ft, T_rb, T_tf, q_cur, lim, want, posture_mask(want),
-                        elbow, free)
+        return IkTarget(T_c, T_t, T_ft, T_rb, T_tf, q_cur, lim, want, mask, elbow, free)
+
+    def _flag(self, struct_flag) -> tuple[int, bool, int]:
+        """``(want, swivel free, mask)`` of a struct_flag (checked by
+        :meth:`Postures.check_flag` the first time an int is seen)."""
+        hit = self._flags.get(struct_flag) if type(struct_flag) is int else None
+        if hit is None:
+            want, free = self.postures.check_flag(struct_flag)
+            hit = (want, free, posture_mask(want))
+            if type(struct_flag) is int:
+                self._flags[struct_flag] = hit
+        return hit
 
     def ik(self, tcp_in_robot, q_current, struct_flag=0, elbow=0.0, robot_in_base=None,
            tcp_in_flange=None, limits=None) -> IkResult:
@@ -284,8 +302,9 @@ class IkSolver:
             errors = self.miss(q, pb.T_t, pb.T_tf, pb.T_rb)
             if errors[0] > POS_TOL or errors[1] > ROT_TOL:
                 q, errors = self._polish(q, pb), None
-            if q is not None and pb.mask and self.postures.posture(q) & pb.mask != pb.want:
-                q = None
+                if q is not None and pb.mask and \
+                        self.postures.posture(q) & pb.mask != pb.want:
+                    q = None         # the polish left the branch
             numeric = q is None      # the closed form disagrees with the model: search
         if q is None and outside is None and getattr(self.analytic, 'deviation', 0.0) > 0.0 \
                 and hasattr(self.analytic, 'solve6'):

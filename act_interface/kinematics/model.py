@@ -168,8 +168,9 @@ class ArmModel:
         T = Tf @ tcp_in_flange
         return T, Jv - geo.skew(T[:3, 3] - Tf[:3, 3]) @ Jw, Jw
 
-    def joint_points(self, q, attached) -> list[np.ndarray]:
-        """Points fixed to joint frames, in the base frame at ``q``.
+    def joint_points(self, q, attached) -> list[tuple[float, float, float]]:
+        """Points fixed to joint frames, in the base frame at ``q`` (as float triples: the
+        posture of every IK answer needs them, and numpy's overhead would be most of it).
 
         :param attached: ``(joint index (ACT order), point in that joint's frame)`` pairs, as
             :meth:`attach_points` returns them.
@@ -177,11 +178,14 @@ class ArmModel:
         m, d = self.model, self.data
         pin.forwardKinematics(m, d, self.q_model(q))
         out = []
-        for jid, local in attached:
-            M = d.oMi[jid]
-            pw = M.rotation @ local + M.translation
-            out.append(pw if self._base_identity else
-                       self._base_inv[:3, :3] @ pw + self._base_inv[:3, 3])
+        oMi = d.oMi
+        for jid, (x, y, z) in attached:
+            M = oMi[jid].homogeneous if self._base_identity else \
+                self._base_inv @ oMi[jid].homogeneous
+            (r0, r1, r2, _) = M.tolist()
+            out.append((r0[0] * x + r0[1] * y + r0[2] * z + r0[3],
+                        r1[0] * x + r1[1] * y + r1[2] * z + r1[3],
+                        r2[0] * x + r2[1] * y + r2[2] * z + r2[3]))
         return out
 
     def attach_points(self, points) -> list[tuple[int, np.ndarray]]:
@@ -195,7 +199,7 @@ class ArmModel:
             jid = m.getJointId(self.cfg.joint_names[i])
             M = d.oMi[jid]
             pw = base[:3, :3] @ np.asarray(p, dtype=float) + base[:3, 3]
-            out.append((jid, M.rotation.T @ (pw - M.translation)))
+            out.append((jid, tuple(float(v) for v in M.rotation.T @ (pw - M.translation))))
         return out
 
     def sew_points(self, q):

@@ -13,6 +13,7 @@ import numpy as np
 from act_interface.errors import ActValueError
 from act_interface.kinematics.analytic import Geometry, PlanarArmSolver, cross, swivel_angle
 from act_interface.kinematics.model import ArmModel
+from act_interface.kinematics.rot3 import dot
 from act_interface.robot.kinds import (
     ABOVE,
     ALL_BITS,
@@ -88,18 +89,23 @@ class ArmPlane:
         if abs(self.q5s) > math.pi / 2:     # J6 antiparallel to J4 at that angle: use it
             self.q5s = math.remainder(self.q5s + math.pi, 2 * math.pi)
         self.s5 = axis_sense(h5)
+        self._h, self._f0, self._hf0 = (tuple(float(x) for x in v)
+                                        for v in (self.h1, self.f0, self.hf0))
 
     def bits(self, q) -> int:
         """Righty / lefty and above / below of ``q``."""
         pts = self.model.joint_points(q, self.attached)
         S, E, W = pts[:3]
         c, s = math.cos(q[0]), math.sin(q[0])
-        h, f0 = self.h1, self.f0
+        h, f0, hf0 = self._h, self._f0, self._hf0
         # Rodrigues rotation of f0 (perpendicular to h) about h by q1
-        f = f0 * c + self.hf0 * s
-        ws, es = W - S, E - S
-        wx, wz, ex, ez = ws @ f, ws @ h, es @ f, es @ h
-        bits = RIGHTY if (pts[3] - S if len(pts) > 3 else ws) @ f >= 0 else LEFTY
+        f = (f0[0] * c + hf0[0] * s, f0[1] * c + hf0[1] * s, f0[2] * c + hf0[2] * s)
+        ws = (W[0] - S[0], W[1] - S[1], W[2] - S[2])
+        es = (E[0] - S[0], E[1] - S[1], E[2] - S[2])
+        wx, wz, ex, ez = dot(ws, f), dot(ws, h), dot(es, f), dot(es, h)
+        front = ws if len(pts) == 3 else \
+            (pts[3][0] - S[0], pts[3][1] - S[1], pts[3][2] - S[2])
+        bits = RIGHTY if dot(front, f) >= 0 else LEFTY
         bits |= ABOVE if wx * ez - wz * ex > 0 else BELOW
         return bits
 

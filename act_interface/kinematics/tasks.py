@@ -110,8 +110,21 @@ class PoseTask(Task):
         return np.concatenate((Jv, Jw))  # = vstack, half the overhead
 
     def miss(self, T, T_target, frame=None):
-        pe = Task.miss(self, T, T_target)[0]
-        return pe, float(np.linalg.norm(geo.log_so3(T_target[:3, :3] @ T[:3, :3].T)))
+        # on Python floats (it checks every IK answer): the angle of R_t R^T from its
+        # antisymmetric part and trace, atan2(|v|, tr - 1) (accurate near 0 and pi alike)
+        a0, a1, a2 = T.tolist()[:3]
+        t0, t1, t2 = T_target.tolist()[:3]
+        dx, dy, dz = t0[3] - a0[3], t1[3] - a1[3], t2[3] - a2[3]
+        r01 = t0[0] * a1[0] + t0[1] * a1[1] + t0[2] * a1[2]
+        r02 = t0[0] * a2[0] + t0[1] * a2[1] + t0[2] * a2[2]
+        r10 = t1[0] * a0[0] + t1[1] * a0[1] + t1[2] * a0[2]
+        r12 = t1[0] * a2[0] + t1[1] * a2[1] + t1[2] * a2[2]
+        r20 = t2[0] * a0[0] + t2[1] * a0[1] + t2[2] * a0[2]
+        r21 = t2[0] * a1[0] + t2[1] * a1[1] + t2[2] * a1[2]
+        trace = (t0[0] * a0[0] + t0[1] * a0[1] + t0[2] * a0[2] + t1[0] * a1[0]
+                 + t1[1] * a1[1] + t1[2] * a1[2] + t2[0] * a2[0] + t2[1] * a2[1] + t2[2] * a2[2])
+        v = math.sqrt((r21 - r12) ** 2 + (r02 - r20) ** 2 + (r10 - r01) ** 2)
+        return math.sqrt(dx * dx + dy * dy + dz * dz), math.atan2(v, trace - 1.0)
 
 
 class XDirectionTask(Task):
