@@ -197,39 +197,53 @@ class DecomposedSolver:
         self.R0T = tip[:3, :3].T.copy()
         self._R0T4 = np.eye(4)          # T_tip @ this = EAIK's end frame (rotation R R0^T)
         self._R0T4[:3, :3] = self.R0T
+        self._R0T_rows = self.R0T.tolist()
 
     def solve_tip(self, T_tip: np.ndarray, least_squares: bool = False):
         """Every branch placing the end frame at ``T_tip`` (4x4, base frame).
 
         :param least_squares: also return EAIK's least-squares answers (seeds of a search).
 
-        :returns: ``(Q, miss)``: an (m, 6) array of joint vectors, and the position miss (m)
-            of the best least-squares answer when there is no exact one (0.0 otherwise).
+        :returns: ``(Q, miss)``: a list of joint vectors (lists of 6 floats), and the
+            position miss (m) of the best least-squares answer when there is no exact one
+            (0.0 otherwise).
         """
-        T = T_tip @ self._R0T4        # a new array: the solver is shared by the threads
+        return self.solve_eaik(T_tip @ self._R0T4, least_squares)   # a new array per call
+
+    def eaik_frame(self, R_tip, p_tip) -> np.ndarray:
+        """EAIK's end frame (4x4) of an end frame given as rotation rows and a position."""
+        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = self._R0T_rows
+        return np.array([[r[0] * a0 + r[1] * b0 + r[2] * c0, r[0] * a1 + r[1] * b1 + r[2] * c1,
+                          r[0] * a2 + r[1] * b2 + r[2] * c2, p] for r, p in zip(R_tip, p_tip)]
+                        + [[0.0, 0.0, 0.0, 1.0]])
+
+    def solve_eaik(self, T: np.ndarray, least_squares: bool = False):
+        """:meth:`solve_tip` of EAIK's end frame ``T`` (:meth:`eaik_frame`)."""
         sol = self._robot.calculate_IK(T)
-        Q = sol.Q
+        Q = sol.Q.tolist()
+        if not Q:
+            return [], math.inf
         ls = sol.is_LS
-        if len(Q) == 0:
-            return np.empty((0, 6)), math.inf
         if least_squares or not any(ls):
             return Q, 0.0
         keep, miss = [], math.inf
         t0, t1, t2, _ = T.tolist()
-        for i, q in enumerate(Q):
-            if not ls[i]:
-                keep.append(i)
+        fwd = self._robot.fwdkin
+        for q, is_ls in zip(Q, ls.tolist()):
+            if not is_ls:
+                keep.append(q)
                 continue
-            f0, f1, f2, _ = self._robot.fwdkin(q).tolist()
+            f0, f1, f2, _ = fwd(q).tolist()
             pe = math.sqrt((f0[3] - t0[3]) ** 2 + (f1[3] - t1[3]) ** 2 + (f2[3] - t2[3]) ** 2)
+            miss = min(miss, pe)
+            if pe >= self.ls_accept:
+                continue
             # rotation miss from |R_f - R_t| (Frobenius: 2 sqrt(2) sin(angle / 2))
             fro = math.sqrt(sum((a - b) ** 2 for fr, tr in ((f0, t0), (f1, t1), (f2, t2))
                                 for a, b in zip(fr[:3], tr[:3])))
-            re = 2.0 * math.asin(min(1.0, fro / math.sqrt(8.0)))
-            if pe < self.ls_accept and re < self.ls_accept:
-                keep.append(i)
-            miss = min(miss, pe)
-        return Q[keep], (0.0 if keep else miss)
+            if 2.0 * math.asin(min(1.0, fro / math.sqrt(8.0))) < self.ls_accept:
+                keep.append(q)
+        return keep, (0.0 if keep else miss)
 
     def tip_pose(self, q) -> np.ndarray:
         """End frame of the (snapped / approximated) chain at ``q`` (4x4, base frame)."""
@@ -240,5 +254,4 @@ class DecomposedSolver:
     def solve6(self, T_flange, seed, least_squares: bool = False):
         """Candidates of a flange pose (the :class:`~act_interface.kinematics.analytic.
         PlanarArmSolver` interface): ``(list of joint vectors, miss_m)``."""
-        Q, miss = self.solve_tip(T_flange, least_squares)
-        return Q.tolist(), miss
+        return self.solve_tip(T_flange, least_squares)

@@ -21,6 +21,7 @@ from act_interface.kinematics import candidates
 from act_interface.kinematics.model import ArmModel
 from act_interface.kinematics.posture import Postures, posture_mask
 from act_interface.kinematics.selection import LIMIT_TOL, Selector
+from act_interface.kinematics.swivel import newton_pose_swivel
 from act_interface.kinematics.tasks import Task
 from act_interface.motion import JointLimits
 from act_interface.robot.kinds import ELBOW_FREE, KindSpec
@@ -353,26 +354,8 @@ class IkSolver:
 
     def _newton_swivel(self, q, pb: IkTarget, steps=8):
         """Newton on the pose and the swivel together (7 x 7); ``None`` if not converged."""
-        q = np.array(q, dtype=float)
-        psi = float(pb.elbow)
-        swivel = self.postures.elbow_angle
-        for _ in range(steps + 1):
-            e, J = self.residual(q, pb.T_t, pb.T_tf, pb.T_rb)
-            s0 = swivel(q)
-            f = math.remainder(s0 - psi, TWO_PI)
-            pe, re = self.task.norms(e)
-            if pe <= POS_TOL and re <= ROT_TOL and abs(f) < 1e-10:
-                return q
-            grad = np.empty(self.n)
-            for i in range(self.n):
-                qh = q.copy()
-                qh[i] += 1e-7
-                grad[i] = math.remainder(swivel(qh) - s0, TWO_PI) / 1e-7
-            try:
-                q = q + np.linalg.solve(np.vstack([J, grad]), np.append(e, -f))
-            except np.linalg.LinAlgError:
-                return None
-        return None
+        return newton_pose_swivel(self.model, pb.T_ft, float(pb.elbow), q, steps,
+                                  max_step=math.inf)
 
     def _corrected_seed(self, seeder, s, pb: IkTarget):
         """One fixed-point step on a seed of the approximate arm: solve it again for the

@@ -210,6 +210,31 @@ class ArmModel:
         pin.forwardKinematics(m, d, self.q_model(q))
         out = []
         for fid in self._fid_sew:
-            pin.updateFramePlacement(m, d, fid)
-            out.append((self._base_inv @ d.oMf[fid].homogeneous)[:3, 3])
+            M = pin.updateFramePlacement(m, d, fid)
+            out.append(M.translation if self._base_identity else
+                       self._base_inv[:3, :3] @ M.translation + self._base_inv[:3, 3])
         return out
+
+    def sew_jacobians(self, q):
+        """The flange pose with its Jacobian, and the shoulder, elbow and wrist points with
+        their position Jacobians, from one Pinocchio pass (Newton on pose and swivel).
+
+        :returns: ``(T, J, points, point_jacobians)``: the 4x4 flange pose, its (6, n)
+            ``[v; w]`` Jacobian, three points (3,) and three (3, n) Jacobians, base frame.
+        """
+        m, d = self.model, self.data
+        pin.computeJointJacobians(m, d, self.q_model(q))
+        Rb = self._base_inv[:3, :3]
+        out = []
+        for fid in (self._fid, *self._fid_sew):
+            M = pin.updateFramePlacement(m, d, fid)
+            J = pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
+            if not self._identity_order:
+                J = J[:, self._idx]
+            if self._base_identity:
+                out.append((M.homogeneous, J))
+            else:
+                out.append((self._base_inv @ M.homogeneous,
+                            np.vstack([Rb @ J[:3], Rb @ J[3:]])))
+        (T, J), sew = out[0], out[1:]
+        return T, J, [Ts[:3, 3] for Ts, _ in sew], [Js[:3] for _, Js in sew]

@@ -18,9 +18,10 @@ import math
 
 import numpy as np
 
-from act_interface import geometry as geo
-from act_interface.kinematics.analytic import Geometry, GeometryMismatch, _rot_axis
+from act_interface.kinematics import rot3
+from act_interface.kinematics.analytic import Geometry, GeometryMismatch
 from act_interface.kinematics.decomposed import DecomposedSolver
+from act_interface.kinematics.swivel import newton_pose_swivel
 
 __all__ = ['LockedJointSolver']
 
@@ -32,12 +33,29 @@ COARSE_STEP = math.radians(20.0)
 PSI_TOL = 1e-10
 #: a branch continues between scan samples when no joint jumps by more than this (rad)
 TRACK_JUMP = 0.6
-#: Newton seeds per call for the steep branches
+#: Newton seeds per call for the steep branches, and the largest swivel error of a seed (rad)
 NEWTON_SEEDS = 8
+SEED_SWIVEL = 1.0
 
 
 def _wrap(a):
     return (a + math.pi) % TWO_PI - math.pi
+
+
+def _near(q1, q2, tol: float) -> bool:
+    """Whether two joint vectors differ by less than ``tol`` in every joint (mod 2 pi)."""
+    return all(abs(_wrap(a - b)) < tol for a, b in zip(q1, q2))
+
+
+def _spherical_shoulder(g: Geometry) -> bool:
+    """Whether J1-J3 cross in one point with J1 parallel to J3 and J2 perpendicular to
+    both: then ``(q1 + pi, -q2, q3 + pi)`` turns link 3 exactly as ``(q1, q2, q3)`` (every
+    solution has this twin)."""
+    a, p = g.axis, g.point
+    if abs(abs(float(a[0] @ a[2])) - 1.0) > 1e-12 or abs(float(a[0] @ a[1])) > 1e-12:
+        return False
+    c = p[1] + float((p[0] - p[1]) @ a[1]) * a[1]       # J2's point nearest J1's line
+    return all(float(np.linalg.norm(np.cross(c - p[i], a[i]))) < 1e-12 for i in range(3))
 
 
 def _cross_rows(a, b) -> np.ndarray:
@@ -117,6 +135,9 @@ class LockedJointSolver:
         self.inner = DecomposedSolver(g, tip)
         self.h7_local = R0.T @ g.axis[6]            # J7 axis in the flange frame at q = 0
         self.c = R0.T @ (g.F0[:3, 3] - g.point[6])  # joint-7 origin -> flange, flange frame
+        self._twin = _spherical_shoulder(g)
+        self._h7 = tuple(float(v) for v in self.h7_local)
+        self._c = tuple(float(v) for v in self.c)
         self._swivel = None
 
     def bind(self, swivel, model) -> None:
@@ -133,39 +154,30 @@ class LockedJointSolver:
     def newton(self, T_flange, psi: float, q0, iters: int = 10):
         """Newton steps on the pose and the swivel together (7 equations, 7 unknowns), for
         the samples where the branch is too steep in q7 to bracket (near singular)."""
-        q = np.array(q0, dtype=float)
-        Rt, pt = T_flange[:3, :3], T_flange[:3, 3]
-        for _ in range(iters):
-            T, Jv, Jw = self._model.control_point(q)
-            e = np.concatenate([pt - T[:3, 3], geo.log_so3(Rt @ T[:3, :3].T)])
-            h = 1e-7
-            sw = self.swivels(np.vstack([q, q + h * np.eye(7)]))
-            s0 = float(sw[0])
-            f = _wrap(s0 - psi)
-            if abs(f) < PSI_TOL and float(np.abs(e).max()) < 1e-11:
-                return q
-            grad = _wrap(sw[1:] - s0) / h
-            J = np.vstack([Jv, Jw, grad])
-            try:
-                dq = np.linalg.solve(J, np.append(e, -f))
-            except np.linalg.LinAlgError:
-                return None
-            big = float(np.abs(dq).max())
-            q += dq * (min(1.0, 0.5 / big) if big > 0 else 1.0)
-        return None
+        return newton_pose_swivel(self._model, T_flange, psi, q0, iters)
 
     # ------------------------------------------------------------------ one q7
+    def _joint7(self, T_flange):
+        """The flange rotation rows and the joint-7 origin of a flange pose (fixed for every
+        q7): the input of :meth:`_at`."""
+        R, p = rot3.pose_rows(T_flange)
+        c = rot3.times(R, self._c)
+        return R, (p[0] - c[0], p[1] - c[1], p[2] - c[2])
+
+    def _at(self, R, p7, q7: float):
+        """:meth:`at` from :meth:`_joint7`'s rotation rows and joint-7 origin."""
+        # the joint-7 frame turned back by q7 about its axis: R Rot(h7, -q7)
+        R7 = rot3.matmul(R, rot3.rot_axis(self._h7, -q7))
+        Q, miss = self.inner.solve_eaik(self.inner.eaik_frame(R7, p7))
+        for q in Q:
+            q.append(q7)
+        return Q, miss
+
     def at(self, T_flange, q7: float):
-        """All joint vectors reaching ``T_flange`` with J7 = ``q7``: ``((m, 7) array, miss)``."""
-        T = np.eye(4)       # per call: the solver is shared by the node's threads
-        Rl = _rot_axis(self.h7_local, q7)
-        R = T_flange[:3, :3]
-        T[:3, :3] = R @ Rl.T
-        T[:3, 3] = T_flange[:3, 3] - R @ self.c
-        Q, miss = self.inner.solve_tip(T)
-        if len(Q) == 0:
-            return np.empty((0, 7)), miss
-        return np.column_stack([Q, np.full(len(Q), q7)]), miss
+        """All joint vectors reaching ``T_flange`` with J7 = ``q7``: ``(list of 7-lists,
+        miss)``."""
+        R, p7 = self._joint7(T_flange)
+        return self._at(R, p7, float(q7))
 
     # ------------------------------------------------------------------ swivel free
     def solve_free(self, T_flange, seed, accept):
@@ -174,41 +186,42 @@ class LockedJointSolver:
         :param accept: ``accept(candidates) -> q or None`` (the branch and limit selection).
         :returns: ``(candidates, miss)``.
         """
+        R, p7 = self._joint7(T_flange)
         q7 = float(seed[6])
-        Q, miss = self.at(T_flange, q7)
-        if len(Q) and accept(list(Q)) is not None:
-            return list(Q), 0.0
-        first = list(Q)
+        Q, miss = self._at(R, p7, q7)
+        if Q and accept(Q) is not None:
+            return Q, 0.0
+        first = Q
         # coarse scan of the whole range, then back towards the seed's q7 in fine steps
         best = None
         for k in range(1, int(math.pi / COARSE_STEP) + 1):
             for sgn in (1.0, -1.0):
-                Qk, m = self.at(T_flange, _wrap(q7 + sgn * k * COARSE_STEP))
+                Qk, m = self._at(R, p7, _wrap(q7 + sgn * k * COARSE_STEP))
                 miss = min(miss, m)
-                if len(Qk) and accept(list(Qk)) is not None:
+                if Qk and accept(Qk) is not None:
                     best = (k, sgn, Qk)
                     break
-                if len(Qk) and not first:
-                    first = list(Qk)        # reached, but not in the limits or the branch
+                if Qk and not first:
+                    first = Qk              # reached, but not in the limits or the branch
             if best:
                 break
         if best:
             k, sgn, Qk = best
             fine = int(round(COARSE_STEP / FREE_STEP))
             for j in range(1, fine):
-                Qj, _ = self.at(T_flange, _wrap(q7 + sgn * (k * COARSE_STEP - j * FREE_STEP)))
-                if not len(Qj) or accept(list(Qj)) is None:
+                Qj, _ = self._at(R, p7, _wrap(q7 + sgn * (k * COARSE_STEP - j * FREE_STEP)))
+                if not Qj or accept(Qj) is None:
                     break
                 Qk = Qj
-            return list(Qk), 0.0
+            return Qk, 0.0
         # a feasible window narrower than the coarse step: the whole range in fine steps
         for k in range(1, int(math.pi / FREE_STEP) + 1):
             if k % int(round(COARSE_STEP / FREE_STEP)) == 0:
                 continue                        # seen by the coarse scan
             hits = []
             for sgn in (1.0, -1.0):
-                Qk, m = self.at(T_flange, _wrap(q7 + sgn * k * FREE_STEP))
-                if len(Qk) and accept(list(Qk)) is not None:
+                Qk, m = self._at(R, p7, _wrap(q7 + sgn * k * FREE_STEP))
+                if Qk and accept(Qk) is not None:
                     hits.extend(Qk)
             if hits:
                 return hits, 0.0
@@ -218,24 +231,27 @@ class LockedJointSolver:
     def _psi_err(self, q, psi):
         return _wrap(self._swivel(q) - psi)
 
-    def _follow(self, T_flange, q7, q_ref):
+    def _follow(self, R, p7, q7, q_ref):
         """The solution at q7 nearest ``q_ref`` (the same branch), or ``None``."""
-        Q, _ = self.at(T_flange, q7)
-        if not len(Q):
-            return None
-        d = np.abs(_wrap(Q - q_ref)).max(axis=1)
-        i = int(np.argmin(d))
-        return Q[i] if d[i] < 2 * TRACK_JUMP else None
+        Q, _ = self._at(R, p7, q7)
+        best, best_d = None, 2 * TRACK_JUMP
+        ref = q_ref[:6]
+        for q in Q:
+            d = max(abs(_wrap(a - b)) for a, b in zip(q, ref))
+            if d < best_d:
+                best, best_d = q, d
+        return best
 
-    def _root(self, T_flange, psi, qa, qb, fa, fb):
-        """Secant / bisection on q7 between two samples of one branch (errors fa, fb)."""
+    def _root(self, R, p7, psi, qa, qb, fa, fb):
+        """The root of the swivel error on q7 between two samples of one branch (errors
+        ``fa``, ``fb`` of opposite signs): regula falsi with the Illinois step (superlinear,
+        and the bracket is kept), the branch followed from the last point on ``qa``'s side."""
         a7, b7 = float(qa[6]), float(qb[6])
         q_ref = qa
+        side = 0
         for _ in range(40):
-            t = fa / (fa - fb) if fa != fb else 0.5
-            t = min(0.95, max(0.05, t)) if abs(b7 - a7) > 1e-6 else t
-            m7 = a7 + t * (b7 - a7)
-            qm = self._follow(T_flange, m7, q_ref)
+            m7 = (a7 * fb - b7 * fa) / (fb - fa) if fb != fa else 0.5 * (a7 + b7)
+            qm = self._follow(R, p7, m7, q_ref)
             if qm is None:
                 return None
             fm = self._psi_err(qm, psi)
@@ -243,81 +259,120 @@ class LockedJointSolver:
                 return qm
             if (fm > 0) == (fa > 0):
                 a7, fa, q_ref = m7, fm, qm
+                if side == -1:
+                    fb *= 0.5                   # Illinois: the stale end's weight halved
+                side = -1
             else:
                 b7, fb = m7, fm
+                if side == 1:
+                    fa *= 0.5
+                side = 1
+            if abs(b7 - a7) < 1e-13:
+                return None
         return None
 
     def solve(self, T_flange, psi: float, seed):
         """Every solution found with the swivel ``psi``: ``(candidates, miss)``."""
+        R, p7 = self._joint7(T_flange)
         n = int(round(TWO_PI / SCAN_STEP))
-        grid = -math.pi + (np.arange(n) + 0.5) * (TWO_PI / n)
-        samples = []          # per q7: (Q (m, 7), swivel errors (m,))
+        grid = [-math.pi + (k + 0.5) * (TWO_PI / n) for k in range(n)]
+        samples = []
         miss = math.inf
         for q7 in grid:
-            Q, m = self.at(T_flange, float(q7))
+            Q, m = self._at(R, p7, q7)
             miss = min(miss, m)
-            f = _wrap(self.swivels(Q) - psi) if len(Q) else np.empty(0)
-            samples.append((Q, f))
-        if not any(len(Q) for Q, _ in samples):
+            samples.append(Q)
+        counts = [len(Q) for Q in samples]
+        width = max(counts)
+        if not width:
             return [], miss
-        out = []
-        for k in range(n):
-            Q, F = samples[k]
-            Qn, Fn = samples[(k + 1) % n]
-            for i in np.flatnonzero(np.abs(F) < PSI_TOL):
-                out.append(Q[i])
-            if not len(Q) or not len(Qn):
-                continue
-            # follow each branch to the next sample: the nearest solution there
-            D = np.abs(_wrap(Q[:, None, :6] - Qn[None, :, :6])).max(axis=2)
-            J = np.argmin(D, axis=1)
-            for i, j in enumerate(J):
-                f, f2 = float(F[i]), float(Fn[j])
-                if D[i, j] > TRACK_JUMP or (f > 0) == (f2 > 0) or abs(f - f2) >= math.pi \
-                        or abs(f) < PSI_TOL:
-                    continue
-                qb = Qn[j].copy()
-                if k == n - 1:
-                    qb[6] += TWO_PI             # across the +-pi seam of the scan
-                r = self._root(T_flange, psi, Q[i], qb, f, f2)
-                if r is None:
-                    r = self.newton(T_flange, psi, Q[i] if abs(f) < abs(f2) else Qn[j])
-                if r is not None:
-                    r = r.copy()
-                    r[6] = _wrap(r[6])
-                    out.append(r)
-        # Newton from the samples nearest the swivel that no root found so far is close to
-        # (branches too steep in q7 to bracket: near singular)
-        flat = sorted((abs(float(f)), k, i) for k, (_, F) in enumerate(samples)
-                      for i, f in enumerate(F))
-        tries = 0
-        for _, k, i in flat:
-            if tries >= NEWTON_SEEDS:
+        # every sample in one padded array (missing solutions NaN): the swivels and the
+        # branch following between neighbouring samples are then a few array operations
+        A = np.full((n, width, 7), np.nan)
+        for k, Q in enumerate(samples):
+            if Q:
+                A[k, :len(Q)] = Q
+        flat = A.reshape(-1, 7)
+        have = ~np.isnan(flat[:, 0])
+        F = np.full(len(flat), np.nan)
+        F[have] = np.remainder(self.swivels(flat[have]) - psi + math.pi, TWO_PI) - math.pi
+        F = F.reshape(n, width)
+        out = [A[k, i].tolist() for k, i in zip(*np.nonzero(np.abs(F) < PSI_TOL))]
+        # follow each branch to the next sample: the nearest solution there
+        B, Fb = np.roll(A, -1, axis=0), np.roll(F, -1, axis=0)
+        D = np.abs(np.remainder(A[:, :, None, :6] - B[:, None, :, :6] + math.pi, TWO_PI)
+                   - math.pi).max(axis=3)
+        D = np.where(np.isnan(D), np.inf, D)
+        J = np.argmin(D, axis=2)
+        Dj = np.take_along_axis(D, J[:, :, None], axis=2)[:, :, 0]
+        F2 = np.take_along_axis(Fb, J, axis=1)
+        with np.errstate(invalid='ignore'):
+            cross_zero = ((Dj <= TRACK_JUMP) & ((F > 0) != (F2 > 0)) & (np.abs(F - F2) < math.pi)
+                          & (np.abs(F) >= PSI_TOL) & (np.abs(F2) >= PSI_TOL))
+        for k, i in zip(*np.nonzero(cross_zero)):
+            qa, qb = A[k, i].tolist(), B[k, J[k, i]].tolist()
+            f, f2 = float(F[k, i]), float(F2[k, i])
+            if k == n - 1:
+                qb[6] += TWO_PI                 # across the +-pi seam of the scan
+            # Newton from the linear interpolation at the secant root (a close seed), the
+            # bracket's regula falsi when it does not converge there
+            t = f / (f - f2)
+            seed = [a + t * _wrap(b - a) for a, b in zip(qa, qb)]
+            r = self.newton(T_flange, psi, seed, iters=6)
+            if r is None:
+                r = self._root(R, p7, psi, qa, qb, f, f2)
+            if r is not None and not any(_near(r, x, 1e-6) for x in out):
+                self._add(out, r)
+        # Newton from the samples where a branch could not be followed to a neighbour (it
+        # ends there, or turns too fast in q7: near singular), nearest the swivel first,
+        # skipping those next to a root found or a start tried
+        broken = ~(Dj <= TRACK_JUMP)            # no continuation at the next sample
+        reached = np.zeros_like(broken)         # continued from the previous sample
+        kk, ii = np.nonzero(~broken)
+        reached[(kk + 1) % n, J[kk, ii]] = True
+        ends = (broken | ~reached) & np.isfinite(F) & (np.abs(F) < SEED_SWIVEL)
+        cand = np.flatnonzero(ends.ravel())
+        cand = cand[np.argsort(np.abs(F.ravel()[cand]))]
+        tried = []
+        for idx in cand:
+            if len(tried) >= NEWTON_SEEDS:
                 break
-            q0 = samples[k][0][i]
-            if any(np.abs(_wrap(r - q0)).max() < 0.3 for r in out):
+            q0 = flat[idx]
+            if any(_near(r, q0, 0.3) for r in out + tried):
                 continue
-            tries += 1
+            tried.append(q0.tolist())
             r = self.newton(T_flange, psi, q0)
-            if r is not None:
-                r = r.copy()
-                r[6] = _wrap(r[6])
-                out.append(r)
+            if r is not None and not any(_near(r, x, 1e-6) for x in out):
+                self._add(out, r)
         return out, 0.0
 
+    def _add(self, out, r) -> None:
+        """Add a root (and its shoulder twin, the same elbow and wrist) to ``out``."""
+        r = list(r)
+        r[6] = _wrap(r[6])
+        out.append(r)
+        if self._twin:
+            out.append([_wrap(r[0] + math.pi), -r[1], _wrap(r[2] + math.pi)] + r[3:])
+
     def solve_near(self, T_flange, psi: float, seed):
-        """The solution of the seed's branch with the swivel ``psi`` (path following), by
-        secant steps on q7 from the seed's q7; ``None`` when they do not converge."""
+        """The solution of the seed's branch with the swivel ``psi`` (path following): Newton
+        on pose and swivel from the seed (no branch to follow, so a shoulder or wrist near
+        its singularity does not stop it), else secant steps on q7 from the seed's q7;
+        ``None`` when neither converges."""
+        q = self.newton(T_flange, psi, seed, iters=6)
+        if q is not None:
+            return q
+        R, p7 = self._joint7(T_flange)
         q7 = float(seed[6])
-        q = self._follow(T_flange, q7, seed)
+        q = self._follow(R, p7, q7, seed)
         if q is None:
             return None
         f = self._psi_err(q, psi)
         if abs(f) < PSI_TOL:
-            return q
+            return np.array(q)
         h = 1e-4
         for _ in range(12):
-            q2 = self._follow(T_flange, q7 + h, q)
+            q2 = self._follow(R, p7, q7 + h, q)
             if q2 is None:
                 return None
             f2 = self._psi_err(q2, psi)
@@ -327,12 +382,11 @@ class LockedJointSolver:
             step = -f / slope
             step = max(-0.3, min(0.3, step))
             q7 += step
-            qn = self._follow(T_flange, q7, q)
+            qn = self._follow(R, p7, q7, q)
             if qn is None:
                 return None
             q, f = qn, self._psi_err(qn, psi)
             if abs(f) < PSI_TOL:
-                q = q.copy()
-                return q
+                return np.array(q)
             h = max(1e-7, min(1e-4, abs(step) * 0.1))
         return None
