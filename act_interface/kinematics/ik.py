@@ -17,7 +17,7 @@ import numpy as np
 
 from act_interface import geometry as geo
 from act_interface.errors import ActValueError, NotSupportedError, UnreachableError
-from act_interface.kinematics import candidates
+from act_interface.kinematics import candidates, lapack
 from act_interface.kinematics.model import ArmModel
 from act_interface.kinematics.posture import Postures, posture_mask
 from act_interface.kinematics.selection import LIMIT_TOL, Selector
@@ -34,6 +34,12 @@ TWO_PI = 2.0 * math.pi
 # the contract asks for.
 POS_TOL = 1e-10      # m
 ROT_TOL = 1e-10      # rad
+#: damped Newton of the search: plain steps once the error is below this (m | rad, quadratic
+#: convergence from there), and a start given up when still above ABORT_ERROR after
+#: ABORT_AFTER steps (from there quadratic convergence would be done in 3 or 4)
+UNDAMPED_BELOW = 0.05
+ABORT_AFTER = 12
+ABORT_ERROR = 1e-3
 _EYE3 = np.eye(3)
 _EYE4 = np.eye(4)
 _EYE4.setflags(write=False)     # the robot frame of calls without one: shared, never written
@@ -177,7 +183,7 @@ class IkSolver:
             g = J.T @ e
             H = J.T @ J
             while True:
-                dq = np.linalg.solve(H + lam * (eye + np.diag(np.diag(H))), g)
+                dq = lapack.solve(H + lam * (eye + np.diag(np.diag(H))), g)
                 qn = q + dq
                 if clip:
                     qn = np.clip(qn, lim.lower, lim.upper)
@@ -368,11 +374,12 @@ class IkSolver:
             C, _ = seeder.solve6(T2, s, least_squares=True)
         except (AttributeError, ValueError):
             return s
-        if not C:
-            return s
-        C = np.asarray(C)
-        d = np.abs(np.remainder(C - s + math.pi, TWO_PI) - math.pi).max(axis=1)
-        return C[int(np.argmin(d))] if d.min() < 0.5 else s
+        best, best_d = s, 0.5
+        for c in C:
+            d = max(abs(math.remainder(a - b, TWO_PI)) for a, b in zip(c, s))
+            if d < best_d:
+                best, best_d = c, d
+        return np.asarray(best, dtype=float)
 
     def _numeric_search(self, pb: IkTarget, restarts=24):
         """Damped Newton from the seeder's branches (nearest first), the current joints, home,
@@ -380,8 +387,8 @@ class IkSolver:
         rng = np.random.default_rng(12345)
         lim = pb.lim
 
-        def good(q):
-            return (self.meets(q, pb.T_t, pb.T_tf, pb.T_rb) and self._inside(q, lim)
+        def good(q):      # (Newton's answers meet the target: it stops only then)
+            return (self._inside(q, lim)
                     and (not pb.mask or self.postures.posture(q) & pb.mask == pb.want))
 
         seeds = []
@@ -397,6 +404,7 @@ class IkSolver:
                 seeds = list(A[np.argsort(self.distance(A, pb.q_cur))])
         seeds += [pb.q_cur, self.cfg.home, lim.array.mean(axis=1)]
         n_approx = len(seeds) - 3
+        ref = pb.q_cur.tolist()
         for i in range(len(seeds) + restarts - 3):
             s = seeds[i] if i < len(seeds) else rng.uniform(lim.lower, lim.upper)
             if i < n_approx:
@@ -404,7 +412,7 @@ class IkSolver:
             q = self._newton(s, pb.T_t, pb.T_tf, pb.T_rb, steps=20, damped=True)
             if q is None:
                 continue
-            q = self.wrap_into(q[None, :], pb.q_cur, lim)[0]
+            q = np.array(self.selector.wrap(q.tolist(), ref, lim))
             if good(q):
                 return q
         return None
@@ -467,21 +475,25 @@ class IkSolver:
             pe, re = self.task.norms(e)
             if pe <= POS_TOL and re <= ROT_TOL:
                 break
-            if it == steps:
-                return None      # the Newton steps did not converge
-            if damped:
-                lam = 1e-8 + 1e-2 * float(e @ e)
-                dq = np.linalg.solve(J.T @ J + lam * np.eye(self.n), J.T @ e)
+            if it == steps or (damped and it >= ABORT_AFTER and max(pe, re) > ABORT_ERROR):
+                return None      # the Newton steps did not converge (or will not in time)
+            if damped and max(pe, re) > UNDAMPED_BELOW:
+                lam = 1e-8 + 1e-2 * (pe * pe + re * re)
+                dq = lapack.solve(J.T @ J + lam * np.eye(self.n), J.T @ e)
                 big = float(np.abs(dq).max())
                 q = q + (dq if big <= 0.4 else dq * (0.4 / big))
                 continue
             if J.shape[0] == self.n:
                 try:
-                    dq = np.linalg.solve(J, e)
-                except np.linalg.LinAlgError:
+                    dq = lapack.solve(J, e)
+                except lapack.SingularMatrix:
                     dq = np.linalg.lstsq(J, e, rcond=None)[0]
             else:
                 dq = np.linalg.lstsq(J, e, rcond=1e-10)[0]
+            if damped:
+                big = float(np.abs(dq).max())
+                if big > 0.4:
+                    dq = dq * (0.4 / big)
             q = q + dq
             if np.abs(dq).max() < 1e-6:
                 # quadratic convergence: the next error is ~|dq|^2; FK confirms it (cheaper

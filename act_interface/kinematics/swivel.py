@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from act_interface import geometry as geo
-from act_interface.kinematics import rot3
+from act_interface.kinematics import lapack, rot3
 from act_interface.kinematics.analytic import swivel_angle
 
 __all__ = ['newton_pose_swivel', 'swivel_gradient']
@@ -102,8 +102,8 @@ def newton_pose_swivel(model, T_flange, psi: float, q0, iters: int = 8, tol: flo
         rhs[6] = -f
         A = np.vstack([J, g @ np.vstack(Jp)])
         try:
-            dq = np.linalg.solve(A, rhs)
-        except np.linalg.LinAlgError:
+            dq = lapack.solve(A, rhs)
+        except lapack.SingularMatrix:
             return None
         big = float(np.abs(dq).max())
         q += dq * (min(1.0, max_step / big) if big > 0 else 1.0)

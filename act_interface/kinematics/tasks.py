@@ -103,11 +103,28 @@ class PoseTask(Task):
     keeps_rotation = True
 
     def error(self, T, T_target, frame=None):
-        return np.concatenate([T_target[:3, 3] - T[:3, 3],
-                               geo.log_so3(T_target[:3, :3] @ T[:3, :3].T)])
+        # on Python floats (Newton steps of the IK and the path tracker): the position
+        # difference and the rotation vector of R_t R^T
+        a0, a1, a2 = T.tolist()[:3]
+        t0, t1, t2 = T_target.tolist()[:3]
+        rel = [[ti[0] * aj[0] + ti[1] * aj[1] + ti[2] * aj[2] for aj in (a0, a1, a2)]
+               for ti in (t0, t1, t2)]
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rel
+        cos_th = max(-1.0, min(1.0, (r00 + r11 + r22 - 1.0) / 2.0))
+        th = math.acos(cos_th)
+        if math.pi - th < 1e-6:
+            w = geo.log_so3(np.array(rel)).tolist()       # near pi: the axis from R + I
+        else:
+            k = 0.5 if th < 1e-9 else th / (2.0 * math.sin(th))
+            w = [(r21 - r12) * k, (r02 - r20) * k, (r10 - r01) * k]
+        return np.array([t0[3] - a0[3], t1[3] - a1[3], t2[3] - a2[3], *w])
 
     def jacobian(self, T, Jv, Jw, frame=None):
         return np.concatenate((Jv, Jw))  # = vstack, half the overhead
+
+    def norms(self, e):
+        x0, x1, x2, y0, y1, y2 = e.tolist()
+        return (math.sqrt(x0 * x0 + x1 * x1 + x2 * x2), math.sqrt(y0 * y0 + y1 * y1 + y2 * y2))
 
     def miss(self, T, T_target, frame=None):
         # on Python floats (it checks every IK answer): the angle of R_t R^T from its
