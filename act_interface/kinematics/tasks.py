@@ -110,13 +110,14 @@ class PoseTask(Task):
         rel = [[ti[0] * aj[0] + ti[1] * aj[1] + ti[2] * aj[2] for aj in (a0, a1, a2)]
                for ti in (t0, t1, t2)]
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rel
-        cos_th = max(-1.0, min(1.0, (r00 + r11 + r22 - 1.0) / 2.0))
-        th = math.acos(cos_th)
+        v = [r21 - r12, r02 - r20, r10 - r01]               # 2 sin(angle) axis
+        nv = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        th = math.atan2(nv, r00 + r11 + r22 - 1.0)
         if math.pi - th < 1e-6:
             w = geo.log_so3(np.array(rel)).tolist()       # near pi: the axis from R + I
         else:
-            k = 0.5 if th < 1e-9 else th / (2.0 * math.sin(th))
-            w = [(r21 - r12) * k, (r02 - r20) * k, (r10 - r01) * k]
+            k = 0.5 if th < 1e-9 else th / nv
+            w = [v[0] * k, v[1] * k, v[2] * k]
         return np.array([t0[3] - a0[3], t1[3] - a1[3], t2[3] - a2[3], *w])
 
     def jacobian(self, T, Jv, Jw, frame=None):
