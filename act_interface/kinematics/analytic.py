@@ -108,11 +108,32 @@ def _euler_aba(M, sigma: float, seed_first: float):
             (math.atan2(-m1[0], m2[0]), -b, sigma * math.atan2(-m0[1], -m0[2]))]
 
 
-def _p_t_times(PT, Y):
-    """``P^T Y`` (``PT``: the rows of P^T, i.e. the wrist axes)."""
-    (y00, y01, y02), (y10, y11, y12), (y20, y21, y22) = Y
-    return [[p0 * y00 + p1 * y10 + p2 * y20, p0 * y01 + p1 * y11 + p2 * y21,
-             p0 * y02 + p1 * y12 + p2 * y22] for p0, p1, p2 in PT]
+def _wrist(PT, A, cz: float, sz: float, cy: float, sy: float, sigma: float, seed_first):
+    """:func:`_euler_aba` of ``M = P^T Ry(ty)^T Rz(tz)^T A`` (``A = R R0^T P``; cosines and
+    sines of tz, ty given): the wrist angles behind an arm whose last two rotations are
+    Rz(tz) Ry(ty), in one pass on floats (the closed forms' innermost step)."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = A
+    # Y = Ry(ty)^T Rz(tz)^T A, row by row
+    x0, x1, x2 = cz * a00 + sz * a10, cz * a01 + sz * a11, cz * a02 + sz * a12
+    y10, y11, y12 = cz * a10 - sz * a00, cz * a11 - sz * a01, cz * a12 - sz * a02
+    y00, y01, y02 = cy * x0 - sy * a20, cy * x1 - sy * a21, cy * x2 - sy * a22
+    y20, y21, y22 = sy * x0 + cy * a20, sy * x1 + cy * a21, sy * x2 + cy * a22
+    (p0, p1, p2), (u0, u1, u2), (w0, w1, w2) = PT
+    m00 = p0 * y00 + p1 * y10 + p2 * y20
+    m01 = p0 * y01 + p1 * y11 + p2 * y21
+    m02 = p0 * y02 + p1 * y12 + p2 * y22
+    m10 = u0 * y00 + u1 * y10 + u2 * y20
+    m20 = w0 * y00 + w1 * y10 + w2 * y20
+    cb = max(-1.0, min(1.0, m00))
+    sb = math.sqrt(max(0.0, 1.0 - cb * cb))
+    if sb < EPS_SING:
+        m11 = u0 * y01 + u1 * y11 + u2 * y21
+        m21 = w0 * y01 + w1 * y11 + w2 * y21
+        return _euler_aba(((m00, m01, m02), (m10, m11, 0.0), (m20, m21, 0.0)), sigma,
+                          seed_first)
+    b = math.atan2(sb, cb)
+    return [(math.atan2(m10, -m20), b, sigma * math.atan2(m01, m02)),
+            (math.atan2(-m10, m20), -b, sigma * math.atan2(-m01, -m02))]
 
 
 def _frame_P(a, b):
@@ -334,9 +355,8 @@ class PlanarArmSolver:
         for t1, t2, th in arms:
             phi = t2 + th
             # the wrist's M = P^T R3^T R R0^T P with R3 = Rz(t1) Ry(t2 + th)
-            M = _p_t_times(PT, rot3.ry_t(math.cos(phi), math.sin(phi),
-                                         rot3.rz_t(math.cos(t1), math.sin(t1), A)))
-            for q4, q5, q6 in _euler_aba(M, sig, seed4):
+            for q4, q5, q6 in _wrist(PT, A, math.cos(t1), math.sin(t1), math.cos(phi),
+                                     math.sin(phi), sig, seed4):
                 out.append([s1 * t1, s2 * t2, s3 * th, q4, q5, q6])
         return out, miss
 
@@ -484,9 +504,8 @@ class SrsSolver:
                 elb.append((t3 + math.pi if t3 <= 0 else t3 - math.pi, -b4))
             for t3, t4 in elb:
                 # the wrist's M = P^T R4^T R R0^T P with R4 = R2 Rz(t3) Ry(t4)
-                M = _p_t_times(PT, rot3.ry_t(math.cos(t4), math.sin(t4),
-                                             rot3.rz_t(math.cos(t3), math.sin(t3), A2)))
-                for q5, q6, q7 in _euler_aba(M, sig, seed5):
+                for q5, q6, q7 in _wrist(PT, A2, math.cos(t3), math.sin(t3), math.cos(t4),
+                                         math.sin(t4), sig, seed5):
                     out.append([s1 * t1, s2 * t2, s3 * t3, s4 * t4, q5, q6, q7])
         return out, 0.0
 

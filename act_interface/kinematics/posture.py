@@ -153,7 +153,8 @@ class Postures:
         each axis's sense (:func:`axis_sense`: J2 >= 0 righty, -J4 >= 0 above on an arm whose
         J4 turns about -y, J6 >= 0 no-flip).
         """
-        q = np.asarray(q, dtype=float)
+        # Python floats: the math below is scalar (numpy scalars cost 3x as much)
+        q = q.tolist() if isinstance(q, np.ndarray) else [float(x) for x in q]
         a = self.analytic
         spec = self.spec
         if not spec.posture_bits:

@@ -56,19 +56,19 @@ def _ok(k, q, T, lim):
 
 def run_ik(k, targets, seed_q, flag, elbows=None):
     lim = k.cfg.soft_limits
-    times = np.empty(len(targets))
+    times, cpu = np.empty(len(targets)), np.empty(len(targets))
     ok = 0
     for i, T in enumerate(targets):
         e = 0.0 if elbows is None else elbows[i]
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         try:
             r = k.ik(T, seed_q, flag, e)
             good = True
         except ActError:
             good = False
-        times[i] = time.perf_counter() - t0
+        times[i], cpu[i] = time.perf_counter() - t0, time.process_time() - c0
         ok += good and _ok(k, r.q, T, lim)
-    return ok / len(targets), times
+    return ok / len(targets), times, cpu
 
 
 def quaternion_xyzw(R) -> tuple[float, float, float, float]:
@@ -103,42 +103,44 @@ class TracIk:
         pytracik.set_joint_limits(self.solver, lim[:, 0].copy(), lim[:, 1].copy())
 
     def __call__(self, T, seed):
-        """``(q or None, seconds)``."""
+        """``(q or None, seconds, CPU seconds of the process: TRAC-IK's two threads)``."""
         qx, qy, qz, qw = quaternion_xyzw(T[:3, :3])
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         r = self._pt.ik(self.solver, seed, T[0, 3], T[1, 3], T[2, 3], qx, qy, qz, qw)
-        dt = time.perf_counter() - t0
-        return (np.asarray(r[1:], dtype=float) if r[0] >= 0 else None), dt
+        dt, dc = time.perf_counter() - t0, time.process_time() - c0
+        return (np.asarray(r[1:], dtype=float) if r[0] >= 0 else None), dt, dc
 
 
 def run_side_by_side(k, targets, seed_q, flag, n_trac):
     """Ours and TRAC-IK on the same poses, alternating pose by pose, so that both see the
     same load of the shared machine: ``((success, times), (success, times))``."""
     lim = k.cfg.soft_limits
-    trac = TracIk(k)
+    trac = TracIk(k) if n_trac else None
     seed = np.asarray(seed_q, dtype=float)
-    ours_t, trac_t = np.empty(len(targets)), np.empty(n_trac)
+    ours_t, ours_c = np.empty(len(targets)), np.empty(len(targets))
+    trac_t, trac_c = np.empty(n_trac), np.empty(n_trac)
     ours_ok = trac_ok = 0
     for i, T in enumerate(targets):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         try:
             r = k.ik(T, seed_q, flag, 0.0)
             good = True
         except ActError:
             good = False
-        ours_t[i] = time.perf_counter() - t0
+        ours_t[i], ours_c[i] = time.perf_counter() - t0, time.process_time() - c0
         ours_ok += good and _ok(k, r.q, T, lim)
         if i < n_trac:
-            q, trac_t[i] = trac(T, seed)
+            q, trac_t[i], trac_c[i] = trac(T, seed)
             trac_ok += q is not None and _ok(k, q, T, lim)
-    return (ours_ok / len(targets), ours_t), (trac_ok / max(1, n_trac), trac_t)
+    return ((ours_ok / len(targets), ours_t, ours_c),
+            (trac_ok / max(1, n_trac), trac_t, trac_c))
 
 
 def run_track(k, rng, paths=40, steps=50, step_m=0.001):
     """ik_track along straight 50 mm lines from random configurations, 1 mm per call."""
     lim = k.cfg.soft_limits
     span = lim[:, 1] - lim[:, 0]
-    times, ok = [], 0
+    times, cpu, ok = [], [], 0
     for _ in range(paths):
         q = rng.uniform(lim[:, 0] + 0.2 * span, lim[:, 1] - 0.2 * span)
         T = k.tcp_in_robot(q)
@@ -148,17 +150,18 @@ def run_track(k, rng, paths=40, steps=50, step_m=0.001):
         for _ in range(steps):
             T = T.copy()
             T[:3, 3] += d
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             try:
                 q = k.ik_track(T, q, elbow=e).q
                 good = True
             except ActError:
                 good = False
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
             ok += good and _ok(k, q, T, lim)
             if not good:
                 break       # the line left the limits or the reach: the path ends here
-    return ok / len(times), np.array(times)
+    return ok / len(times), np.array(times), np.array(cpu)
 
 
 def fk_cost(k, n=2000):
@@ -190,17 +193,16 @@ def main():
         fk = fk_cost(k)
         flag = ELBOW_FREE if k.n == 7 else 0
         m_trac = min(a.trac_n, a.n) if k.n >= 6 else 0
-        (succ, t), (tsucc, tt) = run_side_by_side(k, targets, mid, flag, m_trac)
-        rows.append((name, 'ik', a.n, succ, t.mean(), np.percentile(t, 99), fk))
+        (succ, t, c), (tsucc, tt, tc) = run_side_by_side(k, targets, mid, flag, m_trac)
+        rows.append(_row(name, 'ik', a.n, succ, t, c, fk))
         if k.n == 7:
             m = min(a.n, a.n_elbow)
-            succ, t = run_ik(k, targets[:m], mid, 0, [k.elbow_angle(q) for q in qs[:m]])
-            rows.append((name, 'ik, elbow given', m, succ, t.mean(), np.percentile(t, 99), fk))
-        succ, t = run_track(k, np.random.default_rng(a.seed + 1))
-        rows.append((name, 'ik_track, 1 mm steps', len(t), succ, t.mean(), np.percentile(t, 99),
-                     fk))
+            succ, t, c = run_ik(k, targets[:m], mid, 0, [k.elbow_angle(q) for q in qs[:m]])
+            rows.append(_row(name, 'ik, elbow given', m, succ, t, c, fk))
+        succ, t, c = run_track(k, np.random.default_rng(a.seed + 1))
+        rows.append(_row(name, 'ik_track, 1 mm steps', len(t), succ, t, c, fk))
         if m_trac:
-            rows.append((name, 'TRAC-IK', m_trac, tsucc, tt.mean(), np.percentile(tt, 99), fk))
+            rows.append(_row(name, 'TRAC-IK', m_trac, tsucc, tt, tc, fk))
         print(f'{name}: done', file=sys.stderr, flush=True)
     print(f'IK benchmark (TRAC-IK method, tolerance {TOL:g} m / {TOL:g} rad, seed {a.seed})')
     for name, s in solvers.items():
@@ -209,11 +211,15 @@ def main():
            f'{"p99 ms":>8} {"mean/FK":>8}')
     print(hdr)
     print('-' * len(hdr))
-    for name, label, n, succ, mean, p99, fk in rows:
+    for name, label, n, succ, mean, p99, fk, _, _ in rows:
         print(f'{name:<18} {label:<24} {n:>6} {100 * succ:>10.2f} {mean * 1e3:>8.3f} '
               f'{p99 * 1e3:>8.3f} {mean / fk:>8.0f}')
     print('ik_track: success = calls answered within tolerance; a path (random 50 mm line) '
           'ends at its first refusal (joint limit or reach), which counts as one failure')
+    print('CPU per call (process time, all threads: TRAC-IK runs two; the load of the shared '
+          'machine inflates it less than the wall time above)')
+    for name, label, _, _, _, _, _, cmean, cp99 in rows:
+        print(f'cpu {name:<18} {label:<24} mean {cmean * 1e3:8.3f} ms  p99 {cp99 * 1e3:8.3f} ms')
     trac = {r[0]: r for r in rows if r[1] == 'TRAC-IK'}
     for r in rows:
         if r[1] == 'ik' and r[0] in trac:
@@ -225,6 +231,16 @@ def main():
                   f'{100 * r[3]:.2f} % vs {100 * b[3]:.2f} %; target {target * 1e3:g} ms '
                   f'({"closed form" if closed else "numerical"}): '
                   f'{"holds" if holds else "not met"}')
+            cpu_holds = r[3] >= 0.999 and r[7] <= target and r[3] >= b[3] and r[7] < b[7]
+            print(f'{r[0]}: ik CPU mean {r[7] * 1e3:.3f} ms = {r[7] / b[7]:.3f} x TRAC-IK\'s '
+                  f'{b[7] * 1e3:.3f} ms; target {target * 1e3:g} ms on CPU time: '
+                  f'{"holds" if cpu_holds else "not met"}')
+
+
+def _row(name, label, n, succ, wall, cpu, fk):
+    """One table row: wall mean and p99, FK cost, CPU mean and p99 (s)."""
+    return (name, label, n, succ, wall.mean(), np.percentile(wall, 99), fk, cpu.mean(),
+            np.percentile(cpu, 99))
 
 
 if __name__ == '__main__':
