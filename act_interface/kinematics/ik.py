@@ -17,9 +17,11 @@ import numpy as np
 
 from act_interface import geometry as geo
 from act_interface.errors import ActValueError, NotSupportedError, UnreachableError
-from act_interface.kinematics import candidates
+from act_interface.kinematics import candidates, lapack
 from act_interface.kinematics.model import ArmModel
 from act_interface.kinematics.posture import Postures, posture_mask
+from act_interface.kinematics.selection import LIMIT_TOL, Selector
+from act_interface.kinematics.swivel import newton_pose_swivel
 from act_interface.kinematics.tasks import Task
 from act_interface.motion import JointLimits
 from act_interface.robot.kinds import ELBOW_FREE, KindSpec
@@ -32,9 +34,15 @@ TWO_PI = 2.0 * math.pi
 # the contract asks for.
 POS_TOL = 1e-10      # m
 ROT_TOL = 1e-10      # rad
-#: a joint inside its limit by this (rad | m) counts as inside
-LIMIT_TOL = 1e-12
+#: damped Newton of the search: plain steps once the error is below this (m | rad, quadratic
+#: convergence from there), and a start given up when still above ABORT_ERROR after
+#: ABORT_AFTER steps (from there quadratic convergence would be done in 3 or 4)
+UNDAMPED_BELOW = 0.05
+ABORT_AFTER = 12
+ABORT_ERROR = 1e-3
 _EYE3 = np.eye(3)
+_EYE4 = np.eye(4)
+_EYE4.setflags(write=False)     # the robot frame of calls without one: shared, never written
 
 
 @dataclass
@@ -73,19 +81,32 @@ class IkTarget:
 
 def _as_pose(T, name: str, rotation_used: bool = True) -> np.ndarray:
     T = np.asarray(T, dtype=float)
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+    if T.shape != (4, 4):
+        raise ActValueError(f'{name} must be a finite 4x4 homogeneous transform')
+    r0, r1, r2, r3 = T.tolist()
+    # one sum is finite when every entry is (else the exact check: huge entries overflow it)
+    if not math.isfinite(sum(r0) + sum(r1) + sum(r2) + sum(r3)) and \
+            not np.all(np.isfinite(T)):
         raise ActValueError(f'{name} must be a finite 4x4 homogeneous transform')
     if rotation_used:
-        R = T[:3, :3]
-        E = R.T @ R
-        det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
-               - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
-               + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
-        err = max(float(np.abs(E - _EYE3).max()), abs(det - 1.0))
+        err = _orthonormal_error(r0, r1, r2)
         if err > 1e-6:
             raise ActValueError(f'{name}: the rotation part is not orthonormal (deviation '
                                 f'{err:.3g} > 1e-6)')
     return T
+
+
+def _orthonormal_error(r0, r1, r2) -> float:
+    """Largest entry of ``|R^T R - I|`` and ``|det R - 1|`` from the rows of R."""
+    a0, a1, a2 = r0[0], r1[0], r2[0]     # columns
+    b0, b1, b2 = r0[1], r1[1], r2[1]
+    c0, c1, c2 = r0[2], r1[2], r2[2]
+    det = (a0 * (b1 * c2 - b2 * c1) - b0 * (a1 * c2 - a2 * c1) + c0 * (a1 * b2 - a2 * b1))
+    err = max(abs(a0 * a0 + a1 * a1 + a2 * a2 - 1.0), abs(b0 * b0 + b1 * b1 + b2 * b2 - 1.0),
+              abs(c0 * c0 + c1 * c1 + c2 * c2 - 1.0), abs(a0 * b0 + a1 * b1 + a2 * b2),
+              abs(a0 * c0 + a1 * c1 + a2 * c2), abs(b0 * c0 + b1 * c1 + b2 * c2),
+              abs(det - 1.0))
+    return err if math.isfinite(err) else math.inf
 
 
 class IkSolver:
@@ -106,6 +127,8 @@ class IkSolver:
         self.seeder = seeder
         self.revolute = np.array([k == REVOLUTE for k in cfg.joint_kinds])
         self._vmax = cfg.max_speeds
+        self.selector = Selector(self.revolute, cfg.max_speeds, postures.posture)
+        self._flags = {}          # struct_flag -> (want, swivel free, mask), validated once
         kinds = cfg.joint_kinds
         self.soft_limits = JointLimits(cfg.soft_limits, cfg.joint_names,
                                        units.joint_scales(kinds), units.joint_unit_names(kinds))
@@ -138,8 +161,9 @@ class IkSolver:
 
     def kept_error(self, q, tcp_in_robot, robot_in_base=None, tcp_in_flange=None):
         """(position_error_m, rotation_error_rad) of the components the kind keeps."""
-        T_rb = np.eye(4) if robot_in_base is None else robot_in_base
-        return self.miss(q, T_rb @ tcp_in_robot, tcp_in_flange, T_rb)
+        if robot_in_base is None:
+            return self.miss(q, np.asarray(tcp_in_robot, dtype=float), tcp_in_flange, _EYE4)
+        return self.miss(q, robot_in_base @ tcp_in_robot, tcp_in_flange, robot_in_base)
 
     def lm(self, q0, T_t, T_tf, T_rb, lim: JointLimits | None, iters=60, clip=True):
         """Levenberg-Marquardt on the kept residual; returns (q, |e|)."""
@@ -159,7 +183,7 @@ class IkSolver:
             g = J.T @ e
             H = J.T @ J
             while True:
-                dq = np.linalg.solve(H + lam * (eye + np.diag(np.diag(H))), g)
+                dq = lapack.solve(H + lam * (eye + np.diag(np.diag(H))), g)
                 qn = q + dq
                 if clip:
                     qn = np.clip(qn, lim.lower, lim.upper)
@@ -194,26 +218,13 @@ class IkSolver:
         return r.max(axis=-1) + 1e-3 * r.sum(axis=-1)
 
     def select(self, cands, q_ref, lim: JointLimits, want, mask):
-        """Best candidate: in the branch, inside the limits, nearest q_ref.
+        """Best candidate: in the branch, inside the limits, nearest q_ref (see
+        :meth:`~act_interface.kinematics.selection.Selector.select`).
 
         :returns: (q, None) or (None, (q_best_outside, violation)) when the branch has
             solutions only outside the limits, or (None, None) when there are none.
         """
-        if not cands:
-            return None, None
-        C = self.wrap_into(np.array(cands), q_ref, lim)
-        if mask:
-            keep = [i for i in range(len(C)) if self.postures.posture(C[i]) & mask == want]
-            if not keep:
-                return None, None
-            C = C[keep]
-        viol = lim.violation(C).max(axis=1)
-        ok = viol <= LIMIT_TOL
-        if ok.any():
-            Cok = C[ok]
-            return Cok[int(np.argmin(self.distance(Cok, q_ref)))], None
-        i = int(np.argmin(viol))
-        return None, (C[i], viol[i])
+        return self.selector.select(cands, q_ref, lim, want, mask)
 
     def _inside(self, q, lim: JointLimits) -> bool:
         return lim.violation(q).max() <= LIMIT_TOL
@@ -245,21 +256,35 @@ class IkSolver:
                tcp_in_flange, limits) -> IkTarget:
         """Validate the arguments of :meth:`ik` into an :class:`IkTarget`."""
         T_c = _as_pose(tcp_in_robot, 'tcp_in_robot', self.spec.keeps_rotation)
-        T_rb = np.eye(4) if robot_in_base is None else _as_pose(robot_in_base, 'robot_in_base')
+        if robot_in_base is None:
+            T_rb, T_t = _EYE4, T_c                         # control point target, base frame
+        else:
+            T_rb = _as_pose(robot_in_base, 'robot_in_base')
+            T_t = T_rb @ T_c
         T_tf = None if tcp_in_flange is None else _as_pose(tcp_in_flange, 'tcp_in_flange')
         q_cur = np.asarray(q_current, dtype=float)
-        if q_cur.shape != (self.n,) or not np.all(np.isfinite(q_cur)):
+        if q_cur.shape != (self.n,) or (not math.isfinite(float(q_cur.sum()))
+                                         and not np.all(np.isfinite(q_cur))):
             raise ActValueError(f'q_current must be {self.n} finite joint values')
         lim = self.limits_of(limits)
-        want, free = self.postures.check_flag(struct_flag)
+        want, free, mask = self._flag(struct_flag)
         if elbow is None:
             free = self.spec.swivel            # no swivel given: free (as bit 0x40)
         elif self.spec.swivel and not free and not math.isfinite(float(elbow)):
             raise ActValueError(f'elbow angle must be finite (got {elbow})')
-        T_t = T_rb @ T_c                                   # control point target, base frame
         T_ft = T_t @ geo.inv_transform(T_tf) if T_tf is not None else T_t  # flange target
-        return IkTarget(T_c, T_t, T_ft, T_rb, T_tf, q_cur, lim, want, posture_mask(want),
-                        elbow, free)
+        return IkTarget(T_c, T_t, T_ft, T_rb, T_tf, q_cur, lim, want, mask, elbow, free)
+
+    def _flag(self, struct_flag) -> tuple[int, bool, int]:
+        """``(want, swivel free, mask)`` of a struct_flag (checked by
+        :meth:`Postures.check_flag` the first time an int is seen)."""
+        hit = self._flags.get(struct_flag) if type(struct_flag) is int else None
+        if hit is None:
+            want, free = self.postures.check_flag(struct_flag)
+            hit = (want, free, posture_mask(want))
+            if type(struct_flag) is int:
+                self._flags[struct_flag] = hit
+        return hit
 
     def ik(self, tcp_in_robot, q_current, struct_flag=0, elbow=0.0, robot_in_base=None,
            tcp_in_flange=None, limits=None) -> IkResult:
@@ -284,8 +309,9 @@ class IkSolver:
             errors = self.miss(q, pb.T_t, pb.T_tf, pb.T_rb)
             if errors[0] > POS_TOL or errors[1] > ROT_TOL:
                 q, errors = self._polish(q, pb), None
-            if q is not None and pb.mask and self.postures.posture(q) & pb.mask != pb.want:
-                q = None
+                if q is not None and pb.mask and \
+                        self.postures.posture(q) & pb.mask != pb.want:
+                    q = None         # the polish left the branch
             numeric = q is None      # the closed form disagrees with the model: search
         if q is None and outside is None and getattr(self.analytic, 'deviation', 0.0) > 0.0 \
                 and hasattr(self.analytic, 'solve6'):
@@ -334,26 +360,8 @@ class IkSolver:
 
     def _newton_swivel(self, q, pb: IkTarget, steps=8):
         """Newton on the pose and the swivel together (7 x 7); ``None`` if not converged."""
-        q = np.array(q, dtype=float)
-        psi = float(pb.elbow)
-        swivel = self.postures.elbow_angle
-        for _ in range(steps + 1):
-            e, J = self.residual(q, pb.T_t, pb.T_tf, pb.T_rb)
-            s0 = swivel(q)
-            f = math.remainder(s0 - psi, TWO_PI)
-            pe, re = self.task.norms(e)
-            if pe <= POS_TOL and re <= ROT_TOL and abs(f) < 1e-10:
-                return q
-            grad = np.empty(self.n)
-            for i in range(self.n):
-                qh = q.copy()
-                qh[i] += 1e-7
-                grad[i] = math.remainder(swivel(qh) - s0, TWO_PI) / 1e-7
-            try:
-                q = q + np.linalg.solve(np.vstack([J, grad]), np.append(e, -f))
-            except np.linalg.LinAlgError:
-                return None
-        return None
+        return newton_pose_swivel(self.model, pb.T_ft, float(pb.elbow), q, steps,
+                                  max_step=math.inf)
 
     def _corrected_seed(self, seeder, s, pb: IkTarget):
         """One fixed-point step on a seed of the approximate arm: solve it again for the
@@ -366,11 +374,12 @@ class IkSolver:
             C, _ = seeder.solve6(T2, s, least_squares=True)
         except (AttributeError, ValueError):
             return s
-        if not C:
-            return s
-        C = np.asarray(C)
-        d = np.abs(np.remainder(C - s + math.pi, TWO_PI) - math.pi).max(axis=1)
-        return C[int(np.argmin(d))] if d.min() < 0.5 else s
+        best, best_d = s, 0.5
+        for c in C:
+            d = max(abs(math.remainder(a - b, TWO_PI)) for a, b in zip(c, s))
+            if d < best_d:
+                best, best_d = c, d
+        return np.asarray(best, dtype=float)
 
     def _numeric_search(self, pb: IkTarget, restarts=24):
         """Damped Newton from the seeder's branches (nearest first), the current joints, home,
@@ -378,8 +387,8 @@ class IkSolver:
         rng = np.random.default_rng(12345)
         lim = pb.lim
 
-        def good(q):
-            return (self.meets(q, pb.T_t, pb.T_tf, pb.T_rb) and self._inside(q, lim)
+        def good(q):      # (Newton's answers meet the target: it stops only then)
+            return (self._inside(q, lim)
                     and (not pb.mask or self.postures.posture(q) & pb.mask == pb.want))
 
         seeds = []
@@ -395,6 +404,7 @@ class IkSolver:
                 seeds = list(A[np.argsort(self.distance(A, pb.q_cur))])
         seeds += [pb.q_cur, self.cfg.home, lim.array.mean(axis=1)]
         n_approx = len(seeds) - 3
+        ref = pb.q_cur.tolist()
         for i in range(len(seeds) + restarts - 3):
             s = seeds[i] if i < len(seeds) else rng.uniform(lim.lower, lim.upper)
             if i < n_approx:
@@ -402,7 +412,7 @@ class IkSolver:
             q = self._newton(s, pb.T_t, pb.T_tf, pb.T_rb, steps=20, damped=True)
             if q is None:
                 continue
-            q = self.wrap_into(q[None, :], pb.q_cur, lim)[0]
+            q = np.array(self.selector.wrap(q.tolist(), ref, lim))
             if good(q):
                 return q
         return None
@@ -465,21 +475,25 @@ class IkSolver:
             pe, re = self.task.norms(e)
             if pe <= POS_TOL and re <= ROT_TOL:
                 break
-            if it == steps:
-                return None      # the Newton steps did not converge
-            if damped:
-                lam = 1e-8 + 1e-2 * float(e @ e)
-                dq = np.linalg.solve(J.T @ J + lam * np.eye(self.n), J.T @ e)
+            if it == steps or (damped and it >= ABORT_AFTER and max(pe, re) > ABORT_ERROR):
+                return None      # the Newton steps did not converge (or will not in time)
+            if damped and max(pe, re) > UNDAMPED_BELOW:
+                lam = 1e-8 + 1e-2 * (pe * pe + re * re)
+                dq = lapack.solve(J.T @ J + lam * np.eye(self.n), J.T @ e)
                 big = float(np.abs(dq).max())
                 q = q + (dq if big <= 0.4 else dq * (0.4 / big))
                 continue
             if J.shape[0] == self.n:
                 try:
-                    dq = np.linalg.solve(J, e)
-                except np.linalg.LinAlgError:
+                    dq = lapack.solve(J, e)
+                except lapack.SingularMatrix:
                     dq = np.linalg.lstsq(J, e, rcond=None)[0]
             else:
                 dq = np.linalg.lstsq(J, e, rcond=1e-10)[0]
+            if damped:
+                big = float(np.abs(dq).max())
+                if big > 0.4:
+                    dq = dq * (0.4 / big)
             q = q + dq
             if np.abs(dq).max() < 1e-6:
                 # quadratic convergence: the next error is ~|dq|^2; FK confirms it (cheaper

@@ -103,15 +103,46 @@ class PoseTask(Task):
     keeps_rotation = True
 
     def error(self, T, T_target, frame=None):
-        return np.concatenate([T_target[:3, 3] - T[:3, 3],
-                               geo.log_so3(T_target[:3, :3] @ T[:3, :3].T)])
+        # on Python floats (Newton steps of the IK and the path tracker): the position
+        # difference and the rotation vector of R_t R^T
+        a0, a1, a2 = T.tolist()[:3]
+        t0, t1, t2 = T_target.tolist()[:3]
+        rel = [[ti[0] * aj[0] + ti[1] * aj[1] + ti[2] * aj[2] for aj in (a0, a1, a2)]
+               for ti in (t0, t1, t2)]
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rel
+        v = [r21 - r12, r02 - r20, r10 - r01]               # 2 sin(angle) axis
+        nv = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        th = math.atan2(nv, r00 + r11 + r22 - 1.0)
+        if math.pi - th < 1e-6:
+            w = geo.log_so3(np.array(rel)).tolist()       # near pi: the axis from R + I
+        else:
+            k = 0.5 if th < 1e-9 else th / nv
+            w = [v[0] * k, v[1] * k, v[2] * k]
+        return np.array([t0[3] - a0[3], t1[3] - a1[3], t2[3] - a2[3], *w])
 
     def jacobian(self, T, Jv, Jw, frame=None):
         return np.concatenate((Jv, Jw))  # = vstack, half the overhead
 
+    def norms(self, e):
+        x0, x1, x2, y0, y1, y2 = e.tolist()
+        return (math.sqrt(x0 * x0 + x1 * x1 + x2 * x2), math.sqrt(y0 * y0 + y1 * y1 + y2 * y2))
+
     def miss(self, T, T_target, frame=None):
-        pe = Task.miss(self, T, T_target)[0]
-        return pe, float(np.linalg.norm(geo.log_so3(T_target[:3, :3] @ T[:3, :3].T)))
+        # on Python floats (it checks every IK answer): the angle of R_t R^T from its
+        # antisymmetric part and trace, atan2(|v|, tr - 1) (accurate near 0 and pi alike)
+        a0, a1, a2 = T.tolist()[:3]
+        t0, t1, t2 = T_target.tolist()[:3]
+        dx, dy, dz = t0[3] - a0[3], t1[3] - a1[3], t2[3] - a2[3]
+        r01 = t0[0] * a1[0] + t0[1] * a1[1] + t0[2] * a1[2]
+        r02 = t0[0] * a2[0] + t0[1] * a2[1] + t0[2] * a2[2]
+        r10 = t1[0] * a0[0] + t1[1] * a0[1] + t1[2] * a0[2]
+        r12 = t1[0] * a2[0] + t1[1] * a2[1] + t1[2] * a2[2]
+        r20 = t2[0] * a0[0] + t2[1] * a0[1] + t2[2] * a0[2]
+        r21 = t2[0] * a1[0] + t2[1] * a1[1] + t2[2] * a1[2]
+        trace = (t0[0] * a0[0] + t0[1] * a0[1] + t0[2] * a0[2] + t1[0] * a1[0]
+                 + t1[1] * a1[1] + t1[2] * a1[2] + t2[0] * a2[0] + t2[1] * a2[1] + t2[2] * a2[2])
+        v = math.sqrt((r21 - r12) ** 2 + (r02 - r20) ** 2 + (r10 - r01) ** 2)
+        return math.sqrt(dx * dx + dy * dy + dz * dz), math.atan2(v, trace - 1.0)
 
 
 class XDirectionTask(Task):
