@@ -37,6 +37,7 @@
        Jazzy packages of the same libraries (pinocchio 4.1.0, as pinned); pybullet has only a
        pip key. -->
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>coal</exec_depend>
