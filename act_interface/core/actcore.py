@@ -29,10 +29,7 @@ from act_interface import errors
 from act_interface.codes import (
     ALARM_EMERGENCY_STOP,
     ALARMED,
-    BUFFER_FULL,
     FAULT,
-    MOVING,
-    PAUSED,
     SERVO_ON,
 )
 from act_interface.core.gripper_command import GripperCommandOps, GripperOutcome
@@ -241,20 +238,9 @@ class ActCore:
             return self._snapshot
 
     def _state_bits(self) -> int:
-        bits = 0
-        if self.servo_on:
-            bits |= SERVO_ON
-        ex = self.executor
-        # Busy from the moment a motion is queued (not only once it has started).
-        if ex.moving or (ex.queue_length and not ex.paused):
-            bits |= MOVING
-        if self.alarms:
-            bits |= ALARMED
-        if self.executor.queue_length >= self.cfg.queue_depth:
-            bits |= BUFFER_FULL
-        if self.executor.paused:
-            bits |= PAUSED
-        return bits
+        """getState: servo on and alarm from the core, the rest from the executor's rule."""
+        return (SERVO_ON if self.servo_on else 0) | (ALARMED if self.alarms else 0) | \
+            self.executor.state_bits()
 
     # ------------------------------------------------------------------ alarms, e-stop -------
 

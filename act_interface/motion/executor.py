@@ -132,9 +132,12 @@ class MotionExecutor:
         return self._active.mid if self._active is not None else None
 
     def state_bits(self) -> int:
-        """The executor's part of the getState bits: 0x02 moving, 0x08 queue full, 0x10 paused
-        (servo on 0x01 and alarm 0x04 belong to the caller)."""
-        return (MOVING if self.moving else 0) | (BUFFER_FULL if self.queue_full else 0) | \
+        """The executor's part of the getState bits (the one place they are computed): 0x02
+        moving, 0x08 queue full, 0x10 paused (servo on 0x01 and alarm 0x04 belong to the
+        caller).  Busy from the moment a motion is queued, not only once it has started: a
+        client that queues and then polls must never see the arm idle before its motion."""
+        busy = self.moving or (self.queue_length > 0 and not self._paused)
+        return (MOVING if busy else 0) | (BUFFER_FULL if self.queue_full else 0) | \
             (PAUSED if self._paused else 0)
 
     @property
