@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 __all__ = ['RotationSweep', 'exp_so3', 'inv_transform', 'log_so3', 'matrix_to_quat',
+           'none_if_identity',
            'matrix_to_rpy', 'orthonormal_error', 'rot_x', 'rot_y', 'rot_z', 'rpy_to_matrix', 'skew',
            'slerp', 'swing_twist', 'transform']
 
@@ -65,6 +66,16 @@ def inv_transform(T: np.ndarray) -> np.ndarray:
     out[:3, :3] = R.T
     out[:3, 3] = -R.T @ T[:3, 3]
     return out
+
+
+def none_if_identity(T: np.ndarray | None) -> np.ndarray | None:
+    """``None`` for an identity offset (or none), else ``T`` as a float array: the kinematics
+    skip an identity offset (the same pose in about half the FK time), and this is the one
+    place that decides what counts as one (exactly the identity, no tolerance)."""
+    if T is None:
+        return None
+    T = np.asarray(T, dtype=float)
+    return None if np.array_equal(T, np.eye(4)) else T
 
 
 def orthonormal_error(R: np.ndarray) -> float:

@@ -53,6 +53,7 @@ from act_interface.core.types import (
     Snapshot,
 )
 from act_interface.errors import ActError, NotServoOnError, StatusError
+from act_interface.geometry import none_if_identity
 from act_interface.motion import MotionExecutor, MotionPlanner
 from act_interface.units import Units
 
@@ -207,13 +208,13 @@ class ActCore:
     def _tcp_now(self, q) -> np.ndarray:
         """``tcp_in_robot(q)`` with the offsets in force; an identity offset is skipped
         (bit-identical result, saves the inverse and two products in every cycle)."""
-        s = self.settings
-        rib, tif = s.robot_in_base, s.tcp_in_flange
-        if rib is not self._offsets_seen[0] or tif is not self._offsets_seen[1]:
-            eye = np.eye(4)
-            self._offsets_seen = (rib, tif)
-            self._offsets_args = (None if np.array_equal(rib, eye) else rib,
-                                  None if np.array_equal(tif, eye) else tif)
+        robot_in_base = self.settings.robot_in_base
+        tcp_in_flange = self.settings.tcp_in_flange
+        if robot_in_base is not self._offsets_seen[0] or \
+                tcp_in_flange is not self._offsets_seen[1]:
+            self._offsets_seen = (robot_in_base, tcp_in_flange)
+            self._offsets_args = (none_if_identity(robot_in_base),
+                                  none_if_identity(tcp_in_flange))
         return self.kin.tcp_in_robot(q, *self._offsets_args)
 
     def _read_feedback(self) -> Snapshot:

@@ -15,6 +15,7 @@ import numpy as np
 
 from act_interface import geometry as geo
 from act_interface.errors import ActValueError
+from act_interface.geometry import none_if_identity
 
 __all__ = ['SWIVEL_STEP', 'closed_form', 'needs_numeric']
 
@@ -47,7 +48,7 @@ def closed_form(solver, pb):
     if solver.spec.kind == 'scara':
         return _scara(a, pb)
     if n == 5:
-        if pb.T_tf is None or np.array_equal(pb.T_tf, np.eye(4)):
+        if none_if_identity(pb.T_tf) is None:
             return a.solve5(pb.T_ft[:3, 3], pb.T_ft[:3, 0], pb.q_cur)
         return _five_axis_offset(solver, pb)
     if n == 6:

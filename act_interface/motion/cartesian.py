@@ -24,6 +24,7 @@ from act_interface.errors import (
     NotSupportedError,
     UnreachableError,
 )
+from act_interface.geometry import none_if_identity
 from act_interface.motion.batch import BatchKinematics
 from act_interface.motion.jointpath import SINGULAR_SIGMA_MIN, JointPathSolver, fmt_mm
 from act_interface.motion.limits import JointLimits
@@ -46,13 +47,6 @@ def check_pose(name: str, T) -> np.ndarray:
     if geometry.orthonormal_error(T[:3, :3]) > 1e-6:
         raise ActValueError(f'{name}: the rotation part is not orthonormal (within 1e-6)')
     return T
-
-
-def _none_if_identity(T):
-    if T is None:
-        return None
-    T = np.asarray(T, dtype=float)
-    return None if np.array_equal(T, np.eye(4)) else T
 
 
 @dataclass
@@ -145,8 +139,8 @@ class CartesianPlanner:
         limits = settings.soft_joint_limits(self.joint_limits)
         cart_limits = settings.cartesian_limits()   # checked before any work
         # identity frames as None: Kinematics then skips the transforms (cheaper per call)
-        robot_in_base = _none_if_identity(settings.robot_in_base)
-        tcp_in_flange = _none_if_identity(settings.tcp_in_flange)
+        robot_in_base = none_if_identity(settings.robot_in_base)
+        tcp_in_flange = none_if_identity(settings.tcp_in_flange)
         if self.spec.arm_frame:
             # the 2-axis robot moves in its arm frame (J1 = X, J2 = Y, contract sec. 6): the
             # targets are arm-frame poses, z and rotations ignored (the start's are kept)
@@ -191,8 +185,8 @@ class CartesianPlanner:
         2-axis robot's path is in its arm frame: the control point in the robot frame is a
         rigid motion of it there (the tool's rotation is constant), so the same check holds
         on the moved path."""
-        robot_in_base = _none_if_identity(plan.settings.robot_in_base)
-        tcp_in_flange = _none_if_identity(plan.settings.tcp_in_flange)
+        robot_in_base = none_if_identity(plan.settings.robot_in_base)
+        tcp_in_flange = none_if_identity(plan.settings.tcp_in_flange)
         if self.spec.arm_frame and (robot_in_base is not None or tcp_in_flange is not None):
             robot_in_base = np.eye(4) if robot_in_base is None else robot_in_base
             tip = np.zeros(3) if tcp_in_flange is None else cart_path.R0 @ tcp_in_flange[:3, 3]

@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from act_interface.errors import ActValueError
+from act_interface.geometry import none_if_identity
 from act_interface.motion.limits import JointLimits
 from act_interface.motion.motion import Motion
 from act_interface.motion.sampled import SampledPath, knots_from_points
@@ -167,9 +168,7 @@ class SampledPlanner:
         if self.kin is None:
             return
         box = settings.cartesian_box(1.0, 'm')
-        eye = np.eye(4)   # identity offsets are skipped (the same pose, half the FK time)
-        frames = [None if np.array_equal(T, eye) else T
-                  for T in (settings.robot_in_base, settings.tcp_in_flange)]
+        frames = [none_if_identity(T) for T in (settings.robot_in_base, settings.tcp_in_flange)]
         for k in range(0, len(ts), BOX_SAMPLE_STRIDE):
             p = self.kin.tcp_in_robot(q[k], *frames)[:3, 3]
             if box.first_outside(p, 1e-9) is not None:
