@@ -207,3 +207,20 @@ def test_tracking_alarm_past_1(make, name, joint):
     a.core.step()
     assert a.alarms() == [ALARM_TRACKING_ERROR]
     assert a.cfg.joints[joint].name in a.core.alarms[ALARM_TRACKING_ERROR].description
+
+
+def test_batch_checks_agree_with_the_per_point_rules():
+    """rows_outside (the planners' batch check) flags exactly the rows ``outside`` names."""
+    from act_interface.motion.limits import CartesianBox, JointLimits
+    rng = np.random.default_rng(7)
+    joints = JointLimits(np.array([[-1.0, 1.0], [-2.0, 0.5], [0.0, 3.0]]))
+    q = rng.uniform(-2.5, 3.5, size=(500, 3))
+    q[:5] = [[-1.0, -2.0, 0.0], [1.0, 0.5, 3.0], [1.0 + 5e-10, 0, 1], [1.0 + 2e-9, 0, 1],
+             [0.0, -2.0 - 2e-9, 1.0]]                     # on, just inside, just outside
+    expected = [bool(joints.outside(row, 1e-9)) for row in q]
+    assert joints.rows_outside(q).tolist() == expected
+    assert expected[:5] == [False, False, False, True, True] and 0 < sum(expected) < 500
+    box = CartesianBox(np.array([[-0.5, 0.5], [-0.2, 0.3], [0.0, 1.0]]))
+    p = rng.uniform(-0.7, 1.2, size=(500, 3))
+    expected = [bool(box.outside(row, 1e-9)) for row in p]
+    assert box.rows_outside(p).tolist() == expected and 0 < sum(expected) < 500

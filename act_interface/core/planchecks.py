@@ -80,7 +80,7 @@ class PlanningChecks:
         def check_window(path, Q):
             p = batch.positions(Q, tcp_in_flange)
             p = (p - robot_in_base[:3, 3]) @ robot_in_base[:3, :3]   # robot frame
-            if np.any((p < box.lower - 1e-9) | (p > box.upper + 1e-9)):
+            if np.any(box.rows_outside(p)):
                 return False
             if not (self.collision_check and self.collisions is not None):
                 return True

@@ -150,7 +150,7 @@ class JointPathSolver:
             return None
         Q[0] = q0
         lim = plan.limits
-        if np.any((Q < lim.lower - 1e-9) | (Q > lim.upper + 1e-9)):
+        if np.any(lim.rows_outside(Q)):
             return None
         if np.any(np.abs(np.diff(Q, axis=0)) > self.jump * COARSE_JUMP_FACTOR):
             return None
@@ -234,8 +234,7 @@ class JointPathSolver:
         """Joint limits, branch jumps and singularity of the new samples; the first failure
         along the path raises."""
         lim = self.plan.limits
-        tol = 1e-9
-        bad_lim = np.any((Q[new] < lim.lower - tol) | (Q[new] > lim.upper + tol), axis=1)
+        bad_lim = lim.rows_outside(Q[new])
         steps = np.abs(np.diff(Q, axis=0))            # step i: from sample i to i + 1
         bad_jump = np.any(steps[new - 1] > self.jump, axis=1) | \
             np.any(steps[np.minimum(new, len(steps) - 1)] > self.jump, axis=1)

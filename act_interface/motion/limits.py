@@ -103,6 +103,12 @@ class JointLimits:
         return [i for i, (qi, lo, hi) in enumerate(zip(q, self.lower, self.upper))
                 if qi < lo - tol or qi > hi + tol]
 
+    def rows_outside(self, joints, tol: float = 1e-9) -> np.ndarray:
+        """The batch check every planner uses: for joints (k, n), one bool per row, True
+        where any joint is outside its range by more than ``tol``."""
+        joints = np.asarray(joints, dtype=float)
+        return np.any((joints < self.lower - tol) | (joints > self.upper + tol), axis=-1)
+
     # ---- errors
     def error(self, q, i: int, where: str) -> JointLimitError:
         """The error for joint ``i`` of ``q`` (in the error units); for widened limits it names
@@ -176,6 +182,12 @@ class CartesianBox:
     def outside(self, p, tol: float = 0.0) -> list[int]:
         """Every axis on which ``p`` is outside the box by more than ``tol``."""
         return [k for k in range(3) if p[k] < self.lower[k] - tol or p[k] > self.upper[k] + tol]
+
+    def rows_outside(self, points, tol: float = 1e-9) -> np.ndarray:
+        """The batch check: for points (k, 3), one bool per row, True where the point is
+        outside the box by more than ``tol`` on any axis."""
+        points = np.asarray(points, dtype=float)
+        return np.any((points < self.lower - tol) | (points > self.upper + tol), axis=-1)
 
     def error(self, p, k: int, where: str) -> CartesianLimitError:
         """The error for axis ``k`` of ``p`` (in the error unit); for a widened box it names

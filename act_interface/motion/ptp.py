@@ -98,7 +98,7 @@ class PtpPlanner:
         robot_in_base = np.asarray(settings.robot_in_base, dtype=float)
         p = (p - robot_in_base[:3, 3]) @ robot_in_base[:3, :3]   # robot frame: R^T (p - t), by rows
         box = settings.cartesian_box()
-        bad = np.flatnonzero(np.any((p < box.lower - 1e-9) | (p > box.upper + 1e-9), axis=1))
+        bad = np.flatnonzero(box.rows_outside(p))
         if bad.size:
             i = int(bad[0])
             box.check_point(p[i], f'ptp path at {us[i] * 100:.1f} % ('

@@ -151,8 +151,7 @@ class SampledPlanner:
         ts = path.sample_times(LIMIT_SAMPLES_PER_SEGMENT)
         q, qd, qdd, _ = path.states(ts)
         lim = settings.soft_joint_limits(self.joint_limits)
-        for k in np.nonzero((q < lim.lower - 1e-9).any(axis=1)
-                            | (q > lim.upper + 1e-9).any(axis=1))[0][:1]:
+        for k in np.flatnonzero(lim.rows_outside(q))[:1]:
             raise lim.worst_error(q[k], f'at t = {ts[k]:.4g} s of the trajectory:')
         for values, limit, what in ((qd, v_max, 'speed'), (qdd, a_max, 'acceleration')):
             ratio = np.abs(values) / limit
