@@ -57,7 +57,10 @@ class Boxes:
         quat = pb.getQuaternionFromEuler(rpy.tolist())
         body = pb.createMultiBody(float(mass_kg), col, vis, pos.tolist(), quat,
                                   physicsClientId=pc)
-        pb.changeDynamics(body, -1, lateralFriction=float(friction), physicsClientId=pc)
+        # Friction anchors: static friction holds the contact points where they are (without,
+        # a part held or standing still creeps with time; docs/simulation.md, "Friction").
+        pb.changeDynamics(body, -1, lateralFriction=float(friction), frictionAnchor=1,
+                          physicsClientId=pc)
         box = Box(name, body)
         self._by_name[name] = box
         self._by_body[body] = box
