@@ -57,10 +57,14 @@ class Boxes:
         quat = pb.getQuaternionFromEuler(rpy.tolist())
         body = pb.createMultiBody(float(mass_kg), col, vis, pos.tolist(), quat,
                                   physicsClientId=pc)
-        # Friction anchors: static friction holds the contact points where they are (without,
-        # a part held or standing still creeps with time; docs/simulation.md, "Friction").
-        pb.changeDynamics(body, -1, lateralFriction=float(friction), frictionAnchor=1,
-                          physicsClientId=pc)
+        pb.changeDynamics(body, -1, lateralFriction=float(friction), physicsClientId=pc)
+        if mass_kg > 0.0:
+            # A friction anchor on a free part: its sticking contacts (the jaws, the table) stay
+            # where they are; without one, a part held or standing still creeps with time.
+            # Not on fixed boxes: Bullet keeps an anchored contact point instead of the new one,
+            # which would blur the contact reports of the arm against obstacles
+            # (docs/simulation.md, "Friction").
+            pb.changeDynamics(body, -1, frictionAnchor=1, physicsClientId=pc)
         box = Box(name, body)
         self._by_name[name] = box
         self._by_body[body] = box

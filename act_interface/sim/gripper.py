@@ -53,12 +53,11 @@ class Gripper:
         self._gains = [kp] * k
         self._ones = [1.0] * k
         # Rubber-like finger pads: Bullet's default (0.5, times the part's 1.0) let a held
-        # part slide and tilt in the jaws while carried.  Friction anchors: without them
-        # Bullet's friction is a velocity constraint only, so a held part creeps in the jaws
-        # the longer it is held (docs/simulation.md, "Friction").
+        # part slide and tilt in the jaws while carried.  (The friction anchor that keeps a
+        # held part from creeping is the part's, act_interface/sim/boxes.py.)
         for link in model.fingers:
             pb.changeDynamics(model.body, link, lateralFriction=FINGER_FRICTION,
-                              frictionAnchor=1, physicsClientId=model.client)
+                              physicsClientId=model.client)
 
     def set_force_limit(self, force_n: float | None) -> None:
         """Each finger motor's force limit (N): ``None`` = ``max_force``; at most that."""
