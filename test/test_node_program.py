@@ -41,6 +41,11 @@ def steady(read, tol=1e-6, timeout_s=10.0):
         last = now
 
 
+# Where the demo places the part (LAYOUTS['default'] of act_interface/tools/demo.py), mm
+PLACE_MM = np.array([360.0, 150.0, 315.0])
+PLACE_TOL_MM = 0.5
+
+
 def test_demo_program_ends_where_it_should():
     from act_interface.tools.demo import LAYOUTS
     n = NodeUnderTest('articulated_6axis', '/prog', time_scale=4.0,
@@ -54,11 +59,12 @@ def test_demo_program_ends_where_it_should():
         # A real pick and place: the gripper closed on the 30 mm part (jaws 2 mm + 2 x finger),
         # which now stands on the table at the place position.
         assert 25.0 < 2.0 + 2.0 * summary['gripper_closed_at_mm'] < 31.0
-        # The part may slip a little in the jaws on the way (friction in the simulation).
+        # The part shifts a little in the jaws while carried (seen 0.15 mm; 0.8-1.6 mm, up to
+        # 5 mm under load, before the friction anchor stopped the creep: docs/simulation.md).
         part = n.node.sim.box_in_world('part')[:3, 3] * 1000.0
         print(f'closed at {summary["gripper_closed_at_mm"]:.3f} mm per finger; the part '
-              f'placed {np.linalg.norm(part - [360.0, 150.0, 315.0]):.2f} mm from its place')
-        np.testing.assert_allclose(part, [360.0, 150.0, 315.0], atol=5.0)   # seen 0.8-1.6 mm
+              f'placed {np.linalg.norm(part - PLACE_MM):.2f} mm from its place')
+        np.testing.assert_allclose(part, PLACE_MM, atol=PLACE_TOL_MM)
         assert summary['moves'] >= 12
         assert summary['worst_pos_error_mm'] <= 0.5
         assert summary['worst_rot_error_deg'] <= 0.1
@@ -74,6 +80,33 @@ def test_demo_program_ends_where_it_should():
         # (the subscription goes with the client in n.close(): destroying it while the
         # client's executor thread spins can kill that thread, rclpy issues 1142 and 1206)
         del sub
+    finally:
+        n.close()
+
+
+@pytest.mark.slow
+def test_demo_placement_does_not_depend_on_standstill(monkeypatch):
+    """The CI failure's experiment, made deterministic: the arm stands still at least 4 s of
+    simulated time before each move of the demo (a wall-clock sleep would give a time that
+    depends on the load); the part still ends at its place, not carried off in the jaws
+    (before the friction anchor: 2.4-4.6 mm off, or still in the gripper back home)."""
+    from act_interface.tools import demo
+    n = NodeUnderTest('articulated_6axis', '/prog', time_scale=4.0,
+                      objects=demo.LAYOUTS['default']['objects'])
+    try:
+        move = demo._Program.move
+
+        def move_after_standstill(program, name, target=None, **kw):
+            n.wait_sim(4.0)
+            return move(program, name, target, **kw)
+        monkeypatch.setattr(demo._Program, 'move', move_after_standstill)
+        summary = demo.run_program(n.client, log=lambda *_: None)
+        assert summary['failures'] == []
+        assert 25.0 < 2.0 + 2.0 * summary['gripper_closed_at_mm'] < 31.0
+        part = n.node.sim.box_in_world('part')[:3, 3] * 1000.0
+        print(f'with standstill before every move, the part placed '
+              f'{np.linalg.norm(part - PLACE_MM):.2f} mm from its place')
+        np.testing.assert_allclose(part, PLACE_MM, atol=PLACE_TOL_MM)
     finally:
         n.close()
 
