@@ -89,7 +89,8 @@ def test_demo_placement_does_not_depend_on_standstill(monkeypatch):
     """The CI failure's experiment, made deterministic: the arm stands still at least 4 s of
     simulated time before each move of the demo (a wall-clock sleep would give a time that
     depends on the load); the part still ends at its place, not carried off in the jaws
-    (before the friction anchor: 2.4-4.6 mm off, or still in the gripper back home)."""
+    (0.15 mm; before the friction anchor 1.30 mm here against 0.83 mm without standstill,
+    5.0 mm in the CI run under load)."""
     from act_interface.tools import demo
     n = NodeUnderTest('articulated_6axis', '/prog', time_scale=4.0,
                       objects=demo.LAYOUTS['default']['objects'])
