@@ -168,3 +168,33 @@ def test_demo_placement_does_not_depend_on_standstill():
           f'({np.linalg.norm(paused - no_pause):.3f} mm apart)')
     assert np.linalg.norm(paused - no_pause) < 0.05
     assert np.linalg.norm(no_pause - place) < 0.5
+
+
+def test_fingers_are_geared_like_parallel_jaws():
+    """A fixed box off-centre, on finger 0's side between the open jaws: finger 0 stops at its
+    face and the mirror finger, geared to it, stops at the same travel (independent fingers:
+    the mirror closed fully, 15 mm further)."""
+    cfg = load_config('articulated_6axis')
+    g = cfg.gripper
+    q = np.asarray(cfg.home, float)
+    with Simulation(cfg) as sim:
+        sim.set_servo(True)
+        hold(sim, q, 0.1, g.open)
+        (lo_a, hi_a), (lo_b, hi_b) = (sim.link_aabb(link) for link in sim.finger_links)
+        centre = (np.minimum(lo_a, lo_b) + np.maximum(hi_a, hi_b)) / 2
+        side = (lo_a + hi_a) / 2 - centre
+        side /= np.linalg.norm(side)              # from the centre towards finger 0
+        assert abs(side[1]) > 0.99                # the jaw axis is the base y axis at home
+        # 16 mm wide, from the centre towards finger 0: its face 8 mm short of finger 0's
+        # open face; the mirror finger never reaches it.
+        sim.add_box([0.01, 0.016, 0.01], centre + side * 0.008, name='block')
+        fb = move_gripper(sim, q, g.closed, seconds_after=0.3)
+        hand = sim.link_in_world('gripper_body')[:3, 3]
+        # each finger's distance from the hand along the jaw axis
+        travel = [abs((sim.link_in_world(link)[:3, 3] - hand) @ side)
+                  for link in sim.finger_links]
+        print(f'\nfinger 0 at {fb.gripper / MM:.3f} mm, the fingers {travel[0] / MM:.3f} and '
+              f'{travel[1] / MM:.3f} mm from the hand along the jaw axis')
+        assert fb.gripper_blocked
+        assert fb.gripper == pytest.approx(0.015, abs=0.05 * MM)
+        assert travel[0] == pytest.approx(travel[1], abs=0.05 * MM)

@@ -2,9 +2,11 @@
 
 Finger joint 0 is the gripper axis; every other finger gets the same target, mapped through
 its URDF ``<mimic>`` (:class:`~act_interface.sim.model.RobotModel` ``finger_mult`` /
-``finger_offset``).  Each finger has its own motor limited to ``gripper.max_force``: the fingers
-are not mechanically coupled, each stops at the face it touches.  The force limit can be
-lowered per command (:meth:`Gripper.set_force_limit`, a GripperCommand's ``max_effort``).
+``finger_offset``).  Each finger has its own motor limited to ``gripper.max_force``, and the
+fingers are geared to finger 0 through that mapping, as the jaws of a parallel gripper are (a
+rack and pinion): a held part cannot shift with both fingers along the jaw axis.  The force
+limit can be lowered per command (:meth:`Gripper.set_force_limit`, a GripperCommand's
+``max_effort``).
 """
 
 from __future__ import annotations
@@ -17,8 +19,8 @@ import pybullet as pb
 from act_interface import errors
 from act_interface.sim.model import RobotModel
 
-__all__ = ['FINGER_FRICTION', 'GRIPPER_BLOCKED_ERROR_M', 'GRIPPER_BLOCKED_FORCE_RATIO', 'Gripper',
-           'finger_gap']
+__all__ = ['COUPLING_ERP', 'COUPLING_FORCE_RATIO', 'FINGER_FRICTION', 'GRIPPER_BLOCKED_ERROR_M',
+           'GRIPPER_BLOCKED_FORCE_RATIO', 'Gripper', 'couple_fingers', 'finger_gap']
 
 #: "blocked" = gripper force >= this fraction of max_force and target not reached ...
 GRIPPER_BLOCKED_FORCE_RATIO = 0.8
@@ -26,6 +28,11 @@ GRIPPER_BLOCKED_FORCE_RATIO = 0.8
 GRIPPER_BLOCKED_ERROR_M = 2e-4
 #: lateral (Coulomb) friction of the finger pads (Bullet multiplies it with the part's)
 FINGER_FRICTION = 1.5
+#: the finger gear's position error removed per step (Bullet's constraint ``erp``)
+COUPLING_ERP = 0.5
+#: the finger gear's force limit, in multiples of ``max_force`` (a linkage, not a motor: it
+#: must carry both motors' force when one finger stops on an off-centre object)
+COUPLING_FORCE_RATIO = 10.0
 
 
 class Gripper:
@@ -58,6 +65,7 @@ class Gripper:
         for link in model.fingers:
             pb.changeDynamics(model.body, link, lateralFriction=FINGER_FRICTION,
                               physicsClientId=model.client)
+        couple_fingers(model, float(spec.max_force))
 
     def set_force_limit(self, force_n: float | None) -> None:
         """Each finger motor's force limit (N): ``None`` = ``max_force``; at most that."""
@@ -126,6 +134,30 @@ class Gripper:
         with (nearly) the full force limit."""
         return bool(force >= GRIPPER_BLOCKED_FORCE_RATIO * self.force_limit
                     and self.close_sign * (self.target - position) > GRIPPER_BLOCKED_ERROR_M)
+
+
+def couple_fingers(model: RobotModel, max_force_n: float) -> None:
+    """Gear every finger to finger 0 (Bullet gear constraints): joint ``k`` follows
+    ``finger_mult[k] * axis + finger_offset[k]`` like the motors' targets.
+
+    Independent force-limited fingers on a part push it from both sides with equal force, so
+    nothing holds the part and the fingers centred: they shifted together along the jaw axis
+    while the arm accelerated (0.15 mm at the demo's place, 0.00 mm geared).
+
+    :param max_force_n: the gripper's ``max_force``, N (sets the gear's force limit).
+    """
+    m = model
+    for k in range(1, len(m.fingers)):
+        ratio = float(m.finger_mult[k] / m.finger_mult[0])
+        gear = pb.createConstraint(m.body, m.fingers[k], m.body, m.fingers[0], pb.JOINT_GEAR,
+                                   [0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0],
+                                   physicsClientId=m.client)
+        # Bullet holds q_k + gearRatio * q_0 at relativePositionTarget.
+        pb.changeConstraint(gear, gearRatio=-ratio, erp=COUPLING_ERP,
+                            relativePositionTarget=float(m.finger_offset[k]
+                                                         - ratio * m.finger_offset[0]),
+                            maxForce=COUPLING_FORCE_RATIO * max_force_n,
+                            physicsClientId=m.client)
 
 
 def finger_gap(model: RobotModel, robot: str) -> float:
