@@ -59,8 +59,8 @@ def test_demo_program_ends_where_it_should():
         # A real pick and place: the gripper closed on the 30 mm part (jaws 2 mm + 2 x finger),
         # which now stands on the table at the place position.
         assert 25.0 < 2.0 + 2.0 * summary['gripper_closed_at_mm'] < 31.0
-        # The part shifts a little in the jaws while carried (seen 0.15 mm; 0.8-1.6 mm, up to
-        # 5 mm under load, before the friction anchor stopped the creep: docs/simulation.md).
+        # Where the part ends (seen 0.01 mm; 0.8-1.6 mm, 5 mm under load, before the friction
+        # anchor stopped the creep and the fingers were geared: docs/simulation.md).
         part = n.node.sim.box_in_world('part')[:3, 3] * 1000.0
         print(f'closed at {summary["gripper_closed_at_mm"]:.3f} mm per finger; the part '
               f'placed {np.linalg.norm(part - PLACE_MM):.2f} mm from its place')
@@ -89,8 +89,8 @@ def test_demo_placement_does_not_depend_on_standstill(monkeypatch):
     """The CI failure's experiment, made deterministic: the arm stands still at least 4 s of
     simulated time before each move of the demo (a wall-clock sleep would give a time that
     depends on the load); the part still ends at its place, not carried off in the jaws
-    (0.15 mm; before the friction anchor 1.30 mm here against 0.83 mm without standstill,
-    5.0 mm in the CI run under load)."""
+    (0.01 mm; before the friction anchor and the geared fingers 1.30 mm here against
+    0.83 mm without standstill, 5.0 mm in the CI run under load)."""
     from act_interface.tools import demo
     n = NodeUnderTest('articulated_6axis', '/prog', time_scale=4.0,
                       objects=demo.LAYOUTS['default']['objects'])

@@ -2,9 +2,10 @@
 and is let go when the gripper opens: the simulation (and ActCore on it) stepped directly, so
 simulated time alone decides, never the wall clock.
 
-Before the friction anchors (act_interface/sim/boxes.py, gripper.py) a held part crept in the
+Before the friction anchor on free parts (act_interface/sim/boxes.py) a held part crept in the
 jaws with time, and the demo's pick-and-place placed the part further off the longer the arm
-stood still between its moves (docs/simulation.md, "Friction").
+stood still between its moves (docs/simulation.md, "Friction").  The fingers are geared like
+parallel jaws (act_interface/sim/gripper.py), so part and fingers cannot shift together.
 """
 
 from __future__ import annotations
@@ -159,7 +160,8 @@ def _demo_pick_and_place(pause_s: float) -> np.ndarray:
 def test_demo_placement_does_not_depend_on_standstill():
     """The experiment of the CI failure, deterministic: the same pick-and-place with no pause
     and with 3 s of standstill after every move places the part at the same spot, at its place
-    (measured 0.151 and 0.152 mm; before the anchors 0.85 and 4.58 mm)."""
+    (measured 0.003 and 0.007 mm; anchored but with independent fingers 0.151 and 0.152 mm;
+    before the anchors 0.85 and 4.58 mm)."""
     place = np.array([360.0, 150.0, 315.0])
     no_pause = _demo_pick_and_place(0.0)
     paused = _demo_pick_and_place(3.0)
