@@ -9,10 +9,11 @@ repos:
         entry: scripts/lint.sh
         language: system
         types: [python]
-      # The type checker of issue 25 part B goes here, run as make test runs it, e.g.:
-      # - id: typecheck
-      #   name: type checker (core, motion, kinematics, robot)
-      #   entry: scripts/typecheck.sh
-      #   language: system
-      #   types: [python]
-      #   pass_filenames: false
+      # mypy on the typed packages, as make test runs it (the packages are in mypy.ini, so
+      # the staged file names are not passed)
+      - id: typecheck
+        name: mypy (scripts/typecheck.sh, mypy.ini)
+        entry: scripts/typecheck.sh
+        language: system
+        types: [python]
+        pass_filenames: false

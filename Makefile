@@ -16,9 +16,11 @@ setup:
 run: setup
 	$(ENV) python -m act_interface.tools.demo --robot articulated_6axis --record bags/demo_articulated_6axis.mcap
 
-# ruff first (scripts/lint.sh, ruff.toml): a lint finding fails the target like a test.
+# ruff first (scripts/lint.sh, ruff.toml), then mypy (scripts/typecheck.sh, mypy.ini): a lint
+# finding or a type error fails the target like a test.
 test: setup
 	$(ENV) scripts/lint.sh
+	$(ENV) scripts/typecheck.sh
 	$(ENV) python -m pytest
 
 # The unit layer (CONTRIBUTING.md "Tests"): no ROS and no slow test.  Every test that needs
@@ -26,10 +28,12 @@ test: setup
 # that starts DDS without the mark fails instead.
 test-unit: setup
 	$(ENV) scripts/lint.sh
+	$(ENV) scripts/typecheck.sh
 	$(ENV) ACT_INTERFACE_TEST_NO_DDS=1 python -m pytest -m "not ros and not slow"
 
 test-fast: setup
 	$(ENV) scripts/lint.sh
+	$(ENV) scripts/typecheck.sh
 	$(ENV) python -m pytest -m "not slow"
 
 # The whole suite while a bounded CPU hog keeps every core busy (scripts/cpu_hog.py: local

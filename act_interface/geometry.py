@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
-__all__ = ['RotationSweep', 'exp_so3', 'inv_transform', 'log_so3', 'matrix_to_quat',
-           'matrix_to_rpy', 'orthonormal_error', 'rot_x', 'rot_y', 'rot_z', 'rpy_to_matrix', 'skew',
-           'slerp', 'swing_twist', 'transform']
+#: the type of the project's float arrays (poses, joint vectors, paths): float64 throughout
+FloatArray = NDArray[np.float64]
+#: a vector (or a row of a matrix) given as numbers in any indexable form
+VectorLike = Sequence[float] | FloatArray
+
+__all__ = ['FloatArray', 'RotationSweep', 'VectorLike', 'exp_so3', 'inv_transform', 'log_so3',
+           'matrix_to_quat', 'matrix_to_rpy', 'orthonormal_error', 'rot_x', 'rot_y', 'rot_z',
+           'rpy_to_matrix', 'skew', 'slerp', 'swing_twist', 'transform']
 
 
 def rot_x(a: float) -> np.ndarray:

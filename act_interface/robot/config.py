@@ -106,7 +106,7 @@ class RobotConfig:
     #: self-collision pairs never checked (``(link, link)``, from the YAML's ``srdf``)
     disabled_collisions: tuple[tuple[str, str], ...] = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for a in (self.home, self.cartesian_soft_limits, self.base_in_root):
             a.setflags(write=False)  # shared by every user of the config: read-only
 

@@ -30,11 +30,12 @@ The rules (README "Your own arm" and docs/kinematics.md list them for users):
 from __future__ import annotations
 
 import math
+import pathlib
 
 import numpy as np
 
 from act_interface.robot.kinds import AXES_OF_KIND, kind_of
-from act_interface.robot.urdf import UrdfJoint
+from act_interface.robot.urdf import MOVABLE, UrdfJoint
 from act_interface.units import PRISMATIC, RAD_PER_DEG, REVOLUTE
 
 __all__ = ['BOX_MARGIN_M', 'CONTINUOUS_SOFT_LIMIT_DEG', 'DEFAULT_CYCLE_MS',
@@ -65,7 +66,7 @@ _SEED = 21
 
 def chain_kinds(joints: list[UrdfJoint]) -> list[str]:
     """The ACT joint kind of each movable joint of the chain, in order."""
-    return [j.joint_kind for j in joints if j.movable]
+    return [MOVABLE[j.type] for j in joints if j.movable]
 
 
 def kinds_of_pattern(kinds: list[str]) -> list[str]:
@@ -150,7 +151,8 @@ def cartesian_speeds(joints: list[UrdfJoint], limits: np.ndarray, kinds: list[st
     return min(min(trans), MAX_CARTESIAN_SPEED[0]), min(rot, MAX_CARTESIAN_SPEED[1])
 
 
-def default_effort(urdf_path, joint_names: list[str], limits: np.ndarray) -> np.ndarray:
+def default_effort(urdf_path: str | pathlib.Path, joint_names: list[str],
+                   limits: np.ndarray) -> np.ndarray:
     """Twice the largest gravity torque (force) of each arm joint over 256 seeded
     configurations within ``limits`` (Pinocchio on the URDF), at least 1 N m / N."""
     import pinocchio as pin  # only for a URDF without efforts

@@ -27,12 +27,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from act_interface.errors import ActValueError
-from act_interface.geometry import matrix_to_rpy, rot_z, swing_twist
+from act_interface.geometry import FloatArray, matrix_to_rpy, rot_z, swing_twist
 from act_interface.units import PRISMATIC, REVOLUTE
+
+if TYPE_CHECKING:
+    from act_interface.robot.config import RobotConfig
 
 __all__ = [
     'ABOVE', 'ALL_BITS', 'AXES_OF_KIND', 'BELOW', 'CARTESIAN_OPS', 'ELBOW_FREE', 'FLIP',
@@ -121,7 +126,8 @@ class KindSpec:
         ignored, whatever it holds)."""
         return self.swivel and not (int(struct_flag) & ELBOW_FREE)
 
-    def target_rotation(self, R, R_ref, relative: bool):
+    def target_rotation(self, R: npt.ArrayLike, R_ref: npt.ArrayLike,
+                        relative: bool) -> FloatArray:
         """The rotation of a target without the components this kind ignores (spec sec. 9:
         by swing-twist about the kept axis, not by Euler angles, which lose the yaw at pitch
         +-90 deg and read a relative Ry(120 deg) as a yaw of 180 deg).
@@ -153,7 +159,7 @@ class KindSpec:
         heading_ref = math.atan2(R_ref[1, 0], R_ref[0, 0])
         return rot_z(matrix_to_rpy(R)[2] - heading_ref) @ R_ref
 
-    def with_ignored(self, T, T_ref):
+    def with_ignored(self, T: FloatArray, T_ref: FloatArray) -> FloatArray:
         """A copy of the target ``T`` whose ignored components are those of ``T_ref``: the
         rotation on Cartesian robots, and z on the 2-axis one (its arm frame)."""
         out = T.copy()
@@ -163,14 +169,14 @@ class KindSpec:
             out[2, 3] = T_ref[2, 3]
         return out
 
-    def elbow_target(self, struct_flag: int, elbow):
+    def elbow_target(self, struct_flag: int, elbow: float | None) -> float | None:
         """The swivel a target asks for: ``elbow`` on a 7-axis arm unless bit 0x40 frees it,
         else ``None`` (free, or no swivel on this kind)."""
         if not self.swivel or (struct_flag & ELBOW_FREE):
             return None
         return elbow
 
-    def goal_flag(self, struct_flag: int, elbow) -> int:
+    def goal_flag(self, struct_flag: int, elbow: float | None) -> int:
         """The struct_flag an IK of a target gets: its posture bits, plus 0x40 when the
         swivel is free (7-axis without an elbow target)."""
         free = ELBOW_FREE if (self.swivel and elbow is None) else 0
@@ -204,12 +210,16 @@ for _kind, _n in _TABLE:
 KINDS = tuple(AXES_OF_KIND)
 
 
-def kind_of(cfg_or_kind, axis_num: int | None = None) -> KindSpec:
+def kind_of(cfg_or_kind: RobotConfig | str, axis_num: int | None = None) -> KindSpec:
     """The rules of a robot: ``kind_of(cfg)`` or ``kind_of('scara', 4)``."""
-    if axis_num is None:
-        kind, axis_num = cfg_or_kind.kind, cfg_or_kind.axis_num
-    else:
+    if isinstance(cfg_or_kind, str):
         kind = cfg_or_kind
+        if axis_num is None:
+            raise ActValueError(f'kind_of({kind!r}) needs the axis count too, e.g. '
+                                f'kind_of({kind!r}, {AXES_OF_KIND.get(kind, (6,))[0]})')
+    else:
+        kind = cfg_or_kind.kind
+        axis_num = cfg_or_kind.axis_num if axis_num is None else axis_num
     try:
         return _TABLE[(kind, int(axis_num))]
     except KeyError:

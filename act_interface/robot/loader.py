@@ -19,6 +19,7 @@ import dataclasses
 import math
 import pathlib
 from numbers import Real
+from typing import Literal, NoReturn, overload
 
 import numpy as np
 import yaml
@@ -36,7 +37,7 @@ from act_interface.robot.kinds import AXES_OF_KIND, KINDS, kind_of
 from act_interface.robot.meshes import MeshResolver
 from act_interface.robot.prepared import prepare_urdf
 from act_interface.robot.srdf import read_disabled_pairs
-from act_interface.robot.urdf import UrdfError, UrdfJoint, UrdfTree, read_urdf
+from act_interface.robot.urdf import MOVABLE, UrdfError, UrdfJoint, UrdfTree, read_urdf
 from act_interface.units import M_PER_MM, PRISMATIC, RAD_PER_DEG, REVOLUTE
 
 __all__ = ['config_from_data', 'load_config']
@@ -48,7 +49,7 @@ class _Reader:
     def __init__(self, source: str):
         self.source = source
 
-    def fail(self, key: str, value, reason: str):
+    def fail(self, key: str, value: object, reason: str) -> NoReturn:
         raise ConfigError(self.source, key, value, reason)
 
     def mapping(self, data, key: str, required: tuple[str, ...], optional: tuple[str, ...] = ()):
@@ -86,7 +87,12 @@ class _Reader:
             self.fail(key, value, f'must be >= {minimum}')
         return int(value)
 
-    def string(self, value, key: str, allow_none: bool = False) -> str | None:
+    @overload
+    def string(self, value: object, key: str, allow_none: Literal[False] = False) -> str: ...
+    @overload
+    def string(self, value: object, key: str, allow_none: bool) -> str | None: ...
+
+    def string(self, value: object, key: str, allow_none: bool = False) -> str | None:
         if value is None and allow_none:
             return None
         if not isinstance(value, str) or not value:
@@ -206,7 +212,7 @@ def _joint(jd, i: int, uj: UrdfJoint, spec, r: _Reader) -> JointSpec:
     if isinstance(jd, dict) and 'name' in jd:
         jd = {k: v for k, v in jd.items() if k != 'name'}
     r.mapping(jd, key, (), _JOINT_KEYS)
-    jkind = uj.joint_kind
+    jkind = MOVABLE[uj.type]       # an arm joint: movable
     if 'kind' in jd:
         given = r.string(jd['kind'], f'{key}.kind')
         if given not in (REVOLUTE, PRISMATIC):
@@ -416,7 +422,7 @@ def load_config(name_or_path: str) -> RobotConfig:
     return config_from_data(_read_yaml(path, str(path)), path)
 
 
-def config_from_data(data, path: pathlib.Path) -> RobotConfig:
+def config_from_data(data: object, path: pathlib.Path) -> RobotConfig:
     """:func:`load_config` of YAML content already read (``data``) as if it stood in the file
     ``path`` (relative paths start from its folder; errors name it)."""
     try:
@@ -455,6 +461,7 @@ def _config(data, path: pathlib.Path) -> RobotConfig:
     cartesian = _cartesian(data, chain, joints, r)
     gripper = _gripper(data, [j.name for j in joints], tree, flange, r)
     disabled = _srdf(data, path, tree, r)
+    assert tree.path is not None          # read_urdf sets it
     resolver = MeshResolver(tree.path, _packages(data, path, r), src)
     urdf_path = prepare_urdf(tree, base, resolver)
     return RobotConfig(

@@ -49,24 +49,28 @@ def cache_dir() -> pathlib.Path:
 def prepare_urdf(tree: UrdfTree, base: str, resolver: MeshResolver) -> pathlib.Path:
     """The URDF file the engines load (the module docstring); every mesh is found and
     checked (:class:`~act_interface.errors.ConfigError` otherwise)."""
+    if tree.path is None:
+        raise ConfigError(tree.robot_name, 'urdf', None, 'the URDF must be read from a file '
+                          '(read_urdf): its mesh paths are relative to it')
     keep = tree.below(base)
     root = copy.deepcopy(tree.element)
     changed = base != tree.root
     if changed:
         for el in list(root):
             if ((el.tag == 'link' and el.get('name') not in keep)
-                    or (el.tag == 'joint' and (el.find('child').get('link') not in keep
-                                               or el.find('child').get('link') == base))):
+                    or (el.tag == 'joint'
+                        and tree.joints[el.get('name', '')].child not in keep - {base})):
                 root.remove(el)
     links = {el.get('name'): el for el in root.findall('link')}
     for mesh in tree.meshes:
         if mesh.link not in links:
             continue                     # cut away with the links above the base
-        el = links[mesh.link].findall(mesh.part)[mesh.index].find('geometry/mesh')
+        mesh_el = links[mesh.link].findall(mesh.part)[mesh.index].find('geometry/mesh')
+        assert mesh_el is not None         # tree.meshes lists the mesh elements there are
         path = resolver.resolve(mesh.filename, f'link {mesh.link} {mesh.part}[{mesh.index}]')
         new = 'file://' + str(path)
         if new != mesh.filename:
-            el.set('filename', new)
+            mesh_el.set('filename', new)
             changed = True
     if not changed:
         return tree.path

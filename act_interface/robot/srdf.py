@@ -31,12 +31,12 @@ def read_disabled_pairs(path: pathlib.Path, links: set[str],
     if root.tag != 'robot':
         raise ConfigError(source, 'srdf', str(path),
                           f'the root element is <{root.tag}>, an SRDF has <robot>')
-    pairs = set()
+    pairs: set[tuple[str, str]] = set()
     for el in root.iter('disable_collisions'):
-        a, b = el.get('link1'), el.get('link2')
+        a, b = el.get('link1', ''), el.get('link2', '')
         for link in (a, b):
             if link not in links:
                 raise ConfigError(source, 'srdf', link, f'{path.name}: <disable_collisions> '
                                   f'names link {link!r}, which the URDF does not have')
-        pairs.add(tuple(sorted((a, b))))
+        pairs.add((min(a, b), max(a, b)))
     return tuple(sorted(pairs))

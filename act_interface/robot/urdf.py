@@ -19,7 +19,7 @@ import pathlib
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, NoReturn
 
 import numpy as np
 
@@ -44,7 +44,7 @@ class UrdfError(ActValueError):
         link the config names).
     """
 
-    def __init__(self, where: str, reason: str, value=None, key: str = 'urdf'):
+    def __init__(self, where: str, reason: str, value: object = None, key: str = 'urdf'):
         super().__init__(f'{where}: {reason}')
         self.reason, self.value, self.key = reason, value, key
 
@@ -72,8 +72,8 @@ class UrdfJoint:
     type: str
     parent: str
     child: str
-    xyz: tuple[float, float, float]
-    rpy: tuple[float, float, float]
+    xyz: tuple[float, ...]
+    rpy: tuple[float, ...]
     origin: np.ndarray
     axis: np.ndarray
     lower: float
@@ -109,7 +109,7 @@ class _Parser:
     def __init__(self, where: str):
         self.where = where
 
-    def fail(self, value, reason: str, key: str = 'urdf'):
+    def fail(self, value: object, reason: str, key: str = 'urdf') -> NoReturn:
         raise UrdfError(self.where, reason, value, key)
 
     def floats(self, el, attr: str, default: tuple, joint: str) -> tuple[float, ...]:
@@ -158,12 +158,13 @@ class _Parser:
         mimic = None
         mimic_el = el.find('mimic')
         if mimic_el is not None:
-            if not mimic_el.get('joint'):
+            leader = mimic_el.get('joint')
+            if not leader:
                 self.fail(name, f'joint {name}: <mimic> needs joint="the joint it follows"')
-            mimic = Mimic(mimic_el.get('joint'),
+            mimic = Mimic(leader,
                           self.floats(mimic_el, 'multiplier', (1.0,), name)[0],
                           self.floats(mimic_el, 'offset', (0.0,), name)[0])
-        return UrdfJoint(name, jtype, parent.get('link'), child.get('link'), xyz, rpy,
+        return UrdfJoint(name, jtype, parent.get('link', ''), child.get('link', ''), xyz, rpy,
                          transform(rpy_to_matrix(*rpy), xyz), axis, lower, upper, velocity,
                          effort, mimic)
 
@@ -222,7 +223,7 @@ class UrdfTree:
         self.meshes: list[UrdfMesh] = []
         self.solid_links: set[str] = set()
         for link in element.findall('link'):
-            name = link.get('name')
+            name = link.get('name', '')
             if link.find('collision') is not None:
                 self.solid_links.add(name)
             for part in ('visual', 'collision'):
