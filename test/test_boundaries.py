@@ -229,13 +229,21 @@ def test_the_layer_scan_sees_imports():
 def import_graph() -> dict[str, set[str]]:
     """``module -> the act_interface modules it imports`` (at any depth, lazily too):
     ``from act_interface.robot import defaults`` names the module ``act_interface.robot.defaults``,
-    ``from act_interface.robot import load_config`` the package ``act_interface.robot``."""
+    ``from act_interface.robot import load_config`` the package ``act_interface.robot``.
+    Imports under ``if TYPE_CHECKING:`` are left out: they never run (the type checker's
+    only), so they make no cycle; the layer table still applies to them."""
     modules = {_module_name(p): p for p in PACKAGE.rglob('*.py')}
     graph = {}
     for name, path in modules.items():
         package = name if path.name == '__init__.py' else name.rsplit('.', 1)[0]
         targets = set()
-        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        tree = ast.parse(path.read_text(), filename=str(path))
+        type_only = {id(inner) for node in ast.walk(tree)
+                     if isinstance(node, ast.If) and ast.unparse(node.test) == 'TYPE_CHECKING'
+                     for stmt in node.body for inner in ast.walk(stmt)}
+        for node in ast.walk(tree):
+            if id(node) in type_only:
+                continue
             found = []
             if isinstance(node, ast.Import):
                 found = [a.name for a in node.names]

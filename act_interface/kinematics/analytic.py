@@ -21,13 +21,25 @@ All angles in rad, lengths in m; rotations about fixed base axes use geometry.ro
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 
+from act_interface.geometry import FloatArray, VectorLike
 from act_interface.kinematics import rot3
 
-__all__ = ['Geometry', 'GeometryMismatch', 'PlanarArmSolver', 'ScaraSolver', 'SrsSolver', 'cross',
-           'swivel_angle']
+if TYPE_CHECKING:
+    from act_interface.kinematics.decomposed import DecomposedSolver
+    from act_interface.kinematics.redundant import LockedJointSolver
+
+__all__ = ['Branches', 'ClosedFormSolver', 'Geometry', 'GeometryMismatch', 'PlanarArmSolver',
+           'ScaraSolver', 'SrsSolver', 'cross', 'swivel_angle']
+
+#: what a closed form returns: every candidate joint vector (lists of floats) and the
+#: geometric miss (m) when there is none
+Branches = tuple[list[list[float]], float]
 
 TWO_PI = 2.0 * math.pi
 EPS_GEOM = 1e-9     # structure checks (m, rad)
@@ -54,7 +66,7 @@ def _ry2(v, t):
     return (v[0] * c + v[1] * s, -v[0] * s + v[1] * c)
 
 
-def cross(a, b) -> np.ndarray:
+def cross(a: VectorLike, b: VectorLike) -> FloatArray:
     """3-vector cross product (np.cross is slow on single vectors)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                      a[0] * b[1] - a[1] * b[0]])
@@ -71,14 +83,15 @@ class Geometry:
     :ivar kinds: 'R' or 'P'; :ivar F0: flange pose (4x4) at q = 0.
     """
 
-    def __init__(self, axes, points, kinds, F0):
+    def __init__(self, axes: npt.ArrayLike, points: npt.ArrayLike, kinds: Sequence[str],
+                 F0: npt.ArrayLike):
         self.axis = np.asarray(axes, dtype=float)
         self.point = np.asarray(points, dtype=float)
         self.kinds = list(kinds)
         self.F0 = np.asarray(F0, dtype=float)
         self.n = len(self.kinds)
 
-    def parallel(self, i: int, v, tol=EPS_GEOM) -> float:
+    def parallel(self, i: int, v: VectorLike, tol: float = EPS_GEOM) -> float:
         """Sign (+1/-1) of the axis of joint ``i`` along ``v``; GeometryMismatch if not parallel."""
         d = float(np.dot(self.axis[i], v))
         if abs(abs(d) - 1.0) > tol:
@@ -147,7 +160,7 @@ def _frame_P(a, b):
 class ScaraSolver:
     """R, R, P, R SCARA, all axes vertical."""
 
-    def __init__(self, g: Geometry):
+    def __init__(self, g: Geometry) -> None:
         if g.kinds != ['R', 'R', 'P', 'R']:
             raise GeometryMismatch('not R, R, P, R')
         z = np.array([0.0, 0.0, 1.0])
@@ -166,10 +179,11 @@ class ScaraSolver:
         self.z0 = float(F0[2, 3])
         self.R0 = F0[:3, :3].copy()
 
-    def reach(self):
+    def reach(self) -> tuple[float, float]:
         return abs(self.a1 - self.a2), self.a1 + self.a2
 
-    def solve(self, p_flange, phi, seed):
+    def solve(self, p_flange: VectorLike, phi: float,
+              seed: VectorLike) -> tuple[list[list[float]], float]:
         """Flange position ``p_flange`` and flange yaw angle ``phi`` (R = Rz(phi) R0).
 
         :returns: (candidates, planar_miss_m)
@@ -207,7 +221,7 @@ class PlanarArmSolver:
     frame, ``W = p_F + R_F c_f``.
     """
 
-    def __init__(self, g: Geometry):
+    def __init__(self, g: Geometry) -> None:
         n = g.n
         if n not in (5, 6) or g.kinds != ['R'] * n:
             raise GeometryMismatch('not a 5/6-axis revolute arm')
@@ -290,14 +304,14 @@ class PlanarArmSolver:
         return W
 
     # posture helpers (pure functions of q) -------------------------------------------
-    def wrist_forward(self, q) -> float:
+    def wrist_forward(self, q: VectorLike) -> float:
         """x of W - S along the arm's forward direction (>= 0: righty)."""
         th = self.s3 * q[2]
         f = _ry2(self.f0, th)
         K = (self.u0[0] + f[0], self.u0[1] + f[1])
         return _ry2(K, self.s2 * q[1])[0]
 
-    def elbow_side(self, q) -> float:
+    def elbow_side(self, q: VectorLike) -> float:
         """cross(W - S, E - S) in the arm plane (> 0: elbow above)."""
         return _cross2(_ry2(self.f0, self.s3 * q[2]), self.u0)
 
@@ -342,7 +356,8 @@ class PlanarArmSolver:
                 out.append((t1, t2, th))
         return out, (0.0 if out else miss)
 
-    def solve6(self, T_flange, seed):
+    def solve6(self, T_flange: FloatArray,
+               seed: VectorLike) -> tuple[list[list[float]], float]:
         """Every branch of a flange pose (4x4): ``(list of joint lists, miss_m)``."""
         R, p = rot3.pose_rows(T_flange)
         cf = self._cf
@@ -360,7 +375,8 @@ class PlanarArmSolver:
                 out.append([s1 * t1, s2 * t2, s3 * th, q4, q5, q6])
         return out, miss
 
-    def solve5(self, p_flange, x_dir, seed):
+    def solve5(self, p_flange: VectorLike, x_dir: VectorLike,
+               seed: VectorLike) -> tuple[list[list[float]], float]:
         """Flange position and the direction of the flange X axis (rotation about it free)."""
         out = []
         px, py, pz = (float(v) for v in p_flange)
@@ -403,7 +419,7 @@ class PlanarArmSolver:
 class SrsSolver:
     """7-axis S-R-S arm parametrised by the swivel angle of the elbow."""
 
-    def __init__(self, g: Geometry):
+    def __init__(self, g: Geometry) -> None:
         if g.n != 7 or g.kinds != ['R'] * 7:
             raise GeometryMismatch('not a 7-axis revolute arm')
         z = np.array([0.0, 0.0, 1.0])
@@ -446,7 +462,7 @@ class SrsSolver:
         self._PT = self.P.T.tolist()
 
     @staticmethod
-    def reference(u) -> np.ndarray:
+    def reference(u: VectorLike) -> FloatArray:
         """Swivel reference: the upward direction perpendicular to the unit S->W vector ``u``.
 
         Zero swivel = the elbow in the vertical plane through S->W, on its upper side.  When
@@ -454,7 +470,8 @@ class SrsSolver:
         """
         return np.array(_reference(u))
 
-    def solve(self, T_flange, psi, seed):
+    def solve(self, T_flange: FloatArray, psi: float,
+              seed: VectorLike) -> tuple[list[list[float]], float]:
         """All (up to 8) joint vectors of a flange pose at swivel ``psi``; returns (list, miss)."""
         R, p = rot3.pose_rows(T_flange)
         W = rot3.times(R, self._cf)
@@ -536,7 +553,7 @@ def _closest_point_on_axis(p, a, p_other, a_other):
     return p + t * a
 
 
-def swivel_angle(S, E, W) -> float:
+def swivel_angle(S: VectorLike, E: VectorLike, W: VectorLike) -> float:
     """Swivel angle (rad) of the elbow E about the line S -> W (see SrsSolver.reference)."""
     sx, sy, sz = (float(v) for v in S)
     sw = (float(W[0]) - sx, float(W[1]) - sy, float(W[2]) - sz)
@@ -551,3 +568,9 @@ def swivel_angle(S, E, W) -> float:
         return 0.0   # arm straight: the swivel is undefined, report 0
     v0 = _reference(u)
     return math.atan2(rot3.dot(rot3.cross(v0, e), u), rot3.dot(v0, e))
+
+
+#: any closed-form solver an arm can get (:func:`~act_interface.kinematics.kinematics.
+#: choose_solver`); a string, as the last two are built on this module
+ClosedFormSolver: TypeAlias = ('ScaraSolver | PlanarArmSolver | SrsSolver | DecomposedSolver'
+                               ' | LockedJointSolver')

@@ -10,11 +10,18 @@ swivel (or the nearest feasible swivel when it is free).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from act_interface import geometry as geo
 from act_interface.errors import ActValueError
+from act_interface.kinematics.analytic import Branches, PlanarArmSolver, SrsSolver
+from act_interface.kinematics.decomposed import DecomposedSolver
+from act_interface.kinematics.redundant import LockedJointSolver
+
+if TYPE_CHECKING:
+    from act_interface.kinematics.ik import IkSolver, IkTarget
 
 __all__ = ['SWIVEL_STEP', 'closed_form', 'needs_numeric']
 
@@ -31,14 +38,14 @@ def _yaw_only(T_rb) -> bool:
     return abs(T_rb[2, 2] - 1.0) < 1e-12
 
 
-def needs_numeric(solver, pb) -> bool:
+def needs_numeric(solver: IkSolver, pb: IkTarget) -> bool:
     """Whether the closed form does not cover this offset combination exactly."""
     if solver.spec.kind == 'scara':
         return not _yaw_only(pb.T_rb)
     return False
 
 
-def closed_form(solver, pb):
+def closed_form(solver: IkSolver, pb: IkTarget) -> Branches:
     """Every closed-form candidate of the target: ``(candidates, geometric_miss_m)``."""
     a = solver.analytic
     if a is None:
@@ -47,15 +54,19 @@ def closed_form(solver, pb):
     if solver.spec.kind == 'scara':
         return _scara(a, pb)
     if n == 5:
+        assert isinstance(a, PlanarArmSolver)     # the only 5-axis closed form
         if pb.T_tf is None or np.array_equal(pb.T_tf, np.eye(4)):
             return a.solve5(pb.T_ft[:3, 3], pb.T_ft[:3, 0], pb.q_cur)
         return _five_axis_offset(solver, pb)
     if n == 6:
+        assert isinstance(a, PlanarArmSolver | DecomposedSolver)
         return a.solve6(pb.T_ft, pb.q_cur)
+    assert isinstance(a, SrsSolver | LockedJointSolver)
     # 7-axis
     if not pb.free:
+        assert pb.elbow is not None             # IkSolver.target: no elbow frees the swivel
         return a.solve(pb.T_ft, float(pb.elbow), pb.q_cur)
-    if hasattr(a, 'solve_free'):      # J7 the parameter (LockedJointSolver)
+    if isinstance(a, LockedJointSolver):      # J7 the parameter
         return a.solve_free(pb.T_ft, pb.q_cur, lambda c: solver.select(
             c, pb.q_cur, pb.lim, pb.want, pb.mask)[0])
     return _swivel_search(solver, pb)

@@ -21,11 +21,13 @@ frame is known and the six-axis closed form gives J1-J6
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import eaik.pybindings.EAIK as eaik
 import numpy as np
 
-from act_interface.kinematics.analytic import Geometry, GeometryMismatch
+from act_interface.geometry import FloatArray, VectorLike
+from act_interface.kinematics.analytic import Branches, Geometry, GeometryMismatch
 
 __all__ = ['SNAP_M', 'SNAP_RAD', 'DecomposedSolver', 'spherical_wrist_approximation',
            'snap_geometry']
@@ -51,7 +53,8 @@ def _line_distance(p1, a1, p2, a2) -> tuple[float, np.ndarray]:
     return abs(float(w @ n)), -(w @ n) * n
 
 
-def snap_geometry(g: Geometry, tol_rad: float = SNAP_RAD, tol_m: float = SNAP_M):
+def snap_geometry(g: Geometry, tol_rad: float = SNAP_RAD,
+                  tol_m: float = SNAP_M) -> tuple[Geometry, float]:
     """The chain with near-exact structure made exact.
 
     Axis components below ``tol_rad`` become 0; axes within ``tol_rad`` of parallel become
@@ -199,7 +202,7 @@ class DecomposedSolver:
         self._R0T4[:3, :3] = self.R0T
         self._R0T_rows = self.R0T.tolist()
 
-    def solve_tip(self, T_tip: np.ndarray, least_squares: bool = False):
+    def solve_tip(self, T_tip: np.ndarray, least_squares: bool = False) -> Branches:
         """Every branch placing the end frame at ``T_tip`` (4x4, base frame).
 
         :param least_squares: also return EAIK's least-squares answers (seeds of a search).
@@ -210,14 +213,14 @@ class DecomposedSolver:
         """
         return self.solve_eaik(T_tip @ self._R0T4, least_squares)   # a new array per call
 
-    def eaik_frame(self, R_tip, p_tip) -> np.ndarray:
+    def eaik_frame(self, R_tip: Sequence[VectorLike], p_tip: VectorLike) -> FloatArray:
         """EAIK's end frame (4x4) of an end frame given as rotation rows and a position."""
         (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = self._R0T_rows
         return np.array([[r[0] * a0 + r[1] * b0 + r[2] * c0, r[0] * a1 + r[1] * b1 + r[2] * c1,
                           r[0] * a2 + r[1] * b2 + r[2] * c2, p] for r, p in zip(R_tip, p_tip)]
                         + [[0.0, 0.0, 0.0, 1.0]])
 
-    def solve_eaik(self, T: np.ndarray, least_squares: bool = False):
+    def solve_eaik(self, T: np.ndarray, least_squares: bool = False) -> Branches:
         """:meth:`solve_tip` of EAIK's end frame ``T`` (:meth:`eaik_frame`)."""
         sol = self._robot.calculate_IK(T)
         Q = sol.Q.tolist()
@@ -245,13 +248,14 @@ class DecomposedSolver:
                 keep.append(q)
         return keep, (0.0 if keep else miss)
 
-    def tip_pose(self, q) -> np.ndarray:
+    def tip_pose(self, q: VectorLike) -> FloatArray:
         """End frame of the (snapped / approximated) chain at ``q`` (4x4, base frame)."""
         T = self._robot.fwdkin(np.asarray(q, dtype=float)[:6])
         T[:3, :3] = T[:3, :3] @ self.R0T.T
         return T
 
-    def solve6(self, T_flange, seed, least_squares: bool = False):
+    def solve6(self, T_flange: FloatArray, seed: VectorLike,
+               least_squares: bool = False) -> Branches:
         """Candidates of a flange pose (the :class:`~act_interface.kinematics.analytic.
         PlanarArmSolver` interface): ``(list of joint vectors, miss_m)``."""
         return self.solve_tip(T_flange, least_squares)

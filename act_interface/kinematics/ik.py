@@ -11,16 +11,20 @@ limits (:class:`~act_interface.motion.JointLimits`), nearest the current joints 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from act_interface import geometry as geo
 from act_interface.errors import ActValueError, NotSupportedError, UnreachableError
+from act_interface.geometry import FloatArray, VectorLike
 from act_interface.kinematics import candidates, lapack
+from act_interface.kinematics.decomposed import DecomposedSolver
 from act_interface.kinematics.model import ArmModel
 from act_interface.kinematics.posture import Postures, posture_mask
-from act_interface.kinematics.selection import LIMIT_TOL, Selector
+from act_interface.kinematics.selection import LIMIT_TOL, Selected, Selector
 from act_interface.kinematics.swivel import newton_pose_swivel
 from act_interface.kinematics.tasks import Task
 from act_interface.motion import JointLimits
@@ -113,7 +117,7 @@ class IkSolver:
     """IK of one arm on its task (see the module docstring)."""
 
     def __init__(self, model: ArmModel, spec: KindSpec, task: Task | None, postures: Postures,
-                 units: Units, seeder=None):
+                 units: Units, seeder: DecomposedSolver | None = None) -> None:
         cfg = model.cfg
         self.cfg = cfg
         self.n = model.n
@@ -128,7 +132,8 @@ class IkSolver:
         self.revolute = np.array([k == REVOLUTE for k in cfg.joint_kinds])
         self._vmax = cfg.max_speeds
         self.selector = Selector(self.revolute, cfg.max_speeds, postures.posture)
-        self._flags = {}          # struct_flag -> (want, swivel free, mask), validated once
+        # struct_flag -> (want, swivel free, mask), validated once
+        self._flags: dict[int, tuple[int, bool, int]] = {}
         kinds = cfg.joint_kinds
         self.soft_limits = JointLimits(cfg.soft_limits, cfg.joint_names,
                                        units.joint_scales(kinds), units.joint_unit_names(kinds))
@@ -137,7 +142,7 @@ class IkSolver:
             self._cart_A = g.axis.T.copy()          # flange = F0 + A q
             self._cart_F0 = g.F0.copy()
 
-    def limits_of(self, limits) -> JointLimits:
+    def limits_of(self, limits: JointLimits | npt.ArrayLike | None) -> JointLimits:
         """The joint limits of a call: the config's soft limits or an (n, 2) array."""
         if limits is None:
             return self.soft_limits
@@ -146,31 +151,40 @@ class IkSolver:
         return self.soft_limits.with_array(limits)
 
     # ------------------------------------------------------------------ kept residual
-    def residual(self, q, T_t, T_tf, T_rb):
+    def residual(self, q: VectorLike, T_t: FloatArray, T_tf: FloatArray | None,
+                 T_rb: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Kept residual ``e`` (target - current) and its Jacobian, base frame."""
         T, Jv, Jw = self.model.control_point(q, T_tf)
+        assert self.task is not None            # the 1-axis robot has no Cartesian target
         return self.task.residual(T, T_t, Jv, Jw, T_rb)
 
-    def miss(self, q, T_t, T_tf, T_rb) -> tuple[float, float]:
+    def miss(self, q: VectorLike, T_t: FloatArray, T_tf: FloatArray | None,
+             T_rb: FloatArray) -> tuple[float, float]:
         """Kept (position, rotation) error of ``q`` against a base-frame target."""
+        assert self.task is not None            # the 1-axis robot has no Cartesian target
         return self.task.miss(self.model.tcp_in_base(q, T_tf), T_t, T_rb)
 
-    def meets(self, q, T_t, T_tf, T_rb) -> bool:
+    def meets(self, q: VectorLike, T_t: FloatArray, T_tf: FloatArray | None,
+              T_rb: FloatArray) -> bool:
         pe, re = self.miss(q, T_t, T_tf, T_rb)
         return pe <= POS_TOL and re <= ROT_TOL
 
-    def kept_error(self, q, tcp_in_robot, robot_in_base=None, tcp_in_flange=None):
+    def kept_error(self, q: VectorLike, tcp_in_robot: FloatArray,
+                   robot_in_base: FloatArray | None = None,
+                   tcp_in_flange: FloatArray | None = None) -> tuple[float, float]:
         """(position_error_m, rotation_error_rad) of the components the kind keeps."""
         if robot_in_base is None:
             return self.miss(q, np.asarray(tcp_in_robot, dtype=float), tcp_in_flange, _EYE4)
         return self.miss(q, robot_in_base @ tcp_in_robot, tcp_in_flange, robot_in_base)
 
-    def lm(self, q0, T_t, T_tf, T_rb, lim: JointLimits | None, iters=60, clip=True):
+    def lm(self, q0: VectorLike, T_t: FloatArray, T_tf: FloatArray | None, T_rb: FloatArray,
+           lim: JointLimits | None, iters: int = 60,
+           clip: bool = True) -> tuple[FloatArray, float]:
         """Levenberg-Marquardt on the kept residual; returns (q, |e|)."""
         q = np.array(q0, dtype=float)
-        clip = clip and lim is not None
-        if clip:
-            q = np.clip(q, lim.lower, lim.upper)
+        bounds = lim if clip else None
+        if bounds is not None:
+            q = np.clip(q, bounds.lower, bounds.upper)
         e, J = self.residual(q, T_t, T_tf, T_rb)
         err = float(e @ e)
         lam = 1e-6
@@ -185,8 +199,8 @@ class IkSolver:
             while True:
                 dq = lapack.solve(H + lam * (eye + np.diag(np.diag(H))), g)
                 qn = q + dq
-                if clip:
-                    qn = np.clip(qn, lim.lower, lim.upper)
+                if bounds is not None:
+                    qn = np.clip(qn, bounds.lower, bounds.upper)
                 en, Jn = self.residual(qn, T_t, T_tf, T_rb)
                 errn = float(en @ en)
                 if errn < err:
@@ -212,12 +226,13 @@ class IkSolver:
         up = rev & (Q < lo) & (Q + TWO_PI <= hi)
         return np.where(up, Q + TWO_PI, Q)
 
-    def distance(self, C, q_ref) -> np.ndarray:
+    def distance(self, C: FloatArray, q_ref: FloatArray) -> FloatArray:
         """Time-like distance: max |dq| / v_max (the PTP duration), Euclidean as tie-break."""
         r = np.abs(C - q_ref) / self._vmax
         return r.max(axis=-1) + 1e-3 * r.sum(axis=-1)
 
-    def select(self, cands, q_ref, lim: JointLimits, want, mask):
+    def select(self, cands: Sequence[VectorLike], q_ref: VectorLike, lim: JointLimits,
+               want: int, mask: int) -> Selected:
         """Best candidate: in the branch, inside the limits, nearest q_ref (see
         :meth:`~act_interface.kinematics.selection.Selector.select`).
 
@@ -230,7 +245,8 @@ class IkSolver:
         return lim.violation(q).max() <= LIMIT_TOL
 
     # ------------------------------------------------------------------ errors, results
-    def unreachable(self, pos_miss, rot_miss, what) -> UnreachableError:
+    def unreachable(self, pos_miss: float, rot_miss: float,
+                    what: str) -> UnreachableError:
         L = self.units.length
         A = self.units.angle
         msg = (f'{self.cfg.name}: the target is out of reach{what}: the best solution misses '
@@ -239,7 +255,9 @@ class IkSolver:
             msg += f' and the orientation by {rot_miss * A:.4g} {self.units.angle_name}'
         return UnreachableError(msg, position_miss_m=pos_miss, rotation_miss_rad=rot_miss)
 
-    def result(self, q, T_c, T_rb, T_tf, errors=None) -> IkResult:
+    def result(self, q: FloatArray, T_c: FloatArray, T_rb: FloatArray | None,
+               T_tf: FloatArray | None,
+               errors: tuple[float, float] | None = None) -> IkResult:
         """The :class:`IkResult` of ``q`` (``errors``: its kept errors when just measured)."""
         pe, re = self.kept_error(q, T_c, T_rb, T_tf) if errors is None else errors
         return IkResult(q=q, position_error_m=pe, rotation_error_rad=re,
@@ -252,8 +270,10 @@ class IkSolver:
             raise NotSupportedError(f'{self.cfg.name}: a 1-axis robot has no Cartesian motion '
                                     '(use movePTPJointAbs / movePTPJointRel)')
 
-    def target(self, tcp_in_robot, q_current, struct_flag, elbow, robot_in_base,
-               tcp_in_flange, limits) -> IkTarget:
+    def target(self, tcp_in_robot: npt.ArrayLike, q_current: npt.ArrayLike, struct_flag: int,
+               elbow: float | None, robot_in_base: npt.ArrayLike | None,
+               tcp_in_flange: npt.ArrayLike | None,
+               limits: JointLimits | npt.ArrayLike | None) -> IkTarget:
         """Validate the arguments of :meth:`ik` into an :class:`IkTarget`."""
         T_c = _as_pose(tcp_in_robot, 'tcp_in_robot', self.spec.keeps_rotation)
         if robot_in_base is None:
@@ -286,8 +306,10 @@ class IkSolver:
                 self._flags[struct_flag] = hit
         return hit
 
-    def ik(self, tcp_in_robot, q_current, struct_flag=0, elbow=0.0, robot_in_base=None,
-           tcp_in_flange=None, limits=None) -> IkResult:
+    def ik(self, tcp_in_robot: npt.ArrayLike, q_current: npt.ArrayLike, struct_flag: int = 0,
+           elbow: float | None = 0.0, robot_in_base: npt.ArrayLike | None = None,
+           tcp_in_flange: npt.ArrayLike | None = None,
+           limits: JointLimits | npt.ArrayLike | None = None) -> IkResult:
         """Joint values reaching ``tcp_in_robot`` with the kind's kept components (see
         :meth:`act_interface.kinematics.Kinematics.ik`)."""
         self._no_cartesian()
@@ -295,6 +317,7 @@ class IkSolver:
                          tcp_in_flange, limits)
         if self.spec.kind == 'cartesian':
             return self._ik_cartesian(pb)
+        cands: Sequence[VectorLike]
         cands, miss = candidates.closed_form(self, pb)
         numeric = self.analytic is None or candidates.needs_numeric(self, pb)
         if numeric and cands:
@@ -360,6 +383,7 @@ class IkSolver:
 
     def _newton_swivel(self, q, pb: IkTarget, steps=8):
         """Newton on the pose and the swivel together (7 x 7); ``None`` if not converged."""
+        assert pb.elbow is not None             # called with the swivel given
         return newton_pose_swivel(self.model, pb.T_ft, float(pb.elbow), q, steps,
                                   max_step=math.inf)
 
@@ -393,8 +417,8 @@ class IkSolver:
 
         seeds = []
         seeder = self.seeder
-        if seeder is None and hasattr(self.analytic, 'solve6') and \
-                getattr(self.analytic, 'deviation', 0.0) > 0.0:
+        if seeder is None and isinstance(self.analytic, DecomposedSolver) and \
+                self.analytic.deviation > 0.0:
             seeder = self.analytic
         if seeder is not None:
             # the approximate arm's branches (and least-squares answers), nearest first
@@ -433,8 +457,10 @@ class IkSolver:
         return self.result(q, geo.inv_transform(pb.T_rb) @ pb.T_t, pb.T_rb, T_tf)
 
     # ------------------------------------------------------------------ path following
-    def ik_track(self, tcp_in_robot, q_seed, elbow=None, robot_in_base=None,
-                 tcp_in_flange=None, limits=None) -> IkResult:
+    def ik_track(self, tcp_in_robot: npt.ArrayLike, q_seed: npt.ArrayLike,
+                 elbow: float | None = None, robot_in_base: npt.ArrayLike | None = None,
+                 tcp_in_flange: npt.ArrayLike | None = None,
+                 limits: JointLimits | npt.ArrayLike | None = None) -> IkResult:
         """Local solve from a nearby seed (see :meth:`act_interface.kinematics.Kinematics.
         ik_track`)."""
         if self.task is None:

@@ -13,7 +13,14 @@ SI inside (m, rad); the only ACT units here are in error messages (through
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
+import numpy.typing as npt
+
+from act_interface.geometry import FloatArray, VectorLike
 from act_interface.kinematics.analytic import (
+    ClosedFormSolver,
+    Geometry,
     GeometryMismatch,
     PlanarArmSolver,
     ScaraSolver,
@@ -29,7 +36,8 @@ from act_interface.kinematics.model import ArmModel
 from act_interface.kinematics.posture import Postures
 from act_interface.kinematics.redundant import LockedJointSolver
 from act_interface.kinematics.tasks import task_for
-from act_interface.robot import RobotConfig, kind_of
+from act_interface.motion import JointLimits
+from act_interface.robot import KindSpec, RobotConfig, kind_of
 from act_interface.units import Units
 
 __all__ = ['Kinematics', 'choose_solver']
@@ -49,7 +57,8 @@ def _first(attempts):
     return None, None, failed
 
 
-def choose_solver(spec, geometry):
+def choose_solver(spec: KindSpec, geometry: Geometry
+                  ) -> tuple[ClosedFormSolver | None, str, str]:
     """The IK solver of an arm: ``(closed-form solver or None, name, reason)``.
 
     The families are tried in order (docs/kinematics.md, "Solvers"): the project's own
@@ -62,7 +71,7 @@ def choose_solver(spec, geometry):
     snapped, dev = snap_geometry(geometry)
     approx = (f' (URDF values snapped by {dev:.2g}, refined on the real model)'
               if dev > 0.0 else '')
-    attempts = []
+    attempts: list[tuple[str, Callable[[], ClosedFormSolver]]] = []
     if spec.kind == 'scara':
         attempts = [('closed form: SCARA', lambda: ScaraSolver(geometry)),
                     ('closed form: SCARA' + approx, lambda: ScaraSolver(snapped))]
@@ -91,7 +100,7 @@ def choose_solver(spec, geometry):
                                           else '; '.join(failed))
 
 
-def numeric_seeder(spec, geometry):
+def numeric_seeder(spec: KindSpec, geometry: Geometry) -> DecomposedSolver | None:
     """Closed-form seeds for the numerical IK of a 6-axis arm without a closed form: the
     branches of the same arm with a spherical wrist through its J4 / J5 crossing, or
     ``None``."""
@@ -130,7 +139,7 @@ class Kinematics(ArmModel):
     :ivar solver_reason: why: the structure found, or why each closed form did not apply.
     """
 
-    def __init__(self, cfg: RobotConfig, units: Units | None = None):
+    def __init__(self, cfg: RobotConfig, units: Units | None = None) -> None:
         super().__init__(cfg)
         self.units = units or Units('mm_deg')
         self.kind = cfg.kind
@@ -151,11 +160,11 @@ class Kinematics(ArmModel):
         self._revolute = self.solver.revolute
 
     # ------------------------------------------------------------------ posture, elbow
-    def posture(self, q) -> int:
+    def posture(self, q: VectorLike) -> int:
         """struct_flag bits of ``q`` (see :meth:`Postures.posture`)."""
         return self.postures.posture(q)
 
-    def elbow_angle(self, q) -> float:
+    def elbow_angle(self, q: VectorLike) -> float:
         """Swivel angle of the elbow (rad, 7-axis; 0 for other kinds)."""
         return self.postures.elbow_angle(q)
 
@@ -164,12 +173,16 @@ class Kinematics(ArmModel):
         return self.spec.supports(op)
 
     # ------------------------------------------------------------------ IK
-    def kept_error(self, q, tcp_in_robot, robot_in_base=None, tcp_in_flange=None):
+    def kept_error(self, q: VectorLike, tcp_in_robot: FloatArray,
+                   robot_in_base: FloatArray | None = None,
+                   tcp_in_flange: FloatArray | None = None) -> tuple[float, float]:
         """(position_error_m, rotation_error_rad) of the components the kind keeps."""
         return self.solver.kept_error(q, tcp_in_robot, robot_in_base, tcp_in_flange)
 
-    def ik(self, tcp_in_robot, q_current, struct_flag=0, elbow=0.0, robot_in_base=None,
-           tcp_in_flange=None, limits=None) -> IkResult:
+    def ik(self, tcp_in_robot: npt.ArrayLike, q_current: npt.ArrayLike, struct_flag: int = 0,
+           elbow: float | None = 0.0, robot_in_base: npt.ArrayLike | None = None,
+           tcp_in_flange: npt.ArrayLike | None = None,
+           limits: JointLimits | npt.ArrayLike | None = None) -> IkResult:
         """Joint values reaching ``tcp_in_robot`` with the kind's kept components.
 
         :param q_current: the current joints (SI): "nearest" refers to them.
@@ -187,8 +200,10 @@ class Kinematics(ArmModel):
         return self.solver.ik(tcp_in_robot, q_current, struct_flag, elbow, robot_in_base,
                               tcp_in_flange, limits)
 
-    def ik_track(self, tcp_in_robot, q_seed, elbow=None, robot_in_base=None,
-                 tcp_in_flange=None, limits=None) -> IkResult:
+    def ik_track(self, tcp_in_robot: npt.ArrayLike, q_seed: npt.ArrayLike,
+                 elbow: float | None = None, robot_in_base: npt.ArrayLike | None = None,
+                 tcp_in_flange: npt.ArrayLike | None = None,
+                 limits: JointLimits | npt.ArrayLike | None = None) -> IkResult:
         """Local solve from a nearby seed (path following: no branch jump).
 
         A few Newton steps on the kept residual; the 7-axis arm with a given ``elbow`` uses the

@@ -8,12 +8,14 @@ arm's base link (the URDF root may differ), ``robot`` the ACT robot coordinate s
 from __future__ import annotations
 
 import threading
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 import pinocchio as pin
 
 from act_interface import geometry as geo
 from act_interface.errors import ActValueError, NotSupportedError
+from act_interface.geometry import FloatArray, VectorLike
 from act_interface.kinematics.analytic import Geometry
 from act_interface.robot import RobotConfig
 from act_interface.units import PRISMATIC
@@ -28,7 +30,7 @@ class ArmModel:
     :ivar geometry: joint axes and points at q = 0 in the base frame (the analytic solvers').
     """
 
-    def __init__(self, cfg: RobotConfig):
+    def __init__(self, cfg: RobotConfig) -> None:
         self.cfg = cfg
         self.n = cfg.axis_num
         full = pin.buildModelFromUrdf(str(cfg.urdf_path))
@@ -57,7 +59,7 @@ class ArmModel:
         self.geometry = self._extract_geometry()
 
     @property
-    def data(self):
+    def data(self) -> pin.Data:
         """Pinocchio data of the calling thread."""
         d = getattr(self._tls, 'data', None)
         if d is None:
@@ -69,7 +71,7 @@ class ArmModel:
         """Whether the config names shoulder, elbow and wrist links."""
         return None not in self._fid_sew
 
-    def q_model(self, q) -> np.ndarray:
+    def q_model(self, q: VectorLike) -> FloatArray:
         """ACT joint order -> Pinocchio's (checks the length)."""
         q = np.asarray(q, dtype=float)
         if q.shape != (self.n,):
@@ -85,7 +87,9 @@ class ArmModel:
         q0 = pin.neutral(m)
         pin.computeJointJacobians(m, d, q0)
         pin.framesForwardKinematics(m, d, q0)
-        axes, points, kinds = [], [], []
+        axes: list[FloatArray] = []
+        points: list[FloatArray] = []
+        kinds: list[str] = []
         for nm in self.cfg.joint_names:
             jid = m.getJointId(nm)
             col = m.joints[jid].idx_v
@@ -103,7 +107,7 @@ class ArmModel:
         return Geometry(axes, points, kinds, F0)
 
     # ------------------------------------------------------------------ forward kinematics
-    def flange_in_base(self, q) -> np.ndarray:
+    def flange_in_base(self, q: VectorLike) -> FloatArray:
         """Pose of the flange in the arm base frame (4x4)."""
         m, d = self.model, self.data
         pin.forwardKinematics(m, d, self.q_model(q))
@@ -111,12 +115,13 @@ class ArmModel:
         T = d.oMf[self._fid].homogeneous
         return T if self._base_identity else self._base_inv @ T
 
-    def tcp_in_base(self, q, tcp_in_flange=None) -> np.ndarray:
+    def tcp_in_base(self, q: VectorLike, tcp_in_flange: FloatArray | None = None) -> FloatArray:
         """Pose of the control point in the arm base frame (4x4)."""
         Tf = self.flange_in_base(q)
         return Tf @ tcp_in_flange if tcp_in_flange is not None else Tf
 
-    def tcp_in_robot(self, q, robot_in_base=None, tcp_in_flange=None) -> np.ndarray:
+    def tcp_in_robot(self, q: VectorLike, robot_in_base: FloatArray | None = None,
+                     tcp_in_flange: FloatArray | None = None) -> FloatArray:
         """Pose of the control point in the robot coordinate system (4x4)."""
         T = self.flange_in_base(q)
         if tcp_in_flange is not None:
@@ -125,7 +130,8 @@ class ArmModel:
             T = geo.inv_transform(robot_in_base) @ T
         return T
 
-    def jacobian(self, q, robot_in_base=None, tcp_in_flange=None) -> np.ndarray:
+    def jacobian(self, q: VectorLike, robot_in_base: FloatArray | None = None,
+                 tcp_in_flange: FloatArray | None = None) -> FloatArray:
         """(6, n) Jacobian ``[v; w]`` of the control point, axes of the robot frame."""
         m, d = self.model, self.data
         J = np.asarray(pin.computeFrameJacobian(m, d, self.q_model(q), self._fid,
@@ -145,7 +151,8 @@ class ArmModel:
             out = out[:, self._idx]
         return out
 
-    def control_point(self, q, tcp_in_flange=None):
+    def control_point(self, q: VectorLike, tcp_in_flange: FloatArray | None = None
+                      ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Control point pose and its Jacobian, base frame, from one Pinocchio call.
 
         :returns: ``(T, Jv, Jw)``: the 4x4 pose and the (3, n) linear / angular rows.
@@ -168,7 +175,8 @@ class ArmModel:
         T = Tf @ tcp_in_flange
         return T, Jv - geo.skew(T[:3, 3] - Tf[:3, 3]) @ Jw, Jw
 
-    def joint_points(self, q, attached) -> list[tuple[float, float, float]]:
+    def joint_points(self, q: VectorLike, attached: Sequence[tuple[int, VectorLike]]
+                     ) -> list[tuple[float, float, float]]:
         """Points fixed to joint frames, in the base frame at ``q`` (as float triples: the
         posture of every IK answer needs them, and numpy's overhead would be most of it).
 
@@ -188,7 +196,8 @@ class ArmModel:
                         r2[0] * x + r2[1] * y + r2[2] * z + r2[3]))
         return out
 
-    def attach_points(self, points) -> list[tuple[int, np.ndarray]]:
+    def attach_points(self, points: Iterable[tuple[int, VectorLike]]
+                      ) -> list[tuple[int, tuple[float, ...]]]:
         """Attach base-frame points at q = 0 to joint frames: ``(joint index, point)`` pairs
         for :meth:`joint_points` (a point on joint i's axis stays on it whatever q_i)."""
         m, d = self.model, self.data
@@ -202,7 +211,7 @@ class ArmModel:
             out.append((jid, tuple(float(v) for v in M.rotation.T @ (pw - M.translation))))
         return out
 
-    def sew_points(self, q):
+    def sew_points(self, q: VectorLike) -> list[FloatArray]:
         """Shoulder, elbow and wrist points (base frame) of an arm that names them."""
         if not self.has_sew_frames:
             raise NotSupportedError(f'{self.cfg.name} has no shoulder/elbow/wrist frames')
@@ -215,7 +224,8 @@ class ArmModel:
                        self._base_inv[:3, :3] @ M.translation + self._base_inv[:3, 3])
         return out
 
-    def sew_jacobians(self, q):
+    def sew_jacobians(self, q: VectorLike
+                      ) -> tuple[FloatArray, FloatArray, list[FloatArray], list[FloatArray]]:
         """The flange pose with its Jacobian, and the shoulder, elbow and wrist points with
         their position Jacobians, from one Pinocchio pass (Newton on pose and swivel).
 

@@ -11,7 +11,15 @@ import math
 import numpy as np
 
 from act_interface.errors import ActValueError
-from act_interface.kinematics.analytic import Geometry, PlanarArmSolver, cross, swivel_angle
+from act_interface.geometry import VectorLike
+from act_interface.kinematics.analytic import (
+    ClosedFormSolver,
+    Geometry,
+    PlanarArmSolver,
+    ScaraSolver,
+    cross,
+    swivel_angle,
+)
 from act_interface.kinematics.model import ArmModel
 from act_interface.kinematics.rot3 import dot
 from act_interface.robot.kinds import (
@@ -32,7 +40,7 @@ __all__ = ['ArmPlane', 'Postures', 'axis_sense', 'posture_mask']
 _Y = np.array([0.0, 1.0, 0.0])
 
 
-def axis_sense(axis) -> float:
+def axis_sense(axis: VectorLike) -> float:
     """+1 / -1: the sign of the axis's largest base component at q = 0 (a joint turning about
     -y counts as turning about +y with its value negated)."""
     a = np.asarray(axis, dtype=float)
@@ -64,7 +72,7 @@ class ArmPlane:
     (docs/kinematics.md).
     """
 
-    def __init__(self, model, g: Geometry):
+    def __init__(self, model: ArmModel, g: Geometry) -> None:
         a, p = g.axis, g.point
         self.h1 = a[0].copy()
         S = _nearest_on(p[1], a[1], p[0], a[0])
@@ -92,7 +100,7 @@ class ArmPlane:
         self._h, self._f0, self._hf0 = (tuple(float(x) for x in v)
                                         for v in (self.h1, self.f0, self.hf0))
 
-    def bits(self, q) -> int:
+    def bits(self, q: VectorLike) -> int:
         """Righty / lefty and above / below of ``q``."""
         pts = self.model.joint_points(q, self.attached)
         S, E, W = pts[:3]
@@ -109,7 +117,7 @@ class ArmPlane:
         bits |= ABOVE if wx * ez - wz * ex > 0 else BELOW
         return bits
 
-    def flip(self, q5) -> int:
+    def flip(self, q5: float) -> int:
         """No-flip / flip of a 6-axis J5 value (sign of sin(J5 - q5s), J5's sense)."""
         return NOFLIP if self.s5 * math.sin(q5 - self.q5s) >= 0 else FLIP
 
@@ -130,7 +138,8 @@ class Postures:
         branches where it exists).
     """
 
-    def __init__(self, model: ArmModel, spec: KindSpec, analytic=None):
+    def __init__(self, model: ArmModel, spec: KindSpec,
+                 analytic: ClosedFormSolver | None = None) -> None:
         self.model = model
         self.spec = spec
         self.analytic = analytic
@@ -142,7 +151,7 @@ class Postures:
         #: 7-axis: the senses of J2, J4, J6
         self.senses = [axis_sense(g.axis[i]) for i in (1, 3, 5)] if spec.swivel else None
 
-    def posture(self, q) -> int:
+    def posture(self, q: VectorLike) -> int:
         """struct_flag bits of ``q``: one bit of each pair meaningful for the kind.
 
         Definitions (docs/kinematics.md): SCARA righty = J2 turned counter-clockwise
@@ -160,15 +169,17 @@ class Postures:
         if not spec.posture_bits:
             return 0
         if spec.kind == 'scara':
-            s2 = a.s[1] if a is not None else 1.0
+            s2 = a.s[1] if isinstance(a, ScaraSolver) else 1.0
             return RIGHTY if s2 * q[1] >= 0 else LEFTY
         if spec.swivel:
             sg = self.senses
+            assert sg is not None                  # set for every swivel arm
             bits = RIGHTY if sg[0] * math.sin(q[1]) >= 0 else LEFTY
             bits |= ABOVE if sg[1] * math.sin(q[3]) >= 0 else BELOW
             bits |= NOFLIP if sg[2] * math.sin(q[5]) >= 0 else FLIP
             return bits
         if self.plane is None:
+            assert isinstance(a, PlanarArmSolver)   # the arm plane stands in for any other
             bits = RIGHTY if a.wrist_forward(q) >= 0 else LEFTY
             bits |= ABOVE if a.elbow_side(q) > 0 else BELOW
             if spec.axis_num == 6:
@@ -180,14 +191,14 @@ class Postures:
                 return bits | self.plane.flip(q[4])
         return bits | (NOFLIP if math.cos(q[4]) >= 0 else FLIP)
 
-    def elbow_angle(self, q) -> float:
+    def elbow_angle(self, q: VectorLike) -> float:
         """Swivel angle of the elbow (rad, 7-axis; 0 for other kinds)."""
         if not self.spec.swivel or not self.model.has_sew_frames:
             return 0.0
         S, E, W = self.model.sew_points(q)
         return swivel_angle(S, E, W)
 
-    def check_flag(self, struct_flag) -> tuple[int, bool]:
+    def check_flag(self, struct_flag: int) -> tuple[int, bool]:
         """Validate a requested struct_flag.
 
         :returns: ``(want, swivel_free)``: the posture bits meaningful for the kind, and

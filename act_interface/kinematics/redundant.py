@@ -15,13 +15,19 @@ catches feasible windows narrower than 20 deg).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from act_interface.geometry import FloatArray, VectorLike
 from act_interface.kinematics import rot3
-from act_interface.kinematics.analytic import Geometry, GeometryMismatch
+from act_interface.kinematics.analytic import Branches, Geometry, GeometryMismatch
 from act_interface.kinematics.decomposed import DecomposedSolver
 from act_interface.kinematics.swivel import newton_pose_swivel
+
+if TYPE_CHECKING:
+    from act_interface.kinematics.model import ArmModel
 
 __all__ = ['LockedJointSolver']
 
@@ -92,7 +98,7 @@ class _SewPoints:
     def __init__(self, model, g: Geometry):
         q0 = np.zeros(g.n)
         self.points = [np.asarray(p, dtype=float) for p in model.sew_points(q0)]
-        self.upto = []
+        self.upto: list[int] = []
         for p in self.points:
             # the number of joints that move the point: the first k whose motion moves it
             k = 0
@@ -125,7 +131,7 @@ class LockedJointSolver:
     :raises GeometryMismatch: J1-J6 (ending at the joint-7 frame) have no decomposition.
     """
 
-    def __init__(self, g: Geometry):
+    def __init__(self, g: Geometry) -> None:
         if g.n != 7 or g.kinds != ['R'] * 7:
             raise GeometryMismatch('not a 7-axis revolute arm')
         R0 = g.F0[:3, :3]
@@ -138,20 +144,21 @@ class LockedJointSolver:
         self._twin = _spherical_shoulder(g)
         self._h7 = tuple(float(v) for v in self.h7_local)
         self._c = tuple(float(v) for v in self.c)
-        self._swivel = None
+        self._swivel: Callable[[VectorLike], float] | None = None
 
-    def bind(self, swivel, model) -> None:
+    def bind(self, swivel: Callable[[VectorLike], float], model: ArmModel) -> None:
         """Give the swivel function ``swivel(q) -> rad`` (the posture's elbow angle) and the
         arm model (:class:`~act_interface.kinematics.model.ArmModel`, for Newton steps)."""
         self._swivel = swivel
         self._model = model
         self._sew = _SewPoints(model, model.geometry)
 
-    def swivels(self, Q) -> np.ndarray:
+    def swivels(self, Q: FloatArray) -> FloatArray:
         """Swivel angles (rad) of the rows of ``Q`` (vectorised)."""
         return _swivel_many(*self._sew(Q))
 
-    def newton(self, T_flange, psi: float, q0, iters: int = 10):
+    def newton(self, T_flange: FloatArray, psi: float, q0: VectorLike,
+               iters: int = 10) -> FloatArray | None:
         """Newton steps on the pose and the swivel together (7 equations, 7 unknowns), for
         the samples where the branch is too steep in q7 to bracket (near singular)."""
         return newton_pose_swivel(self._model, T_flange, psi, q0, iters)
@@ -173,14 +180,15 @@ class LockedJointSolver:
             q.append(q7)
         return Q, miss
 
-    def at(self, T_flange, q7: float):
+    def at(self, T_flange: FloatArray, q7: float) -> Branches:
         """All joint vectors reaching ``T_flange`` with J7 = ``q7``: ``(list of 7-lists,
         miss)``."""
         R, p7 = self._joint7(T_flange)
         return self._at(R, p7, float(q7))
 
     # ------------------------------------------------------------------ swivel free
-    def solve_free(self, T_flange, seed, accept):
+    def solve_free(self, T_flange: FloatArray, seed: VectorLike,
+                   accept: Callable[[list[list[float]]], object]) -> Branches:
         """Swivel free: q7 kept at the seed's, else the nearest q7 with an accepted solution.
 
         :param accept: ``accept(candidates) -> q or None`` (the branch and limit selection).
@@ -271,7 +279,7 @@ class LockedJointSolver:
                 return None
         return None
 
-    def solve(self, T_flange, psi: float, seed):
+    def solve(self, T_flange: FloatArray, psi: float, seed: VectorLike) -> Branches:
         """Every solution found with the swivel ``psi``: ``(candidates, miss)``."""
         R, p7 = self._joint7(T_flange)
         n = int(round(TWO_PI / SCAN_STEP))
@@ -294,7 +302,7 @@ class LockedJointSolver:
                 A[k, :len(Q)] = Q
         flat = A.reshape(-1, 7)
         have = ~np.isnan(flat[:, 0])
-        F = np.full(len(flat), np.nan)
+        F: FloatArray = np.full(len(flat), np.nan)
         F[have] = np.remainder(self.swivels(flat[have]) - psi + math.pi, TWO_PI) - math.pi
         F = F.reshape(n, width)
         out = [A[k, i].tolist() for k, i in zip(*np.nonzero(np.abs(F) < PSI_TOL))]
@@ -333,7 +341,7 @@ class LockedJointSolver:
         ends = (broken | ~reached) & np.isfinite(F) & (np.abs(F) < SEED_SWIVEL)
         cand = np.flatnonzero(ends.ravel())
         cand = cand[np.argsort(np.abs(F.ravel()[cand]))]
-        tried = []
+        tried: list[FloatArray] = []
         for idx in cand:
             if len(tried) >= NEWTON_SEEDS:
                 break
@@ -354,7 +362,8 @@ class LockedJointSolver:
         if self._twin:
             out.append([_wrap(r[0] + math.pi), -r[1], _wrap(r[2] + math.pi)] + r[3:])
 
-    def solve_near(self, T_flange, psi: float, seed):
+    def solve_near(self, T_flange: FloatArray, psi: float,
+                   seed: VectorLike) -> FloatArray | None:
         """The solution of the seed's branch with the swivel ``psi`` (path following): Newton
         on pose and swivel from the seed (no branch to follow, so a shoulder or wrist near
         its singularity does not stop it), else secant steps on q7 from the seed's q7;

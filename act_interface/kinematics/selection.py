@@ -11,12 +11,22 @@ seven joints: plain Python floats beat numpy's per-call overhead at that size.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-__all__ = ['LIMIT_TOL', 'Selector']
+from act_interface.geometry import FloatArray, VectorLike
+
+if TYPE_CHECKING:
+    from act_interface.motion import JointLimits
+
+__all__ = ['LIMIT_TOL', 'Selected', 'Selector']
 
 TWO_PI = 2.0 * math.pi
+#: what :meth:`Selector.select` returns: ``(q, None)``, ``(None, (q_best_outside,
+#: violation))`` or ``(None, None)``
+Selected = tuple[FloatArray | None, tuple[FloatArray, float] | None]
 #: a joint inside its limit by this (rad | m) counts as inside
 LIMIT_TOL = 1e-12
 #: weight of the sum of the joint times against their maximum (the tie-break)
@@ -31,13 +41,15 @@ class Selector:
     :param posture: ``posture(q) -> struct_flag bits`` of a joint vector.
     """
 
-    def __init__(self, revolute, max_speeds, posture):
+    def __init__(self, revolute: Sequence[bool] | FloatArray, max_speeds: VectorLike,
+                 posture: Callable[[VectorLike], int]) -> None:
         self.revolute = [bool(r) for r in revolute]
         self.inv_speed = [1.0 / float(v) for v in max_speeds]
         self.posture = posture
-        self._joints_of = (None, None)
+        self._joints_of: tuple[JointLimits | None, list[tuple[bool, float, float, float]]] = (
+            None, [])
 
-    def joints(self, lim) -> list[tuple[bool, float, float, float]]:
+    def joints(self, lim: JointLimits) -> list[tuple[bool, float, float, float]]:
         """Per joint ``(revolute, lower, upper, 1 / v_max)`` of a
         :class:`~act_interface.motion.JointLimits` (the last one asked for is kept: the soft
         limits of nearly every call)."""
@@ -48,13 +60,14 @@ class Selector:
             self._joints_of = (lim, joints)      # one tuple: safe with the node's threads
         return joints
 
-    def wrap(self, c, q_ref, lim) -> list[float]:
+    def wrap(self, c: VectorLike, q_ref: VectorLike, lim: JointLimits) -> list[float]:
         """``c`` with each revolute joint turned by 2 pi k nearest ``q_ref``, then into the
         limits when one more turn does it."""
         return [_wrapped(x, r, rev, low, high)
                 for x, r, (rev, low, high, _) in zip(c, q_ref, self.joints(lim))]
 
-    def select(self, cands, q_ref, lim, want: int, mask: int):
+    def select(self, cands: Sequence[VectorLike], q_ref: VectorLike, lim: JointLimits,
+               want: int, mask: int) -> Selected:
         """Best candidate: in the branch, inside the limits, nearest ``q_ref``.
 
         :param cands: joint vectors (sequences of floats, SI).

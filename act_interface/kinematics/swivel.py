@@ -12,12 +12,17 @@ structure) times their position Jacobians.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from act_interface import geometry as geo
+from act_interface.geometry import FloatArray, VectorLike
 from act_interface.kinematics import lapack, rot3
 from act_interface.kinematics.analytic import swivel_angle
+
+if TYPE_CHECKING:
+    from act_interface.kinematics.model import ArmModel
 
 __all__ = ['newton_pose_swivel', 'swivel_gradient']
 
@@ -26,7 +31,7 @@ TWO_PI = 2.0 * math.pi
 _H = 1e-7
 
 
-def swivel_gradient(S, E, W) -> tuple[float, np.ndarray]:
+def swivel_gradient(S: VectorLike, E: VectorLike, W: VectorLike) -> tuple[float, FloatArray]:
     """The swivel angle and its gradient ``(dpsi/dS, dpsi/dE, dpsi/dW)`` (rad/m, (9,)).
 
     With ``u`` the unit S -> W vector, ``v0`` the reference, ``w0 = u x v0`` and
@@ -78,8 +83,9 @@ def _swivel_gradient_differences(S, E, W) -> tuple[float, np.ndarray]:
     return psi, grad
 
 
-def newton_pose_swivel(model, T_flange, psi: float, q0, iters: int = 8, tol: float = 1e-10,
-                       max_step: float = 0.5):
+def newton_pose_swivel(model: ArmModel, T_flange: FloatArray, psi: float, q0: VectorLike,
+                       iters: int = 8, tol: float = 1e-10,
+                       max_step: float = 0.5) -> FloatArray | None:
     """Newton steps on the flange pose and the swivel together (7 x 7).
 
     :param model: the arm model (:meth:`~act_interface.kinematics.model.ArmModel.

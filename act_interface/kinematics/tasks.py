@@ -21,6 +21,7 @@ import numpy as np
 
 from act_interface import geometry as geo
 from act_interface.errors import ActValueError
+from act_interface.geometry import FloatArray
 from act_interface.kinematics.analytic import cross
 from act_interface.robot.kinds import (
     KEEP_NONE,
@@ -50,24 +51,28 @@ class Task:
     keeps = KEEP_POSITION
     keeps_rotation = False
 
-    def error(self, T, T_target, frame=None) -> np.ndarray:
+    def error(self, T: FloatArray, T_target: FloatArray,
+              frame: FloatArray | None = None) -> FloatArray:
         """Kept components of ``T_target - T`` (position in m, rotation in rad)."""
         return T_target[:3, 3] - T[:3, 3]
 
-    def jacobian(self, T, Jv, Jw, frame=None) -> np.ndarray:
+    def jacobian(self, T: FloatArray, Jv: FloatArray, Jw: FloatArray,
+                 frame: FloatArray | None = None) -> FloatArray:
         """Rows of the Jacobian ``[Jv; Jw]`` (at the pose ``T``) that move the kept error."""
         return Jv
 
-    def residual(self, T, T_target, Jv, Jw, frame=None):
+    def residual(self, T: FloatArray, T_target: FloatArray, Jv: FloatArray, Jw: FloatArray,
+                 frame: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
         """``(error, jacobian)`` at once."""
         return self.error(T, T_target, frame), self.jacobian(T, Jv, Jw, frame)
 
-    def miss(self, T, T_target, frame=None) -> tuple[float, float]:
+    def miss(self, T: FloatArray, T_target: FloatArray,
+             frame: FloatArray | None = None) -> tuple[float, float]:
         """``(position_error_m, rotation_error_rad)`` of the kept components."""
         dp = T_target[:3, 3] - T[:3, 3]
         return float(math.sqrt(dp @ dp)), 0.0
 
-    def norms(self, e) -> tuple[float, float]:
+    def norms(self, e: FloatArray) -> tuple[float, float]:
         """Position and rotation parts of an :meth:`error` vector (their norms)."""
         return float(np.linalg.norm(e[:3])), (float(np.linalg.norm(e[3:]))
                                               if e.shape[0] > 3 else 0.0)
@@ -82,17 +87,20 @@ class XYTask(Task):
 
     keeps = KEEP_XY
 
-    def error(self, T, T_target, frame=None):
+    def error(self, T: FloatArray, T_target: FloatArray,
+              frame: FloatArray | None = None) -> FloatArray:
         return T_target[:2, 3] - T[:2, 3]
 
-    def jacobian(self, T, Jv, Jw, frame=None):
+    def jacobian(self, T: FloatArray, Jv: FloatArray, Jw: FloatArray,
+                 frame: FloatArray | None = None) -> FloatArray:
         return Jv[:2]
 
-    def miss(self, T, T_target, frame=None):
+    def miss(self, T: FloatArray, T_target: FloatArray,
+             frame: FloatArray | None = None) -> tuple[float, float]:
         dp = T_target[:3, 3] - T[:3, 3]
         return float(math.hypot(dp[0], dp[1])), 0.0
 
-    def norms(self, e):
+    def norms(self, e: FloatArray) -> tuple[float, float]:
         return float(np.linalg.norm(e)), 0.0
 
 
@@ -102,7 +110,8 @@ class PoseTask(Task):
     keeps = KEEP_POSE
     keeps_rotation = True
 
-    def error(self, T, T_target, frame=None):
+    def error(self, T: FloatArray, T_target: FloatArray,
+              frame: FloatArray | None = None) -> FloatArray:
         # on Python floats (Newton steps of the IK and the path tracker): the position
         # difference and the rotation vector of R_t R^T
         a0, a1, a2 = T.tolist()[:3]
@@ -120,14 +129,16 @@ class PoseTask(Task):
             w = [v[0] * k, v[1] * k, v[2] * k]
         return np.array([t0[3] - a0[3], t1[3] - a1[3], t2[3] - a2[3], *w])
 
-    def jacobian(self, T, Jv, Jw, frame=None):
+    def jacobian(self, T: FloatArray, Jv: FloatArray, Jw: FloatArray,
+                 frame: FloatArray | None = None) -> FloatArray:
         return np.concatenate((Jv, Jw))  # = vstack, half the overhead
 
-    def norms(self, e):
+    def norms(self, e: FloatArray) -> tuple[float, float]:
         x0, x1, x2, y0, y1, y2 = e.tolist()
         return (math.sqrt(x0 * x0 + x1 * x1 + x2 * x2), math.sqrt(y0 * y0 + y1 * y1 + y2 * y2))
 
-    def miss(self, T, T_target, frame=None):
+    def miss(self, T: FloatArray, T_target: FloatArray,
+             frame: FloatArray | None = None) -> tuple[float, float]:
         # on Python floats (it checks every IK answer): the angle of R_t R^T from its
         # antisymmetric part and trace, atan2(|v|, tr - 1) (accurate near 0 and pi alike)
         a0, a1, a2 = T.tolist()[:3]
@@ -154,7 +165,8 @@ class XDirectionTask(Task):
     keeps = KEEP_XDIR
     keeps_rotation = True
 
-    def error(self, T, T_target, frame=None):
+    def error(self, T: FloatArray, T_target: FloatArray,
+              frame: FloatArray | None = None) -> FloatArray:
         x, xt = T[:3, 0], T_target[:3, 0]
         c = cross(x, xt)
         s = float(np.linalg.norm(c))
@@ -162,11 +174,13 @@ class XDirectionTask(Task):
         w = c * (ang / s) if s > 1e-15 else np.zeros(3)
         return np.concatenate([T_target[:3, 3] - T[:3, 3], w])
 
-    def jacobian(self, T, Jv, Jw, frame=None):
+    def jacobian(self, T: FloatArray, Jv: FloatArray, Jw: FloatArray,
+                 frame: FloatArray | None = None) -> FloatArray:
         x = T[:3, 0]
         return np.concatenate((Jv, (_EYE3 - np.outer(x, x)) @ Jw))
 
-    def miss(self, T, T_target, frame=None):
+    def miss(self, T: FloatArray, T_target: FloatArray,
+             frame: FloatArray | None = None) -> tuple[float, float]:
         pe = Task.miss(self, T, T_target)[0]
         x, xt = T[:3, 0], T_target[:3, 0]
         return pe, float(math.atan2(np.linalg.norm(cross(x, xt)), x @ xt))
@@ -186,12 +200,14 @@ class YawTask(Task):
         Rr = frame[:3, :3].T
         return Rr @ T[:3, 0], Rr @ T_target[:3, 0]
 
-    def error(self, T, T_target, frame=None):
+    def error(self, T: FloatArray, T_target: FloatArray,
+              frame: FloatArray | None = None) -> FloatArray:
         x, xt = self._x_in_robot(T, T_target, frame)
         return np.append(T_target[:3, 3] - T[:3, 3],
                          wrap_angle(math.atan2(xt[1], xt[0]) - math.atan2(x[1], x[0])))
 
-    def jacobian(self, T, Jv, Jw, frame=None):
+    def jacobian(self, T: FloatArray, Jv: FloatArray, Jw: FloatArray,
+                 frame: FloatArray | None = None) -> FloatArray:
         if frame is None:
             x, Jwr = T[:3, 0], Jw
         else:
@@ -204,7 +220,8 @@ class YawTask(Task):
         row = Jwr[2] - x[2] * (x[0] * Jwr[0] + x[1] * Jwr[1]) / h
         return np.vstack([Jv, row])
 
-    def miss(self, T, T_target, frame=None):
+    def miss(self, T: FloatArray, T_target: FloatArray,
+             frame: FloatArray | None = None) -> tuple[float, float]:
         pe = Task.miss(self, T, T_target)[0]
         x, xt = self._x_in_robot(T, T_target, frame)
         return pe, abs(wrap_angle(math.atan2(xt[1], xt[0]) - math.atan2(x[1], x[0])))
