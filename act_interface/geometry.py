@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-#: the type of the project's float arrays (poses, joint vectors, paths): float64 throughout
-FloatArray = NDArray[np.float64]
+#: the type of the project's float arrays (poses, joint vectors, paths): float64 in practice;
+#: floating, as numpy's own signatures (linalg, ufuncs) return ``floating[Any]``
+FloatArray = NDArray[np.floating[Any]]
 #: a vector (or a row of a matrix) given as numbers in any indexable form
 VectorLike = Sequence[float] | FloatArray
 

@@ -15,8 +15,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from act_interface import geometry
+from act_interface.geometry import FloatArray
+from act_interface.motion.arm import ArmKinematics
 from act_interface.robot.kinds import KEEP_POSE, KEEP_POSITION, KEEP_XDIR, KEEP_XY, KEEP_YAW
 
 __all__ = ['BatchKinematics', 'log_so3_many', 'solve_many']
@@ -28,7 +31,7 @@ def _skew(a) -> np.ndarray:
     return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 
 
-def log_so3_many(R) -> np.ndarray:
+def log_so3_many(R: FloatArray) -> FloatArray:
     """Rotation vectors of ``(N, 3, 3)`` rotations (``geometry.log_so3`` row by row near pi)."""
     v = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]],
                  axis=1)
@@ -43,7 +46,7 @@ def log_so3_many(R) -> np.ndarray:
     return out
 
 
-def solve_many(J, e) -> np.ndarray:
+def solve_many(J: FloatArray, e: FloatArray) -> FloatArray:
     """Least-squares / minimum-norm steps ``J dq = e`` of ``(N, r, n)`` / ``(N, r)`` (as
     :meth:`PathTracker.solve <act_interface.motion.tracker.PathTracker.solve>` per row)."""
     N, r, n = J.shape
@@ -65,7 +68,7 @@ class BatchKinematics:
         task kind).
     """
 
-    def __init__(self, kin):
+    def __init__(self, kin: ArmKinematics) -> None:
         g = kin.geometry
         self.n = g.n
         self.keeps = kin.spec.keeps
@@ -83,7 +86,8 @@ class BatchKinematics:
             C[3, 9] = 1.0
             self._cols.append(C)
 
-    def control_point(self, Q, tcp_in_flange=None):
+    def control_point(self, Q: npt.ArrayLike, tcp_in_flange: npt.ArrayLike | None = None
+                      ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """``(p, R, Jv, Jw)`` of the control point at each row of ``Q`` ``(N, n)``: positions
         ``(N, 3)``, rotations ``(N, 3, 3)`` and the Jacobian rows ``(N, 3, n)``."""
         Q = np.asarray(Q, dtype=float)
@@ -116,12 +120,15 @@ class BatchKinematics:
             axes = np.where(self.revolute[None, None, :], axes, 0.0)
         return p, Rf, Jv, axes
 
-    def positions(self, Q, tcp_in_flange=None) -> np.ndarray:
+    def positions(self, Q: npt.ArrayLike, tcp_in_flange: npt.ArrayLike | None = None
+                  ) -> FloatArray:
         """Control point positions ``(N, 3)`` (base frame)."""
         return self.control_point(Q, tcp_in_flange)[0]
 
     # ---------------------------------------------------------------- the kind's task
-    def residual(self, p, R, Jv, Jw, p_t, R_t, frame=None):
+    def residual(self, p: FloatArray, R: FloatArray, Jv: FloatArray, Jw: FloatArray,
+                 p_t: FloatArray, R_t: FloatArray, frame: FloatArray | None = None
+                 ) -> tuple[FloatArray, FloatArray]:
         """Kept error to the base-frame targets ``(p_t (N, 3), R_t (N, 3, 3))`` and its
         Jacobian, as :meth:`Task.residual <act_interface.kinematics.tasks.Task.residual>`."""
         keeps = self.keeps

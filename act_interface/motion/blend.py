@@ -20,8 +20,13 @@ q(tau)`` with a clock as its time law: pause and stop brake that clock along the
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Callable
 
+import numpy as np
+import numpy.typing as npt
+
+from act_interface.geometry import FloatArray
+from act_interface.motion.arm import JointRates
 from act_interface.motion.motion import Motion
 
 __all__ = ['BLEND_MARGIN', 'Clock', 'CompositePath', 'plan_blend']
@@ -91,7 +96,7 @@ class CompositePath:
         corr = (m.corrector(q, u) - q) if m.corrector is not None else 0.0
         return q, corr, dq * ud, ddq * ud * ud + dq * udd
 
-    def eval(self, u: float):
+    def eval(self, u: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``q(u)`` (the corrections faded across the window), ``dq/du``, ``d2q/du2``."""
         tau = min(max(u, 0.0), 1.0) * self.T
         qB, cB, vB, aB = self._one(self.B, tau)
@@ -102,7 +107,8 @@ class CompositePath:
         q = qA + qB - self.qB0 + (1.0 - w) * cA + w * cB
         return q, (vA + vB) * self.T, (aA + aB) * self.T * self.T
 
-    def derivatives(self, taus):
+    def derivatives(self, taus: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray,
+                    FloatArray]:
         """Joint position, velocity, acceleration and jerk of the window at the times ``taus``
         (rate 1; each ``(N, n)``; the corrections, below 0.1 mm, left out)."""
         taus = np.asarray(taus, dtype=float)
@@ -113,12 +119,12 @@ class CompositePath:
         return (np.where(inside, qA - self.qB0, 0.0) + qB, vA * z + vB, aA * z + aB,
                 jA * z + jB)
 
-    def eval_many(self, us):
+    def eval_many(self, us: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``dq/du, d2q/du2, d3q/du3`` at many ``u`` (the brake and resume fit uses them)."""
         _, v, a, j = self.derivatives(np.clip(np.asarray(us, dtype=float), 0.0, 1.0) * self.T)
         return v * self.T, a * self.T ** 2, j * self.T ** 3
 
-    def eval_many_q(self, us):
+    def eval_many_q(self, us: npt.ArrayLike) -> FloatArray:
         return self.derivatives(np.clip(np.asarray(us, dtype=float), 0.0, 1.0) * self.T)[0]
 
     @property
@@ -143,8 +149,10 @@ def _window(A: Motion, B: Motion, radius_m: float, positions, dt: float):
     return A.duration - window, window
 
 
-def plan_blend(A: Motion, B: Motion, radius_m: float, joint_limits, positions, dt: float,
-               check_window=None):
+def plan_blend(A: Motion, B: Motion, radius_m: float, joint_limits: JointRates,
+               positions: Callable[[FloatArray], FloatArray], dt: float,
+               check_window: Callable[[CompositePath, FloatArray], bool] | None = None
+               ) -> Motion | None:
     """The blended rest of ``B`` after ``A`` (a :class:`Motion` of kind ``'blend'`` with the
     window's ``t_leave`` in its ``info``), or ``None`` when no radius down to an eighth of
     ``radius_m`` gives a window within every joint's limits that ``check_window`` accepts.
@@ -185,6 +193,8 @@ def _blend_motion(A, B, path, radius, joint_limits) -> Motion:
     u_limits = (V, V / 0.05, V / 0.05 / 0.05)
     return Motion('blend', Clock(T), path, T, u_limits, path.eval(0.0)[0], B.q_end.copy(),
                   None, B.tcp_end, cart_path=None, corrector=None,
-                  joint_limits=tuple(np.asarray(x, dtype=float) for x in joint_limits),
+                  joint_limits=(np.asarray(joint_limits[0], dtype=float),
+                                np.asarray(joint_limits[1], dtype=float),
+                                np.asarray(joint_limits[2], dtype=float)),
                   info={'blend_radius_m': radius, 't_leave_s': path.t_leave,
                         'window_s': path.window, 'saved_s': path.window})

@@ -13,9 +13,11 @@ limits where no joint limit binds, else joint-limited (TOPP profile made jerk-li
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from act_interface import geometry
 from act_interface.errors import (
@@ -24,6 +26,8 @@ from act_interface.errors import (
     NotSupportedError,
     UnreachableError,
 )
+from act_interface.geometry import FloatArray
+from act_interface.motion.arm import ArmKinematics, IkAnswer
 from act_interface.motion.batch import BatchKinematics
 from act_interface.motion.jointpath import SINGULAR_SIGMA_MIN, JointPathSolver, fmt_mm
 from act_interface.motion.limits import JointLimits
@@ -32,11 +36,12 @@ from act_interface.motion.path import ArcPath, JointLine, LinePath
 from act_interface.motion.settings import MotionSettings, check_vector
 from act_interface.motion.timelaw import cartesian_time_law
 from act_interface.motion.tracker import PathTracker
+from act_interface.robot import RobotConfig
 from act_interface.robot.kinds import POSTURE_PAIRS
 
 __all__ = ['CartesianPlanner', 'CircularPlanner', 'LinearPlanner']
 
-def check_pose(name: str, T) -> np.ndarray:
+def check_pose(name: str, T: npt.ArrayLike) -> FloatArray:
     """``T`` as a finite 4x4 transform with an orthonormal rotation (ActValueError else)."""
     T = np.asarray(T, dtype=float)
     if T.shape != (4, 4):
@@ -81,7 +86,8 @@ class CartesianPlanner:
     kind = ''
     op = ''          # the ACT operation, for messages
 
-    def __init__(self, kin, cfg, joint_limits: JointLimits):
+    def __init__(self, kin: ArmKinematics | None, cfg: RobotConfig,
+                 joint_limits: JointLimits) -> None:
         self.kin = kin
         self.cfg = cfg
         self.n = cfg.axis_num
@@ -91,9 +97,10 @@ class CartesianPlanner:
         self.batch = BatchKinematics(kin) if kin is not None and kin.task is not None else None
 
     # ---- validate
-    def validate(self, q_start, poses, elbow):
+    def validate(self, q_start: npt.ArrayLike, poses: Sequence[tuple[str, npt.ArrayLike]],
+                 elbow: float | None) -> tuple[FloatArray, list[FloatArray]]:
         """The start joints and the poses ``[(name, T), ...]``, checked (in that order)."""
-        if self.kin is None or not self.spec.supports(self.kind):
+        if self.kin is None or self.spec is None or not self.spec.supports(self.kind):
             raise NotSupportedError(
                 f'{self.op} is not available on {self.cfg.name} (contract sec. 6)')
         q0 = check_vector('start joints', q_start, self.n)
@@ -102,17 +109,20 @@ class CartesianPlanner:
             raise ActValueError(f'elbow angle must be finite (got {elbow})')
         return q0, Ts
 
-    def build_path(self, p0, R0, p1, R1, via):
+    def build_path(self, p0: FloatArray, R0: FloatArray, p1: FloatArray, R1: FloatArray,
+                   via: FloatArray | None) -> LinePath | ArcPath:
         raise NotImplementedError   # each motion type gives its path shape
 
     # ---- the pipeline
-    def plan(self, q0, T_via, T_goal, settings: MotionSettings, elbow, struct_flag,
-             goal=None) -> Motion:
+    def plan(self, q0: FloatArray, T_via: FloatArray | None, T_goal: FloatArray,
+             settings: MotionSettings, elbow: float | None, struct_flag: int,
+             goal: IkAnswer | None = None) -> Motion:
         """Plan to ``T_goal`` (robot frame) from the validated start joints ``q0``.
 
         :param goal: the goal's IK solution when the caller solved it already (the core),
             with the same frames, ``elbow`` and ``struct_flag``; else it is solved here.
         """
+        assert self.kin is not None and self.spec is not None     # validate() refused none
         plan = self._start(q0, settings, elbow, struct_flag)
         if self.spec.arm_frame:
             T_via = None if T_via is None else self.spec.with_ignored(T_via, plan.T0)
@@ -142,6 +152,7 @@ class CartesianPlanner:
                             'length_m': L, 'angle_rad': phi, 'cart_limits': plan.cart_limits})
 
     def _start(self, q0, settings, elbow, struct_flag) -> _Plan:
+        assert self.kin is not None and self.spec is not None     # validate() refused none
         limits = settings.soft_joint_limits(self.joint_limits)
         cart_limits = settings.cartesian_limits()   # checked before any work
         # identity frames as None: Kinematics then skips the transforms (cheaper per call)
@@ -156,8 +167,9 @@ class CartesianPlanner:
                      int(struct_flag), cart_limits)
 
     # ---- solve goal
-    def solve_goal(self, plan: _Plan, T_goal):
+    def solve_goal(self, plan: _Plan, T_goal: FloatArray) -> IkAnswer:
         """The IK of the target in the requested posture (the path must arrive there)."""
+        assert self.kin is not None and self.spec is not None     # validate() refused none
         elbow_kw = {} if (plan.elbow is None or not self.spec.swivel) else \
             {'elbow': float(plan.elbow)}
         flag = self.spec.goal_flag(plan.struct_flag, plan.elbow)
@@ -179,6 +191,7 @@ class CartesianPlanner:
     def _path_to(self, plan: _Plan, T_via, T_goal, q_goal):
         """The Cartesian path to the pose the arm reaches (its kept components are the
         target's) and that pose."""
+        assert self.kin is not None and self.spec is not None     # validate() refused none
         R0 = plan.T0[:3, :3]
         T_reached = self.kin.tcp_in_robot(q_goal, plan.robot_in_base, plan.tcp_in_flange)
         R1 = T_reached[:3, :3] if self.spec.keeps_rotation else R0
@@ -191,6 +204,7 @@ class CartesianPlanner:
         2-axis robot's path is in its arm frame: the control point in the robot frame is a
         rigid motion of it there (the tool's rotation is constant), so the same check holds
         on the moved path."""
+        assert self.spec is not None     # validate() refused none
         robot_in_base = _none_if_identity(plan.settings.robot_in_base)
         tcp_in_flange = _none_if_identity(plan.settings.tcp_in_flange)
         if self.spec.arm_frame and (robot_in_base is not None or tcp_in_flange is not None):
@@ -202,8 +216,9 @@ class CartesianPlanner:
             cart_path, lambda u, p: f'{self.kind} path at {u * 100:.1f} % {fmt_mm(p)}')
 
     # ---- check arrival posture
-    def check_arrival_posture(self, q_end, struct_flag: int):
+    def check_arrival_posture(self, q_end: FloatArray, struct_flag: int) -> None:
         """A requested posture must be the one the path arrives in (a path cannot change it)."""
+        assert self.kin is not None and self.spec is not None     # validate() refused none
         posture_bits = int(struct_flag) & self.spec.posture_bits
         if not posture_bits:
             return
@@ -224,10 +239,13 @@ class LinearPlanner(CartesianPlanner):
     kind = 'linear'
     op = 'moveLinearCartesian'
 
-    def build_path(self, p0, R0, p1, R1, via):
+    def build_path(self, p0: FloatArray, R0: FloatArray, p1: FloatArray, R1: FloatArray,
+                   via: FloatArray | None) -> LinePath | ArcPath:
         return LinePath(p0, R0, p1, R1)
 
-    def plan_linear(self, q_start, tcp_goal, settings, elbow=None, struct_flag=0, goal=None):
+    def plan_linear(self, q_start: npt.ArrayLike, tcp_goal: npt.ArrayLike,
+                    settings: MotionSettings, elbow: float | None = None, struct_flag: int = 0,
+                    goal: IkAnswer | None = None) -> Motion:
         q0, (Tg,) = self.validate(q_start, [('linear target', tcp_goal)], elbow)
         return self.plan(q0, None, Tg, settings, elbow, struct_flag, goal)
 
@@ -238,11 +256,15 @@ class CircularPlanner(CartesianPlanner):
     kind = 'circular'
     op = 'moveCircularCartesian'
 
-    def build_path(self, p0, R0, p1, R1, via):
+    def build_path(self, p0: FloatArray, R0: FloatArray, p1: FloatArray, R1: FloatArray,
+                   via: FloatArray | None) -> LinePath | ArcPath:
+        assert via is not None                  # a circle has its via point
         return ArcPath(p0, via, p1, R0, R1)
 
-    def plan_circular(self, q_start, tcp_via, tcp_goal, settings, elbow=None, struct_flag=0,
-                      goal=None):
+    def plan_circular(self, q_start: npt.ArrayLike, tcp_via: npt.ArrayLike,
+                      tcp_goal: npt.ArrayLike, settings: MotionSettings,
+                      elbow: float | None = None, struct_flag: int = 0,
+                      goal: IkAnswer | None = None) -> Motion:
         q0, (Tv, Tg) = self.validate(
             q_start, [('circular via point', tcp_via), ('circular target', tcp_goal)], elbow)
         return self.plan(q0, Tv, Tg, settings, elbow, struct_flag, goal)

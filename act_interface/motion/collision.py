@@ -20,12 +20,21 @@ Gripper motions move no arm joint and are not checked (closing on a part is a gr
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from act_interface.collision import MonotonePieces
 from act_interface.errors import CollisionError
+from act_interface.geometry import FloatArray
+from act_interface.motion.limits import JointLimits
 from act_interface.motion.path import JointLine, JointSpline
 from act_interface.motion.sampled import SampledPath
+
+if TYPE_CHECKING:
+    from act_interface.collision import CollisionWorld, PathCollision
+    from act_interface.motion.motion import Motion
 
 __all__ = ['CollisionCheck', 'turning_points']
 
@@ -39,12 +48,13 @@ class CollisionCheck:
         and message units).
     """
 
-    def __init__(self, world, joint_limits):
+    def __init__(self, world: CollisionWorld, joint_limits: JointLimits) -> None:
         self.world = world
         self.joint_limits = joint_limits
 
     @staticmethod
-    def path_of(motion):
+    def path_of(motion: Motion
+                ) -> FloatArray | MonotonePieces | Callable[[float], FloatArray] | None:
         """The joint path of a motion as the world takes it, or ``None`` (nothing moves)."""
         if motion.kind == 'gripper' or motion.duration <= 0.0:
             return None
@@ -65,7 +75,8 @@ class CollisionCheck:
                                   _breaks(np.concatenate([t0, turns]), T))
         return lambda u: path.eval(u)[0]
 
-    def first_collision(self, motion, gripper=None):
+    def first_collision(self, motion: Motion,
+                        gripper: float | None = None) -> PathCollision | None:
         """The first colliding configuration of the motion's path
         (:class:`~act_interface.collision.PathCollision`), or ``None``."""
         path = self.path_of(motion)
@@ -73,7 +84,7 @@ class CollisionCheck:
             return None
         return self.world.check_motion(path, gripper, leave_start_contacts=True)
 
-    def check(self, motion, gripper=None, what: str = 'motion') -> None:
+    def check(self, motion: Motion, gripper: float | None = None, what: str = 'motion') -> None:
         """Raise :class:`~act_interface.errors.CollisionError` (VALUE_ERR) naming the pair and
         where on the path (fraction, joints) when the motion collides."""
         hit = self.first_collision(motion, gripper)
@@ -90,7 +101,7 @@ class CollisionCheck:
             c.kind, c.link_a, c.link_b, c.distance_m, hit.fraction, hit.q)
 
 
-def turning_points(d1, t0, h) -> np.ndarray:
+def turning_points(d1: FloatArray, t0: FloatArray, h: FloatArray) -> FloatArray:
     """Where some joint's velocity changes sign: ``t0[piece] + tau`` for the real roots ``tau``
     inside ``(0, h[piece])`` of the derivative polynomials ``d1`` ``(pieces, k, n)``
     (coefficients of ``tau**0 .. tau**(k-1)``), by companion-matrix eigenvalues."""

@@ -10,8 +10,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from act_interface.motion.motion import Motion
-from act_interface.motion.timelaw import TimeLaw
+from act_interface.motion.motion import Motion, MotionLaw
 
 __all__ = ['EndState', 'PendingSwitch', 'RunningMotion', 'Setpoint', 'Takeover']
 
@@ -87,11 +86,12 @@ class RunningMotion:
     def __init__(self, mid: int, motion: Motion):
         self.mid = mid
         self.motion = motion
-        self.law: TimeLaw = motion.law
+        self.law: MotionLaw | None = motion.law   # None: held (paused at rest)
         self.t = 0.0
         self.after = 'finish'  # what happens when the law ends: 'finish' | 'hold' | 'abort'
         self.u = 0.0
-        self.blend_prev = None  # a blend: the id of the motion still ending in its window
+        # a blend: the id of the motion still ending in its window
+        self.blend_prev: int | None = None
 
     def ids(self) -> list[int]:
         """The ids this execution ends (a blend: the motion in its window too)."""

@@ -30,13 +30,16 @@ import collections
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from act_interface.codes import BUFFER_FULL, MOVING, PAUSED
 from act_interface.errors import ActValueError, QueueFullError, StatusError
+from act_interface.motion.blend import CompositePath
 from act_interface.motion.execution import EndState, Setpoint, Takeover
 from act_interface.motion.execution import PendingSwitch as _Switch
 from act_interface.motion.execution import RunningMotion as _Active
 from act_interface.motion.motion import Motion
+from act_interface.robot import RobotConfig
 from act_interface.units import MM_PER_M
 
 __all__ = ['EndState', 'MotionExecutor', 'Setpoint', 'Takeover']
@@ -55,8 +58,9 @@ class MotionExecutor:
     :param gripper_initial: commanded gripper position (m); default the open position.
     """
 
-    def __init__(self, cfg, queue_depth: int | None = None, q_initial=None,
-                 gripper_initial: float | None = None):
+    def __init__(self, cfg: RobotConfig, queue_depth: int | None = None,
+                 q_initial: npt.ArrayLike | None = None,
+                 gripper_initial: float | None = None) -> None:
         self.cfg = cfg
         self.n = cfg.axis_num
         self.queue_depth = int(cfg.queue_depth if queue_depth is None else queue_depth)
@@ -73,7 +77,8 @@ class MotionExecutor:
         self._not_before: dict[int, float] = {}  # motion id -> its earliest start (s)
         self.elapsed_s = 0.0                   # time stepped in total (s)
         self._zero = np.zeros(self.n)
-        self._gforce = None  # the last gripper motion's force limit (kept over resets)
+        # the last gripper motion's force limit (kept over resets)
+        self._gforce: float | None = None
         g0 = None
         if cfg.gripper is not None:
             g0 = cfg.gripper.open if gripper_initial is None else float(gripper_initial)
@@ -81,19 +86,19 @@ class MotionExecutor:
 
     # ---------------------------------------------------------------- state
 
-    def reset(self, q, gripper: float | None = None):
+    def reset(self, q: npt.ArrayLike, gripper: float | None = None) -> None:
         """Set the commanded state (e.g. to the measured one at servo on); aborts everything."""
         self._abort_all()
         self._q = np.asarray(q, dtype=float).copy()
         self._qd = self._zero.copy()
         self._qdd = self._zero.copy()
         if gripper is not None:
-            self._g = float(gripper)
+            self._g: float | None = float(gripper)
         elif not hasattr(self, '_g'):
             self._g = None
         self._gd = 0.0
         self._tail_q = self._q.copy()
-        self._tail_tcp = None
+        self._tail_tcp: np.ndarray | None = None
         self._tail_g = self._g
 
     @property
@@ -459,6 +464,7 @@ class MotionExecutor:
                 a = blend
             else:
                 a.t += remaining
+            assert a.law is not None            # running (a blend starts on its own law)
             if a.t < a.law.duration:
                 remaining = 0.0
                 break
@@ -487,8 +493,9 @@ class MotionExecutor:
         a = self._active
         if a is not None and a.law is not None:
             self._evaluate(a)
-            if a.blend_prev is not None and a.u * a.motion.duration >= \
-                    a.motion.path.window - 1e-12:
+            window = a.motion.path
+            if a.blend_prev is not None and isinstance(window, CompositePath) and \
+                    a.u * a.motion.duration >= window.window - 1e-12:
                 finished.append(a.blend_prev)   # the motion before has left its window
                 a.blend_prev = None
         return Setpoint(self._q.copy(), self._qd.copy(), self._qdd.copy(), self._g, self._gd,
@@ -507,21 +514,27 @@ class MotionExecutor:
         blend = self._blends.get(mid)
         # the motion before the window runs alone on its law, or as the rest of a blend whose
         # own window has closed (a blend's clock is that motion's)
-        running = a.motion.path.B if a.motion.kind == 'blend' and a.blend_prev is None \
+        path = a.motion.path
+        running = path.B if isinstance(path, CompositePath) and a.blend_prev is None \
             else a.motion
-        if blend is None or blend.path.A is not running or t_new < blend.path.t_leave:
+        if blend is None:
+            return None
+        window = blend.path
+        if not isinstance(window, CompositePath) or window.A is not running or \
+                t_new < window.t_leave:
             return None
         self._blends.pop(mid)
-        if a.t > blend.path.t_leave + 1e-9:
+        if a.t > window.t_leave + 1e-9:
             return None         # planned too late (the window had opened): no blend
         self._queue.popleft()
         b = self._active = _Active(mid, blend)
-        b.t = t_new - blend.path.t_leave
+        b.t = t_new - window.t_leave
         b.blend_prev = a.mid
         self.blends_started += 1
         return b
 
     def _evaluate(self, a: _Active):
+        assert a.law is not None                # held motions are not evaluated
         u, ud, udd = a.law.at(a.t)
         a.u = u
         m = a.motion
@@ -542,6 +555,7 @@ class MotionExecutor:
         """Replace the running time law by a brake to du/dt = 0 (on the same path)."""
         if a.motion.duration <= 0.0:
             return              # a zero-length motion ends on the next step anyway
+        assert a.law is not None                # only a running law brakes
         law = a.motion.brake_law(a.law, a.t)
         if law is None:
             # the motion's own deceleration stops it sooner: let it end at its target
@@ -568,14 +582,16 @@ class MotionExecutor:
 
     def _abort_all(self) -> list[int]:
         ids = list(getattr(self, '_pending_aborted', []))
-        if getattr(self, '_active', None) is not None:
-            ids.extend(self._active.ids())
+        active = getattr(self, '_active', None)
+        if active is not None:
+            ids.extend(active.ids())
             self._active = None
         if hasattr(self, '_blends'):
             self._blends.clear()
         self._not_before.clear()
-        if getattr(self, '_switch', None) is not None:
-            ids.append(self._switch.mid)
+        switch = getattr(self, '_switch', None)
+        if switch is not None:
+            ids.append(switch.mid)
             self._switch = None
         if hasattr(self, '_queue'):
             ids.extend(mid for mid, _ in self._queue)

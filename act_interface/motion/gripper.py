@@ -5,11 +5,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from act_interface.errors import ActValueError, NotSupportedError
 from act_interface.motion import trajectory
 from act_interface.motion.motion import GripperPath, Motion
 from act_interface.motion.timelaw import TimeLaw
+from act_interface.robot import RobotConfig
 from act_interface.units import MM_PER_M
 
 __all__ = ['GRIPPER_ACCEL_TIME', 'GRIPPER_JERK_TIME', 'GripperPlanner']
@@ -22,10 +24,11 @@ GRIPPER_JERK_TIME = 0.05
 class GripperPlanner:
     """Plans the motions of one robot's gripper."""
 
-    def __init__(self, cfg):
+    def __init__(self, cfg: RobotConfig) -> None:
         self.cfg = cfg
 
-    def plan(self, pos_start, pos_goal, q_hold=None, max_effort_n: float | None = None) -> Motion:
+    def plan(self, pos_start: float, pos_goal: float, q_hold: npt.ArrayLike | None = None,
+             max_effort_n: float | None = None) -> Motion:
         """The gripper from ``pos_start`` to ``pos_goal`` (m); ``q_hold``: the arm joints held
         meanwhile (kept in the motion's record); ``max_effort_n``: the fingers' force limit
         from this motion on (N, ``None`` = the gripper's max force; in ``info``)."""

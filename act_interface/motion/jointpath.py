@@ -23,8 +23,10 @@ Every error names the place (fraction of the path and the control point in mm).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from act_interface.errors import (
     ActValueError,
@@ -32,9 +34,15 @@ from act_interface.errors import (
     SingularityError,
     UnreachableError,
 )
+from act_interface.geometry import FloatArray, VectorLike
 from act_interface.motion.path import JointSpline
 from act_interface.motion.tracker import TRACK_TOL
 from act_interface.units import MM_PER_M
+
+if TYPE_CHECKING:
+    from act_interface.motion.cartesian import CartesianPlanner, _Plan
+    from act_interface.motion.path import ArcPath, LinePath
+    from act_interface.motion.tracker import PathTracker
 
 __all__ = ['BRANCH_JUMP_M', 'BRANCH_JUMP_RAD', 'COARSE_STEP_M', 'COARSE_STEP_RAD',
            'MAX_SEGMENTS', 'SINGULAR_SIGMA_MIN', 'SPLINE_TARGET_M', 'SPLINE_TOL_M',
@@ -61,7 +69,7 @@ COARSE_ITERS = 10
 SINGULAR_SIGMA_MIN = 2e-3
 
 
-def fmt_mm(p) -> str:
+def fmt_mm(p: VectorLike) -> str:
     """A position (m) as ``(x, y, z) mm`` for messages."""
     return '(' + ', '.join(f'{x * MM_PER_M:.3f}' for x in p) + ') mm'
 
@@ -71,13 +79,13 @@ class Where:
 
     __slots__ = ('kind', 'u', 'cart_path')
 
-    def __init__(self, kind, u, cart_path):
+    def __init__(self, kind: str, u: float, cart_path: LinePath | ArcPath) -> None:
         self.kind, self.u, self.cart_path = kind, u, cart_path
 
-    def __str__(self):
+    def __str__(self) -> str:
         return f'{self.kind} path at {self.u * 100:.1f} % {fmt_mm(self.cart_path.position(self.u))}'
 
-    def __format__(self, spec):
+    def __format__(self, spec: str) -> str:
         return str(self)
 
 
@@ -91,8 +99,10 @@ class JointPathSolver:
     :param cart_path: the Cartesian path.
     """
 
-    def __init__(self, planner, plan, tracker, cart_path):
+    def __init__(self, planner: CartesianPlanner, plan: _Plan, tracker: PathTracker,
+                 cart_path: LinePath | ArcPath) -> None:
         self.planner = planner
+        assert planner.kin is not None and planner.spec is not None   # a validated plan
         self.kin = planner.kin
         self.kind = planner.kind
         self.spec = planner.spec
@@ -106,9 +116,11 @@ class JointPathSolver:
                               for u in lim.units])
         swivel = self.spec.swivel and plan.elbow is not None
         self.e0 = self.kin.elbow_angle(plan.q0) if swivel else 0.0
-        self.de = math.remainder(float(plan.elbow) - self.e0, 2 * math.pi) if swivel else None
+        self.de = (math.remainder(float(plan.elbow) - self.e0, 2 * math.pi)
+                   if swivel and plan.elbow is not None else None)
 
-    def solve(self, length_m: float, angle_rad: float):
+    def solve(self, length_m: float, angle_rad: float
+              ) -> tuple[JointSpline, FloatArray, float, int]:
         """``(spline, samples Q, spline error m, segments)``."""
         segs_c = int(max(COARSE_MIN, math.ceil(length_m / COARSE_STEP_M),
                          math.ceil(angle_rad / COARSE_STEP_RAD)))
@@ -137,7 +149,7 @@ class JointPathSolver:
         return spline, Q, err, len(Q) - 1
 
     # ---------------------------------------------------------------- coarse: all at once
-    def track_batch(self, us):
+    def track_batch(self, us: FloatArray) -> FloatArray | None:
         """The coarse samples solved at once from the straight joint line to the goal's IK
         solution, or ``None`` when any does not converge or fails a check (then they are
         solved one by one, which follows the branch from the start and reports the reason)."""
@@ -160,7 +172,7 @@ class JointPathSolver:
         return Q
 
     # ---------------------------------------------------------------- coarse: one by one
-    def track_sequential(self, us) -> np.ndarray:
+    def track_sequential(self, us: FloatArray) -> FloatArray:
         """Solve the samples at ``us`` one after the other from the start and check them."""
         plan, tracker = self.plan, self.tracker
         q0 = plan.q0
@@ -183,7 +195,8 @@ class JointPathSolver:
             prev3, prev2, prev = prev2, prev, q
         return Q
 
-    def track_one(self, seed, u, where, exact=False):
+    def track_one(self, seed: FloatArray, u: float, where: Where,
+                  exact: bool = False) -> tuple[FloatArray, FloatArray]:
         """One sample: the tracker, else the kinematics' local solver (it reports unreachable
         points and limits with its reasons); the end sample is solved exactly (the target)."""
         q = J = None
@@ -194,9 +207,11 @@ class JointPathSolver:
             e_track = None if self.de is None else self.e0 + u * self.de
             q = self.track_by_ik(seed, u, e_track, where)
             J = self.tracker.jacobian(q, u)
+        assert J is not None                  # the tracker returns both or neither
         return q, J
 
-    def track_by_ik(self, seed, u, elbow, where) -> np.ndarray:
+    def track_by_ik(self, seed: FloatArray, u: float, elbow: float | None,
+                    where: Where) -> FloatArray:
         plan = self.plan
         try:
             res = self.kin.ik_track(self.cart_path.pose(u), seed, elbow=elbow,
@@ -211,7 +226,7 @@ class JointPathSolver:
         return np.asarray(res.q, dtype=float)
 
     # ---------------------------------------------------------------- fine: all at once
-    def refine(self, spline, Q_coarse, factor: int) -> np.ndarray:
+    def refine(self, spline: JointSpline, Q_coarse: FloatArray, factor: int) -> FloatArray:
         """Samples ``factor`` times as dense: the coarse ones kept, the new ones seeded on the
         coarse spline and solved at once, then every new one checked."""
         segs = (len(Q_coarse) - 1) * factor
@@ -230,7 +245,8 @@ class JointPathSolver:
         self.check_many(us, Q, new, Jn)
         return Q
 
-    def check_many(self, us, Q, new, J_new) -> None:
+    def check_many(self, us: FloatArray, Q: FloatArray, new: NDArray[np.intp],
+                   J_new: FloatArray) -> None:
         """Joint limits, branch jumps and singularity of the new samples; the first failure
         along the path raises."""
         lim = self.plan.limits
@@ -256,7 +272,8 @@ class JointPathSolver:
         self.singularity_check(J_new[k], where)
 
     # ---------------------------------------------------------------- checks
-    def branch_check(self, q_prev, q, where, factor: float = 1.0):
+    def branch_check(self, q_prev: FloatArray, q: FloatArray, where: Where | str,
+                     factor: float = 1.0) -> None:
         lim = self.planner.joint_limits
         for j in range(self.n):
             d, jump = abs(q[j] - q_prev[j]), self.jump[j] * factor
@@ -267,7 +284,7 @@ class JointPathSolver:
                     f'neighbouring path samples (posture branch change or wrist flip; limit '
                     f'{jump * s:.4g} {unit}); split the move or use movePTP')
 
-    def singularity_check(self, J, where):
+    def singularity_check(self, J: FloatArray, where: Where | str) -> None:
         sig = np.linalg.svd(J, compute_uv=False)
         smin = float(sig[min(J.shape[0], self.n) - 1])
         if smin < self.sigma_min:
@@ -277,7 +294,7 @@ class JointPathSolver:
                 'movePTP')
 
     # ---------------------------------------------------------------- fit
-    def fit(self, Q):
+    def fit(self, Q: FloatArray) -> tuple[JointSpline, float]:
         """The C2 spline through the samples (end slopes by one-sided differences) and its
         largest deviation from the path at the segment midpoints (one batched FK; the
         executor's correction step removes it, this bounds what it starts from)."""

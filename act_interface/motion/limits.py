@@ -15,10 +15,18 @@ start (a way back in), and refuses the others with a message naming the configur
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
+import numpy.typing as npt
 
 from act_interface.errors import CartesianLimitError, JointLimitError
+from act_interface.geometry import FloatArray
 from act_interface.units import MM_PER_M
+
+if TYPE_CHECKING:
+    from act_interface.motion.path import ArcPath, LinePath
 
 __all__ = ['AXES', 'RECOVERY_HINT', 'CartesianBox', 'JointLimits']
 
@@ -57,7 +65,9 @@ class JointLimits:
 
     __slots__ = ('array', 'lower', 'upper', 'names', 'scales', 'units', 'configured')
 
-    def __init__(self, lower_upper, names=None, scales=None, units=None, configured=None):
+    def __init__(self, lower_upper: npt.ArrayLike, names: Sequence[str] | None = None,
+                 scales: npt.ArrayLike | None = None, units: Sequence[str] | None = None,
+                 configured: npt.ArrayLike | None = None) -> None:
         self.array = np.asarray(lower_upper, dtype=float)
         self.lower = self.array[:, 0]
         self.upper = self.array[:, 1]
@@ -67,12 +77,13 @@ class JointLimits:
         self.units = list(units) if units is not None else [''] * n
         self.configured = None if configured is None else np.asarray(configured, dtype=float)
 
-    def with_array(self, lower_upper, configured=None) -> JointLimits:
+    def with_array(self, lower_upper: npt.ArrayLike,
+                   configured: npt.ArrayLike | None = None) -> JointLimits:
         """The same joints and units with other limit values (``configured``: the limits as
         set when ``lower_upper`` is widened for a recovering motion)."""
         return JointLimits(lower_upper, self.names, self.scales, self.units, configured)
 
-    def recovering_from(self, q_start, tol: float = 1e-9) -> JointLimits:
+    def recovering_from(self, q_start: FloatArray, tol: float = 1e-9) -> JointLimits:
         """The limits a motion starting at ``q_start`` must keep: these, with each bound the
         start lies beyond widened to the start (itself when the start is inside)."""
         widened = _widened(self.array, q_start, tol)
@@ -82,15 +93,15 @@ class JointLimits:
                                else self.configured)
 
     # ---- checks
-    def violation(self, q) -> np.ndarray:
+    def violation(self, q: FloatArray) -> FloatArray:
         """How far each joint is outside its range (0 inside); ``q`` may be (n,) or (k, n)."""
         return np.maximum(self.lower - q, 0.0) + np.maximum(q - self.upper, 0.0)
 
-    def inside(self, q, margin=0.0) -> bool:
+    def inside(self, q: FloatArray, margin: float | FloatArray = 0.0) -> bool:
         """Every joint inside its range widened by ``margin`` (scalar or per joint)."""
         return bool(np.all((q >= self.lower - margin) & (q <= self.upper + margin)))
 
-    def first_outside(self, q, margin=0.0) -> int | None:
+    def first_outside(self, q: FloatArray, margin: float | FloatArray = 0.0) -> int | None:
         """The first joint outside its range widened by ``margin``, or ``None``."""
         m = np.broadcast_to(margin, self.lower.shape)
         for i, (qi, lo, hi) in enumerate(zip(q, self.lower, self.upper)):
@@ -98,13 +109,13 @@ class JointLimits:
                 return i
         return None
 
-    def outside(self, q, tol: float = 0.0) -> list[int]:
+    def outside(self, q: FloatArray, tol: float = 0.0) -> list[int]:
         """Every joint outside its range by more than ``tol``."""
         return [i for i, (qi, lo, hi) in enumerate(zip(q, self.lower, self.upper))
                 if qi < lo - tol or qi > hi + tol]
 
     # ---- errors
-    def error(self, q, i: int, where: str) -> JointLimitError:
+    def error(self, q: FloatArray, i: int, where: str) -> JointLimitError:
         """The error for joint ``i`` of ``q`` (in the error units); for widened limits it names
         the configured limit and the start the motion may not pass."""
         s = self.scales[i]
@@ -118,11 +129,11 @@ class JointLimits:
             self.names[i], q[i] * s, lower * s, upper * s, unit,
             where=where, recovery=RECOVERY_HINT.format(start=f'{start * s:.4g} {unit}'))
 
-    def worst_error(self, q, where: str) -> JointLimitError:
+    def worst_error(self, q: FloatArray, where: str) -> JointLimitError:
         """The error for the joint furthest outside its range."""
         return self.error(q, int(np.argmax(self.violation(q))), where)
 
-    def check(self, q, where, tol: float = 1e-9) -> None:
+    def check(self, q: FloatArray, where: object, tol: float = 1e-9) -> None:
         """Raise :class:`JointLimitError` for the first joint outside by more than ``tol``."""
         if not ((q < self.lower - tol).any() or (q > self.upper + tol).any()):
             return
@@ -144,8 +155,8 @@ class CartesianBox:
     #: sample count of the search for the first exit along a path
     EXIT_SAMPLES = 2001
 
-    def __init__(self, lower_upper, length: float = MM_PER_M, unit: str = 'mm',
-                 configured=None):
+    def __init__(self, lower_upper: npt.ArrayLike, length: float = MM_PER_M, unit: str = 'mm',
+                 configured: npt.ArrayLike | None = None) -> None:
         self.array = np.asarray(lower_upper, dtype=float)
         self.lower = self.array[:, 0]
         self.upper = self.array[:, 1]
@@ -153,7 +164,7 @@ class CartesianBox:
         self.unit = unit
         self.configured = None if configured is None else np.asarray(configured, dtype=float)
 
-    def recovering_from(self, p_start, tol: float = 1e-9) -> CartesianBox:
+    def recovering_from(self, p_start: FloatArray, tol: float = 1e-9) -> CartesianBox:
         """The box a motion whose control point starts at ``p_start`` must keep: this one,
         with each face the start lies beyond moved to the start (itself when inside)."""
         widened = _widened(self.array, p_start, tol)
@@ -162,22 +173,22 @@ class CartesianBox:
         return CartesianBox(widened, self.length, self.unit,
                             self.array if self.configured is None else self.configured)
 
-    def inside(self, p, margin: float = 0.0) -> bool:
+    def inside(self, p: FloatArray, margin: float = 0.0) -> bool:
         """The point inside the box widened by ``margin``."""
         return bool(np.all((p >= self.lower - margin) & (p <= self.upper + margin)))
 
-    def first_outside(self, p, margin: float = 0.0) -> int | None:
+    def first_outside(self, p: FloatArray, margin: float = 0.0) -> int | None:
         """The first axis (0, 1, 2) on which ``p`` is outside the widened box, or ``None``."""
         for k in range(3):
             if p[k] < self.lower[k] - margin or p[k] > self.upper[k] + margin:
                 return k
         return None
 
-    def outside(self, p, tol: float = 0.0) -> list[int]:
+    def outside(self, p: FloatArray, tol: float = 0.0) -> list[int]:
         """Every axis on which ``p`` is outside the box by more than ``tol``."""
         return [k for k in range(3) if p[k] < self.lower[k] - tol or p[k] > self.upper[k] + tol]
 
-    def error(self, p, k: int, where: str) -> CartesianLimitError:
+    def error(self, p: FloatArray, k: int, where: str) -> CartesianLimitError:
         """The error for axis ``k`` of ``p`` (in the error unit); for a widened box it names
         the configured box and the start the motion may not pass."""
         L = self.length
@@ -190,13 +201,13 @@ class CartesianBox:
             AXES[k], p[k] * L, lower * L, upper * L, self.unit, where=where,
             recovery=RECOVERY_HINT.format(start=f'{AXES[k]} = {start * L:.4g} {self.unit}'))
 
-    def check_point(self, p, where: str, tol: float = 1e-9) -> None:
+    def check_point(self, p: FloatArray, where: str, tol: float = 1e-9) -> None:
         """Raise :class:`CartesianLimitError` if ``p`` is outside by more than ``tol``."""
         k = self.first_outside(p, tol)
         if k is not None:
             raise self.error(p, k, where)
 
-    def first_exit(self, path, tol: float = 1e-9) -> tuple[float, int] | None:
+    def first_exit(self, path: LinePath | ArcPath, tol: float = 1e-9) -> tuple[float, int] | None:
         """Where a Cartesian path first leaves the box: ``(u, axis)``, or ``None``.
 
         The exact per-axis extrema of the path decide whether it leaves; the place is the
@@ -211,7 +222,8 @@ class CartesianBox:
                 return u, k
         return None
 
-    def check_path(self, path, describe, tol: float = 1e-9) -> None:
+    def check_path(self, path: LinePath | ArcPath, describe: Callable[[float, FloatArray], str],
+                   tol: float = 1e-9) -> None:
         """Raise :class:`CartesianLimitError` at the first exit of ``path``.
 
         :param describe: ``describe(u, p) -> str``, the place for the message.

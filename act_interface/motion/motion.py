@@ -6,16 +6,38 @@ resume the same path to the same target (:meth:`Motion.plan_brake`, :meth:`Motio
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import numpy as np
 
+from act_interface.geometry import FloatArray
 from act_interface.motion import trajectory
 from act_interface.motion.pathlaw import ENDS_FIRST, brake_path_law, path_time_law
 from act_interface.motion.smoothed import SmoothedLaw
-from act_interface.motion.timelaw import TimeLaw, fit_to_joints
+from act_interface.motion.timelaw import ProfileClock, TimeLaw, fit_to_joints
 
-__all__ = ['GripperPath', 'Motion', 'null_motion']
+if TYPE_CHECKING:
+    from act_interface.motion.arm import JointPath, JointRates
+    from act_interface.motion.path import ArcPath, LinePath
+
+__all__ = ['GripperPath', 'Motion', 'MotionLaw', 'MotionPath', 'null_motion']
+
+
+class MotionLaw(Protocol):
+    """A time law ``t -> (u, du/dt, d2u/dt2)`` (TimeLaw, SmoothedLaw, the blend's Clock)."""
+
+    @property
+    def duration(self) -> float: ...
+
+    def at(self, t: float) -> tuple[float, float, float]: ...
+
+
+class MotionPath(Protocol):
+    """``u -> (q, dq/du, d2q/du2)``: a joint path, or the gripper's (floats)."""
+
+    def eval(self, u: float) -> tuple[Any, Any, Any]: ...
 
 
 class GripperPath:
@@ -45,22 +67,22 @@ class Motion:
     """
 
     kind: str
-    law: TimeLaw
-    path: object
+    law: MotionLaw
+    path: MotionPath
     duration: float
     u_limits: tuple[float, float, float]
-    q_start: np.ndarray
-    q_end: np.ndarray
+    q_start: np.ndarray | None
+    q_end: np.ndarray | None
     tcp_start: np.ndarray | None = None
     tcp_end: np.ndarray | None = None
     gripper_start: float | None = None
     gripper_end: float | None = None
-    cart_path: object = None
-    corrector: object = None
-    info: dict = field(default_factory=dict)
+    cart_path: LinePath | ArcPath | None = None
+    corrector: Callable[[FloatArray, float], FloatArray] | None = None
+    info: dict[str, Any] = field(default_factory=dict)
     #: each joint's own (v, a, j) limits, for Cartesian motions whose brake / resume profiles
     #: must be checked against them (None: the u limits already bound every joint exactly)
-    joint_limits: tuple | None = None
+    joint_limits: JointRates | None = None
 
     def plan_brake(self, u: float, ud: float, udd: float) -> trajectory.Profile:
         """A 1-D brake of ``u`` from ``(u, ud, udd)`` to rest, within every joint's limits.
@@ -73,13 +95,13 @@ class Motion:
         return self._within_joint_limits(
             lambda V, A, J: trajectory.plan_brake(u, ud, udd, V, A, J), lower_v=False)
 
-    def plan_resume(self, u: float, ud: float = 0.0, udd: float = 0.0) -> trajectory.Profile:
+    def plan_resume(self, u: float, ud: float = 0.0, udd: float = 0.0) -> ProfileClock:
         """A 1-D profile of ``u`` from ``(u, ud, udd)`` to rest at ``u = 1`` (the same path to
         the same target), within every joint's limits (see :meth:`plan_brake`)."""
         return self._within_joint_limits(
             lambda V, A, J: trajectory.plan_position(u, 1.0, V, A, J, ud, udd), lower_v=True)
 
-    def brake_law(self, law, t: float):
+    def brake_law(self, law: MotionLaw, t: float) -> MotionLaw | None:
         """The time law from the state of ``law`` at its time ``t`` to rest on the path (pause,
         stop), or ``None`` when the motion's own deceleration ends it at its target first.
 
@@ -88,10 +110,11 @@ class Motion:
         Ruckig brake (:meth:`plan_brake`).
         """
         if isinstance(law, SmoothedLaw) and self.joint_limits is not None:
-            brake = brake_path_law(law, t, self.path, self.joint_limits, self.u_limits)
+            brake = brake_path_law(law, t, cast('JointPath', self.path), self.joint_limits,
+                                   self.u_limits)
             if brake is ENDS_FIRST:
                 return None
-            if brake is not None:
+            if isinstance(brake, SmoothedLaw):
                 return brake
         u, ud, udd = law.at(t)
         prof = self.plan_brake(u, ud, udd)
@@ -99,7 +122,7 @@ class Motion:
             return None
         return TimeLaw(prof)
 
-    def resume_law(self, law, t: float, u_held: float):
+    def resume_law(self, law: MotionLaw | None, t: float, u_held: float) -> MotionLaw:
         """The time law that continues the motion to its target: from rest at ``u_held``
         (``law`` is ``None``) or from the state of a braking ``law`` at ``t``.  A motion on a
         joint-limited path law resumes on a new one from rest; else a 1-D Ruckig profile
@@ -108,7 +131,8 @@ class Motion:
             u, ud, udd = min(u_held, 1.0), 0.0, 0.0
             if (self.info.get('time_law') == 'path' and self.joint_limits is not None
                     and u < 1.0 - 1e-6):
-                return path_time_law(self.path, self.u_limits, self.joint_limits, u)[0]
+                return path_time_law(cast('JointPath', self.path), self.u_limits,
+                                     self.joint_limits, u)[0]
         else:
             u, ud, udd = law.at(t)
         if u >= 1.0 - 1e-12:
@@ -118,7 +142,7 @@ class Motion:
     def _within_joint_limits(self, make, lower_v: bool) -> trajectory.Profile:
         if self.joint_limits is None or not hasattr(self.path, 'eval_many'):
             return make(*self.u_limits)  # PTP / gripper: the u limits bound every axis exactly
-        return fit_to_joints(make, self.path, self.joint_limits, *self.u_limits,
+        return fit_to_joints(make, cast('JointPath', self.path), self.joint_limits, *self.u_limits,
                              lower_v=lower_v, check_last=False)[0]
 
     def joints_at(self, u: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -129,7 +153,8 @@ class Motion:
         return q, dq, ddq
 
 
-def null_motion(kind: str, q0, tcp0, path) -> Motion:
+def null_motion(kind: str, q0: FloatArray, tcp0: FloatArray | None,
+                path: MotionPath) -> Motion:
     """An arm motion of zero length and duration (the target is where it starts)."""
     prof = trajectory.plan_position(0.0, 0.0, 1.0, 1.0, 1.0)
     return Motion(kind, TimeLaw(prof), path, 0.0, (1.0, 1.0, 1.0), q0.copy(), q0.copy(),

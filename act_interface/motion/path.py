@@ -18,15 +18,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from act_interface import geometry
 from act_interface.errors import ActValueError
+from act_interface.geometry import FloatArray
 from act_interface.units import MM_PER_M
 
 __all__ = ['ArcPath', 'JointLine', 'JointSpline', 'LinePath', 'exp_so3_many']
 
 
-def exp_so3_many(W) -> np.ndarray:
+def exp_so3_many(W: FloatArray) -> FloatArray:
     """Rotation matrices ``(N, 3, 3)`` of rotation vectors ``(N, 3)`` (Rodrigues)."""
     W = np.asarray(W, dtype=float)
     th = np.linalg.norm(W, axis=1)
@@ -49,7 +51,8 @@ class LinePath:
 
     kind = 'linear'
 
-    def __init__(self, p0, R0, p1, R1):
+    def __init__(self, p0: npt.ArrayLike, R0: npt.ArrayLike, p1: npt.ArrayLike,
+                 R1: npt.ArrayLike) -> None:
         self.p0 = np.asarray(p0, dtype=float).copy()
         self.p1 = np.asarray(p1, dtype=float).copy()
         self.R0 = np.asarray(R0, dtype=float).copy()
@@ -75,11 +78,11 @@ class LinePath:
         """Twist per unit ``u``: [dp/du; omega] in the robot frame (6,)."""
         return np.concatenate([self.delta, self.omega_in_robot])
 
-    def positions(self, us) -> np.ndarray:
+    def positions(self, us: npt.ArrayLike) -> FloatArray:
         """Positions ``(N, 3)`` at many ``u``."""
         return self.p0 + np.asarray(us, dtype=float)[:, None] * self.delta
 
-    def rotations(self, us) -> np.ndarray:
+    def rotations(self, us: npt.ArrayLike) -> FloatArray:
         """Rotations ``(N, 3, 3)`` at many ``u``."""
         return self.R0 @ exp_so3_many(np.asarray(us, dtype=float)[:, None] * self._w_local)
 
@@ -87,7 +90,7 @@ class LinePath:
         """Per-axis minimum and maximum of the position over the path."""
         return np.minimum(self.p0, self.p1), np.maximum(self.p0, self.p1)
 
-    def transformed(self, R, t) -> LinePath:
+    def transformed(self, R: FloatArray, t: FloatArray) -> LinePath:
         """The same line in another frame: points ``R p + t``, rotations ``R R_i``."""
         return LinePath(R @ self.p0 + t, R @ self.R0, R @ self.p1 + t, R @ self.R1)
 
@@ -108,7 +111,8 @@ class ArcPath:
     #: sine of the smallest angle of the triangle below which the points are "collinear"
     MIN_SINE = 1e-6
 
-    def __init__(self, p0, pv, p1, R0, R1):
+    def __init__(self, p0: npt.ArrayLike, pv: npt.ArrayLike, p1: npt.ArrayLike,
+                 R0: npt.ArrayLike, R1: npt.ArrayLike) -> None:
         self.p0 = np.asarray(p0, dtype=float).copy()
         self.pv = np.asarray(pv, dtype=float).copy()
         self.p1 = np.asarray(p1, dtype=float).copy()
@@ -163,12 +167,12 @@ class ArcPath:
     def pose(self, u: float) -> np.ndarray:
         return geometry.transform(self.rotation(u), self.position(u))
 
-    def positions(self, us) -> np.ndarray:
+    def positions(self, us: npt.ArrayLike) -> FloatArray:
         """Positions ``(N, 3)`` at many ``u``."""
         th = np.asarray(us, dtype=float)[:, None] * self.sweep_rad
         return self.center + self.radius_m * (np.cos(th) * self.e1 + np.sin(th) * self.e2)
 
-    def rotations(self, us) -> np.ndarray:
+    def rotations(self, us: npt.ArrayLike) -> FloatArray:
         """Rotations ``(N, 3, 3)`` at many ``u``."""
         return self.R0 @ exp_so3_many(np.asarray(us, dtype=float)[:, None] * self._w_local)
 
@@ -193,7 +197,7 @@ class ArcPath:
         return lo, hi
 
 
-    def transformed(self, R, t) -> ArcPath:
+    def transformed(self, R: FloatArray, t: FloatArray) -> ArcPath:
         """The same arc in another frame (a rigid motion keeps the circle and its order)."""
         return ArcPath(R @ self.p0 + t, R @ self.pv + t, R @ self.p1 + t, R @ self.R0,
                        R @ self.R1)
@@ -202,7 +206,7 @@ class ArcPath:
 class JointLine:
     """Straight line in joint space ``q(u) = q0 + u (q1 - q0)``."""
 
-    def __init__(self, q0, q1):
+    def __init__(self, q0: npt.ArrayLike, q1: npt.ArrayLike) -> None:
         self.q0 = np.asarray(q0, dtype=float).copy()
         self.q1 = np.asarray(q1, dtype=float).copy()
         self.dq = self.q1 - self.q0
@@ -223,7 +227,7 @@ class JointSpline:
     :param dq0: (n,) slope at ``u = 0``. :param dq1: slope at ``u = 1``.
     """
 
-    def __init__(self, q, dq0, dq1):
+    def __init__(self, q: npt.ArrayLike, dq0: npt.ArrayLike, dq1: npt.ArrayLike) -> None:
         q = np.asarray(q, dtype=float)
         N = q.shape[0]
         if N < 2:
@@ -272,14 +276,14 @@ class JointSpline:
         ddq = 2.0 * c2 + 6.0 * t * c3
         return q, dq, ddq
 
-    def eval_many_q(self, us) -> np.ndarray:
+    def eval_many_q(self, us: npt.ArrayLike) -> FloatArray:
         """``q(u)`` at many ``u`` at once, ``(len(us), n)``."""
         us = np.clip(np.asarray(us, dtype=float), 0.0, 1.0)
         i = np.minimum((us * self.segments).astype(int), self.segments - 1)
         t = (us - i * self.h)[:, None]
         return self.c0[i] + t * (self.c1[i] + t * (self.c2[i] + t * self.c3[i]))
 
-    def eval_many(self, us) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def eval_many(self, us: npt.ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``dq/du, d2q/du2, d3q/du3`` at many ``u`` at once, each (len(us), n)."""
         us = np.clip(np.asarray(us, dtype=float), 0.0, 1.0)
         i = np.minimum((us * self.segments).astype(int), self.segments - 1)

@@ -24,6 +24,8 @@ import math
 import numpy as np
 
 from act_interface.errors import ActValueError
+from act_interface.geometry import FloatArray
+from act_interface.motion.arm import JointPath, JointRates, ULimits
 from act_interface.motion.smoothed import SmoothedLaw
 from act_interface.motion.topp import SpeedProfile, profile_times
 
@@ -52,7 +54,8 @@ BRAKE_TOL = 1.0 + MARGIN
 ENDS_FIRST = 'ends first'
 
 
-def law_peaks(spline, states, limits):
+def law_peaks(spline: JointPath, states: tuple[FloatArray, ...], limits: JointRates
+              ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Each sample's largest joint ratios to the limits (velocity, acceleration, jerk) when the
     joint path ``spline`` runs with ``states = (u, ud, udd, uddd)`` samples; and per sample
     which jerk term dominates (0: ``q''' ud^3``, 1: ``3 q'' ud udd``, 2: ``q' uddd``)."""
@@ -85,7 +88,8 @@ def _make_law(grid, x, du, window) -> SmoothedLaw:
     return SmoothedLaw(t, grid, np.sqrt(x), udd, window)
 
 
-def path_time_law(spline, u_limits, joint_limits, u_start: float = 0.0):
+def path_time_law(spline: JointPath, u_limits: ULimits, joint_limits: JointRates,
+                  u_start: float = 0.0) -> tuple[SmoothedLaw, dict]:
     """The jerk-limited near-time-optimal law of ``spline`` from rest at ``u_start`` to rest at
     ``u = 1`` (see the module docstring): the faster of the two ways of meeting the jerk
     limits where the window's own jerk is too high inside the path (lower the accelerations
@@ -111,6 +115,7 @@ def path_time_law(spline, u_limits, joint_limits, u_start: float = 0.0):
             best = law, info
         if law.duration <= (info['topp_duration_s'] + A / J) * (1.0 + GOOD_ENOUGH):
             break
+    assert best is not None                  # the loop ran
     return best
 
 
@@ -190,7 +195,8 @@ def _correct(grid, states, rv, ra, rj, dom, x_cap, a_scale, window, rest_stretch
     return window
 
 
-def brake_path_law(law: SmoothedLaw, t: float, spline, joint_limits, u_limits):
+def brake_path_law(law: SmoothedLaw, t: float, spline: JointPath, joint_limits: JointRates,
+                   u_limits: ULimits) -> SmoothedLaw | str | None:
     """A law from the state of the path law ``law`` at its time ``t`` to rest on the path, as
     fast as the joint limits allow: the averaged chain is kept up to now and continued by the
     fastest stop of the TOPP constraints (the average is causal, so the law is unchanged up

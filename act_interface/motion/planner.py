@@ -12,6 +12,13 @@ exceptions naming the reason and the place.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any, overload
+
+import numpy.typing as npt
+
+from act_interface.geometry import FloatArray
+from act_interface.motion.arm import ArmKinematics, IkAnswer
 from act_interface.motion.cartesian import CircularPlanner, LinearPlanner
 from act_interface.motion.gripper import GripperPlanner
 from act_interface.motion.limits import JointLimits
@@ -19,6 +26,7 @@ from act_interface.motion.motion import Motion
 from act_interface.motion.ptp import PtpPlanner
 from act_interface.motion.sampled_motion import SampledPlanner
 from act_interface.motion.settings import MotionSettings
+from act_interface.robot import RobotConfig
 from act_interface.units import Units
 
 __all__ = ['MotionPlanner']
@@ -31,7 +39,7 @@ class MotionPlanner:
     :param cfg: its :class:`act_interface.robot.RobotConfig`.
     """
 
-    def __init__(self, kin, cfg):
+    def __init__(self, kin: ArmKinematics | None, cfg: RobotConfig) -> None:
         self.kin = kin
         self.cfg = cfg
         self.n = cfg.axis_num
@@ -48,15 +56,17 @@ class MotionPlanner:
         self.gripper = GripperPlanner(cfg)
         self.sampled = SampledPlanner(kin, self.n, joints)
 
-    def plan_ptp(self, q_start, q_goal, settings: MotionSettings) -> Motion:
+    def plan_ptp(self, q_start: npt.ArrayLike, q_goal: npt.ArrayLike,
+                 settings: MotionSettings) -> Motion:
         """A phase-synchronised joint-space motion from ``q_start`` to ``q_goal``.
 
         :raises ActValueError / StatusError / JointLimitError / TrajectoryError.
         """
         return self.ptp.plan(q_start, q_goal, settings)
 
-    def plan_linear(self, q_start, tcp_goal, settings: MotionSettings, elbow=None,
-                    struct_flag: int = 0, goal=None) -> Motion:
+    def plan_linear(self, q_start: npt.ArrayLike, tcp_goal: npt.ArrayLike,
+                    settings: MotionSettings, elbow: float | None = None,
+                    struct_flag: int = 0, goal: IkAnswer | None = None) -> Motion:
         """The control point on a straight line to ``tcp_goal`` (robot frame), orientation by
         slerp; joint path by IK tracking.
 
@@ -67,16 +77,22 @@ class MotionPlanner:
         """
         return self.linear.plan_linear(q_start, tcp_goal, settings, elbow, struct_flag, goal)
 
-    def plan_circular(self, q_start, tcp_via, tcp_goal, settings: MotionSettings, elbow=None,
-                      struct_flag: int = 0, goal=None) -> Motion:
+    def plan_circular(self, q_start: npt.ArrayLike, tcp_via: npt.ArrayLike,
+                      tcp_goal: npt.ArrayLike, settings: MotionSettings,
+                      elbow: float | None = None, struct_flag: int = 0,
+                      goal: IkAnswer | None = None) -> Motion:
         """The control point on the circle through start, ``tcp_via`` and ``tcp_goal``,
         from the start through the via point to the target (the via point's orientation is
         not used); orientation by slerp from start to target (see :meth:`plan_linear`)."""
         return self.circular.plan_circular(q_start, tcp_via, tcp_goal, settings, elbow,
                                            struct_flag, goal)
 
-    def plan_sampled(self, start, times, positions, velocities, accelerations,
-                     settings: MotionSettings, start_tolerance, limit_tolerance: float,
+    def plan_sampled(self, start: FloatArray | tuple[FloatArray, FloatArray, FloatArray],
+                     times: FloatArray, positions: FloatArray,
+                     velocities: Sequence[FloatArray | None],
+                     accelerations: Sequence[FloatArray | None],
+                     settings: MotionSettings, start_tolerance: FloatArray,
+                     limit_tolerance: float,
                      settle_s: float, time_offset_s: float = 0.0) -> Motion:
         """A sampled joint trajectory through timed points from the state ``start`` (``q`` at
         rest or ``(q, qd, qdd)``), interpolated as ros2_control's joint_trajectory_controller
@@ -85,7 +101,16 @@ class MotionPlanner:
                                  settings, start_tolerance, limit_tolerance, settle_s,
                                  time_offset_s)
 
-    def plan_gripper(self, *args, q_hold=None, max_effort_n: float | None = None) -> Motion:
+    @overload
+    def plan_gripper(self, pos_start: float, pos_goal: float, /, *,
+                     q_hold: npt.ArrayLike | None = None,
+                     max_effort_n: float | None = None) -> Motion: ...
+    @overload
+    def plan_gripper(self, q_hold: npt.ArrayLike, pos_start: float, pos_goal: float, /, *,
+                     max_effort_n: float | None = None) -> Motion: ...
+
+    def plan_gripper(self, *args: Any, q_hold: npt.ArrayLike | None = None,
+                     max_effort_n: float | None = None) -> Motion:
         """The gripper axis from its start to its goal position (m) at its max speed.
 
         Call as ``plan_gripper(pos_start, pos_goal)`` or ``plan_gripper(q_hold, pos_start,

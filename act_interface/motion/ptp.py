@@ -12,8 +12,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
+from act_interface.geometry import FloatArray
 from act_interface.motion import trajectory
+from act_interface.motion.arm import ArmKinematics
 from act_interface.motion.batch import BatchKinematics
 from act_interface.motion.limits import JointLimits
 from act_interface.motion.motion import Motion, null_motion
@@ -36,24 +39,25 @@ class PtpPlanner:
     :param joint_limits: the joints' names and error units (the values come with each plan).
     """
 
-    def __init__(self, kin, n: int, joint_limits: JointLimits):
+    def __init__(self, kin: ArmKinematics | None, n: int, joint_limits: JointLimits) -> None:
         self.kin = kin
         self.n = n
         self.joint_limits = joint_limits
         # the Cartesian box is checked along the joint line where the kind has one
         self.batch = (BatchKinematics(kin) if kin is not None and kin.task is not None
                       and kin.spec.has_cartesian else None)
-        if self.batch is not None:
+        if kin is not None and self.batch is not None:
             self._box_steps = np.array([BOX_STEP_RAD if k == REVOLUTE else BOX_STEP_M
                                         for k in kin.cfg.joint_kinds])
 
-    def tcp(self, q, settings):
+    def tcp(self, q: FloatArray, settings: MotionSettings) -> FloatArray | None:
         """The control point pose of ``q`` with the settings' frames (``None`` without FK)."""
         if self.kin is None:
             return None
         return self.kin.tcp_in_robot(q, settings.robot_in_base, settings.tcp_in_flange)
 
-    def plan(self, q_start, q_goal, settings: MotionSettings) -> Motion:
+    def plan(self, q_start: npt.ArrayLike, q_goal: npt.ArrayLike,
+             settings: MotionSettings) -> Motion:
         """A phase-synchronised joint-space motion from ``q_start`` to ``q_goal``.
 
         :raises ActValueError / StatusError / JointLimitError / TrajectoryError.
@@ -82,7 +86,7 @@ class PtpPlanner:
         return Motion('ptp', law, JointLine(q0, q1), prof.duration, (V, A, Jk), q0.copy(),
                       q1.copy(), tcp0, tcp1, info={'profile': prof, 'joint_limits': (v, a, j)})
 
-    def check_box(self, q0, q1, settings) -> None:
+    def check_box(self, q0: FloatArray, q1: FloatArray, settings: MotionSettings) -> None:
         """The control point along the joint line against the Cartesian soft-limit box (robot
         frame), sampled every :data:`BOX_STEP_RAD` / :data:`BOX_STEP_M` of the joint that
         moves most (between samples the point strays from the chord by ~r dq^2 / 8, < 0.02 mm

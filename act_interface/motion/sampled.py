@@ -19,9 +19,13 @@ All SI.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
+
+from act_interface.geometry import FloatArray
 
 __all__ = ['Knot', 'SampledPath', 'knots_from_points', 'points_ahead', 'segment_coefficients']
 
@@ -65,7 +69,10 @@ def segment_coefficients(a: Knot, b: Knot) -> tuple[np.ndarray, str]:
     return c, 'linear'
 
 
-def knots_from_points(start, times, positions, velocities, accelerations) -> list[Knot]:
+def knots_from_points(start: FloatArray | tuple[FloatArray, FloatArray, FloatArray],
+                      times: FloatArray, positions: FloatArray,
+                      velocities: Sequence[FloatArray | None],
+                      accelerations: Sequence[FloatArray | None]) -> list[Knot]:
     """The knots of a trajectory that takes over from the state ``start`` at time 0.
 
     - First point at ``t > 0``: a first knot ``(0, q, qd, qdd)`` of the start state (it has
@@ -104,7 +111,8 @@ def knots_from_points(start, times, positions, velocities, accelerations) -> lis
     return knots
 
 
-def points_ahead(times, takeover_s: float, eps_s: float = 1e-9):
+def points_ahead(times: npt.ArrayLike, takeover_s: float,
+                 eps_s: float = 1e-9) -> tuple[FloatArray, int] | None:
     """Which points a trajectory still has ahead when it takes over at ``takeover_s`` of its
     own time (``times`` count from its time 0: ``header.stamp``, or the takeover when the
     stamp is 0; ``takeover_s < 0``: the stamp is still in the future).
@@ -163,7 +171,7 @@ class SampledPath:
         return (_horner(self.coeffs[i], tau), _horner(self._d1[i], tau),
                 _horner(self._d2[i], tau))
 
-    def states(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def states(self, times: npt.ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """``(len(times), n)`` arrays ``q, qd, qdd, jerk`` at many times in [0, T] (vectorised;
         the time ``T`` itself gives the end of the last piece, not the hold)."""
         times = np.clip(np.asarray(times, dtype=float), 0.0, self.T)
@@ -184,7 +192,7 @@ class SampledPath:
         return (_horner(self.coeffs[i], tau), _horner(self._d1[i], tau) * T,
                 _horner(self._d2[i], tau) * (T * T))
 
-    def eval_many(self, us) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def eval_many(self, us: npt.ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``dq/du, d2q/du2, d3q/du3`` at many ``u`` at once, each (len(us), n)."""
         T = self.T
         _, d1, d2, d3 = self.states(np.clip(np.asarray(us, dtype=float), 0.0, 1.0) * T)

@@ -18,14 +18,18 @@ trajectory's own rate (``du/dt = 1 / T``) and stops at its end.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from act_interface.errors import ActValueError
+from act_interface.geometry import FloatArray
+from act_interface.motion.arm import ArmKinematics
 from act_interface.motion.limits import JointLimits
 from act_interface.motion.motion import Motion
 from act_interface.motion.sampled import SampledPath, knots_from_points
-from act_interface.motion.timelaw import TimeLaw
+from act_interface.motion.settings import MotionSettings
+from act_interface.motion.timelaw import ProfileClock, TimeLaw
 
 __all__ = ['LIMIT_SAMPLES_PER_SEGMENT', 'ReferenceClock', 'SampledMotion', 'SampledPlanner',
            'SettledProfile']
@@ -48,6 +52,7 @@ class ReferenceClock:
         self.T = float(T)
         self.rate = 1.0 / self.T
         self.duration = self.T + float(settle_s)
+        self.target = np.ones(1)       # it ends at u = 1 (TimeLaw.end_u)
 
     def at_scalar(self, t: float, dof: int = 0) -> tuple[float, float, float]:
         if t >= self.T:
@@ -58,7 +63,7 @@ class ReferenceClock:
 class SettledProfile:
     """A resume profile (to rest at ``u = 1``) followed by the settling hold."""
 
-    def __init__(self, profile, settle_s: float):
+    def __init__(self, profile: ProfileClock, settle_s: float) -> None:
         self.profile = profile
         self.target = profile.target
         self.duration = profile.duration + float(settle_s)
@@ -72,7 +77,7 @@ class SettledProfile:
 class SampledMotion(Motion):
     """A sampled joint trajectory: resuming keeps the settling hold at the end."""
 
-    def plan_resume(self, u: float, ud: float = 0.0, udd: float = 0.0):
+    def plan_resume(self, u: float, ud: float = 0.0, udd: float = 0.0) -> SettledProfile:
         return SettledProfile(super().plan_resume(u, ud, udd), self.info['settle_s'])
 
 
@@ -83,15 +88,18 @@ class SampledPlanner:
         planner are in SI (rad, m), the units of control_msgs.
     """
 
-    def __init__(self, kin, n: int, joint_limits: JointLimits):
+    def __init__(self, kin: ArmKinematics | None, n: int, joint_limits: JointLimits) -> None:
         self.kin = kin
         self.n = n
         si = {'deg': 'rad', 'mm': 'm'}
         self.joint_limits = JointLimits(joint_limits.array, joint_limits.names, None,
                                         [si.get(u, u) for u in joint_limits.units])
 
-    def plan(self, start, times, positions, velocities, accelerations, settings,
-             start_tolerance, limit_tolerance: float, settle_s: float,
+    def plan(self, start: FloatArray | tuple[FloatArray, FloatArray, FloatArray], times: FloatArray,
+             positions: FloatArray, velocities: Sequence[FloatArray | None],
+             accelerations: Sequence[FloatArray | None],
+             settings: MotionSettings, start_tolerance: FloatArray, limit_tolerance: float,
+             settle_s: float,
              time_offset_s: float = 0.0) -> SampledMotion:
         """The motion through the points, taking over from the state ``start``.
 
@@ -118,7 +126,9 @@ class SampledPlanner:
         V = 1.0 / path.T
         A = V / BRAKE_ACCEL_TIME_S
         J = A / BRAKE_JERK_TIME_S
-        tcp = (lambda q: self.kin.tcp_in_robot(q, settings.robot_in_base, settings.tcp_in_flange))
+        kin = self.kin
+        tcp = ((lambda q: None) if kin is None else
+               (lambda q: kin.tcp_in_robot(q, settings.robot_in_base, settings.tcp_in_flange)))
         info = {'settle_s': float(settle_s), 'reference_s': path.T, 'points': len(times),
                 'segment_kinds': sorted(set(path.kinds)), 'time_offset_s': float(time_offset_s)}
         # joint check of brake / resume: speed and acceleration as accepted; no jerk limit

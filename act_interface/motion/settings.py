@@ -11,17 +11,21 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from act_interface.errors import ActValueError, StatusError
+from act_interface.geometry import FloatArray
 from act_interface.motion.limits import CartesianBox, JointLimits
+from act_interface.robot import RobotConfig
 from act_interface.units import MM_PER_M
 
 __all__ = ['MotionSettings', 'check_vector']
 
 
-def check_vector(name: str, v, n: int) -> np.ndarray:
+def check_vector(name: str, v: npt.ArrayLike, n: int) -> FloatArray:
     """``v`` as a finite vector of ``n`` values (ActValueError otherwise)."""
     arr = np.asarray(v, dtype=float).reshape(-1)
     if arr.shape[0] != n:
@@ -80,7 +84,8 @@ class MotionSettings:
     cart_soft_limits_configured: np.ndarray | None = None
 
     @classmethod
-    def from_config(cls, cfg, joint_speed_ratio: float = 0.0, cart_speed_ratio: float = 0.0):
+    def from_config(cls, cfg: RobotConfig, joint_speed_ratio: float = 0.0,
+                    cart_speed_ratio: float = 0.0) -> MotionSettings:
         """The settings of a freshly started robot (ratios 0 % as the spec says)."""
         min_acc = float(max(j.min_accel_time for j in cfg.joints))
         return cls(
@@ -89,11 +94,11 @@ class MotionSettings:
             joint_accel_time=min_acc,
             joint_min_accel_time=min_acc,
             joint_max_jerk=np.array([j.max_jerk for j in cfg.joints], dtype=float),
-            cart_max_speed=tuple(float(x) for x in cfg.max_speed_cartesian),
+            cart_max_speed=(float(cfg.max_speed_cartesian[0]), float(cfg.max_speed_cartesian[1])),
             cart_speed_ratio=float(cart_speed_ratio),
             cart_accel_time=float(cfg.min_accel_time_cartesian),
             cart_min_accel_time=float(cfg.min_accel_time_cartesian),
-            cart_max_jerk=tuple(float(x) for x in cfg.max_jerk_cartesian),
+            cart_max_jerk=(float(cfg.max_jerk_cartesian[0]), float(cfg.max_jerk_cartesian[1])),
             joint_soft_limits=np.array([[j.soft_lower, j.soft_upper] for j in cfg.joints],
                                        dtype=float),
             cart_soft_limits=np.array(cfg.cartesian_soft_limits, dtype=float).copy(),
@@ -109,7 +114,8 @@ class MotionSettings:
         return CartesianBox(self.cart_soft_limits, length, unit,
                             self.cart_soft_limits_configured)
 
-    def recovering_from(self, q_start, tcp_start_in_robot=None) -> MotionSettings:
+    def recovering_from(self, q_start: FloatArray,
+                        tcp_start_in_robot: FloatArray | None = None) -> MotionSettings:
         """The settings of a motion that starts at ``q_start`` (control point at
         ``tcp_start_in_robot``, a 4x4 or ``None`` for robots without one): these, with every
         soft limit the start lies outside widened to the start (shared spec section 9: no
@@ -120,7 +126,7 @@ class MotionSettings:
             box = box.recovering_from(np.asarray(tcp_start_in_robot)[:3, 3])
         if joints.configured is None and box.configured is None:
             return self
-        changes = {}
+        changes: dict[str, Any] = {}
         if joints.configured is not None:
             changes.update(joint_soft_limits=joints.array,
                            joint_soft_limits_configured=joints.configured)

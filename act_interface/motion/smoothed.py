@@ -12,6 +12,9 @@ from __future__ import annotations
 import bisect
 
 import numpy as np
+import numpy.typing as npt
+
+from act_interface.geometry import FloatArray
 
 __all__ = ['SmoothedLaw']
 
@@ -27,7 +30,8 @@ class SmoothedLaw:
         from a running law continues its clock).
     """
 
-    def __init__(self, t, u, ud, udd, window: float, rate: float = 1.0, start: float = 0.0):
+    def __init__(self, t: npt.ArrayLike, u: npt.ArrayLike, ud: npt.ArrayLike, udd: npt.ArrayLike,
+                 window: float, rate: float = 1.0, start: float = 0.0) -> None:
         self.t = np.asarray(t, dtype=float)
         self.u = np.asarray(u, dtype=float)
         self.ud = np.asarray(ud, dtype=float)
@@ -88,7 +92,7 @@ class SmoothedLaw:
         rest = before | after
         return F, U, np.where(rest, 0.0, UD), np.where(rest, 0.0, UDD)
 
-    def states(self, times):
+    def states(self, times: npt.ArrayLike) -> tuple[FloatArray, ...]:
         """``(u, ud, udd, uddd)`` at many times, and the range of the raw chain each one
         averages (``u`` at ``t - W`` and at ``t``), each ``(len(times),)``."""
         W, r = self.window, self.rate

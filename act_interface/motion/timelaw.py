@@ -11,13 +11,21 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
+from act_interface.errors import TrajectoryError
+from act_interface.geometry import FloatArray
 from act_interface.motion import trajectory
+from act_interface.motion.arm import JointPath, JointRates, ULimits
 from act_interface.motion.pathlaw import path_time_law
 
-__all__ = ['SLOWDOWN_ITERS', 'SLOWDOWN_MARGIN', 'SLOWDOWN_TIME_SAMPLES', 'TimeLaw',
+if TYPE_CHECKING:
+    from act_interface.motion.smoothed import SmoothedLaw
+
+__all__ = ['SLOWDOWN_ITERS', 'SLOWDOWN_MARGIN', 'SLOWDOWN_TIME_SAMPLES', 'ProfileClock', 'TimeLaw',
            'cartesian_time_law', 'cartesian_u_limits', 'fit_to_joints', 'joint_peaks']
 
 #: joint-limit slowdown: time samples of the Cartesian time law, and the safety margin on the
@@ -28,13 +36,25 @@ SLOWDOWN_MARGIN = 0.005
 SLOWDOWN_ITERS = 4
 
 
+class ProfileClock(Protocol):
+    """What :class:`TimeLaw` reads of a 1-D profile (trajectory.Profile, the sampled
+    motion's clocks)."""
+
+    @property
+    def duration(self) -> float: ...
+    @property
+    def target(self) -> FloatArray: ...
+
+    def at_scalar(self, t: float, dof: int = 0) -> tuple[float, float, float]: ...
+
+
 class TimeLaw:
     """``t -> (u, du/dt, d2u/dt2)`` read from one DoF of a Ruckig profile.
 
     ``u = (p_dof(t) - offset) * scale``; for 1-D path profiles offset 0 and scale 1.
     """
 
-    def __init__(self, profile: trajectory.Profile, dof: int = 0, offset: float = 0.0,
+    def __init__(self, profile: ProfileClock, dof: int = 0, offset: float = 0.0,
                  scale: float = 1.0):
         self.profile = profile
         self.dof = dof
@@ -50,14 +70,19 @@ class TimeLaw:
     def end_u(self) -> float:
         return (float(self.profile.target[self.dof]) - self.offset) * self.scale
 
-    def states(self, times):
+    def states(self, times: FloatArray
+               ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """``(u, ud, udd, uddd)`` at many times (clamped to the law), each ``(len(times),)``."""
+        if not isinstance(self.profile, trajectory.Profile):
+            raise TrajectoryError(f'{type(self.profile).__name__} has no states at many times '
+                                  '(a law read from a Ruckig profile has)')
         S = self.profile.states_with_jerk(times, self.dof)
         return ((S[:, 0] - self.offset) * self.scale, S[:, 1] * self.scale,
                 S[:, 2] * self.scale, S[:, 3] * self.scale)
 
 
-def joint_peaks(spline, prof, Jk, limits) -> tuple[float, float, float]:
+def joint_peaks(spline: JointPath, prof: trajectory.Profile, Jk: float,
+                limits: JointRates) -> tuple[float, float, float]:
     """Largest ratios (velocity, acceleration, jerk) of any joint to its own limit when the
     joint path ``spline`` is run with the 1-D time law ``prof`` (over the ``u`` range it
     covers).
@@ -83,8 +108,11 @@ def joint_peaks(spline, prof, Jk, limits) -> tuple[float, float, float]:
     return rv, ra, rj
 
 
-def fit_to_joints(make, spline, limits, V, A, J, lower_v: bool = True,
-                  check_last: bool = True):
+def fit_to_joints(make: Callable[[float, float, float], trajectory.Profile], spline: JointPath,
+                  limits: JointRates, V: float, A: float, J: float, lower_v: bool = True,
+                  check_last: bool = True
+                  ) -> tuple[trajectory.Profile, ULimits, tuple[float, float, float] | None,
+                             tuple[float, float, float]]:
     """Plan ``make(V, A, J)`` and lower only the ``u`` limit whose joint quantity is too high,
     re-plan, re-check (at most :data:`SLOWDOWN_ITERS` times).
 
@@ -96,8 +124,10 @@ def fit_to_joints(make, spline, limits, V, A, J, lower_v: bool = True,
     """
     m = 1.0 + SLOWDOWN_MARGIN
     prof = make(V, A, J)
-    peaks = first = joint_peaks(spline, prof, J, limits)
+    first = joint_peaks(spline, prof, J, limits)
+    peaks: tuple[float, float, float] | None = first
     for it in range(SLOWDOWN_ITERS):
+        assert peaks is not None                 # None only after the last re-plan
         rv, ra, rj = (x * m for x in peaks)
         if ra <= 1.0 and rj <= 1.0 and (rv <= 1.0 or not lower_v):
             break
@@ -113,7 +143,8 @@ def fit_to_joints(make, spline, limits, V, A, J, lower_v: bool = True,
     return prof, (V, A, J), peaks, first
 
 
-def cartesian_u_limits(length_m, angle_rad, cart_limits) -> tuple[float, float, float]:
+def cartesian_u_limits(length_m: float, angle_rad: float,
+                       cart_limits: tuple[float, ...]) -> tuple[float, float, float]:
     """The ``u`` limits ``(V, A, J)`` of a path of translation ``length_m`` and rotation
     ``angle_rad`` (both proportional to ``u``) at the Cartesian limits (the tighter decides)."""
     vt, vr, tau, jt, jr = cart_limits
@@ -145,7 +176,9 @@ def _uniform_fit(plan, spline, joint_limits, V0, A0, J0, lower_v=True):
     return prof, (V, A, Jk), peaks, first_peaks
 
 
-def cartesian_time_law(spline, length_m, angle_rad, cart_limits, joint_limits):
+def cartesian_time_law(spline: JointPath, length_m: float, angle_rad: float,
+                       cart_limits: tuple[float, ...], joint_limits: JointRates
+                       ) -> tuple[TimeLaw | SmoothedLaw, ULimits, dict]:
     """The time law of a Cartesian path: time-optimal for its Cartesian limits where no joint
     limit binds; else the faster of the joint-limited path law (TOPP profile made
     jerk-limited, :func:`~act_interface.motion.pathlaw.path_time_law`) and the Ruckig law

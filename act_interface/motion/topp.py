@@ -21,6 +21,9 @@ measures on the real motion.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
+
+from act_interface.geometry import FloatArray
 
 __all__ = ['JERK_CAP_SHARE', 'SpeedProfile', 'max_speed_profile', 'profile_times']
 
@@ -67,7 +70,8 @@ class SpeedProfile:
     :param V, A: the path's own limits of ``ud`` and ``|udd|`` (the Cartesian ones in u).
     """
 
-    def __init__(self, d1, d2, d3, du, v, a, j, V, A):
+    def __init__(self, d1: npt.ArrayLike, d2: npt.ArrayLike, d3: npt.ArrayLike, du: float,
+                 v: FloatArray, a: FloatArray, j: FloatArray, V: float, A: float) -> None:
         d1, d2, d3 = (np.asarray(d, dtype=float) for d in (d1, d2, d3))
         self.du = float(du)
         self.N1 = N1 = len(d1)
@@ -89,7 +93,8 @@ class SpeedProfile:
                                                           self.delta)])
         self.cap_v = np.minimum.reduce([np.full(N1, V * V), v_cap, j_cap])
 
-    def solve(self, x_start=0.0, x_end=0.0, x_cap=None, a_scale=None) -> np.ndarray:
+    def solve(self, x_start: float = 0.0, x_end: float = 0.0, x_cap: npt.ArrayLike | None = None,
+              a_scale: npt.ArrayLike | None = None) -> FloatArray:
         """``x`` at each grid point, from ``x_start`` to ``x_end``.
 
         :param x_cap: optional ``(N + 1,)`` further caps of ``x`` per point.
@@ -106,7 +111,8 @@ class SpeedProfile:
         return _forward(K, gamma, self.delta, self.du, min(x_start, K[0]))
 
 
-    def stop(self, x_start: float, a_scale=None):
+    def stop(self, x_start: float, a_scale: npt.ArrayLike | None = None
+             ) -> tuple[FloatArray, FloatArray] | None:
         """The fastest stop from the speed ``x_start`` at the first grid point: at every point
         the largest deceleration the limits allow (the lower bounds of ``udd``).
 
@@ -132,8 +138,10 @@ class SpeedProfile:
         return None
 
 
-def max_speed_profile(d1, d2, d3, du, v, a, j, V, A, x_start=0.0, x_end=0.0,
-                      x_cap=None, a_scale=None) -> np.ndarray:
+def max_speed_profile(d1: npt.ArrayLike, d2: npt.ArrayLike, d3: npt.ArrayLike, du: float,
+                      v: FloatArray, a: FloatArray, j: FloatArray, V: float, A: float,
+                      x_start: float = 0.0, x_end: float = 0.0, x_cap: npt.ArrayLike | None = None,
+                      a_scale: npt.ArrayLike | None = None) -> FloatArray:
     """The time-optimal ``x = ud^2`` at each grid point (``(N + 1,)``): a
     :class:`SpeedProfile` solved once (see there for the parameters)."""
     return SpeedProfile(d1, d2, d3, du, v, a, j, V, A).solve(x_start, x_end, x_cap, a_scale)
@@ -177,7 +185,7 @@ def _forward(K, gamma, delta, du, x0) -> np.ndarray:
     return np.array(x)
 
 
-def profile_times(x, du) -> np.ndarray:
+def profile_times(x: FloatArray, du: float) -> FloatArray:
     """Time at each grid point of the profile (constant acceleration on each interval)."""
     r = np.sqrt(np.maximum(x, 0.0))
     with np.errstate(divide='ignore'):

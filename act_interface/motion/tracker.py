@@ -10,10 +10,19 @@ arm's swivel is left alone.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
 
 from act_interface import geometry
+from act_interface.geometry import FloatArray
+from act_interface.motion.arm import ArmKinematics
 from act_interface.motion.batch import BatchKinematics, solve_many
+
+if TYPE_CHECKING:
+    from act_interface.motion.path import ArcPath, LinePath
 
 __all__ = ['BATCH_ITERS', 'TRACK_ACCEPT_ERR', 'TRACK_ITERS', 'TRACK_STEP', 'TRACK_TOL',
            'PathTracker']
@@ -39,37 +48,41 @@ class PathTracker:
         if not given).
     """
 
-    def __init__(self, kin, cart_path, robot_in_base=None, tcp_in_flange=None, batch=None):
+    def __init__(self, kin: ArmKinematics, cart_path: LinePath | ArcPath,
+                 robot_in_base: FloatArray | None = None, tcp_in_flange: FloatArray | None = None,
+                 batch: BatchKinematics | None = None) -> None:
         self.kin = kin
+        assert kin.task is not None              # a path to track keeps some component
         self.task = kin.task
         self.cart_path = cart_path
         self.robot_in_base = robot_in_base
         self.tcp_in_flange = tcp_in_flange
         self.batch = batch if batch is not None else BatchKinematics(kin)
 
-    def target(self, u) -> np.ndarray:
+    def target(self, u: float) -> FloatArray:
         """The path pose at ``u`` in the base frame (the rotation only where it is kept)."""
         cart_path = self.cart_path
         R = cart_path.rotation(u) if self.task.keeps_rotation else None
         T = geometry.transform(R, cart_path.position(u))
         return T if self.robot_in_base is None else self.robot_in_base @ T
 
-    def error_and_jacobian(self, q, target):
+    def error_and_jacobian(self, q: FloatArray, target: FloatArray
+                           ) -> tuple[FloatArray, FloatArray]:
         """The kept error to a base-frame target and its Jacobian at ``q``."""
         T, Jv, Jw = self.kin.control_point(q, self.tcp_in_flange)
         return self.task.residual(T, target, Jv, Jw, self.robot_in_base)
 
-    def jacobian(self, q, u) -> np.ndarray:
+    def jacobian(self, q: FloatArray, u: float) -> FloatArray:
         """The task Jacobian at ``q`` (for the singularity check)."""
         return self.error_and_jacobian(q, self.target(u))[1]
 
-    def fk_error(self, q, target) -> float:
+    def fk_error(self, q: FloatArray, target: FloatArray) -> float:
         """Largest kept-error component at ``q`` by FK only (no Jacobian; m | rad)."""
         T = self.kin.tcp_in_base(q, self.tcp_in_flange)
         return float(np.max(np.abs(self.task.error(T, target, self.robot_in_base))))
 
     @staticmethod
-    def solve(J, e):
+    def solve(J: FloatArray, e: FloatArray) -> FloatArray:
         """Least-squares / minimum-norm step ``J dq = e`` (square, wide or tall ``J``)."""
         r, n = J.shape
         try:
@@ -81,13 +94,14 @@ class PathTracker:
         except np.linalg.LinAlgError:
             return np.linalg.lstsq(J, e, rcond=1e-9)[0]
 
-    def __call__(self, q, u):
+    def __call__(self, q: FloatArray, u: float) -> FloatArray:
         """One correction step onto the path at ``u`` (the executor's, once per cycle)."""
         e, J = self.error_and_jacobian(q, self.target(u))
         return q + self.solve(J, e)
 
-    def track(self, seed, u, iters=TRACK_ITERS, accept_step=TRACK_STEP,
-              accept_err=TRACK_ACCEPT_ERR):
+    def track(self, seed: npt.ArrayLike, u: float, iters: int = TRACK_ITERS,
+              accept_step: float = TRACK_STEP, accept_err: float = TRACK_ACCEPT_ERR
+              ) -> tuple[FloatArray, FloatArray] | tuple[None, None]:
         """Gauss-Newton from ``seed`` onto the path pose at ``u``.
 
         Stops when the kept error is below ``TRACK_TOL`` or the last step was below
@@ -110,7 +124,7 @@ class PathTracker:
         return None, None
 
     # ---------------------------------------------------------------- many samples at once
-    def targets(self, us):
+    def targets(self, us: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The path poses at many ``u`` in the base frame: positions ``(N, 3)`` and
         rotations ``(N, 3, 3)`` (identity where the kind keeps no rotation)."""
         cart_path = self.cart_path
@@ -122,13 +136,14 @@ class PathTracker:
             return p, R
         return p @ robot_in_base[:3, :3].T + robot_in_base[:3, 3], robot_in_base[:3, :3] @ R
 
-    def positions_in_base(self, us) -> np.ndarray:
+    def positions_in_base(self, us: FloatArray) -> FloatArray:
         """The path positions at many ``u`` in the base frame ``(N, 3)``."""
         p = self.cart_path.positions(us)
         robot_in_base = self.robot_in_base
         return p if robot_in_base is None else p @ robot_in_base[:3, :3].T + robot_in_base[:3, 3]
 
-    def track_many(self, seeds, us, iters=BATCH_ITERS):
+    def track_many(self, seeds: FloatArray, us: FloatArray, iters: int = BATCH_ITERS
+                   ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
         """Gauss-Newton from each row of ``seeds`` onto the path pose at its ``u``, all
         samples at once (the same steps as :meth:`track`).
 
@@ -160,4 +175,5 @@ class PathTracker:
             act = act[~small]
             if not len(act):
                 break
+        assert J_out is not None                 # iters >= 1
         return Q, J_out, converged

@@ -23,9 +23,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import ruckig
 
 from act_interface.errors import TrajectoryError
+from act_interface.geometry import FloatArray
 
 __all__ = ['Profile', 'plan_brake', 'plan_phase_synchronized', 'plan_position']
 
@@ -126,7 +128,7 @@ class Profile:
         p, v, a = self._traj.at_time(t)
         return p[dof], v[dof], a[dof]
 
-    def states(self, times, dof: int = 0) -> np.ndarray:
+    def states(self, times: FloatArray, dof: int = 0) -> FloatArray:
         """``(len(times), 3)``: position, velocity, acceleration of one DoF at each time (the
         times are not clamped: inside [0, duration])."""
         if self.dofs == 1:
@@ -163,7 +165,7 @@ class Profile:
             self._pieces[dof] = tuple(np.array(x) for x in (t0, p0, v0, a0, jk))
         return self._pieces[dof]
 
-    def states_with_jerk(self, times, dof: int = 0) -> np.ndarray:
+    def states_with_jerk(self, times: FloatArray, dof: int = 0) -> FloatArray:
         """``(len(times), 4)``: position, velocity, acceleration and jerk of one DoF at each
         time (clamped to [0, duration]), from its constant-jerk pieces at once."""
         t0, p0, v0, a0, jk = self.pieces(dof)
@@ -179,7 +181,7 @@ class Profile:
         out[:, 3] = np.where(end, 0.0, j)
         return out
 
-    def sample(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Arrays ``(len(times), dofs)`` of position, velocity and acceleration."""
         times = np.asarray(times, dtype=float)
         P = np.empty((len(times), self.dofs))
@@ -209,7 +211,8 @@ def _input(dofs: int, p0, p1, v_max, a_max, j_max) -> ruckig.InputParameter:
     return inp
 
 
-def plan_phase_synchronized(q_start, q_goal, v_max, a_max, j_max) -> Profile:
+def plan_phase_synchronized(q_start: npt.ArrayLike, q_goal: npt.ArrayLike, v_max: npt.ArrayLike,
+                            a_max: npt.ArrayLike, j_max: npt.ArrayLike) -> Profile:
     """One rest-to-rest trajectory over all DoFs with ``Synchronization.Phase``.
 
     :param q_start: start positions (SI), shape (n,).
