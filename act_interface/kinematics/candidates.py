@@ -16,6 +16,7 @@ import numpy as np
 
 from act_interface import geometry as geo
 from act_interface.errors import ActValueError
+from act_interface.geometry import none_if_identity
 from act_interface.kinematics.analytic import Branches, PlanarArmSolver, SrsSolver
 from act_interface.kinematics.decomposed import DecomposedSolver
 from act_interface.kinematics.redundant import LockedJointSolver
@@ -55,7 +56,7 @@ def closed_form(solver: IkSolver, pb: IkTarget) -> Branches:
         return _scara(a, pb)
     if n == 5:
         assert isinstance(a, PlanarArmSolver)     # the only 5-axis closed form
-        if pb.T_tf is None or np.array_equal(pb.T_tf, np.eye(4)):
+        if none_if_identity(pb.T_tf) is None:
             return a.solve5(pb.T_ft[:3, 3], pb.T_ft[:3, 0], pb.q_cur)
         return _five_axis_offset(solver, pb)
     if n == 6:

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
+from numpy.typing import NDArray
 
 from act_interface.errors import CartesianLimitError, JointLimitError
 from act_interface.geometry import FloatArray
@@ -114,6 +115,12 @@ class JointLimits:
         return [i for i, (qi, lo, hi) in enumerate(zip(q, self.lower, self.upper))
                 if qi < lo - tol or qi > hi + tol]
 
+    def rows_outside(self, joints: npt.ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
+        """The batch check every planner uses: for joints (k, n), one bool per row, True
+        where any joint is outside its range by more than ``tol``."""
+        joints = np.asarray(joints, dtype=float)
+        return np.any((joints < self.lower - tol) | (joints > self.upper + tol), axis=-1)
+
     # ---- errors
     def error(self, q: FloatArray, i: int, where: str) -> JointLimitError:
         """The error for joint ``i`` of ``q`` (in the error units); for widened limits it names
@@ -187,6 +194,12 @@ class CartesianBox:
     def outside(self, p: FloatArray, tol: float = 0.0) -> list[int]:
         """Every axis on which ``p`` is outside the box by more than ``tol``."""
         return [k for k in range(3) if p[k] < self.lower[k] - tol or p[k] > self.upper[k] + tol]
+
+    def rows_outside(self, points: npt.ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
+        """The batch check: for points (k, 3), one bool per row, True where the point is
+        outside the box by more than ``tol`` on any axis."""
+        points = np.asarray(points, dtype=float)
+        return np.any((points < self.lower - tol) | (points > self.upper + tol), axis=-1)
 
     def error(self, p: FloatArray, k: int, where: str) -> CartesianLimitError:
         """The error for axis ``k`` of ``p`` (in the error unit); for a widened box it names

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from act_interface.errors import ActValueError
-from act_interface.geometry import FloatArray
+from act_interface.geometry import FloatArray, none_if_identity
 from act_interface.motion.arm import ArmKinematics
 from act_interface.motion.limits import JointLimits
 from act_interface.motion.motion import Motion
@@ -160,8 +160,7 @@ class SampledPlanner:
         ts = path.sample_times(LIMIT_SAMPLES_PER_SEGMENT)
         q, qd, qdd, _ = path.states(ts)
         lim = settings.soft_joint_limits(self.joint_limits)
-        for k in np.nonzero((q < lim.lower - 1e-9).any(axis=1)
-                            | (q > lim.upper + 1e-9).any(axis=1))[0][:1]:
+        for k in np.flatnonzero(lim.rows_outside(q))[:1]:
             raise lim.worst_error(q[k], f'at t = {ts[k]:.4g} s of the trajectory:')
         for values, limit, what in ((qd, v_max, 'speed'), (qdd, a_max, 'acceleration')):
             ratio = np.abs(values) / limit
@@ -177,9 +176,7 @@ class SampledPlanner:
         if self.kin is None:
             return
         box = settings.cartesian_box(1.0, 'm')
-        eye = np.eye(4)   # identity offsets are skipped (the same pose, half the FK time)
-        frames = [None if np.array_equal(T, eye) else T
-                  for T in (settings.robot_in_base, settings.tcp_in_flange)]
+        frames = [none_if_identity(T) for T in (settings.robot_in_base, settings.tcp_in_flange)]
         for k in range(0, len(ts), BOX_SAMPLE_STRIDE):
             p = self.kin.tcp_in_robot(q[k], *frames)[:3, 3]
             if box.first_outside(p, 1e-9) is not None:
