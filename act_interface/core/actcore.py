@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +34,7 @@ from act_interface.codes import (
     FAULT,
     SERVO_ON,
 )
+from act_interface.core.backend import RobotBackend
 from act_interface.core.gripper_command import GripperCommandOps, GripperOutcome
 from act_interface.core.motions import MotionOps
 from act_interface.core.planchecks import PlanningChecks
@@ -53,9 +56,13 @@ from act_interface.core.types import (
     Snapshot,
 )
 from act_interface.errors import ActError, NotServoOnError, StatusError
-from act_interface.geometry import none_if_identity
+from act_interface.geometry import FloatArray, none_if_identity
 from act_interface.motion import MotionExecutor, MotionPlanner
+from act_interface.robot import RobotConfig
 from act_interface.units import Units
+
+if TYPE_CHECKING:
+    from act_interface.motion.collision import CollisionCheck
 
 #: servoON is refused while a joint moves faster than this (rad/s | m/s): braking after a
 #: servoOFF mid-motion (at rest the held arm measures below 1e-3).
@@ -80,8 +87,9 @@ class ActCore:
         (0: stop at every target, the spec's behaviour; :meth:`set_blend_radius`).
     """
 
-    def __init__(self, cfg, backend, units: Units | None = None, collision_check: bool = True,
-                 objects=(), blend_radius_m: float = 0.0):
+    def __init__(self, cfg: RobotConfig, backend: RobotBackend, units: Units | None = None,
+                 collision_check: bool = True, objects: Sequence[object] | str = (),
+                 blend_radius_m: float = 0.0) -> None:
         from act_interface.kinematics import Kinematics  # Pinocchio: loaded with a core only
 
         self.cfg = cfg
@@ -100,9 +108,10 @@ class ActCore:
         self.estop_input = False
         self._pending: list = []  # requests for the control thread: ('servo', bool), ('estop',)
         self._cycle = 0
-        self._snapshot = None
-        self._offsets_seen = (None, None)   # cache of _tcp_now (offsets are replaced, not
-        self._offsets_args = (None, None)   # modified in place: CoreSettings is frozen)
+        self._snapshot: Snapshot | None = None     # set by _read_feedback below
+        # cache of _tcp_now (offsets are replaced, not modified in place: CoreSettings is frozen)
+        self._offsets_seen: tuple[FloatArray | None, FloatArray | None] = (None, None)
+        self._offsets_args: tuple[FloatArray | None, FloatArray | None] = (None, None)
         # The parts.
         self.settings_ops = SettingsOps(
             cfg, self.ru, self.kin.spec, self._lock, measured_q=lambda: self.snapshot().q,
@@ -121,7 +130,7 @@ class ActCore:
         self.trajectories = TrajectoryOps(cfg, self.planner, self.queue, self._lock,
                                           self.executor, self.cycle_s, self._check_can_move)
         self.gripper_commands = GripperCommandOps(cfg, self.planner, self.queue)
-        self._gripper_force = None
+        self._gripper_force: float | None = None
         self._ops = {name[3:]: getattr(part, name)
                      for part in (self, self.settings_ops, self.motions)
                      for name in dir(part) if name.startswith('op_')}
@@ -146,7 +155,7 @@ class ActCore:
         return self.checks.collision_check
 
     @property
-    def collisions(self):
+    def collisions(self) -> CollisionCheck | None:
         """The :class:`~act_interface.motion.collision.CollisionCheck` (``None`` until on)."""
         return self.checks.collisions
 
@@ -169,10 +178,10 @@ class ActCore:
 
     # ------------------------------------------------------------------ conversions ----------
 
-    def joints_to_si(self, values) -> np.ndarray:
+    def joints_to_si(self, values: Sequence[float]) -> FloatArray:
         return self.ru.joints_to_si(values)
 
-    def joints_from_si(self, values) -> list[float]:
+    def joints_from_si(self, values: Sequence[float] | FloatArray) -> list[float]:
         return self.ru.joints_from_si(values)
 
     # ------------------------------------------------------------------ the control loop -----
@@ -236,6 +245,7 @@ class ActCore:
 
     def snapshot(self) -> Snapshot:
         with self._lock:
+            assert self._snapshot is not None   # read once in __init__
             return self._snapshot
 
     def _state_bits(self) -> int:
@@ -274,7 +284,7 @@ class ActCore:
 
     # ------------------------------------------------------------------ dispatch -------------
 
-    def call(self, idl: str, **args) -> tuple[int, str, Answer | None]:
+    def call(self, idl: str, **args: Any) -> tuple[int, str, Answer | None]:
         """Run one operation by IDL name; never raises.
 
         :returns: ``(code, comment, answer)``; ``answer`` is ``None`` unless the code is OK.
@@ -311,7 +321,7 @@ class ActCore:
                 raise StatusError('alarm(s) not cleared, their cause is still present: '
                                   + '; '.join(still))
             # The commanded position restarts from where the arm is.
-            self.executor.reset(self._snapshot.q, self._gripper_measured())
+            self.executor.reset(self.snapshot().q, self._gripper_measured())
             return Answer('alarms cleared')
 
     def _alarm_cause_present(self, code: int) -> str:
@@ -364,11 +374,11 @@ class ActCore:
                 return Answer('servo already on (ignored)')
             # The motors take over at the measured position: not while the arm still brakes
             # after a servoOFF mid-motion (it would coast past them: tracking error).
-            speed = float(np.max(np.abs(self._snapshot.qd))) if self._snapshot.qd.size else 0.0
+            speed = float(np.max(np.abs(self.snapshot().qd))) if self.snapshot().qd.size else 0.0
             if speed > SERVO_ON_MAX_SPEED:
                 raise StatusError(f'servoON refused: the arm is still braking ({speed:.3f} '
                                   f'rad/s or m/s); call servoON once it stands still')
-            self.executor.reset(self._snapshot.q, self._gripper_measured())
+            self.executor.reset(self.snapshot().q, self._gripper_measured())
             self._pending.append(('servo', True))
             self.servo_on = True
             return Answer('servo on')
@@ -430,7 +440,8 @@ class ActCore:
         """
         return self.trajectories.follow(goal)
 
-    def gripper_command(self, position_m: float, max_effort_n: float):
+    def gripper_command(self, position_m: float,
+                        max_effort_n: float) -> tuple[int, str, Answer | None]:
         """Queue a GripperCommand goal (never raises): ``(code, comment, answer | None)``."""
         try:
             ans = self.gripper_commands.command(position_m, max_effort_n)

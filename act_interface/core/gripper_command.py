@@ -10,10 +10,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from act_interface.core.types import Answer
 from act_interface.errors import ActValueError, NotSupportedError
+from act_interface.motion import MotionPlanner
+from act_interface.robot import RobotConfig
 from act_interface.units import MM_PER_M
+
+if TYPE_CHECKING:
+    from act_interface.core.queue import MotionQueue
+    from act_interface.core.types import Snapshot
 
 __all__ = ['GRIPPER_COMMAND_OP', 'GRIPPER_REACHED_TOL_M', 'GripperCommandOps', 'GripperOutcome']
 
@@ -33,7 +40,7 @@ class GripperOutcome:
 class GripperCommandOps:
     """GripperCommand goals of one robot."""
 
-    def __init__(self, cfg, planner, queue):
+    def __init__(self, cfg: RobotConfig, planner: MotionPlanner, queue: MotionQueue) -> None:
         self.cfg = cfg
         self.planner = planner
         self.queue = queue
@@ -67,7 +74,7 @@ class GripperCommandOps:
         return ans
 
     @staticmethod
-    def outcome(snap, target_m: float) -> GripperOutcome:
+    def outcome(snap: Snapshot, target_m: float) -> GripperOutcome:
         """The measured gripper of a snapshot against the target."""
         pos = float(snap.gripper_q[0])
         return GripperOutcome(pos, float(snap.gripper_effort[0]), bool(snap.gripper_blocked),

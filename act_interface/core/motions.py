@@ -8,6 +8,8 @@ the queue and the settings in force.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,8 +19,13 @@ from act_interface.core.targets import CartesianTargets
 from act_interface.core.types import Answer, CarPos
 from act_interface.core.validation import joint_vector_reasons, ratio_reasons
 from act_interface.errors import ActValueError, NotSupportedError
-from act_interface.geometry import log_so3
-from act_interface.motion import JointLimits
+from act_interface.geometry import FloatArray, log_so3
+from act_interface.motion import JointLimits, MotionPlanner
+from act_interface.robot import RobotConfig
+
+if TYPE_CHECKING:
+    from act_interface.core.settings import CoreSettings
+    from act_interface.kinematics import Kinematics
 
 __all__ = ['MotionOps']
 
@@ -36,8 +43,9 @@ class MotionOps:
     :param queue_end: ``() -> q``: where the queue ends now (SI; call without the lock held).
     """
 
-    def __init__(self, cfg, kin, planner, queue: MotionQueue, ru: RobotUnits, settings,
-                 queue_end):
+    def __init__(self, cfg: RobotConfig, kin: Kinematics, planner: MotionPlanner,
+                 queue: MotionQueue, ru: RobotUnits, settings: Callable[[], CoreSettings],
+                 queue_end: Callable[[], FloatArray]) -> None:
         self.cfg = cfg
         self.kin = kin
         self.spec = kin.spec
@@ -62,8 +70,9 @@ class MotionOps:
 
     def _ptp_joints(self, idl: str, joint_points, relative: bool) -> Answer:
         q_end = self._queue_end()
-        limits = self._settings().soft_limit_joint
-        if JointLimits(limits).recovering_from(q_end).configured is not None:
+        soft = self._settings().soft_limit_joint
+        limits: FloatArray | None = soft
+        if JointLimits(soft).recovering_from(q_end).configured is not None:
             limits = None   # outside a limit: the plan checks the path from its start
         self._joint_target(joint_points, relative, q_end, limits)  # validate first
         # the planner checks the target against the plan's limits (spec 9: limit recovery)
@@ -72,10 +81,10 @@ class MotionOps:
                 q0, self._joint_target(joint_points, relative, q0, None), s),
             *_JOINT)
 
-    def op_movePTPJointAbs(self, joint_points) -> Answer:
+    def op_movePTPJointAbs(self, joint_points: Sequence[float]) -> Answer:
         return self._ptp_joints('movePTPJointAbs', joint_points, False)
 
-    def op_movePTPJointRel(self, joint_points) -> Answer:
+    def op_movePTPJointRel(self, joint_points: Sequence[float]) -> Answer:
         return self._ptp_joints('movePTPJointRel', joint_points, True)
 
     def op_goHome(self) -> Answer:
@@ -145,28 +154,28 @@ class MotionOps:
                 f'length cannot turn the elbow: use movePTPCartesianAbs/Rel for it, or give '
                 f'the line a length')
 
-    def op_movePTPCartesianAbs(self, car_point) -> Answer:
+    def op_movePTPCartesianAbs(self, car_point: CarPos) -> Answer:
         return self._move_ptp_cartesian('movePTPCartesianAbs', car_point, False)
 
-    def op_movePTPCartesianRel(self, car_point) -> Answer:
+    def op_movePTPCartesianRel(self, car_point: CarPos) -> Answer:
         return self._move_ptp_cartesian('movePTPCartesianRel', car_point, True)
 
-    def op_moveLinearCartesianAbs(self, car_point) -> Answer:
+    def op_moveLinearCartesianAbs(self, car_point: CarPos) -> Answer:
         return self._move_cart_path('moveLinearCartesianAbs', 'linear', [car_point], False)
 
-    def op_moveLinearCartesianRel(self, car_point) -> Answer:
+    def op_moveLinearCartesianRel(self, car_point: CarPos) -> Answer:
         return self._move_cart_path('moveLinearCartesianRel', 'linear', [car_point], True)
 
-    def op_moveCircularCartesianAbs(self, car_point_r, car_point_t) -> Answer:
+    def op_moveCircularCartesianAbs(self, car_point_r: CarPos, car_point_t: CarPos) -> Answer:
         return self._move_cart_path('moveCircularCartesianAbs', 'circular',
                                     [car_point_r, car_point_t], False)
 
-    def op_moveCircularCartesianRel(self, car_point_r, car_point_t) -> Answer:
+    def op_moveCircularCartesianRel(self, car_point_r: CarPos, car_point_t: CarPos) -> Answer:
         return self._move_cart_path('moveCircularCartesianRel', 'circular',
                                     [car_point_r, car_point_t], True)
 
     # ------------------------------------------------------------------ gripper
-    def op_moveGripper(self, angle_ratio) -> Answer:
+    def op_moveGripper(self, angle_ratio: int) -> Answer:
         return self._gripper('moveGripper', angle_ratio)
 
     def op_openGripper(self) -> Answer:

@@ -15,12 +15,18 @@ lock), never in the control loop.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from act_interface.errors import ActValueError
-from act_interface.motion import CartesianBox
+from act_interface.motion import CartesianBox, Motion, MotionPlanner, MotionSettings
 from act_interface.motion.blend import plan_blend
+from act_interface.robot import RobotConfig
+
+if TYPE_CHECKING:
+    from act_interface.motion.collision import CollisionCheck
 
 __all__ = ['PlanningChecks']
 
@@ -35,13 +41,16 @@ class PlanningChecks:
     :param objects: the cell's boxes (``BoxSpec`` items or the node's ``objects`` text).
     """
 
-    def __init__(self, cfg, planner, planner_settings, objects=(), collision_check=True,
-                 blend_radius_m=0.0):
+    def __init__(self, cfg: RobotConfig, planner: MotionPlanner,
+                 planner_settings: Callable[[], MotionSettings],
+                 objects: Sequence[object] | str = (), collision_check: bool = True,
+                 blend_radius_m: float = 0.0) -> None:
         self.cfg = cfg
         self.planner = planner
         self._settings = planner_settings
         self._objects = objects
-        self.collisions = None          # the CollisionCheck, made when first switched on
+        # the CollisionCheck, made when first switched on
+        self.collisions: CollisionCheck | None = None
         self.collision_check = False
         self.blend_radius_m = 0.0
         self.set_collision_check(collision_check)
@@ -62,12 +71,12 @@ class PlanningChecks:
                                 f'{MAX_BLEND_RADIUS_M} m')
         self.blend_radius_m = r
 
-    def check(self, motion, gripper, idl: str) -> None:
+    def check(self, motion: Motion, gripper: float | None, idl: str) -> None:
         """Raise ``CollisionError`` when the planned motion collides (check on)."""
         if self.collision_check and self.collisions is not None:
             self.collisions.check(motion, gripper, what=idl)
 
-    def blend(self, before, motion, gripper):
+    def blend(self, before: Motion, motion: Motion, gripper: float | None) -> Motion | None:
         """The blend of ``motion`` with ``before`` (checked), or ``None`` (off, or unfit)."""
         batch = self.planner.ptp.batch
         if self.blend_radius_m <= 0.0 or batch is None:

@@ -8,12 +8,16 @@ servo off, alarm, cancel: the epoch changed) is planned again from the new end o
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
 from act_interface import errors
 from act_interface.core.types import Answer, MotionRecord
 from act_interface.errors import QueueFullError, StatusError
+from act_interface.geometry import FloatArray
+from act_interface.motion import Motion, MotionExecutor, MotionSettings, Setpoint
 
 __all__ = ['MotionQueue']
 
@@ -34,8 +38,12 @@ class MotionQueue:
         planned motion with the one it starts after (``None``: no blend), same conditions.
     """
 
-    def __init__(self, executor, lock, check_can_move, planner_settings, check_motion=None,
-                 blend=None):
+    def __init__(self, executor: MotionExecutor, lock: threading.RLock,
+                 check_can_move: Callable[[str | None, str | None], None],
+                 planner_settings: Callable[[FloatArray], MotionSettings],
+                 check_motion: Callable[[Motion, float | None, str], None] | None = None,
+                 blend: Callable[[Motion, Motion, float | None], Motion | None] | None = None
+                 ) -> None:
         self.executor = executor
         self._lock = lock
         self._motion_lock = threading.Lock()
@@ -50,8 +58,9 @@ class MotionQueue:
         """Plans in progress are stale (call under the lock)."""
         self.epoch += 1
 
-    def queue(self, idl: str, plan, ratio_field: str | None, ratio_op: str | None,
-              on_queued=None) -> Answer:
+    def queue(self, idl: str, plan: Callable[[FloatArray, float | None, MotionSettings], Motion],
+              ratio_field: str | None, ratio_op: str | None,
+              on_queued: Callable[[int, Motion, MotionRecord], None] | None = None) -> Answer:
         """Plan outside the state lock, then enqueue if nothing discarded the queue meanwhile.
 
         :param plan: ``plan(q_start, gripper_start, settings) -> Motion``.
@@ -69,7 +78,8 @@ class MotionQueue:
                 motion = plan(np.array(q_start, dtype=float), g_start, settings)
                 if self._check_motion is not None:
                     self._check_motion(motion, g_start, idl)
-                blend = self._blend(before, motion, g_start) if before is not None else None
+                blend = (self._blend(before, motion, g_start)
+                         if before is not None and self._blend is not None else None)
                 with self._lock:
                     if epoch != self.epoch:
                         continue  # stopped while planning: plan again from the new state
@@ -84,7 +94,12 @@ class MotionQueue:
                                   motion_id=mid, record=rec)
             raise StatusError('the queue kept being discarded while planning; try again')
 
-    def replace(self, idl: str, prepare, plan, on_queued=None, attempts: int = 6) -> Answer:
+    def replace(self, idl: str,
+                prepare: Callable[[], tuple[Any, float | None,
+                                            Callable[[Motion], int | None], bool]],
+                plan: Callable[[Any, MotionSettings], Motion],
+                on_queued: Callable[[int, Motion, MotionRecord], None] | None = None,
+                attempts: int = 6) -> Answer:
         """Queue a motion whose start and place the caller decides (a FollowJointTrajectory
         goal that replaces the trajectory running or waiting, as joint_trajectory_controller
         does); planned outside the state lock like :meth:`queue`.
@@ -128,7 +143,7 @@ class MotionQueue:
             raise StatusError('the arm kept changing its state while the trajectory was '
                               'planned; send it again')
 
-    def finish(self, sp) -> None:
+    def finish(self, sp: Setpoint) -> None:
         """End the records of the motions a setpoint reports finished or aborted."""
         for mid in sp.finished:
             rec = self.records.pop(mid, None)

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from act_interface.core.types import CarPos
 from act_interface.core.validation import finite_reasons, hg_matrix_reasons
 from act_interface.errors import ActValueError
+from act_interface.geometry import FloatArray
+from act_interface.robot import RobotConfig
 from act_interface.units import Units
 
 __all__ = ['RobotUnits']
@@ -20,7 +24,7 @@ class RobotUnits:
     :ivar unit_names: ``deg`` / ``mm`` (or ``rad`` / ``m``) per joint.
     """
 
-    def __init__(self, cfg, units: Units):
+    def __init__(self, cfg: RobotConfig, units: Units) -> None:
         self.units = units
         kinds = cfg.joint_kinds
         self.joint_kinds = kinds
@@ -28,18 +32,18 @@ class RobotUnits:
         self.unit_names = units.joint_unit_names(kinds)
         self.names = [f'J{i + 1}' for i in range(cfg.axis_num)]
 
-    def joints_to_si(self, values) -> np.ndarray:
+    def joints_to_si(self, values: Sequence[float] | FloatArray) -> FloatArray:
         return np.asarray(values, dtype=float) / self.scales
 
-    def joints_from_si(self, values) -> list[float]:
+    def joints_from_si(self, values: Sequence[float] | FloatArray) -> list[float]:
         return [float(v) for v in np.asarray(values, dtype=float) * self.scales]
 
-    def limits_to_act(self, limits_si) -> np.ndarray:
+    def limits_to_act(self, limits_si: FloatArray) -> FloatArray:
         """(n, 2) joint limits in ACT units."""
         return np.asarray(limits_si) * self.scales[:, None]
 
     def carpos_to_si(self, carpos: CarPos, name: str, use_rotation: bool = True,
-                     use_z: bool = True, use_elbow: bool = True):
+                     use_z: bool = True, use_elbow: bool = True) -> tuple[FloatArray, float]:
         """A validated CarPos as ``(4x4 in m, elbow in rad)``.
 
         Fields the target does not use are not validated and do not reach the result,
@@ -60,6 +64,6 @@ class RobotUnits:
         elbow = float(carpos.elbow) / self.units.angle if use_elbow else 0.0
         return self.units.hg_to_si(hg), elbow
 
-    def carpos_from_si(self, T, elbow_rad: float, struct_flag: int) -> CarPos:
+    def carpos_from_si(self, T: FloatArray, elbow_rad: float, struct_flag: int) -> CarPos:
         return CarPos(self.units.hg_from_si(T), float(elbow_rad * self.units.angle),
                       int(struct_flag))

@@ -9,6 +9,10 @@ a limit it may now move back from.
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from act_interface.codes import (
@@ -19,6 +23,7 @@ from act_interface.codes import (
     ALARM_TRACKING_ERROR,
     FAULT,
 )
+from act_interface.core.backend import RobotBackend
 from act_interface.core.robot_units import RobotUnits
 from act_interface.core.types import (
     CART_LIMIT_MARGIN_M,
@@ -26,7 +31,12 @@ from act_interface.core.types import (
     TRACKING_LIMIT,
     Snapshot,
 )
+from act_interface.geometry import FloatArray
 from act_interface.motion import CartesianBox, JointLimits
+from act_interface.robot import KindSpec
+
+if TYPE_CHECKING:
+    from act_interface.core.settings import CoreSettings
 
 __all__ = ['SafetyMonitor']
 
@@ -38,7 +48,8 @@ class SafetyMonitor:
     :param lock: the core's state lock (guards the acknowledgement state).
     """
 
-    def __init__(self, robot_units: RobotUnits, spec, raise_alarm, lock):
+    def __init__(self, robot_units: RobotUnits, spec: KindSpec,
+                 raise_alarm: Callable[[int, int, str], None], lock: threading.RLock) -> None:
         self.robot_units = robot_units
         self.units = robot_units.units
         self.spec = spec
@@ -50,17 +61,20 @@ class SafetyMonitor:
         self._acked_contacts: set = set()
         self._contact_keys: set = set()
         self._limit_ack = False
-        self._limits = (None, None, None)   # (settings, JointLimits, CartesianBox) cache
+        # (settings, JointLimits, CartesianBox) cache
+        self._limits: tuple[object, JointLimits | None, CartesianBox | None] = (None, None, None)
 
     def _limit_objects(self, settings) -> tuple[JointLimits, CartesianBox]:
         """The limit objects of the settings in force (settings are replaced, never changed)."""
         if self._limits[0] is not settings:
             self._limits = (settings, JointLimits(settings.soft_limit_joint),
                             CartesianBox(settings.soft_limit_cart))
-        return self._limits[1], self._limits[2]
+        joints, box = self._limits[1], self._limits[2]
+        assert joints is not None and box is not None   # made for the settings above
+        return joints, box
 
-    def check(self, snap: Snapshot, sim, alarms: dict, servo_on: bool, q_command,
-              settings) -> None:
+    def check(self, snap: Snapshot, sim: RobotBackend, alarms: dict, servo_on: bool,
+              q_command: FloatArray, settings: CoreSettings) -> None:
         """The checks of one cycle (see the module docstring)."""
         contacts = sim.contacts()
         if contacts or self._contact_keys:   # (no contact now nor before: nothing changes)
@@ -99,7 +113,7 @@ class SafetyMonitor:
                     f'{unit}): blocked or overloaded')
         return True
 
-    def all_inside(self, snap: Snapshot, settings) -> bool:
+    def all_inside(self, snap: Snapshot, settings: CoreSettings) -> bool:
         """All joints and the control point inside their soft limits (with the margins)."""
         joints, box = self._limit_objects(settings)
         if not joints.inside(snap.q, self.limit_margin):

@@ -17,7 +17,10 @@ inside; until a setter runs, a getter converts the config's value (in mm and deg
 from __future__ import annotations
 
 import dataclasses
+import threading
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -31,7 +34,9 @@ from act_interface.core.validation import (
     ratio_reasons,
 )
 from act_interface.errors import ActValueError, StatusError
+from act_interface.geometry import FloatArray
 from act_interface.motion import CartesianBox, JointLimits, MotionSettings
+from act_interface.robot import KindSpec, RobotConfig
 
 __all__ = ['CoreSettings', 'SettingsOps']
 
@@ -64,27 +69,27 @@ class CoreSettings:
     #: floats and tuples; a new dict per change)
     given: dict = field(default_factory=dict)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ('max_speed_joint', 'soft_limit_joint', 'soft_limit_cart', 'robot_in_base',
                      'tcp_in_flange', 'home'):
             object.__setattr__(self, name, _frozen_array(getattr(self, name)))
 
     @classmethod
-    def from_config(cls, cfg) -> CoreSettings:
+    def from_config(cls, cfg: RobotConfig) -> CoreSettings:
         """The settings of a freshly started robot (ratios 0 % as the spec says)."""
         min_acc_joint = float(max(j.min_accel_time for j in cfg.joints))
         return cls(
-            max_speed_joint=[j.max_speed for j in cfg.joints],
+            max_speed_joint=np.array([j.max_speed for j in cfg.joints]),
             min_accel_time_joint=min_acc_joint, accel_time_joint=min_acc_joint,
             speed_ratio_joint=0,
-            max_speed_cart=tuple(float(v) for v in cfg.max_speed_cartesian),
+            max_speed_cart=(float(cfg.max_speed_cartesian[0]), float(cfg.max_speed_cartesian[1])),
             min_accel_time_cart=float(cfg.min_accel_time_cartesian),
             accel_time_cart=float(cfg.min_accel_time_cartesian), speed_ratio_cart=0,
-            soft_limit_joint=[[j.soft_lower, j.soft_upper] for j in cfg.joints],
+            soft_limit_joint=np.array([[j.soft_lower, j.soft_upper] for j in cfg.joints]),
             soft_limit_cart=cfg.cartesian_soft_limits, robot_in_base=np.eye(4),
             tcp_in_flange=np.eye(4), home=cfg.home)
 
-    def for_planner(self, cfg) -> MotionSettings:
+    def for_planner(self, cfg: RobotConfig) -> MotionSettings:
         """The planner's settings (ratios as fractions, the config's jerks)."""
         return MotionSettings(
             joint_max_speed=self.max_speed_joint,
@@ -96,7 +101,7 @@ class CoreSettings:
             cart_speed_ratio=self.speed_ratio_cart / 100.0,
             cart_accel_time=self.accel_time_cart,
             cart_min_accel_time=self.min_accel_time_cart,
-            cart_max_jerk=tuple(cfg.max_jerk_cartesian),
+            cart_max_jerk=(cfg.max_jerk_cartesian[0], cfg.max_jerk_cartesian[1]),
             joint_soft_limits=self.soft_limit_joint,
             cart_soft_limits=self.soft_limit_cart,
             robot_in_base=self.robot_in_base,
@@ -114,8 +119,11 @@ class SettingsOps:
         offsets (robot frame, SI), for the offsets' box check.
     """
 
-    def __init__(self, cfg, ru: RobotUnits, spec, lock, measured_q, measured_tcp,
-                 motions_pending, fk=None):
+    def __init__(self, cfg: RobotConfig, ru: RobotUnits, spec: KindSpec, lock: threading.RLock,
+                 measured_q: Callable[[], FloatArray], measured_tcp: Callable[[], FloatArray],
+                 motions_pending: Callable[[], int],
+                 fk: Callable[[FloatArray, FloatArray, FloatArray], FloatArray] | None = None
+                 ) -> None:
         self.cfg = cfg
         self.ru = ru
         self.spec = spec
@@ -132,7 +140,7 @@ class SettingsOps:
     def current(self) -> CoreSettings:
         return self._current
 
-    def _replace(self, given: dict | None = None, **changes) -> None:
+    def _replace(self, given: dict | None = None, /, **changes: Any) -> None:
         """Swap in the settings with ``changes`` (SI) and ``given`` (the ACT values as the
         setter got them, by getter)."""
         with self._lock:
@@ -158,7 +166,7 @@ class SettingsOps:
                      for (lo, hi), s in zip(self._current.soft_limit_joint, self.ru.scales)]
         return Answer(values={'soft_limit': [Limit(hi, lo) for hi, lo in pairs]})
 
-    def op_setSoftLimitJoint(self, soft_limit) -> Answer:
+    def op_setSoftLimitJoint(self, soft_limit: Sequence[Limit]) -> Answer:
         ru = self.ru
         if len(soft_limit) != self.n:
             raise ActValueError(f'soft_limit has {len(soft_limit)} entries; this robot has '
@@ -171,8 +179,9 @@ class SettingsOps:
                                      j.hard_lower * s, j.hard_upper * s, ru.unit_names[i])
             new[i] = (lim.lower / s, lim.upper / s)
         q = self._measured_q()
-        i = JointLimits(new).first_outside(q)
-        if i is not None and not reasons:
+        outside = JointLimits(new).first_outside(q)
+        if outside is not None and not reasons:
+            i = outside
             s_, (lo, hi) = ru.scales[i], new[i]
             reasons.append(f'joint {ru.names[i]} is at {q[i] * s_:.6g} {ru.unit_names[i]} now, '
                            f'outside the new soft limit {lo * s_:.6g} .. {hi * s_:.6g}; move '
@@ -192,7 +201,7 @@ class SettingsOps:
                      for lo, hi in self._current.soft_limit_cart]
         return Answer(values={f'{a}_limit': Limit(hi, lo) for a, (hi, lo) in zip('xyz', pairs)})
 
-    def op_setSoftLimitCartesian(self, x_limit, y_limit, z_limit) -> Answer:
+    def op_setSoftLimitCartesian(self, x_limit: Limit, y_limit: Limit, z_limit: Limit) -> Answer:
         L = self.units.length
         reasons = []
         new = np.zeros((3, 2))
@@ -215,10 +224,10 @@ class SettingsOps:
         return Answer(values={'offset': list(given) if given is not None else
                               self.units.hg_from_si(self._current.robot_in_base)})
 
-    def op_setBaseOffset(self, offset) -> Answer:
+    def op_setBaseOffset(self, offset: Sequence[float]) -> Answer:
         return self._set_offset('robot_in_base', offset, 'base offset')
 
-    def op_setControlPointOffset(self, offset) -> Answer:
+    def op_setControlPointOffset(self, offset: Sequence[float]) -> Answer:
         return self._set_offset('tcp_in_flange', offset, 'control point offset')
 
     def _set_offset(self, field: str, offset, what: str) -> Answer:
@@ -265,7 +274,7 @@ class SettingsOps:
                      self._from_config(w * self.units.angle))
         return Answer(values={'speed': CartSpeed(*given)})
 
-    def op_setMaxSpeedCartesian(self, speed) -> Answer:
+    def op_setMaxSpeedCartesian(self, speed: CartSpeed) -> Answer:
         L, A = self.units.length, self.units.angle
         vmax, wmax = self.cfg.max_speed_cartesian
         reasons = positive_reasons('speed.translation', speed.translation,
@@ -284,7 +293,7 @@ class SettingsOps:
         return Answer(values={'speed': list(given) if given is not None else [
             self._from_config(v) for v in self.ru.joints_from_si(self._current.max_speed_joint)]})
 
-    def op_setMaxSpeedJoint(self, speed) -> Answer:
+    def op_setMaxSpeedJoint(self, speed: Sequence[float]) -> Answer:
         ru = self.ru
         if len(speed) != self.n:
             raise ActValueError(f'speed has {len(speed)} values; this robot has {self.n} axes')
@@ -299,10 +308,10 @@ class SettingsOps:
                       given={'max_speed_joint': [float(v) for v in speed]})
         return Answer('maximum joint speeds set')
 
-    def op_setSpeedCartesian(self, spd_ratio) -> Answer:
+    def op_setSpeedCartesian(self, spd_ratio: int) -> Answer:
         return self._set_ratio('speed_ratio_cart', spd_ratio, 'Cartesian')
 
-    def op_setSpeedJoint(self, spd_ratio) -> Answer:
+    def op_setSpeedJoint(self, spd_ratio: int) -> Answer:
         return self._set_ratio('speed_ratio_joint', spd_ratio, 'joint')
 
     def _set_ratio(self, field: str, spd_ratio, what: str) -> Answer:
@@ -319,10 +328,10 @@ class SettingsOps:
     def op_getMinAccelTimeJoint(self) -> Answer:
         return Answer(values={'acl_time': self._current.min_accel_time_joint})
 
-    def op_setMinAccelTimeCartesian(self, acl_time) -> Answer:
+    def op_setMinAccelTimeCartesian(self, acl_time: float) -> Answer:
         return self._set_min_accel('cart', acl_time, self.cfg.min_accel_time_cartesian)
 
-    def op_setMinAccelTimeJoint(self, acl_time) -> Answer:
+    def op_setMinAccelTimeJoint(self, acl_time: float) -> Answer:
         return self._set_min_accel('joint', acl_time, self.cfg.min_accel_time)
 
     def _set_min_accel(self, which: str, acl_time, model_min: float) -> Answer:
@@ -339,10 +348,10 @@ class SettingsOps:
             self._replace(**changes)
         return Answer(comment)
 
-    def op_setAccelTimeCartesian(self, acl_time) -> Answer:
+    def op_setAccelTimeCartesian(self, acl_time: float) -> Answer:
         return self._set_accel('cart', acl_time, 'setMinAccelTimeCartesian')
 
-    def op_setAccelTimeJoint(self, acl_time) -> Answer:
+    def op_setAccelTimeJoint(self, acl_time: float) -> Answer:
         return self._set_accel('joint', acl_time, 'setMinAccelTimeJoint')
 
     def _set_accel(self, which: str, acl_time, min_op: str) -> Answer:
@@ -354,7 +363,7 @@ class SettingsOps:
         return Answer(f'{which} accel time set')
 
     # ------------------------------------------------------------------ home
-    def op_setHome(self, joint_point) -> Answer:
+    def op_setHome(self, joint_point: Sequence[float]) -> Answer:
         ru = self.ru
         lim = ru.limits_to_act(self._current.soft_limit_joint)
         reasons = joint_vector_reasons('joint_point', joint_point, ru.names, ru.unit_names,

@@ -13,11 +13,19 @@ solution (no second IK of the goal).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from act_interface.core.robot_units import RobotUnits
 from act_interface.core.types import CarPos
 from act_interface.errors import NotSupportedError
+from act_interface.geometry import FloatArray
+from act_interface.motion import MotionSettings
+from act_interface.robot import RobotConfig
+
+if TYPE_CHECKING:
+    from act_interface.kinematics import IkResult, Kinematics
 
 __all__ = ['CartesianTargets', 'Target']
 
@@ -27,14 +35,14 @@ class Target:
 
     __slots__ = ('T', 'elbow', 'struct_flag')
 
-    def __init__(self, T, elbow, struct_flag):
+    def __init__(self, T: FloatArray, elbow: float | None, struct_flag: int) -> None:
         self.T, self.elbow, self.struct_flag = T, elbow, struct_flag
 
 
 class CartesianTargets:
     """Resolves the Cartesian targets of one robot (see the module docstring)."""
 
-    def __init__(self, cfg, kin, ru: RobotUnits):
+    def __init__(self, cfg: RobotConfig, kin: Kinematics, ru: RobotUnits) -> None:
         self.cfg = cfg
         self.kin = kin
         self.spec = kin.spec
@@ -53,7 +61,7 @@ class CartesianTargets:
                    ', or moveCircularCartesianAbs/Rel'))
 
     def validate(self, cp: CarPos, name: str, use_rotation: bool | None = None,
-                 via: bool = False):
+                 via: bool = False) -> tuple[FloatArray, float]:
         """The CarPos in SI, checked (before any state check); the fields this kind ignores
         are neither checked nor used (:meth:`RobotUnits.carpos_to_si`), nor are a circle's
         via point's rotation, elbow and struct_flag (``via``: only its position is used)."""
@@ -67,14 +75,16 @@ class CartesianTargets:
         """The target's struct_flag, 0 where the kind ignores it (Cartesian robots)."""
         return int(cp.struct_flag) if self.spec.uses_struct_flag else 0
 
-    def reference_pose(self, q_ref, settings, arm_frame: bool) -> np.ndarray:
+    def reference_pose(self, q_ref: FloatArray, settings: MotionSettings,
+                       arm_frame: bool) -> FloatArray:
         """The pose relative targets add to: the control point at ``q_ref``."""
         if arm_frame:
             return self.kin.tcp_in_robot(q_ref)
         return self.kin.tcp_in_robot(q_ref, settings.robot_in_base, settings.tcp_in_flange)
 
-    def resolve(self, cp: CarPos, name: str, relative: bool, T_ref, e_ref: float,
-                settings, arm_frame: bool, where: str | None = None, via: bool = False) -> Target:
+    def resolve(self, cp: CarPos, name: str, relative: bool, T_ref: FloatArray, e_ref: float,
+                settings: MotionSettings, arm_frame: bool, where: str | None = None,
+                via: bool = False) -> Target:
         """Target pose (SI, robot frame or arm frame) from an ACT CarPos, per-kind rules;
         checked against the Cartesian soft limits (``where``: the place for the message,
         default ``name``).  ``via``: a circle's via point, of which only the position is used
@@ -97,7 +107,8 @@ class CartesianTargets:
             el = el + e_ref
         return Target(T, el, flag)
 
-    def solve(self, target: Target, q_seed, settings, arm_frame: bool):
+    def solve(self, target: Target, q_seed: FloatArray, settings: MotionSettings,
+              arm_frame: bool) -> IkResult:
         """The goal's IK in the requested posture and swivel (errors as the IK raises them)."""
         el = target.elbow
         flag = self.spec.goal_flag(target.struct_flag, el)

@@ -18,6 +18,10 @@ that the control loop feeds every cycle (tolerances, feedback, outcome).
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from act_interface import errors
@@ -31,8 +35,13 @@ from act_interface.core.trajectory_goal import (
     prepare,
 )
 from act_interface.core.trajectory_monitor import PREEMPTED_TEXT, TrajectoryRun
-from act_interface.motion import points_ahead
+from act_interface.geometry import FloatArray
+from act_interface.motion import MotionExecutor, MotionPlanner, Setpoint, points_ahead
+from act_interface.robot import RobotConfig
 from act_interface.units import PRISMATIC
+
+if TYPE_CHECKING:
+    from act_interface.core.queue import MotionQueue
 
 __all__ = ['TRAJECTORY_OP', 'TrajectoryOps']
 
@@ -58,8 +67,10 @@ class TrajectoryOps:
         ``header.stamp`` (set by the node; 0 without one: stamps are then ignored).
     """
 
-    def __init__(self, cfg, planner, queue, lock, executor, cycle_s: float,
-                 check_can_move=None):
+    def __init__(self, cfg: RobotConfig, planner: MotionPlanner, queue: MotionQueue,
+                 lock: threading.RLock, executor: MotionExecutor, cycle_s: float,
+                 check_can_move: Callable[[str | None, str | None], None] | None = None
+                 ) -> None:
         self.cfg = cfg
         self.planner = planner
         self.queue = queue
@@ -74,11 +85,12 @@ class TrajectoryOps:
         self.defaults = TrajectoryDefaults()
         self.now_ns = lambda: 0
         self.lead_s = MIN_LEAD_CYCLES * cycle_s
-        self.last_command = None     # (q, qd, qdd) of the last setpoint
+        # (q, qd, qdd) of the last setpoint
+        self.last_command: tuple[FloatArray, FloatArray, FloatArray] | None = None
         self._runs: dict[int, TrajectoryRun] = {}
         # (executor time, node clock) of the last control cycle: the node's time of a moment
         # of the executor's, exact whichever thread asks in which part of the cycle
-        self._clock_at = None
+        self._clock_at: tuple[float, int] | None = None
 
     # ------------------------------------------------------------------ the entry points
     def check(self, goal: TrajectoryGoal) -> PreparedGoal:
@@ -105,7 +117,7 @@ class TrajectoryOps:
                                               errors.to_return_id(exc)[1]) from exc
         return g
 
-    def follow(self, goal, source: str = 'goal') -> TrajectoryRun:
+    def follow(self, goal: TrajectoryGoal | PreparedGoal, source: str = 'goal') -> TrajectoryRun:
         """Plan and place a checked goal (:meth:`check`; a plain goal is checked first).  A goal
         that cannot run (its points off the start, a limit, a collision) ends at once with its
         code and reason: what it was to replace stops on its path all the same (JTC: an
@@ -142,7 +154,7 @@ class TrajectoryOps:
     # ------------------------------------------------------------------ placing a trajectory
     def _tail(self) -> list[int]:
         """The trajectories at the end of the queue (no other motion after them), in order."""
-        tail = []
+        tail: list[int] = []
         for mid in reversed(self.executor.motion_ids()):
             if mid not in self._runs:
                 break
@@ -238,6 +250,7 @@ class TrajectoryOps:
             old = self._runs.get(old_mid)
             if old is None:
                 continue
+            assert old.record is not None           # an accepted run has its record
             if old is inherit:
                 old.hand_over(run)
                 old.record.abort_reason = 'replaced by a joint_trajectory message'
@@ -284,9 +297,11 @@ class TrajectoryOps:
     # ------------------------------------------------------------------ query_state
     def active_run(self) -> TrajectoryRun | None:
         """The run of the trajectory the arm follows now, if one."""
-        return self._runs.get(self.executor.active_id)
+        active = self.executor.active_id
+        return None if active is None else self._runs.get(active)
 
-    def query(self, time_ns: int):
+    def query(self, time_ns: int
+              ) -> tuple[FloatArray, FloatArray, FloatArray] | str:
         """The reference of the running trajectory at ``time_ns`` of the node's clock (JTC's
         ``query_state``): ``(q, qd, qdd)``, or the reason it has none there."""
         with self._lock:
@@ -304,17 +319,18 @@ class TrajectoryOps:
         return 'the requested time is at or after the end of the running trajectory'
 
     # ------------------------------------------------------------------ the control loop
-    def on_setpoint(self, sp) -> None:
+    def on_setpoint(self, sp: Setpoint) -> None:
         """Every cycle's setpoint, under the core's lock, before the records end."""
         self.last_command = (sp.q, sp.qd, sp.qdd)
         for mid, run in list(self._runs.items()):
             run.on_setpoint(sp)
             if mid in sp.aborted:
+                assert run.record is not None       # an accepted run has its record
                 run.aborted(run.record.abort_reason)
             if mid in sp.finished or mid in sp.aborted:
                 del self._runs[mid]
 
-    def on_feedback(self, q, qd) -> None:
+    def on_feedback(self, q: FloatArray, qd: FloatArray) -> None:
         """The measured joints after every cycle: path and goal tolerances of the running
         trajectory (stop it on a path violation, end its settling hold once within the goal
         tolerance)."""
@@ -322,13 +338,15 @@ class TrajectoryOps:
         if not self._runs:
             return
         with self._lock:
+            run: TrajectoryRun | None
             for mid, run in list(self._runs.items()):
+                assert run.record is not None       # an accepted run has its record
                 if run.record.done.is_set():        # ended by servo off / alarm
                     run.result()
                     del self._runs[mid]
             active = self.executor.active_id
-            run = self._runs.get(active)
-            if run is None:
+            run = None if active is None else self._runs.get(active)
+            if active is None or run is None:
                 return
             action = run.on_feedback(np.asarray(q), np.asarray(qd))
             if action == 'stop':

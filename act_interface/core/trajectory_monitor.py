@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -27,6 +28,9 @@ from act_interface.core.trajectory_goal import (
     SUCCESSFUL,
     Tolerances,
 )
+from act_interface.core.types import MotionRecord
+from act_interface.geometry import FloatArray
+from act_interface.motion import SampledPath, Setpoint
 
 __all__ = ['PREEMPTED_TEXT', 'SUCCESS_TEXT', 'TrajectoryFeedback', 'TrajectoryRun']
 
@@ -44,7 +48,8 @@ class TrajectoryFeedback:
 
     __slots__ = ('t_s', 'desired', 'actual', 'error')
 
-    def __init__(self, t_s, desired, actual):
+    def __init__(self, t_s: float, desired: tuple[FloatArray, ...],
+                 actual: tuple[FloatArray, ...]) -> None:
         self.t_s = t_s
         self.desired = desired
         self.actual = actual
@@ -63,10 +68,13 @@ class TrajectoryRun:
         replaced its trajectory), or ``None``.
     """
 
-    def __init__(self, motion_id=None, record=None, path: Tolerances | None = None,
-                 goal: Tolerances | None = None, names=(), units=(), reference=None,
-                 dt: float = 0.0, error_code=None, error_string='', time_offset_s: float = 0.0,
-                 source: str = 'goal', settle_s: float = 0.0):
+    def __init__(self, motion_id: int | None = None, record: MotionRecord | None = None,
+                 path: Tolerances | None = None, goal: Tolerances | None = None,
+                 names: Sequence[str] = (), units: Sequence[str] = (),
+                 reference: SampledPath | None = None, dt: float = 0.0,
+                 error_code: int | None = None, error_string: str = '',
+                 time_offset_s: float = 0.0, source: str = 'goal',
+                 settle_s: float = 0.0) -> None:
         self.motion_id = motion_id
         self.record = record
         self.reference = reference
@@ -89,10 +97,10 @@ class TrajectoryRun:
         self.notes: list[str] = []   # what the goal asked that JTC passes over (logged)
         self.successor: TrajectoryRun | None = None
         self.predecessor: TrajectoryRun | None = None
-        self._desired = None
+        self._desired: tuple[FloatArray, FloatArray, FloatArray] | None = None
         self._progress = 0.0
-        self._last_qd = None
-        self._feedback = None
+        self._last_qd: FloatArray | None = None
+        self._feedback: TrajectoryFeedback | None = None
         self._lock = threading.Lock()
 
     @classmethod
@@ -109,7 +117,7 @@ class TrajectoryRun:
         return self._progress
 
     # ------------------------------------------------------------------ control thread
-    def on_setpoint(self, sp) -> None:
+    def on_setpoint(self, sp: Setpoint) -> None:
         """This cycle's setpoint; decides the outcome when the motion ends in it."""
         if sp.active_id == self.motion_id:
             self.started = True
@@ -125,7 +133,7 @@ class TrajectoryRun:
             else:
                 self._decide(SUCCESSFUL, SUCCESS_TEXT)
 
-    def on_feedback(self, q, qd) -> str:
+    def on_feedback(self, q: FloatArray, qd: FloatArray) -> str:
         """The measured joints after this cycle.
 
         :returns: ``'stop'`` (a path tolerance is violated: stop the motion), ``'settled'``
@@ -177,7 +185,7 @@ class TrajectoryRun:
         with self._lock:
             return self._feedback
 
-    def result(self) -> tuple[int, str]:
+    def result(self) -> tuple[int | None, str]:
         """``(error_code, error_string)`` once the record is done (or refused)."""
         if self.error_code is None and self.record is not None and self.record.done.is_set():
             # ended without passing through a setpoint (servo off, alarm: abort_all)
@@ -187,7 +195,7 @@ class TrajectoryRun:
                 self.aborted(self.record.comment)
         return self.error_code, self.error_string
 
-    def sample(self, t_s: float):
+    def sample(self, t_s: float) -> tuple[FloatArray, FloatArray, FloatArray] | None:
         """The reference at ``t_s`` of the trajectory's own time (as JTC's query_state samples
         its trajectory): ``(q, qd, qdd)``, or ``None`` outside [its takeover, its end)."""
         if self.reference is None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -106,7 +107,7 @@ class MotionRecord:
         for callback in callbacks:
             callback(self)
 
-    def add_done_callback(self, callback) -> None:
+    def add_done_callback(self, callback: Callable[[MotionRecord], None]) -> None:
         """``callback(record)`` once the motion ended (at once if it has)."""
         with self._callbacks_lock:
             if not self.done.is_set():

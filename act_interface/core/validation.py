@@ -9,10 +9,12 @@ Values are in ACT units (the caller's :class:`~act_interface.units.Units`).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
-from act_interface.geometry import orthonormal_error
+from act_interface.geometry import FloatArray, orthonormal_error
 from act_interface.motion import JointLimits
 
 ORTHONORMAL_TOL = 1e-6
@@ -22,7 +24,7 @@ __all__ = ['finite_reasons', 'hg_matrix_reasons', 'joint_vector_reasons', 'limit
            'positive_reasons', 'ratio_reasons']
 
 
-def finite_reasons(name: str, values) -> list[str]:
+def finite_reasons(name: str, values: Any) -> list[str]:
     """Reasons for NaN or infinite entries of ``values``."""
     out = []
     for i, v in enumerate(np.atleast_1d(np.asarray(values, dtype=float))):
@@ -31,8 +33,9 @@ def finite_reasons(name: str, values) -> list[str]:
     return out
 
 
-def joint_vector_reasons(name: str, values, joint_names, unit_names,
-                         limits=None, relative_to=None) -> list[str]:
+def joint_vector_reasons(name: str, values: Any, joint_names: Sequence[str],
+                         unit_names: Sequence[str], limits: FloatArray | None = None,
+                         relative_to: FloatArray | None = None) -> list[str]:
     """Check a joint vector: length, finiteness and, when ``limits`` is given, soft limits.
 
     :param values: the joint values in ACT units.
@@ -62,7 +65,7 @@ def joint_vector_reasons(name: str, values, joint_names, unit_names,
     return out
 
 
-def hg_matrix_reasons(name: str, data, check_rotation: bool = True) -> list[str]:
+def hg_matrix_reasons(name: str, data: Any, check_rotation: bool = True) -> list[str]:
     """Check an HgMatrix: 12 finite values and an orthonormal, right-handed rotation part."""
     vals = list(data)
     if len(vals) != 12:
@@ -78,14 +81,15 @@ def hg_matrix_reasons(name: str, data, check_rotation: bool = True) -> list[str]
     return out
 
 
-def ratio_reasons(name: str, ratio) -> list[str]:
+def ratio_reasons(name: str, ratio: Any) -> list[str]:
     """A speed or gripper ratio in integer percent 0..100."""
     if ratio < 0 or ratio > RATIO_MAX:
         return [f'{name} = {ratio} % is outside 0 .. {RATIO_MAX} %']
     return []
 
 
-def positive_reasons(name: str, value, unit: str, lower=None, upper=None) -> list[str]:
+def positive_reasons(name: str, value: Any, unit: str, lower: float | None = None,
+                     upper: float | None = None) -> list[str]:
     """A positive finite scalar, optionally within ``[lower, upper]``."""
     out = finite_reasons(name, [value])
     if out:
@@ -99,8 +103,8 @@ def positive_reasons(name: str, value, unit: str, lower=None, upper=None) -> lis
     return out
 
 
-def limit_reasons(name: str, lower, upper, hard_lower=None, hard_upper=None,
-                  unit: str = '') -> list[str]:
+def limit_reasons(name: str, lower: Any, upper: Any, hard_lower: float | None = None,
+                  hard_upper: float | None = None, unit: str = '') -> list[str]:
     """A soft limit pair: finite, lower < upper, inside the hard range when given."""
     out = finite_reasons(name, [lower, upper])
     if out:

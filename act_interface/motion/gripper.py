@@ -27,13 +27,13 @@ class GripperPlanner:
     def __init__(self, cfg: RobotConfig) -> None:
         self.cfg = cfg
 
-    def plan(self, pos_start: float, pos_goal: float, q_hold: npt.ArrayLike | None = None,
+    def plan(self, pos_start: float | None, pos_goal: float, q_hold: npt.ArrayLike | None = None,
              max_effort_n: float | None = None) -> Motion:
         """The gripper from ``pos_start`` to ``pos_goal`` (m); ``q_hold``: the arm joints held
         meanwhile (kept in the motion's record); ``max_effort_n``: the fingers' force limit
         from this motion on (N, ``None`` = the gripper's max force; in ``info``)."""
         g = self.cfg.gripper
-        if g is None:
+        if g is None or pos_start is None:     # no gripper, so no gripper state
             raise NotSupportedError(f'{self.cfg.name} has no gripper')
         g0 = float(pos_start)
         g1 = float(pos_goal)

@@ -88,7 +88,7 @@ class MotionPlanner:
                                            struct_flag, goal)
 
     def plan_sampled(self, start: FloatArray | tuple[FloatArray, FloatArray, FloatArray],
-                     times: FloatArray, positions: FloatArray,
+                     times: FloatArray, positions: Sequence[FloatArray] | FloatArray,
                      velocities: Sequence[FloatArray | None],
                      accelerations: Sequence[FloatArray | None],
                      settings: MotionSettings, start_tolerance: FloatArray,
@@ -102,11 +102,11 @@ class MotionPlanner:
                                  time_offset_s)
 
     @overload
-    def plan_gripper(self, pos_start: float, pos_goal: float, /, *,
+    def plan_gripper(self, pos_start: float | None, pos_goal: float, /, *,
                      q_hold: npt.ArrayLike | None = None,
                      max_effort_n: float | None = None) -> Motion: ...
     @overload
-    def plan_gripper(self, q_hold: npt.ArrayLike, pos_start: float, pos_goal: float, /, *,
+    def plan_gripper(self, q_hold: npt.ArrayLike, pos_start: float | None, pos_goal: float, /, *,
                      max_effort_n: float | None = None) -> Motion: ...
 
     def plan_gripper(self, *args: Any, q_hold: npt.ArrayLike | None = None,

@@ -70,7 +70,7 @@ def segment_coefficients(a: Knot, b: Knot) -> tuple[np.ndarray, str]:
 
 
 def knots_from_points(start: FloatArray | tuple[FloatArray, FloatArray, FloatArray],
-                      times: FloatArray, positions: FloatArray,
+                      times: FloatArray, positions: Sequence[FloatArray] | FloatArray,
                       velocities: Sequence[FloatArray | None],
                       accelerations: Sequence[FloatArray | None]) -> list[Knot]:
     """The knots of a trajectory that takes over from the state ``start`` at time 0.

@@ -96,7 +96,7 @@ class SampledPlanner:
                                         [si.get(u, u) for u in joint_limits.units])
 
     def plan(self, start: FloatArray | tuple[FloatArray, FloatArray, FloatArray], times: FloatArray,
-             positions: FloatArray, velocities: Sequence[FloatArray | None],
+             positions: Sequence[FloatArray] | FloatArray, velocities: Sequence[FloatArray | None],
              accelerations: Sequence[FloatArray | None],
              settings: MotionSettings, start_tolerance: FloatArray, limit_tolerance: float,
              settle_s: float,
