@@ -140,7 +140,7 @@ class SettingsOps:
     def current(self) -> CoreSettings:
         return self._current
 
-    def _replace(self, given: dict | None = None, /, **changes: Any) -> None:
+    def _replace(self, given: dict | None = None, **changes: Any) -> None:
         """Swap in the settings with ``changes`` (SI) and ``given`` (the ACT values as the
         setter got them, by getter)."""
         with self._lock:
@@ -318,7 +318,8 @@ class SettingsOps:
         reasons = ratio_reasons('spd_ratio', spd_ratio)
         if reasons:
             raise ActValueError(reasons[0])
-        self._replace(**{field: int(spd_ratio)})
+        change: dict[str, Any] = {field: int(spd_ratio)}
+        self._replace(**change)
         return Answer(f'{what} speed ratio {spd_ratio} %')
 
     # ------------------------------------------------------------------ accel times
@@ -341,7 +342,7 @@ class SettingsOps:
             raise ActValueError('; '.join(reasons) + f' (the model minimum is {model_min:g} s)')
         comment = f'minimum {which} accel time set'
         with self._lock:
-            changes = {f'min_accel_time_{which}': float(acl_time)}
+            changes: dict[str, Any] = {f'min_accel_time_{which}': float(acl_time)}
             if getattr(self._current, f'accel_time_{which}') < acl_time:
                 changes[f'accel_time_{which}'] = float(acl_time)
                 comment += f'; the accel time was raised to {acl_time:g} s'
@@ -359,7 +360,8 @@ class SettingsOps:
         reasons = positive_reasons('acl_time', acl_time, 's', lower=lo, upper=ACCEL_TIME_MAX_S)
         if reasons:
             raise ActValueError('; '.join(reasons) + f' (the minimum is set by {min_op})')
-        self._replace(**{f'accel_time_{which}': float(acl_time)})
+        change: dict[str, Any] = {f'accel_time_{which}': float(acl_time)}
+        self._replace(**change)
         return Answer(f'{which} accel time set')
 
     # ------------------------------------------------------------------ home
