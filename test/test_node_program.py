@@ -240,7 +240,7 @@ def test_action_feedback_every_50_ms():
     control loop's own iterations (their wall-clock instants, recorded in the node) are the
     schedule, and a feedback goes out at the first iteration at least 50 ms after the last
     one, never at another; every feedback sent arrives."""
-    from act_interface.ros.endpoints import FEEDBACK_PERIOD_S
+    from act_interface.ros.goals import FEEDBACK_PERIOD_S
     assert FEEDBACK_PERIOD_S == 0.05                      # README's 50 ms (20 Hz)
     n = NodeUnderTest('articulated_6axis', '/fb', time_scale=1.0)
     calls = []                    # (loop instant, feedback messages sent then)

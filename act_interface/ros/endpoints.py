@@ -16,16 +16,11 @@ import time
 from rclpy.callback_groups import ReentrantCallbackGroup
 
 from act_interface import errors
-from act_interface.ros.actions import CallbackActionServer
 from act_interface.ros.convert import carpos_msg, fill_response, request_to_args, return_id
+from act_interface.ros.goals import FEEDBACK_PERIOD_S, SHUTDOWN_TEXT, GoalTracker, end_goals
 from act_interface.ros.operations import OPERATIONS, action_class, srv_class
 
-__all__ = ['FEEDBACK_PERIOD_S', 'SHUTDOWN_TEXT', 'OperationEndpoints']
-
-#: How often the goals that run get feedback.
-FEEDBACK_PERIOD_S = 0.05
-#: why a goal in flight ended when the node shut down (the control loop had stopped)
-SHUTDOWN_TEXT = 'aborted: the node is shutting down'
+__all__ = ['OperationEndpoints']
 
 
 class OperationEndpoints:
@@ -48,45 +43,23 @@ class OperationEndpoints:
             node.create_service(srv_class(op), op.service, self._service_callback(op),
                                 callback_group=self._services_group)
             for op in OPERATIONS]
-        # Motion goals that run: goal UUID -> (goal handle, action class, MotionRecord).
-        self._following: dict[bytes, tuple] = {}
+        # Motion goals that run (their data: the MotionRecord), feedback every 50 ms
+        self.goals = GoalTracker(node, core, self.closing, FEEDBACK_PERIOD_S)
         self.actions = [
-            CallbackActionServer(node, action_class(op), op.service,
-                                 start_callback=self._action_start(op),
-                                 cancel_requested_callback=self._cancel_requested,
-                                 closing=self.closing, callback_group=self._actions_group)
+            self.goals.serve(action_class(op), op.service, self._action_start(op),
+                             self._shutdown_result(action_class(op)),
+                             callback_group=self._actions_group)
             for op in OPERATIONS if op.motion]
-        self._feedback_due = 0.0   # monotonic s (the control loop's clock)
 
     def end_goals(self, timeout_s: float, others=()) -> bool:
-        """Shutdown, with the control loop stopped: refuse new goals, abort every goal in
-        flight (its client gets the result), and wait until every result asked for was sent.
-
-        :param others: ``(server, conclude)`` of the node's other callback action servers
-            (the standard actions), ``conclude`` ending one of their goals at shutdown.
-        Call it while the executor still spins (it sends the results); False on timeout.
-        """
-        self.closing.set()
-        t_end = time.monotonic() + timeout_s
-        ends = [(server, self._shutdown_conclusion(server.action_type))
-                for server in self.actions] + list(others)
-        for server, conclude in ends:
-            # A goal whose start was already scheduled may join ``running`` meanwhile: again
-            # until the server is idle.
-            while True:
-                server.end_all(conclude)
-                if server.wait_idle(min(0.1, max(0.0, t_end - time.monotonic()))):
-                    break
-                if time.monotonic() >= t_end:
-                    return False
-        return True
+        """Shutdown, with the control loop stopped: abort every goal in flight, of these
+        actions and of ``others`` (the node's other :class:`GoalTracker`), and wait until
+        every result asked for was sent (:func:`~act_interface.ros.goals.end_goals`)."""
+        return end_goals([self.goals, *others], timeout_s)
 
     @staticmethod
-    def _shutdown_conclusion(cls):
-        def conclude(goal_handle):
-            goal_handle.abort()
-            return cls.Result(return_id=return_id(errors.NG, SHUTDOWN_TEXT))
-        return conclude
+    def _shutdown_result(cls):
+        return lambda: cls.Result(return_id=return_id(errors.NG, SHUTDOWN_TEXT))
 
     def _service_callback(self, op):
         def callback(request, response):
@@ -113,12 +86,12 @@ class OperationEndpoints:
     def _action_start(self, op):
         cls = action_class(op)
 
-        def start(goal_handle, end) -> None:
+        def start(goal) -> None:
             """Queue the motion; its record's end (the control loop) ends the goal."""
             t0 = time.monotonic()
             stamp = self._stamp()
             try:
-                code, comment, ans = self.core.call(op.idl, **request_to_args(goal_handle.request))
+                code, comment, ans = self.core.call(op.idl, **request_to_args(goal.handle.request))
             except Exception as exc:  # noqa: BLE001
                 (code, comment), ans = errors.to_return_id(exc), None
 
@@ -134,26 +107,11 @@ class OperationEndpoints:
                                            time.monotonic() - t0)
                 return result
             if code != errors.OK:
-                end(conclude)
-                return
-            if self.closing.is_set():   # queued as the node shuts down: it will not run
-                self.core.cancel_motion(ans.record.motion_id)
-                end(self._shutdown_conclusion(cls))
-                return
-            key = bytes(goal_handle.goal_id.uuid)
-            self._following[key] = (goal_handle, cls, ans.record)
-
-            def motion_ended(_rec):   # the control loop (or a service) ended the motion
-                self._following.pop(key, None)
-                end(conclude)
-            ans.record.add_done_callback(motion_ended)
+                goal.end(conclude)
+            elif self.goals.follow(goal, ans.record, ans.record.motion_id):
+                # the control loop (or a service) ends the motion
+                ans.record.add_done_callback(lambda _rec: self.goals.finish(goal, conclude))
         return start
-
-    def _cancel_requested(self, goal_handle) -> None:
-        """An action cancel: decelerate the goal's motion (or drop it if it waits)."""
-        following = self._following.get(bytes(goal_handle.goal_id.uuid))
-        if following is not None:
-            self.core.cancel_motion(following[2].motion_id)
 
     @staticmethod
     def _end_as_motion(goal_handle, rec):
@@ -168,15 +126,10 @@ class OperationEndpoints:
         return return_id(rec.code, rec.comment)
 
     def publish_feedback(self, snap, now: float) -> None:
-        """Feedback of every motion goal that runs, every FEEDBACK_PERIOD_S (the control loop
-        calls it each cycle with its snapshot, as it publishes the topics: an executor timer
-        starves while the loop runs behind its cycle, ``ros/executors.py`` rough edge 8)."""
-        if not self._following or now < self._feedback_due:
-            return
-        self._feedback_due = now + FEEDBACK_PERIOD_S
-        for goal_handle, cls, rec in list(self._following.values()):
-            if not rec.done.is_set():
-                goal_handle.publish_feedback(self._feedback(cls, rec.motion_id, snap))
+        """Feedback of every motion goal that runs, when due (the control loop calls it each
+        cycle with its snapshot, as it publishes the topics)."""
+        self.goals.publish_feedback(now, lambda goal: None if goal.data.done.is_set() else
+                                    self._feedback(goal.action_type, goal.data.motion_id, snap))
 
     def _feedback(self, cls, motion_id: int, snap):
         fb = cls.Feedback()

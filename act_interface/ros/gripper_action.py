@@ -19,10 +19,9 @@ from control_msgs.action import GripperCommand
 from rclpy.callback_groups import ReentrantCallbackGroup
 
 from act_interface import errors
-from act_interface.ros.actions import CallbackActionServer
 from act_interface.ros.convert import return_id
-from act_interface.ros.endpoints import SHUTDOWN_TEXT
-from act_interface.ros.trajectory_action import FEEDBACK_PERIOD_S, StandardAction, action_name
+from act_interface.ros.goals import CONTROLLER_FEEDBACK_PERIOD_S, SHUTDOWN_TEXT, GoalTracker
+from act_interface.ros.trajectory_action import StandardAction, action_name
 
 __all__ = ['GRIPPER_ACTION', 'SETTLE_TIMEOUT_S', 'GripperAction']
 
@@ -42,60 +41,51 @@ class GripperAction:
         self.allow_stalling = bool(values['gripper_allow_stalling'])
         self.name = action_name(values['gripper_controller_prefix'],
                                 values['gripper_action_name'])
-        # Goals not ended: goal UUID -> _GripperGoal (its motion, then the fingers' settling).
-        self._following: dict[bytes, _GripperGoal] = {}
-        self._feedback_due = 0.0   # monotonic s (the control loop's clock)
-        self.server = CallbackActionServer(
-            node, GripperCommand, self.name, start_callback=self._start,
-            cancel_requested_callback=self._cancel_requested, closing=node.closing,
-            callback_group=ReentrantCallbackGroup())
+        # Goals not ended (their data: a _GripperGoal: its motion, then the fingers'
+        # settling); a cancel reaches the motion until it has ended
+        self.goals = GoalTracker(
+            node, core, node.closing, CONTROLLER_FEEDBACK_PERIOD_S,
+            motion_to_cancel=lambda g: g.record.motion_id if g.settle_until is None else None)
+        self.server = self.goals.serve(GripperCommand, self.name, self._start,
+                                       self._shutdown_result,
+                                       callback_group=ReentrantCallbackGroup())
 
-    def _start(self, goal_handle, end) -> None:
+    def _start(self, goal) -> None:
         """Queue the gripper motion; the control loop ends the goal once the fingers reached
         the target or stalled (:meth:`publish_feedback`)."""
-        cmd = goal_handle.request.command
-        g = _GripperGoal(goal_handle, end, float(cmd.position), time.monotonic(),
-                         self.node.clock.now_msg())
+        cmd = goal.handle.request.command
+        g = _GripperGoal(float(cmd.position), time.monotonic(), self.node.clock.now_msg())
         g.code, g.comment, ans = self.core.gripper_command(cmd.position, cmd.max_effort)
         if g.code != errors.OK:
-            end(lambda gh: self.conclude(gh, g))
-            return
-        if self.node.closing.is_set():   # queued as the node shuts down: it will not run
-            self.core.cancel_motion(ans.record.motion_id)
-            end(self.shutdown_conclusion)
+            goal.end(lambda gh: self.conclude(gh, g))
             return
         g.record = ans.record
-        self._following[bytes(goal_handle.goal_id.uuid)] = g
+        if not self.goals.follow(goal, g, ans.record.motion_id):
+            return
 
         def motion_ended(rec):   # the fingers settle next (the control loop looks)
             g.code, g.comment = rec.code, rec.comment
             g.settle_until = self.node.clock.now_ns() + int(SETTLE_TIMEOUT_S * 1e9)
         ans.record.add_done_callback(motion_ended)
 
-    def _cancel_requested(self, goal_handle) -> None:
-        g = self._following.get(bytes(goal_handle.goal_id.uuid))
-        if g is not None and g.settle_until is None:
-            self.core.cancel_motion(g.record.motion_id)
-
     def publish_feedback(self, now: float) -> None:
-        """Each control cycle: end the goals whose fingers reached the target, stalled, or
-        did not within SETTLE_TIMEOUT_S; feedback of the others every FEEDBACK_PERIOD_S."""
-        if not self._following:
-            return
-        due = now >= self._feedback_due
-        if due:
-            self._feedback_due = now + FEEDBACK_PERIOD_S
-        for key, g in list(self._following.items()):
+        """Each control cycle: feedback of the goals whose motion runs or waits, when due; end
+        those whose fingers reached the target, stalled, or did not within SETTLE_TIMEOUT_S."""
+        self.goals.publish_feedback(now, self._feedback)
+        for goal in list(self.goals.live.values()):
+            g = goal.data
             if g.settle_until is None:   # its motion runs (or waits in the queue)
-                if due:
-                    g.goal_handle.publish_feedback(self._message(GripperCommand.Feedback(),
-                                                                 g.target_m))
                 continue
             out = self.core.gripper_outcome(g.target_m)
-            if (g.code != errors.OK or g.goal_handle.is_cancel_requested or out.reached_goal
+            if (g.code != errors.OK or goal.handle.is_cancel_requested or out.reached_goal
                     or out.stalled or self.node.clock.now_ns() > g.settle_until):
-                del self._following[key]
-                g.end(lambda gh, g=g: self.conclude(gh, g))
+                self.goals.finish(goal, lambda gh, g=g: self.conclude(gh, g))
+
+    def _feedback(self, goal):
+        """The feedback of a goal whose motion runs or waits (``None`` once it settles)."""
+        if goal.data.settle_until is not None:
+            return None
+        return self._message(GripperCommand.Feedback(), goal.data.target_m)
 
     def conclude(self, goal_handle, g) -> GripperCommand.Result:
         """End the goal as its motion and the fingers did; its result (logged when
@@ -126,9 +116,8 @@ class GripperAction:
         self.node.get_logger().warning(f'{self.name}: goal aborted: {comment}')
         return result, code, comment
 
-    def shutdown_conclusion(self, goal_handle) -> GripperCommand.Result:
-        """End a goal in flight at shutdown (the control loop has stopped)."""
-        goal_handle.abort()
+    def _shutdown_result(self) -> GripperCommand.Result:
+        """The result of a goal in flight at shutdown (the control loop has stopped)."""
         # GripperCommand's result has no error field: the reason goes to the log
         self.node.get_logger().warning(f'{self.name}: goal aborted: {SHUTDOWN_TEXT}')
         return GripperCommand.Result()
@@ -142,10 +131,8 @@ class GripperAction:
 
 @dataclass
 class _GripperGoal:
-    """One gripper goal between its start and its end."""
+    """What one gripper goal follows between its start and its end."""
 
-    goal_handle: object
-    end: object                 # CallbackActionServer's end(conclude)
     target_m: float
     t0: float                   # monotonic s at the start
     stamp: object               # the call's time for act_calls

@@ -257,9 +257,9 @@ class ActNode(Node):
         return done
 
     def _standard_ends(self) -> list:
-        """``(server, conclude at shutdown)`` of FollowJointTrajectory and GripperCommand."""
+        """The goal trackers of FollowJointTrajectory and GripperCommand."""
         actions = (getattr(self, 'trajectory_action', None), getattr(self, 'gripper_action', None))
-        return [(a.server, a.shutdown_conclusion) for a in actions if a is not None]
+        return [a.goals for a in actions if a is not None]
 
     def shutdown(self) -> None:
         """Stop the control loop, finish the recording, close the simulation (idempotent)."""

@@ -37,17 +37,12 @@ from act_interface.core.trajectory_goal import (
     TrajectoryPoint,
 )
 from act_interface.ros import params
-from act_interface.ros.actions import CallbackActionServer
 from act_interface.ros.convert import return_id
-from act_interface.ros.endpoints import SHUTDOWN_TEXT
+from act_interface.ros.goals import CONTROLLER_FEEDBACK_PERIOD_S, SHUTDOWN_TEXT, GoalTracker
 from act_interface.ros.trajectory_state import TrajectoryState, point_msg
 
-__all__ = ['FEEDBACK_PERIOD_S', 'StandardAction', 'TrajectoryAction', 'action_name',
-           'defaults_from_params', 'goal_from_msg']
-
-#: feedback period while a trajectory runs (50 Hz asked: >= 20 Hz with a margin for a loaded
-#: machine; JTC's action_monitor_rate is 20 Hz)
-FEEDBACK_PERIOD_S = 0.02
+__all__ = ['StandardAction', 'TrajectoryAction', 'action_name', 'defaults_from_params',
+           'goal_from_msg']
 
 
 @dataclass(frozen=True)
@@ -121,10 +116,10 @@ class TrajectoryAction:
     """The FollowJointTrajectory server, the joint_trajectory subscription, controller_state
     and query_state of one node.
 
-    Goals start and end by callback (:class:`~act_interface.ros.actions.CallbackActionServer`):
-    the start places the trajectory's motion, the motion record's end (the control loop)
-    ends the goal, the control loop sends the feedback (:meth:`publish_feedback`); nothing
-    waits for a trajectory.
+    Goals start and end by callback (:class:`~act_interface.ros.goals.GoalTracker`): the
+    start places the trajectory's motion, the motion record's end (the control loop) ends
+    the goal, the control loop sends the feedback (:meth:`publish_feedback`); nothing waits
+    for a trajectory.
     """
 
     def __init__(self, node, core, values: dict, recorder=None, rates: dict | None = None):
@@ -143,13 +138,14 @@ class TrajectoryAction:
         self.name = action_name(prefix, values['trajectory_action_name'])
         self.state = TrajectoryState(node, core, lambda n: action_name(prefix, n),
                                      rates if rates is not None else {})
-        # Goals whose trajectory is queued or runs: goal UUID -> (goal handle, TrajectoryRun).
-        self._following: dict[bytes, tuple] = {}
-        self._feedback_due = 0.0   # monotonic s (the control loop's clock)
+        # Goals whose trajectory is queued or runs (their data: the TrajectoryRun); a cancel
+        # reaches the motion while the run's outcome is open
+        self.goals = GoalTracker(
+            node, core, node.closing, CONTROLLER_FEEDBACK_PERIOD_S,
+            motion_to_cancel=lambda run: run.motion_id if run.error_code is None else None)
         group = ReentrantCallbackGroup()
-        self.server = CallbackActionServer(
-            node, FollowJointTrajectory, self.name, start_callback=self._start,
-            cancel_requested_callback=self._cancel_requested, closing=node.closing,
+        self.server = self.goals.serve(
+            FollowJointTrajectory, self.name, self._start, self._shutdown_result,
             goal_callback=self._goal_received, callback_group=group)
         self.topic = action_name(prefix, 'joint_trajectory')
         self.sub = node.create_subscription(JointTrajectory, self.topic, self._on_trajectory,
@@ -187,43 +183,30 @@ class TrajectoryAction:
             self.log.error(f'{self.name}: {note}')
         return True
 
-    def _start(self, goal_handle, end) -> None:
+    def _start(self, goal) -> None:
         """Place the goal's trajectory; its motion's end (or its successor's) ends the goal."""
         t0 = time.monotonic()
-        run = self.core.trajectories.follow(goal_from_msg(goal_handle.request))
-        holder = [run]
+        run = goal.data = self.core.trajectories.follow(goal_from_msg(goal.handle.request))
 
         def conclude(gh):
-            result = self.conclude(gh, holder[0])
+            result = self.conclude(gh, goal.data)
             self._log(gh.request, result, time.monotonic() - t0)
             return result
         if not run.accepted:
             self.log.error(f'{self.name}: goal aborted before it moved: {run.error_string}')
-            end(conclude)
+            goal.end(conclude)
             return
-        if self.node.closing.is_set():   # queued as the node shuts down: it will not run
-            self.core.cancel_motion(run.motion_id)
-            end(self.shutdown_conclusion)
+        if not self.goals.follow(goal, run, run.motion_id):
             return
-        key = bytes(goal_handle.goal_id.uuid)
-        self._following[key] = (goal_handle, run)
 
         def motion_ended(_rec):   # the control loop (or a service) ended the motion
-            successor = holder[0].successor
+            successor = goal.data.successor
             if successor is not None:      # a joint_trajectory message carries it on
-                holder[0] = successor
-                self._following[key] = (goal_handle, successor)
+                goal.data = successor
                 successor.record.add_done_callback(motion_ended)
                 return
-            self._following.pop(key, None)
-            end(conclude)
+            self.goals.finish(goal, conclude)
         run.record.add_done_callback(motion_ended)
-
-    def _cancel_requested(self, goal_handle) -> None:
-        """A cancel: the arm decelerates on the trajectory's path (or the motion is dropped)."""
-        following = self._following.get(bytes(goal_handle.goal_id.uuid))
-        if following is not None and following[1].error_code is None:
-            self.core.cancel_motion(following[1].motion_id)
 
     @staticmethod
     def conclude(goal_handle, run) -> FollowJointTrajectory.Result:
@@ -245,9 +228,8 @@ class TrajectoryAction:
         return result
 
     @staticmethod
-    def shutdown_conclusion(goal_handle) -> FollowJointTrajectory.Result:
-        """End a goal in flight at shutdown (the control loop has stopped)."""
-        goal_handle.abort()
+    def _shutdown_result() -> FollowJointTrajectory.Result:
+        """The result of a goal in flight at shutdown (the control loop has stopped)."""
         return FollowJointTrajectory.Result(error_code=INVALID_GOAL, error_string=SHUTDOWN_TEXT)
 
     def _log(self, request, result, duration_s: float) -> None:
@@ -284,20 +266,16 @@ class TrajectoryAction:
     # ------------------------------------------------------------------ the control loop
     def publish_feedback(self, snap, now: float) -> None:
         """controller_state when due, and the feedback of the running goal every
-        FEEDBACK_PERIOD_S (the control loop calls it each cycle, after the cycle's topics;
-        ``now``: monotonic s)."""
+        CONTROLLER_FEEDBACK_PERIOD_S (the control loop calls it each cycle, after the cycle's
+        topics; ``now``: monotonic s)."""
         self.state.publish(snap, now)
-        if not self._following or now < self._feedback_due:
-            return
-        self._feedback_due = now + FEEDBACK_PERIOD_S
-        active = self.core.executor.active_id
-        for goal_handle, run in list(self._following.values()):
-            if run.motion_id == active:
-                fb = run.feedback()
-                if fb is not None:
-                    self._publish(goal_handle, fb)
+        self.goals.publish_feedback(now, lambda goal: self._feedback(goal.data))
 
-    def _publish(self, goal_handle, fb) -> None:
+    def _feedback(self, run):
+        """The feedback of the goal following ``run`` (``None`` unless its motion runs)."""
+        fb = run.feedback() if run.motion_id == self.core.executor.active_id else None
+        if fb is None:
+            return None
         msg = FollowJointTrajectory.Feedback()
         msg.header.stamp = self.node.clock.now_msg()
         msg.joint_names = self.joint_names
@@ -305,4 +283,4 @@ class TrajectoryAction:
         # as JTC with position + velocity state interfaces: no measured accelerations
         msg.actual = point_msg(fb.actual[0], fb.actual[1], t_s=fb.t_s)
         msg.error = point_msg(fb.error[0], fb.error[1], t_s=fb.t_s)
-        goal_handle.publish_feedback(msg)
+        return msg
