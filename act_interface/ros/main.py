@@ -41,12 +41,6 @@ def main(argv=None) -> int:  # ~60 lines: the start and shutdown order read top 
     # this process orders the shutdown itself.
     rclpy.init(args=sys.argv if argv is None else argv,
                signal_handler_options=SignalHandlerOptions.NO)
-    try:
-        node = ActNode()
-    except (ActError, ValueError, OSError, ParameterException) as exc:
-        print(f'act_node: cannot start: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
     stop = threading.Event()
 
     def on_signal(signum, _frame):
@@ -54,9 +48,17 @@ def main(argv=None) -> int:  # ~60 lines: the start and shutdown order read top 
             os._exit(FORCED_EXIT)  # a second signal: at once
         stop.set()
 
-    node.get_logger().info(ros_env.describe_discovery(os.environ))
+    # Before the node is built: a signal during the start (the bag already open) must end in
+    # the same ordered shutdown, not in the default handler's exit without finalising.
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    try:
+        node = ActNode()
+    except (ActError, ValueError, OSError, ParameterException) as exc:
+        print(f'act_node: cannot start: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    node.get_logger().info(ros_env.describe_discovery(os.environ))
     spinner = node.spin(on_exit=stop.set)
     # What the start built (models, modules, messages) lives as long as the process: frozen,
     # a full garbage collection no longer walks it (17-35 ms here: a stall of the control
