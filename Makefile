@@ -6,7 +6,7 @@ ENV := source scripts/env.sh &&
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ACT_INTERFACE_FORCE_LOOPBACK := 1
 
-.PHONY: setup run test test-fast test-loaded test-repeat bench pictures view view-picture clean
+.PHONY: setup run test test-unit test-fast test-loaded test-repeat bench pictures view view-picture clean
 
 setup:
 	bash scripts/setup.sh
@@ -16,13 +16,24 @@ setup:
 run: setup
 	$(ENV) python -m act_interface.tools.demo --robot articulated_6axis --record bags/demo_articulated_6axis.mcap
 
-# ruff first (scripts/lint.sh, ruff.toml): a lint finding fails the target like a test.
+# ruff first (scripts/lint.sh, ruff.toml), then mypy (scripts/typecheck.sh, mypy.ini): a lint
+# finding or a type error fails the target like a test.
 test: setup
 	$(ENV) scripts/lint.sh
+	$(ENV) scripts/typecheck.sh
 	$(ENV) python -m pytest
+
+# The unit layer (CONTRIBUTING.md "Tests"): no ROS and no slow test.  Every test that needs
+# ROS is marked `ros`; here the harness makes DDS impossible (test/conftest.py), so a test
+# that starts DDS without the mark fails instead.
+test-unit: setup
+	$(ENV) scripts/lint.sh
+	$(ENV) scripts/typecheck.sh
+	$(ENV) ACT_INTERFACE_TEST_NO_DDS=1 python -m pytest -m "not ros and not slow"
 
 test-fast: setup
 	$(ENV) scripts/lint.sh
+	$(ENV) scripts/typecheck.sh
 	$(ENV) python -m pytest -m "not slow"
 
 # The whole suite while a bounded CPU hog keeps every core busy (scripts/cpu_hog.py: local

@@ -20,7 +20,7 @@ from act_interface.errors import (
     STATUS_ERR,
     VALUE_ERR,
 )
-from act_interface.operations import OPERATIONS
+from act_interface.ros.operations import OPERATIONS
 
 __all__ = ['EXPLAINED', 'KINDS', 'expected', 'holes', 'render']
 

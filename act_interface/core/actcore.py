@@ -29,19 +29,19 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from act_interface import errors
-from act_interface.backend import JointCommand
+from act_interface.backend import Backend, JointCommand
 from act_interface.codes import (
     ALARM_BACKEND_FAULT,
     ALARM_EMERGENCY_STOP,
     ALARMED,
-    BUFFER_FULL,
     FAULT,
     MOVING,
-    PAUSED,
     SERVO_ON,
 )
 from act_interface.core.arrival import ArrivalGate, CommandHistory
@@ -66,8 +66,13 @@ from act_interface.core.types import (
     Snapshot,
 )
 from act_interface.errors import ActError, NotServoOnError, StatusError
+from act_interface.geometry import FloatArray, none_if_identity
 from act_interface.motion import MotionExecutor, MotionPlanner
+from act_interface.robot import RobotConfig
 from act_interface.units import Units
+
+if TYPE_CHECKING:
+    from act_interface.motion.collision import CollisionCheck
 
 #: servoON is refused while a joint moves faster than this (rad/s | m/s): braking after a
 #: servoOFF mid-motion (at rest the held arm measures below 1e-3).
@@ -95,8 +100,9 @@ class ActCore:
         default the wall clock.
     """
 
-    def __init__(self, cfg, backend, units: Units | None = None, collision_check: bool = True,
-                 objects=(), blend_radius_m: float = 0.0, now_ns=None):
+    def __init__(self, cfg: RobotConfig, backend: Backend, units: Units | None = None,
+                 collision_check: bool = True, objects: Sequence[object] | str = (),
+                 blend_radius_m: float = 0.0, now_ns: Callable[[], int] | None = None) -> None:
         from act_interface.kinematics import Kinematics  # Pinocchio: loaded with a core only
 
         self.cfg = cfg
@@ -118,9 +124,10 @@ class ActCore:
         self.estop_input = False
         self._pending: list = []  # requests for the control thread: ('servo', bool), ('estop',)
         self._cycle = 0
-        self._snapshot = None
-        self._offsets_seen = (None, None)   # cache of _tcp_now (offsets are replaced, not
-        self._offsets_args = (None, None)   # modified in place: CoreSettings is frozen)
+        self._snapshot: Snapshot | None = None     # set by _read_feedback below
+        # cache of _tcp_now (offsets are replaced, not modified in place: CoreSettings is frozen)
+        self._offsets_seen: tuple[FloatArray | None, FloatArray | None] = (None, None)
+        self._offsets_args: tuple[FloatArray | None, FloatArray | None] = (None, None)
         # The parts.
         self.settings_ops = SettingsOps(
             cfg, self.ru, self.kin.spec, self._lock, measured_q=lambda: self.snapshot().q,
@@ -139,7 +146,7 @@ class ActCore:
         self.trajectories = TrajectoryOps(cfg, self.planner, self.queue, self._lock,
                                           self.executor, self.cycle_s, self._check_can_move)
         self.gripper_commands = GripperCommandOps(cfg, self.planner, self.queue)
-        self._gripper_force = None
+        self._gripper_force: float | None = None
         self._ops = {name[3:]: getattr(part, name)
                      for part in (self, self.settings_ops, self.motions)
                      for name in dir(part) if name.startswith('op_')}
@@ -166,7 +173,7 @@ class ActCore:
         self._read_feedback()
 
     @property
-    def sim(self):
+    def sim(self) -> Backend:
         """The backend under its first name (the simulation's tests and benchmarks use it)."""
         return self.backend
 
@@ -196,7 +203,7 @@ class ActCore:
         return self.checks.collision_check
 
     @property
-    def collisions(self):
+    def collisions(self) -> CollisionCheck | None:
         """The :class:`~act_interface.motion.collision.CollisionCheck` (``None`` until on)."""
         return self.checks.collisions
 
@@ -219,10 +226,10 @@ class ActCore:
 
     # ------------------------------------------------------------------ conversions ----------
 
-    def joints_to_si(self, values) -> np.ndarray:
+    def joints_to_si(self, values: Sequence[float]) -> FloatArray:
         return self.ru.joints_to_si(values)
 
-    def joints_from_si(self, values) -> list[float]:
+    def joints_from_si(self, values: Sequence[float] | FloatArray) -> list[float]:
         return self.ru.joints_from_si(values)
 
     # ------------------------------------------------------------------ the control loop -----
@@ -245,7 +252,7 @@ class ActCore:
                         self.queue.abort_all(f'servo on failed: {exc}')
             for motion_id, reason in self.backend.motion_failures():
                 self._controller_failed(motion_id, reason)
-            if self.servo_on and not self.alarms and self._snapshot.feedback_fresh:
+            if self.servo_on and not self.alarms and self.snapshot().feedback_fresh:
                 sp = self.executor.step(self.cycle_s)
                 if sp.gripper_force != self._gripper_force:   # a GripperCommand's max_effort
                     self._gripper_force = sp.gripper_force
@@ -254,7 +261,7 @@ class ActCore:
                     sp.q, sp.qd, sp.qdd, self.cycle_s, sp.gripper, sp.gripper_force,
                     self.executor.segment()))
                 self.trajectories.on_setpoint(sp)
-                if self.lagging:
+                if self.arrivals is not None:          # a lagging backend
                     self.commands.push(self._cycle, sp.q)
                     self.arrivals.on_setpoint(sp, self._cycle)
                 else:
@@ -262,7 +269,7 @@ class ActCore:
         self.backend.step()
         self._cycle += 1
         snap = self._read_feedback()
-        if self.lagging and snap.feedback_fresh:
+        if self.arrivals is not None and snap.feedback_fresh:
             with self._lock:
                 self.arrivals.poll(snap.q)
         self.trajectories.on_feedback(snap.q, snap.qd)
@@ -305,20 +312,21 @@ class ActCore:
                 other.abort_reason = (f'dropped: motion {motion_id} before it was refused by '
                                       f'the controller ({reason})')
         self.queue.discard()
-        self.executor.reset(self._snapshot.q, self._gripper_measured())
+        q_measured = self.snapshot().q
+        self.executor.reset(q_measured, self._gripper_measured())
         self.commands.clear()
-        self.commands.push(self._cycle, self._snapshot.q)
+        self.commands.push(self._cycle, q_measured)
 
     def _tcp_now(self, q) -> np.ndarray:
         """``tcp_in_robot(q)`` with the offsets in force; an identity offset is skipped
         (bit-identical result, saves the inverse and two products in every cycle)."""
-        s = self.settings
-        rib, tif = s.robot_in_base, s.tcp_in_flange
-        if rib is not self._offsets_seen[0] or tif is not self._offsets_seen[1]:
-            eye = np.eye(4)
-            self._offsets_seen = (rib, tif)
-            self._offsets_args = (None if np.array_equal(rib, eye) else rib,
-                                  None if np.array_equal(tif, eye) else tif)
+        robot_in_base = self.settings.robot_in_base
+        tcp_in_flange = self.settings.tcp_in_flange
+        if robot_in_base is not self._offsets_seen[0] or \
+                tcp_in_flange is not self._offsets_seen[1]:
+            self._offsets_seen = (robot_in_base, tcp_in_flange)
+            self._offsets_args = (none_if_identity(robot_in_base),
+                                  none_if_identity(tcp_in_flange))
         return self.kin.tcp_in_robot(q, *self._offsets_args)
 
     def _read_feedback(self) -> Snapshot:
@@ -342,6 +350,7 @@ class ActCore:
 
     def snapshot(self) -> Snapshot:
         with self._lock:
+            assert self._snapshot is not None   # read once in __init__
             return self._snapshot
 
     @property
@@ -350,21 +359,12 @@ class ActCore:
         return self._cycle
 
     def _state_bits(self) -> int:
-        bits = 0
-        if self.servo_on:
-            bits |= SERVO_ON
-        ex = self.executor
-        # Busy from the moment a motion is queued (not only once it has started) until the
-        # arm has arrived (a lagging backend's motions end after the executor's).
-        if ex.moving or (ex.queue_length and not ex.paused) or (
-                self.arrivals is not None and self.arrivals.waiting):
+        """getState: servo on and alarm from the core, the rest from the executor's rule;
+        busy also until a lagging arm has arrived (its motions end after the executor's)."""
+        bits = (SERVO_ON if self.servo_on else 0) | (ALARMED if self.alarms else 0) | \
+            self.executor.state_bits()
+        if self.arrivals is not None and self.arrivals.waiting:
             bits |= MOVING
-        if self.alarms:
-            bits |= ALARMED
-        if self.executor.queue_length >= self.cfg.queue_depth:
-            bits |= BUFFER_FULL
-        if self.executor.paused:
-            bits |= PAUSED
         return bits
 
     # ------------------------------------------------------------------ alarms, e-stop -------
@@ -399,7 +399,7 @@ class ActCore:
 
     # ------------------------------------------------------------------ dispatch -------------
 
-    def call(self, idl: str, **args) -> tuple[int, str, Answer | None]:
+    def call(self, idl: str, **args: Any) -> tuple[int, str, Answer | None]:
         """Run one operation by IDL name; never raises.
 
         :returns: ``(code, comment, answer)``; ``answer`` is ``None`` unless the code is OK.
@@ -437,7 +437,7 @@ class ActCore:
                 raise StatusError('alarm(s) not cleared, their cause is still present: '
                                   + '; '.join(still))
             # The commanded position restarts from where the arm is.
-            self.executor.reset(self._snapshot.q, self._gripper_measured())
+            self.executor.reset(self.snapshot().q, self._gripper_measured())
             self.commands.clear()
             return Answer('alarms cleared')
 
@@ -445,7 +445,7 @@ class ActCore:
         if code == ALARM_EMERGENCY_STOP and self.estop_input:
             return 'emergency stop still engaged: release it first'
         if code == ALARM_BACKEND_FAULT:
-            return self.backend.fault() or self._snapshot.feedback_stale
+            return self.backend.fault() or self.snapshot().feedback_stale
         return ''
 
     def op_getActiveAlarm(self) -> Answer:
@@ -499,16 +499,16 @@ class ActCore:
                                   + ' (remove the cause, then clearAlarms)')
             if self.servo_on:
                 return Answer('servo already on (ignored)')
-            if not self._snapshot.feedback_fresh:
+            if not self.snapshot().feedback_fresh:
                 raise StatusError(f'servoON refused: no fresh feedback from the arm: '
-                                  f'{self._snapshot.feedback_stale}')
+                                  f'{self.snapshot().feedback_stale}')
             # The motors take over at the measured position: not while the arm still brakes
             # after a servoOFF mid-motion (it would coast past them: tracking error).
-            speed = float(np.max(np.abs(self._snapshot.qd))) if self._snapshot.qd.size else 0.0
+            speed = float(np.max(np.abs(self.snapshot().qd))) if self.snapshot().qd.size else 0.0
             if speed > SERVO_ON_MAX_SPEED:
                 raise StatusError(f'servoON refused: the arm is still braking ({speed:.3f} '
                                   f'rad/s or m/s); call servoON once it stands still')
-            self.executor.reset(self._snapshot.q, self._gripper_measured())
+            self.executor.reset(self.snapshot().q, self._gripper_measured())
             self.commands.clear()
             self._pending.append(('servo', True))
             self.servo_on = True
@@ -571,7 +571,8 @@ class ActCore:
         """
         return self.trajectories.follow(goal)
 
-    def gripper_command(self, position_m: float, max_effort_n: float):
+    def gripper_command(self, position_m: float,
+                        max_effort_n: float) -> tuple[int, str, Answer | None]:
         """Queue a GripperCommand goal (never raises): ``(code, comment, answer | None)``."""
         try:
             if self.cfg.gripper is not None and not self.backend.has_gripper:

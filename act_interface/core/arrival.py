@@ -16,12 +16,21 @@ backend the core
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from act_interface import errors
 from act_interface.codes import ALARM_TRACKING_ERROR, FAULT
+from act_interface.geometry import FloatArray, VectorLike
+
+if TYPE_CHECKING:
+    from act_interface.backend import Backend
+    from act_interface.core.queue import MotionQueue
+    from act_interface.core.robot_units import RobotUnits
+    from act_interface.motion.execution import Setpoint
 
 __all__ = ['GRIPPER_OPS', 'ArrivalGate', 'CommandHistory']
 
@@ -47,7 +56,7 @@ class CommandHistory:
         self._next = 0
         self.count = 0
 
-    def push(self, cycle: int, q) -> None:
+    def push(self, cycle: int, q: FloatArray) -> None:
         self._q[self._next] = q
         self._cycle[self._next] = cycle
         self._next = (self._next + 1) % self.size
@@ -68,7 +77,7 @@ class CommandHistory:
             return cycles[-1:], q[-1:]
         return cycles, q
 
-    def best_match(self, q, scale) -> tuple[int, float]:
+    def best_match(self, q: FloatArray, scale: FloatArray) -> tuple[int, float]:
         """The command nearest ``q`` in units of ``scale`` per joint (the largest joint's
         ratio): ``(its cycle, ratio)``; ``(-1, inf)`` when empty.  Of equal ones the latest."""
         cycles, Q = self.window()
@@ -101,8 +110,9 @@ class ArrivalGate:
     :param ru: the core's :class:`~act_interface.core.robot_units.RobotUnits` (messages).
     """
 
-    def __init__(self, queue, backend, history: CommandHistory, tolerance, timeout_s: float,
-                 cycle_s: float, raise_alarm, ru):
+    def __init__(self, queue: MotionQueue, backend: Backend, history: CommandHistory,
+                 tolerance: VectorLike, timeout_s: float, cycle_s: float,
+                 raise_alarm: Callable[[int, int, str], None], ru: RobotUnits) -> None:
         self.queue = queue
         self.backend = backend
         self.history = history
@@ -118,7 +128,7 @@ class ArrivalGate:
         """Ids of the finished motions whose arrival is awaited, in order."""
         return [w.motion_id for w in self._waiting]
 
-    def on_setpoint(self, sp, cycle: int) -> None:
+    def on_setpoint(self, sp: Setpoint, cycle: int) -> None:
         """A step's setpoint (under the core's lock): its aborted motions end now, its
         finished ones wait for the arm."""
         for mid in sp.aborted:
@@ -140,7 +150,7 @@ class ArrivalGate:
                 return True
         return False
 
-    def poll(self, q_measured) -> None:
+    def poll(self, q_measured: FloatArray) -> None:
         """After the cycle's feedback (fresh): end, in order, the motions the arm reached."""
         while self._waiting:
             w = self._waiting[0]

@@ -10,6 +10,10 @@ a limit it may now move back from.
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from act_interface.codes import (
@@ -27,7 +31,13 @@ from act_interface.core.types import (
     TRACKING_LIMIT,
     Snapshot,
 )
+from act_interface.geometry import FloatArray
 from act_interface.motion import CartesianBox, JointLimits
+from act_interface.robot import KindSpec
+
+if TYPE_CHECKING:
+    from act_interface.backend import Backend
+    from act_interface.core.settings import CoreSettings
 
 __all__ = ['SafetyMonitor']
 
@@ -39,29 +49,33 @@ class SafetyMonitor:
     :param lock: the core's state lock (guards the acknowledgement state).
     """
 
-    def __init__(self, ru: RobotUnits, spec, raise_alarm, lock):
-        self.ru = ru
-        self.units = ru.units
+    def __init__(self, robot_units: RobotUnits, spec: KindSpec,
+                 raise_alarm: Callable[[int, int, str], None], lock: threading.RLock) -> None:
+        self.robot_units = robot_units
+        self.units = robot_units.units
         self.spec = spec
         self._raise = raise_alarm
         self._lock = lock
-        kinds = ru.joint_kinds
+        kinds = robot_units.joint_kinds
         self.limit_margin = np.array([SOFT_LIMIT_MARGIN[k] for k in kinds])
         self.tracking_limit = np.array([TRACKING_LIMIT[k] for k in kinds])
         self._acked_contacts: set = set()
         self._contact_keys: set = set()
         self._limit_ack = False
-        self._limits = (None, None, None)   # (settings, JointLimits, CartesianBox) cache
+        # (settings, JointLimits, CartesianBox) cache
+        self._limits: tuple[object, JointLimits | None, CartesianBox | None] = (None, None, None)
 
     def _limit_objects(self, settings) -> tuple[JointLimits, CartesianBox]:
         """The limit objects of the settings in force (settings are replaced, never changed)."""
         if self._limits[0] is not settings:
             self._limits = (settings, JointLimits(settings.soft_limit_joint),
                             CartesianBox(settings.soft_limit_cart))
-        return self._limits[1], self._limits[2]
+        joints, box = self._limits[1], self._limits[2]
+        assert joints is not None and box is not None   # made for the settings above
+        return joints, box
 
-    def check(self, snap: Snapshot, backend, alarms: dict, servo_on: bool, q_command,
-              settings) -> None:
+    def check(self, snap: Snapshot, backend: Backend, alarms: dict, servo_on: bool,
+              q_command: FloatArray, settings: CoreSettings) -> None:
         """The checks of one cycle (see the module docstring).
 
         :param q_command: the commanded joints (``(n,)``), or the commands the measured state
@@ -103,15 +117,16 @@ class SafetyMonitor:
             return False
         err = err_all[k]
         i = int(np.argmax(err / lim))
-        s, u = self.ru.scales[i], self.ru.unit_names[i]
+        scale, unit = self.robot_units.scales[i], self.robot_units.unit_names[i]
         what = (f'the commanded path (the nearest command of the last {len(ratio)} cycles)'
                 if window else 'its command')
         self._raise(ALARM_TRACKING_ERROR, FAULT,
-                    f'tracking error: joint {self.ru.names[i]} is {err[i] * s:.3g} {u} from '
-                    f'{what} (limit {lim[i] * s:.3g} {u}): blocked or overloaded')
+                    f'tracking error: joint {self.robot_units.names[i]} is '
+                    f'{err[i] * scale:.3g} {unit} from {what} (limit {lim[i] * scale:.3g} '
+                    f'{unit}): blocked or overloaded')
         return True
 
-    def all_inside(self, snap: Snapshot, settings) -> bool:
+    def all_inside(self, snap: Snapshot, settings: CoreSettings) -> bool:
         """All joints and the control point inside their soft limits (with the margins)."""
         joints, box = self._limit_objects(settings)
         if not joints.inside(snap.q, self.limit_margin):
@@ -127,11 +142,11 @@ class SafetyMonitor:
         joints, box = self._limit_objects(settings)
         i = joints.first_outside(snap.q, self.limit_margin)
         if i is not None and not self._limit_ack:
-            s, u = self.ru.scales[i], self.ru.unit_names[i]
+            scale, unit = self.robot_units.scales[i], self.robot_units.unit_names[i]
             self._raise(ALARM_JOINT_SOFT_LIMIT, FAULT,
-                        f'joint {self.ru.names[i]} at {snap.q[i] * s:.4g} {u} crossed '
-                        f'its soft limit {joints.lower[i] * s:.4g} .. '
-                        f'{joints.upper[i] * s:.4g} {u}')
+                        f'joint {self.robot_units.names[i]} at {snap.q[i] * scale:.4g} {unit} '
+                        f'crossed its soft limit {joints.lower[i] * scale:.4g} .. '
+                        f'{joints.upper[i] * scale:.4g} {unit}')
         k = None
         if self.spec.has_cartesian:
             p = snap.tcp_in_robot[:3, 3]

@@ -12,6 +12,11 @@ until the change, the new one from then on.  With no lead (the simulation) nothi
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from act_interface.motion.motion import MotionLaw
+
 __all__ = ['DeferredLaw', 'HoldLaw']
 
 
@@ -36,7 +41,7 @@ class DeferredLaw:
     ``after`` starts where ``before`` is at ``t0 + delay_s`` (the caller plans it so).
     """
 
-    def __init__(self, before, t0: float, delay_s: float, after):
+    def __init__(self, before: MotionLaw, t0: float, delay_s: float, after: MotionLaw) -> None:
         self.before = before
         self.t0 = float(t0)
         self.delay_s = float(delay_s)

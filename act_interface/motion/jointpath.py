@@ -23,8 +23,10 @@ Every error names the place (fraction of the path and the control point in mm).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from act_interface.errors import (
     ActValueError,
@@ -32,9 +34,15 @@ from act_interface.errors import (
     SingularityError,
     UnreachableError,
 )
+from act_interface.geometry import FloatArray, VectorLike
 from act_interface.motion.path import JointSpline
 from act_interface.motion.tracker import TRACK_TOL
 from act_interface.units import MM_PER_M
+
+if TYPE_CHECKING:
+    from act_interface.motion.cartesian import CartesianPlanner, _Plan
+    from act_interface.motion.path import ArcPath, LinePath
+    from act_interface.motion.tracker import PathTracker
 
 __all__ = ['BRANCH_JUMP_M', 'BRANCH_JUMP_RAD', 'COARSE_STEP_M', 'COARSE_STEP_RAD',
            'MAX_SEGMENTS', 'SINGULAR_SIGMA_MIN', 'SPLINE_TARGET_M', 'SPLINE_TOL_M',
@@ -61,7 +69,7 @@ COARSE_ITERS = 10
 SINGULAR_SIGMA_MIN = 2e-3
 
 
-def fmt_mm(p) -> str:
+def fmt_mm(p: VectorLike) -> str:
     """A position (m) as ``(x, y, z) mm`` for messages."""
     return '(' + ', '.join(f'{x * MM_PER_M:.3f}' for x in p) + ') mm'
 
@@ -69,15 +77,15 @@ def fmt_mm(p) -> str:
 class Where:
     """The place on a path for error messages, formatted lazily (the loop is hot)."""
 
-    __slots__ = ('kind', 'u', 'cp')
+    __slots__ = ('kind', 'u', 'cart_path')
 
-    def __init__(self, kind, u, cp):
-        self.kind, self.u, self.cp = kind, u, cp
+    def __init__(self, kind: str, u: float, cart_path: LinePath | ArcPath) -> None:
+        self.kind, self.u, self.cart_path = kind, u, cart_path
 
-    def __str__(self):
-        return f'{self.kind} path at {self.u * 100:.1f} % {fmt_mm(self.cp.position(self.u))}'
+    def __str__(self) -> str:
+        return f'{self.kind} path at {self.u * 100:.1f} % {fmt_mm(self.cart_path.position(self.u))}'
 
-    def __format__(self, spec):
+    def __format__(self, spec: str) -> str:
         return str(self)
 
 
@@ -86,29 +94,33 @@ class JointPathSolver:
 
     :param planner: the :class:`~act_interface.motion.cartesian.CartesianPlanner` (kinematics,
         kind, joint names and units).
-    :param pl: the plan's shared values (start joints, limits, frames, elbow).
+    :param plan: the plan's shared values (start joints, limits, frames, elbow).
     :param tracker: the :class:`~act_interface.motion.tracker.PathTracker` of the path.
-    :param cp: the Cartesian path.
+    :param cart_path: the Cartesian path.
     """
 
-    def __init__(self, planner, pl, tracker, cp):
+    def __init__(self, planner: CartesianPlanner, plan: _Plan, tracker: PathTracker,
+                 cart_path: LinePath | ArcPath) -> None:
         self.planner = planner
+        assert planner.kin is not None and planner.spec is not None   # a validated plan
         self.kin = planner.kin
         self.kind = planner.kind
         self.spec = planner.spec
         self.n = planner.n
-        self.pl = pl
+        self.plan = plan
         self.tracker = tracker
-        self.cp = cp
+        self.cart_path = cart_path
         self.sigma_min = planner.singular_sigma_min
         lim = planner.joint_limits
         self.jump = np.array([BRANCH_JUMP_RAD if u == 'deg' else BRANCH_JUMP_M
                               for u in lim.units])
-        swivel = self.spec.swivel and pl.elbow is not None
-        self.e0 = self.kin.elbow_angle(pl.q0) if swivel else 0.0
-        self.de = math.remainder(float(pl.elbow) - self.e0, 2 * math.pi) if swivel else None
+        swivel = self.spec.swivel and plan.elbow is not None
+        self.e0 = self.kin.elbow_angle(plan.q0) if swivel else 0.0
+        self.de = (math.remainder(float(plan.elbow) - self.e0, 2 * math.pi)
+                   if swivel and plan.elbow is not None else None)
 
-    def solve(self, length_m: float, angle_rad: float):
+    def solve(self, length_m: float, angle_rad: float
+              ) -> tuple[JointSpline, FloatArray, float, int]:
         """``(spline, samples Q, spline error m, segments)``."""
         segs_c = int(max(COARSE_MIN, math.ceil(length_m / COARSE_STEP_M),
                          math.ceil(angle_rad / COARSE_STEP_RAD)))
@@ -137,20 +149,20 @@ class JointPathSolver:
         return spline, Q, err, len(Q) - 1
 
     # ---------------------------------------------------------------- coarse: all at once
-    def track_batch(self, us):
+    def track_batch(self, us: FloatArray) -> FloatArray | None:
         """The coarse samples solved at once from the straight joint line to the goal's IK
         solution, or ``None`` when any does not converge or fails a check (then they are
         solved one by one, which follows the branch from the start and reports the reason)."""
-        pl = self.pl
-        if self.de is not None or pl.q_goal is None:
+        plan = self.plan
+        if self.de is not None or plan.q_goal is None:
             return None
-        q0, q1 = pl.q0, pl.q_goal
+        q0, q1 = plan.q0, plan.q_goal
         Q, J, ok = self.tracker.track_many(q0 + us[:, None] * (q1 - q0), us, COARSE_ITERS)
         if not ok.all():
             return None
         Q[0] = q0
-        lim = pl.limits
-        if np.any((Q < lim.lower - 1e-9) | (Q > lim.upper + 1e-9)):
+        lim = plan.limits
+        if np.any(lim.rows_outside(Q)):
             return None
         if np.any(np.abs(np.diff(Q, axis=0)) > self.jump * COARSE_JUMP_FACTOR):
             return None
@@ -160,30 +172,31 @@ class JointPathSolver:
         return Q
 
     # ---------------------------------------------------------------- coarse: one by one
-    def track_sequential(self, us) -> np.ndarray:
+    def track_sequential(self, us: FloatArray) -> FloatArray:
         """Solve the samples at ``us`` one after the other from the start and check them."""
-        pl, tracker = self.pl, self.tracker
-        q0 = pl.q0
+        plan, tracker = self.plan, self.tracker
+        q0 = plan.q0
         Q = np.empty((len(us), self.n))
         Q[0] = q0
         prev = prev2 = prev3 = q0
         last = len(us) - 1
         for i, u in enumerate(us.tolist()):
-            where = Where(self.kind, u, self.cp)   # formatted only when a check fails
+            where = Where(self.kind, u, self.cart_path)   # formatted only when a check fails
             if i == 0:
                 q, J = q0, tracker.jacobian(q0, 0.0)
             else:
                 # quadratic extrapolation of the previous samples: a close seed
                 seed = 3.0 * (prev - prev2) + prev3 if i >= 3 else 2.0 * prev - prev2
                 q, J = self.track_one(seed, u, where, exact=(i == last))
-                pl.limits.check(q, where)
+                plan.limits.check(q, where)
                 self.branch_check(prev, q, where, COARSE_JUMP_FACTOR)
             self.singularity_check(J, where)
             Q[i] = q
             prev3, prev2, prev = prev2, prev, q
         return Q
 
-    def track_one(self, seed, u, where, exact=False):
+    def track_one(self, seed: FloatArray, u: float, where: Where,
+                  exact: bool = False) -> tuple[FloatArray, FloatArray]:
         """One sample: the tracker, else the kinematics' local solver (it reports unreachable
         points and limits with its reasons); the end sample is solved exactly (the target)."""
         q = J = None
@@ -194,13 +207,16 @@ class JointPathSolver:
             e_track = None if self.de is None else self.e0 + u * self.de
             q = self.track_by_ik(seed, u, e_track, where)
             J = self.tracker.jacobian(q, u)
+        assert J is not None                  # the tracker returns both or neither
         return q, J
 
-    def track_by_ik(self, seed, u, elbow, where) -> np.ndarray:
-        pl = self.pl
+    def track_by_ik(self, seed: FloatArray, u: float, elbow: float | None,
+                    where: Where) -> FloatArray:
+        plan = self.plan
         try:
-            res = self.kin.ik_track(self.cp.pose(u), seed, elbow=elbow, robot_in_base=pl.rib,
-                                    tcp_in_flange=pl.tif, limits=pl.limits.array)
+            res = self.kin.ik_track(self.cart_path.pose(u), seed, elbow=elbow,
+                                    robot_in_base=plan.robot_in_base,
+                                    tcp_in_flange=plan.tcp_in_flange, limits=plan.limits.array)
         except UnreachableError as exc:
             raise UnreachableError(f'{where} is unreachable: {exc.message}',
                                    exc.position_miss_m, exc.rotation_miss_rad, u) from None
@@ -210,7 +226,7 @@ class JointPathSolver:
         return np.asarray(res.q, dtype=float)
 
     # ---------------------------------------------------------------- fine: all at once
-    def refine(self, spline, Q_coarse, factor: int) -> np.ndarray:
+    def refine(self, spline: JointSpline, Q_coarse: FloatArray, factor: int) -> FloatArray:
         """Samples ``factor`` times as dense: the coarse ones kept, the new ones seeded on the
         coarse spline and solved at once, then every new one checked."""
         segs = (len(Q_coarse) - 1) * factor
@@ -223,18 +239,18 @@ class JointPathSolver:
         Q[new] = Qn
         for k in np.flatnonzero(~ok):      # not converged: one by one, the local solver decides
             i = new[k]
-            where = Where(self.kind, float(us[i]), self.cp)
+            where = Where(self.kind, float(us[i]), self.cart_path)
             Q[i], Jn[k] = self.track_one(Q[i - 1] + (Q[i - 1] - Q[i - 2] if i > 1 else 0.0),
                                          float(us[i]), where)
         self.check_many(us, Q, new, Jn)
         return Q
 
-    def check_many(self, us, Q, new, J_new) -> None:
+    def check_many(self, us: FloatArray, Q: FloatArray, new: NDArray[np.intp],
+                   J_new: FloatArray) -> None:
         """Joint limits, branch jumps and singularity of the new samples; the first failure
         along the path raises."""
-        lim = self.pl.limits
-        tol = 1e-9
-        bad_lim = np.any((Q[new] < lim.lower - tol) | (Q[new] > lim.upper + tol), axis=1)
+        lim = self.plan.limits
+        bad_lim = lim.rows_outside(Q[new])
         steps = np.abs(np.diff(Q, axis=0))            # step i: from sample i to i + 1
         bad_jump = np.any(steps[new - 1] > self.jump, axis=1) | \
             np.any(steps[np.minimum(new, len(steps) - 1)] > self.jump, axis=1)
@@ -246,16 +262,17 @@ class JointPathSolver:
             return
         k = int(np.argmax(bad))
         i = int(new[k])
-        where = Where(self.kind, float(us[i]), self.cp)
+        where = Where(self.kind, float(us[i]), self.cart_path)
         if bad_lim[k]:
             lim.check(Q[i], where)
         if bad_jump[k]:
             j = i - 1 if np.any(steps[i - 1] > self.jump) else i
-            self.branch_check(Q[j], Q[j + 1], Where(self.kind, float(us[j + 1]), self.cp))
+            self.branch_check(Q[j], Q[j + 1], Where(self.kind, float(us[j + 1]), self.cart_path))
         self.singularity_check(J_new[k], where)
 
     # ---------------------------------------------------------------- checks
-    def branch_check(self, q_prev, q, where, factor: float = 1.0):
+    def branch_check(self, q_prev: FloatArray, q: FloatArray, where: Where | str,
+                     factor: float = 1.0) -> None:
         lim = self.planner.joint_limits
         for j in range(self.n):
             d, jump = abs(q[j] - q_prev[j]), self.jump[j] * factor
@@ -266,7 +283,7 @@ class JointPathSolver:
                     f'neighbouring path samples (posture branch change or wrist flip; limit '
                     f'{jump * s:.4g} {unit}); split the move or use movePTP')
 
-    def singularity_check(self, J, where):
+    def singularity_check(self, J: FloatArray, where: Where | str) -> None:
         sig = np.linalg.svd(J, compute_uv=False)
         smin = float(sig[min(J.shape[0], self.n) - 1])
         if smin < self.sigma_min:
@@ -276,7 +293,7 @@ class JointPathSolver:
                 'movePTP')
 
     # ---------------------------------------------------------------- fit
-    def fit(self, Q):
+    def fit(self, Q: FloatArray) -> tuple[JointSpline, float]:
         """The C2 spline through the samples (end slopes by one-sided differences) and its
         largest deviation from the path at the segment midpoints (one batched FK; the
         executor's correction step removes it, this bounds what it starts from)."""
@@ -287,6 +304,6 @@ class JointPathSolver:
         spline = JointSpline(Q, dq0, dq1)
         um = (np.arange(segs) + 0.5) * h
         Qm = spline.eval_many_q(um)
-        pm = self.tracker.batch.positions(Qm, self.pl.tif)
+        pm = self.tracker.batch.positions(Qm, self.plan.tcp_in_flange)
         err = float(np.max(np.linalg.norm(pm - self.tracker.positions_in_base(um), axis=1)))
         return spline, err

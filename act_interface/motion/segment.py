@@ -13,13 +13,14 @@ from __future__ import annotations
 import numpy as np
 
 from act_interface.motion.deferred import DeferredLaw
+from act_interface.motion.motion import Motion, MotionLaw
 from act_interface.motion.path import JointSpline
 from act_interface.motion.tracker import PathTracker
 
 __all__ = ['LawSegment', 'law_breaks']
 
 
-def law_breaks(law, t_from: float, t_to: float) -> np.ndarray:
+def law_breaks(law: MotionLaw, t_from: float, t_to: float) -> np.ndarray:
     """The times in ``(t_from, t_to)`` where a time law's jerk steps: the pieces of a Ruckig
     profile, the switch of a deferred law; none for smooth laws."""
     if isinstance(law, DeferredLaw):
@@ -48,8 +49,8 @@ class LawSegment:
 
     __slots__ = ('motion_id', 'motion', 'kind', 'law', 't_s', '_q', '_g')
 
-    def __init__(self, motion_id: int, motion, law, t_s: float, q_hold: np.ndarray,
-                 gripper_hold: float | None):
+    def __init__(self, motion_id: int, motion: Motion, law: MotionLaw, t_s: float,
+                 q_hold: np.ndarray, gripper_hold: float | None) -> None:
         self.motion_id = int(motion_id)
         self.motion = motion
         self.kind = motion.kind
@@ -136,13 +137,16 @@ class LawSegment:
 
     def _law_states(self, law_t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``u, du/dt, d2u/dt2`` at the law's times (batched where the law can)."""
-        try:
-            states = self.law.states(law_t)
-            return (np.asarray(states[0], dtype=float), np.asarray(states[1], dtype=float),
-                    np.asarray(states[2], dtype=float))
-        except (AttributeError, TypeError):   # e.g. a sampled trajectory's own clock
-            rows = np.array([self.law.at(float(t)) for t in law_t], dtype=float).reshape(-1, 3)
-            return rows[:, 0], rows[:, 1], rows[:, 2]
+        batched = getattr(self.law, 'states', None)   # optional: not part of MotionLaw
+        if batched is not None:
+            try:
+                states = batched(law_t)
+                return (np.asarray(states[0], dtype=float), np.asarray(states[1], dtype=float),
+                        np.asarray(states[2], dtype=float))
+            except (AttributeError, TypeError):   # e.g. a sampled trajectory's own clock
+                pass
+        rows = np.array([self.law.at(float(t)) for t in law_t], dtype=float).reshape(-1, 3)
+        return rows[:, 0], rows[:, 1], rows[:, 2]
 
     def _path_states(self, u, corrected: bool = True) -> tuple[np.ndarray, ...]:
         """``q(u)`` (corrected onto a Cartesian path as the executor does: one Gauss-Newton

@@ -23,20 +23,25 @@ alarms), :mod:`conformance_settings` (speeds, accel times, limits, offsets) and
 
 from __future__ import annotations
 
-import math
 import time
 from collections import defaultdict
-from dataclasses import dataclass
 
 import numpy as np
 
 from act_interface.codes import ALARMED, MOVING, SERVO_ON
 from act_interface.errors import CODE_NAMES as NAMES
 from act_interface.errors import NG, OK
-from act_interface.operations import BY_IDL
+from act_interface.ros.operations import BY_IDL
+from act_interface.tools.conformance_check import (
+    Check,
+    CheckFailed,
+    CheckSkipped,
+    angle_deg,
+    kind_of,
+)
 
 __all__ = ['Check', 'CheckFailed', 'CheckSkipped', 'Conformance', 'OPTIONAL', 'SKIP_ALLOWED',
-           'format_table', 'kind_of']
+           'angle_deg', 'format_table', 'kind_of']
 
 _NO_CARTESIAN = 'a 1-axis robot has no Cartesian motion (spec sec. 6: NG)'
 _NO_BOX = 'a 1-axis robot has no Cartesian motion, so no Cartesian soft-limit box'
@@ -58,32 +63,6 @@ OPTIONAL: dict[str, str] = {
     'limit_alarm_joint': 'accepting setSoftLimitJoint while a motion runs',
     'limit_alarm_cartesian': 'accepting setSoftLimitCartesian while a motion runs',
 }
-
-
-@dataclass
-class Check:
-    name: str
-    passed: bool | None   # None = skipped (allowed)
-    detail: str = ''
-    id: str = ''
-
-
-class CheckFailed(Exception):
-    pass
-
-
-class CheckSkipped(Exception):
-    pass
-
-
-def kind_of(axis_num: int) -> str:
-    if 1 <= axis_num <= 3:
-        return 'cartesian'
-    if axis_num == 4:
-        return 'scara'
-    if 5 <= axis_num <= 7:
-        return 'articulated'
-    return 'unknown'
 
 
 class Conformance:
@@ -495,9 +474,3 @@ def format_table(results: list[Check]) -> str:
     n_skip = sum(1 for r in results if r.passed is None)
     lines.append(f'{n_pass} passed, {n_fail} failed' + (f', {n_skip} skipped' if n_skip else ''))
     return '\n'.join(lines)
-
-
-def angle_deg(R0, R1) -> float:
-    """The angle between two rotations (deg)."""
-    c = (np.trace(np.asarray(R0).T @ np.asarray(R1)) - 1.0) / 2.0
-    return math.degrees(math.acos(max(-1.0, min(1.0, float(c)))))

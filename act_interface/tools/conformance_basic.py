@@ -14,8 +14,8 @@ import numpy as np
 
 from act_interface.codes import SERVO_ON
 from act_interface.errors import NG, NOT_SV_ON_ERR, OK, STATUS_ERR, VALUE_ERR
-from act_interface.operations import OPERATIONS
-from act_interface.tools.conformance import CheckFailed, angle_deg
+from act_interface.ros.operations import OPERATIONS
+from act_interface.tools.conformance_check import CheckFailed, angle_deg
 from act_interface.tools.conformance_observe import joint_scales
 
 __all__ = ['BasicChecks']

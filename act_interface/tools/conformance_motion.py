@@ -27,7 +27,7 @@ from act_interface.codes import (
 )
 from act_interface.errors import FULL_MOTION_QUEUE_ERR as FULL
 from act_interface.errors import NG, NOT_SV_ON_ERR, OK, STATUS_ERR, VALUE_ERR
-from act_interface.tools.conformance import CheckFailed, CheckSkipped
+from act_interface.tools.conformance_check import CheckFailed, CheckSkipped
 
 __all__ = ['AlarmChecks', 'MotionChecks']
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from act_interface.errors import OK, STATUS_ERR, VALUE_ERR
 from act_interface.geometry import inv_transform, rot_x, rot_z, transform
-from act_interface.tools.conformance import CheckFailed
+from act_interface.tools.conformance_check import CheckFailed
 from act_interface.tools.conformance_observe import motion_window
 
 __all__ = ['SettingsChecks']
