@@ -22,18 +22,6 @@ from act_interface.ros.client import limits
 from act_interface.tools.conformance import Conformance, format_table
 
 pytestmark = pytest.mark.ros
-#: Known failure, kept visible: the stand-in node takes each new trajectory at a switch point
-#: it plans from its own commanded state, places it on its executor's time (mapped to the
-#: clock through the last cycle's (executor time, clock) pair, which jitters by the loop's
-#: lateness, ms), and refuses one it could only follow beyond a joint's limits.  A streamed
-#: replacement at speed, or a pause's brake goal, then lands a few ms off what the stand-in
-#: runs: refused, or followed a few ms early / late, and the arm leaves the commanded path.
-#: The in-process runs of the same rules on one clock pass (test_backend.py); a real JTC
-#: checks no limits and samples in ROS time.
-AT_SPEED_REPLACEMENT = pytest.mark.xfail(
-    reason='the stand-in refuses or misplaces replacements at speed (its placement jitter; '
-           'see AT_SPEED_REPLACEMENT)', strict=False)
-STREAM = pytest.param('stream', marks=AT_SPEED_REPLACEMENT)
 OK, NG, STATUS_ERR = 0, -1, -2
 TIME_SCALE = 1.0
 #: the stand-in checks every trajectory it takes against the joints' limits (a real JTC
@@ -92,7 +80,7 @@ def standin6(tmp_path_factory):
     robot.close()
 
 
-@pytest.mark.parametrize('mode', [STREAM, 'goal'])
+@pytest.mark.parametrize('mode', ['stream', 'goal'])
 def test_moves_land_where_the_standin_measures_them(standin6, mode):
     n = _act('articulated_6axis', mode)
     try:
@@ -184,7 +172,7 @@ def test_one_publisher_per_joint_states_topic(tmp_path):
         robot.close()
 
 
-@pytest.mark.parametrize('mode', [STREAM, 'goal'])
+@pytest.mark.parametrize('mode', ['stream', 'goal'])
 def test_standin_killed_mid_motion_alarms_in_time_and_recovers(tmp_path, mode):
     robot = StandIn('articulated_6axis', tmp_path / 'robot.log', namespace='/dying',
                     time_scale=TIME_SCALE)
@@ -225,7 +213,6 @@ def test_standin_killed_mid_motion_alarms_in_time_and_recovers(tmp_path, mode):
 
 
 @pytest.mark.slow
-@AT_SPEED_REPLACEMENT     # (pause / resume / stop: goal mode passes every other check)
 @pytest.mark.parametrize('robot,mode', [('articulated_6axis', 'stream'),
                                         ('articulated_6axis', 'goal'),
                                         ('articulated_7axis', 'stream'),
