@@ -408,18 +408,17 @@ class RemoteArm:
         seg = cmd.segment
         k = STREAM_POINTS
         times = self.dt * np.arange(1, k + 1)
-        # corrected as the executor commands them (the corrected setpoints of the next
-        # cycles, exactly): every message's points lie on one path, so the controller
-        # taking over from a state of the last one at any time finds it on the new one
-        _, q_ahead, qd_ahead, qdd_ahead, _ = seg.samples(self.dt, k - 1)
-        times_list, q_list = [times], [cmd.q[None, :], q_ahead]
-        qd_list, qdd_list = [cmd.qd[None, :], qd_ahead], [cmd.qdd[None, :], qdd_ahead]
-        # (the setpoint of time dt is the law's state now: time tau is the law's tau - dt)
+        # every point the joint spline's state of its time (the setpoint of time dt is the
+        # law's state now: time tau is the law's tau - dt), the Cartesian correction left
+        # out (within the planner's 20 um of the path): positions and their derivatives
+        # agree, and every message lies on one path, so the controller taking over from a
+        # state of the last one at any time finds it on the new one
+        _, q_head, qd_head, qdd_head, _ = seg.samples(self.dt, k, corrected=False, first=0)
+        times_list, q_list, qd_list, qdd_list = [times], [q_head], [qd_head], [qdd_head]
         left = seg.remaining_s - (k - 1) * self.dt
         if left > 1e-9:
             step = max(TAIL_CYCLES * self.dt, left / MAX_TAIL_POINTS)
-            t_tail, q_tail, qd_tail, qdd_tail, _ = seg.later((k - 1) * self.dt, step,
-                                                              corrected=True)
+            t_tail, q_tail, qd_tail, qdd_tail, _ = seg.later((k - 1) * self.dt, step)
             times_list.append(t_tail + k * self.dt)
             q_list.append(q_tail)
             qd_list.append(qd_tail)

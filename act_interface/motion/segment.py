@@ -77,7 +77,7 @@ class LawSegment:
         return float(self.motion.path.eval(self.law.at(self.law.duration)[0])[0])
 
     def samples(self, dt_s: float, count: int | None = None,
-                corrected: bool = True) -> tuple[np.ndarray, ...]:
+                corrected: bool = True, first: int = 1) -> tuple[np.ndarray, ...]:
         """``(times_s, q, qd, qdd, gripper)`` at ``dt_s, 2 dt_s, ...`` from now: ``count`` of
         them (held at the law's end once it is reached), or every ``dt_s`` until the end of
         the law, whose exact end state is the last (``count=None``; at most one ``dt_s``
@@ -86,14 +86,15 @@ class LawSegment:
         ``q``, ``qd``, ``qdd`` are ``(k, axis_num)`` (rad | m and their derivatives),
         ``gripper`` is ``(k,)`` (m; NaN without a gripper).  ``corrected=False`` skips the
         Cartesian correction step (the joint spline alone: within the planner's spline target,
-        20 um, of the path; a few hundred us cheaper per call).
+        20 um, of the path; a few hundred us cheaper per call).  ``first=0`` starts at now
+        (the law's present state) instead of one ``dt_s`` ahead.
         """
         dt_s = float(dt_s)
         if count is None:
             k = max(1, int(np.ceil(self.remaining_s / dt_s - 1e-6)))
         else:
             k = int(count)
-        ahead = dt_s * np.arange(1, k + 1)
+        ahead = dt_s * np.arange(first, first + k)
         law_t = np.clip(self.t_s + ahead, 0.0, self.law.duration)
         if count is None:
             law_t[-1] = self.law.duration   # the exact end state last
