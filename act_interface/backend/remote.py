@@ -436,11 +436,14 @@ class RemoteArm:
         # every cycle for a short segment, farther apart for a long one (at most
         # MAX_GOAL_POINTS: the controller plans every point), and at the time law's breaks
         step = max(self.dt, seg.remaining_s / MAX_GOAL_POINTS)
-        times, q, qd, qdd, _ = seg.later(0.0, step, corrected=True)
+        # the joint spline's states, as the stream's (the correction would not match its
+        # velocities: the controller's interpolation would turn it into accelerations)
+        times, q, qd, qdd, _ = seg.later(0.0, step)
+        _, q0, qd0, qdd0, _ = seg.samples(self.dt, 1, corrected=False, first=0)
         times = np.concatenate([[self.dt], times + self.dt])
-        q = np.vstack([cmd.q, q])
-        qd = np.vstack([cmd.qd, qd])
-        qdd = np.vstack([cmd.qdd, qdd])
+        q = np.vstack([q0, q])
+        qd = np.vstack([qd0, qd])
+        qdd = np.vstack([qdd0, qdd])
         with self._lock:
             self._serial += 1
             serial = self._goal_latest = self._serial
