@@ -408,18 +408,17 @@ class RemoteArm:
         seg = cmd.segment
         k = STREAM_POINTS
         times = self.dt * np.arange(1, k + 1)
-        # corrected as the executor commands them (the corrected setpoints of the next
-        # cycles, exactly): every message's points lie on one path, so the controller
-        # taking over from a state of the last one at any time finds it on the new one
-        _, q_ahead, qd_ahead, qdd_ahead, _ = seg.samples(self.dt, k - 1)
-        times_list, q_list = [times], [cmd.q[None, :], q_ahead]
-        qd_list, qdd_list = [cmd.qd[None, :], qd_ahead], [cmd.qdd[None, :], qdd_ahead]
-        # (the setpoint of time dt is the law's state now: time tau is the law's tau - dt)
+        # every point the joint spline's state of its time (the setpoint of time dt is the
+        # law's state now: time tau is the law's tau - dt), the Cartesian correction left
+        # out (within the planner's 20 um of the path): positions and their derivatives
+        # agree, and every message lies on one path, so the controller taking over from a
+        # state of the last one at any time finds it on the new one
+        _, q_head, qd_head, qdd_head, _ = seg.samples(self.dt, k, corrected=False, first=0)
+        times_list, q_list, qd_list, qdd_list = [times], [q_head], [qd_head], [qdd_head]
         left = seg.remaining_s - (k - 1) * self.dt
         if left > 1e-9:
             step = max(TAIL_CYCLES * self.dt, left / MAX_TAIL_POINTS)
-            t_tail, q_tail, qd_tail, qdd_tail, _ = seg.later((k - 1) * self.dt, step,
-                                                              corrected=True)
+            t_tail, q_tail, qd_tail, qdd_tail, _ = seg.later((k - 1) * self.dt, step)
             times_list.append(t_tail + k * self.dt)
             q_list.append(q_tail)
             qd_list.append(qd_tail)
@@ -437,11 +436,14 @@ class RemoteArm:
         # every cycle for a short segment, farther apart for a long one (at most
         # MAX_GOAL_POINTS: the controller plans every point), and at the time law's breaks
         step = max(self.dt, seg.remaining_s / MAX_GOAL_POINTS)
-        times, q, qd, qdd, _ = seg.later(0.0, step, corrected=True)
+        # the joint spline's states, as the stream's (the correction would not match its
+        # velocities: the controller's interpolation would turn it into accelerations)
+        times, q, qd, qdd, _ = seg.later(0.0, step)
+        _, q0, qd0, qdd0, _ = seg.samples(self.dt, 1, corrected=False, first=0)
         times = np.concatenate([[self.dt], times + self.dt])
-        q = np.vstack([cmd.q, q])
-        qd = np.vstack([cmd.qd, qd])
-        qdd = np.vstack([cmd.qdd, qdd])
+        q = np.vstack([q0, q])
+        qd = np.vstack([qd0, qd])
+        qdd = np.vstack([qdd0, qdd])
         with self._lock:
             self._serial += 1
             serial = self._goal_latest = self._serial
