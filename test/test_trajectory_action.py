@@ -322,7 +322,10 @@ def test_a_new_goal_preempts_the_running_one_from_its_state(a, clients):
     a.wait_progress(0.3)
     q_now = a.node.core.executor.command()[0]
     tr_b = collision_free(a.cfg, q_now, 1018, objects=OBJECTS)   # far seeds: not A's
-    gh_b = send_goal(fjt, _later(goal_message(goal_dict(tr_b, a.cfg.joint_names)), 0.5))
+    # B's first point is where A was when B was made; the arm has moved on by the time B
+    # arrives (how far depends on the machine's load), and comes back to it within the
+    # lead: 1.5 s keeps that within the joints' limits from anywhere on A (0.5 s did not)
+    gh_b = send_goal(fjt, _later(goal_message(goal_dict(tr_b, a.cfg.joint_names)), 1.5))
     assert gh_b.accepted
     res_a = result_of(gh_a, 30.0)        # JTC: the old goal aborted, "preempted", at once
     assert res_a.status == GoalStatus.STATUS_ABORTED
