@@ -35,19 +35,21 @@ ALLOWED = {
     'geometry': (),
     'units': (),
     'robot': FOUNDATION,                       # what an arm is: config, the URDF reader
+    # the interface every arm implements (the simulation, a ros2_control arm)
+    'backend': FOUNDATION,
     'recording': FOUNDATION,                   # MCAP bags, no rclpy
     'frames': FOUNDATION + ('robot',),         # the description and TF of an arm
-    'sim': FOUNDATION + ('robot',),            # the simulated arm (PyBullet)
+    'sim': FOUNDATION + ('robot', 'backend'),  # the simulated arm (PyBullet): a backend
     # the planning-time collision world loads the arm with sim's model and contact filter
     'collision': FOUNDATION + ('robot', 'sim'),
     'motion': FOUNDATION + ('robot', 'collision'),
     # ik.py takes JointLimits from motion (issue 25 part B: limits below kinematics)
     'kinematics': FOUNDATION + ('robot', 'motion'),
-    'core': FOUNDATION + ('robot', 'kinematics', 'motion', 'collision'),
-    'ros': FOUNDATION + ('robot', 'recording', 'frames', 'sim', 'collision', 'motion',
-                         'kinematics', 'core'),
-    'tools': FOUNDATION + ('robot', 'recording', 'frames', 'sim', 'collision', 'motion',
-                           'kinematics', 'core', 'ros'),
+    'core': FOUNDATION + ('robot', 'backend', 'kinematics', 'motion', 'collision'),
+    'ros': FOUNDATION + ('robot', 'backend', 'recording', 'frames', 'sim', 'collision',
+                         'motion', 'kinematics', 'core'),
+    'tools': FOUNDATION + ('robot', 'backend', 'recording', 'frames', 'sim', 'collision',
+                           'motion', 'kinematics', 'core', 'ros'),
 }
 #: Import cycles known and allowed (none: the conformance checks import what they share from
 #: tools/conformance_check, not from the runner that loads them).

@@ -1,7 +1,8 @@
 """The safety monitor: the alarms the control loop raises from what it measures.
 
 Once per cycle, after the feedback: collisions in the simulation (0x401), the e-stop input
-(0x1), the tracking error (0x400: measured far from commanded) and the joint and Cartesian
+(0x1), the tracking error (0x400: measured far from commanded; with a lagging backend, far
+from every command of its tracking window: the commanded path) and the joint and Cartesian
 soft limits (0x4, 0x5: measured beyond them by a margin).  clearAlarms acknowledges what
 persists (:meth:`SafetyMonitor.acknowledge`): a contact already there, or the arm still outside
 a limit it may now move back from.
@@ -23,7 +24,6 @@ from act_interface.codes import (
     ALARM_TRACKING_ERROR,
     FAULT,
 )
-from act_interface.core.backend import RobotBackend
 from act_interface.core.robot_units import RobotUnits
 from act_interface.core.types import (
     CART_LIMIT_MARGIN_M,
@@ -36,6 +36,7 @@ from act_interface.motion import CartesianBox, JointLimits
 from act_interface.robot import KindSpec
 
 if TYPE_CHECKING:
+    from act_interface.backend import Backend
     from act_interface.core.settings import CoreSettings
 
 __all__ = ['SafetyMonitor']
@@ -73,15 +74,19 @@ class SafetyMonitor:
         assert joints is not None and box is not None   # made for the settings above
         return joints, box
 
-    def check(self, snap: Snapshot, sim: RobotBackend, alarms: dict, servo_on: bool,
+    def check(self, snap: Snapshot, backend: Backend, alarms: dict, servo_on: bool,
               q_command: FloatArray, settings: CoreSettings) -> None:
-        """The checks of one cycle (see the module docstring)."""
-        contacts = sim.contacts()
+        """The checks of one cycle (see the module docstring).
+
+        :param q_command: the commanded joints (``(n,)``), or the commands the measured state
+            may match (``(k, n)``: a lagging backend's tracking window).
+        """
+        contacts = backend.contacts()
         if contacts or self._contact_keys:   # (no contact now nor before: nothing changes)
             self._check_contacts(contacts)
-        if sim.emergency_stop_active and ALARM_EMERGENCY_STOP not in alarms:
+        if backend.emergency_stop_active and ALARM_EMERGENCY_STOP not in alarms:
             self._raise(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop')
-        if not servo_on:
+        if not servo_on or not snap.feedback_fresh:
             return
         if not alarms and self._tracking(snap.q, q_command):
             return
@@ -100,16 +105,24 @@ class SafetyMonitor:
                         'collision in simulation: ' + ', '.join(str(c) for c in new))
 
     def _tracking(self, q, q_command) -> bool:
-        """Measured far from commanded: blocked, overloaded or a motor too weak (0x400)."""
-        err = np.abs(q - q_command)
+        """Measured far from commanded: blocked, overloaded or a motor too weak (0x400).
+        Against a window of commands: far from the nearest of them (the arm lags, but on
+        the commanded path)."""
         lim = self.tracking_limit
-        if not np.any(err > lim):
+        window = np.ndim(q_command) == 2
+        err_all = np.abs(np.atleast_2d(q_command) - q)
+        ratio = np.max(err_all / lim, axis=1)
+        k = int(np.argmin(ratio))
+        if ratio[k] <= 1.0:
             return False
+        err = err_all[k]
         i = int(np.argmax(err / lim))
         scale, unit = self.robot_units.scales[i], self.robot_units.unit_names[i]
+        what = (f'the commanded path (the nearest command of the last {len(ratio)} cycles)'
+                if window else 'its command')
         self._raise(ALARM_TRACKING_ERROR, FAULT,
                     f'tracking error: joint {self.robot_units.names[i]} is '
-                    f'{err[i] * scale:.3g} {unit} from its command (limit {lim[i] * scale:.3g} '
+                    f'{err[i] * scale:.3g} {unit} from {what} (limit {lim[i] * scale:.3g} '
                     f'{unit}): blocked or overloaded')
         return True
 

@@ -8,8 +8,9 @@ scale), ``bench_ik.py``, ``bench_planning.py``, ``bench_meshed.py`` (PTP accepta
 third-party arms), ``bench_sim.py``, ``bench_recorder.py``, ``bench_cdr.py`` (the recorder's
 CDR encoder against rosbags' serializer), ``bench_trajectory.py`` (FollowJointTrajectory
 acceptance and tracking), ``bench_trajectory_preempt.py`` (FollowJointTrajectory acceptance and
-preemption latency) and ``bench_view.py`` (the page: joint_states-to-page latency in the
-browser, the page server's CPU per arm),
+preemption latency), ``bench_view.py`` (the page: joint_states-to-page latency in the browser,
+the page server's CPU per arm) and ``bench_backend.py`` (the ros2_control backend against the
+simulation backend),
 each as its own process with a time limit, keeps their full output in the log directory, and
 prints one Markdown table with the machine and the date: every figure next to the baseline
 measured in the same run, the ratio, the target and whether it holds.  The full run takes
@@ -52,6 +53,7 @@ BENCHES = {
                ['--repeat', '20', '--baseline-repeat', '1'], 300, 150),
     'trajectory': ('bench_trajectory.py', ['--goals', '20', '--trajectories', '5'],
                    ['--goals', '5', '--trajectories', '2'], 300, 120),
+    'backend': ('bench_backend.py', ['--repeat', '3'], ['--repeat', '1'], 600, 300),
     'view': ('bench_view.py', ['--seconds', '20'], ['--seconds', '8'], 600, 400),
     'trajectory_preempt': ('bench_trajectory_preempt.py', ['--goals', '20'], ['--goals', '5'],
                            300, 120),
@@ -302,6 +304,39 @@ def rows_trajectory(rows: Rows, text: str) -> None:
         rows.add(group, 'bench_trajectory printed no figures (see its log)', '-')
 
 
+def rows_backend(rows: Rows, text: str) -> None:
+    group = '8 ros2_control'
+    pat = re.compile(r'^backend (simulation|ros2_control stream|ros2_control goal): end error ptp '
+                     r'([\d.]+) mm linear ([\d.]+) mm circular ([\d.]+) mm; line deviation '
+                     r'([\d.]+) mm, with pause/resume ([\d.]+ mm|failed \(.*?\)); latency '
+                     r'p50 (\d+) p99 (\d+) cycles \((\d+) cycles\)', re.M)
+    found = {m.group(1): m.groups()[1:] for m in pat.finditer(text)}
+    base = found.get('simulation')
+    if base is None or len(found) < 2:
+        rows.add(group, 'bench_backend printed no figures (see its log)', '-')
+        return
+    bp, bl, bc, bline = (float(v) for v in base[:4])
+    bpause = base[4]
+    for label in ('ros2_control stream', 'ros2_control goal'):
+        if label not in found:
+            rows.add(group, f'{label}: no figures (see the log)', '-')
+            continue
+        p, lin, c, line, pause, l50, l99, n = found[label]
+        p, lin, c, line = (float(v) for v in (p, lin, c, line))
+        pause_mm = float(pause.split()[0]) if pause.endswith(' mm') else None
+        worst = max(abs(p - bp), abs(lin - bl), abs(c - bc))
+        rows.add(group, f'{label}: end pose error PTP / linear / circular', f'{p:.4f} / '
+                 f'{lin:.4f} / {c:.4f} mm', f'{bp:.4f} / {bl:.4f} / {bc:.4f} mm simulation '
+                 f'backend', '', 'within 0.01 mm of the simulation\'s', worst <= 0.01)
+        rows.add(group, f'{label}: deviation from the line during linear moves / with pause '
+                 f'and resume', f'{line:.4f} mm / {pause}', f'{bline:.4f} mm / {bpause} '
+                 f'simulation backend', '', '<= 0.1 mm',
+                 pause_mm is not None and max(line, pause_mm) <= 0.1)
+        rows.add(group, f'{label}: command-to-feedback latency p50 / p99 ({n} cycles of '
+                 f'motion)', f'{l50} / {l99} cycles', '0 / 0 cycles simulation backend', '',
+                 'p99 <= 2 cycles', int(l99) <= 2)
+
+
 def rows_view(rows: Rows, text: str) -> None:
     group = '9 page (actctl view)'
     m = re.search(r'view latency: p50 ([\d.]+) ms p99 ([\d.]+) ms; dds p50 ([\d.]+) ms p99 '
@@ -412,10 +447,11 @@ def main(argv=None) -> int:
             {'ik': rows_ik, 'planning': rows_planning, 'sim': rows_sim,
              'recorder': rows_recorder, 'cdr': rows_cdr, 'trajectory': rows_trajectory,
              'meshed': rows_meshed, 'view': rows_view,
-             'trajectory_preempt': rows_trajectory_preempt}[name](rows, out)
+             'trajectory_preempt': rows_trajectory_preempt,
+             'backend': rows_backend}[name](rows, out)
         times[name] = (dt, rc)
     total = sum(t for t, _ in times.values())
-    order = {'0': -1, '1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6}
+    order = {'0': -1, '1': 0, '2': 1, '3': 2, '4': 3, '5': 4, '6': 5, '7': 6, '8': 7, '9': 8}
     rows.rows.sort(key=lambda r: order.get(r[0][:1], 9))   # stable: keeps each group's order
     header = (f'## Benchmarks ({"quick" if a.quick else "full"} run)\n\n'
               f'- date: {started:%Y-%m-%d %H:%M} UTC, {total:.0f} s in all ('
