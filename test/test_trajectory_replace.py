@@ -27,7 +27,9 @@ class Arm:
         self.sim = Simulation(self.cfg)
         self.core = ActCore(self.cfg, self.sim, Units('si'))
         self.cycle_ns = int(round(self.core.cycle_s * 1e9))
-        self.core.trajectories.now_ns = lambda: T0_NS + self.core.snapshot().cycle * self.cycle_ns
+        self.clock_jump_ns = 0      # added to the clock (a test makes it jump)
+        self.core.trajectories.now_ns = lambda: (T0_NS + self.clock_jump_ns
+                                                 + self.core.snapshot().cycle * self.cycle_ns)
         self.core.step()
         assert self.core.call('servoON')[0] == 0
         self.core.call('setSpeedJoint', spd_ratio=50)
@@ -256,6 +258,32 @@ def test_a_stamped_trajectory_reaches_its_first_point_at_stamp_plus_its_time(a):
                          start_stamp_ns=a.now_ns() - 1_000_000_000)
     run = core.follow_joint_trajectory(old)
     assert run.error_code == OLD_HEADER_TIMESTAMP and not run.accepted
+
+
+def test_a_stamp_after_the_clock_jumped_mid_motion_is_on_the_new_clock(a):
+    """The node's clock jumps 1000 s (a simulator's /clock reset, use_sim_time switched on)
+    while an ACT motion runs, which holds the clock offset; a goal stamped on the new clock
+    still reaches its first point at stamp + its time, not 1000 s later."""
+    core, cfg = a.core, a.cfg
+    assert core.call('movePTPJointRel', joint_points=[0.05, 0, 0, 0, 0, 0])[0] == 0
+    a.until(lambda: core.executor.moving)
+    a.hold(0.02)
+    a.clock_jump_ns += 1000 * 1_000_000_000
+    a.hold(0.02)
+    q_end = core.executor.end_state().q
+    q1 = q_end + np.array([0.0, 0.0, 0.1, 0.0, 0.0, 0.0])
+    stamp = a.now_ns() + 2_000_000_000                  # after the PTP has ended
+    goal = TrajectoryGoal(list(cfg.joint_names), [
+        TrajectoryPoint(0.25, q1.tolist(), [0.0] * 6)], start_stamp_ns=stamp)
+    run = core.follow_joint_trajectory(goal)
+    assert run.accepted, run.error_string
+    k0 = core.snapshot().cycle
+    a.until(lambda: run.record.done.is_set(), max_s=10.0)
+    assert run.result()[0] == SUCCESSFUL
+    at = (stamp + 250_000_000 - T0_NS - a.clock_jump_ns) // a.cycle_ns - k0
+    np.testing.assert_allclose(a.commands[at], q1, atol=0.01)
+    a.clock_jump_ns = 0         # back (a jump too): the module's other tests on the old clock
+    a.hold(0.02)
 
 
 def test_query_samples_the_running_trajectory_on_the_node_clock(a):

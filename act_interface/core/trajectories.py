@@ -57,6 +57,9 @@ MAX_LEAD_S = 1.0
 REST_MATCH = 1e-4
 #: cycles over which the least late reading of ``clock - executor time`` is taken
 CLOCK_OFFSET_CYCLES = 64
+#: a reading this far from the offset in force is the clock jumping (a simulator's /clock
+#: reset, a ROS time source switched on), never a late loop: the offset is taken anew at once
+CLOCK_JUMP_NS = 2_000_000_000
 
 
 class TrajectoryOps:
@@ -340,7 +343,13 @@ class TrajectoryOps:
                 abs(elapsed - self._elapsed_before - self.cycle_s) > 1e-9:
             self._offsets.clear()   # the executor did not step (servo off): a new relation
         self._elapsed_before = elapsed
-        self._offsets.append(int(self.now_ns()) - int(round(elapsed * 1e9)))
+        reading = int(self.now_ns()) - int(round(elapsed * 1e9))
+        if self._clock_offset is not None and abs(reading - self._clock_offset) > CLOCK_JUMP_NS:
+            # the clock jumped: the old readings (and a held offset) describe another clock;
+            # stamps from now on are on the new one
+            self._offsets.clear()
+            self._clock_offset = None
+        self._offsets.append(reading)
         if self._clock_offset is None or self._nothing_to_keep_in_time():
             self._clock_offset = min(self._offsets)
 
