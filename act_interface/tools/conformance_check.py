@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from act_interface.robot.kinds import AXES_OF_KIND
+
 __all__ = ['Check', 'CheckFailed', 'CheckSkipped', 'angle_deg', 'kind_of']
 
 
@@ -32,12 +34,11 @@ class CheckSkipped(Exception):
 
 
 def kind_of(axis_num: int) -> str:
-    if 1 <= axis_num <= 3:
-        return 'cartesian'
-    if axis_num == 4:
-        return 'scara'
-    if 5 <= axis_num <= 7:
-        return 'articulated'
+    """The ACT kind a node of ``axis_num`` axes is (the robot table's rule, seen from
+    outside: a client knows the axis count from getManipInfo), ``'unknown'`` outside it."""
+    for kind, axes in AXES_OF_KIND.items():
+        if axis_num in axes:
+            return kind
     return 'unknown'
 
 
