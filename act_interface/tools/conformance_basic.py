@@ -404,7 +404,12 @@ class BasicChecks:
                                 car_point_t=k.rel(tgt))
             gaps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
             radius = 5.0      # the circle through 0, (5, 5) and (0, 10)
-            allowed = 0.1 + (gaps.max() ** 2) / (8 * radius) if len(gaps) else math.inf
+            # a chord of the sampled polyline lies at most its sagitta from the arc (exact:
+            # g^2 / 8R underestimates it for a chord near the diameter, when the polling
+            # stalled under load and two samples lie far apart)
+            half = min(float(gaps.max()) / 2.0, radius) if len(gaps) else radius
+            allowed = 0.1 + radius - math.sqrt(radius ** 2 - half ** 2) if len(gaps) \
+                else math.inf
             miss = _distance_to_polyline(p0 + via, pts)
             if miss > allowed:
                 raise CheckFailed(f'the circle passed {miss:.3f} mm from its via point (allowed '
