@@ -372,7 +372,8 @@ def test_joint_trajectory_topic_replaces_and_a_goal_goes_on_with_it(a, clients):
     a.wait_progress(0.3)
     tr_t = collision_free(a.cfg, a.node.core.executor.command()[0], 1021,
                           objects=OBJECTS)
-    pub.publish(_later(goal_message(goal_dict(tr_t, a.cfg.joint_names)), 0.5).trajectory)
+    # 1.5 s ahead, as in the preemption test: the arm comes back to where it was within it
+    pub.publish(_later(goal_message(goal_dict(tr_t, a.cfg.joint_names)), 1.5).trajectory)
     res = result_of(gh, 180.0)
     assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.error_string
     np.testing.assert_allclose(a.joints(), np.degrees(tr_t.q[-1]), atol=0.05)
