@@ -16,7 +16,6 @@ import subprocess
 import sys
 import tempfile
 import threading
-import time
 
 import numpy as np
 
@@ -90,17 +89,10 @@ def page_stamp(page) -> float | None:
 
 
 def wait_page(predicate, what, timeout: float = PAGE_WAIT_S, poll: float = 0.1):
-    """Poll ``predicate()`` until true; its value.  ``what`` names the condition (or a
-    callable saying what was seen)."""
-    t_end = time.monotonic() + timeout
-    while True:
-        value = predicate()
-        if value:
-            return value
-        if time.monotonic() > t_end:
-            raise AssertionError(f'{what() if callable(what) else what}: not within '
-                                 f'{timeout:g} s')
-        time.sleep(poll)
+    """Poll ``predicate()`` until true; its value (ros_helpers.wait_until, the page's
+    deadline and poll)."""
+    from ros_helpers import wait_until
+    return wait_until(predicate, timeout, what, poll=poll)
 
 
 def screenshot(page) -> np.ndarray:

@@ -149,6 +149,16 @@ class MotionExecutor:
     def active_id(self) -> int | None:
         return self._active.mid if self._active is not None else None
 
+    def _drop_waiting(self) -> None:
+        """Every motion not yet started (a pending switch, the queue) ends aborted."""
+        if self._switch is not None:
+            self._pending_aborted.append(self._switch.mid)
+            self._switch = None
+        self._pending_aborted.extend(mid for mid, _ in self._queue)
+        self._queue.clear()
+        self._blends.clear()
+        self._not_before.clear()
+
     def state_bits(self) -> int:
         """The executor's part of the getState bits (the one place they are computed): 0x02
         moving, 0x08 queue full, 0x10 paused (servo on 0x01 and alarm 0x04 belong to the
@@ -284,13 +294,7 @@ class MotionExecutor:
             self._paused = False
             return False
         self._paused = False
-        if self._switch is not None:
-            self._pending_aborted.append(self._switch.mid)
-            self._switch = None
-        self._pending_aborted.extend(mid for mid, _ in self._queue)
-        self._queue.clear()
-        self._blends.clear()
-        self._not_before.clear()
+        self._drop_waiting()
         a = self._active
         if a is not None:
             if a.after == 'hold' and a.law is None:
@@ -393,13 +397,7 @@ class MotionExecutor:
             return None
         if float(np.max(np.abs(np.asarray(motion.q_start) - takeover.q))) > START_MATCH_TOL:
             raise StatusError('a replacing motion must start at the takeover state')
-        if self._switch is not None:  # the preemption under way is itself replaced
-            self._pending_aborted.append(self._switch.mid)
-            self._switch = None
-        self._pending_aborted.extend(mid for mid, _ in self._queue)
-        self._queue.clear()
-        self._blends.clear()
-        self._not_before.clear()
+        self._drop_waiting()  # a preemption under way is itself replaced
         mid = self._next_id
         self._next_id += 1
         if takeover.law is None:      # held by pause: at rest, replaced now
