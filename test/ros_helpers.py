@@ -124,6 +124,10 @@ class NodeUnderTest:
     def wait_progress(self, fraction: float, timeout: float = WAIT_S) -> None:
         """Wait until the running motion has covered ``fraction`` (0..1) of its path."""
         def under_way():
+            alarms = self.node.core.alarms
+            if alarms:    # the motion ends aborted: say why at once, never wait it out
+                raise AssertionError(f'waiting for a motion past {fraction:.0%} of its path: '
+                                     + '; '.join(a.description for a in alarms.values()))
             snap = self.node.core.snapshot()
             return snap.state & MOVING and snap.progress >= fraction
         wait_until(under_way, timeout, f'a motion under way past {fraction:.0%} of its path')
@@ -146,8 +150,13 @@ class NodeUnderTest:
         self.call('stop')
         self.call('clearAlarms')
         # servoON is refused while the arm still brakes (a test may have left it braking
-        # after a servoOFF mid-motion): again until the arm stands and it is accepted.
-        wait_until(lambda: self.call('servoON').return_id.id == 0,
+        # after a servoOFF mid-motion), or after an alarm raised meanwhile (a ros2_control
+        # arm's feedback late on a loaded machine): again until the arm stands and it is
+        # accepted.
+        def servo_on() -> bool:
+            self.call('clearAlarms')
+            return self.call('servoON').return_id.id == 0
+        wait_until(servo_on,
                    what=lambda: f'servoON accepted (state 0x{self.state():x}, alarms '
                                 f'{[hex(a.code) for a in self.ok("getActiveAlarm").alarms]})',
                    poll=0.05)

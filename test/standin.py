@@ -32,8 +32,8 @@ GRIPPER_PREFIX = 'gripper_controller'
 
 
 def act_params(namespace: str = '/robot', mode: str = 'stream', timeout_s: float = 2.0,
-               gripper: bool = True, window_s: float = 1.0, lead_s: float = 0.3,
-               every: int = 25) -> dict:
+               gripper: bool = True, window_s: float = 4.0, lead_s: float = 0.5,
+               every: int = 25, arrival_s: float = 10.0) -> dict:
     """The ACT node's parameters for a ros2_control backend on the stand-in in ``namespace``.
 
     The stand-in plans each goal it accepts (its collision check, limits: tens of ms, more on
@@ -45,6 +45,13 @@ def act_params(namespace: str = '/robot', mode: str = 'stream', timeout_s: float
     at its next update.  And it plans each one (~15 ms of wall clock): streamed every
     ``every`` cycles, not every cycle (a newer trajectory that comes before the last one took
     over replaces it before it ran).
+
+    Both nodes run on the wall clock, each in its own process: on a loaded machine (two cores,
+    other work) either loop stalls and drops the time it cannot catch up (``MAX_CATCH_UP_S``),
+    and the stand-in's arm then lags the ACT command by more than a second (measured: 1.1-1.3
+    deg off every command of a 1 s window, at four busy processes on two cores).  The window
+    (``window_s``), the lead and the time to arrive (``arrival_s``) are therefore wide: these
+    tests are about the connection; the tracking rule has its own (test_backend.py).
     """
     return dict(backend='ros2_control', command_mode=mode,
                 controller_action=f'{namespace}/{ARM_PREFIX}/follow_joint_trajectory',
@@ -52,7 +59,8 @@ def act_params(namespace: str = '/robot', mode: str = 'stream', timeout_s: float
                 joint_states_topic=f'{namespace}/joint_states',
                 gripper_action=f'{namespace}/{GRIPPER_PREFIX}/gripper_cmd' if gripper else '',
                 feedback_timeout_s=timeout_s, tracking_window_s=window_s,
-                command_lead_s=lead_s, stream_every_cycles=every)
+                command_lead_s=lead_s, stream_every_cycles=every,
+                arrival_timeout_s=arrival_s)
 
 
 class StandIn:

@@ -232,7 +232,12 @@ def test_8_clients_1000_mixed_calls_no_motion_lost_or_duplicated(tmp_path):
         for c in clients:
             c.close()
         n.close()  # finalises the bag
-    assert n.node.recorder.bag.stats().dropped == 0
+    # The bag: every call in the call log (it has the queue's reserve); telemetry at ten
+    # times real time may outrun the writer on a loaded machine: its drops are counted
+    # (and the diagnostics warn), never the calls'
+    rec_stats = n.node.recorder.bag.stats()
+    calls_topic = n.node.recorder.topics['act_calls']
+    assert calls_topic not in rec_stats.dropped_per_topic, rec_stats.dropped_per_topic
     logged = _check_call_log(bag_path, tally)
     lat = np.array(tally.latency) * 1e3
     print(f'\nconcurrency: {CONC_CLIENTS} clients x {CONC_CALLS} mixed calls = '
@@ -244,7 +249,9 @@ def test_8_clients_1000_mixed_calls_no_motion_lost_or_duplicated(tmp_path):
           f'{tally.goal_status[GoalStatus.STATUS_CANCELED]} cancelled), each ended exactly once '
           f'({ended["finished"]} ran to the end, {ended["aborted"]} stopped/aborted), none lost '
           f'or duplicated; {logged} calls in the bag\'s act_calls agree; no deadlock; alarms '
-          f'raised {dict(watch.alarms)}')
+          f'raised {dict(watch.alarms)}; bag: {rec_stats.written} messages written, '
+          f'telemetry dropped {rec_stats.dropped_per_topic or 0} (queue high-water mark '
+          f'{rec_stats.max_queued})')
 
 
 def _check_motions(watch, tally) -> dict:

@@ -669,6 +669,29 @@ def test_full_queue_drops_and_counts_instead_of_blocking(tmp_path):
     assert got == accepted
 
 
+def test_a_kept_topic_has_the_reserve_when_telemetry_fills_the_queue(tmp_path):
+    """A topic added with ``keep=True`` (the call log) is still queued when telemetry fills
+    the queue, up to as many again; the drops are counted per topic."""
+    path = tmp_path / 'keep.mcap'
+    rec = BagRecorder(path, max_queue=100)
+    rec.add_topic('/n/js', JointState)
+    rec.add_topic('/n/calls', JointState, keep=True)
+    with rec._lock:                 # stall the writer thread (white-box, as above)
+        telemetry = sum(rec.write('/n/js', JointState(name=[str(i)]), T0_NS + i)
+                        for i in range(300))
+        calls = [rec.write('/n/calls', JointState(name=[f'c{i}']), T0_NS + 300 + i)
+                 for i in range(250)]
+        stalled = rec.stats()
+    stats = rec.close()
+    assert 100 <= telemetry <= 101                      # the writer may hold one in flight
+    kept = sum(calls)
+    assert calls[:99] == [True] * 99 and 200 - telemetry <= kept <= 201 - telemetry + 1
+    assert stats.dropped_per_topic == {'/n/js': 300 - telemetry, '/n/calls': 250 - kept}
+    assert stats.dropped == 550 - telemetry - kept
+    assert stalled.max_queued >= 199 and stats.per_topic == {'/n/js': telemetry,
+                                                             '/n/calls': kept}
+
+
 def test_bad_message_is_counted_not_fatal(tmp_path):
     path = tmp_path / 'bad.mcap'
     rec = BagRecorder(path)

@@ -125,7 +125,7 @@ def test_a_goal_the_controller_refuses_ends_ng_with_its_reason(standin6):
             # the next motion starts where the arm is
             res = n.client.move('movePTPJointAbs', joint_points=[5.0, 0.0, 0.0, 0.0, 30.0, 0.0],
                                 timeout=2 * WAIT_S)
-            assert res.return_id.id == OK, res.return_id.comment
+            assert res.return_id.id == OK, res.return_id.comment + '\n' + standin6.log()
         finally:
             wide = [(lv.lower, lv.upper) for lv in lim]
             standin6.call('setSoftLimitJoint', soft_limit=limits(wide))
@@ -179,7 +179,7 @@ def test_standin_killed_mid_motion_alarms_in_time_and_recovers(tmp_path, mode):
     n = None
     try:
         n = _act('articulated_6axis', mode, namespace='/dyingact',
-                 **act_params('/dying', mode=mode, timeout_s=0.5))
+                 **act_params('/dying', mode=mode, timeout_s=1.0))
         n.reset()
         core, cycle_s = n.node.core, n.cfg.cmd_cycle_s
         n.ok('setSpeedJoint', spd_ratio=20)
@@ -191,7 +191,10 @@ def test_standin_killed_mid_motion_alarms_in_time_and_recovers(tmp_path, mode):
         last_ns = n.node.link.arm.joints.state()[3]
         age_s = (core.alarm_stamps[ALARM_BACKEND_FAULT] - last_ns) / 1e9
         timeout_s = n.node.link.arm.feedback_timeout_s
-        assert timeout_s < age_s <= timeout_s + cycle_s + 1e-9, age_s
+        # raised at the first cycle past the timeout: within one period of the control loop
+        # (one cycle; longer where the loop stalled on a loaded machine)
+        period_s = max(cycle_s, max(n.node.loop_periods))
+        assert timeout_s < age_s <= timeout_s + period_s + 1e-9, (age_s, period_s)
         res = n.client.result(goal, timeout=WAIT_S).result
         assert res.return_id.id == NG and '0x404' in res.return_id.comment, res.return_id
         code, comment = n.code('movePTPJointAbs', joint_points=[0.0] * 6)

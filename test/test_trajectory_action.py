@@ -301,6 +301,16 @@ def _later(goal, seconds):
     return goal
 
 
+def _where_a_goes(tr, q_now, seconds):
+    """Where the arm on ``tr``, now at ``q_now``, will be ``seconds`` later (rad): a
+    replacement made to start there needs no way back along ``tr`` (a way back may leave the
+    path's clearance: a MoveIt-like client plans from the state it expects at the takeover)."""
+    times = np.linspace(0.0, tr.duration, 4001)
+    dense = tr.reference(times)[0]
+    t_now = times[int(np.argmin(np.linalg.norm(dense - q_now, axis=1)))]
+    return tr.reference(np.array([min(t_now + seconds, tr.duration)]))[0][0]
+
+
 def _max_rates(js, cfg):
     """Largest joint speed between consecutive joint_states (by their stamps: the arm's time),
     as a fraction of each joint's limit."""
@@ -321,10 +331,12 @@ def test_a_new_goal_preempts_the_running_one_from_its_state(a, clients):
     assert gh_a.accepted
     a.wait_progress(0.3)
     q_now = a.node.core.executor.command()[0]
-    tr_b = collision_free(a.cfg, q_now, 1018, objects=OBJECTS)   # far seeds: not A's
-    # B's first point is where A was when B was made; the arm has moved on by the time B
-    # arrives (how far depends on the machine's load), and comes back to it within the
-    # lead: 1.5 s keeps that within the joints' limits from anywhere on A (0.5 s did not)
+    # B's first point is where A will be 1.5 s later, its first time 1.5 s ahead: the arm
+    # reaches it from wherever on A it is when B takes over (how far it went on depends on
+    # the machine's load) within the joints' limits (0.5 s ahead did not), and without a way
+    # back along A (one left A's clearance and touched the table)
+    q_b0 = _where_a_goes(tr_a, q_now, 1.5)
+    tr_b = collision_free(a.cfg, q_b0, 1018, objects=OBJECTS)   # far seeds: not A's
     gh_b = send_goal(fjt, _later(goal_message(goal_dict(tr_b, a.cfg.joint_names)), 1.5))
     assert gh_b.accepted
     res_a = result_of(gh_a, 30.0)        # JTC: the old goal aborted, "preempted", at once
@@ -370,9 +382,9 @@ def test_joint_trajectory_topic_replaces_and_a_goal_goes_on_with_it(a, clients):
     tr_a = trajectory(a, 20)
     gh = send_goal(fjt, goal_message(goal_dict(tr_a, a.cfg.joint_names)))
     a.wait_progress(0.3)
-    tr_t = collision_free(a.cfg, a.node.core.executor.command()[0], 1021,
-                          objects=OBJECTS)
-    # 1.5 s ahead, as in the preemption test: the arm comes back to where it was within it
+    # 1.5 s ahead, from where A will be then, as in the preemption test
+    q_t0 = _where_a_goes(tr_a, a.node.core.executor.command()[0], 1.5)
+    tr_t = collision_free(a.cfg, q_t0, 1021, objects=OBJECTS)
     pub.publish(_later(goal_message(goal_dict(tr_t, a.cfg.joint_names)), 1.5).trajectory)
     res = result_of(gh, 180.0)
     assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.error_string

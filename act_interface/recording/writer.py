@@ -56,6 +56,7 @@ class RecorderStats:
 
     accepted: int = 0        # write() calls queued (= written + pending + queued + errors)
     dropped: int = 0         # write() calls refused because the queue was full
+    dropped_per_topic: dict = dataclasses.field(default_factory=dict)  # topic -> dropped
     encode_errors: int = 0   # messages the writer could not encode (see last_error)
     written: int = 0         # messages in closed chunks: on disk, safe from kill -9
     pending: int = 0         # messages in the open chunk
@@ -75,8 +76,10 @@ class _Topic:
     channel_id: int
     qos: QosSpec
     type_hash: str
+    keep: bool = False       # a record (the call log): the queue's reserve is its alone
     sequence: int = 0
     count: int = 0
+    dropped: int = 0
 
 
 class BagRecorder:
@@ -92,7 +95,8 @@ class BagRecorder:
     :param chunk_size: close a chunk when its uncompressed records reach this many bytes.
     :param chunk_interval_s: close a chunk (with messages) at least this often; bounds what a
         ``kill -9`` loses.
-    :param max_queue: messages waiting for the writer; beyond it write() drops and counts.
+    :param max_queue: messages waiting for the writer; beyond it write() drops and counts,
+        except for the topics added with ``keep=True``: they have as many again in reserve.
     :param fsync: also ``fsync`` at every chunk end (default), so a closed chunk survives a
         power cut, not only ``kill -9``; done in the writer thread, never in the caller's.
     :param poll_s: how often the writer thread looks at the queue (fewer wake-ups than one
@@ -155,7 +159,8 @@ class BagRecorder:
 
     # -- topics -------------------------------------------------------------------------------
 
-    def add_topic(self, topic: str, msg_class: type, qos: str | QosSpec = 'reliable') -> None:
+    def add_topic(self, topic: str, msg_class: type, qos: str | QosSpec = 'reliable',
+                  keep: bool = False) -> None:
         """Register a topic before writing to it.
 
         :param topic: the fully qualified topic name (``/ns/joint_states``); a relative name
@@ -163,10 +168,13 @@ class BagRecorder:
         :param msg_class: the rclpy message class (e.g. ``sensor_msgs.msg.JointState``).
         :param qos: the QoS its publisher offers: ``'reliable'``, ``'sensor'``, ``'latched'``
             or a :class:`QosSpec`.
+        :param keep: a record rather than telemetry (the call log): when the writer falls
+            behind, the queue's reserve (``max_queue`` more) holds its messages alone, so a
+            flood of telemetry drops telemetry, never these.
         :raises ActValueError: unknown QoS preset, or the topic exists with another type.
         :raises RecorderError: closed, or the type's definition is not installed.
         """
-        self._register(topic, type_name_of(msg_class), msg_class, qos)
+        self._register(topic, type_name_of(msg_class), msg_class, qos, keep=keep)
 
     def add_topic_type(self, topic: str, type_name: str, qos: str | QosSpec = 'reliable',
                        definition: str | None = None, type_hash: str | None = None) -> None:
@@ -177,7 +185,8 @@ class BagRecorder:
         """
         self._register(topic, type_name, None, qos, definition, type_hash)
 
-    def _register(self, topic, type_name, msg_class, qos, definition=None, thash=None):
+    def _register(self, topic, type_name, msg_class, qos, definition=None, thash=None,
+                  keep=False):
         if not topic.startswith('/'):
             topic = '/' + topic
         if isinstance(qos, str):
@@ -210,7 +219,8 @@ class BagRecorder:
                 {'offered_qos_profiles': qos_profiles_yaml([qos]), 'topic_type_hash': thash})
             # Copy-on-write so write() reads the table without a lock.
             table = dict(self._topics)
-            table[topic] = _Topic(topic, type_name, msg_class, channel_id, qos, thash)
+            table[topic] = _Topic(topic, type_name, msg_class, channel_id, qos, thash,
+                                  keep=bool(keep))
             self._topics = table
 
     @property
@@ -268,11 +278,16 @@ class BagRecorder:
 
     def _enqueue(self, t, payload, log_ns, pub_ns) -> bool:
         q = self._queue
-        if len(q) >= self.max_queue or self._fatal is not None:
+        waiting = len(q)
+        if waiting >= (2 * self.max_queue if t.keep else self.max_queue) \
+                or self._fatal is not None:
             with self._drop_lock:         # rare path; += is not atomic across threads
                 self._stats.dropped += 1
+                t.dropped += 1
             return False
         q.append((t, payload, log_ns, log_ns if pub_ns is None else pub_ns))
+        if waiting >= self._stats.max_queued:  # the true high-water mark (a racy max: fine)
+            self._stats.max_queued = waiting + 1
         return True
 
     # -- writer thread ------------------------------------------------------------------------
@@ -286,8 +301,6 @@ class BagRecorder:
         try:
             while True:
                 stopping = self._stop.is_set()
-                if len(q) > self._stats.max_queued:
-                    self._stats.max_queued = len(q)
                 n = 0
                 while q:
                     item = q.popleft()
@@ -361,6 +374,7 @@ class BagRecorder:
         s.queued = len(self._queue)
         s.accepted = s.written + s.pending + s.queued + s.encode_errors
         s.per_topic = {t.name: t.count for t in self._topics.values()}
+        s.dropped_per_topic = {t.name: t.dropped for t in self._topics.values() if t.dropped}
         return s
 
     @property

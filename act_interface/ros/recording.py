@@ -47,7 +47,7 @@ class NodeRecording:
         #: ``{key: topic}`` of every recorded topic (``'tf'`` -> ``'/tf'``).
         self.topics = {}
         self.pub_calls = node.create_publisher(CommandLog, 'act_calls', 50)
-        self.add('act_calls', self.pub_calls)
+        self.add('act_calls', self.pub_calls, keep=True)   # a record, never dropped first
         self.closed = False
         self.errors = 0  # writes refused (queue full, recorder failed or closed): counted
         self._failure_logged = False
@@ -57,11 +57,12 @@ class NodeRecording:
         """Why the recording stopped ('' while it works): the status topic reports it."""
         return self.bag.failure
 
-    def add(self, key: str, publisher) -> None:
-        """Record what ``publisher`` sends (its topic, type and offered QoS) under ``key``."""
+    def add(self, key: str, publisher, keep: bool = False) -> None:
+        """Record what ``publisher`` sends (its topic, type and offered QoS) under ``key``
+        (``keep``: a record, see :meth:`BagRecorder.add_topic`)."""
         self.topics[key] = publisher.topic_name
         self.bag.add_topic(publisher.topic_name, publisher.msg_type,
-                           qos_spec_of(publisher.qos_profile))
+                           qos_spec_of(publisher.qos_profile), keep=keep)
 
     def write(self, name: str, msg, stamp_ns: int) -> None:
         if self.closed:
