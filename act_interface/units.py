@@ -55,6 +55,12 @@ class Units:
     def angle_name(self) -> str:
         return 'deg' if self.mode == 'mm_deg' else 'rad'
 
+    def position_text(self, p_m) -> str:
+        """A position (m) as ``(x, y, z) mm`` (or ``m``) for messages, to the micrometre."""
+        decimals = 3 if self.mode == 'mm_deg' else 6
+        return ('(' + ', '.join(f'{x * self.length:.{decimals}f}' for x in p_m) + ') '
+                + self.length_name)
+
     def joint_scales(self, joint_kinds) -> np.ndarray:
         """ACT units per SI unit for each joint kind (``'revolute'`` / ``'prismatic'``)."""
         return np.array([self.angle if k == REVOLUTE else self.length for k in joint_kinds])

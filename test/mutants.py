@@ -76,7 +76,7 @@ def _resume_noop(core) -> None:
 
 def _go_home_noop(core) -> None:
     def op_goHome():
-        return core.queue.queue('goHome', lambda q0, g0, s: core.planner.plan_ptp(q0, q0, s),
+        return core.queue.queue('goHome', lambda q0, g0, s: core.planner.ptp.plan(q0, q0, s),
                                 'speed_ratio_joint', 'setSpeedJoint')
     core._ops['goHome'] = op_goHome
 
@@ -90,8 +90,8 @@ def _gripper_noop(idl: str):
                 reasons = ratio_reasons('angle_ratio', angle_ratio)
                 if reasons:
                     raise ActValueError(reasons[0])
-            return core.queue.queue(idl, lambda q0, g0, s: core.planner.plan_gripper(q0, g0, g0),
-                                    None, None)
+            return core.queue.queue(
+                idl, lambda q0, g0, s: core.planner.gripper.plan(g0, g0, q_hold=q0), None, None)
         core._ops[idl] = op if idl == 'moveGripper' else (lambda: op())
     return apply
 

@@ -30,9 +30,9 @@ def corner():
     r = Robot('articulated_6axis', cart_ratio=0.5)
     q0 = start_q('articulated_6axis')
     Ta = linear_target(r, q0, [0.0, 0.15, 0.0])
-    A = r.planner.plan_linear(q0, Ta, r.s)
+    A = r.planner.linear.plan(q0, Ta, r.s)
     Tb = linear_target(r, A.q_end, [0.0, 0.0, -0.15])
-    B = r.planner.plan_linear(A.q_end, Tb, r.s)
+    B = r.planner.linear.plan(A.q_end, Tb, r.s)
     blend = plan_blend(A, B, R_M, r.s.joint_limits(),
                        lambda Q: r.planner.linear.batch.positions(Q), r.dt)
     return r, q0, Ta, Tb, A, B, blend

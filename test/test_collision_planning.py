@@ -137,7 +137,7 @@ def test_collision_error_carries_the_pair_and_the_place():
     with CollisionWorld(cfg) as world:
         check = CollisionCheck(world, planner.joint_limits)
         q0 = np.array(cfg.home, dtype=float)
-        m = planner.plan_ptp(q0, np.radians(FLOOR_PTP), s)
+        m = planner.ptp.plan(q0, np.radians(FLOOR_PTP), s)
         with pytest.raises(errors.CollisionError) as ei:
             check.check(m, None, what='movePTPJointAbs')
         e = ei.value
@@ -158,7 +158,7 @@ def test_collision_error_carries_the_pair_and_the_place():
         for _ in range(400):
             q1 = rng.uniform(lim[:, 0], lim[:, 1])
             try:
-                m = planner.plan_ptp(q0, q1, s)
+                m = planner.ptp.plan(q0, q1, s)
             except errors.CartesianLimitError:
                 continue        # the control point leaves the box: refused before this check
             hit = check.first_collision(m)
@@ -179,20 +179,20 @@ def test_a_motion_out_of_a_contact_is_allowed_a_new_contact_is_not():
     home = np.array(cfg.home, dtype=float)
     with CollisionWorld(cfg) as world:
         check = CollisionCheck(world, planner.joint_limits)
-        touch = check.first_collision(planner.plan_ptp(home, np.radians(FLOOR_PTP), s))
+        touch = check.first_collision(planner.ptp.plan(home, np.radians(FLOOR_PTP), s))
         q_touch = touch.q          # the fingers just touch the floor
         assert {c.kind for c in world.pairs(q_touch)} == {'floor'}
-        assert check.first_collision(planner.plan_ptp(q_touch, home, s)) is None
-        hit = check.first_collision(planner.plan_ptp(q_touch, np.radians(FLOOR_PTP), s))
+        assert check.first_collision(planner.ptp.plan(q_touch, home, s)) is None
+        hit = check.first_collision(planner.ptp.plan(q_touch, np.radians(FLOOR_PTP), s))
         assert hit is not None and hit.fraction > 0.0
         assert (hit.collision.link_a, hit.collision.link_b) not in {
             (c.link_a, c.link_b) for c in world.pairs(q_touch)}
         # out of contact and back into it: the second contact counts
         q_out = q_touch + 0.5 * (home - q_touch)
         assert world.check(q_out) is None
-        assert check.first_collision(planner.plan_ptp(q_touch, q_out, s)) is None
-        m = planner.plan_ptp(q_touch, q_out, s)
-        back = planner.plan_ptp(q_out, q_touch, s)
+        assert check.first_collision(planner.ptp.plan(q_touch, q_out, s)) is None
+        m = planner.ptp.plan(q_touch, q_out, s)
+        back = planner.ptp.plan(q_out, q_touch, s)
         assert check.first_collision(back) is not None and m.duration > 0.0
 
 
@@ -263,9 +263,9 @@ def planned_motions():
     Tv[:3, 3] += [-0.15, 0.15, 0.0]
     Tc[:3, 3] += [0.0, 0.3, 0.0]
     q_ptp = qa + np.radians([40.0, -20.0, 25.0, 30.0, -30.0, 45.0])
-    return cfg, Ta, {'ptp': planner.plan_ptp(qa, q_ptp, s),
-                     'linear': planner.plan_linear(qa, Tl, s),
-                     'circular': planner.plan_circular(qa, Tv, Tc, s)}
+    return cfg, Ta, {'ptp': planner.ptp.plan(qa, q_ptp, s),
+                     'linear': planner.linear.plan(qa, Tl, s),
+                     'circular': planner.circular.plan(qa, Tv, Tc, s)}
 
 
 def answer(hit):

@@ -6,6 +6,7 @@ PyBullet's own link frames, not with the planner's kinematics.
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -432,6 +433,65 @@ def test_si_units_switch_every_act_field():
     finally:
         arm.close()
 
+
+
+
+# per node units: a place (x, y, z), a length and an angle as a planner message names them,
+# and the unit words it must not name
+NUM = r'-?\d+(\.\d+)?'
+PLAN_UNITS = {
+    'mm_deg': (rf'\({NUM}, {NUM}, {NUM}\) mm', rf'{NUM} mm', rf'{NUM} deg', {'m', 'rad'}),
+    'si': (rf'\({NUM}, {NUM}, {NUM}\) m\b', rf'{NUM} m\b', rf'{NUM} rad', {'mm', 'deg'}),
+}
+
+
+@pytest.mark.parametrize('units', sorted(PLAN_UNITS))
+def test_planner_refusals_name_the_node_units(units):
+    """A PTP leaving the Cartesian box and a line crossing a joint soft limit, both between
+    targets inside the limits (the planner refuses, not the request check): the message names
+    the place and the value in the node's units."""
+    place, length_re, angle_re, others = PLAN_UNITS[units]
+    arm = Arm('articulated_6axis', units=units)
+    length, angle = arm.core.units.length, arm.core.units.angle
+
+    def joints(*deg):
+        return [math.radians(v) * angle for v in deg]
+
+    def refused(idl, **kw):
+        code, comment, _ = arm.call(idl, **kw)
+        assert code == VALUE_ERR, comment
+        assert not others & set(re.findall(r'\b(mm|m|deg|rad)\b', comment)), comment
+        assert arm.core.executor.queue_length == 0
+        return comment
+
+    try:
+        arm.ready(100, 100)
+        # J1 -60 -> 60 deg: the control point swings out from x = 151 to 302 mm at J1 = 0
+        arm.ok('movePTPJointAbs', joint_points=joints(-60, 0, 0, 0, 90, 0))
+        arm.run()
+        box = arm.ok('getSoftLimitCartesian')
+        arm.ok('setSoftLimitCartesian', x_limit=Limit(0.25 * length, box['x_limit'].lower),
+               y_limit=box['y_limit'], z_limit=box['z_limit'])
+        comment = refused('movePTPJointAbs', joint_points=joints(60, 0, 0, 0, 90, 0))
+        assert re.search(rf'ptp path at [\d.]+ % {place}: control point x = {length_re} is '
+                         rf'outside the Cartesian soft limit {NUM} \.\. {length_re}',
+                         comment), comment
+        arm.ok('setSoftLimitCartesian', **box)
+        # a line along y in front of the robot: J3 bends from 20 to 40 deg half-way
+        arm.ok('movePTPJointAbs', joint_points=joints(-40, 20, 20, 0, 50, 0))
+        arm.run()
+        start, R_start, _ = arm.pose()
+        arm.ok('movePTPJointAbs', joint_points=joints(40, 20, 20, 0, 50, 0))
+        arm.run()
+        soft = arm.ok('getSoftLimitJoint')['soft_limit']
+        narrowed = [Limit(lim.upper, lim.lower) for lim in soft]
+        narrowed[2] = Limit(math.radians(30.0) * angle, soft[2].lower)
+        arm.ok('setSoftLimitJoint', soft_limit=narrowed)
+        comment = refused('moveLinearCartesianAbs', car_point=CarPos(hg(start, R=R_start)))
+        assert re.search(rf'J3 linear path at [\d.]+ % {place} {angle_re} is above its soft '
+                         rf'limit {angle_re}', comment), comment
+    finally:
+        arm.close()
 
 def test_tracking_error_alarm_on_a_motor_too_weak():
     """A 6-axis arm whose shoulder motor cannot carry the arm: alarm 0x400, halted."""

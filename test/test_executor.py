@@ -49,7 +49,7 @@ def test_ptp_all_joints_start_and_end_together(name):
     cfg, planner, s, ex = make(name)
     rng = np.random.default_rng(1)
     q1 = target_in_limits(cfg, rng)
-    m = planner.plan_ptp(cfg.home, q1, s)
+    m = planner.ptp.plan(cfg.home, q1, s)
     ex.enqueue(m)
     dt = cfg.cmd_cycle_ms / 1000.0
     Q, QD, QDD, sps = run(ex, dt)
@@ -86,7 +86,7 @@ def test_ptp_limits_and_time_optimality(name):
     for _ in range(4):
         q0 = ex.end_state().q
         q1 = target_in_limits(cfg, rng)
-        m = planner.plan_ptp(q0, q1, s)
+        m = planner.ptp.plan(q0, q1, s)
         # the bound, independently: the straight-line joint motion is limited by the
         # tightest axis; closed-form time-optimal duration of the normalised parameter
         d = np.abs(q1 - q0)
@@ -112,9 +112,9 @@ def test_pause_resume_stop_on_ptp():
     q0 = cfg.home.copy()
     q1 = q0 + np.radians([60, -30, 40, 90, -45, 120])
     q2 = q0
-    m1 = planner.plan_ptp(q0, q1, s)
+    m1 = planner.ptp.plan(q0, q1, s)
     id1 = ex.enqueue(m1)
-    id2 = ex.enqueue(planner.plan_ptp(q1, q2, s))
+    id2 = ex.enqueue(planner.ptp.plan(q1, q2, s))
     run(ex, dt, steps=int(0.4 * m1.duration / dt))
     assert ex.pause() is True
     assert ex.pause() is False                      # already paused: ignored
@@ -135,8 +135,8 @@ def test_pause_resume_stop_on_ptp():
     assert finished == [id1, id2]
     np.testing.assert_allclose(Q[-1], q2, atol=1e-12)
     # stop: decelerates, drops the queue, reports the ids
-    id3 = ex.enqueue(planner.plan_ptp(q2, q1, s))
-    id4 = ex.enqueue(planner.plan_ptp(q1, q2, s))
+    id3 = ex.enqueue(planner.ptp.plan(q2, q1, s))
+    id4 = ex.enqueue(planner.ptp.plan(q1, q2, s))
     run(ex, dt, steps=50)
     assert ex.stop() is True
     assert ex.queue_length == 1                      # only the braking motion remains
@@ -153,9 +153,9 @@ def test_pause_near_the_end_lets_the_motion_finish_then_holds_the_queue():
     cfg, planner, s, ex = make('articulated_6axis', ratio=0.3)
     dt = cfg.cmd_cycle_ms / 1000.0
     q1 = cfg.home + np.radians([20, 0, 0, 0, 0, 0])
-    m = planner.plan_ptp(cfg.home, q1, s)
+    m = planner.ptp.plan(cfg.home, q1, s)
     ex.enqueue(m)
-    ex.enqueue(planner.plan_ptp(q1, cfg.home, s))
+    ex.enqueue(planner.ptp.plan(q1, cfg.home, s))
     run(ex, dt, steps=int((m.duration - 2 * dt) / dt))
     ex.pause()
     Q, _, _, sps = run(ex, dt, steps=int(0.5 / dt))
@@ -171,8 +171,8 @@ def test_halt_freezes_at_once_and_aborts_everything():
     cfg, planner, s, ex = make('articulated_6axis', ratio=0.5)
     dt = cfg.cmd_cycle_ms / 1000.0
     q1 = cfg.home + np.radians([60, 20, 0, 0, 0, 0])
-    ex.enqueue(planner.plan_ptp(cfg.home, q1, s))
-    ex.enqueue(planner.plan_gripper(cfg.gripper.open, cfg.gripper.closed))
+    ex.enqueue(planner.ptp.plan(cfg.home, q1, s))
+    ex.enqueue(planner.gripper.plan(cfg.gripper.open, cfg.gripper.closed))
     Q, _, _, _ = run(ex, dt, steps=40)
     ids = ex.halt()
     assert ids == [1, 2]
@@ -187,9 +187,9 @@ def test_gripper_moves_in_the_same_queue_in_order():
     dt = cfg.cmd_cycle_ms / 1000.0
     g = cfg.gripper
     q1 = cfg.home + np.array([0.3, -0.2, 0.02, 0.5])
-    m1 = planner.plan_ptp(cfg.home, q1, s)
-    mg = planner.plan_gripper(ex.end_state().gripper, g.closed)
-    m2 = planner.plan_ptp(q1, cfg.home, s)
+    m1 = planner.ptp.plan(cfg.home, q1, s)
+    mg = planner.gripper.plan(ex.end_state().gripper, g.closed)
+    m2 = planner.ptp.plan(q1, cfg.home, s)
     for m in (m1, mg, m2):
         ex.enqueue(m)
     assert ex.end_state().gripper == pytest.approx(g.closed)
@@ -218,11 +218,11 @@ def test_queue_depth_and_full_queue():
     q = cfg.home
     for _ in range(3):
         q1 = q + np.radians([5, 0, 0, 0, 0, 0])
-        ex.enqueue(planner.plan_ptp(q, q1, s))
+        ex.enqueue(planner.ptp.plan(q, q1, s))
         q = q1
     assert ex.queue_full
     with pytest.raises(errors.QueueFullError) as ei:
-        ex.enqueue(planner.plan_ptp(q, cfg.home, s))
+        ex.enqueue(planner.ptp.plan(q, cfg.home, s))
     assert errors.to_return_id(ei.value)[0] == errors.FULL_MOTION_QUEUE_ERR
     assert ex.queue_length == 3
     np.testing.assert_allclose(ex.end_state().q, q)
@@ -231,7 +231,7 @@ def test_queue_depth_and_full_queue():
 def test_a_motion_must_start_where_the_queue_ends():
     cfg, planner, s, ex = make('articulated_6axis')
     with pytest.raises(errors.StatusError):
-        ex.enqueue(planner.plan_ptp(cfg.home + 0.1, cfg.home, s))
+        ex.enqueue(planner.ptp.plan(cfg.home + 0.1, cfg.home, s))
     assert ex.queue_length == 0
 
 
@@ -241,7 +241,7 @@ def test_remove_and_stop_current():
     q = [cfg.home]
     for _ in range(4):
         q.append(q[-1] + np.radians([10, 0, 0, 0, 0, 0]))
-        ex.enqueue(planner.plan_ptp(q[-2], q[-1], s))
+        ex.enqueue(planner.ptp.plan(q[-2], q[-1], s))
     run(ex, dt, steps=10)
     assert ex.remove(3) == [3, 4]
     np.testing.assert_allclose(ex.end_state().q, q[2])
@@ -262,7 +262,7 @@ def test_ptp_bad_settings(change, code):
     for k, v in change.items():
         setattr(s, k, v)
     with pytest.raises(errors.ActError) as ei:
-        planner.plan_ptp(cfg.home, cfg.home + 0.1, s)
+        planner.ptp.plan(cfg.home, cfg.home + 0.1, s)
     assert ei.value.code == code and ei.value.message
     assert ex.queue_length == 0
 
@@ -270,11 +270,11 @@ def test_ptp_bad_settings(change, code):
 def test_ptp_bad_targets():
     cfg, planner, s, _ = make('articulated_6axis')
     with pytest.raises(errors.ActValueError):
-        planner.plan_ptp(cfg.home, [0, 0, math.nan, 0, 0, 0], s)
+        planner.ptp.plan(cfg.home, [0, 0, math.nan, 0, 0, 0], s)
     with pytest.raises(errors.ActValueError):
-        planner.plan_ptp(cfg.home, [0, 0, 0], s)
+        planner.ptp.plan(cfg.home, [0, 0, 0], s)
     with pytest.raises(errors.JointLimitError) as ei:
-        planner.plan_ptp(cfg.home, cfg.home + np.radians([0, 0, 100, 0, 0, 0]), s)
+        planner.ptp.plan(cfg.home, cfg.home + np.radians([0, 0, 100, 0, 0, 0]), s)
     assert 'J3' in ei.value.message and 'deg' in ei.value.message
 
 
@@ -290,7 +290,7 @@ def test_ptp_path_and_time_law_equal_the_multi_dof_trajectory():
     for _ in range(5):
         q0 = ex.end_state().q
         q1 = target_in_limits(cfg, rng)
-        m = planner.plan_ptp(q0, q1, s)
+        m = planner.ptp.plan(q0, q1, s)
         prof = m.info['profile']
         ex.enqueue(m)
         Q, QD, QDD, sps = run(ex, dt)
@@ -315,10 +315,10 @@ def test_state_bits():
     ex = MotionExecutor(cfg, queue_depth=2, q_initial=cfg.home)
     assert ex.state_bits() == 0
     q1 = cfg.home + np.radians([30, 0, 0, 0, 0, 0])
-    ex.enqueue(planner.plan_ptp(cfg.home, q1, s))
+    ex.enqueue(planner.ptp.plan(cfg.home, q1, s))
     ex.step(0.004)
     assert ex.state_bits() == 0x02
-    ex.enqueue(planner.plan_ptp(q1, cfg.home, s))
+    ex.enqueue(planner.ptp.plan(q1, cfg.home, s))
     assert ex.state_bits() == 0x02 | 0x08
     ex.pause()
     run(ex, 0.004, steps=400)
@@ -333,7 +333,7 @@ def test_resume_while_still_braking_and_stop_while_pausing():
     dt = cfg.cmd_cycle_ms / 1000.0
     q0 = cfg.home.copy()
     q1 = q0 + np.radians([90, -30, 40, 0, 0, 0])
-    m = planner.plan_ptp(q0, q1, s)
+    m = planner.ptp.plan(q0, q1, s)
     mid = ex.enqueue(m)
     run(ex, dt, steps=int(0.4 * m.duration / dt))
     ex.pause()
@@ -350,7 +350,7 @@ def test_resume_while_still_braking_and_stop_while_pausing():
     assert np.all(np.max(np.abs(QD), axis=0) <= v * 1.01)
     assert np.all(np.max(np.abs(QDD), axis=0) <= v / s.joint_accel_time * 1.01)
     # stop while a pause is braking: the motion ends aborted, at rest, on the joint line
-    mid2 = ex.enqueue(planner.plan_ptp(q1, q0, s))
+    mid2 = ex.enqueue(planner.ptp.plan(q1, q0, s))
     run(ex, dt, steps=int(0.3 * m.duration / dt))
     ex.pause()
     run(ex, dt, steps=3)
@@ -364,7 +364,7 @@ def test_resume_while_still_braking_and_stop_while_pausing():
 
 def test_zero_length_motion_finishes_at_once():
     cfg, planner, s, ex = make('articulated_6axis')
-    mid = ex.enqueue(planner.plan_ptp(cfg.home, cfg.home, s))
+    mid = ex.enqueue(planner.ptp.plan(cfg.home, cfg.home, s))
     sp = ex.step(0.004)
     assert sp.finished == [mid] and ex.queue_length == 0
 
@@ -372,7 +372,7 @@ def test_zero_length_motion_finishes_at_once():
 def test_pause_and_resume_a_gripper_motion():
     cfg, planner, s, ex = make('articulated_6axis')
     g = cfg.gripper
-    m = planner.plan_gripper(g.open, g.closed)
+    m = planner.gripper.plan(g.open, g.closed)
     mid = ex.enqueue(m)
     dt = cfg.cmd_cycle_ms / 1000.0
     run(ex, dt, steps=int(0.5 * m.duration / dt))
@@ -389,7 +389,7 @@ def test_pause_and_resume_a_gripper_motion():
 
 def test_pause_before_a_motion_starts_holds_the_queue_and_bad_dt_is_refused():
     cfg, planner, s, ex = make('articulated_6axis')
-    mid = ex.enqueue(planner.plan_ptp(cfg.home, cfg.home + 0.1, s))
+    mid = ex.enqueue(planner.ptp.plan(cfg.home, cfg.home + 0.1, s))
     assert ex.pause()
     sp = ex.step(0.004)
     assert sp.active_id is None and ex.queue_length == 1 and np.allclose(sp.q, cfg.home)
@@ -405,8 +405,8 @@ def test_remove_while_a_gripper_motion_runs_keeps_its_end_as_the_tail():
     cfg, planner, s, ex = make('articulated_6axis')
     g = cfg.gripper
     q1 = cfg.home + np.radians([10, 0, 0, 0, 0, 0])
-    ex.enqueue(planner.plan_gripper(g.open, g.closed))
-    id2 = ex.enqueue(planner.plan_ptp(cfg.home, q1, s))
+    ex.enqueue(planner.gripper.plan(g.open, g.closed))
+    id2 = ex.enqueue(planner.ptp.plan(cfg.home, q1, s))
     run(ex, 0.004, steps=5)            # the gripper motion is running
     assert ex.remove(id2) == [id2]
     es = ex.end_state()

@@ -196,7 +196,7 @@ def test_linear_stays_on_the_line_and_the_slerp(name, dp, rot):
     r = Robot(name)
     q0 = start_q(name)
     Tg = linear_target(r, q0, dp, rot)
-    m = r.planner.plan_linear(q0, Tg, r.s)
+    m = r.planner.linear.plan(q0, Tg, r.s)
     ex = r.executor(q0)
     ex.enqueue(m)
     sps = run(ex, r.dt)
@@ -224,7 +224,7 @@ def test_linear_scara_keeps_position_and_yaw():
     r = Robot('scara_4axis')
     q0 = start_q('scara_4axis')
     Tg = linear_target(r, q0, [-0.08, 0.05, -0.02], (0, 0, 30))
-    m = r.planner.plan_linear(q0, Tg, r.s)
+    m = r.planner.linear.plan(q0, Tg, r.s)
     ex = r.executor(q0)
     ex.enqueue(m)
     sps = run(ex, r.dt)
@@ -242,7 +242,7 @@ def test_linear_5axis_keeps_position_and_tool_x_direction():
     q0 = start_q('articulated_5axis')
     q1 = q0 + np.radians([20, 10, -10, 15, 30])
     Tg = r.tcp(q1)
-    m = r.planner.plan_linear(q0, Tg, r.s)
+    m = r.planner.linear.plan(q0, Tg, r.s)
     ex = r.executor(q0)
     ex.enqueue(m)
     sps = run(ex, r.dt)
@@ -260,7 +260,7 @@ def test_linear_duration_is_time_optimal_for_the_path_length():
     r = Robot('articulated_6axis', cart_ratio=0.3)
     q0 = start_q('articulated_6axis')
     Tg = linear_target(r, q0, [0.0, 0.3, -0.1])
-    m = r.planner.plan_linear(q0, Tg, r.s)
+    m = r.planner.linear.plan(q0, Tg, r.s)
     assert m.info['slowdown'] == 1.0
     L = float(np.linalg.norm(Tg[:3, 3] - r.tcp(q0)[:3, 3]))
     vt = r.cfg.max_speed_cartesian[0] * 0.3
@@ -273,7 +273,7 @@ def test_linear_with_rotation_starts_and_ends_together_within_both_limits():
     r = Robot('articulated_6axis', cart_ratio=0.2)
     q0 = start_q('articulated_6axis')
     Tg = linear_target(r, q0, [0.0, 0.1, 0.0], (0, 0, 60))
-    m = r.planner.plan_linear(q0, Tg, r.s)
+    m = r.planner.linear.plan(q0, Tg, r.s)
     L, phi = m.info['length_m'], m.info['angle_rad']
     vt, vr = (x * 0.2 for x in r.cfg.max_speed_cartesian)
     tau = r.s.cart_accel_time
@@ -296,7 +296,7 @@ def test_fast_linear_is_slowed_for_the_joints_not_rejected():
     r = Robot('articulated_6axis', cart_ratio=1.0)
     q0 = start_q('articulated_6axis')
     Tg = linear_target(r, q0, [-0.2, 0.1, -0.2])
-    m = r.planner.plan_linear(q0, Tg, r.s)
+    m = r.planner.linear.plan(q0, Tg, r.s)
     assert m.info['slowdown'] < 1.0
     assert max(m.info['joint_peaks_cartesian']) > 1.0   # the Cartesian limits would exceed
     assert max(m.info['joint_peaks']) <= 1.0
@@ -348,7 +348,7 @@ def test_circular_stays_on_the_circle_and_passes_the_via_point(name, rot):
     q0 = start_q(name)
     Tv, Tg = arc_points(r, q0, radius=0.12, sweep_deg=180.0)
     Tg[:3, :3] = _rpy(*np.radians(rot)) @ Tg[:3, :3]
-    m = r.planner.plan_circular(q0, Tv, Tg, r.s)
+    m = r.planner.circular.plan(q0, Tv, Tg, r.s)
     T0 = r.tcp(q0)
     c, n, rad = circle_ref(T0[:3, 3], Tv[:3, 3], Tg[:3, 3])
     ex = r.executor(q0)
@@ -384,7 +384,7 @@ def test_circular_on_other_kinds(name):
     r = Robot(name)
     q0 = start_q(name)
     Tv, Tg = arc_points(r, q0, radius=0.05, sweep_deg=120.0)
-    m = r.planner.plan_circular(q0, Tv, Tg, r.s)
+    m = r.planner.circular.plan(q0, Tv, Tg, r.s)
     c, n, rad = circle_ref(r.tcp(q0)[:3, 3], Tv[:3, 3], Tg[:3, 3])
     ex = r.executor(q0)
     ex.enqueue(m)
@@ -404,14 +404,14 @@ def test_pause_stays_on_the_path_and_resume_reaches_the_target(kind):
     T0 = r.tcp(q0)
     if kind == 'linear':
         Tg = linear_target(r, q0, [0.0, 0.25, -0.1], (0, 0, 30))
-        m = r.planner.plan_linear(q0, Tg, r.s)
+        m = r.planner.linear.plan(q0, Tg, r.s)
         def off_path(p):
             L = Tg[:3, 3] - T0[:3, 3]
             d = p - T0[:3, 3]
             return float(np.linalg.norm(d - np.clip(d @ L / (L @ L), 0, 1) * L))
     else:
         Tv, Tg = arc_points(r, q0, radius=0.12, sweep_deg=180.0)
-        m = r.planner.plan_circular(q0, Tv, Tg, r.s)
+        m = r.planner.circular.plan(q0, Tv, Tg, r.s)
         c, n, rad = circle_ref(T0[:3, 3], Tv[:3, 3], Tg[:3, 3])
         def off_path(p):
             d = p - c
@@ -438,8 +438,8 @@ def test_pause_stays_on_the_path_and_resume_reaches_the_target(kind):
     # stop: on the path while braking, then the queue is empty
     Ts = r.tcp(rest[-1].q)
     Tt = linear_target(r, rest[-1].q, [0.1, 0, 0])
-    ex.enqueue(r.planner.plan_linear(ex.end_state().q, Tt, r.s))
-    ex.enqueue(r.planner.plan_ptp(ex.end_state().q, q0, r.s))
+    ex.enqueue(r.planner.linear.plan(ex.end_state().q, Tt, r.s))
+    ex.enqueue(r.planner.ptp.plan(ex.end_state().q, q0, r.s))
     run(ex, r.dt, steps=30)
     assert ex.stop()
     out = run(ex, r.dt)
@@ -465,7 +465,7 @@ def test_end_state_chains_relative_moves():
     for dp in ([0.05, 0, 0], [0, 0.05, 0], [0, 0, -0.05]):
         Tg = T.copy()
         Tg[:3, 3] += dp
-        m = r.planner.plan_linear(ex.end_state().q, Tg, r.s)
+        m = r.planner.linear.plan(ex.end_state().q, Tg, r.s)
         ex.enqueue(m)
         es = ex.end_state()
         assert np.linalg.norm(es.tcp[:3, 3] - Tg[:3, 3]) < 1e-9
@@ -485,18 +485,18 @@ def test_bad_input_is_rejected_with_the_right_code():
     bad = Tg.copy()
     bad[0, 3] = math.nan
     cases = [
-        (lambda: r.planner.plan_linear(q0, bad, r.s), errors.VALUE_ERR, 'NaN'),
-        (lambda: r.planner.plan_linear(q0, Tg[:3], r.s), errors.VALUE_ERR, '4x4'),
+        (lambda: r.planner.linear.plan(q0, bad, r.s), errors.VALUE_ERR, 'NaN'),
+        (lambda: r.planner.linear.plan(q0, Tg[:3], r.s), errors.VALUE_ERR, '4x4'),
     ]
     skew = Tg.copy()
     skew[:3, :3] *= 1.01
-    cases.append((lambda: r.planner.plan_linear(q0, skew, r.s), errors.VALUE_ERR, 'orthonormal'))
+    cases.append((lambda: r.planner.linear.plan(q0, skew, r.s), errors.VALUE_ERR, 'orthonormal'))
     for ch, code, needle in [
             (dict(cart_speed_ratio=0.0), errors.STATUS_ERR, 'setSpeedCartesian'),
             (dict(cart_speed_ratio=1.5), errors.VALUE_ERR, '150'),
             (dict(cart_accel_time=0.1), errors.VALUE_ERR, 'below the minimum')]:
         s2 = MotionSettings(**{**r.s.__dict__, **ch})
-        cases.append((lambda s2=s2: r.planner.plan_linear(q0, Tg, s2), code, needle))
+        cases.append((lambda s2=s2: r.planner.linear.plan(q0, Tg, s2), code, needle))
     ex = r.executor(q0)
     for fn, code, needle in cases:
         with pytest.raises(errors.ActError) as ei:
@@ -515,11 +515,11 @@ def test_collinear_and_coincident_points_are_rejected():
     Tg = T0.copy()
     Tg[:3, 3] += [0, 0.1, 0]
     with pytest.raises(errors.ActValueError, match='collinear'):
-        r.planner.plan_circular(q0, Tv, Tg, r.s)
+        r.planner.circular.plan(q0, Tv, Tg, r.s)
     with pytest.raises(errors.ActValueError, match='distinct'):
-        r.planner.plan_circular(q0, T0, Tg, r.s)
+        r.planner.circular.plan(q0, T0, Tg, r.s)
     with pytest.raises(errors.ActValueError, match='distinct'):
-        r.planner.plan_circular(q0, Tv, Tv, r.s)
+        r.planner.circular.plan(q0, Tv, Tv, r.s)
 
 
 def test_cartesian_soft_limit_mid_path_is_rejected_with_the_place():
@@ -537,7 +537,7 @@ def test_cartesian_soft_limit_mid_path_is_rejected_with_the_place():
     Tg = T0.copy()
     Tg[:3, 3] = c + 0.1 * np.array([0, 1.0, 0.0])
     with pytest.raises(errors.CartesianLimitError) as ei:
-        r.planner.plan_circular(q0, Tv, Tg, r.s)
+        r.planner.circular.plan(q0, Tv, Tg, r.s)
     assert ei.value.axis == 'z' and '%' in ei.value.message and 'mm' in ei.value.message
 
 
@@ -559,7 +559,7 @@ def test_unreachable_point_mid_path_is_rejected_with_the_place():
     ex = r.executor(q0)
     with pytest.raises((errors.UnreachableError, errors.JointLimitError,
                         errors.SingularityError)) as ei:
-        ex.enqueue(r.planner.plan_circular(q0, Tv, Tg, r.s))
+        ex.enqueue(r.planner.circular.plan(q0, Tv, Tg, r.s))
     assert ei.value.code == errors.VALUE_ERR
     assert 'circular path at' in ei.value.message and '% (' in ei.value.message, ei.value.message
     assert ex.queue_length == 0
@@ -569,7 +569,7 @@ def test_linear_is_not_available_on_cartesian_robots():
     r = Robot('cartesian_3axis')
     q0 = start_q('cartesian_3axis')
     with pytest.raises(errors.NotSupportedError) as ei:
-        r.planner.plan_linear(q0, r.tcp(q0), r.s)
+        r.planner.linear.plan(q0, r.tcp(q0), r.s)
     assert ei.value.code == errors.NG
 
 
@@ -578,7 +578,7 @@ def test_path_through_the_wrist_singularity_is_rejected_with_the_place():
     qa = np.radians([0, 20, 0, 0, 30, 0])
     qb = np.radians([0, 20, 0, 0, -30, 0])   # the line between them straightens the wrist
     with pytest.raises(errors.SingularityError) as ei:
-        r.planner.plan_linear(qa, r.tcp(qb), r.s)
+        r.planner.linear.plan(qa, r.tcp(qb), r.s)
     assert ei.value.code == errors.VALUE_ERR
     assert 'linear path at 50.0 %' in ei.value.message and 'mm' in ei.value.message
 
@@ -588,7 +588,7 @@ def test_wrist_flip_on_the_path_is_rejected():
     qa = np.radians([0, 20, 0, 10, 20, 0])
     qb = np.radians([0, 20, 0, -10, -20, 0])
     with pytest.raises(errors.ActValueError) as ei:
-        r.planner.plan_linear(qa, r.tcp(qb), r.s)
+        r.planner.linear.plan(qa, r.tcp(qb), r.s)
     assert 'path at' in ei.value.message
 
 
@@ -597,7 +597,7 @@ def test_7axis_linear_with_an_elbow_target_interpolates_the_swivel():
     q0 = start_q('articulated_7axis')
     Tg = linear_target(r, q0, [0.0, 0.1, -0.05], (0, 0, 10))
     e0 = r.kin.elbow_angle(q0)
-    m = r.planner.plan_linear(q0, Tg, r.s, elbow=e0 + math.radians(30.0))
+    m = r.planner.linear.plan(q0, Tg, r.s, elbow=e0 + math.radians(30.0))
     ex = r.executor(q0)
     ex.enqueue(m)
     sps = run(ex, r.dt)
@@ -619,9 +619,9 @@ def test_a_cartesian_path_cannot_change_posture():
     flip = 0x20 if have & 0x10 else 0x10    # ask for the other wrist posture
     Tg = linear_target(r, q0, [0.0, 0.05, 0.0])
     with pytest.raises(errors.ActValueError, match='posture'):
-        r.planner.plan_linear(q0, Tg, r.s, struct_flag=flip)
+        r.planner.linear.plan(q0, Tg, r.s, struct_flag=flip)
     # the current posture is fine
-    r.planner.plan_linear(q0, Tg, r.s, struct_flag=have & 0x30)
+    r.planner.linear.plan(q0, Tg, r.s, struct_flag=have & 0x30)
 
 
 # ----------------------------------------------------------------- path geometry units
@@ -676,7 +676,7 @@ def test_circular_duration_is_time_optimal_for_the_arc_length():
     r = Robot('articulated_6axis', cart_ratio=0.3)
     q0 = start_q('articulated_6axis')
     Tv, Tg = arc_points(r, q0, radius=0.12, sweep_deg=180.0, plane='xz')
-    m = r.planner.plan_circular(q0, Tv, Tg, r.s)
+    m = r.planner.circular.plan(q0, Tv, Tg, r.s)
     assert m.info['slowdown'] == 1.0 and m.info['angle_rad'] < 1e-9
     vt = r.cfg.max_speed_cartesian[0] * 0.3
     L = 0.12 * math.pi
@@ -692,7 +692,7 @@ def test_only_the_binding_limit_is_lowered():
     r = Robot('articulated_6axis', cart_ratio=0.1)
     q0 = start_q('articulated_6axis')
     Tv, Tg = arc_points(r, q0, radius=0.12, sweep_deg=180.0)
-    m = r.planner.plan_circular(q0, Tv, Tg, r.s)
+    m = r.planner.circular.plan(q0, Tv, Tg, r.s)
     fv, fa, fj = m.info['slowdown_vaj']
     assert max(m.info['joint_peaks_cartesian']) > 1.0
     assert fj < 0.9 and fv == pytest.approx(1.0, abs=1e-9) and fa == pytest.approx(1.0, abs=1e-9)
@@ -713,10 +713,10 @@ def test_paths_with_base_and_tool_offsets(kind):
     T0 = r.tcp(q0)
     if kind == 'linear':
         Tg = linear_target(r, q0, [-0.05, 0.15, -0.05], (0, 0, 20))
-        m = r.planner.plan_linear(q0, Tg, r.s)
+        m = r.planner.linear.plan(q0, Tg, r.s)
     else:
         Tv, Tg = arc_points(r, q0, radius=0.08, sweep_deg=150.0)
-        m = r.planner.plan_circular(q0, Tv, Tg, r.s)
+        m = r.planner.circular.plan(q0, Tv, Tg, r.s)
         c, n, rad = circle_ref(T0[:3, 3], Tv[:3, 3], Tg[:3, 3])
     ex = r.executor(q0)
     ex.enqueue(m)
@@ -781,9 +781,9 @@ def test_random_moves_either_plan_and_hold_or_are_rejected_cleanly(name):
             if k % 2:
                 Tv = T0.copy()
                 Tv[:3, 3] = (T0[:3, 3] + Tg[:3, 3]) / 2 + rng.uniform(-0.05, 0.05, 3)
-                m = r.planner.plan_circular(q0, Tv, Tg, r.s)
+                m = r.planner.circular.plan(q0, Tv, Tg, r.s)
             else:
-                m = r.planner.plan_linear(q0, Tg, r.s)
+                m = r.planner.linear.plan(q0, Tg, r.s)
         except errors.ActError as exc:
             assert exc.code in (errors.VALUE_ERR, errors.NG) and exc.message
             rejected += 1
@@ -806,7 +806,7 @@ def test_pure_reorientation_keeps_the_point_still():
     r = Robot('articulated_6axis', cart_ratio=0.5)
     q0 = start_q('articulated_6axis')
     Tg = linear_target(r, q0, [0.0, 0.0, 0.0], (0, 0, 45))
-    m = r.planner.plan_linear(q0, Tg, r.s)
+    m = r.planner.linear.plan(q0, Tg, r.s)
     assert m.info['length_m'] == 0.0 and m.info['angle_rad'] == pytest.approx(math.pi / 4)
     vr = r.cfg.max_speed_cartesian[1] * 0.5
     assert m.info['slowdown'] == 1.0

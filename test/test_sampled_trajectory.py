@@ -280,7 +280,7 @@ def plan6():
     def plan(times, q, v=None, a=None, q0=cfg.home, tol=0.05, settle=0.5, settings=s):
         v = v if v is not None else [None] * len(times)
         a = a if a is not None else [None] * len(times)
-        return planner.plan_sampled(np.array(q0, dtype=float), np.array(times, dtype=float),
+        return planner.sampled.plan(np.array(q0, dtype=float), np.array(times, dtype=float),
                                     [np.asarray(x, dtype=float) for x in q], v, a, settings,
                                     start_tol, tol, settle)
     return cfg, plan, s

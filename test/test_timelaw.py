@@ -142,7 +142,7 @@ def test_joint_limited_arc_runs_on_the_path_law_within_the_limits():
     Tv, Tg = Ta.copy(), Ta.copy()
     Tv[:3, 3] = c + [-0.15, 0.0, 0.0]
     Tg[:3, 3] = c + [0.0, 0.15, 0.0]
-    m = r.planner.plan_circular(q0, Tv, Tg, r.s)
+    m = r.planner.circular.plan(q0, Tv, Tg, r.s)
     assert m.info['time_law'] == 'path', m.info
     assert m.duration < m.info['duration_uniform_s']
     ex = MotionExecutor(r.cfg, q_initial=q0)
@@ -187,7 +187,7 @@ def test_joint_limited_arc_through_the_node_holds_the_joint_limits():
         via, tgt = p + [-150.0, 150.0, 0.0], p + [0.0, 300.0, 0.0]
         s = core.settings.for_planner(core.cfg)
         T = lambda x: np.vstack([np.hstack([R, (x / 1000.0).reshape(3, 1)]), [0, 0, 0, 1]])
-        m = core.planner.plan_circular(q0, T(via), T(tgt), s, struct_flag=0x40)
+        m = core.planner.circular.plan(q0, T(via), T(tgt), s, struct_flag=0x40)
         sps = []
         step = core.executor.step
         core.executor.step = lambda dt: sps.append(step(dt)) or sps[-1]

@@ -109,8 +109,9 @@ class ActCore:
         self.backend = backend
         self._now_ns = now_ns or time.time_ns
         self.units = units or Units()
-        self.kin = Kinematics(cfg)
-        self.planner = MotionPlanner(self.kin, cfg)
+        # the kinematics' and the planner's messages name values in the node's units
+        self.kin = Kinematics(cfg, self.units)
+        self.planner = MotionPlanner(self.kin, cfg, self.units)
         self.executor = MotionExecutor(cfg, cfg.queue_depth)
         self.n = cfg.axis_num
         self.cycle_s = cfg.cmd_cycle_s

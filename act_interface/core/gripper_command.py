@@ -66,7 +66,8 @@ class GripperCommandOps:
         force = None if effort <= 0.0 else min(effort, float(g.max_force))
         ans = self.queue.queue(
             GRIPPER_COMMAND_OP,
-            lambda q0, g0, s: self.planner.plan_gripper(q0, g0, pos, max_effort_n=force),
+            lambda q0, g0, s: self.planner.gripper.plan(g0, pos, q_hold=q0,
+                                                        max_effort_n=force),
             None, None)
         note = '' if effort <= g.max_force else f' (max_effort capped at {g.max_force:g} N)'
         ans.comment = (f'gripper to {pos * MM_PER_M:.4g} mm with at most '

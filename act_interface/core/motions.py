@@ -77,7 +77,7 @@ class MotionOps:
         self._joint_target(joint_points, relative, q_end, limits)  # validate first
         # the planner checks the target against the plan's limits (spec 9: limit recovery)
         return self.queue.queue(
-            idl, lambda q0, g0, s: self.planner.plan_ptp(
+            idl, lambda q0, g0, s: self.planner.ptp.plan(
                 q0, self._joint_target(joint_points, relative, q0, None), s),
             *_JOINT)
 
@@ -89,7 +89,7 @@ class MotionOps:
 
     def op_goHome(self) -> Answer:
         home = np.array(self._settings().home, dtype=float)
-        return self.queue.queue('goHome', lambda q0, g0, s: self.planner.plan_ptp(q0, home, s),
+        return self.queue.queue('goHome', lambda q0, g0, s: self.planner.ptp.plan(q0, home, s),
                                 *_JOINT)
 
     # ------------------------------------------------------------------ Cartesian targets
@@ -102,7 +102,7 @@ class MotionOps:
             T_ref = t.reference_pose(q0, s, False)
             target = t.resolve(cp, 'car_point', relative, T_ref, self.kin.elbow_angle(q0), s,
                                False, where='target')
-            return self.planner.plan_ptp(q0, t.solve(target, q0, s, False).q, s)
+            return self.planner.ptp.plan(q0, t.solve(target, q0, s, False).q, s)
 
         return self.queue.queue(idl, plan, *_JOINT)
 
@@ -126,9 +126,9 @@ class MotionOps:
             ik = t.solve(goal, q0, s, arm_frame)
             if family == 'linear':
                 self._refuse_still_line(idl, q0, T_ref, goal, ik.q, s)
-                return self.planner.plan_linear(q0, goal.T, s, elbow=goal.elbow,
+                return self.planner.linear.plan(q0, goal.T, s, elbow=goal.elbow,
                                                 struct_flag=goal.struct_flag, goal=ik)
-            return self.planner.plan_circular(q0, targets[0].T, goal.T, s, elbow=goal.elbow,
+            return self.planner.circular.plan(q0, targets[0].T, goal.T, s, elbow=goal.elbow,
                                               struct_flag=goal.struct_flag, goal=ik)
 
         return self.queue.queue(idl, plan, *_CART)
@@ -191,5 +191,5 @@ class MotionOps:
         if reasons:
             raise ActValueError(reasons[0])
         goal = self.cfg.gripper.position(float(ratio))
-        return self.queue.queue(idl, lambda q0, g0, s: self.planner.plan_gripper(q0, g0, goal),
-                                None, None)
+        return self.queue.queue(
+            idl, lambda q0, g0, s: self.planner.gripper.plan(g0, goal, q_hold=q0), None, None)

@@ -260,7 +260,7 @@ class TrajectoryOps:
         inherit = attempt['inherit']
         settle = g.goal_time_s if source == 'goal' else \
             inherit.settle_s if inherit is not None else 0.0
-        return self.planner.plan_sampled(
+        return self.planner.sampled.plan(
             start, rel, [full(p, q0) for p in g.positions[first:]],
             [None if v is None else full(v, zero) for v in g.velocities[first:]],
             [None if a is None else full(a, zero) for a in g.accelerations[first:]],

@@ -29,7 +29,7 @@ from act_interface.errors import (
 from act_interface.geometry import FloatArray, none_if_identity
 from act_interface.motion.arm import ArmKinematics, IkAnswer
 from act_interface.motion.batch import BatchKinematics
-from act_interface.motion.jointpath import SINGULAR_SIGMA_MIN, JointPathSolver, fmt_mm
+from act_interface.motion.jointpath import SINGULAR_SIGMA_MIN, JointPathSolver
 from act_interface.motion.limits import JointLimits
 from act_interface.motion.motion import Motion, null_motion
 from act_interface.motion.path import ArcPath, JointLine, LinePath
@@ -38,6 +38,7 @@ from act_interface.motion.timelaw import cartesian_time_law
 from act_interface.motion.tracker import PathTracker
 from act_interface.robot import RobotConfig
 from act_interface.robot.kinds import POSTURE_PAIRS
+from act_interface.units import Units
 
 __all__ = ['CartesianPlanner', 'CircularPlanner', 'LinearPlanner']
 
@@ -74,14 +75,16 @@ class CartesianPlanner:
 
     :param kin: the robot's :class:`~act_interface.kinematics.Kinematics`.
     :param joint_limits: the joints' names and error units (the values come with each plan).
+    :param units: the ACT units the messages name lengths in (default mm).
     """
 
     kind = ''
     op = ''          # the ACT operation, for messages
 
     def __init__(self, kin: ArmKinematics | None, cfg: RobotConfig,
-                 joint_limits: JointLimits) -> None:
+                 joint_limits: JointLimits, units: Units | None = None) -> None:
         self.kin = kin
+        self.units = units or Units('mm_deg')
         self.cfg = cfg
         self.n = cfg.axis_num
         self.spec = kin.spec if kin is not None else None
@@ -107,9 +110,9 @@ class CartesianPlanner:
         raise NotImplementedError   # each motion type gives its path shape
 
     # ---- the pipeline
-    def plan(self, q0: FloatArray, T_via: FloatArray | None, T_goal: FloatArray,
-             settings: MotionSettings, elbow: float | None, struct_flag: int,
-             goal: IkAnswer | None = None) -> Motion:
+    def plan_path(self, q0: FloatArray, T_via: FloatArray | None, T_goal: FloatArray,
+                  settings: MotionSettings, elbow: float | None, struct_flag: int,
+                  goal: IkAnswer | None = None) -> Motion:
         """Plan to ``T_goal`` (robot frame) from the validated start joints ``q0``.
 
         :param goal: the goal's IK solution when the caller solved it already (the core),
@@ -172,13 +175,14 @@ class CartesianPlanner:
                                tcp_in_flange=plan.tcp_in_flange, limits=plan.limits.array,
                                **elbow_kw)
         except UnreachableError as exc:
-            raise UnreachableError(f'{self.kind} target {fmt_mm(T_goal[:3, 3])} is unreachable: '
+            raise UnreachableError(f'{self.kind} target '
+                                   f'{self.units.position_text(T_goal[:3, 3])} is unreachable: '
                                    f'{exc.message}', exc.position_miss_m,
                                    exc.rotation_miss_rad, 1.0) from None
         except JointLimitError as exc:
             raise JointLimitError(exc.joint, exc.value, exc.lower, exc.upper, exc.unit,
                                   where=f'for the {self.kind} target '
-                                        f'{fmt_mm(T_goal[:3, 3])}') from None
+                                        f'{self.units.position_text(T_goal[:3, 3])}') from None
 
     # ---- build path
     def _path_to(self, plan: _Plan, T_via, T_goal, q_goal):
@@ -205,8 +209,9 @@ class CartesianPlanner:
             tip = np.zeros(3) if tcp_in_flange is None else cart_path.R0 @ tcp_in_flange[:3, 3]
             Rr = robot_in_base[:3, :3].T
             cart_path = cart_path.transformed(Rr, Rr @ (tip - robot_in_base[:3, 3]))
-        plan.settings.cartesian_box().check_path(
-            cart_path, lambda u, p: f'{self.kind} path at {u * 100:.1f} % {fmt_mm(p)}')
+        box = plan.settings.cartesian_box(self.units.length, self.units.length_name)
+        box.check_path(cart_path, lambda u, p: f'{self.kind} path at {u * 100:.1f} % '
+                                               f'{self.units.position_text(p)}')
 
     # ---- check arrival posture
     def check_arrival_posture(self, q_end: FloatArray, struct_flag: int) -> None:
@@ -236,11 +241,19 @@ class LinearPlanner(CartesianPlanner):
                    via: FloatArray | None) -> LinePath | ArcPath:
         return LinePath(p0, R0, p1, R1)
 
-    def plan_linear(self, q_start: npt.ArrayLike, tcp_goal: npt.ArrayLike,
-                    settings: MotionSettings, elbow: float | None = None, struct_flag: int = 0,
-                    goal: IkAnswer | None = None) -> Motion:
+    def plan(self, q_start: npt.ArrayLike, tcp_goal: npt.ArrayLike, settings: MotionSettings,
+             elbow: float | None = None, struct_flag: int = 0,
+             goal: IkAnswer | None = None) -> Motion:
+        """The control point on a straight line from the pose of ``q_start`` (rad | m) to
+        ``tcp_goal`` (4x4, robot frame, m), the orientation by slerp; joint path by IK tracking.
+
+        :param elbow: 7-axis target swivel angle (rad) or ``None`` (keep the current one).
+        :param struct_flag: requested posture (0 = nearest); a linear move cannot change it.
+        :param goal: the goal's IK solution if the caller solved it already (same frames,
+            elbow and struct_flag); else it is solved here.
+        """
         q0, (Tg,) = self.validate(q_start, [('linear target', tcp_goal)], elbow)
-        return self.plan(q0, None, Tg, settings, elbow, struct_flag, goal)
+        return self.plan_path(q0, None, Tg, settings, elbow, struct_flag, goal)
 
 
 class CircularPlanner(CartesianPlanner):
@@ -252,12 +265,15 @@ class CircularPlanner(CartesianPlanner):
     def build_path(self, p0: FloatArray, R0: FloatArray, p1: FloatArray, R1: FloatArray,
                    via: FloatArray | None) -> LinePath | ArcPath:
         assert via is not None                  # a circle has its via point
-        return ArcPath(p0, via, p1, R0, R1)
+        return ArcPath(p0, via, p1, R0, R1, units=self.units)
 
-    def plan_circular(self, q_start: npt.ArrayLike, tcp_via: npt.ArrayLike,
-                      tcp_goal: npt.ArrayLike, settings: MotionSettings,
-                      elbow: float | None = None, struct_flag: int = 0,
-                      goal: IkAnswer | None = None) -> Motion:
+    def plan(self, q_start: npt.ArrayLike, tcp_via: npt.ArrayLike, tcp_goal: npt.ArrayLike,
+             settings: MotionSettings, elbow: float | None = None, struct_flag: int = 0,
+             goal: IkAnswer | None = None) -> Motion:
+        """The control point on the circle through the pose of ``q_start``, ``tcp_via`` and
+        ``tcp_goal`` (4x4, robot frame, m), from the start through the via point to the target
+        (the via point's orientation is not used); orientation by slerp from start to target;
+        ``elbow``, ``struct_flag`` and ``goal`` as for :meth:`LinearPlanner.plan`."""
         q0, (Tv, Tg) = self.validate(
             q_start, [('circular via point', tcp_via), ('circular target', tcp_goal)], elbow)
-        return self.plan(q0, Tv, Tg, settings, elbow, struct_flag, goal)
+        return self.plan_path(q0, Tv, Tg, settings, elbow, struct_flag, goal)

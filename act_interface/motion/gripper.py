@@ -12,7 +12,7 @@ from act_interface.motion import trajectory
 from act_interface.motion.motion import GripperPath, Motion
 from act_interface.motion.timelaw import TimeLaw
 from act_interface.robot import RobotConfig
-from act_interface.units import MM_PER_M
+from act_interface.units import Units
 
 __all__ = ['GRIPPER_ACCEL_TIME', 'GRIPPER_JERK_TIME', 'GripperPlanner']
 
@@ -22,13 +22,17 @@ GRIPPER_JERK_TIME = 0.05
 
 
 class GripperPlanner:
-    """Plans the motions of one robot's gripper."""
+    """Plans the motions of one robot's gripper.
 
-    def __init__(self, cfg: RobotConfig) -> None:
+    :param units: the ACT units the messages name lengths in (default mm).
+    """
+
+    def __init__(self, cfg: RobotConfig, units: Units | None = None) -> None:
         self.cfg = cfg
+        self.units = units or Units('mm_deg')
 
-    def plan(self, pos_start: float | None, pos_goal: float, q_hold: npt.ArrayLike | None = None,
-             max_effort_n: float | None = None) -> Motion:
+    def plan(self, pos_start: float | None, pos_goal: float, *,
+             q_hold: npt.ArrayLike | None = None, max_effort_n: float | None = None) -> Motion:
         """The gripper from ``pos_start`` to ``pos_goal`` (m); ``q_hold``: the arm joints held
         meanwhile (kept in the motion's record); ``max_effort_n``: the fingers' force limit
         from this motion on (N, ``None`` = the gripper's max force; in ``info``)."""
@@ -41,8 +45,9 @@ class GripperPlanner:
             raise ActValueError(f'gripper positions must be finite (got {g0}, {g1})')
         lo, hi = min(g.closed, g.open), max(g.closed, g.open)
         if g1 < lo - 1e-9 or g1 > hi + 1e-9:
-            raise ActValueError(f'gripper target {g1 * MM_PER_M:.4g} mm is outside its range '
-                                f'{lo * MM_PER_M:.4g} .. {hi * MM_PER_M:.4g} mm')
+            length, unit = self.units.length, self.units.length_name
+            raise ActValueError(f'gripper target {g1 * length:.4g} {unit} is outside its range '
+                                f'{lo * length:.4g} .. {hi * length:.4g} {unit}')
         force = g.max_force if max_effort_n is None else float(max_effort_n)
         if not (0.0 < force <= g.max_force + 1e-9):
             raise ActValueError(f'gripper force limit {force:.4g} N must be > 0 and at most the '

@@ -17,7 +17,8 @@ Coarse to fine, with the sample count bounded by the error it leaves:
    value of the kept-component Jacobian), branch jumps between neighbours; the final spline's
    midpoint error is measured again (above :data:`SPLINE_TOL_M` the plan is rejected).
 
-Every error names the place (fraction of the path and the control point in mm).
+Every error names the place (fraction of the path and the control point, in the node's
+length unit).
 """
 
 from __future__ import annotations
@@ -34,10 +35,10 @@ from act_interface.errors import (
     SingularityError,
     UnreachableError,
 )
-from act_interface.geometry import FloatArray, VectorLike
+from act_interface.geometry import FloatArray
 from act_interface.motion.path import JointSpline
 from act_interface.motion.tracker import TRACK_TOL
-from act_interface.units import MM_PER_M
+from act_interface.units import REVOLUTE, Units
 
 if TYPE_CHECKING:
     from act_interface.motion.cartesian import CartesianPlanner, _Plan
@@ -46,7 +47,7 @@ if TYPE_CHECKING:
 
 __all__ = ['BRANCH_JUMP_M', 'BRANCH_JUMP_RAD', 'COARSE_STEP_M', 'COARSE_STEP_RAD',
            'MAX_SEGMENTS', 'SINGULAR_SIGMA_MIN', 'SPLINE_TARGET_M', 'SPLINE_TOL_M',
-           'JointPathSolver', 'fmt_mm']
+           'JointPathSolver']
 
 #: spacing of the coarse samples (translation, m / rotation, rad) and their count bounds
 COARSE_STEP_M = 0.040
@@ -69,21 +70,18 @@ COARSE_ITERS = 10
 SINGULAR_SIGMA_MIN = 2e-3
 
 
-def fmt_mm(p: VectorLike) -> str:
-    """A position (m) as ``(x, y, z) mm`` for messages."""
-    return '(' + ', '.join(f'{x * MM_PER_M:.3f}' for x in p) + ') mm'
-
-
 class Where:
     """The place on a path for error messages, formatted lazily (the loop is hot)."""
 
-    __slots__ = ('kind', 'u', 'cart_path')
+    __slots__ = ('kind', 'u', 'cart_path', 'units')
 
-    def __init__(self, kind: str, u: float, cart_path: LinePath | ArcPath) -> None:
-        self.kind, self.u, self.cart_path = kind, u, cart_path
+    def __init__(self, kind: str, u: float, cart_path: LinePath | ArcPath,
+                 units: Units) -> None:
+        self.kind, self.u, self.cart_path, self.units = kind, u, cart_path, units
 
     def __str__(self) -> str:
-        return f'{self.kind} path at {self.u * 100:.1f} % {fmt_mm(self.cart_path.position(self.u))}'
+        place = self.units.position_text(self.cart_path.position(self.u))
+        return f'{self.kind} path at {self.u * 100:.1f} % {place}'
 
     def __format__(self, spec: str) -> str:
         return str(self)
@@ -111,9 +109,9 @@ class JointPathSolver:
         self.tracker = tracker
         self.cart_path = cart_path
         self.sigma_min = planner.singular_sigma_min
-        lim = planner.joint_limits
-        self.jump = np.array([BRANCH_JUMP_RAD if u == 'deg' else BRANCH_JUMP_M
-                              for u in lim.units])
+        self.units = planner.units
+        self.jump = np.array([BRANCH_JUMP_RAD if kind == REVOLUTE else BRANCH_JUMP_M
+                              for kind in planner.cfg.joint_kinds])
         swivel = self.spec.swivel and plan.elbow is not None
         self.e0 = self.kin.elbow_angle(plan.q0) if swivel else 0.0
         self.de = (math.remainder(float(plan.elbow) - self.e0, 2 * math.pi)
@@ -141,11 +139,12 @@ class JointPathSolver:
             Q = self.refine(spline, Q, factor)
             spline, err = self.fit(Q)
         if err > SPLINE_TOL_M:
+            length, unit = self.units.length, self.units.length_name
             raise ActValueError(
                 f'{self.kind} move: the joint path cannot follow the Cartesian path closely '
-                f'enough between samples ({err * MM_PER_M:.3g} mm > {SPLINE_TOL_M * MM_PER_M:.3g}'
-                ' mm; the path passes too near a singularity or a joint limit); choose another '
-                'path or use movePTP')
+                f'enough between samples ({err * length:.3g} {unit} > '
+                f'{SPLINE_TOL_M * length:.3g} {unit}; the path passes too near a singularity '
+                'or a joint limit); choose another path or use movePTP')
         return spline, Q, err, len(Q) - 1
 
     # ---------------------------------------------------------------- coarse: all at once
@@ -181,7 +180,8 @@ class JointPathSolver:
         prev = prev2 = prev3 = q0
         last = len(us) - 1
         for i, u in enumerate(us.tolist()):
-            where = Where(self.kind, u, self.cart_path)   # formatted only when a check fails
+            # formatted only when a check fails
+            where = Where(self.kind, u, self.cart_path, self.units)
             if i == 0:
                 q, J = q0, tracker.jacobian(q0, 0.0)
             else:
@@ -239,7 +239,7 @@ class JointPathSolver:
         Q[new] = Qn
         for k in np.flatnonzero(~ok):      # not converged: one by one, the local solver decides
             i = new[k]
-            where = Where(self.kind, float(us[i]), self.cart_path)
+            where = Where(self.kind, float(us[i]), self.cart_path, self.units)
             Q[i], Jn[k] = self.track_one(Q[i - 1] + (Q[i - 1] - Q[i - 2] if i > 1 else 0.0),
                                          float(us[i]), where)
         self.check_many(us, Q, new, Jn)
@@ -262,12 +262,13 @@ class JointPathSolver:
             return
         k = int(np.argmax(bad))
         i = int(new[k])
-        where = Where(self.kind, float(us[i]), self.cart_path)
+        where = Where(self.kind, float(us[i]), self.cart_path, self.units)
         if bad_lim[k]:
             lim.check(Q[i], where)
         if bad_jump[k]:
             j = i - 1 if np.any(steps[i - 1] > self.jump) else i
-            self.branch_check(Q[j], Q[j + 1], Where(self.kind, float(us[j + 1]), self.cart_path))
+            self.branch_check(Q[j], Q[j + 1],
+                              Where(self.kind, float(us[j + 1]), self.cart_path, self.units))
         self.singularity_check(J_new[k], where)
 
     # ---------------------------------------------------------------- checks

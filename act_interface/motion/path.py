@@ -23,7 +23,7 @@ import numpy.typing as npt
 from act_interface import geometry
 from act_interface.errors import ActValueError
 from act_interface.geometry import FloatArray
-from act_interface.units import MM_PER_M
+from act_interface.units import Units
 
 __all__ = ['ArcPath', 'JointLine', 'JointSpline', 'LinePath', 'exp_so3_many']
 
@@ -112,7 +112,7 @@ class ArcPath:
     MIN_SINE = 1e-6
 
     def __init__(self, p0: npt.ArrayLike, pv: npt.ArrayLike, p1: npt.ArrayLike,
-                 R0: npt.ArrayLike, R1: npt.ArrayLike) -> None:
+                 R0: npt.ArrayLike, R1: npt.ArrayLike, units: Units | None = None) -> None:
         self.p0 = np.asarray(p0, dtype=float).copy()
         self.pv = np.asarray(pv, dtype=float).copy()
         self.p1 = np.asarray(p1, dtype=float).copy()
@@ -122,12 +122,13 @@ class ArcPath:
         b = self.p1 - self.p0
         c = self.p1 - self.pv
         la, lb, lc = (float(np.linalg.norm(x)) for x in (a, b, c))
-        mm = MM_PER_M
+        units = units or Units('mm_deg')        # of the messages
+        length, unit = units.length, units.length_name
         if min(la, lb, lc) < self.MIN_DISTANCE_M:
             raise ActValueError(
                 'circular move: start, via point and target must be three distinct points '
-                f'(distances start-via {la * mm:.4g} mm, start-target {lb * mm:.4g} mm, '
-                f'via-target {lc * mm:.4g} mm)')
+                f'(distances start-via {la * length:.4g} {unit}, start-target '
+                f'{lb * length:.4g} {unit}, via-target {lc * length:.4g} {unit})')
         w = np.cross(a, b)
         lw = float(np.linalg.norm(w))
         # |a x b| = |a||b| sin(angle at p0); check the sine of every angle of the triangle
@@ -135,9 +136,8 @@ class ArcPath:
         if lw / max(la * lb, lb * lc, la * lc) < self.MIN_SINE:
             raise ActValueError(
                 'circular move: start, via point and target are collinear, no circle passes '
-                f'through them (start {np.round(self.p0 * mm, 3).tolist()} mm, via '
-                f'{np.round(self.pv * mm, 3).tolist()} mm, target '
-                f'{np.round(self.p1 * mm, 3).tolist()} mm)')
+                f'through them (start {units.position_text(self.p0)}, via '
+                f'{units.position_text(self.pv)}, target {units.position_text(self.p1)})')
         self.normal = w / lw
         offset = np.cross(la * la * b - lb * lb * a, w) / (2.0 * lw * lw)
         self.center = self.p0 + offset

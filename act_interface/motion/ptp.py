@@ -23,7 +23,7 @@ from act_interface.motion.motion import Motion, null_motion
 from act_interface.motion.path import JointLine
 from act_interface.motion.settings import MotionSettings, check_vector
 from act_interface.motion.timelaw import TimeLaw
-from act_interface.units import MM_PER_M, REVOLUTE
+from act_interface.units import REVOLUTE, Units
 
 __all__ = ['BOX_STEP_M', 'BOX_STEP_RAD', 'PtpPlanner']
 
@@ -37,12 +37,15 @@ class PtpPlanner:
     """Plans PTP motions of one arm.
 
     :param joint_limits: the joints' names and error units (the values come with each plan).
+    :param units: the ACT units the messages name lengths in (default mm).
     """
 
-    def __init__(self, kin: ArmKinematics | None, n: int, joint_limits: JointLimits) -> None:
+    def __init__(self, kin: ArmKinematics | None, n: int, joint_limits: JointLimits,
+                 units: Units | None = None) -> None:
         self.kin = kin
         self.n = n
         self.joint_limits = joint_limits
+        self.units = units or Units('mm_deg')
         # the Cartesian box is checked along the joint line where the kind has one
         self.batch = (BatchKinematics(kin) if kin is not None and kin.task is not None
                       and kin.spec.has_cartesian else None)
@@ -101,9 +104,9 @@ class PtpPlanner:
         p = self.batch.positions(q0 + us[:, None] * (q1 - q0), settings.tcp_in_flange)
         robot_in_base = np.asarray(settings.robot_in_base, dtype=float)
         p = (p - robot_in_base[:3, 3]) @ robot_in_base[:3, :3]   # robot frame: R^T (p - t), by rows
-        box = settings.cartesian_box()
+        box = settings.cartesian_box(self.units.length, self.units.length_name)
         bad = np.flatnonzero(box.rows_outside(p))
         if bad.size:
             i = int(bad[0])
-            box.check_point(p[i], f'ptp path at {us[i] * 100:.1f} % ('
-                            + ', '.join(f'{x * MM_PER_M:.3f}' for x in p[i]) + ') mm')
+            box.check_point(p[i], f'ptp path at {us[i] * 100:.1f} % '
+                            f'{self.units.position_text(p[i])}')

@@ -59,7 +59,7 @@ def bench(arm: str, folder: pathlib.Path, repeat: int, baseline_repeat: int) -> 
         plan_s, accept_s, check_s, tri_s, hits = [], [], [], [], 0
         for k, q in enumerate(targets):
             c0 = time.thread_time()
-            m = planner.plan_ptp(cfg.home, q, settings)
+            m = planner.ptp.plan(cfg.home, q, settings)
             c1 = time.thread_time()
             hit = check.first_collision(m)
             c2 = time.thread_time()

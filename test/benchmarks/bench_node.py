@@ -996,14 +996,14 @@ class CoreRun:
         ex.step = step
         self.motions = []
         pl = self.core.planner
-        for nm in ('plan_ptp', 'plan_linear', 'plan_circular'):
-            f = getattr(pl, nm)
+        for per_type in (pl.ptp, pl.linear, pl.circular):
+            f = per_type.plan
 
             def wrapped(*a, _f=f, **k):
                 m = _f(*a, **k)
                 self.motions.append(m)
                 return m
-            setattr(pl, nm, wrapped)
+            per_type.plan = wrapped
         c = self.core
         c.call('servoON')
         c.step()

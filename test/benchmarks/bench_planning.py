@@ -122,9 +122,9 @@ def main():
         print(f'\n{name}: baselines (CPU median)  ruckig 1-DoF {ruck[2] * 1e3:.1f} us, '
               f'ik_track {ikt[2] * 1e3:.1f} us')
         plans = {
-            'ptp': lambda p=planner, q=qa, g=q_ptp, s=s: p.plan_ptp(q, g, s),
-            'linear': lambda p=planner, q=qa, g=Tl, s=s: p.plan_linear(q, g, s),
-            'circular': lambda p=planner, q=qa, v=Tv, g=Tc, s=s: p.plan_circular(q, v, g, s),
+            'ptp': lambda p=planner, q=qa, g=q_ptp, s=s: p.ptp.plan(q, g, s),
+            'linear': lambda p=planner, q=qa, g=Tl, s=s: p.linear.plan(q, g, s),
+            'circular': lambda p=planner, q=qa, v=Tv, g=Tc, s=s: p.circular.plan(q, v, g, s),
         }
         print(f'  {"kind":9s} {"wall med":>8s} {"p99":>7s} {"cpu med":>8s} {"p99":>7s} '
               f'{"target":>6s}  {"x ruckig":>8s} {"x ik_track":>10s}  {"samples":>7s} '

@@ -132,8 +132,8 @@ def executor_tracking(cfgs):
         q0 = np.asarray(cfg.home, float)
         up, down = lim[:, 1] - q0, q0 - lim[:, 0]
         q1 = q0 + np.where(up > down, 0.5 * up, -0.5 * down)
-        ex.enqueue(planner.plan_ptp(q0, q1, settings))
-        ex.enqueue(planner.plan_ptp(q1, q0, settings))
+        ex.enqueue(planner.ptp.plan(q0, q1, settings))
+        ex.enqueue(planner.ptp.plan(q1, q0, settings))
         sim = Simulation(cfg)
         try:
             sim.set_servo(True)
