@@ -77,7 +77,7 @@ def _resume_noop(core) -> None:
 def _go_home_noop(core) -> None:
     def op_goHome():
         return core.queue.queue('goHome', lambda q0, g0, s: core.planner.plan_ptp(q0, q0, s),
-                                'speed_ratio_joint', 'setSpeedJoint')
+                                'joint_speed_ratio', 'setSpeedJoint')
     core._ops['goHome'] = op_goHome
 
 
@@ -185,18 +185,18 @@ MUTANTS = (
     Mutant('setSpeedCartesian', 'cartesian_2axis', ('speed_cartesian',),
            _ratio_unscaled('cart_speed_ratio'), 'the Cartesian ratio gates, paths run 100 %'),
     Mutant('setMaxSpeedJoint', 'cartesian_1axis', ('max_speed_joint',),
-           _lying('setMaxSpeedJoint', 'max_speed_joint'), 'read back, not applied'),
+           _lying('setMaxSpeedJoint', 'joint_max_speed'), 'read back, not applied'),
     Mutant('setMaxSpeedCartesian', 'cartesian_2axis', ('max_speed_cartesian',),
-           _lying('setMaxSpeedCartesian', 'max_speed_cart'), 'read back, not applied'),
+           _lying('setMaxSpeedCartesian', 'cart_max_speed'), 'read back, not applied'),
     Mutant('setMinAccelTimeJoint', 'cartesian_1axis', ('accel_joint',),
-           _lying('setMinAccelTimeJoint', 'min_accel_time_joint', 'accel_time_joint'),
+           _lying('setMinAccelTimeJoint', 'joint_min_accel_time', 'joint_accel_time'),
            'read back, not applied'),
     Mutant('setAccelTimeCartesian', 'cartesian_2axis', ('accel_cartesian',),
-           _lying('setAccelTimeCartesian', 'accel_time_cart'), 'answers, not applied'),
+           _lying('setAccelTimeCartesian', 'cart_accel_time'), 'answers, not applied'),
     Mutant('setSoftLimitJoint', 'cartesian_1axis', ('soft_limit_joint',),
-           _lying('setSoftLimitJoint', 'soft_limit_joint'), 'read back, not applied'),
+           _lying('setSoftLimitJoint', 'joint_soft_limits'), 'read back, not applied'),
     Mutant('setSoftLimitCartesian', 'cartesian_2axis', ('soft_limit_cartesian',),
-           _lying('setSoftLimitCartesian', 'soft_limit_cart'), 'read back, not applied'),
+           _lying('setSoftLimitCartesian', 'cart_soft_limits'), 'read back, not applied'),
     Mutant('setBaseOffset', 'cartesian_2axis', ('base_offset',),
            _lying('setBaseOffset', 'robot_in_base'), 'read back, not applied'),
     Mutant('setControlPointOffset', 'cartesian_1axis', ('control_point_offset',),

@@ -182,7 +182,7 @@ class NodeUnderTest:
         lim = np.array([[j.soft_lower, j.soft_upper] for j in cfg.joints])
         act = lim * np.array(s.joint_scales([j.kind for j in cfg.joints]))[:, None]
         self.ok('setSoftLimitJoint', soft_limit=limits(act))
-        box = np.asarray(cfg.cartesian_soft_limits) * s.length
+        box = np.asarray(cfg.cart_soft_limits) * s.length
         xl, yl, zl = limits(box)
         self.ok('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
         self.ok('setHome', joint_point=node.core.joints_from_si(cfg.home))

@@ -127,7 +127,7 @@ def test_joint_move_ends_within_1e_4(arm):
     is within 1e-4 deg | mm of the target."""
     cfg, core = arm.cfg, arm.core
     home = np.array(cfg.home, float)
-    lim = cfg.soft_limits
+    lim = cfg.joint_soft_limits
     up, down = lim[:, 1] - home, home - lim[:, 0]
     q1 = home + np.where(up > down, 0.4 * up, -0.4 * down)
     arm.run('movePTPJointAbs', joint_points=core.joints_from_si(q1))

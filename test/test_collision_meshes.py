@@ -79,7 +79,7 @@ def test_an_obj_of_several_parts_is_measured_no_farther_than_bullet():
 
 def test_every_pair_bullet_finds_touching_is_that_close_by_coal(world):
     cfg = world.cfg
-    lim = cfg.soft_limits
+    lim = cfg.joint_soft_limits
     rng = np.random.default_rng(3)
     rows = {}
     for k, key in enumerate(world.clearance.keys):
@@ -99,7 +99,7 @@ def test_every_pair_bullet_finds_touching_is_that_close_by_coal(world):
 @pytest.mark.slow   # the dense check visits every sample: about 20 s per arm here
 def test_the_swept_check_gives_the_dense_checks_answer(world):
     cfg = world.cfg
-    lim = cfg.soft_limits
+    lim = cfg.joint_soft_limits
     rng = np.random.default_rng(11)
     hits = 0
     for _ in range(10):

@@ -153,7 +153,7 @@ def test_collision_error_carries_the_pair_and_the_place():
         assert world.check(sampled.q[k - 1]) is None
         # a self collision is reported as such: search a target whose first contact is self
         rng = np.random.default_rng(5)
-        lim = np.asarray(cfg.soft_limits)
+        lim = np.asarray(cfg.joint_soft_limits)
         found = None
         for _ in range(400):
             q1 = rng.uniform(lim[:, 0], lim[:, 1])
@@ -316,7 +316,7 @@ def test_the_swept_check_answers_as_the_dense_one_on_random_paths():
     hits = inside = 0
     for name in ('articulated_6axis', 'articulated_7axis', 'scara_4axis'):
         cfg = load_config(name)
-        lo, hi = cfg.soft_limits.T
+        lo, hi = cfg.joint_soft_limits.T
         with CollisionWorld(cfg) as w:
             step = np.array([0.8 if k == 'revolute' else 0.08 for k in cfg.joint_kinds])
             for _ in range(12):

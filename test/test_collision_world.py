@@ -372,7 +372,7 @@ def test_the_sampling_bound_holds(name, cfgs, make_world):
     fk = link_origins_pinocchio(cfg)
     links = world.link_names[1:]
     rng = np.random.default_rng(4)
-    lim = cfg.soft_limits
+    lim = cfg.joint_soft_limits
     step = np.array([1 * DEG if k == 'revolute' else 2 * MM for k in cfg.joint_kinds])
     checked = 0
     for case in range(10):

@@ -4,6 +4,7 @@ Cartesian pause / resume (the tool stays on the line or arc) is in test_planning
 the independent FK.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -77,7 +78,7 @@ def test_ptp_all_joints_start_and_end_together(name):
 @pytest.mark.parametrize('name', ['articulated_6axis', 'articulated_5axis', 'scara_4axis'])
 def test_ptp_limits_and_time_optimality(name):
     cfg, planner, s, ex = make(name, ratio=0.7)
-    s.joint_accel_time = 0.3
+    s = dataclasses.replace(s, joint_accel_time=0.3)
     rng = np.random.default_rng(2)
     dt = cfg.cmd_cycle_ms / 1000.0
     v = s.joint_max_speed * 0.7
@@ -259,8 +260,7 @@ def test_remove_and_stop_current():
 ])
 def test_ptp_bad_settings(change, code):
     cfg, planner, s, ex = make('articulated_6axis')
-    for k, v in change.items():
-        setattr(s, k, v)
+    s = dataclasses.replace(s, **change)
     with pytest.raises(errors.ActError) as ei:
         planner.plan_ptp(cfg.home, cfg.home + 0.1, s)
     assert ei.value.code == code and ei.value.message

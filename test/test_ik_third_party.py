@@ -42,7 +42,7 @@ def kin(name) -> Kinematics:
 
 
 def _rand_q(k, rng, n):
-    lim = k.cfg.soft_limits
+    lim = k.cfg.joint_soft_limits
     return rng.uniform(lim[:, 0], lim[:, 1], size=(n, k.n))
 
 
@@ -117,7 +117,7 @@ def test_ik_meets_pose_inside_limits(name):
     """Kinematics.ik (flag 0, 7-axis swivel free) from the mid-range seed: the pose to 1e-9
     and inside the soft limits, for every sampled reachable pose."""
     k = kin(name)
-    lim = k.cfg.soft_limits
+    lim = k.cfg.joint_soft_limits
     mid = lim.mean(axis=1)
     rng = np.random.default_rng(11)
     flag = ELBOW_FREE if k.n == 7 else 0
@@ -137,7 +137,7 @@ def test_posture_fed_back_returns_the_branch(name):
     path = ROBOTS / f'{name}.yaml'
     k = kin(name) if path.is_file() else Kinematics(load_config(name))
     rng = np.random.default_rng(5)
-    mid = k.cfg.soft_limits.mean(axis=1)
+    mid = k.cfg.joint_soft_limits.mean(axis=1)
     same = found = 0
     n = 40
     for q in _rand_q(k, rng, n):
@@ -189,7 +189,7 @@ def test_rounded_urdf_keeps_the_closed_form(name, subs, family, tmp_path):
     k = _kin(name, urdf=urdf, tmp_path=tmp_path)
     assert family in k.solver_name and 'snapped' in k.solver_name, k.solver_name
     rng = np.random.default_rng(2)
-    mid = k.cfg.soft_limits.mean(axis=1)
+    mid = k.cfg.joint_soft_limits.mean(axis=1)
     for q in _rand_q(k, rng, 30):
         T = k.tcp_in_robot(q)
         flag = k.posture(q)
@@ -213,7 +213,7 @@ def test_tilted_ur5_still_exact(tmp_path):
         '<origin rpy="0.00005 0.0 0.0" xyz="0.0 -0.1197 0.425"')])
     k = _kin('ur5', urdf=urdf, tmp_path=tmp_path)
     rng = np.random.default_rng(4)
-    mid = k.cfg.soft_limits.mean(axis=1)
+    mid = k.cfg.joint_soft_limits.mean(axis=1)
     for q in _rand_q(k, rng, 20):
         T = k.tcp_in_robot(q)
         r = k.ik(T, mid, k.posture(q))
@@ -228,7 +228,7 @@ def test_panda_swivel_given_is_met():
     of the search written in docs/kinematics.md)."""
     k = kin('panda')
     rng = np.random.default_rng(9)
-    mid = k.cfg.soft_limits.mean(axis=1)
+    mid = k.cfg.joint_soft_limits.mean(axis=1)
     ok = 0
     for q in _rand_q(k, rng, 20):
         T = k.tcp_in_robot(q)

@@ -52,7 +52,7 @@ def kin(name) -> Kinematics:
 
 
 def rand_q(k, rng, n=None, margin=0.0):
-    lim = k.cfg.soft_limits
+    lim = k.cfg.joint_soft_limits
     span = lim[:, 1] - lim[:, 0]
     lo, hi = lim[:, 0] + margin * span, lim[:, 1] - margin * span
     return rng.uniform(lo, hi, size=(n, k.n) if n else k.n)
@@ -284,7 +284,7 @@ def test_swivel_vertical_shoulder_wrist_line_uses_base_x():
 def _check(k, r, T, rib=None, tcp=None):
     pe, re = k.kept_error(r.q, T, rib, tcp)
     assert pe < POS_OK and re < ROT_OK, (pe, re)
-    lim = k.cfg.soft_limits
+    lim = k.cfg.joint_soft_limits
     assert np.all(r.q >= lim[:, 0] - 1e-12) and np.all(r.q <= lim[:, 1] + 1e-12)
 
 
@@ -548,7 +548,7 @@ def test_custom_limits_are_respected():
     k = kin('articulated_6axis')
     q = np.radians([10, 10, -10, 30, 40, 20])
     T = k.tcp_in_robot(q)
-    lim = k.cfg.soft_limits.copy()
+    lim = k.cfg.joint_soft_limits.copy()
     lim[3] = [math.radians(-160), math.radians(20)]     # J4 may not be at 30 deg
     r = k.ik(T, q, 0, limits=lim)
     assert r.q[3] <= lim[3, 1] and r.struct_flag & FLIP     # the wrist turned over instead
@@ -659,7 +659,7 @@ def test_7axis_straight_arm_and_wrist_singularity():
 def test_targets_at_the_joint_limits(name):
     k = kin(name)
     rng = np.random.default_rng(21)
-    lim = k.cfg.soft_limits
+    lim = k.cfg.joint_soft_limits
     for _ in range(20):
         q = rand_q(k, rng, margin=0.05)
         i = rng.integers(k.n)
@@ -708,7 +708,7 @@ IK_POSES = 10_000
 def test_ik_solves_all_of_10000_random_poses(name):
     from act_interface.errors import ActError
     k = kin(name)
-    lim = k.cfg.soft_limits
+    lim = k.cfg.joint_soft_limits
     qs = np.random.default_rng(1).uniform(lim[:, 0], lim[:, 1], size=(IK_POSES, k.n))
     seed = lim.mean(axis=1)
     flag = ELBOW_FREE if k.n == 7 else 0      # the table's 7-axis row: swivel free

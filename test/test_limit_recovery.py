@@ -199,9 +199,9 @@ def test_an_acknowledged_limit_alarm_stays_acknowledged_in_the_margin_band():
         monitor = type(core.safety)(core.ru, core.kin.spec,
                                     lambda code, kind, text: raised.append(code), core._lock)
         settings = core.settings
-        limits = np.array(settings.soft_limit_joint)
+        limits = np.array(settings.joint_soft_limits)
         limits[0, 1] = snap0.q[0]                       # J1's upper limit where it stands
-        settings = dataclasses.replace(settings, soft_limit_joint=limits)
+        settings = dataclasses.replace(settings, joint_soft_limits=limits)
 
         def measure(offset_deg):
             q = snap0.q.copy()

@@ -296,7 +296,7 @@ def test_the_disabled_pairs_match_the_simulation(name, robots):
     assert every - allowed <= set(pairs), (every - allowed) - set(pairs)
     seen = set()
     rng = np.random.default_rng(99)
-    lim = cfg.soft_limits
+    lim = cfg.joint_soft_limits
     g = cfg.gripper
     with CollisionWorld(cfg, sim_filter=False) as world:
         for _ in range(3000):

@@ -4,6 +4,7 @@ The independent FK (:class:`UrdfChain`) reads the URDF with ElementTree and comp
 joint origins and axes with numpy; it shares no code with Pinocchio or act_interface.
 """
 
+import dataclasses
 import math
 import xml.etree.ElementTree as ET
 
@@ -495,7 +496,7 @@ def test_bad_input_is_rejected_with_the_right_code():
             (dict(cart_speed_ratio=0.0), errors.STATUS_ERR, 'setSpeedCartesian'),
             (dict(cart_speed_ratio=1.5), errors.VALUE_ERR, '150'),
             (dict(cart_accel_time=0.1), errors.VALUE_ERR, 'below the minimum')]:
-        s2 = MotionSettings(**{**r.s.__dict__, **ch})
+        s2 = dataclasses.replace(r.s, **ch)
         cases.append((lambda s2=s2: r.planner.plan_linear(q0, Tg, s2), code, needle))
     ex = r.executor(q0)
     for fn, code, needle in cases:
@@ -527,8 +528,9 @@ def test_cartesian_soft_limit_mid_path_is_rejected_with_the_place():
     q0 = start_q('articulated_6axis')
     T0 = r.tcp(q0)
     # an arc whose end points are inside the box but whose middle dips below its z floor
-    r.s.cart_soft_limits = r.s.cart_soft_limits.copy()
-    r.s.cart_soft_limits[2, 0] = T0[2, 3] - 0.05
+    box = r.s.cart_soft_limits.copy()
+    box[2, 0] = T0[2, 3] - 0.05
+    r.s = dataclasses.replace(r.s, cart_soft_limits=box)
     c = T0[:3, 3] + np.array([0.0, 0.1, 0.0])
     # a vertical circle of radius 100 mm about c; the start is its -y point: via the bottom
     # (100 mm below c, 50 mm below the floor set here) to the +y point

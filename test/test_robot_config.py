@@ -27,7 +27,7 @@ def test_config_loads_with_consistent_values(name):
     assert (cfg.name, cfg.kind, cfg.axis_num) == (name, kind, n)
     assert len(cfg.joints) == n and cfg.home.shape == (n,)
     assert cfg.urdf_path.is_file() and cfg.urdf_path.is_absolute()
-    lim = cfg.soft_limits
+    lim = cfg.joint_soft_limits
     assert np.all(lim[:, 0] < lim[:, 1])
     assert np.all(cfg.hard_limits[:, 0] <= lim[:, 0]) and np.all(lim[:, 1] <= cfg.hard_limits[:, 1])
     assert np.all((lim[:, 0] <= cfg.home) & (cfg.home <= lim[:, 1]))
@@ -36,7 +36,7 @@ def test_config_loads_with_consistent_values(name):
     np.testing.assert_allclose(cfg.max_accels, cfg.max_speeds / cfg.min_accel_times)
     assert cfg.cmd_cycle_ms > 0 and cfg.queue_depth >= 1
     assert cfg.manufacturer and cfg.type_name
-    assert cfg.cartesian_soft_limits.shape == (3, 2)
+    assert cfg.cart_soft_limits.shape == (3, 2)
     assert cfg.gripper is not None and len(cfg.gripper.joints) == 2
     if kind == 'articulated':
         assert all(j.kind == 'revolute' for j in cfg.joints)
@@ -59,7 +59,7 @@ def test_units_are_converted_to_si():
     assert j3.max_speed == pytest.approx(1.1)
     assert cfg.home[2] == pytest.approx(-0.1)
     assert cfg.max_speed_cartesian == (pytest.approx(2.0), pytest.approx(math.radians(720)))
-    np.testing.assert_allclose(cfg.cartesian_soft_limits[2], [0.0, 0.485])
+    np.testing.assert_allclose(cfg.cart_soft_limits[2], [0.0, 0.485])
 
 
 def test_gripper_ratio_position():
@@ -116,12 +116,12 @@ def test_left_out_values_get_their_documented_defaults(tmp_path):
     assert (cfg.kind, cfg.axis_num, cfg.name) == ('articulated', 6, 'articulated_6axis')
     assert cfg.joint_names == full.joint_names and cfg.gripper is None
     np.testing.assert_allclose(cfg.hard_limits, full.hard_limits)
-    np.testing.assert_allclose(cfg.soft_limits, full.hard_limits)   # the URDF limits
+    np.testing.assert_allclose(cfg.joint_soft_limits, full.hard_limits)   # the URDF limits
     assert np.all(cfg.min_accel_times == 0.2) and cfg.cmd_cycle_ms == 4
     np.testing.assert_allclose(cfg.max_jerks, 4 * cfg.max_speeds / 0.2 ** 2)
     assert np.all(cfg.home == 0.0)
     assert (cfg.shoulder_link, cfg.elbow_link, cfg.wrist_link) == ('link2', 'link3', 'link5')
-    box = cfg.cartesian_soft_limits
+    box = cfg.cart_soft_limits
     assert box[2, 0] == 0.0 and np.all(box[:, 1] > 0.7) and np.all(box[:2, 0] < -0.7)
 
 

@@ -37,11 +37,11 @@ def test_the_printed_yaml_is_the_derived_configuration(arm, tmp_path):
     want = load_config(str(minimal_yaml(arm, tmp_path)))
     assert (got.kind, got.axis_num, got.joint_names) == (want.kind, want.axis_num,
                                                          want.joint_names)
-    np.testing.assert_allclose(got.soft_limits, want.soft_limits, atol=1e-5)
+    np.testing.assert_allclose(got.joint_soft_limits, want.joint_soft_limits, atol=1e-5)
     np.testing.assert_allclose(got.max_speeds, want.max_speeds, rtol=1e-5)
     np.testing.assert_allclose(got.max_jerks, want.max_jerks, rtol=1e-5)
     np.testing.assert_allclose(got.max_efforts, want.max_efforts, rtol=1e-5)
-    np.testing.assert_allclose(got.cartesian_soft_limits, want.cartesian_soft_limits,
+    np.testing.assert_allclose(got.cart_soft_limits, want.cart_soft_limits,
                                atol=5e-4)
     assert got.urdf_path == want.urdf_path
 

@@ -31,10 +31,10 @@ def test_a_third_party_arm_loads_from_two_lines(arm, tmp_path):
     assert uris and all(u.startswith('file:///') and pathlib.Path(u[7:]).is_file()
                         for u in uris)
     assert cfg.shoulder_link and cfg.elbow_link and cfg.wrist_link   # 6-axis too
-    lim = cfg.soft_limits
+    lim = cfg.joint_soft_limits
     assert np.all(lim[:, 0] < lim[:, 1]) and np.all(cfg.max_speeds > 0)
     assert np.all(cfg.max_efforts > 0) and np.all(cfg.max_jerks > 0)
-    box = cfg.cartesian_soft_limits
+    box = cfg.cart_soft_limits
     assert box[2, 0] == 0.0 and np.all(box[:, 1] - box[:, 0] > 1.0)   # reach ~0.7-0.9 m
 
 
@@ -42,7 +42,7 @@ def test_limits_speeds_and_efforts_are_the_urdfs(tmp_path):
     cfg = load_config(str(minimal_yaml('ur5', tmp_path)))
     assert cfg.joint_names == ['shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint',
                                'wrist_1_joint', 'wrist_2_joint', 'wrist_3_joint']
-    np.testing.assert_allclose(cfg.soft_limits[2], [-math.pi, math.pi], atol=1e-9)
+    np.testing.assert_allclose(cfg.joint_soft_limits[2], [-math.pi, math.pi], atol=1e-9)
     np.testing.assert_allclose(cfg.max_speeds, [3.15, 3.15, 3.15, 3.2, 3.2, 3.2])
     np.testing.assert_allclose(cfg.max_efforts, [150, 150, 150, 28, 28, 28])
 
@@ -63,9 +63,9 @@ def test_the_yaml_overrides_what_it_names(tmp_path):
     cfg = load_config(str(minimal_yaml('ur5', tmp_path, extra)))
     assert cfg.name == 'my_ur5' and cfg.cmd_cycle_ms == 8
     np.testing.assert_allclose(np.degrees(cfg.home), [0, -90, 90, -90, -90, 0])
-    np.testing.assert_allclose(np.degrees(cfg.soft_limits[0]), [-180, 180])
+    np.testing.assert_allclose(np.degrees(cfg.joint_soft_limits[0]), [-180, 180])
     assert cfg.max_speeds[5] == pytest.approx(math.radians(100))
-    np.testing.assert_allclose(cfg.cartesian_soft_limits[2], [0.0, 0.9])
+    np.testing.assert_allclose(cfg.cart_soft_limits[2], [0.0, 0.9])
 
 
 # ---------------------------------------------------------------- meshes
@@ -201,7 +201,7 @@ def test_continuous_joints_get_the_default_soft_limits(tmp_path):
                   BUILTIN_URDF.read_text())
     cfg = load_config(str(_urdf_yaml(tmp_path, text)))
     assert cfg.joints[5].hard_lower == -math.inf and cfg.joints[5].hard_upper == math.inf
-    np.testing.assert_allclose(np.degrees(cfg.soft_limits[5]), [-360, 360])
+    np.testing.assert_allclose(np.degrees(cfg.joint_soft_limits[5]), [-360, 360])
 
 
 def test_mimic_fingers_follow_the_gripper_axis(tmp_path):

@@ -399,7 +399,7 @@ def test_settling_and_tracking(name, cfgs, make_sim):
     cfg = cfgs[name]
     sim = make_sim(cfg)
     sim.set_servo(True)
-    lim = cfg.soft_limits
+    lim = cfg.joint_soft_limits
     q0 = cfg.home
     up, down = lim[:, 1] - q0, q0 - lim[:, 0]
     target = q0 + np.where(up > down, 0.5 * up, -0.5 * down)
@@ -477,7 +477,7 @@ def test_gripper_lifts_a_free_box(cfgs, make_sim):
     sim = make_sim(cfg)
     sim.set_servo(True)
     low = cfg.home.copy()
-    low[2] = cfg.soft_limits[2, 0]
+    low[2] = cfg.joint_soft_limits[2, 0]
     move(sim, low, speed_ratio=0.5)
     assert sim.finger_links == ['gripper_finger', 'gripper_finger_mirror']
     fl, fr = (sim.link_aabb(link) for link in sim.finger_links)

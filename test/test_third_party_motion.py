@@ -66,7 +66,7 @@ def test_a_colliding_move_is_refused_before_anything_moves(arm):
     # refused before anything moves (the path's Cartesian box, or the collision check), and
     # the collision check is what refuses some of them
     world = arm.core.checks.collisions.world
-    lim = arm.cfg.soft_limits
+    lim = arm.cfg.joint_soft_limits
     rng = np.random.default_rng(5)
     targets = [q for q in (lim[:, 0] + rng.random(arm.cfg.axis_num) * (lim[:, 1] - lim[:, 0])
                            for _ in range(3000)) if world.check(q) is not None][:40]

@@ -185,7 +185,7 @@ def test_joint_limited_arc_through_the_node_holds_the_joint_limits():
         p, R = n.pose()
         rpy = rpy_deg(R)
         via, tgt = p + [-150.0, 150.0, 0.0], p + [0.0, 300.0, 0.0]
-        s = core.settings.for_planner(core.cfg)
+        s = core.settings
         T = lambda x: np.vstack([np.hstack([R, (x / 1000.0).reshape(3, 1)]), [0, 0, 0, 1]])
         m = core.planner.plan_circular(q0, T(via), T(tgt), s, struct_flag=0x40)
         sps = []

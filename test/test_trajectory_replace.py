@@ -126,7 +126,7 @@ def test_a_new_trajectory_replaces_the_running_one_from_its_state(a):
     assert np.abs(q_b0 - a.commands[switch - 1]).max() < 0.05
     assert np.abs(qd_b0).max() > 0.05                 # taken over moving
     v, acc = command_rates(a.commands, core.cycle_s)
-    v_lim, a_lim, _ = core.settings.for_planner(cfg).joint_limits()
+    v_lim, a_lim, _ = core.settings.joint_limits()
     assert np.all(v <= v_lim * 1.06) and np.all(acc <= a_lim * 1.06 + 1.0)
     # the arm left A's path at the switch
     later = np.array(a.commands[switch + 25:switch + 50])
@@ -228,7 +228,7 @@ def test_pause_cancel_and_stop_while_a_replacement_waits_for_its_switch(a, how):
         assert curve_distance(ref, Q) < 1e-6, how
     assert run_a.result() == (INVALID_GOAL, PREEMPTED_TEXT), how
     v, acc = command_rates(a.commands[k:], core.cycle_s)
-    v_lim, a_lim, _ = core.settings.for_planner(cfg).joint_limits()
+    v_lim, a_lim, _ = core.settings.joint_limits()
     assert np.all(v <= v_lim * 1.06) and np.all(acc <= a_lim * 1.06 + 1.0), how
     a.idle()
 
@@ -337,5 +337,5 @@ def test_a_third_goal_replaces_one_still_waiting_for_its_switch(a):
     assert run_b.result() == (INVALID_GOAL, PREEMPTED_TEXT) and not run_b.started
     assert run_c.result() == (SUCCESSFUL, SUCCESS_TEXT)
     v, acc = command_rates(a.commands, core.cycle_s)
-    v_lim, a_lim, _ = core.settings.for_planner(cfg).joint_limits()
+    v_lim, a_lim, _ = core.settings.joint_limits()
     assert np.all(v <= v_lim * 1.06) and np.all(acc <= a_lim * 1.06 + 1.0)

@@ -47,7 +47,7 @@ class MoveItLikeTrajectory:
 def waypoints_in_limits(cfg, q_start, rng, count=3, frac=0.6, moving=None):
     """``count`` random waypoints after ``q_start`` inside ``frac`` of the soft ranges (only
     the joints ``moving``, default all, move)."""
-    lim = cfg.soft_limits
+    lim = cfg.joint_soft_limits
     mid, half = lim.mean(axis=1), (lim[:, 1] - lim[:, 0]) / 2
     q0 = np.asarray(q_start, dtype=float)
     keep = np.ones(len(mid), bool) if moving is None else np.isin(np.arange(len(mid)), moving)

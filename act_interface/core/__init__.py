@@ -7,7 +7,6 @@ machine, the control loop and the dispatch by IDL name.
 """
 
 from act_interface.core.actcore import ActCore
-from act_interface.core.settings import CoreSettings
 from act_interface.core.trajectory_goal import (
     JointTolerance,
     TrajectoryDefaults,
@@ -26,7 +25,7 @@ from act_interface.core.types import (
     Snapshot,
 )
 
-__all__ = ['ActCore', 'AlarmInfo', 'Answer', 'CarPos', 'CartSpeed', 'CoreSettings', 'Limit',
-           'ManipInfoData', 'MotionRecord', 'Snapshot']
+__all__ = ['ActCore', 'AlarmInfo', 'Answer', 'CarPos', 'CartSpeed', 'Limit', 'ManipInfoData',
+           'MotionRecord', 'Snapshot']
 __all__ += ['JointTolerance', 'TrajectoryDefaults', 'TrajectoryGoal', 'TrajectoryPoint',
             'TrajectoryRun']

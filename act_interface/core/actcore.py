@@ -51,7 +51,7 @@ from act_interface.core.planchecks import PlanningChecks
 from act_interface.core.queue import MotionQueue
 from act_interface.core.robot_units import RobotUnits
 from act_interface.core.safety import SafetyMonitor
-from act_interface.core.settings import CoreSettings, SettingsOps
+from act_interface.core.settings import SettingsOps
 from act_interface.core.trajectories import TrajectoryOps
 from act_interface.core.trajectory_goal import TrajectoryGoal
 from act_interface.core.trajectory_monitor import TrajectoryRun
@@ -67,7 +67,7 @@ from act_interface.core.types import (
 )
 from act_interface.errors import ActError, NotServoOnError, StatusError
 from act_interface.geometry import FloatArray, none_if_identity
-from act_interface.motion import MotionExecutor, MotionPlanner
+from act_interface.motion import MotionExecutor, MotionPlanner, MotionSettings
 from act_interface.robot import RobotConfig
 from act_interface.units import Units
 
@@ -125,7 +125,7 @@ class ActCore:
         self._pending: list = []  # requests for the control thread: ('servo', bool), ('estop',)
         self._cycle = 0
         self._snapshot: Snapshot | None = None     # set by _read_feedback below
-        # cache of _tcp_now (offsets are replaced, not modified in place: CoreSettings is frozen)
+        # cache of _tcp_now (the settings are replaced, never changed: offsets keep their identity)
         self._offsets_seen: tuple[FloatArray | None, FloatArray | None] = (None, None)
         self._offsets_args: tuple[FloatArray | None, FloatArray | None] = (None, None)
         # The parts.
@@ -134,7 +134,7 @@ class ActCore:
             measured_tcp=lambda: self._tcp_now(self.snapshot().q),
             motions_pending=lambda: self.executor.moving or self.executor.queue_length,
             fk=self.kin.tcp_in_robot)
-        self.checks = PlanningChecks(cfg, self.planner, lambda: self.settings.for_planner(cfg),
+        self.checks = PlanningChecks(cfg, self.planner, lambda: self.settings,
                                      objects, collision_check, blend_radius_m)
         self.queue = MotionQueue(self.executor, self._lock, self._check_can_move,
                                  self._settings_from, self.checks.check,
@@ -216,7 +216,7 @@ class ActCore:
         self.checks.close()
 
     @property
-    def settings(self) -> CoreSettings:
+    def settings(self) -> MotionSettings:
         """The settings in force (a frozen value: read it once for a consistent set)."""
         return self.settings_ops.current
 
@@ -613,20 +613,8 @@ class ActCore:
     def _settings_from(self, q_start):
         """The planner's settings for a motion from ``q_start`` (SI): the limits widened where
         the start is outside them (limit recovery, shared spec section 9)."""
-        s = self.settings.for_planner(self.cfg)
+        s = self.settings
         tcp = (self.kin.tcp_in_robot(q_start, s.robot_in_base, s.tcp_in_flange)
                if self.kin.spec.has_cartesian else None)
         return s.recovering_from(q_start, tcp)
 
-
-def _setting_view(name: str) -> property:
-    return property(lambda self: getattr(self.settings, name),
-                    doc=f'The setting ``{name}`` in force (read-only; see :class:`CoreSettings`).')
-
-
-# Read-only views of the settings under their old names (the node's status topic reads the
-# speed ratios, the benchmarks the speeds, accel times and offsets).
-for _name in ('speed_ratio_joint', 'speed_ratio_cart', 'max_speed_joint', 'max_speed_cart',
-              'accel_time_joint', 'accel_time_cart', 'robot_in_base', 'tcp_in_flange'):
-    setattr(ActCore, _name, _setting_view(_name))
-del _name

@@ -20,17 +20,16 @@ from act_interface.core.types import Answer, CarPos
 from act_interface.core.validation import joint_vector_reasons, ratio_reasons
 from act_interface.errors import ActValueError, NotSupportedError
 from act_interface.geometry import FloatArray, log_so3
-from act_interface.motion import JointLimits, MotionPlanner
+from act_interface.motion import JointLimits, MotionPlanner, MotionSettings
 from act_interface.robot import RobotConfig
 
 if TYPE_CHECKING:
-    from act_interface.core.settings import CoreSettings
     from act_interface.kinematics import Kinematics
 
 __all__ = ['MotionOps']
 
-_JOINT = ('speed_ratio_joint', 'setSpeedJoint')
-_CART = ('speed_ratio_cart', 'setSpeedCartesian')
+_JOINT = ('joint_speed_ratio', 'setSpeedJoint')
+_CART = ('cart_speed_ratio', 'setSpeedCartesian')
 #: a line shorter and turning less than this is no line (the planner's own null motion)
 STILL_LINE_M = 1e-9
 STILL_LINE_RAD = 1e-9
@@ -39,12 +38,12 @@ STILL_LINE_RAD = 1e-9
 class MotionOps:
     """The motion operations of one robot (a component of the core).
 
-    :param settings: ``() -> CoreSettings``: the settings in force.
+    :param settings: ``() -> MotionSettings``: the settings in force.
     :param queue_end: ``() -> q``: where the queue ends now (SI; call without the lock held).
     """
 
     def __init__(self, cfg: RobotConfig, kin: Kinematics, planner: MotionPlanner,
-                 queue: MotionQueue, ru: RobotUnits, settings: Callable[[], CoreSettings],
+                 queue: MotionQueue, ru: RobotUnits, settings: Callable[[], MotionSettings],
                  queue_end: Callable[[], FloatArray]) -> None:
         self.cfg = cfg
         self.kin = kin
@@ -70,7 +69,7 @@ class MotionOps:
 
     def _ptp_joints(self, idl: str, joint_points, relative: bool) -> Answer:
         q_end = self._queue_end()
-        soft = self._settings().soft_limit_joint
+        soft = self._settings().joint_soft_limits
         limits: FloatArray | None = soft
         if JointLimits(soft).recovering_from(q_end).configured is not None:
             limits = None   # outside a limit: the plan checks the path from its start

@@ -32,12 +32,11 @@ from act_interface.core.types import (
     Snapshot,
 )
 from act_interface.geometry import FloatArray
-from act_interface.motion import CartesianBox, JointLimits
+from act_interface.motion import CartesianBox, JointLimits, MotionSettings
 from act_interface.robot import KindSpec
 
 if TYPE_CHECKING:
     from act_interface.backend import Backend
-    from act_interface.core.settings import CoreSettings
 
 __all__ = ['SafetyMonitor']
 
@@ -68,14 +67,14 @@ class SafetyMonitor:
     def _limit_objects(self, settings) -> tuple[JointLimits, CartesianBox]:
         """The limit objects of the settings in force (settings are replaced, never changed)."""
         if self._limits[0] is not settings:
-            self._limits = (settings, JointLimits(settings.soft_limit_joint),
-                            CartesianBox(settings.soft_limit_cart))
+            self._limits = (settings, JointLimits(settings.joint_soft_limits),
+                            CartesianBox(settings.cart_soft_limits))
         joints, box = self._limits[1], self._limits[2]
         assert joints is not None and box is not None   # made for the settings above
         return joints, box
 
     def check(self, snap: Snapshot, backend: Backend, alarms: dict, servo_on: bool,
-              q_command: FloatArray, settings: CoreSettings) -> None:
+              q_command: FloatArray, settings: MotionSettings) -> None:
         """The checks of one cycle (see the module docstring).
 
         :param q_command: the commanded joints (``(n,)``), or the commands the measured state
@@ -126,7 +125,7 @@ class SafetyMonitor:
                     f'{unit}): blocked or overloaded')
         return True
 
-    def all_inside(self, snap: Snapshot, settings: CoreSettings) -> bool:
+    def all_inside(self, snap: Snapshot, settings: MotionSettings) -> bool:
         """All joints and the control point inside their soft limits (with the margins)."""
         joints, box = self._limit_objects(settings)
         if not joints.inside(snap.q, self.limit_margin):

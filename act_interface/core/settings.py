@@ -1,25 +1,25 @@
-"""The settings of the ACT core: one frozen value, and the set*/get* operations on it.
+"""The set* and get* operations of the ACT core on the one settings value.
 
-:class:`CoreSettings` holds everything the ACT set* operations configure (SI; speed ratios in
-integer percent as the ACT gives them).  It is never changed in place: a setter validates (with
-the pure functions of :mod:`act_interface.core.validation`), builds the new value with
-``dataclasses.replace`` and swaps it in under the core's lock, so whoever reads
-:attr:`SettingsOps.current` once holds a consistent set.  :meth:`CoreSettings.for_planner`
-is the planner's view of it (:class:`~act_interface.motion.MotionSettings`).
+The settings in force are one frozen :class:`~act_interface.motion.MotionSettings` (SI, speed
+ratios as fractions), handed to the planner as they are.  It is never changed in place: a
+setter validates (with the pure functions of :mod:`act_interface.core.validation`), builds the
+new value with ``dataclasses.replace`` and swaps it in under the core's lock, so whoever reads
+:attr:`SettingsOps.current` once holds a consistent set.  Percent exists only here, in the
+operations' arguments and answers (and :meth:`SettingsOps.speed_ratio_pct` for the status).
 
 Getters return exactly the ACT values their setters were given (spec sec. 9: getHome after
 setHome([30, ...]) reads 30.0, not the 29.999999999999996 of a round trip through radians):
-each setter keeps the values as given (:attr:`CoreSettings.given`) next to the SI ones used
-inside; until a setter runs, a getter converts the config's value (in mm and deg rounded to
-12 significant digits, which gives back the figures of the YAML).
+each setter keeps the values as given beside the settings, in :class:`SettingsOps` (ACT
+units are this layer's business, not the planner's); until a setter runs, a getter converts
+the SI value (in mm and deg rounded to 12 significant digits, which gives back the figures of
+the YAML).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import threading
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -38,74 +38,10 @@ from act_interface.geometry import FloatArray
 from act_interface.motion import CartesianBox, JointLimits, MotionSettings
 from act_interface.robot import KindSpec, RobotConfig
 
-__all__ = ['CoreSettings', 'SettingsOps']
+__all__ = ['SettingsOps']
 
-
-def _frozen_array(a) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
-
-
-@dataclass(frozen=True)
-class CoreSettings:
-    """What the ACT set* operations configure (SI, ratios in %); replaced, never mutated."""
-
-    max_speed_joint: np.ndarray        # (n,) rad/s | m/s
-    min_accel_time_joint: float        # s
-    accel_time_joint: float            # s
-    speed_ratio_joint: int             # %
-    max_speed_cart: tuple[float, float]  # m/s, rad/s
-    min_accel_time_cart: float
-    accel_time_cart: float
-    speed_ratio_cart: int
-    soft_limit_joint: np.ndarray       # (n, 2) lower, upper
-    soft_limit_cart: np.ndarray        # (3, 2) x, y, z lower, upper (robot frame)
-    robot_in_base: np.ndarray          # 4x4: the base offset
-    tcp_in_flange: np.ndarray          # 4x4: the control point offset
-    home: np.ndarray                   # (n,)
-    #: the ACT values the setters were given, by getter: ``'home'``, ``'soft_limit'``,
-    #: ``'cart_limit'``, ``'offset'``, ``'max_speed_joint'``, ``'max_speed_cart'`` (plain
-    #: floats and tuples; a new dict per change)
-    given: dict = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        for name in ('max_speed_joint', 'soft_limit_joint', 'soft_limit_cart', 'robot_in_base',
-                     'tcp_in_flange', 'home'):
-            object.__setattr__(self, name, _frozen_array(getattr(self, name)))
-
-    @classmethod
-    def from_config(cls, cfg: RobotConfig) -> CoreSettings:
-        """The settings of a freshly started robot (ratios 0 % as the spec says)."""
-        min_acc_joint = float(max(j.min_accel_time for j in cfg.joints))
-        return cls(
-            max_speed_joint=np.array([j.max_speed for j in cfg.joints]),
-            min_accel_time_joint=min_acc_joint, accel_time_joint=min_acc_joint,
-            speed_ratio_joint=0,
-            max_speed_cart=(float(cfg.max_speed_cartesian[0]), float(cfg.max_speed_cartesian[1])),
-            min_accel_time_cart=float(cfg.min_accel_time_cartesian),
-            accel_time_cart=float(cfg.min_accel_time_cartesian), speed_ratio_cart=0,
-            soft_limit_joint=np.array([[j.soft_lower, j.soft_upper] for j in cfg.joints]),
-            soft_limit_cart=cfg.cartesian_soft_limits, robot_in_base=np.eye(4),
-            tcp_in_flange=np.eye(4), home=cfg.home)
-
-    def for_planner(self, cfg: RobotConfig) -> MotionSettings:
-        """The planner's settings (ratios as fractions, the config's jerks)."""
-        return MotionSettings(
-            joint_max_speed=self.max_speed_joint,
-            joint_speed_ratio=self.speed_ratio_joint / 100.0,
-            joint_accel_time=self.accel_time_joint,
-            joint_min_accel_time=self.min_accel_time_joint,
-            joint_max_jerk=np.array([j.max_jerk for j in cfg.joints]),
-            cart_max_speed=self.max_speed_cart,
-            cart_speed_ratio=self.speed_ratio_cart / 100.0,
-            cart_accel_time=self.accel_time_cart,
-            cart_min_accel_time=self.min_accel_time_cart,
-            cart_max_jerk=(cfg.max_jerk_cartesian[0], cfg.max_jerk_cartesian[1]),
-            joint_soft_limits=self.soft_limit_joint,
-            cart_soft_limits=self.soft_limit_cart,
-            robot_in_base=self.robot_in_base,
-            tcp_in_flange=self.tcp_in_flange)
+#: percent per unit of ratio: the ACT's spd_ratio is in %, the settings hold fractions
+_PERCENT = 100.0
 
 
 class SettingsOps:
@@ -134,18 +70,27 @@ class SettingsOps:
         self._measured_tcp = measured_tcp
         self._motions_pending = motions_pending
         self._fk = fk
-        self._current = CoreSettings.from_config(cfg)
+        self._current = MotionSettings.from_config(cfg)
+        #: the ACT values the setters were given, by getter: ``'home'``, ``'soft_limit'``,
+        #: ``'cart_limit'``, ``'offset'``, ``'max_speed_joint'``, ``'max_speed_cart'``
+        #: (plain floats and tuples; a new dict per change, swapped with the settings)
+        self._given_values: Mapping[str, Any] = {}
 
     @property
-    def current(self) -> CoreSettings:
+    def current(self) -> MotionSettings:
+        """The settings in force (a frozen value: read it once for a consistent set)."""
         return self._current
+
+    def speed_ratio_pct(self, which: str) -> int:
+        """The ``'joint'`` or ``'cart'`` speed ratio in force, in % as setSpeed* took it."""
+        return int(round(getattr(self._current, f'{which}_speed_ratio') * _PERCENT))
 
     def _replace(self, given: dict | None = None, **changes: Any) -> None:
         """Swap in the settings with ``changes`` (SI) and ``given`` (the ACT values as the
         setter got them, by getter)."""
         with self._lock:
             if given:
-                changes['given'] = {**self._current.given, **given}
+                self._given_values = {**self._given_values, **given}
             self._current = dataclasses.replace(self._current, **changes)
 
     def _from_config(self, value: float) -> float:
@@ -156,14 +101,14 @@ class SettingsOps:
 
     def _given(self, key: str):
         """The ACT values a setter was given for getter ``key`` (``None``: never set)."""
-        return self._current.given.get(key)
+        return self._given_values.get(key)
 
     # ------------------------------------------------------------------ soft limits
     def op_getSoftLimitJoint(self) -> Answer:
         pairs = self._given('soft_limit')
         if pairs is None:
             pairs = [(self._from_config(hi * s), self._from_config(lo * s))
-                     for (lo, hi), s in zip(self._current.soft_limit_joint, self.ru.scales)]
+                     for (lo, hi), s in zip(self._current.joint_soft_limits, self.ru.scales)]
         return Answer(values={'soft_limit': [Limit(hi, lo) for hi, lo in pairs]})
 
     def op_setSoftLimitJoint(self, soft_limit: Sequence[Limit]) -> Answer:
@@ -188,7 +133,7 @@ class SettingsOps:
                            f'it inside first')
         if reasons:
             raise ActValueError('; '.join(reasons))
-        self._replace(soft_limit_joint=new,
+        self._replace(joint_soft_limits=new,
                       given={'soft_limit': [(float(lim.upper), float(lim.lower))
                                             for lim in soft_limit]})
         return Answer('joint soft limits set')
@@ -198,7 +143,7 @@ class SettingsOps:
         if pairs is None:
             L = self.units.length
             pairs = [(self._from_config(hi * L), self._from_config(lo * L))
-                     for lo, hi in self._current.soft_limit_cart]
+                     for lo, hi in self._current.cart_soft_limits]
         return Answer(values={f'{a}_limit': Limit(hi, lo) for a, (hi, lo) in zip('xyz', pairs)})
 
     def op_setSoftLimitCartesian(self, x_limit: Limit, y_limit: Limit, z_limit: Limit) -> Answer:
@@ -213,7 +158,7 @@ class SettingsOps:
             reasons = self._outside_box(self._measured_tcp(), new, 'now, outside the new limit')
         if reasons:
             raise ActValueError('; '.join(reasons))
-        self._replace(soft_limit_cart=new,
+        self._replace(cart_soft_limits=new,
                       given={'cart_limit': [(float(lim.upper), float(lim.lower))
                                             for lim in (x_limit, y_limit, z_limit)]})
         return Answer('Cartesian soft limits set')
@@ -246,7 +191,7 @@ class SettingsOps:
                           field: T}
                 tcp = self._fk(self._measured_q(), frames['robot_in_base'],
                                frames['tcp_in_flange'])
-                reasons = self._outside_box(tcp, cur.soft_limit_cart,
+                reasons = self._outside_box(tcp, cur.cart_soft_limits,
                                             f'with this {what}, outside the Cartesian soft limit')
                 if reasons:
                     raise ActValueError('; '.join(reasons) + ' (see setSoftLimitCartesian)')
@@ -269,7 +214,7 @@ class SettingsOps:
     def op_getMaxSpeedCartesian(self) -> Answer:
         given = self._given('max_speed_cart')
         if given is None:
-            v, w = self._current.max_speed_cart
+            v, w = self._current.cart_max_speed
             given = (self._from_config(v * self.units.length),
                      self._from_config(w * self.units.angle))
         return Answer(values={'speed': CartSpeed(*given)})
@@ -283,7 +228,7 @@ class SettingsOps:
                                     f'{self.units.angle_name}/s', upper=wmax * A)
         if reasons:
             raise ActValueError('; '.join(reasons) + ' (the upper bounds are the model values)')
-        self._replace(max_speed_cart=(speed.translation / L, speed.rotation / A),
+        self._replace(cart_max_speed=(speed.translation / L, speed.rotation / A),
                       given={'max_speed_cart': (float(speed.translation),
                                                 float(speed.rotation))})
         return Answer('maximum Cartesian speed set')
@@ -291,7 +236,7 @@ class SettingsOps:
     def op_getMaxSpeedJoint(self) -> Answer:
         given = self._given('max_speed_joint')
         return Answer(values={'speed': list(given) if given is not None else [
-            self._from_config(v) for v in self.ru.joints_from_si(self._current.max_speed_joint)]})
+            self._from_config(v) for v in self.ru.joints_from_si(self._current.joint_max_speed)]})
 
     def op_setMaxSpeedJoint(self, speed: Sequence[float]) -> Answer:
         ru = self.ru
@@ -304,30 +249,30 @@ class SettingsOps:
                                         f'{ru.unit_names[i]}/s', upper=model[i])
         if reasons:
             raise ActValueError('; '.join(reasons) + ' (the upper bounds are the model values)')
-        self._replace(max_speed_joint=ru.joints_to_si(speed),
+        self._replace(joint_max_speed=ru.joints_to_si(speed),
                       given={'max_speed_joint': [float(v) for v in speed]})
         return Answer('maximum joint speeds set')
 
     def op_setSpeedCartesian(self, spd_ratio: int) -> Answer:
-        return self._set_ratio('speed_ratio_cart', spd_ratio, 'Cartesian')
+        return self._set_ratio('cart_speed_ratio', spd_ratio, 'Cartesian')
 
     def op_setSpeedJoint(self, spd_ratio: int) -> Answer:
-        return self._set_ratio('speed_ratio_joint', spd_ratio, 'joint')
+        return self._set_ratio('joint_speed_ratio', spd_ratio, 'joint')
 
     def _set_ratio(self, field: str, spd_ratio, what: str) -> Answer:
         reasons = ratio_reasons('spd_ratio', spd_ratio)
         if reasons:
             raise ActValueError(reasons[0])
-        change: dict[str, Any] = {field: int(spd_ratio)}
+        change: dict[str, Any] = {field: int(spd_ratio) / _PERCENT}
         self._replace(**change)
         return Answer(f'{what} speed ratio {spd_ratio} %')
 
     # ------------------------------------------------------------------ accel times
     def op_getMinAccelTimeCartesian(self) -> Answer:
-        return Answer(values={'acl_time': self._current.min_accel_time_cart})
+        return Answer(values={'acl_time': self._current.cart_min_accel_time})
 
     def op_getMinAccelTimeJoint(self) -> Answer:
-        return Answer(values={'acl_time': self._current.min_accel_time_joint})
+        return Answer(values={'acl_time': self._current.joint_min_accel_time})
 
     def op_setMinAccelTimeCartesian(self, acl_time: float) -> Answer:
         return self._set_min_accel('cart', acl_time, self.cfg.min_accel_time_cartesian)
@@ -342,9 +287,9 @@ class SettingsOps:
             raise ActValueError('; '.join(reasons) + f' (the model minimum is {model_min:g} s)')
         comment = f'minimum {which} accel time set'
         with self._lock:
-            changes: dict[str, Any] = {f'min_accel_time_{which}': float(acl_time)}
-            if getattr(self._current, f'accel_time_{which}') < acl_time:
-                changes[f'accel_time_{which}'] = float(acl_time)
+            changes: dict[str, Any] = {f'{which}_min_accel_time': float(acl_time)}
+            if getattr(self._current, f'{which}_accel_time') < acl_time:
+                changes[f'{which}_accel_time'] = float(acl_time)
                 comment += f'; the accel time was raised to {acl_time:g} s'
             self._replace(**changes)
         return Answer(comment)
@@ -356,18 +301,18 @@ class SettingsOps:
         return self._set_accel('joint', acl_time, 'setMinAccelTimeJoint')
 
     def _set_accel(self, which: str, acl_time, min_op: str) -> Answer:
-        lo = getattr(self._current, f'min_accel_time_{which}')
+        lo = getattr(self._current, f'{which}_min_accel_time')
         reasons = positive_reasons('acl_time', acl_time, 's', lower=lo, upper=ACCEL_TIME_MAX_S)
         if reasons:
             raise ActValueError('; '.join(reasons) + f' (the minimum is set by {min_op})')
-        change: dict[str, Any] = {f'accel_time_{which}': float(acl_time)}
+        change: dict[str, Any] = {f'{which}_accel_time': float(acl_time)}
         self._replace(**change)
         return Answer(f'{which} accel time set')
 
     # ------------------------------------------------------------------ home
     def op_setHome(self, joint_point: Sequence[float]) -> Answer:
         ru = self.ru
-        lim = ru.limits_to_act(self._current.soft_limit_joint)
+        lim = ru.limits_to_act(self._current.joint_soft_limits)
         reasons = joint_vector_reasons('joint_point', joint_point, ru.names, ru.unit_names,
                                        limits=lim)
         if reasons:

@@ -139,7 +139,7 @@ class IkSolver:
         # struct_flag -> (want, swivel free, mask), validated once
         self._flags: dict[int, tuple[int, bool, int]] = {}
         kinds = cfg.joint_kinds
-        self.soft_limits = JointLimits(cfg.soft_limits, cfg.joint_names,
+        self.soft_limits = JointLimits(cfg.joint_soft_limits, cfg.joint_names,
                                        units.joint_scales(kinds), units.joint_unit_names(kinds))
         if spec.kind == 'cartesian':
             g = model.geometry

@@ -46,7 +46,7 @@ class MotionPlanner:
         units = Units('mm_deg')        # the planner's messages are in mm and deg
         kinds = cfg.joint_kinds
         # the joints' names and units; the limit values come with each plan's settings
-        joints = JointLimits(cfg.soft_limits, cfg.joint_names, units.joint_scales(kinds),
+        joints = JointLimits(cfg.joint_soft_limits, cfg.joint_names, units.joint_scales(kinds),
                              units.joint_unit_names(kinds))
         #: the joints' names and message units (mm, deg) for every planning message
         self.joint_limits = joints

@@ -1,9 +1,14 @@
-"""The planner's settings: speeds, accel times, jerks, soft limits and frames of one plan (SI).
+"""The settings of one robot: speeds, accel times, jerks, soft limits, frames and home (SI).
 
-:class:`MotionSettings` is what a plan is computed from.  The core builds one from its frozen
-settings for every motion (:meth:`act_interface.core.settings.CoreSettings.for_planner`);
-tests and benchmarks start from :meth:`MotionSettings.from_config`.  The checks of the values
-a motion type needs (ratio, accel time, positive speeds) and the limits they give are here.
+:class:`MotionSettings` is the one settings type: what the ACT set* operations configure and
+what a plan is computed from.  It is frozen: the core's setters
+(:class:`act_interface.core.settings.SettingsOps`) build a new value with
+``dataclasses.replace`` and hand the value in force to the planner as it is.  Everything is
+SI; speed ratios are fractions (0..1), percent exists only in the ACT operations.  The ACT
+values a setter was given (for getters that read back exactly, spec sec. 9) are the core's
+business and are kept beside this value, not in it; ``home`` is a field (SI, like the rest).
+The checks of the values a motion type needs (ratio, accel time, positive speeds) and the
+limits they give are here.
 """
 
 from __future__ import annotations
@@ -55,53 +60,73 @@ def _check_accel_time(t: float, t_min: float, what: str, op: str) -> float:
     return t
 
 
-@dataclass
-class MotionSettings:
-    """What the ACT set* operations configure, SI.
+def _frozen_array(values: npt.ArrayLike) -> FloatArray:
+    """A read-only float copy of ``values`` (the settings are shared, never changed)."""
+    arr = np.array(values, dtype=float)
+    arr.setflags(write=False)
+    return arr
 
-    Ratios are fractions (0..1; the ACT % / 100).  Accel times are the time to reach the
-    commanded speed from rest (the decel time is the same).  ``joint_soft_limits`` and
-    ``cart_soft_limits`` are the limits a plan keeps; for a motion that starts outside them
-    (limit recovery, :meth:`recovering_from`) they are widened to the start and
-    ``*_configured`` hold the limits as set, which the errors name.
+
+@dataclass(frozen=True)
+class MotionSettings:
+    """What the ACT set* operations configure, SI; replaced, never changed.
+
+    Ratios are fractions (0..1; the ACT % / 100; 0 on start, which refuses motion).  Accel
+    times are the time to reach the commanded speed from rest (the decel time is the same).
+    ``joint_soft_limits`` and ``cart_soft_limits`` are the limits a plan keeps; for a motion
+    that starts outside them (limit recovery, :meth:`recovering_from`) they are widened to the
+    start and ``*_configured`` hold the limits as set, which the errors name.
     """
 
-    joint_max_speed: np.ndarray
-    joint_speed_ratio: float
-    joint_accel_time: float
-    joint_min_accel_time: float
-    joint_max_jerk: np.ndarray
-    cart_max_speed: tuple[float, float]
-    cart_speed_ratio: float
-    cart_accel_time: float
-    cart_min_accel_time: float
-    cart_max_jerk: tuple[float, float]
-    joint_soft_limits: np.ndarray
-    cart_soft_limits: np.ndarray
-    robot_in_base: np.ndarray = field(default_factory=lambda: np.eye(4))
-    tcp_in_flange: np.ndarray = field(default_factory=lambda: np.eye(4))
-    joint_soft_limits_configured: np.ndarray | None = None
-    cart_soft_limits_configured: np.ndarray | None = None
+    joint_max_speed: FloatArray           # (n,) rad/s | m/s
+    joint_speed_ratio: float              # 0..1
+    joint_accel_time: float               # s
+    joint_min_accel_time: float           # s
+    joint_max_jerk: FloatArray            # (n,) rad/s^3 | m/s^3
+    cart_max_speed: tuple[float, float]   # m/s, rad/s
+    cart_speed_ratio: float               # 0..1
+    cart_accel_time: float                # s
+    cart_min_accel_time: float            # s
+    cart_max_jerk: tuple[float, float]    # m/s^3, rad/s^3
+    joint_soft_limits: FloatArray         # (n, 2) lower, upper
+    cart_soft_limits: FloatArray          # (3, 2) x, y, z lower, upper (robot frame, m)
+    home: FloatArray                      # (n,): the joints goHome moves to
+    robot_in_base: FloatArray = field(default_factory=lambda: np.eye(4))   # the base offset
+    tcp_in_flange: FloatArray = field(default_factory=lambda: np.eye(4))   # the control point
+    joint_soft_limits_configured: FloatArray | None = None
+    cart_soft_limits_configured: FloatArray | None = None
+
+    def __post_init__(self) -> None:
+        for name in ('joint_max_speed', 'joint_max_jerk', 'joint_soft_limits',
+                     'cart_soft_limits', 'robot_in_base', 'tcp_in_flange', 'home',
+                     'joint_soft_limits_configured', 'cart_soft_limits_configured'):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, _frozen_array(value))
+        for name in ('cart_max_speed', 'cart_max_jerk'):
+            trans, rot = getattr(self, name)
+            object.__setattr__(self, name, (float(trans), float(rot)))
 
     @classmethod
     def from_config(cls, cfg: RobotConfig, joint_speed_ratio: float = 0.0,
                     cart_speed_ratio: float = 0.0) -> MotionSettings:
-        """The settings of a freshly started robot (ratios 0 % as the spec says)."""
-        min_acc = float(max(j.min_accel_time for j in cfg.joints))
+        """The settings of a freshly started robot (ratios 0 % as the spec says; tests and
+        benchmarks pass others, fractions)."""
+        min_acc = cfg.min_accel_time
         return cls(
-            joint_max_speed=np.array([j.max_speed for j in cfg.joints], dtype=float),
+            joint_max_speed=cfg.max_speeds,
             joint_speed_ratio=float(joint_speed_ratio),
             joint_accel_time=min_acc,
             joint_min_accel_time=min_acc,
-            joint_max_jerk=np.array([j.max_jerk for j in cfg.joints], dtype=float),
-            cart_max_speed=(float(cfg.max_speed_cartesian[0]), float(cfg.max_speed_cartesian[1])),
+            joint_max_jerk=cfg.max_jerks,
+            cart_max_speed=cfg.max_speed_cartesian,
             cart_speed_ratio=float(cart_speed_ratio),
             cart_accel_time=float(cfg.min_accel_time_cartesian),
             cart_min_accel_time=float(cfg.min_accel_time_cartesian),
-            cart_max_jerk=(float(cfg.max_jerk_cartesian[0]), float(cfg.max_jerk_cartesian[1])),
-            joint_soft_limits=np.array([[j.soft_lower, j.soft_upper] for j in cfg.joints],
-                                       dtype=float),
-            cart_soft_limits=np.array(cfg.cartesian_soft_limits, dtype=float).copy(),
+            cart_max_jerk=cfg.max_jerk_cartesian,
+            joint_soft_limits=cfg.joint_soft_limits,
+            cart_soft_limits=cfg.cart_soft_limits,
+            home=cfg.home,
         )
 
     # ---- soft limits (the checks themselves: motion/limits.py)

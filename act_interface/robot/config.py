@@ -96,7 +96,7 @@ class RobotConfig:
     max_speed_cartesian: tuple[float, float]
     min_accel_time_cartesian: float
     max_jerk_cartesian: tuple[float, float]
-    cartesian_soft_limits: np.ndarray
+    cart_soft_limits: np.ndarray
     source: str
     #: the user's URDF (``urdf_path`` is the file the engines load: this one, or its
     #: normalised copy with meshes resolved and the tree cut at the base link)
@@ -107,7 +107,7 @@ class RobotConfig:
     disabled_collisions: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
-        for a in (self.home, self.cartesian_soft_limits, self.base_in_root):
+        for a in (self.home, self.cart_soft_limits, self.base_in_root):
             a.setflags(write=False)  # shared by every user of the config: read-only
 
     @property
@@ -119,8 +119,9 @@ class RobotConfig:
         return [j.kind for j in self.joints]
 
     @property
-    def soft_limits(self) -> np.ndarray:
-        """(n, 2) default soft limits [lower, upper], SI."""
+    def joint_soft_limits(self) -> np.ndarray:
+        """(n, 2) default joint soft limits [lower, upper], SI (the YAML's
+        ``joints[i].soft_limits``; the Cartesian box is :attr:`cart_soft_limits`)."""
         return np.array([[j.soft_lower, j.soft_upper] for j in self.joints])
 
     @property

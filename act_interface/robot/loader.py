@@ -326,7 +326,7 @@ def _cartesian(data, chain: list[UrdfJoint], joints: list[JointSpec], r: _Reader
         if a in sl:
             box[k] = np.array(r.pair(sl[a], f'cartesian.soft_limits.{a}')) * M_PER_MM
     return dict(max_speed_cartesian=max_speed, min_accel_time_cartesian=min_acc,
-                max_jerk_cartesian=max_jerk, cartesian_soft_limits=box)
+                max_jerk_cartesian=max_jerk, cart_soft_limits=box)
 
 
 def _gripper(data, arm_names: list[str], tree: UrdfTree, flange: str,

@@ -92,7 +92,7 @@ def config_yaml(cfg: RobotConfig, urdf_text: str, notes: dict[str, str] | None =
     home = ', '.join(_num(_act(v, j.kind)) for v, j in zip(cfg.home, cfg.joints))
     out.append(f'home: [{home}]   # {notes.get("home", "0, or mid-range where 0 is outside")}')
     (tx, rot), (jt, jr) = cfg.max_speed_cartesian, cfg.max_jerk_cartesian
-    box = np.asarray(cfg.cartesian_soft_limits) * MM_PER_M
+    box = np.asarray(cfg.cart_soft_limits) * MM_PER_M
     out += ['cartesian:',
             f'  max_speed: {{translation_mm_s: {_num(tx * MM_PER_M)}, rotation_deg_s: '
             f'{_num(rot * DEG_PER_RAD)}}}   # 0.5 x reach x slowest of J1-J3 (at most 1000), '

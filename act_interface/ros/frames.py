@@ -83,7 +83,8 @@ class FramePublishers:
 
     def update_static(self, wall_ns: int) -> bool:
         """Publish tf_static again if an ACT offset changed since it was last sent."""
-        offsets = (self.core.robot_in_base, self.core.tcp_in_flange)
+        settings = self.core.settings
+        offsets = (settings.robot_in_base, settings.tcp_in_flange)
         if not self.publish_tf or (offsets[0] is self._offsets[0]
                                    and offsets[1] is self._offsets[1]):
             return False

@@ -147,7 +147,7 @@ class LoopPublishers:
         if self.cfg.gripper is not None and len(snap.gripper_q):
             st.gripper_ratio = float(self.cfg.gripper.ratio(float(snap.gripper_q[0])))
         st.car_pos = carpos_msg(core.carpos_of(snap))
-        st.spd_ratio_joint = core.speed_ratio_joint
-        st.spd_ratio_cartesian = core.speed_ratio_cart
+        st.spd_ratio_joint = core.settings_ops.speed_ratio_pct('joint')
+        st.spd_ratio_cartesian = core.settings_ops.speed_ratio_pct('cart')
         st.units = core.units.mode
         return st

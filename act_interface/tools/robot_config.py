@@ -45,7 +45,7 @@ def choose_home(cfg) -> tuple[np.ndarray, str]:
     from act_interface.robot import kind_of
     from act_interface.units import RAD_PER_DEG, REVOLUTE
 
-    lim = cfg.soft_limits
+    lim = cfg.joint_soft_limits
     rng = np.random.default_rng(_SEED)
     step = _HOME_GRID_DEG * RAD_PER_DEG
     rev = np.array([k == REVOLUTE for k in cfg.joint_kinds])
@@ -59,7 +59,7 @@ def choose_home(cfg) -> tuple[np.ndarray, str]:
     scale = np.ones(6)
     free, scores, clear = [], [], []
     with CollisionWorld(cfg, margin_m=_HOME_FLOOR_MARGIN_M) as world:
-        reach = float(np.abs(cfg.cartesian_soft_limits).max())
+        reach = float(np.abs(cfg.cart_soft_limits).max())
         scale[:3] = 1.0 / max(reach, 1e-3)
         for q in cands:
             if world.check(q) is None and _lifted(kin, q):

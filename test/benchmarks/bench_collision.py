@@ -33,7 +33,7 @@ from act_interface.robot import available_configs, load_config  # noqa: E402
 
 
 def paths(cfg):
-    lo, hi = cfg.soft_limits.T
+    lo, hi = cfg.joint_soft_limits.T
     home = np.asarray(cfg.home, float)
     half = np.array([math.pi / 2 if k == 'revolute' else 0.1 for k in cfg.joint_kinds])
     j1 = np.zeros_like(home)
@@ -60,7 +60,7 @@ def main(argv=None) -> int:
     for name in available_configs():
         cfg = load_config(name)
         with CollisionWorld(cfg) as world:
-            lim = cfg.soft_limits
+            lim = cfg.joint_soft_limits
             qs = np.random.default_rng(0).uniform(lim[:, 0], lim[:, 1], size=(4000, cfg.axis_num))
             _, t = timed(lambda qs=qs: [world.check(q) for q in qs], args.repeat)
             rate = len(qs) / t

@@ -55,7 +55,7 @@ def _ok(k, q, T, lim):
 
 
 def run_ik(k, targets, seed_q, flag, elbows=None):
-    lim = k.cfg.soft_limits
+    lim = k.cfg.joint_soft_limits
     times, cpu = np.empty(len(targets)), np.empty(len(targets))
     ok = 0
     for i, T in enumerate(targets):
@@ -99,7 +99,7 @@ class TracIk:
         self.solver = pytracik.TRAC_IK(cfg.base_link, cfg.flange_link,
                                        pathlib.Path(cfg.urdf_path).read_text(), 0.005, 1e-5,
                                        pytracik.SolveType.Speed)
-        lim = cfg.soft_limits
+        lim = cfg.joint_soft_limits
         pytracik.set_joint_limits(self.solver, lim[:, 0].copy(), lim[:, 1].copy())
 
     def __call__(self, T, seed):
@@ -114,7 +114,7 @@ class TracIk:
 def run_side_by_side(k, targets, seed_q, flag, n_trac):
     """Ours and TRAC-IK on the same poses, alternating pose by pose, so that both see the
     same load of the shared machine: ``((success, times), (success, times))``."""
-    lim = k.cfg.soft_limits
+    lim = k.cfg.joint_soft_limits
     trac = TracIk(k) if n_trac else None
     seed = np.asarray(seed_q, dtype=float)
     ours_t, ours_c = np.empty(len(targets)), np.empty(len(targets))
@@ -138,7 +138,7 @@ def run_side_by_side(k, targets, seed_q, flag, n_trac):
 
 def run_track(k, rng, paths=40, steps=50, step_m=0.001):
     """ik_track along straight 50 mm lines from random configurations, 1 mm per call."""
-    lim = k.cfg.soft_limits
+    lim = k.cfg.joint_soft_limits
     span = lim[:, 1] - lim[:, 0]
     times, cpu, ok = [], [], 0
     for _ in range(paths):
@@ -185,7 +185,7 @@ def main():
     for name in a.robots:
         k = Kinematics(config_of(name))
         solvers[name] = k.solver_name
-        lim = k.cfg.soft_limits
+        lim = k.cfg.joint_soft_limits
         rng = np.random.default_rng(a.seed)
         qs = rng.uniform(lim[:, 0], lim[:, 1], size=(a.n, k.n))
         targets = [k.tcp_in_robot(q) for q in qs]

@@ -45,7 +45,7 @@ def bench(arm: str, folder: pathlib.Path, repeat: int, baseline_repeat: int) -> 
     cfg = load_config(str(generated_yaml(arm, folder)))
     planner = MotionPlanner(Kinematics(cfg), cfg)
     settings = MotionSettings.from_config(cfg, joint_speed_ratio=0.5, cart_speed_ratio=0.5)
-    lim = cfg.soft_limits
+    lim = cfg.joint_soft_limits
     rng = np.random.default_rng(7)
     with CollisionWorld(cfg) as world, CollisionWorld(cfg, mesh_hulls=False) as triangles:
         check = CollisionCheck(world, planner.joint_limits)

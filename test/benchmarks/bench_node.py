@@ -897,9 +897,10 @@ def ptp_bound(q0, q1, v, a, j) -> tuple[float, float]:
 
 
 def path_bound(L, phi, core, keep_rotation) -> float:
-    vt = core.max_speed_cart[0] * core.speed_ratio_cart / 100.0
-    vr = core.max_speed_cart[1] * core.speed_ratio_cart / 100.0
-    tau = core.accel_time_cart
+    settings = core.settings
+    vt = settings.cart_max_speed[0] * settings.cart_speed_ratio
+    vr = settings.cart_max_speed[1] * settings.cart_speed_ratio
+    tau = settings.cart_accel_time
     jt, jr = core.cfg.max_jerk_cartesian
     cands = [(vt / L, vt / tau / L, jt / L)] if L > 1e-9 else []
     if keep_rotation and phi > 1e-9:
@@ -1077,17 +1078,18 @@ def bench_accuracy(table, quick):
         try:
             c, kin, cfg = r.core, r.kin, r.cfg
             q_home = np.array(cfg.home, float)
-            fk = (lambda q, kin=kin, c=c: kin.tcp_in_robot(q, c.robot_in_base, c.tcp_in_flange))
+            fk = (lambda q, kin=kin, c=c: kin.tcp_in_robot(
+                q, c.settings.robot_in_base, c.settings.tcp_in_flange))
             # PTP joint move (every kind): half-way towards the farther soft limit, joint units
-            lim = cfg.soft_limits
+            lim = cfg.joint_soft_limits
             up, down = lim[:, 1] - q_home, q_home - lim[:, 0]
             q1 = q_home + np.where(up > down, 0.4 * up, -0.4 * down)
             r.settle(0.2)
             code, cm, n, qc, qm = r.run('movePTPJointAbs', joint_points=c.joints_from_si(q1))
             r.settle(0.3)
             m = r.motions[-1]
-            v = c.max_speed_joint * c.speed_ratio_joint / 100.0
-            a = v / c.accel_time_joint
+            v = c.settings.joint_max_speed * c.settings.joint_speed_ratio
+            a = v / c.settings.joint_accel_time
             jk = np.array([j.max_jerk for j in cfg.joints])
             tb, alone = ptp_bound(q_home, q1, v, a, jk)
             scale = np.array([180 / math.pi if j.kind == 'revolute' else 1000.0
@@ -1158,10 +1160,10 @@ def bench_accuracy(table, quick):
                 phi = m.info.get('angle_rad', 0.0)
                 keep_rot = not name.startswith('cartesian')
                 tb = path_bound(L, phi, c, keep_rot)
-                vt = c.max_speed_cart[0] * c.speed_ratio_cart / 100.0
-                vr = c.max_speed_cart[1] * c.speed_ratio_cart / 100.0
+                vt = c.settings.cart_max_speed[0] * c.settings.cart_speed_ratio
+                vr = c.settings.cart_max_speed[1] * c.settings.cart_speed_ratio
                 V = min([vt / L] + ([vr / phi] if keep_rot and phi > 1e-9 else []))
-                A = V / c.accel_time_cart
+                A = V / c.settings.cart_accel_time
                 jv, ja, _jj = m.joint_limits
                 tt = topp_bound(m.path, V, A, np.asarray(jv), np.asarray(ja))
                 opt_rows.append((name, kind, n * c.cycle_s, m.duration, max(tb, tt), tb,

@@ -46,7 +46,7 @@ def min_jerk(q0, q1, T, dt):
 
 def setpoints(cfg, dt, cycles):
     """Full-speed moves home -> half-way to the soft limits -> home, repeated to ``cycles``."""
-    lim = cfg.soft_limits
+    lim = cfg.joint_soft_limits
     q0 = np.asarray(cfg.home, float)
     up, down = lim[:, 1] - q0, q0 - lim[:, 0]
     q1 = q0 + np.where(up > down, 0.5 * up, -0.5 * down)
@@ -128,7 +128,7 @@ def executor_tracking(cfgs):
         ex = MotionExecutor(cfg, cfg.queue_depth)
         g = cfg.gripper.open if cfg.gripper else None
         ex.reset(cfg.home, g)
-        lim = cfg.soft_limits
+        lim = cfg.joint_soft_limits
         q0 = np.asarray(cfg.home, float)
         up, down = lim[:, 1] - q0, q0 - lim[:, 0]
         q1 = q0 + np.where(up > down, 0.5 * up, -0.5 * down)
