@@ -116,7 +116,7 @@ def disabled_pairs(cfg, tree: UrdfTree, samples: int = SAMPLES,
     with CollisionWorld(cfg, sim_filter=False) as world:
         at_home = _touching(world, cfg.home, None)
         rng = np.random.default_rng(seed)
-        lim = cfg.soft_limits
+        lim = cfg.joint_soft_limits
         g = cfg.gripper
         for _ in range(samples):
             q = rng.uniform(lim[:, 0], lim[:, 1])

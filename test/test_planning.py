@@ -708,9 +708,10 @@ def test_only_the_binding_limit_is_lowered():
 def test_paths_with_base_and_tool_offsets(kind):
     from act_interface import geometry
     r = Robot('articulated_6axis')
-    r.s.robot_in_base = geometry.transform(geometry.rot_z(math.radians(30.0)),
-                                           [0.1, -0.05, 0.02])
-    r.s.tcp_in_flange = geometry.transform(geometry.rot_y(math.radians(20.0)), [0.0, 0.0, 0.08])
+    r.s = dataclasses.replace(
+        r.s, robot_in_base=geometry.transform(geometry.rot_z(math.radians(30.0)),
+                                              [0.1, -0.05, 0.02]),
+        tcp_in_flange=geometry.transform(geometry.rot_y(math.radians(20.0)), [0.0, 0.0, 0.08]))
     q0 = start_q('articulated_6axis')
     T0 = r.tcp(q0)
     if kind == 'linear':
