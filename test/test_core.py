@@ -5,6 +5,7 @@ Expected answers come from the contract (spec sections 5 and 6); poses are check
 PyBullet's own link frames, not with the planner's kinematics.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -234,6 +235,29 @@ def test_settings_round_trip(arm6):
     assert arm6.ok('getHome')['joint_point'][0] == pytest.approx(5.0)
     code, _, _ = arm6.call('setHome', joint_point=[5.0])
     assert code == VALUE_ERR
+
+
+def test_speed_ratios_are_fractions_inside_and_percent_outside(arm6):
+    settings_ops = arm6.core.settings_ops
+    assert arm6.core.settings.joint_speed_ratio == 0.0 == arm6.core.settings.cart_speed_ratio
+    assert settings_ops.speed_ratio_pct('joint') == 0 == settings_ops.speed_ratio_pct('cart')
+    arm6.ok('servoON')
+    code, comment, _ = arm6.call('movePTPJointRel', joint_points=[1.0, 0, 0, 0, 0, 0])
+    assert code == STATUS_ERR and 'setSpeedJoint' in comment     # 0 % at start refuses motion
+    for ratio in (1, 7, 29, 57, 100):
+        arm6.ok('setSpeedJoint', spd_ratio=ratio)
+        arm6.ok('setSpeedCartesian', spd_ratio=101 - ratio)
+        assert arm6.core.settings.joint_speed_ratio == ratio / 100
+        assert arm6.core.settings.cart_speed_ratio == (101 - ratio) / 100
+        assert settings_ops.speed_ratio_pct('joint') == ratio
+        assert settings_ops.speed_ratio_pct('cart') == 101 - ratio
+    # the planner gets the settings in force as they are (no copy with other units)
+    settings = arm6.core.settings
+    assert arm6.core.checks._settings() is settings
+    assert arm6.core._settings_from(arm6.core.snapshot().q) is settings   # inside: no widening
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        settings.joint_speed_ratio = 1.0
+    assert not settings.joint_soft_limits.flags.writeable
 
 
 def test_soft_limits_enforced(arm6):
