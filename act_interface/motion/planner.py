@@ -40,8 +40,8 @@ class MotionPlanner:
         self.units = units or Units('mm_deg')
         kinds = cfg.joint_kinds
         # the joints' names and units; the limit values come with each plan's settings
-        joints = JointLimits(cfg.soft_limits, cfg.joint_names, self.units.joint_scales(kinds),
-                             self.units.joint_unit_names(kinds))
+        joints = JointLimits(cfg.joint_soft_limits, cfg.joint_names,
+                             self.units.joint_scales(kinds), self.units.joint_unit_names(kinds))
         #: the joints' names and message units for every planning message
         self.joint_limits = joints
         self.ptp = PtpPlanner(kin, cfg.axis_num, joints, self.units)
