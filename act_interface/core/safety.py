@@ -38,6 +38,10 @@ from act_interface.robot import KindSpec
 if TYPE_CHECKING:
     from act_interface.backend import Backend
 
+#: A contact pair counts as still touching this many check cycles after it was last seen
+#: (0.2 s at 4 ms): clearAlarms acknowledges it, and it alarms again only once apart that long.
+CONTACT_MEMORY_CYCLES = 50
+
 __all__ = ['SafetyMonitor']
 
 
@@ -60,6 +64,10 @@ class SafetyMonitor:
         self.tracking_limit = np.array([TRACKING_LIMIT[k] for k in kinds])
         self._acked_contacts: set = set()
         self._contact_keys: set = set()
+        # contact pair -> the check cycle it was last seen in: a pair resting on the floor
+        # flickers in and out of contact from one cycle to the next
+        self._last_seen: dict = {}
+        self._cycle = 0
         self._limit_ack = False
         # (settings, JointLimits, CartesianBox) cache
         self._limits: tuple[object, JointLimits | None, CartesianBox | None] = (None, None, None)
@@ -81,7 +89,8 @@ class SafetyMonitor:
             may match (``(k, n)``: a lagging backend's tracking window).
         """
         contacts = backend.contacts()
-        if contacts or self._contact_keys:   # (no contact now nor before: nothing changes)
+        self._cycle += 1
+        if contacts or self._last_seen:   # (no contact now nor lately: nothing changes)
             self._check_contacts(contacts)
         if backend.emergency_stop_active and ALARM_EMERGENCY_STOP not in alarms:
             self._raise(ALARM_EMERGENCY_STOP, FAULT, 'emergency stop')
@@ -94,10 +103,16 @@ class SafetyMonitor:
     def _check_contacts(self, contacts) -> None:
         keys = {(c.kind, c.link_a, c.link_b) for c in contacts}
         with self._lock:
-            # Contacts acknowledged by clearAlarms may persist while the arm moves away;
-            # only a new touching pair raises the alarm again.
-            self._acked_contacts &= keys
-            self._contact_keys = keys
+            for key in keys:
+                self._last_seen[key] = self._cycle
+            recent = {key for key, seen in self._last_seen.items()
+                      if self._cycle - seen < CONTACT_MEMORY_CYCLES}
+            self._last_seen = {key: self._last_seen[key] for key in recent}
+            # Contacts acknowledged by clearAlarms may persist (or flicker) while the arm
+            # moves away; only a new touching pair, or one apart for a while, raises the
+            # alarm again.
+            self._acked_contacts &= recent
+            self._contact_keys = recent
             new = [c for c in contacts if (c.kind, c.link_a, c.link_b) not in self._acked_contacts]
         if new:
             self._raise(ALARM_COLLISION, FAULT,

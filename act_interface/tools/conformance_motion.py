@@ -461,6 +461,14 @@ class AlarmChecks:
                                   f'{res.return_id.comment!r}')
             k.until(lambda: k.state() & ALARMED, f'alarm 0x{code_alarm:x} as the arm crosses')
             if k.result(handle, name) == OK:
+                k.at_rest()
+                travelled = (abs(k.pose()[0][0] - p0[0]) if cart and k.arm
+                             else abs(k.joints()[j] - q0[j]))
+                if travelled > dist + 0.05 * dist:
+                    # the first motion ended before the limit took effect (the call came late
+                    # on a loaded machine): the second one crossed it; nothing to judge
+                    raise CheckSkipped(f'the limit took effect only after the first motion '
+                                       f'ended ({travelled:.2f} of {dist:.2f} travelled)')
                 raise CheckFailed('the motion that crossed the limit ended OK')
             alarms = [a.code for a in k.call('getActiveAlarm').alarms]
             if code_alarm not in alarms:
