@@ -34,10 +34,12 @@ def ros():
     spin.start()
     yield server, client
     ex.shutdown()
+    # the spin thread first: a node destroyed while it still waits frees the action client
+    # under it ("action client pointer is invalid", seen in CI)
+    spin.join(timeout=5)
     server.destroy_node()
     client.destroy_node()
     rclpy.try_shutdown(context=ctx)
-    spin.join(timeout=5)
 
 
 def test_environment_is_loopback(ros_domain_id):
