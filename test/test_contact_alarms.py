@@ -5,11 +5,10 @@ The safety monitor of a real core, fed the contacts the test wants."""
 
 from dataclasses import dataclass
 
+from safety_helpers import fresh_monitor
+
 from act_interface.codes import ALARM_COLLISION
-from act_interface.core import ActCore
 from act_interface.core.safety import CONTACT_MEMORY_CYCLES
-from act_interface.robot import load_config
-from act_interface.sim import Simulation
 
 
 @dataclass(frozen=True)
@@ -35,14 +34,7 @@ class _Contacts:
 
 
 def test_a_flickering_contact_stays_acknowledged_a_new_one_alarms():
-    cfg = load_config('articulated_6axis')
-    sim = Simulation(cfg)
-    core = ActCore(cfg, sim, collision_check=False)
-    try:
-        snap = core.step()
-        raised = []
-        monitor = type(core.safety)(core.ru, core.kin.spec,
-                                    lambda code, kind, text: raised.append(code), core._lock)
+    with fresh_monitor() as (core, sim, snap, monitor, raised):
         backend = _Contacts()
         finger = _Contact('floor', 'gripper_finger', 'floor')
         other = _Contact('floor', 'link5', 'floor')
@@ -68,5 +60,4 @@ def test_a_flickering_contact_stays_acknowledged_a_new_one_alarms():
             cycle()
         cycle(finger)               # ...then touching again is a new collision
         assert raised == [ALARM_COLLISION]
-    finally:
-        sim.close()
+

@@ -190,14 +190,9 @@ def test_an_acknowledged_limit_alarm_stays_acknowledged_in_the_margin_band():
     only after the arm was back inside the limit itself.  The safety monitor of a real core,
     fed measured states that sit exactly where the test wants them."""
     import dataclasses
-    cfg = load_config('articulated_6axis')
-    sim = Simulation(cfg)
-    core = ActCore(cfg, sim, collision_check=False)
-    try:
-        snap0 = core.step()
-        raised = []
-        monitor = type(core.safety)(core.ru, core.kin.spec,
-                                    lambda code, kind, text: raised.append(code), core._lock)
+
+    from safety_helpers import fresh_monitor
+    with fresh_monitor() as (core, sim, snap0, monitor, raised):
         settings = core.settings
         limits = np.array(settings.joint_soft_limits)
         limits[0, 1] = snap0.q[0]                       # J1's upper limit where it stands
@@ -219,5 +214,4 @@ def test_an_acknowledged_limit_alarm_stays_acknowledged_in_the_margin_band():
         measure(-0.1)                                    # back inside the limit
         measure(0.51)                                    # a new crossing: the alarm again
         assert raised == [ALARM_JOINT_SOFT_LIMIT]
-    finally:
-        sim.close()
+
