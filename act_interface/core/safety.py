@@ -63,7 +63,6 @@ class SafetyMonitor:
         self.limit_margin = np.array([SOFT_LIMIT_MARGIN[k] for k in kinds])
         self.tracking_limit = np.array([TRACKING_LIMIT[k] for k in kinds])
         self._acked_contacts: set = set()
-        self._contact_keys: set = set()
         # contact pair -> the check cycle it was last seen in: a pair resting on the floor
         # flickers in and out of contact from one cycle to the next
         self._last_seen: dict = {}
@@ -112,7 +111,6 @@ class SafetyMonitor:
             # moves away; only a new touching pair, or one apart for a while, raises the
             # alarm again.
             self._acked_contacts &= recent
-            self._contact_keys = recent
             new = [c for c in contacts if (c.kind, c.link_a, c.link_b) not in self._acked_contacts]
         if new:
             self._raise(ALARM_COLLISION, FAULT,
@@ -185,4 +183,4 @@ class SafetyMonitor:
             self._limit_ack = True  # until the arm is back inside its limits
         if ALARM_COLLISION not in alarms:
             # The collision is over once the arm stood still; the user may move it away.
-            self._acked_contacts = set(self._contact_keys)
+            self._acked_contacts = set(self._last_seen)   # touching, or lately
