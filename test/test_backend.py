@@ -342,6 +342,30 @@ def test_a_refused_goal_ends_the_motion_ng_with_the_controllers_reason():
         r.close()
 
 
+def test_a_goal_after_a_stall_of_the_loop_is_stamped_on_the_controllers_clock_now():
+    """The node's loop stalls 0.6 s (it drops that time) just before a motion starts: the
+    goal's time 0 is the controller's clock now, not the readings of before the stall (they
+    would place its start 0.6 s in the past: a controller jumps there, or refuses)."""
+    r = Rig(mode='goal')
+    sent = []
+    send_goal = r.ctl.send_goal
+
+    def capture(serial, stamp_ns, *rest):
+        sent.append((stamp_ns, r.ctl.now_ns()))
+        send_goal(serial, stamp_ns, *rest)
+    r.ctl.send_goal = capture
+    try:
+        for _ in range(int(round(0.6 / r.cfg.cmd_cycle_s))):
+            r.ctl.step()            # the controller and its clock run on, our loop does not
+        ans = r.ok('movePTPJointAbs', joint_points=[20.0, 0.0, 0.0, 0.0, 30.0, 0.0])
+        r.run(ans.record)
+        assert ans.record.code == OK, ans.record.comment
+        stamp_ns, sent_at_ns = sent[0]
+        assert sent_at_ns <= stamp_ns <= sent_at_ns + 50_000_000, (stamp_ns - sent_at_ns) * 1e-9
+    finally:
+        r.close()
+
+
 def test_a_missing_controller_is_an_alarm_after_the_start_grace():
     cfg = load_config('articulated_6axis')
     ctl = SimController(cfg)

@@ -5,6 +5,8 @@ replaced; pause, cancel and stop around a replacement; stamped trajectories on t
 clock; query_state's sampling.  The core and the real simulation, stepped by the test.
 """
 
+import re
+
 import numpy as np
 import pytest
 from trajectory_helpers import collision_free, curve_distance
@@ -258,6 +260,19 @@ def test_a_stamped_trajectory_reaches_its_first_point_at_stamp_plus_its_time(a):
                          start_stamp_ns=a.now_ns() - 1_000_000_000)
     run = core.follow_joint_trajectory(old)
     assert run.error_code == OLD_HEADER_TIMESTAMP and not run.accepted
+    # one that came 0.4 s late, when its hold at the start had ended: it could only jump
+    # to its path; refused, the message says how late it was taken and received
+    late = TrajectoryGoal(list(cfg.joint_names), [
+        TrajectoryPoint(0.3, q0.tolist(), [0.0] * 6),
+        TrajectoryPoint(0.45, q1.tolist(), [0.0] * 6),
+        TrajectoryPoint(1.0, (q1 + 0.05).tolist(), [0.0] * 6)],
+        start_stamp_ns=a.now_ns() - 400_000_000)
+    run = core.follow_joint_trajectory(late)
+    assert run.error_code == INVALID_GOAL and not run.accepted
+    taken = re.search(r'taken over ([0-9.]+) s after its header.stamp; received \+([0-9.]+) s '
+                      r'after it\)$', run.error_string)
+    assert 'above its limit' in run.error_string and taken, run.error_string
+    assert 0.4 <= float(taken.group(1)) < 0.45 and float(taken.group(2)) == pytest.approx(0.4)
 
 
 def test_a_stamp_after_the_clock_jumped_mid_motion_is_on_the_new_clock(a):

@@ -74,6 +74,10 @@ STAMP_DELAY_S = 0.02
 #: few, so that a loop that dropped time (fell too far behind) is soon anchored anew (an
 #: anchor of before the drop would stamp the plan in the past; a late one only delays it)
 ANCHOR_CYCLES = 8
+#: a cycle this much later than the least late of the window (s) is a stall: the window
+#: starts anew from it (the node's loop drops what it cannot catch up, over 0.5 s; a stamp
+#: that comes late only delays the arm, one early makes its controller jump or refuse)
+STALL_S = 0.25
 
 #: a hold (stream mode): at rest at the last commanded position this many cycles ahead (the
 #: arm lags its command by a few cycles: it stops where it was commanded to be, not behind)
@@ -349,7 +353,12 @@ class RemoteArm:
         if self._steps % self.check_every == 0:
             self.set_controller_problem(self.transport.controller_problem())
         self._steps += 1
-        self._cycle_clock.append(int(self.now_ns()) - int(round(self._steps * self.dt * 1e9)))
+        reading = int(self.now_ns()) - int(round(self._steps * self.dt * 1e9))
+        if self._cycle_clock and reading - min(self._cycle_clock) > STALL_S * 1e9:
+            # the loop stalled (and may have dropped that time): the readings of before
+            # would anchor the next plan that far in the past, where the arm cannot be
+            self._cycle_clock.clear()
+        self._cycle_clock.append(reading)
         cmd, self._cmd = self._cmd, None
         allowed = (cmd is not None and self._servo and not self._estop
                    and not self.joints.stale_reason(self.now_ns()))

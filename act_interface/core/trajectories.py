@@ -260,11 +260,16 @@ class TrajectoryOps:
         inherit = attempt['inherit']
         settle = g.goal_time_s if source == 'goal' else \
             inherit.settle_s if inherit is not None else 0.0
-        return self.planner.sampled.plan(
-            start, rel, [full(p, q0) for p in g.positions[first:]],
-            [None if v is None else full(v, zero) for v in g.velocities[first:]],
-            [None if a is None else full(a, zero) for a in g.accelerations[first:]],
-            settings, start_tolerance, g.limit_tolerance, settle, tau_s)
+        try:
+            return self.planner.sampled.plan(
+                start, rel, [full(p, q0) for p in g.positions[first:]],
+                [None if v is None else full(v, zero) for v in g.velocities[first:]],
+                [None if a is None else full(a, zero) for a in g.accelerations[first:]],
+                settings, start_tolerance, g.limit_tolerance, settle, tau_s)
+        except errors.ActError as exc:
+            if tau_s > 0.0:     # taken inside its own time: how late it came says why
+                exc.message += f' ({_lateness_text(g, tau_s)})'
+            raise
 
     def _queued(self, g: PreparedGoal, mid: int, motion, rec, attempt: dict,
                 source: str) -> TrajectoryRun:
@@ -428,6 +433,14 @@ class TrajectoryOps:
 
 class _Superseded(Exception):
     """A newer joint_trajectory message came before this one's turn to be planned."""
+
+
+def _lateness_text(goal: PreparedGoal, tau_s: float) -> str:
+    """When a stamped trajectory was taken over, and when it came, after its time 0."""
+    text = f'taken over {tau_s:.3f} s after its header.stamp'
+    if goal.received_ns:
+        text += f'; received {(goal.received_ns - goal.stamp_ns) * 1e-9:+.3f} s after it'
+    return text
 
 
 def _initial_rest_ends_ns(goal: PreparedGoal | None, q_start) -> int | None:

@@ -137,6 +137,7 @@ class PreparedGoal:
     start_tolerance: np.ndarray      # (n,)
     limit_tolerance: float
     notes: list = field(default_factory=list)   # what JTC would log and pass over
+    received_ns: int = 0             # the node's clock when it was checked (0: not known)
 
 
 def _finite(values) -> bool:
@@ -292,4 +293,4 @@ def prepare(goal: TrajectoryGoal, arm: list, kinds: list, gripper: list,
     return PreparedGoal(joints, times, positions, vel, acc, stamp, path, goal_tol,
                         goal_time if goal_time > 0.0 else UNLIMITED_S,
                         np.where(prism, d.start_tolerance_m, d.start_tolerance_rad).astype(float),
-                        float(d.limit_tolerance), notes)
+                        float(d.limit_tolerance), notes, int(now_ns))
