@@ -12,6 +12,9 @@ joint_states lacking a joint is named, a goal the controller refuses ends NG wit
 and one publisher per joint_states topic.
 """
 
+import re
+import time
+
 import numpy as np
 import pytest
 from ros_helpers import WAIT_S, NodeUnderTest, carpos, pose_of, wait_until
@@ -129,6 +132,37 @@ def test_a_goal_the_controller_refuses_ends_ng_with_its_reason(standin6):
         finally:
             wide = [(lv.lower, lv.upper) for lv in lim]
             standin6.call('setSoftLimitJoint', soft_limit=limits(wide))
+    finally:
+        n.close()
+
+
+def test_after_a_stall_of_the_loop_the_next_motion_is_stamped_on_time(standin6):
+    """The ACT node's loop stalls 1.5 s (the core's lock held: the loop waits on it) early in
+    a slow motion, another queued after it (the executor never idle between them).  The loop
+    drops that time (``MAX_CATCH_UP_S``), so the arm, which runs the first goal on the clock,
+    ends it 1.5 s before the executor does.  The next motion starts from rest: its goal is
+    stamped on the clock anew and the arm does it, no alarm.  (Stamped on the time base held
+    from before the stall, it lay 1.5 s in the past, beyond the 1 s hold it starts with: the
+    stand-in refused it, "taken over 1.678 s after its header.stamp".)"""
+    n = _act('articulated_6axis', 'goal')
+    try:
+        n.reset()
+        n.ok('setSpeedJoint', spd_ratio=2)
+        first, second = [30.0, 10.0, 30.0, 0.0, 45.0, 10.0], [0.0, 0.0, 20.0, 0.0, 30.0, 0.0]
+        comment = n.ok('movePTPJointAbs', joint_points=first).return_id.comment
+        # long enough that the second motion comes after the stall
+        assert float(re.search(r'([0-9.]+) s\)', comment).group(1)) > 6.0, comment
+        n.ok('setSpeedJoint', spd_ratio=50)
+        n.ok('movePTPJointAbs', joint_points=second)
+        core = n.node.core
+        wait_until(lambda: core.executor.moving and core.executor.progress > 0.01,
+                   what='the first motion under way')
+        with core._lock:
+            time.sleep(1.5)         # the stall itself (not a wait: nothing to wait for)
+        n.wait_idle()
+        assert not n.ok('getActiveAlarm').alarms, standin6.log()
+        np.testing.assert_allclose(n.joints(), second, atol=1e-3, err_msg=standin6.log())
+        assert n.node.loop_dropped_s >= 1.0       # the stall was dropped
     finally:
         n.close()
 

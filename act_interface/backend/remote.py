@@ -369,6 +369,14 @@ class RemoteArm:
         self._commanding = True
         self._last_q = cmd.q
         seg = cmd.segment
+        if seg is not None and seg.kind != 'gripper' and seg.key != (
+                self._stream_key if self.mode == 'stream' else
+                self._sent.key if self._sent is not None else None) and \
+                seg.law.at(0.0)[1] == 0.0:
+            # a new plan from rest: the arm stands where the last one ended, so there is no
+            # time base to keep, and one held from before would stamp it as late as this
+            # loop runs behind the clock (after a stall: the goal's start would be past)
+            self._anchor = None
         if self.mode == 'stream':
             if seg is None or seg.kind == 'gripper':
                 # the arm stands where the last message brought it to rest, and the controller
