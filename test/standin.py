@@ -32,7 +32,7 @@ GRIPPER_PREFIX = 'gripper_controller'
 
 
 def act_params(namespace: str = '/robot', mode: str = 'stream', timeout_s: float = 2.0,
-               gripper: bool = True, window_s: float = 4.0, lead_s: float = 0.5,
+               gripper: bool = True, window_s: float = 4.0, lead_s: float | None = None,
                every: int = 25, arrival_s: float = 10.0) -> dict:
     """The ACT node's parameters for a ros2_control backend on the stand-in in ``namespace``.
 
@@ -52,7 +52,14 @@ def act_params(namespace: str = '/robot', mode: str = 'stream', timeout_s: float
     deg off every command of a 1 s window, at four busy processes on two cores).  The window
     (``window_s``), the lead and the time to arrive (``arrival_s``) are therefore wide: these
     tests are about the connection; the tracking rule has its own (test_backend.py).
+
+    The lead (default) is 0.5 s in ``stream`` mode, 1 s in ``goal`` mode.  A goal comes once
+    per motion and the stand-in plans it whole; one that comes after the hold it starts with
+    has ended can only jump to its path, and is refused.  Measured at four busy processes:
+    a goal received 0.46 s after its stamp, and taken over 0.57 s after it.
     """
+    if lead_s is None:
+        lead_s = 1.0 if mode == 'goal' else 0.5
     return dict(backend='ros2_control', command_mode=mode,
                 controller_action=f'{namespace}/{ARM_PREFIX}/follow_joint_trajectory',
                 controller_topic=f'{namespace}/{ARM_PREFIX}/joint_trajectory',
