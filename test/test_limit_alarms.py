@@ -67,7 +67,9 @@ def test_a_joint_limit_crossed_during_motion_halts_and_aborts_the_queue(a):
     assert a.client.result(goal, 60.0).result.return_id.id == NG
     a.wait_idle()
     q_halt = a.joints()
-    assert tight[0][1] + 0.5 < q_halt[0] < q0[0] + 17.0       # crossed, halted, not finished
+    # crossed (the alarm comes once measured 0.5 deg beyond: the arm halts there and may
+    # settle back a few micro-degrees), halted, not finished
+    assert tight[0][1] + 0.4 < q_halt[0] < q0[0] + 17.0
     _refused_while_alarmed(a)
     assert a.code('clearAlarms')[0] == OK
     # spec sec. 9: outside the limit, further out is refused, back in is accepted

@@ -327,17 +327,19 @@ def test_a_new_goal_preempts_the_running_one_from_its_state(a, clients):
     fjt, _ = clients
     js = _joint_states(a)
     tr_a = trajectory(a, 17)
+    # B's first point is where A will be 1.5 s after 30 % of its time, its first time 1.5 s
+    # ahead: the arm reaches it from wherever on A it is when B takes over (how far it went
+    # on depends on the machine's load) within the joints' limits (0.5 s ahead did not), and
+    # without a way back along A (one left A's clearance and touched the table).  B is
+    # planned before A starts: planned meanwhile, on a loaded machine A had ended first.
+    q_30 = tr_a.reference(np.array([0.3 * tr_a.duration]))[0][0]
+    q_b0 = _where_a_goes(tr_a, q_30, 1.5)
+    tr_b = collision_free(a.cfg, q_b0, 1018, objects=OBJECTS)   # far seeds: not A's
+    msg_b = goal_message(goal_dict(tr_b, a.cfg.joint_names))
     gh_a = send_goal(fjt, goal_message(goal_dict(tr_a, a.cfg.joint_names)))
     assert gh_a.accepted
     a.wait_progress(0.3)
-    q_now = a.node.core.executor.command()[0]
-    # B's first point is where A will be 1.5 s later, its first time 1.5 s ahead: the arm
-    # reaches it from wherever on A it is when B takes over (how far it went on depends on
-    # the machine's load) within the joints' limits (0.5 s ahead did not), and without a way
-    # back along A (one left A's clearance and touched the table)
-    q_b0 = _where_a_goes(tr_a, q_now, 1.5)
-    tr_b = collision_free(a.cfg, q_b0, 1018, objects=OBJECTS)   # far seeds: not A's
-    gh_b = send_goal(fjt, _later(goal_message(goal_dict(tr_b, a.cfg.joint_names)), 1.5))
+    gh_b = send_goal(fjt, _later(msg_b, 1.5))
     assert gh_b.accepted
     res_a = result_of(gh_a, 30.0)        # JTC: the old goal aborted, "preempted", at once
     assert res_a.status == GoalStatus.STATUS_ABORTED
