@@ -303,7 +303,7 @@ class MotionChecks:
 
     # ------------------------------------------------------------------ queue full
     def _queue_full(self):
-        """Queue a motion and pause it at once (the queue holds: it cannot drain), fill the
+        """Queue a slow motion and pause it at once (the queue holds: it cannot drain), fill the
         queue with short steps back and forth (the queued path stays within one step: all one
         way they could reach a joint limit or the floor), then every motion operation
         answers FULL_MOTION_QUEUE_ERR."""
@@ -312,7 +312,9 @@ class MotionChecks:
         q0 = k.joints()
         try:
             step = np.array(k.small_step(0.01)) * 0.5
-            codes = [k.code('movePTPJointRel', joint_points=step.tolist())]
+            # a long first motion (seconds at 1 %): the pause reaches it while it runs even
+            # on a loaded machine (a short one could end first, and the queue then drained)
+            codes = [k.code('movePTPJointRel', joint_points=k.small_step(SLOW_FRACTION))]
             k.expect(OK, 'pause')
             for i in range(1, 1000):
                 codes.append(k.code('movePTPJointRel',
@@ -445,12 +447,12 @@ class AlarmChecks:
             for _attempt in range(ATTEMPTS):   # the arm moves on while the call travels
                 if cart:
                     new = box0.copy()
-                    new[0, 1 if sign > 0 else 0] = k.pose()[0][0] + sign * ahead
+                    limit = new[0, 1 if sign > 0 else 0] = k.pose()[0][0] + sign * ahead
                     xl, yl, zl = k.limits(new)
                     res = k.call('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
                 else:
                     new = lim0.copy()
-                    new[j, 1 if sign > 0 else 0] = k.joints()[j] + sign * ahead
+                    limit = new[j, 1 if sign > 0 else 0] = k.joints()[j] + sign * ahead
                     res = k.call('setSoftLimitJoint', soft_limit=k.limits(new))
                 if res.return_id.id != VALUE_ERR:
                     break
@@ -464,11 +466,16 @@ class AlarmChecks:
                 k.at_rest()
                 travelled = (abs(k.pose()[0][0] - p0[0]) if cart and k.arm
                              else abs(k.joints()[j] - q0[j]))
-                if travelled > dist + 0.05 * dist:
-                    # the first motion ended before the limit took effect (the call came late
-                    # on a loaded machine): the second one crossed it; nothing to judge
+                start = p0[0] if cart and k.arm else q0[j]
+                # where the first motion ends, past the new limit (< 0: inside it)
+                beyond = sign * (start + sign * dist - limit)
+                if travelled > dist + 0.05 * dist or beyond < 0.05 * dist:
+                    # the first motion ended before the limit took effect, or the limit (set
+                    # late on a loaded machine, ahead of where the arm was then) lies beyond
+                    # its end: the second one crossed it; nothing to judge
                     raise CheckSkipped(f'the limit took effect only after the first motion '
-                                       f'ended ({travelled:.2f} of {dist:.2f} travelled)')
+                                       f'ended ({travelled:.2f} of {dist:.2f} travelled, its end '
+                                       f'{beyond:.2f} past the limit)')
                 raise CheckFailed('the motion that crossed the limit ended OK')
             alarms = [a.code for a in k.call('getActiveAlarm').alarms]
             if code_alarm not in alarms:
