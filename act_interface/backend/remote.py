@@ -369,14 +369,6 @@ class RemoteArm:
         self._commanding = True
         self._last_q = cmd.q
         seg = cmd.segment
-        if seg is not None and seg.kind != 'gripper' and seg.key != (
-                self._stream_key if self.mode == 'stream' else
-                self._sent.key if self._sent is not None else None) and \
-                seg.law.at(0.0)[1] == 0.0:
-            # a new plan from rest: the arm stands where the last one ended, so there is no
-            # time base to keep, and one held from before would stamp it as late as this
-            # loop runs behind the clock (after a stall: the goal's start would be past)
-            self._anchor = None
         if self.mode == 'stream':
             if seg is None or seg.kind == 'gripper':
                 # the arm stands where the last message brought it to rest, and the controller
@@ -386,6 +378,8 @@ class RemoteArm:
                 self._stream_key = None
             elif (self._since_stream + 1 >= self.stream_every
                   or seg.key != self._stream_key):
+                if seg.key != self._stream_key:
+                    self._new_segment(seg)
                 self._since_stream = 0
                 self._stream_key = seg.key
                 self._stream(cmd)
@@ -397,6 +391,14 @@ class RemoteArm:
             self._send_goal(cmd, seg)
         if seg is not None and seg.kind == 'gripper' and self.has_gripper:
             self._gripper(cmd, seg)
+
+    def _new_segment(self, seg) -> None:
+        """Before the first message of a new segment: one that starts from rest takes the
+        time base anew (the arm stands where the last plan ended: nothing to keep in time,
+        and an anchor held from before would stamp it as late as this loop runs behind the
+        clock; after a stall, its start would be past)."""
+        if seg.law.at(0.0)[1] == 0.0:
+            self._anchor = None
 
     def _stamp(self) -> int:
         """This cycle on the controller's clock (ns; 0: unstamped, "when taken").
@@ -450,6 +452,7 @@ class RemoteArm:
         self.stream_messages += 1
 
     def _send_goal(self, cmd: JointCommand, seg) -> None:
+        self._new_segment(seg)
         # every cycle for a short segment, farther apart for a long one (at most
         # MAX_GOAL_POINTS: the controller plans every point), and at the time law's breaks
         step = max(self.dt, seg.remaining_s / MAX_GOAL_POINTS)
