@@ -53,14 +53,16 @@ def act_params(namespace: str = '/robot', mode: str = 'stream', timeout_s: float
     (``window_s``), the lead and the time to arrive (``arrival_s``) are therefore wide: these
     tests are about the connection; the tracking rule has its own (test_backend.py).
 
-    The lead (default) is 0.5 s in ``stream`` mode, 2 s in ``goal`` mode.  A goal comes once
+    The lead (default) is 0.5 s in ``stream`` mode, 1 s in ``goal`` mode.  A goal comes once
     per motion and the stand-in plans it whole; one that comes after the hold it starts with
     has ended can only jump to its path, and is refused.  Measured: at four busy processes a
     goal received 0.46 s after its stamp and taken over 0.57 s after it; in a CI run (the
-    ACT node in the test process beside the kit's clients) one received 1.36 s after it.
+    ACT node in the test process beside the kit's clients) one received 1.36 s after it: the
+    conformance kits in goal mode give 2 s.  (2 s for every goal-mode test raised tracking
+    alarms of about 1 deg on J5 in 3 of 6 runs of the stall test, 1 s in none of 5.)
     """
     if lead_s is None:
-        lead_s = 2.0 if mode == 'goal' else 0.5
+        lead_s = 1.0 if mode == 'goal' else 0.5
     return dict(backend='ros2_control', command_mode=mode,
                 controller_action=f'{namespace}/{ARM_PREFIX}/follow_joint_trajectory',
                 controller_topic=f'{namespace}/{ARM_PREFIX}/joint_trajectory',

@@ -259,7 +259,8 @@ def test_conformance_kit_passes_through_ros2_control(tmp_path, robot, mode):
                     time_scale=TIME_SCALE, params=STANDIN_PARAMS)
     n = None
     try:
-        n = _act(robot, mode, namespace='/kit', **act_params('/kitrobot', mode=mode))
+        n = _act(robot, mode, namespace='/kit',
+                 **act_params('/kitrobot', mode=mode, lead_s=2.0 if mode == 'goal' else None))
         results = Conformance(n.client).run()
         table = format_table(results)
         print(table)
