@@ -29,10 +29,15 @@ __all__ = ['StandIn', 'act_params']
 REPO = pathlib.Path(__file__).resolve().parents[1]
 ARM_PREFIX = 'arm_controller'
 GRIPPER_PREFIX = 'gripper_controller'
+#: the stand-in's max_catch_up_s (s): a trajectory controller samples its trajectory by the
+#: clock, so its arm never runs late behind a stamped plan; a simulation that drops the time
+#: of a stall runs the rest of its goal that late (measured: a goal run over 4 s late, J5
+#: 1.31 deg off every ACT command of a 4 s window, under three CPU hogs)
+CATCH_UP_S = 5.0
 
 
 def act_params(namespace: str = '/robot', mode: str = 'stream', timeout_s: float = 2.0,
-               gripper: bool = True, window_s: float = 4.0, lead_s: float | None = None,
+               gripper: bool = True, window_s: float = 8.0, lead_s: float | None = None,
                every: int = 25, arrival_s: float = 10.0) -> dict:
     """The ACT node's parameters for a ros2_control backend on the stand-in in ``namespace``.
 
@@ -47,11 +52,14 @@ def act_params(namespace: str = '/robot', mode: str = 'stream', timeout_s: float
     over replaces it before it ran).
 
     Both nodes run on the wall clock, each in its own process: on a loaded machine (two cores,
-    other work) either loop stalls and drops the time it cannot catch up (``MAX_CATCH_UP_S``),
+    other work) either loop stalls and drops the time it cannot catch up (``max_catch_up_s``),
     and the stand-in's arm then lags the ACT command by more than a second (measured: 1.1-1.3
     deg off every command of a 1 s window, at four busy processes on two cores).  The window
     (``window_s``), the lead and the time to arrive (``arrival_s``) are therefore wide: these
-    tests are about the connection; the tracking rule has its own (test_backend.py).
+    tests are about the connection; the tracking rule has its own (test_backend.py).  The
+    stand-in catches up stalls of up to :data:`CATCH_UP_S`, and the window is wider still:
+    the ACT node in the test process beside the kit's clients drops time too (measured
+    under four CPU hogs: 4 s of every 5 s), and its arm is then that far ahead of it.
 
     The lead (default) is 0.5 s in ``stream`` mode, 1 s in ``goal`` mode.  A goal comes once
     per motion and the stand-in plans it whole; one that comes after the hold it starts with
@@ -108,7 +116,10 @@ class StandIn:
                 '-r', f'__ns:={self.namespace}', '-p', f'robot:={self.robot}',
                 '-p', f'time_scale:={self.time_scale}',
                 '-p', f'trajectory_controller_prefix:={ARM_PREFIX}',
-                '-p', f'gripper_controller_prefix:={GRIPPER_PREFIX}']
+                '-p', f'gripper_controller_prefix:={GRIPPER_PREFIX}',
+                # a controller samples its trajectory by the clock: after a stall the stand-in
+                # runs the missed cycles rather than run its arm that late behind the command
+                '-p', f'max_catch_up_s:={CATCH_UP_S}']
         for p in self.params:
             args += ['-p', p]
         for r in self.remaps:

@@ -139,7 +139,7 @@ def test_a_goal_the_controller_refuses_ends_ng_with_its_reason(standin6):
 def test_after_a_stall_of_the_loop_the_next_motion_is_stamped_on_time(standin6):
     """The ACT node's loop stalls 1.5 s (the core's lock held: the loop waits on it) early in
     a slow motion, another queued after it (the executor never idle between them).  The loop
-    drops that time (``MAX_CATCH_UP_S``), so the arm, which runs the first goal on the clock,
+    drops that time (``max_catch_up_s``), so the arm, which runs the first goal on the clock,
     ends it 1.5 s before the executor does.  The next motion starts from rest: its goal is
     stamped on the clock anew and the arm does it, no alarm.  (Stamped on the time base held
     from before the stall, it lay 1.5 s in the past, beyond the 1 s hold it starts with: the

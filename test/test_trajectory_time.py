@@ -195,3 +195,29 @@ def test_ros_time_from_someone_elses_clock():
         if clock_node:
             clock_node.destroy_node()
         n.close()
+
+
+@pytest.mark.parametrize('catch_up_s', [30.0, 0.5])
+def test_a_stall_is_caught_up_within_max_catch_up_s_else_dropped(catch_up_s):
+    """On the wall clock the loop's cycles stay on the clock (as a trajectory controller samples
+    by it): a 1.5 s stall (the core's lock held) is run back to back within ``max_catch_up_s``,
+    and dropped beyond it (the cycles then stay that far behind the clock)."""
+    n = NodeUnderTest('articulated_6axis', '/catch_up', time_scale=1.0,
+                      max_catch_up_s=catch_up_s)
+    try:
+        core, node = n.node.core, n.node
+        cycle_s = core.cycle_s
+
+        def behind_s() -> float:    # how far the cycles run behind the wall clock since t0
+            return (time.monotonic() - t0) - (core._cycle - c0) * cycle_s
+        t0, c0 = time.monotonic(), core._cycle
+        with core._lock:
+            time.sleep(1.5)         # the stall itself (not a wait: nothing to wait for)
+        if catch_up_s > 1.5:
+            wait_until(lambda: behind_s() < 0.25, what=lambda: f'caught up ({behind_s():.3f} s)')
+            assert node.loop_dropped_s == 0.0
+        else:
+            wait_until(lambda: node.loop_dropped_s >= 1.0, what='the stall dropped')
+            assert behind_s() > 1.0
+    finally:
+        n.close()

@@ -55,9 +55,8 @@ __all__ = ['ActNode']
 
 #: Samples of the control loop's period kept (a ring), for the loop's statistics.
 LOOP_PERIOD_SAMPLES = 4096
-#: on wall-clock stamps a late control loop runs its missed cycles back to back up to this
-#: far behind (s); beyond it, the time is dropped (a machine that cannot keep the pace)
-MAX_CATCH_UP_S = 0.5
+#: at most one WARN of dropped time this often (s, wall clock)
+DROP_WARN_PERIOD_S = 5.0
 #: How the start message names the node's clock (ros/clock.py).
 CLOCK_WORDS = {'simulated': 'simulated time on /clock', 'ros': 'ROS time (use_sim_time)',
                'wall': 'wall-clock stamps'}
@@ -113,6 +112,7 @@ class ActNode(Node):
         if reasons:
             raise ValueError('; '.join(reasons))
         self.realtime = values['realtime']
+        self.max_catch_up_s = values['max_catch_up_s']
         self.time_scale = values['time_scale']
         self.clock = StampClock(self, simulated=not self.realtime or self.time_scale != 1.0,
                                 cycle_ns=self.cfg.cmd_cycle_ms * 1_000_000,
@@ -171,6 +171,7 @@ class ActNode(Node):
         self.step_times = np.zeros(LOOP_PERIOD_SAMPLES)
         self.loop_count = 0
         self.loop_overruns = 0
+        self._drop_warned = -DROP_WARN_PERIOD_S
         self.loop_dropped_s = 0.0   # wall-clock time the loop dropped (fell too far behind)
         self.frames.start(time.time_ns())
         self._running = True
@@ -278,9 +279,23 @@ class ActNode(Node):
                 if not late:             # a stall (one, however many cycles it costs)
                     self.loop_overruns += 1
                 late = True
-                if not catch_up or delay < -MAX_CATCH_UP_S:
+                if not catch_up or delay < -self.max_catch_up_s:
                     next_t = time.monotonic()  # the time is dropped: do not spiral
                     self.loop_dropped_s += -delay
+                    if catch_up:   # (simulated time: the cycles are the time)
+                        self._warn_dropped(-delay)
+
+    def _warn_dropped(self, dropped_s: float) -> None:
+        """A WARN (at most every DROP_WARN_PERIOD_S) when the loop dropped time: its motions
+        then run that much behind the clock (a trajectory of a client, a stamp)."""
+        now = time.monotonic()
+        if now - self._drop_warned < DROP_WARN_PERIOD_S:
+            return
+        self._drop_warned = now
+        self.get_logger().warning(
+            f'control loop fell {dropped_s:.3f} s behind the clock and dropped that time '
+            f'({self.loop_dropped_s:.3f} s in all): the machine does not keep the pace of '
+            f'{self.cfg.cmd_cycle_s * 1e3:g} ms cycles (lower its load, or raise cmd_cycle_ms)')
 
     def _publish(self, snap, due: dict) -> None:
         """One cycle's topics and action feedback (the loop's step after ``core.step``;

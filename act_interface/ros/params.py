@@ -120,6 +120,10 @@ PARAMETERS = (
     Param('realtime', True, 'pace the control loop by the wall clock (False: as fast as possible)'),
     Param('time_scale', 1.0, 'with realtime: simulated seconds per wall-clock second (tests run '
           'faster than real time with e.g. 4.0)', low=0.1, high=100.0),
+    Param('max_catch_up_s', 0.5, 'on wall-clock stamps: how far behind the clock (s) a late '
+          'control loop runs its missed cycles back to back (its motions stay on the clock, as '
+          'a trajectory controller samples by the clock); beyond it the time is dropped and '
+          'the motions run that much late (a WARN says so)', low=0.0, high=60.0),
     Param('joint_state_rate_hz', 0.0, 'joint_states rate; 0 = every command cycle',
           read_only=False, low=0.0, high=1000.0),
     Param('status_rate_hz', 20.0, 'status topic rate', read_only=False, low=0.1, high=1000.0),
