@@ -6,7 +6,7 @@ ENV := source scripts/env.sh &&
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ACT_INTERFACE_FORCE_LOOPBACK := 1
 
-.PHONY: setup run test test-unit test-fast test-loaded test-repeat bench pictures view view-picture clean
+.PHONY: setup run test test-unit test-fast test-loaded test-repeat test-kit-pairs bench pictures view view-picture clean
 
 setup:
 	bash scripts/setup.sh
@@ -51,6 +51,11 @@ test-loaded: setup
 N ?= 3
 test-repeat: setup
 	$(ENV) python scripts/test_repeat.py -n $(N)
+
+# The ros2_control conformance kit on all four pairs of arm and command mode (make test runs
+# two of them: test_ros2_control.py KIT_PAIRS).
+test-kit-pairs: setup
+	$(ENV) ACT_KIT_ALL_PAIRS=1 python -m pytest test/test_ros2_control.py -k conformance_kit
 
 bench: setup
 	$(ENV) python test/benchmarks/run_all.py

@@ -5,13 +5,15 @@ action and topic, joint_states and a GripperCommand action).
 The ACT node runs in-process with ``backend:=ros2_control``; both run in real time (the wall
 clock: two nodes on simulated time would each keep a clock of their own, which drift apart).
 Checked: moves in both command modes land where the stand-in measures them (its pose equals
-the ACT node's feedback), the conformance kit passes (6- and 7-axis, both modes, ``slow``),
+the ACT node's feedback), the conformance kit passes (6-axis streaming, 7-axis goals, ``slow``;
+all four pairs with ``ACT_KIT_ALL_PAIRS=1``),
 the stand-in killed mid-motion raises alarm 0x404 within ``feedback_timeout_s`` plus one cycle
 (node time), motions answer STATUS_ERR and clearAlarms + servoON work once it is back, a
 joint_states lacking a joint is named, a goal the controller refuses ends NG with its reason,
 and one publisher per joint_states topic.
 """
 
+import os
 import re
 import time
 
@@ -249,11 +251,17 @@ def test_standin_killed_mid_motion_alarms_in_time_and_recovers(tmp_path, mode):
         robot.close()
 
 
+#: the kit through the backend: each mode once, each arm once (both modes' rules are unit
+#: tested in test_backend.py, both arms' kits on the simulation in test_conformance.py); the
+#: other two pairs (9 minutes more of `make test`'s 50-70) with ACT_KIT_ALL_PAIRS=1
+#: (`make test-kit-pairs`)
+KIT_PAIRS = [('articulated_6axis', 'stream'), ('articulated_7axis', 'goal')] + (
+    [('articulated_6axis', 'goal'), ('articulated_7axis', 'stream')]
+    if os.environ.get('ACT_KIT_ALL_PAIRS') else [])
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize('robot,mode', [('articulated_6axis', 'stream'),
-                                        ('articulated_6axis', 'goal'),
-                                        ('articulated_7axis', 'stream'),
-                                        ('articulated_7axis', 'goal')])
+@pytest.mark.parametrize('robot,mode', KIT_PAIRS)
 def test_conformance_kit_passes_through_ros2_control(tmp_path, robot, mode):
     stand = StandIn(robot, tmp_path / 'robot.log', namespace='/kitrobot',
                     time_scale=TIME_SCALE, params=STANDIN_PARAMS)
