@@ -16,8 +16,8 @@ from test_planning import Robot, joint_limit_check, linear_target, run, start_q
 
 from act_interface import errors
 from act_interface.core import ActCore, CarPos
-from act_interface.motion import MotionExecutor
-from act_interface.motion.blend import plan_blend
+from act_interface.executor import MotionExecutor
+from act_interface.motion.planners.blend import plan_blend
 from act_interface.robot import load_config
 from act_interface.sim import Simulation
 from act_interface.tools import demo

@@ -45,11 +45,13 @@ ALLOWED = {
     'motion': FOUNDATION + ('robot', 'collision'),
     # ik.py takes JointLimits from motion (issue 25 part B: limits below kinematics)
     'kinematics': FOUNDATION + ('robot', 'motion'),
-    'core': FOUNDATION + ('robot', 'backend', 'kinematics', 'motion', 'collision'),
+    # running the planned motions: the queue stepped once per cycle, replacement, read-ahead
+    'executor': FOUNDATION + ('robot', 'motion'),
+    'core': FOUNDATION + ('robot', 'backend', 'kinematics', 'motion', 'executor', 'collision'),
     'ros': FOUNDATION + ('robot', 'backend', 'recording', 'frames', 'sim', 'collision',
-                         'motion', 'kinematics', 'core'),
+                         'motion', 'executor', 'kinematics', 'core'),
     'tools': FOUNDATION + ('robot', 'backend', 'recording', 'frames', 'sim', 'collision',
-                           'motion', 'kinematics', 'core', 'ros'),
+                           'motion', 'executor', 'kinematics', 'core', 'ros'),
 }
 #: Import cycles known and allowed (none: the conformance checks import what they share from
 #: tools/conformance_check, not from the runner that loads them).

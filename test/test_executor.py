@@ -12,8 +12,9 @@ import pytest
 from test_trajectory import analytic_rest_to_rest
 
 from act_interface import errors
+from act_interface.executor import MotionExecutor
 from act_interface.kinematics import Kinematics
-from act_interface.motion import MotionExecutor, MotionPlanner, MotionSettings
+from act_interface.motion import MotionPlanner, MotionSettings
 from act_interface.robot import load_config
 
 
@@ -282,7 +283,7 @@ def test_ptp_path_and_time_law_equal_the_multi_dof_trajectory():
     """The executor plays PTP as path(u(t)); that must be Ruckig's phase-synchronised
     multi-DoF trajectory itself, and equal to the same call on the raw per-axis limits
     whenever Ruckig synchronises those in phase."""
-    from act_interface.motion import trajectory
+    from act_interface.motion.timing import trajectory
     cfg, planner, s, ex = make('articulated_7axis', ratio=0.4)
     rng = np.random.default_rng(7)
     dt = cfg.cmd_cycle_ms / 1000.0

@@ -13,8 +13,9 @@ import pytest
 from test_trajectory import analytic_rest_to_rest
 
 from act_interface import errors
+from act_interface.executor import MotionExecutor
 from act_interface.kinematics import Kinematics
-from act_interface.motion import MotionExecutor, MotionPlanner, MotionSettings
+from act_interface.motion import MotionPlanner, MotionSettings
 from act_interface.robot import load_config
 
 TOL_M = 1e-6          # 1e-3 mm: points the planner solved (via point, queued end state)
@@ -745,7 +746,8 @@ def test_brake_and_resume_profiles_respect_the_joint_limits():
     large. The brake must be softened to keep the joint within its acceleration limit."""
     import dataclasses
 
-    from act_interface.motion import JointSpline, Motion, TimeLaw, joint_peaks, trajectory
+    from act_interface.motion import JointSpline, Motion, TimeLaw, joint_peaks
+    from act_interface.motion.timing import trajectory
     us = np.linspace(0.0, 1.0, 41)
     q = (us + 2.0 * (us - np.sin(2 * np.pi * us) / (2 * np.pi)))[:, None]  # q' = 3 - 2 cos
     spline = JointSpline(q, np.array([1.0]), np.array([1.0]))

@@ -33,14 +33,9 @@ from act_interface.core.trajectory_goal import (
     prepare,
 )
 from act_interface.core.trajectory_monitor import SUCCESS_TEXT
+from act_interface.executor import MotionExecutor
 from act_interface.kinematics import Kinematics
-from act_interface.motion import (
-    Knot,
-    MotionExecutor,
-    MotionPlanner,
-    MotionSettings,
-    SampledPath,
-)
+from act_interface.motion import Knot, MotionPlanner, MotionSettings, SampledPath
 from act_interface.motion.sampled import knots_from_points, points_ahead
 from act_interface.robot import load_config
 from act_interface.sim import Simulation

@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 from test_planning import Robot, joint_limit_check, run, start_q
 
-from act_interface.motion import JointSpline, MotionExecutor
-from act_interface.motion.pathlaw import SmoothedLaw, path_time_law
-from act_interface.motion.timelaw import cartesian_time_law
-from act_interface.motion.topp import SpeedProfile, profile_times
+from act_interface.executor import MotionExecutor
+from act_interface.motion import JointSpline
+from act_interface.motion.timing.pathlaw import SmoothedLaw, path_time_law
+from act_interface.motion.timing.timelaw import cartesian_time_law
+from act_interface.motion.timing.topp import SpeedProfile, profile_times
 
 
 def random_spline(rng, n=4, knots=9, scale=1.0):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from act_interface import errors
-from act_interface.motion import trajectory
+from act_interface.motion.timing import trajectory
 
 
 def analytic_rest_to_rest(d, v, a, j):

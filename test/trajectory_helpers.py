@@ -13,7 +13,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from act_interface.core.trajectory_goal import TrajectoryGoal, TrajectoryPoint
-from act_interface.motion import trajectory
+from act_interface.motion.timing import trajectory
 
 __all__ = ['MoveItLikeTrajectory', 'collision_free', 'curve_distance', 'goal_dict',
            'moveit_like', 'waypoints_in_limits']

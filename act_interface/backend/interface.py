@@ -121,7 +121,7 @@ class Backend(Protocol):
     :ivar feedback_timeout_s: how old a fresh feedback may be (s; 0: always of this cycle).
     :ivar command_lead_s: how long before it takes effect a change of plan must be sent (a
         motion's start, a pause's brake, a resume): the controller's delay in taking a new
-        trajectory (0: at once; the executor's ``lead_s``, ``motion/deferred.py``).
+        trajectory (0: at once; the executor's ``lead_s``, ``executor/deferred.py``).
     :ivar has_gripper: gripper motions can be commanded.
     :ivar arrival_tolerance_rad: (lagging feedback only) a motion has ended once every
         revolute joint is this close to its end (rad); :ivar arrival_tolerance_m: prismatic

@@ -20,7 +20,7 @@ Both are stamped on the controller's clock (estimated from its joint_states,
 :mod:`~act_interface.backend.timebase`; one offset while the arm moves, so that successive
 messages agree in time and the controller is on the same plan whichever it takes when; taken
 anew while it stands; stamp 0, "on receipt", while the clock is not known), and every change
-of plan is announced ``command_lead_s`` ahead (the executor's lead, ``motion/deferred.py``)
+of plan is announced ``command_lead_s`` ahead (the executor's lead, ``executor/deferred.py``)
 for a controller that takes new trajectories late.
 
 The gripper is a GripperCommand action: one goal per gripper segment (its end and force).

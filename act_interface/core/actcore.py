@@ -67,8 +67,9 @@ from act_interface.core.types import (
     Snapshot,
 )
 from act_interface.errors import ActError, NotServoOnError, StatusError
+from act_interface.executor import MotionExecutor
 from act_interface.geometry import FloatArray, none_if_identity
-from act_interface.motion import MotionExecutor, MotionPlanner, MotionSettings
+from act_interface.motion import MotionPlanner, MotionSettings
 from act_interface.robot import RobotConfig
 from act_interface.units import Units
 

@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from act_interface.backend import Backend
     from act_interface.core.queue import MotionQueue
     from act_interface.core.robot_units import RobotUnits
-    from act_interface.motion.execution import Setpoint
+    from act_interface.executor.values import Setpoint
 
 __all__ = ['GRIPPER_OPS', 'ArrivalGate', 'CommandHistory']
 

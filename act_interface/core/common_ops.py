@@ -23,9 +23,9 @@ if TYPE_CHECKING:
     from act_interface.core.queue import MotionQueue
     from act_interface.core.robot_units import RobotUnits
     from act_interface.core.safety import SafetyMonitor
+    from act_interface.executor import MotionExecutor
     from act_interface.geometry import FloatArray
     from act_interface.kinematics import Kinematics
-    from act_interface.motion import MotionExecutor
     from act_interface.robot import RobotConfig
     from act_interface.units import Units
 

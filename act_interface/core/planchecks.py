@@ -5,8 +5,8 @@
   (:class:`~act_interface.motion.collision.CollisionCheck`); switched by the node parameter
   ``collision_check``;
 - blending (section 3, opt-in ``blend_radius_mm``): the blend of a motion with the one it starts
-  after (:func:`~act_interface.motion.blend.plan_blend`), its window checked against the joints'
-  limits, the Cartesian box and, with the collision check on, collisions.
+  after (:func:`~act_interface.motion.planners.blend.plan_blend`), its window checked
+  against the joints' limits, the Cartesian box and, with the collision check on, collisions.
 
 Both run in the service thread that queues the motion, one plan at a time (the queue's motion
 lock), never in the control loop.
@@ -22,7 +22,7 @@ import numpy as np
 
 from act_interface.errors import ActValueError
 from act_interface.motion import CartesianBox, Motion, MotionPlanner, MotionSettings
-from act_interface.motion.blend import plan_blend
+from act_interface.motion.planners.blend import plan_blend
 from act_interface.robot import RobotConfig
 
 if TYPE_CHECKING:

@@ -16,8 +16,9 @@ import numpy as np
 from act_interface import errors
 from act_interface.core.types import Answer, MotionRecord
 from act_interface.errors import QueueFullError, StatusError
+from act_interface.executor import MotionExecutor, Setpoint
 from act_interface.geometry import FloatArray
-from act_interface.motion import Motion, MotionExecutor, MotionSettings, Setpoint
+from act_interface.motion import Motion, MotionSettings
 
 __all__ = ['MotionQueue']
 

@@ -3,7 +3,7 @@ of the core), with joint_trajectory_controller's (JTC's) replacement rules.
 
 A goal is checked (:meth:`TrajectoryOps.check`: what JTC rejects at the goal response, and the
 ACT state rules), then planned as a "sampled joint trajectory" motion
-(:class:`~act_interface.motion.sampled_motion.SampledPlanner`).  Where it goes:
+(:class:`~act_interface.motion.planners.sampled_motion.SampledPlanner`).  Where it goes:
 
 - The trajectories at the end of the queue (no ACT motion after them) are **replaced**, as JTC
   replaces its trajectory: a running one from its commanded state a few cycles ahead
@@ -36,8 +36,9 @@ from act_interface.core.trajectory_goal import (
     prepare,
 )
 from act_interface.core.trajectory_monitor import PREEMPTED_TEXT, TrajectoryRun
+from act_interface.executor import MotionExecutor, Setpoint
 from act_interface.geometry import FloatArray
-from act_interface.motion import MotionExecutor, MotionPlanner, Setpoint, points_ahead
+from act_interface.motion import MotionPlanner, points_ahead
 from act_interface.robot import RobotConfig
 from act_interface.units import PRISMATIC
 

@@ -29,8 +29,9 @@ from act_interface.core.trajectory_goal import (
     Tolerances,
 )
 from act_interface.core.types import MotionRecord
+from act_interface.executor import Setpoint
 from act_interface.geometry import FloatArray
-from act_interface.motion import SampledPath, Setpoint
+from act_interface.motion import SampledPath
 
 __all__ = ['PREEMPTED_TEXT', 'SUCCESS_TEXT', 'TrajectoryFeedback', 'TrajectoryRun']
 

@@ -13,10 +13,10 @@ from typing import TYPE_CHECKING, Any, Protocol, cast
 import numpy as np
 
 from act_interface.geometry import FloatArray
-from act_interface.motion import trajectory
-from act_interface.motion.pathlaw import ENDS_FIRST, brake_path_law, path_time_law
-from act_interface.motion.smoothed import SmoothedLaw
-from act_interface.motion.timelaw import ProfileClock, TimeLaw, fit_to_joints
+from act_interface.motion.timing import trajectory
+from act_interface.motion.timing.pathlaw import ENDS_FIRST, brake_path_law, path_time_law
+from act_interface.motion.timing.smoothed import SmoothedLaw
+from act_interface.motion.timing.timelaw import ProfileClock, TimeLaw, fit_to_joints
 
 if TYPE_CHECKING:
     from act_interface.motion.arm import JointPath, JointRates

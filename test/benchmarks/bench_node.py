@@ -1205,7 +1205,7 @@ def bench_accuracy(table, quick):
 def steady_jerk_reference(m, V, A) -> float:
     """The TOPP profile of the joint path under velocity and acceleration limits with the
     steady-motion jerk cap at the full jerk limit (a reference for where jerk binds)."""
-    from act_interface.motion import topp
+    from act_interface.motion.timing import topp
     jv, ja, jj = (np.asarray(x) for x in m.joint_limits)
     N = 300
     grid = np.linspace(0.0, 1.0, N + 1)

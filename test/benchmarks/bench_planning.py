@@ -28,14 +28,11 @@ if str(REPO) not in sys.path:
 
 from act_interface import geometry  # noqa: E402
 from act_interface.collision import CollisionWorld  # noqa: E402
+from act_interface.executor import MotionExecutor  # noqa: E402
 from act_interface.kinematics import Kinematics  # noqa: E402
-from act_interface.motion import (  # noqa: E402
-    MotionExecutor,  # noqa: E402
-    MotionPlanner,
-    MotionSettings,
-    trajectory,  # noqa: E402
-)
+from act_interface.motion import MotionPlanner, MotionSettings  # noqa: E402
 from act_interface.motion.collision import CollisionCheck  # noqa: E402
+from act_interface.motion.timing import trajectory  # noqa: E402
 from act_interface.robot import load_config  # noqa: E402
 
 TARGET_MS = {'ptp': 1.0, 'linear': 5.0, 'circular': 5.0}

@@ -115,8 +115,9 @@ def executor_tracking(cfgs):
     """The real command stream: the planner's jerk-limited PTP at 100 % speed, stepped by
     the executor, out and back; tracking error and cycle cost with the executor included."""
     try:
+        from act_interface.executor import MotionExecutor
         from act_interface.kinematics import Kinematics
-        from act_interface.motion import MotionExecutor, MotionPlanner, MotionSettings
+        from act_interface.motion import MotionPlanner, MotionSettings
     except ImportError as exc:  # the motion core is another module; report, do not fail
         print(f'executor tracking skipped: {exc}')
         return

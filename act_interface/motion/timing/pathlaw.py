@@ -1,6 +1,6 @@
 """The time-optimal jerk-limited time law of a joint path: TOPP profile, moving average, check.
 
-1. :func:`~act_interface.motion.topp.max_speed_profile` gives the fastest speed profile
+1. :func:`~act_interface.motion.timing.topp.max_speed_profile` gives the fastest speed profile
    ``ud(u)`` under every joint's velocity and acceleration limits and the path's own (the
    Cartesian) limits; on each grid interval ``udd`` is constant, so in time it is a chain of
    constant-acceleration pieces (:class:`SmoothedLaw` holds it exactly).
@@ -26,8 +26,8 @@ import numpy as np
 from act_interface.errors import ActValueError
 from act_interface.geometry import FloatArray
 from act_interface.motion.arm import JointPath, JointRates, ULimits
-from act_interface.motion.smoothed import SmoothedLaw
-from act_interface.motion.topp import SpeedProfile, profile_times
+from act_interface.motion.timing.smoothed import SmoothedLaw
+from act_interface.motion.timing.topp import SpeedProfile, profile_times
 
 __all__ = ['ENDS_FIRST', 'PATH_LAW_ITERS', 'SmoothedLaw', 'brake_path_law', 'law_peaks',
            'path_time_law']

@@ -34,14 +34,14 @@ import numpy.typing as npt
 
 from act_interface.codes import BUFFER_FULL, MOVING, PAUSED
 from act_interface.errors import ActValueError, QueueFullError, StatusError
-from act_interface.motion.blend import CompositePath
-from act_interface.motion.deferred import DeferredLaw, HoldLaw
-from act_interface.motion.execution import EndState, Setpoint, Takeover
-from act_interface.motion.execution import PendingSwitch as _Switch
-from act_interface.motion.execution import RunningMotion as _Active
+from act_interface.executor.deferred import DeferredLaw, HoldLaw
+from act_interface.executor.replacement import START_MATCH_TOL, Replacement
+from act_interface.executor.segment import LawSegment
+from act_interface.executor.values import EndState, Setpoint, Takeover
+from act_interface.executor.values import PendingSwitch as _Switch
+from act_interface.executor.values import RunningMotion as _Active
 from act_interface.motion.motion import Motion
-from act_interface.motion.replacement import START_MATCH_TOL, Replacement
-from act_interface.motion.segment import LawSegment
+from act_interface.motion.planners.blend import CompositePath
 from act_interface.robot import RobotConfig
 from act_interface.units import MM_PER_M
 
@@ -77,7 +77,7 @@ class MotionExecutor(Replacement):
         self.elapsed_s = 0.0                   # time stepped in total (s)
         #: the lead (s) of every change of plan: a motion starts this long after its turn, a
         #: pause / stop / resume takes effect this long after it is asked (0: at once; a
-        #: remote arm's controller needs the change announced, motion/deferred.py)
+        #: remote arm's controller needs the change announced, executor/deferred.py)
         self.lead_s = 0.0
         self._zero = np.zeros(self.n)
         # the last gripper motion's force limit (kept over resets)
@@ -196,9 +196,10 @@ class MotionExecutor(Replacement):
                 not_before: float | None = None) -> int:
         """Append a planned motion; returns its id.
 
-        :param blend: its blend with the motion before it (:func:`~act_interface.motion.blend.
-            plan_blend` with that motion): run instead when that motion reaches the window
-            on its planned time law, else the motion runs after it as usual.
+        :param blend: its blend with the motion before it
+            (:func:`~act_interface.motion.planners.blend.plan_blend` with that motion): run
+            instead when that motion reaches the window on its planned time law, else the
+            motion runs after it as usual.
         :param not_before: the executor time (:attr:`elapsed_s`) it starts at, at the
             earliest (a sampled trajectory timed on a clock: it holds at rest until then,
             and starts exactly then if the queue is idle).

@@ -15,14 +15,14 @@ import numpy as np
 import numpy.typing as npt
 
 from act_interface.geometry import FloatArray
-from act_interface.motion import trajectory
 from act_interface.motion.arm import ArmKinematics
 from act_interface.motion.batch import BatchKinematics
 from act_interface.motion.limits import JointLimits
 from act_interface.motion.motion import Motion, null_motion
 from act_interface.motion.path import JointLine
 from act_interface.motion.settings import MotionSettings, check_vector
-from act_interface.motion.timelaw import TimeLaw
+from act_interface.motion.timing import trajectory
+from act_interface.motion.timing.timelaw import TimeLaw
 from act_interface.units import REVOLUTE, Units
 
 __all__ = ['BOX_STEP_M', 'BOX_STEP_RAD', 'PtpPlanner']

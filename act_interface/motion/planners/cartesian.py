@@ -1,13 +1,14 @@
 """Linear and circular motions: one Cartesian pipeline, one path shape per motion type.
 
 validate -> solve goal -> build path -> check the box -> joint path (solve, check, fit) ->
-check arrival posture -> time law.  The joint path (:mod:`~act_interface.motion.jointpath`):
-path samples solved coarse to fine by the Gauss-Newton tracker on the components the robot
-keeps (:mod:`~act_interface.motion.tracker`, batched for the fine samples), their count set by
-the spline error they leave, each checked (reachability, joint soft limits, singularity,
-branch jumps), stored as a C2 cubic spline in ``u``.  The time law
-(:func:`~act_interface.motion.timelaw.cartesian_time_law`): time-optimal at the Cartesian
-limits where no joint limit binds, else joint-limited (TOPP profile made jerk-limited).
+check arrival posture -> time law.  The joint path
+(:mod:`~act_interface.motion.planners.jointpath`): path samples solved coarse to fine by the
+Gauss-Newton tracker on the components the robot keeps (:mod:`~act_interface.motion.tracker`,
+batched for the fine samples), their count set by the spline error they leave, each checked
+(reachability, joint soft limits, singularity, branch jumps), stored as a C2 cubic spline in
+``u``.  The time law (:func:`~act_interface.motion.timing.timelaw.cartesian_time_law`):
+time-optimal at the Cartesian limits where no joint limit binds, else joint-limited (TOPP
+profile made jerk-limited).
 """
 
 from __future__ import annotations
@@ -29,12 +30,12 @@ from act_interface.errors import (
 from act_interface.geometry import FloatArray, none_if_identity
 from act_interface.motion.arm import ArmKinematics, IkAnswer
 from act_interface.motion.batch import BatchKinematics
-from act_interface.motion.jointpath import SINGULAR_SIGMA_MIN, JointPathSolver
 from act_interface.motion.limits import JointLimits
 from act_interface.motion.motion import Motion, null_motion
 from act_interface.motion.path import ArcPath, JointLine, LinePath
+from act_interface.motion.planners.jointpath import SINGULAR_SIGMA_MIN, JointPathSolver
 from act_interface.motion.settings import MotionSettings, check_vector
-from act_interface.motion.timelaw import cartesian_time_law
+from act_interface.motion.timing.timelaw import cartesian_time_law
 from act_interface.motion.tracker import PathTracker
 from act_interface.robot import RobotConfig
 from act_interface.robot.kinds import POSTURE_PAIRS

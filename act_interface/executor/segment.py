@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from act_interface.motion.deferred import DeferredLaw
+from act_interface.executor.deferred import DeferredLaw
 from act_interface.motion.motion import Motion, MotionLaw
 from act_interface.motion.path import JointSpline
 from act_interface.motion.tracker import PathTracker

@@ -18,12 +18,12 @@ import numpy as np
 
 from act_interface.errors import TrajectoryError
 from act_interface.geometry import FloatArray
-from act_interface.motion import trajectory
 from act_interface.motion.arm import JointPath, JointRates, ULimits
-from act_interface.motion.pathlaw import path_time_law
+from act_interface.motion.timing import trajectory
+from act_interface.motion.timing.pathlaw import path_time_law
 
 if TYPE_CHECKING:
-    from act_interface.motion.smoothed import SmoothedLaw
+    from act_interface.motion.timing.smoothed import SmoothedLaw
 
 __all__ = ['SLOWDOWN_ITERS', 'SLOWDOWN_MARGIN', 'SLOWDOWN_TIME_SAMPLES', 'ProfileClock', 'TimeLaw',
            'cartesian_time_law', 'cartesian_u_limits', 'fit_to_joints', 'joint_peaks']
@@ -181,7 +181,7 @@ def cartesian_time_law(spline: JointPath, length_m: float, angle_rad: float,
                        ) -> tuple[TimeLaw | SmoothedLaw, ULimits, dict]:
     """The time law of a Cartesian path: time-optimal for its Cartesian limits where no joint
     limit binds; else the faster of the joint-limited path law (TOPP profile made
-    jerk-limited, :func:`~act_interface.motion.pathlaw.path_time_law`) and the Ruckig law
+    jerk-limited, :func:`~act_interface.motion.timing.pathlaw.path_time_law`) and the Ruckig law
     lowered uniformly until every joint fits.
 
     - no joint above a limit at the Cartesian limits: that Ruckig law (time-optimal);

@@ -29,7 +29,7 @@ from act_interface.motion.limits import JointLimits
 from act_interface.motion.motion import Motion
 from act_interface.motion.sampled import SampledPath, knots_from_points
 from act_interface.motion.settings import MotionSettings
-from act_interface.motion.timelaw import ProfileClock, TimeLaw
+from act_interface.motion.timing.timelaw import ProfileClock, TimeLaw
 
 __all__ = ['LIMIT_SAMPLES_PER_SEGMENT', 'ReferenceClock', 'SampledMotion', 'SampledPlanner',
            'SettledProfile']
@@ -46,7 +46,7 @@ BRAKE_JERK_TIME_S = 0.04
 
 class ReferenceClock:
     """``u = t / T`` for ``t < T``, then ``u = 1`` at rest for ``settle_s`` (the interface of
-    a :class:`~act_interface.motion.trajectory.Profile` that :class:`TimeLaw` reads)."""
+    a :class:`~act_interface.motion.timing.trajectory.Profile` that :class:`TimeLaw` reads)."""
 
     def __init__(self, T: float, settle_s: float):
         self.T = float(T)

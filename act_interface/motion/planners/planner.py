@@ -4,21 +4,21 @@ Every motion is a geometric path ``u in [0, 1] -> q`` plus a time law ``t -> u``
 profile, or a sampled trajectory's own clock), so the executor can pause and stop *along the
 path* and resume the same path to the same target.  One planner per motion type, called
 directly (``planner.ptp.plan(...)``, ``planner.linear.plan(...)``, ...):
-:mod:`~act_interface.motion.ptp`, :mod:`~act_interface.motion.cartesian` (linear and circular
-share its pipeline), :mod:`~act_interface.motion.gripper`,
-:mod:`~act_interface.motion.sampled_motion`.  All SI; the messages name lengths and angles in
-the node's ACT units.  Errors are :mod:`act_interface.errors` exceptions naming the reason and
-the place.
+:mod:`~act_interface.motion.planners.ptp`, :mod:`~act_interface.motion.planners.cartesian`
+(linear and circular share its pipeline), :mod:`~act_interface.motion.planners.gripper`,
+:mod:`~act_interface.motion.planners.sampled_motion`.  All SI; the messages name lengths and
+angles in the node's ACT units.  Errors are :mod:`act_interface.errors` exceptions naming the
+reason and the place.
 """
 
 from __future__ import annotations
 
 from act_interface.motion.arm import ArmKinematics
-from act_interface.motion.cartesian import CircularPlanner, LinearPlanner
-from act_interface.motion.gripper import GripperPlanner
 from act_interface.motion.limits import JointLimits
-from act_interface.motion.ptp import PtpPlanner
-from act_interface.motion.sampled_motion import SampledPlanner
+from act_interface.motion.planners.cartesian import CircularPlanner, LinearPlanner
+from act_interface.motion.planners.gripper import GripperPlanner
+from act_interface.motion.planners.ptp import PtpPlanner
+from act_interface.motion.planners.sampled_motion import SampledPlanner
 from act_interface.robot import RobotConfig
 from act_interface.units import Units
 

@@ -5,7 +5,7 @@ ros2_controllers' joint_trajectory_controller preempts): where a replacing motio
 (:meth:`~Replacement.time_to_idle`, :meth:`~Replacement.starts_at`), the switch itself
 (:meth:`~Replacement.preempt`) and the end of a settling hold (:meth:`~Replacement.end_settle`).
 
-:class:`Replacement` is a part of :class:`~act_interface.motion.executor.MotionExecutor`
+:class:`Replacement` is a part of :class:`~act_interface.executor.motion_executor.MotionExecutor`
 (its base): it works on the executor's queue and running motion, declared here.
 """
 
@@ -16,9 +16,9 @@ import collections
 import numpy as np
 
 from act_interface.errors import StatusError
-from act_interface.motion.execution import EndState, Takeover
-from act_interface.motion.execution import PendingSwitch as _Switch
-from act_interface.motion.execution import RunningMotion as _Active
+from act_interface.executor.values import EndState, Takeover
+from act_interface.executor.values import PendingSwitch as _Switch
+from act_interface.executor.values import RunningMotion as _Active
 from act_interface.motion.motion import Motion
 
 __all__ = ['START_MATCH_TOL', 'Replacement']

@@ -8,9 +8,9 @@ import numpy as np
 import numpy.typing as npt
 
 from act_interface.errors import ActValueError, NotSupportedError
-from act_interface.motion import trajectory
 from act_interface.motion.motion import GripperPath, Motion
-from act_interface.motion.timelaw import TimeLaw
+from act_interface.motion.timing import trajectory
+from act_interface.motion.timing.timelaw import TimeLaw
 from act_interface.robot import RobotConfig
 from act_interface.units import Units
 

@@ -14,8 +14,8 @@ grid point (from which the end can still be reached within the limits), then a f
 takes the largest acceleration that keeps the next speed controllable.  For one scalar
 ``x`` the per-point problem is a minimum over the constraint lines, solved exactly (no LP).
 The result is the time-optimal profile of the discretised problem; between grid points the
-constraints hold to O(du), which the law's verification (:mod:`~act_interface.motion.pathlaw`)
-measures on the real motion.
+constraints hold to O(du), which the law's verification
+(:mod:`~act_interface.motion.timing.pathlaw`) measures on the real motion.
 """
 
 from __future__ import annotations

@@ -41,8 +41,8 @@ from act_interface.motion.tracker import TRACK_TOL
 from act_interface.units import REVOLUTE, Units
 
 if TYPE_CHECKING:
-    from act_interface.motion.cartesian import CartesianPlanner, _Plan
     from act_interface.motion.path import ArcPath, LinePath
+    from act_interface.motion.planners.cartesian import CartesianPlanner, _Plan
     from act_interface.motion.tracker import PathTracker
 
 __all__ = ['BRANCH_JUMP_M', 'BRANCH_JUMP_RAD', 'COARSE_STEP_M', 'COARSE_STEP_RAD',
@@ -90,8 +90,8 @@ class Where:
 class JointPathSolver:
     """Solves the joint path of one Cartesian plan (see the module docstring).
 
-    :param planner: the :class:`~act_interface.motion.cartesian.CartesianPlanner` (kinematics,
-        kind, joint names and units).
+    :param planner: the :class:`~act_interface.motion.planners.cartesian.CartesianPlanner`
+        (kinematics, kind, joint names and units).
     :param plan: the plan's shared values (start joints, limits, frames, elbow).
     :param tracker: the :class:`~act_interface.motion.tracker.PathTracker` of the path.
     :param cart_path: the Cartesian path.
