@@ -95,12 +95,12 @@ class MotionOps:
     def _move_ptp_cartesian(self, idl: str, cp: CarPos, relative: bool) -> Answer:
         t = self.targets
         t.require(idl, 'ptp')
-        t.validate(cp, 'car_point', use_rotation=True)  # validate before state checks
+        point = t.validate(cp, 'car_point')  # once, before the state checks
 
         def plan(q0, g0, s):
             T_ref = t.reference_pose(q0, s, False)
-            target = t.resolve(cp, 'car_point', relative, T_ref, self.kin.elbow_angle(q0), s,
-                               False, where='target')
+            target = t.resolve(point, relative, T_ref, self.kin.elbow_angle(q0), s, False,
+                               where='target')
             return self.planner.ptp.plan(q0, t.solve(target, q0, s, False).q, s)
 
         return self.queue.queue(idl, plan, *_JOINT)
@@ -111,24 +111,24 @@ class MotionOps:
         arm_frame = self.spec.arm_frame
         names = ['car_point'] if len(cps) == 1 else ['car_point_r', 'car_point_t']
         vias = [False] if len(cps) == 1 else [True, False]
-        for cp, name, via in zip(cps, names, vias):
-            t.validate(cp, name, via=via)
+        # once, before the state checks; the planner trusts them (no second check)
+        points = [t.validate(cp, name, via=via) for cp, name, via in zip(cps, names, vias)]
 
         def plan(q0, g0, s):
             T_ref = t.reference_pose(q0, s, arm_frame)
             e_ref = self.kin.elbow_angle(q0) if self.spec.swivel else 0.0
-            targets = [t.resolve(cp, name, relative, T_ref, e_ref, s, arm_frame, via=via)
-                       for cp, name, via in zip(cps, names, vias)]
+            targets = [t.resolve(point, relative, T_ref, e_ref, s, arm_frame)
+                       for point in points]
             # The goal must be reachable in the requested posture; the path keeps its branch
             # (the planner checks it arrives there) and gets this solution.
             goal = targets[-1]
             ik = t.solve(goal, q0, s, arm_frame)
             if family == 'linear':
                 self._refuse_still_line(idl, q0, T_ref, goal, ik.q, s)
-                return self.planner.linear.plan(q0, goal.T, s, elbow=goal.elbow,
-                                                struct_flag=goal.struct_flag, goal=ik)
-            return self.planner.circular.plan(q0, targets[0].T, goal.T, s, elbow=goal.elbow,
-                                              struct_flag=goal.struct_flag, goal=ik)
+                return self.planner.linear.plan_checked(q0, None, goal.T, s, goal.elbow,
+                                                        goal.struct_flag, goal=ik)
+            return self.planner.circular.plan_checked(q0, targets[0].T, goal.T, s, goal.elbow,
+                                                      goal.struct_flag, goal=ik)
 
         return self.queue.queue(idl, plan, *_CART)
 

@@ -1,18 +1,23 @@
 """Cartesian targets of the ACT motion operations: from a CarPos to a solved goal.
 
-An ACT CarPos becomes a pose in the robot frame (or the 2-axis robot's arm frame) once:
-the fields the kind ignores are neither checked nor used (nor the via point's rotation, elbow
-and struct_flag), relative targets add to the reference pose (the end of the queue), the
+An ACT CarPos is checked once, when the operation is called (before any state check): it
+becomes a :class:`CheckedPoint` in SI, and the fields the kind ignores are neither checked
+nor used (nor the via point's rotation, elbow and struct_flag).  When the motion is planned
+(from the end of the queue) the point becomes a pose in the robot frame (or the 2-axis robot's
+arm frame): relative targets add to the reference pose (the end of the queue), the
 rotation loses the components the kind ignores by swing-twist about the kept axis
 (:meth:`~act_interface.robot.KindSpec.target_rotation`, spec sec. 9), what a kind ignores
 entirely is taken from the reference (:meth:`~act_interface.robot.KindSpec.with_ignored`),
 the point is checked against the Cartesian soft-limit box, and the goal is solved by IK in the
 requested posture and swivel.  The planner gets the pose, the swivel, the struct_flag and that
-solution (no second IK of the goal).
+solution (no second IK of the goal), and trusts them
+(:meth:`~act_interface.motion.planners.cartesian.CartesianPlanner.plan_checked`: no second
+check of the kind's support, the values or the rotation).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -27,7 +32,25 @@ from act_interface.robot import RobotConfig
 if TYPE_CHECKING:
     from act_interface.kinematics import IkResult, Kinematics
 
-__all__ = ['CartesianTargets', 'Target']
+__all__ = ['CartesianTargets', 'CheckedPoint', 'Target']
+
+
+@dataclass(frozen=True)
+class CheckedPoint:
+    """An ACT CarPos checked and in SI (:meth:`CartesianTargets.validate`).
+
+    :ivar name: the request field it came from (``car_point``, ``car_point_r``, ...).
+    :ivar pose: 4x4 (m); the fields the kind ignores neutral (identity rotation, z 0).
+    :ivar elbow_rad: the swivel asked for (rad; 0 where the field is not used).
+    :ivar struct_flag: the posture asked for (0 where the kind ignores it, and on a via point).
+    :ivar via: a circle's via point (only its position is used).
+    """
+
+    name: str
+    pose: FloatArray
+    elbow_rad: float
+    struct_flag: int
+    via: bool
 
 
 class Target:
@@ -60,16 +83,19 @@ class CartesianTargets:
                 + ('' if family == 'circular' or not spec.supports('circular') else
                    ', or moveCircularCartesianAbs/Rel'))
 
-    def validate(self, cp: CarPos, name: str, use_rotation: bool | None = None,
-                 via: bool = False) -> tuple[FloatArray, float]:
-        """The CarPos in SI, checked (before any state check); the fields this kind ignores
-        are neither checked nor used (:meth:`RobotUnits.carpos_to_si`), nor are a circle's
-        via point's rotation, elbow and struct_flag (``via``: only its position is used)."""
-        rot = self.spec.keeps_rotation if use_rotation is None else use_rotation
-        return self.ru.carpos_to_si(cp, name, use_rotation=rot and not via,
-                                    use_z=not self.spec.arm_frame,
-                                    use_elbow=not via and self.spec.uses_elbow(
-                                        self.struct_flag(cp)))
+    def validate(self, cp: CarPos, name: str, via: bool = False) -> CheckedPoint:
+        """The CarPos checked and in SI, once (before any state check); the fields this kind
+        ignores are neither checked nor used (:meth:`RobotUnits.carpos_to_si`), nor are a
+        circle's via point's rotation, elbow and struct_flag (``via``: only its position is
+        used).
+
+        :param name: the request field, for the messages (``car_point``, ...).
+        """
+        flag = 0 if via else self.struct_flag(cp)
+        pose, elbow_rad = self.ru.carpos_to_si(
+            cp, name, use_rotation=self.spec.keeps_rotation and not via,
+            use_z=not self.spec.arm_frame, use_elbow=not via and self.spec.uses_elbow(flag))
+        return CheckedPoint(name, pose, elbow_rad, flag, via)
 
     def struct_flag(self, cp: CarPos) -> int:
         """The target's struct_flag, 0 where the kind ignores it (Cartesian robots)."""
@@ -82,15 +108,16 @@ class CartesianTargets:
             return self.kin.tcp_in_robot(q_ref)
         return self.kin.tcp_in_robot(q_ref, settings.robot_in_base, settings.tcp_in_flange)
 
-    def resolve(self, cp: CarPos, name: str, relative: bool, T_ref: FloatArray, e_ref: float,
-                settings: MotionSettings, arm_frame: bool, where: str | None = None,
-                via: bool = False) -> Target:
-        """Target pose (SI, robot frame or arm frame) from an ACT CarPos, per-kind rules;
+    def resolve(self, point: CheckedPoint, relative: bool, T_ref: FloatArray, e_ref: float,
+                settings: MotionSettings, arm_frame: bool, where: str | None = None) -> Target:
+        """Target pose (SI, robot frame or arm frame) of a checked point, per-kind rules;
         checked against the Cartesian soft limits (``where``: the place for the message,
-        default ``name``).  ``via``: a circle's via point, of which only the position is used
-        (its rotation, elbow and struct_flag are ignored whatever they hold)."""
-        T, elbow = self.validate(cp, name, via=via)
-        flag = 0 if via else self.struct_flag(cp)
+        default the point's field name).
+
+        :param T_ref: the reference pose relative targets add to (4x4, m).
+        :param e_ref: the reference swivel (rad) a relative elbow adds to.
+        """
+        T, elbow, flag, via = point.pose, point.elbow_rad, point.struct_flag, point.via
         out = np.eye(4)
         # relative: translation deltas add in the robot frame, the rotation (without its
         # ignored components, spec sec. 9) composes in it about the control point
@@ -101,7 +128,7 @@ class CartesianTargets:
         T = self.spec.with_ignored(out, T_ref)
         if not arm_frame:
             settings.cartesian_box(self.units.length, self.units.length_name).check_point(
-                T[:3, 3], where or name)
+                T[:3, 3], where or point.name)
         el = None if via else self.spec.elbow_target(flag, elbow)
         if el is not None and relative:
             el = el + e_ref

@@ -110,22 +110,32 @@ class CartesianPlanner:
                    via: FloatArray | None) -> LinePath | ArcPath:
         raise NotImplementedError   # each motion type gives its path shape
 
+    def checked(self, q_start: npt.ArrayLike, poses: Sequence[tuple[str, npt.ArrayLike]],
+                elbow: float | None) -> tuple[FloatArray, list[FloatArray]]:
+        """:meth:`validate`, then the components the kind ignores taken from the start pose
+        (z on the 2-axis robot, in its arm frame): what :meth:`plan_checked` trusts."""
+        q0, Ts = self.validate(q_start, poses, elbow)
+        assert self.kin is not None and self.spec is not None     # validate() refused none
+        if self.spec.arm_frame:
+            T0 = self.kin.tcp_in_robot(q0)
+            Ts = [self.spec.with_ignored(T, T0) for T in Ts]
+        return q0, Ts
+
     # ---- the pipeline
-    def plan_path(self, q0: FloatArray, T_via: FloatArray | None, T_goal: FloatArray,
-                  settings: MotionSettings, elbow: float | None, struct_flag: int,
-                  goal: IkAnswer | None = None) -> Motion:
-        """Plan to ``T_goal`` (robot frame) from the validated start joints ``q0``.
+    def plan_checked(self, q0: FloatArray, T_via: FloatArray | None, T_goal: FloatArray,
+                     settings: MotionSettings, elbow: float | None, struct_flag: int,
+                     goal: IkAnswer | None = None) -> Motion:
+        """Plan to ``T_goal`` (robot frame; the arm frame on the 2-axis robot) from ``q0``,
+        trusting the caller's checks (:meth:`checked`, or the core's Cartesian targets): the
+        kind supports the motion, ``q0`` and the poses are finite, the rotations orthonormal,
+        the ignored components those of the start pose.  Nothing of them is checked again.
 
         :param goal: the goal's IK solution when the caller solved it already (the core),
             with the same frames, ``elbow`` and ``struct_flag``; else it is solved here.
         """
-        assert self.kin is not None and self.spec is not None     # validate() refused none
+        assert self.kin is not None and self.spec is not None     # the caller checked
         plan = self._start(q0, settings, elbow, struct_flag)
-        if self.spec.arm_frame:
-            T_via = None if T_via is None else self.spec.with_ignored(T_via, plan.T0)
-            T_goal = self.spec.with_ignored(T_goal, plan.T0)
-        else:
-            T_goal = T_goal.copy()
+        T_goal = T_goal.copy()
         if goal is None:
             goal = self.solve_goal(plan, T_goal)
         plan.q_goal = np.asarray(goal.q, dtype=float)
@@ -253,8 +263,8 @@ class LinearPlanner(CartesianPlanner):
         :param goal: the goal's IK solution if the caller solved it already (same frames,
             elbow and struct_flag); else it is solved here.
         """
-        q0, (Tg,) = self.validate(q_start, [('linear target', tcp_goal)], elbow)
-        return self.plan_path(q0, None, Tg, settings, elbow, struct_flag, goal)
+        q0, (Tg,) = self.checked(q_start, [('linear target', tcp_goal)], elbow)
+        return self.plan_checked(q0, None, Tg, settings, elbow, struct_flag, goal)
 
 
 class CircularPlanner(CartesianPlanner):
@@ -275,6 +285,6 @@ class CircularPlanner(CartesianPlanner):
         ``tcp_goal`` (4x4, robot frame, m), from the start through the via point to the target
         (the via point's orientation is not used); orientation by slerp from start to target;
         ``elbow``, ``struct_flag`` and ``goal`` as for :meth:`LinearPlanner.plan`."""
-        q0, (Tv, Tg) = self.validate(
+        q0, (Tv, Tg) = self.checked(
             q_start, [('circular via point', tcp_via), ('circular target', tcp_goal)], elbow)
-        return self.plan_path(q0, Tv, Tg, settings, elbow, struct_flag, goal)
+        return self.plan_checked(q0, Tv, Tg, settings, elbow, struct_flag, goal)
