@@ -16,7 +16,7 @@ import pathlib
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 #: the packages that must be fully typed (issue 25 item 5); mypy.ini checks the same ones
-TYPED_PACKAGES = ('robot', 'kinematics', 'motion', 'core')
+TYPED_PACKAGES = ('robot', 'kinematics', 'motion', 'executor', 'core')
 
 
 def _public(name: str) -> bool:
