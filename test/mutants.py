@@ -77,7 +77,7 @@ def _resume_noop(core) -> None:
 def _go_home_noop(core) -> None:
     def op_goHome():
         return core.queue.queue('goHome', lambda q0, g0, s: core.planner.ptp.plan(q0, q0, s),
-                                'joint_speed_ratio', 'setSpeedJoint')
+                                'joint_speed_ratio')
     core._ops['goHome'] = op_goHome
 
 
@@ -91,7 +91,7 @@ def _gripper_noop(idl: str):
                 if reasons:
                     raise ActValueError(reasons[0])
             return core.queue.queue(
-                idl, lambda q0, g0, s: core.planner.gripper.plan(g0, g0, q_hold=q0), None, None)
+                idl, lambda q0, g0, s: core.planner.gripper.plan(g0, g0, q_hold=q0), None)
         core._ops[idl] = op if idl == 'moveGripper' else (lambda: op())
     return apply
 

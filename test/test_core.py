@@ -14,6 +14,7 @@ import pytest
 
 from act_interface import errors
 from act_interface.core import ActCore, CarPos, CartSpeed, Limit
+from act_interface.errors import StatusError
 from act_interface.geometry import rpy_to_matrix
 from act_interface.robot import available_configs, load_config
 from act_interface.sim import Simulation
@@ -245,6 +246,16 @@ def test_speed_ratios_are_fractions_inside_and_percent_outside(arm6):
     arm6.ok('servoON')
     code, comment, _ = arm6.call('movePTPJointRel', joint_points=[1.0, 0, 0, 0, 0, 0])
     assert code == STATUS_ERR and 'setSpeedJoint' in comment     # 0 % at start refuses motion
+    # one rule of the 0 % ratio: the core asks the settings, as the planner does
+    for field_name, setter in (('joint_speed_ratio', 'setSpeedJoint'),
+                               ('cart_speed_ratio', 'setSpeedCartesian')):
+        with pytest.raises(StatusError) as refused:
+            arm6.core.settings.check_speed_ratio(field_name)
+        assert setter in refused.value.message
+    assert refused.value.message not in comment      # the joint rule's, not the Cartesian's
+    with pytest.raises(StatusError) as refused:
+        arm6.core.settings.check_speed_ratio('joint_speed_ratio')
+    assert refused.value.message in comment
     for ratio in (1, 7, 29, 57, 100):
         arm6.ok('setSpeedJoint', spd_ratio=ratio)
         arm6.ok('setSpeedCartesian', spd_ratio=101 - ratio)

@@ -449,15 +449,15 @@ class ActCore(CommonOps):
 
     # ------------------------------------------------------------------ motions: state -------
 
-    def _check_can_move(self, ratio_field: str | None, ratio_op: str | None) -> None:
+    def _check_can_move(self, ratio_field: str | None) -> None:
         if not self.servo_on:
             raise NotServoOnError('servo is off: call servoON before a motion')
         if self.alarms:
             raise StatusError('an alarm is active: ' + '; '.join(
                 f'0x{a.code:x} {a.description}' for a in self.alarms.values())
                 + ' (remove the cause, then clearAlarms)')
-        if ratio_field and getattr(self.settings, ratio_field) == 0:
-            raise StatusError(f'the speed ratio is 0 %: set it with {ratio_op} (1 .. 100 %)')
+        if ratio_field:
+            self.settings.check_speed_ratio(ratio_field)   # the plan's own rule, asked first
         if self.executor.queue_length >= self.cfg.queue_depth:
             raise errors.QueueFullError(f'the motion queue is full ({self.cfg.queue_depth} '
                                         f'motions); wait for one to finish or stop')

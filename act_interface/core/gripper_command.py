@@ -68,7 +68,7 @@ class GripperCommandOps:
             GRIPPER_COMMAND_OP,
             lambda q0, g0, s: self.planner.gripper.plan(g0, pos, q_hold=q0,
                                                         max_effort_n=force),
-            None, None)
+            None)
         note = '' if effort <= g.max_force else f' (max_effort capped at {g.max_force:g} N)'
         ans.comment = (f'gripper to {pos * MM_PER_M:.4g} mm with at most '
                        f'{force or g.max_force:g} N{note}: motion {ans.motion_id}')

@@ -28,8 +28,9 @@ if TYPE_CHECKING:
 
 __all__ = ['MotionOps']
 
-_JOINT = ('joint_speed_ratio', 'setSpeedJoint')
-_CART = ('cart_speed_ratio', 'setSpeedCartesian')
+#: the speed ratio a motion family moves at (MotionSettings.check_speed_ratio)
+_JOINT = 'joint_speed_ratio'
+_CART = 'cart_speed_ratio'
 #: a line shorter and turning less than this is no line (the planner's own null motion)
 STILL_LINE_M = 1e-9
 STILL_LINE_RAD = 1e-9
@@ -78,7 +79,7 @@ class MotionOps:
         return self.queue.queue(
             idl, lambda q0, g0, s: self.planner.ptp.plan(
                 q0, self._joint_target(joint_points, relative, q0, None), s),
-            *_JOINT)
+            _JOINT)
 
     def op_movePTPJointAbs(self, joint_points: Sequence[float]) -> Answer:
         return self._ptp_joints('movePTPJointAbs', joint_points, False)
@@ -89,7 +90,7 @@ class MotionOps:
     def op_goHome(self) -> Answer:
         home = np.array(self._settings().home, dtype=float)
         return self.queue.queue('goHome', lambda q0, g0, s: self.planner.ptp.plan(q0, home, s),
-                                *_JOINT)
+                                _JOINT)
 
     # ------------------------------------------------------------------ Cartesian targets
     def _move_ptp_cartesian(self, idl: str, cp: CarPos, relative: bool) -> Answer:
@@ -103,7 +104,7 @@ class MotionOps:
                                where='target')
             return self.planner.ptp.plan(q0, t.solve(target, q0, s, False).q, s)
 
-        return self.queue.queue(idl, plan, *_JOINT)
+        return self.queue.queue(idl, plan, _JOINT)
 
     def _move_cart_path(self, idl: str, family: str, cps: list[CarPos], relative: bool) -> Answer:
         t = self.targets
@@ -130,7 +131,7 @@ class MotionOps:
             return self.planner.circular.plan_checked(q0, targets[0].T, goal.T, s, goal.elbow,
                                                       goal.struct_flag, goal=ik)
 
-        return self.queue.queue(idl, plan, *_CART)
+        return self.queue.queue(idl, plan, _CART)
 
     def _refuse_still_line(self, idl: str, q0, T_ref, goal, q_goal, settings) -> None:
         """A linear move of no length is refused where one with length would be (spec sec. 9):
@@ -191,4 +192,4 @@ class MotionOps:
             raise ActValueError(reasons[0])
         goal = self.cfg.gripper.position(float(ratio))
         return self.queue.queue(
-            idl, lambda q0, g0, s: self.planner.gripper.plan(g0, goal, q_hold=q0), None, None)
+            idl, lambda q0, g0, s: self.planner.gripper.plan(g0, goal, q_hold=q0), None)

@@ -27,8 +27,9 @@ class MotionQueue:
     """The records of queued motions and the way motions get into the executor.
 
     :param lock: the core's state lock.
-    :param check_can_move: ``(ratio_field | None, ratio_op | None) -> None``: raises when the
-        state refuses motions (call under the lock).
+    :param check_can_move: ``(ratio_field | None) -> None``: raises when the state refuses
+        motions, the speed ratio ``ratio_field`` of the settings at 0 % among them (call under
+        the lock).
     :param planner_settings: ``(q_start) -> MotionSettings``: the settings a plan from
         ``q_start`` is made with (its soft limits widened when the start is outside them:
         :meth:`~act_interface.motion.MotionSettings.recovering_from`).
@@ -40,7 +41,7 @@ class MotionQueue:
     """
 
     def __init__(self, executor: MotionExecutor, lock: threading.RLock,
-                 check_can_move: Callable[[str | None, str | None], None],
+                 check_can_move: Callable[[str | None], None],
                  planner_settings: Callable[[FloatArray], MotionSettings],
                  check_motion: Callable[[Motion, float | None, str], None] | None = None,
                  blend: Callable[[Motion, Motion, float | None], Motion | None] | None = None
@@ -60,7 +61,7 @@ class MotionQueue:
         self.epoch += 1
 
     def queue(self, idl: str, plan: Callable[[FloatArray, float | None, MotionSettings], Motion],
-              ratio_field: str | None, ratio_op: str | None,
+              ratio_field: str | None,
               on_queued: Callable[[int, Motion, MotionRecord], None] | None = None) -> Answer:
         """Plan outside the state lock, then enqueue if nothing discarded the queue meanwhile.
 
@@ -71,7 +72,7 @@ class MotionQueue:
         with self._motion_lock:
             for _attempt in range(3):
                 with self._lock:
-                    self._check_can_move(ratio_field, ratio_op)
+                    self._check_can_move(ratio_field)
                     epoch = self.epoch
                     q_start, g_start = self.executor.end_state()[:2]
                     before = self.executor.blend_candidate() if self._blend else None
@@ -84,7 +85,7 @@ class MotionQueue:
                 with self._lock:
                     if epoch != self.epoch:
                         continue  # stopped while planning: plan again from the new state
-                    self._check_can_move(ratio_field, ratio_op)
+                    self._check_can_move(ratio_field)
                     if blend is not None and self.executor.blend_candidate() is not before:
                         blend = None      # that motion was paused or has ended meanwhile
                     mid = self.executor.enqueue(motion, blend)
@@ -114,7 +115,7 @@ class MotionQueue:
         """
         def check(grows: bool) -> None:
             try:
-                self._check_can_move(None, None)
+                self._check_can_move(None)
             except QueueFullError:
                 if grows:
                     raise

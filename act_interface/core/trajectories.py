@@ -69,7 +69,7 @@ class TrajectoryOps:
     :param planner: the :class:`~act_interface.motion.MotionPlanner` (its ``sampled`` part).
     :param queue: the core's :class:`~act_interface.core.queue.MotionQueue`.
     :param executor: the core's motion executor (takeover, settling hold).
-    :param check_can_move: ``(ratio_field, ratio_op) -> None``, raises when the state refuses
+    :param check_can_move: ``(ratio_field) -> None``, raises when the state refuses
         motions (servo off, alarm, full queue); under the lock.
     :ivar defaults: the tolerances and checks of goals that give none (node parameters).
     :ivar now_ns: ``() -> int``: the node's clock (ns) at the last control cycle; the time of
@@ -78,7 +78,7 @@ class TrajectoryOps:
 
     def __init__(self, cfg: RobotConfig, planner: MotionPlanner, queue: MotionQueue,
                  lock: threading.RLock, executor: MotionExecutor, cycle_s: float,
-                 check_can_move: Callable[[str | None, str | None], None] | None = None
+                 check_can_move: Callable[[str | None], None] | None = None
                  ) -> None:
         self.cfg = cfg
         self.planner = planner
@@ -120,7 +120,7 @@ class TrajectoryOps:
         if self._check_can_move is not None:
             with self._lock:
                 try:
-                    self._check_can_move(None, None)
+                    self._check_can_move(None)
                 except errors.QueueFullError:
                     pass                      # a goal may replace what fills the queue
                 except errors.ActError as exc:

@@ -27,7 +27,7 @@ from act_interface.motion.limits import CartesianBox, JointLimits
 from act_interface.robot import RobotConfig
 from act_interface.units import MM_PER_M
 
-__all__ = ['MotionSettings', 'check_vector']
+__all__ = ['SPEED_RATIOS', 'MotionSettings', 'check_vector']
 
 
 def check_vector(name: str, v: npt.ArrayLike, n: int) -> FloatArray:
@@ -40,7 +40,14 @@ def check_vector(name: str, v: npt.ArrayLike, n: int) -> FloatArray:
     return arr
 
 
+#: the speed ratio field of each motion family -> the words and the setter its messages name
+SPEED_RATIOS = {'joint_speed_ratio': ('joint', 'setSpeedJoint'),
+                'cart_speed_ratio': ('Cartesian', 'setSpeedCartesian')}
+
+
 def _check_ratio(ratio: float, what: str, op: str) -> float:
+    """The speed ratio (a fraction), checked: the one rule of a motion's speed ratio (a
+    ratio of 0 is a state error: the motion waits for a setSpeed*, it is not a bad value)."""
     if not math.isfinite(ratio):
         raise ActValueError(f'{what} speed ratio is {ratio} (must be 1 .. 100 %, see {op})')
     if ratio > 1.0 + 1e-12 or ratio < 0.0:
@@ -159,6 +166,12 @@ class MotionSettings:
             changes.update(cart_soft_limits=box.array, cart_soft_limits_configured=box.configured)
         return dataclasses.replace(self, **changes)
 
+    def check_speed_ratio(self, field_name: str) -> float:
+        """The speed ratio ``field_name`` (``joint_speed_ratio`` or ``cart_speed_ratio``),
+        checked as a plan checks it (StatusError at 0 %): the core asks before it plans."""
+        what, op = SPEED_RATIOS[field_name]
+        return _check_ratio(getattr(self, field_name), what, op)
+
     def joint_limits(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Each joint's own limits (velocity, acceleration, jerk), independent of the ratio."""
         v = np.asarray(self.joint_max_speed, dtype=float)
@@ -166,7 +179,7 @@ class MotionSettings:
 
     def ptp_limits(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per-joint (velocity, acceleration, jerk) of a PTP motion: checked, ratio applied."""
-        ratio = _check_ratio(self.joint_speed_ratio, 'joint', 'setSpeedJoint')
+        ratio = self.check_speed_ratio('joint_speed_ratio')
         tau = _check_accel_time(self.joint_accel_time, self.joint_min_accel_time,
                                 'joint', 'setAccelTimeJoint')
         vmax = check_vector('joint max speed', self.joint_max_speed, n)
@@ -179,7 +192,7 @@ class MotionSettings:
     def cartesian_limits(self) -> tuple[float, float, float, float, float]:
         """``(v_trans, v_rot, accel_time, jerk_trans, jerk_rot)`` of a Cartesian motion:
         checked, ratio applied."""
-        ratio = _check_ratio(self.cart_speed_ratio, 'Cartesian', 'setSpeedCartesian')
+        ratio = self.check_speed_ratio('cart_speed_ratio')
         tau = _check_accel_time(self.cart_accel_time, self.cart_min_accel_time,
                                 'Cartesian', 'setAccelTimeCartesian')
         vt, vr = (float(x) for x in self.cart_max_speed)
