@@ -19,7 +19,7 @@ import pytest
 
 from act_interface import errors, geometry
 from act_interface.core import ActCore, CarPos, CartSpeed, Limit
-from act_interface.robot import available_configs, kind_of, load_config
+from act_interface.robot import available_configs, kind_of, kind_with_axes, load_config
 from act_interface.sim import Simulation
 from act_interface.units import Units
 
@@ -67,6 +67,15 @@ SCARA = kind_of('scara', 4)
 FIVE = kind_of('articulated', 5)
 SIX = kind_of('articulated', 6)
 TOOL_DOWN = _deg(180, 0, 30)
+
+
+def test_the_axis_count_alone_names_the_kind():
+    """A client knows only getManipInfo's axis count: each count belongs to one kind."""
+    assert [kind_with_axes(n) for n in range(9)] == [
+        None, 'cartesian', 'cartesian', 'cartesian', 'scara', 'articulated', 'articulated',
+        'articulated', None]
+    for (kind, axis_num) in [('cartesian', 2), ('scara', 4), ('articulated', 7)]:
+        assert kind_of(kind, axis_num).kind == kind_with_axes(axis_num)
 
 
 @pytest.mark.parametrize('rpy', [(120, 0, 0), (0, 120, 0), (180, 0, 0), (0, 180, 0),

@@ -25,9 +25,10 @@ from act_interface.robot.kinds import (
     RIGHTY,
     KindSpec,
     kind_of,
+    kind_with_axes,
 )
 from act_interface.robot.loader import load_config
 
 __all__ = ['ABOVE', 'ALL_BITS', 'BELOW', 'CONFIG_DIR', 'ELBOW_FREE', 'FLIP', 'GripperSpec',
            'JointSpec', 'KindSpec', 'LEFTY', 'NOFLIP', 'POSTURE_PAIRS', 'RIGHTY', 'RobotConfig',
-           'available_configs', 'kind_of', 'load_config']
+           'available_configs', 'kind_of', 'kind_with_axes', 'load_config']

@@ -43,6 +43,7 @@ __all__ = [
     'ABOVE', 'ALL_BITS', 'AXES_OF_KIND', 'BELOW', 'CARTESIAN_OPS', 'ELBOW_FREE', 'FLIP',
     'KEEP_NONE', 'KEEP_POSE', 'KEEP_POSITION', 'KEEP_XDIR', 'KEEP_XY', 'KEEP_YAW', 'KINDS',
     'KindSpec', 'LEFTY', 'NOFLIP', 'POSTURE_BITS', 'POSTURE_PAIRS', 'RIGHTY', 'kind_of',
+    'kind_with_axes',
 ]
 
 # struct_flag bits (spec section 6): one constant per bit, defined only here.
@@ -208,6 +209,16 @@ AXES_OF_KIND: dict[str, tuple[int, ...]] = {}
 for _kind, _n in _TABLE:
     AXES_OF_KIND[_kind] = AXES_OF_KIND.get(_kind, ()) + (_n,)
 KINDS = tuple(AXES_OF_KIND)
+
+
+def kind_with_axes(axis_num: int) -> str | None:
+    """The kind a robot of ``axis_num`` axes is (each axis count belongs to one kind: 1-3
+    Cartesian, 4 SCARA, 5-7 articulated), ``None`` outside the table: what a client that
+    knows only getManipInfo's axis count can tell."""
+    for kind, axes in AXES_OF_KIND.items():
+        if axis_num in axes:
+            return kind
+    return None
 
 
 def kind_of(cfg_or_kind: RobotConfig | str, axis_num: int | None = None) -> KindSpec:

@@ -31,17 +31,17 @@ import numpy as np
 from act_interface.codes import ALARMED, MOVING, SERVO_ON
 from act_interface.errors import CODE_NAMES as NAMES
 from act_interface.errors import NG, OK
+from act_interface.robot import kind_with_axes
 from act_interface.ros.operations import BY_IDL
 from act_interface.tools.conformance_check import (
     Check,
     CheckFailed,
     CheckSkipped,
     angle_deg,
-    kind_of,
 )
 
 __all__ = ['Check', 'CheckFailed', 'CheckSkipped', 'Conformance', 'OPTIONAL', 'SKIP_ALLOWED',
-           'angle_deg', 'format_table', 'kind_of']
+           'angle_deg', 'format_table']
 
 _NO_CARTESIAN = 'a 1-axis robot has no Cartesian motion (spec sec. 6: NG)'
 _NO_BOX = 'a 1-axis robot has no Cartesian motion, so no Cartesian soft-limit box'
@@ -424,7 +424,7 @@ class Conformance:
             return self.results
         info = self.call('getManipInfo').m_info
         self.n = int(info.axis_num)
-        self.kind = kind_of(self.n)
+        self.kind = kind_with_axes(self.n) or 'unknown'
         self.gripper = bool(info.is_gripper)
         self.results.append(Check('getManipInfo', self.kind != 'unknown',
                                   f'{info.manufactur} / {info.type}: {self.n} axes -> '

@@ -12,9 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from act_interface.robot.kinds import AXES_OF_KIND
-
-__all__ = ['Check', 'CheckFailed', 'CheckSkipped', 'angle_deg', 'kind_of']
+__all__ = ['Check', 'CheckFailed', 'CheckSkipped', 'angle_deg']
 
 
 @dataclass
@@ -31,15 +29,6 @@ class CheckFailed(Exception):
 
 class CheckSkipped(Exception):
     pass
-
-
-def kind_of(axis_num: int) -> str:
-    """The ACT kind a node of ``axis_num`` axes is (the robot table's rule, seen from
-    outside: a client knows the axis count from getManipInfo), ``'unknown'`` outside it."""
-    for kind, axes in AXES_OF_KIND.items():
-        if axis_num in axes:
-            return kind
-    return 'unknown'
 
 
 def angle_deg(R0, R1) -> float:
