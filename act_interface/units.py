@@ -12,13 +12,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ['DEG_PER_RAD', 'MM_PER_M', 'M_PER_MM', 'PRISMATIC', 'RAD_PER_DEG', 'REVOLUTE', 'Units']
+__all__ = ['DEG_PER_RAD', 'MM_PER_M', 'MS_PER_S', 'M_PER_MM', 'PRISMATIC', 'RAD_PER_DEG',
+           'REVOLUTE', 'Units']
 
 # The unit factors, one name each: multiply a value in the unit after PER to get the first.
 MM_PER_M = 1000.0
 M_PER_MM = 1e-3
 DEG_PER_RAD = 180.0 / math.pi
 RAD_PER_DEG = math.pi / 180.0
+MS_PER_S = 1000.0
 
 REVOLUTE = 'revolute'
 PRISMATIC = 'prismatic'

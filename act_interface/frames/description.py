@@ -35,6 +35,7 @@ import numpy as np
 from act_interface import geometry
 from act_interface.errors import ActValueError
 from act_interface.robot.urdf import UrdfTree, parse_urdf
+from act_interface.units import MM_PER_M
 
 __all__ = ['AXIS_TOLERANCE', 'RosDescription', 'ros_description']
 
@@ -111,7 +112,7 @@ def _check_tool0(urdf: UrdfTree, act_flange: str) -> None:
     off_m = float(np.linalg.norm(pose[:3, 3]))
     off_rad = _rotation_angle(pose[:3, :3])
     if off_m > AXIS_TOLERANCE or off_rad > AXIS_TOLERANCE:
-        raise ActValueError(f"URDF: its 'tool0' is {off_m * 1000:.3g} mm and "
+        raise ActValueError(f"URDF: its 'tool0' is {off_m * MM_PER_M:.3g} mm and "
                             f"{math.degrees(off_rad):.3g} deg off {act_flange!r}, the ACT "
                             f"flange frame (REP 199's tool0 is the all-zeros tool, the same "
                             f"frame): set frames.flange_link to 'tool0'")

@@ -16,6 +16,7 @@ from act_interface.recording.errors import BagError
 from act_interface.recording.info import info
 from act_interface.recording.reader import TopicInfo, read_messages
 from act_interface.recording.summary import topics_of
+from act_interface.units import MM_PER_M
 
 __all__ = ['JOINT_STATE_TYPE', 'POSE_TYPES', 'PlotResult', 'plot']
 
@@ -168,7 +169,7 @@ def _draw_joints(fig, ax_p, ax_v, s: _Samples, jt: str | None, colors) -> None:
 def _draw_path(fig, ax_3, s: _Samples, pt: str | None) -> None:
     """The control point's path in mm, coloured by time, in an equal-aspect cube."""
     if s.xyz_m:
-        X = np.asarray(s.xyz_m) * 1000.0
+        X = np.asarray(s.xyz_m) * MM_PER_M
         tp = (np.asarray(s.pose_ns) - s.t0_ns) / 1e9
         ax_3.plot(X[:, 0], X[:, 1], X[:, 2], color='0.35', lw=1.0, alpha=0.7)
         sc = ax_3.scatter(X[:, 0], X[:, 1], X[:, 2], c=tp, cmap='viridis', s=6, depthshade=False)

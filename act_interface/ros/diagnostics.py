@@ -25,6 +25,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from act_interface.codes import FAULT, SERVO_ON, WARNING, state_names
+from act_interface.units import MS_PER_S
 
 __all__ = ['ERROR', 'OK', 'WARN', 'Diagnostics', 'connection_status', 'level_above',
            'loop_status', 'recorder_status', 'robot_status', 'step_status', 'window']
@@ -48,7 +49,7 @@ def window(ring: np.ndarray, count: int, since: int) -> np.ndarray:
 
 
 def _ms(v: float) -> str:
-    return f'{v * 1000.0:.3f}'
+    return f'{v * MS_PER_S:.3f}'
 
 
 def _percentiles(samples) -> tuple[float, float, float]:

@@ -22,6 +22,7 @@ from act_interface import errors
 from act_interface.ros.convert import return_id
 from act_interface.ros.goals import CONTROLLER_FEEDBACK_PERIOD_S, SHUTDOWN_TEXT, GoalTracker
 from act_interface.ros.trajectory_action import StandardAction, action_name
+from act_interface.units import MM_PER_M
 
 __all__ = ['GRIPPER_ACTION', 'SETTLE_TIMEOUT_S', 'GripperAction']
 
@@ -106,7 +107,7 @@ class GripperAction:
         if code == errors.OK and (result.reached_goal or (result.stalled and self.allow_stalling)):
             goal_handle.succeed()
             what = 'reached the goal' if result.reached_goal else 'stalled on an object'
-            return result, code, f'{what} at {result.position * 1000:.3f} mm'
+            return result, code, f'{what} at {result.position * MM_PER_M:.3f} mm'
         goal_handle.abort()
         if code == errors.OK:
             code = errors.NG

@@ -49,7 +49,7 @@ from act_interface.ros.ros2_control import (
 )
 from act_interface.ros.trajectory_action import TrajectoryAction
 from act_interface.sim import Simulation, add_objects, parse_objects
-from act_interface.units import Units
+from act_interface.units import MS_PER_S, Units
 
 __all__ = ['ActNode']
 
@@ -295,7 +295,8 @@ class ActNode(Node):
         self.get_logger().warning(
             f'control loop fell {dropped_s:.3f} s behind the clock and dropped that time '
             f'({self.loop_dropped_s:.3f} s in all): the machine does not keep the pace of '
-            f'{self.cfg.cmd_cycle_s * 1e3:g} ms cycles (lower its load, or raise cmd_cycle_ms)')
+            f'{self.cfg.cmd_cycle_s * MS_PER_S:g} ms cycles (lower its load, or raise '
+            f'cmd_cycle_ms)')
 
     def _publish(self, snap, due: dict) -> None:
         """One cycle's topics and action feedback (the loop's step after ``core.step``;

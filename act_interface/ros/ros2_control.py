@@ -32,6 +32,7 @@ from act_interface.backend import RemoteArm
 from act_interface.core.trajectory_goal import FJT_CODE_NAMES
 from act_interface.ros.actions import ReliableActionClient
 from act_interface.ros.trajectory_action import action_name
+from act_interface.units import MM_PER_M
 
 __all__ = ['Ros2ControlLink', 'backend_reasons', 'own_joint_states_clash']
 
@@ -290,7 +291,7 @@ class Ros2ControlLink:
         else:
             ok = status == _SUCCEEDED
             reason = (f'{"aborted" if status == _ABORTED else f"status {status}"} at '
-                      f'{result.position * 1000:.3f} mm (reached_goal {result.reached_goal}, '
+                      f'{result.position * MM_PER_M:.3f} mm (reached_goal {result.reached_goal}, '
                       f'stalled {result.stalled})')
             self.arm.gripper_ended(serial, True, ok, '' if ok else reason, result.stalled)
 

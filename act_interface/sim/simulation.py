@@ -38,6 +38,7 @@ from act_interface.sim.feedback import Feedback, measure
 from act_interface.sim.gripper import Gripper, finger_gap
 from act_interface.sim.model import load_robot
 from act_interface.sim.world import OwnsWorld, World
+from act_interface.units import MS_PER_S
 
 __all__ = ['Simulation']
 
@@ -74,7 +75,7 @@ class Simulation(OwnsWorld):
         self.n = int(cfg.axis_num)
         self.dt = float(cycle_s) if cycle_s is not None else cfg.cmd_cycle_s
         if not (math.isfinite(self.dt) and 1e-5 <= self.dt <= 0.1):
-            raise errors.ActValueError(f'simulation cycle {self.dt * 1000.0:.4g} ms is '
+            raise errors.ActValueError(f'simulation cycle {self.dt * MS_PER_S:.4g} ms is '
                                        f'outside 0.01 .. 100 ms')
         kp = POSITION_GAIN if position_gain is None else float(position_gain)
         if not (0.0 < kp <= 1.0):

@@ -23,6 +23,7 @@ import uuid
 from act_interface.tools.call_options import UsageError
 from act_interface.tools.progress import ProgressBar
 from act_interface.tools.session import EXIT_NG, EXIT_NO_NODE, EXIT_OK, start_ros
+from act_interface.units import MM_PER_M
 
 __all__ = ['GOAL_RETRY_S', 'cmd_gripper', 'cmd_trajectory', 'goal_message', 'load_trajectory',
            'result_of', 'send_goal']
@@ -230,7 +231,7 @@ def cmd_gripper(args) -> int:
     status, res = out
     ok = status == GoalStatus.STATUS_SUCCEEDED
     print(f'GripperCommand: {"succeeded" if ok else "aborted"} - position '
-          f'{res.position * 1000:.3f} mm, effort {res.effort:.2f} N, stalled {res.stalled}, '
+          f'{res.position * MM_PER_M:.3f} mm, effort {res.effort:.2f} N, stalled {res.stalled}, '
           f'reached_goal {res.reached_goal}')
     return EXIT_OK if ok else EXIT_NG
 
