@@ -35,7 +35,14 @@ from act_interface.core.trajectory_goal import (
 from act_interface.core.trajectory_monitor import SUCCESS_TEXT
 from act_interface.executor import MotionExecutor
 from act_interface.kinematics import Kinematics
-from act_interface.motion import Knot, MotionPlanner, MotionSettings, SampledPath
+from act_interface.motion import (
+    Knot,
+    MotionPlanner,
+    MotionSettings,
+    SampledChecks,
+    SampledPath,
+    TimedPoints,
+)
 from act_interface.motion.sampled import knots_from_points, points_ahead
 from act_interface.robot import load_config
 from act_interface.sim import Simulation
@@ -275,9 +282,10 @@ def plan6():
     def plan(times, q, v=None, a=None, q0=cfg.home, tol=0.05, settle=0.5, settings=s):
         v = v if v is not None else [None] * len(times)
         a = a if a is not None else [None] * len(times)
-        return planner.sampled.plan(np.array(q0, dtype=float), np.array(times, dtype=float),
-                                    [np.asarray(x, dtype=float) for x in q], v, a, settings,
-                                    start_tol, tol, settle)
+        points = TimedPoints(np.array(times, dtype=float),
+                             [np.asarray(x, dtype=float) for x in q], v, a)
+        return planner.sampled.plan(np.array(q0, dtype=float), points, settings,
+                                    SampledChecks(start_tol, tol, settle))
     return cfg, plan, s
 
 

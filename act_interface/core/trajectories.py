@@ -38,7 +38,7 @@ from act_interface.core.trajectory_goal import (
 from act_interface.core.trajectory_monitor import PREEMPTED_TEXT, TrajectoryRun
 from act_interface.executor import MotionExecutor, Setpoint
 from act_interface.geometry import FloatArray
-from act_interface.motion import MotionPlanner, points_ahead
+from act_interface.motion import MotionPlanner, SampledChecks, TimedPoints, points_ahead
 from act_interface.robot import RobotConfig
 from act_interface.units import PRISMATIC
 
@@ -262,11 +262,12 @@ class TrajectoryOps:
         settle = g.goal_time_s if source == 'goal' else \
             inherit.settle_s if inherit is not None else 0.0
         try:
-            return self.planner.sampled.plan(
-                start, rel, [full(p, q0) for p in g.positions[first:]],
+            points = TimedPoints(
+                rel, [full(p, q0) for p in g.positions[first:]],
                 [None if v is None else full(v, zero) for v in g.velocities[first:]],
-                [None if a is None else full(a, zero) for a in g.accelerations[first:]],
-                settings, start_tolerance, g.limit_tolerance, settle, tau_s)
+                [None if a is None else full(a, zero) for a in g.accelerations[first:]])
+            checks = SampledChecks(start_tolerance, g.limit_tolerance, settle)
+            return self.planner.sampled.plan(start, points, settings, checks, tau_s)
         except errors.ActError as exc:
             if tau_s > 0.0:     # taken inside its own time: how late it came says why
                 exc.message += f' ({_lateness_text(g, tau_s)})'

@@ -7,7 +7,12 @@ from act_interface.motion.motion import GripperPath, Motion
 from act_interface.motion.path import ArcPath, JointLine, JointSpline, LinePath
 from act_interface.motion.planners.gripper import GRIPPER_ACCEL_TIME, GRIPPER_JERK_TIME
 from act_interface.motion.planners.planner import MotionPlanner
-from act_interface.motion.planners.sampled_motion import SampledMotion, SampledPlanner
+from act_interface.motion.planners.sampled_motion import (
+    SampledChecks,
+    SampledMotion,
+    SampledPlanner,
+    TimedPoints,
+)
 from act_interface.motion.sampled import Knot, SampledPath, points_ahead
 from act_interface.motion.settings import MotionSettings
 from act_interface.motion.timing.timelaw import TimeLaw, joint_peaks
@@ -17,4 +22,5 @@ __all__ = ['GRIPPER_ACCEL_TIME', 'GRIPPER_JERK_TIME', 'ArcPath', 'CartesianBox',
            'GripperPath', 'JointLimits', 'JointLine', 'JointSpline', 'LinePath', 'Motion',
            'MotionPlanner', 'MotionSettings', 'PathTracker',
            'TimeLaw', 'joint_peaks']
-__all__ += ['Knot', 'SampledMotion', 'SampledPath', 'SampledPlanner', 'points_ahead']
+__all__ += ['Knot', 'SampledChecks', 'SampledMotion', 'SampledPath', 'SampledPlanner',
+            'TimedPoints', 'points_ahead']

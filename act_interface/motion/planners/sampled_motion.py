@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,8 +32,8 @@ from act_interface.motion.sampled import SampledPath, knots_from_points
 from act_interface.motion.settings import MotionSettings
 from act_interface.motion.timing.timelaw import ProfileClock, TimeLaw
 
-__all__ = ['LIMIT_SAMPLES_PER_SEGMENT', 'ReferenceClock', 'SampledMotion', 'SampledPlanner',
-           'SettledProfile']
+__all__ = ['LIMIT_SAMPLES_PER_SEGMENT', 'ReferenceClock', 'SampledChecks', 'SampledMotion',
+           'SampledPlanner', 'SettledProfile', 'TimedPoints']
 
 #: samples per piece at which the interpolated reference is checked against the limits
 LIMIT_SAMPLES_PER_SEGMENT = 16
@@ -42,6 +43,39 @@ BOX_SAMPLE_STRIDE = 4
 #: joint check then lowers the acceleration where a joint would exceed its limit
 BRAKE_ACCEL_TIME_S = 0.15
 BRAKE_JERK_TIME_S = 0.04
+
+
+@dataclass(frozen=True)
+class TimedPoints:
+    """The points of a sampled trajectory still ahead, on every joint of the arm (SI).
+
+    :ivar times: (m,) s after the takeover, strictly increasing, ``>= 0``, the last ``> 0``.
+    :ivar positions: (m, n) rad | m.
+    :ivar velocities: per point (n,) rad/s | m/s, or None (the last point's are 0: checked
+        by the caller).
+    :ivar accelerations: per point (n,) rad/s^2 | m/s^2, or None.
+    """
+
+    times: FloatArray
+    positions: Sequence[FloatArray] | FloatArray
+    velocities: Sequence[FloatArray | None]
+    accelerations: Sequence[FloatArray | None]
+
+
+@dataclass(frozen=True)
+class SampledChecks:
+    """What a sampled trajectory is held to.
+
+    :ivar start_tolerance: (n,) how far a point at the takeover may be from the start state
+        (rad | m).
+    :ivar limit_tolerance: the fraction by which the reference may exceed a joint's speed or
+        acceleration limit.
+    :ivar settle_s: the settling hold after the end (s; the goal time tolerance).
+    """
+
+    start_tolerance: FloatArray
+    limit_tolerance: float
+    settle_s: float
 
 
 class ReferenceClock:
@@ -95,31 +129,25 @@ class SampledPlanner:
         self.joint_limits = JointLimits(joint_limits.array, joint_limits.names, None,
                                         [si.get(u, u) for u in joint_limits.units])
 
-    def plan(self, start: FloatArray | tuple[FloatArray, FloatArray, FloatArray], times: FloatArray,
-             positions: Sequence[FloatArray] | FloatArray, velocities: Sequence[FloatArray | None],
-             accelerations: Sequence[FloatArray | None],
-             settings: MotionSettings, start_tolerance: FloatArray, limit_tolerance: float,
-             settle_s: float,
+    def plan(self, start: FloatArray | tuple[FloatArray, FloatArray, FloatArray],
+             points: TimedPoints, settings: MotionSettings, checks: SampledChecks,
              time_offset_s: float = 0.0) -> SampledMotion:
         """The motion through the points, taking over from the state ``start``.
 
         :param start: ``q`` (at rest) or ``(q, qd, qdd)`` at the takeover (every joint, SI).
-        :param times: (m,) s after the takeover, strictly increasing, ``>= 0``, last ``> 0``.
-        :param positions: (m, n); ``velocities`` / ``accelerations``: per point (n,) or None;
-            the last point's velocities are 0 (checked by the caller).
-        :param start_tolerance: (n,) how far a point at the takeover may be from the start.
-        :param limit_tolerance: fraction by which the reference may exceed a joint's speed or
-            acceleration limit.
-        :param settle_s: the settling hold after the end (goal time tolerance).
+        :param points: the points ahead, timed from the takeover.
+        :param checks: the start tolerance, the limit tolerance and the settling time.
         :param time_offset_s: the trajectory's own time at the takeover (``header.stamp`` to
             the takeover; feedback counts ``time_from_start`` from the stamp, as JTC).
         :raises ActValueError / JointLimitError / CartesianLimitError: the reason and where.
         """
+        times, positions = points.times, points.positions
+        limit_tolerance, settle_s = checks.limit_tolerance, checks.settle_s
         state = start if isinstance(start, tuple) else (start, None, None)
         q0 = np.asarray(state[0], dtype=float)
-        self._check_edges(q0, times, positions, start_tolerance)
-        path = SampledPath(knots_from_points(start, times, positions, velocities,
-                                             accelerations))
+        self._check_edges(q0, times, positions, checks.start_tolerance)
+        path = SampledPath(knots_from_points(start, times, positions, points.velocities,
+                                             points.accelerations))
         v, a, _ = settings.joint_limits()
         self._check_reference(path, settings, v * (1.0 + limit_tolerance),
                               a * (1.0 + limit_tolerance), limit_tolerance)
