@@ -143,7 +143,7 @@ def _centimetres(core) -> None:
             T = np.array(T)
             T[:3, 3] *= 10.0
             return T, elbow
-    core.motions.targets.ru = Units(core.motions.targets.ru)
+    core.motions.targets.robot_units = Units(core.motions.targets.robot_units)
 
 
 def _via_validated(core) -> None:

@@ -21,7 +21,7 @@ def fresh_monitor(robot: str = 'articulated_6axis'):
     try:
         snap = core.step()
         raised: list[int] = []
-        monitor = type(core.safety)(core.ru, core.kin.spec,
+        monitor = type(core.safety)(core.robot_units, core.kin.spec,
                                     lambda code, kind, text: raised.append(code), core._lock)
         yield core, sim, snap, monitor, raised
     finally:

@@ -113,7 +113,7 @@ class ActCore(CommonOps):
         self.executor = MotionExecutor(cfg, cfg.queue_depth)
         self.n = cfg.axis_num
         self.cycle_s = cfg.cmd_cycle_s
-        self.ru = RobotUnits(cfg, self.units)
+        self.robot_units = RobotUnits(cfg, self.units)
         self._lock = threading.RLock()
         # State.
         self.servo_on = False
@@ -129,7 +129,7 @@ class ActCore(CommonOps):
         self._offsets_args: tuple[FloatArray | None, FloatArray | None] = (None, None)
         # The parts.
         self.settings_ops = SettingsOps(
-            cfg, self.ru, self.kin.spec, self._lock, measured_q=lambda: self.snapshot().q,
+            cfg, self.robot_units, self.kin.spec, self._lock, measured_q=lambda: self.snapshot().q,
             measured_tcp=lambda: self._tcp_now(self.snapshot().q),
             motions_pending=lambda: self.executor.moving or self.executor.queue_length,
             fk=self.kin.tcp_in_robot)
@@ -138,9 +138,9 @@ class ActCore(CommonOps):
         self.queue = MotionQueue(self.executor, self._lock, self._check_can_move,
                                  self._settings_from, self.checks.check,
                                  self.checks.blend)
-        self.motions = MotionOps(cfg, self.kin, self.planner, self.queue, self.ru,
+        self.motions = MotionOps(cfg, self.kin, self.planner, self.queue, self.robot_units,
                                  lambda: self.settings, self._queue_end)
-        self.safety = SafetyMonitor(self.ru, self.kin.spec, self.raise_alarm, self._lock)
+        self.safety = SafetyMonitor(self.robot_units, self.kin.spec, self.raise_alarm, self._lock)
         # the standard ROS entry points (FollowJointTrajectory, GripperCommand): not ACT ops
         self.trajectories = TrajectoryOps(cfg, self.planner, self.queue, self._lock,
                                           self.executor, self.cycle_s, self._check_can_move)
@@ -164,7 +164,7 @@ class ActCore(CommonOps):
         self._feedback_ns = 0
         self.arrivals = (ArrivalGate(self.queue, backend, self.commands,
                                      self._arrival_tolerance(), backend.arrival_timeout_s,
-                                     self.cycle_s, self.raise_alarm, self.ru)
+                                     self.cycle_s, self.raise_alarm, self.robot_units)
                          if self.lagging else None)
         q0 = np.array(self.settings.home, dtype=float)
         self.backend.start(q0, cfg.gripper.open if cfg.gripper else None)
@@ -180,7 +180,7 @@ class ActCore(CommonOps):
         from act_interface.units import PRISMATIC
         b = self.backend
         return np.array([b.arrival_tolerance_m if k == PRISMATIC else b.arrival_tolerance_rad
-                         for k in self.ru.joint_kinds])
+                         for k in self.robot_units.joint_kinds])
 
     def _no_gripper(self, **_args) -> Answer:
         raise errors.NotSupportedError(
@@ -226,10 +226,10 @@ class ActCore(CommonOps):
     # ------------------------------------------------------------------ conversions ----------
 
     def joints_to_si(self, values: Sequence[float]) -> FloatArray:
-        return self.ru.joints_to_si(values)
+        return self.robot_units.joints_to_si(values)
 
     def joints_from_si(self, values: Sequence[float] | FloatArray) -> list[float]:
-        return self.ru.joints_from_si(values)
+        return self.robot_units.joints_from_si(values)
 
     # ------------------------------------------------------------------ the control loop -----
 

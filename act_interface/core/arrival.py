@@ -107,12 +107,12 @@ class ArrivalGate:
     :param timeout_s: how long after the executor's end the arm may take (then alarm 0x400).
     :param cycle_s: the command cycle.
     :param raise_alarm: the core's ``(code, type, description)``.
-    :param ru: the core's :class:`~act_interface.core.robot_units.RobotUnits` (messages).
+    :param robot_units: the core's :class:`~act_interface.core.robot_units.RobotUnits` (messages).
     """
 
     def __init__(self, queue: MotionQueue, backend: Backend, history: CommandHistory,
                  tolerance: VectorLike, timeout_s: float, cycle_s: float,
-                 raise_alarm: Callable[[int, int, str], None], ru: RobotUnits) -> None:
+                 raise_alarm: Callable[[int, int, str], None], robot_units: RobotUnits) -> None:
         self.queue = queue
         self.backend = backend
         self.history = history
@@ -120,7 +120,7 @@ class ArrivalGate:
         self.timeout_cycles = max(1, int(np.ceil(float(timeout_s) / cycle_s)))
         self.timeout_s = float(timeout_s)
         self.raise_alarm = raise_alarm
-        self.ru = ru
+        self.robot_units = robot_units
         self._waiting: list[_Waiting] = []
 
     @property
@@ -204,9 +204,10 @@ class ArrivalGate:
     def _late_text(self, w: _Waiting, q) -> str:
         off = np.abs(q - w.q_end)
         i = int(np.argmax(off / self.tolerance))
-        s, u = self.ru.scales[i], self.ru.unit_names[i]
+        s, u = self.robot_units.scales[i], self.robot_units.unit_names[i]
+        name = self.robot_units.names[i]
         return (f'tracking error: the arm did not arrive at the end of motion {w.motion_id} '
-                f'within {self.timeout_s:g} s: joint {self.ru.names[i]} is {off[i] * s:.3g} {u} '
+                f'within {self.timeout_s:g} s: joint {name} is {off[i] * s:.3g} {u} '
                 f'from it (arrival tolerance {self.tolerance[i] * s:.3g} {u})')
 
     def _end(self, motion_id: int, code: int, comment: str) -> None:

@@ -42,7 +42,7 @@ class CommonOps:
     # the core's state (ActCore sets it)
     cfg: RobotConfig
     units: Units
-    ru: RobotUnits
+    robot_units: RobotUnits
     kin: Kinematics
     backend: Backend
     executor: MotionExecutor
@@ -172,7 +172,7 @@ class CommonOps:
         elbow = self.kin.elbow_angle(snap.q)     # 0 without a swivel
         # FK with the offsets in force now (they may have changed since the snapshot).
         tcp = self._tcp_now(snap.q)
-        return self.ru.carpos_from_si(tcp, elbow, self.kin.posture(snap.q))
+        return self.robot_units.carpos_from_si(tcp, elbow, self.kin.posture(snap.q))
 
     def op_getFeedbackPosCartesian(self) -> Answer:
         return Answer(values={'pos': self.carpos_of(self._measured())})

@@ -44,28 +44,29 @@ class MotionOps:
     """
 
     def __init__(self, cfg: RobotConfig, kin: Kinematics, planner: MotionPlanner,
-                 queue: MotionQueue, ru: RobotUnits, settings: Callable[[], MotionSettings],
+                 queue: MotionQueue, robot_units: RobotUnits,
+                 settings: Callable[[], MotionSettings],
                  queue_end: Callable[[], FloatArray]) -> None:
         self.cfg = cfg
         self.kin = kin
         self.spec = kin.spec
         self.planner = planner
         self.queue = queue
-        self.ru = ru
-        self.targets = CartesianTargets(cfg, kin, ru)
+        self.robot_units = robot_units
+        self.targets = CartesianTargets(cfg, kin, robot_units)
         self._settings = settings
         self._queue_end = queue_end
 
     # ------------------------------------------------------------------ joint targets
     def _joint_target(self, joint_points, relative: bool, q_ref, limits_si) -> np.ndarray:
-        ru = self.ru
-        ref_act = np.asarray(q_ref) * ru.scales if relative else None
-        limits_act = None if limits_si is None else ru.limits_to_act(limits_si)
-        reasons = joint_vector_reasons('joint_points', joint_points, ru.names, ru.unit_names,
+        axes = self.robot_units
+        ref_act = np.asarray(q_ref) * axes.scales if relative else None
+        limits_act = None if limits_si is None else axes.limits_to_act(limits_si)
+        reasons = joint_vector_reasons('joint_points', joint_points, axes.names, axes.unit_names,
                                        limits=limits_act, relative_to=ref_act)
         if reasons:
             raise ActValueError('; '.join(reasons))
-        target = ru.joints_to_si(joint_points)
+        target = axes.joints_to_si(joint_points)
         return target + np.asarray(q_ref) if relative else target
 
     def _ptp_joints(self, idl: str, joint_points, relative: bool) -> Answer:
@@ -93,10 +94,10 @@ class MotionOps:
                                 _JOINT)
 
     # ------------------------------------------------------------------ Cartesian targets
-    def _move_ptp_cartesian(self, idl: str, cp: CarPos, relative: bool) -> Answer:
+    def _move_ptp_cartesian(self, idl: str, car_point: CarPos, relative: bool) -> Answer:
         t = self.targets
         t.require(idl, 'ptp')
-        point = t.validate(cp, 'car_point')  # once, before the state checks
+        point = t.validate(car_point, 'car_point')  # once, before the state checks
 
         def plan(q0, g0, s):
             T_ref = t.reference_pose(q0, s, False)
@@ -106,14 +107,16 @@ class MotionOps:
 
         return self.queue.queue(idl, plan, _JOINT)
 
-    def _move_cart_path(self, idl: str, family: str, cps: list[CarPos], relative: bool) -> Answer:
+    def _move_cart_path(self, idl: str, family: str, car_points: list[CarPos],
+                        relative: bool) -> Answer:
         t = self.targets
         t.require(idl, family)
         arm_frame = self.spec.arm_frame
-        names = ['car_point'] if len(cps) == 1 else ['car_point_r', 'car_point_t']
-        vias = [False] if len(cps) == 1 else [True, False]
+        names = ['car_point'] if len(car_points) == 1 else ['car_point_r', 'car_point_t']
+        vias = [False] if len(car_points) == 1 else [True, False]
         # once, before the state checks; the planner trusts them (no second check)
-        points = [t.validate(cp, name, via=via) for cp, name, via in zip(cps, names, vias)]
+        points = [t.validate(car_point, name, via=via)
+                  for car_point, name, via in zip(car_points, names, vias)]
 
         def plan(q0, g0, s):
             T_ref = t.reference_pose(q0, s, arm_frame)
@@ -147,7 +150,7 @@ class MotionOps:
             return
         turn = math.remainder(goal.elbow - self.kin.elbow_angle(q0), 2 * math.pi)
         if abs(turn) >= STILL_LINE_RAD:
-            units = self.ru.units
+            units = self.robot_units.units
             raise ActValueError(
                 f'{idl}: the target is the start pose and only the elbow changes (by '
                 f'{turn * units.angle:.6g} {units.angle_name}); a line of no '

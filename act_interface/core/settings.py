@@ -55,15 +55,16 @@ class SettingsOps:
         offsets (robot frame, SI), for the offsets' box check.
     """
 
-    def __init__(self, cfg: RobotConfig, ru: RobotUnits, spec: KindSpec, lock: threading.RLock,
+    def __init__(self, cfg: RobotConfig, robot_units: RobotUnits, spec: KindSpec,
+                 lock: threading.RLock,
                  measured_q: Callable[[], FloatArray], measured_tcp: Callable[[], FloatArray],
                  motions_pending: Callable[[], int],
                  fk: Callable[[FloatArray, FloatArray, FloatArray], FloatArray] | None = None
                  ) -> None:
         self.cfg = cfg
-        self.ru = ru
+        self.robot_units = robot_units
         self.spec = spec
-        self.units = ru.units
+        self.units = robot_units.units
         self.n = cfg.axis_num
         self._lock = lock
         self._measured_q = measured_q
@@ -108,27 +109,28 @@ class SettingsOps:
         pairs = self._given('soft_limit')
         if pairs is None:
             pairs = [(self._from_config(hi * s), self._from_config(lo * s))
-                     for (lo, hi), s in zip(self._current.joint_soft_limits, self.ru.scales)]
+                     for (lo, hi), s in zip(self._current.joint_soft_limits,
+                                            self.robot_units.scales)]
         return Answer(values={'soft_limit': [Limit(hi, lo) for hi, lo in pairs]})
 
     def op_setSoftLimitJoint(self, soft_limit: Sequence[Limit]) -> Answer:
-        ru = self.ru
+        axes = self.robot_units
         if len(soft_limit) != self.n:
             raise ActValueError(f'soft_limit has {len(soft_limit)} entries; this robot has '
-                                f'{self.n} axes ({", ".join(ru.names)}), one LimitValue each')
+                                f'{self.n} axes ({", ".join(axes.names)}), one LimitValue each')
         reasons = []
         new = np.zeros((self.n, 2))
         for i, (lim, j) in enumerate(zip(soft_limit, self.cfg.joints)):
-            s = ru.scales[i]
-            reasons += limit_reasons(f'soft_limit[{i}] ({ru.names[i]})', lim.lower, lim.upper,
-                                     j.hard_lower * s, j.hard_upper * s, ru.unit_names[i])
+            s = axes.scales[i]
+            reasons += limit_reasons(f'soft_limit[{i}] ({axes.names[i]})', lim.lower, lim.upper,
+                                     j.hard_lower * s, j.hard_upper * s, axes.unit_names[i])
             new[i] = (lim.lower / s, lim.upper / s)
         q = self._measured_q()
         outside = JointLimits(new).first_outside(q)
         if outside is not None and not reasons:
             i = outside
-            s_, (lo, hi) = ru.scales[i], new[i]
-            reasons.append(f'joint {ru.names[i]} is at {q[i] * s_:.6g} {ru.unit_names[i]} now, '
+            s_, (lo, hi) = axes.scales[i], new[i]
+            reasons.append(f'joint {axes.names[i]} is at {q[i] * s_:.6g} {axes.unit_names[i]} now, '
                            f'outside the new soft limit {lo * s_:.6g} .. {hi * s_:.6g}; move '
                            f'it inside first')
         if reasons:
@@ -236,20 +238,21 @@ class SettingsOps:
     def op_getMaxSpeedJoint(self) -> Answer:
         given = self._given('max_speed_joint')
         return Answer(values={'speed': list(given) if given is not None else [
-            self._from_config(v) for v in self.ru.joints_from_si(self._current.joint_max_speed)]})
+            self._from_config(v)
+            for v in self.robot_units.joints_from_si(self._current.joint_max_speed)]})
 
     def op_setMaxSpeedJoint(self, speed: Sequence[float]) -> Answer:
-        ru = self.ru
+        axes = self.robot_units
         if len(speed) != self.n:
             raise ActValueError(f'speed has {len(speed)} values; this robot has {self.n} axes')
         reasons = []
-        model = [j.max_speed * s for j, s in zip(self.cfg.joints, ru.scales)]
+        model = [j.max_speed * s for j, s in zip(self.cfg.joints, axes.scales)]
         for i, v in enumerate(speed):
-            reasons += positive_reasons(f'speed[{i}] ({ru.names[i]})', v,
-                                        f'{ru.unit_names[i]}/s', upper=model[i])
+            reasons += positive_reasons(f'speed[{i}] ({axes.names[i]})', v,
+                                        f'{axes.unit_names[i]}/s', upper=model[i])
         if reasons:
             raise ActValueError('; '.join(reasons) + ' (the upper bounds are the model values)')
-        self._replace(joint_max_speed=ru.joints_to_si(speed),
+        self._replace(joint_max_speed=axes.joints_to_si(speed),
                       given={'max_speed_joint': [float(v) for v in speed]})
         return Answer('maximum joint speeds set')
 
@@ -311,17 +314,17 @@ class SettingsOps:
 
     # ------------------------------------------------------------------ home
     def op_setHome(self, joint_point: Sequence[float]) -> Answer:
-        ru = self.ru
-        lim = ru.limits_to_act(self._current.joint_soft_limits)
-        reasons = joint_vector_reasons('joint_point', joint_point, ru.names, ru.unit_names,
+        axes = self.robot_units
+        lim = axes.limits_to_act(self._current.joint_soft_limits)
+        reasons = joint_vector_reasons('joint_point', joint_point, axes.names, axes.unit_names,
                                        limits=lim)
         if reasons:
             raise ActValueError('; '.join(reasons))
-        self._replace(home=ru.joints_to_si(joint_point),
+        self._replace(home=axes.joints_to_si(joint_point),
                       given={'home': [float(v) for v in joint_point]})
         return Answer('home set')
 
     def op_getHome(self) -> Answer:
         given = self._given('home')
         return Answer(values={'joint_point': list(given) if given is not None else [
-            self._from_config(v) for v in self.ru.joints_from_si(self._current.home)]})
+            self._from_config(v) for v in self.robot_units.joints_from_si(self._current.home)]})

@@ -65,12 +65,12 @@ class Target:
 class CartesianTargets:
     """Resolves the Cartesian targets of one robot (see the module docstring)."""
 
-    def __init__(self, cfg: RobotConfig, kin: Kinematics, ru: RobotUnits) -> None:
+    def __init__(self, cfg: RobotConfig, kin: Kinematics, robot_units: RobotUnits) -> None:
         self.cfg = cfg
         self.kin = kin
         self.spec = kin.spec
-        self.ru = ru
-        self.units = ru.units
+        self.robot_units = robot_units
+        self.units = robot_units.units
 
     def require(self, idl: str, family: str) -> None:
         """NG unless the kind has the Cartesian operation ``family`` (the per-kind table)."""
@@ -83,7 +83,7 @@ class CartesianTargets:
                 + ('' if family == 'circular' or not spec.supports('circular') else
                    ', or moveCircularCartesianAbs/Rel'))
 
-    def validate(self, cp: CarPos, name: str, via: bool = False) -> CheckedPoint:
+    def validate(self, car_point: CarPos, name: str, via: bool = False) -> CheckedPoint:
         """The CarPos checked and in SI, once (before any state check); the fields this kind
         ignores are neither checked nor used (:meth:`RobotUnits.carpos_to_si`), nor are a
         circle's via point's rotation, elbow and struct_flag (``via``: only its position is
@@ -91,15 +91,15 @@ class CartesianTargets:
 
         :param name: the request field, for the messages (``car_point``, ...).
         """
-        flag = 0 if via else self.struct_flag(cp)
-        pose, elbow_rad = self.ru.carpos_to_si(
-            cp, name, use_rotation=self.spec.keeps_rotation and not via,
+        flag = 0 if via else self.struct_flag(car_point)
+        pose, elbow_rad = self.robot_units.carpos_to_si(
+            car_point, name, use_rotation=self.spec.keeps_rotation and not via,
             use_z=not self.spec.arm_frame, use_elbow=not via and self.spec.uses_elbow(flag))
         return CheckedPoint(name, pose, elbow_rad, flag, via)
 
-    def struct_flag(self, cp: CarPos) -> int:
+    def struct_flag(self, car_point: CarPos) -> int:
         """The target's struct_flag, 0 where the kind ignores it (Cartesian robots)."""
-        return int(cp.struct_flag) if self.spec.uses_struct_flag else 0
+        return int(car_point.struct_flag) if self.spec.uses_struct_flag else 0
 
     def reference_pose(self, q_ref: FloatArray, settings: MotionSettings,
                        arm_frame: bool) -> FloatArray:
