@@ -72,10 +72,3 @@ def fresh_arm(arm):
     arm.reset()
     return arm
 
-
-@pytest.fixture
-def a(fresh_arm):
-    """:func:`fresh_arm` under its old name, for the test modules other branches are editing
-    now (test_node, test_faults, test_trajectory_action); issue 25 part B renames their uses
-    and removes this alias."""
-    return fresh_arm

@@ -38,63 +38,64 @@ def _estop_publisher(a):
     return pub
 
 
-def test_collision_with_the_floor_alarms_stops_and_recovers(a):
-    a.ok('setSpeedJoint', spd_ratio=30)
-    res = a.client.move('movePTPJointAbs', joint_points=[0, 105, 60, 0, 0, 0])
+def test_collision_with_the_floor_alarms_stops_and_recovers(fresh_arm):
+    fresh_arm.ok('setSpeedJoint', spd_ratio=30)
+    res = fresh_arm.client.move('movePTPJointAbs', joint_points=[0, 105, 60, 0, 0, 0])
     # The motion ends in the floor: aborted by the collision alarm, with the cause named.
     assert res.return_id.id == ReturnId.NG and 'collision' in res.return_id.comment
-    alarms = a.ok('getActiveAlarm').alarms
+    alarms = fresh_arm.ok('getActiveAlarm').alarms
     assert [al.code for al in alarms] == [0x401] and 'floor' in alarms[0].description
-    st = a.ok('getState').state
+    st = fresh_arm.ok('getState').state
     assert st & 0x04 and not st & 0x02
     # The abort is answered at the alarm (within a millisecond or two since the goals end by
     # callback); the arm, blocked mid-motion, comes to rest within ~40 ms of simulated time
     # (0.48 deg of travel): look after 0.2 s of simulated time, whatever the machine's load.
-    a.wait_sim(0.2)
-    q = a.joints()
-    a.wait_sim(1.2)
-    np.testing.assert_allclose(a.joints(), q, atol=0.1)  # it stays where it stopped (on the floor)
-    code, comment = a.code('movePTPJointAbs', joint_points=[0, 0, 0, 0, 90, 0])
+    fresh_arm.wait_sim(0.2)
+    q = fresh_arm.joints()
+    fresh_arm.wait_sim(1.2)
+    # it stays where it stopped (on the floor)
+    np.testing.assert_allclose(fresh_arm.joints(), q, atol=0.1)
+    code, comment = fresh_arm.code('movePTPJointAbs', joint_points=[0, 0, 0, 0, 90, 0])
     assert code == ReturnId.STATUS_ERR and '0x401' in comment
-    a.ok('clearAlarms')  # the collision is over; the arm may move away
-    a.ok('movePTPJointAbs', joint_points=[0, 0, 0, 0, 90, 0])
-    a.wait_idle()
-    assert list(a.ok('getActiveAlarm').alarms) == []
-    np.testing.assert_allclose(a.joints(), [0, 0, 0, 0, 90, 0], atol=0.01)
+    fresh_arm.ok('clearAlarms')  # the collision is over; the arm may move away
+    fresh_arm.ok('movePTPJointAbs', joint_points=[0, 0, 0, 0, 90, 0])
+    fresh_arm.wait_idle()
+    assert list(fresh_arm.ok('getActiveAlarm').alarms) == []
+    np.testing.assert_allclose(fresh_arm.joints(), [0, 0, 0, 0, 90, 0], atol=0.01)
 
 
-def test_emergency_stop_mid_motion(a):
-    a.ok('setSpeedJoint', spd_ratio=10)
-    a.ok('movePTPJointAbs', joint_points=[60, 0, 0, 0, 90, 0])
-    a.ok('movePTPJointAbs', joint_points=[-60, 0, 0, 0, 90, 0])
-    pub = _estop_publisher(a)
-    a.wait_progress(0.05)
+def test_emergency_stop_mid_motion(fresh_arm):
+    fresh_arm.ok('setSpeedJoint', spd_ratio=10)
+    fresh_arm.ok('movePTPJointAbs', joint_points=[60, 0, 0, 0, 90, 0])
+    fresh_arm.ok('movePTPJointAbs', joint_points=[-60, 0, 0, 0, 90, 0])
+    pub = _estop_publisher(fresh_arm)
+    fresh_arm.wait_progress(0.05)
     pub.publish(Bool(data=True))
-    a.wait_state(lambda st: st & 0x04, 'alarm bit 0x04')
-    a.wait_sim(0.8)
-    st = a.ok('getState').state
+    fresh_arm.wait_state(lambda st: st & 0x04, 'alarm bit 0x04')
+    fresh_arm.wait_sim(0.8)
+    st = fresh_arm.ok('getState').state
     assert st & 0x04 and not st & 0x01 and not st & 0x02
-    assert [al.code for al in a.ok('getActiveAlarm').alarms] == [0x1]
-    q = a.joints()
-    a.wait_sim(1.2)
-    np.testing.assert_allclose(a.joints(), q, atol=0.01)  # brakes hold
-    assert a.node.core.executor.queue_length == 0
-    assert a.code('servoON')[0] == ReturnId.STATUS_ERR
+    assert [al.code for al in fresh_arm.ok('getActiveAlarm').alarms] == [0x1]
+    q = fresh_arm.joints()
+    fresh_arm.wait_sim(1.2)
+    np.testing.assert_allclose(fresh_arm.joints(), q, atol=0.01)  # brakes hold
+    assert fresh_arm.node.core.executor.queue_length == 0
+    assert fresh_arm.code('servoON')[0] == ReturnId.STATUS_ERR
     pub.publish(Bool(data=False))
-    wait_until(lambda: not a.node.core.estop_input, what='the e-stop released')
-    a.ok('clearAlarms')
-    a.ok('servoON')
+    wait_until(lambda: not fresh_arm.node.core.estop_input, what='the e-stop released')
+    fresh_arm.ok('clearAlarms')
+    fresh_arm.ok('servoON')
     # pub stays until the client closes (destroying it while the client spins races in rclpy)
 
 
-def test_servo_off_mid_motion_aborts_the_action(a):
-    a.ok('setSpeedJoint', spd_ratio=10)
-    gh = a.client.send_motion('movePTPJointAbs', joint_points=[80, 0, 0, 0, 90, 0])
-    a.wait_progress(0.05)
-    a.ok('servoOFF')
-    res = a.client.result(gh, WAIT_S)
+def test_servo_off_mid_motion_aborts_the_action(fresh_arm):
+    fresh_arm.ok('setSpeedJoint', spd_ratio=10)
+    gh = fresh_arm.client.send_motion('movePTPJointAbs', joint_points=[80, 0, 0, 0, 90, 0])
+    fresh_arm.wait_progress(0.05)
+    fresh_arm.ok('servoOFF')
+    res = fresh_arm.client.result(gh, WAIT_S)
     assert res.result.return_id.id == ReturnId.NG and 'servoOFF' in res.result.return_id.comment
-    assert a.ok('getState').state == 0
+    assert fresh_arm.ok('getState').state == 0
 
 
 CLIENT = textwrap.dedent('''
@@ -113,21 +114,21 @@ CLIENT = textwrap.dedent('''
 ''')
 
 
-def test_client_that_disappears_mid_action(a):
-    a.ok('setSpeedJoint', spd_ratio=20)
+def test_client_that_disappears_mid_action(fresh_arm):
+    fresh_arm.ok('setSpeedJoint', spd_ratio=20)
     proc = subprocess.Popen([sys.executable, '-c', CLIENT.format(repo=REPO, start_s=START_S)],
                             stdout=subprocess.PIPE, text=True, cwd=REPO)
     try:
         line = proc.stdout.readline()
         assert line.strip() == 'SENT True'
-        a.wait_state(lambda st: st & 0x02, 'the motion under way')
+        fresh_arm.wait_state(lambda st: st & 0x02, 'the motion under way')
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
     # The motion goes on to its end; the node keeps answering.
-    a.wait_idle()
-    np.testing.assert_allclose(a.joints(), [70, 0, 0, 0, 90, 0], atol=0.01)
-    assert a.ok('getState').state == 0x01
+    fresh_arm.wait_idle()
+    np.testing.assert_allclose(fresh_arm.joints(), [70, 0, 0, 0, 90, 0], atol=0.01)
+    assert fresh_arm.ok('getState').state == 0x01
 
 
 def test_the_bag_keeps_everything_up_to_the_faults(arm):

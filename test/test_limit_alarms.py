@@ -52,63 +52,63 @@ def _refused_while_alarmed(a):
         assert a.code(name, **kw)[0] == STATUS_ERR, name
 
 
-def test_a_joint_limit_crossed_during_motion_halts_and_aborts_the_queue(a):
-    q0 = a.joints()
-    a.ok('setSpeedJoint', spd_ratio=2)
+def test_a_joint_limit_crossed_during_motion_halts_and_aborts_the_queue(fresh_arm):
+    q0 = fresh_arm.joints()
+    fresh_arm.ok('setSpeedJoint', spd_ratio=2)
     step = [17.0, 0, 0, 0, 0, 0]
-    goal = a.client.send_motion('movePTPJointRel', joint_points=step)
-    a.ok('movePTPJointRel', joint_points=step)              # queued behind: must never run
-    wait_until(lambda: a.joints()[0] > q0[0] + 0.5, what='J1 under way')
-    lim = [[lv.lower, lv.upper] for lv in a.ok('getSoftLimitJoint').soft_limit]
+    goal = fresh_arm.client.send_motion('movePTPJointRel', joint_points=step)
+    fresh_arm.ok('movePTPJointRel', joint_points=step)              # queued behind: must never run
+    wait_until(lambda: fresh_arm.joints()[0] > q0[0] + 0.5, what='J1 under way')
+    lim = [[lv.lower, lv.upper] for lv in fresh_arm.ok('getSoftLimitJoint').soft_limit]
     tight = [list(p) for p in lim]
-    tight[0][1] = a.joints()[0] + 4.0          # ahead of the moving arm, inside its path
-    a.ok('setSoftLimitJoint', soft_limit=limits(tight))
-    _alarm_state(a, ALARM_JOINT_SOFT_LIMIT)
-    assert a.client.result(goal, 60.0).result.return_id.id == NG
-    a.wait_idle()
-    q_halt = a.joints()
+    tight[0][1] = fresh_arm.joints()[0] + 4.0          # ahead of the moving arm, inside its path
+    fresh_arm.ok('setSoftLimitJoint', soft_limit=limits(tight))
+    _alarm_state(fresh_arm, ALARM_JOINT_SOFT_LIMIT)
+    assert fresh_arm.client.result(goal, 60.0).result.return_id.id == NG
+    fresh_arm.wait_idle()
+    q_halt = fresh_arm.joints()
     # crossed (the alarm comes once measured 0.5 deg beyond: the arm halts there and may
     # settle back a few micro-degrees), halted, not finished
     assert tight[0][1] + 0.4 < q_halt[0] < q0[0] + 17.0
-    _refused_while_alarmed(a)
-    assert a.code('clearAlarms')[0] == OK
+    _refused_while_alarmed(fresh_arm)
+    assert fresh_arm.code('clearAlarms')[0] == OK
     # spec sec. 9: outside the limit, further out is refused, back in is accepted
-    code, comment = a.code('movePTPJointRel', joint_points=[1.0, 0, 0, 0, 0, 0])
+    code, comment = fresh_arm.code('movePTPJointRel', joint_points=[1.0, 0, 0, 0, 0, 0])
     assert code == VALUE_ERR and 'J1' in comment, comment
-    a.ok('movePTPJointRel', joint_points=[-3.0, 0, 0, 0, 0, 0])
-    a.wait_idle()
-    assert a.joints()[0] == pytest.approx(q_halt[0] - 3.0, abs=0.05)
-    assert not a.ok('getActiveAlarm').alarms
+    fresh_arm.ok('movePTPJointRel', joint_points=[-3.0, 0, 0, 0, 0, 0])
+    fresh_arm.wait_idle()
+    assert fresh_arm.joints()[0] == pytest.approx(q_halt[0] - 3.0, abs=0.05)
+    assert not fresh_arm.ok('getActiveAlarm').alarms
 
 
-def test_the_box_crossed_during_a_line_halts_and_aborts_the_queue(a):
-    p0, _ = a.pose()
-    a.ok('setSpeedCartesian', spd_ratio=2)
-    goal = a.client.send_motion('moveLinearCartesianRel', car_point=carpos((-40.0, 0, 0)))
-    a.ok('moveLinearCartesianRel', car_point=carpos((-40.0, 0, 0)))
-    wait_until(lambda: a.pose()[0][0] < p0[0] - 0.5, what='the line under way')
+def test_the_box_crossed_during_a_line_halts_and_aborts_the_queue(fresh_arm):
+    p0, _ = fresh_arm.pose()
+    fresh_arm.ok('setSpeedCartesian', spd_ratio=2)
+    goal = fresh_arm.client.send_motion('moveLinearCartesianRel', car_point=carpos((-40.0, 0, 0)))
+    fresh_arm.ok('moveLinearCartesianRel', car_point=carpos((-40.0, 0, 0)))
+    wait_until(lambda: fresh_arm.pose()[0][0] < p0[0] - 0.5, what='the line under way')
     box = [[lv.lower, lv.upper] for lv in (lambda r: (r.x_limit, r.y_limit, r.z_limit))(
-        a.ok('getSoftLimitCartesian'))]
+        fresh_arm.ok('getSoftLimitCartesian'))]
     tight = [list(b) for b in box]
-    tight[0][0] = a.pose()[0][0] - 8.0
+    tight[0][0] = fresh_arm.pose()[0][0] - 8.0
     xl, yl, zl = limits(tight)
-    a.ok('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
-    _alarm_state(a, ALARM_CARTESIAN_SOFT_LIMIT)
-    assert a.client.result(goal, 60.0).result.return_id.id == NG
-    a.wait_idle()
-    p_halt, _ = a.pose()
+    fresh_arm.ok('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
+    _alarm_state(fresh_arm, ALARM_CARTESIAN_SOFT_LIMIT)
+    assert fresh_arm.client.result(goal, 60.0).result.return_id.id == NG
+    fresh_arm.wait_idle()
+    p_halt, _ = fresh_arm.pose()
     assert p0[0] - 40.0 < p_halt[0] < tight[0][0] - 0.5
-    _refused_while_alarmed(a)
-    assert a.code('clearAlarms')[0] == OK
-    code, comment = a.code('moveLinearCartesianRel', car_point=carpos((-2.0, 0, 0)))
+    _refused_while_alarmed(fresh_arm)
+    assert fresh_arm.code('clearAlarms')[0] == OK
+    code, comment = fresh_arm.code('moveLinearCartesianRel', car_point=carpos((-2.0, 0, 0)))
     assert code == VALUE_ERR, comment
-    a.ok('moveLinearCartesianRel', car_point=carpos((5.0, 0, 0)))
-    a.wait_idle()
-    assert a.pose()[0][0] == pytest.approx(p_halt[0] + 5.0, abs=0.05)
+    fresh_arm.ok('moveLinearCartesianRel', car_point=carpos((5.0, 0, 0)))
+    fresh_arm.wait_idle()
+    assert fresh_arm.pose()[0][0] == pytest.approx(p_halt[0] + 5.0, abs=0.05)
 
 
-def test_a_fault_of_the_control_loop_raises_0x402_halts_and_clears(a):
-    sim = a.node.core.sim
+def test_a_fault_of_the_control_loop_raises_0x402_halts_and_clears(fresh_arm):
+    sim = fresh_arm.node.core.sim
     real_step = sim.step
     faults = []
 
@@ -118,25 +118,25 @@ def test_a_fault_of_the_control_loop_raises_0x402_halts_and_clears(a):
             raise RuntimeError('injected by the test')
         return real_step()
 
-    q0 = a.joints()
-    a.ok('setSpeedJoint', spd_ratio=2)
-    goal = a.client.send_motion('movePTPJointRel', joint_points=[17.0, 0, 0, 0, 0, 0])
-    a.ok('movePTPJointRel', joint_points=[17.0, 0, 0, 0, 0, 0])
-    wait_until(lambda: a.joints()[0] > q0[0] + 0.5, what='J1 under way')
+    q0 = fresh_arm.joints()
+    fresh_arm.ok('setSpeedJoint', spd_ratio=2)
+    goal = fresh_arm.client.send_motion('movePTPJointRel', joint_points=[17.0, 0, 0, 0, 0, 0])
+    fresh_arm.ok('movePTPJointRel', joint_points=[17.0, 0, 0, 0, 0, 0])
+    wait_until(lambda: fresh_arm.joints()[0] > q0[0] + 0.5, what='J1 under way')
     sim.step = failing_step
     try:
-        _alarm_state(a, ALARM_SIMULATION_FAULT)
-        assert 'injected by the test' in a.ok('getActiveAlarm').alarms[0].description
-        assert a.client.result(goal, 60.0).result.return_id.id == NG
-        a.wait_idle()
-        assert a.joints()[0] < q0[0] + 17.0
-        _refused_while_alarmed(a)
-        assert a.code('clearAlarms')[0] == OK       # the cause is gone (it raised once)
+        _alarm_state(fresh_arm, ALARM_SIMULATION_FAULT)
+        assert 'injected by the test' in fresh_arm.ok('getActiveAlarm').alarms[0].description
+        assert fresh_arm.client.result(goal, 60.0).result.return_id.id == NG
+        fresh_arm.wait_idle()
+        assert fresh_arm.joints()[0] < q0[0] + 17.0
+        _refused_while_alarmed(fresh_arm)
+        assert fresh_arm.code('clearAlarms')[0] == OK       # the cause is gone (it raised once)
     finally:
         sim.step = real_step
-    q = a.joints()
-    a.ok('setSpeedJoint', spd_ratio=50)
-    a.ok('movePTPJointAbs', joint_points=q0.tolist())
-    a.wait_idle()
-    np.testing.assert_allclose(a.joints(), q0, atol=0.01)
+    q = fresh_arm.joints()
+    fresh_arm.ok('setSpeedJoint', spd_ratio=50)
+    fresh_arm.ok('movePTPJointAbs', joint_points=q0.tolist())
+    fresh_arm.wait_idle()
+    np.testing.assert_allclose(fresh_arm.joints(), q0, atol=0.01)
     assert np.max(np.abs(q - q0)) > 0.5

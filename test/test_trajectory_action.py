@@ -105,29 +105,29 @@ def path_distance(tr, Q) -> tuple[float, float]:
 
 # ------------------------------------------------------------------ names ---------------------
 
-def test_actions_are_where_the_moveit_controllers_file_says(a, clients):
+def test_actions_are_where_the_moveit_controllers_file_says(fresh_arm, clients):
     expected = {f'{NS}/{name}/{c["action_ns"]}': TYPES[c['type']]
                 for name, c in controllers('articulated_6axis').items()}
     t_end = time.monotonic() + 10.0
     while True:
-        found = dict(rclpy.action.get_action_names_and_types(a.client.node))
+        found = dict(rclpy.action.get_action_names_and_types(fresh_arm.client.node))
         if all(k in found for k in expected) or time.monotonic() > t_end:
             break
         time.sleep(0.1)
     for name, type_name in expected.items():
         assert found.get(name) == [type_name], (name, sorted(found))
-    topics = dict(a.client.node.get_topic_names_and_types())
+    topics = dict(fresh_arm.client.node.get_topic_names_and_types())
     assert topics.get(f'{NS}/arm_controller/controller_state') == [
         'control_msgs/msg/JointTrajectoryControllerState']
-    assert a.node.trajectory_action.name == 'arm_controller/follow_joint_trajectory'
+    assert fresh_arm.node.trajectory_action.name == 'arm_controller/follow_joint_trajectory'
 
 
 # ------------------------------------------------------------------ trajectories --------------
 
-def test_moveit_like_trajectory_feedback_state_and_a_ptp_behind(a, clients):
+def test_moveit_like_trajectory_feedback_state_and_a_ptp_behind(fresh_arm, clients):
     fjt, _ = clients
-    tr = trajectory(a, 11)
-    states = Recorder(a.client.node, JointTrajectoryControllerState,
+    tr = trajectory(fresh_arm, 11)
+    states = Recorder(fresh_arm.client.node, JointTrajectoryControllerState,
                       f'{NS}/arm_controller/controller_state')
     fb_times, fbs = [], []
 
@@ -135,10 +135,10 @@ def test_moveit_like_trajectory_feedback_state_and_a_ptp_behind(a, clients):
         fb_times.append(time.monotonic())
         fbs.append(msg.feedback)
     t_sent = time.monotonic()
-    gh = send_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)), on_feedback)
+    gh = send_goal(fjt, goal_message(goal_dict(tr, fresh_arm.cfg.joint_names)), on_feedback)
     assert gh.accepted
     target = [0.0, 10.0, -10.0, 0.0, 60.0, 0.0]
-    ptp = a.client.send_motion('movePTPJointAbs', joint_points=target)
+    ptp = fresh_arm.client.send_motion('movePTPJointAbs', joint_points=target)
     res = result_of(gh, 180.0)
     t_done = time.monotonic()
     assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.error_string
@@ -150,18 +150,18 @@ def test_moveit_like_trajectory_feedback_state_and_a_ptp_behind(a, clients):
     # the goal ran; how many arrive per second depends on the CPU the node gets (printed).
     assert 5 <= len(fbs) <= (fb_times[-1] - t_sent) / 0.02 + 2
     f = fbs[len(fbs) // 2]
-    assert list(f.joint_names) == list(a.cfg.joint_names)
+    assert list(f.joint_names) == list(fresh_arm.cfg.joint_names)
     assert len(f.desired.positions) == len(f.actual.positions) == len(f.error.velocities) == 6
     np.testing.assert_allclose(np.array(f.desired.positions) - f.actual.positions,
                                f.error.positions, atol=1e-12)
     assert max(abs(e) for fb in fbs for e in fb.error.positions) < 0.01
     assert len(states.msgs) >= 0.8 * len(fbs)
     s = states.msgs[len(states.msgs) // 2]
-    assert list(s.joint_names) == list(a.cfg.joint_names) and s.speed_scaling_factor == 1.0
+    assert list(s.joint_names) == list(fresh_arm.cfg.joint_names) and s.speed_scaling_factor == 1.0
     # the PTP was queued behind: it ends after the trajectory, on its target
-    pres = a.client.result(ptp, 60.0).result
+    pres = fresh_arm.client.result(ptp, 60.0).result
     assert pres.return_id.id == 0 and time.monotonic() >= t_done
-    np.testing.assert_allclose(a.joints(), target, atol=0.01)
+    np.testing.assert_allclose(fresh_arm.joints(), target, atol=0.01)
 
 
 class RosoutLog:
@@ -183,12 +183,12 @@ class RosoutLog:
                           what=f'a /rosout line with {words!r}')
 
 
-def test_invalid_goals_are_rejected_at_the_goal_response_with_the_reason_logged(a, clients):
+def test_invalid_goals_are_rejected_at_the_goal_response_with_the_reason_logged(fresh_arm, clients):
     fjt, _ = clients
-    tr = trajectory(a, 12)
-    before = a.joints()
-    log = RosoutLog(a.client.node, a.node.get_name())
-    good = goal_dict(tr, a.cfg.joint_names)
+    tr = trajectory(fresh_arm, 12)
+    before = fresh_arm.joints()
+    log = RosoutLog(fresh_arm.client.node, fresh_arm.node.get_name())
+    good = goal_dict(tr, fresh_arm.cfg.joint_names)
     cases = []
     g = goal_message(good)
     g.trajectory.joint_names[2] = 'elbow'
@@ -204,7 +204,7 @@ def test_invalid_goals_are_rejected_at_the_goal_response_with_the_reason_logged(
     for p in g.trajectory.points:
         p.positions.append(0.01)
     cases.append(('gripper joint', g, 'gripper_cmd'))
-    g = goal_message(goal_dict(tr, a.cfg.joint_names, joints=[0, 1, 2]))
+    g = goal_message(goal_dict(tr, fresh_arm.cfg.joint_names, joints=[0, 1, 2]))
     cases.append(('partial', g, 'allow_partial_joints_goal'))
     g = goal_message(good)
     g.trajectory.points = []
@@ -229,7 +229,7 @@ def test_invalid_goals_are_rejected_at_the_goal_response_with_the_reason_logged(
         gh = send_goal(fjt, goal)
         assert not gh.accepted, what
         log.wait_for(words)
-    assert a.node.trajectory_action.rejected >= len(cases)
+    assert fresh_arm.node.trajectory_action.rejected >= len(cases)
     # accepted, then it cannot run: aborted at once with the reason, in SI units
     g = goal_message(good)
     g.trajectory.points[-1].positions[1] = math.radians(115)   # J2 soft limit 110 deg
@@ -237,30 +237,30 @@ def test_invalid_goals_are_rejected_at_the_goal_response_with_the_reason_logged(
     assert status == GoalStatus.STATUS_ABORTED and res.error_code == INVALID_GOAL
     assert 'soft limit' in res.error_string and 'rad' in res.error_string, res.error_string
     assert 'deg' not in res.error_string
-    a.ok('servoOFF')
+    fresh_arm.ok('servoOFF')
     assert not send_goal(fjt, goal_message(good)).accepted     # the controller is not running
     log.wait_for('servo is off')
-    a.ok('servoON')
-    np.testing.assert_allclose(a.joints(), before, atol=1e-3)
+    fresh_arm.ok('servoON')
+    np.testing.assert_allclose(fresh_arm.joints(), before, atol=1e-3)
 
 
 def _joint_states(a):
     return Recorder(a.client.node, JointState, f'{NS}/joint_states')
 
 
-def test_cancel_decelerates_on_the_path(a, clients):
+def test_cancel_decelerates_on_the_path(fresh_arm, clients):
     fjt, _ = clients
-    tr = trajectory(a, 13)
-    js = _joint_states(a)
-    gh = send_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)))
-    a.wait_progress(0.5)
+    tr = trajectory(fresh_arm, 13)
+    js = _joint_states(fresh_arm)
+    gh = send_goal(fjt, goal_message(goal_dict(tr, fresh_arm.cfg.joint_names)))
+    fresh_arm.wait_progress(0.5)
     wait_future(gh.cancel_goal_async(), 10.0)
     res = result_of(gh, 30.0)
     assert res.status == GoalStatus.STATUS_CANCELED
     text = res.result.error_string
     assert res.result.error_code == SUCCESSFUL and text.startswith('cancelled: ') and \
         'cancelled: cancelled' not in text, text
-    a.wait_idle()
+    fresh_arm.wait_idle()
     seen = len(js.msgs)
     wait_until(lambda: len(js.msgs) > seen + 10, what='joint_states at rest')
     Q = np.array([m.position[:6] for m in js.msgs])
@@ -272,18 +272,18 @@ def test_cancel_decelerates_on_the_path(a, clients):
     assert moved > 0.05 and left > 0.05 and dev < 1e-4 and dev_param < 5e-4
 
 
-def test_pause_resume_through_the_act_services(a, clients):
+def test_pause_resume_through_the_act_services(fresh_arm, clients):
     fjt, _ = clients
-    tr = trajectory(a, 14)
-    js = _joint_states(a)
-    gh = send_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)))
-    a.wait_progress(0.4)
-    a.ok('pause')
-    a.wait_held()
-    held = a.joints()
-    a.wait_sim(0.2)
-    np.testing.assert_allclose(a.joints(), held, atol=1e-4)
-    a.ok('resume')
+    tr = trajectory(fresh_arm, 14)
+    js = _joint_states(fresh_arm)
+    gh = send_goal(fjt, goal_message(goal_dict(tr, fresh_arm.cfg.joint_names)))
+    fresh_arm.wait_progress(0.4)
+    fresh_arm.ok('pause')
+    fresh_arm.wait_held()
+    held = fresh_arm.joints()
+    fresh_arm.wait_sim(0.2)
+    np.testing.assert_allclose(fresh_arm.joints(), held, atol=1e-4)
+    fresh_arm.ok('resume')
     res = result_of(gh, 180.0)
     assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.error_string
     Q = np.array([m.position[:6] for m in js.msgs])
@@ -323,10 +323,10 @@ def _max_rates(js, cfg):
     return float(np.max(np.abs(v) / v_lim))
 
 
-def test_a_new_goal_preempts_the_running_one_from_its_state(a, clients):
+def test_a_new_goal_preempts_the_running_one_from_its_state(fresh_arm, clients):
     fjt, _ = clients
-    js = _joint_states(a)
-    tr_a = trajectory(a, 17)
+    js = _joint_states(fresh_arm)
+    tr_a = trajectory(fresh_arm, 17)
     # B's first point is where A will be 1.5 s after 30 % of its time, its first time 1.5 s
     # ahead: the arm reaches it from wherever on A it is when B takes over (how far it went
     # on depends on the machine's load) within the joints' limits (0.5 s ahead did not), and
@@ -334,11 +334,11 @@ def test_a_new_goal_preempts_the_running_one_from_its_state(a, clients):
     # planned before A starts: planned meanwhile, on a loaded machine A had ended first.
     q_30 = tr_a.reference(np.array([0.3 * tr_a.duration]))[0][0]
     q_b0 = _where_a_goes(tr_a, q_30, 1.5)
-    tr_b = collision_free(a.cfg, q_b0, 1018, objects=OBJECTS)   # far seeds: not A's
-    msg_b = goal_message(goal_dict(tr_b, a.cfg.joint_names))
-    gh_a = send_goal(fjt, goal_message(goal_dict(tr_a, a.cfg.joint_names)))
+    tr_b = collision_free(fresh_arm.cfg, q_b0, 1018, objects=OBJECTS)   # far seeds: not A's
+    msg_b = goal_message(goal_dict(tr_b, fresh_arm.cfg.joint_names))
+    gh_a = send_goal(fjt, goal_message(goal_dict(tr_a, fresh_arm.cfg.joint_names)))
     assert gh_a.accepted
-    a.wait_progress(0.3)
+    fresh_arm.wait_progress(0.3)
     gh_b = send_goal(fjt, _later(msg_b, 1.5))
     assert gh_b.accepted
     res_a = result_of(gh_a, 30.0)        # JTC: the old goal aborted, "preempted", at once
@@ -348,9 +348,9 @@ def test_a_new_goal_preempts_the_running_one_from_its_state(a, clients):
     res_b = result_of(gh_b, 180.0)
     assert res_b.status == GoalStatus.STATUS_SUCCEEDED, res_b.result.error_string
     assert res_b.result.error_string == 'Goal successfully reached!'
-    np.testing.assert_allclose(a.joints(), np.degrees(tr_b.q[-1]), atol=0.05)
+    np.testing.assert_allclose(fresh_arm.joints(), np.degrees(tr_b.q[-1]), atol=0.05)
     # it left A's path without stopping: no step in the measured joints (speed within limits)
-    peak = _max_rates(js, a.cfg)
+    peak = _max_rates(js, fresh_arm.cfg)
     print(f'\npreempted at 30 %: {len(js.msgs)} joint_states, peak speed {peak:.2f} of the '
           f'limits')
     assert peak < 1.05
@@ -359,97 +359,98 @@ def test_a_new_goal_preempts_the_running_one_from_its_state(a, clients):
     assert dev > 0.05                    # it ended on B's path, far from A's
 
 
-def test_joint_trajectory_topic_replaces_and_a_goal_goes_on_with_it(a, clients):
+def test_joint_trajectory_topic_replaces_and_a_goal_goes_on_with_it(fresh_arm, clients):
     from trajectory_msgs.msg import JointTrajectory
     fjt, _ = clients
-    log = RosoutLog(a.client.node, a.node.get_name())
-    pub = a.client.node.create_publisher(JointTrajectory, f'{NS}/arm_controller/joint_trajectory',
-                                         10)
+    log = RosoutLog(fresh_arm.client.node, fresh_arm.node.get_name())
+    pub = fresh_arm.client.node.create_publisher(
+        JointTrajectory, f'{NS}/arm_controller/joint_trajectory', 10)
     wait_until(lambda: pub.get_subscription_count() > 0, what='the node on joint_trajectory')
     # fire and forget: the arm follows it
-    tr = trajectory(a, 19)
-    pub.publish(goal_message(goal_dict(tr, a.cfg.joint_names)).trajectory)
-    a.wait_state(lambda st: st & 0x02, 'moving')
-    a.wait_idle()
-    np.testing.assert_allclose(a.joints(), np.degrees(tr.q[-1]), atol=0.05)
+    tr = trajectory(fresh_arm, 19)
+    pub.publish(goal_message(goal_dict(tr, fresh_arm.cfg.joint_names)).trajectory)
+    fresh_arm.wait_state(lambda st: st & 0x02, 'moving')
+    fresh_arm.wait_idle()
+    np.testing.assert_allclose(fresh_arm.joints(), np.degrees(tr.q[-1]), atol=0.05)
     # an invalid message changes nothing, and says why (the empty one too: JTC's code)
-    before = a.joints()
-    empty = JointTrajectory(joint_names=list(a.cfg.joint_names))
+    before = fresh_arm.joints()
+    empty = JointTrajectory(joint_names=list(fresh_arm.cfg.joint_names))
     pub.publish(empty)
     log.wait_for('joint_trajectory: message ignored: the trajectory has no points')
-    a.wait_sim(0.2)
-    assert not a.state() & 0x02
-    np.testing.assert_allclose(a.joints(), before, atol=1e-4)
+    fresh_arm.wait_sim(0.2)
+    assert not fresh_arm.state() & 0x02
+    np.testing.assert_allclose(fresh_arm.joints(), before, atol=1e-4)
     # a goal whose trajectory the topic replaces is not aborted: it ends with the new one
-    tr_a = trajectory(a, 20)
-    gh = send_goal(fjt, goal_message(goal_dict(tr_a, a.cfg.joint_names)))
-    a.wait_progress(0.3)
+    tr_a = trajectory(fresh_arm, 20)
+    gh = send_goal(fjt, goal_message(goal_dict(tr_a, fresh_arm.cfg.joint_names)))
+    fresh_arm.wait_progress(0.3)
     # 1.5 s ahead, from where A will be then, as in the preemption test
-    q_t0 = _where_a_goes(tr_a, a.node.core.executor.command()[0], 1.5)
-    tr_t = collision_free(a.cfg, q_t0, 1021, objects=OBJECTS)
-    pub.publish(_later(goal_message(goal_dict(tr_t, a.cfg.joint_names)), 1.5).trajectory)
+    q_t0 = _where_a_goes(tr_a, fresh_arm.node.core.executor.command()[0], 1.5)
+    tr_t = collision_free(fresh_arm.cfg, q_t0, 1021, objects=OBJECTS)
+    pub.publish(_later(goal_message(goal_dict(tr_t, fresh_arm.cfg.joint_names)), 1.5).trajectory)
     res = result_of(gh, 180.0)
     assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.error_string
-    np.testing.assert_allclose(a.joints(), np.degrees(tr_t.q[-1]), atol=0.05)
-    a.client.node.destroy_publisher(pub)
+    np.testing.assert_allclose(fresh_arm.joints(), np.degrees(tr_t.q[-1]), atol=0.05)
+    fresh_arm.client.node.destroy_publisher(pub)
 
 
-def test_query_state_and_controller_state_all_the_time(a, clients):
+def test_query_state_and_controller_state_all_the_time(fresh_arm, clients):
     from control_msgs.srv import QueryTrajectoryState
     fjt, _ = clients
-    srv = a.client.node.create_client(QueryTrajectoryState, f'{NS}/arm_controller/query_state')
+    srv = fresh_arm.client.node.create_client(QueryTrajectoryState,
+                                          f'{NS}/arm_controller/query_state')
     assert srv.wait_for_service(timeout_sec=20.0)
-    states = Recorder(a.client.node, JointTrajectoryControllerState,
+    states = Recorder(fresh_arm.client.node, JointTrajectoryControllerState,
                       f'{NS}/arm_controller/controller_state')
     # idle: controller_state goes on (its rate), query_state has no trajectory to sample
     wait_until(lambda: len(states.msgs) >= 5, what='controller_state while idle')
     s = states.msgs[-1]
-    np.testing.assert_allclose(s.reference.positions, np.radians(a.joints()), atol=1e-3)
+    np.testing.assert_allclose(s.reference.positions, np.radians(fresh_arm.joints()), atol=1e-3)
     assert len(s.feedback.velocities) == 6 and not s.feedback.accelerations
-    now = a.node.clock.now_msg()
+    now = fresh_arm.node.clock.now_msg()
     ans = wait_future(srv.call_async(QueryTrajectoryState.Request(time=now)))
     assert not ans.success and 'no trajectory' in ans.message and len(ans.position) == 6
-    tr = trajectory(a, 22)
-    gh = send_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)))
-    a.wait_progress(0.3)
-    run = a.node.core.trajectories.active_run()
-    t_ns = a.node.clock.now_ns() + 300_000_000
+    tr = trajectory(fresh_arm, 22)
+    gh = send_goal(fjt, goal_message(goal_dict(tr, fresh_arm.cfg.joint_names)))
+    fresh_arm.wait_progress(0.3)
+    run = fresh_arm.node.core.trajectories.active_run()
+    t_ns = fresh_arm.node.clock.now_ns() + 300_000_000
     ans = wait_future(srv.call_async(QueryTrajectoryState.Request(
         time=TimeMsg(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000))))
     assert ans.success, ans.message
-    assert list(ans.name) == list(a.cfg.joint_names)
+    assert list(ans.name) == list(fresh_arm.cfg.joint_names)
     # the reference 0.3 s (node clock) ahead: within the time the control loop ran meanwhile
     q_ref = run.reference.states(np.linspace(0.0, run.reference_s, 40001))[0]
     assert curve_distance(np.array(q_ref), np.array([ans.position])) < 1e-6
     res = result_of(gh, 180.0)
     assert res.status == GoalStatus.STATUS_SUCCEEDED
     states.clear()
-    a.wait_sim(0.5)
+    fresh_arm.wait_sim(0.5)
     assert len(states.msgs) >= 3          # still published after the trajectory
 
 
-def test_tolerance_parameters_are_jtcs(a, clients):
+def test_tolerance_parameters_are_jtcs(fresh_arm, clients):
     from rclpy.parameter import Parameter
     fjt, _ = clients
-    names = {n for n in a.node._parameters}
-    for j in a.cfg.joint_names:
+    names = {n for n in fresh_arm.node._parameters}
+    for j in fresh_arm.cfg.joint_names:
         assert {f'constraints.{j}.trajectory', f'constraints.{j}.goal'} <= names
     assert {'constraints.goal_time', 'constraints.stopped_velocity_tolerance',
             'allow_partial_joints_goal'} <= names
-    assert a.node.get_parameter('constraints.J2.trajectory').value == 0.0      # not checked
-    res = a.node.set_parameters([Parameter('constraints.J2.trajectory', value=1e-9)])
+    assert fresh_arm.node.get_parameter('constraints.J2.trajectory').value == 0.0      # not checked
+    res = fresh_arm.node.set_parameters([Parameter('constraints.J2.trajectory', value=1e-9)])
     assert res[0].successful, res[0].reason
     try:
-        status, result = run_goal(fjt, goal_message(goal_dict(trajectory(a, 23),
-                                                              a.cfg.joint_names)))
+        status, result = run_goal(fjt, goal_message(goal_dict(trajectory(fresh_arm, 23),
+                                                              fresh_arm.cfg.joint_names)))
         assert status == GoalStatus.STATUS_ABORTED
         assert result.error_code == -4 and 'J2 position error' in result.error_string
         assert result.error_string.startswith('Aborted due to path tolerance violation')
     finally:
-        a.node.set_parameters([Parameter('constraints.J2.trajectory', value=0.0)])
-    bad = a.node.set_parameters([Parameter('constraints.J2.goal', value=-1.0)])
+        fresh_arm.node.set_parameters([Parameter('constraints.J2.trajectory', value=0.0)])
+    bad = fresh_arm.node.set_parameters([Parameter('constraints.J2.goal', value=-1.0)])
     assert not bad[0].successful and 'constraints.J2.goal' in bad[0].reason
-    a.wait_idle()
+    fresh_arm.wait_idle()
 
 
 @pytest.mark.parametrize('robot', ['articulated_7axis', 'scara_4axis'])
@@ -477,13 +478,13 @@ def test_moveit_like_trajectory_on_other_arms(robot):
 
 # ------------------------------------------------------------------ gripper -------------------
 
-def test_gripper_cmd_reaches_and_stalls_on_the_part(a, clients):
+def test_gripper_cmd_reaches_and_stalls_on_the_part(fresh_arm, clients):
     _, grip = clients
-    g = a.cfg.gripper
+    g = fresh_arm.cfg.gripper
     lay = LAYOUTS['default']
-    a.ok('setControlPointOffset', offset=hg([0.0, 0.0, lay['tool_mm']]))
-    a.client.move('goHome')
-    p0, R0 = a.pose()
+    fresh_arm.ok('setControlPointOffset', offset=hg([0.0, 0.0, lay['tool_mm']]))
+    fresh_arm.client.move('goHome')
+    p0, R0 = fresh_arm.pose()
     rpy = _rpy_deg(R0)
     above = _near_home(p0, R0, lay['forward'], -lay['lateral'], lay['above'])
     pick = _near_home(p0, R0, lay['forward'], -lay['lateral'], lay['depth'])
@@ -494,8 +495,10 @@ def test_gripper_cmd_reaches_and_stalls_on_the_part(a, clients):
         return run_goal(grip, goal, timeout=30.0)
     status, res = command(g.open)
     assert status == GoalStatus.STATUS_SUCCEEDED and res.reached_goal and not res.stalled
-    assert a.client.move('movePTPCartesianAbs', car_point=carpos(above[0], rpy)).return_id.id == 0
-    assert a.client.move('moveLinearCartesianAbs', car_point=carpos(pick[0], rpy)).return_id.id == 0
+    res = fresh_arm.client.move('movePTPCartesianAbs', car_point=carpos(above[0], rpy))
+    assert res.return_id.id == 0
+    res = fresh_arm.client.move('moveLinearCartesianAbs', car_point=carpos(pick[0], rpy))
+    assert res.return_id.id == 0
     status, res = command(g.closed, 15.0)
     print(f'\nclosed on the part at {res.position * 1000:.3f} mm, {res.effort:.2f} N, stalled '
           f'{res.stalled}, reached {res.reached_goal}')
@@ -507,7 +510,7 @@ def test_gripper_cmd_reaches_and_stalls_on_the_part(a, clients):
     assert status == GoalStatus.STATUS_ABORTED
     status, res = command(g.open)
     assert status == GoalStatus.STATUS_SUCCEEDED and res.reached_goal
-    assert a.client.move('moveLinearCartesianAbs', car_point=carpos(above[0], rpy)
+    assert fresh_arm.client.move('moveLinearCartesianAbs', car_point=carpos(above[0], rpy)
                          ).return_id.id == 0
 
 
@@ -518,9 +521,9 @@ def actctl(*args, timeout=120):
                           capture_output=True, text=True, timeout=timeout)
 
 
-def test_actctl_trajectory_yaml_csv_and_gripper(a, tmp_path):
-    tr = trajectory(a, 15)
-    d = goal_dict(tr, a.cfg.joint_names)
+def test_actctl_trajectory_yaml_csv_and_gripper(fresh_arm, tmp_path):
+    tr = trajectory(fresh_arm, 15)
+    d = goal_dict(tr, fresh_arm.cfg.joint_names)
     path = tmp_path / 'traj.yaml'
     path.write_text(yaml.safe_dump({'trajectory': d, 'goal_time_tolerance': 0.5}))
     r = actctl('trajectory', str(path), '-n', NS, '--prefix', 'arm_controller')
@@ -546,18 +549,18 @@ def test_actctl_trajectory_yaml_csv_and_gripper(a, tmp_path):
     assert r.returncode == 3 and 'no action server' in r.stderr
 
 
-def test_goals_are_recorded_in_act_calls(a, clients):
+def test_goals_are_recorded_in_act_calls(fresh_arm, clients):
     from rclpy.serialization import deserialize_message
 
     from act_interface.recording import bag
     from act_interface_msgs.msg import CommandLog
     fjt, _ = clients
-    tr = trajectory(a, 16)
-    t0_ns = a.node.clock.now_ns()          # act_calls stamps are the node's clock
-    bad = goal_message(goal_dict(tr, a.cfg.joint_names))
+    tr = trajectory(fresh_arm, 16)
+    t0_ns = fresh_arm.node.clock.now_ns()          # act_calls stamps are the node's clock
+    bad = goal_message(goal_dict(tr, fresh_arm.cfg.joint_names))
     bad.trajectory.joint_names[0] = 'shoulder'
     assert not send_goal(fjt, bad).accepted            # rejected: logged all the same
-    run_goal(fjt, goal_message(goal_dict(tr, a.cfg.joint_names)))
+    run_goal(fjt, goal_message(goal_dict(tr, fresh_arm.cfg.joint_names)))
 
     def fjt_logged():   # the recorder closes a chunk every 0.25 s: read until it is there
         logs = [deserialize_message(m.data, CommandLog) for m in bag.read_messages(RECORD)
@@ -570,7 +573,7 @@ def test_goals_are_recorded_in_act_calls(a, clients):
                 continue            # an earlier test's (the same seed from home: the same goal)
             goal = deserialize_message(bytes(log.request_cdr), FollowJointTrajectory.Goal)
             pts = goal.trajectory.points
-            if list(goal.trajectory.joint_names) == list(a.cfg.joint_names) and \
+            if list(goal.trajectory.joint_names) == list(fresh_arm.cfg.joint_names) and \
                     len(pts) == len(tr.times) and all(
                     len(pts[k].positions) == 6 and np.allclose(pts[k].positions, tr.q[k],
                                                                atol=1e-12) for k in (0, -1)):

@@ -80,7 +80,7 @@ def arm():
 
 
 @pytest.fixture
-def a(arm):
+def idle_arm(arm):
     arm.idle()
     arm.commands.clear()
     return arm
@@ -104,34 +104,34 @@ def command_rates(commands, dt):
     return np.abs(np.diff(Q, axis=0)) / dt, np.abs(np.diff(Q, 2, axis=0)) / dt ** 2
 
 
-def test_a_new_trajectory_replaces_the_running_one_from_its_state(a):
-    core, cfg = a.core, a.cfg
-    run_a = core.follow_joint_trajectory(a.trajectory(11).goal(cfg.joint_names))
+def test_a_new_trajectory_replaces_the_running_one_from_its_state(idle_arm):
+    core, cfg = idle_arm.core, idle_arm.cfg
+    run_a = core.follow_joint_trajectory(idle_arm.trajectory(11).goal(cfg.joint_names))
     assert run_a.accepted, run_a.error_string
-    a.until_progress(run_a, 0.4)
-    k_sent = len(a.commands)
-    tr_b = a.trajectory(512, q_start=core.executor.command()[0])
+    idle_arm.until_progress(run_a, 0.4)
+    k_sent = len(idle_arm.commands)
+    tr_b = idle_arm.trajectory(512, q_start=core.executor.command()[0])
     run_b = core.follow_joint_trajectory(ahead(tr_b, cfg.joint_names, 0.5))
     assert run_b.accepted, run_b.error_string
     # A ends preempted (JTC's result), a few cycles later, where B takes over
-    cycles = a.until(lambda: run_a.record.done.is_set())
+    cycles = idle_arm.until(lambda: run_a.record.done.is_set())
     assert run_a.result() == (INVALID_GOAL, PREEMPTED_TEXT)
     lead_cycles = core.trajectories.lead_s / core.cycle_s
     assert cycles <= lead_cycles + 1, (cycles, lead_cycles)
-    a.until(lambda: run_b.record.done.is_set())
+    idle_arm.until(lambda: run_b.record.done.is_set())
     assert run_b.result() == (SUCCESSFUL, SUCCESS_TEXT)
     np.testing.assert_allclose(core.snapshot().q, tr_b.q[-1], atol=1e-3)
     # B's reference starts at A's commanded state at the switch: position, velocity and
     # acceleration (the command never jumps)
     switch = k_sent + cycles
     q_b0, qd_b0, _ = run_b.reference.at_time(0.0)
-    assert np.abs(q_b0 - a.commands[switch - 1]).max() < 0.05
+    assert np.abs(q_b0 - idle_arm.commands[switch - 1]).max() < 0.05
     assert np.abs(qd_b0).max() > 0.05                 # taken over moving
-    v, acc = command_rates(a.commands, core.cycle_s)
+    v, acc = command_rates(idle_arm.commands, core.cycle_s)
     v_lim, a_lim, _ = core.settings.joint_limits()
     assert np.all(v <= v_lim * 1.06) and np.all(acc <= a_lim * 1.06 + 1.0)
     # the arm left A's path at the switch
-    later = np.array(a.commands[switch + 25:switch + 50])
+    later = np.array(idle_arm.commands[switch + 25:switch + 50])
     dev = curve_distance(run_a.reference.states(np.linspace(0, run_a.reference_s, 20001))[0],
                          later)
     assert dev > 1e-3, dev
@@ -140,22 +140,24 @@ def test_a_new_trajectory_replaces_the_running_one_from_its_state(a):
           f'of the speed, {(acc / a_lim).max():.2f} of the acceleration limit')
 
 
-def test_waiting_trajectories_are_replaced_act_motions_go_first(a):
-    core, cfg = a.core, a.cfg
+def test_waiting_trajectories_are_replaced_act_motions_go_first(idle_arm):
+    core, cfg = idle_arm.core, idle_arm.cfg
     home = np.array(cfg.home)
     away = home + np.array([0.3, 0.1, -0.1, 0.0, 0.2, 0.0])
     ptp = core.call('movePTPJointAbs', joint_points=away.tolist())[2].record
-    run_a = core.follow_joint_trajectory(a.trajectory(21).goal(cfg.joint_names))
-    run_b = core.follow_joint_trajectory(a.trajectory(522, q_start=away).goal(cfg.joint_names))
+    run_a = core.follow_joint_trajectory(idle_arm.trajectory(21).goal(cfg.joint_names))
+    run_b = core.follow_joint_trajectory(
+        idle_arm.trajectory(522, q_start=away).goal(cfg.joint_names))
     assert run_a.accepted and run_b.accepted
     after_b = core.call('movePTPJointAbs', joint_points=home.tolist())[2].record
     # an ACT motion follows B: C queues behind it and replaces nothing
-    run_c = core.follow_joint_trajectory(a.trajectory(623, q_start=home).goal(cfg.joint_names))
+    run_c = core.follow_joint_trajectory(
+        idle_arm.trajectory(623, q_start=home).goal(cfg.joint_names))
     assert run_c.accepted
     order = []
     for rec in (ptp, run_a.record, run_b.record, after_b, run_c.record):
         rec.add_done_callback(lambda r: order.append(r.motion_id))
-    a.until(lambda: run_c.record.done.is_set())
+    idle_arm.until(lambda: run_c.record.done.is_set())
     assert run_a.result() == (INVALID_GOAL, PREEMPTED_TEXT) and not run_a.started
     assert run_b.result()[0] == SUCCESSFUL and run_c.result()[0] == SUCCESSFUL
     assert ptp.code == 0 and after_b.code == 0
@@ -163,83 +165,84 @@ def test_waiting_trajectories_are_replaced_act_motions_go_first(a):
                      run_c.motion_id]
 
 
-def test_a_replacement_that_cannot_run_still_stops_the_one_it_replaces(a):
-    core, cfg = a.core, a.cfg
-    run_a = core.follow_joint_trajectory(a.trajectory(31).goal(cfg.joint_names))
-    a.until_progress(run_a, 0.3)
-    k = len(a.commands)
+def test_a_replacement_that_cannot_run_still_stops_the_one_it_replaces(idle_arm):
+    core, cfg = idle_arm.core, idle_arm.cfg
+    run_a = core.follow_joint_trajectory(idle_arm.trajectory(31).goal(cfg.joint_names))
+    idle_arm.until_progress(run_a, 0.3)
+    k = len(idle_arm.commands)
     over = core.executor.command()[0].copy()
     over[1] = np.radians(115)                          # J2's soft limit is 110 deg
     run_b = core.follow_joint_trajectory(
         TrajectoryGoal(list(cfg.joint_names), [TrajectoryPoint(2.0, over.tolist())]))
     assert not run_b.accepted and run_b.error_code == INVALID_GOAL
     assert 'soft limit' in run_b.error_string and 'rad' in run_b.error_string
-    a.until(lambda: run_a.record.done.is_set())
+    idle_arm.until(lambda: run_a.record.done.is_set())
     assert run_a.result() == (INVALID_GOAL, PREEMPTED_TEXT)
-    a.idle()
+    idle_arm.idle()
     # it decelerated on A's path (as a cancel), short of A's end
-    Q = np.array(a.commands[k:])
+    Q = np.array(idle_arm.commands[k:])
     dev = curve_distance(run_a.reference.states(np.linspace(0, run_a.reference_s, 20001))[0], Q)
     assert dev < 1e-6 and np.abs(Q[-1] - run_a.reference.q_end).max() > 0.05
 
 
-def test_replacing_a_paused_trajectory_waits_for_resume(a):
-    core, cfg = a.core, a.cfg
-    run_a = core.follow_joint_trajectory(a.trajectory(41).goal(cfg.joint_names))
-    a.until_progress(run_a, 0.3)
+def test_replacing_a_paused_trajectory_waits_for_resume(idle_arm):
+    core, cfg = idle_arm.core, idle_arm.cfg
+    run_a = core.follow_joint_trajectory(idle_arm.trajectory(41).goal(cfg.joint_names))
+    idle_arm.until_progress(run_a, 0.3)
     assert core.call('pause')[0] == 0
-    a.until(lambda: not core.executor.moving)
+    idle_arm.until(lambda: not core.executor.moving)
     held = core.executor.command()[0].copy()
-    run_b = core.follow_joint_trajectory(a.trajectory(542, q_start=held).goal(cfg.joint_names))
+    run_b = core.follow_joint_trajectory(
+        idle_arm.trajectory(542, q_start=held).goal(cfg.joint_names))
     assert run_b.accepted, run_b.error_string
-    a.until(lambda: run_a.record.done.is_set())
+    idle_arm.until(lambda: run_a.record.done.is_set())
     assert run_a.result() == (INVALID_GOAL, PREEMPTED_TEXT)
-    a.hold(0.2)
+    idle_arm.hold(0.2)
     np.testing.assert_allclose(core.executor.command()[0], held, atol=1e-12)   # still paused
     assert core.call('resume')[0] == 0
-    a.until(lambda: run_b.record.done.is_set())
+    idle_arm.until(lambda: run_b.record.done.is_set())
     assert run_b.result()[0] == SUCCESSFUL
 
 
 @pytest.mark.parametrize('how', ['pause', 'cancel', 'stop'])
-def test_pause_cancel_and_stop_while_a_replacement_waits_for_its_switch(a, how):
-    core, cfg = a.core, a.cfg
-    run_a = core.follow_joint_trajectory(a.trajectory(51).goal(cfg.joint_names))
-    a.until_progress(run_a, 0.3)
-    k = len(a.commands)
-    tr_b = a.trajectory(552, q_start=core.executor.command()[0])
+def test_pause_cancel_and_stop_while_a_replacement_waits_for_its_switch(idle_arm, how):
+    core, cfg = idle_arm.core, idle_arm.cfg
+    run_a = core.follow_joint_trajectory(idle_arm.trajectory(51).goal(cfg.joint_names))
+    idle_arm.until_progress(run_a, 0.3)
+    k = len(idle_arm.commands)
+    tr_b = idle_arm.trajectory(552, q_start=core.executor.command()[0])
     run_b = core.follow_joint_trajectory(ahead(tr_b, cfg.joint_names, 0.5))
     assert run_b.accepted and core.executor.active_id == run_a.motion_id   # not switched
     if how == 'pause':       # the switch happens, then B brakes on its path and holds
         assert core.call('pause')[0] == 0
-        a.until(lambda: run_a.record.done.is_set())
-        a.until(lambda: not core.executor.moving)
+        idle_arm.until(lambda: run_a.record.done.is_set())
+        idle_arm.until(lambda: not core.executor.moving)
         assert core.executor.active_id == run_b.motion_id
         assert core.call('resume')[0] == 0
-        a.until(lambda: run_b.record.done.is_set())
+        idle_arm.until(lambda: run_b.record.done.is_set())
         assert run_b.result()[0] == SUCCESSFUL
     else:                    # B never starts; A decelerates on its path
         if how == 'cancel':
             assert core.cancel_motion(run_b.motion_id)
         else:
             assert core.call('stop')[0] == 0
-        a.until(lambda: run_a.record.done.is_set() and run_b.record.done.is_set())
+        idle_arm.until(lambda: run_a.record.done.is_set() and run_b.record.done.is_set())
         assert run_b.result()[0] == INVALID_GOAL and not run_b.started
-        Q = np.array(a.commands[k:])
+        Q = np.array(idle_arm.commands[k:])
         ref = run_a.reference.states(np.linspace(0, run_a.reference_s, 20001))[0]
         assert curve_distance(ref, Q) < 1e-6, how
     assert run_a.result() == (INVALID_GOAL, PREEMPTED_TEXT), how
-    v, acc = command_rates(a.commands[k:], core.cycle_s)
+    v, acc = command_rates(idle_arm.commands[k:], core.cycle_s)
     v_lim, a_lim, _ = core.settings.joint_limits()
     assert np.all(v <= v_lim * 1.06) and np.all(acc <= a_lim * 1.06 + 1.0), how
-    a.idle()
+    idle_arm.idle()
 
 
-def test_a_stamped_trajectory_reaches_its_first_point_at_stamp_plus_its_time(a):
-    core, cfg = a.core, a.cfg
+def test_a_stamped_trajectory_reaches_its_first_point_at_stamp_plus_its_time(idle_arm):
+    core, cfg = idle_arm.core, idle_arm.cfg
     q0 = core.executor.end_state().q
     q1 = q0 + np.array([0.2, 0.0, 0.1, 0.0, 0.0, 0.0])
-    stamp = a.now_ns() + 500_000_000                    # 0.5 s ahead on the node's clock
+    stamp = idle_arm.now_ns() + 500_000_000                    # 0.5 s ahead on the node's clock
     goal = TrajectoryGoal(list(cfg.joint_names), [
         TrajectoryPoint(0.25, q1.tolist(), [0.0] * 6),
         TrajectoryPoint(1.0, (q1 + 0.1).tolist(), [0.0] * 6)], start_stamp_ns=stamp)
@@ -251,13 +254,13 @@ def test_a_stamped_trajectory_reaches_its_first_point_at_stamp_plus_its_time(a):
     assert -0.5 <= run.time_offset_s <= -0.5 + 10 * core.cycle_s
     assert t_first == pytest.approx(0.25, abs=1e-9)
     k0 = core.snapshot().cycle
-    a.until(lambda: run.record.done.is_set())
+    idle_arm.until(lambda: run.record.done.is_set())
     assert run.result()[0] == SUCCESSFUL
-    at = (stamp + 250_000_000 - T0_NS) // a.cycle_ns - k0     # the cycle of stamp + 0.25 s
-    np.testing.assert_allclose(a.commands[at], q1, atol=0.01)
+    at = (stamp + 250_000_000 - T0_NS) // idle_arm.cycle_ns - k0     # the cycle of stamp + 0.25 s
+    np.testing.assert_allclose(idle_arm.commands[at], q1, atol=0.01)
     # a stamp whose trajectory has ended: rejected before anything moves
     old = TrajectoryGoal(list(cfg.joint_names), [TrajectoryPoint(0.5, q1.tolist())],
-                         start_stamp_ns=a.now_ns() - 1_000_000_000)
+                         start_stamp_ns=idle_arm.now_ns() - 1_000_000_000)
     run = core.follow_joint_trajectory(old)
     assert run.error_code == OLD_HEADER_TIMESTAMP and not run.accepted
     # one that came 0.4 s late, when its hold at the start had ended: it could only jump
@@ -266,7 +269,7 @@ def test_a_stamped_trajectory_reaches_its_first_point_at_stamp_plus_its_time(a):
         TrajectoryPoint(0.3, q0.tolist(), [0.0] * 6),
         TrajectoryPoint(0.45, q1.tolist(), [0.0] * 6),
         TrajectoryPoint(1.0, (q1 + 0.05).tolist(), [0.0] * 6)],
-        start_stamp_ns=a.now_ns() - 400_000_000)
+        start_stamp_ns=idle_arm.now_ns() - 400_000_000)
     run = core.follow_joint_trajectory(late)
     assert run.error_code == INVALID_GOAL and not run.accepted
     taken = re.search(r'taken over ([0-9.]+) s after its header.stamp; received \+([0-9.]+) s '
@@ -275,82 +278,82 @@ def test_a_stamped_trajectory_reaches_its_first_point_at_stamp_plus_its_time(a):
     assert 0.4 <= float(taken.group(1)) < 0.45 and float(taken.group(2)) == pytest.approx(0.4)
 
 
-def test_a_stamp_after_the_clock_jumped_mid_motion_is_on_the_new_clock(a):
+def test_a_stamp_after_the_clock_jumped_mid_motion_is_on_the_new_clock(idle_arm):
     """The node's clock jumps 1000 s (a simulator's /clock reset, use_sim_time switched on)
     while an ACT motion runs, which holds the clock offset; a goal stamped on the new clock
     still reaches its first point at stamp + its time, not 1000 s later."""
-    core, cfg = a.core, a.cfg
+    core, cfg = idle_arm.core, idle_arm.cfg
     assert core.call('movePTPJointRel', joint_points=[0.05, 0, 0, 0, 0, 0])[0] == 0
-    a.until(lambda: core.executor.moving)
-    a.hold(0.02)
-    a.clock_jump_ns += 1000 * 1_000_000_000
-    a.hold(0.02)
+    idle_arm.until(lambda: core.executor.moving)
+    idle_arm.hold(0.02)
+    idle_arm.clock_jump_ns += 1000 * 1_000_000_000
+    idle_arm.hold(0.02)
     q_end = core.executor.end_state().q
     q1 = q_end + np.array([0.0, 0.0, 0.1, 0.0, 0.0, 0.0])
-    stamp = a.now_ns() + 2_000_000_000                  # after the PTP has ended
+    stamp = idle_arm.now_ns() + 2_000_000_000                  # after the PTP has ended
     goal = TrajectoryGoal(list(cfg.joint_names), [
         TrajectoryPoint(0.25, q1.tolist(), [0.0] * 6)], start_stamp_ns=stamp)
     run = core.follow_joint_trajectory(goal)
     assert run.accepted, run.error_string
     k0 = core.snapshot().cycle
-    a.until(lambda: run.record.done.is_set(), max_s=10.0)
+    idle_arm.until(lambda: run.record.done.is_set(), max_s=10.0)
     assert run.result()[0] == SUCCESSFUL
-    at = (stamp + 250_000_000 - T0_NS - a.clock_jump_ns) // a.cycle_ns - k0
-    np.testing.assert_allclose(a.commands[at], q1, atol=0.01)
-    a.clock_jump_ns = 0         # back (a jump too): the module's other tests on the old clock
-    a.hold(0.02)
+    at = (stamp + 250_000_000 - T0_NS - idle_arm.clock_jump_ns) // idle_arm.cycle_ns - k0
+    np.testing.assert_allclose(idle_arm.commands[at], q1, atol=0.01)
+    idle_arm.clock_jump_ns = 0   # back (a jump too): the module's other tests on the old clock
+    idle_arm.hold(0.02)
 
 
-def test_query_samples_the_running_trajectory_on_the_node_clock(a):
-    core, cfg = a.core, a.cfg
-    assert core.trajectories.query(a.now_ns()) == 'no trajectory is running'
-    run = core.follow_joint_trajectory(a.trajectory(61).goal(cfg.joint_names))
-    a.until_progress(run, 0.3)
+def test_query_samples_the_running_trajectory_on_the_node_clock(idle_arm):
+    core, cfg = idle_arm.core, idle_arm.cfg
+    assert core.trajectories.query(idle_arm.now_ns()) == 'no trajectory is running'
+    run = core.follow_joint_trajectory(idle_arm.trajectory(61).goal(cfg.joint_names))
+    idle_arm.until_progress(run, 0.3)
     t_now = run.progress * run.reference_s
-    q, qd, _ = core.trajectories.query(a.now_ns() + 200_000_000)
+    q, qd, _ = core.trajectories.query(idle_arm.now_ns() + 200_000_000)
     want = run.reference.at_time(t_now + 0.2)
     np.testing.assert_allclose(q, want[0], atol=1e-12)
     np.testing.assert_allclose(qd, want[1], atol=1e-12)
-    assert 'before' in core.trajectories.query(a.now_ns() - int((t_now + 0.1) * 1e9))
+    assert 'before' in core.trajectories.query(idle_arm.now_ns() - int((t_now + 0.1) * 1e9))
     assert 'after the end' in core.trajectories.query(
-        a.now_ns() + int((run.reference_s + 1.0) * 1e9))
-    a.until(lambda: run.record.done.is_set())
+        idle_arm.now_ns() + int((run.reference_s + 1.0) * 1e9))
+    idle_arm.until(lambda: run.record.done.is_set())
 
 
-def test_a_topic_trajectory_carries_the_goal_on(a):
-    core, cfg = a.core, a.cfg
-    run_a = core.follow_joint_trajectory(a.trajectory(71).goal(cfg.joint_names))
-    a.until_progress(run_a, 0.3)
-    tr_t = a.trajectory(572, q_start=core.executor.command()[0])
+def test_a_topic_trajectory_carries_the_goal_on(idle_arm):
+    core, cfg = idle_arm.core, idle_arm.cfg
+    run_a = core.follow_joint_trajectory(idle_arm.trajectory(71).goal(cfg.joint_names))
+    idle_arm.until_progress(run_a, 0.3)
+    tr_t = idle_arm.trajectory(572, q_start=core.executor.command()[0])
     run_t = core.trajectories.follow(ahead(tr_t, cfg.joint_names, 0.5), source='topic')
     assert run_t.accepted, run_t.error_string
-    a.until(lambda: run_a.record.done.is_set())
+    idle_arm.until(lambda: run_a.record.done.is_set())
     # the goal is not aborted: it goes on with the topic's trajectory (JTC)
     assert run_a.error_code is None and run_a.successor is run_t and run_t.carries_goal
     assert run_t.goal is run_a.goal and run_t.path is run_a.path
-    a.until(lambda: run_t.record.done.is_set())
+    idle_arm.until(lambda: run_t.record.done.is_set())
     assert run_t.result() == (SUCCESSFUL, SUCCESS_TEXT)
     # without a goal to carry, a topic trajectory checks no goal tolerance
-    run_u = core.trajectories.follow(a.trajectory(673).goal(cfg.joint_names), source='topic')
+    run_u = core.trajectories.follow(idle_arm.trajectory(673).goal(cfg.joint_names), source='topic')
     assert run_u.accepted and run_u.goal is None and not run_u.carries_goal
-    a.until(lambda: run_u.record.done.is_set())
+    idle_arm.until(lambda: run_u.record.done.is_set())
     assert run_u.result()[0] == SUCCESSFUL
 
 
-def test_a_third_goal_replaces_one_still_waiting_for_its_switch(a):
-    core, cfg = a.core, a.cfg
-    run_a = core.follow_joint_trajectory(a.trajectory(81).goal(cfg.joint_names))
-    a.until_progress(run_a, 0.3)
+def test_a_third_goal_replaces_one_still_waiting_for_its_switch(idle_arm):
+    core, cfg = idle_arm.core, idle_arm.cfg
+    run_a = core.follow_joint_trajectory(idle_arm.trajectory(81).goal(cfg.joint_names))
+    idle_arm.until_progress(run_a, 0.3)
     q_now = core.executor.command()[0]
-    run_b = core.follow_joint_trajectory(ahead(a.trajectory(582, q_start=q_now),
+    run_b = core.follow_joint_trajectory(ahead(idle_arm.trajectory(582, q_start=q_now),
                                                cfg.joint_names, 0.5))
-    run_c = core.follow_joint_trajectory(ahead(a.trajectory(683, q_start=q_now),
+    run_c = core.follow_joint_trajectory(ahead(idle_arm.trajectory(683, q_start=q_now),
                                                cfg.joint_names, 0.5))
     assert run_b.accepted and run_c.accepted, (run_b.error_string, run_c.error_string)
-    a.until(lambda: run_c.record.done.is_set())
+    idle_arm.until(lambda: run_c.record.done.is_set())
     assert run_a.result() == (INVALID_GOAL, PREEMPTED_TEXT)
     assert run_b.result() == (INVALID_GOAL, PREEMPTED_TEXT) and not run_b.started
     assert run_c.result() == (SUCCESSFUL, SUCCESS_TEXT)
-    v, acc = command_rates(a.commands, core.cycle_s)
+    v, acc = command_rates(idle_arm.commands, core.cycle_s)
     v_lim, a_lim, _ = core.settings.joint_limits()
     assert np.all(v <= v_lim * 1.06) and np.all(acc <= a_lim * 1.06 + 1.0)
