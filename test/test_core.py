@@ -109,6 +109,33 @@ def test_speed_ratio_zero_refuses_motion(arm6):
     assert code == STATUS_ERR and 'setSpeedCartesian' in comment
 
 
+@pytest.mark.parametrize('idl', ['moveLinearCartesianRel', 'moveCircularCartesianRel'])
+def test_a_cartesian_target_is_checked_once_and_the_planner_trusts_it(arm6, monkeypatch, idl):
+    """Validate once (issue 25): the CarPos is checked when the operation is called, and the
+    planner gets the checked SI poses (plan_checked), not the raw request again."""
+    arm6.ready()
+    checks, planner_checks = [], []
+    robot_units = arm6.core.motions.targets.robot_units
+    to_si = robot_units.carpos_to_si
+    monkeypatch.setattr(robot_units, 'carpos_to_si',
+                        lambda *args, **kw: checks.append(args[1]) or to_si(*args, **kw))
+    for planner in (arm6.core.planner.linear, arm6.core.planner.circular):
+        validate = planner.validate
+        monkeypatch.setattr(planner, 'validate', lambda *args, _v=validate, **kw:
+                            planner_checks.append(args) or _v(*args, **kw))
+    points = ({'car_point': CarPos(hg([0, 0, -20]))} if 'Linear' in idl else
+              {'car_point_r': CarPos(hg([0, 20, -20])), 'car_point_t': CarPos(hg([0, 40, 0]))})
+    arm6.ok(idl, **points)
+    assert checks == list(points)           # each field once, in the request's order
+    assert planner_checks == []
+    arm6.run()
+    assert checks == list(points)           # planning and running checked nothing again
+    # the planner's own entry for raw input still checks what it is given
+    with pytest.raises(errors.ActValueError, match='NaN'):
+        arm6.core.planner.linear.plan(arm6.core.snapshot().q, np.full((4, 4), np.nan),
+                                      arm6.core.settings)
+
+
 def test_ptp_joint_abs_reaches_target_and_sets_moving(arm6):
     arm6.ready()
     target = [10.0, -20.0, 15.0, 30.0, 60.0, -45.0]
