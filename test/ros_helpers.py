@@ -204,7 +204,7 @@ def arm_fixture(robot: str, namespace: str, **params):
     """A module-scoped fixture: one :class:`NodeUnderTest` for the module's tests.
 
     ``arm = arm_fixture('articulated_6axis', '/t6', time_scale=4.0)`` in a test module; the
-    ``a`` fixture of conftest.py gives it to a test reset to a known state.
+    ``fresh_arm`` fixture of conftest.py gives it to a test reset to a known state.
     """
     @pytest.fixture(scope='module')
     def arm():

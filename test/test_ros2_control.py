@@ -318,6 +318,39 @@ def test_an_arm_missing_at_start_is_an_alarm_and_a_diagnostic(tmp_path):
             robot.close()
 
 
+def test_a_goal_request_no_controller_took_is_sent_again_until_one_answers(tmp_path):
+    """A goal request that no server takes is lost (as one DDS delivers before the
+    controller's server has matched the client): the link sends it again with its UUID every
+    GOAL_RETRY_S, and once the controller is up it takes the goal, answered once."""
+    from act_interface.ros.ros2_control import GOAL_RETRY_S
+    n = NodeUnderTest('articulated_6axis', '/eager', time_scale=TIME_SCALE,
+                      **act_params('/slow', mode='goal'))
+    robot = None
+    try:
+        link = n.node.link
+        sent = []
+        send_once = link._send_once
+        link._send_once = lambda which, request: sent.append(bytes(request.goal_id.uuid)) \
+            or send_once(which, request)
+        q = np.zeros(6)
+        link.send_goal(1, 0, [0.5], [q], [q], [q])     # a hold at zero: nobody serves it yet
+        wait_until(lambda: len(sent) >= 2, what='the request sent again')
+        assert len(set(sent)) == 1                      # the same goal UUID each time
+        assert link._unanswered['arm'].serial == 1
+        robot = StandIn('articulated_6axis', tmp_path / 'robot.log', namespace='/slow',
+                        time_scale=TIME_SCALE)          # the controller comes up late
+        wait_until(lambda: 'arm' not in link._unanswered, what='the goal answered',
+                   timeout=WAIT_S + 10 * GOAL_RETRY_S)
+        assert link._answered['arm'] == {1}
+        repeats = len(sent)
+        wait_until(lambda: 1 not in link._live['arm'], what='the goal ended at the controller')
+        assert len(sent) == repeats                     # answered: not sent again
+    finally:
+        n.close()
+        if robot is not None:
+            robot.close()
+
+
 def test_the_node_refuses_names_that_clash_with_its_own():
     with pytest.raises(ValueError, match='this node.s own FollowJointTrajectory'):
         NodeUnderTest('articulated_6axis', '/clash', time_scale=TIME_SCALE,

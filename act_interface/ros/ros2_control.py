@@ -20,6 +20,9 @@ from __future__ import annotations
 
 import queue
 import threading
+import time
+import uuid
+from dataclasses import dataclass
 
 from builtin_interfaces.msg import Duration, Time
 from control_msgs.action import FollowJointTrajectory, GripperCommand
@@ -27,6 +30,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from unique_identifier_msgs.msg import UUID
 
 from act_interface.backend import RemoteArm
 from act_interface.core.trajectory_goal import FJT_CODE_NAMES
@@ -38,6 +42,24 @@ __all__ = ['Ros2ControlLink', 'backend_reasons', 'own_joint_states_clash']
 
 #: the trajectory topic's QoS: reliable, the newest message only matters (as MoveIt Servo)
 TRAJECTORY_QOS = QoSProfile(depth=1)
+#: a goal request unanswered this long is sent again with the same UUID (s); a controller
+#: answers at once, but a request that DDS delivered before the controller's server had
+#: matched this client is lost (the ACT client repeats its requests for the same reason)
+GOAL_RETRY_S = 1.0
+#: a goal request unanswered this long ends its goal with the reason (s)
+GOAL_ANSWER_S = 30.0
+
+
+@dataclass
+class _Request:
+    """A goal request on its way: sent at ``first_sent``, last sent at ``last_sent``
+    (``time.monotonic()``, s)."""
+
+    serial: int
+    goal: object
+    goal_id: UUID
+    first_sent: float
+    last_sent: float
 # action goal statuses (action_msgs/GoalStatus)
 _SUCCEEDED, _CANCELED, _ABORTED = 4, 5, 6
 
@@ -148,6 +170,9 @@ class Ros2ControlLink:
         # goals sent up to a cancel: one accepted after it is cancelled at once
         self._sent = {'arm': 0, 'gripper': 0}
         self._cancelled_upto = {'arm': 0, 'gripper': 0}
+        # the newest goal request of each kind not answered yet: sent again with its UUID
+        self._unanswered: dict[str, _Request] = {}
+        self._answered: dict[str, set[int]] = {'arm': set(), 'gripper': set()}
         self._outbox: queue.SimpleQueue = queue.SimpleQueue()
         self._sender = threading.Thread(target=self._send_loop, name='act_ros2_control',
                                         daemon=True)
@@ -209,34 +234,85 @@ class Ros2ControlLink:
 
     def _send_loop(self) -> None:
         while True:
-            item = self._outbox.get()
+            try:
+                item = self._outbox.get(timeout=GOAL_RETRY_S / 4)
+            except queue.Empty:
+                item = ()
             if item is None:
                 return
+            if item:
+                self._send_item(item)
             try:
-                getattr(self, f'_do_{item[0]}')(*item[1:])
-            except Exception as exc:  # noqa: BLE001 - a failed send is the goal's failure
-                self.node.get_logger().error(f'ros2_control: {item[0]} failed: {exc!r}')
-                if item[0] == 'goal':
-                    self.arm.goal_ended(item[1], False, False, f'could not be sent: {exc}')
-                elif item[0] == 'gripper':
-                    self.arm.gripper_ended(item[1], False, False, f'could not be sent: {exc}')
+                self._repeat_unanswered()
+            except Exception as exc:  # noqa: BLE001 - logged; the next pass tries again
+                self.node.get_logger().error(f'ros2_control: a goal request repeat failed: '
+                                             f'{exc!r}')
+
+    def _send_item(self, item: tuple) -> None:
+        try:
+            getattr(self, f'_do_{item[0]}')(*item[1:])
+        except Exception as exc:  # noqa: BLE001 - a failed send is the goal's failure
+            self.node.get_logger().error(f'ros2_control: {item[0]} failed: {exc!r}')
+            if item[0] == 'goal':
+                self.arm.goal_ended(item[1], False, False, f'could not be sent: {exc}')
+            elif item[0] == 'gripper':
+                self.arm.gripper_ended(item[1], False, False, f'could not be sent: {exc}')
 
     def _do_goal(self, serial, stamp_ns, times_s, q, qd, qdd) -> None:
         goal = FollowJointTrajectory.Goal()
         goal.trajectory.header.stamp = _stamp(stamp_ns)
         goal.trajectory.joint_names = self.names
         goal.trajectory.points = _points(times_s, q, qd, qdd)
-        self._sent['arm'] = serial
-        future = self.fjt.send_goal_async(goal)
-        future.add_done_callback(lambda f: self._goal_answered(f, serial, 'arm'))
+        self._send_request('arm', serial, goal)
 
     def _do_gripper(self, serial, position_m, max_effort_n) -> None:
         goal = GripperCommand.Goal()
         goal.command.position = float(position_m)
         goal.command.max_effort = float(max_effort_n)
-        self._sent['gripper'] = serial
-        future = self.gripper.send_goal_async(goal)
-        future.add_done_callback(lambda f: self._goal_answered(f, serial, 'gripper'))
+        self._send_request('gripper', serial, goal)
+
+    def _send_request(self, which: str, serial: int, goal) -> None:
+        """Send a goal request with a UUID of its own; :meth:`_repeat_unanswered` sends it
+        again while no answer comes (a request that DDS delivered before the controller's
+        server matched this client is lost; the same UUID makes a repeat harmless)."""
+        goal_id = UUID(uuid=list(uuid.uuid4().bytes))
+        now = time.monotonic()
+        request = _Request(serial, goal, goal_id, now, now)
+        with self._handles_lock:
+            self._sent[which] = serial
+            self._unanswered[which] = request   # an older one is not repeated any more
+        self._send_once(which, request)
+
+    def _send_once(self, which: str, request: _Request) -> None:
+        client = self.fjt if which == 'arm' else self.gripper
+        future = client.send_goal_async(request.goal, goal_uuid=request.goal_id)
+        future.add_done_callback(lambda f: self._goal_answered(f, request.serial, which))
+
+    def _repeat_unanswered(self) -> None:
+        """The sender thread, when idle: each newest request unanswered for
+        :data:`GOAL_RETRY_S` is sent again; one unanswered for :data:`GOAL_ANSWER_S` ends its
+        goal with the reason."""
+        now = time.monotonic()
+        with self._handles_lock:
+            due = [(which, r) for which, r in self._unanswered.items()
+                   if now - r.last_sent >= GOAL_RETRY_S]
+        for which, request in due:
+            name = self.action_name if which == 'arm' else self.gripper_name
+            if now - request.first_sent >= GOAL_ANSWER_S:
+                with self._handles_lock:
+                    if self._unanswered.get(which) is not request:
+                        continue
+                    del self._unanswered[which]
+                ended = self.arm.goal_ended if which == 'arm' else self.arm.gripper_ended
+                ended(request.serial, False, False,
+                      f'no goal response from {name} in {GOAL_ANSWER_S:g} s (is the '
+                      f'controller active, and its DDS on the same network and domain?)')
+                continue
+            request.last_sent = now
+            self.node.get_logger().warning(
+                f'{name}: goal request unanswered for {now - request.first_sent:.1f} s: sent '
+                f'again (same goal UUID)', throttle_duration_sec=5.0)
+            self._send_once(which, request)
 
     def _do_cancel(self) -> None:
         self._cancel('arm')
@@ -247,13 +323,26 @@ class Ros2ControlLink:
     def _cancel(self, which: str) -> None:
         with self._handles_lock:
             self._cancelled_upto[which] = self._sent[which]
+            self._unanswered.pop(which, None)   # not sent again; a late answer is cancelled
             handles, self._live[which] = list(self._live[which].values()), {}
         for handle in handles:
             handle.cancel_goal_async()
 
     def _goal_answered(self, future, serial: int, which: str) -> None:
-        """The goal response (executor thread): accepted -> wait for its result."""
+        """The goal response (executor thread): accepted -> wait for its result.  Of the
+        answers to one request sent more than once, the first is taken."""
         ended = self.arm.goal_ended if which == 'arm' else self.arm.gripper_ended
+        with self._handles_lock:
+            request = self._unanswered.get(which)
+            answered = self._answered[which]
+            first = serial not in answered
+            answered.add(serial)
+            if len(answered) > 64:      # only a repeated request's later answers come back
+                self._answered[which] = {s for s in answered if s > serial - 32}
+            if request is not None and request.serial == serial:
+                del self._unanswered[which]
+        if not first:
+            return
         try:
             handle = future.result()
         except Exception as exc:  # noqa: BLE001 - the goal's failure, with the reason
