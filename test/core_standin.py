@@ -8,7 +8,9 @@ FollowJointTrajectory action (``core.trajectories.check`` / ``follow``: joint_tr
 controller's replacement rules, every limit checked), and the stand-in's measured joints come
 back as joint_states stamped on *its* clock (which starts elsewhere than ours).  So the
 streamed messages can be checked against the stand-in's rules cycle by cycle, deterministically
-(``refused`` lists every message it would not run, with its reason).
+(``refused`` lists every message it would not run, with its reason).  With a gripper, each
+GripperCommand goal is queued in the stand-in's core as the node's gripper action does, and its
+end is told back when that motion ends.
 """
 
 from __future__ import annotations
@@ -46,6 +48,8 @@ class CoreStandIn:
         self.core.step()
         self.arm = None
         self.names = list(cfg.joint_names)
+        self.gripper_joint = cfg.gripper.joints[0] if cfg.gripper is not None else None
+        self._grippers: list = []    # (serial, record) of the gripper goals running
         self._inbox = collections.deque()
         self._outbox = collections.deque()
         self.refused: list[str] = []
@@ -84,6 +88,8 @@ class CoreStandIn:
 
     def send_gripper(self, serial, position_m, max_effort_n) -> None:
         self.sent['gripper'] += 1
+        self._inbox.append((self.core.cycle + self.latency,
+                            ('gripper', serial, float(position_m), float(max_effort_n))))
 
     def cancel_gripper(self) -> None:
         pass
@@ -96,6 +102,9 @@ class CoreStandIn:
     def step(self) -> None:
         while self._inbox and self._inbox[0][0] <= self.core.cycle:
             goal = self._inbox.popleft()[1]
+            if isinstance(goal, tuple):
+                self._gripper_goal(*goal[1:])
+                continue
             traj = self.core.trajectories
             try:
                 prepared = traj.check(goal)
@@ -108,12 +117,30 @@ class CoreStandIn:
             else:
                 self.taken += 1
         snap = self.core.step()
-        self._outbox.append((self.core.cycle + self.latency - 1, list(self.names),
-                             list(snap.q), list(snap.qd), list(snap.effort), self.their_ns()))
+        for serial, record in [g for g in self._grippers if g[1].done.is_set()]:
+            self._grippers.remove((serial, record))
+            self.arm.gripper_ended(serial, True, record.code == 0, record.comment)
+        names, q, qd, effort = list(self.names), list(snap.q), list(snap.qd), list(snap.effort)
+        if self.gripper_joint is not None:
+            names.append(self.gripper_joint)
+            q.append(float(snap.gripper_q[0]))
+            qd.append(float(snap.gripper_qd[0]))
+            effort.append(float(snap.gripper_effort[0]))
+        self._outbox.append((self.core.cycle + self.latency - 1, names, q, qd, effort,
+                             self.their_ns()))
         while self._outbox and self._outbox[0][0] <= self.core.cycle:
             _, *msg = self._outbox.popleft()
             if self.arm is not None:
                 self.arm.on_joint_state(*msg)
+
+    def _gripper_goal(self, serial: int, position_m: float, max_effort_n: float) -> None:
+        """A GripperCommand goal, queued as the node's gripper action queues it."""
+        code, comment, ans = self.core.gripper_command(position_m, max_effort_n)
+        if code != 0:
+            self.refused.append(f'cycle {self.core.cycle}: gripper: {comment}')
+            self.arm.gripper_ended(serial, False, False, comment)
+            return
+        self._grippers.append((serial, ans.record))
 
     def close(self) -> None:
         self.core.close()

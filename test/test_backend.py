@@ -519,3 +519,46 @@ def test_the_standins_own_core_takes_every_message_with_the_lead(mode):
     finally:
         core.close()
         stand.close()
+
+
+def test_a_stream_a_fraction_of_a_millisecond_off_the_running_plan_is_taken():
+    """Two nodes' time bases never agree to the nanosecond: the stand-in takes each streamed
+    message over from the state of the one before, and the two disagree by the jitter of
+    the stamps (on a loaded machine, a few hundred microseconds; at 2 rad/s, a fraction of a
+    milliradian).  Joined to the new path over a few cycles, not one, that disagreement is
+    no acceleration worth refusing; the stand-in refuses nothing and lands on the target.
+    (Joined over one cycle: 0.3 mrad is about 100 rad/s^2, refused.)"""
+    from core_standin import CoreStandIn
+    cfg = load_config('articulated_6axis')
+    stand = CoreStandIn(cfg, latency=2)
+    jitter_ns = [200_000, -150_000, 0, 250_000, -200_000]
+    count = [0]
+
+    def jittered(stamp_ns, times_s, q, qd, qdd):
+        count[0] += 1
+        stamp_ns += jitter_ns[count[0] % len(jitter_ns)] if stamp_ns else 0
+        CoreStandIn.send_stream(stand, stamp_ns, times_s, q, qd, qdd)
+    stand.send_stream = jittered
+    arm = RemoteArm(cfg, stand, stand.our_ns, 'stream', 0.5, '/js', 'stand-in',
+                    tracking_window_s=1.0, command_lead_s=0.05, stream_every=6,
+                    grace_clock_ns=stand.our_ns)
+    stand.arm = arm
+    core = ActCore(cfg, arm, collision_check=False, now_ns=stand.our_ns)
+    try:
+        for _ in range(30):
+            core.step()
+            stand.step()
+        assert core.call('servoON')[0] == OK
+        core.call('setSpeedJoint', spd_ratio=40)
+        step = [30.0, 0.0, 0.0, 0.0, 0.0, 120.0]
+        ans = core.call('movePTPJointRel', joint_points=step)[2]
+        while not ans.record.done.is_set():
+            core.step()
+            stand.step()
+        assert stand.refused == [] and stand.taken >= 5, "\n".join(stand.refused[:3])
+        assert ans.record.code == OK, ans.record.comment
+        np.testing.assert_allclose(np.degrees(stand.core.snapshot().q[[0, 5]]), [30.0, 120.0],
+                                   atol=1e-3)
+    finally:
+        core.close()
+        stand.close()

@@ -155,6 +155,15 @@ def test_points_ahead_of_a_takeover():
     assert first == 0 and rel.tolist() == pytest.approx([0.05, 0.55, 1.05, 1.55])
     rel, first = points_ahead([0.2, 0.5], 0.15, min_first_s=0.1)     # after time 0: skipped
     assert first == 1 and rel.tolist() == pytest.approx([0.35])
+    dense = np.arange(1, 11) * 0.004                                 # a stream's, 4 ms apart
+    rel, first = points_ahead(dense, 0.007, min_first_s=0.02)        # every one within 20 ms
+    assert first == 6 and rel.tolist() == pytest.approx([0.021, 0.025, 0.029, 0.033])
+    rel, first = points_ahead(dense, 0.03, min_first_s=0.02)         # the last is kept
+    assert first == 9 and rel.tolist() == pytest.approx([0.01])
+    rel, first = points_ahead(dense, 0.008, min_first_s=0.02)        # one at the takeover
+    assert first == 6 and rel.tolist()[0] == pytest.approx(0.02)
+    rel, first = points_ahead(dense, 0.008)                          # kept without a minimum
+    assert first == 1 and rel.tolist()[0] == 0.0
 
 
 # ------------------------------------------------------------------ goal refusals ------------

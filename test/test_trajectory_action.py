@@ -372,11 +372,23 @@ def test_joint_trajectory_topic_replaces_and_a_goal_goes_on_with_it(fresh_arm, c
     fresh_arm.wait_state(lambda st: st & 0x02, 'moving')
     fresh_arm.wait_idle()
     np.testing.assert_allclose(fresh_arm.joints(), np.degrees(tr.q[-1]), atol=0.05)
+    # a message replaces the one the arm follows (a streaming client): the arm ends on the
+    # new one, and the replaced one is not reported (JTC logs nothing for it)
+    tr_a = trajectory(fresh_arm, 23)
+    pub.publish(goal_message(goal_dict(tr_a, fresh_arm.cfg.joint_names)).trajectory)
+    fresh_arm.wait_progress(0.3)
+    q_t0 = _where_a_goes(tr_a, fresh_arm.node.core.executor.command()[0], 1.5)
+    tr_b = collision_free(fresh_arm.cfg, q_t0, 1023, objects=OBJECTS)
+    pub.publish(_later(goal_message(goal_dict(tr_b, fresh_arm.cfg.joint_names)), 1.5).trajectory)
+    fresh_arm.wait_idle()
+    np.testing.assert_allclose(fresh_arm.joints(), np.degrees(tr_b.q[-1]), atol=0.05)
     # an invalid message changes nothing, and says why (the empty one too: JTC's code)
     before = fresh_arm.joints()
     empty = JointTrajectory(joint_names=list(fresh_arm.cfg.joint_names))
     pub.publish(empty)
     log.wait_for('joint_trajectory: message ignored: the trajectory has no points')
+    # logged in order: the line of the replaced message would have come before it
+    assert not [m for _lv, m in log.lines if 'preempted' in m], log.lines
     fresh_arm.wait_sim(0.2)
     assert not fresh_arm.state() & 0x02
     np.testing.assert_allclose(fresh_arm.joints(), before, atol=1e-4)

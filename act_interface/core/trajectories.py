@@ -54,6 +54,11 @@ TRAJECTORY_OP = 'FollowJointTrajectory'
 MIN_LEAD_CYCLES = 3
 #: the longest (s of the arm's time)
 MAX_LEAD_S = 1.0
+#: a trajectory taken over inside its own time joins its path at the first point at least
+#: this many command cycles ahead (the points before are skipped): the state it starts from,
+#: read off the trajectory it replaces, differs from the new one by the plans' small
+#: disagreement, which a join of one cycle turns into a large acceleration
+MIN_JOIN_CYCLES = 5
 #: how close (rad | m) a trajectory's first points must be to where the arm stands for a hold
 REST_MATCH = 1e-4
 #: cycles over which the least late reading of ``clock - executor time`` is taken
@@ -242,7 +247,7 @@ class TrajectoryOps:
         """The motion from ``start`` through the points still ahead at its takeover."""
         q0 = np.asarray(start[0] if isinstance(start, tuple) else start, dtype=float)
         tau_s = (attempt['start_ns'] - g.stamp_ns) * 1e-9 if g.stamp_ns else 0.0
-        ahead = points_ahead(g.times, tau_s, min_first_s=self.cycle_s)
+        ahead = points_ahead(g.times, tau_s, min_first_s=MIN_JOIN_CYCLES * self.cycle_s)
         if ahead is None or ahead[0][-1] <= 1e-6:
             raise TrajectoryGoalError(OLD_HEADER_TIMESTAMP, 'the trajectory ends before its turn '
                                       'comes (header.stamp + the last time_from_start)')

@@ -118,13 +118,15 @@ def points_ahead(times: npt.ArrayLike, takeover_s: float, eps_s: float = 1e-9,
     stamp is 0; ``takeover_s < 0``: the stamp is still in the future).
 
     :param min_first_s: when the takeover falls inside the trajectory (after its time 0),
-        a first point ahead closer than this (s) is skipped too, unless it is the last: the
-        segment from the state to it would be shorter than a command cycle (sampled by no
-        setpoint), and the state, read off the trajectory it replaces, differs from that
-        point by that one's interpolation error: over a fraction of a millisecond, an
-        acceleration of no meaning (the segment to the next point absorbs it).
+        the points ahead closer than this (s) are skipped too, except the last: the state,
+        read off the trajectory it replaces, differs from the new trajectory there by the
+        two plans' disagreement (an interpolation error, time bases a fraction of a
+        millisecond apart), and over a short segment a small disagreement is a large
+        acceleration (0.3 mrad over 4 ms: ~100 rad/s^2; over 20 ms: ~4); the segment to the
+        first point kept absorbs it.
     :returns: ``(times after the takeover, index of the first point kept)``; a point at the
-        takeover itself (within ``eps_s``) is kept at time 0; ``None`` when every point is
+        takeover itself (within ``eps_s``) is kept at time 0 (unless ``min_first_s`` skips
+        it: inside the trajectory, the state stands for it); ``None`` when every point is
         behind.  Points already behind are skipped (the trajectory goes from the state to
         the first point ahead: it never jumps into the middle of a segment).
     """
@@ -133,9 +135,9 @@ def points_ahead(times: npt.ArrayLike, takeover_s: float, eps_s: float = 1e-9,
     if not len(ahead):
         return None
     first = int(ahead[0])
-    if takeover_s > eps_s and first < len(times) - 1 and \
-            eps_s < times[first] - takeover_s < min_first_s:
-        first += 1
+    if takeover_s > eps_s:
+        while first < len(times) - 1 and times[first] - takeover_s < min_first_s:
+            first += 1
     rel = times[first:] - takeover_s
     rel[0] = max(rel[0], 0.0) if rel[0] > eps_s else 0.0
     return rel, first

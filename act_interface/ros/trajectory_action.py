@@ -268,7 +268,8 @@ class TrajectoryAction:
 
         def ended(_rec):
             code, text = run.result()
-            if code != SUCCESSFUL and run.successor is None:
+            # replaced by a newer trajectory: how a streaming client works (JTC logs nothing)
+            if code != SUCCESSFUL and run.successor is None and not run.replaced:
                 self.log.warning(f'{self.topic}: {FJT_CODE_NAMES.get(code, code)}: {text}')
         run.record.add_done_callback(ended)
 

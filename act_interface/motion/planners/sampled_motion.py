@@ -150,7 +150,7 @@ class SampledPlanner:
                                              points.accelerations))
         v, a, _ = settings.joint_limits()
         self._check_reference(path, settings, v * (1.0 + limit_tolerance),
-                              a * (1.0 + limit_tolerance), limit_tolerance)
+                              a * (1.0 + limit_tolerance), limit_tolerance, state, points)
         V = 1.0 / path.T
         A = V / BRAKE_ACCEL_TIME_S
         J = A / BRAKE_JERK_TIME_S
@@ -182,9 +182,12 @@ class SampledPlanner:
                     f'{start_tolerance[i]:.4g} {lim.units[i]} (start the trajectory with a '
                     f'point in the future, or at the current state)')
 
-    def _check_reference(self, path: SampledPath, settings, v_max, a_max, tol: float):
+    def _check_reference(self, path: SampledPath, settings, v_max, a_max, tol: float,
+                         state=None, points: TimedPoints | None = None):
         """Soft limits, speeds and accelerations of the interpolated reference; the Cartesian
-        box at every ``BOX_SAMPLE_STRIDE``-th sample."""
+        box at every ``BOX_SAMPLE_STRIDE``-th sample.  A speed or acceleration beyond its limit
+        on the way from the state taken over to the first point names both (the takeover's
+        join: the arm's state and the new trajectory disagree there)."""
         ts = path.sample_times(LIMIT_SAMPLES_PER_SEGMENT)
         q, qd, qdd, _ = path.states(ts)
         lim = settings.soft_joint_limits(self.joint_limits)
@@ -200,7 +203,7 @@ class SampledPlanner:
                     f'joint {lim.names[i]} {what} {values[k, i]:.4g} {unit}/{per} at '
                     f't = {ts[k]:.4g} s (interpolated) is above its limit '
                     f'{limit[i] / (1.0 + tol):.4g} {unit}/{per} by more than '
-                    f'{tol * 100:.3g} %')
+                    f'{tol * 100:.3g} %' + _join_text(state, points, ts[k], int(i), unit))
         if self.kin is None:
             return
         box = settings.cartesian_box(1.0, 'm')
@@ -210,3 +213,20 @@ class SampledPlanner:
             if box.first_outside(p, 1e-9) is not None:
                 box.check_point(p, f'trajectory at t = {ts[k]:.4g} s '
                                 f'(control point {np.round(p, 6).tolist()} m)')
+
+
+def _join_text(state, points: TimedPoints | None, t_s: float, joint: int, unit: str) -> str:
+    """Where a limit is exceeded before the first point: the state taken over and that point
+    (of ``joint``), so that a refusal says how far apart they were."""
+    if state is None or points is None or not len(points.times) or t_s > points.times[0]:
+        return ''
+
+    def value(values, what):
+        return '' if values is None else f', {float(np.asarray(values)[joint]):.6g} {unit}/{what}'
+    q0, qd0, _ = state
+    t1 = float(points.times[0])
+    return (f' (on the way from the state taken over, {float(np.asarray(q0)[joint]):.6g} '
+            f'{unit}{value(qd0, "s")}, to the first point, {t1:.4g} s later: '
+            f'{float(np.asarray(points.positions[0])[joint]):.6g} {unit}'
+            f'{value(points.velocities[0], "s")})')
+
