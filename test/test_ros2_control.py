@@ -336,12 +336,13 @@ def test_a_goal_request_no_controller_took_is_sent_again_until_one_answers(tmp_p
         link.send_goal(1, 0, [0.5], [q], [q], [q])     # a hold at zero: nobody serves it yet
         wait_until(lambda: len(sent) >= 2, what='the request sent again')
         assert len(set(sent)) == 1                      # the same goal UUID each time
-        assert link._unanswered['arm'].serial == 1
+        request = link._unanswered['arm']
+        assert request.serial == 1 and not request.answered
         robot = StandIn('articulated_6axis', tmp_path / 'robot.log', namespace='/slow',
                         time_scale=TIME_SCALE)          # the controller comes up late
         wait_until(lambda: 'arm' not in link._unanswered, what='the goal answered',
                    timeout=WAIT_S + 10 * GOAL_RETRY_S)
-        assert link._answered['arm'] == {1}
+        assert request.answered
         repeats = len(sent)
         wait_until(lambda: 1 not in link._live['arm'], what='the goal ended at the controller')
         assert len(sent) == repeats                     # answered: not sent again

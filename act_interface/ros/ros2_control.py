@@ -53,13 +53,15 @@ GOAL_ANSWER_S = 30.0
 @dataclass
 class _Request:
     """A goal request on its way: sent at ``first_sent``, last sent at ``last_sent``
-    (``time.monotonic()``, s)."""
+    (``time.monotonic()``, s); ``answered`` once its first goal response came (the answers
+    to its repeats are dropped)."""
 
     serial: int
     goal: object
     goal_id: UUID
     first_sent: float
     last_sent: float
+    answered: bool = False
 # action goal statuses (action_msgs/GoalStatus)
 _SUCCEEDED, _CANCELED, _ABORTED = 4, 5, 6
 
@@ -172,7 +174,6 @@ class Ros2ControlLink:
         self._cancelled_upto = {'arm': 0, 'gripper': 0}
         # the newest goal request of each kind not answered yet: sent again with its UUID
         self._unanswered: dict[str, _Request] = {}
-        self._answered: dict[str, set[int]] = {'arm': set(), 'gripper': set()}
         self._outbox: queue.SimpleQueue = queue.SimpleQueue()
         self._sender = threading.Thread(target=self._send_loop, name='act_ros2_control',
                                         daemon=True)
@@ -286,7 +287,7 @@ class Ros2ControlLink:
     def _send_once(self, which: str, request: _Request) -> None:
         client = self.fjt if which == 'arm' else self.gripper
         future = client.send_goal_async(request.goal, goal_uuid=request.goal_id)
-        future.add_done_callback(lambda f: self._goal_answered(f, request.serial, which))
+        future.add_done_callback(lambda f: self._goal_answered(f, request, which))
 
     def _repeat_unanswered(self) -> None:
         """The sender thread, when idle: each newest request unanswered for
@@ -328,18 +329,14 @@ class Ros2ControlLink:
         for handle in handles:
             handle.cancel_goal_async()
 
-    def _goal_answered(self, future, serial: int, which: str) -> None:
+    def _goal_answered(self, future, request: _Request, which: str) -> None:
         """The goal response (executor thread): accepted -> wait for its result.  Of the
         answers to one request sent more than once, the first is taken."""
         ended = self.arm.goal_ended if which == 'arm' else self.arm.gripper_ended
+        serial = request.serial
         with self._handles_lock:
-            request = self._unanswered.get(which)
-            answered = self._answered[which]
-            first = serial not in answered
-            answered.add(serial)
-            if len(answered) > 64:      # only a repeated request's later answers come back
-                self._answered[which] = {s for s in answered if s > serial - 32}
-            if request is not None and request.serial == serial:
+            first, request.answered = not request.answered, True
+            if self._unanswered.get(which) is request:
                 del self._unanswered[which]
         if not first:
             return

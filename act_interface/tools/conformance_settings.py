@@ -25,6 +25,11 @@ __all__ = ['SettingsChecks']
 JOINT_TOL = 0.05
 #: measured cruise speed / expected: accepted band (the simulation tracks within 1e-3)
 SPEED_BAND = (0.85, 1.05)
+#: a set of path durations that fails its check is measured again, up to this many times in
+#: all, each duration the shortest seen: a stall (of a loaded machine, of the arm's loop, of
+#: this process) only ever lengthens a measured motion, never shortens it; a node that does
+#: not honour the setting fails every attempt
+DURATION_ATTEMPTS = 3
 
 
 class SettingsChecks:
@@ -216,6 +221,17 @@ class SettingsChecks:
             raise CheckFailed(f'joint_states did not show the {name} ({len(s)} messages)')
         return win[1] - win[0]
 
+    @staticmethod
+    def _shortest(measure, fits) -> list[float]:
+        """``measure()`` (a list of durations, s) again while ``fits(durations)`` is false, at
+        most :data:`DURATION_ATTEMPTS` times in all; each duration the shortest seen."""
+        best = measure()
+        for _ in range(DURATION_ATTEMPTS - 1):
+            if fits(best):
+                break
+            best = [min(old, new) for old, new in zip(best, measure())]
+        return best
+
     def _ratios(self, speed: float) -> tuple[int, int]:
         _, _, _, length = self._cart_path()
         r1 = int(max(1, min(20, round(100.0 * length / speed))))     # about 1 s of cruise
@@ -230,9 +246,13 @@ class SettingsChecks:
         k = self.k
         v = k.call('getMaxSpeedCartesian').speed.translation
         r1, r2 = self._ratios(v)
-        t1, t2 = self._duration(r1), self._duration(r2)
-        got = self._speed_from(self._cart_path()[3], r1, r2, t1, t2)
-        if not abs(got / v - 1.0) < 0.15:
+        length = self._cart_path()[3]
+
+        def fits(t):
+            return abs(self._speed_from(length, r1, r2, *t) / v - 1.0) < 0.15
+        t1, t2 = self._shortest(lambda: [self._duration(r1), self._duration(r2)], fits)
+        got = self._speed_from(length, r1, r2, t1, t2)
+        if not fits((t1, t2)):
             raise CheckFailed(f'at {r1} / {r2} % the path took {t1:.3f} / {t2:.3f} s: a max '
                               f'speed of {got:.4g} mm/s, not {v:.4g}')
         k.effect('setSpeedCartesian')
@@ -245,19 +265,27 @@ class SettingsChecks:
         half = CartesianSpeed(translation=model.translation * 0.5 + 0.0123,
                               rotation=model.rotation * 0.5 + 0.0456)
         r1, r2 = self._ratios(model.translation)
-        t_full = self._duration(r1)
-        k.expect(OK, 'setMaxSpeedCartesian', speed=half)
-        try:
-            got = k.call('getMaxSpeedCartesian').speed
-            if (got.translation, got.rotation) != (half.translation, half.rotation):
-                raise CheckFailed(f'getMaxSpeedCartesian reads {got.translation}, '
-                                  f'{got.rotation}, was given {half.translation}, '
-                                  f'{half.rotation}')
-            t1, t2 = self._duration(r1), self._duration(r2)
-        finally:
-            k.call('setMaxSpeedCartesian', speed=model)
-        est = self._speed_from(self._cart_path()[3], r1, r2, t1, t2)
-        if not abs(est / half.translation - 1.0) < 0.15 or not t1 > 1.4 * t_full:
+        length = self._cart_path()[3]
+
+        def measure():
+            t_model = self._duration(r1)
+            k.expect(OK, 'setMaxSpeedCartesian', speed=half)
+            try:
+                got = k.call('getMaxSpeedCartesian').speed
+                if (got.translation, got.rotation) != (half.translation, half.rotation):
+                    raise CheckFailed(f'getMaxSpeedCartesian reads {got.translation}, '
+                                      f'{got.rotation}, was given {half.translation}, '
+                                      f'{half.rotation}')
+                return [t_model, self._duration(r1), self._duration(r2)]
+            finally:
+                k.call('setMaxSpeedCartesian', speed=model)
+
+        def fits(t):
+            est = self._speed_from(length, r1, r2, t[1], t[2])
+            return abs(est / half.translation - 1.0) < 0.15 and t[1] > 1.4 * t[0]
+        t_full, t1, t2 = self._shortest(measure, fits)
+        est = self._speed_from(length, r1, r2, t1, t2)
+        if not fits((t_full, t1, t2)):
             raise CheckFailed(f'max speed {half.translation:.4g} mm/s: measured {est:.4g} '
                               f'(durations {t_full:.3f} s before, {t1:.3f} s after)')
         k.effect('setMaxSpeedCartesian', 'getMaxSpeedCartesian')
@@ -267,11 +295,15 @@ class SettingsChecks:
         k = self.k
         t_min = k.call('getMinAccelTimeCartesian').acl_time
         r1, _ = self._ratios(k.call('getMaxSpeedCartesian').speed.translation)
-        t_fast = self._duration(r1)
         slow = t_min + 0.5
-        k.expect(OK, 'setAccelTimeCartesian', acl_time=slow)
+
+        def measure():
+            k.expect(OK, 'setAccelTimeCartesian', acl_time=t_min)
+            t_min_accel = self._duration(r1)
+            k.expect(OK, 'setAccelTimeCartesian', acl_time=slow)
+            return [t_min_accel, self._duration(r1)]
         try:
-            t_slow = self._duration(r1)
+            t_fast, t_slow = self._shortest(measure, lambda t: 0.35 <= t[1] - t[0] <= 0.7)
             if not 0.35 <= t_slow - t_fast <= 0.7:
                 raise CheckFailed(f'accel time {t_min:.3g} -> {slow:.3g} s: the path took '
                                   f'{t_fast:.3f} -> {t_slow:.3f} s (expected 0.5 s longer)')
