@@ -68,8 +68,6 @@ class TrajectoryRun:
     :ivar successor: the run that carries this run's goal on (a joint_trajectory message
         replaced its trajectory), or ``None``.
     :ivar superseded: a joint_trajectory message dropped unplanned: a newer one came first.
-    :ivar replaced: a newer trajectory preempted this one (for a joint_trajectory message the
-        normal course of streaming: nothing to report).
     """
 
     def __init__(self, motion_id: int | None = None, record: MotionRecord | None = None,
@@ -101,7 +99,6 @@ class TrajectoryRun:
         self.notes: list[str] = []   # what the goal asked that JTC passes over (logged)
         self.successor: TrajectoryRun | None = None
         self.superseded = False      # dropped: a newer message came before its turn
-        self.replaced = False        # preempted by a newer trajectory
         self.predecessor: TrajectoryRun | None = None
         self._desired: tuple[FloatArray, FloatArray, FloatArray] | None = None
         self._progress = 0.0
@@ -178,7 +175,6 @@ class TrajectoryRun:
 
     def preempted(self) -> None:
         """A newer trajectory replaced this one (JTC's preemption: aborted, INVALID_GOAL)."""
-        self.replaced = True
         self._decide(INVALID_GOAL, PREEMPTED_TEXT)
 
     def hand_over(self, successor: TrajectoryRun) -> None:

@@ -37,6 +37,7 @@ from act_interface.core.trajectory_goal import (
     TrajectoryGoalError,
     TrajectoryPoint,
 )
+from act_interface.core.trajectory_monitor import PREEMPTED_TEXT
 from act_interface.ros import params
 from act_interface.ros.convert import return_id
 from act_interface.ros.goals import CONTROLLER_FEEDBACK_PERIOD_S, SHUTDOWN_TEXT, GoalTracker
@@ -268,8 +269,8 @@ class TrajectoryAction:
 
         def ended(_rec):
             code, text = run.result()
-            # replaced by a newer trajectory: how a streaming client works (JTC logs nothing)
-            if code != SUCCESSFUL and run.successor is None and not run.replaced:
+            # ended by a newer trajectory: how a streaming client works (JTC logs nothing)
+            if code != SUCCESSFUL and run.successor is None and text != PREEMPTED_TEXT:
                 self.log.warning(f'{self.topic}: {FJT_CODE_NAMES.get(code, code)}: {text}')
         run.record.add_done_callback(ended)
 
