@@ -146,22 +146,17 @@ class Profile:
             pr = self._traj.profiles[0][dof]
             t0, p0, v0, a0, jk = [], [], [], [], []
             t = 0.0
-            for pre in (pr.brake, pr.accel):
-                if pre.duration > 0.0:
-                    for k in range(2):
-                        t0.append(t)
-                        p0.append(pre.p[k])
-                        v0.append(pre.v[k])
-                        a0.append(pre.a[k])
-                        jk.append(pre.j[k])
-                        t += pre.t[k]
-            for k in range(7):
-                t0.append(t)
-                p0.append(pr.p[k])
-                v0.append(pr.v[k])
-                a0.append(pr.a[k])
-                jk.append(pr.j[k])
-                t += pr.t[k]
+            # the brake and accel pre-trajectories (2 pieces each, when present), then the
+            # profile's 7 pieces
+            parts = [(pre, 2) for pre in (pr.brake, pr.accel) if pre.duration > 0.0]
+            for part, count in parts + [(pr, 7)]:
+                for k in range(count):
+                    t0.append(t)
+                    p0.append(part.p[k])
+                    v0.append(part.v[k])
+                    a0.append(part.a[k])
+                    jk.append(part.j[k])
+                    t += part.t[k]
             self._pieces[dof] = tuple(np.array(x) for x in (t0, p0, v0, a0, jk))
         return self._pieces[dof]
 
