@@ -37,6 +37,11 @@ def ros():
     # the spin thread first: a node destroyed while it still waits frees the action client
     # under it ("action client pointer is invalid", seen in CI)
     spin.join(timeout=5)
+    # action clients and servers too, only now: destroyed while the executor spins, one can be
+    # freed between the executor collecting it and adding it to its wait set (the same error)
+    for node in (server, client):
+        for waitable in list(node.waitables):
+            waitable.destroy()
     server.destroy_node()
     client.destroy_node()
     rclpy.try_shutdown(context=ctx)
@@ -121,4 +126,4 @@ def test_action_feedback_and_cancel(ros):
     assert len(cancel.goals_canceling) == 1
     res = wait_future(gh.get_result_async())
     assert cancelled.is_set() and res.result.return_id.comment == 'stopped by cancel'
-    ac.destroy()
+
