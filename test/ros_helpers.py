@@ -188,8 +188,18 @@ class NodeUnderTest:
         self.ok('setHome', joint_point=node.core.joints_from_si(cfg.home))
         self.ok('setSpeedJoint', spd_ratio=60)
         self.ok('setSpeedCartesian', spd_ratio=60)
-        self.ok('goHome')
-        self.wait_idle()
+        # at home, not only idle: a ros2_control arm's goHome can end in an alarm (its
+        # controller not yet discovered on a loaded machine), leaving the arm where it was
+        home = np.asarray(cfg.home)
+
+        def at_home() -> bool:
+            self.call('clearAlarms')
+            self.call('servoON')
+            self.ok('goHome')
+            self.wait_idle()
+            return bool(np.allclose(node.core.joints_to_si(self.joints()), home, atol=1e-4))
+        wait_until(at_home, what=lambda: f'at home {list(home)} (joints {list(self.joints())})',
+                   poll=0.05)
 
     def close(self):
         self.node.end_goals()  # as act_node does: goals in flight answered before the executor
