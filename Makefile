@@ -25,11 +25,13 @@ test: setup
 
 # The unit layer (CONTRIBUTING.md "Tests"): no ROS and no slow test.  Every test that needs
 # ROS is marked `ros`; here the harness makes DDS impossible (test/conftest.py), so a test
-# that starts DDS without the mark fails instead.
+# that starts DDS without the mark fails instead.  One worker per core: without DDS none of
+# the suite's parallel troubles (CONTRIBUTING.md "Running the suite in parallel") can come;
+# on 2 cores 72 s against 122 s serially.
 test-unit: setup
 	$(ENV) scripts/lint.sh
 	$(ENV) scripts/typecheck.sh
-	$(ENV) ACT_INTERFACE_TEST_NO_DDS=1 python -m pytest -m "not ros and not slow"
+	$(ENV) ACT_INTERFACE_TEST_NO_DDS=1 python -m pytest -n auto -m "not ros and not slow"
 
 test-fast: setup
 	$(ENV) scripts/lint.sh
