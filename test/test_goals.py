@@ -10,7 +10,6 @@ from __future__ import annotations
 import threading
 
 from act_interface.ros.goals import (
-    CONTROLLER_FEEDBACK_PERIOD_S,
     FEEDBACK_PERIOD_S,
     SHUTDOWN_TEXT,
     GoalTracker,
@@ -65,12 +64,12 @@ def _goal(number: int, ends: list) -> LiveGoal:
 
 def _tracker(**kwargs) -> tuple[GoalTracker, _Core]:
     core = _Core()
-    return GoalTracker(None, core, threading.Event(), FEEDBACK_PERIOD_S, **kwargs), core
+    return GoalTracker(None, core, threading.Event(), **kwargs), core
 
 
-def test_the_two_periods_are_the_documented_ones():
-    # README: ACT actions 20 Hz (50 ms); FollowJointTrajectory 50 Hz (claims.md: 0.02 s)
-    assert (FEEDBACK_PERIOD_S, CONTROLLER_FEEDBACK_PERIOD_S) == (0.05, 0.02)
+def test_the_period_is_the_documented_one():
+    # README: every action's feedback at 20 Hz (50 ms), as ros2_controllers' action_monitor_rate
+    assert FEEDBACK_PERIOD_S == 0.05
 
 
 def test_feedback_once_per_period_and_only_to_live_goals():

@@ -28,6 +28,7 @@ from act_interface.core.trajectory_goal import INVALID_GOAL, SUCCESSFUL
 from act_interface.motion import SampledPath
 from act_interface.motion.sampled import knots_from_points
 from act_interface.ros.actions import ReliableActionClient
+from act_interface.ros.goals import FEEDBACK_PERIOD_S
 from act_interface.tools.demo import LAYOUTS, _near_home, _rpy_deg
 from act_interface.tools.trajectory_cmd import goal_message, result_of, send_goal
 
@@ -146,9 +147,10 @@ def test_moveit_like_trajectory_feedback_state_and_a_ptp_behind(fresh_arm, clien
     rate = (len(fb_times) - 1) / (fb_times[-1] - fb_times[0])
     print(f'\nfeedback {len(fbs)} messages at {rate:.1f} Hz, controller_state '
           f'{len(states.msgs)} messages')
-    # The node sends it every 20 ms of wall clock (50 Hz): never more than that in the time
-    # the goal ran; how many arrive per second depends on the CPU the node gets (printed).
-    assert 5 <= len(fbs) <= (fb_times[-1] - t_sent) / 0.02 + 2
+    # The node sends it every 50 ms of wall clock (20 Hz, JTC's action_monitor_rate): never
+    # more than that in the time the goal ran; how many arrive per second depends on the CPU
+    # the node gets (printed).
+    assert 5 <= len(fbs) <= (fb_times[-1] - t_sent) / FEEDBACK_PERIOD_S + 2
     f = fbs[len(fbs) // 2]
     assert list(f.joint_names) == list(fresh_arm.cfg.joint_names)
     assert len(f.desired.positions) == len(f.actual.positions) == len(f.error.velocities) == 6

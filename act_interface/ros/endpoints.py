@@ -17,7 +17,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 
 from act_interface import errors
 from act_interface.ros.convert import carpos_msg, fill_response, request_to_args, return_id
-from act_interface.ros.goals import FEEDBACK_PERIOD_S, SHUTDOWN_TEXT, GoalTracker, end_goals
+from act_interface.ros.goals import SHUTDOWN_TEXT, GoalTracker, end_goals
 from act_interface.ros.operations import OPERATIONS, action_class, srv_class
 
 __all__ = ['OperationEndpoints']
@@ -44,7 +44,7 @@ class OperationEndpoints:
                                 callback_group=self._services_group)
             for op in OPERATIONS]
         # Motion goals that run (their data: the MotionRecord), feedback every 50 ms
-        self.goals = GoalTracker(node, core, self.closing, FEEDBACK_PERIOD_S)
+        self.goals = GoalTracker(node, core, self.closing)
         self.actions = [
             self.goals.serve(action_class(op), op.service, self._action_start(op),
                              self._shutdown_result(action_class(op)),

@@ -19,14 +19,11 @@ from typing import Any
 
 from act_interface.ros.actions import CallbackActionServer
 
-__all__ = ['CONTROLLER_FEEDBACK_PERIOD_S', 'FEEDBACK_PERIOD_S', 'SHUTDOWN_TEXT', 'GoalTracker',
-           'LiveGoal', 'end_goals']
+__all__ = ['FEEDBACK_PERIOD_S', 'SHUTDOWN_TEXT', 'GoalTracker', 'LiveGoal', 'end_goals']
 
-#: feedback period of the ACT motion actions (README: 20 Hz, every 50 ms of wall clock)
+#: feedback period of every goal, s: 20 Hz, the ACT actions' (README) and the one ros2_controllers
+#: send FollowJointTrajectory and GripperCommand feedback at (``action_monitor_rate`` 20.0)
 FEEDBACK_PERIOD_S = 0.05
-#: feedback period of the ros2_controllers-like actions (FollowJointTrajectory, GripperCommand;
-#: 50 Hz asked: >= 20 Hz with a margin for a loaded machine; JTC's action_monitor_rate is 20 Hz)
-CONTROLLER_FEEDBACK_PERIOD_S = 0.02
 #: why a goal in flight ended when the node shut down (the control loop had stopped)
 SHUTDOWN_TEXT = 'aborted: the node is shutting down'
 
@@ -64,18 +61,15 @@ class GoalTracker:
     :param core: the :class:`~act_interface.core.ActCore` whose motions the goals follow.
     :param closing: set when the node shuts down: goals are refused from then on, and one
         starting then ends at once aborted (its motion cancelled).
-    :param feedback_period_s: the feedback period of every live goal, s of the control loop's
-        monotonic clock (:data:`FEEDBACK_PERIOD_S` or :data:`CONTROLLER_FEEDBACK_PERIOD_S`).
     :param motion_to_cancel: ``(data) -> motion id | None``: the core motion a cancel of the
         goal stops (``None``: none any more); default ``data.motion_id``.
     """
 
-    def __init__(self, node, core, closing: threading.Event, feedback_period_s: float,
+    def __init__(self, node, core, closing: threading.Event,
                  motion_to_cancel: Callable[[Any], int | None] | None = None):
         self.node = node
         self.core = core
         self.closing = closing
-        self.feedback_period_s = feedback_period_s
         self._motion_to_cancel = motion_to_cancel or (lambda data: data.motion_id)
         self.live: dict[bytes, LiveGoal] = {}   # goals that follow a motion, by UUID
         self.servers: list[tuple[CallbackActionServer, Conclude]] = []  # (server, at shutdown)
@@ -135,7 +129,7 @@ class GoalTracker:
         one period later."""
         if not self.live or now < self._feedback_due:
             return False
-        self._feedback_due = now + self.feedback_period_s
+        self._feedback_due = now + FEEDBACK_PERIOD_S
         return True
 
     def publish_feedback(self, now: float, message_of: Callable[[LiveGoal], Any]) -> None:

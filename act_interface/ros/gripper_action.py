@@ -20,7 +20,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 
 from act_interface import errors
 from act_interface.ros.convert import return_id
-from act_interface.ros.goals import CONTROLLER_FEEDBACK_PERIOD_S, SHUTDOWN_TEXT, GoalTracker
+from act_interface.ros.goals import SHUTDOWN_TEXT, GoalTracker
 from act_interface.ros.trajectory_action import StandardAction, action_name
 from act_interface.units import MM_PER_M
 
@@ -45,7 +45,7 @@ class GripperAction:
         # Goals not ended (their data: a _GripperGoal: its motion, then the fingers'
         # settling); a cancel reaches the motion until it has ended
         self.goals = GoalTracker(
-            node, core, node.closing, CONTROLLER_FEEDBACK_PERIOD_S,
+            node, core, node.closing,
             motion_to_cancel=lambda g: g.record.motion_id if g.settle_until is None else None)
         self.server = self.goals.serve(GripperCommand, self.name, self._start,
                                        self._shutdown_result,

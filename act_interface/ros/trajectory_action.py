@@ -40,7 +40,7 @@ from act_interface.core.trajectory_goal import (
 from act_interface.core.trajectory_monitor import PREEMPTED_TEXT
 from act_interface.ros import params
 from act_interface.ros.convert import return_id
-from act_interface.ros.goals import CONTROLLER_FEEDBACK_PERIOD_S, SHUTDOWN_TEXT, GoalTracker
+from act_interface.ros.goals import SHUTDOWN_TEXT, GoalTracker
 from act_interface.ros.trajectory_state import TrajectoryState, point_msg
 
 __all__ = ['StandardAction', 'TrajectoryAction', 'action_name', 'defaults_from_params',
@@ -143,7 +143,7 @@ class TrajectoryAction:
         # Goals whose trajectory is queued or runs (their data: the TrajectoryRun); a cancel
         # reaches the motion while the run's outcome is open
         self.goals = GoalTracker(
-            node, core, node.closing, CONTROLLER_FEEDBACK_PERIOD_S,
+            node, core, node.closing,
             motion_to_cancel=lambda run: run.motion_id if run.error_code is None else None)
         group = ReentrantCallbackGroup()
         self.server = self.goals.serve(
@@ -277,7 +277,7 @@ class TrajectoryAction:
     # ------------------------------------------------------------------ the control loop
     def publish_feedback(self, snap, now: float) -> None:
         """controller_state when due, and the feedback of the running goal every
-        CONTROLLER_FEEDBACK_PERIOD_S (the control loop calls it each cycle, after the cycle's
+        ``goals.FEEDBACK_PERIOD_S`` (the control loop calls it each cycle, after the cycle's
         topics; ``now``: monotonic s)."""
         self.state.publish(snap, now)
         self.goals.publish_feedback(now, lambda goal: self._feedback(goal.data))
