@@ -162,15 +162,15 @@ class NodeUnderTest:
                    poll=0.05)
         self.wait_idle()
         cfg = self.cfg
-        s = node.units
+        units = node.units
         self.ok('setMaxSpeedJoint',
                 speed=node.core.joints_from_si([j.max_speed for j in cfg.joints]))
-        t_j = max(j.min_accel_time for j in cfg.joints)
-        self.ok('setMinAccelTimeJoint', acl_time=t_j)
-        self.ok('setAccelTimeJoint', acl_time=t_j)
-        v, w = cfg.max_speed_cartesian
-        self.ok('setMaxSpeedCartesian', speed=CartesianSpeed(translation=v * s.length,
-                                                             rotation=w * s.angle))
+        accel_time_s = max(joint.min_accel_time for joint in cfg.joints)
+        self.ok('setMinAccelTimeJoint', acl_time=accel_time_s)
+        self.ok('setAccelTimeJoint', acl_time=accel_time_s)
+        speed_m_s, speed_rad_s = cfg.max_speed_cartesian
+        self.ok('setMaxSpeedCartesian', speed=CartesianSpeed(translation=speed_m_s * units.length,
+                                                             rotation=speed_rad_s * units.angle))
         self.ok('setMinAccelTimeCartesian', acl_time=cfg.min_accel_time_cartesian)
         self.ok('setAccelTimeCartesian', acl_time=cfg.min_accel_time_cartesian)
         # offsets may not put the standing arm outside the box (spec sec. 8): open the box
@@ -180,11 +180,11 @@ class NodeUnderTest:
         self.ok('setBaseOffset', offset=hg([0, 0, 0]))
         self.ok('setControlPointOffset', offset=hg([0, 0, 0]))
         lim = np.array([[j.soft_lower, j.soft_upper] for j in cfg.joints])
-        act = lim * np.array(s.joint_scales([j.kind for j in cfg.joints]))[:, None]
+        act = lim * np.array(units.joint_scales([j.kind for j in cfg.joints]))[:, None]
         self.ok('setSoftLimitJoint', soft_limit=limits(act))
-        box = np.asarray(cfg.cart_soft_limits) * s.length
-        xl, yl, zl = limits(box)
-        self.ok('setSoftLimitCartesian', x_limit=xl, y_limit=yl, z_limit=zl)
+        box = np.asarray(cfg.cart_soft_limits) * units.length
+        x_limit, y_limit, z_limit = limits(box)
+        self.ok('setSoftLimitCartesian', x_limit=x_limit, y_limit=y_limit, z_limit=z_limit)
         self.ok('setHome', joint_point=node.core.joints_from_si(cfg.home))
         self.ok('setSpeedJoint', spd_ratio=60)
         self.ok('setSpeedCartesian', spd_ratio=60)

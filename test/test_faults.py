@@ -31,9 +31,9 @@ def arm(tmp_path_factory):
     n.close()
 
 
-def _estop_publisher(a):
+def _estop_publisher(node_under_test):
     """A publisher on the node's emergency_stop input, matched before its first message."""
-    pub = a.client.node.create_publisher(Bool, '/faults/emergency_stop', 10)
+    pub = node_under_test.client.node.create_publisher(Bool, '/faults/emergency_stop', 10)
     wait_until(lambda: pub.get_subscription_count() >= 1, what='the node subscribed to e-stop')
     return pub
 

@@ -31,25 +31,25 @@ OK, NG, STATUS_ERR, VALUE_ERR = ReturnId.OK, ReturnId.NG, ReturnId.STATUS_ERR, \
 arm = arm_fixture('articulated_6axis', '/alarms', time_scale=5.0)
 
 
-def _alarm_state(a, code):
+def _alarm_state(node_under_test, code):
     """Alarm ``code`` listed (a FAULT), the arm halted and nothing queued."""
-    a.wait_state(lambda st: st & ALARMED, f'alarm 0x{code:x}')
-    alarms = a.ok('getActiveAlarm').alarms
+    node_under_test.wait_state(lambda st: st & ALARMED, f'alarm 0x{code:x}')
+    alarms = node_under_test.ok('getActiveAlarm').alarms
     assert [(al.code, al.type) for al in alarms] == [(code, FAULT)], alarms
-    a.wait_state(lambda st: not st & MOVING, 'halted')
+    node_under_test.wait_state(lambda st: not st & MOVING, 'halted')
     # getState answers from the core at once; the cached snapshot is the last finished
     # cycle's (a cycle that raised left the one before): wait for a cycle after the alarm.
-    wait_until(lambda: code in [al.code for al in a.node.core.snapshot().alarms],
+    wait_until(lambda: code in [al.code for al in node_under_test.node.core.snapshot().alarms],
                what='a control cycle after the alarm')
-    status = a.node.core.snapshot()
-    assert status.queue_length == 0 and not a.node.core.executor.queue_length
+    status = node_under_test.node.core.snapshot()
+    assert status.queue_length == 0 and not node_under_test.node.core.executor.queue_length
 
 
-def _refused_while_alarmed(a):
+def _refused_while_alarmed(node_under_test):
     for name, kw in (('movePTPJointRel', {'joint_points': [1.0] + [0.0] * 5}),
                      ('moveLinearCartesianRel', {'car_point': carpos((0, 0, -1.0))}),
                      ('goHome', {}), ('openGripper', {})):
-        assert a.code(name, **kw)[0] == STATUS_ERR, name
+        assert node_under_test.code(name, **kw)[0] == STATUS_ERR, name
 
 
 def test_a_joint_limit_crossed_during_motion_halts_and_aborts_the_queue(fresh_arm):
