@@ -193,8 +193,8 @@ class NodeUnderTest:
         home = np.asarray(cfg.home)
 
         def at_home() -> bool:
-            self.call('clearAlarms')
-            self.call('servoON')
+            if not servo_on():
+                return False
             self.ok('goHome')
             self.wait_idle()
             return bool(np.allclose(node.core.joints_to_si(self.joints()), home, atol=1e-4))

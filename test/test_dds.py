@@ -126,4 +126,3 @@ def test_action_feedback_and_cancel(ros):
     assert len(cancel.goals_canceling) == 1
     res = wait_future(gh.get_result_async())
     assert cancelled.is_set() and res.result.return_id.comment == 'stopped by cancel'
-
